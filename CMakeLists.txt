@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.22)
+project(armada VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(ARMADA_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(ARMADA_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(ARMADA_WERROR "Treat warnings as errors" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+include(ArmadaWarnings)
+include(ArmadaIdl)
+
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
+# Where the executable finds config/ when run from the build tree.
+set(ARMADA_SOURCE_CONFIG_DIR ${CMAKE_SOURCE_DIR}/config)
+set(ARMADA_INSTALL_CONFIG_DIR ${CMAKE_INSTALL_FULL_DATADIR}/armada/config)
+
+armada_add_idl_library(armada_msgs
+  IDL_DIR ${CMAKE_SOURCE_DIR}/idl
+  FILES common perception detection fleet control episode health)
+
+add_subdirectory(src)
+
+if(ARMADA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(ARMADA_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/armada/config)

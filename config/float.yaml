@@ -1,0 +1,25 @@
+# armada float serve: the FLOAT failure-detection service.
+# Every key is optional unless marked; docs/configuration.md has the schema.
+service_id: float
+workers: 2                      # evaluation threads
+dds:
+  domain_id: 0
+  profile: loopback             # loopback | lan | discovery-client | /path/to/profile.xml
+log:
+  level: info
+detector:
+  kind: float                   # float | stac | float+action
+  epsilon: 0.1                  # entropic regularisation on the 1 - cos cost
+  max_iterations: 1000
+  tolerance: 1.0e-9             # Sinkhorn stops when the marginal error is below this
+  expert_selection: min         # min (paper) | balanced_argmin (authors' release)
+  stride: 1                     # evaluate every stride-th step (the release: action chunk Ta)
+  rewind_ratio: 0.2             # epsilon_r: rewind to the latest t with lambda(t) <= 0.2 lambda(t0)
+calibration:
+  delta_initial: 10.0           # percent; threshold = (100 - delta)-th percentile
+  delta_step: 2.5
+  state_file: float-calibration.yaml
+libraries:
+  - task: pick_place
+    policy_version: v1
+    path: experts/pick_place/v1   # folder of .npy demonstrations (steps x d)

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package armada needs to build, test and run.
+# Idempotent and non-interactive: packages already present are left alone.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config
+  libfastrtps-dev fastddsgen fastdds-tools
+  libeigen3-dev libopencv-dev libyaml-cpp-dev
+  catch2 libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  libzstd-dev libsystemd-dev
+)
+
+missing=()
+for pkg in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$pkg")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  SUDO="sudo"
+fi
+
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"

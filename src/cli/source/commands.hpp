@@ -1,0 +1,22 @@
+#pragma once
+
+// Each subcommand registers itself on the CLI11 app and leaves the function
+// to run after parsing. Exit codes follow the command-line contract.
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace armada::cli {
+
+constexpr int exit_success = 0;
+constexpr int exit_runtime_failure = 1;
+constexpr int exit_usage_error = 2;
+
+using Run = std::function<int()>;
+
+void add_topics_command(CLI::App& app, Run& run);
+void add_config_command(CLI::App& app, Run& run);
+void add_doctor_command(CLI::App& app, Run& run);
+
+}  // namespace armada::cli

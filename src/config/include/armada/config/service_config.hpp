@@ -1,0 +1,119 @@
+#pragma once
+
+// The YAML configuration of every armada service, validated at load.
+// docs/configuration.md documents each key; load errors name the file, the
+// key and the line (see yaml_reader.hpp).
+
+#include <spdlog/common.h>
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "armada/common/result.hpp"
+
+namespace armada::config {
+
+// Shared by every service.
+struct DdsSettings {
+    int domain_id = 0;                 // 0..232 (RTPS port formula limit)
+    std::string profile = "loopback";  // loopback | lan | discovery-client | path to an XML file
+};
+
+struct CommonSettings {
+    DdsSettings dds;
+    spdlog::level::level_enum log_level = spdlog::level::info;
+};
+
+struct ExpertLibrarySettings {
+    std::string task;
+    std::string policy_version;
+    std::string path;            // folder of .npy demonstrations
+    std::string inherit_from;    // policy version whose calibration seeds this one
+};
+
+struct FloatServiceConfig {
+    CommonSettings common;
+    std::string service_id = "float";
+    std::string detector = "float";          // float | stac | float+action
+    double epsilon = 0.1;                    // entropic regularisation on the 1 - cos cost
+    int max_iterations = 1000;
+    double tolerance = 1e-9;                 // marginal error at which Sinkhorn stops
+    std::string expert_selection = "min";    // min (paper) | balanced_argmin (authors' release)
+    int stride = 1;                          // evaluate every stride-th step
+    double rewind_ratio = 0.2;               // epsilon_r of the rewind rule
+    double delta_initial = 10.0;             // percent
+    double delta_step = 2.5;                 // percent per false alarm / missed failure
+    std::string state_file = "float-calibration.yaml";
+    int workers = 2;
+    std::vector<ExpertLibrarySettings> libraries;
+};
+
+struct DispatchConfig {
+    CommonSettings common;
+    std::string dispatcher_id = "dispatch";
+    std::string policy = "fifo";             // fifo | margin | ageing | fleet_dagger
+    double ageing_per_s = 0.01;              // priority gained per second waited (ageing)
+    double ack_timeout_s = 5.0;              // unacknowledged assignments are revoked after this
+    int ownership_strength = 10;             // the hot standby runs with a lower strength
+};
+
+struct Workspace {
+    std::array<double, 3> min{-0.5, -0.5, 0.0};
+    std::array<double, 3> max{0.5, 0.5, 0.6};
+};
+
+struct RobotConfig {
+    CommonSettings common;
+    std::string robot_id;
+    std::string task;
+    std::string policy_version = "v1";
+    std::string backend = "sim";
+    double control_rate_hz = 10.0;
+    int max_steps = 300;                     // episode length cap L
+    int embedding_dim = 64;
+    double rewind_max_speed_mps = 0.25;
+    double teleop_max_speed_mps = 0.5;
+    double teleop_deadline_ms = 200.0;       // hold still when no command arrives for this long
+    Workspace workspace;
+    int camera_width = 96;
+    int camera_height = 96;
+    int jpeg_quality = 90;
+};
+
+struct OperatorConfig {
+    CommonSettings common;
+    std::string operator_id;
+    std::vector<std::string> tasks;          // empty: serves every task
+    std::string device = "simulated";        // simulated | keyboard | spacemouse | force_dimension
+    double command_rate_hz = 50.0;
+    double scaling = 1.0;
+    double hold_time_s = 2.0;                // simulated operator: time spent per intervention
+};
+
+struct RecordConfig {
+    CommonSettings common;
+    std::string output_dir = "recordings";
+    std::vector<std::string> topics;         // empty: every armada topic
+    std::string compression = "zstd";        // zstd | lz4 | none
+    int chunk_size_kb = 1024;
+    int rotate_size_mb = 0;                  // 0: no rotation by size
+    int rotate_minutes = 0;                  // 0: no rotation by time
+};
+
+Result<FloatServiceConfig> load_float_config(const std::string& path);
+Result<DispatchConfig> load_dispatch_config(const std::string& path);
+Result<RobotConfig> load_robot_config(const std::string& path);
+Result<OperatorConfig> load_operator_config(const std::string& path);
+Result<RecordConfig> load_record_config(const std::string& path);
+
+// The services `armada config check` knows: float, dispatch, robot, operator, record.
+const std::vector<std::string>& service_kinds();
+// Validates a file as the given service's configuration; the error lists every issue.
+Result<void> check_config(const std::string& kind, const std::string& path);
+
+// ARMADA_DOMAIN_ID and ARMADA_DDS_PROFILE override the file (tests, the demo
+// and systemd drop-ins use them); a bad value names the variable.
+Result<void> apply_environment(DdsSettings& dds);
+
+}  // namespace armada::config

@@ -1,0 +1,277 @@
+#include "armada/config/service_config.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <functional>
+#include <optional>
+
+#include "armada/common/logging.hpp"
+#include "armada/config/yaml_reader.hpp"
+
+namespace armada::config {
+
+namespace {
+
+constexpr int max_domain_id = 232;
+
+Check<std::string> log_level() {
+    return [](const std::string& value) -> std::optional<std::string> {
+        auto level = logging::parse_level(value);
+        if (!level) {
+            return level.error().message;
+        }
+        return std::nullopt;
+    };
+}
+
+Check<std::string> dds_profile() {
+    return [](const std::string& value) -> std::optional<std::string> {
+        if (value == "loopback" || value == "lan" || value == "discovery-client") {
+            return std::nullopt;
+        }
+        if (value.size() > 4 && value.ends_with(".xml")) {
+            return std::nullopt;
+        }
+        return "must be loopback, lan, discovery-client or a path to a Fast DDS XML file, got '" +
+               value + "'";
+    };
+}
+
+CommonSettings read_common(MapReader& root) {
+    CommonSettings common;
+    MapReader dds = root.map("dds");
+    common.dds.domain_id = dds.optional("domain_id", 0, in_range(0, max_domain_id));
+    common.dds.profile = dds.optional<std::string>("profile", "loopback", dds_profile());
+    dds.finish();
+    MapReader log = root.map("log");
+    const std::string level = log.optional<std::string>("level", "info", log_level());
+    if (auto parsed = logging::parse_level(level)) {
+        common.log_level = parsed.value();
+    }
+    log.finish();
+    return common;
+}
+
+std::array<double, 3> read_vector3(MapReader& parent, std::string_view key,
+                                   std::array<double, 3> fallback) {
+    MapReader vector = parent.map(key);
+    std::array<double, 3> value{};
+    constexpr std::array<std::string_view, 3> axes{"x", "y", "z"};
+    for (std::size_t i = 0; i < axes.size(); ++i) {
+        value[i] = vector.optional(axes[i], fallback[i], in_range(-10.0, 10.0));
+    }
+    vector.finish();
+    return value;
+}
+
+// Opens, reads with `read` and reports every issue at once.
+template <class Config>
+Result<Config> load(const std::string& path, const std::function<Config(MapReader&)>& read) {
+    Issues issues;
+    auto root = MapReader::open_file(path, issues);
+    if (!root) {
+        return Error{issues.to_string()};
+    }
+    Config config = read(*root);
+    root->finish();
+    if (!issues.empty()) {
+        return Error{issues.to_string()};
+    }
+    if (auto env = apply_environment(config.common.dds); !env) {
+        return env.error();
+    }
+    return config;
+}
+
+FloatServiceConfig read_float(MapReader& root) {
+    FloatServiceConfig c;
+    c.common = read_common(root);
+    c.service_id = root.optional<std::string>("service_id", c.service_id, identifier());
+    c.workers = root.optional("workers", c.workers, in_range(1, 64));
+
+    MapReader detector = root.map("detector");
+    c.detector = detector.optional<std::string>("kind", c.detector,
+                                                one_of({"float", "stac", "float+action"}));
+    c.epsilon = detector.optional("epsilon", c.epsilon, positive());
+    c.max_iterations = detector.optional("max_iterations", c.max_iterations, in_range(1, 100000));
+    c.tolerance = detector.optional("tolerance", c.tolerance, positive());
+    c.expert_selection = detector.optional<std::string>("expert_selection", c.expert_selection,
+                                                        one_of({"min", "balanced_argmin"}));
+    c.stride = detector.optional("stride", c.stride, in_range(1, 1000));
+    c.rewind_ratio = detector.optional("rewind_ratio", c.rewind_ratio, in_range(0.0, 1.0));
+    detector.finish();
+
+    MapReader calibration = root.map("calibration");
+    c.delta_initial = calibration.optional("delta_initial", c.delta_initial, in_range(0.0, 100.0));
+    c.delta_step = calibration.optional("delta_step", c.delta_step, in_range(0.0, 100.0));
+    c.state_file = calibration.optional<std::string>("state_file", c.state_file, not_empty());
+    calibration.finish();
+
+    for (MapReader& entry : root.map_list("libraries")) {
+        ExpertLibrarySettings library;
+        library.task = entry.required<std::string>("task", identifier());
+        library.policy_version = entry.required<std::string>("policy_version", identifier());
+        library.path = entry.required<std::string>("path", not_empty());
+        library.inherit_from = entry.optional<std::string>("inherit_from", "");
+        entry.finish();
+        for (const auto& earlier : c.libraries) {
+            if (earlier.task == library.task && earlier.policy_version == library.policy_version) {
+                entry.report("policy_version",
+                             fmt::format("duplicate library for task '{}' version '{}'",
+                                         library.task, library.policy_version));
+            }
+        }
+        c.libraries.push_back(std::move(library));
+    }
+    return c;
+}
+
+DispatchConfig read_dispatch(MapReader& root) {
+    DispatchConfig c;
+    c.common = read_common(root);
+    c.dispatcher_id = root.optional<std::string>("dispatcher_id", c.dispatcher_id, identifier());
+    c.policy = root.optional<std::string>("policy", c.policy,
+                                          one_of({"fifo", "margin", "ageing", "fleet_dagger"}));
+    c.ageing_per_s = root.optional("ageing_per_s", c.ageing_per_s, in_range(0.0, 1000.0));
+    c.ack_timeout_s = root.optional("ack_timeout_s", c.ack_timeout_s, positive());
+    c.ownership_strength = root.optional("ownership_strength", c.ownership_strength,
+                                         in_range(0, 1000000));
+    return c;
+}
+
+RobotConfig read_robot(MapReader& root) {
+    RobotConfig c;
+    c.common = read_common(root);
+    c.robot_id = root.required<std::string>("robot_id", identifier());
+    c.task = root.required<std::string>("task", identifier());
+    c.policy_version = root.optional<std::string>("policy_version", c.policy_version, identifier());
+    c.backend = root.optional<std::string>("backend", c.backend, one_of({"sim"}));
+    c.control_rate_hz = root.optional("control_rate_hz", c.control_rate_hz, in_range(0.1, 1000.0));
+    c.max_steps = root.optional("max_steps", c.max_steps, in_range(1, 100000));
+    c.embedding_dim = root.optional("embedding_dim", c.embedding_dim, in_range(1, 4096));
+
+    MapReader rewind = root.map("rewind");
+    c.rewind_max_speed_mps = rewind.optional("max_speed_mps", c.rewind_max_speed_mps,
+                                             in_range(0.001, 2.0));
+    rewind.finish();
+
+    MapReader teleop = root.map("teleop");
+    c.teleop_max_speed_mps = teleop.optional("max_speed_mps", c.teleop_max_speed_mps,
+                                             in_range(0.001, 2.0));
+    c.teleop_deadline_ms = teleop.optional("command_deadline_ms", c.teleop_deadline_ms,
+                                           in_range(1.0, 10000.0));
+    MapReader workspace = teleop.map("workspace");
+    c.workspace.min = read_vector3(workspace, "min", c.workspace.min);
+    c.workspace.max = read_vector3(workspace, "max", c.workspace.max);
+    for (std::size_t i = 0; i < 3; ++i) {
+        if (c.workspace.min[i] >= c.workspace.max[i]) {
+            workspace.report("max", "every axis of max must be greater than min");
+            break;
+        }
+    }
+    workspace.finish();
+    teleop.finish();
+
+    MapReader camera = root.map("camera");
+    c.camera_width = camera.optional("width", c.camera_width, in_range(16, 4096));
+    c.camera_height = camera.optional("height", c.camera_height, in_range(16, 4096));
+    c.jpeg_quality = camera.optional("jpeg_quality", c.jpeg_quality, in_range(1, 100));
+    camera.finish();
+    return c;
+}
+
+OperatorConfig read_operator(MapReader& root) {
+    OperatorConfig c;
+    c.common = read_common(root);
+    c.operator_id = root.required<std::string>("operator_id", identifier());
+    c.tasks = root.string_list("tasks", {}, identifier());
+    constexpr std::size_t max_tasks = 8;  // OPERATOR_TASKS_MAX in fleet.idl
+    if (c.tasks.size() > max_tasks) {
+        root.report("tasks", fmt::format("at most {} tasks, got {}", max_tasks, c.tasks.size()));
+    }
+    c.device = root.optional<std::string>(
+        "device", c.device, one_of({"simulated", "keyboard", "spacemouse", "force_dimension"}));
+    c.command_rate_hz = root.optional("command_rate_hz", c.command_rate_hz, in_range(1.0, 1000.0));
+    c.scaling = root.optional("scaling", c.scaling, in_range(0.01, 100.0));
+    c.hold_time_s = root.optional("hold_time_s", c.hold_time_s, in_range(0.0, 3600.0));
+    return c;
+}
+
+RecordConfig read_record(MapReader& root) {
+    RecordConfig c;
+    c.common = read_common(root);
+    c.output_dir = root.optional<std::string>("output_dir", c.output_dir, not_empty());
+    c.topics = root.string_list("topics", {}, not_empty());
+    c.compression = root.optional<std::string>("compression", c.compression,
+                                               one_of({"zstd", "lz4", "none"}));
+    c.chunk_size_kb = root.optional("chunk_size_kb", c.chunk_size_kb, in_range(1, 1048576));
+    MapReader rotate = root.map("rotate");
+    c.rotate_size_mb = rotate.optional("size_mb", c.rotate_size_mb, in_range(0, 1048576));
+    c.rotate_minutes = rotate.optional("minutes", c.rotate_minutes, in_range(0, 10080));
+    rotate.finish();
+    return c;
+}
+
+template <class Config>
+Result<void> discard_value(Result<Config> result) {
+    if (!result) {
+        return result.error();
+    }
+    return success();
+}
+
+}  // namespace
+
+Result<FloatServiceConfig> load_float_config(const std::string& path) {
+    return load<FloatServiceConfig>(path, read_float);
+}
+Result<DispatchConfig> load_dispatch_config(const std::string& path) {
+    return load<DispatchConfig>(path, read_dispatch);
+}
+Result<RobotConfig> load_robot_config(const std::string& path) {
+    return load<RobotConfig>(path, read_robot);
+}
+Result<OperatorConfig> load_operator_config(const std::string& path) {
+    return load<OperatorConfig>(path, read_operator);
+}
+Result<RecordConfig> load_record_config(const std::string& path) {
+    return load<RecordConfig>(path, read_record);
+}
+
+const std::vector<std::string>& service_kinds() {
+    static const std::vector<std::string> kinds{"float", "dispatch", "robot", "operator", "record"};
+    return kinds;
+}
+
+Result<void> check_config(const std::string& kind, const std::string& path) {
+    if (kind == "float") return discard_value(load_float_config(path));
+    if (kind == "dispatch") return discard_value(load_dispatch_config(path));
+    if (kind == "robot") return discard_value(load_robot_config(path));
+    if (kind == "operator") return discard_value(load_operator_config(path));
+    if (kind == "record") return discard_value(load_record_config(path));
+    return Error{fmt::format("unknown service '{}' (expected {})", kind,
+                             fmt::join(service_kinds(), ", "))};
+}
+
+Result<void> apply_environment(DdsSettings& dds) {
+    if (const char* domain = std::getenv("ARMADA_DOMAIN_ID"); domain && *domain) {
+        char* end = nullptr;
+        const long value = std::strtol(domain, &end, 10);
+        if (*end != '\0' || value < 0 || value > max_domain_id) {
+            return Error{fmt::format("environment variable ARMADA_DOMAIN_ID: must be an integer "
+                                     "between 0 and {}, got '{}'",
+                                     max_domain_id, domain)};
+        }
+        dds.domain_id = static_cast<int>(value);
+    }
+    if (const char* profile = std::getenv("ARMADA_DDS_PROFILE"); profile && *profile) {
+        if (auto problem = dds_profile()(profile)) {
+            return Error{"environment variable ARMADA_DDS_PROFILE: " + *problem};
+        }
+        dds.profile = profile;
+    }
+    return success();
+}
+
+}  // namespace armada::config

@@ -1,0 +1,289 @@
+#pragma once
+
+// Participants, topics, writers and readers of armada, with their QoS from
+// config/qos.xml. Every creation is checked; a failure comes back as an Error
+// naming the entity, the topic and the profile. Fast DDS never throws, and
+// neither does this layer.
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "armada/common/result.hpp"
+#include "armada/dds/checked_type.hpp"
+#include "armada/dds/endpoint_status.hpp"
+#include "armada/dds/topics.hpp"
+
+namespace armada::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+struct ParticipantOptions {
+    int domain_id = 0;
+    std::string profile = "loopback";  // see profiles.hpp
+    std::string name = "armada";       // participant name seen by discovery tools
+    // Set at creation so that no discovery event is missed; must outlive the participant.
+    fdds::DomainParticipantListener* listener = nullptr;
+};
+
+struct WriterOptions {
+    std::string profile;  // empty: "<topic>.writer" from qos.xml
+    std::function<void(fdds::DataWriterQos&)> adjust_qos;  // e.g. ownership strength from config
+};
+
+template <class T>
+struct ReaderOptions {
+    std::string profile;  // empty: "<topic>.reader" from qos.xml
+    std::function<void(fdds::DataReaderQos&)> adjust_qos;
+    // Called on the Fast DDS listener thread for every taken sample, valid or
+    // not (info.valid_data is false for disposed or unregistered instances).
+    // Keep it short: hand work to a queue. Without it, samples wait for take().
+    std::function<void(const T& sample, const fdds::SampleInfo& info)> on_sample;
+    std::function<void(const fdds::LivelinessChangedStatus&)> on_liveliness_changed;
+    std::function<void(const fdds::RequestedDeadlineMissedStatus&)> on_deadline_missed;
+};
+
+class Participant;
+
+namespace detail {
+
+class WriterListener final : public fdds::DataWriterListener {
+public:
+    void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override;
+    // Fast DDS 2.9.1 crashes on a missed offered deadline without a writer listener.
+    void on_offered_deadline_missed(fdds::DataWriter*,
+                                    const fdds::OfferedDeadlineMissedStatus& s) override;
+    void on_liveliness_lost(fdds::DataWriter*, const fdds::LivelinessLostStatus& s) override;
+
+    EndpointStatus status;
+};
+
+class ReaderListenerBase : public fdds::DataReaderListener {
+public:
+    void on_subscription_matched(fdds::DataReader*,
+                                 const fdds::SubscriptionMatchedStatus& s) override;
+    void on_requested_deadline_missed(fdds::DataReader*,
+                                      const fdds::RequestedDeadlineMissedStatus& s) override;
+    void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override;
+    void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& s) override;
+    void on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& s) override;
+
+    EndpointStatus status;
+    std::function<void(const fdds::LivelinessChangedStatus&)> on_liveliness;
+    std::function<void(const fdds::RequestedDeadlineMissedStatus&)> on_deadline;
+};
+
+template <class T>
+class ReaderListener final : public ReaderListenerBase {
+public:
+    explicit ReaderListener(std::function<void(const T&, const fdds::SampleInfo&)> on_sample)
+        : on_sample_(std::move(on_sample)) {}
+
+    void on_data_available(fdds::DataReader* reader) override {
+        status.update([](EndpointCounters& c) { ++c.data_events; });
+        if (!on_sample_) {
+            return;
+        }
+        T sample;
+        fdds::SampleInfo info;
+        while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+            on_sample_(sample, info);
+        }
+    }
+
+private:
+    using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+    std::function<void(const T&, const fdds::SampleInfo&)> on_sample_;
+};
+
+// Owns one DataWriter (and its listener, which must outlive it).
+struct WriterHandle {
+    std::shared_ptr<Participant> participant;
+    std::unique_ptr<WriterListener> listener;
+    fdds::DataWriter* writer = nullptr;
+    std::string topic;
+    ~WriterHandle();
+};
+
+struct ReaderHandle {
+    std::shared_ptr<Participant> participant;
+    std::unique_ptr<ReaderListenerBase> listener;
+    fdds::DataReader* reader = nullptr;
+    std::string topic;
+    ~ReaderHandle();
+};
+
+Result<void> check_return(eprosima::fastrtps::types::ReturnCode_t rc, std::string_view what,
+                          std::string_view topic);
+
+}  // namespace detail
+
+template <class T>
+class Writer {
+public:
+    explicit Writer(std::unique_ptr<detail::WriterHandle> handle) : handle_(std::move(handle)) {}
+
+    Result<void> write(const T& sample) {
+        // The two-argument write: the one-argument overload returns bool, not a ReturnCode_t.
+        return detail::check_return(
+            handle_->writer->write(const_cast<T*>(&sample), fdds::HANDLE_NIL), "write",
+            handle_->topic);
+    }
+
+    // Disposes the instance whose key fields `key` carries (other fields ignored).
+    Result<void> dispose(const T& key) {
+        return detail::check_return(
+            handle_->writer->dispose(const_cast<T*>(&key), fdds::HANDLE_NIL), "dispose",
+            handle_->topic);
+    }
+
+    bool wait_for_matched(int count, std::chrono::milliseconds timeout) const {
+        return handle_->listener->status.wait(
+            [count](const EndpointCounters& c) { return c.matched >= count; }, timeout);
+    }
+
+    Result<void> wait_for_acknowledgments(std::chrono::milliseconds timeout) {
+        const auto seconds = std::chrono::duration<double>(timeout).count();
+        return detail::check_return(
+            handle_->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(seconds)),
+            "wait_for_acknowledgments", handle_->topic);
+    }
+
+    EndpointCounters counters() const { return handle_->listener->status.snapshot(); }
+    const std::string& topic() const { return handle_->topic; }
+    fdds::DataWriter* native() const { return handle_->writer; }
+
+private:
+    std::unique_ptr<detail::WriterHandle> handle_;
+};
+
+template <class T>
+class Reader {
+public:
+    struct Received {
+        T data;
+        fdds::SampleInfo info;
+    };
+
+    explicit Reader(std::unique_ptr<detail::ReaderHandle> handle) : handle_(std::move(handle)) {}
+
+    // Takes up to max_samples waiting samples (for readers without on_sample).
+    std::vector<Received> take(std::size_t max_samples = 256) {
+        std::vector<Received> taken;
+        Received next;
+        while (taken.size() < max_samples &&
+               handle_->reader->take_next_sample(&next.data, &next.info) ==
+                   eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+            taken.push_back(next);
+        }
+        return taken;
+    }
+
+    // Waits until unread samples are there; false on timeout.
+    bool wait_for_data(std::chrono::milliseconds timeout) const {
+        const std::uint64_t seen = handle_->listener->status.snapshot().data_events;
+        if (handle_->reader->get_unread_count() > 0) {
+            return true;
+        }
+        handle_->listener->status.wait(
+            [seen](const EndpointCounters& c) { return c.data_events > seen; }, timeout);
+        return handle_->reader->get_unread_count() > 0;
+    }
+
+    bool wait_for_matched(int count, std::chrono::milliseconds timeout) const {
+        return handle_->listener->status.wait(
+            [count](const EndpointCounters& c) { return c.matched >= count; }, timeout);
+    }
+
+    EndpointCounters counters() const { return handle_->listener->status.snapshot(); }
+    const std::string& topic() const { return handle_->topic; }
+    fdds::DataReader* native() const { return handle_->reader; }
+
+private:
+    std::unique_ptr<detail::ReaderHandle> handle_;
+};
+
+class Participant : public std::enable_shared_from_this<Participant> {
+public:
+    static Result<std::shared_ptr<Participant>> create(const ParticipantOptions& options);
+    ~Participant();
+    Participant(const Participant&) = delete;
+    Participant& operator=(const Participant&) = delete;
+
+    template <class T>
+    Result<Writer<T>> create_writer(const WriterOptions& options = {}) {
+        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name),
+                                          [] { return new CheckedPubSubType<T>(); });
+        if (!topic) {
+            return topic.error();
+        }
+        auto handle = create_writer_handle(topic.value(), TopicTraits<T>::profile, options);
+        if (!handle) {
+            return handle.error();
+        }
+        return Writer<T>(std::move(handle).value());
+    }
+
+    template <class T>
+    Result<Reader<T>> create_reader(ReaderOptions<T> options = {}) {
+        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name),
+                                          [] { return new CheckedPubSubType<T>(); });
+        if (!topic) {
+            return topic.error();
+        }
+        auto listener = std::make_unique<detail::ReaderListener<T>>(std::move(options.on_sample));
+        listener->on_liveliness = std::move(options.on_liveliness_changed);
+        listener->on_deadline = std::move(options.on_deadline_missed);
+        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile,
+                                           options.adjust_qos, std::move(listener));
+        if (!handle) {
+            return handle.error();
+        }
+        return Reader<T>(std::move(handle).value());
+    }
+
+    fdds::DomainParticipant* native() const { return participant_; }
+    int domain_id() const { return domain_id_; }
+    const std::string& name() const { return name_; }
+
+private:
+    Participant() = default;
+
+    Result<fdds::Topic*> find_or_create_topic(const std::string& name,
+                                              const std::function<fdds::TopicDataType*()>& make_type);
+    Result<std::unique_ptr<detail::WriterHandle>> create_writer_handle(
+        fdds::Topic* topic, std::string_view default_profile, const WriterOptions& options);
+    Result<std::unique_ptr<detail::ReaderHandle>> create_reader_handle(
+        fdds::Topic* topic, std::string_view default_profile, const std::string& profile,
+        const std::function<void(fdds::DataReaderQos&)>& adjust_qos,
+        std::unique_ptr<detail::ReaderListenerBase> listener);
+
+    friend struct detail::WriterHandle;
+    friend struct detail::ReaderHandle;
+
+    std::mutex mutex_;
+    fdds::DomainParticipant* participant_ = nullptr;
+    fdds::Publisher* publisher_ = nullptr;
+    fdds::Subscriber* subscriber_ = nullptr;
+    std::map<std::string, fdds::Topic*, std::less<>> topics_;
+    int domain_id_ = 0;
+    std::string name_;
+};
+
+}  // namespace armada::dds

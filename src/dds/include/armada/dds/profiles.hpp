@@ -1,0 +1,38 @@
+#pragma once
+
+// The one place that loads Fast DDS XML profiles.
+//
+// Profiles are named by what they are for: "loopback" (tests, benchmarks, the
+// demo), "lan" (a robot LAN with multicast), "discovery-client" (through a
+// Discovery Server), or a path to a site's own XML file, which must define a
+// participant profile named "armada_participant". config/qos.xml (the QoS of
+// every topic) is loaded with each of them.
+
+#include <filesystem>
+#include <string>
+
+#include "armada/common/result.hpp"
+
+namespace armada::dds {
+
+struct ProfileChoice {
+    std::filesystem::path xml_file;    // the transport and discovery file
+    std::string participant_profile;   // the participant profile it defines
+};
+
+// The folder holding loopback.xml, qos.xml and the service YAML files:
+// $ARMADA_CONFIG_DIR, else the installed share/armada/config next to the
+// executable, else the source tree's config/ (a build-tree run).
+std::filesystem::path config_dir();
+
+// Maps a profile name or XML path to the file and participant profile.
+Result<ProfileChoice> resolve_profile(const std::string& profile);
+
+// Loads Fast DDS's own defaults first (load_profiles(), so that default QoS
+// honour FASTRTPS_DEFAULT_PROFILES_FILE), then qos.xml and the chosen file.
+// A stray DEFAULT_FASTRTPS_PROFILES.xml in the working directory is skipped
+// (SKIP_DEFAULT_XML_FILE) unless the environment asks otherwise.
+// Idempotent; each file is parsed once per process.
+Result<void> load_profiles(const ProfileChoice& choice);
+
+}  // namespace armada::dds

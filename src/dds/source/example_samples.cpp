@@ -1,0 +1,238 @@
+#include "armada/dds/example_samples.hpp"
+
+#include <fmt/format.h>
+
+namespace armada::dds {
+
+namespace {
+
+std::string robot_name(std::uint32_t seed) { return fmt::format("robot_{}", seed); }
+
+msg::EpisodeRef episode_ref(std::uint32_t seed) {
+    msg::EpisodeRef ref;
+    ref.task(fmt::format("task_{}", seed % 3));
+    ref.policy_version(fmt::format("v{}", seed % 5));
+    ref.episode(seed * 7 + 1);
+    return ref;
+}
+
+msg::EePose pose(std::uint32_t seed) {
+    msg::EePose p;
+    for (std::size_t i = 0; i < 3; ++i) {
+        p.position()[i] = 0.1 * static_cast<double>(seed + i);
+    }
+    for (std::size_t i = 0; i < 6; ++i) {
+        p.rot6d()[i] = (i == 0 || i == 4) ? 1.0 : 0.01 * static_cast<double>(seed % 7);
+    }
+    return p;
+}
+
+msg::CompressedImage image(std::uint32_t seed, std::size_t bytes) {
+    msg::CompressedImage img;
+    img.width(96);
+    img.height(96);
+    img.format("jpeg");
+    std::vector<std::uint8_t> data(bytes);
+    for (std::size_t i = 0; i < bytes; ++i) {
+        data[i] = static_cast<std::uint8_t>((seed * 31 + i) & 0xff);
+    }
+    img.data(std::move(data));
+    return img;
+}
+
+std::int64_t stamp(std::uint32_t seed) { return 1'700'000'000'000'000'000LL + seed; }
+
+}  // namespace
+
+template <>
+msg::Observation example_sample<msg::Observation>(std::uint32_t seed) {
+    msg::Observation s;
+    s.robot_id(robot_name(seed));
+    s.episode(episode_ref(seed));
+    s.step(seed + 3);
+    s.stamp_ns(stamp(seed));
+    s.ee_pose(pose(seed));
+    s.gripper(0.5F);
+    s.side_cam(image(seed, 3000));
+    s.wrist_cam(image(seed + 1, 2000));
+    return s;
+}
+
+template <>
+msg::PolicyEmbedding example_sample<msg::PolicyEmbedding>(std::uint32_t seed) {
+    msg::PolicyEmbedding s;
+    s.robot_id(robot_name(seed));
+    s.episode(episode_ref(seed));
+    s.step(seed + 1);
+    s.stamp_ns(stamp(seed));
+    std::vector<float> embedding(64);
+    for (std::size_t i = 0; i < embedding.size(); ++i) {
+        embedding[i] = static_cast<float>(seed) * 0.5F + static_cast<float>(i) * 0.25F;
+    }
+    s.embedding(std::move(embedding));
+    return s;
+}
+
+template <>
+msg::FloatIndex example_sample<msg::FloatIndex>(std::uint32_t seed) {
+    msg::FloatIndex s;
+    s.robot_id(robot_name(seed));
+    s.episode(episode_ref(seed));
+    s.step(seed + 10);
+    s.detector("float");
+    s.index(0.25 + seed);
+    s.has_threshold(true);
+    s.threshold(0.5 + seed);
+    s.best_expert(static_cast<std::int32_t>(seed % 4));
+    s.skipped_evaluations(seed);
+    s.stamp_ns(stamp(seed));
+    s.latency_us(1500 + seed);
+    return s;
+}
+
+template <>
+msg::FailureAlert example_sample<msg::FailureAlert>(std::uint32_t seed) {
+    msg::FailureAlert s;
+    s.robot_id(robot_name(seed));
+    s.episode(episode_ref(seed));
+    s.step(seed + 40);
+    s.detector("float");
+    s.index(0.75 + seed);
+    s.threshold(0.5 + seed);
+    s.rewind_step(seed + 12);
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::ThresholdState example_sample<msg::ThresholdState>(std::uint32_t seed) {
+    msg::ThresholdState s;
+    s.task(fmt::format("task_{}", seed % 3));
+    s.policy_version(fmt::format("v{}", seed));
+    s.detector("float");
+    s.delta(10.0 + seed);
+    s.has_threshold(true);
+    s.threshold(0.42 + seed);
+    s.calibration_count(seed + 5);
+    s.inherited_from("v0");
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::InterventionRequest example_sample<msg::InterventionRequest>(std::uint32_t seed) {
+    msg::InterventionRequest s;
+    s.robot_id(robot_name(seed));
+    s.request_id(fmt::format("req_{}", seed));
+    s.episode(episode_ref(seed));
+    s.step(seed + 40);
+    s.reason(msg::REASON_FLOAT_ALERT);
+    s.index(0.75 + seed);
+    s.threshold(0.5 + seed);
+    s.rewind_step(seed + 12);
+    s.enqueued_ns(stamp(seed));
+    s.priority(1.5);
+    return s;
+}
+
+template <>
+msg::OperatorStatus example_sample<msg::OperatorStatus>(std::uint32_t seed) {
+    msg::OperatorStatus s;
+    s.operator_id(fmt::format("operator_{}", seed));
+    s.state(msg::OPERATOR_BUSY);
+    s.robot_id(robot_name(seed));
+    s.task_count(2);
+    s.tasks()[0].name("task_0");
+    s.tasks()[1].name("task_1");
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::Assignment example_sample<msg::Assignment>(std::uint32_t seed) {
+    msg::Assignment s;
+    s.robot_id(robot_name(seed));
+    s.assignment_id(fmt::format("asg_{}", seed));
+    s.request_id(fmt::format("req_{}", seed));
+    s.operator_id(fmt::format("operator_{}", seed));
+    s.dispatcher_id("dispatch");
+    s.state(msg::ASSIGNMENT_ACTIVE);
+    s.assigned_ns(stamp(seed));
+    s.stamp_ns(stamp(seed) + 1);
+    return s;
+}
+
+template <>
+msg::AssignmentAck example_sample<msg::AssignmentAck>(std::uint32_t seed) {
+    msg::AssignmentAck s;
+    s.robot_id(robot_name(seed));
+    s.party(msg::ACK_FROM_OPERATOR);
+    s.assignment_id(fmt::format("asg_{}", seed));
+    s.sender_id(fmt::format("operator_{}", seed));
+    s.accepted(true);
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::TeleopCommand example_sample<msg::TeleopCommand>(std::uint32_t seed) {
+    msg::TeleopCommand s;
+    s.robot_id(robot_name(seed));
+    s.operator_id(fmt::format("operator_{}", seed));
+    s.assignment_id(fmt::format("asg_{}", seed));
+    s.seq(seed * 100ULL);
+    s.stamp_ns(stamp(seed));
+    s.target(pose(seed));
+    s.gripper(1.0F);
+    s.clutch(true);
+    return s;
+}
+
+template <>
+msg::RobotState example_sample<msg::RobotState>(std::uint32_t seed) {
+    msg::RobotState s;
+    s.robot_id(robot_name(seed));
+    s.episode(episode_ref(seed));
+    s.step(seed + 2);
+    s.mode(msg::MODE_TELEOP);
+    s.ee_pose(pose(seed));
+    s.gripper(0.25F);
+    for (std::size_t i = 0; i < 6; ++i) {
+        s.wrench()[i] = 0.5 * static_cast<double>(i + seed);
+    }
+    s.operator_id(fmt::format("operator_{}", seed));
+    s.rewind_step(seed);
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::EpisodeEvent example_sample<msg::EpisodeEvent>(std::uint32_t seed) {
+    msg::EpisodeEvent s;
+    s.robot_id(robot_name(seed));
+    s.event_id(fmt::format("evt_{}", seed));
+    s.episode(episode_ref(seed));
+    s.kind(msg::EVENT_VERDICT);
+    s.verdict(msg::VERDICT_FALSE_ALARM);
+    s.step(seed + 40);
+    s.source_id(fmt::format("operator_{}", seed));
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::ServiceStatus example_sample<msg::ServiceStatus>(std::uint32_t seed) {
+    msg::ServiceStatus s;
+    s.service_id(fmt::format("float_{}", seed));
+    s.kind("float");
+    s.host("localhost");
+    s.pid(1000 + seed);
+    s.state(msg::SERVICE_RUNNING);
+    s.message("all good");
+    s.heartbeat_count(seed);
+    s.started_ns(stamp(seed));
+    s.stamp_ns(stamp(seed) + 1000);
+    return s;
+}
+
+}  // namespace armada::dds

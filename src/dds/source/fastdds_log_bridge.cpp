@@ -1,0 +1,44 @@
+#include "fastdds_log_bridge.hpp"
+
+#include <fastdds/dds/log/Log.hpp>
+#include <spdlog/spdlog.h>
+
+#include <memory>
+
+namespace armada::dds {
+
+namespace {
+
+using eprosima::fastdds::dds::Log;
+
+class SpdlogConsumer : public eprosima::fastdds::dds::LogConsumer {
+public:
+    void Consume(const Log::Entry& entry) override {
+        const char* category = entry.context.category ? entry.context.category : "fastdds";
+        switch (entry.kind) {
+            case Log::Kind::Error:
+                spdlog::error("fastdds [{}] {}", category, entry.message);
+                break;
+            case Log::Kind::Warning:
+                spdlog::warn("fastdds [{}] {}", category, entry.message);
+                break;
+            case Log::Kind::Info:
+                spdlog::debug("fastdds [{}] {}", category, entry.message);
+                break;
+        }
+    }
+};
+
+}  // namespace
+
+void install_fastdds_log_bridge() {
+    // Fast DDS's log thread may still flush into spdlog while statics are
+    // destroyed at exit. Function statics die in reverse order of construction,
+    // so construct spdlog's registry before Fast DDS's log resources.
+    spdlog::default_logger();
+    Log::ClearConsumers();
+    Log::RegisterConsumer(std::make_unique<SpdlogConsumer>());
+    Log::SetVerbosity(Log::Kind::Warning);
+}
+
+}  // namespace armada::dds

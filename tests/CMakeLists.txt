@@ -1,0 +1,46 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+set(ARMADA_TEST_OUTPUT_DIR ${CMAKE_BINARY_DIR}/test-output)
+
+add_library(armada_test_support STATIC support/main.cpp support/process.cpp)
+target_include_directories(armada_test_support PUBLIC support)
+target_link_libraries(armada_test_support PUBLIC Catch2::Catch2)
+target_compile_definitions(armada_test_support PUBLIC
+  ARMADA_BINARY="$<TARGET_FILE:armada>"
+  ARMADA_TEST_OUTPUT_DIR="${ARMADA_TEST_OUTPUT_DIR}"
+  ARMADA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+armada_set_warnings(armada_test_support)
+
+# armada_add_test(<name> SOURCES ... LIBS ...): one executable, each TEST_CASE a CTest test.
+function(armada_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE armada_test_support ${ARG_LIBS})
+  armada_set_warnings(${name})
+  add_dependencies(${name} armada)
+  catch_discover_tests(${name}
+    TEST_PREFIX "${name}: "
+    PROPERTIES TIMEOUT 120 ENVIRONMENT "ARMADA_CONFIG_DIR=${CMAKE_SOURCE_DIR}/config")
+endfunction()
+
+armada_add_test(unit_tests
+  SOURCES
+    unit/test_cdr_roundtrip.cpp
+    unit/test_checked_type.cpp
+    unit/test_config.cpp
+    unit/test_logging.cpp
+    unit/test_profiles.cpp
+  LIBS armada::dds armada::config armada::common yaml-cpp)
+
+armada_add_test(dds_tests
+  SOURCES
+    integration/test_locators.cpp
+    integration/test_participant.cpp
+  LIBS armada::dds armada::common)
+
+armada_add_test(process_tests
+  SOURCES
+    integration/test_pubsub_processes.cpp
+    integration/test_cli.cpp
+  LIBS nlohmann_json::nlohmann_json)

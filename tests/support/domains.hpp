@@ -1,0 +1,21 @@
+#pragma once
+
+// One DDS domain per test case, so that tests running in parallel never see
+// each other's participants. Add new ones here; never reuse a number.
+
+namespace armada::test::domain {
+
+constexpr int locators_participants = 110;
+constexpr int locators_endpoints = 111;
+constexpr int pubsub_processes = 112;
+constexpr int doctor_both_roles = 113;
+constexpr int doctor_json = 114;
+constexpr int participant_entities = 115;
+constexpr int hostile_samples = 116;
+constexpr int environment_domain = 117;
+constexpr int late_reader = 118;
+constexpr int reader_callback = 119;
+constexpr int bad_profile = 120;
+constexpr int inconsistent_qos = 121;
+
+}  // namespace armada::test::domain

@@ -1,0 +1,196 @@
+// Each configuration error yields the message documented in
+// docs/configuration.md, naming the file, the line and the key.
+
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+#include <fstream>
+
+#include "armada/config/service_config.hpp"
+#include "process.hpp"
+
+namespace {
+
+namespace config = armada::config;
+
+std::string write_yaml(const std::string& name, const std::string& text) {
+    const std::string path = armada::test::scratch_dir("config-" + name) + "/" + name + ".yaml";
+    std::ofstream(path) << text;
+    return path;
+}
+
+std::string robot_error(const std::string& name, const std::string& text) {
+    const std::string path = write_yaml(name, text);
+    auto loaded = config::load_robot_config(path);
+    REQUIRE_FALSE(loaded.ok());
+    return loaded.error().message;
+}
+
+const std::string valid_robot = "robot_id: robot_1\ntask: pick_place\n";
+
+}  // namespace
+
+TEST_CASE("the shipped example configurations are valid") {
+    const std::string dir = std::string(ARMADA_SOURCE_DIR) + "/config/";
+    for (const auto& kind : config::service_kinds()) {
+        INFO(kind);
+        auto checked = config::check_config(kind, dir + kind + ".yaml");
+        CHECK(checked.ok());
+        if (!checked) {
+            FAIL_CHECK(checked.error().message);
+        }
+    }
+}
+
+TEST_CASE("a valid robot configuration loads with defaults and values") {
+    auto loaded = config::load_robot_config(write_yaml(
+        "robot_ok", valid_robot + "control_rate_hz: 20\ndds:\n  domain_id: 7\n  profile: lan\n"));
+    REQUIRE(loaded.ok());
+    CHECK(loaded->robot_id == "robot_1");
+    CHECK(loaded->control_rate_hz == 20.0);
+    CHECK(loaded->max_steps == 300);
+    CHECK(loaded->common.dds.domain_id == 7);
+    CHECK(loaded->common.dds.profile == "lan");
+}
+
+TEST_CASE("a missing file is named") {
+    auto loaded = config::load_robot_config("/nonexistent/robot.yaml");
+    REQUIRE_FALSE(loaded.ok());
+    CHECK(loaded.error().message ==
+          "/nonexistent/robot.yaml: cannot read the file (missing or not readable)");
+}
+
+TEST_CASE("a YAML syntax error names the line and column") {
+    const std::string path = write_yaml("syntax", "robot_id: [unclosed\ntask: x\n");
+    auto loaded = config::load_robot_config(path);
+    REQUIRE_FALSE(loaded.ok());
+    CHECK_THAT(loaded.error().message, Catch::StartsWith(path + ":2:5: YAML syntax error: end of sequence flow not found"));
+}
+
+TEST_CASE("a missing required key is named at its parent mapping") {
+    const std::string path = write_yaml("missing", "task: pick_place\n");
+    auto loaded = config::load_robot_config(path);
+    REQUIRE_FALSE(loaded.ok());
+    CHECK(loaded.error().message == path + ":1:1: robot_id: required key is missing");
+}
+
+TEST_CASE("a value of the wrong type names key, line and what was found") {
+    const std::string path = write_yaml("type", valid_robot + "max_steps: many\n");
+    CHECK(robot_error("type", valid_robot + "max_steps: many\n") ==
+          path + ":3:12: max_steps: expected an integer, got 'many'");
+}
+
+TEST_CASE("a number out of range gives the range") {
+    const std::string text = valid_robot + "dds:\n  domain_id: 300\n";
+    const std::string path = write_yaml("range", text);
+    CHECK(robot_error("range", text) ==
+          path + ":4:14: dds.domain_id: must be between 0 and 232, got 300");
+}
+
+TEST_CASE("a choice outside the allowed set lists the choices") {
+    const std::string path = write_yaml("choice", "policy: lifo\n");
+    auto loaded = config::load_dispatch_config(path);
+    REQUIRE_FALSE(loaded.ok());
+    CHECK(loaded.error().message ==
+          path + ":1:9: policy: must be one of fifo, margin, ageing, fleet_dagger, got 'lifo'");
+}
+
+TEST_CASE("an unknown key, usually a typo, is reported") {
+    const std::string text = valid_robot + "control_rate: 10\n";
+    const std::string path = write_yaml("unknown", text);
+    CHECK(robot_error("unknown", text) ==
+          path + ":3:1: control_rate: unknown key (misspelt, or not valid here)");
+}
+
+TEST_CASE("an id that cannot travel in a DDS key is refused") {
+    const std::string text = "robot_id: robot 1\ntask: pick_place\n";
+    const std::string path = write_yaml("id", text);
+    CHECK(robot_error("id", text) ==
+          path + ":1:11: robot_id: may hold only letters, digits, '_', '-' and '.', got 'robot 1'");
+}
+
+TEST_CASE("an id longer than 64 characters is refused") {
+    const std::string text = "robot_id: " + std::string(70, 'r') + "\ntask: pick_place\n";
+    const std::string path = write_yaml("long_id", text);
+    CHECK(robot_error("long_id", text) ==
+          path + ":1:11: robot_id: must be 1 to 64 characters long, got 70");
+}
+
+TEST_CASE("a section that is not a mapping is refused") {
+    const std::string text = valid_robot + "camera: [96, 96]\n";
+    const std::string path = write_yaml("not_map", text);
+    CHECK(robot_error("not_map", text) ==
+          path + ":3:9: camera: must be a mapping of keys to values, got a list");
+}
+
+TEST_CASE("an unknown DDS profile is refused with the choices") {
+    const std::string text = valid_robot + "dds:\n  profile: wifi\n";
+    const std::string path = write_yaml("profile", text);
+    CHECK(robot_error("profile", text) ==
+          path + ":4:12: dds.profile: must be loopback, lan, discovery-client or a path to a "
+                 "Fast DDS XML file, got 'wifi'");
+}
+
+TEST_CASE("an unknown log level lists the levels") {
+    const std::string text = valid_robot + "log:\n  level: loud\n";
+    const std::string path = write_yaml("level", text);
+    CHECK(robot_error("level", text) ==
+          path + ":4:10: log.level: unknown log level 'loud' (expected trace, debug, info, warn, "
+                 "error, critical or off)");
+}
+
+TEST_CASE("a workspace whose max is not above its min is refused") {
+    const std::string text = valid_robot +
+                             "teleop:\n  workspace:\n    min: {x: 0.5}\n    max: {x: 0.1}\n";
+    const std::string path = write_yaml("workspace", text);
+    CHECK(robot_error("workspace", text) ==
+          path + ":6:10: teleop.workspace.max: every axis of max must be greater than min");
+}
+
+TEST_CASE("every problem of a file is reported, not only the first") {
+    const std::string text = "task: pick_place\nmax_steps: -1\ncamera:\n  width: 5\n";
+    const std::string path = write_yaml("several", text);
+    const std::string message = robot_error("several", text);
+    CHECK(message == path + ":1:1: robot_id: required key is missing\n" + path +
+                         ":2:12: max_steps: must be between 1 and 100000, got -1\n" + path +
+                         ":4:10: camera.width: must be between 16 and 4096, got 5");
+}
+
+TEST_CASE("a duplicate expert library is refused") {
+    const std::string text =
+        "libraries:\n"
+        "  - {task: push, policy_version: v1, path: a}\n"
+        "  - {task: push, policy_version: v1, path: b}\n";
+    const std::string path = write_yaml("duplicate", text);
+    auto loaded = config::load_float_config(path);
+    REQUIRE_FALSE(loaded.ok());
+    CHECK(loaded.error().message ==
+          path + ":3:34: libraries[1].policy_version: duplicate library for task 'push' version 'v1'");
+}
+
+TEST_CASE("an operator serving more tasks than fit in OperatorStatus is refused") {
+    const std::string text = "operator_id: op\ntasks: [a, b, c, d, e, f, g, h, i]\n";
+    const std::string path = write_yaml("tasks", text);
+    auto loaded = config::load_operator_config(path);
+    REQUIRE_FALSE(loaded.ok());
+    CHECK(loaded.error().message == path + ":2:8: tasks: at most 8 tasks, got 9");
+}
+
+TEST_CASE("ARMADA_DOMAIN_ID and ARMADA_DDS_PROFILE override the file, and bad values are named") {
+    const std::string path = write_yaml("env", valid_robot);
+    setenv("ARMADA_DOMAIN_ID", "42", 1);
+    setenv("ARMADA_DDS_PROFILE", "/etc/armada/site.xml", 1);
+    auto loaded = config::load_robot_config(path);
+    REQUIRE(loaded.ok());
+    CHECK(loaded->common.dds.domain_id == 42);
+    CHECK(loaded->common.dds.profile == "/etc/armada/site.xml");
+
+    setenv("ARMADA_DOMAIN_ID", "forty", 1);
+    auto bad = config::load_robot_config(path);
+    unsetenv("ARMADA_DOMAIN_ID");
+    unsetenv("ARMADA_DDS_PROFILE");
+    REQUIRE_FALSE(bad.ok());
+    CHECK(bad.error().message ==
+          "environment variable ARMADA_DOMAIN_ID: must be an integer between 0 and 232, got "
+          "'forty'");
+}
