@@ -1,1 +1,12 @@
+# Benchmarks: built with the project, run by hand or with `cmake --build build --target benchmark`.
+add_executable(bench_dds_roundtrip bench_dds_roundtrip.cpp)
+target_link_libraries(bench_dds_roundtrip PRIVATE armada::dds armada::common CLI11::CLI11
+  nlohmann_json::nlohmann_json spdlog::spdlog)
+target_compile_definitions(bench_dds_roundtrip PRIVATE ARMADA_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+armada_set_warnings(bench_dds_roundtrip)
 
+add_custom_target(benchmark
+  COMMAND $<TARGET_FILE:bench_dds_roundtrip> --samples 2000
+  DEPENDS bench_dds_roundtrip
+  USES_TERMINAL
+  COMMENT "Round-trip latency, loopback (SHM) against UDP-only loopback")

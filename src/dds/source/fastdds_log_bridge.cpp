@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <memory>
+#include <string>
 
 namespace armada::dds {
 
@@ -11,10 +12,21 @@ namespace {
 
 using eprosima::fastdds::dds::Log;
 
+// Fast DDS 2.9 logs this warning whenever the SHM transport recycles a buffer,
+// also when nothing is lost (eProsima/Fast-DDS#6206): it is noise at warn level.
+bool is_spurious_warning(const Log::Entry& entry) {
+    return entry.message.find("Buffer is being invalidated, segment_size may be insufficient") !=
+           std::string::npos;
+}
+
 class SpdlogConsumer : public eprosima::fastdds::dds::LogConsumer {
 public:
     void Consume(const Log::Entry& entry) override {
         const char* category = entry.context.category ? entry.context.category : "fastdds";
+        if (entry.kind == Log::Kind::Warning && is_spurious_warning(entry)) {
+            spdlog::debug("fastdds [{}] {}", category, entry.message);
+            return;
+        }
         switch (entry.kind) {
             case Log::Kind::Error:
                 spdlog::error("fastdds [{}] {}", category, entry.message);
