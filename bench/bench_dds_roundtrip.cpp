@@ -10,18 +10,14 @@
 
 #include <algorithm>
 #include <condition_variable>
-#include <csignal>
 #include <iostream>
 #include <mutex>
-#include <spawn.h>
-#include <sys/wait.h>
 
 #include "armada/common/logging.hpp"
+#include "armada/common/process.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/dds/example_samples.hpp"
 #include "armada/dds/participant.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -63,28 +59,6 @@ int run_echo(int domain, const std::string& profile) {
     return 0;
 }
 
-pid_t spawn_echo(const std::string& self, int domain, const std::string& profile) {
-    std::vector<std::string> args{self, "--echo", "--domain", std::to_string(domain), "--profile",
-                                  profile};
-    std::vector<char*> argv;
-    for (auto& arg : args) {
-        argv.push_back(arg.data());
-    }
-    argv.push_back(nullptr);
-    posix_spawnattr_t attributes;
-    posix_spawnattr_init(&attributes);
-    sigset_t none;
-    sigemptyset(&none);
-    posix_spawnattr_setsigmask(&attributes, &none);
-    posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK);
-    pid_t pid = -1;
-    if (posix_spawn(&pid, self.c_str(), nullptr, &attributes, argv.data(), environ) != 0) {
-        pid = -1;
-    }
-    posix_spawnattr_destroy(&attributes);
-    return pid;
-}
-
 struct Stats {
     double median_us = 0;
     double p99_us = 0;
@@ -107,18 +81,19 @@ Stats summarize(std::vector<double> samples) {
 // Round trips for each embedding dimension over one profile; empty on failure.
 std::vector<Stats> measure(const std::string& self, int domain, const std::string& profile,
                            const std::vector<int>& dims, int samples) {
-    const pid_t echo = spawn_echo(self, domain, profile);
-    if (echo < 0) {
-        spdlog::error("cannot start the echo process");
+    auto spawned = armada::spawn_process(
+        self, {"--echo", "--domain", std::to_string(domain), "--profile", profile});
+    if (!spawned) {
+        spdlog::error("{}", spawned.error().message);
         return {};
     }
+    const pid_t echo = spawned.value();
     std::vector<Stats> results;
     {
         auto participant = armada::dds::Participant::create({domain, profile, "bench-robot"});
         if (!participant) {
             spdlog::error("{}", participant.error().message);
-            kill(echo, SIGTERM);
-            waitpid(echo, nullptr, 0);
+            armada::terminate_and_wait(echo);
             return {};
         }
         std::mutex mutex;
@@ -140,8 +115,7 @@ std::vector<Stats> measure(const std::string& self, int domain, const std::strin
         if (!reader || !writer || !writer->wait_for_matched(1, 30s) ||
             !reader->wait_for_matched(1, 30s)) {
             spdlog::error("the echo process did not match within 30 s");
-            kill(echo, SIGTERM);
-            waitpid(echo, nullptr, 0);
+            armada::terminate_and_wait(echo);
             return {};
         }
         std::uint32_t step = 0;
@@ -175,8 +149,7 @@ std::vector<Stats> measure(const std::string& self, int domain, const std::strin
                                      results.back().median_us);
         }
     }
-    kill(echo, SIGTERM);
-    waitpid(echo, nullptr, 0);
+    armada::terminate_and_wait(echo);
     return results;
 }
 
@@ -200,7 +173,7 @@ int main(int argc, char** argv) {
         return run_echo(domain, profile);
     }
 
-    const std::string self = "/proc/self/exe";
+    const std::string self = armada::self_executable();
     const std::string baseline_profile = std::string(ARMADA_BENCH_DIR) + "/udp-loopback.xml";
     const std::vector<int> dims{64, 1024, 4096};
     std::cerr << "measuring " << samples << " round trips per size...\n";

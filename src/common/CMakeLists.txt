@@ -1,4 +1,4 @@
-add_library(armada_common STATIC source/logging.cpp source/shutdown.cpp)
+add_library(armada_common STATIC source/logging.cpp source/process.cpp source/shutdown.cpp)
 add_library(armada::common ALIAS armada_common)
 target_include_directories(armada_common PUBLIC include)
 target_link_libraries(armada_common PUBLIC spdlog::spdlog Threads::Threads)

@@ -4,11 +4,8 @@
 
 #include <catch2/catch.hpp>
 
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastrtps/utils/IPLocator.h>
 
-#include <condition_variable>
-#include <mutex>
 
 #include "armada/dds/locators.hpp"
 #include "armada/dds/participant.hpp"
@@ -19,72 +16,10 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using namespace std::chrono_literals;
 
-class DiscoveryObserver final : public fdds::DomainParticipantListener {
-public:
-    void on_participant_discovery(fdds::DomainParticipant*,
-                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
-        using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
-        if (info.status != Status::DISCOVERED_PARTICIPANT) {
-            return;
-        }
-        record(info.info.m_participantName.to_string(),
-               armada::dds::describe_locators(info.info.metatraffic_locators,
-                                              info.info.default_locators));
-    }
-
-    void on_publisher_discovery(fdds::DomainParticipant*,
-                                eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
-        eprosima::fastrtps::rtps::RemoteLocatorList none;
-        record("writer " + info.info.topicName().to_string(),
-               armada::dds::describe_locators(none, info.info.remote_locators()));
-    }
-
-    void on_subscriber_discovery(fdds::DomainParticipant*,
-                                 eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
-        eprosima::fastrtps::rtps::RemoteLocatorList none;
-        record("reader " + info.info.topicName().to_string(),
-               armada::dds::describe_locators(none, info.info.remote_locators()));
-    }
-
-    bool wait_for(std::size_t entities, std::chrono::milliseconds timeout) {
-        std::unique_lock lock(mutex_);
-        return changed_.wait_for(lock, timeout, [&] { return seen_ >= entities; });
-    }
-
-    std::vector<std::string> violations() {
-        std::lock_guard lock(mutex_);
-        return violations_;
-    }
-
-    std::size_t locator_count() {
-        std::lock_guard lock(mutex_);
-        return locators_;
-    }
-
-private:
-    void record(const std::string& who, const armada::dds::LocatorReport& report) {
-        {
-            std::lock_guard lock(mutex_);
-            ++seen_;
-            locators_ += report.locators.size();
-            for (const auto& violation : report.violations) {
-                violations_.push_back(who + ": " + violation);
-            }
-        }
-        changed_.notify_all();
-    }
-
-    std::mutex mutex_;
-    std::condition_variable changed_;
-    std::size_t seen_ = 0;
-    std::size_t locators_ = 0;
-    std::vector<std::string> violations_;
-};
-
 }  // namespace
 
 TEST_CASE("loopback participants and their endpoints announce only host-local locators") {
-    DiscoveryObserver observer;
+    armada::dds::LocatorObserver observer;
     auto watcher = armada::dds::Participant::create(
         {armada::test::domain::locators_participants, "loopback", "observer", &observer});
     REQUIRE(watcher.ok());
@@ -108,11 +43,16 @@ TEST_CASE("loopback participants and their endpoints announce only host-local lo
     }
     // 3 participants + 3 x 13 writers + 3 x 13 readers.
     REQUIRE(observer.wait_for(3 + 2 * 3 * 13, 30s));
-    CHECK(observer.locator_count() > 0);
-    const auto violations = observer.violations();
-    for (const auto& violation : violations) {
-        UNSCOPED_INFO(violation);
+    std::size_t locators = 0;
+    std::vector<std::string> violations;
+    for (const auto& entity : observer.entities()) {
+        locators += entity.report.locators.size();
+        for (const auto& violation : entity.report.violations) {
+            violations.push_back(entity.name + ": " + violation);
+            UNSCOPED_INFO(violations.back());
+        }
     }
+    CHECK(locators > 0);
     CHECK(violations.empty());
 }
 

@@ -7,20 +7,16 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
-#include <csignal>
 #include <iostream>
 #include <memory>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include <optional>
 
+#include "armada/common/process.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/config/service_config.hpp"
 #include "armada/dds/profiles.hpp"
 #include "armada/dds/self_check.hpp"
 #include "commands.hpp"
-
-extern char** environ;
 
 namespace armada::cli {
 
@@ -36,35 +32,9 @@ struct DoctorArgs {
 
 // Starts `armada doctor --role publish` with the same DDS settings.
 Result<pid_t> spawn_publisher(const config::DdsSettings& dds, double duration_s) {
-    std::vector<std::string> args{"/proc/self/exe", "doctor",     "--role",
-                                  "publish",        "--domain",   std::to_string(dds.domain_id),
-                                  "--profile",      dds.profile,  "--timeout",
-                                  fmt::format("{}", duration_s)};
-    std::vector<char*> argv;
-    for (auto& arg : args) {
-        argv.push_back(arg.data());
-    }
-    argv.push_back(nullptr);
-    pid_t pid = 0;
-    // The child must not inherit our blocked SIGTERM, or it could not be stopped.
-    posix_spawnattr_t attributes;
-    posix_spawnattr_init(&attributes);
-    sigset_t none;
-    sigemptyset(&none);
-    posix_spawnattr_setsigmask(&attributes, &none);
-    posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK);
-    const int rc = posix_spawn(&pid, "/proc/self/exe", nullptr, &attributes, argv.data(), environ);
-    posix_spawnattr_destroy(&attributes);
-    if (rc != 0) {
-        return Error{fmt::format("cannot start the publisher process: {}", std::strerror(rc))};
-    }
-    return pid;
-}
-
-void stop_child(pid_t pid) {
-    kill(pid, SIGTERM);
-    int status = 0;
-    waitpid(pid, &status, 0);
+    return spawn_process(self_executable(),
+                         {"doctor", "--role", "publish", "--domain", std::to_string(dds.domain_id),
+                          "--profile", dds.profile, "--timeout", fmt::format("{}", duration_s)});
 }
 
 int print_report(const dds::SelfCheckReport& report, const config::DdsSettings& dds,
@@ -168,7 +138,7 @@ void add_doctor_command(CLI::App& app, Run& run) {
             }
             auto report = dds::run_self_check_subscriber(options, timeout);
             if (child) {
-                stop_child(*child);
+                terminate_and_wait(*child);
             }
             if (!report) {
                 spdlog::error("{}", report.error().message);

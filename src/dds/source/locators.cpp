@@ -58,4 +58,53 @@ LocatorReport describe_locators(const eprosima::fastrtps::rtps::RemoteLocatorLis
     return report;
 }
 
+void LocatorObserver::on_participant_discovery(
+    eprosima::fastdds::dds::DomainParticipant*,
+    eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    if (info.status != Status::DISCOVERED_PARTICIPANT) {
+        return;
+    }
+    record({"participant " + info.info.m_participantName.to_string(),
+            describe_locators(info.info.metatraffic_locators, info.info.default_locators)});
+}
+
+void LocatorObserver::on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                             eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) {
+    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+    if (info.status != Status::DISCOVERED_WRITER) {
+        return;
+    }
+    record({"writer " + info.info.topicName().to_string(),
+            describe_locators({}, info.info.remote_locators())});
+}
+
+void LocatorObserver::on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                              eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) {
+    using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERY_STATUS;
+    if (info.status != Status::DISCOVERED_READER) {
+        return;
+    }
+    record({"reader " + info.info.topicName().to_string(),
+            describe_locators({}, info.info.remote_locators())});
+}
+
+void LocatorObserver::record(DiscoveredEntity entity) {
+    {
+        std::lock_guard lock(mutex_);
+        entities_.push_back(std::move(entity));
+    }
+    changed_.notify_all();
+}
+
+bool LocatorObserver::wait_for(std::size_t count, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return changed_.wait_for(lock, timeout, [&] { return entities_.size() >= count; });
+}
+
+std::vector<DiscoveredEntity> LocatorObserver::entities() const {
+    std::lock_guard lock(mutex_);
+    return entities_;
+}
+
 }  // namespace armada::dds

@@ -1,6 +1,5 @@
 #include "armada/dds/self_check.hpp"
 
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -18,31 +17,6 @@ namespace armada::dds {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-class PeerRecorder final : public fdds::DomainParticipantListener {
-public:
-    void on_participant_discovery(fdds::DomainParticipant*,
-                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
-        using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
-        if (info.status != Status::DISCOVERED_PARTICIPANT) {
-            return;
-        }
-        const LocatorReport report =
-            describe_locators(info.info.metatraffic_locators, info.info.default_locators);
-        std::lock_guard lock(mutex_);
-        peers_.push_back({info.info.m_participantName.to_string(), report.locators,
-                          report.violations});
-    }
-
-    std::vector<PeerCheck> peers() const {
-        std::lock_guard lock(mutex_);
-        return peers_;
-    }
-
-private:
-    mutable std::mutex mutex_;
-    std::vector<PeerCheck> peers_;
-};
 
 struct TopicProbe {
     std::mutex mutex;
@@ -97,7 +71,7 @@ Result<void> run_self_check_publisher(const ParticipantOptions& options,
 
 Result<SelfCheckReport> run_self_check_subscriber(const ParticipantOptions& options,
                                                   std::chrono::milliseconds timeout) {
-    PeerRecorder peers;
+    LocatorObserver peers;
     ParticipantOptions with_listener = options;
     with_listener.listener = &peers;
     auto participant = Participant::create(with_listener);
@@ -167,7 +141,12 @@ Result<SelfCheckReport> run_self_check_subscriber(const ParticipantOptions& opti
         std::lock_guard lock(probe->mutex);
         report.topics.push_back(probe->check);
     }
-    report.peers = peers.peers();
+    for (auto& entity : peers.entities()) {
+        if (entity.name.rfind("participant ", 0) == 0) {
+            report.peers.push_back({entity.name.substr(12), std::move(entity.report.locators),
+                                    std::move(entity.report.violations)});
+        }
+    }
     return report;
 }
 

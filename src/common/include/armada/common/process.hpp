@@ -1,0 +1,26 @@
+#pragma once
+
+// Child processes of armada commands (doctor's publisher, the demo's fleet,
+// benchmark peers): started with a clean signal mask, since armada blocks
+// SIGINT/SIGTERM in its own threads (shutdown.hpp) and a child inheriting
+// that mask could never be stopped.
+
+#include <sys/types.h>
+
+#include <string>
+#include <vector>
+
+#include "armada/common/result.hpp"
+
+namespace armada {
+
+// Starts `program` with `args` (argv[1..]) and this process's environment.
+Result<pid_t> spawn_process(const std::string& program, const std::vector<std::string>& args);
+
+// The running executable, for commands that start copies of themselves.
+std::string self_executable();
+
+// SIGTERM, then waits for the child; returns its exit code (128 + signal when killed).
+int terminate_and_wait(pid_t pid);
+
+}  // namespace armada
