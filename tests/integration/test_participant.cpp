@@ -3,6 +3,12 @@
 
 #include <catch2/catch.hpp>
 
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
+#include <condition_variable>
+#include <mutex>
+
 #include "armada/dds/example_samples.hpp"
 #include "armada/dds/participant.hpp"
 #include "domains.hpp"
@@ -135,4 +141,61 @@ TEST_CASE("an unknown profile name fails participant creation with a clear error
     auto participant = armada::dds::Participant::create({1, "wifi", "nobody"});
     REQUIRE_FALSE(participant.ok());
     CHECK_THAT(participant.error().message, Catch::StartsWith("unknown DDS profile 'wifi'"));
+}
+
+TEST_CASE("a reader refuses a hostile sample from another participant and keeps receiving") {
+    const int domain = armada::test::domain::hostile_samples;
+    auto subscriber = armada::dds::Participant::create({domain, "loopback", "victim"});
+    REQUIRE(subscriber.ok());
+    std::mutex mutex;
+    std::condition_variable changed;
+    std::vector<std::uint32_t> steps;
+    armada::dds::ReaderOptions<msg::PolicyEmbedding> options;
+    options.on_sample = [&](const msg::PolicyEmbedding& sample, const fdds::SampleInfo& info) {
+        if (info.valid_data) {
+            std::lock_guard lock(mutex);
+            steps.push_back(sample.step());
+        }
+        changed.notify_all();
+    };
+    auto reader = subscriber.value()->create_reader<msg::PolicyEmbedding>(std::move(options));
+    REQUIRE(reader.ok());
+
+    // The attacker uses plain Fast DDS and the generated type without our checks,
+    // which lets it send an embedding one float over EMBEDDING_DIM_MAX.
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    fdds::DomainParticipantQos qos;
+    REQUIRE(factory->get_participant_qos_from_profile("armada_loopback", qos) ==
+            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    fdds::DomainParticipant* attacker = factory->create_participant(domain, qos);
+    REQUIRE(attacker != nullptr);
+    fdds::TypeSupport type(new msg::PolicyEmbeddingPubSubType());
+    REQUIRE(type.register_type(attacker) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    auto* topic = attacker->create_topic("armada/policy_embedding", type.get_type_name(),
+                                         fdds::TOPIC_QOS_DEFAULT);
+    auto* publisher = attacker->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    REQUIRE(topic != nullptr);
+    REQUIRE(publisher != nullptr);
+    fdds::DataWriterQos writer_qos;
+    REQUIRE(publisher->get_datawriter_qos_from_profile("policy_embedding.writer", writer_qos) ==
+            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    auto* writer = publisher->create_datawriter(topic, writer_qos);
+    REQUIRE(writer != nullptr);
+    REQUIRE(reader->wait_for_matched(1, 20s));
+
+    auto hostile = armada::dds::example_sample<msg::PolicyEmbedding>(1);
+    hostile.step(666);
+    hostile.embedding(std::vector<float>(msg::EMBEDDING_DIM_MAX + 1, 1.0F));
+    REQUIRE(writer->write(&hostile, fdds::HANDLE_NIL) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    auto valid = armada::dds::example_sample<msg::PolicyEmbedding>(1);
+    valid.step(7);
+    REQUIRE(writer->write(&valid, fdds::HANDLE_NIL) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+
+    {
+        std::unique_lock lock(mutex);
+        REQUIRE(changed.wait_for(lock, 20s, [&] { return !steps.empty(); }));
+        CHECK(steps == std::vector<std::uint32_t>{7});
+    }
+    attacker->delete_contained_entities();
+    factory->delete_participant(attacker);
 }
