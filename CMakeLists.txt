@@ -27,6 +27,8 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
 
 # Where the executable finds config/ when run from the build tree.
 set(ARMADA_SOURCE_CONFIG_DIR ${CMAKE_SOURCE_DIR}/config)

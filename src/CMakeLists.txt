@@ -1,4 +1,5 @@
 add_subdirectory(common)
 add_subdirectory(config)
 add_subdirectory(dds)
+add_subdirectory(float)
 add_subdirectory(cli)

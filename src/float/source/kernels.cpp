@@ -1,0 +1,103 @@
+#include "kernels.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace armada::float_core::kernels {
+
+namespace {
+
+#define ARMADA_KERNEL_CLONES [[gnu::target_clones("avx512f", "avx2", "default")]]
+
+template <class Scalar>
+inline PassResult fused_pass_impl(const Scalar* kernel, int ld, int cols,
+                                  const double* u, double* v, double b, double* kv) {
+    PassResult result;
+    result.min_dot = std::numeric_limits<double>::infinity();
+    std::fill(kv, kv + ld, 0.0);
+    for (int j = 0; j < cols; ++j) {
+        const Scalar* column = kernel + static_cast<std::ptrdiff_t>(j) * ld;
+        double dot = 0.0;
+#pragma omp simd reduction(+ : dot)
+        for (int i = 0; i < ld; ++i) {
+            dot += static_cast<double>(column[i]) * u[i];
+        }
+        const double residual = v[j] * dot - b;
+        result.squared_error += residual * residual;
+        result.min_dot = std::min(result.min_dot, dot);
+        const double vj = b / dot;
+        v[j] = vj;
+#pragma omp simd
+        for (int i = 0; i < ld; ++i) {
+            kv[i] += static_cast<double>(column[i]) * vj;
+        }
+    }
+    return result;
+}
+
+template <class Scalar>
+inline double transport_cost_impl(const Scalar* kernel, const Scalar* cost, int ld, int cols,
+                                  const double* u, const double* v) {
+    double total = 0.0;
+    for (int j = 0; j < cols; ++j) {
+        const Scalar* k = kernel + static_cast<std::ptrdiff_t>(j) * ld;
+        const Scalar* c = cost + static_cast<std::ptrdiff_t>(j) * ld;
+        double column = 0.0;
+#pragma omp simd reduction(+ : column)
+        for (int i = 0; i < ld; ++i) {
+            column += u[i] * static_cast<double>(k[i]) * static_cast<double>(c[i]);
+        }
+        total += v[j] * column;
+    }
+    return total;
+}
+
+template <class Scalar>
+inline void scale_kernel_impl(Scalar* kernel, int ld, int cols, const double* u, const double* v) {
+    for (int j = 0; j < cols; ++j) {
+        Scalar* k = kernel + static_cast<std::ptrdiff_t>(j) * ld;
+        const double vj = v[j];
+#pragma omp simd
+        for (int i = 0; i < ld; ++i) {
+            k[i] = static_cast<Scalar>(static_cast<double>(k[i]) * u[i] * vj);
+        }
+    }
+}
+
+}  // namespace
+
+ARMADA_KERNEL_CLONES
+PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, double* v,
+                      double b, double* kv) {
+    return fused_pass_impl(kernel, ld, cols, u, v, b, kv);
+}
+
+ARMADA_KERNEL_CLONES
+PassResult fused_pass(const double* kernel, int ld, int cols, const double* u, double* v,
+                      double b, double* kv) {
+    return fused_pass_impl(kernel, ld, cols, u, v, b, kv);
+}
+
+ARMADA_KERNEL_CLONES
+double transport_cost(const float* kernel, const float* cost, int ld, int cols,
+                      const double* u, const double* v) {
+    return transport_cost_impl(kernel, cost, ld, cols, u, v);
+}
+
+ARMADA_KERNEL_CLONES
+double transport_cost(const double* kernel, const double* cost, int ld, int cols,
+                      const double* u, const double* v) {
+    return transport_cost_impl(kernel, cost, ld, cols, u, v);
+}
+
+ARMADA_KERNEL_CLONES
+void scale_kernel(float* kernel, int ld, int cols, const double* u, const double* v) {
+    scale_kernel_impl(kernel, ld, cols, u, v);
+}
+
+ARMADA_KERNEL_CLONES
+void scale_kernel(double* kernel, int ld, int cols, const double* u, const double* v) {
+    scale_kernel_impl(kernel, ld, cols, u, v);
+}
+
+}  // namespace armada::float_core::kernels

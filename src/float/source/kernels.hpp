@@ -1,0 +1,40 @@
+#pragma once
+
+// The hot loops of the Sinkhorn solver, on a column-major kernel whose
+// leading dimension is a multiple of kernel_alignment (padding rows are zero).
+// Compiled for AVX-512, AVX2 and baseline x86-64; the loader picks one.
+
+#include <cstddef>
+
+namespace armada::float_core::kernels {
+
+constexpr int kernel_alignment = 16;
+
+inline int padded_rows(int rows) {
+    return (rows + kernel_alignment - 1) / kernel_alignment * kernel_alignment;
+}
+
+struct PassResult {
+    double squared_error = 0.0;  // of the state before the pass, real columns only
+    double min_dot = 0.0;        // smallest (K^T u)_j: 0 means the kernel underflowed
+};
+
+// One Sinkhorn iteration over the real columns: for each column j,
+// dot = K_j . u, error += (v_j dot - b)^2, v_j = b / dot, kv += K_j v_j.
+// The caller adds the dummy column and then sets u = a / kv.
+PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, double* v,
+                      double b, double* kv);
+PassResult fused_pass(const double* kernel, int ld, int cols, const double* u, double* v,
+                      double b, double* kv);
+
+// sum_j v_j sum_i u_i K_ij C_ij over the real columns.
+double transport_cost(const float* kernel, const float* cost, int ld, int cols,
+                      const double* u, const double* v);
+double transport_cost(const double* kernel, const double* cost, int ld, int cols,
+                      const double* u, const double* v);
+
+// K_ij *= u_i v_j (absorbing the scalings into the kernel).
+void scale_kernel(float* kernel, int ld, int cols, const double* u, const double* v);
+void scale_kernel(double* kernel, int ld, int cols, const double* u, const double* v);
+
+}  // namespace armada::float_core::kernels
