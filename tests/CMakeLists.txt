@@ -40,14 +40,18 @@ add_test(NAME float_reference_cases
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/float/reference_cases.py ${ARMADA_FLOAT_REFERENCE_DIR})
 set_tests_properties(float_reference_cases PROPERTIES FIXTURES_SETUP float_reference TIMEOUT 300)
 
-add_executable(float_reference_tests float/test_float_reference.cpp)
-target_link_libraries(float_reference_tests PRIVATE armada_test_support armada::float
+add_executable(float_tests
+  float/test_float_reference.cpp
+  float/test_calibration.cpp
+  float/test_library.cpp
+  float/test_online.cpp)
+target_link_libraries(float_tests PRIVATE armada_test_support armada::float
   nlohmann_json::nlohmann_json)
-target_compile_definitions(float_reference_tests PRIVATE
+target_compile_definitions(float_tests PRIVATE
   ARMADA_FLOAT_REFERENCE_DIR="${ARMADA_FLOAT_REFERENCE_DIR}")
-armada_set_warnings(float_reference_tests)
-catch_discover_tests(float_reference_tests
-  TEST_PREFIX "float_reference_tests: "
+armada_set_warnings(float_tests)
+catch_discover_tests(float_tests
+  TEST_PREFIX "float_tests: "
   PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED float_reference)
 
 armada_add_test(dds_tests

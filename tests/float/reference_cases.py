@@ -132,8 +132,14 @@ def main():
         make_case(rng, "trajectory_eps0.01", "trajectory", 3, 30, 8, 0.01, 30, False),
     ]
     results = [solve_case(case, out_dir) for case in cases]
+    # numpy.percentile (linear interpolation) for the calibrator's threshold.
+    percentiles = []
+    for size in (1, 2, 5, 17, 100):
+        values = rng.gamma(2.0, 0.3, size=size)
+        for q in (0.0, 2.5, 50.0, 90.0, 97.5, 100.0):
+            percentiles.append(dict(values=values.tolist(), q=q, expected=float(np.percentile(values, q))))
     with open(os.path.join(out_dir, "cases.json"), "w") as f:
-        json.dump(dict(pot_version=ot.__version__, cases=results), f)
+        json.dump(dict(pot_version=ot.__version__, cases=results, percentiles=percentiles), f)
     print(f"wrote {len(results)} reference cases to {out_dir} (POT {ot.__version__})")
 
 

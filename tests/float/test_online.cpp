@@ -1,0 +1,76 @@
+// The online state refuses bad embeddings without losing what it holds, and
+// evaluates on its stride.
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+
+#include "armada/float/online_float.hpp"
+
+namespace {
+
+namespace fc = armada::float_core;
+
+std::shared_ptr<const fc::ExpertLibrary> small_library() {
+    fc::NpyMatrix a(3, 2);
+    a << 1, 0, 0.7, 0.7, 0, 1;
+    fc::NpyMatrix b(4, 2);
+    b << 1, 0.1, 0.9, 0.4, 0.5, 0.8, 0.1, 1;
+    auto library = fc::ExpertLibrary::from_matrices({a, b}, {"a", "b"});
+    REQUIRE(library.ok());
+    return std::make_shared<fc::ExpertLibrary>(std::move(library).value());
+}
+
+}  // namespace
+
+TEST_CASE("bad embeddings are refused, naming the step, and change nothing") {
+    fc::OnlineFloat online(small_library(), {});
+    const std::vector<float> good{1.0F, 0.0F};
+    REQUIRE(online.append(good).ok());
+    const std::vector<float> wrong_size{1.0F, 0.0F, 0.0F};
+    CHECK(online.append(wrong_size).error().message ==
+          "step 2: embedding has dimension 3, the expert library 2");
+    const std::vector<float> nan{std::numeric_limits<float>::quiet_NaN(), 1.0F};
+    CHECK(online.append(nan).error().message == "step 2: embedding holds a non-finite value");
+    const std::vector<float> zero{0.0F, 0.0F};
+    CHECK(online.append(zero).error().message == "step 2: embedding is a zero vector (cosine undefined)");
+    CHECK(online.steps() == 1);
+    auto evaluation = online.evaluate();
+    REQUIRE(evaluation.ok());
+    CHECK(evaluation->step == 1);
+    CHECK(std::isfinite(evaluation->index));
+}
+
+TEST_CASE("a rollout longer than the library's L is refused") {
+    fc::OnlineFloat online(small_library(), {});
+    const std::vector<float> e{0.6F, 0.8F};
+    for (int t = 0; t < 4; ++t) {
+        REQUIRE(online.append(e).ok());
+    }
+    CHECK(online.append(e).error().message ==
+          "step 5: the rollout is longer than the expert library's L = 4");
+}
+
+TEST_CASE("step() evaluates every stride-th step, and lambda grows with the prefix") {
+    fc::FloatOptions options;
+    options.stride = 2;
+    fc::OnlineFloat online(small_library(), options);
+    const std::vector<std::vector<float>> rollout{{0, 1}, {0.2F, 1}, {1, 0.1F}, {-1, 0.2F}};
+    std::vector<double> indices;
+    for (std::size_t t = 0; t < rollout.size(); ++t) {
+        auto evaluation = online.step(rollout[t]);
+        REQUIRE(evaluation.ok());
+        CHECK(evaluation->has_value() == ((t + 1) % 2 == 0));
+        if (evaluation->has_value()) {
+            indices.push_back((**evaluation).index);
+        }
+    }
+    REQUIRE(indices.size() == 2);
+    CHECK(indices[1] > indices[0]);
+}
+
+TEST_CASE("evaluate() before any step is an error") {
+    fc::OnlineFloat online(small_library(), {});
+    CHECK(online.evaluate().error().message == "no step to evaluate: append an embedding first");
+}
