@@ -44,12 +44,14 @@ add_executable(float_tests
   float/test_float_reference.cpp
   float/test_calibration.cpp
   float/test_library.cpp
-  float/test_online.cpp)
+  float/test_online.cpp
+  float/test_float_eval.cpp)
 target_link_libraries(float_tests PRIVATE armada_test_support armada::float
   nlohmann_json::nlohmann_json)
 target_compile_definitions(float_tests PRIVATE
   ARMADA_FLOAT_REFERENCE_DIR="${ARMADA_FLOAT_REFERENCE_DIR}")
 armada_set_warnings(float_tests)
+add_dependencies(float_tests armada)
 catch_discover_tests(float_tests
   TEST_PREFIX "float_tests: "
   PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED float_reference)

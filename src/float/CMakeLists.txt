@@ -2,6 +2,7 @@
 add_library(armada_float STATIC
   source/calibration.cpp
   source/expert_library.cpp
+  source/float_detector.cpp
   source/kernels.cpp
   source/npy.cpp
   source/online_float.cpp

@@ -18,5 +18,6 @@ using Run = std::function<int()>;
 void add_topics_command(CLI::App& app, Run& run);
 void add_config_command(CLI::App& app, Run& run);
 void add_doctor_command(CLI::App& app, Run& run);
+void add_float_command(CLI::App& app, Run& run);
 
 }  // namespace armada::cli
