@@ -10,3 +10,9 @@ add_custom_target(benchmark
   DEPENDS bench_dds_roundtrip
   USES_TERMINAL
   COMMENT "Round-trip latency, loopback (SHM) against UDP-only loopback")
+
+add_executable(float_bench float_bench.cpp)
+target_link_libraries(float_bench PRIVATE armada::float CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_definitions(float_bench PRIVATE ARMADA_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_options(float_bench PRIVATE -fopenmp-simd)
+armada_set_warnings(float_bench)

@@ -109,7 +109,7 @@ TEST_CASE("the fast path stays within 1e-4 of the converged value, pruned or not
                 } else {
                     // Slow convergence (small epsilon, t0 near L) is allowed if reported.
                     CHECK(std::isfinite(e.marginal_error));
-                    CHECK(e.converged == (e.marginal_error < options.sinkhorn.tolerance));
+                    CHECK(e.converged == (e.marginal_error < options.fast_tolerance));
                 }
                 const auto& converged = c.data["partial_converged"][static_cast<std::size_t>(t - 1)];
                 double minimum = std::numeric_limits<double>::infinity();

@@ -1,6 +1,7 @@
 #include "kernels.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace armada::float_core::kernels {
@@ -11,7 +12,7 @@ namespace {
 
 template <class Scalar>
 inline PassResult fused_pass_impl(const Scalar* kernel, int ld, int cols,
-                                  const double* u, double* v, double b, double* kv) {
+                                  const double* u, double* v, double b, double* kv, double omega) {
     PassResult result;
     result.min_dot = std::numeric_limits<double>::infinity();
     std::fill(kv, kv + ld, 0.0);
@@ -24,8 +25,9 @@ inline PassResult fused_pass_impl(const Scalar* kernel, int ld, int cols,
         }
         const double residual = v[j] * dot - b;
         result.squared_error += residual * residual;
+        result.absolute_error += std::abs(residual);
         result.min_dot = std::min(result.min_dot, dot);
-        const double vj = b / dot;
+        const double vj = omega == 1.0 ? b / dot : v[j] * std::pow(b / (v[j] * dot), omega);
         v[j] = vj;
 #pragma omp simd
         for (int i = 0; i < ld; ++i) {
@@ -68,14 +70,14 @@ inline void scale_kernel_impl(Scalar* kernel, int ld, int cols, const double* u,
 
 ARMADA_KERNEL_CLONES
 PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, double* v,
-                      double b, double* kv) {
-    return fused_pass_impl(kernel, ld, cols, u, v, b, kv);
+                      double b, double* kv, double omega) {
+    return fused_pass_impl(kernel, ld, cols, u, v, b, kv, omega);
 }
 
 ARMADA_KERNEL_CLONES
 PassResult fused_pass(const double* kernel, int ld, int cols, const double* u, double* v,
-                      double b, double* kv) {
-    return fused_pass_impl(kernel, ld, cols, u, v, b, kv);
+                      double b, double* kv, double omega) {
+    return fused_pass_impl(kernel, ld, cols, u, v, b, kv, omega);
 }
 
 ARMADA_KERNEL_CLONES

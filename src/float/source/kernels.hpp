@@ -15,17 +15,19 @@ inline int padded_rows(int rows) {
 }
 
 struct PassResult {
-    double squared_error = 0.0;  // of the state before the pass, real columns only
-    double min_dot = 0.0;        // smallest (K^T u)_j: 0 means the kernel underflowed
+    double squared_error = 0.0;   // of the state before the pass, real columns only
+    double absolute_error = 0.0;  // the same residuals' L1 norm
+    double min_dot = 0.0;         // smallest (K^T u)_j: 0 means the kernel underflowed
 };
 
 // One Sinkhorn iteration over the real columns: for each column j,
-// dot = K_j . u, error += (v_j dot - b)^2, v_j = b / dot, kv += K_j v_j.
-// The caller adds the dummy column and then sets u = a / kv.
+// dot = K_j . u, the residual v_j dot - b goes into the errors,
+// v_j = v_j (b / (v_j dot))^omega (omega = 1: plain Sinkhorn, b / dot),
+// kv += K_j v_j. The caller adds the dummy column and then updates u from kv.
 PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, double* v,
-                      double b, double* kv);
+                      double b, double* kv, double omega);
 PassResult fused_pass(const double* kernel, int ld, int cols, const double* u, double* v,
-                      double b, double* kv);
+                      double b, double* kv, double omega);
 
 // sum_j v_j sum_i u_i K_ij C_ij over the real columns.
 double transport_cost(const float* kernel, const float* cost, int ld, int cols,

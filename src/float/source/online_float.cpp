@@ -120,8 +120,14 @@ public:
         const auto start = SteadyClock::now();
         SolveControl control;
         control.max_iterations = options_.sinkhorn.max_iterations;
-        control.tolerance = options_.sinkhorn.tolerance;
-        control.check_every = options_.precision == Precision::reference ? options_.sinkhorn.check_every : 1;
+        if (options_.precision == Precision::reference) {
+            control.tolerance = options_.sinkhorn.tolerance;
+            control.check_every = options_.sinkhorn.check_every;
+        } else {
+            control.tolerance = options_.fast_tolerance;
+            control.norm = ErrorNorm::l1;
+            control.omega = options_.over_relaxation;
+        }
         if (options_.budget.count() > 0) {
             control.deadline = start + options_.budget;
         }

@@ -26,10 +26,14 @@ namespace armada::float_core {
 
 using SteadyClock = std::chrono::steady_clock;
 
+enum class ErrorNorm { l2, l1 };
+
 struct SolveControl {
     int max_iterations = 1000;
     double tolerance = 1e-9;
+    ErrorNorm norm = ErrorNorm::l2;  // POT's is L2; L1 bounds the change of the index
     int check_every = 1;
+    double omega = 1.0;              // over-relaxation; 1 is plain Sinkhorn
     std::optional<SteadyClock::time_point> deadline;
 };
 
@@ -126,12 +130,15 @@ public:
         std::vector<double> v_prev(v_.size());
         double dummy_prev = 0.0;
         int failures = 0;
+        double omega = control.omega;
+        double previous_error = std::numeric_limits<double>::infinity();
         for (int p = 0; p < control.max_iterations; ++p) {
             const bool check_previous = p >= 1 && (p - 1) % control.check_every == 0;
             std::copy(u_.begin(), u_.end(), u_prev.begin());
             std::copy(v_.begin(), v_.end(), v_prev.begin());
             dummy_prev = dummy_v_;
-            const double squared_error = iterate();
+            const ErrorPair errors = iterate(omega);
+            const double squared_error = errors.squared;
             if (!std::isfinite(squared_error) || last_min_dot_ <= 0.0 || !scalings_finite()) {
                 // The kernel underflowed: go back, absorb the scalings, retry.
                 restore(u_prev, v_prev, dummy_prev);
@@ -147,7 +154,13 @@ public:
             }
             failures = 0;
             if (check_previous) {
-                stats.marginal_error = std::sqrt(squared_error);
+                stats.marginal_error =
+                    control.norm == ErrorNorm::l2 ? std::sqrt(squared_error) : errors.absolute;
+                // Safeguard: over-relaxation that stops shrinking the error is dropped.
+                if (omega != 1.0 && stats.marginal_error > previous_error) {
+                    omega = 1.0;
+                }
+                previous_error = stats.marginal_error;
                 if (stats.marginal_error < control.tolerance) {
                     restore(u_prev, v_prev, dummy_prev);
                     stats.iterations = p;
@@ -162,14 +175,14 @@ public:
             if (control.deadline && SteadyClock::now() >= *control.deadline) {
                 stats.iterations = p + 1;
                 stats.out_of_time = true;
-                stats.marginal_error = marginal_error();
+                stats.marginal_error = marginal_error(control.norm);
                 stats.converged = stats.marginal_error < control.tolerance;
                 return stats;
             }
         }
         stats.iterations = control.max_iterations;
         if ((control.max_iterations - 1) % control.check_every == 0) {
-            stats.marginal_error = marginal_error();
+            stats.marginal_error = marginal_error(control.norm);
         }
         stats.converged = stats.marginal_error < control.tolerance;
         return stats;
@@ -185,11 +198,20 @@ private:
         return f_[static_cast<std::size_t>(i)] + epsilon_ * std::log(u_[static_cast<std::size_t>(i)]);
     }
 
-    // One Sinkhorn iteration; returns the squared marginal error of the state before it.
-    double iterate() {
-        const kernels::PassResult pass =
-            kernels::fused_pass(kernel_.data(), ld_, cols_, u_.data(), v_.data(), column_mass_, kv_.data());
-        double squared_error = pass.squared_error;
+    struct ErrorPair {
+        double squared = 0.0;   // L2 squared, with POT's weighting of the dummy columns
+        double absolute = 0.0;  // L1 over every column
+    };
+
+    static double relaxed(double old_value, double target, double omega) {
+        return omega == 1.0 ? target : old_value * std::pow(target / old_value, omega);
+    }
+
+    // One Sinkhorn iteration; returns the marginal errors of the state before it.
+    ErrorPair iterate(double omega) {
+        const kernels::PassResult pass = kernels::fused_pass(
+            kernel_.data(), ld_, cols_, u_.data(), v_.data(), column_mass_, kv_.data(), omega);
+        ErrorPair errors{pass.squared_error, pass.absolute_error};
         last_min_dot_ = pass.min_dot;
         if (dummy_mass_ > 0.0) {
             double dot = 0.0;
@@ -197,22 +219,25 @@ private:
                 dot += dummy_kernel_[static_cast<std::size_t>(i)] * u_[static_cast<std::size_t>(i)];
             }
             const double residual = dummy_v_ * dot - dummy_mass_;
-            squared_error += residual * residual / dummy_multiplicity_;
+            errors.squared += residual * residual / dummy_multiplicity_;
+            errors.absolute += std::abs(residual);
             last_min_dot_ = std::min(last_min_dot_, dot);
-            dummy_v_ = dummy_mass_ / dot;
+            dummy_v_ = relaxed(dummy_v_, dummy_mass_ / dot, omega);
             for (int i = 0; i < rows_; ++i) {
                 kv_[static_cast<std::size_t>(i)] += dummy_kernel_[static_cast<std::size_t>(i)] * dummy_v_;
             }
         }
         for (int i = 0; i < rows_; ++i) {
-            u_[static_cast<std::size_t>(i)] = a_[static_cast<std::size_t>(i)] / kv_[static_cast<std::size_t>(i)];
+            const auto k = static_cast<std::size_t>(i);
+            u_[k] = relaxed(u_[k], a_[k] / kv_[k], omega);
         }
-        return squared_error;
+        return errors;
     }
 
     // The error of the current state without changing it.
-    double marginal_error() const {
+    double marginal_error(ErrorNorm norm) const {
         double squared_error = 0.0;
+        double absolute_error = 0.0;
         for (int j = 0; j < cols_; ++j) {
             const Scalar* column = kernel_.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(ld_);
             double dot = 0.0;
@@ -221,6 +246,7 @@ private:
             }
             const double residual = v_[static_cast<std::size_t>(j)] * dot - column_mass_;
             squared_error += residual * residual;
+            absolute_error += std::abs(residual);
         }
         if (dummy_mass_ > 0.0) {
             double dot = 0.0;
@@ -229,8 +255,9 @@ private:
             }
             const double residual = dummy_v_ * dot - dummy_mass_;
             squared_error += residual * residual / dummy_multiplicity_;
+            absolute_error += std::abs(residual);
         }
-        return std::sqrt(squared_error);
+        return norm == ErrorNorm::l2 ? std::sqrt(squared_error) : absolute_error;
     }
 
     bool scalings_finite() const {
