@@ -6,7 +6,8 @@ add_library(armada_float STATIC
   source/kernels.cpp
   source/npy.cpp
   source/online_float.cpp
-  source/rewind.cpp)
+  source/rewind.cpp
+  source/vector_math.cpp)
 add_library(armada::float ALIAS armada_float)
 target_include_directories(armada_float PUBLIC include PRIVATE source)
 target_link_libraries(armada_float PUBLIC armada::common Eigen3::Eigen PRIVATE armada::config
@@ -14,3 +15,4 @@ target_link_libraries(armada_float PUBLIC armada::common Eigen3::Eigen PRIVATE a
 # Vectorised reductions in the Sinkhorn kernels without -ffast-math.
 target_compile_options(armada_float PRIVATE -fopenmp-simd)
 armada_set_warnings(armada_float)
+set_source_files_properties(source/vector_math.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math")

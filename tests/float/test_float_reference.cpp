@@ -98,6 +98,7 @@ TEST_CASE("the fast path stays within 1e-4 of the converged value, pruned or not
             options.prune = prune;
             fc::OnlineFloat online(c.library, options);
             const int steps = c.data["steps"].get<int>();
+            double worst = 0.0;
             for (int t = 1; t <= steps; ++t) {
                 auto evaluation = online.step(row(c.rollout, t - 1));
                 REQUIRE(evaluation.ok());
@@ -127,7 +128,11 @@ TEST_CASE("the fast path stays within 1e-4 of the converged value, pruned or not
                 if (std::isfinite(minimum)) {
                     INFO("t0 " << t << " lambda " << e.index << " POT min " << minimum);
                     CHECK(std::abs(e.index - minimum) < 1e-4);
+                    worst = std::max(worst, std::abs(e.index - minimum));
                 }
+            }
+            if (!prune) {
+                WARN(c.data["name"].get<std::string>() << ": worst |lambda - POT converged| " << worst);
             }
         }
     }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace armada::float_core::kernels {
 
@@ -27,7 +28,7 @@ inline PassResult fused_pass_impl(const Scalar* kernel, int ld, int cols,
         result.squared_error += residual * residual;
         result.absolute_error += std::abs(residual);
         result.min_dot = std::min(result.min_dot, dot);
-        const double vj = omega == 1.0 ? b / dot : v[j] * std::pow(b / (v[j] * dot), omega);
+        const double vj = omega == 1.0 ? b / dot : v[j] * std::exp(omega * std::log(b / (v[j] * dot)));
         v[j] = vj;
 #pragma omp simd
         for (int i = 0; i < ld; ++i) {
@@ -68,10 +69,60 @@ inline void scale_kernel_impl(Scalar* kernel, int ld, int cols, const double* u,
 
 }  // namespace
 
+// The float kernel runs its inner loops in float (16 lanes with AVX-512, no
+// conversions): the fast path's stop rule sits far above float's rounding.
+// Columns go in blocks: the dots of a block, one vectorised scaling update,
+// then the block's contributions to K v, while the block is still in L1.
 ARMADA_KERNEL_CLONES
 PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, double* v,
                       double b, double* kv, double omega) {
-    return fused_pass_impl(kernel, ld, cols, u, v, b, kv, omega);
+    constexpr int block = 16;
+    thread_local std::vector<float> u_single;
+    thread_local std::vector<float> kv_single;
+    u_single.resize(static_cast<std::size_t>(ld));
+    kv_single.assign(static_cast<std::size_t>(ld), 0.0F);
+    float* uf = u_single.data();
+    float* kvf = kv_single.data();
+#pragma omp simd
+    for (int i = 0; i < ld; ++i) {
+        uf[i] = static_cast<float>(u[i]);
+    }
+    PassResult result;
+    result.min_dot = std::numeric_limits<double>::infinity();
+    double dots[block];
+    for (int j0 = 0; j0 < cols; j0 += block) {
+        const int count = std::min(block, cols - j0);
+        for (int k = 0; k < count; ++k) {
+            const float* column = kernel + static_cast<std::ptrdiff_t>(j0 + k) * ld;
+            float dot = 0.0F;
+#pragma omp simd reduction(+ : dot)
+            for (int i = 0; i < ld; ++i) {
+                dot += column[i] * uf[i];
+            }
+            dots[k] = static_cast<double>(dot);
+            const double residual = v[j0 + k] * dots[k] - b;
+            result.squared_error += residual * residual;
+            result.absolute_error += std::abs(residual);
+            result.min_dot = std::min(result.min_dot, dots[k]);
+        }
+        if (!(result.min_dot > 0.0)) {
+            return result;  // underflow: the caller restores and stabilises
+        }
+        update_columns(v + j0, dots, count, b, omega);
+        for (int k = 0; k < count; ++k) {
+            const float* column = kernel + static_cast<std::ptrdiff_t>(j0 + k) * ld;
+            const auto vk = static_cast<float>(v[j0 + k]);
+#pragma omp simd
+            for (int i = 0; i < ld; ++i) {
+                kvf[i] += column[i] * vk;
+            }
+        }
+    }
+#pragma omp simd
+    for (int i = 0; i < ld; ++i) {
+        kv[i] = static_cast<double>(kvf[i]);
+    }
+    return result;
 }
 
 ARMADA_KERNEL_CLONES

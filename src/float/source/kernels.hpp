@@ -29,6 +29,20 @@ PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, do
 PassResult fused_pass(const double* kernel, int ld, int cols, const double* u, double* v,
                       double b, double* kv, double omega);
 
+// u_i = u_i (a_i / kv_i)^omega for i < rows (omega = 1: a_i / kv_i).
+void update_rows(const double* a, const double* kv, double* u, int rows, double omega);
+
+// v_j = v_j (b / (v_j dot_j))^omega for j < n.
+void update_columns(double* v, const double* dots, int n, double b, double omega);
+
+// A new column's kernel with the exact c-transform potential g of the row
+// duals f + eps log u, so that the column's marginal is `mass` at once;
+// returns g. scratch holds `rows` doubles.
+double new_column(const double* f, const double* u, const float* cost, int rows, double epsilon,
+                  double mass, double* scratch, float* column);
+double new_column(const double* f, const double* u, const double* cost, int rows, double epsilon,
+                  double mass, double* scratch, double* column);
+
 // sum_j v_j sum_i u_i K_ij C_ij over the real columns.
 double transport_cost(const float* kernel, const float* cost, int ld, int cols,
                       const double* u, const double* v);

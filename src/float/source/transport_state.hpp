@@ -89,23 +89,11 @@ public:
     // the exact c-transform of the current row duals, so the new column's
     // marginal holds at once and nothing under- or overflows.
     void append_column(const Scalar* cost) {
-        double max_exponent = -std::numeric_limits<double>::infinity();
-        for (int i = 0; i < rows_; ++i) {
-            max_exponent = std::max(max_exponent, row_dual(i) - static_cast<double>(cost[i]));
-        }
-        double sum = 0.0;
-        for (int i = 0; i < rows_; ++i) {
-            sum += std::exp((row_dual(i) - static_cast<double>(cost[i]) - max_exponent) / epsilon_);
-        }
-        const double g = epsilon_ * std::log(column_mass_) - max_exponent - epsilon_ * std::log(sum);
-        g_.push_back(g);
-        v_.push_back(1.0);
         kernel_.resize(kernel_.size() + static_cast<std::size_t>(ld_), Scalar(0));
         Scalar* column = kernel_.data() + static_cast<std::size_t>(cols_) * static_cast<std::size_t>(ld_);
-        for (int i = 0; i < rows_; ++i) {
-            column[i] = static_cast<Scalar>(
-                std::exp((f_[static_cast<std::size_t>(i)] + g - static_cast<double>(cost[i])) / epsilon_));
-        }
+        g_.push_back(kernels::new_column(f_.data(), u_.data(), cost, rows_, epsilon_, column_mass_,
+                                         kv_.data(), column));
+        v_.push_back(1.0);
         ++cols_;
     }
 
@@ -130,8 +118,16 @@ public:
         std::vector<double> v_prev(v_.size());
         double dummy_prev = 0.0;
         int failures = 0;
-        double omega = control.omega;
-        double previous_error = std::numeric_limits<double>::infinity();
+        // Over-relaxation learnt across steps: each state keeps the factor that
+        // worked last time, nudged up after a clean solve and down after a
+        // safeguard trip, so every expert finds its own.
+        if (omega_ <= 0.0) {
+            omega_ = control.omega;
+        }
+        double omega = control.omega == 1.0 ? 1.0 : omega_;
+        bool tripped = false;
+        double best_error = std::numeric_limits<double>::infinity();
+        errors_.clear();
         for (int p = 0; p < control.max_iterations; ++p) {
             const bool check_previous = p >= 1 && (p - 1) % control.check_every == 0;
             std::copy(u_.begin(), u_.end(), u_prev.begin());
@@ -156,15 +152,21 @@ public:
             if (check_previous) {
                 stats.marginal_error =
                     control.norm == ErrorNorm::l2 ? std::sqrt(squared_error) : errors.absolute;
-                // Safeguard: over-relaxation that stops shrinking the error is dropped.
-                if (omega != 1.0 && stats.marginal_error > previous_error) {
+                // Safeguard: relaxed errors may oscillate, but one that doubles
+                // its best means divergence; plain Sinkhorn always contracts.
+                if (omega != 1.0 && stats.marginal_error > 2.0 * best_error) {
                     omega = 1.0;
+                    tripped = true;
                 }
-                previous_error = stats.marginal_error;
+                best_error = std::min(best_error, stats.marginal_error);
+                if (!tripped) {
+                    errors_.push_back(stats.marginal_error);
+                }
                 if (stats.marginal_error < control.tolerance) {
                     restore(u_prev, v_prev, dummy_prev);
                     stats.iterations = p;
                     stats.converged = true;
+                    adapt_omega(control, tripped);
                     return stats;
                 }
             }
@@ -177,6 +179,7 @@ public:
                 stats.out_of_time = true;
                 stats.marginal_error = marginal_error(control.norm);
                 stats.converged = stats.marginal_error < control.tolerance;
+                adapt_omega(control, tripped);
                 return stats;
             }
         }
@@ -185,6 +188,7 @@ public:
             stats.marginal_error = marginal_error(control.norm);
         }
         stats.converged = stats.marginal_error < control.tolerance;
+        adapt_omega(control, tripped);
         return stats;
     }
 
@@ -194,8 +198,37 @@ public:
     }
 
 private:
-    double row_dual(int i) const {
-        return f_[static_cast<std::size_t>(i)] + epsilon_ * std::log(u_[static_cast<std::size_t>(i)]);
+    // Picks the next solve's over-relaxation from this one's contraction rate
+    // rho: below the optimum, SOR theory (Young) gives the plain iteration's
+    // rate kappa = (rho + omega - 1)^2 / (rho omega^2) and the optimum
+    // 2 / (1 + sqrt(1 - kappa)); at or above it, rho ~ omega - 1 and omega
+    // steps down. A safeguard trip steps down too.
+    void adapt_omega(const SolveControl& control, bool tripped) {
+        if (control.omega == 1.0) {
+            return;
+        }
+        constexpr double highest = 1.95;
+        const double current = omega_;
+        if (tripped) {
+            omega_ = std::max(1.0, current - 0.1);
+            return;
+        }
+        const std::size_t n = errors_.size();
+        if (n < 6) {
+            return;  // too few iterations to learn from; keep what works
+        }
+        const std::size_t first = n / 2;
+        const double ratio = errors_[n - 1] / errors_[first];
+        if (!(ratio > 0.0) || !std::isfinite(ratio)) {
+            return;
+        }
+        const double rho = std::pow(ratio, 1.0 / static_cast<double>(n - 1 - first));
+        if (rho <= current - 1.0 + 0.02) {
+            omega_ = std::max(1.0, current - 0.05);
+            return;
+        }
+        const double kappa = std::min(0.9999, (rho + current - 1.0) * (rho + current - 1.0) / (rho * current * current));
+        omega_ = std::clamp(2.0 / (1.0 + std::sqrt(1.0 - kappa)), 1.0, highest);
     }
 
     struct ErrorPair {
@@ -204,7 +237,7 @@ private:
     };
 
     static double relaxed(double old_value, double target, double omega) {
-        return omega == 1.0 ? target : old_value * std::pow(target / old_value, omega);
+        return omega == 1.0 ? target : old_value * std::exp(omega * std::log(target / old_value));
     }
 
     // One Sinkhorn iteration; returns the marginal errors of the state before it.
@@ -227,10 +260,7 @@ private:
                 kv_[static_cast<std::size_t>(i)] += dummy_kernel_[static_cast<std::size_t>(i)] * dummy_v_;
             }
         }
-        for (int i = 0; i < rows_; ++i) {
-            const auto k = static_cast<std::size_t>(i);
-            u_[k] = relaxed(u_[k], a_[k] / kv_[k], omega);
-        }
+        kernels::update_rows(a_.data(), kv_.data(), u_.data(), rows_, omega);
         return errors;
     }
 
@@ -337,6 +367,8 @@ private:
     double dummy_g_ = 0.0;
     double dummy_v_ = 0.0;
     double last_min_dot_ = 0.0;
+    double omega_ = 0.0;  // learnt over-relaxation; 0 until the first solve
+    std::vector<double> errors_;  // this solve's errors, for the rate estimate
     std::vector<double> a_;
     std::vector<double> f_;
     std::vector<double> u_;

@@ -37,7 +37,7 @@ struct FloatOptions {
     // The fast path stops on the L1 norm of the column-marginal error: every
     // Sinkhorn iterate is the exact entropic plan of its own marginals, so this
     // bounds how far lambda is from the converged value (tested: within 1e-4).
-    double fast_tolerance = 1e-5;
+    double fast_tolerance = 5e-5;
     double over_relaxation = 1.5;  // fast path; dropped to 1 when it stops helping
     ExpertSelection selection = ExpertSelection::minimum;
     Precision precision = Precision::fast;
