@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -10,6 +11,51 @@ namespace armada::float_core::kernels {
 namespace {
 
 #define ARMADA_KERNEL_CLONES [[gnu::target_clones("avx512f", "avx2", "default")]]
+
+// Four independent 16-float accumulators (GCC vector extensions: zmm with
+// AVX-512, pairs of ymm with AVX2): one accumulator would leave the loop
+// waiting on FMA latency. n is a multiple of kernel_alignment (64).
+using Float16 = float __attribute__((vector_size(64)));
+// These helpers are always inlined into each target clone, so the ABI of
+// passing a 64-byte vector (which differs without AVX-512) never applies.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+[[gnu::always_inline]] inline Float16 load16(const float* p) {
+    Float16 v;
+    std::memcpy(&v, p, sizeof(v));
+    return v;
+}
+
+[[gnu::always_inline]] inline void store16(float* p, Float16 v) { std::memcpy(p, &v, sizeof(v)); }
+
+// y += a x over n floats, n a multiple of 64.
+[[gnu::always_inline]] inline void add_scaled(float* y, const float* x, float a, int n) {
+    const Float16 scale = a - Float16{};
+    for (int i = 0; i < n; i += 16) {
+        store16(y + i, load16(y + i) + load16(x + i) * scale);
+    }
+}
+
+[[gnu::always_inline]] inline float dot_product(const float* x, const float* y, int n) {
+    Float16 s0 = {};
+    Float16 s1 = {};
+    Float16 s2 = {};
+    Float16 s3 = {};
+    for (int i = 0; i < n; i += 64) {
+        s0 += load16(x + i) * load16(y + i);
+        s1 += load16(x + i + 16) * load16(y + i + 16);
+        s2 += load16(x + i + 32) * load16(y + i + 32);
+        s3 += load16(x + i + 48) * load16(y + i + 48);
+    }
+    const Float16 s = (s0 + s1) + (s2 + s3);
+    float total = 0.0F;
+    for (int k = 0; k < 16; ++k) {
+        total += s[k];
+    }
+    return total;
+}
+#pragma GCC diagnostic pop
 
 template <class Scalar>
 inline PassResult fused_pass_impl(const Scalar* kernel, int ld, int cols,
@@ -94,12 +140,7 @@ PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, do
         const int count = std::min(block, cols - j0);
         for (int k = 0; k < count; ++k) {
             const float* column = kernel + static_cast<std::ptrdiff_t>(j0 + k) * ld;
-            float dot = 0.0F;
-#pragma omp simd reduction(+ : dot)
-            for (int i = 0; i < ld; ++i) {
-                dot += column[i] * uf[i];
-            }
-            dots[k] = static_cast<double>(dot);
+            dots[k] = static_cast<double>(dot_product(column, uf, ld));
             const double residual = v[j0 + k] * dots[k] - b;
             result.squared_error += residual * residual;
             result.absolute_error += std::abs(residual);
@@ -111,11 +152,7 @@ PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, do
         update_columns(v + j0, dots, count, b, omega);
         for (int k = 0; k < count; ++k) {
             const float* column = kernel + static_cast<std::ptrdiff_t>(j0 + k) * ld;
-            const auto vk = static_cast<float>(v[j0 + k]);
-#pragma omp simd
-            for (int i = 0; i < ld; ++i) {
-                kvf[i] += column[i] * vk;
-            }
+            add_scaled(kvf, column, static_cast<float>(v[j0 + k]), ld);
         }
     }
 #pragma omp simd

@@ -8,7 +8,8 @@
 
 namespace armada::float_core::kernels {
 
-constexpr int kernel_alignment = 16;
+// 64 floats: the float pass runs four 16-lane accumulators side by side.
+constexpr int kernel_alignment = 64;
 
 inline int padded_rows(int rows) {
     return (rows + kernel_alignment - 1) / kernel_alignment * kernel_alignment;
