@@ -86,7 +86,7 @@ TEST_CASE("the double path matches POT's ot.sinkhorn within 1e-6 relative") {
                 CHECK(relative < 1e-6);
             }
         }
-        UNSCOPED_INFO("worst relative difference " << worst);
+        WARN(c.data["name"].get<std::string>() << ": worst relative |lambda - POT| " << worst);
     }
 }
 

@@ -57,18 +57,17 @@ using Float16 = float __attribute__((vector_size(64)));
 }
 #pragma GCC diagnostic pop
 
-template <class Scalar>
-inline PassResult fused_pass_impl(const Scalar* kernel, int ld, int cols,
-                                  const double* u, double* v, double b, double* kv, double omega) {
+inline PassResult fused_pass_double(const double* kernel, int ld, int cols,
+                                    const double* u, double* v, double b, double* kv, double omega) {
     PassResult result;
     result.min_dot = std::numeric_limits<double>::infinity();
     std::fill(kv, kv + ld, 0.0);
     for (int j = 0; j < cols; ++j) {
-        const Scalar* column = kernel + static_cast<std::ptrdiff_t>(j) * ld;
+        const double* column = kernel + static_cast<std::ptrdiff_t>(j) * ld;
         double dot = 0.0;
 #pragma omp simd reduction(+ : dot)
         for (int i = 0; i < ld; ++i) {
-            dot += static_cast<double>(column[i]) * u[i];
+            dot += column[i] * u[i];
         }
         const double residual = v[j] * dot - b;
         result.squared_error += residual * residual;
@@ -78,7 +77,7 @@ inline PassResult fused_pass_impl(const Scalar* kernel, int ld, int cols,
         v[j] = vj;
 #pragma omp simd
         for (int i = 0; i < ld; ++i) {
-            kv[i] += static_cast<double>(column[i]) * vj;
+            kv[i] += column[i] * vj;
         }
     }
     return result;
@@ -99,18 +98,6 @@ inline double transport_cost_impl(const Scalar* kernel, const Scalar* cost, int 
         total += v[j] * column;
     }
     return total;
-}
-
-template <class Scalar>
-inline void scale_kernel_impl(Scalar* kernel, int ld, int cols, const double* u, const double* v) {
-    for (int j = 0; j < cols; ++j) {
-        Scalar* k = kernel + static_cast<std::ptrdiff_t>(j) * ld;
-        const double vj = v[j];
-#pragma omp simd
-        for (int i = 0; i < ld; ++i) {
-            k[i] = static_cast<Scalar>(static_cast<double>(k[i]) * u[i] * vj);
-        }
-    }
 }
 
 }  // namespace
@@ -165,7 +152,7 @@ PassResult fused_pass(const float* kernel, int ld, int cols, const double* u, do
 ARMADA_KERNEL_CLONES
 PassResult fused_pass(const double* kernel, int ld, int cols, const double* u, double* v,
                       double b, double* kv, double omega) {
-    return fused_pass_impl(kernel, ld, cols, u, v, b, kv, omega);
+    return fused_pass_double(kernel, ld, cols, u, v, b, kv, omega);
 }
 
 ARMADA_KERNEL_CLONES
@@ -178,16 +165,6 @@ ARMADA_KERNEL_CLONES
 double transport_cost(const double* kernel, const double* cost, int ld, int cols,
                       const double* u, const double* v) {
     return transport_cost_impl(kernel, cost, ld, cols, u, v);
-}
-
-ARMADA_KERNEL_CLONES
-void scale_kernel(float* kernel, int ld, int cols, const double* u, const double* v) {
-    scale_kernel_impl(kernel, ld, cols, u, v);
-}
-
-ARMADA_KERNEL_CLONES
-void scale_kernel(double* kernel, int ld, int cols, const double* u, const double* v) {
-    scale_kernel_impl(kernel, ld, cols, u, v);
 }
 
 }  // namespace armada::float_core::kernels

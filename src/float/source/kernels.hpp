@@ -50,8 +50,4 @@ double transport_cost(const float* kernel, const float* cost, int ld, int cols,
 double transport_cost(const double* kernel, const double* cost, int ld, int cols,
                       const double* u, const double* v);
 
-// K_ij *= u_i v_j (absorbing the scalings into the kernel).
-void scale_kernel(float* kernel, int ld, int cols, const double* u, const double* v);
-void scale_kernel(double* kernel, int ld, int cols, const double* u, const double* v);
-
 }  // namespace armada::float_core::kernels

@@ -45,7 +45,6 @@ public:
         : epsilon_(epsilon),
           rows_(static_cast<int>(row_weights.size())),
           ld_(kernels::padded_rows(rows_)),
-          capacity_(capacity),
           a_(static_cast<std::size_t>(ld_), 0.0),
           f_(static_cast<std::size_t>(ld_), 0.0),
           u_(static_cast<std::size_t>(ld_), 0.0),
@@ -359,7 +358,6 @@ private:
     double epsilon_;
     int rows_;
     int ld_;
-    int capacity_;
     int cols_ = 0;
     double column_mass_ = 0.0;
     double dummy_mass_ = 0.0;
