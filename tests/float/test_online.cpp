@@ -74,3 +74,35 @@ TEST_CASE("evaluate() before any step is an error") {
     fc::OnlineFloat online(small_library(), {});
     CHECK(online.evaluate().error().message == "no step to evaluate: append an embedding first");
 }
+
+TEST_CASE("a time budget cuts an evaluation short and says so, never stalls") {
+    // A library large enough that one evaluation takes longer than 1 microsecond.
+    std::vector<fc::NpyMatrix> demos;
+    std::vector<std::string> names;
+    for (int n = 0; n < 20; ++n) {
+        fc::NpyMatrix demo = fc::NpyMatrix::Random(200, 16);
+        demos.push_back(demo);
+        names.push_back("demo_" + std::to_string(n));
+    }
+    auto library = fc::ExpertLibrary::from_matrices(demos, names);
+    REQUIRE(library.ok());
+    fc::FloatOptions options;
+    options.budget = std::chrono::microseconds(1);
+    options.sinkhorn.epsilon = 0.01;
+    fc::OnlineFloat online(std::make_shared<fc::ExpertLibrary>(std::move(library).value()), options);
+    const fc::NpyMatrix rollout = fc::NpyMatrix::Random(50, 16);
+    bool cut_short = false;
+    for (int t = 0; t < 50; ++t) {
+        const std::vector<float> e(rollout.row(t).data(), rollout.row(t).data() + 16);
+        auto evaluation = online.step(e);
+        REQUIRE(evaluation.ok());
+        const auto& result = **evaluation;
+        CHECK(std::isfinite(result.index));
+        CHECK(std::isfinite(result.marginal_error));
+        if (result.out_of_time) {
+            cut_short = true;
+            CHECK(result.experts_solved < 20);
+        }
+    }
+    CHECK(cut_short);
+}

@@ -156,7 +156,8 @@ public:
                 ++evaluation.experts_pruned;
                 continue;
             }
-            if (control.deadline && SteadyClock::now() >= *control.deadline) {
+            // The likeliest minimum is always solved: a late result beats none.
+            if (best_expert >= 0 && control.deadline && SteadyClock::now() >= *control.deadline) {
                 evaluation.out_of_time = true;
                 break;
             }
@@ -172,9 +173,6 @@ public:
                 best = value;
                 best_expert = static_cast<int>(n);
             }
-        }
-        if (best_expert < 0) {
-            return Error{fmt::format("step {}: no expert could be evaluated within the budget", steps_)};
         }
         evaluation.expert = best_expert;
         if (balanced_selection) {
