@@ -11,7 +11,9 @@ detector:
   kind: float                   # float | stac | float+action
   epsilon: 0.1                  # entropic regularisation on the 1 - cos cost
   max_iterations: 1000
-  tolerance: 1.0e-9             # Sinkhorn stops when the marginal error is below this
+  tolerance: 1.0e-9             # reference path: POT's stop rule (L2 marginal error)
+  fast_tolerance: 5.0e-5        # fast path: L1 marginal error; keeps lambda within ~1e-5
+  budget_ms: 0                  # per evaluation; 0: no budget (a late result is still delivered)
   expert_selection: min         # min (paper) | balanced_argmin (authors' release)
   stride: 1                     # evaluate every stride-th step (the release: action chunk Ta)
   rewind_ratio: 0.2             # epsilon_r: rewind to the latest t with lambda(t) <= 0.2 lambda(t0)

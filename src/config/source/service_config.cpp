@@ -96,6 +96,8 @@ FloatServiceConfig read_float(MapReader& root) {
     c.epsilon = detector.optional("epsilon", c.epsilon, positive());
     c.max_iterations = detector.optional("max_iterations", c.max_iterations, in_range(1, 100000));
     c.tolerance = detector.optional("tolerance", c.tolerance, positive());
+    c.fast_tolerance = detector.optional("fast_tolerance", c.fast_tolerance, positive());
+    c.budget_ms = detector.optional("budget_ms", c.budget_ms, in_range(0.0, 60000.0));
     c.expert_selection = detector.optional<std::string>("expert_selection", c.expert_selection,
                                                         one_of({"min", "balanced_argmin"}));
     c.stride = detector.optional("stride", c.stride, in_range(1, 1000));

@@ -137,9 +137,11 @@ public:
         evaluation.expert_indices.assign(tracks_.size(), not_solved);
         const bool balanced_selection = options_.selection == ExpertSelection::balanced_argmin;
         const double column_mass = balanced_selection ? 1.0 / steps_ : 1.0 / length_;
-        // Entropic costs can undercut the exact bound only through the marginal
-        // error: 2 sqrt(columns) * tolerance covers it.
-        const double margin = 2.0 * std::sqrt(steps_ + 1.0) * control.tolerance + 1e-12;
+        // An iterate's cost can undercut the exact bound only through its column
+        // error (moving mass delta costs at most 2 delta), and the best value
+        // found so far can sit below its own converged value by as much:
+        // 2 x 2 sqrt(columns) x tolerance covers both norms.
+        const double margin = 4.0 * std::sqrt(steps_ + 1.0) * control.tolerance + 1e-12;
 
         std::vector<std::size_t> order(tracks_.size());
         std::iota(order.begin(), order.end(), 0);

@@ -38,7 +38,9 @@ struct FloatServiceConfig {
     std::string detector = "float";          // float | stac | float+action
     double epsilon = 0.1;                    // entropic regularisation on the 1 - cos cost
     int max_iterations = 1000;
-    double tolerance = 1e-9;                 // marginal error at which Sinkhorn stops
+    double tolerance = 1e-9;                 // reference path: POT's L2 marginal error
+    double fast_tolerance = 5e-5;            // fast path: L1 marginal error (lambda within ~1e-5)
+    double budget_ms = 0.0;                  // per evaluation; 0: none
     std::string expert_selection = "min";    // min (paper) | balanced_argmin (authors' release)
     int stride = 1;                          // evaluate every stride-th step
     double rewind_ratio = 0.2;               // epsilon_r of the rewind rule
