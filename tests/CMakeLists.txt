@@ -56,6 +56,10 @@ catch_discover_tests(float_tests
   TEST_PREFIX "float_tests: "
   PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED float_reference)
 
+armada_add_test(sim_tests
+  SOURCES sim/test_sim.cpp
+  LIBS armada::sim)
+
 armada_add_test(dds_tests
   SOURCES
     integration/test_locators.cpp

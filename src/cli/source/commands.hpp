@@ -19,5 +19,6 @@ void add_topics_command(CLI::App& app, Run& run);
 void add_config_command(CLI::App& app, Run& run);
 void add_doctor_command(CLI::App& app, Run& run);
 void add_float_command(CLI::App& app, Run& run);
+void add_sim_command(CLI::App& app, Run& run);
 
 }  // namespace armada::cli

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
     cli::add_doctor_command(app, run);
     cli::add_config_command(app, run);
     cli::add_float_command(app, run);
+    cli::add_sim_command(app, run);
     cli::add_topics_command(app, run);
 
     try {

@@ -1,0 +1,49 @@
+#pragma once
+
+// Whole episodes: scripted demonstrations and policy rollouts, with their
+// per-step embeddings and ground truth, saved as JSON (+ .npy embeddings) and
+// replayable bit for bit from seed and actions.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armada/common/result.hpp"
+#include "armada/sim/camera.hpp"
+#include "armada/sim/controllers.hpp"
+
+namespace armada::sim {
+
+struct EpisodeRecord {
+    Task task = Task::pick_place;
+    std::uint32_t seed = 0;
+    bool expert = false;
+    FailureOptions failures;
+    std::vector<Action> actions;
+    std::vector<std::vector<float>> embeddings;  // one per step, after the step's action
+    Demonstration demonstration;                 // features before each action, and the action
+    bool success = false;
+    int failure_step = -1;                       // ground truth: when it became a failure
+    FailureMode failure = FailureMode::none;
+    int steps() const { return static_cast<int>(actions.size()); }
+};
+
+int default_max_steps(Task task);
+
+EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps);
+EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbourPolicy& policy,
+                                 const FailureOptions& failures, const Encoder& encoder, int max_steps);
+
+// The scene after every step (index 0: the start), replaying seed and actions.
+std::vector<SceneState> replay(const EpisodeRecord& record);
+
+Result<void> write_episode(const EpisodeRecord& record, const std::string& json_path);
+Result<EpisodeRecord> read_episode(const std::string& json_path);
+
+// Every episode_*.json in a folder, in name order.
+Result<std::vector<EpisodeRecord>> read_episodes(const std::string& folder);
+
+// A grid of side and wrist frames across the episode, for a person to look at.
+cv::Mat contact_sheet(const EpisodeRecord& record, int columns = 8);
+
+}  // namespace armada::sim

@@ -1,0 +1,120 @@
+#pragma once
+
+// A tabletop world for FLOAT to watch: an end effector pointing down (position
+// and yaw; rot6d in the samples), a parallel gripper, and rigid objects with
+// simple physics: resting on the table (never below it), grasped objects
+// moving with the gripper, slip and fall, pushing, toppling. One step is one
+// control period (0.1 s). Deterministic under its seed; snapshot() and
+// restore() put the scene back exactly as it was (the scene reset a human
+// does after a rewind).
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "armada/common/result.hpp"
+
+namespace armada::sim {
+
+using Vec3 = Eigen::Vector3d;
+
+enum class Task { pick_place, push };
+
+const std::vector<std::string>& task_names();
+Result<Task> parse_task(const std::string& name);
+std::string task_name(Task task);
+
+enum class ObjectKind { cube, puck, bin, goal, distractor };
+
+struct Object {
+    ObjectKind kind = ObjectKind::cube;
+    Vec3 position = Vec3::Zero();  // centre; z = half height when resting
+    double yaw = 0.0;
+    Vec3 size = Vec3(0.04, 0.04, 0.04);
+    std::array<double, 3> color{0.8, 0.2, 0.2};  // BGR in [0, 1]
+    bool upright = true;                         // false: knocked over (unrecoverable)
+};
+
+enum class FailureMode { none, slip, knock_over, stall, wrong_target, lighting_change };
+
+const char* failure_mode_name(FailureMode mode);
+
+struct FailureOptions {
+    double slip_rate = 0.0;          // per episode, while carrying
+    double knock_over_rate = 0.0;    // per episode, when approaching the object
+    double stall_rate = 0.0;         // the policy freezes or oscillates
+    double wrong_target_rate = 0.0;  // the policy heads for a distractor
+    double lighting_change_rate = 0.0;
+    int distractors = 0;             // extra objects on the table
+    FailureMode force = FailureMode::none;  // tests: this mode happens for sure
+};
+
+// What the controller commands for one step.
+struct Action {
+    Vec3 delta = Vec3::Zero();  // end-effector displacement, metres (clipped to the speed limit)
+    double gripper = 0.0;       // 0 open, 1 closed
+};
+
+struct Lighting {
+    double brightness = 1.0;
+    std::array<double, 3> tint{1.0, 1.0, 1.0};
+};
+
+// Everything that makes the scene what it is; copyable, so a snapshot is a copy.
+struct SceneState {
+    Task task = Task::pick_place;
+    int step = 0;
+    Vec3 ee = Vec3(0.0, -0.2, 0.3);
+    double ee_yaw = 0.0;
+    double gripper = 0.0;              // actual opening state, follows the command
+    int held = -1;                     // index of the grasped object
+    std::vector<Object> objects;       // [0] the manipulated object, [1] the target (bin/goal)
+    Lighting lighting;
+    std::uint32_t texture_seed = 0;
+    // Injected failure of this episode and when it strikes (steps).
+    FailureMode planned_failure = FailureMode::none;
+    int failure_trigger_step = -1;
+    int failure_step = -1;             // ground truth: when the episode became a failure
+    FailureMode failure = FailureMode::none;
+    std::mt19937 rng;
+};
+
+class World {
+public:
+    static constexpr double dt = 0.1;               // seconds per step
+    static constexpr double max_speed = 0.25;       // m/s of the end effector
+    static constexpr double table_half_extent = 0.5;
+
+    World(Task task, std::uint32_t seed, const FailureOptions& failures = {});
+
+    void step(const Action& action);
+    bool success() const;
+    // A failure that no controller can undo without a scene reset (an object knocked over).
+    bool unrecoverable() const;
+
+    const SceneState& state() const { return state_; }
+    SceneState snapshot() const { return state_; }
+    void restore(const SceneState& snapshot) { state_ = snapshot; }
+
+    // Marks the episode failed at the current step with the given mode (first call wins).
+    void mark_failure(FailureMode mode);
+
+private:
+    void place_objects(std::mt19937& rng);
+    void update_grasp(double command);
+    void push_objects(const Vec3& from, const Vec3& to);
+    void maybe_inject(const Action& action);
+
+    SceneState state_;
+    FailureOptions failures_;
+};
+
+// The end-effector orientation as rot6d (first two rotation-matrix columns):
+// gripper pointing down, rotated by yaw about the vertical.
+std::array<double, 6> rot6d_from_yaw(double yaw);
+
+}  // namespace armada::sim

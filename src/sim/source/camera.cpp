@@ -1,0 +1,146 @@
+#include "armada/sim/camera.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace armada::sim {
+
+namespace {
+
+constexpr int encoder_side = 16;  // images downsampled to 16 x 16 before projection
+constexpr int proprio_inputs = 4;
+
+cv::Scalar lit(const std::array<double, 3>& bgr, const Lighting& light, double shade = 1.0) {
+    return cv::Scalar(255.0 * std::clamp(bgr[0] * light.brightness * light.tint[0] * shade, 0.0, 1.0),
+                      255.0 * std::clamp(bgr[1] * light.brightness * light.tint[1] * shade, 0.0, 1.0),
+                      255.0 * std::clamp(bgr[2] * light.brightness * light.tint[2] * shade, 0.0, 1.0));
+}
+
+// The table's wood grain: seeded per episode, so textures vary between episodes.
+void draw_table_texture(cv::Mat& image, const cv::Rect& area, std::uint32_t seed, const Lighting& light) {
+    cv::RNG rng(seed);
+    for (int k = 0; k < 12; ++k) {
+        const int y = area.y + rng.uniform(0, std::max(1, area.height));
+        const double shade = 0.85 + 0.1 * rng.uniform(0.0, 1.0);
+        cv::line(image, {area.x, y}, {area.x + area.width, y + rng.uniform(-3, 4)},
+                 lit({0.45, 0.55, 0.65}, light, shade), 1);
+    }
+}
+
+CameraImages draw(const SceneState& state, int width, int height) {
+    const Lighting& light = state.lighting;
+    CameraImages images;
+
+    // Side camera: looking along +y; x across, z up; the table fills the lower third.
+    cv::Mat side(height, width, CV_8UC3, lit({0.75, 0.75, 0.72}, light));
+    const auto to_side = [&](double x, double z) {
+        return cv::Point(static_cast<int>((x + 0.45) / 0.9 * width),
+                         static_cast<int>(height - 1 - (z + 0.15) / 0.6 * height));
+    };
+    const cv::Point table_left = to_side(-0.5, 0.0);
+    cv::rectangle(side, cv::Rect(0, table_left.y, width, height - table_left.y), lit({0.5, 0.6, 0.7}, light), cv::FILLED);
+    draw_table_texture(side, cv::Rect(0, table_left.y, width, height - table_left.y), state.texture_seed, light);
+    std::vector<std::size_t> order(state.objects.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return state.objects[a].position.y() > state.objects[b].position.y();  // far first
+    });
+    for (std::size_t k : order) {
+        const auto& object = state.objects[k];
+        if (object.position.z() < -0.1) continue;  // fallen off the table
+        const double shade = 1.0 - 0.4 * std::clamp(object.position.y() + 0.3, 0.0, 0.8);
+        const double w = object.upright ? object.size.x() : object.size.z();
+        const double h = object.upright ? object.size.z() : object.size.x();
+        const cv::Point a = to_side(object.position.x() - w / 2.0, object.position.z() - h / 2.0);
+        const cv::Point b = to_side(object.position.x() + w / 2.0, object.position.z() + h / 2.0);
+        if (object.kind == ObjectKind::bin) {
+            cv::rectangle(side, cv::Rect(a, b), lit(object.color, light, shade), 2);
+        } else {
+            cv::rectangle(side, cv::Rect(a, b), lit(object.color, light, shade), cv::FILLED);
+        }
+    }
+    const cv::Point wrist = to_side(state.ee.x(), state.ee.z());
+    const int opening = static_cast<int>(2 + 5 * (1.0 - state.gripper));
+    cv::line(side, to_side(state.ee.x() - 0.1, 0.6), {wrist.x, wrist.y - 6}, lit({0.3, 0.3, 0.3}, light), 2);
+    cv::line(side, {wrist.x - opening, wrist.y - 6}, {wrist.x - opening, wrist.y}, lit({0.1, 0.1, 0.1}, light), 2);
+    cv::line(side, {wrist.x + opening, wrist.y - 6}, {wrist.x + opening, wrist.y}, lit({0.1, 0.1, 0.1}, light), 2);
+    images.side = side;
+
+    // Wrist camera: looking down from the end effector; the view widens with height.
+    cv::Mat top(height, width, CV_8UC3, lit({0.5, 0.6, 0.7}, light));
+    draw_table_texture(top, cv::Rect(0, 0, width, height), state.texture_seed ^ 0x9e3779b9U, light);
+    const double half_view = 0.06 + 0.6 * state.ee.z();
+    const auto to_top = [&](double x, double y) {
+        return cv::Point2f(static_cast<float>((x - state.ee.x() + half_view) / (2 * half_view) * width),
+                           static_cast<float>((state.ee.y() - y + half_view) / (2 * half_view) * height));
+    };
+    const double pixels_per_metre = width / (2 * half_view);
+    for (std::size_t k = 0; k < state.objects.size(); ++k) {
+        const auto& object = state.objects[k];
+        if (object.position.z() < -0.1) continue;
+        const cv::Point2f centre = to_top(object.position.x(), object.position.y());
+        const double height_gain = 1.0 + 0.5 * object.position.z() / std::max(0.05, state.ee.z());
+        if (object.kind == ObjectKind::puck || object.kind == ObjectKind::goal) {
+            const int radius = std::max(1, static_cast<int>(object.size.x() / 2 * pixels_per_metre));
+            cv::circle(top, centre, radius, lit(object.color, light), object.kind == ObjectKind::goal ? 2 : cv::FILLED);
+            continue;
+        }
+        const double length = object.upright ? object.size.x() : object.size.z();
+        const cv::RotatedRect box(centre,
+                                  cv::Size2f(static_cast<float>(length * pixels_per_metre * height_gain),
+                                             static_cast<float>(object.size.y() * pixels_per_metre * height_gain)),
+                                  static_cast<float>(-object.yaw * 180.0 / M_PI));
+        cv::Point2f corners[4];
+        box.points(corners);
+        std::vector<cv::Point> polygon(corners, corners + 4);
+        if (object.kind == ObjectKind::bin) {
+            cv::polylines(top, polygon, true, lit(object.color, light), 3);
+        } else {
+            cv::fillConvexPoly(top, polygon, lit(object.color, light));
+        }
+    }
+    const int gap = static_cast<int>(4 + 10 * (1.0 - state.gripper));
+    cv::rectangle(top, cv::Rect(width / 2 - gap - 3, height - 14, 3, 14), lit({0.15, 0.15, 0.15}, light), cv::FILLED);
+    cv::rectangle(top, cv::Rect(width / 2 + gap, height - 14, 3, 14), lit({0.15, 0.15, 0.15}, light), cv::FILLED);
+    images.wrist = top;
+    return images;
+}
+
+}  // namespace
+
+CameraImages render(const SceneState& state, int width, int height) { return draw(state, width, height); }
+
+Encoder::Encoder(int dimension, unsigned seed) : dimension_(dimension) {
+    const int inputs = 2 * encoder_side * encoder_side * 3 + proprio_inputs;
+    projection_.create(dimension, inputs, CV_32F);
+    cv::RNG rng(seed);
+    rng.fill(projection_, cv::RNG::NORMAL, 0.0, 1.0 / std::sqrt(static_cast<double>(inputs)));
+}
+
+std::vector<float> Encoder::encode(const CameraImages& images, const SceneState& state) const {
+    cv::Mat input(projection_.cols, 1, CV_32F);
+    int offset = 0;
+    for (const cv::Mat* image : {&images.side, &images.wrist}) {
+        cv::Mat small;
+        cv::resize(*image, small, cv::Size(encoder_side, encoder_side), 0, 0, cv::INTER_AREA);
+        for (int r = 0; r < small.rows; ++r) {
+            for (int c = 0; c < small.cols; ++c) {
+                const cv::Vec3b pixel = small.at<cv::Vec3b>(r, c);
+                for (int ch = 0; ch < 3; ++ch) {
+                    // Centred pixels: a constant image component would make every cosine near 1.
+                    input.at<float>(offset++) = static_cast<float>(pixel[ch]) / 255.0F - 0.5F;
+                }
+            }
+        }
+    }
+    input.at<float>(offset++) = static_cast<float>(3.0 * state.ee.x());
+    input.at<float>(offset++) = static_cast<float>(3.0 * state.ee.y());
+    input.at<float>(offset++) = static_cast<float>(3.0 * state.ee.z());
+    input.at<float>(offset++) = static_cast<float>(state.gripper - 0.5);
+    const cv::Mat embedding = projection_ * input;
+    return std::vector<float>(embedding.begin<float>(), embedding.end<float>());
+}
+
+}  // namespace armada::sim

@@ -1,0 +1,260 @@
+#include "armada/sim/episodes.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+namespace armada::sim {
+
+namespace {
+
+// How far the task is from done: falls as the episode progresses.
+double remaining_work(const SceneState& state) {
+    const auto& item = state.objects[0];
+    const auto& target = state.objects[1];
+    const double to_target = std::hypot(item.position.x() - target.position.x(), item.position.y() - target.position.y());
+    const double to_item = state.held == 0 ? 0.0 : (state.ee - item.position).norm();
+    return to_target + 0.5 * to_item;
+}
+
+// A failure without an injected cause becomes one where progress stopped for good.
+int last_progress_step(const std::vector<double>& work) {
+    double best = std::numeric_limits<double>::infinity();
+    int step = 0;
+    for (std::size_t t = 0; t < work.size(); ++t) {
+        if (work[t] < best - 0.005) {
+            best = work[t];
+            step = static_cast<int>(t) + 1;
+        }
+    }
+    return step;
+}
+
+FailureMode mode_from_name(const std::string& name) {
+    for (auto mode : {FailureMode::slip, FailureMode::knock_over, FailureMode::stall, FailureMode::wrong_target,
+                      FailureMode::lighting_change}) {
+        if (name == failure_mode_name(mode)) return mode;
+    }
+    return FailureMode::none;
+}
+
+}  // namespace
+
+int default_max_steps(Task task) { return task == Task::pick_place ? 160 : 160; }
+
+EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps) {
+    EpisodeRecord record;
+    record.task = task;
+    record.seed = seed;
+    record.expert = true;
+    World world(task, seed);
+    std::mt19937 style_rng(seed ^ 0x51ed270bU);
+    ScriptedExpert expert(random_style(style_rng), seed);
+    // DART-style noise: the executed action is perturbed, the recorded one is the
+    // expert's, so demonstrations show how to correct small misalignments.
+    std::normal_distribution<double> noise(0.0, 0.004);
+    for (int t = 0; t < max_steps && !world.success(); ++t) {
+        const auto features = policy_features(world.state());
+        const Action action = expert.act(world.state());
+        Action executed = action;
+        executed.delta += Vec3(noise(style_rng), noise(style_rng), 0.5 * noise(style_rng));
+        world.step(executed);
+        record.actions.push_back(executed);
+        record.demonstration.push_back({features, action});
+        record.embeddings.push_back(encoder.encode(render(world.state()), world.state()));
+    }
+    record.success = world.success();
+    if (!record.success) {
+        record.failure_step = std::max(0, world.state().failure_step);
+        record.failure = world.state().failure;
+    }
+    return record;
+}
+
+EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbourPolicy& policy,
+                                 const FailureOptions& failures, const Encoder& encoder, int max_steps) {
+    EpisodeRecord record;
+    record.task = task;
+    record.seed = seed;
+    record.failures = failures;
+    World world(task, seed, failures);
+    policy.reset();
+    const FailureMode planned = world.state().planned_failure;
+    const int trigger = world.state().failure_trigger_step;
+    const int distractor = static_cast<int>(world.state().objects.size()) - 1;
+    std::vector<double> work;
+    for (int t = 0; t < max_steps && !world.success(); ++t) {
+        int target = 0;
+        Action action;
+        if (planned == FailureMode::wrong_target && t >= trigger && distractor >= 2) {
+            target = distractor;
+            world.mark_failure(FailureMode::wrong_target);
+        }
+        if (planned == FailureMode::stall && t >= trigger) {
+            // Freezes, twitching back and forth: it never gets anywhere again.
+            action.delta = Vec3((t % 2 == 0 ? 1.0 : -1.0) * 0.004, 0.0, 0.0);
+            action.gripper = world.state().gripper >= 0.5 ? 1.0 : 0.0;
+            world.mark_failure(FailureMode::stall);
+        } else {
+            action = policy.act(world.state(), target);
+        }
+        world.step(action);
+        record.actions.push_back(action);
+        record.embeddings.push_back(encoder.encode(render(world.state()), world.state()));
+        work.push_back(remaining_work(world.state()));
+    }
+    record.success = world.success();
+    if (!record.success) {
+        record.failure = world.state().failure;
+        record.failure_step = world.state().failure_step >= 0 ? world.state().failure_step : last_progress_step(work);
+    }
+    return record;
+}
+
+std::vector<SceneState> replay(const EpisodeRecord& record) {
+    World world(record.task, record.seed, record.expert ? FailureOptions{} : record.failures);
+    std::vector<SceneState> states{world.snapshot()};
+    for (const auto& action : record.actions) {
+        world.step(action);
+        states.push_back(world.snapshot());
+    }
+    return states;
+}
+
+Result<void> write_episode(const EpisodeRecord& record, const std::string& json_path) {
+    nlohmann::json out{{"task", task_name(record.task)},
+                       {"seed", record.seed},
+                       {"expert", record.expert},
+                       {"steps", record.steps()},
+                       {"success", record.success},
+                       {"failure_step", record.success ? nlohmann::json(nullptr) : nlohmann::json(record.failure_step)},
+                       {"failure_mode", failure_mode_name(record.failure)}};
+    out["failures"] = {{"slip_rate", record.failures.slip_rate},
+                       {"knock_over_rate", record.failures.knock_over_rate},
+                       {"stall_rate", record.failures.stall_rate},
+                       {"wrong_target_rate", record.failures.wrong_target_rate},
+                       {"lighting_change_rate", record.failures.lighting_change_rate},
+                       {"distractors", record.failures.distractors},
+                       {"force", failure_mode_name(record.failures.force)}};
+    nlohmann::json actions = nlohmann::json::array();
+    for (const auto& a : record.actions) {
+        actions.push_back({a.delta.x(), a.delta.y(), a.delta.z(), a.gripper});
+    }
+    out["actions"] = actions;
+    if (record.expert) {
+        nlohmann::json features = nlohmann::json::array();
+        nlohmann::json intended = nlohmann::json::array();
+        for (const auto& step : record.demonstration) {
+            features.push_back(step.features);
+            const auto& a = step.action;
+            intended.push_back({a.delta.x(), a.delta.y(), a.delta.z(), a.gripper});
+        }
+        out["features"] = features;
+        out["expert_actions"] = intended;  // what the expert meant; "actions" is what ran
+    }
+    std::ofstream file(json_path, std::ios::trunc);
+    file << out.dump() << '\n';
+    if (!file) {
+        return Error{fmt::format("{}: cannot write the episode (disk full or not writable)", json_path)};
+    }
+    return success();
+}
+
+Result<EpisodeRecord> read_episode(const std::string& json_path) {
+    std::ifstream file(json_path);
+    if (!file) {
+        return Error{fmt::format("{}: cannot read the episode", json_path)};
+    }
+    const auto in = nlohmann::json::parse(file, nullptr, false);
+    if (in.is_discarded() || !in.is_object()) {
+        return Error{fmt::format("{}: not an episode (invalid JSON)", json_path)};
+    }
+    try {
+        EpisodeRecord record;
+        auto task = parse_task(in.at("task").get<std::string>());
+        if (!task) {
+            return Error{fmt::format("{}: {}", json_path, task.error().message)};
+        }
+        record.task = task.value();
+        record.seed = in.at("seed").get<std::uint32_t>();
+        record.expert = in.at("expert").get<bool>();
+        record.success = in.at("success").get<bool>();
+        record.failure_step = in.at("failure_step").is_null() ? -1 : in.at("failure_step").get<int>();
+        record.failure = mode_from_name(in.at("failure_mode").get<std::string>());
+        const auto& f = in.at("failures");
+        record.failures.slip_rate = f.at("slip_rate").get<double>();
+        record.failures.knock_over_rate = f.at("knock_over_rate").get<double>();
+        record.failures.stall_rate = f.at("stall_rate").get<double>();
+        record.failures.wrong_target_rate = f.at("wrong_target_rate").get<double>();
+        record.failures.lighting_change_rate = f.at("lighting_change_rate").get<double>();
+        record.failures.distractors = f.at("distractors").get<int>();
+        record.failures.force = mode_from_name(f.at("force").get<std::string>());
+        const auto to_action = [](const nlohmann::json& a) {
+            return Action{Vec3(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()),
+                          a.at(3).get<double>()};
+        };
+        const auto& actions = in.at("actions");
+        for (std::size_t t = 0; t < actions.size(); ++t) {
+            record.actions.push_back(to_action(actions[t]));
+            if (record.expert) {
+                record.demonstration.push_back({in.at("features").at(t).get<std::vector<double>>(),
+                                                to_action(in.at("expert_actions").at(t))});
+            }
+        }
+        return record;
+    } catch (const nlohmann::json::exception& error) {
+        return Error{fmt::format("{}: malformed episode: {}", json_path, error.what())};
+    }
+}
+
+Result<std::vector<EpisodeRecord>> read_episodes(const std::string& folder) {
+    std::error_code error;
+    if (!std::filesystem::is_directory(folder, error)) {
+        return Error{fmt::format("{}: no such folder", folder)};
+    }
+    std::vector<std::filesystem::path> files;
+    for (const auto& entry : std::filesystem::directory_iterator(folder, error)) {
+        const auto name = entry.path().filename().string();
+        if (name.rfind("episode_", 0) == 0 && entry.path().extension() == ".json") {
+            files.push_back(entry.path());
+        }
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty()) {
+        return Error{fmt::format("{}: no episode_*.json files", folder)};
+    }
+    std::vector<EpisodeRecord> records;
+    for (const auto& file : files) {
+        auto record = read_episode(file.string());
+        if (!record) {
+            return record.error();
+        }
+        records.push_back(std::move(record).value());
+    }
+    return records;
+}
+
+cv::Mat contact_sheet(const EpisodeRecord& record, int columns) {
+    const auto states = replay(record);
+    const int frames = std::min<int>(columns * 2, static_cast<int>(states.size()));
+    const int size = 96;
+    const int rows = (frames + columns - 1) / columns;
+    cv::Mat sheet(rows * (2 * size + 14), columns * size, CV_8UC3, cv::Scalar(30, 30, 30));
+    for (int k = 0; k < frames; ++k) {
+        const std::size_t index = frames == 1 ? 0 : static_cast<std::size_t>(k) * (states.size() - 1) / static_cast<std::size_t>(frames - 1);
+        const auto images = render(states[index], size, size);
+        const int x = (k % columns) * size;
+        const int y = (k / columns) * (2 * size + 14);
+        images.side.copyTo(sheet(cv::Rect(x, y, size, size)));
+        images.wrist.copyTo(sheet(cv::Rect(x, y + size, size, size)));
+        cv::putText(sheet, fmt::format("t={}", index), {x + 2, y + 2 * size + 11}, cv::FONT_HERSHEY_PLAIN, 0.8,
+                    cv::Scalar(230, 230, 230), 1);
+    }
+    return sheet;
+}
+
+}  // namespace armada::sim

@@ -1,0 +1,244 @@
+// The simulated world: determinism under a seed, physics invariants,
+// snapshot/restore, encoder stability, and every failure mode when forced.
+
+#include <catch2/catch.hpp>
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "armada/sim/episodes.hpp"
+
+namespace {
+
+namespace sim = armada::sim;
+
+std::vector<sim::Demonstration> demonstrations(sim::Task task, int count, const sim::Encoder& encoder) {
+    std::vector<sim::Demonstration> demos;
+    for (int n = 0; n < count; ++n) {
+        const auto record = sim::run_expert_episode(task, 100 + static_cast<std::uint32_t>(n), encoder,
+                                                    sim::default_max_steps(task));
+        if (record.success) {
+            demos.push_back(record.demonstration);
+        }
+    }
+    return demos;
+}
+
+double distance(const std::vector<float>& a, const std::vector<float>& b) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+        const double d = static_cast<double>(a[k]) - static_cast<double>(b[k]);
+        sum += d * d;
+    }
+    return std::sqrt(sum);
+}
+
+double norm(const std::vector<float>& a) {
+    return distance(a, std::vector<float>(a.size(), 0.0F));
+}
+
+}  // namespace
+
+TEST_CASE("the task list names both tasks") {
+    CHECK(sim::task_names() == std::vector<std::string>{"pick_place", "push"});
+    CHECK(sim::parse_task("stack").error().message == "unknown task 'stack' (expected pick_place or push)");
+}
+
+TEST_CASE("the scripted expert solves both tasks most of the time") {
+    const sim::Encoder encoder;
+    for (const auto task : {sim::Task::pick_place, sim::Task::push}) {
+        int successes = 0;
+        for (int n = 0; n < 20; ++n) {
+            successes += sim::run_expert_episode(task, 300 + static_cast<std::uint32_t>(n), encoder,
+                                                 sim::default_max_steps(task)).success ? 1 : 0;
+        }
+        INFO(sim::task_name(task));
+        CHECK(successes >= 17);
+    }
+}
+
+TEST_CASE("episodes are deterministic under a seed, and differ between seeds") {
+    const sim::Encoder encoder;
+    const auto a = sim::run_expert_episode(sim::Task::pick_place, 7, encoder, 160);
+    const auto b = sim::run_expert_episode(sim::Task::pick_place, 7, encoder, 160);
+    const auto c = sim::run_expert_episode(sim::Task::pick_place, 8, encoder, 160);
+    REQUIRE(a.steps() == b.steps());
+    for (int t = 0; t < a.steps(); ++t) {
+        REQUIRE(a.embeddings[static_cast<std::size_t>(t)] == b.embeddings[static_cast<std::size_t>(t)]);
+    }
+    CHECK(a.embeddings.front() != c.embeddings.front());
+    // Replaying seed and actions reproduces the run.
+    sim::World world(sim::Task::pick_place, 7);
+    for (const auto& action : a.actions) {
+        world.step(action);
+    }
+    CHECK(world.success() == a.success);
+}
+
+TEST_CASE("objects never pass through the table, and a grasped object moves with the gripper") {
+    const sim::Encoder encoder;
+    for (const auto task : {sim::Task::pick_place, sim::Task::push}) {
+        for (std::uint32_t seed = 0; seed < 10; ++seed) {
+            const auto record = sim::run_expert_episode(task, seed, encoder, 160);
+            const auto states = sim::replay(record);
+            for (const auto& state : states) {
+                CHECK(state.ee.z() >= 0.01 - 1e-12);
+                for (const auto& object : state.objects) {
+                    if (object.position.z() < -0.1) {
+                        continue;  // fell off the table's edge
+                    }
+                    const double rest = object.upright ? object.size.z() / 2 : object.size.x() / 2;
+                    CHECK(object.position.z() >= rest - 1e-9);
+                }
+                if (state.held >= 0) {
+                    const auto& held = state.objects[static_cast<std::size_t>(state.held)];
+                    CHECK(std::hypot(held.position.x() - state.ee.x(), held.position.y() - state.ee.y()) < 1e-9);
+                    CHECK(state.gripper >= 0.5);
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("a pick-and-place demonstration grasps, carries and releases the block into the bin") {
+    const sim::Encoder encoder;
+    const auto record = sim::run_expert_episode(sim::Task::pick_place, 11, encoder, 160);
+    REQUIRE(record.success);
+    const auto states = sim::replay(record);
+    bool held = false;
+    for (const auto& state : states) {
+        held = held || state.held == 0;
+    }
+    CHECK(held);
+    CHECK(states.back().held == -1);
+}
+
+TEST_CASE("restore puts the scene back exactly, and the same actions then give the same future") {
+    sim::World world(sim::Task::push, 5);
+    sim::ScriptedExpert expert({}, 5);
+    for (int t = 0; t < 15; ++t) {
+        world.step(expert.act(world.state()));
+    }
+    const auto snapshot = world.snapshot();
+    std::vector<sim::Action> actions;
+    for (int t = 0; t < 20; ++t) {
+        actions.push_back(expert.act(world.state()));
+        world.step(actions.back());
+    }
+    const auto after = world.snapshot();
+    world.restore(snapshot);
+    CHECK(world.state().step == 15);
+    CHECK(world.state().ee == snapshot.ee);
+    for (const auto& action : actions) {
+        world.step(action);
+    }
+    CHECK(world.state().ee == after.ee);
+    CHECK(world.state().objects[0].position == after.objects[0].position);
+}
+
+TEST_CASE("the encoder is deterministic and stable: small scene changes move the embedding little") {
+    const sim::Encoder encoder(64);
+    sim::World world(sim::Task::pick_place, 3);
+    const auto base = world.state();
+    const auto e1 = encoder.encode(sim::render(base), base);
+    const auto e2 = encoder.encode(sim::render(base), base);
+    CHECK(e1 == e2);
+    CHECK(e1.size() == 64);
+    auto nudged = base;
+    nudged.ee.x() += 0.002;
+    const auto e3 = encoder.encode(sim::render(nudged), nudged);
+    auto moved = base;
+    moved.ee += sim::Vec3(0.2, 0.15, -0.15);
+    moved.objects[0].position.x() += 0.2;
+    const auto e4 = encoder.encode(sim::render(moved), moved);
+    CHECK(distance(e1, e3) < 0.1 * norm(e1));
+    CHECK(distance(e1, e4) > 3.0 * distance(e1, e3));
+    CHECK(sim::Encoder(32).encode(sim::render(base), base).size() == 32);
+}
+
+TEST_CASE("the cameras render both views at the requested size, lighting changing the pixels") {
+    sim::World world(sim::Task::push, 4);
+    auto state = world.state();
+    const auto images = sim::render(state, 128, 128);
+    CHECK(images.side.size() == cv::Size(128, 128));
+    CHECK(images.wrist.size() == cv::Size(128, 128));
+    state.lighting.brightness *= 0.5;
+    const auto darker = sim::render(state, 128, 128);
+    CHECK(cv::mean(darker.side)[0] < cv::mean(images.side)[0]);
+}
+
+TEST_CASE("every failure mode happens when forced, with its ground truth") {
+    const sim::Encoder encoder;
+    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::pick_place, 20, encoder), 9);
+    for (const auto mode : {sim::FailureMode::slip, sim::FailureMode::knock_over, sim::FailureMode::stall,
+                            sim::FailureMode::wrong_target}) {
+        INFO(sim::failure_mode_name(mode));
+        sim::FailureOptions options;
+        options.force = mode;
+        int seen = 0;
+        for (std::uint32_t seed = 0; seed < 5; ++seed) {
+            const auto record = sim::run_policy_episode(sim::Task::pick_place, 500 + seed, policy, options, encoder, 110);
+            if (!record.success && record.failure == mode) {
+                ++seen;
+                CHECK(record.failure_step >= 0);
+                CHECK(record.failure_step < record.steps());
+            } else if (record.success && mode == sim::FailureMode::slip) {
+                // A slip that left the block standing can be recovered: the drop
+                // must still have happened (released while the gripper was told to hold).
+                const auto states = sim::replay(record);
+                for (std::size_t t = 1; t < states.size(); ++t) {
+                    if (states[t - 1].held == 0 && states[t].held == -1 && record.actions[t - 1].gripper >= 0.5) {
+                        ++seen;
+                        break;
+                    }
+                }
+            }
+        }
+        CHECK(seen >= 3);
+    }
+    // A lighting change is not a task failure; it changes what the cameras see.
+    sim::FailureOptions lighting;
+    lighting.force = sim::FailureMode::lighting_change;
+    sim::World world(sim::Task::pick_place, 1, lighting);
+    const double before = world.state().lighting.brightness;
+    for (int t = 0; t < 60; ++t) {
+        world.step({});
+    }
+    CHECK(world.state().lighting.brightness < before);
+}
+
+TEST_CASE("the imitation policy succeeds on a fair share of rollouts, and chunks are stochastic") {
+    const sim::Encoder encoder;
+    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::push, 20, encoder), 4);
+    int successes = 0;
+    for (std::uint32_t seed = 0; seed < 20; ++seed) {
+        successes += sim::run_policy_episode(sim::Task::push, 900 + seed, policy, {}, encoder, 120).success ? 1 : 0;
+    }
+    CHECK(successes >= 8);
+    CHECK(successes <= 19);  // imitation is imperfect: FLOAT has failures to find
+    sim::World world(sim::Task::push, 2);
+    const auto a = policy.sample_chunk(world.state());
+    const auto b = policy.sample_chunk(world.state());
+    CHECK(a.size() == sim::NearestNeighbourPolicy::chunk);
+    CHECK(a.front().delta != b.front().delta);
+}
+
+TEST_CASE("episodes survive a write and a read; bad episode files are named") {
+    const sim::Encoder encoder;
+    const auto record = sim::run_expert_episode(sim::Task::push, 21, encoder, 160);
+    const std::string dir = ARMADA_TEST_OUTPUT_DIR "/sim-episode";
+    std::filesystem::create_directories(dir);
+    REQUIRE(sim::write_episode(record, dir + "/episode_0000.json").ok());
+    auto back = sim::read_episode(dir + "/episode_0000.json");
+    REQUIRE(back.ok());
+    CHECK(back->actions.size() == record.actions.size());
+    CHECK(back->demonstration.size() == record.demonstration.size());
+    CHECK(back->success == record.success);
+    CHECK(sim::replay(back.value()).back().ee == sim::replay(record).back().ee);
+    std::ofstream(dir + "/broken.json") << "{\"task\": \"push\"}";
+    CHECK_THAT(sim::read_episode(dir + "/broken.json").error().message,
+               Catch::StartsWith(dir + "/broken.json: malformed episode"));
+}
