@@ -70,4 +70,5 @@ armada_add_test(process_tests
   SOURCES
     integration/test_pubsub_processes.cpp
     integration/test_cli.cpp
-  LIBS nlohmann_json::nlohmann_json)
+    integration/test_sim_cli.cpp
+  LIBS nlohmann_json::nlohmann_json armada::sim)

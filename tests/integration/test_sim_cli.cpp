@@ -1,0 +1,82 @@
+// `armada sim` end to end: demonstrations and an expert library that
+// `armada float eval` reads, rollouts with ground truth, a contact sheet.
+
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "process.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+using armada::test::run_armada;
+
+}  // namespace
+
+TEST_CASE("armada sim tasks prints one task a line") {
+    const auto result = run_armada({"sim", "tasks"}, 20s);
+    CHECK(result.exit_code == 0);
+    CHECK(result.out == "pick_place\npush\n");
+}
+
+TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their output") {
+    const std::string dir = armada::test::scratch_dir("sim-cli");
+    const auto demos = run_armada({"sim", "demos", "--task", "push", "--count", "8", "--seed", "3", "--output",
+                                   dir + "/demos", "--json"},
+                                  120s);
+    INFO(demos.err);
+    REQUIRE(demos.exit_code == 0);
+    CHECK(nlohmann::json::parse(demos.out)["count"] == 8);
+    CHECK(std::filesystem::exists(dir + "/demos/experts/demo_0007.npy"));
+    CHECK(std::filesystem::exists(dir + "/demos/episodes/episode_0007.json"));
+
+    const auto rollouts = run_armada({"sim", "rollouts", "--task", "push", "--count", "6", "--seed", "50", "--demos",
+                                      dir + "/demos", "--output", dir + "/rollouts", "--json"},
+                                     120s);
+    INFO(rollouts.err);
+    REQUIRE(rollouts.exit_code == 0);
+    const auto summary = nlohmann::json::parse(rollouts.out);
+    CHECK(summary["count"] == 6);
+    for (int n = 0; n < 6; ++n) {
+        const std::string stem = dir + "/rollouts/episode_000" + std::to_string(n);
+        std::ifstream in(stem + ".json");
+        const auto episode = nlohmann::json::parse(in);
+        CHECK(episode.contains("success"));
+        if (!episode["success"].get<bool>()) {
+            CHECK(episode["failure_step"].is_number_integer());
+        }
+        CHECK(std::filesystem::exists(stem + ".npy"));
+    }
+
+    const auto eval = run_armada({"float", "eval", "--experts", dir + "/demos/experts", "--rollout",
+                                  dir + "/rollouts/episode_0000.npy", "--json"},
+                                 120s);
+    INFO(eval.err);
+    REQUIRE(eval.exit_code == 0);
+    CHECK_FALSE(nlohmann::json::parse(eval.out)["evaluations"].empty());
+
+    const auto render = run_armada({"sim", "render", dir + "/rollouts/episode_0000.json", "--output",
+                                    dir + "/sheet.png"},
+                                   60s);
+    REQUIRE(render.exit_code == 0);
+    const cv::Mat sheet = cv::imread(dir + "/sheet.png");
+    REQUIRE_FALSE(sheet.empty());
+    CHECK(sheet.cols == 8 * 96);
+}
+
+TEST_CASE("sim commands refuse bad input with exit code 2") {
+    const std::string dir = armada::test::scratch_dir("sim-cli-bad");
+    CHECK(run_armada({"sim", "demos", "--task", "stack", "--output", dir}, 20s).exit_code == 2);
+    const auto no_demos = run_armada({"sim", "rollouts", "--task", "push", "--demos", dir + "/none", "--output", dir}, 20s);
+    CHECK(no_demos.exit_code == 2);
+    CHECK_THAT(no_demos.err, Catch::Contains("no such folder"));
+    std::ofstream(dir + "/episode.json") << "not json";
+    const auto bad = run_armada({"sim", "render", dir + "/episode.json", "--output", dir + "/x.png"}, 20s);
+    CHECK(bad.exit_code == 2);
+    CHECK_THAT(bad.err, Catch::Contains("not an episode (invalid JSON)"));
+}
