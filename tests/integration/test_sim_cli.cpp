@@ -60,6 +60,22 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
     REQUIRE(eval.exit_code == 0);
     CHECK_FALSE(nlohmann::json::parse(eval.out)["evaluations"].empty());
 
+    const auto evaluate = run_armada({"sim", "evaluate", "--demos", dir + "/demos", "--calibration",
+                                      dir + "/rollouts", "--rollouts", dir + "/rollouts", "--json"},
+                                     120s);
+    INFO(evaluate.err);
+    if (summary["success_rate"].get<double>() > 0.0) {
+        REQUIRE(evaluate.exit_code == 0);
+        const auto metrics = nlohmann::json::parse(evaluate.out);
+        for (const char* key : {"tpr", "tnr", "accuracy", "weighted_accuracy", "sample_tnr", "success_rate"}) {
+            INFO(key);
+            CHECK(metrics[key].get<double>() >= 0.0);
+            CHECK(metrics[key].get<double>() <= 1.0);
+        }
+        CHECK(metrics["episodes"] == 6);
+        CHECK(metrics["success_rate"] == summary["success_rate"]);
+    }
+
     const auto render = run_armada({"sim", "render", dir + "/rollouts/episode_0000.json", "--output",
                                     dir + "/sheet.png"},
                                    60s);

@@ -11,8 +11,11 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <unistd.h>
 
+#include "armada/float/calibration.hpp"
+#include "armada/float/float_detector.hpp"
 #include "armada/float/npy.hpp"
 #include "armada/sim/episodes.hpp"
 #include "commands.hpp"
@@ -200,6 +203,137 @@ int run_render(const SimArgs& args) {
     return exit_success;
 }
 
+struct EpisodeOutcome {
+    bool success = false;
+    int failure_step = -1;
+    int steps = 0;
+    std::optional<int> alert_step;
+    std::string mode;
+};
+
+// FLOAT over every rollout of a folder: final index and alert per episode.
+Result<std::vector<EpisodeOutcome>> run_float(const std::string& folder,
+                                              const std::shared_ptr<const float_core::ExpertLibrary>& library,
+                                              std::optional<double> threshold, std::vector<double>* final_indices) {
+    auto records = sim::read_episodes(folder);
+    if (!records) {
+        return records.error();
+    }
+    std::vector<EpisodeOutcome> outcomes;
+    int n = 0;
+    for (const auto& record : records.value()) {
+        auto embeddings = float_core::read_npy(fmt::format("{}/episode_{:04d}.npy", folder, n++));
+        if (!embeddings) {
+            return embeddings.error();
+        }
+        float_core::FloatDetector detector(library, {}, 0.2);
+        detector.set_threshold(threshold);
+        const float_core::EmbeddingMatrix steps = embeddings->cast<float>();
+        double last = 0.0;
+        for (Eigen::Index t = 0; t < steps.rows(); ++t) {
+            auto decision = detector.step({steps.data() + t * steps.cols(), static_cast<std::size_t>(steps.cols())});
+            if (!decision) {
+                return Error{fmt::format("{}: {}", folder, decision.error().message)};
+            }
+            last = (**decision).evaluation.index;
+        }
+        if (final_indices != nullptr && record.success) {
+            final_indices->push_back(last);
+        }
+        EpisodeOutcome outcome;
+        outcome.success = record.success;
+        outcome.failure_step = record.failure_step;
+        outcome.steps = record.steps();
+        outcome.mode = record.success ? "success"
+                                      : (record.failure == sim::FailureMode::none ? "policy" : sim::failure_mode_name(record.failure));
+        if (detector.alert()) {
+            outcome.alert_step = detector.alert()->step;
+        }
+        outcomes.push_back(outcome);
+    }
+    return outcomes;
+}
+
+struct EvaluateArgs {
+    std::string demos;
+    std::string calibration;
+    std::string rollouts;
+    double delta = 10.0;
+    bool json = false;
+};
+
+// The paper's detection metrics (eqs. 6-7) for FLOAT on simulated rollouts,
+// with the threshold calibrated on held-apart rollouts' successes.
+int run_evaluate(const EvaluateArgs& args) {
+    auto library = float_core::ExpertLibrary::load(args.demos + "/experts");
+    if (!library) {
+        spdlog::error("--demos: {}", library.error().message);
+        return exit_usage_error;
+    }
+    const auto shared = std::make_shared<const float_core::ExpertLibrary>(std::move(library).value());
+    std::vector<double> calibration_set;
+    auto calibration = run_float(args.calibration, shared, std::nullopt, &calibration_set);
+    if (!calibration) {
+        spdlog::error("--calibration: {}", calibration.error().message);
+        return exit_usage_error;
+    }
+    if (calibration_set.empty()) {
+        spdlog::error("--calibration: {} has no successful rollout to calibrate on", args.calibration);
+        return exit_usage_error;
+    }
+    const double threshold = float_core::percentile(calibration_set, 100.0 - args.delta);
+    auto outcomes = run_float(args.rollouts, shared, threshold, nullptr);
+    if (!outcomes) {
+        spdlog::error("--rollouts: {}", outcomes.error().message);
+        return exit_usage_error;
+    }
+    int failures = 0, detected = 0, successes = 0, quiet = 0;
+    long safe_steps = 0, safe_steps_quiet = 0;
+    std::map<std::string, int> mix;
+    for (const auto& o : outcomes.value()) {
+        ++mix[o.mode];
+        // Steps before the failure (every step of a success) and how many of them passed without an alert.
+        const int horizon = o.success ? o.steps : std::max(0, o.failure_step);
+        safe_steps += horizon;
+        safe_steps_quiet += o.alert_step ? std::min(horizon, *o.alert_step - 1) : horizon;
+        if (o.success) {
+            ++successes;
+            quiet += o.alert_step ? 0 : 1;
+        } else {
+            ++failures;
+            detected += o.alert_step ? 1 : 0;
+        }
+    }
+    const double total = static_cast<double>(outcomes->size());
+    const double success_rate = successes / total;
+    const double tpr = failures > 0 ? static_cast<double>(detected) / failures : 0.0;
+    const double tnr = successes > 0 ? static_cast<double>(quiet) / successes : 0.0;
+    const double sample_tnr = safe_steps > 0 ? static_cast<double>(safe_steps_quiet) / static_cast<double>(safe_steps) : 0.0;
+    nlohmann::json out{{"episodes", outcomes->size()},
+                       {"success_rate", success_rate},
+                       {"threshold", threshold},
+                       {"delta", args.delta},
+                       {"calibration_successes", calibration_set.size()},
+                       {"tpr", tpr},
+                       {"tnr", tnr},
+                       {"accuracy", (tpr + tnr) / 2.0},
+                       {"weighted_accuracy", tpr * success_rate + tnr * (1.0 - success_rate)},
+                       {"sample_tnr", sample_tnr},
+                       {"outcomes", mix}};
+    if (args.json) {
+        std::cout << out.dump(2) << '\n';
+        return exit_success;
+    }
+    std::cout << fmt::format("{} episodes, success rate {:.2f}; threshold {:.4f} (delta {}, {} calibration successes)\n",
+                             outcomes->size(), success_rate, threshold, args.delta, calibration_set.size());
+    std::cout << fmt::format("TPR {:.2f}  TNR {:.2f}  accuracy {:.2f}  weighted accuracy {:.2f}  sample-level TNR {:.2f}\n",
+                             tpr, tnr, (tpr + tnr) / 2.0, tpr * success_rate + tnr * (1.0 - success_rate), sample_tnr);
+    for (const auto& [mode, count] : mix) {
+        std::cout << fmt::format("  {:<16} {}\n", mode, count);
+    }
+    return exit_success;
+}
+
 }  // namespace
 
 void add_sim_command(CLI::App& app, Run& run) {
@@ -242,6 +376,18 @@ void add_sim_command(CLI::App& app, Run& run) {
     rollouts->add_option("--lighting-change-rate", args->lighting_change_rate, "... of a sudden lighting change")->check(CLI::Range(0.0, 1.0));
     rollouts->add_option("--distractors", args->distractors, "Distractor objects on the table")->check(CLI::Range(0, 5));
     rollouts->callback([&run, args] { run = [args] { return run_rollouts(*args); }; });
+
+    auto* evaluate = command->add_subcommand(
+        "evaluate", "FLOAT's TPR, TNR, accuracy, weighted accuracy and sample-level TNR on rollouts");
+    auto eval_args = std::make_shared<EvaluateArgs>();
+    evaluate->add_option("--demos", eval_args->demos, "Folder written by `armada sim demos`")->required();
+    evaluate->add_option("--calibration", eval_args->calibration,
+                         "Rollouts whose successes calibrate the threshold (held apart)")->required();
+    evaluate->add_option("--rollouts", eval_args->rollouts, "Rollouts to evaluate")->required();
+    evaluate->add_option("--delta", eval_args->delta, "delta: threshold = (100 - delta)-th percentile")
+        ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+    evaluate->add_flag("--json", eval_args->json, "Print the metrics as JSON");
+    evaluate->callback([&run, eval_args] { run = [eval_args] { return run_evaluate(*eval_args); }; });
 
     auto* render = command->add_subcommand("render", "A contact sheet (side and wrist frames) of an episode");
     render->add_option("episode", args->episode, "An episode_XXXX.json")->required();
