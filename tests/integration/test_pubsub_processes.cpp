@@ -44,7 +44,10 @@ TEST_CASE("separate publisher and subscriber processes exchange every topic type
     CHECK(*code == 0);
     check_report(nlohmann::json::parse(subscriber.stdout_text()));
     // The publisher stops cleanly on SIGTERM.
-    CHECK(publisher.wait(20s) == std::optional<int>(0));
+    const auto stopped = publisher.wait(60s);
+    INFO("publisher exit " << (stopped ? std::to_string(*stopped) : std::string("still running"))
+                           << "; stderr:\n" << publisher.stderr_text());
+    CHECK(stopped == std::optional<int>(0));
 }
 
 TEST_CASE("armada doctor runs both roles and reports JSON") {

@@ -242,3 +242,33 @@ TEST_CASE("episodes survive a write and a read; bad episode files are named") {
     CHECK_THAT(sim::read_episode(dir + "/broken.json").error().message,
                Catch::StartsWith(dir + "/broken.json: malformed episode"));
 }
+
+TEST_CASE("the scripted recovery controller finishes the task from a disturbed scene") {
+    for (const auto task : {sim::Task::pick_place, sim::Task::push}) {
+        INFO(sim::task_name(task));
+        int recovered = 0;
+        for (std::uint32_t seed = 0; seed < 6; ++seed) {
+            sim::World world(task, 700 + seed);
+            sim::ScriptedExpert expert({}, seed);
+            for (int t = 0; t < 25; ++t) {
+                world.step(expert.act(world.state()));
+            }
+            // A person (or a bump) moves things: the object is dropped and displaced,
+            // the arm thrown up and aside.
+            auto disturbed = world.snapshot();
+            disturbed.held = -1;
+            disturbed.gripper = 0.0;
+            auto& item = disturbed.objects[0];
+            item.position.x() = std::clamp(item.position.x() + 0.12, -0.3, 0.3);
+            item.position.y() = std::clamp(item.position.y() - 0.08, -0.2, 0.2);
+            item.position.z() = item.size.z() / 2;
+            disturbed.ee += sim::Vec3(-0.1, 0.1, 0.1);
+            world.restore(disturbed);
+            for (int t = 0; t < 200 && !world.success(); ++t) {
+                world.step(expert.act(world.state()));
+            }
+            recovered += world.success() ? 1 : 0;
+        }
+        CHECK(recovered >= 5);
+    }
+}

@@ -220,9 +220,9 @@ Result<std::vector<EpisodeOutcome>> run_float(const std::string& folder,
         return records.error();
     }
     std::vector<EpisodeOutcome> outcomes;
-    int n = 0;
     for (const auto& record : records.value()) {
-        auto embeddings = float_core::read_npy(fmt::format("{}/episode_{:04d}.npy", folder, n++));
+        const std::string npy = fs::path(record.source).replace_extension(".npy").string();
+        auto embeddings = float_core::read_npy(npy);
         if (!embeddings) {
             return embeddings.error();
         }

@@ -10,9 +10,18 @@ namespace armada {
 
 namespace {
 
-std::mutex shutdown_mutex;
-std::condition_variable shutdown_changed;
-bool shutdown_requested = false;
+struct ShutdownState {
+    std::mutex mutex;
+    std::condition_variable changed;
+    bool requested = false;
+};
+
+// Never destroyed: the signal thread may still be inside notify_all() while
+// main() returns and static destructors run.
+ShutdownState& shared_state() {
+    static auto* state = new ShutdownState;
+    return *state;
+}
 
 sigset_t shutdown_signals() {
     sigset_t set;
@@ -27,6 +36,7 @@ sigset_t shutdown_signals() {
 void Shutdown::install() {
     static std::once_flag once;
     std::call_once(once, [] {
+        shared_state();  // constructed before the signal thread can touch it
         sigset_t set = shutdown_signals();
         pthread_sigmask(SIG_BLOCK, &set, nullptr);
         std::thread([set] {
@@ -38,21 +48,24 @@ void Shutdown::install() {
 }
 
 bool Shutdown::requested() {
-    std::lock_guard lock(shutdown_mutex);
-    return shutdown_requested;
+    auto& state = shared_state();
+    std::lock_guard lock(state.mutex);
+    return state.requested;
 }
 
 bool Shutdown::wait_for(std::chrono::milliseconds timeout) {
-    std::unique_lock lock(shutdown_mutex);
-    return shutdown_changed.wait_for(lock, timeout, [] { return shutdown_requested; });
+    auto& state = shared_state();
+    std::unique_lock lock(state.mutex);
+    return state.changed.wait_for(lock, timeout, [&state] { return state.requested; });
 }
 
 void Shutdown::request() {
+    auto& state = shared_state();
     {
-        std::lock_guard lock(shutdown_mutex);
-        shutdown_requested = true;
+        std::lock_guard lock(state.mutex);
+        state.requested = true;
     }
-    shutdown_changed.notify_all();
+    state.changed.notify_all();
 }
 
 }  // namespace armada

@@ -44,7 +44,7 @@ FailureMode mode_from_name(const std::string& name) {
 
 }  // namespace
 
-int default_max_steps(Task task) { return task == Task::pick_place ? 160 : 160; }
+int default_max_steps(Task /*task*/) { return 160; }  // both tasks: ~2.5x the slowest demonstration
 
 EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps) {
     EpisodeRecord record;
@@ -175,6 +175,7 @@ Result<EpisodeRecord> read_episode(const std::string& json_path) {
     }
     try {
         EpisodeRecord record;
+        record.source = json_path;
         auto task = parse_task(in.at("task").get<std::string>());
         if (!task) {
             return Error{fmt::format("{}: {}", json_path, task.error().message)};

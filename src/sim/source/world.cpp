@@ -164,7 +164,7 @@ void World::step(const Action& action) {
         held.position = state_.ee - Vec3(0, 0, carry_offset);
         held.position.z() = std::max(held.position.z(), rest_height(held));
     }
-    maybe_inject(action);
+    maybe_inject();
     ++state_.step;
     if (unrecoverable()) {
         mark_failure(FailureMode::knock_over);  // no-op when a slip already toppled it
@@ -241,8 +241,7 @@ void World::push_objects(const Vec3& from, const Vec3& to) {
     }
 }
 
-void World::maybe_inject(const Action& action) {
-    (void)action;
+void World::maybe_inject() {
     if (state_.planned_failure == FailureMode::none || state_.step < state_.failure_trigger_step) {
         return;
     }

@@ -25,6 +25,7 @@ struct EpisodeRecord {
     bool success = false;
     int failure_step = -1;                       // ground truth: when it became a failure
     FailureMode failure = FailureMode::none;
+    std::string source;                          // the file it was read from, if any
     int steps() const { return static_cast<int>(actions.size()); }
 };
 

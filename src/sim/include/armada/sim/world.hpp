@@ -107,7 +107,7 @@ private:
     void place_objects(std::mt19937& rng);
     void update_grasp(double command);
     void push_objects(const Vec3& from, const Vec3& to);
-    void maybe_inject(const Action& action);
+    void maybe_inject();
 
     SceneState state_;
     FailureOptions failures_;
