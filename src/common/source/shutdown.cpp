@@ -3,7 +3,8 @@
 #include <csignal>
 #include <condition_variable>
 #include <mutex>
-#include <pthread.h>
+#include <cerrno>
+#include <unistd.h>
 #include <thread>
 
 namespace armada {
@@ -23,12 +24,13 @@ ShutdownState& shared_state() {
     return *state;
 }
 
-sigset_t shutdown_signals() {
-    sigset_t set;
-    sigemptyset(&set);
-    sigaddset(&set, SIGINT);
-    sigaddset(&set, SIGTERM);
-    return set;
+int wake_pipe[2] = {-1, -1};
+
+// Async-signal-safe: only write(2). Whichever thread the signal lands on
+// (libraries may start threads before install()), the process is not killed.
+void on_signal(int) {
+    const char byte = 1;
+    [[maybe_unused]] const auto written = write(wake_pipe[1], &byte, 1);
 }
 
 }  // namespace
@@ -36,12 +38,20 @@ sigset_t shutdown_signals() {
 void Shutdown::install() {
     static std::once_flag once;
     std::call_once(once, [] {
-        shared_state();  // constructed before the signal thread can touch it
-        sigset_t set = shutdown_signals();
-        pthread_sigmask(SIG_BLOCK, &set, nullptr);
-        std::thread([set] {
-            int signal = 0;
-            sigwait(&set, &signal);
+        shared_state();  // constructed before the waiter thread can touch it
+        if (pipe(wake_pipe) != 0) {
+            return;
+        }
+        struct sigaction action {};
+        action.sa_handler = on_signal;
+        sigemptyset(&action.sa_mask);
+        action.sa_flags = SA_RESTART;
+        sigaction(SIGINT, &action, nullptr);
+        sigaction(SIGTERM, &action, nullptr);
+        std::thread([] {
+            char byte = 0;
+            while (read(wake_pipe[0], &byte, 1) < 0 && errno == EINTR) {
+            }
             request();
         }).detach();
     });

@@ -1,9 +1,8 @@
 #pragma once
 
 // Child processes of armada commands (doctor's publisher, the demo's fleet,
-// benchmark peers): started with a clean signal mask, since armada blocks
-// SIGINT/SIGTERM in its own threads (shutdown.hpp) and a child inheriting
-// that mask could never be stopped.
+// benchmark peers): started with an empty signal mask, so that a child never
+// inherits blocked SIGINT/SIGTERM from whoever started its parent.
 
 #include <sys/types.h>
 

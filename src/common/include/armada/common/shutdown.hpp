@@ -1,9 +1,9 @@
 #pragma once
 
-// SIGINT/SIGTERM handling for long-running commands: the signals are blocked
-// in every thread (install before creating DDS participants, whose threads
-// inherit the mask) and received by one waiter thread, so services can wait
-// on a condition instead of polling a flag from a signal handler.
+// SIGINT/SIGTERM handling for long-running commands: a handler that only
+// writes to a pipe, and one waiter thread that turns it into a condition, so
+// services wait on a condition instead of polling a flag. A handler (not a
+// blocked mask) because a library may have started threads before install().
 
 #include <chrono>
 
@@ -11,7 +11,7 @@ namespace armada {
 
 class Shutdown {
 public:
-    // Blocks SIGINT and SIGTERM process-wide and starts the waiter. Call once, early.
+    // Installs the SIGINT/SIGTERM handler and starts the waiter. Call once, early.
     static void install();
     static bool requested();
     // True when shutdown was requested before the timeout.
