@@ -21,7 +21,7 @@ using armada::test::run_armada;
 TEST_CASE("armada --help lists the subcommands that exist") {
     const auto result = run_armada({"--help"}, 20s);
     CHECK(result.exit_code == 0);
-    for (const char* command : {"doctor", "config", "topics"}) {
+    for (const char* command : {"doctor", "config", "topics", "float", "sim"}) {
         CHECK_THAT(result.out, Catch::Contains(command));
     }
 }
@@ -29,7 +29,9 @@ TEST_CASE("armada --help lists the subcommands that exist") {
 TEST_CASE("every subcommand has --help") {
     for (const auto& args : std::vector<std::vector<std::string>>{
              {"doctor", "--help"}, {"config", "--help"}, {"config", "check", "--help"},
-             {"topics", "--help"}}) {
+             {"topics", "--help"}, {"float", "--help"}, {"float", "eval", "--help"}, {"sim", "--help"},
+             {"sim", "tasks", "--help"}, {"sim", "demos", "--help"}, {"sim", "rollouts", "--help"},
+             {"sim", "evaluate", "--help"}, {"sim", "render", "--help"}}) {
         const auto result = run_armada(args, 20s);
         INFO(args[0]);
         CHECK(result.exit_code == 0);
