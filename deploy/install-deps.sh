@@ -9,7 +9,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libyaml-cpp-dev
   catch2 libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libzstd-dev libsystemd-dev
-  python3 python3-numpy python3-pot
+  python3 python3-numpy python3-pot python3-onnx
 )
 
 missing=()

@@ -60,6 +60,19 @@ armada_add_test(sim_tests
   SOURCES sim/test_sim.cpp
   LIBS armada::sim)
 
+# The ONNX encoder against a tiny model made by python3-onnx, built first as a fixture.
+set(ARMADA_ONNX_ENCODER_DIR ${ARMADA_TEST_OUTPUT_DIR}/onnx-encoder)
+add_test(NAME onnx_tiny_encoder
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sim/make_tiny_encoder.py ${ARMADA_ONNX_ENCODER_DIR})
+set_tests_properties(onnx_tiny_encoder PROPERTIES FIXTURES_SETUP onnx_encoder TIMEOUT 120)
+add_executable(onnx_tests sim/test_onnx_encoder.cpp)
+target_link_libraries(onnx_tests PRIVATE armada_test_support armada::sim armada::float)
+target_compile_definitions(onnx_tests PRIVATE ARMADA_ONNX_ENCODER_DIR="${ARMADA_ONNX_ENCODER_DIR}")
+armada_set_warnings(onnx_tests)
+catch_discover_tests(onnx_tests
+  TEST_PREFIX "onnx_tests: "
+  PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED onnx_encoder)
+
 armada_add_test(dds_tests
   SOURCES
     integration/test_locators.cpp

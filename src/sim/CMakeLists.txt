@@ -1,5 +1,5 @@
 # The simulated world (no DDS): tasks, physics, cameras, encoder, expert and policy.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 add_library(armada_sim STATIC
   source/camera.cpp
   source/controllers.cpp

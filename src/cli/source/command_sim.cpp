@@ -42,7 +42,16 @@ struct SimArgs {
     int distractors = 0;
     bool json = false;
     std::string episode;
+    std::string encoder;  // an ONNX model instead of the random-feature encoder
 };
+
+// The encoder of --encoder, or the random-feature one of --embedding-dim.
+Result<sim::Encoder> make_encoder(const SimArgs& args) {
+    if (args.encoder.empty()) {
+        return sim::Encoder(args.dimension);
+    }
+    return sim::Encoder::from_onnx(args.encoder);
+}
 
 void show_progress(const char* what, int done, int total) {
     if (isatty(STDERR_FILENO) != 0) {
@@ -82,11 +91,15 @@ int run_demos(const SimArgs& args) {
             return exit_usage_error;
         }
     }
-    const sim::Encoder encoder(args.dimension);
+    auto encoder = make_encoder(args);
+    if (!encoder) {
+        spdlog::error("--encoder: {}", encoder.error().message);
+        return exit_usage_error;
+    }
     const int max_steps = args.max_steps > 0 ? args.max_steps : sim::default_max_steps(*task);
     int successes = 0;
     for (int n = 0; n < args.count; ++n) {
-        const auto record = sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), encoder, max_steps);
+        const auto record = sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), *encoder, max_steps);
         successes += record.success ? 1 : 0;
         const std::string stem = fmt::format("{:04d}", n);
         auto written = sim::write_episode(record, fmt::format("{}/episodes/episode_{}.json", args.output, stem));
@@ -144,7 +157,11 @@ int run_rollouts(const SimArgs& args) {
     failures.wrong_target_rate = args.wrong_target_rate;
     failures.lighting_change_rate = args.lighting_change_rate;
     failures.distractors = args.distractors;
-    const sim::Encoder encoder(args.dimension);
+    auto encoder = make_encoder(args);
+    if (!encoder) {
+        spdlog::error("--encoder: {}", encoder.error().message);
+        return exit_usage_error;
+    }
     if (demonstrations.empty()) {
         spdlog::error("--demos: {} has no successful demonstration to imitate", args.demos);
         return exit_usage_error;
@@ -156,7 +173,7 @@ int run_rollouts(const SimArgs& args) {
     std::map<std::string, int> modes;
     for (int n = 0; n < args.count; ++n) {
         const auto record = sim::run_policy_episode(*task, args.seed + static_cast<std::uint32_t>(n), policy, failures,
-                                                    encoder, max_steps);
+                                                    *encoder, max_steps);
         successes += record.success ? 1 : 0;
         if (!record.success) {
             ++modes[record.failure == sim::FailureMode::none ? "policy" : sim::failure_mode_name(record.failure)];
@@ -348,7 +365,11 @@ void add_sim_command(CLI::App& app, Run& run) {
         sub->add_option("--max-steps", args->max_steps,
                         "Episode cap (default: demos the task's 160 steps; rollouts L, the longest demonstration)")
             ->check(CLI::Range(1, 10000));
-        sub->add_option("--embedding-dim", args->dimension, "Encoder output dimension")->check(CLI::Range(1, 4096))->capture_default_str();
+        sub->add_option("--embedding-dim", args->dimension, "Random-feature encoder output dimension")
+            ->check(CLI::Range(1, 4096))->capture_default_str();
+        sub->add_option("--encoder", args->encoder,
+                        "An ONNX policy encoder instead (input [1, 6, 16, 16]; see docs/sim.md); use the same "
+                        "for demos and rollouts");
         sub->add_flag("--json", args->json, "Print the summary as JSON");
     };
 

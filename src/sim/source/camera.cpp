@@ -1,9 +1,12 @@
 #include "armada/sim/camera.hpp"
 
+#include <fmt/format.h>
+#include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
 namespace armada::sim {
 
@@ -112,6 +115,37 @@ CameraImages draw(const SceneState& state, int width, int height) {
 
 CameraImages render(const SceneState& state, int width, int height) { return draw(state, width, height); }
 
+struct Encoder::Onnx {
+    cv::dnn::Net net;
+    int input_size = 16;
+    std::mutex mutex;  // forward() is not const
+};
+
+Result<Encoder> Encoder::from_onnx(const std::string& path, int input_size) {
+    auto onnx = std::make_shared<Onnx>();
+    try {
+        onnx->net = cv::dnn::readNetFromONNX(path);
+    } catch (const cv::Exception& error) {
+        return Error{fmt::format("{}: cannot load the ONNX encoder: {}", path, error.msg)};
+    }
+    if (onnx->net.empty()) {
+        return Error{fmt::format("{}: cannot load the ONNX encoder", path)};
+    }
+    onnx->input_size = input_size;
+    Encoder encoder{OnnxTag{}};
+    encoder.onnx_ = onnx;
+    // One run on a blank scene tells the embedding size, and proves the model runs.
+    const SceneState blank;
+    CameraImages images{cv::Mat(96, 96, CV_8UC3, cv::Scalar::all(128)), cv::Mat(96, 96, CV_8UC3, cv::Scalar::all(128))};
+    try {
+        encoder.dimension_ = static_cast<int>(encoder.encode(images, blank).size());
+    } catch (const cv::Exception& error) {
+        return Error{fmt::format("{}: the ONNX encoder does not take a [1, 6, {}, {}] input: {}", path, input_size,
+                                 input_size, error.msg)};
+    }
+    return encoder;
+}
+
 Encoder::Encoder(int dimension, unsigned seed) : dimension_(dimension) {
     const int inputs = 2 * encoder_side * encoder_side * 3 + proprio_inputs;
     projection_.create(dimension, inputs, CV_32F);
@@ -120,6 +154,27 @@ Encoder::Encoder(int dimension, unsigned seed) : dimension_(dimension) {
 }
 
 std::vector<float> Encoder::encode(const CameraImages& images, const SceneState& state) const {
+    if (onnx_) {
+        const int size = onnx_->input_size;
+        const int dims[4] = {1, 6, size, size};
+        cv::Mat blob(4, dims, CV_32F);
+        int channel = 0;
+        for (const cv::Mat* image : {&images.side, &images.wrist}) {
+            cv::Mat small;
+            cv::resize(*image, small, cv::Size(size, size), 0, 0, cv::INTER_AREA);
+            for (int ch = 0; ch < 3; ++ch, ++channel) {
+                for (int r = 0; r < size; ++r) {
+                    for (int c = 0; c < size; ++c) {
+                        blob.ptr<float>(0, channel, r)[c] = static_cast<float>(small.at<cv::Vec3b>(r, c)[ch]) / 255.0F - 0.5F;
+                    }
+                }
+            }
+        }
+        std::lock_guard lock(onnx_->mutex);
+        onnx_->net.setInput(blob);
+        const cv::Mat output = onnx_->net.forward().reshape(1, 1);
+        return std::vector<float>(output.begin<float>(), output.end<float>());
+    }
     cv::Mat input(projection_.cols, 1, CV_32F);
     int offset = 0;
     for (const cv::Mat* image : {&images.side, &images.wrist}) {
