@@ -124,8 +124,7 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
     const auto episode_start = Clock::now();
     for (int t = 0; t < c.length; ++t) {
         const auto start = Clock::now();
-        auto evaluation = online.step(std::span<const float>(inputs.rollout.data() + static_cast<std::ptrdiff_t>(t) * c.dim,
-                                                             static_cast<std::size_t>(c.dim)));
+        auto evaluation = online.step(fc::embedding_row(inputs.rollout, t));
         const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
         if (!evaluation || !evaluation->has_value()) {
             throw std::runtime_error(evaluation ? "no evaluation" : evaluation.error().message);

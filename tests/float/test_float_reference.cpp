@@ -44,9 +44,7 @@ std::vector<ReferenceCase> load_cases() {
     return cases;
 }
 
-std::span<const float> row(const fc::EmbeddingMatrix& m, int r) {
-    return {m.data() + static_cast<std::ptrdiff_t>(r) * m.cols(), static_cast<std::size_t>(m.cols())};
-}
+std::span<const float> row(const fc::EmbeddingMatrix& m, int r) { return fc::embedding_row(m, r); }
 
 fc::FloatOptions options_for(const ReferenceCase& c, fc::Precision precision) {
     fc::FloatOptions options;

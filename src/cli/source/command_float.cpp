@@ -10,11 +10,11 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <unistd.h>
 
 #include "armada/float/calibration.hpp"
 #include "armada/float/float_detector.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 namespace armada::cli {
 
@@ -68,29 +68,6 @@ Result<std::optional<double>> resolve_threshold(const EvalArgs& args) {
     return calibration->threshold();
 }
 
-class Progress {
-public:
-    explicit Progress(int total) : total_(total), enabled_(isatty(STDERR_FILENO) != 0) {}
-    void update(int step) {
-        const auto now = std::chrono::steady_clock::now();
-        if (!enabled_ || now - last_ < std::chrono::milliseconds(200)) {
-            return;
-        }
-        last_ = now;
-        std::cerr << fmt::format("\revaluating step {}/{}", step, total_) << std::flush;
-    }
-    ~Progress() {
-        if (enabled_) {
-            std::cerr << "\r\033[K" << std::flush;
-        }
-    }
-
-private:
-    int total_;
-    bool enabled_;
-    std::chrono::steady_clock::time_point last_{};
-};
-
 int run_eval(const EvalArgs& args) {
     auto library = fc::ExpertLibrary::load(args.experts);
     if (!library) {
@@ -121,7 +98,7 @@ int run_eval(const EvalArgs& args) {
 
     const fc::EmbeddingMatrix steps = rollout->cast<float>();
     nlohmann::json evaluations = nlohmann::json::array();
-    Progress progress(static_cast<int>(steps.rows()));
+    Progress progress("evaluating step", static_cast<int>(steps.rows()));
     double total_seconds = 0.0;
     if (!args.json) {
         std::cout << fmt::format("{:>6} {:>12} {:>8} {:>10} {:>10} {:>9}\n", "STEP", "LAMBDA",
@@ -129,9 +106,7 @@ int run_eval(const EvalArgs& args) {
     }
     for (Eigen::Index t = 0; t < steps.rows(); ++t) {
         progress.update(static_cast<int>(t + 1));
-        const std::span<const float> embedding(steps.data() + t * steps.cols(),
-                                               static_cast<std::size_t>(steps.cols()));
-        auto decision = detector.step(embedding);
+        auto decision = detector.step(fc::embedding_row(steps, t));
         if (!decision) {
             spdlog::error("{}: {}", args.rollout, decision.error().message);
             return exit_runtime_failure;

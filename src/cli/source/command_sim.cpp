@@ -12,13 +12,13 @@
 #include <map>
 #include <memory>
 #include <optional>
-#include <unistd.h>
 
 #include "armada/float/calibration.hpp"
 #include "armada/float/float_detector.hpp"
 #include "armada/float/npy.hpp"
 #include "armada/sim/episodes.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 namespace armada::cli {
 
@@ -51,12 +51,6 @@ Result<sim::Encoder> make_encoder(const SimArgs& args) {
         return sim::Encoder(args.dimension);
     }
     return sim::Encoder::from_onnx(args.encoder);
-}
-
-void show_progress(const char* what, int done, int total) {
-    if (isatty(STDERR_FILENO) != 0) {
-        std::cerr << fmt::format("\r{} {}/{}", what, done, total) << (done == total ? "\n" : "") << std::flush;
-    }
 }
 
 Result<void> write_embeddings(const sim::EpisodeRecord& record, const std::string& path) {
@@ -98,6 +92,7 @@ int run_demos(const SimArgs& args) {
     }
     const int max_steps = args.max_steps > 0 ? args.max_steps : sim::default_max_steps(*task);
     int successes = 0;
+    Progress progress("demonstrations", args.count);
     for (int n = 0; n < args.count; ++n) {
         const auto record = sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), *encoder, max_steps);
         successes += record.success ? 1 : 0;
@@ -110,7 +105,7 @@ int run_demos(const SimArgs& args) {
             spdlog::error("{}", written.error().message);
             return exit_runtime_failure;
         }
-        show_progress("demonstrations", n + 1, args.count);
+        progress.update(n + 1);
     }
     if (args.json) {
         std::cout << nlohmann::json{{"task", args.task}, {"count", args.count}, {"successes", successes},
@@ -171,6 +166,7 @@ int run_rollouts(const SimArgs& args) {
     const int max_steps = args.max_steps > 0 ? args.max_steps : longest;
     int successes = 0;
     std::map<std::string, int> modes;
+    Progress progress("rollouts", args.count);
     for (int n = 0; n < args.count; ++n) {
         const auto record = sim::run_policy_episode(*task, args.seed + static_cast<std::uint32_t>(n), policy, failures,
                                                     *encoder, max_steps);
@@ -187,7 +183,7 @@ int run_rollouts(const SimArgs& args) {
             spdlog::error("{}", written.error().message);
             return exit_runtime_failure;
         }
-        show_progress("rollouts", n + 1, args.count);
+        progress.update(n + 1);
     }
     const double rate = args.count > 0 ? static_cast<double>(successes) / args.count : 0.0;
     if (args.json) {
@@ -248,7 +244,7 @@ Result<std::vector<EpisodeOutcome>> run_float(const std::string& folder,
         const float_core::EmbeddingMatrix steps = embeddings->cast<float>();
         double last = 0.0;
         for (Eigen::Index t = 0; t < steps.rows(); ++t) {
-            auto decision = detector.step({steps.data() + t * steps.cols(), static_cast<std::size_t>(steps.cols())});
+            auto decision = detector.step(float_core::embedding_row(steps, t));
             if (!decision) {
                 return Error{fmt::format("{}: {}", folder, decision.error().message)};
             }

@@ -126,7 +126,8 @@ public:
         double omega = control.omega == 1.0 ? 1.0 : omega_;
         bool tripped = false;
         double best_error = std::numeric_limits<double>::infinity();
-        errors_.clear();
+        std::vector<double> errors_seen;  // for the rate estimate in adapt_omega
+        errors_seen.reserve(64);
         for (int p = 0; p < control.max_iterations; ++p) {
             const bool check_previous = p >= 1 && (p - 1) % control.check_every == 0;
             std::copy(u_.begin(), u_.end(), u_prev.begin());
@@ -159,13 +160,13 @@ public:
                 }
                 best_error = std::min(best_error, stats.marginal_error);
                 if (!tripped) {
-                    errors_.push_back(stats.marginal_error);
+                    errors_seen.push_back(stats.marginal_error);
                 }
                 if (stats.marginal_error < control.tolerance) {
                     restore(u_prev, v_prev, dummy_prev);
                     stats.iterations = p;
                     stats.converged = true;
-                    adapt_omega(control, tripped);
+                    adapt_omega(control, tripped, errors_seen);
                     return stats;
                 }
             }
@@ -178,7 +179,7 @@ public:
                 stats.out_of_time = true;
                 stats.marginal_error = marginal_error(control.norm);
                 stats.converged = stats.marginal_error < control.tolerance;
-                adapt_omega(control, tripped);
+                adapt_omega(control, tripped, errors_seen);
                 return stats;
             }
         }
@@ -187,7 +188,7 @@ public:
             stats.marginal_error = marginal_error(control.norm);
         }
         stats.converged = stats.marginal_error < control.tolerance;
-        adapt_omega(control, tripped);
+        adapt_omega(control, tripped, errors_seen);
         return stats;
     }
 
@@ -202,7 +203,7 @@ private:
     // rate kappa = (rho + omega - 1)^2 / (rho omega^2) and the optimum
     // 2 / (1 + sqrt(1 - kappa)); at or above it, rho ~ omega - 1 and omega
     // steps down. A safeguard trip steps down too.
-    void adapt_omega(const SolveControl& control, bool tripped) {
+    void adapt_omega(const SolveControl& control, bool tripped, const std::vector<double>& errors) {
         if (control.omega == 1.0) {
             return;
         }
@@ -212,12 +213,12 @@ private:
             omega_ = std::max(1.0, current - 0.1);
             return;
         }
-        const std::size_t n = errors_.size();
+        const std::size_t n = errors.size();
         if (n < 6) {
             return;  // too few iterations to learn from; keep what works
         }
         const std::size_t first = n / 2;
-        const double ratio = errors_[n - 1] / errors_[first];
+        const double ratio = errors[n - 1] / errors[first];
         if (!(ratio > 0.0) || !std::isfinite(ratio)) {
             return;
         }
@@ -235,6 +236,15 @@ private:
         double absolute = 0.0;  // L1 over every column
     };
 
+    // (K^T u) of the dummy column.
+    double dummy_dot() const {
+        double dot = 0.0;
+        for (int i = 0; i < rows_; ++i) {
+            dot += dummy_kernel_[static_cast<std::size_t>(i)] * u_[static_cast<std::size_t>(i)];
+        }
+        return dot;
+    }
+
     static double relaxed(double old_value, double target, double omega) {
         return omega == 1.0 ? target : old_value * std::exp(omega * std::log(target / old_value));
     }
@@ -246,10 +256,7 @@ private:
         ErrorPair errors{pass.squared_error, pass.absolute_error};
         last_min_dot_ = pass.min_dot;
         if (dummy_mass_ > 0.0) {
-            double dot = 0.0;
-            for (int i = 0; i < rows_; ++i) {
-                dot += dummy_kernel_[static_cast<std::size_t>(i)] * u_[static_cast<std::size_t>(i)];
-            }
+            const double dot = dummy_dot();
             const double residual = dummy_v_ * dot - dummy_mass_;
             errors.squared += residual * residual / dummy_multiplicity_;
             errors.absolute += std::abs(residual);
@@ -278,11 +285,7 @@ private:
             absolute_error += std::abs(residual);
         }
         if (dummy_mass_ > 0.0) {
-            double dot = 0.0;
-            for (int i = 0; i < rows_; ++i) {
-                dot += dummy_kernel_[static_cast<std::size_t>(i)] * u_[static_cast<std::size_t>(i)];
-            }
-            const double residual = dummy_v_ * dot - dummy_mass_;
+            const double residual = dummy_v_ * dummy_dot() - dummy_mass_;
             squared_error += residual * residual / dummy_multiplicity_;
             absolute_error += std::abs(residual);
         }
@@ -366,7 +369,6 @@ private:
     double dummy_v_ = 0.0;
     double last_min_dot_ = 0.0;
     double omega_ = 0.0;  // learnt over-relaxation; 0 until the first solve
-    std::vector<double> errors_;  // this solve's errors, for the rate estimate
     std::vector<double> a_;
     std::vector<double> f_;
     std::vector<double> u_;

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <span>
 #include <string>
 
 #include "armada/common/result.hpp"
@@ -18,6 +19,11 @@ using RowMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 using EmbeddingMatrix = RowMatrix<float>;
 // Values exactly as the file holds them (float32 files convert without loss).
 using NpyMatrix = RowMatrix<double>;
+
+// Step r of a (steps x d) embedding matrix, as the detectors take it.
+inline std::span<const float> embedding_row(const EmbeddingMatrix& matrix, Eigen::Index r) {
+    return {matrix.data() + r * matrix.cols(), static_cast<std::size_t>(matrix.cols())};
+}
 
 // Reads a 2-D little-endian float32 or float64 array (C or Fortran order).
 // Errors name the file and what is wrong: not .npy, wrong dtype, not 2-D,
