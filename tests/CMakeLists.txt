@@ -12,6 +12,15 @@ target_compile_definitions(armada_test_support PUBLIC
   ARMADA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 armada_set_warnings(armada_test_support)
 
+# CTest splits test names at ';': a TEST_CASE named with one would silently run nothing.
+file(GLOB_RECURSE ARMADA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(source ${ARMADA_TEST_SOURCES})
+  file(STRINGS ${source} bad_names REGEX "TEST_CASE\\(\"[^\"]*;")
+  if(bad_names)
+    message(FATAL_ERROR "${source}: a TEST_CASE name holds ';', which CTest splits: ${bad_names}")
+  endif()
+endforeach()
+
 # armada_add_test(<name> SOURCES ... LIBS ...): one executable, each TEST_CASE a CTest test.
 function(armada_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
@@ -85,3 +94,24 @@ armada_add_test(process_tests
     integration/test_cli.cpp
     integration/test_sim_cli.cpp
   LIBS nlohmann_json::nlohmann_json armada::sim)
+
+# Deterministic FLOAT inputs shared by the FLOAT service tests.
+add_library(armada_float_test_data STATIC support/synthetic_float.cpp)
+target_include_directories(armada_float_test_data PUBLIC support)
+target_link_libraries(armada_float_test_data PUBLIC armada::float Catch2::Catch2 PRIVATE fmt::fmt)
+armada_set_warnings(armada_float_test_data)
+
+armada_add_test(float_service_tests
+  SOURCES float_service/test_robot_monitor.cpp
+  LIBS armada::float_service armada_float_test_data fmt::fmt)
+
+add_executable(float_input_peer float_service/input_peer.cpp)
+target_link_libraries(float_input_peer PRIVATE armada::dds armada::common)
+armada_set_warnings(float_input_peer)
+
+armada_add_test(float_service_process_tests
+  SOURCES float_service/test_float_service_processes.cpp
+  LIBS armada::dds armada_float_test_data nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_definitions(float_service_process_tests PRIVATE
+  FLOAT_INPUT_PEER="$<TARGET_FILE:float_input_peer>")
+add_dependencies(float_service_process_tests float_input_peer)

@@ -1,6 +1,8 @@
 # FLOAT: pure algorithm (Eigen, no DDS), shared by the service, the robot, benchmarks and offline tools.
 add_library(armada_float STATIC
+  source/alert_tracker.cpp
   source/calibration.cpp
+  source/detector.cpp
   source/expert_library.cpp
   source/float_detector.cpp
   source/kernels.cpp

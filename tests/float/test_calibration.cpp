@@ -89,7 +89,7 @@ TEST_CASE("calibration survives a save and a load, and a new version inherits fl
     CHECK(loaded->find({"push", "v1"})->successes().empty());
 }
 
-TEST_CASE("a missing calibration file is an empty store; a malformed one names file, line and key") {
+TEST_CASE("a missing calibration file is an empty store and a malformed one names file, line and key") {
     auto missing = fc::CalibrationStore::load("/nonexistent/calibration.yaml");
     REQUIRE(missing.ok());
     CHECK(missing->all().empty());

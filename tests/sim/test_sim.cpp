@@ -226,7 +226,7 @@ TEST_CASE("the imitation policy succeeds on a fair share of rollouts, and chunks
     CHECK(a.front().delta != b.front().delta);
 }
 
-TEST_CASE("episodes survive a write and a read; bad episode files are named") {
+TEST_CASE("episodes survive a write and a read, and bad episode files are named") {
     const sim::Encoder encoder;
     const auto record = sim::run_expert_episode(sim::Task::push, 21, encoder, 160);
     const std::string dir = ARMADA_TEST_OUTPUT_DIR "/sim-episode";

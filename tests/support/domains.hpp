@@ -17,5 +17,10 @@ constexpr int late_reader = 118;
 constexpr int reader_callback = 119;
 constexpr int bad_profile = 120;
 constexpr int inconsistent_qos = 121;
+constexpr int float_service_end_to_end = 122;
+constexpr int float_service_restart = 123;
+constexpr int float_service_bad_input = 124;
+constexpr int float_service_behind = 125;
+constexpr int float_service_no_library = 126;
 
 }  // namespace armada::test::domain

@@ -86,7 +86,7 @@ Process::Process(std::string program, std::vector<std::string> args, std::vector
 
 Process::~Process() {
     if (running()) {
-        kill(pid_, SIGKILL);
+        ::kill(pid_, SIGKILL);
         int status = 0;
         waitpid(pid_, &status, 0);
     }
@@ -118,13 +118,20 @@ std::optional<int> Process::wait(std::chrono::milliseconds timeout) {
 
 void Process::terminate() {
     if (running()) {
-        kill(pid_, SIGTERM);
+        ::kill(pid_, SIGTERM);
+    }
+}
+
+void Process::kill() {
+    if (running()) {
+        ::kill(pid_, SIGKILL);
+        (void)wait(std::chrono::seconds(10));
     }
 }
 
 void Process::interrupt() {
     if (running()) {
-        kill(pid_, SIGINT);
+        ::kill(pid_, SIGINT);
     }
 }
 

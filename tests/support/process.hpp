@@ -23,6 +23,7 @@ public:
     std::optional<int> wait(std::chrono::milliseconds timeout);
     void terminate();  // SIGTERM
     void interrupt();  // SIGINT
+    void kill();       // SIGKILL, then reaps it
     bool running();
 
     std::string stdout_text() const;

@@ -207,9 +207,12 @@ void add_eval(CLI::App& parent, Run& run) {
 }  // namespace
 
 void add_float_command(CLI::App& app, Run& run) {
-    auto* command = app.add_subcommand("float", "FLOAT failure detection: offline evaluation");
+    auto* command = app.add_subcommand(
+        "float", "FLOAT failure detection: the service, offline evaluation, a rollout feeder");
     command->require_subcommand(1);
+    add_float_serve(*command, run);
     add_eval(*command, run);
+    add_float_feed(*command, run);
 }
 
 }  // namespace armada::cli

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <functional>
 #include <optional>
@@ -84,25 +85,65 @@ Result<Config> load(const std::string& path, const std::function<Config(MapReade
     return config;
 }
 
+Check<std::string> detector_name() {
+    return [](const std::string& value) -> std::optional<std::string> {
+        constexpr std::size_t max_length = 32;  // FloatIndex.detector is a string<32>
+        if (value.size() > max_length) {
+            return fmt::format("must be at most {} characters long, got {}", max_length,
+                               value.size());
+        }
+        return identifier()(value);
+    };
+}
+
+DetectorSettings read_detector(MapReader& entry) {
+    DetectorSettings d;
+    d.name = entry.optional<std::string>("name", d.name, detector_name());
+    d.kind = entry.optional<std::string>("kind", d.kind, one_of({"float"}));
+    d.epsilon = entry.optional("epsilon", d.epsilon, positive());
+    d.max_iterations = entry.optional("max_iterations", d.max_iterations, in_range(1, 100000));
+    d.tolerance = entry.optional("tolerance", d.tolerance, positive());
+    d.fast_tolerance = entry.optional("fast_tolerance", d.fast_tolerance, positive());
+    d.budget_ms = entry.optional("budget_ms", d.budget_ms, in_range(0.0, 60000.0));
+    d.expert_selection = entry.optional<std::string>("expert_selection", d.expert_selection,
+                                                     one_of({"min", "balanced_argmin"}));
+    d.precision = entry.optional<std::string>("precision", d.precision,
+                                              one_of({"fast", "reference"}));
+    d.stride = entry.optional("stride", d.stride, in_range(1, 1000));
+    d.rewind_ratio = entry.optional("rewind_ratio", d.rewind_ratio, in_range(0.0, 1.0));
+    entry.finish();
+    return d;
+}
+
 FloatServiceConfig read_float(MapReader& root) {
     FloatServiceConfig c;
     c.common = read_common(root);
     c.service_id = root.optional<std::string>("service_id", c.service_id, identifier());
     c.workers = root.optional("workers", c.workers, in_range(1, 64));
 
-    MapReader detector = root.map("detector");
-    c.detector = detector.optional<std::string>("kind", c.detector,
-                                                one_of({"float", "stac", "float+action"}));
-    c.epsilon = detector.optional("epsilon", c.epsilon, positive());
-    c.max_iterations = detector.optional("max_iterations", c.max_iterations, in_range(1, 100000));
-    c.tolerance = detector.optional("tolerance", c.tolerance, positive());
-    c.fast_tolerance = detector.optional("fast_tolerance", c.fast_tolerance, positive());
-    c.budget_ms = detector.optional("budget_ms", c.budget_ms, in_range(0.0, 60000.0));
-    c.expert_selection = detector.optional<std::string>("expert_selection", c.expert_selection,
-                                                        one_of({"min", "balanced_argmin"}));
-    c.stride = detector.optional("stride", c.stride, in_range(1, 1000));
-    c.rewind_ratio = detector.optional("rewind_ratio", c.rewind_ratio, in_range(0.0, 1.0));
-    detector.finish();
+    if (root.has("detectors")) {
+        c.detectors.clear();
+        for (MapReader& entry : root.map_list("detectors")) {
+            DetectorSettings detector = read_detector(entry);
+            for (const auto& earlier : c.detectors) {
+                if (earlier.name == detector.name) {
+                    entry.report("name", fmt::format("duplicate detector name '{}'", detector.name));
+                }
+            }
+            c.detectors.push_back(std::move(detector));
+        }
+        if (c.detectors.empty()) {
+            root.report("detectors", "needs at least one detector");
+        }
+    }
+    c.alert_when = root.optional<std::string>("alert_when", c.alert_when, not_empty());
+    const bool names_a_detector =
+        std::any_of(c.detectors.begin(), c.detectors.end(),
+                    [&](const DetectorSettings& d) { return d.name == c.alert_when; });
+    if (c.alert_when != "any" && !names_a_detector) {
+        root.report("alert_when", fmt::format("must be 'any' or the name of a detector, got '{}'",
+                                              c.alert_when));
+    }
 
     MapReader calibration = root.map("calibration");
     c.delta_initial = calibration.optional("delta_initial", c.delta_initial, in_range(0.0, 100.0));
@@ -110,6 +151,10 @@ FloatServiceConfig read_float(MapReader& root) {
     c.state_file = calibration.optional<std::string>("state_file", c.state_file, not_empty());
     calibration.finish();
 
+    c.replay_age_ms = root.optional("replay_age_ms", c.replay_age_ms, in_range(1.0, 3600000.0));
+    c.robots = root.string_list("robots", {}, identifier());
+    c.max_robots = root.optional("max_robots", c.max_robots, in_range(1, 1024));
+    c.library_root = root.optional<std::string>("library_root", "");
     for (MapReader& entry : root.map_list("libraries")) {
         ExpertLibrarySettings library;
         library.task = entry.required<std::string>("task", identifier());

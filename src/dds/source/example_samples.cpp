@@ -63,7 +63,9 @@ msg::PolicyEmbedding example_sample<msg::PolicyEmbedding>(std::uint32_t seed) {
     msg::PolicyEmbedding s;
     s.robot_id(robot_name(seed));
     s.episode(episode_ref(seed));
+    s.segment(seed % 3);
     s.step(seed + 1);
+    s.human_control(seed % 2 == 1);
     s.stamp_ns(stamp(seed));
     std::vector<float> embedding(64);
     for (std::size_t i = 0; i < embedding.size(); ++i) {
@@ -78,6 +80,7 @@ msg::FloatIndex example_sample<msg::FloatIndex>(std::uint32_t seed) {
     msg::FloatIndex s;
     s.robot_id(robot_name(seed));
     s.episode(episode_ref(seed));
+    s.segment(seed % 2);
     s.step(seed + 10);
     s.detector("float");
     s.index(0.25 + seed);
@@ -95,6 +98,7 @@ msg::FailureAlert example_sample<msg::FailureAlert>(std::uint32_t seed) {
     msg::FailureAlert s;
     s.robot_id(robot_name(seed));
     s.episode(episode_ref(seed));
+    s.segment(seed % 4);
     s.step(seed + 40);
     s.detector("float");
     s.index(0.75 + seed);
@@ -115,6 +119,42 @@ msg::ThresholdState example_sample<msg::ThresholdState>(std::uint32_t seed) {
     s.threshold(0.42 + seed);
     s.calibration_count(seed + 5);
     s.inherited_from("v0");
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::DetectorStatus example_sample<msg::DetectorStatus>(std::uint32_t seed) {
+    msg::DetectorStatus s;
+    s.robot_id(robot_name(seed));
+    s.detector("float");
+    s.service_id(fmt::format("float_{}", seed));
+    s.episode(episode_ref(seed));
+    s.segment(seed % 2);
+    s.step(seed + 20);
+    s.evaluated_step(seed + 19);
+    s.index(0.3 + seed);
+    s.has_threshold(true);
+    s.threshold(0.6 + seed);
+    s.alerted(seed % 2 == 0);
+    s.evaluations(seed + 100);
+    s.skipped_evaluations(seed + 2);
+    s.latency_p50_ms(1.5F);
+    s.latency_p90_ms(2.5F);
+    s.latency_p99_ms(4.0F);
+    msg::InputProblemCounts problems;
+    problems.wrong_dimension(seed);
+    problems.invalid_values(seed + 1);
+    problems.step_backwards(seed + 2);
+    problems.step_repeated(seed + 3);
+    problems.step_gap(seed + 4);
+    problems.too_long(seed + 5);
+    problems.ended_episode(seed + 6);
+    problems.stale_segment(seed + 7);
+    problems.no_library(seed + 8);
+    problems.queue_overflow(seed + 9);
+    s.problems(problems);
+    s.last_problem("step 7 repeated");
     s.stamp_ns(stamp(seed));
     return s;
 }

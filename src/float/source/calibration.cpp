@@ -38,12 +38,24 @@ Calibration& CalibrationStore::get(const CalibrationKey& key, double initial_del
     }
     Calibration calibration(initial_delta);
     if (!inherit_from.empty()) {
-        if (const Calibration* previous = find({key.task, inherit_from})) {
+        if (const Calibration* previous = find({key.task, inherit_from, key.detector})) {
             calibration = *previous;
             calibration.set_inherited_from(inherit_from);
         }
     }
     return calibrations_.emplace(key, std::move(calibration)).first->second;
+}
+
+bool CalibrationStore::applied(const std::string& event_key) const {
+    return std::find(applied_events_.begin(), applied_events_.end(), event_key) !=
+           applied_events_.end();
+}
+
+void CalibrationStore::mark_applied(std::string event_key) {
+    applied_events_.push_back(std::move(event_key));
+    while (applied_events_.size() > applied_events_kept) {
+        applied_events_.pop_front();
+    }
 }
 
 const Calibration* CalibrationStore::find(const CalibrationKey& key) const {
@@ -73,6 +85,7 @@ Result<CalibrationStore> CalibrationStore::load(const std::string& path) {
         CalibrationKey key;
         key.task = entry.required<std::string>("task", config::identifier());
         key.policy_version = entry.required<std::string>("policy_version", config::identifier());
+        key.detector = entry.optional<std::string>("detector", "float", config::identifier());
         Calibration calibration(entry.required<double>("delta", config::in_range(0.0, 100.0)));
         calibration.set_inherited_from(entry.optional<std::string>("inherited_from", ""));
         std::vector<double> successes;
@@ -86,6 +99,9 @@ Result<CalibrationStore> CalibrationStore::load(const std::string& path) {
         calibration.set_successes(std::move(successes));
         entry.finish();
         store.calibrations_.emplace(std::move(key), std::move(calibration));
+    }
+    for (auto& event : root->string_list("applied_events", {})) {
+        store.mark_applied(std::move(event));
     }
     root->finish();
     if (!issues.empty()) {
@@ -102,10 +118,15 @@ Result<void> CalibrationStore::save(const std::string& path) const {
     out.SetDoublePrecision(17);
     for (const auto& [key, calibration] : calibrations_) {
         out << YAML::BeginMap << YAML::Key << "task" << YAML::Value << key.task << YAML::Key
-            << "policy_version" << YAML::Value << key.policy_version << YAML::Key << "delta"
+            << "policy_version" << YAML::Value << key.policy_version << YAML::Key << "detector"
+            << YAML::Value << key.detector << YAML::Key << "delta"
             << YAML::Value << calibration.delta() << YAML::Key << "inherited_from" << YAML::Value
             << calibration.inherited_from() << YAML::Key << "successes" << YAML::Value << YAML::Flow
             << calibration.successes() << YAML::EndMap;
+    }
+    out << YAML::EndSeq << YAML::Key << "applied_events" << YAML::Value << YAML::BeginSeq;
+    for (const auto& event : applied_events_) {
+        out << event;
     }
     out << YAML::EndSeq << YAML::EndMap;
     const std::string temporary = path + ".tmp";

@@ -4,7 +4,7 @@ namespace armada::float_core {
 
 FloatDetector::FloatDetector(std::shared_ptr<const ExpertLibrary> library, FloatOptions options,
                              double rewind_ratio)
-    : online_(std::move(library), options), rewind_ratio_(rewind_ratio) {}
+    : online_(std::move(library), options), tracker_(rewind_ratio) {}
 
 Result<Decision> FloatDetector::evaluate() {
     auto evaluation = online_.evaluate();
@@ -26,19 +26,10 @@ Result<std::optional<Decision>> FloatDetector::step(std::span<const float> embed
 }
 
 Decision FloatDetector::decide(Evaluation evaluation) {
-    Decision decision{std::move(evaluation), threshold_, std::nullopt};
-    const auto& e = decision.evaluation;
-    if (!history_.empty() && history_.back().step == e.step) {
-        history_.back().index = e.index;  // the same step evaluated again
-    } else {
-        history_.push_back({e.step, e.index});
-    }
-    if (!alert_ && threshold_ && e.index > *threshold_) {
-        alert_ = Alert{e.step, e.index, *threshold_,
-                       rewind_step(history_, e.step, e.index, rewind_ratio_, human_floor_)};
-        decision.alert = alert_;
-    }
-    return decision;
+    const int step = evaluation.step;
+    const double index = evaluation.index;
+    auto alert = tracker_.observe(step, index);
+    return Decision{std::move(evaluation), tracker_.threshold(), alert};
 }
 
 }  // namespace armada::float_core

@@ -32,23 +32,41 @@ struct ExpertLibrarySettings {
     std::string inherit_from;    // policy version whose calibration seeds this one
 };
 
+// One detector the FLOAT service runs on every episode (FloatIndex.detector = name).
+struct DetectorSettings {
+    std::string name = "float";              // at most 32 characters
+    std::string kind = "float";              // float (STAC comes with the robot's action samples)
+    double epsilon = 0.1;                    // entropic regularisation on the 1 - cos cost
+    int max_iterations = 1000;
+    double tolerance = 1e-9;                 // reference precision: POT's L2 marginal error
+    double fast_tolerance = 5e-5;            // fast precision: L1 marginal error (lambda within ~1e-5)
+    double budget_ms = 0.0;                  // per evaluation; 0: none
+    std::string expert_selection = "min";    // min (paper) | balanced_argmin (authors' release)
+    std::string precision = "fast";          // fast | reference (float64, cold-started as POT)
+    int stride = 1;                          // evaluate every stride-th step
+    double rewind_ratio = 0.2;               // epsilon_r of the rewind rule
+};
+
 struct FloatServiceConfig {
     CommonSettings common;
     std::string service_id = "float";
-    std::string detector = "float";          // float | stac | float+action
-    double epsilon = 0.1;                    // entropic regularisation on the 1 - cos cost
-    int max_iterations = 1000;
-    double tolerance = 1e-9;                 // reference path: POT's L2 marginal error
-    double fast_tolerance = 5e-5;            // fast path: L1 marginal error (lambda within ~1e-5)
-    double budget_ms = 0.0;                  // per evaluation; 0: none
-    std::string expert_selection = "min";    // min (paper) | balanced_argmin (authors' release)
-    int stride = 1;                          // evaluate every stride-th step
-    double rewind_ratio = 0.2;               // epsilon_r of the rewind rule
+    int workers = 2;
+    std::vector<DetectorSettings> detectors{DetectorSettings{}};
+    // Which detectors raise FailureAlerts: "any" (the OR-combination) or one
+    // detector's name (the others run as shadows: indices and calibration only).
+    std::string alert_when = "any";
     double delta_initial = 10.0;             // percent
     double delta_step = 2.5;                 // percent per false alarm / missed failure
     std::string state_file = "float-calibration.yaml";
-    int workers = 2;
+    // A sample older than this on arrival is replayed history (a restart, a
+    // reconnect): every step is evaluated. Fresher ones are live: when the
+    // service falls behind, the newest is evaluated and the rest counted.
+    double replay_age_ms = 500.0;
+    std::vector<std::string> robots;         // robots served; empty: any robot
+    int max_robots = 128;
     std::vector<ExpertLibrarySettings> libraries;
+    // Libraries not listed are looked up as <library_root>/<task>/<policy_version>/; empty: off.
+    std::string library_root;
 };
 
 struct DispatchConfig {

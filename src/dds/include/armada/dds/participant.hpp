@@ -212,6 +212,12 @@ public:
     }
 
     EndpointCounters counters() const { return handle_->listener->status.snapshot(); }
+    // Samples the type support refused before the application saw them (see checked_type.hpp).
+    std::uint64_t refused_samples() const {
+        const auto* checked =
+            dynamic_cast<const CheckedPubSubType<T>*>(handle_->reader->type().get());
+        return checked == nullptr ? 0 : checked->rejected();
+    }
     const std::string& topic() const { return handle_->topic; }
     fdds::DataReader* native() const { return handle_->reader; }
 

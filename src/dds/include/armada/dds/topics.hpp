@@ -33,6 +33,7 @@ ARMADA_DDS_TOPIC(PolicyEmbedding, "policy_embedding");
 ARMADA_DDS_TOPIC(FloatIndex, "float_index");
 ARMADA_DDS_TOPIC(FailureAlert, "failure_alert");
 ARMADA_DDS_TOPIC(ThresholdState, "threshold_state");
+ARMADA_DDS_TOPIC(DetectorStatus, "detector_status");
 ARMADA_DDS_TOPIC(InterventionRequest, "intervention_request");
 ARMADA_DDS_TOPIC(OperatorStatus, "operator_status");
 ARMADA_DDS_TOPIC(Assignment, "assignment");
@@ -52,6 +53,7 @@ void for_each_topic_type(F&& f) {
     f.template operator()<msg::FloatIndex>();
     f.template operator()<msg::FailureAlert>();
     f.template operator()<msg::ThresholdState>();
+    f.template operator()<msg::DetectorStatus>();
     f.template operator()<msg::InterventionRequest>();
     f.template operator()<msg::OperatorStatus>();
     f.template operator()<msg::Assignment>();

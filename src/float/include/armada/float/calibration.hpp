@@ -6,6 +6,7 @@
 // lowers delta, raising Lambda so alerts get rarer; a missed failure raises
 // delta, lowering Lambda. delta stays within [0, 100].
 
+#include <deque>
 #include <map>
 #include <optional>
 #include <span>
@@ -22,6 +23,7 @@ double percentile(std::vector<double> values, double q);
 struct CalibrationKey {
     std::string task;
     std::string policy_version;
+    std::string detector = "float";
     auto operator<=>(const CalibrationKey&) const = default;
 };
 
@@ -59,14 +61,23 @@ public:
     Result<void> save(const std::string& path) const;
 
     // The calibration of `key`; created on first use, seeded from
-    // `inherit_from`'s (same task) when that exists, flagged as inherited.
+    // `inherit_from`'s (same task and detector) when that exists, flagged as inherited.
     Calibration& get(const CalibrationKey& key, double initial_delta,
                      const std::string& inherit_from = "");
     const Calibration* find(const CalibrationKey& key) const;
     const std::map<CalibrationKey, Calibration>& all() const { return calibrations_; }
 
+    // Verdict events already applied, so that one replayed after a restart
+    // (episode events are durable) changes nothing twice. The newest
+    // `applied_events_kept` are kept.
+    static constexpr std::size_t applied_events_kept = 4096;
+    bool applied(const std::string& event_key) const;
+    void mark_applied(std::string event_key);
+    const std::deque<std::string>& applied_events() const { return applied_events_; }
+
 private:
     std::map<CalibrationKey, Calibration> calibrations_;
+    std::deque<std::string> applied_events_;
 };
 
 }  // namespace armada::float_core

@@ -1,25 +1,18 @@
 #pragma once
 
-// One rollout's failure detection: the online FLOAT index, its history, the
-// threshold, and the first alert with its rewind target. The FLOAT service
-// and `armada float eval` both run this, so they produce the same numbers.
+// One rollout's FLOAT failure detection: the online index and its alert
+// tracker. `armada float eval` and `armada sim evaluate` run this; the FLOAT
+// service runs the same parts through the Detector interface.
 
 #include <memory>
 #include <optional>
 #include <span>
 #include <vector>
 
+#include "armada/float/alert_tracker.hpp"
 #include "armada/float/online_float.hpp"
-#include "armada/float/rewind.hpp"
 
 namespace armada::float_core {
-
-struct Alert {
-    int step = 0;            // t0: the first step with lambda > threshold
-    double index = 0.0;
-    double threshold = 0.0;
-    int rewind_step = 0;     // t*; 0 is the episode start
-};
 
 struct Decision {
     Evaluation evaluation;
@@ -32,17 +25,16 @@ public:
     FloatDetector(std::shared_ptr<const ExpertLibrary> library, FloatOptions options,
                   double rewind_ratio);
 
-    void set_threshold(std::optional<double> threshold) { threshold_ = threshold; }
-    // The last step a human controlled: rewinds never reach back beyond it.
-    void set_human_floor(int step) { human_floor_ = step; }
+    void set_threshold(std::optional<double> threshold) { tracker_.set_threshold(threshold); }
+    void set_human_floor(int step) { tracker_.set_human_floor(step); }
 
     Result<void> append(std::span<const float> embedding) { return online_.append(embedding); }
     Result<Decision> evaluate();
     // append(), then evaluate() on the stride.
     Result<std::optional<Decision>> step(std::span<const float> embedding);
 
-    const std::vector<IndexPoint>& history() const { return history_; }
-    const std::optional<Alert>& alert() const { return alert_; }
+    const std::vector<IndexPoint>& history() const { return tracker_.history(); }
+    const std::optional<Alert>& alert() const { return tracker_.alert(); }
     int steps() const { return online_.steps(); }
     const OnlineFloat& online() const { return online_; }
 
@@ -50,11 +42,7 @@ private:
     Decision decide(Evaluation evaluation);
 
     OnlineFloat online_;
-    double rewind_ratio_;
-    std::optional<double> threshold_;
-    int human_floor_ = 0;
-    std::vector<IndexPoint> history_;
-    std::optional<Alert> alert_;
+    AlertTracker tracker_;
 };
 
 }  // namespace armada::float_core

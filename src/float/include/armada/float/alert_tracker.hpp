@@ -1,0 +1,49 @@
+#pragma once
+
+// The index history of one rollout, its threshold, and the first alert with
+// its rewind target. Detector-independent: FLOAT's index or any other score
+// that grows as a rollout drifts from the demonstrations.
+
+#include <optional>
+#include <vector>
+
+#include "armada/float/rewind.hpp"
+
+namespace armada::float_core {
+
+struct Alert {
+    int step = 0;            // t0: the first step with lambda > threshold
+    double index = 0.0;
+    double threshold = 0.0;
+    int rewind_step = 0;     // t*; 0 is the episode start
+};
+
+class AlertTracker {
+public:
+    explicit AlertTracker(double rewind_ratio) : rewind_ratio_(rewind_ratio) {}
+
+    // None: no calibration yet, so no alert is possible.
+    void set_threshold(std::optional<double> threshold) { threshold_ = threshold; }
+    const std::optional<double>& threshold() const { return threshold_; }
+    // The last step a human controlled: rewinds never reach back beyond it.
+    void set_human_floor(int step) { human_floor_ = step; }
+
+    // Records index(step), steps increasing. Returns the alert when this is
+    // the first step above the threshold; `may_alert` false (a human drove
+    // this step) records the index without alerting.
+    std::optional<Alert> observe(int step, double index, bool may_alert = true);
+    // Forgets every evaluation after `steps` and re-arms the alert (a rewind).
+    void truncate(int steps);
+
+    const std::vector<IndexPoint>& history() const { return history_; }
+    const std::optional<Alert>& alert() const { return alert_; }
+
+private:
+    double rewind_ratio_;
+    std::optional<double> threshold_;
+    int human_floor_ = 0;
+    std::vector<IndexPoint> history_;
+    std::optional<Alert> alert_;
+};
+
+}  // namespace armada::float_core

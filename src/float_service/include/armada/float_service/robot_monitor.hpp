@@ -1,0 +1,131 @@
+#pragma once
+
+// One robot as the FLOAT service sees it: its current episode's prefix, a
+// detector state and an alert tracker per configured detector, and every
+// sample it refused, by cause. No DDS here: the service hands it batches of
+// received samples (on a worker thread, one batch at a time per robot) and
+// publishes what comes back.
+
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include <armada/msg/detection.h>
+#include <armada/msg/episode.h>
+#include <armada/msg/perception.h>
+
+#include "armada/float/alert_tracker.hpp"
+#include "armada/float/detector.hpp"
+#include "armada/float_service/calibration_book.hpp"
+#include "armada/float_service/library_cache.hpp"
+
+namespace armada::float_service {
+
+enum class InputProblem {
+    wrong_dimension,
+    invalid_values,
+    step_backwards,
+    step_repeated,
+    step_gap,
+    too_long,
+    ended_episode,
+    stale_segment,
+    no_library,
+    queue_overflow,
+};
+constexpr std::size_t input_problem_kinds = 10;
+std::string_view problem_name(InputProblem problem);
+
+struct EmbeddingWork {
+    msg::PolicyEmbedding sample;
+    // From the durable history (written before its writer matched the
+    // service): every step evaluated. Live samples: newest first when behind.
+    bool historical = false;
+};
+struct EventWork {
+    msg::EpisodeEvent event;
+};
+using Work = std::variant<EmbeddingWork, EventWork>;
+
+struct MonitorOutputs {
+    std::vector<msg::FloatIndex> indices;
+    std::vector<msg::FailureAlert> alerts;
+};
+
+struct MonitorSettings {
+    std::string service_id = "float";
+    std::vector<float_core::DetectorSpec> detectors;
+    int alert_detector = -1;  // index into detectors; -1: any detector alerts
+    LibraryCache* libraries = nullptr;
+    CalibrationBook* calibrations = nullptr;
+    // Service-level problems (an unusable library), reported once each.
+    std::function<void(const std::string&)> on_service_problem;
+};
+
+class RobotMonitor {
+public:
+    RobotMonitor(std::string robot_id, const MonitorSettings& settings);
+    ~RobotMonitor();
+    RobotMonitor(const RobotMonitor&) = delete;
+    RobotMonitor& operator=(const RobotMonitor&) = delete;
+
+    // Processes received samples in order. Not thread-safe: one caller at a time.
+    MonitorOutputs process(std::span<const Work> batch);
+    // A problem found before the sample reached the monitor (e.g. queue overflow).
+    void count_problem(InputProblem problem, const std::string& detail);
+
+    // One status per detector (the robot's input problems in each).
+    std::vector<msg::DetectorStatus> status() const;
+    const std::string& robot_id() const { return robot_id_; }
+
+    struct Totals {
+        std::uint64_t evaluations = 0;
+        std::uint64_t skipped = 0;
+        std::uint64_t alerts = 0;
+        std::uint64_t problems = 0;
+    };
+    Totals totals() const;
+
+    struct Episode;
+    struct EndedEpisode;
+
+private:
+    // newer[d]: a later sample of the batch is also detector d's candidate.
+    void on_embedding(const EmbeddingWork& work, const std::vector<bool>& newer,
+                      MonitorOutputs& out);
+    void on_event(const msg::EpisodeEvent& event, MonitorOutputs& out);
+    bool start_episode(const msg::PolicyEmbedding& sample, MonitorOutputs& out);
+    void evaluate(std::size_t detector, bool may_alert, MonitorOutputs& out);
+    // Re-evaluates every step of the prefix afresh, in order (after skips).
+    void backfill(std::size_t detector, MonitorOutputs& out);
+    void emit_index(std::size_t detector, const float_core::Reading& reading, MonitorOutputs& out);
+    void raise_alert(std::size_t detector, const float_core::Alert& alert, MonitorOutputs& out);
+    void finalize(MonitorOutputs& out);
+    void apply_verdict(const msg::EpisodeEvent& event, EndedEpisode& episode);
+    void truncate(int steps);
+    void problem(InputProblem problem, const std::string& detail);
+
+    std::string robot_id_;
+    const MonitorSettings& settings_;
+    std::unique_ptr<Episode> current_;
+    std::deque<EndedEpisode> ended_;
+    std::deque<msg::EpisodeEvent> orphan_events_;  // for episodes not (yet) seen
+    std::array<std::uint64_t, input_problem_kinds> problems_{};
+    std::array<bool, input_problem_kinds> logged_{};
+    std::string last_problem_;
+    std::vector<std::uint64_t> evaluations_;  // per detector, since start
+    std::vector<std::uint64_t> skipped_;
+    std::uint64_t alerts_ = 0;
+    std::vector<float> latencies_ms_;  // ring of the last latency_window evaluations
+    std::size_t latency_next_ = 0;
+};
+
+}  // namespace armada::float_service

@@ -1,0 +1,495 @@
+#include "armada/float_service/float_service.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "armada/common/clock.hpp"
+#include "armada/dds/participant.hpp"
+#include "armada/float_service/calibration_book.hpp"
+#include "armada/float_service/library_cache.hpp"
+#include "armada/float_service/robot_monitor.hpp"
+
+namespace armada::float_service {
+
+namespace fc = float_core;
+namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+constexpr std::size_t inbox_limit = 8192;
+constexpr auto heartbeat_period = std::chrono::seconds(1);
+
+Result<std::vector<fc::DetectorSpec>> detector_specs(const config::FloatServiceConfig& config) {
+    std::vector<fc::DetectorSpec> specs;
+    for (const auto& d : config.detectors) {
+        fc::DetectorSpec spec;
+        spec.name = d.name;
+        spec.kind = fc::DetectorKind::float_ot;
+        spec.rewind_ratio = d.rewind_ratio;
+        auto& o = spec.float_options;
+        o.sinkhorn.epsilon = d.epsilon;
+        o.sinkhorn.max_iterations = d.max_iterations;
+        o.sinkhorn.tolerance = d.tolerance;
+        o.fast_tolerance = d.fast_tolerance;
+        o.budget = std::chrono::microseconds(static_cast<std::int64_t>(d.budget_ms * 1000.0));
+        o.selection = d.expert_selection == "min" ? fc::ExpertSelection::minimum
+                                                  : fc::ExpertSelection::balanced_argmin;
+        o.precision = d.precision == "reference" ? fc::Precision::reference : fc::Precision::fast;
+        o.stride = d.stride;
+        specs.push_back(std::move(spec));
+    }
+    return specs;
+}
+
+std::string host_name() {
+    char name[256] = {};
+    if (gethostname(name, sizeof(name) - 1) != 0) {
+        return "unknown";
+    }
+    return name;
+}
+
+}  // namespace
+
+class FloatService::Impl {
+public:
+    explicit Impl(const config::FloatServiceConfig& config)
+        : config_(config),
+          started_ns_(now_ns()),
+          replay_age_ns_(static_cast<std::int64_t>(config.replay_age_ms * 1e6)),
+          libraries_(config.libraries, config.library_root),
+          allowed_robots_(config.robots.begin(), config.robots.end()) {}
+
+    Result<void> start();
+    void stop();
+    ServiceSummary summary() const;
+
+private:
+    struct Slot {
+        std::unique_ptr<RobotMonitor> monitor;
+        std::vector<Work> inbox;
+        std::size_t overflow = 0;
+        bool scheduled = false;
+        std::vector<msg::DetectorStatus> status;
+        RobotMonitor::Totals totals;
+    };
+
+    void on_embedding(const msg::PolicyEmbedding& sample, const fdds::SampleInfo& info);
+    void on_event(const msg::EpisodeEvent& event, const fdds::SampleInfo& info);
+    void enqueue(const std::string& robot_id, Work work);
+    bool admit(const std::string& robot_id);
+    void work_loop();
+    void heartbeat_loop();
+    void publish(const MonitorOutputs& outputs);
+    void publish_threshold(const fc::CalibrationKey& key, const fc::Calibration& calibration);
+    void publish_heartbeat(msg::ServiceState state);
+    void service_problem(const std::string& message);
+
+    config::FloatServiceConfig config_;
+    std::int64_t started_ns_;
+    std::int64_t replay_age_ns_;
+    LibraryCache libraries_;
+    std::unique_ptr<CalibrationBook> calibrations_;
+    MonitorSettings monitor_settings_;
+    std::set<std::string> allowed_robots_;
+
+    std::shared_ptr<dds::Participant> participant_;
+    std::optional<dds::Writer<msg::FloatIndex>> index_writer_;
+    std::optional<dds::Writer<msg::FailureAlert>> alert_writer_;
+    std::optional<dds::Writer<msg::ThresholdState>> threshold_writer_;
+    std::optional<dds::Writer<msg::DetectorStatus>> status_writer_;
+    std::optional<dds::Writer<msg::ServiceStatus>> heartbeat_writer_;
+    std::optional<dds::Reader<msg::PolicyEmbedding>> embedding_reader_;
+    std::optional<dds::Reader<msg::EpisodeEvent>> event_reader_;
+
+    mutable std::mutex mutex_;
+    std::condition_variable work_ready_;
+    std::condition_variable heartbeat_wakeup_;
+    std::map<std::string, Slot> robots_;
+    std::deque<std::string> ready_;
+    bool stopping_ = false;
+    std::vector<std::thread> workers_;
+    std::thread heartbeat_;
+
+    // Service-level, under mutex_.
+    std::uint64_t unknown_robot_samples_ = 0;
+    std::uint64_t undecodable_samples_ = 0;
+    std::string library_problem_;     // the latest unusable library
+    std::string unknown_robots_note_;
+    std::string undecodable_note_;
+    bool degraded_ = false;
+    std::uint64_t heartbeat_count_ = 0;
+    std::mutex heartbeat_mutex_;
+};
+
+Result<void> FloatService::Impl::start() {
+    auto specs = detector_specs(config_);
+    if (!specs) {
+        return specs.error();
+    }
+    monitor_settings_.service_id = config_.service_id;
+    monitor_settings_.detectors = std::move(specs).value();
+    for (std::size_t d = 0; d < config_.detectors.size(); ++d) {
+        if (config_.detectors[d].name == config_.alert_when) {
+            monitor_settings_.alert_detector = static_cast<int>(d);
+        }
+    }
+    auto book = CalibrationBook::open(config_.state_file, config_.delta_initial, config_.delta_step);
+    if (!book) {
+        return Error{fmt::format("calibration.state_file: {}", book.error().message)};
+    }
+    calibrations_ = std::move(book).value();
+    monitor_settings_.libraries = &libraries_;
+    monitor_settings_.calibrations = calibrations_.get();
+    monitor_settings_.on_service_problem = [this](const std::string& message) {
+        service_problem(message);
+    };
+
+    auto participant = dds::Participant::create(
+        {config_.common.dds.domain_id, config_.common.dds.profile,
+         fmt::format("armada float {}", config_.service_id), nullptr});
+    if (!participant) {
+        return participant.error();
+    }
+    participant_ = std::move(participant).value();
+    auto index_writer = participant_->create_writer<msg::FloatIndex>();
+    auto alert_writer = participant_->create_writer<msg::FailureAlert>();
+    auto threshold_writer = participant_->create_writer<msg::ThresholdState>();
+    auto status_writer = participant_->create_writer<msg::DetectorStatus>();
+    auto heartbeat_writer = participant_->create_writer<msg::ServiceStatus>();
+    for (const Error* error :
+         {index_writer ? nullptr : &index_writer.error(), alert_writer ? nullptr : &alert_writer.error(),
+          threshold_writer ? nullptr : &threshold_writer.error(),
+          status_writer ? nullptr : &status_writer.error(),
+          heartbeat_writer ? nullptr : &heartbeat_writer.error()}) {
+        if (error != nullptr) {
+            return *error;
+        }
+    }
+    index_writer_.emplace(std::move(index_writer).value());
+    alert_writer_.emplace(std::move(alert_writer).value());
+    threshold_writer_.emplace(std::move(threshold_writer).value());
+    status_writer_.emplace(std::move(status_writer).value());
+    heartbeat_writer_.emplace(std::move(heartbeat_writer).value());
+
+    // Late joiners see every known calibration, and every change after.
+    calibrations_->set_on_change(
+        [this](const fc::CalibrationKey& key, const fc::Calibration& calibration) {
+            publish_threshold(key, calibration);
+        });
+    for (const auto& [key, calibration] : calibrations_->snapshot()) {
+        publish_threshold(key, calibration);
+    }
+    publish_heartbeat(msg::SERVICE_STARTING);
+
+    for (int i = 0; i < config_.workers; ++i) {
+        workers_.emplace_back([this] { work_loop(); });
+    }
+    heartbeat_ = std::thread([this] { heartbeat_loop(); });
+
+    dds::ReaderOptions<msg::EpisodeEvent> event_options;
+    event_options.on_sample = [this](const msg::EpisodeEvent& e, const fdds::SampleInfo& info) {
+        on_event(e, info);
+    };
+    auto event_reader = participant_->create_reader<msg::EpisodeEvent>(std::move(event_options));
+    if (!event_reader) {
+        return event_reader.error();
+    }
+    event_reader_.emplace(std::move(event_reader).value());
+    dds::ReaderOptions<msg::PolicyEmbedding> embedding_options;
+    embedding_options.on_sample = [this](const msg::PolicyEmbedding& s, const fdds::SampleInfo& info) {
+        on_embedding(s, info);
+    };
+
+    auto embedding_reader =
+        participant_->create_reader<msg::PolicyEmbedding>(std::move(embedding_options));
+    if (!embedding_reader) {
+        return embedding_reader.error();
+    }
+    embedding_reader_.emplace(std::move(embedding_reader).value());
+    spdlog::info("FLOAT service '{}' running on domain {} ({}): {} detector(s), alerts from {}, "
+                 "{} configured libraries, {} workers, calibration in {}",
+                 config_.service_id, config_.common.dds.domain_id, config_.common.dds.profile,
+                 config_.detectors.size(), config_.alert_when, config_.libraries.size(),
+                 config_.workers, config_.state_file);
+    publish_heartbeat(msg::SERVICE_RUNNING);
+    return success();
+}
+
+bool FloatService::Impl::admit(const std::string& robot_id) {
+    // Called under mutex_.
+    const char* refusal = nullptr;
+    if (robot_id.empty()) {
+        refusal = "an empty robot_id";
+    } else if (!allowed_robots_.empty() && !allowed_robots_.contains(robot_id)) {
+        refusal = "a robot not in the configuration's 'robots' list";
+    } else if (!robots_.contains(robot_id) &&
+               robots_.size() >= static_cast<std::size_t>(config_.max_robots)) {
+        refusal = "a robot beyond max_robots";
+    }
+    if (refusal == nullptr) {
+        return true;
+    }
+    if (++unknown_robot_samples_ == 1 || unknown_robot_samples_ % 1000 == 0) {
+        spdlog::warn("ignored a sample from {} ('{}'); {} such samples so far", refusal, robot_id,
+                     unknown_robot_samples_);
+    }
+    unknown_robots_note_ = fmt::format("{} sample(s) from unknown robots, latest '{}' ({})",
+                                   unknown_robot_samples_, robot_id.substr(0, 64), refusal);
+    return false;
+}
+
+void FloatService::Impl::on_embedding(const msg::PolicyEmbedding& sample,
+                                      const fdds::SampleInfo& info) {
+    if (!info.valid_data) {
+        return;  // a robot's writer went away; its episode state stays for its verdicts
+    }
+    // Older than replay_age_ms on arrival: durable history being replayed (a
+    // restart, a reconnect), not live. Compares the robot's clock with ours.
+    const bool historical =
+        info.reception_timestamp.to_ns() - info.source_timestamp.to_ns() > replay_age_ns_;
+    enqueue(sample.robot_id().to_string(), EmbeddingWork{sample, historical});
+}
+
+void FloatService::Impl::on_event(const msg::EpisodeEvent& event, const fdds::SampleInfo& info) {
+    if (info.valid_data) {
+        enqueue(event.robot_id().to_string(), EventWork{event});
+    }
+}
+
+void FloatService::Impl::enqueue(const std::string& robot_id, Work work) {
+    std::lock_guard lock(mutex_);
+    if (stopping_ || !admit(robot_id)) {
+        return;
+    }
+    auto [it, created] = robots_.try_emplace(robot_id);
+    Slot& slot = it->second;
+    if (created) {
+        slot.monitor = std::make_unique<RobotMonitor>(robot_id, monitor_settings_);
+        spdlog::info("robot '{}' seen", robot_id);
+    }
+    if (slot.inbox.size() >= inbox_limit) {
+        ++slot.overflow;
+        return;
+    }
+    slot.inbox.push_back(std::move(work));
+    if (!slot.scheduled) {
+        slot.scheduled = true;
+        ready_.push_back(robot_id);
+        work_ready_.notify_one();
+    }
+}
+
+void FloatService::Impl::work_loop() {
+    std::vector<Work> batch;
+    std::unique_lock lock(mutex_);
+    while (true) {
+        work_ready_.wait(lock, [this] { return stopping_ || !ready_.empty(); });
+        if (ready_.empty()) {
+            return;  // stopping, and everything received is done
+        }
+        const std::string robot_id = ready_.front();
+        ready_.pop_front();
+        Slot& slot = robots_.at(robot_id);  // map nodes are stable; only this worker owns the slot now
+        batch.clear();
+        batch.swap(slot.inbox);
+        const std::size_t overflow = std::exchange(slot.overflow, 0);
+        lock.unlock();
+
+        if (overflow > 0) {
+            slot.monitor->count_problem(
+                InputProblem::queue_overflow,
+                fmt::format("{} sample(s) dropped: more than {} were waiting for evaluation",
+                            overflow, inbox_limit));
+        }
+        const MonitorOutputs outputs = slot.monitor->process(batch);
+        publish(outputs);
+        auto status = slot.monitor->status();
+        const auto totals = slot.monitor->totals();
+
+        lock.lock();
+        slot.status = std::move(status);
+        slot.totals = totals;
+        if (!slot.inbox.empty() || slot.overflow > 0) {
+            ready_.push_back(robot_id);
+        } else {
+            slot.scheduled = false;
+        }
+    }
+}
+
+void FloatService::Impl::publish(const MonitorOutputs& outputs) {
+    for (const auto& index : outputs.indices) {
+        if (auto written = index_writer_->write(index); !written) {
+            spdlog::error("{}", written.error().message);
+        }
+    }
+    for (const auto& alert : outputs.alerts) {
+        if (auto written = alert_writer_->write(alert); !written) {
+            spdlog::error("{}", written.error().message);
+        }
+    }
+}
+
+void FloatService::Impl::publish_threshold(const fc::CalibrationKey& key,
+                                           const fc::Calibration& calibration) {
+    msg::ThresholdState state;
+    state.task(key.task);
+    state.policy_version(key.policy_version);
+    state.detector(key.detector);
+    state.delta(calibration.delta());
+    state.has_threshold(calibration.threshold().has_value());
+    state.threshold(calibration.threshold().value_or(0.0));
+    state.calibration_count(static_cast<std::uint32_t>(calibration.successes().size()));
+    state.inherited_from(calibration.inherited_from());
+    state.stamp_ns(now_ns());
+    if (auto written = threshold_writer_->write(state); !written) {
+        spdlog::error("{}", written.error().message);
+    }
+}
+
+void FloatService::Impl::service_problem(const std::string& message) {
+    spdlog::error("{}", message);
+    {
+        std::lock_guard lock(mutex_);
+        library_problem_ = message;
+        degraded_ = true;
+    }
+    publish_heartbeat(msg::SERVICE_DEGRADED);
+}
+
+void FloatService::Impl::publish_heartbeat(msg::ServiceState state) {
+    msg::ServiceStatus status;
+    {
+        std::lock_guard lock(mutex_);
+        const std::string save_error = calibrations_ ? calibrations_->save_error() : "";
+        if (state == msg::SERVICE_RUNNING && (degraded_ || !save_error.empty())) {
+            state = msg::SERVICE_DEGRADED;
+        }
+        std::vector<std::string> notes;
+        for (const auto& note : {save_error, library_problem_, unknown_robots_note_, undecodable_note_}) {
+            if (!note.empty()) {
+                notes.push_back(note);
+            }
+        }
+        status.message(fmt::format("{}", fmt::join(notes, "; ")).substr(0, msg::TEXT_MAX));
+        status.heartbeat_count(++heartbeat_count_);
+    }
+    status.service_id(config_.service_id);
+    status.kind("float");
+    status.host(host_name().substr(0, msg::ID_MAX));
+    status.pid(static_cast<std::uint32_t>(getpid()));
+    status.state(state);
+    status.started_ns(started_ns_);
+    status.stamp_ns(now_ns());
+    std::lock_guard lock(heartbeat_mutex_);
+    if (auto written = heartbeat_writer_->write(status); !written) {
+        spdlog::error("{}", written.error().message);
+    }
+}
+
+void FloatService::Impl::heartbeat_loop() {
+    std::unique_lock lock(mutex_);
+    while (!stopping_) {
+        heartbeat_wakeup_.wait_for(lock, heartbeat_period, [this] { return stopping_; });
+        std::vector<msg::DetectorStatus> statuses;
+        for (const auto& [robot_id, slot] : robots_) {
+            statuses.insert(statuses.end(), slot.status.begin(), slot.status.end());
+        }
+        const std::uint64_t refused =
+            embedding_reader_ ? embedding_reader_->refused_samples() : 0;
+        if (refused > undecodable_samples_) {
+            undecodable_samples_ = refused;
+            undecodable_note_ = fmt::format(
+                "{} undecodable or oversized embedding sample(s) refused", refused);
+        }
+        lock.unlock();
+        for (const auto& status : statuses) {
+            if (auto written = status_writer_->write(status); !written) {
+                spdlog::error("{}", written.error().message);
+            }
+        }
+        publish_heartbeat(msg::SERVICE_RUNNING);
+        lock.lock();
+    }
+}
+
+void FloatService::Impl::stop() {
+    // No more input, then finish what was received, then a last status.
+    embedding_reader_.reset();
+    event_reader_.reset();
+    {
+        std::lock_guard lock(mutex_);
+        if (stopping_) {
+            return;
+        }
+        stopping_ = true;
+    }
+    work_ready_.notify_all();
+    heartbeat_wakeup_.notify_all();
+    for (auto& worker : workers_) {
+        worker.join();
+    }
+    workers_.clear();
+    if (heartbeat_.joinable()) {
+        heartbeat_.join();
+    }
+    if (heartbeat_writer_) {
+        std::vector<msg::DetectorStatus> statuses;
+        for (const auto& [robot_id, slot] : robots_) {
+            statuses.insert(statuses.end(), slot.status.begin(), slot.status.end());
+        }
+        for (const auto& status : statuses) {
+            (void)status_writer_->write(status);
+        }
+        publish_heartbeat(msg::SERVICE_STOPPING);
+        // Let reliable readers have the last samples before the writers go.
+        (void)index_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+        (void)alert_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+        (void)heartbeat_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+    }
+}
+
+ServiceSummary FloatService::Impl::summary() const {
+    ServiceSummary s;
+    std::lock_guard lock(mutex_);
+    s.robots = robots_.size();
+    for (const auto& [robot_id, slot] : robots_) {
+        s.evaluations += slot.totals.evaluations;
+        s.skipped_evaluations += slot.totals.skipped;
+        s.alerts += slot.totals.alerts;
+        s.input_problems += slot.totals.problems;
+    }
+    s.refused_samples = unknown_robot_samples_ + undecodable_samples_;
+    s.calibrations = calibrations_ ? calibrations_->snapshot().size() : 0;
+    return s;
+}
+
+Result<std::unique_ptr<FloatService>> FloatService::start(const config::FloatServiceConfig& config) {
+    auto impl = std::make_unique<Impl>(config);
+    if (auto started = impl->start(); !started) {
+        impl->stop();
+        return started.error();
+    }
+    return std::unique_ptr<FloatService>(new FloatService(std::move(impl)));
+}
+
+FloatService::FloatService(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+FloatService::~FloatService() { stop(); }
+
+void FloatService::stop() { impl_->stop(); }
+
+ServiceSummary FloatService::summary() const { return impl_->summary(); }
+
+}  // namespace armada::float_service
