@@ -5,6 +5,7 @@ add_executable(armada
   source/command_doctor.cpp
   source/command_float.cpp
   source/command_float_serve.cpp
+  source/command_float_bench.cpp
   source/command_sim.cpp)
 target_include_directories(armada PRIVATE source)
 target_link_libraries(armada PRIVATE armada::dds armada::float armada::float_service armada::sim armada::config armada::common

@@ -368,3 +368,17 @@ TEST_CASE("armada float serve refuses a bad configuration with exit code 2, nami
     CHECK_THAT(result.err, Catch::Contains("detectors[0].epsilon"));
     CHECK_THAT(result.err, Catch::Contains("alert_when"));
 }
+
+TEST_CASE("armada float bench measures a small fleet end to end against its offline baseline") {
+    const auto result = run_armada({"float", "bench", "--robots", "2", "--rate", "100", "--experts", "3",
+                                    "--length", "20", "--dimension", "8", "--domain",
+                                    std::to_string(armada::test::domain::float_bench), "--json"},
+                                   120s);
+    INFO(result.err);
+    REQUIRE(result.exit_code == 0);
+    const auto report = nlohmann::json::parse(result.out);
+    CHECK(report["complete"] == true);
+    CHECK(report["steps_offered"] == 40);
+    CHECK(report["end_to_end_ms"]["p50"].get<double>() > 0.0);
+    CHECK(report["offline_compute_ms"]["p50"].get<double>() > 0.0);
+}

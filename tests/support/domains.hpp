@@ -22,5 +22,6 @@ constexpr int float_service_restart = 123;
 constexpr int float_service_bad_input = 124;
 constexpr int float_service_behind = 125;
 constexpr int float_service_no_library = 126;
+constexpr int float_bench = 127;
 
 }  // namespace armada::test::domain

@@ -208,11 +208,13 @@ void add_eval(CLI::App& parent, Run& run) {
 
 void add_float_command(CLI::App& app, Run& run) {
     auto* command = app.add_subcommand(
-        "float", "FLOAT failure detection: the service, offline evaluation, a rollout feeder");
+        "float", "FLOAT failure detection: the service, offline evaluation, a rollout feeder, a "
+                 "fleet benchmark");
     command->require_subcommand(1);
     add_float_serve(*command, run);
     add_eval(*command, run);
     add_float_feed(*command, run);
+    add_float_bench(*command, run);
 }
 
 }  // namespace armada::cli

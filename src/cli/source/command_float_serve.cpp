@@ -102,10 +102,10 @@ int run_serve(const ServeArgs& args) {
                            {"calibrations", s.calibrations}};
         std::cout << out.dump(2) << '\n';
     } else {
-        std::cout << fmt::format("{} robot(s), {} evaluations, {} skipped, {} alert(s), {} input "
-                                 "problem(s), {} refused sample(s), {} calibration(s)\n",
-                                 s.robots, s.evaluations, s.skipped_evaluations, s.alerts,
-                                 s.input_problems, s.refused_samples, s.calibrations);
+        spdlog::info("{} robot(s), {} evaluations, {} skipped, {} alert(s), {} input problem(s), "
+                     "{} refused sample(s), {} calibration(s)",
+                     s.robots, s.evaluations, s.skipped_evaluations, s.alerts, s.input_problems,
+                     s.refused_samples, s.calibrations);
     }
     return exit_success;
 }

@@ -24,5 +24,6 @@ void add_sim_command(CLI::App& app, Run& run);
 // `armada float` subcommands in their own files.
 void add_float_serve(CLI::App& parent, Run& run);
 void add_float_feed(CLI::App& parent, Run& run);
+void add_float_bench(CLI::App& parent, Run& run);
 
 }  // namespace armada::cli

@@ -191,6 +191,14 @@ Result<void> FloatService::Impl::start() {
         publish_threshold(key, calibration);
     }
     publish_heartbeat(msg::SERVICE_STARTING);
+    // Configured libraries load now: a broken one is reported at start, and
+    // the first sample does not wait for the load.
+    for (const auto& library : config_.libraries) {
+        const auto lookup = libraries_.get(library.task, library.policy_version);
+        if (!lookup.library) {
+            service_problem(lookup.error);
+        }
+    }
 
     for (int i = 0; i < config_.workers; ++i) {
         workers_.emplace_back([this] { work_loop(); });
