@@ -10,6 +10,7 @@
 
 #include <fstream>
 #include <map>
+#include <sstream>
 
 #include "armada/dds/participant.hpp"
 #include "collector.hpp"
@@ -172,7 +173,9 @@ TEST_CASE("armada float serve publishes armada float eval's indices and alert, a
     CHECK(summary["alerts"] == 1);
     CHECK(summary["robots"] == 1);
     std::ifstream saved(files.state_file);
-    const std::string text((std::istreambuf_iterator<char>(saved)), {});
+    std::stringstream contents;
+    contents << saved.rdbuf();
+    const std::string text = contents.str();
     CHECK_THAT(text, Catch::Contains("applied_events"));
     CHECK_THAT(text, Catch::Contains(fmt::format("{:.17g}", expected["evaluations"][49]["index"].get<double>()).substr(0, 10)));
 }
