@@ -5,6 +5,7 @@ device: simulated               # simulated | keyboard | spacemouse | force_dime
 command_rate_hz: 50.0
 scaling: 1.0
 hold_time_s: 2.0                # simulated operator: time spent per intervention
+verdict: success                # simulated operator: success | failure | false_alarm | discarded
 dds:
   domain_id: 0
   profile: loopback

@@ -115,3 +115,8 @@ armada_add_test(float_service_process_tests
 target_compile_definitions(float_service_process_tests PRIVATE
   FLOAT_INPUT_PEER="$<TARGET_FILE:float_input_peer>")
 add_dependencies(float_service_process_tests float_input_peer)
+
+add_executable(fleet_robots dispatch/fleet_robots.cpp)
+target_link_libraries(fleet_robots PRIVATE armada::fleet armada::dds armada::common
+  nlohmann_json::nlohmann_json fmt::fmt)
+armada_set_warnings(fleet_robots)

@@ -20,6 +20,8 @@ void add_config_command(CLI::App& app, Run& run);
 void add_doctor_command(CLI::App& app, Run& run);
 void add_float_command(CLI::App& app, Run& run);
 void add_sim_command(CLI::App& app, Run& run);
+void add_dispatch_command(CLI::App& app, Run& run);
+void add_operator_command(CLI::App& app, Run& run);
 
 // `armada float` subcommands in their own files.
 void add_float_serve(CLI::App& parent, Run& run);

@@ -29,7 +29,9 @@ int main(int argc, char** argv) {
     cli::Run run;
     cli::add_doctor_command(app, run);
     cli::add_config_command(app, run);
+    cli::add_dispatch_command(app, run);
     cli::add_float_command(app, run);
+    cli::add_operator_command(app, run);
     cli::add_sim_command(app, run);
     cli::add_topics_command(app, run);
 

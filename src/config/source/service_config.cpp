@@ -184,6 +184,20 @@ DispatchConfig read_dispatch(MapReader& root) {
     c.ack_timeout_s = root.optional("ack_timeout_s", c.ack_timeout_s, positive());
     c.ownership_strength = root.optional("ownership_strength", c.ownership_strength,
                                          in_range(0, 1000000));
+    c.standby_for = root.optional<std::string>("standby_for", "");
+    if (!c.standby_for.empty()) {
+        if (auto problem = identifier()(c.standby_for)) {
+            root.report("standby_for", *problem);
+        } else if (c.standby_for == c.dispatcher_id) {
+            root.report("standby_for", "a dispatcher cannot stand in for itself");
+        }
+    }
+    c.takeover_after_s = root.optional("takeover_after_s", c.takeover_after_s, in_range(0.5, 600.0));
+    c.recovery_window_s = root.optional("recovery_window_s", c.recovery_window_s, in_range(0.0, 60.0));
+    c.republish_period_s =
+        root.optional("republish_period_s", c.republish_period_s, in_range(0.1, 2.5));
+    c.robots = root.string_list("robots", {}, identifier());
+    c.tasks = root.string_list("tasks", {}, identifier());
     return c;
 }
 
@@ -242,6 +256,8 @@ OperatorConfig read_operator(MapReader& root) {
     c.command_rate_hz = root.optional("command_rate_hz", c.command_rate_hz, in_range(1.0, 1000.0));
     c.scaling = root.optional("scaling", c.scaling, in_range(0.01, 100.0));
     c.hold_time_s = root.optional("hold_time_s", c.hold_time_s, in_range(0.0, 3600.0));
+    c.verdict = root.optional<std::string>(
+        "verdict", c.verdict, one_of({"success", "failure", "false_alarm", "discarded"}));
     return c;
 }
 

@@ -181,6 +181,7 @@ msg::OperatorStatus example_sample<msg::OperatorStatus>(std::uint32_t seed) {
     s.operator_id(fmt::format("operator_{}", seed));
     s.state(msg::OPERATOR_BUSY);
     s.robot_id(robot_name(seed));
+    s.assignment_id(fmt::format("assignment_{}", seed));
     s.task_count(2);
     s.tasks()[0].name("task_0");
     s.tasks()[1].name("task_1");
@@ -210,6 +211,28 @@ msg::AssignmentAck example_sample<msg::AssignmentAck>(std::uint32_t seed) {
     s.assignment_id(fmt::format("asg_{}", seed));
     s.sender_id(fmt::format("operator_{}", seed));
     s.accepted(true);
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::DispatchStatus example_sample<msg::DispatchStatus>(std::uint32_t seed) {
+    msg::DispatchStatus s;
+    s.dispatcher_id(fmt::format("dispatch_{}", seed));
+    s.role(msg::DISPATCHER_STANDBY);
+    s.policy("fifo");
+    s.queue_length(seed + 1);
+    s.offered(seed + 2);
+    s.active(seed + 3);
+    s.operators_idle(seed + 4);
+    s.operators_busy(seed + 5);
+    s.operators_offline(seed + 6);
+    s.served(seed + 7);
+    s.reassignments(seed + 8);
+    s.rejected_requests(seed + 9);
+    s.wait_p50_ms(12.5F);
+    s.wait_p99_ms(80.0F);
+    s.occupancy(0.75F);
     s.stamp_ns(stamp(seed));
     return s;
 }

@@ -38,6 +38,7 @@ ARMADA_DDS_TOPIC(InterventionRequest, "intervention_request");
 ARMADA_DDS_TOPIC(OperatorStatus, "operator_status");
 ARMADA_DDS_TOPIC(Assignment, "assignment");
 ARMADA_DDS_TOPIC(AssignmentAck, "assignment_ack");
+ARMADA_DDS_TOPIC(DispatchStatus, "dispatch_status");
 ARMADA_DDS_TOPIC(TeleopCommand, "teleop_command");
 ARMADA_DDS_TOPIC(RobotState, "robot_state");
 ARMADA_DDS_TOPIC(EpisodeEvent, "episode_event");
@@ -58,6 +59,7 @@ void for_each_topic_type(F&& f) {
     f.template operator()<msg::OperatorStatus>();
     f.template operator()<msg::Assignment>();
     f.template operator()<msg::AssignmentAck>();
+    f.template operator()<msg::DispatchStatus>();
     f.template operator()<msg::TeleopCommand>();
     f.template operator()<msg::RobotState>();
     f.template operator()<msg::EpisodeEvent>();

@@ -1,0 +1,9 @@
+# What robots and operators run on the queue topics (RobotQueueAgent, OperatorAgent).
+add_library(armada_fleet STATIC
+  source/operator_agent.cpp
+  source/robot_queue_agent.cpp)
+add_library(armada::fleet ALIAS armada_fleet)
+target_include_directories(armada_fleet PUBLIC include PRIVATE source)
+target_link_libraries(armada_fleet PUBLIC armada::common armada::msgs
+  PRIVATE armada::dds spdlog::spdlog fmt::fmt Threads::Threads)
+armada_set_warnings(armada_fleet)

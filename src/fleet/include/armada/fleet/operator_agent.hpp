@@ -1,0 +1,54 @@
+#pragma once
+
+// An operator on the queue topics: publishes its status (idle, busy with a
+// robot, away), accepts an offered assignment when free, and ends a session
+// with a verdict. The operator app and the simulated operator both run this.
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <armada/msg/episode.h>
+#include <armada/msg/fleet.h>
+
+#include "armada/common/result.hpp"
+
+namespace armada::dds {
+class Participant;
+}
+
+namespace armada::fleet {
+
+struct OperatorAgentOptions {
+    std::string operator_id;
+    std::vector<std::string> tasks;  // served; empty: every task
+    int domain_id = 0;
+    std::string profile = "loopback";
+    // Called on the agent's thread.
+    std::function<void(const msg::Assignment&)> on_session_start;
+    std::function<void(const msg::Assignment&, msg::AssignmentState how)> on_session_end;
+};
+
+class OperatorAgent {
+public:
+    static Result<std::unique_ptr<OperatorAgent>> start(OperatorAgentOptions options);
+    ~OperatorAgent();
+    OperatorAgent(const OperatorAgent&) = delete;
+    OperatorAgent& operator=(const OperatorAgent&) = delete;
+
+    // Ends the current session: the verdict as an EpisodeEvent, then idle.
+    Result<void> release(msg::Verdict verdict);
+    void set_away(bool away);
+    std::optional<msg::Assignment> session() const;
+    std::uint64_t sessions_served() const;
+
+    class Impl;
+
+private:
+    explicit OperatorAgent(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace armada::fleet

@@ -1,0 +1,224 @@
+#include "armada/fleet/robot_queue_agent.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <mutex>
+
+#include "armada/common/clock.hpp"
+#include "armada/common/task_thread.hpp"
+#include "armada/dds/participant.hpp"
+
+namespace armada::fleet {
+
+namespace fdds = eprosima::fastdds::dds;
+
+class RobotQueueAgent::Impl {
+public:
+    Impl(std::shared_ptr<dds::Participant> participant, RobotQueueAgentOptions options)
+        : participant_(std::move(participant)), options_(std::move(options)),
+          prefix_(fmt::format("{}-{:x}", options_.robot_id, now_ns() / 1'000'000)) {}
+
+    Result<void> start();
+    void stop();
+    Result<std::string> request(const RequestSpec& spec);
+    Result<void> cancel();
+    Phase phase() const {
+        std::lock_guard lock(mutex_);
+        return phase_;
+    }
+
+private:
+    void on_assignment(const msg::Assignment& a);
+    void ack(const msg::Assignment& a, bool accepted);
+    Result<void> write_request(const msg::InterventionRequest& r);
+
+    std::shared_ptr<dds::Participant> participant_;
+    RobotQueueAgentOptions options_;
+    std::string prefix_;  // request ids never repeat across restarts of the robot
+    std::optional<dds::Writer<msg::InterventionRequest>> request_writer_;
+    std::optional<dds::Writer<msg::AssignmentAck>> ack_writer_;
+    std::optional<dds::Reader<msg::Assignment>> assignment_reader_;
+    TaskThread thread_;
+
+    mutable std::mutex mutex_;
+    Phase phase_ = Phase::idle;
+    std::optional<msg::InterventionRequest> request_;  // the live (or last served) request
+    std::string offered_id_;
+    std::optional<msg::Assignment> serving_;
+    std::uint64_t counter_ = 0;
+};
+
+Result<void> RobotQueueAgent::Impl::start() {
+    auto requests = participant_->create_writer<msg::InterventionRequest>();
+    auto acks = participant_->create_writer<msg::AssignmentAck>();
+    if (!requests || !acks) {
+        return !requests ? requests.error() : acks.error();
+    }
+    request_writer_.emplace(std::move(requests).value());
+    ack_writer_.emplace(std::move(acks).value());
+    dds::ReaderOptions<msg::Assignment> options;
+    options.on_sample = [this](const msg::Assignment& a, const fdds::SampleInfo& info) {
+        if (info.valid_data && a.robot_id() == options_.robot_id) {
+            thread_.post([this, a] { on_assignment(a); });
+        }
+    };
+    auto assignments = participant_->create_reader<msg::Assignment>(std::move(options));
+    if (!assignments) {
+        return assignments.error();
+    }
+    assignment_reader_.emplace(std::move(assignments).value());
+    return success();
+}
+
+Result<void> RobotQueueAgent::Impl::write_request(const msg::InterventionRequest& r) {
+    return request_writer_->write(r);
+}
+
+Result<std::string> RobotQueueAgent::Impl::request(const RequestSpec& spec) {
+    msg::InterventionRequest r;
+    {
+        std::lock_guard lock(mutex_);
+        r.robot_id(options_.robot_id);
+        r.request_id(fmt::format("{}-{}", prefix_, ++counter_));
+        r.episode(spec.episode);
+        r.step(spec.step);
+        r.reason(spec.reason);
+        r.index(spec.index);
+        r.threshold(spec.threshold);
+        r.rewind_step(spec.rewind_step);
+        r.enqueued_ns(now_ns());
+        request_ = r;
+        phase_ = Phase::waiting;
+        offered_id_.clear();
+    }
+    if (auto written = write_request(r); !written) {
+        return written.error();
+    }
+    return r.request_id().to_string();
+}
+
+Result<void> RobotQueueAgent::Impl::cancel() {
+    std::optional<msg::InterventionRequest> r;
+    {
+        std::lock_guard lock(mutex_);
+        if (phase_ != Phase::waiting && phase_ != Phase::offered) {
+            return success();
+        }
+        r = request_;
+        phase_ = Phase::idle;
+    }
+    return request_writer_->dispose(*r);
+}
+
+void RobotQueueAgent::Impl::ack(const msg::Assignment& a, bool accepted) {
+    msg::AssignmentAck ack;
+    ack.robot_id(options_.robot_id);
+    ack.party(msg::ACK_FROM_ROBOT);
+    ack.assignment_id(a.assignment_id());
+    ack.sender_id(options_.robot_id);
+    ack.accepted(accepted);
+    ack.stamp_ns(now_ns());
+    if (auto written = ack_writer_->write(ack); !written) {
+        spdlog::error("{}", written.error().message);
+    }
+}
+
+void RobotQueueAgent::Impl::on_assignment(const msg::Assignment& a) {
+    std::unique_lock lock(mutex_);
+    const bool for_request = request_ && a.request_id() == request_->request_id();
+    const bool serving_this = serving_ && serving_->assignment_id() == a.assignment_id();
+    switch (a.state()) {
+        case msg::ASSIGNMENT_OFFERED: {
+            const bool accept = for_request && (phase_ == Phase::waiting || phase_ == Phase::offered);
+            if (accept) {
+                phase_ = Phase::offered;
+                offered_id_ = a.assignment_id().to_string();
+            }
+            lock.unlock();
+            ack(a, accept);
+            return;
+        }
+        case msg::ASSIGNMENT_ACTIVE: {
+            if (serving_this) {
+                return;  // republished
+            }
+            const bool ours = a.assignment_id() == offered_id_ || (for_request && phase_ != Phase::idle);
+            if (!ours) {
+                return;
+            }
+            phase_ = Phase::served;
+            serving_ = a;
+            const auto served = *request_;
+            lock.unlock();
+            (void)request_writer_->dispose(served);  // served: out of the queue
+            if (options_.on_active) {
+                options_.on_active(a);
+            }
+            return;
+        }
+        case msg::ASSIGNMENT_RELEASED:
+            if (serving_this) {
+                serving_.reset();
+                phase_ = Phase::idle;
+                lock.unlock();
+                if (options_.on_released) {
+                    options_.on_released(a);
+                }
+            }
+            return;
+        case msg::ASSIGNMENT_REVOKED: {
+            if (a.assignment_id() == offered_id_ && phase_ == Phase::offered) {
+                phase_ = Phase::waiting;  // the request is still queued
+                offered_id_.clear();
+                return;
+            }
+            if (!serving_this) {
+                return;
+            }
+            // The operator was lost mid-session: hold, and ask again at the front.
+            serving_.reset();
+            msg::InterventionRequest again = *request_;
+            again.request_id(fmt::format("{}-{}", prefix_, ++counter_));
+            again.reason(msg::REASON_OPERATOR_LOST);
+            request_ = again;
+            phase_ = Phase::waiting;
+            offered_id_.clear();
+            lock.unlock();
+            spdlog::warn("robot '{}': operator '{}' lost mid-session; holding and asking again",
+                         options_.robot_id, a.operator_id().to_string());
+            (void)write_request(again);
+            if (options_.on_operator_lost) {
+                options_.on_operator_lost(a);
+            }
+            return;
+        }
+    }
+}
+
+void RobotQueueAgent::Impl::stop() {
+    assignment_reader_.reset();
+    thread_.stop();
+    if (request_writer_) {
+        (void)request_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+        (void)ack_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+    }
+}
+
+Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(
+    std::shared_ptr<dds::Participant> participant, RobotQueueAgentOptions options) {
+    auto impl = std::make_unique<Impl>(std::move(participant), std::move(options));
+    if (auto started = impl->start(); !started) {
+        impl->stop();
+        return started.error();
+    }
+    return std::unique_ptr<RobotQueueAgent>(new RobotQueueAgent(std::move(impl)));
+}
+
+RobotQueueAgent::RobotQueueAgent(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RobotQueueAgent::~RobotQueueAgent() { impl_->stop(); }
+Result<std::string> RobotQueueAgent::request(const RequestSpec& spec) { return impl_->request(spec); }
+Result<void> RobotQueueAgent::cancel() { return impl_->cancel(); }
+RobotQueueAgent::Phase RobotQueueAgent::phase() const { return impl_->phase(); }
+
+}  // namespace armada::fleet
