@@ -12,6 +12,6 @@ robots: []                      # robots served; empty: any
 tasks: []                       # tasks served; empty: any
 dds:
   domain_id: 0
-  profile: loopback
+  profile: loopback-udp          # no SHM: restarts after a crash (config/loopback.xml says why)
 log:
   level: info

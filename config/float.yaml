@@ -4,7 +4,7 @@ service_id: float
 workers: 2                      # evaluation threads (episodes of different robots run in parallel)
 dds:
   domain_id: 0
-  profile: loopback             # loopback | lan | discovery-client | /path/to/profile.xml
+  profile: loopback-udp         # loopback | loopback-udp (restarts after a crash, see loopback.xml) | lan | discovery-client | /path/to/profile.xml
 log:
   level: info
 detectors:                      # side by side on every episode, each with its own calibration

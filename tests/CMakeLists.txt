@@ -120,3 +120,9 @@ add_executable(fleet_robots dispatch/fleet_robots.cpp)
 target_link_libraries(fleet_robots PRIVATE armada::fleet armada::dds armada::common
   nlohmann_json::nlohmann_json fmt::fmt)
 armada_set_warnings(fleet_robots)
+
+armada_add_test(dispatch_process_tests
+  SOURCES dispatch/test_dispatch_processes.cpp
+  LIBS armada::dds nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_definitions(dispatch_process_tests PRIVATE FLEET_ROBOTS="$<TARGET_FILE:fleet_robots>")
+add_dependencies(dispatch_process_tests fleet_robots)

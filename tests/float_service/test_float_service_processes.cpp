@@ -43,7 +43,7 @@ struct ServiceFiles {
         }
         config = dir + "/float.yaml";
         std::ofstream(config) << fmt::format(
-            "dds: {{domain_id: {}, profile: loopback}}\n"
+            "dds: {{domain_id: {}, profile: loopback-udp}}\n"
             "calibration: {{state_file: {}}}\n"
             "libraries:\n  - {{task: pick, policy_version: v1, path: {}}}\n{}",
             domain, state_file, experts, extra_yaml);

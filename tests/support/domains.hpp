@@ -23,5 +23,10 @@ constexpr int float_service_bad_input = 124;
 constexpr int float_service_behind = 125;
 constexpr int float_service_no_library = 126;
 constexpr int float_bench = 127;
+constexpr int dispatch_fleet = 128;
+constexpr int dispatch_kill = 129;
+constexpr int dispatch_standby = 130;
+constexpr int dispatch_operator_lost = 131;
+constexpr int dispatch_bad_requests = 132;
 
 }  // namespace armada::test::domain

@@ -28,8 +28,9 @@ struct BuiltinProfile {
     const char* participant_profile;
 };
 
-constexpr std::array<BuiltinProfile, 3> builtin_profiles{{
+constexpr std::array<BuiltinProfile, 4> builtin_profiles{{
     {"loopback", "loopback.xml", "armada_loopback"},
+    {"loopback-udp", "loopback.xml", "armada_loopback_udp"},
     {"lan", "lan.xml", "armada_lan"},
     {"discovery-client", "discovery-client.xml", "armada_discovery_client"},
 }};
@@ -89,7 +90,7 @@ Result<ProfileChoice> resolve_profile(const std::string& profile) {
         return ProfileChoice{fs::absolute(profile), custom_participant_profile};
     }
     return Error{fmt::format(
-        "unknown DDS profile '{}' (expected loopback, lan, discovery-client or a path to an "
+        "unknown DDS profile '{}' (expected loopback, loopback-udp, lan, discovery-client or a path to an "
         "XML file)",
         profile)};
 }

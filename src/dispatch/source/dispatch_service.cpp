@@ -170,7 +170,8 @@ Result<void> DispatchService::Impl::start() {
         }
     };
     operator_options.on_liveliness_changed = [this](const fdds::LivelinessChangedStatus& s) {
-        if (s.not_alive_count_change <= 0) {
+        // Lost: not alive any more, or gone with its participant (the lease).
+        if (s.alive_count_change >= 0) {
             return;
         }
         std::set<std::string> lost;

@@ -12,6 +12,7 @@ namespace {
 
 constexpr std::size_t served_ids_kept = 64;
 constexpr std::size_t wait_window = 1024;
+constexpr int ending_repeats = 6;  // x republish period: beyond the 4 s participant lease
 constexpr int robot_party = static_cast<int>(msg::ACK_FROM_ROBOT);
 constexpr int operator_party = static_cast<int>(msg::ACK_FROM_OPERATOR);
 
@@ -206,6 +207,31 @@ void Dispatcher::on_operator_status(const msg::OperatorStatus& s, std::int64_t n
     }
 }
 
+// An operator released a session this dispatcher does not hold (its
+// predecessor died before publishing the release): the robot still waits
+// for it, so release it here, once.
+void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) {
+    const std::string robot = s.robot_id().to_string();
+    const std::string assignment_id = s.assignment_id().to_string();
+    if (robot.empty() || assignment_id.empty() || current_.contains(robot) ||
+        released_orphans_.contains(assignment_id)) {
+        return;
+    }
+    const auto robot_ack = acks_.find({robot, robot_party});
+    if (robot_ack == acks_.end() || !robot_ack->second.accepted() ||
+        robot_ack->second.assignment_id() != assignment_id) {
+        return;
+    }
+    released_orphans_.insert(assignment_id);
+    Current cur;
+    cur.assignment.robot_id(robot);
+    cur.assignment.assignment_id(assignment_id);
+    cur.assignment.operator_id(s.operator_id());
+    publish(cur, msg::ASSIGNMENT_RELEASED, now);
+    spdlog::info("assignment {} (robot '{}') released by operator '{}' while no dispatcher held it",
+                 assignment_id, robot, s.operator_id().to_string());
+}
+
 void Dispatcher::on_operator_gone(const std::string& operator_id, std::int64_t now) {
     auto found = operators_.find(operator_id);
     if (found == operators_.end() || !found->second.alive) {
@@ -304,6 +330,11 @@ void Dispatcher::publish(Current& current, msg::AssignmentState state, std::int6
     current.assignment.stamp_ns(now);
     current.published_ns = now;
     outputs_.push_back(current.assignment);
+    if (state == msg::ASSIGNMENT_RELEASED || state == msg::ASSIGNMENT_REVOKED) {
+        // Repeated for a while: a reader still counting a dead dispatcher as
+        // the owner (until its participant lease ends) drops the first copy.
+        ending_[current.assignment.robot_id().to_string()] = {current, ending_repeats};
+    }
 }
 
 void Dispatcher::on_assignment(const msg::Assignment& a, std::int64_t now) {
@@ -433,6 +464,7 @@ void Dispatcher::offer(Waiting& waiting, const std::string& operator_id, std::in
     cur.assignment.assigned_ns(now);
     cur.offered_ns = now;
     current_[robot] = cur;
+    ending_.erase(robot);
     publish(current_.at(robot), msg::ASSIGNMENT_OFFERED, now);
 }
 
@@ -457,6 +489,26 @@ void Dispatcher::tick(std::int64_t now) {
         if (now - cur.published_ns >= options_.republish_ns) {
             publish(cur, cur.assignment.state(), now);
         }
+    }
+    // Durable statuses and acks replay in any order: look again every tick.
+    for (const auto& [id, view] : operators_) {
+        if (view.alive && view.status.state() == msg::OPERATOR_IDLE) {
+            release_orphan(view.status, now);
+        }
+    }
+    for (auto it = ending_.begin(); it != ending_.end();) {
+        auto& [cur, repeats] = it->second;
+        if (current_.contains(it->first) || repeats <= 0) {
+            it = ending_.erase(it);
+            continue;
+        }
+        if (now - cur.published_ns >= options_.republish_ns) {
+            --repeats;
+            cur.published_ns = now;
+            cur.assignment.stamp_ns(now);
+            outputs_.push_back(cur.assignment);
+        }
+        ++it;
     }
     if (!deciding_) {
         return;

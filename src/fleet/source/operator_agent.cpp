@@ -62,7 +62,8 @@ private:
     std::int64_t offer_seen_ns_ = 0;
     bool active_ = false;
     bool away_ = false;
-    std::string last_released_;
+    std::string last_released_;  // the last session ended, and its robot
+    std::string last_robot_;
     std::map<std::string, msg::InterventionRequest> requests_;  // robot -> its latest request
     std::uint64_t served_ = 0;
     std::uint64_t events_ = 0;
@@ -146,6 +147,7 @@ void OperatorAgent::Impl::publish_status() {
             s.assignment_id(pending_->assignment_id());
         } else {
             s.state(away_ ? msg::OPERATOR_AWAY : msg::OPERATOR_IDLE);
+            s.robot_id(last_robot_);
             s.assignment_id(last_released_);
         }
     }
@@ -253,6 +255,7 @@ void OperatorAgent::Impl::end_session(const msg::Assignment& a, msg::AssignmentS
         pending_.reset();
         active_ = false;
         last_released_ = a.assignment_id().to_string();
+        last_robot_ = a.robot_id().to_string();
     }
     publish_status();
     if (options_.on_session_end) {

@@ -30,6 +30,8 @@ public:
 
 private:
     void on_assignment(const msg::Assignment& a);
+    void on_operator_status(const msg::OperatorStatus& s);
+    void operator_lost(const msg::Assignment& a, std::unique_lock<std::mutex>& lock);
     void ack(const msg::Assignment& a, bool accepted);
     Result<void> write_request(const msg::InterventionRequest& r);
 
@@ -39,6 +41,7 @@ private:
     std::optional<dds::Writer<msg::InterventionRequest>> request_writer_;
     std::optional<dds::Writer<msg::AssignmentAck>> ack_writer_;
     std::optional<dds::Reader<msg::Assignment>> assignment_reader_;
+    std::optional<dds::Reader<msg::OperatorStatus>> operator_reader_;
     TaskThread thread_;
 
     mutable std::mutex mutex_;
@@ -68,6 +71,19 @@ Result<void> RobotQueueAgent::Impl::start() {
         return assignments.error();
     }
     assignment_reader_.emplace(std::move(assignments).value());
+    // The operator's own status ends a session too: no dispatcher needs to
+    // survive for the robot to learn that its operator is done or gone.
+    dds::ReaderOptions<msg::OperatorStatus> operator_options;
+    operator_options.on_sample = [this](const msg::OperatorStatus& s, const fdds::SampleInfo& info) {
+        if (info.valid_data) {
+            thread_.post([this, s] { on_operator_status(s); });
+        }
+    };
+    auto operators = participant_->create_reader<msg::OperatorStatus>(std::move(operator_options));
+    if (!operators) {
+        return operators.error();
+    }
+    operator_reader_.emplace(std::move(operators).value());
     return success();
 }
 
@@ -173,31 +189,59 @@ void RobotQueueAgent::Impl::on_assignment(const msg::Assignment& a) {
                 offered_id_.clear();
                 return;
             }
-            if (!serving_this) {
-                return;
-            }
-            // The operator was lost mid-session: hold, and ask again at the front.
-            serving_.reset();
-            msg::InterventionRequest again = *request_;
-            again.request_id(fmt::format("{}-{}", prefix_, ++counter_));
-            again.reason(msg::REASON_OPERATOR_LOST);
-            request_ = again;
-            phase_ = Phase::waiting;
-            offered_id_.clear();
-            lock.unlock();
-            spdlog::warn("robot '{}': operator '{}' lost mid-session; holding and asking again",
-                         options_.robot_id, a.operator_id().to_string());
-            (void)write_request(again);
-            if (options_.on_operator_lost) {
-                options_.on_operator_lost(a);
+            if (serving_this) {
+                operator_lost(a, lock);
             }
             return;
         }
     }
 }
 
+// The operator was lost mid-session: hold, and ask again at the front.
+void RobotQueueAgent::Impl::operator_lost(const msg::Assignment& a, std::unique_lock<std::mutex>& lock) {
+    serving_.reset();
+    msg::InterventionRequest again = *request_;
+    again.request_id(fmt::format("{}-{}", prefix_, ++counter_));
+    again.reason(msg::REASON_OPERATOR_LOST);
+    request_ = again;
+    phase_ = Phase::waiting;
+    offered_id_.clear();
+    lock.unlock();
+    spdlog::warn("robot '{}': operator '{}' lost mid-session; holding and asking again",
+                 options_.robot_id, a.operator_id().to_string());
+    (void)write_request(again);
+    if (options_.on_operator_lost) {
+        options_.on_operator_lost(a);
+    }
+}
+
+void RobotQueueAgent::Impl::on_operator_status(const msg::OperatorStatus& s) {
+    std::unique_lock lock(mutex_);
+    if (!serving_ || s.operator_id() != serving_->operator_id()) {
+        return;
+    }
+    const bool names_session = s.assignment_id() == serving_->assignment_id();
+    if (s.state() == msg::OPERATOR_OFFLINE || s.state() == msg::OPERATOR_AWAY) {
+        operator_lost(*serving_, lock);
+        return;
+    }
+    // Idle naming this session, or already busy with another: the session is over.
+    if ((s.state() == msg::OPERATOR_IDLE && names_session) ||
+        (s.state() == msg::OPERATOR_BUSY && !names_session)) {
+        msg::Assignment ended = *serving_;
+        ended.state(msg::ASSIGNMENT_RELEASED);
+        serving_.reset();
+        phase_ = Phase::idle;
+        lock.unlock();
+        if (options_.on_released) {
+            options_.on_released(ended);
+        }
+    }
+}
+
 void RobotQueueAgent::Impl::stop() {
     assignment_reader_.reset();
+    operator_reader_.reset();
     thread_.stop();
     if (request_writer_) {
         (void)request_writer_->wait_for_acknowledgments(std::chrono::seconds(2));

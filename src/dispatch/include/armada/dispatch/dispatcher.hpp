@@ -104,6 +104,7 @@ private:
     void activate(const std::string& robot_id, std::int64_t now);
     void operator_unavailable(const std::string& operator_id, const std::string& why, std::int64_t now);
     void rebuild(std::int64_t now);
+    void release_orphan(const msg::OperatorStatus& status, std::int64_t now);
     void reject(const std::string& robot_id, const std::string& why);
     void remember_served(const std::string& robot_id, const std::string& request_id);
     bool was_served(const std::string& robot_id, const std::string& request_id) const;
@@ -113,10 +114,12 @@ private:
     bool deciding_ = false;
     std::map<std::string, Waiting> waiting_;   // robot -> its live request
     std::map<std::string, Current> current_;   // robot -> its offered or active assignment
+    std::map<std::string, std::pair<Current, int>> ending_;  // robot -> its last ended one, repeats left
     std::map<std::string, OperatorView> operators_;
     std::map<std::pair<std::string, int>, msg::AssignmentAck> acks_;  // (robot, party) -> latest
     std::map<std::string, std::deque<std::string>> served_;  // robot -> request ids served
     std::set<std::string> rejected_logged_;
+    std::set<std::string> released_orphans_;
     std::vector<msg::Assignment> outputs_;
     std::uint64_t counter_ = 0;
     std::uint64_t served_count_ = 0;

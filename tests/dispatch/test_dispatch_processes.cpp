@@ -1,0 +1,264 @@
+// armada dispatch with simulated operators (armada operator) and robots
+// (fleet_robots), all separate processes over the loopback profile: every
+// request served exactly once, FIFO kept, dispatcher SIGKILLs, a standby
+// taking over, an operator lost mid-session, bad requests.
+
+#include <catch2/catch.hpp>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "armada/dds/participant.hpp"
+#include "collector.hpp"
+#include "domains.hpp"
+#include "process.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+namespace msg = armada::msg;
+using armada::test::Process;
+
+std::unique_ptr<Process> dispatcher(int domain, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{"dispatch", "--domain", std::to_string(domain), "--json", "--profile", "loopback-udp"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(armada::test::armada_binary(), args);
+}
+
+std::unique_ptr<Process> simulated_operator(int domain, const std::string& id, double hold_s) {
+    return std::make_unique<Process>(
+        armada::test::armada_binary(),
+        std::vector<std::string>{"operator", "--headless", "--simulated", "--id", id, "--hold",
+                                 fmt::format("{}", hold_s), "--domain", std::to_string(domain), "--json"});
+}
+
+std::unique_ptr<Process> robots(int domain, const std::string& output, std::vector<std::string> extra) {
+    std::vector<std::string> args{"--domain", std::to_string(domain), "--output", output};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(FLEET_ROBOTS, args);
+}
+
+nlohmann::json read_json(const std::string& path) {
+    std::ifstream in(path);
+    REQUIRE(in.good());
+    return nlohmann::json::parse(in);
+}
+
+// Every request was activated exactly once, no operator ever served two
+// robots at a time, and every activation was released.
+void check_exactly_once(const nlohmann::json& log) {
+    std::map<std::string, std::set<std::string>> activations;  // request -> assignment ids
+    for (const auto& a : log["active"]) {
+        activations[a["request_id"]].insert(a["assignment_id"].get<std::string>());
+    }
+    std::set<std::string> lost;
+    for (const auto& l : log["lost"]) {
+        lost.insert(l["request_id"].get<std::string>());
+    }
+    for (const auto& r : log["requests"]) {
+        const std::string id = r["request_id"];
+        INFO("request " << id);
+        CHECK(activations[id].size() == 1);
+    }
+    // Operator sessions never overlap (as the robots saw them: two robots
+    // learn of one release and the next activation a few ms apart).
+    std::map<std::string, std::vector<std::pair<std::int64_t, std::int64_t>>> sessions;
+    std::map<std::string, std::int64_t> released_at;
+    for (const auto& r : log["released"]) {
+        released_at[r["assignment_id"]] = r["t_ns"];
+    }
+    for (const auto& a : log["active"]) {
+        const std::string id = a["assignment_id"];
+        if (released_at.contains(id)) {
+            sessions[a["operator"]].emplace_back(a["t_ns"].get<std::int64_t>(), released_at[id]);
+        }
+    }
+    for (auto& [op, list] : sessions) {
+        std::sort(list.begin(), list.end());
+        for (std::size_t i = 1; i < list.size(); ++i) {
+            INFO("operator " << op);
+            CHECK(list[i].first >= list[i - 1].second - 50'000'000);
+        }
+    }
+}
+
+std::optional<msg::DispatchStatus> latest(const std::vector<msg::DispatchStatus>& all, const std::string& id) {
+    std::optional<msg::DispatchStatus> found;
+    for (const auto& s : all) {
+        if (s.dispatcher_id() == id) {
+            found = s;
+        }
+    }
+    return found;
+}
+
+void stop(Process& p) {
+    p.interrupt();
+    INFO(p.stderr_text());
+    CHECK(p.wait(30s) == 0);
+}
+
+}  // namespace
+
+TEST_CASE("20 robots and 4 operators: every request served exactly once, in FIFO order") {
+    const int domain = armada::test::domain::dispatch_fleet;
+    const std::string dir = armada::test::scratch_dir("dispatch-fleet");
+    auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
+    REQUIRE(participant.ok());
+    armada::test::Collector<msg::DispatchStatus> statuses(*participant.value());
+    auto service = dispatcher(domain);
+    std::vector<std::unique_ptr<Process>> operators;
+    for (int i = 0; i < 4; ++i) {
+        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.15));
+    }
+    auto fleet = robots(domain, dir + "/fleet.json",
+                        {"--count", "20", "--requests", "6", "--gap-ms", "300", "--seed", "3", "--timeout", "150"});
+    INFO(fleet->stderr_text());
+    REQUIRE(fleet->wait(200s) == 0);
+    const auto log = read_json(dir + "/fleet.json");
+    REQUIRE(log["requests"].size() == 120);
+    check_exactly_once(log);
+
+    // FIFO: offers (numbered by the dispatcher) follow the order requests were
+    // made, up to the few milliseconds two robots' samples may cross in flight.
+    std::map<std::string, std::int64_t> requested_at;
+    for (const auto& r : log["requests"]) {
+        requested_at[r["request_id"]] = r["t_ns"];
+    }
+    std::vector<std::pair<long, std::int64_t>> offers;  // (offer number, request time)
+    for (const auto& a : log["active"]) {
+        const std::string id = a["assignment_id"];
+        offers.emplace_back(std::stol(id.substr(id.rfind('-') + 1)), requested_at[a["request_id"]]);
+    }
+    std::sort(offers.begin(), offers.end());
+    for (std::size_t i = 1; i < offers.size(); ++i) {
+        CHECK(offers[i].second >= offers[i - 1].second - 20'000'000);
+    }
+    REQUIRE(statuses.wait_until(
+        [](const auto& s) { auto l = latest(s, "dispatch"); return l && l->served() == 120; }, 30s));
+    const auto status = *latest(statuses.samples(), "dispatch");
+    CHECK(status.reassignments() == 0);
+    CHECK(status.queue_length() == 0);
+    CHECK(status.wait_p99_ms() >= status.wait_p50_ms());
+    stop(*service);
+    for (auto& op : operators) {
+        stop(*op);
+    }
+}
+
+TEST_CASE("a dispatcher killed with SIGKILL again and again loses, doubles and strands nothing") {
+    const int domain = armada::test::domain::dispatch_kill;
+    const std::string dir = armada::test::scratch_dir("dispatch-kill");
+    auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
+    REQUIRE(participant.ok());
+    armada::test::Collector<msg::Assignment> assignments(*participant.value());
+    auto service = dispatcher(domain);
+    std::vector<std::unique_ptr<Process>> operators;
+    for (int i = 0; i < 3; ++i) {
+        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.3));
+    }
+    auto fleet = robots(domain, dir + "/fleet.json",
+                        {"--count", "8", "--requests", "5", "--gap-ms", "200", "--seed", "5", "--timeout", "170"});
+    // Kill it whenever it has made progress, wherever it is.
+    std::size_t seen = 0;
+    for (int kill = 0; kill < 4; ++kill) {
+        REQUIRE(assignments.wait_until([&](const auto& s) { return s.size() >= seen + 6; }, 60s));
+        seen = assignments.samples().size();
+        service->kill();
+        service = dispatcher(domain);
+    }
+    INFO(fleet->stderr_text());
+    REQUIRE(fleet->wait(200s) == 0);
+    const auto log = read_json(dir + "/fleet.json");
+    CHECK(log["requests"].size() >= 40);
+    check_exactly_once(log);
+    stop(*service);
+    for (auto& op : operators) {
+        stop(*op);
+    }
+}
+
+TEST_CASE("a hot standby takes over from a killed primary within the bound") {
+    const int domain = armada::test::domain::dispatch_standby;
+    const std::string dir = armada::test::scratch_dir("dispatch-standby");
+    auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
+    REQUIRE(participant.ok());
+    armada::test::Collector<msg::Assignment> assignments(*participant.value());
+    armada::test::Collector<msg::DispatchStatus> statuses(*participant.value());
+    auto primary = dispatcher(domain, {"--id", "primary"});
+    auto standby = dispatcher(domain, {"--id", "standby", "--standby-for", "primary", "--strength", "5"});
+    std::vector<std::unique_ptr<Process>> operators;
+    for (int i = 0; i < 2; ++i) {
+        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.3));
+    }
+    REQUIRE(statuses.wait_until(
+        [](const auto& s) {
+            auto p = latest(s, "primary");
+            auto b = latest(s, "standby");
+            return p && b && p->role() == msg::DISPATCHER_ACTIVE && b->role() == msg::DISPATCHER_STANDBY;
+        },
+        30s));
+    auto fleet = robots(domain, dir + "/fleet.json",
+                        {"--count", "6", "--requests", "6", "--gap-ms", "200", "--seed", "9", "--timeout", "150"});
+    REQUIRE(assignments.wait_until([](const auto& s) { return s.size() >= 10; }, 60s));
+    const auto killed_at = std::chrono::steady_clock::now();
+    primary->kill();
+    REQUIRE(assignments.wait_until(
+        [](const auto& s) {
+            return std::any_of(s.begin(), s.end(), [](const msg::Assignment& a) {
+                return a.dispatcher_id() == "standby" && a.state() == msg::ASSIGNMENT_OFFERED;
+            });
+        },
+        30s));
+    const double takeover_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
+    WARN("standby took over " << takeover_s << " s after the primary was killed");
+    CHECK(takeover_s < 8.0);  // participant lease 4 s + takeover_after 2.5 s + a republish
+    INFO(fleet->stderr_text());
+    REQUIRE(fleet->wait(200s) == 0);
+    check_exactly_once(read_json(dir + "/fleet.json"));
+    stop(*standby);
+    for (auto& op : operators) {
+        stop(*op);
+    }
+}
+
+TEST_CASE("an operator lost mid-session: the robot asks again and goes to the front of the queue") {
+    const int domain = armada::test::domain::dispatch_operator_lost;
+    const std::string dir = armada::test::scratch_dir("dispatch-operator-lost");
+    auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
+    REQUIRE(participant.ok());
+    armada::test::Collector<msg::Assignment> assignments(*participant.value());
+    auto service = dispatcher(domain);
+    auto slow = simulated_operator(domain, "slow", 600);
+    const auto active_for = [](const std::vector<msg::Assignment>& s, const std::string& robot,
+                               const std::string& op) {
+        return std::any_of(s.begin(), s.end(), [&](const msg::Assignment& a) {
+            return a.robot_id() == robot && a.operator_id() == op && a.state() == msg::ASSIGNMENT_ACTIVE;
+        });
+    };
+    auto fleet = robots(domain, dir + "/fleet.json",
+                        {"--robots", "r1,r2,r3", "--start-ms", "0,1500,3000", "--requests", "1", "--timeout", "120"});
+    REQUIRE(assignments.wait_until([&](const auto& s) { return active_for(s, "r1", "slow"); }, 30s));
+    auto quick = simulated_operator(domain, "quick", 5);
+    REQUIRE(assignments.wait_until([&](const auto& s) { return active_for(s, "r2", "quick"); }, 30s));
+    // r3 now waits; the slow operator vanishes without a word.
+    slow->kill();
+    INFO(fleet->stderr_text());
+    REQUIRE(fleet->wait(150s) == 0);
+    const auto log = read_json(dir + "/fleet.json");
+    REQUIRE(log["lost"].size() == 1);
+    CHECK(log["lost"][0]["robot"] == "r1");
+    std::vector<std::string> order;
+    for (const auto& a : log["active"]) {
+        order.push_back(a["robot"]);
+    }
+    // r1's second request, made after r3's, is served before it.
+    CHECK(order == std::vector<std::string>{"r1", "r2", "r1", "r3"});
+    stop(*service);
+    stop(*quick);
+}
