@@ -16,3 +16,10 @@ target_link_libraries(float_bench PRIVATE armada::float CLI11::CLI11 nlohmann_js
 target_compile_definitions(float_bench PRIVATE ARMADA_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_options(float_bench PRIVATE -fopenmp-simd)
 armada_set_warnings(float_bench)
+
+add_executable(dispatch_bench dispatch_bench.cpp)
+target_link_libraries(dispatch_bench PRIVATE armada::fleet armada::dds armada::common CLI11::CLI11
+  nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt)
+target_compile_definitions(dispatch_bench PRIVATE ARMADA_BINARY="$<TARGET_FILE:armada>")
+add_dependencies(dispatch_bench armada)
+armada_set_warnings(dispatch_bench)

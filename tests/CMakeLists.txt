@@ -23,14 +23,17 @@ endforeach()
 
 # armada_add_test(<name> SOURCES ... LIBS ...): one executable, each TEST_CASE a CTest test.
 function(armada_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE armada_test_support ${ARG_LIBS})
   armada_set_warnings(${name})
   add_dependencies(${name} armada)
   catch_discover_tests(${name}
     TEST_PREFIX "${name}: "
-    PROPERTIES TIMEOUT 120 ENVIRONMENT "ARMADA_CONFIG_DIR=${CMAKE_SOURCE_DIR}/config")
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "ARMADA_CONFIG_DIR=${CMAKE_SOURCE_DIR}/config")
 endfunction()
 
 armada_add_test(unit_tests
@@ -121,8 +124,20 @@ target_link_libraries(fleet_robots PRIVATE armada::fleet armada::dds armada::com
   nlohmann_json::nlohmann_json fmt::fmt)
 armada_set_warnings(fleet_robots)
 
+armada_add_test(dispatch_tests
+  SOURCES dispatch/test_dispatcher.cpp
+  LIBS armada::dispatch fmt::fmt)
+
+add_executable(request_peer dispatch/request_peer.cpp)
+target_link_libraries(request_peer PRIVATE armada::fleet armada::dds armada::common
+  nlohmann_json::nlohmann_json fmt::fmt)
+armada_set_warnings(request_peer)
+
+# Fleets with repeated SIGKILLs: each kill costs a participant lease (4 s).
 armada_add_test(dispatch_process_tests
+  TIMEOUT 300
   SOURCES dispatch/test_dispatch_processes.cpp
   LIBS armada::dds nlohmann_json::nlohmann_json fmt::fmt)
-target_compile_definitions(dispatch_process_tests PRIVATE FLEET_ROBOTS="$<TARGET_FILE:fleet_robots>")
-add_dependencies(dispatch_process_tests fleet_robots)
+target_compile_definitions(dispatch_process_tests PRIVATE FLEET_ROBOTS="$<TARGET_FILE:fleet_robots>"
+  REQUEST_PEER="$<TARGET_FILE:request_peer>")
+add_dependencies(dispatch_process_tests fleet_robots request_peer)

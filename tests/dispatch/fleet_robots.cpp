@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "armada/common/clock.hpp"
+#include "armada/common/logging.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/robot_queue_agent.hpp"
 
@@ -41,6 +42,7 @@ std::vector<std::string> split(const std::string& text) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    armada::logging::init({"fleet_robots", "", spdlog::level::info});  // logs to stderr, JSON to stdout
     std::map<std::string, std::string> args{{"--requests", "1"}, {"--gap-ms", "100"},
                                             {"--seed", "1"}, {"--timeout", "120"}};
     for (int i = 1; i + 1 < argc; i += 2) {

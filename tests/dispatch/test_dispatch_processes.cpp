@@ -262,3 +262,32 @@ TEST_CASE("an operator lost mid-session: the robot asks again and goes to the fr
     stop(*service);
     stop(*quick);
 }
+
+TEST_CASE("duplicate, stale, malformed and unknown requests are refused and counted, the service runs on") {
+    const int domain = armada::test::domain::dispatch_bad_requests;
+    const std::string dir = armada::test::scratch_dir("dispatch-bad-requests");
+    std::ofstream(dir + "/dispatch.yaml") << "robots: [dup, bad]\ntasks: [pick_place]\n";
+    auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
+    REQUIRE(participant.ok());
+    armada::test::Collector<msg::DispatchStatus> statuses(*participant.value());
+    auto service = dispatcher(domain, {"--config", dir + "/dispatch.yaml"});
+    auto op = simulated_operator(domain, "op0", 0.2);
+    Process peer(REQUEST_PEER, {std::to_string(domain)});
+    INFO(peer.stderr_text());
+    REQUIRE(peer.wait(120s) == 0);
+    CHECK(nlohmann::json::parse(peer.stdout_text())["activations"] == 1);
+    // 4 malformed, an unknown robot, an unknown task; the duplicate and the
+    // stale replay are not errors, just not served again.
+    REQUIRE(statuses.wait_until(
+        [](const auto& s) { auto l = latest(s, "dispatch"); return l && l->rejected_requests() == 6; }, 30s));
+    const auto status = *latest(statuses.samples(), "dispatch");
+    CHECK(status.served() == 1);
+    CHECK(status.queue_length() == 0);
+    CHECK(service->running());
+    stop(*service);
+    const std::string log = service->stderr_text();
+    CHECK_THAT(log, Catch::Contains("empty request_id"));
+    CHECK_THAT(log, Catch::Contains("task 'juggling' not served"));
+    CHECK_THAT(log, Catch::Contains("robot not served by this dispatcher"));
+    stop(*op);
+}

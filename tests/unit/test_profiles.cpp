@@ -50,7 +50,7 @@ TEST_CASE("profile names resolve to the shipped files") {
     auto unknown = armada::dds::resolve_profile("wifi");
     REQUIRE_FALSE(unknown.ok());
     CHECK(unknown.error().message ==
-          "unknown DDS profile 'wifi' (expected loopback, lan, discovery-client or a path to an "
+          "unknown DDS profile 'wifi' (expected loopback, loopback-udp, lan, discovery-client or a path to an "
           "XML file)");
 }
 

@@ -214,7 +214,7 @@ void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) 
     const std::string robot = s.robot_id().to_string();
     const std::string assignment_id = s.assignment_id().to_string();
     if (robot.empty() || assignment_id.empty() || current_.contains(robot) ||
-        released_orphans_.contains(assignment_id)) {
+        released_ids_.contains(assignment_id)) {
         return;
     }
     const auto robot_ack = acks_.find({robot, robot_party});
@@ -222,7 +222,7 @@ void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) 
         robot_ack->second.assignment_id() != assignment_id) {
         return;
     }
-    released_orphans_.insert(assignment_id);
+    released_ids_.insert(assignment_id);
     Current cur;
     cur.assignment.robot_id(robot);
     cur.assignment.assignment_id(assignment_id);
@@ -306,6 +306,7 @@ void Dispatcher::activate(const std::string& robot, std::int64_t now) {
 
 void Dispatcher::release(const std::string& robot, std::int64_t now) {
     Current& cur = current_.at(robot);
+    released_ids_.insert(cur.assignment.assignment_id().to_string());
     publish(cur, msg::ASSIGNMENT_RELEASED, now);
     spdlog::info("assignment {} released by operator '{}'", cur.assignment.assignment_id().to_string(),
                  cur.assignment.operator_id().to_string());

@@ -119,7 +119,7 @@ private:
     std::map<std::pair<std::string, int>, msg::AssignmentAck> acks_;  // (robot, party) -> latest
     std::map<std::string, std::deque<std::string>> served_;  // robot -> request ids served
     std::set<std::string> rejected_logged_;
-    std::set<std::string> released_orphans_;
+    std::set<std::string> released_ids_;  // assignments whose release went out
     std::vector<msg::Assignment> outputs_;
     std::uint64_t counter_ = 0;
     std::uint64_t served_count_ = 0;
