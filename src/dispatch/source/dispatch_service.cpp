@@ -95,6 +95,7 @@ private:
     std::map<fdds::InstanceHandle_t, std::string> operator_instances_;
     std::map<fdds::InstanceHandle_t, std::set<std::string>> operator_writers_;
     std::int64_t primary_heartbeat_ns_ = 0;  // standby: the primary's last heartbeat (keys_mutex_)
+    fdds::InstanceHandle_t primary_instance_;
     bool primary_gone_ = false;
 
     mutable std::mutex status_mutex_;
@@ -220,9 +221,10 @@ Result<void> DispatchService::Impl::start() {
             std::lock_guard lock(keys_mutex_);
             if (info.valid_data && s.service_id() == config_.standby_for && s.kind() == "dispatch") {
                 primary_heartbeat_ns_ = now_ns();
+                primary_instance_ = info.instance_handle;
                 primary_gone_ = s.state() == msg::SERVICE_STOPPING;
-            } else if (!info.valid_data) {
-                primary_gone_ = true;  // the instance lost its writer or was disposed
+            } else if (!info.valid_data && info.instance_handle == primary_instance_) {
+                primary_gone_ = true;  // its heartbeat lost its writer or was disposed
             }
         };
         auto heartbeat_reader = participant_->create_reader<msg::ServiceStatus>(std::move(heartbeat_options));
