@@ -101,6 +101,7 @@ private:
     mutable std::mutex status_mutex_;
     msg::DispatchStatus last_status_;
     std::uint64_t heartbeats_ = 0;
+    std::uint64_t status_count_ = 0;  // loop thread: a metrics line every 10 statuses
 };
 
 Result<void> DispatchService::Impl::start() {
@@ -299,10 +300,16 @@ void DispatchService::Impl::loop() {
             }
             (void)status_writer_->write(status);
             publish_heartbeat(msg::SERVICE_RUNNING);
-            spdlog::debug("queue {} offered {} active {} operators idle {} busy {} offline {}",
-                          status.queue_length(), status.offered(), status.active(),
-                          status.operators_idle(), status.operators_busy(),
-                          status.operators_offline());
+            if (++status_count_ % 10 == 0) {
+                spdlog::info("queue {}, offered {}, active {}; operators idle {} busy {} offline {} "
+                             "(occupancy {:.0f} %); served {}, reassigned {}, rejected {}; wait "
+                             "p50 {:.1f} ms p99 {:.1f} ms",
+                             status.queue_length(), status.offered(), status.active(),
+                             status.operators_idle(), status.operators_busy(),
+                             status.operators_offline(), status.occupancy() * 100.0F,
+                             status.served(), status.reassignments(), status.rejected_requests(),
+                             status.wait_p50_ms(), status.wait_p99_ms());
+            }
         }
     }
 }
