@@ -222,7 +222,8 @@ void RobotQueueAgent::Impl::on_operator_status(const msg::OperatorStatus& s) {
     }
     const bool names_session = s.assignment_id() == serving_->assignment_id();
     if (s.state() == msg::OPERATOR_OFFLINE || s.state() == msg::OPERATOR_AWAY) {
-        operator_lost(*serving_, lock);
+        const msg::Assignment session = *serving_;  // operator_lost() clears serving_
+        operator_lost(session, lock);
         return;
     }
     // Idle naming this session, or already busy with another: the session is over.
