@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <map>
 #include <mutex>
 
 #include "armada/common/clock.hpp"
@@ -13,8 +14,48 @@ namespace armada::fleet {
 
 namespace fdds = eprosima::fastdds::dds;
 
+namespace {
+
+// One Assignment and one OperatorStatus reader per participant, shared by the
+// robot agents on it: a host running many robots (a simulated fleet) decodes
+// each sample once, not once per robot.
+class QueueHub {
+public:
+    static Result<std::shared_ptr<QueueHub>> of(const std::shared_ptr<dds::Participant>& participant);
+
+    void add(const std::string& robot_id, RobotQueueAgent::Impl* agent) {
+        std::lock_guard lock(mutex_);
+        agents_[robot_id] = agent;
+    }
+    void remove(const std::string& robot_id) {
+        std::lock_guard lock(mutex_);
+        agents_.erase(robot_id);
+    }
+
+private:
+    Result<void> start(const std::shared_ptr<dds::Participant>& participant);
+
+    std::mutex mutex_;  // held while a callback hands a sample to an agent
+    std::map<std::string, RobotQueueAgent::Impl*> agents_;
+    std::optional<dds::Reader<msg::Assignment>> assignments_;
+    std::optional<dds::Reader<msg::OperatorStatus>> operators_;
+};
+
+std::mutex hubs_mutex;
+std::map<const dds::Participant*, std::weak_ptr<QueueHub>> hubs;
+
+}  // namespace
+
 class RobotQueueAgent::Impl {
 public:
+    // Called by the hub on a DDS thread: only hand over.
+    void deliver(const msg::Assignment& a) {
+        thread_.post([this, a] { on_assignment(a); });
+    }
+    void deliver(const msg::OperatorStatus& s) {
+        thread_.post([this, s] { on_operator_status(s); });
+    }
+
     Impl(std::shared_ptr<dds::Participant> participant, RobotQueueAgentOptions options)
         : participant_(std::move(participant)), options_(std::move(options)),
           prefix_(fmt::format("{}-{:x}", options_.robot_id, now_ns() / 1'000'000)) {}
@@ -40,8 +81,7 @@ private:
     std::string prefix_;  // request ids never repeat across restarts of the robot
     std::optional<dds::Writer<msg::InterventionRequest>> request_writer_;
     std::optional<dds::Writer<msg::AssignmentAck>> ack_writer_;
-    std::optional<dds::Reader<msg::Assignment>> assignment_reader_;
-    std::optional<dds::Reader<msg::OperatorStatus>> operator_reader_;
+    std::shared_ptr<QueueHub> hub_;
     TaskThread thread_;
 
     mutable std::mutex mutex_;
@@ -60,30 +100,12 @@ Result<void> RobotQueueAgent::Impl::start() {
     }
     request_writer_.emplace(std::move(requests).value());
     ack_writer_.emplace(std::move(acks).value());
-    dds::ReaderOptions<msg::Assignment> options;
-    options.on_sample = [this](const msg::Assignment& a, const fdds::SampleInfo& info) {
-        if (info.valid_data && a.robot_id() == options_.robot_id) {
-            thread_.post([this, a] { on_assignment(a); });
-        }
-    };
-    auto assignments = participant_->create_reader<msg::Assignment>(std::move(options));
-    if (!assignments) {
-        return assignments.error();
+    auto hub = QueueHub::of(participant_);
+    if (!hub) {
+        return hub.error();
     }
-    assignment_reader_.emplace(std::move(assignments).value());
-    // The operator's own status ends a session too: no dispatcher needs to
-    // survive for the robot to learn that its operator is done or gone.
-    dds::ReaderOptions<msg::OperatorStatus> operator_options;
-    operator_options.on_sample = [this](const msg::OperatorStatus& s, const fdds::SampleInfo& info) {
-        if (info.valid_data) {
-            thread_.post([this, s] { on_operator_status(s); });
-        }
-    };
-    auto operators = participant_->create_reader<msg::OperatorStatus>(std::move(operator_options));
-    if (!operators) {
-        return operators.error();
-    }
-    operator_reader_.emplace(std::move(operators).value());
+    hub_ = std::move(hub).value();
+    hub_->add(options_.robot_id, this);
     return success();
 }
 
@@ -241,14 +263,68 @@ void RobotQueueAgent::Impl::on_operator_status(const msg::OperatorStatus& s) {
 }
 
 void RobotQueueAgent::Impl::stop() {
-    assignment_reader_.reset();
-    operator_reader_.reset();
+    if (hub_) {
+        hub_->remove(options_.robot_id);
+    }
     thread_.stop();
     if (request_writer_) {
         (void)request_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
         (void)ack_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
     }
 }
+
+namespace {
+
+Result<std::shared_ptr<QueueHub>> QueueHub::of(const std::shared_ptr<dds::Participant>& participant) {
+    std::lock_guard lock(hubs_mutex);
+    if (auto existing = hubs[participant.get()].lock()) {
+        return existing;
+    }
+    auto hub = std::make_shared<QueueHub>();
+    if (auto started = hub->start(participant); !started) {
+        return started.error();
+    }
+    hubs[participant.get()] = hub;
+    return hub;
+}
+
+Result<void> QueueHub::start(const std::shared_ptr<dds::Participant>& participant) {
+    dds::ReaderOptions<msg::Assignment> assignment_options;
+    assignment_options.on_sample = [this](const msg::Assignment& a, const fdds::SampleInfo& info) {
+        if (!info.valid_data) {
+            return;
+        }
+        std::lock_guard lock(mutex_);
+        if (auto agent = agents_.find(a.robot_id().to_string()); agent != agents_.end()) {
+            agent->second->deliver(a);
+        }
+    };
+    auto assignments = participant->create_reader<msg::Assignment>(std::move(assignment_options));
+    if (!assignments) {
+        return assignments.error();
+    }
+    assignments_.emplace(std::move(assignments).value());
+    // The operator's own status ends a session too: no dispatcher needs to
+    // survive for a robot to learn that its operator is done or gone.
+    dds::ReaderOptions<msg::OperatorStatus> operator_options;
+    operator_options.on_sample = [this](const msg::OperatorStatus& s, const fdds::SampleInfo& info) {
+        if (!info.valid_data) {
+            return;
+        }
+        std::lock_guard lock(mutex_);
+        for (auto& [robot, agent] : agents_) {
+            agent->deliver(s);
+        }
+    };
+    auto operators = participant->create_reader<msg::OperatorStatus>(std::move(operator_options));
+    if (!operators) {
+        return operators.error();
+    }
+    operators_.emplace(std::move(operators).value());
+    return success();
+}
+
+}  // namespace
 
 Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(
     std::shared_ptr<dds::Participant> participant, RobotQueueAgentOptions options) {
