@@ -104,7 +104,7 @@ void stop(Process& p) {
 
 }  // namespace
 
-TEST_CASE("20 robots and 4 operators: every request served exactly once, in FIFO order") {
+TEST_CASE("20 robots and 4 operators for a minute: every request served exactly once, in FIFO order") {
     const int domain = armada::test::domain::dispatch_fleet;
     const std::string dir = armada::test::scratch_dir("dispatch-fleet");
     auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
@@ -113,14 +113,15 @@ TEST_CASE("20 robots and 4 operators: every request served exactly once, in FIFO
     auto service = dispatcher(domain);
     std::vector<std::unique_ptr<Process>> operators;
     for (int i = 0; i < 4; ++i) {
-        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.15));
+        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.6));
     }
+    // 400 requests at 0.6 s each on 4 operators: a minute of saturated queue.
     auto fleet = robots(domain, dir + "/fleet.json",
-                        {"--count", "20", "--requests", "6", "--gap-ms", "300", "--seed", "3", "--timeout", "150"});
+                        {"--count", "20", "--requests", "20", "--gap-ms", "300", "--seed", "3", "--timeout", "240"});
     INFO(fleet->stderr_text());
-    REQUIRE(fleet->wait(200s) == 0);
+    REQUIRE(fleet->wait(280s) == 0);
     const auto log = read_json(dir + "/fleet.json");
-    REQUIRE(log["requests"].size() == 120);
+    REQUIRE(log["requests"].size() == 400);
     check_exactly_once(log);
 
     // FIFO: offers (numbered by the dispatcher) follow the order requests were
@@ -139,7 +140,7 @@ TEST_CASE("20 robots and 4 operators: every request served exactly once, in FIFO
         CHECK(offers[i].second >= offers[i - 1].second - 20'000'000);
     }
     REQUIRE(statuses.wait_until(
-        [](const auto& s) { auto l = latest(s, "dispatch"); return l && l->served() == 120; }, 30s));
+        [](const auto& s) { auto l = latest(s, "dispatch"); return l && l->served() == 400; }, 30s));
     const auto status = *latest(statuses.samples(), "dispatch");
     CHECK(status.reassignments() == 0);
     CHECK(status.queue_length() == 0);
