@@ -21,9 +21,15 @@ using armada::test::run_armada;
 TEST_CASE("armada --help lists the subcommands that exist") {
     const auto result = run_armada({"--help"}, 20s);
     CHECK(result.exit_code == 0);
-    for (const char* command : {"doctor", "config", "topics", "float", "sim"}) {
+    for (const char* command : {"doctor", "config", "topics", "float", "sim", "dispatch", "operator"}) {
         CHECK_THAT(result.out, Catch::Contains(command));
     }
+}
+
+TEST_CASE("armada operator without --headless --simulated is a usage error, for now") {
+    const auto result = run_armada({"operator", "--id", "op"}, 20s);
+    CHECK(result.exit_code == 2);
+    CHECK_THAT(result.err, Catch::Contains("--headless --simulated"));
 }
 
 TEST_CASE("every subcommand has --help") {
@@ -31,7 +37,9 @@ TEST_CASE("every subcommand has --help") {
              {"doctor", "--help"}, {"config", "--help"}, {"config", "check", "--help"},
              {"topics", "--help"}, {"float", "--help"}, {"float", "eval", "--help"}, {"sim", "--help"},
              {"sim", "tasks", "--help"}, {"sim", "demos", "--help"}, {"sim", "rollouts", "--help"},
-             {"sim", "evaluate", "--help"}, {"sim", "render", "--help"}}) {
+             {"sim", "evaluate", "--help"}, {"sim", "render", "--help"}, {"float", "serve", "--help"},
+             {"float", "feed", "--help"}, {"float", "bench", "--help"}, {"dispatch", "--help"},
+             {"operator", "--help"}}) {
         const auto result = run_armada(args, 20s);
         INFO(args[0]);
         CHECK(result.exit_code == 0);
