@@ -29,7 +29,7 @@ namespace {
 constexpr std::size_t inbox_limit = 8192;
 constexpr auto heartbeat_period = std::chrono::seconds(1);
 
-Result<std::vector<fc::DetectorSpec>> detector_specs(const config::FloatServiceConfig& config) {
+std::vector<fc::DetectorSpec> detector_specs(const config::FloatServiceConfig& config) {
     std::vector<fc::DetectorSpec> specs;
     for (const auto& d : config.detectors) {
         fc::DetectorSpec spec;
@@ -133,12 +133,8 @@ private:
 };
 
 Result<void> FloatService::Impl::start() {
-    auto specs = detector_specs(config_);
-    if (!specs) {
-        return specs.error();
-    }
     monitor_settings_.service_id = config_.service_id;
-    monitor_settings_.detectors = std::move(specs).value();
+    monitor_settings_.detectors = detector_specs(config_);
     for (std::size_t d = 0; d < config_.detectors.size(); ++d) {
         if (config_.detectors[d].name == config_.alert_when) {
             monitor_settings_.alert_detector = static_cast<int>(d);
