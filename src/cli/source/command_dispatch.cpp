@@ -14,10 +14,10 @@
 #include "armada/common/logging.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/config/service_config.hpp"
-#include "armada/dds/profiles.hpp"
 #include "armada/dispatch/dispatch_service.hpp"
 #include "armada/fleet/operator_agent.hpp"
 #include "commands.hpp"
+#include "service_options.hpp"
 
 namespace armada::cli {
 
@@ -25,8 +25,7 @@ namespace {
 
 struct DispatchArgs {
     std::string config_file;
-    std::optional<int> domain_id;
-    std::optional<std::string> profile;
+    DdsOverrides dds;
     std::optional<std::string> dispatcher_id;
     std::optional<std::string> standby_for;
     std::optional<std::string> policy;
@@ -34,39 +33,14 @@ struct DispatchArgs {
     bool json = false;
 };
 
-template <class Config, class Load>
-Result<Config> load_or_default(const std::string& file, Load load) {
-    if (!file.empty()) {
-        return load(file);
-    }
-    Config config;
-    if (auto env = config::apply_environment(config.common.dds); !env) {
-        return env.error();
-    }
-    return config;
-}
-
-Result<void> override_dds(config::DdsSettings& dds, const std::optional<int>& domain,
-                          const std::optional<std::string>& profile) {
-    dds.domain_id = domain.value_or(dds.domain_id);
-    dds.profile = profile.value_or(dds.profile);
-    if (auto resolved = dds::resolve_profile(dds.profile); !resolved) {
-        return Error{fmt::format("--profile: {}", resolved.error().message)};
-    }
-    return success();
-}
-
 int run_dispatch(const DispatchArgs& args) {
-    auto loaded = load_or_default<config::DispatchConfig>(args.config_file, config::load_dispatch_config);
+    auto loaded = load_service_config<config::DispatchConfig>(args.config_file,
+                                                              config::load_dispatch_config, args.dds);
     if (!loaded) {
         spdlog::error("{}", loaded.error().message);
         return exit_usage_error;
     }
     config::DispatchConfig config = std::move(loaded).value();
-    if (auto dds = override_dds(config.common.dds, args.domain_id, args.profile); !dds) {
-        spdlog::error("{}", dds.error().message);
-        return exit_usage_error;
-    }
     config.dispatcher_id = args.dispatcher_id.value_or(config.dispatcher_id);
     config.standby_for = args.standby_for.value_or(config.standby_for);
     config.policy = args.policy.value_or(config.policy);
@@ -112,8 +86,7 @@ struct OperatorArgs {
     std::optional<std::vector<std::string>> tasks;
     std::optional<double> hold_s;
     std::optional<std::string> verdict;
-    std::optional<int> domain_id;
-    std::optional<std::string> profile;
+    DdsOverrides dds;
     bool json = false;
 };
 
@@ -130,22 +103,13 @@ int run_operator(const OperatorArgs& args) {
                       "teleoperation devices come with the operator app)");
         return exit_usage_error;
     }
-    config::OperatorConfig config;
-    if (!args.config_file.empty()) {
-        auto loaded = config::load_operator_config(args.config_file);
-        if (!loaded) {
-            spdlog::error("{}", loaded.error().message);
-            return exit_usage_error;
-        }
-        config = std::move(loaded).value();
-    } else if (auto env = config::apply_environment(config.common.dds); !env) {
-        spdlog::error("{}", env.error().message);
+    auto loaded = load_service_config<config::OperatorConfig>(args.config_file,
+                                                              config::load_operator_config, args.dds);
+    if (!loaded) {
+        spdlog::error("{}", loaded.error().message);
         return exit_usage_error;
     }
-    if (auto dds = override_dds(config.common.dds, args.domain_id, args.profile); !dds) {
-        spdlog::error("{}", dds.error().message);
-        return exit_usage_error;
-    }
+    config::OperatorConfig config = std::move(loaded).value();
     config.operator_id = args.operator_id.value_or(config.operator_id);
     config.tasks = args.tasks.value_or(config.tasks);
     config.hold_time_s = args.hold_s.value_or(config.hold_time_s);
@@ -224,8 +188,7 @@ void add_dispatch_command(CLI::App& app, Run& run) {
     auto args = std::make_shared<DispatchArgs>();
     command->add_option("--config", args->config_file, "Dispatcher configuration (config/dispatch.yaml)")
         ->check(CLI::ExistingFile);
-    command->add_option("--domain", args->domain_id, "DDS domain id")->check(CLI::Range(0, 232));
-    command->add_option("--profile", args->profile, "loopback, lan, discovery-client or an XML file");
+    args->dds.add_to(*command);
     command->add_option("--id", args->dispatcher_id, "Dispatcher id (overrides dispatcher_id)");
     command->add_option("--standby-for", args->standby_for,
                         "Run as hot standby for this dispatcher id (overrides standby_for)");
@@ -252,8 +215,7 @@ void add_operator_command(CLI::App& app, Run& run) {
         ->check(CLI::Range(0.0, 3600.0));
     command->add_option("--verdict", args->verdict, "Verdict given at release")
         ->check(CLI::IsMember({"success", "failure", "false_alarm", "discarded"}));
-    command->add_option("--domain", args->domain_id, "DDS domain id")->check(CLI::Range(0, 232));
-    command->add_option("--profile", args->profile, "loopback, lan, discovery-client or an XML file");
+    args->dds.add_to(*command);
     command->add_flag("--json", args->json, "Print the summary at exit as JSON");
     command->callback([&run, args] { run = [args] { return run_operator(*args); }; });
 }

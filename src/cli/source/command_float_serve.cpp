@@ -16,38 +16,15 @@
 #include "armada/common/shutdown.hpp"
 #include "armada/config/service_config.hpp"
 #include "armada/dds/participant.hpp"
-#include "armada/dds/profiles.hpp"
 #include "armada/float/npy.hpp"
 #include "armada/float_service/float_service.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
+#include "service_options.hpp"
 
 namespace armada::cli {
 
 namespace {
-
-struct DdsOverrides {
-    std::optional<int> domain_id;
-    std::optional<std::string> profile;
-
-    void add_to(CLI::App& command) {
-        command.add_option("--domain", domain_id, "DDS domain id (overrides the configuration)")
-            ->check(CLI::Range(0, 232));
-        command.add_option("--profile", profile,
-                           "loopback, lan, discovery-client or an XML file (overrides the "
-                           "configuration)");
-    }
-
-    // Command line over environment over file.
-    Result<void> apply(config::DdsSettings& dds) const {
-        dds.domain_id = domain_id.value_or(dds.domain_id);
-        dds.profile = profile.value_or(dds.profile);
-        if (auto resolved = dds::resolve_profile(dds.profile); !resolved) {
-            return Error{fmt::format("--profile: {}", resolved.error().message)};
-        }
-        return success();
-    }
-};
 
 struct ServeArgs {
     std::string config_file;
@@ -58,22 +35,13 @@ struct ServeArgs {
 };
 
 int run_serve(const ServeArgs& args) {
-    config::FloatServiceConfig config;
-    if (!args.config_file.empty()) {
-        auto loaded = config::load_float_config(args.config_file);
-        if (!loaded) {
-            spdlog::error("{}", loaded.error().message);
-            return exit_usage_error;
-        }
-        config = std::move(loaded).value();
-    } else if (auto env = config::apply_environment(config.common.dds); !env) {
-        spdlog::error("{}", env.error().message);
+    auto loaded = load_service_config<config::FloatServiceConfig>(args.config_file,
+                                                                  config::load_float_config, args.dds);
+    if (!loaded) {
+        spdlog::error("{}", loaded.error().message);
         return exit_usage_error;
     }
-    if (auto applied = args.dds.apply(config.common.dds); !applied) {
-        spdlog::error("{}", applied.error().message);
-        return exit_usage_error;
-    }
+    config::FloatServiceConfig config = std::move(loaded).value();
     config.state_file = args.state_file.value_or(config.state_file);
     config.library_root = args.library_root.value_or(config.library_root);
     logging::init({"float", config.service_id, config.common.log_level});
