@@ -36,7 +36,7 @@ set(ARMADA_INSTALL_CONFIG_DIR ${CMAKE_INSTALL_FULL_DATADIR}/armada/config)
 
 armada_add_idl_library(armada_msgs
   IDL_DIR ${CMAKE_SOURCE_DIR}/idl
-  FILES common perception detection fleet control episode health)
+  FILES common perception detection fleet control episode health sim)
 
 add_subdirectory(src)
 

@@ -2,12 +2,16 @@
 robot_id: robot_1               # required
 task: pick_place                # required
 policy_version: v1
-backend: sim
+backend: sim                    # the simulation (real arms plug in behind RobotBackend)
+embeddings: node                # node: the node's policy publishes them; external: a separate policy process does
 control_rate_hz: 10.0
-max_steps: 300                  # episode length cap L (<= policy_embedding history depth 1000)
-embedding_dim: 64
+max_steps: 160                  # episode length cap L (<= 1000, the policy_embedding history)
+episodes: 0                     # 0: run episodes until stopped
+pause_between_episodes_s: 0.5
+data_dir: /var/lib/armada/episodes   # the episode store; "" for none
 rewind:
   max_speed_mps: 0.25
+  max_accel_mps2: 1.0
 teleop:
   max_speed_mps: 0.5
   command_deadline_ms: 200      # hold still when no teleop command arrives for this long
@@ -18,6 +22,18 @@ camera:
   width: 96
   height: 96
   jpeg_quality: 90
+sim:
+  demos: /var/lib/armada/demos/pick_place   # from `armada sim demos`: the policy's demonstrations
+  seed: 1                       # episode n runs the scene of seed + n
+  embedding_dim: 64             # the encoder of the demonstrations (armada sim demos --embedding-dim)
+  failures:
+    slip_rate: 0.1
+    knock_over_rate: 0.05
+    stall_rate: 0.05
+    wrong_target_rate: 0.05
+    lighting_change_rate: 0.05
+    distractors: 1
+    force: none
 dds:
   domain_id: 0
   profile: loopback

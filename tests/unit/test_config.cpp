@@ -152,7 +152,7 @@ TEST_CASE("every problem of a file is reported, not only the first") {
     const std::string path = write_yaml("several", text);
     const std::string message = robot_error("several", text);
     CHECK(message == path + ":1:1: robot_id: required key is missing\n" + path +
-                         ":2:12: max_steps: must be between 1 and 100000, got -1\n" + path +
+                         ":2:12: max_steps: must be between 1 and 1000, got -1\n" + path +
                          ":4:10: camera.width: must be between 16 and 4096, got 5");
 }
 

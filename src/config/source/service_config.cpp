@@ -209,13 +209,20 @@ RobotConfig read_robot(MapReader& root) {
     c.task = root.required<std::string>("task", identifier());
     c.policy_version = root.optional<std::string>("policy_version", c.policy_version, identifier());
     c.backend = root.optional<std::string>("backend", c.backend, one_of({"sim"}));
+    c.embeddings = root.optional<std::string>("embeddings", c.embeddings, one_of({"node", "external"}));
     c.control_rate_hz = root.optional("control_rate_hz", c.control_rate_hz, in_range(0.1, 1000.0));
-    c.max_steps = root.optional("max_steps", c.max_steps, in_range(1, 100000));
-    c.embedding_dim = root.optional("embedding_dim", c.embedding_dim, in_range(1, 4096));
+    // PolicyEmbedding keeps 1000 steps per robot: a restarted FLOAT service recovers the whole episode.
+    c.max_steps = root.optional("max_steps", c.max_steps, in_range(1, 1000));
+    c.episodes = root.optional("episodes", c.episodes, in_range(0, 100000000));
+    c.pause_between_episodes_s =
+        root.optional("pause_between_episodes_s", c.pause_between_episodes_s, in_range(0.0, 3600.0));
+    c.data_dir = root.optional<std::string>("data_dir", c.data_dir);
 
     MapReader rewind = root.map("rewind");
     c.rewind_max_speed_mps = rewind.optional("max_speed_mps", c.rewind_max_speed_mps,
                                              in_range(0.001, 2.0));
+    c.rewind_max_accel_mps2 = rewind.optional("max_accel_mps2", c.rewind_max_accel_mps2,
+                                              in_range(0.01, 100.0));
     rewind.finish();
 
     MapReader teleop = root.map("teleop");
@@ -240,6 +247,25 @@ RobotConfig read_robot(MapReader& root) {
     c.camera_height = camera.optional("height", c.camera_height, in_range(16, 4096));
     c.jpeg_quality = camera.optional("jpeg_quality", c.jpeg_quality, in_range(1, 100));
     camera.finish();
+
+    MapReader sim = root.map("sim");
+    c.sim.demos = sim.optional<std::string>("demos", "");
+    c.sim.seed = static_cast<std::uint32_t>(sim.optional("seed", 1, in_range(0, 1000000000)));
+    c.sim.embedding_dim = sim.optional("embedding_dim", c.sim.embedding_dim, in_range(1, 4096));
+    c.sim.encoder = sim.optional<std::string>("encoder", "");
+    MapReader failures = sim.map("failures");
+    const auto rate = [&](std::string_view key) { return failures.optional(key, 0.0, in_range(0.0, 1.0)); };
+    c.sim.slip_rate = rate("slip_rate");
+    c.sim.knock_over_rate = rate("knock_over_rate");
+    c.sim.stall_rate = rate("stall_rate");
+    c.sim.wrong_target_rate = rate("wrong_target_rate");
+    c.sim.lighting_change_rate = rate("lighting_change_rate");
+    c.sim.distractors = failures.optional("distractors", 0, in_range(0, 3));
+    c.sim.force = failures.optional<std::string>(
+        "force", c.sim.force,
+        one_of({"none", "slip", "knock_over", "stall", "wrong_target", "lighting_change"}));
+    failures.finish();
+    sim.finish();
     return c;
 }
 

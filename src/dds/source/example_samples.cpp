@@ -76,6 +76,22 @@ msg::PolicyEmbedding example_sample<msg::PolicyEmbedding>(std::uint32_t seed) {
 }
 
 template <>
+msg::RewindReference example_sample<msg::RewindReference>(std::uint32_t seed) {
+    msg::RewindReference s;
+    s.robot_id(robot_name(seed));
+    s.episode(episode_ref(seed));
+    s.segment(seed % 4 + 1);
+    s.rewind_step(seed + 2);
+    s.alert_step(seed + 9);
+    s.ee_pose(pose(seed + 1));
+    s.gripper(1.0F);
+    s.side_cam(image(seed + 2, 2500));
+    s.wrist_cam(image(seed + 3, 1500));
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
 msg::FloatIndex example_sample<msg::FloatIndex>(std::uint32_t seed) {
     msg::FloatIndex s;
     s.robot_id(robot_name(seed));
@@ -256,6 +272,7 @@ msg::RobotState example_sample<msg::RobotState>(std::uint32_t seed) {
     msg::RobotState s;
     s.robot_id(robot_name(seed));
     s.episode(episode_ref(seed));
+    s.segment(seed % 3 + 1);
     s.step(seed + 2);
     s.mode(msg::MODE_TELEOP);
     s.ee_pose(pose(seed));
@@ -295,6 +312,33 @@ msg::ServiceStatus example_sample<msg::ServiceStatus>(std::uint32_t seed) {
     s.heartbeat_count(seed);
     s.started_ns(stamp(seed));
     s.stamp_ns(stamp(seed) + 1000);
+    return s;
+}
+
+template <>
+msg::SimState example_sample<msg::SimState>(std::uint32_t seed) {
+    msg::SimState s;
+    s.robot_id(robot_name(seed));
+    s.episode(episode_ref(seed));
+    s.step(seed + 4);
+    s.task(static_cast<std::uint16_t>(seed % 2));
+    s.ee({0.01 * seed, -0.2, 0.3});
+    s.ee_yaw(0.1);
+    s.gripper(0.5);
+    s.held(seed % 2 == 0 ? 0 : -1);
+    s.object_count(3);
+    for (std::uint16_t k = 0; k < 3; ++k) {
+        msg::SimObject& o = s.objects()[k];
+        o.kind(k);
+        o.position({0.1 * k, 0.05 * seed, 0.02});
+        o.yaw(0.2 * k);
+        o.size({0.04, 0.04, 0.04});
+        o.upright(k != 2);
+    }
+    s.task_done(seed % 3 == 0);
+    s.failure_step(seed % 3 == 1 ? static_cast<std::int32_t>(seed) : -1);
+    s.failure(seed % 3 == 1 ? "slip" : "none");
+    s.stamp_ns(stamp(seed));
     return s;
 }
 

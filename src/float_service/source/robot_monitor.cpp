@@ -552,8 +552,9 @@ void RobotMonitor::on_event(const msg::EpisodeEvent& event, MonitorOutputs& out)
         case msg::EVENT_VERDICT:
             break;
         case msg::EVENT_TAKEOVER_END:
+        case msg::EVENT_HAND_BACK:
         case msg::EVENT_REWIND_DONE:
-            return;  // the embeddings' segments carry the rewind
+            return;  // the embeddings' segments and human_control flags carry these
     }
     if (!current && ended == nullptr) {
         orphan_events_.push_back(event);
@@ -602,7 +603,11 @@ void RobotMonitor::apply_verdict(const msg::EpisodeEvent& event, EndedEpisode& o
     for (std::size_t d = 0; d < o.keys.size(); ++d) {
         switch (event.verdict()) {
             case msg::VERDICT_SUCCESS:
-                if (o.policy_only && o.final_index[d]) {
+                // A success a human helped to is no evidence about the alert that called them.
+                if (!o.policy_only) {
+                    break;
+                }
+                if (o.final_index[d]) {
                     updates.push_back({o.keys[d], CalibrationChange::add_success, *o.final_index[d]});
                 }
                 [[fallthrough]];

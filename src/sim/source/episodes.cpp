@@ -44,6 +44,34 @@ FailureMode mode_from_name(const std::string& name) {
 
 }  // namespace
 
+Action policy_action(World& world, NearestNeighbourPolicy& policy) {
+    const SceneState& state = world.state();
+    const int t = state.step;
+    const int trigger = state.failure_trigger_step;
+    const int distractor = static_cast<int>(state.objects.size()) - 1;
+    int target = 0;
+    if (state.planned_failure == FailureMode::wrong_target && t >= trigger && distractor >= 2) {
+        target = distractor;
+        world.mark_failure(FailureMode::wrong_target);
+    }
+    if (state.planned_failure == FailureMode::stall && t >= trigger) {
+        // Freezes, twitching back and forth: it never gets anywhere again.
+        Action twitch;
+        twitch.delta = Vec3((t % 2 == 0 ? 1.0 : -1.0) * 0.004, 0.0, 0.0);
+        twitch.gripper = state.gripper >= 0.5 ? 1.0 : 0.0;
+        world.mark_failure(FailureMode::stall);
+        return twitch;
+    }
+    return policy.act(state, target);
+}
+
+bool policy_would_succeed(World world, NearestNeighbourPolicy policy, int steps_left) {
+    for (int t = 0; t < steps_left && !world.success(); ++t) {
+        world.step(policy_action(world, policy));
+    }
+    return world.success();
+}
+
 int default_max_steps(Task /*task*/) { return 160; }  // both tasks: ~2.5x the slowest demonstration
 
 EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps) {
@@ -83,25 +111,9 @@ EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbour
     record.failures = failures;
     World world(task, seed, failures);
     policy.reset();
-    const FailureMode planned = world.state().planned_failure;
-    const int trigger = world.state().failure_trigger_step;
-    const int distractor = static_cast<int>(world.state().objects.size()) - 1;
     std::vector<double> work;
     for (int t = 0; t < max_steps && !world.success(); ++t) {
-        int target = 0;
-        Action action;
-        if (planned == FailureMode::wrong_target && t >= trigger && distractor >= 2) {
-            target = distractor;
-            world.mark_failure(FailureMode::wrong_target);
-        }
-        if (planned == FailureMode::stall && t >= trigger) {
-            // Freezes, twitching back and forth: it never gets anywhere again.
-            action.delta = Vec3((t % 2 == 0 ? 1.0 : -1.0) * 0.004, 0.0, 0.0);
-            action.gripper = world.state().gripper >= 0.5 ? 1.0 : 0.0;
-            world.mark_failure(FailureMode::stall);
-        } else {
-            action = policy.act(world.state(), target);
-        }
+        const Action action = policy_action(world, policy);
         world.step(action);
         record.actions.push_back(action);
         record.embeddings.push_back(encoder.encode(render(world.state()), world.state()));

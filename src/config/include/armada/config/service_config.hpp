@@ -7,6 +7,7 @@
 #include <spdlog/common.h>
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -90,22 +91,45 @@ struct Workspace {
     std::array<double, 3> max{0.5, 0.5, 0.6};
 };
 
+// The simulation backend's world: where its policy's demonstrations are and
+// which failures it injects (docs/sim.md).
+struct SimBackendSettings {
+    std::string demos;                       // folder from `armada sim demos` (episodes/*.json)
+    std::uint32_t seed = 1;                  // episode n runs the scene of seed + n
+    int embedding_dim = 64;                  // the random-feature encoder's (as `armada sim demos --embedding-dim`)
+    std::string encoder;                     // an ONNX encoder instead (as `armada sim demos --encoder`)
+    double slip_rate = 0.0;
+    double knock_over_rate = 0.0;
+    double stall_rate = 0.0;
+    double wrong_target_rate = 0.0;
+    double lighting_change_rate = 0.0;
+    int distractors = 0;
+    std::string force = "none";              // none | slip | knock_over | stall | wrong_target | lighting_change
+};
+
 struct RobotConfig {
     CommonSettings common;
     std::string robot_id;
     std::string task;
     std::string policy_version = "v1";
     std::string backend = "sim";
+    // node: the node's policy publishes the embeddings; external: another
+    // process (a Python policy) publishes them for this robot (docs/robot.md).
+    std::string embeddings = "node";
     double control_rate_hz = 10.0;
     int max_steps = 300;                     // episode length cap L
-    int embedding_dim = 64;
+    int episodes = 0;                        // episodes to run, then exit; 0: until stopped
+    double pause_between_episodes_s = 0.5;
+    std::string data_dir = "episodes";       // the episode store; empty: none
     double rewind_max_speed_mps = 0.25;
+    double rewind_max_accel_mps2 = 1.0;
     double teleop_max_speed_mps = 0.5;
     double teleop_deadline_ms = 200.0;       // hold still when no command arrives for this long
     Workspace workspace;
     int camera_width = 96;
     int camera_height = 96;
     int jpeg_quality = 90;
+    SimBackendSettings sim;
 };
 
 struct OperatorConfig {

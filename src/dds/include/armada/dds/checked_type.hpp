@@ -20,6 +20,14 @@ inline const char* bounds_violation(const msg::Observation& sample) {
     if (sample.wrist_cam().data().size() > msg::IMAGE_BYTES_MAX) return "wrist_cam.data too long";
     return nullptr;
 }
+inline const char* bounds_violation(const msg::RewindReference& sample) {
+    if (sample.side_cam().data().size() > msg::IMAGE_BYTES_MAX) return "side_cam.data too long";
+    if (sample.wrist_cam().data().size() > msg::IMAGE_BYTES_MAX) return "wrist_cam.data too long";
+    return nullptr;
+}
+inline const char* bounds_violation(const msg::SimState& sample) {
+    return sample.object_count() > sample.objects().size() ? "object_count above 8" : nullptr;
+}
 inline const char* bounds_violation(const msg::PolicyEmbedding& sample) {
     return sample.embedding().size() > msg::EMBEDDING_DIM_MAX ? "embedding too long" : nullptr;
 }

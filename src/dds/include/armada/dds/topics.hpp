@@ -14,6 +14,7 @@
 #include <armada/msg/fleetPubSubTypes.h>
 #include <armada/msg/healthPubSubTypes.h>
 #include <armada/msg/perceptionPubSubTypes.h>
+#include <armada/msg/simPubSubTypes.h>
 
 namespace armada::dds {
 
@@ -30,6 +31,7 @@ struct TopicTraits;
 
 ARMADA_DDS_TOPIC(Observation, "observation");
 ARMADA_DDS_TOPIC(PolicyEmbedding, "policy_embedding");
+ARMADA_DDS_TOPIC(RewindReference, "rewind_reference");
 ARMADA_DDS_TOPIC(FloatIndex, "float_index");
 ARMADA_DDS_TOPIC(FailureAlert, "failure_alert");
 ARMADA_DDS_TOPIC(ThresholdState, "threshold_state");
@@ -43,6 +45,7 @@ ARMADA_DDS_TOPIC(TeleopCommand, "teleop_command");
 ARMADA_DDS_TOPIC(RobotState, "robot_state");
 ARMADA_DDS_TOPIC(EpisodeEvent, "episode_event");
 ARMADA_DDS_TOPIC(ServiceStatus, "service_status");
+ARMADA_DDS_TOPIC(SimState, "sim_state");
 
 #undef ARMADA_DDS_TOPIC
 
@@ -51,6 +54,7 @@ template <class F>
 void for_each_topic_type(F&& f) {
     f.template operator()<msg::Observation>();
     f.template operator()<msg::PolicyEmbedding>();
+    f.template operator()<msg::RewindReference>();
     f.template operator()<msg::FloatIndex>();
     f.template operator()<msg::FailureAlert>();
     f.template operator()<msg::ThresholdState>();
@@ -64,6 +68,7 @@ void for_each_topic_type(F&& f) {
     f.template operator()<msg::RobotState>();
     f.template operator()<msg::EpisodeEvent>();
     f.template operator()<msg::ServiceStatus>();
+    f.template operator()<msg::SimState>();
 }
 
 struct TopicInfo {

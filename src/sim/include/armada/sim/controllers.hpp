@@ -55,6 +55,12 @@ public:
     NearestNeighbourPolicy(std::vector<Demonstration> demos, std::uint32_t seed, double noise = 0.002);
     void add_demonstration(Demonstration demo) { demos_.push_back(std::move(demo)); }
     void reset() { queued_.clear(); }
+    // Restarts the sampling noise: a robot reseeds per episode, so an episode
+    // depends on its own seed only.
+    void reseed(std::uint32_t seed) {
+        rng_.seed(seed);
+        queued_.clear();
+    }
 
     // The next action; a new chunk is sampled every `chunk` steps.
     Action act(const SceneState& state, int target = 0);

@@ -31,6 +31,16 @@ struct EpisodeRecord {
 
 int default_max_steps(Task task);
 
+// The policy's action for the world's next step, with the episode's injected
+// policy failures (wrong target, stall) applied: offline rollouts and the
+// robot node's simulation backend run the same policy.
+Action policy_action(World& world, NearestNeighbourPolicy& policy);
+
+// Ground truth for a live rollout that a human interrupted: whether the policy,
+// left alone from this scene (copies of world and policy), finishes the task
+// within steps_left.
+bool policy_would_succeed(World world, NearestNeighbourPolicy policy, int steps_left);
+
 EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps);
 EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbourPolicy& policy,
                                  const FailureOptions& failures, const Encoder& encoder, int max_steps);

@@ -1,0 +1,91 @@
+#pragma once
+
+// What the robot node drives: an arm with cameras (RobotBackend) and the
+// policy that commands it (Policy). Real arms plug in behind RobotBackend;
+// today's backend is the simulation (sim_backend.hpp).
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armada/common/result.hpp"
+
+namespace armada::robot {
+
+using Vec3 = Eigen::Vector3d;
+
+struct ArmState {
+    Vec3 position = Vec3::Zero();             // end effector, metres, robot base frame
+    std::array<double, 6> rot6d{1, 0, 0, 0, 1, 0};
+    double gripper = 0.0;                     // 0 open, 1 closed
+    std::array<double, 6> wrench{};           // force (N) and torque (Nm) at the end effector
+};
+
+struct ArmLimits {
+    Vec3 workspace_min = Vec3(-0.5, -0.5, 0.0);
+    Vec3 workspace_max = Vec3(0.5, 0.5, 0.6);
+    double max_speed_mps = 0.25;              // the arm's own limit; the node's may be lower
+};
+
+struct CameraFrames {
+    cv::Mat side;   // CV_8UC3, BGR
+    cv::Mat wrist;  // CV_8UC3, BGR
+};
+
+// One control period's motion: towards `position` (the arm may get less far:
+// its own speed limit) with the gripper commanded to `gripper`.
+struct MotionCommand {
+    Vec3 position = Vec3::Zero();
+    double gripper = 0.0;
+};
+
+class RobotBackend {
+public:
+    virtual ~RobotBackend() = default;
+
+    virtual std::string name() const = 0;
+    virtual ArmState state() const = 0;
+    virtual ArmLimits limits() const = 0;
+    // Executes one control period.
+    virtual Result<void> move(const MotionCommand& command) = 0;
+    virtual Result<CameraFrames> capture() = 0;
+
+    // A new episode's scene (the simulation builds it from its seed; a real
+    // cell is reset by its staff before the node starts the episode).
+    virtual Result<void> start_episode(std::uint32_t episode) = 0;
+    // The scene after episode step `step` is final for now: the simulation
+    // keeps a snapshot for a later scene reset.
+    virtual void mark_step(int /*step*/) {}
+    // Puts the scene back as it was after `step` (rewind): a human does this
+    // at a real cell; the simulation restores its snapshot.
+    virtual void scene_reset(int /*step*/) {}
+    // Whether the task is done, where the backend can tell (the simulation's
+    // ground truth); nullopt where only a human can.
+    virtual std::optional<bool> task_done() const { return std::nullopt; }
+    // What the backend knows of the episode's truth for evaluation (the
+    // simulation: the injected failure and when it struck); null when nothing.
+    virtual nlohmann::json ground_truth() const { return nullptr; }
+};
+
+class Policy {
+public:
+    virtual ~Policy() = default;
+
+    // After the backend's start_episode(episode).
+    virtual void start_episode(std::uint32_t episode) = 0;
+    // The command for the next control step.
+    virtual MotionCommand act() = 0;
+    // The policy encoder's latent of what the robot sees now (FLOAT's input).
+    virtual std::vector<float> embed(const CameraFrames& frames) = 0;
+    // Ground truth for evaluation: whether this policy, left alone from here,
+    // would finish within steps_left. Only a simulation knows.
+    virtual std::optional<bool> would_succeed(int /*steps_left*/) { return std::nullopt; }
+};
+
+}  // namespace armada::robot

@@ -1,0 +1,211 @@
+#pragma once
+
+// One robot's rollouts, without DDS: the state machine of docs/robot.md
+//
+//   IDLE -> POLICY -(alert)-> REWINDING -> WAITING_FOR_OPERATOR -(assigned)-> SCENE_RESET
+//        -(take over)-> TELEOP -(hand back | false alarm)-> POLICY, or a verdict ends the episode;
+//   HOLDING: commands stopped, the operator was lost, or the step cap came during a takeover.
+//
+// The node feeds it alerts, assignments, operator events and teleop commands,
+// calls tick() once per control period and publishes what it produced
+// (take_outputs()). Everything runs on the node's control thread.
+
+#include <armada/msg/control.h>
+#include <armada/msg/detection.h>
+#include <armada/msg/episode.h>
+#include <armada/msg/fleet.h>
+#include <armada/msg/perception.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armada/fleet/robot_queue_agent.hpp"
+#include "armada/robot/backend.hpp"
+#include "armada/robot/episode_store.hpp"
+
+namespace armada::robot {
+
+enum class Mode {
+    idle,
+    policy,
+    rewinding,
+    waiting_for_operator,
+    scene_reset,
+    teleop,
+    holding,
+    finished  // ran its configured number of episodes
+};
+
+enum class HoldReason { none, command_deadline, operator_lost, step_cap, released };
+
+const char* mode_name(Mode mode);
+const char* hold_reason_name(HoldReason reason);
+msg::RobotMode to_message(Mode mode);
+
+struct RolloutSettings {
+    std::string robot_id;
+    std::string task;
+    std::string policy_version = "v1";
+    std::string backend = "sim";
+    int max_steps = 300;                     // L
+    int episodes = 0;                        // 0: until stopped
+    std::uint32_t first_episode = 0;
+    double control_period_s = 0.1;
+    double pause_between_episodes_s = 0.5;
+    double rewind_max_speed_mps = 0.25;
+    double rewind_max_accel_mps2 = 1.0;
+    double teleop_max_speed_mps = 0.5;
+    std::int64_t teleop_deadline_ns = 200'000'000;
+    Vec3 workspace_min = Vec3(-0.5, -0.5, 0.0);
+    Vec3 workspace_max = Vec3(0.5, 0.5, 0.6);
+    bool publish_embeddings = true;          // false: an external policy process publishes them
+    int jpeg_quality = 90;
+    std::string data_dir;                    // the episode store; empty: none
+    // A released session without a verdict or hand-back waits this long for
+    // the operator's event (a different topic) before the policy continues.
+    std::int64_t release_grace_ns = 2'000'000'000;
+};
+
+struct RolloutOutputs {
+    std::optional<msg::Observation> observation;
+    std::optional<msg::PolicyEmbedding> embedding;
+    std::optional<msg::RobotState> state;
+    std::optional<msg::RewindReference> reference;
+    std::vector<msg::EpisodeEvent> events;
+    std::optional<fleet::RequestSpec> request;
+    bool cancel_request = false;
+};
+
+struct TeleopCounters {
+    std::uint64_t accepted = 0;
+    std::uint64_t stale = 0;          // older than the command deadline on arrival
+    std::uint64_t out_of_order = 0;   // sequence number not above the last accepted
+    std::uint64_t wrong_sender = 0;   // not the assigned operator or assignment
+    std::uint64_t no_takeover = 0;    // arrived while no takeover was running
+    std::uint64_t invalid = 0;        // NaN or Inf
+    std::uint64_t clamped = 0;        // targets outside the workspace, clamped to it
+};
+
+struct RolloutCounters {
+    std::uint64_t episodes = 0;
+    std::uint64_t successes = 0;
+    std::uint64_t alerts = 0;
+    std::uint64_t ignored_alerts = 0;  // for another episode or segment, or while not under policy
+    std::uint64_t takeovers = 0;
+    std::uint64_t policy_steps = 0;
+    std::uint64_t intervention_steps = 0;
+    std::uint64_t store_errors = 0;
+    TeleopCounters teleop;
+};
+
+class Rollout {
+public:
+    Rollout(RolloutSettings settings, RobotBackend& backend, Policy& policy);
+
+    void tick(std::int64_t now);
+    void on_alert(const msg::FailureAlert& alert, std::int64_t now);
+    void on_session_active(const msg::Assignment& assignment, std::int64_t now);
+    void on_session_released(const msg::Assignment& assignment, std::int64_t now);
+    void on_operator_lost(const msg::Assignment& assignment, std::int64_t now);
+    void on_operator_event(const msg::EpisodeEvent& event, std::int64_t now);
+    void on_teleop(const msg::TeleopCommand& command, std::int64_t now);
+    // Ends a running episode as interrupted (the node is stopping).
+    void stop(std::int64_t now);
+
+    RolloutOutputs take_outputs();
+    Mode mode() const { return mode_; }
+    HoldReason hold_reason() const { return hold_; }
+    int step() const { return step_; }
+    std::uint32_t segment() const { return segment_; }
+    const msg::EpisodeRef& episode() const { return ref_; }
+    const RolloutCounters& counters() const { return counters_; }
+    // The last store problem, empty when none (the node reports it once).
+    const std::string& store_problem() const { return store_problem_; }
+
+private:
+    struct Frames {
+        std::vector<std::uint8_t> side_jpeg;
+        std::vector<std::uint8_t> wrist_jpeg;
+        CameraFrames images;
+    };
+
+    void start_episode(std::int64_t now);
+    void policy_step(std::int64_t now);
+    void rewind_step(std::int64_t now);
+    void teleop_step(std::int64_t now);
+    void hold_still();
+    void finish_rewind(std::int64_t now);
+    void start_teleop(std::int64_t now);
+    void continue_policy(std::int64_t now, const char* why);
+    void hold(HoldReason reason, std::int64_t now);
+    void end_episode(std::int64_t now, msg::Verdict verdict, const std::string& verdict_source);
+
+    std::optional<Frames> observe(std::int64_t now);
+    void record_step(std::int64_t now, ControlSource source, const Vec3& displacement, double gripper);
+    void emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now);
+    void store_event(nlohmann::json event);
+    void store_result(const Result<void>& result);
+    void publish_state(std::int64_t now);
+    Vec3 clamp_to_workspace(const Vec3& target, bool* clamped = nullptr) const;
+    bool from_session_operator(const std::string& operator_id) const;
+    bool request_outstanding() const;
+
+    RolloutSettings settings_;
+    RobotBackend& backend_;
+    Policy& policy_;
+    RolloutOutputs out_;
+    RolloutCounters counters_;
+    std::string store_problem_;
+
+    Mode mode_ = Mode::idle;
+    HoldReason hold_ = HoldReason::none;
+    std::uint32_t next_episode_;
+    std::int64_t next_start_ns_ = 0;
+    std::uint64_t event_counter_ = 0;
+
+    // The running episode.
+    msg::EpisodeRef ref_;
+    std::uint32_t segment_ = 0;
+    int step_ = 0;
+    std::int64_t episode_started_ns_ = 0;
+    std::vector<ArmState> poses_;                     // [t]: after step t; [0]: the start
+    std::vector<std::shared_ptr<const Frames>> frames_;  // [t]: the views after step t (rewind references)
+    int human_floor_ = 0;                             // the last human step: never rewound through
+    bool policy_only_ = true;
+    int intervention_steps_ = 0;
+    nlohmann::json alerts_ = nlohmann::json::array();
+    std::optional<bool> policy_would_succeed_;        // ground truth at the first alert
+    std::optional<EpisodeWriter> store_;
+
+    // The alert being handled and its rewind.
+    std::optional<msg::FailureAlert> alert_;
+    std::int64_t alert_received_ns_ = 0;
+    int rewind_target_ = 0;
+    std::vector<Vec3> rewind_path_;
+    std::vector<double> rewind_grippers_;
+    std::size_t rewind_next_ = 0;
+    Vec3 rewind_point_ = Vec3::Zero();
+    double rewind_speed_ = 0.0;
+    double rewind_distance_ = 0.0;
+    std::int64_t rewind_started_ns_ = 0;
+
+    // The operator session.
+    std::optional<msg::Assignment> session_;
+    std::string session_operator_;                    // kept after a release: its late events still count
+    bool scene_reset_done_ = false;
+    std::int64_t released_at_ns_ = 0;
+
+    // Teleoperation.
+    std::optional<msg::TeleopCommand> command_;
+    std::int64_t command_at_ns_ = 0;
+    bool have_seq_ = false;
+    std::uint64_t last_seq_ = 0;
+    bool anchored_ = false;
+    Vec3 anchor_pose_ = Vec3::Zero();
+    Vec3 anchor_command_ = Vec3::Zero();
+};
+
+}  // namespace armada::robot

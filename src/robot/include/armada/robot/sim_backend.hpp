@@ -1,0 +1,85 @@
+#pragma once
+
+// The simulation behind RobotBackend: the tabletop world of armada::sim with
+// its cameras, and its nearest-neighbour imitation policy with the random
+// feature (or ONNX) encoder. One World step per control period.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <armada/msg/sim.h>
+
+#include "armada/config/service_config.hpp"
+#include "armada/robot/backend.hpp"
+#include "armada/sim/camera.hpp"
+#include "armada/sim/controllers.hpp"
+#include "armada/sim/world.hpp"
+
+namespace armada::robot {
+
+class SimBackend final : public RobotBackend {
+public:
+    // Checks the task name and the failure settings.
+    static Result<std::unique_ptr<SimBackend>> create(const std::string& task,
+                                                      const config::SimBackendSettings& settings,
+                                                      int camera_width, int camera_height);
+
+    std::string name() const override { return "sim"; }
+    ArmState state() const override;
+    ArmLimits limits() const override;
+    Result<void> move(const MotionCommand& command) override;
+    Result<CameraFrames> capture() override;
+    Result<void> start_episode(std::uint32_t episode) override;
+    void mark_step(int step) override;
+    void scene_reset(int step) override;
+    std::optional<bool> task_done() const override { return world_.success(); }
+    nlohmann::json ground_truth() const override;
+
+    sim::World& world() { return world_; }
+    const sim::World& world() const { return world_; }
+    std::uint32_t episode_seed() const { return episode_seed_; }
+
+private:
+    SimBackend(sim::Task task, std::uint32_t seed, sim::FailureOptions failures, int camera_width,
+               int camera_height)
+        : task_(task), base_seed_(seed), failures_(failures), width_(camera_width),
+          height_(camera_height), world_(task, seed, failures) {}
+
+    sim::Task task_;
+    std::uint32_t base_seed_;
+    std::uint32_t episode_seed_ = 0;
+    sim::FailureOptions failures_;
+    int width_;
+    int height_;
+    sim::World world_;
+    std::vector<sim::SceneState> snapshots_;  // [t]: the scene after episode step t
+};
+
+class SimPolicy final : public Policy {
+public:
+    // Reads the demonstrations of `demos` (from `armada sim demos`).
+    static Result<std::unique_ptr<SimPolicy>> create(SimBackend& backend,
+                                                     const config::SimBackendSettings& settings);
+
+    // The sampling noise follows the episode's seed: an episode depends on its own seed only.
+    void start_episode(std::uint32_t /*episode*/) override { policy_.reseed(backend_.episode_seed()); }
+    MotionCommand act() override;
+    std::vector<float> embed(const CameraFrames& frames) override;
+    std::optional<bool> would_succeed(int steps_left) override;
+
+private:
+    SimPolicy(SimBackend& backend, sim::NearestNeighbourPolicy policy, sim::Encoder encoder)
+        : backend_(backend), policy_(std::move(policy)), encoder_(std::move(encoder)) {}
+
+    SimBackend& backend_;
+    sim::NearestNeighbourPolicy policy_;
+    sim::Encoder encoder_;
+};
+
+// The scene as the simulator knows it, for the sim_state debug topic.
+msg::SimState describe_scene(const sim::SceneState& scene);
+// And back: the simulated operator's recovery controller plans on it.
+sim::SceneState scene_from(const msg::SimState& state);
+
+}  // namespace armada::robot

@@ -1,0 +1,290 @@
+#include "armada/robot/robot_node.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <mutex>
+#include <thread>
+
+#include "armada/common/clock.hpp"
+#include "armada/dds/participant.hpp"
+#include "armada/robot/sim_backend.hpp"
+
+namespace armada::robot {
+
+namespace fdds = eprosima::fastdds::dds;
+
+class RobotNode::Impl {
+public:
+    explicit Impl(const config::RobotConfig& config) : config_(config) {}
+
+    Result<void> start();
+    RobotNodeSummary run(const std::function<bool()>& stop, const std::function<void()>& after_cycle);
+    void shutdown();
+
+private:
+    using Input = std::function<void(Rollout&, std::int64_t now)>;
+
+    void post(Input input) {
+        std::lock_guard lock(inbox_mutex_);
+        inbox_.push_back(std::move(input));
+    }
+    void drain_inbox(std::int64_t now);
+    void publish(RolloutOutputs outputs);
+    template <class T>
+    void write(std::optional<dds::Writer<T>>& writer, const T& sample);
+
+    config::RobotConfig config_;
+    std::unique_ptr<SimBackend> sim_;
+    std::unique_ptr<Policy> policy_;
+    std::unique_ptr<Rollout> rollout_;
+
+    std::shared_ptr<dds::Participant> participant_;
+    std::optional<dds::Writer<msg::Observation>> observation_writer_;
+    std::optional<dds::Writer<msg::PolicyEmbedding>> embedding_writer_;
+    std::optional<dds::Writer<msg::RobotState>> state_writer_;
+    std::optional<dds::Writer<msg::EpisodeEvent>> event_writer_;
+    std::optional<dds::Writer<msg::RewindReference>> reference_writer_;
+    std::optional<dds::Writer<msg::SimState>> sim_state_writer_;
+    std::optional<dds::Reader<msg::FailureAlert>> alert_reader_;
+    std::optional<dds::Reader<msg::TeleopCommand>> teleop_reader_;
+    std::optional<dds::Reader<msg::EpisodeEvent>> event_reader_;
+    std::unique_ptr<fleet::RobotQueueAgent> queue_;
+
+    std::mutex inbox_mutex_;
+    std::vector<Input> inbox_;
+    std::string last_write_error_;
+};
+
+Result<void> RobotNode::Impl::start() {
+    const std::string& id = config_.robot_id;
+    auto backend = SimBackend::create(config_.task, config_.sim, config_.camera_width, config_.camera_height);
+    if (!backend) {
+        return backend.error();
+    }
+    sim_ = std::move(backend).value();
+    auto policy = SimPolicy::create(*sim_, config_.sim);
+    if (!policy) {
+        return policy.error();
+    }
+    policy_ = std::move(policy).value();
+
+    RolloutSettings settings;
+    settings.robot_id = id;
+    settings.task = config_.task;
+    settings.policy_version = config_.policy_version;
+    settings.backend = config_.backend;
+    settings.max_steps = config_.max_steps;
+    settings.episodes = config_.episodes;
+    settings.first_episode = config_.data_dir.empty() ? 0 : next_episode_number(config_.data_dir, id);
+    settings.control_period_s = 1.0 / config_.control_rate_hz;
+    settings.pause_between_episodes_s = config_.pause_between_episodes_s;
+    settings.rewind_max_speed_mps = config_.rewind_max_speed_mps;
+    settings.rewind_max_accel_mps2 = config_.rewind_max_accel_mps2;
+    settings.teleop_max_speed_mps = config_.teleop_max_speed_mps;
+    settings.teleop_deadline_ns = static_cast<std::int64_t>(config_.teleop_deadline_ms * 1e6);
+    settings.workspace_min = Vec3(config_.workspace.min[0], config_.workspace.min[1], config_.workspace.min[2]);
+    settings.workspace_max = Vec3(config_.workspace.max[0], config_.workspace.max[1], config_.workspace.max[2]);
+    settings.publish_embeddings = config_.embeddings == "node";
+    settings.jpeg_quality = config_.jpeg_quality;
+    settings.data_dir = config_.data_dir;
+    rollout_ = std::make_unique<Rollout>(settings, *sim_, *policy_);
+
+    auto participant = dds::Participant::create(
+        {config_.common.dds.domain_id, config_.common.dds.profile, "armada robot " + id, nullptr});
+    if (!participant) {
+        return participant.error();
+    }
+    participant_ = std::move(participant).value();
+    auto observations = participant_->create_writer<msg::Observation>();
+    auto embeddings = participant_->create_writer<msg::PolicyEmbedding>();
+    auto states = participant_->create_writer<msg::RobotState>();
+    auto events = participant_->create_writer<msg::EpisodeEvent>();
+    auto references = participant_->create_writer<msg::RewindReference>();
+    auto sim_states = participant_->create_writer<msg::SimState>();
+    for (const Result<void>& created :
+         {observations ? success() : observations.error(), embeddings ? success() : embeddings.error(),
+          states ? success() : states.error(), events ? success() : events.error(),
+          references ? success() : references.error(), sim_states ? success() : sim_states.error()}) {
+        if (!created) {
+            return created.error();
+        }
+    }
+    observation_writer_.emplace(std::move(observations).value());
+    if (settings.publish_embeddings) {
+        embedding_writer_.emplace(std::move(embeddings).value());
+    }
+    state_writer_.emplace(std::move(states).value());
+    event_writer_.emplace(std::move(events).value());
+    reference_writer_.emplace(std::move(references).value());
+    sim_state_writer_.emplace(std::move(sim_states).value());
+
+    dds::ReaderOptions<msg::FailureAlert> alert_options;
+    alert_options.on_sample = [this, id](const msg::FailureAlert& a, const fdds::SampleInfo& info) {
+        if (info.valid_data && a.robot_id() == id) {
+            post([a](Rollout& r, std::int64_t now) { r.on_alert(a, now); });
+        }
+    };
+    dds::ReaderOptions<msg::TeleopCommand> teleop_options;
+    teleop_options.on_sample = [this, id](const msg::TeleopCommand& c, const fdds::SampleInfo& info) {
+        if (info.valid_data && c.robot_id() == id) {
+            // Judged against the arrival time, not the time the loop gets to it.
+            post([c, arrived = now_ns()](Rollout& r, std::int64_t) { r.on_teleop(c, arrived); });
+        }
+    };
+    dds::ReaderOptions<msg::EpisodeEvent> event_options;
+    event_options.on_sample = [this, id](const msg::EpisodeEvent& e, const fdds::SampleInfo& info) {
+        if (info.valid_data && e.robot_id() == id && e.source_id() != id) {
+            post([e](Rollout& r, std::int64_t now) { r.on_operator_event(e, now); });
+        }
+    };
+    auto alerts = participant_->create_reader<msg::FailureAlert>(std::move(alert_options));
+    auto teleop = participant_->create_reader<msg::TeleopCommand>(std::move(teleop_options));
+    auto operator_events = participant_->create_reader<msg::EpisodeEvent>(std::move(event_options));
+    if (!alerts || !teleop || !operator_events) {
+        return !alerts ? alerts.error() : (!teleop ? teleop.error() : operator_events.error());
+    }
+    alert_reader_.emplace(std::move(alerts).value());
+    teleop_reader_.emplace(std::move(teleop).value());
+    event_reader_.emplace(std::move(operator_events).value());
+
+    fleet::RobotQueueAgentOptions queue_options;
+    queue_options.robot_id = id;
+    queue_options.on_active = [this](const msg::Assignment& a) {
+        post([a](Rollout& r, std::int64_t now) { r.on_session_active(a, now); });
+    };
+    queue_options.on_released = [this](const msg::Assignment& a) {
+        post([a](Rollout& r, std::int64_t now) { r.on_session_released(a, now); });
+    };
+    queue_options.on_operator_lost = [this](const msg::Assignment& a) {
+        post([a](Rollout& r, std::int64_t now) { r.on_operator_lost(a, now); });
+    };
+    auto queue = fleet::RobotQueueAgent::start(participant_, std::move(queue_options));
+    if (!queue) {
+        return queue.error();
+    }
+    queue_ = std::move(queue).value();
+    return success();
+}
+
+void RobotNode::Impl::drain_inbox(std::int64_t now) {
+    std::vector<Input> inputs;
+    {
+        std::lock_guard lock(inbox_mutex_);
+        inputs.swap(inbox_);
+    }
+    for (auto& input : inputs) {
+        input(*rollout_, now);
+    }
+}
+
+template <class T>
+void RobotNode::Impl::write(std::optional<dds::Writer<T>>& writer, const T& sample) {
+    if (!writer) {
+        return;
+    }
+    if (auto written = writer->write(sample); !written && written.error().message != last_write_error_) {
+        last_write_error_ = written.error().message;
+        spdlog::error("robot '{}': {}", config_.robot_id, last_write_error_);
+    }
+}
+
+void RobotNode::Impl::publish(RolloutOutputs outputs) {
+    // The request after the reference image, so that the operator assigned has it.
+    if (outputs.reference) write(reference_writer_, *outputs.reference);
+    if (outputs.embedding) write(embedding_writer_, *outputs.embedding);
+    for (const auto& event : outputs.events) {
+        write(event_writer_, event);
+    }
+    if (outputs.observation) write(observation_writer_, *outputs.observation);
+    if (outputs.state) write(state_writer_, *outputs.state);
+    if (sim_ && outputs.state) {
+        msg::SimState s = describe_scene(sim_->world().state());
+        s.robot_id(config_.robot_id);
+        s.episode(outputs.state->episode());
+        s.task_done(sim_->world().success());
+        s.stamp_ns(outputs.state->stamp_ns());
+        write(sim_state_writer_, s);
+    }
+    if (outputs.cancel_request) {
+        if (auto cancelled = queue_->cancel(); !cancelled) {
+            spdlog::error("robot '{}': {}", config_.robot_id, cancelled.error().message);
+        }
+    }
+    if (outputs.request) {
+        if (auto requested = queue_->request(*outputs.request); !requested) {
+            spdlog::error("robot '{}': intervention request: {}", config_.robot_id, requested.error().message);
+        }
+    }
+}
+
+RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop,
+                                      const std::function<void()>& after_cycle) {
+    using clock = std::chrono::steady_clock;
+    const auto period = std::chrono::duration_cast<clock::duration>(
+        std::chrono::duration<double>(1.0 / config_.control_rate_hz));
+    RobotNodeSummary summary;
+    std::vector<double> cycle_ms;
+    auto next = clock::now();
+    while (!stop() && rollout_->mode() != Mode::finished) {
+        const auto began = clock::now();
+        const std::int64_t now = now_ns();
+        drain_inbox(now);
+        rollout_->tick(now);
+        publish(rollout_->take_outputs());
+        const auto ended = clock::now();
+        cycle_ms.push_back(std::chrono::duration<double, std::milli>(ended - began).count());
+        after_cycle();
+        next += period;
+        if (ended > next) {
+            ++summary.overruns;
+            next = ended;  // late: start the next period now, do not try to catch up
+        }
+        std::this_thread::sleep_until(next);
+    }
+    const std::int64_t now = now_ns();
+    drain_inbox(now);
+    rollout_->stop(now);
+    publish(rollout_->take_outputs());
+    summary.counters = rollout_->counters();
+    if (!cycle_ms.empty()) {
+        std::sort(cycle_ms.begin(), cycle_ms.end());
+        summary.cycle_p50_ms = cycle_ms[cycle_ms.size() / 2];
+        summary.cycle_p99_ms = cycle_ms[std::min(cycle_ms.size() - 1, cycle_ms.size() * 99 / 100)];
+    }
+    return summary;
+}
+
+void RobotNode::Impl::shutdown() {
+    alert_reader_.reset();
+    teleop_reader_.reset();
+    event_reader_.reset();
+    queue_.reset();
+    // Episode ends and verdicts must reach the FLOAT service before the participant goes.
+    if (event_writer_) {
+        (void)event_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+    }
+    if (embedding_writer_) {
+        (void)embedding_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+    }
+}
+
+Result<std::unique_ptr<RobotNode>> RobotNode::create(const config::RobotConfig& config) {
+    auto impl = std::make_unique<Impl>(config);
+    if (auto started = impl->start(); !started) {
+        impl->shutdown();
+        return started.error();
+    }
+    return std::unique_ptr<RobotNode>(new RobotNode(std::move(impl)));
+}
+
+RobotNode::RobotNode(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RobotNode::~RobotNode() { impl_->shutdown(); }
+
+RobotNodeSummary RobotNode::run(const std::function<bool()>& stop, const std::function<void()>& after_cycle) {
+    return impl_->run(stop, after_cycle);
+}
+
+}  // namespace armada::robot

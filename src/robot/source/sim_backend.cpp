@@ -1,0 +1,217 @@
+#include "armada/robot/sim_backend.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "armada/sim/episodes.hpp"
+
+namespace armada::robot {
+
+namespace {
+
+constexpr double held_object_weight_n = 0.98;  // 0.1 kg: what the wrist feels while carrying
+
+Result<sim::FailureMode> parse_failure_mode(const std::string& name) {
+    for (auto mode : {sim::FailureMode::none, sim::FailureMode::slip, sim::FailureMode::knock_over,
+                      sim::FailureMode::stall, sim::FailureMode::wrong_target,
+                      sim::FailureMode::lighting_change}) {
+        if (name == sim::failure_mode_name(mode)) {
+            return mode;
+        }
+    }
+    return Error{fmt::format("sim.failures.force: unknown failure mode '{}'", name)};
+}
+
+Result<sim::FailureOptions> failure_options(const config::SimBackendSettings& settings) {
+    sim::FailureOptions f;
+    f.slip_rate = settings.slip_rate;
+    f.knock_over_rate = settings.knock_over_rate;
+    f.stall_rate = settings.stall_rate;
+    f.wrong_target_rate = settings.wrong_target_rate;
+    f.lighting_change_rate = settings.lighting_change_rate;
+    f.distractors = settings.distractors;
+    auto force = parse_failure_mode(settings.force);
+    if (!force) {
+        return force.error();
+    }
+    f.force = force.value();
+    return f;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<SimBackend>> SimBackend::create(const std::string& task,
+                                                       const config::SimBackendSettings& settings,
+                                                       int camera_width, int camera_height) {
+    auto parsed = sim::parse_task(task);
+    if (!parsed) {
+        return Error{fmt::format("task: {}", parsed.error().message)};
+    }
+    auto failures = failure_options(settings);
+    if (!failures) {
+        return failures.error();
+    }
+    return std::unique_ptr<SimBackend>(new SimBackend(parsed.value(), settings.seed, failures.value(),
+                                                      camera_width, camera_height));
+}
+
+ArmState SimBackend::state() const {
+    const auto& s = world_.state();
+    ArmState arm;
+    arm.position = s.ee;
+    arm.rot6d = sim::rot6d_from_yaw(s.ee_yaw);
+    arm.gripper = s.gripper;
+    if (s.held >= 0) {
+        arm.wrench[2] = -held_object_weight_n;
+    }
+    return arm;
+}
+
+ArmLimits SimBackend::limits() const {
+    ArmLimits limits;
+    const double half = sim::World::table_half_extent;
+    limits.workspace_min = Vec3(-half, -half, 0.01);
+    limits.workspace_max = Vec3(half, half, 0.5);
+    limits.max_speed_mps = sim::World::max_speed;
+    return limits;
+}
+
+Result<void> SimBackend::move(const MotionCommand& command) {
+    if (!command.position.allFinite() || !std::isfinite(command.gripper)) {
+        return Error{"sim backend: motion command with a non-finite value"};
+    }
+    world_.step({command.position - world_.state().ee, std::clamp(command.gripper, 0.0, 1.0)});
+    return success();
+}
+
+Result<CameraFrames> SimBackend::capture() {
+    const auto images = sim::render(world_.state(), width_, height_);
+    return CameraFrames{images.side, images.wrist};
+}
+
+Result<void> SimBackend::start_episode(std::uint32_t episode) {
+    episode_seed_ = base_seed_ + episode;
+    world_ = sim::World(task_, episode_seed_, failures_);
+    snapshots_.assign(1, world_.snapshot());
+    return success();
+}
+
+nlohmann::json SimBackend::ground_truth() const {
+    const auto& s = world_.state();
+    return {{"seed", episode_seed_},
+            {"planned_failure", sim::failure_mode_name(s.planned_failure)},
+            {"failure", sim::failure_mode_name(s.failure)},
+            {"failure_step", s.failure_step >= 0 ? nlohmann::json(s.failure_step) : nlohmann::json(nullptr)}};
+}
+
+void SimBackend::mark_step(int step) {
+    snapshots_.resize(static_cast<std::size_t>(std::max(step, 0)));
+    snapshots_.push_back(world_.snapshot());
+}
+
+void SimBackend::scene_reset(int step) {
+    if (step >= 0 && static_cast<std::size_t>(step) < snapshots_.size()) {
+        world_.restore(snapshots_[static_cast<std::size_t>(step)]);
+        snapshots_.resize(static_cast<std::size_t>(step) + 1);
+    }
+}
+
+Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend,
+                                                     const config::SimBackendSettings& settings) {
+    const std::string episodes = settings.demos + "/episodes";
+    std::error_code error;
+    if (!std::filesystem::is_directory(episodes, error)) {
+        return Error{fmt::format("sim.demos: {} has no episodes/ folder (make one with `armada sim "
+                                 "demos --output {}`)",
+                                 settings.demos, settings.demos)};
+    }
+    auto records = sim::read_episodes(episodes);
+    if (!records) {
+        return Error{fmt::format("sim.demos: {}", records.error().message)};
+    }
+    std::vector<sim::Demonstration> demos;
+    for (auto& record : records.value()) {
+        if (record.expert && record.success) {
+            demos.push_back(std::move(record.demonstration));
+        }
+    }
+    if (demos.empty()) {
+        return Error{fmt::format("sim.demos: {} holds no successful demonstration", episodes)};
+    }
+    std::optional<sim::Encoder> encoder;
+    if (settings.encoder.empty()) {
+        encoder.emplace(settings.embedding_dim);
+    } else {
+        auto onnx = sim::Encoder::from_onnx(settings.encoder);
+        if (!onnx) {
+            return Error{fmt::format("sim.encoder: {}", onnx.error().message)};
+        }
+        encoder.emplace(std::move(onnx).value());
+    }
+    return std::unique_ptr<SimPolicy>(new SimPolicy(
+        backend, sim::NearestNeighbourPolicy(std::move(demos), settings.seed), std::move(*encoder)));
+}
+
+MotionCommand SimPolicy::act() {
+    const sim::Action action = sim::policy_action(backend_.world(), policy_);
+    return {backend_.world().state().ee + action.delta, action.gripper};
+}
+
+std::vector<float> SimPolicy::embed(const CameraFrames& frames) {
+    return encoder_.encode({frames.side, frames.wrist}, backend_.world().state());
+}
+
+std::optional<bool> SimPolicy::would_succeed(int steps_left) {
+    return sim::policy_would_succeed(backend_.world(), policy_, steps_left);
+}
+
+msg::SimState describe_scene(const sim::SceneState& scene) {
+    msg::SimState s;
+    s.step(static_cast<std::uint32_t>(scene.step));
+    s.task(static_cast<std::uint16_t>(scene.task));
+    s.ee({scene.ee.x(), scene.ee.y(), scene.ee.z()});
+    s.ee_yaw(scene.ee_yaw);
+    s.gripper(scene.gripper);
+    s.held(scene.held);
+    const std::size_t count = std::min(scene.objects.size(), s.objects().size());
+    s.object_count(static_cast<std::uint16_t>(count));
+    for (std::size_t k = 0; k < count; ++k) {
+        const auto& from = scene.objects[k];
+        auto& to = s.objects()[k];
+        to.kind(static_cast<std::uint16_t>(from.kind));
+        to.position({from.position.x(), from.position.y(), from.position.z()});
+        to.yaw(from.yaw);
+        to.size({from.size.x(), from.size.y(), from.size.z()});
+        to.upright(from.upright);
+    }
+    s.failure_step(scene.failure_step);
+    s.failure(sim::failure_mode_name(scene.failure));
+    return s;
+}
+
+sim::SceneState scene_from(const msg::SimState& state) {
+    sim::SceneState scene;
+    scene.task = state.task() == static_cast<std::uint16_t>(sim::Task::push) ? sim::Task::push
+                                                                            : sim::Task::pick_place;
+    scene.step = static_cast<int>(state.step());
+    scene.ee = Vec3(state.ee()[0], state.ee()[1], state.ee()[2]);
+    scene.ee_yaw = state.ee_yaw();
+    scene.gripper = state.gripper();
+    scene.held = state.held();
+    const std::size_t count = std::min<std::size_t>(state.object_count(), state.objects().size());
+    for (std::size_t k = 0; k < count; ++k) {
+        const auto& from = state.objects()[k];
+        sim::Object object;
+        object.kind = static_cast<sim::ObjectKind>(std::min<std::uint16_t>(from.kind(), 4));
+        object.position = Vec3(from.position()[0], from.position()[1], from.position()[2]);
+        object.yaw = from.yaw();
+        object.size = Vec3(from.size()[0], from.size()[1], from.size()[2]);
+        object.upright = from.upright();
+        scene.objects.push_back(object);
+    }
+    return scene;
+}
+
+}  // namespace armada::robot
