@@ -32,7 +32,7 @@ std::unique_ptr<Process> dispatcher(int domain, std::vector<std::string> extra =
 std::unique_ptr<Process> simulated_operator(int domain, const std::string& id, double hold_s) {
     return std::make_unique<Process>(
         armada::test::armada_binary(),
-        std::vector<std::string>{"operator", "--headless", "--simulated", "--id", id, "--hold",
+        std::vector<std::string>{"operator", "--headless", "--simulated", "--behaviour", "hold", "--id", id, "--hold",
                                  fmt::format("{}", hold_s), "--domain", std::to_string(domain), "--json"});
 }
 

@@ -5,17 +5,15 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
-#include <condition_variable>
 #include <iostream>
 #include <memory>
-#include <mutex>
 #include <optional>
 
 #include "armada/common/logging.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/config/service_config.hpp"
 #include "armada/dispatch/dispatch_service.hpp"
-#include "armada/fleet/operator_agent.hpp"
+#include "armada/operator/simulated_operator.hpp"
 #include "commands.hpp"
 #include "service_options.hpp"
 
@@ -84,18 +82,13 @@ struct OperatorArgs {
     bool simulated = false;
     std::optional<std::string> operator_id;
     std::optional<std::vector<std::string>> tasks;
+    std::optional<std::string> behaviour;
     std::optional<double> hold_s;
     std::optional<std::string> verdict;
+    std::optional<int> hand_back_after;
     DdsOverrides dds;
     bool json = false;
 };
-
-msg::Verdict verdict_from(const std::string& name) {
-    if (name == "failure") return msg::VERDICT_FAILURE;
-    if (name == "false_alarm") return msg::VERDICT_FALSE_ALARM;
-    if (name == "discarded") return msg::VERDICT_DISCARDED;
-    return msg::VERDICT_SUCCESS;
-}
 
 int run_operator(const OperatorArgs& args) {
     if (!args.headless || !args.simulated) {
@@ -112,70 +105,46 @@ int run_operator(const OperatorArgs& args) {
     config::OperatorConfig config = std::move(loaded).value();
     config.operator_id = args.operator_id.value_or(config.operator_id);
     config.tasks = args.tasks.value_or(config.tasks);
+    config.simulated_behaviour = args.behaviour.value_or(config.simulated_behaviour);
     config.hold_time_s = args.hold_s.value_or(config.hold_time_s);
     config.verdict = args.verdict.value_or(config.verdict);
+    config.hand_back_after_steps = args.hand_back_after.value_or(config.hand_back_after_steps);
     if (config.operator_id.empty()) {
         spdlog::error("--id: an operator id is required (or operator_id in --config)");
         return exit_usage_error;
     }
     logging::init({"operator", config.operator_id, config.common.log_level});
     Shutdown::install();
-
-    std::mutex mutex;
-    std::condition_variable changed;
-    bool in_session = false;
-    fleet::OperatorAgentOptions options;
-    options.operator_id = config.operator_id;
-    options.tasks = config.tasks;
-    options.domain_id = config.common.dds.domain_id;
-    options.profile = config.common.dds.profile;
-    options.on_session_start = [&](const msg::Assignment&) {
-        {
-            std::lock_guard lock(mutex);
-            in_session = true;
-        }
-        changed.notify_all();
-    };
-    options.on_session_end = [&](const msg::Assignment&, msg::AssignmentState) {
-        {
-            std::lock_guard lock(mutex);
-            in_session = false;
-        }
-        changed.notify_all();
-    };
-    auto agent = fleet::OperatorAgent::start(options);
-    if (!agent) {
-        spdlog::error("{}", agent.error().message);
+    auto simulated = operator_app::SimulatedOperator::start(config);
+    if (!simulated) {
+        spdlog::error("{}", simulated.error().message);
         return exit_runtime_failure;
     }
-    spdlog::info("simulated operator '{}' on domain {}: holds each robot {} s, verdict {}",
-                 config.operator_id, config.common.dds.domain_id, config.hold_time_s, config.verdict);
-    const auto hold = std::chrono::milliseconds(static_cast<long>(config.hold_time_s * 1000));
-    while (!Shutdown::requested()) {
-        {
-            std::unique_lock lock(mutex);
-            changed.wait_for(lock, std::chrono::milliseconds(200), [&] { return in_session; });
-            if (!in_session) {
-                continue;
-            }
-        }
-        // The simulated operator's work on the robot takes hold_time_s.
-        if (Shutdown::wait_for(hold)) {
-            break;
-        }
-        if (auto released = agent.value()->release(verdict_from(config.verdict)); !released) {
-            spdlog::warn("{}", released.error().message);  // the session ended meanwhile
-        }
-        std::unique_lock lock(mutex);
-        changed.wait_for(lock, std::chrono::seconds(5), [&] { return !in_session; });
+    if (config.simulated_behaviour == "hold") {
+        spdlog::info("simulated operator '{}' on domain {}: holds each robot {} s, verdict {}",
+                     config.operator_id, config.common.dds.domain_id, config.hold_time_s, config.verdict);
+    } else {
+        spdlog::info("simulated operator '{}' on domain {}: teleoperates each robot it is assigned{}",
+                     config.operator_id, config.common.dds.domain_id,
+                     config.hand_back_after_steps > 0
+                         ? fmt::format(", hands back after {} steps", config.hand_back_after_steps)
+                         : std::string(" until the task is done"));
     }
-    const auto served = agent.value()->sessions_served();
-    agent.value().reset();
+    simulated.value()->run([] { return Shutdown::requested(); });
+    const auto c = simulated.value()->counters();
+    simulated.value().reset();
     if (args.json) {
-        std::cout << nlohmann::json{{"operator_id", config.operator_id}, {"sessions", served}}.dump()
+        std::cout << nlohmann::json{{"operator_id", config.operator_id},
+                                    {"sessions", c.sessions},
+                                    {"takeovers", c.takeovers},
+                                    {"commands", c.commands},
+                                    {"accepted", c.accepted},
+                                    {"handed_back", c.handed_back},
+                                    {"gave_up", c.gave_up}}
+                         .dump()
                   << '\n';
     } else {
-        spdlog::info("{} session(s) served", served);
+        spdlog::info("{} session(s), {} takeover(s), {} command(s)", c.sessions, c.takeovers, c.commands);
     }
     return exit_success;
 }
@@ -208,13 +177,20 @@ void add_operator_command(CLI::App& app, Run& run) {
         ->check(CLI::ExistingFile);
     command->add_flag("--headless", args->headless, "No window");
     command->add_flag("--simulated", args->simulated,
-                      "A simulated operator: accepts, holds the robot --hold seconds, releases");
+                      "A simulated operator: accepts assignments and teleoperates (or holds) the robot");
     command->add_option("--id", args->operator_id, "Operator id (overrides operator_id)");
     command->add_option("--tasks", args->tasks, "Tasks served (overrides tasks; none: every task)");
-    command->add_option("--hold", args->hold_s, "Seconds spent per intervention")
+    command->add_option("--behaviour", args->behaviour,
+                        "teleop: steer the arm until the task is done; hold: hold the robot --hold "
+                        "seconds, then release it with --verdict")
+        ->check(CLI::IsMember({"teleop", "hold"}));
+    command->add_option("--hold", args->hold_s, "hold: seconds spent per intervention")
         ->check(CLI::Range(0.0, 3600.0));
-    command->add_option("--verdict", args->verdict, "Verdict given at release")
+    command->add_option("--verdict", args->verdict, "hold: verdict given at release")
         ->check(CLI::IsMember({"success", "failure", "false_alarm", "discarded"}));
+    command->add_option("--hand-back-after", args->hand_back_after,
+                        "teleop: hand the robot back to its policy after this many steps")
+        ->check(CLI::Range(0, 100000));
     args->dds.add_to(*command);
     command->add_flag("--json", args->json, "Print the summary at exit as JSON");
     command->callback([&run, args] { run = [args] { return run_operator(*args); }; });

@@ -347,6 +347,68 @@ int run_evaluate(const EvaluateArgs& args) {
     return exit_success;
 }
 
+struct CalibrateArgs {
+    std::string demos;
+    std::string rollouts;
+    std::string policy_version = "v1";
+    std::string detector = "float";
+    std::string state_file;
+    double delta = 10.0;
+    bool json = false;
+};
+
+// Seeds the FLOAT service's calibration of (task, policy version) with the
+// final index of every successful rollout: the calibration set a lab
+// collects before deploying, without waiting for live successes.
+int run_calibrate(const CalibrateArgs& args) {
+    auto library = float_core::ExpertLibrary::load(args.demos + "/experts");
+    if (!library) {
+        spdlog::error("--demos: {}", library.error().message);
+        return exit_usage_error;
+    }
+    auto records = sim::read_episodes(args.rollouts);
+    if (!records) {
+        spdlog::error("--rollouts: {}", records.error().message);
+        return exit_usage_error;
+    }
+    const std::string task = sim::task_name(records->front().task);
+    const auto shared = std::make_shared<const float_core::ExpertLibrary>(std::move(library).value());
+    std::vector<double> successes;
+    if (auto run = run_float(args.rollouts, shared, std::nullopt, &successes); !run) {
+        spdlog::error("--rollouts: {}", run.error().message);
+        return exit_usage_error;
+    }
+    if (successes.empty()) {
+        spdlog::error("--rollouts: {} has no successful rollout to calibrate on", args.rollouts);
+        return exit_usage_error;
+    }
+    auto store = float_core::CalibrationStore::load(args.state_file);
+    if (!store) {
+        spdlog::error("--state-file: {}", store.error().message);
+        return exit_usage_error;
+    }
+    float_core::Calibration& calibration =
+        store->get({task, args.policy_version, args.detector}, args.delta);
+    calibration.set_successes(successes);
+    calibration.set_delta(args.delta);
+    if (auto saved = store->save(args.state_file); !saved) {
+        spdlog::error("--state-file: {}", saved.error().message);
+        return exit_runtime_failure;
+    }
+    const double threshold = *calibration.threshold();
+    if (args.json) {
+        std::cout << nlohmann::json{{"task", task}, {"policy_version", args.policy_version},
+                                    {"detector", args.detector}, {"successes", successes.size()},
+                                    {"delta", args.delta}, {"threshold", threshold}}.dump(2)
+                  << '\n';
+    } else {
+        std::cout << fmt::format("{}: {} {} detector '{}': {} successes, delta {}, threshold {:.4f}\n",
+                                 args.state_file, task, args.policy_version, args.detector,
+                                 successes.size(), args.delta, threshold);
+    }
+    return exit_success;
+}
+
 }  // namespace
 
 void add_sim_command(CLI::App& app, Run& run) {
@@ -405,6 +467,20 @@ void add_sim_command(CLI::App& app, Run& run) {
         ->check(CLI::Range(0.0, 100.0))->capture_default_str();
     evaluate->add_flag("--json", eval_args->json, "Print the metrics as JSON");
     evaluate->callback([&run, eval_args] { run = [eval_args] { return run_evaluate(*eval_args); }; });
+
+    auto* calibrate = command->add_subcommand(
+        "calibrate", "Seed a FLOAT service state file with the successful rollouts' final indices");
+    auto cal_args = std::make_shared<CalibrateArgs>();
+    calibrate->add_option("--demos", cal_args->demos, "Folder written by `armada sim demos`")->required();
+    calibrate->add_option("--rollouts", cal_args->rollouts, "Rollouts whose successes calibrate")->required();
+    calibrate->add_option("--policy-version", cal_args->policy_version, "Policy version")->capture_default_str();
+    calibrate->add_option("--detector", cal_args->detector, "Detector name in float.yaml")->capture_default_str();
+    calibrate->add_option("--state-file", cal_args->state_file,
+                          "The FLOAT service's calibration.state_file (created or updated)")->required();
+    calibrate->add_option("--delta", cal_args->delta, "delta: threshold = (100 - delta)-th percentile")
+        ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+    calibrate->add_flag("--json", cal_args->json, "Print the result as JSON");
+    calibrate->callback([&run, cal_args] { run = [cal_args] { return run_calibrate(*cal_args); }; });
 
     auto* render = command->add_subcommand("render", "A contact sheet (side and wrist frames) of an episode");
     render->add_option("episode", args->episode, "An episode_XXXX.json")->required();

@@ -282,7 +282,12 @@ OperatorConfig read_operator(MapReader& root) {
         "device", c.device, one_of({"simulated", "keyboard", "spacemouse", "force_dimension"}));
     c.command_rate_hz = root.optional("command_rate_hz", c.command_rate_hz, in_range(1.0, 1000.0));
     c.scaling = root.optional("scaling", c.scaling, in_range(0.01, 100.0));
+    c.simulated_behaviour = root.optional<std::string>("simulated_behaviour", c.simulated_behaviour,
+                                                       one_of({"teleop", "hold"}));
     c.hold_time_s = root.optional("hold_time_s", c.hold_time_s, in_range(0.0, 3600.0));
+    c.hand_back_after_steps = root.optional("hand_back_after_steps", c.hand_back_after_steps,
+                                            in_range(0, 100000));
+    c.teleop_timeout_s = root.optional("teleop_timeout_s", c.teleop_timeout_s, in_range(1.0, 86400.0));
     c.verdict = root.optional<std::string>(
         "verdict", c.verdict, one_of({"success", "failure", "false_alarm", "discarded"}));
     return c;

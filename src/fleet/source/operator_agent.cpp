@@ -22,7 +22,9 @@ public:
 
     Result<void> start();
     void stop();
+    Result<void> take_over();
     Result<void> release(msg::Verdict verdict);
+    Result<void> hand_back();
     void set_away(bool away);
     std::optional<msg::Assignment> session() const {
         std::lock_guard lock(mutex_);
@@ -38,6 +40,11 @@ private:
     void publish_status();
     void ack(const msg::Assignment& a, bool accepted);
     void end_session(const msg::Assignment& a, msg::AssignmentState how);
+    // The active session and its robot's episode, or an error naming the operator.
+    Result<std::pair<msg::Assignment, msg::EpisodeRef>> active_session();
+    Result<void> send_events(const msg::Assignment& session, const msg::EpisodeRef& episode,
+                             std::initializer_list<std::pair<msg::EpisodeEventKind, msg::Verdict>> events);
+    Result<void> finish(std::initializer_list<std::pair<msg::EpisodeEventKind, msg::Verdict>> events);
 
     OperatorAgentOptions options_;
     std::shared_ptr<dds::Participant> participant_;
@@ -67,15 +74,20 @@ private:
     std::map<std::string, msg::InterventionRequest> requests_;  // robot -> its latest request
     std::uint64_t served_ = 0;
     std::uint64_t events_ = 0;
+    bool took_over_ = false;  // in this session
 };
 
 Result<void> OperatorAgent::Impl::start() {
-    auto participant = dds::Participant::create(
-        {options_.domain_id, options_.profile, "armada operator " + options_.operator_id, nullptr});
-    if (!participant) {
-        return participant.error();
+    if (options_.participant) {
+        participant_ = options_.participant;
+    } else {
+        auto participant = dds::Participant::create(
+            {options_.domain_id, options_.profile, "armada operator " + options_.operator_id, nullptr});
+        if (!participant) {
+            return participant.error();
+        }
+        participant_ = std::move(participant).value();
     }
-    participant_ = std::move(participant).value();
     auto status = participant_->create_writer<msg::OperatorStatus>();
     auto acks = participant_->create_writer<msg::AssignmentAck>();
     auto events = participant_->create_writer<msg::EpisodeEvent>();
@@ -254,6 +266,7 @@ void OperatorAgent::Impl::end_session(const msg::Assignment& a, msg::AssignmentS
         }
         pending_.reset();
         active_ = false;
+        took_over_ = false;
         last_released_ = a.assignment_id().to_string();
         last_robot_ = a.robot_id().to_string();
     }
@@ -263,39 +276,85 @@ void OperatorAgent::Impl::end_session(const msg::Assignment& a, msg::AssignmentS
     }
 }
 
-Result<void> OperatorAgent::Impl::release(msg::Verdict verdict) {
-    std::optional<msg::Assignment> session;
-    msg::EpisodeRef episode;
-    {
-        std::lock_guard lock(mutex_);
-        if (!pending_ || !active_) {
-            return Error{fmt::format("operator '{}' has no session to release", options_.operator_id)};
-        }
-        session = pending_;
-        if (auto found = requests_.find(session->robot_id().to_string()); found != requests_.end()) {
-            episode = found->second.episode();
-        }
+Result<std::pair<msg::Assignment, msg::EpisodeRef>> OperatorAgent::Impl::active_session() {
+    std::lock_guard lock(mutex_);
+    if (!pending_ || !active_) {
+        return Error{fmt::format("operator '{}' has no active session", options_.operator_id)};
     }
-    for (const auto kind : {msg::EVENT_TAKEOVER_END, msg::EVENT_VERDICT}) {
+    msg::EpisodeRef episode;
+    if (auto found = requests_.find(pending_->robot_id().to_string()); found != requests_.end()) {
+        episode = found->second.episode();
+    }
+    return std::pair{*pending_, episode};
+}
+
+Result<void> OperatorAgent::Impl::send_events(
+    const msg::Assignment& session, const msg::EpisodeRef& episode,
+    std::initializer_list<std::pair<msg::EpisodeEventKind, msg::Verdict>> events) {
+    for (const auto& [kind, verdict] : events) {
         msg::EpisodeEvent e;
-        e.robot_id(session->robot_id());
+        e.robot_id(session.robot_id());
         e.event_id(fmt::format("{}-{}-{}", options_.operator_id, now_ns(), ++events_));
         e.episode(episode);
         e.kind(kind);
-        e.verdict(kind == msg::EVENT_VERDICT ? verdict : msg::VERDICT_NONE);
+        e.verdict(verdict);
         e.source_id(options_.operator_id);
         e.stamp_ns(now_ns());
         if (auto written = event_writer_->write(e); !written) {
             return written.error();
         }
     }
+    return success();
+}
+
+Result<void> OperatorAgent::Impl::take_over() {
+    auto session = active_session();
+    if (!session) {
+        return session.error();
+    }
+    {
+        std::lock_guard lock(mutex_);
+        took_over_ = true;
+    }
+    return send_events(session->first, session->second, {{msg::EVENT_TAKEOVER_START, msg::VERDICT_NONE}});
+}
+
+Result<void> OperatorAgent::Impl::finish(
+    std::initializer_list<std::pair<msg::EpisodeEventKind, msg::Verdict>> events) {
+    auto session = active_session();
+    if (!session) {
+        return session.error();
+    }
+    bool took_over = false;
+    {
+        std::lock_guard lock(mutex_);
+        took_over = std::exchange(took_over_, false);
+    }
+    if (took_over) {
+        if (auto sent = send_events(session->first, session->second,
+                                    {{msg::EVENT_TAKEOVER_END, msg::VERDICT_NONE}});
+            !sent) {
+            return sent;
+        }
+    }
+    if (auto sent = send_events(session->first, session->second, events); !sent) {
+        return sent;
+    }
     {
         std::lock_guard lock(mutex_);
         ++served_;
     }
     // Idle, naming the assignment released: the dispatcher ends it.
-    thread_.post([this, a = *session] { end_session(a, msg::ASSIGNMENT_RELEASED); });
+    thread_.post([this, a = session->first] { end_session(a, msg::ASSIGNMENT_RELEASED); });
     return success();
+}
+
+Result<void> OperatorAgent::Impl::release(msg::Verdict verdict) {
+    return finish({{msg::EVENT_VERDICT, verdict}});
+}
+
+Result<void> OperatorAgent::Impl::hand_back() {
+    return finish({{msg::EVENT_HAND_BACK, msg::VERDICT_NONE}});
 }
 
 void OperatorAgent::Impl::set_away(bool away) {
@@ -341,7 +400,9 @@ Result<std::unique_ptr<OperatorAgent>> OperatorAgent::start(OperatorAgentOptions
 
 OperatorAgent::OperatorAgent(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 OperatorAgent::~OperatorAgent() { impl_->stop(); }
+Result<void> OperatorAgent::take_over() { return impl_->take_over(); }
 Result<void> OperatorAgent::release(msg::Verdict verdict) { return impl_->release(verdict); }
+Result<void> OperatorAgent::hand_back() { return impl_->hand_back(); }
 void OperatorAgent::set_away(bool away) { impl_->set_away(away); }
 std::optional<msg::Assignment> OperatorAgent::session() const { return impl_->session(); }
 std::uint64_t OperatorAgent::sessions_served() const { return impl_->served(); }

@@ -113,7 +113,10 @@ void SimBackend::mark_step(int step) {
 
 void SimBackend::scene_reset(int step) {
     if (step >= 0 && static_cast<std::size_t>(step) < snapshots_.size()) {
-        world_.restore(snapshots_[static_cast<std::size_t>(step)]);
+        sim::SceneState scene = snapshots_[static_cast<std::size_t>(step)];
+        // The injected failure was the policy's mistake; it struck once and the human's reset undid it.
+        scene.planned_failure = sim::FailureMode::none;
+        world_.restore(scene);
         snapshots_.resize(static_cast<std::size_t>(step) + 1);
     }
 }

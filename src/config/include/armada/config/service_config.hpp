@@ -139,8 +139,14 @@ struct OperatorConfig {
     std::string device = "simulated";        // simulated | keyboard | spacemouse | force_dimension
     double command_rate_hz = 50.0;
     double scaling = 1.0;
-    double hold_time_s = 2.0;                // simulated operator: time spent per intervention
-    std::string verdict = "success";         // simulated operator: the verdict it gives
+    // The simulated operator: teleop steers the arm with the simulation's
+    // recovery controller until the task is done; hold only holds the robot
+    // hold_time_s and releases it with `verdict` (queue tests without robots).
+    std::string simulated_behaviour = "teleop";
+    double hold_time_s = 2.0;
+    std::string verdict = "success";         // hold: the verdict it gives
+    int hand_back_after_steps = 0;           // teleop: hand back to the policy after this many steps; 0: finish the task
+    double teleop_timeout_s = 60.0;          // teleop: give up (verdict failure) after this long
 };
 
 struct RecordConfig {

@@ -26,6 +26,8 @@ struct OperatorAgentOptions {
     std::vector<std::string> tasks;  // served; empty: every task
     int domain_id = 0;
     std::string profile = "loopback";
+    // One participant for the whole operator process; null: the agent creates its own.
+    std::shared_ptr<dds::Participant> participant;
     // Called on the agent's thread.
     std::function<void(const msg::Assignment&)> on_session_start;
     std::function<void(const msg::Assignment&, msg::AssignmentState how)> on_session_end;
@@ -38,8 +40,12 @@ public:
     OperatorAgent(const OperatorAgent&) = delete;
     OperatorAgent& operator=(const OperatorAgent&) = delete;
 
-    // Ends the current session: the verdict as an EpisodeEvent, then idle.
+    // Tells the robot that the scene is reset and the operator drives now.
+    Result<void> take_over();
+    // Ends the current session with a verdict (an EpisodeEvent), then idle.
     Result<void> release(msg::Verdict verdict);
+    // Ends the current session handing the robot back to its policy, then idle.
+    Result<void> hand_back();
     void set_away(bool away);
     std::optional<msg::Assignment> session() const;
     std::uint64_t sessions_served() const;
