@@ -141,3 +141,7 @@ armada_add_test(dispatch_process_tests
 target_compile_definitions(dispatch_process_tests PRIVATE FLEET_ROBOTS="$<TARGET_FILE:fleet_robots>"
   REQUEST_PEER="$<TARGET_FILE:request_peer>")
 add_dependencies(dispatch_process_tests fleet_robots request_peer)
+
+armada_add_test(robot_tests
+  SOURCES robot/test_rollout.cpp
+  LIBS armada::robot armada::sim fmt::fmt)

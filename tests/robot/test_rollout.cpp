@@ -1,0 +1,416 @@
+// The robot's rollout state machine with the simulation behind it, without
+// DDS: rewinds, takeovers and teleop commands, and the episode store.
+
+#include <catch2/catch.hpp>
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "armada/robot/episode_store.hpp"
+#include "armada/robot/rollout.hpp"
+#include "armada/robot/sim_backend.hpp"
+#include "armada/sim/episodes.hpp"
+#include "process.hpp"
+
+namespace {
+
+namespace msg = armada::msg;
+namespace robot = armada::robot;
+namespace sim = armada::sim;
+using robot::Mode;
+using robot::Vec3;
+
+constexpr std::int64_t period_ns = 100'000'000;
+
+// Demonstrations as `armada sim demos` writes them.
+std::string write_demos(const std::string& name) {
+    const std::string dir = armada::test::scratch_dir("robot-" + name);
+    std::filesystem::create_directories(dir + "/episodes");
+    const sim::Encoder encoder;
+    for (std::uint32_t n = 0; n < 12; ++n) {
+        const auto record = sim::run_expert_episode(sim::Task::pick_place, 1 + n, encoder, 160);
+        REQUIRE(sim::write_episode(record, fmt::format("{}/episodes/episode_{:04}.json", dir, n)).ok());
+    }
+    return dir;
+}
+
+// A robot with the simulation, its clock advanced by hand.
+struct Bench {
+    explicit Bench(const std::string& name, const std::string& force = "none", bool store = true) {
+        dir = write_demos(name);
+        armada::config::SimBackendSettings settings;
+        settings.demos = dir;
+        settings.seed = 7;
+        settings.force = force;
+        auto created = robot::SimBackend::create("pick_place", settings, 64, 64);
+        REQUIRE(created.ok());
+        backend = std::move(created).value();
+        auto created_policy = robot::SimPolicy::create(*backend, settings);
+        REQUIRE(created_policy.ok());
+        policy = std::move(created_policy).value();
+        robot::RolloutSettings s;
+        s.robot_id = "r1";
+        s.task = "pick_place";
+        s.max_steps = 160;
+        s.episodes = 1;
+        s.data_dir = store ? dir + "/store" : "";
+        s.workspace_min = Vec3(-0.4, -0.4, 0.02);
+        s.workspace_max = Vec3(0.4, 0.4, 0.4);
+        rollout = std::make_unique<robot::Rollout>(s, *backend, *policy);
+    }
+
+    robot::RolloutOutputs tick() {
+        now += period_ns;
+        rollout->tick(now);
+        auto out = rollout->take_outputs();
+        for (const auto& e : out.events) events.push_back(e);
+        if (out.embedding) embeddings.push_back(*out.embedding);
+        if (out.request) requests.push_back(*out.request);
+        if (out.reference) references.push_back(*out.reference);
+        return out;
+    }
+
+    void run_until(const std::function<bool()>& condition, int max_ticks = 2000) {
+        for (int n = 0; n < max_ticks && !condition(); ++n) {
+            tick();
+        }
+        REQUIRE(condition());
+    }
+
+    msg::FailureAlert alert(int step, int rewind_step) const {
+        msg::FailureAlert a;
+        a.robot_id("r1");
+        a.episode(rollout->episode());
+        a.segment(rollout->segment());
+        a.step(static_cast<std::uint32_t>(step));
+        a.detector("float");
+        a.index(0.5);
+        a.threshold(0.2);
+        a.rewind_step(static_cast<std::uint32_t>(rewind_step));
+        return a;
+    }
+
+    msg::Assignment assignment(const std::string& op, const std::string& id) const {
+        msg::Assignment a;
+        a.robot_id("r1");
+        a.assignment_id(id);
+        a.operator_id(op);
+        a.state(msg::ASSIGNMENT_ACTIVE);
+        return a;
+    }
+
+    msg::EpisodeEvent operator_event(const std::string& op, msg::EpisodeEventKind kind,
+                                     msg::Verdict verdict = msg::VERDICT_NONE) const {
+        msg::EpisodeEvent e;
+        e.robot_id("r1");
+        e.episode(rollout->episode());
+        e.kind(kind);
+        e.verdict(verdict);
+        e.source_id(op);
+        return e;
+    }
+
+    msg::TeleopCommand command(const std::string& op, const std::string& id, std::uint64_t seq, Vec3 target,
+                               bool clutch = true) const {
+        msg::TeleopCommand c;
+        c.robot_id("r1");
+        c.operator_id(op);
+        c.assignment_id(id);
+        c.seq(seq);
+        c.stamp_ns(now);
+        c.target().position({target.x(), target.y(), target.z()});
+        c.gripper(0.0F);
+        c.clutch(clutch);
+        return c;
+    }
+
+    // Policy steps until `step`, an alert raised at it, the rewind, an operator
+    // assigned, the takeover.
+    void take_over_at(int step, int rewind_step, const std::string& op = "op1", const std::string& id = "a1") {
+        run_until([&] { return rollout->step() >= step; });
+        rollout->on_alert(alert(step, rewind_step), now);
+        run_until([&] { return rollout->mode() == Mode::waiting_for_operator; });
+        rollout->on_session_active(assignment(op, id), now);
+        REQUIRE(rollout->mode() == Mode::scene_reset);
+        rollout->on_operator_event(operator_event(op, msg::EVENT_TAKEOVER_START), now);
+        REQUIRE(rollout->mode() == Mode::teleop);
+    }
+
+    Vec3 position() const { return backend->state().position; }
+
+    std::string dir;
+    std::unique_ptr<robot::SimBackend> backend;
+    std::unique_ptr<robot::SimPolicy> policy;
+    std::unique_ptr<robot::Rollout> rollout;
+    std::int64_t now = 1'000'000'000'000;
+    std::vector<msg::EpisodeEvent> events;
+    std::vector<msg::PolicyEmbedding> embeddings;
+    std::vector<armada::fleet::RequestSpec> requests;
+    std::vector<msg::RewindReference> references;
+};
+
+std::vector<msg::EpisodeEventKind> kinds(const std::vector<msg::EpisodeEvent>& events) {
+    std::vector<msg::EpisodeEventKind> out;
+    for (const auto& e : events) out.push_back(e.kind());
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("a policy episode publishes one embedding per step and ends with the robot's verdict") {
+    Bench bench("clean");
+    bench.run_until([&] { return bench.rollout->mode() == Mode::finished; });
+    const auto& e = bench.embeddings;
+    REQUIRE(!e.empty());
+    for (std::size_t i = 0; i < e.size(); ++i) {
+        CHECK(e[i].step() == i + 1);
+        CHECK(e[i].segment() == 0);
+        CHECK_FALSE(e[i].human_control());
+        CHECK(e[i].embedding().size() == 64);
+    }
+    const bool done = bench.backend->task_done().value();
+    CHECK(kinds(bench.events) ==
+          std::vector<msg::EpisodeEventKind>{msg::EVENT_EPISODE_START, msg::EVENT_EPISODE_END, msg::EVENT_VERDICT});
+    CHECK(bench.events.back().verdict() == (done ? msg::VERDICT_SUCCESS : msg::VERDICT_MISSED_FAILURE));
+
+    auto log = robot::read_episode(robot::list_episodes(bench.dir + "/store", "r1").at(0));
+    REQUIRE(log.ok());
+    CHECK(log->steps.size() == e.size());
+    CHECK(log->summary->at("verdict") == (done ? "success" : "missed_failure"));
+    CHECK(log->summary->at("policy_only") == true);
+    auto jpeg = robot::read_image(log->directory, "side", log->steps.back().side);
+    REQUIRE(jpeg.ok());
+    CHECK((*jpeg)[0] == 0xFF);  // a JPEG's start-of-image marker
+    CHECK((*jpeg)[1] == 0xD8);
+}
+
+TEST_CASE("a rewind retraces the recorded trajectory to exactly t*, within the speed and acceleration limits") {
+    Bench bench("rewind");
+    bench.run_until([&] { return bench.rollout->step() >= 30; });
+    const int t_star = 9;
+    auto store_dir = robot::list_episodes(bench.dir + "/store", "r1").at(0);
+    bench.rollout->on_alert(bench.alert(28, t_star), bench.now);
+    REQUIRE(bench.rollout->mode() == Mode::rewinding);
+    Vec3 last = bench.position();
+    double last_speed = 0.0;
+    double max_speed = 0.0;
+    double max_speed_change = 0.0;
+    bench.run_until([&] {
+        if (bench.rollout->mode() != Mode::rewinding) return true;
+        const double speed = (bench.position() - last).norm() / 0.1;
+        max_speed = std::max(max_speed, speed);
+        max_speed_change = std::max(max_speed_change, std::abs(speed - last_speed));
+        last = bench.position();
+        last_speed = speed;
+        return false;
+    });
+    CHECK(bench.rollout->mode() == Mode::waiting_for_operator);
+    CHECK(max_speed <= 0.25 + 1e-9);
+    // 1 m/s^2 over one 0.1 s period; measured on chords, so a corner of the
+    // recorded path shows as a little extra change.
+    CHECK(max_speed_change <= 1.0 * 0.1 * 1.05);
+
+    auto log = robot::read_episode(store_dir);
+    REQUIRE(log.ok());
+    REQUIRE(log->steps.size() == static_cast<std::size_t>(t_star));  // steps after t* left the episode
+    const auto& recorded = log->steps.back().pose;                   // the pose after step t*
+    CHECK((bench.position() - Vec3(recorded[0], recorded[1], recorded[2])).norm() < 1e-4);
+    CHECK(log->rewound.size() == 30 - t_star);
+    CHECK(bench.rollout->step() == t_star);
+    CHECK(bench.rollout->segment() == 1);
+    REQUIRE(bench.requests.size() == 1);
+    CHECK(bench.requests[0].rewind_step == t_star);
+    CHECK(bench.requests[0].step == 28);
+    REQUIRE(bench.references.size() == 1);
+    CHECK(bench.references[0].rewind_step() == t_star);
+    CHECK(!bench.references[0].side_cam().data().empty());
+    CHECK(kinds(bench.events).back() == msg::EVENT_REWIND_DONE);
+}
+
+TEST_CASE("alerts for another segment, another episode or a step not reached yet are ignored") {
+    Bench bench("stale-alerts", "none", false);
+    bench.run_until([&] { return bench.rollout->step() >= 10; });
+    auto other_segment = bench.alert(5, 1);
+    other_segment.segment(3);
+    auto other_episode = bench.alert(5, 1);
+    other_episode.episode().episode(99);
+    auto future = bench.alert(50, 1);
+    for (const auto& a : {other_segment, other_episode, future}) {
+        bench.rollout->on_alert(a, bench.now);
+        CHECK(bench.rollout->mode() == Mode::policy);
+    }
+    CHECK(bench.rollout->counters().ignored_alerts == 3);
+}
+
+TEST_CASE("teleoperation follows commands relative to the takeover pose, clamps to the workspace and ignores bad commands") {
+    Bench bench("teleop", "none", false);
+    bench.take_over_at(20, 10);
+    const Vec3 takeover = bench.position();
+    const auto& c = bench.rollout->counters().teleop;
+
+    // A zero command at takeover: no jump.
+    bench.rollout->on_teleop(bench.command("op1", "a1", 1, Vec3::Zero()), bench.now);
+    bench.tick();
+    CHECK((bench.position() - takeover).norm() < 1e-9);
+    CHECK(bench.embeddings.back().human_control());
+    CHECK(bench.embeddings.back().step() == 11);
+    CHECK(bench.embeddings.back().segment() == 1);
+
+    // Speed-limited motion towards takeover + delta.
+    bench.rollout->on_teleop(bench.command("op1", "a1", 2, Vec3(0.0, 0.05, 0.0)), bench.now);
+    bench.tick();
+    CHECK((bench.position() - takeover).norm() == Approx(0.025).margin(1e-9));  // 0.25 m/s of the sim arm
+    bench.run_until([&] { return (bench.position() - (takeover + Vec3(0, 0.05, 0))).norm() < 1e-6; }, 10);
+
+    // Out of order, stale, foreign, NaN: nothing moves.
+    const Vec3 here = bench.position();
+    auto stale = bench.command("op1", "a1", 10, Vec3(0.1, 0.0, 0.0));
+    stale.stamp_ns(bench.now - 1'000'000'000);
+    auto nan = bench.command("op1", "a1", 11, Vec3(std::nan(""), 0.0, 0.0));
+    bench.rollout->on_teleop(bench.command("op1", "a1", 2, Vec3(0.1, 0.0, 0.0)), bench.now);
+    bench.rollout->on_teleop(stale, bench.now);
+    bench.rollout->on_teleop(bench.command("op2", "a1", 12, Vec3(0.1, 0.0, 0.0)), bench.now);
+    bench.rollout->on_teleop(bench.command("op1", "a0", 13, Vec3(0.1, 0.0, 0.0)), bench.now);
+    bench.rollout->on_teleop(nan, bench.now);
+    bench.tick();
+    CHECK((bench.position() - here).norm() < 1e-9);
+    CHECK(c.out_of_order == 1);
+    CHECK(c.stale == 1);
+    CHECK(c.wrong_sender == 2);
+    CHECK(c.invalid == 1);
+
+    // Far outside the workspace: clamped to its edge. (The pause above missed
+    // the deadline: the first command re-anchors where the arm holds.)
+    bench.rollout->on_teleop(bench.command("op1", "a1", 20, Vec3(0.0, 0.05, 0.0)), bench.now);
+    bench.tick();
+    for (std::uint64_t seq = 21; seq < 60; ++seq) {
+        bench.rollout->on_teleop(bench.command("op1", "a1", seq, Vec3(0.0, 0.05, -1.0)), bench.now);
+        bench.tick();
+    }
+    CHECK(bench.position().z() == Approx(0.02).margin(1e-9));
+    CHECK(c.clamped > 0);
+}
+
+TEST_CASE("missed command deadlines hold the arm, and commands resuming or a clutch re-engaging do not make it jump") {
+    Bench bench("deadline", "none", false);
+    bench.take_over_at(20, 10);
+    bench.rollout->on_teleop(bench.command("op1", "a1", 1, Vec3(0.0, 0.0, 0.02)), bench.now);
+    bench.tick();
+    bench.tick();
+    bench.tick();  // 300 ms without a command: past the 200 ms deadline
+    CHECK(bench.rollout->mode() == Mode::holding);
+    CHECK(bench.rollout->hold_reason() == robot::HoldReason::command_deadline);
+    const Vec3 held = bench.position();
+    bench.tick();
+    CHECK((bench.position() - held).norm() < 1e-9);
+
+    // Back, with the device somewhere else: the arm continues from where it holds.
+    bench.rollout->on_teleop(bench.command("op1", "a1", 2, Vec3(0.3, 0.3, 0.3)), bench.now);
+    CHECK(bench.rollout->mode() == Mode::teleop);
+    bench.tick();
+    CHECK((bench.position() - held).norm() < 1e-9);
+    bench.rollout->on_teleop(bench.command("op1", "a1", 3, Vec3(0.3, 0.31, 0.3)), bench.now);
+    bench.tick();
+    CHECK((bench.position() - (held + Vec3(0, 0.01, 0))).norm() < 1e-9);
+
+    // Clutch released: the device moves, the arm does not; re-engaged: relative again.
+    const Vec3 before_clutch = bench.position();
+    bench.rollout->on_teleop(bench.command("op1", "a1", 4, Vec3(0.0, 0.0, 0.0), false), bench.now);
+    bench.tick();
+    CHECK((bench.position() - before_clutch).norm() < 1e-9);
+    bench.rollout->on_teleop(bench.command("op1", "a1", 5, Vec3(-0.2, 0.0, 0.0)), bench.now);
+    bench.tick();
+    CHECK((bench.position() - before_clutch).norm() < 1e-9);
+    bench.rollout->on_teleop(bench.command("op1", "a1", 6, Vec3(-0.19, 0.0, 0.0)), bench.now);
+    bench.tick();
+    CHECK((bench.position() - (before_clutch + Vec3(0.01, 0, 0))).norm() < 1e-9);
+}
+
+TEST_CASE("a lost operator holds the robot until another one is assigned, who takes over where it stands") {
+    Bench bench("lost", "none", false);
+    bench.take_over_at(20, 10);
+    bench.rollout->on_teleop(bench.command("op1", "a1", 1, Vec3(0.0, 0.02, 0.0)), bench.now);
+    bench.tick();
+    bench.rollout->on_operator_lost(bench.assignment("op1", "a1"), bench.now);
+    CHECK(bench.rollout->mode() == Mode::holding);
+    CHECK(bench.rollout->hold_reason() == robot::HoldReason::operator_lost);
+    const Vec3 held = bench.position();
+    bench.rollout->on_teleop(bench.command("op1", "a1", 2, Vec3(0.1, 0.1, 0.0)), bench.now);  // too late
+    bench.tick();
+    CHECK((bench.position() - held).norm() < 1e-9);
+
+    bench.rollout->on_session_active(bench.assignment("op2", "a2"), bench.now);
+    CHECK(bench.rollout->mode() == Mode::scene_reset);
+    CHECK((bench.position() - held).norm() < 1e-9);  // no second scene reset
+    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_TAKEOVER_START), bench.now);
+    CHECK(bench.rollout->mode() == Mode::scene_reset);  // not from the lost operator
+    bench.rollout->on_operator_event(bench.operator_event("op2", msg::EVENT_TAKEOVER_START), bench.now);
+    CHECK(bench.rollout->mode() == Mode::teleop);
+    bench.rollout->on_teleop(bench.command("op2", "a2", 1, Vec3(0.0, 0.0, 0.01)), bench.now);
+    bench.tick();
+    CHECK((bench.position() - (held + Vec3(0, 0, 0.01))).norm() < 1e-9);
+
+    // Handed back: the policy continues the episode in the same segment.
+    const int step = bench.rollout->step();
+    bench.rollout->on_operator_event(bench.operator_event("op2", msg::EVENT_HAND_BACK), bench.now);
+    CHECK(bench.rollout->mode() == Mode::policy);
+    bench.tick();
+    CHECK(bench.embeddings.back().step() == static_cast<std::uint32_t>(step + 1));
+    CHECK_FALSE(bench.embeddings.back().human_control());
+}
+
+TEST_CASE("a released session without a verdict continues the policy after the grace period, and a late verdict still ends it") {
+    Bench bench("released", "none", false);
+    bench.take_over_at(20, 10);
+    bench.rollout->on_session_released(bench.assignment("op1", "a1"), bench.now);
+    CHECK(bench.rollout->hold_reason() == robot::HoldReason::released);
+    bench.rollout->on_operator_event(
+        bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_DISCARDED), bench.now);
+    CHECK(bench.rollout->mode() == Mode::finished);
+
+    Bench other("released-grace", "none", false);
+    other.take_over_at(20, 10);
+    other.rollout->on_session_released(other.assignment("op1", "a1"), other.now);
+    other.run_until([&] { return other.rollout->mode() == Mode::policy; }, 30);
+}
+
+TEST_CASE("the episode store reads a torn last line, refuses a corrupted one with its line number, and applies rewinds") {
+    const std::string root = armada::test::scratch_dir("robot-store");
+    auto writer = robot::EpisodeWriter::create(root, "r9", 3, {{"task", "push"}});
+    REQUIRE(writer.ok());
+    for (int t = 1; t <= 5; ++t) {
+        robot::StepRecord s;
+        s.step = t;
+        REQUIRE(writer->append_step(s, {0xFF, 0xD8, static_cast<std::uint8_t>(t)}, {0xFF, 0xD8}).ok());
+    }
+    REQUIRE(writer->append_event({{"kind", "rewind"}, {"from", 5}, {"to", 2}}).ok());
+    robot::StepRecord again;
+    again.step = 3;
+    again.segment = 1;
+    again.source = robot::ControlSource::intervention;
+    REQUIRE(writer->append_step(again, {0xFF, 0xD8, 0x42}, {0xFF, 0xD8}).ok());
+    const std::string dir = writer->directory();
+    CHECK(robot::next_episode_number(root, "r9") == 4);
+
+    auto log = robot::read_episode(dir);
+    REQUIRE(log.ok());
+    REQUIRE(log->steps.size() == 3);
+    CHECK(log->steps[2].source == robot::ControlSource::intervention);
+    CHECK(log->rewound.size() == 3);
+    CHECK((*robot::read_image(dir, "side", log->steps[2].side))[2] == 0x42);
+    CHECK_FALSE(log->summary.has_value());
+
+    const std::string steps = dir + "/steps.jsonl";
+    std::ofstream(steps, std::ios::app) << R"({"kind":"step","step":4,"segm)";  // killed mid-write
+    auto torn = robot::read_episode(dir);
+    REQUIRE(torn.ok());
+    CHECK(torn->torn_tail);
+    CHECK(torn->steps.size() == 3);
+
+    std::ofstream(steps, std::ios::app) << "\n{\"kind\":\"step\"}\n";
+    auto broken = robot::read_episode(dir);
+    REQUIRE_FALSE(broken.ok());
+    CHECK_THAT(broken.error().message, Catch::StartsWith(steps + ":9: "));
+}
