@@ -368,6 +368,21 @@ TEST_CASE("verdicts move the calibration, once each, and it persists") {
                                          episode_ref(3))};
     feed_one_by_one(restarted, third);
     CHECK(f.book->snapshot()[0].second.delta() == 10.0);
+
+    // Alerted, taken over, finished by the operator (success): the alert was
+    // right, so nothing changes; neither delta nor the calibration set.
+    std::vector<fs::Work> fourth;
+    for (int t = 1; t <= 40; ++t) {
+        fourth.push_back(embedding(failing, t, 0, false, -1, false, episode_ref(4)));
+    }
+    const auto fourth_out = feed_one_by_one(restarted, fourth);
+    REQUIRE(fourth_out.alerts.size() == 1);
+    feed_one_by_one(restarted,
+                    {event(msg::EVENT_TAKEOVER_START, 40, msg::VERDICT_NONE, "t-4", episode_ref(4)),
+                     event(msg::EVENT_VERDICT, 40, msg::VERDICT_SUCCESS, "v-4", episode_ref(4)),
+                     event(msg::EVENT_EPISODE_END, 40, msg::VERDICT_NONE, "", episode_ref(4))});
+    CHECK(f.book->snapshot()[0].second.delta() == 10.0);
+    CHECK(f.book->snapshot()[0].second.successes().size() == 1);
     // Samples for an ended episode are refused.
     feed_one_by_one(restarted, {embedding(rows, 2, 0, false, -1, false, episode_ref(3))});
     CHECK(restarted.status()[0].problems().ended_episode() == 1);
