@@ -145,3 +145,8 @@ add_dependencies(dispatch_process_tests fleet_robots request_peer)
 armada_add_test(robot_tests
   SOURCES robot/test_rollout.cpp
   LIBS armada::robot armada::sim fmt::fmt)
+
+armada_add_test(robot_process_tests
+  TIMEOUT 300
+  SOURCES robot/test_robot_processes.cpp
+  LIBS armada::robot armada::fleet armada::dds nlohmann_json::nlohmann_json fmt::fmt)

@@ -28,5 +28,11 @@ constexpr int dispatch_kill = 129;
 constexpr int dispatch_standby = 130;
 constexpr int dispatch_operator_lost = 131;
 constexpr int dispatch_bad_requests = 132;
+constexpr int robot_clean_episode = 133;
+constexpr int robot_alert_takeover = 134;
+constexpr int robot_operator_lost = 135;
+constexpr int robot_teleop_commands = 136;
+constexpr int robot_killed = 137;
+constexpr int robot_systemd = 138;
 
 }  // namespace armada::test::domain

@@ -211,6 +211,7 @@ msg::Assignment example_sample<msg::Assignment>(std::uint32_t seed) {
     s.robot_id(robot_name(seed));
     s.assignment_id(fmt::format("asg_{}", seed));
     s.request_id(fmt::format("req_{}", seed));
+    s.episode(episode_ref(seed));
     s.operator_id(fmt::format("operator_{}", seed));
     s.dispatcher_id("dispatch");
     s.state(msg::ASSIGNMENT_ACTIVE);

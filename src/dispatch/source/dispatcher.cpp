@@ -417,6 +417,7 @@ void Dispatcher::rebuild(std::int64_t now) {
         cur.offered_ns = now;
         if (auto w = waiting_.find(robot); w != waiting_.end()) {
             cur.assignment.request_id(w->second.request.request_id());
+            cur.assignment.episode(w->second.request.episode());
         }
         current_[robot] = cur;
         spdlog::info("recovered assignment {}: robot '{}' with operator '{}' ({})", assignment_id,
@@ -461,6 +462,7 @@ void Dispatcher::offer(Waiting& waiting, const std::string& operator_id, std::in
     cur.assignment.robot_id(robot);
     cur.assignment.assignment_id(fmt::format("{}-{}", options_.instance, ++counter_));
     cur.assignment.request_id(waiting.request.request_id());
+    cur.assignment.episode(waiting.request.episode());
     cur.assignment.operator_id(operator_id);
     cur.assignment.assigned_ns(now);
     cur.offered_ns = now;

@@ -281,9 +281,13 @@ Result<std::pair<msg::Assignment, msg::EpisodeRef>> OperatorAgent::Impl::active_
     if (!pending_ || !active_) {
         return Error{fmt::format("operator '{}' has no active session", options_.operator_id)};
     }
-    msg::EpisodeRef episode;
-    if (auto found = requests_.find(pending_->robot_id().to_string()); found != requests_.end()) {
-        episode = found->second.episode();
+    // The assignment names the episode; one recovered by a restarted dispatcher
+    // may not, and then the robot's request (seen before it was served) does.
+    msg::EpisodeRef episode = pending_->episode();
+    if (episode.task().size() == 0) {
+        if (auto found = requests_.find(pending_->robot_id().to_string()); found != requests_.end()) {
+            episode = found->second.episode();
+        }
     }
     return std::pair{*pending_, episode};
 }

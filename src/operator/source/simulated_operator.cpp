@@ -192,7 +192,7 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
             return;
         case Phase::awaiting_reset:
             // The robot has put the scene back (the simulation restored it): take over from here.
-            if (state->mode() == msg::MODE_SCENE_RESET) {
+            if (state->mode() == msg::MODE_SCENE_RESET && state->operator_id() == config_.operator_id) {
                 const auto& p = state->ee_pose().position();
                 takeover_pose_ = Vec3(p[0], p[1], p[2]);
                 takeover_step_ = state->step();

@@ -415,6 +415,8 @@ void Rollout::on_session_active(const msg::Assignment& assignment, std::int64_t 
     }
     hold_ = HoldReason::none;
     mode_ = Mode::scene_reset;
+    spdlog::info("robot '{}': operator '{}' assigned ({}); scene reset to step {}", settings_.robot_id,
+                 session_operator_, assignment.assignment_id().to_string(), step_);
 }
 
 void Rollout::on_session_released(const msg::Assignment& assignment, std::int64_t now) {
