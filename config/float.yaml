@@ -24,6 +24,7 @@ calibration:
   delta_initial: 10.0           # percent; threshold = (100 - delta)-th percentile
   delta_step: 2.5
   state_file: float-calibration.yaml
+  frozen: false                 # true: verdicts change nothing (evaluate at a fixed threshold)
 replay_age_ms: 500              # older on arrival: replayed history, every step evaluated
 robots: []                      # robots served; empty: any
 max_robots: 128

@@ -439,3 +439,18 @@ TEST_CASE("shadow detectors publish indices but only the named one alerts") {
     }
     CHECK(monitor.status().size() == 2);
 }
+
+TEST_CASE("a frozen calibration applies no verdict") {
+    const std::string path = armada::test::scratch_dir("monitor-frozen") + "/calibration.yaml";
+    std::ofstream(path) << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
+                           "  - {task: pick, policy_version: v1, detector: float, delta: 10, successes: [0.25]}\n";
+    auto book = fs::CalibrationBook::open(path, 10.0, 2.5, true);
+    REQUIRE(book.ok());
+    const fc::CalibrationKey key{"pick", "v1", "float"};
+    CHECK_FALSE(book.value()->apply("e-1", {{key, fs::CalibrationChange::add_success, 0.5},
+                                            {key, fs::CalibrationChange::false_alarm, 0.0}}));
+    const auto snapshot = book.value()->snapshot();
+    REQUIRE(snapshot.size() == 1);
+    CHECK(snapshot[0].second.successes() == std::vector<double>{0.25});
+    CHECK(snapshot[0].second.delta() == 10.0);
+}

@@ -150,6 +150,7 @@ FloatServiceConfig read_float(MapReader& root) {
     c.delta_initial = calibration.optional("delta_initial", c.delta_initial, in_range(0.0, 100.0));
     c.delta_step = calibration.optional("delta_step", c.delta_step, in_range(0.0, 100.0));
     c.state_file = calibration.optional<std::string>("state_file", c.state_file, not_empty());
+    c.calibration_frozen = calibration.optional("frozen", c.calibration_frozen);
     calibration.finish();
 
     c.replay_age_ms = root.optional("replay_age_ms", c.replay_age_ms, in_range(1.0, 3600000.0));

@@ -8,20 +8,21 @@ namespace fc = float_core;
 
 Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open(std::string path,
                                                                double delta_initial,
-                                                               double delta_step) {
+                                                               double delta_step, bool frozen) {
     auto store = fc::CalibrationStore::load(path);
     if (!store) {
         return store.error();
     }
     return std::unique_ptr<CalibrationBook>(
-        new CalibrationBook(std::move(path), std::move(store).value(), delta_initial, delta_step));
+        new CalibrationBook(std::move(path), std::move(store).value(), delta_initial, delta_step, frozen));
 }
 
 CalibrationBook::CalibrationBook(std::string path, fc::CalibrationStore store,
-                                 double delta_initial, double delta_step)
+                                 double delta_initial, double delta_step, bool frozen)
     : path_(std::move(path)),
       delta_initial_(delta_initial),
       delta_step_(delta_step),
+      frozen_(frozen),
       store_(std::move(store)) {}
 
 void CalibrationBook::set_on_change(OnChange on_change) {
@@ -57,7 +58,7 @@ std::optional<double> CalibrationBook::threshold(const fc::CalibrationKey& key,
 bool CalibrationBook::apply(const std::string& event_key,
                             const std::vector<CalibrationUpdate>& updates) {
     std::lock_guard lock(mutex_);
-    if (store_.applied(event_key)) {
+    if (frozen_ || store_.applied(event_key)) {
         return false;
     }
     store_.mark_applied(event_key);

@@ -140,7 +140,8 @@ Result<void> FloatService::Impl::start() {
             monitor_settings_.alert_detector = static_cast<int>(d);
         }
     }
-    auto book = CalibrationBook::open(config_.state_file, config_.delta_initial, config_.delta_step);
+    auto book = CalibrationBook::open(config_.state_file, config_.delta_initial, config_.delta_step,
+                                      config_.calibration_frozen);
     if (!book) {
         return Error{fmt::format("calibration.state_file: {}", book.error().message)};
     }
@@ -222,10 +223,11 @@ Result<void> FloatService::Impl::start() {
     }
     embedding_reader_.emplace(std::move(embedding_reader).value());
     spdlog::info("FLOAT service '{}' running on domain {} ({}): {} detector(s), alerts from {}, "
-                 "{} configured libraries, {} workers, calibration in {}",
+                 "{} configured libraries, {} workers, calibration in {}{}",
                  config_.service_id, config_.common.dds.domain_id, config_.common.dds.profile,
                  config_.detectors.size(), config_.alert_when, config_.libraries.size(),
-                 config_.workers, config_.state_file);
+                 config_.workers, config_.state_file,
+                 config_.calibration_frozen ? " (frozen: verdicts change nothing)" : "");
     publish_heartbeat(msg::SERVICE_RUNNING);
     return success();
 }

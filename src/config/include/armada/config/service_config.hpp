@@ -59,6 +59,7 @@ struct FloatServiceConfig {
     double delta_initial = 10.0;             // percent
     double delta_step = 2.5;                 // percent per false alarm / missed failure
     std::string state_file = "float-calibration.yaml";
+    bool calibration_frozen = false;         // verdicts change nothing (evaluations at a fixed threshold)
     // A sample older than this on arrival is replayed history (a restart, a
     // reconnect): every step is evaluated. Fresher ones are live: when the
     // service falls behind, the newest is evaluated and the rest counted.

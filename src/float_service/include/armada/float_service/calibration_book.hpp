@@ -35,8 +35,9 @@ public:
         std::function<void(const float_core::CalibrationKey&, const float_core::Calibration&)>;
 
     // A missing state file starts empty; a malformed one is an error naming it.
+    // A frozen book applies no verdict (evaluations against a fixed threshold).
     static Result<std::unique_ptr<CalibrationBook>> open(std::string path, double delta_initial,
-                                                         double delta_step);
+                                                         double delta_step, bool frozen = false);
 
     // Called (under the book's lock, so in order) for every created or changed calibration.
     void set_on_change(OnChange on_change);
@@ -54,12 +55,13 @@ public:
 
 private:
     CalibrationBook(std::string path, float_core::CalibrationStore store, double delta_initial,
-                    double delta_step);
+                    double delta_step, bool frozen);
     void save_locked();
 
     std::string path_;
     double delta_initial_;
     double delta_step_;
+    bool frozen_;
     mutable std::mutex mutex_;
     float_core::CalibrationStore store_;
     OnChange on_change_;
