@@ -23,3 +23,10 @@ target_link_libraries(dispatch_bench PRIVATE armada::fleet armada::dds armada::c
 target_compile_definitions(dispatch_bench PRIVATE ARMADA_BINARY="$<TARGET_FILE:armada>")
 add_dependencies(dispatch_bench armada)
 armada_set_warnings(dispatch_bench)
+
+add_executable(fleet_eval fleet_eval.cpp)
+target_link_libraries(fleet_eval PRIVATE armada::robot armada::float armada::common CLI11::CLI11
+  nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt)
+target_compile_definitions(fleet_eval PRIVATE ARMADA_BINARY="$<TARGET_FILE:armada>")
+add_dependencies(fleet_eval armada)
+armada_set_warnings(fleet_eval)

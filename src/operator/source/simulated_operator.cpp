@@ -74,6 +74,7 @@ private:
     Vec3 takeover_pose_ = Vec3::Zero();
     std::uint32_t takeover_step_ = 0;
     std::chrono::steady_clock::time_point teleop_started_;
+    std::optional<std::chrono::steady_clock::time_point> holding_since_;
     std::uint64_t seq_ = 0;
 };
 
@@ -205,6 +206,7 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
                     ++counters_.takeovers;
                 }
                 teleop_started_ = std::chrono::steady_clock::now();
+                holding_since_.reset();
                 seq_ = 0;
                 phase_ = Phase::teleop;
                 spdlog::info("operator '{}': took over robot '{}' at step {}", config_.operator_id, robot,
@@ -217,8 +219,18 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
     if (!sim) {
         return;
     }
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - teleop_started_).count();
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed = std::chrono::duration<double>(now - teleop_started_).count();
+    // Commands go out at command_rate_hz, so a robot holding for long holds for
+    // another reason: its episode reached the step cap.
+    if (state->mode() != msg::MODE_HOLDING) {
+        holding_since_.reset();
+    } else if (!holding_since_) {
+        holding_since_ = now;
+    }
+    constexpr double hold_before_giving_up_s = 2.0;
+    const bool stuck = holding_since_ &&
+                       std::chrono::duration<double>(now - *holding_since_).count() > hold_before_giving_up_s;
     if (sim->task_done()) {
         spdlog::info("operator '{}': robot '{}' finished the task under teleoperation; accepted",
                      config_.operator_id, robot);
@@ -230,9 +242,9 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
                      robot, state->step());
         end(agent_->hand_back(), &SimulatedOperatorCounters::handed_back);
         phase_ = Phase::finished;
-    } else if (elapsed > config_.teleop_timeout_s) {
-        spdlog::warn("operator '{}': robot '{}' not done after {:.0f} s of teleoperation; failure",
-                     config_.operator_id, robot, elapsed);
+    } else if (elapsed > config_.teleop_timeout_s || stuck) {
+        spdlog::warn("operator '{}': robot '{}' not done after {:.0f} s of teleoperation{}; failure",
+                     config_.operator_id, robot, elapsed, stuck ? " (it holds: the step cap)" : "");
         end(agent_->release(msg::VERDICT_FAILURE), &SimulatedOperatorCounters::gave_up);
         phase_ = Phase::finished;
     } else if (state->mode() == msg::MODE_TELEOP || state->mode() == msg::MODE_HOLDING) {

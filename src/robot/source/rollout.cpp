@@ -111,8 +111,9 @@ msg::RobotMode to_message(Mode mode) {
 }
 
 Rollout::Rollout(RolloutSettings settings, RobotBackend& backend, Policy& policy)
-    : settings_(std::move(settings)), backend_(backend), policy_(policy),
-      next_episode_(settings_.first_episode) {
+    : settings_(std::move(settings)),
+      motion_dt_(backend.step_duration_s().value_or(settings_.control_period_s)),
+      backend_(backend), policy_(policy), next_episode_(settings_.first_episode) {
     const ArmLimits limits = backend_.limits();
     // The node's workspace within the arm's own.
     settings_.workspace_min = settings_.workspace_min.cwiseMax(limits.workspace_min);
@@ -297,7 +298,7 @@ void Rollout::on_alert(const msg::FailureAlert& alert, std::int64_t now) {
 }
 
 void Rollout::rewind_step(std::int64_t now) {
-    const double dt = settings_.control_period_s;
+    const double dt = motion_dt_;
     const double accel = settings_.rewind_max_accel_mps2;
     double remaining = 0.0;
     Vec3 from = rewind_point_;
@@ -592,7 +593,7 @@ void Rollout::teleop_step(std::int64_t now) {
         ++counters_.teleop.clamped;
     }
     Vec3 displacement = goal - before.position;
-    const double max_step = settings_.teleop_max_speed_mps * settings_.control_period_s;
+    const double max_step = settings_.teleop_max_speed_mps * motion_dt_;
     if (displacement.norm() > max_step) {
         displacement *= max_step / displacement.norm();
     }

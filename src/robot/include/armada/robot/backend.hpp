@@ -52,6 +52,10 @@ public:
     virtual std::string name() const = 0;
     virtual ArmState state() const = 0;
     virtual ArmLimits limits() const = 0;
+    // How much of the arm's time one move() takes: the control period for a
+    // real arm (nullopt); the simulation's fixed step, which it runs faster or
+    // slower than real time with the control rate. Speed limits use it.
+    virtual std::optional<double> step_duration_s() const { return std::nullopt; }
     // Executes one control period.
     virtual Result<void> move(const MotionCommand& command) = 0;
     virtual Result<CameraFrames> capture() = 0;

@@ -154,6 +154,7 @@ private:
     bool request_outstanding() const;
 
     RolloutSettings settings_;
+    double motion_dt_;  // the arm's time per step, for speed and acceleration limits
     RobotBackend& backend_;
     Policy& policy_;
     RolloutOutputs out_;

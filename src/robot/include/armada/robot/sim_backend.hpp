@@ -28,6 +28,7 @@ public:
     std::string name() const override { return "sim"; }
     ArmState state() const override;
     ArmLimits limits() const override;
+    std::optional<double> step_duration_s() const override { return sim::World::dt; }
     Result<void> move(const MotionCommand& command) override;
     Result<CameraFrames> capture() override;
     Result<void> start_episode(std::uint32_t episode) override;
