@@ -21,7 +21,7 @@ using armada::test::run_armada;
 TEST_CASE("armada --help lists the subcommands that exist") {
     const auto result = run_armada({"--help"}, 20s);
     CHECK(result.exit_code == 0);
-    for (const char* command : {"doctor", "config", "topics", "float", "sim", "dispatch", "operator"}) {
+    for (const char* command : {"doctor", "config", "topics", "float", "sim", "dispatch", "operator", "robot"}) {
         CHECK_THAT(result.out, Catch::Contains(command));
     }
 }
@@ -39,7 +39,7 @@ TEST_CASE("every subcommand has --help") {
              {"sim", "tasks", "--help"}, {"sim", "demos", "--help"}, {"sim", "rollouts", "--help"},
              {"sim", "evaluate", "--help"}, {"sim", "render", "--help"}, {"float", "serve", "--help"},
              {"float", "feed", "--help"}, {"float", "bench", "--help"}, {"dispatch", "--help"},
-             {"operator", "--help"}}) {
+             {"operator", "--help"}, {"robot", "--help"}, {"sim", "calibrate", "--help"}}) {
         const auto result = run_armada(args, 20s);
         INFO(args[0]);
         CHECK(result.exit_code == 0);
@@ -55,6 +55,23 @@ TEST_CASE("usage errors exit with 2") {
     const auto bad_profile = run_armada({"doctor", "--profile", "wifi"}, 20s);
     CHECK(bad_profile.exit_code == 2);
     CHECK_THAT(bad_profile.err, Catch::Contains("unknown DDS profile 'wifi'"));
+}
+
+TEST_CASE("armada robot refuses a bad configuration with exit 2, naming what is wrong") {
+    const auto no_id = run_armada({"robot", "--task", "pick_place"}, 20s);
+    CHECK(no_id.exit_code == 2);
+    CHECK_THAT(no_id.err, Catch::Contains("--id and --task"));
+    const auto no_demos = run_armada({"robot", "--id", "r1", "--task", "pick_place", "--demos", "/nonexistent"}, 20s);
+    CHECK(no_demos.exit_code == 2);
+    CHECK_THAT(no_demos.err, Catch::Contains("sim.demos: /nonexistent has no episodes/ folder"));
+    const auto bad_task = run_armada({"robot", "--id", "r1", "--task", "juggle", "--demos", "/nonexistent"}, 20s);
+    CHECK(bad_task.exit_code == 2);
+    CHECK_THAT(bad_task.err, Catch::Contains("task: "));
+    const std::string dir = armada::test::scratch_dir("cli-robot-config");
+    std::ofstream(dir + "/robot.yaml") << "robot_id: r1\ntask: pick_place\nteleop: {command_deadline_ms: -5}\n";
+    const auto bad_file = run_armada({"robot", "--config", dir + "/robot.yaml"}, 20s);
+    CHECK(bad_file.exit_code == 2);
+    CHECK_THAT(bad_file.err, Catch::Contains("robot.yaml:3:31: teleop.command_deadline_ms: must be between 1 and 10000"));
 }
 
 TEST_CASE("a runtime failure exits with 1 and logs a timestamped error line") {
