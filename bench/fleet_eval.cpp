@@ -102,7 +102,8 @@ struct TaskFigures {
     int would_fail = 0, detected = 0, would_succeed = 0, quiet = 0, unlabelled = 0;
     int final_success = 0;
     long steps = 0, human_steps = 0;
-    std::vector<double> rewind_m, rewound_steps, alert_to_assigned_s, alert_to_takeover_s, alert_latency_ms;
+    std::vector<double> rewind_m, rewound_steps, rewind_s, alert_to_assigned_s, alert_to_takeover_s,
+        alert_latency_ms;
 };
 
 nlohmann::json figures_json(const TaskFigures& f) {
@@ -125,6 +126,7 @@ nlohmann::json figures_json(const TaskFigures& f) {
             {"human_intervention_rate", f.steps > 0 ? static_cast<double>(f.human_steps) / static_cast<double>(f.steps) : 0.0},
             {"rewind_distance_m", spread(f.rewind_m)},
             {"rewound_steps", spread(f.rewound_steps)},
+            {"rewind_duration_s", spread(f.rewind_s)},
             {"alert_to_assigned_s", spread(f.alert_to_assigned_s)},
             {"alert_to_takeover_s", spread(f.alert_to_takeover_s)},
             {"alert_latency_ms", spread(f.alert_latency_ms)}};
@@ -158,13 +160,15 @@ TaskFigures read_figures(const std::string& store, const std::vector<std::string
                 if (e["kind"] == "rewind") {
                     f.rewind_m.push_back(e["distance_m"]);
                     f.rewound_steps.push_back(e["from"].get<double>() - e["to"].get<double>());
+                    f.rewind_s.push_back(e["duration_s"]);
                 } else if (e["kind"] == "assigned") {
                     f.alert_to_assigned_s.push_back(e["since_alert_s"]);
                 } else if (e["kind"] == "takeover_start") {
                     f.alert_to_takeover_s.push_back(e["since_alert_s"]);
                 }
             }
-            // Alert latency: the alerted step's stamp on the robot to the alert's arrival there.
+            // Alert latency: the alerted step's stamp on the robot to the alert's arrival there
+            // (FLOAT's evaluation plus two DDS hops).
             for (const auto& alert : s["alerts"]) {
                 const int step = alert["step"];
                 for (const auto* steps : {&log->rewound, &log->steps}) {

@@ -124,7 +124,8 @@ Result<void> RobotNode::Impl::start() {
     dds::ReaderOptions<msg::FailureAlert> alert_options;
     alert_options.on_sample = [this, id](const msg::FailureAlert& a, const fdds::SampleInfo& info) {
         if (info.valid_data && a.robot_id() == id) {
-            post([a](Rollout& r, std::int64_t now) { r.on_alert(a, now); });
+            // Stamped on arrival: the alert's latency as the robot saw it.
+            post([a, arrived = now_ns()](Rollout& r, std::int64_t) { r.on_alert(a, arrived); });
         }
     };
     dds::ReaderOptions<msg::TeleopCommand> teleop_options;
