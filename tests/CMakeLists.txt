@@ -150,3 +150,12 @@ armada_add_test(robot_process_tests
   TIMEOUT 300
   SOURCES robot/test_robot_processes.cpp
   LIBS armada::robot armada::fleet armada::dds nlohmann_json::nlohmann_json fmt::fmt)
+
+# The console's window needs an X server: Xvfb, and xdotool for key presses (deploy/install-deps.sh).
+find_program(XVFB_EXECUTABLE Xvfb REQUIRED)
+find_program(XDOTOOL_EXECUTABLE xdotool REQUIRED)
+armada_add_test(operator_console_tests
+  TIMEOUT 300
+  SOURCES operator/test_operator_console.cpp
+  LIBS armada::operator armada::robot armada::dds fmt::fmt)
+target_compile_definitions(operator_console_tests PRIVATE XVFB="${XVFB_EXECUTABLE}" XDOTOOL="${XDOTOOL_EXECUTABLE}")

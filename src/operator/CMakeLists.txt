@@ -1,8 +1,28 @@
-# The operator's side: the simulated operator today, the workstation app next.
-add_library(armada_operator STATIC source/simulated_operator.cpp)
+# The operator's side: the workstation console (fleet model, rendering,
+# teleoperation devices, the window) and the simulated operator.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs highgui)
+find_package(PkgConfig REQUIRED)
+find_path(SPNAV_INCLUDE_DIR spnav.h REQUIRED)
+find_library(SPNAV_LIBRARY spnav REQUIRED)
+# Force Dimension's DHD SDK is not in Debian: the backend is built only where it is installed.
+find_path(DHD_INCLUDE_DIR dhdc.h)
+find_library(DHD_LIBRARY dhd)
+
+add_library(armada_operator STATIC
+  source/console_render.cpp
+  source/fleet_model.cpp
+  source/operator_console.cpp
+  source/recovery.cpp
+  source/simulated_operator.cpp
+  source/teleop_device.cpp)
 add_library(armada::operator ALIAS armada_operator)
-target_include_directories(armada_operator PUBLIC include PRIVATE source)
-target_link_libraries(armada_operator PUBLIC armada::common armada::config
-  PRIVATE armada::fleet armada::robot armada::sim armada::dds armada::msgs spdlog::spdlog fmt::fmt
-  Threads::Threads)
+target_include_directories(armada_operator PUBLIC include ${OpenCV_INCLUDE_DIRS} PRIVATE source ${SPNAV_INCLUDE_DIR})
+target_link_libraries(armada_operator PUBLIC armada::common armada::config armada::msgs armada::sim ${OpenCV_LIBS}
+  PRIVATE armada::fleet armada::robot armada::dds ${SPNAV_LIBRARY} spdlog::spdlog fmt::fmt Threads::Threads)
+if(DHD_INCLUDE_DIR AND DHD_LIBRARY)
+  message(STATUS "Force Dimension SDK found: the force_dimension teleop device is built")
+  target_compile_definitions(armada_operator PRIVATE ARMADA_HAVE_DHD)
+  target_include_directories(armada_operator PRIVATE ${DHD_INCLUDE_DIR})
+  target_link_libraries(armada_operator PRIVATE ${DHD_LIBRARY})
+endif()
 armada_set_warnings(armada_operator)

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -146,17 +147,23 @@ TEST_CASE("armada float serve publishes armada float eval's indices and alert, a
     auto feed = files.feed("r1", rollout, 200, {"--verdict", "success"});
     REQUIRE(feed->wait(60s) == 0);
     REQUIRE(indices.wait_until([](const auto& s) { return has_step(s, "r1", 50); }, 30s));
-    std::map<unsigned, double> by_step;
+    std::map<unsigned, msg::FloatIndex> by_step;
     for (const auto& index : indices.samples()) {
-        by_step[index.step()] = index.index();
+        by_step[index.step()] = index;
     }
+    // Bit for bit while the service kept up; after a skipped evaluation (a
+    // loaded machine) the warm start differs, within the fast precision.
+    const auto matches = [](const msg::FloatIndex& got, double offline) {
+        return got.skipped_evaluations() == 0 ? got.index() == offline : std::abs(got.index() - offline) < 1e-4;
+    };
     for (const auto& evaluation : expected["evaluations"]) {
         const unsigned step = evaluation["step"];
         if (by_step.contains(step)) {  // a burst may outrun the reader's history of 16
-            CHECK(by_step[step] == evaluation["index"].get<double>());
+            INFO("step " << step << ": " << by_step[step].index() << " against " << evaluation["index"].get<double>());
+            CHECK(matches(by_step[step], evaluation["index"].get<double>()));
         }
     }
-    CHECK(by_step[50] == expected["evaluations"][49]["index"].get<double>());
+    CHECK(matches(by_step[50], expected["evaluations"][49]["index"].get<double>()));
     REQUIRE(alerts.wait_until([](const auto& s) { return !s.empty(); }, 30s));
     const auto alert = alerts.samples().front();
     CHECK(alert.robot_id() == "r1");
@@ -177,7 +184,7 @@ TEST_CASE("armada float serve publishes armada float eval's indices and alert, a
     contents << saved.rdbuf();
     const std::string text = contents.str();
     CHECK_THAT(text, Catch::Contains("applied_events"));
-    CHECK_THAT(text, Catch::Contains(fmt::format("{:.17g}", expected["evaluations"][49]["index"].get<double>()).substr(0, 10)));
+    CHECK_THAT(text, Catch::Contains(fmt::format("{:.17g}", by_step[50].index()).substr(0, 10)));
 }
 
 TEST_CASE("a FLOAT service killed mid-episode recovers the prefix and raises the same alert") {

@@ -26,10 +26,13 @@ TEST_CASE("armada --help lists the subcommands that exist") {
     }
 }
 
-TEST_CASE("armada operator without --headless --simulated is a usage error, for now") {
-    const auto result = run_armada({"operator", "--id", "op"}, 20s);
-    CHECK(result.exit_code == 2);
-    CHECK_THAT(result.err, Catch::Contains("--headless --simulated"));
+TEST_CASE("armada operator --headless needs --simulated, and the console needs a display") {
+    const auto headless = run_armada({"operator", "--headless", "--id", "op"}, 20s);
+    CHECK(headless.exit_code == 2);
+    CHECK_THAT(headless.err, Catch::Contains("--headless needs --simulated"));
+    const auto no_display = run_armada({"operator", "--id", "op"}, 20s, {"DISPLAY="});
+    CHECK(no_display.exit_code == 1);
+    CHECK_THAT(no_display.err, Catch::Contains("no display (DISPLAY is not set)"));
 }
 
 TEST_CASE("every subcommand has --help") {

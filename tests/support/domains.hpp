@@ -34,5 +34,6 @@ constexpr int robot_operator_lost = 135;
 constexpr int robot_teleop_commands = 136;
 constexpr int robot_killed = 137;
 constexpr int robot_systemd = 138;
+constexpr int operator_console = 139;
 
 }  // namespace armada::test::domain

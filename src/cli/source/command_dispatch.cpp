@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -13,6 +14,7 @@
 #include "armada/common/shutdown.hpp"
 #include "armada/config/service_config.hpp"
 #include "armada/dispatch/dispatch_service.hpp"
+#include "armada/operator/operator_console.hpp"
 #include "armada/operator/simulated_operator.hpp"
 #include "commands.hpp"
 #include "service_options.hpp"
@@ -86,14 +88,33 @@ struct OperatorArgs {
     std::optional<double> hold_s;
     std::optional<std::string> verdict;
     std::optional<int> hand_back_after;
+    std::optional<std::string> device;
     DdsOverrides dds;
     bool json = false;
 };
 
+// The workstation console; Qt aborts without a display, so that is checked first.
+int run_console(const config::OperatorConfig& config) {
+    const char* display = std::getenv("DISPLAY");
+    if (display == nullptr || *display == '\0') {
+        spdlog::error("no display (DISPLAY is not set): run the console in a desktop session, or "
+                      "--headless --simulated for the simulated operator");
+        return exit_runtime_failure;
+    }
+    auto console = operator_app::OperatorConsole::start(config);
+    if (!console) {
+        spdlog::error("{}", console.error().message);
+        return exit_runtime_failure;
+    }
+    spdlog::info("operator console '{}' on domain {} (display {}), device {}", config.operator_id,
+                 config.common.dds.domain_id, display, config.device);
+    console.value()->run([] { return Shutdown::requested(); });
+    return exit_success;
+}
+
 int run_operator(const OperatorArgs& args) {
-    if (!args.headless || !args.simulated) {
-        spdlog::error("only --headless --simulated is available so far (the workstation GUI and "
-                      "teleoperation devices come with the operator app)");
+    if (args.headless && !args.simulated) {
+        spdlog::error("--headless needs --simulated: without a window only the simulated operator can work");
         return exit_usage_error;
     }
     auto loaded = load_service_config<config::OperatorConfig>(args.config_file,
@@ -109,12 +130,16 @@ int run_operator(const OperatorArgs& args) {
     config.hold_time_s = args.hold_s.value_or(config.hold_time_s);
     config.verdict = args.verdict.value_or(config.verdict);
     config.hand_back_after_steps = args.hand_back_after.value_or(config.hand_back_after_steps);
+    config.device = args.device.value_or(config.device);
     if (config.operator_id.empty()) {
         spdlog::error("--id: an operator id is required (or operator_id in --config)");
         return exit_usage_error;
     }
     logging::init({"operator", config.operator_id, config.common.log_level});
     Shutdown::install();
+    if (!args.headless) {
+        return run_console(config);
+    }
     auto simulated = operator_app::SimulatedOperator::start(config);
     if (!simulated) {
         spdlog::error("{}", simulated.error().message);
@@ -171,11 +196,13 @@ void add_dispatch_command(CLI::App& app, Run& run) {
 
 void add_operator_command(CLI::App& app, Run& run) {
     auto* command = app.add_subcommand(
-        "operator", "An operator on the intervention queue (headless simulated operator so far)");
+        "operator", "The operator console (a window), or with --headless --simulated a simulated operator");
     auto args = std::make_shared<OperatorArgs>();
     command->add_option("--config", args->config_file, "Operator configuration (config/operator.yaml)")
         ->check(CLI::ExistingFile);
-    command->add_flag("--headless", args->headless, "No window");
+    command->add_flag("--headless", args->headless, "No window (with --simulated)");
+    command->add_option("--device", args->device, "Teleoperation device (overrides device)")
+        ->check(CLI::IsMember({"keyboard", "spacemouse", "simulated", "force_dimension"}));
     command->add_flag("--simulated", args->simulated,
                       "A simulated operator: accepts assignments and teleoperates (or holds) the robot");
     command->add_option("--id", args->operator_id, "Operator id (overrides operator_id)");

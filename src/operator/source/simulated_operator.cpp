@@ -11,8 +11,7 @@
 #include "armada/common/clock.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
-#include "armada/robot/sim_backend.hpp"
-#include "armada/sim/controllers.hpp"
+#include "armada/operator/recovery.hpp"
 
 namespace armada::operator_app {
 
@@ -253,18 +252,16 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
 }
 
 void SimulatedOperator::Impl::send_command(const msg::Assignment& session, const msg::SimState& sim) {
-    const sim::SceneState scene = robot::scene_from(sim);
-    const sim::Action action = recovery_.act(scene);
-    const Vec3 target = scene.ee + action.delta - takeover_pose_;  // relative to the takeover pose
+    const RecoveryTarget target = recovery_target(recovery_, sim, takeover_pose_);
     msg::TeleopCommand c;
     c.robot_id(session.robot_id());
     c.operator_id(config_.operator_id);
     c.assignment_id(session.assignment_id());
     c.seq(++seq_);
     c.stamp_ns(now_ns());
-    c.target().position({target.x(), target.y(), target.z()});
+    c.target().position({target.displacement.x(), target.displacement.y(), target.displacement.z()});
     c.target().rot6d({1.0, 0.0, 0.0, 0.0, 1.0, 0.0});  // no rotation from the takeover pose
-    c.gripper(static_cast<float>(action.gripper));
+    c.gripper(static_cast<float>(target.gripper));
     c.clutch(true);
     if (auto written = command_writer_->write(c); !written) {
         spdlog::error("{}", written.error().message);
