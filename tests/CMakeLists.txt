@@ -151,6 +151,10 @@ armada_add_test(robot_process_tests
   SOURCES robot/test_robot_processes.cpp
   LIBS armada::robot armada::fleet armada::dds nlohmann_json::nlohmann_json fmt::fmt)
 
+armada_add_test(operator_tests
+  SOURCES operator/test_console_parts.cpp
+  LIBS armada::operator)
+
 # The console's window needs an X server: Xvfb, and xdotool for key presses (deploy/install-deps.sh).
 find_program(XVFB_EXECUTABLE Xvfb REQUIRED)
 find_program(XDOTOOL_EXECUTABLE xdotool REQUIRED)
