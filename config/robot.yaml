@@ -15,6 +15,7 @@ rewind:
 teleop:
   max_speed_mps: 0.5
   command_deadline_ms: 200      # hold still when no teleop command arrives for this long
+  reassign_after_s: 10          # held that long without commands (the operator is silent): ask for another operator
   workspace:
     min: {x: -0.5, y: -0.5, z: 0.0}
     max: {x: 0.5, y: 0.5, z: 0.6}

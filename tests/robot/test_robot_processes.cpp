@@ -313,11 +313,11 @@ TEST_CASE("an operator lost mid-takeover leaves the robot holding still until an
     stop(*service);
 }
 
-TEST_CASE("stale, out-of-order and foreign teleop commands are ignored, and targets outside the workspace are clamped") {
+TEST_CASE("stale, out-of-order and foreign teleop commands are ignored, targets outside the workspace are clamped, and a silent operator is replaced") {
     Cell cell("teleop-commands", armada::test::domain::robot_teleop_commands, 0.1);
     const std::string robot_config = cell.dir + "/robot.yaml";
     std::ofstream(robot_config) << "robot_id: r1\ntask: pick_place\n"
-                                   "teleop:\n  command_deadline_ms: 300\n"
+                                   "teleop:\n  command_deadline_ms: 300\n  reassign_after_s: 2\n"
                                    "  workspace: {min: {x: -0.3, y: -0.3, z: 0.06}, max: {x: 0.2, y: 0.3, z: 0.4}}\n";
     auto participant = observer(cell.domain);
     Collector<msg::RobotState> states(*participant);
@@ -392,13 +392,22 @@ TEST_CASE("stale, out-of-order and foreign teleop commands are ignored, and targ
     const auto clamped = position(latest().ee_pose());
     CHECK(clamped.z() == Approx(0.06).margin(1e-6));
     CHECK(clamped.x() == Approx(0.2).margin(1e-6));
-    REQUIRE(agent.value()->release(msg::VERDICT_DISCARDED).ok());
-    const auto summary = finished(*node, 30s);
+    // This operator falls silent (alive, away from the desk): after reassign_after_s
+    // the robot gives the session up and another operator finishes the episode.
+    agent.value()->set_away(true);
+    auto second = cell.simulated_operator("op2");
+    const auto summary = finished(*node, 90s);
     CHECK(summary["teleop"]["stale"].get<int>() > 0);
     CHECK(summary["teleop"]["out_of_order"].get<int>() > 0);
     CHECK(summary["teleop"]["wrong_sender"].get<int>() > 0);
     CHECK(summary["teleop"]["clamped"].get<int>() > 0);
-    CHECK(cell.episode()->summary->at("verdict") == "discarded");
+    CHECK(summary["takeovers"] == 2);
+    const auto log = cell.episode();
+    REQUIRE(log.has_value());
+    CHECK(log->summary->at("verdict_source") == "op2");
+    CHECK(std::any_of(log->events.begin(), log->events.end(),
+                      [](const nlohmann::json& e) { return e["kind"] == "gave_up" && e["operator_id"] == "op1"; }));
+    stop(*second);
     agent.value().reset();
     stop(*dispatcher);
     stop(*service);

@@ -328,6 +328,25 @@ TEST_CASE("missed command deadlines hold the arm, and commands resuming or a clu
     CHECK((bench.position() - (before_clutch + Vec3(0.01, 0, 0))).norm() < 1e-9);
 }
 
+TEST_CASE("an operator silent for longer than reassign_after is given up once, and the robot waits for another") {
+    Bench bench("silent", "none", false);
+    bench.take_over_at(20, 10);
+    bool gave_up = false;
+    int give_ups = 0;
+    for (int n = 0; n < 150; ++n) {  // 15 s of silence, reassign_after 10 s
+        const auto out = bench.tick();
+        give_ups += out.give_up_session ? 1 : 0;
+        gave_up = gave_up || out.give_up_session;
+    }
+    CHECK(gave_up);
+    CHECK(give_ups == 1);
+    CHECK(bench.rollout->hold_reason() == robot::HoldReason::command_deadline);
+    bench.rollout->on_operator_lost(bench.assignment("op1", "a1"), bench.now);  // the queue agent asked again
+    CHECK(bench.rollout->hold_reason() == robot::HoldReason::operator_lost);
+    bench.rollout->on_session_active(bench.assignment("op2", "a2"), bench.now);
+    CHECK(bench.rollout->mode() == Mode::scene_reset);
+}
+
 TEST_CASE("a lost operator holds the robot until another one is assigned, who takes over where it stands") {
     Bench bench("lost", "none", false);
     bench.take_over_at(20, 10);

@@ -231,6 +231,8 @@ RobotConfig read_robot(MapReader& root) {
                                              in_range(0.001, 2.0));
     c.teleop_deadline_ms = teleop.optional("command_deadline_ms", c.teleop_deadline_ms,
                                            in_range(1.0, 10000.0));
+    c.teleop_reassign_after_s = teleop.optional("reassign_after_s", c.teleop_reassign_after_s,
+                                                in_range(0.5, 3600.0));
     MapReader workspace = teleop.map("workspace");
     c.workspace.min = read_vector3(workspace, "min", c.workspace.min);
     c.workspace.max = read_vector3(workspace, "max", c.workspace.max);

@@ -64,6 +64,7 @@ public:
     void stop();
     Result<std::string> request(const RequestSpec& spec);
     Result<void> cancel();
+    Result<void> ask_again();
     Phase phase() const {
         std::lock_guard lock(mutex_);
         return phase_;
@@ -147,6 +148,16 @@ Result<void> RobotQueueAgent::Impl::cancel() {
         phase_ = Phase::idle;
     }
     return request_writer_->dispose(*r);
+}
+
+Result<void> RobotQueueAgent::Impl::ask_again() {
+    std::unique_lock lock(mutex_);
+    if (!serving_) {
+        return Error{fmt::format("robot '{}' has no session to give up", options_.robot_id)};
+    }
+    const msg::Assignment session = *serving_;  // operator_lost() clears serving_
+    operator_lost(session, lock);
+    return success();
 }
 
 void RobotQueueAgent::Impl::ack(const msg::Assignment& a, bool accepted) {
@@ -340,6 +351,7 @@ RobotQueueAgent::RobotQueueAgent(std::unique_ptr<Impl> impl) : impl_(std::move(i
 RobotQueueAgent::~RobotQueueAgent() { impl_->stop(); }
 Result<std::string> RobotQueueAgent::request(const RequestSpec& spec) { return impl_->request(spec); }
 Result<void> RobotQueueAgent::cancel() { return impl_->cancel(); }
+Result<void> RobotQueueAgent::ask_again() { return impl_->ask_again(); }
 RobotQueueAgent::Phase RobotQueueAgent::phase() const { return impl_->phase(); }
 
 }  // namespace armada::fleet

@@ -92,6 +92,17 @@ void FleetModel::set_session_robot(const std::string& robot_id) {
     }
 }
 
+std::optional<msg::RobotState> FleetModel::robot_state(const std::string& robot_id) const {
+    std::lock_guard lock(mutex_);
+    const auto found = robots_.find(robot_id);
+    return found == robots_.end() ? std::nullopt : found->second.state;
+}
+
+std::optional<msg::SimState> FleetModel::session_scene() const {
+    std::lock_guard lock(mutex_);
+    return session_sim_;
+}
+
 FleetSnapshot FleetModel::snapshot() const {
     std::lock_guard lock(mutex_);
     FleetSnapshot s;

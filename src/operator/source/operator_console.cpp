@@ -168,13 +168,10 @@ void OperatorConsole::Impl::stream_commands() {
         if (!taking_over || !device_) {
             continue;
         }
-        const FleetSnapshot fleet = model_.snapshot();
         DeviceContext context;
-        context.scene = fleet.session_sim;
+        context.robot = model_.robot_state(session->robot_id().to_string());
+        context.scene = model_.session_scene();
         context.takeover_pose = takeover_pose;
-        for (const auto& r : fleet.robots) {
-            if (r.robot_id == session->robot_id()) context.robot = r.state;
-        }
         auto sample = device_->poll(context);
         if (!sample) {
             std::lock_guard lock(mutex_);
@@ -263,10 +260,7 @@ bool OperatorConsole::Impl::handle_key(int key) {
                 act(Error{"cannot take over: " + device_problem_}, "");
                 return true;
             }
-            std::optional<msg::RobotState> state;
-            for (const auto& r : model_.snapshot().robots) {
-                if (r.robot_id == robot) state = r.state;
-            }
+            const std::optional<msg::RobotState> state = model_.robot_state(robot);
             if (!state || state->mode() != msg::MODE_SCENE_RESET) {
                 act(Error{fmt::format("robot {} is not ready for a takeover ({})", robot,
                                       state ? mode_label(state->mode()) : "no state yet")},

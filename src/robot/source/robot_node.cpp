@@ -85,6 +85,7 @@ Result<void> RobotNode::Impl::start() {
     settings.rewind_max_accel_mps2 = config_.rewind_max_accel_mps2;
     settings.teleop_max_speed_mps = config_.teleop_max_speed_mps;
     settings.teleop_deadline_ns = static_cast<std::int64_t>(config_.teleop_deadline_ms * 1e6);
+    settings.reassign_after_ns = static_cast<std::int64_t>(config_.teleop_reassign_after_s * 1e9);
     settings.workspace_min = Vec3(config_.workspace.min[0], config_.workspace.min[1], config_.workspace.min[2]);
     settings.workspace_max = Vec3(config_.workspace.max[0], config_.workspace.max[1], config_.workspace.max[2]);
     settings.publish_embeddings = config_.embeddings == "node";
@@ -208,6 +209,11 @@ void RobotNode::Impl::publish(RolloutOutputs outputs) {
         s.task_done(sim_->world().success());
         s.stamp_ns(outputs.state->stamp_ns());
         write(sim_state_writer_, s);
+    }
+    if (outputs.give_up_session) {
+        if (auto asked = queue_->ask_again(); !asked) {
+            spdlog::error("robot '{}': {}", config_.robot_id, asked.error().message);
+        }
     }
     if (outputs.cancel_request) {
         if (auto cancelled = queue_->cancel(); !cancelled) {

@@ -152,6 +152,14 @@ void Rollout::tick(std::int64_t now) {
                 continue_policy(now, "released without a verdict");
                 break;
             }
+            if (hold_ == HoldReason::command_deadline && !gave_up_ &&
+                now - holding_since_ns_ > settings_.reassign_after_ns) {
+                spdlog::warn("robot '{}': no commands from operator '{}' for {:.1f} s; asking for another operator",
+                             settings_.robot_id, session_operator_, seconds(now - holding_since_ns_));
+                store_event({{"kind", "gave_up"}, {"operator_id", session_operator_}, {"step", step_}});
+                out_.give_up_session = true;
+                gave_up_ = true;
+            }
             hold_still();
             break;
         case Mode::waiting_for_operator:
@@ -516,6 +524,8 @@ void Rollout::hold(HoldReason reason, std::int64_t now) {
     }
     mode_ = Mode::holding;
     hold_ = reason;
+    holding_since_ns_ = now;
+    gave_up_ = false;
     command_.reset();
     store_event({{"kind", "hold"}, {"reason", hold_reason_name(reason)}, {"step", step_}, {"at_ns", now}});
     spdlog::warn("robot '{}': holding still ({})", settings_.robot_id, hold_reason_name(reason));

@@ -126,6 +126,7 @@ struct RobotConfig {
     double rewind_max_accel_mps2 = 1.0;
     double teleop_max_speed_mps = 0.5;
     double teleop_deadline_ms = 200.0;       // hold still when no command arrives for this long
+    double teleop_reassign_after_s = 10.0;   // held that long without commands: ask for another operator
     Workspace workspace;
     int camera_width = 96;
     int camera_height = 96;

@@ -52,6 +52,10 @@ public:
     Result<std::string> request(const RequestSpec& spec);
     // Withdraws the waiting request (disposes it).
     Result<void> cancel();
+    // Gives up the session being served (its operator is alive but silent):
+    // asks again at the front, as if the operator were lost; the dispatcher
+    // revokes the old assignment. on_operator_lost runs.
+    Result<void> ask_again();
     Phase phase() const;
 
     class Impl;

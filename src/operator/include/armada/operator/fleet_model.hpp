@@ -63,6 +63,9 @@ public:
     void set_session_robot(const std::string& robot_id);
 
     FleetSnapshot snapshot() const;
+    // What the command stream needs 50 times a second, without copying the fleet.
+    std::optional<msg::RobotState> robot_state(const std::string& robot_id) const;
+    std::optional<msg::SimState> session_scene() const;
 
 private:
     RobotView& robot(const std::string& id);

@@ -59,6 +59,8 @@ struct RolloutSettings {
     double rewind_max_accel_mps2 = 1.0;
     double teleop_max_speed_mps = 0.5;
     std::int64_t teleop_deadline_ns = 200'000'000;
+    // Held this long without commands from a live operator: ask for another one.
+    std::int64_t reassign_after_ns = 10'000'000'000;
     Vec3 workspace_min = Vec3(-0.5, -0.5, 0.0);
     Vec3 workspace_max = Vec3(0.5, 0.5, 0.6);
     bool publish_embeddings = true;          // false: an external policy process publishes them
@@ -77,6 +79,7 @@ struct RolloutOutputs {
     std::vector<msg::EpisodeEvent> events;
     std::optional<fleet::RequestSpec> request;
     bool cancel_request = false;
+    bool give_up_session = false;  // the operator stayed silent: ask for another one
 };
 
 struct TeleopCounters {
@@ -198,6 +201,8 @@ private:
     std::string session_operator_;                    // kept after a release: its late events still count
     bool scene_reset_done_ = false;
     std::int64_t released_at_ns_ = 0;
+    std::int64_t holding_since_ns_ = 0;
+    bool gave_up_ = false;  // asked for another operator in this hold
 
     // Teleoperation.
     std::optional<msg::TeleopCommand> command_;
