@@ -8,7 +8,7 @@ PACKAGES=(
   libfastrtps-dev fastddsgen fastdds-tools
   libeigen3-dev libopencv-dev libyaml-cpp-dev
   catch2 libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
-  libzstd-dev libsystemd-dev libspnav-dev
+  libzstd-dev zlib1g-dev libsystemd-dev libspnav-dev
   xvfb xdotool
   python3 python3-numpy python3-pot python3-onnx
 )

@@ -151,6 +151,10 @@ armada_add_test(robot_process_tests
   SOURCES robot/test_robot_processes.cpp
   LIBS armada::robot armada::fleet armada::dds nlohmann_json::nlohmann_json fmt::fmt)
 
+armada_add_test(mcap_tests
+  SOURCES mcap/test_mcap.cpp
+  LIBS armada::mcap)
+
 armada_add_test(operator_tests
   SOURCES operator/test_console_parts.cpp
   LIBS armada::operator)
