@@ -155,6 +155,10 @@ armada_add_test(mcap_tests
   SOURCES mcap/test_mcap.cpp
   LIBS armada::mcap)
 
+armada_add_test(record_process_tests
+  SOURCES record/test_record_processes.cpp
+  LIBS armada::mcap armada::dds nlohmann_json::nlohmann_json fmt::fmt)
+
 armada_add_test(operator_tests
   SOURCES operator/test_console_parts.cpp
   LIBS armada::operator)

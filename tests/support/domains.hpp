@@ -35,5 +35,8 @@ constexpr int robot_teleop_commands = 136;
 constexpr int robot_killed = 137;
 constexpr int robot_systemd = 138;
 constexpr int operator_console = 139;
+constexpr int record_round_trip = 140;
+constexpr int record_killed = 141;
+constexpr int record_unwritable = 142;
 
 }  // namespace armada::test::domain

@@ -23,6 +23,7 @@ void add_sim_command(CLI::App& app, Run& run);
 void add_dispatch_command(CLI::App& app, Run& run);
 void add_operator_command(CLI::App& app, Run& run);
 void add_robot_command(CLI::App& app, Run& run);
+void add_record_command(CLI::App& app, Run& run);
 
 // `armada float` subcommands in their own files.
 void add_float_serve(CLI::App& parent, Run& run);

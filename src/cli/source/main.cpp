@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     cli::add_dispatch_command(app, run);
     cli::add_float_command(app, run);
     cli::add_operator_command(app, run);
+    cli::add_record_command(app, run);
     cli::add_robot_command(app, run);
     cli::add_sim_command(app, run);
     cli::add_topics_command(app, run);

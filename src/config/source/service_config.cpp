@@ -301,8 +301,7 @@ RecordConfig read_record(MapReader& root) {
     c.common = read_common(root);
     c.output_dir = root.optional<std::string>("output_dir", c.output_dir, not_empty());
     c.topics = root.string_list("topics", {}, not_empty());
-    c.compression = root.optional<std::string>("compression", c.compression,
-                                               one_of({"zstd", "lz4", "none"}));
+    c.compression = root.optional<std::string>("compression", c.compression, one_of({"zstd", "none"}));
     c.chunk_size_kb = root.optional("chunk_size_kb", c.chunk_size_kb, in_range(1, 1048576));
     MapReader rotate = root.map("rotate");
     c.rotate_size_mb = rotate.optional("size_mb", c.rotate_size_mb, in_range(0, 1048576));

@@ -155,7 +155,7 @@ struct RecordConfig {
     CommonSettings common;
     std::string output_dir = "recordings";
     std::vector<std::string> topics;         // empty: every armada topic
-    std::string compression = "zstd";        // zstd | lz4 | none
+    std::string compression = "zstd";        // zstd | none
     int chunk_size_kb = 1024;
     int rotate_size_mb = 0;                  // 0: no rotation by size
     int rotate_minutes = 0;                  // 0: no rotation by time

@@ -28,6 +28,7 @@
 #include "armada/common/result.hpp"
 #include "armada/dds/checked_type.hpp"
 #include "armada/dds/endpoint_status.hpp"
+#include "armada/dds/raw_type.hpp"
 #include "armada/dds/topics.hpp"
 
 namespace armada::dds {
@@ -262,6 +263,24 @@ public:
             return handle.error();
         }
         return Reader<T>(std::move(handle).value());
+    }
+
+    // T's topic read as serialized bytes (RawPubSubType), with T's reader QoS.
+    // A participant reads a topic either decoded or raw, not both.
+    template <class T>
+    Result<Reader<RawSample>> create_raw_reader(ReaderOptions<RawSample> options) {
+        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name),
+                                          [] { return new RawPubSubType<T>(); });
+        if (!topic) {
+            return topic.error();
+        }
+        auto listener = std::make_unique<detail::ReaderListener<RawSample>>(std::move(options.on_sample));
+        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile,
+                                           options.adjust_qos, std::move(listener));
+        if (!handle) {
+            return handle.error();
+        }
+        return Reader<RawSample>(std::move(handle).value());
     }
 
     fdds::DomainParticipant* native() const { return participant_; }

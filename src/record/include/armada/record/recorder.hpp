@@ -1,0 +1,52 @@
+#pragma once
+
+// `armada record`: every armada topic (or a configured subset) to MCAP files
+// (cdr messages, omgidl schemas holding the IDL text, one channel per topic,
+// zstd chunks, indexes and a summary: armada::mcap). DDS callbacks only copy
+// the serialized sample into a queue; one thread writes. Each chunk is on disk
+// when it is written, so a killed recorder leaves a file readable up to its
+// last chunk; SIGINT closes the file with its summary. A file that cannot be
+// written is reported, the recorder keeps running and tries a new file.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "armada/common/result.hpp"
+#include "armada/config/service_config.hpp"
+
+namespace armada::record {
+
+struct RecorderSummary {
+    std::vector<std::string> files;                  // written (closed) and the open one
+    std::map<std::string, std::uint64_t> messages;   // per topic
+    std::uint64_t bytes = 0;                         // serialized message bytes
+    std::uint64_t dropped_queue_full = 0;            // arrived faster than the disk took them
+    std::uint64_t dropped_write_failed = 0;          // lost to a write error
+    std::string last_error;
+};
+
+// The IDL text of a type, self-contained (common.idl's definitions first): the omgidl schema.
+std::string schema_text(const std::string& type_name);
+
+class Recorder {
+public:
+    static Result<std::unique_ptr<Recorder>> start(const config::RecordConfig& config);
+    ~Recorder();
+    Recorder(const Recorder&) = delete;
+    Recorder& operator=(const Recorder&) = delete;
+
+    // Stops the readers, writes what is queued and closes the file.
+    RecorderSummary stop();
+    RecorderSummary summary() const;
+
+    class Impl;
+
+private:
+    explicit Recorder(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace armada::record

@@ -1,0 +1,298 @@
+#include "armada/record/recorder.hpp"
+
+#include <fmt/chrono.h>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "armada/common/clock.hpp"
+#include "armada/dds/participant.hpp"
+#include "armada/mcap/mcap.hpp"
+
+namespace armada::record {
+
+const std::vector<std::pair<std::string_view, std::string_view>>& idl_files();  // generated
+
+namespace fdds = eprosima::fastdds::dds;
+
+std::string schema_text(const std::string& type_name) {
+    const std::string short_name = type_name.substr(type_name.rfind(':') + 1);
+    std::string common;
+    std::string own;
+    for (const auto& [stem, text] : idl_files()) {
+        if (stem == "common") {
+            common = std::string(text);
+        } else if (text.find("struct " + short_name + " {") != std::string_view::npos) {
+            own = std::string(text);
+        }
+    }
+    // One document: the shared definitions, then the type's file without its #include.
+    std::string body;
+    for (std::size_t at = 0; at < own.size();) {
+        const std::size_t end = std::min(own.find('\n', at), own.size());
+        const std::string line = own.substr(at, end - at);
+        if (line.rfind("#include", 0) != 0) {
+            body += line + '\n';
+        }
+        at = end + 1;
+    }
+    return common + '\n' + body;
+}
+
+namespace {
+
+constexpr std::size_t queue_bytes_max = 512u << 20;  // beyond this, arriving samples are dropped and counted
+constexpr auto retry_after = std::chrono::seconds(5);
+
+struct Entry {
+    std::size_t channel;
+    std::uint64_t log_time;
+    std::uint64_t publish_time;
+    std::vector<std::uint8_t> bytes;
+};
+
+struct Topic {
+    std::string name;
+    std::string type_name;
+    std::uint32_t sequence = 0;
+};
+
+std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
+    return static_cast<std::uint64_t>(t.seconds()) * 1'000'000'000ULL + t.nanosec();
+}
+
+}  // namespace
+
+class Recorder::Impl {
+public:
+    explicit Impl(const config::RecordConfig& config) : config_(config) {}
+
+    Result<void> start();
+    RecorderSummary stop();
+    RecorderSummary summary() const {
+        std::lock_guard lock(mutex_);
+        return summary_;
+    }
+
+private:
+    template <class T>
+    Result<void> subscribe();
+    void on_sample(std::size_t channel, const dds::RawSample& sample, const fdds::SampleInfo& info);
+    void write_loop();
+    bool open_file();
+    void close_file();
+    void fail(const std::string& message);
+
+    config::RecordConfig config_;
+    std::shared_ptr<dds::Participant> participant_;
+    std::vector<Topic> topics_;
+    std::vector<dds::Reader<dds::RawSample>> readers_;
+
+    mutable std::mutex mutex_;
+    std::condition_variable wakeup_;
+    std::deque<Entry> queue_;
+    std::size_t queued_bytes_ = 0;
+    bool stopping_ = false;
+    RecorderSummary summary_;
+
+    // The writer thread's.
+    std::thread writer_thread_;
+    std::optional<mcap::Writer> file_;
+    std::vector<std::uint16_t> channel_ids_;
+    std::chrono::steady_clock::time_point file_opened_;
+    std::optional<std::chrono::steady_clock::time_point> failed_at_;
+    int file_number_ = 0;
+};
+
+template <class T>
+Result<void> Recorder::Impl::subscribe() {
+    const std::string name(dds::TopicTraits<T>::name);
+    if (!config_.topics.empty() && std::find(config_.topics.begin(), config_.topics.end(), name) == config_.topics.end()) {
+        return success();
+    }
+    const std::size_t channel = topics_.size();
+    topics_.push_back({name, typename dds::TopicTraits<T>::PubSubType().getName(), 0});
+    dds::ReaderOptions<dds::RawSample> options;
+    options.on_sample = [this, channel](const dds::RawSample& s, const fdds::SampleInfo& info) {
+        if (info.valid_data) {
+            on_sample(channel, s, info);
+        }
+    };
+    auto reader = participant_->create_raw_reader<T>(std::move(options));
+    if (!reader) {
+        return reader.error();
+    }
+    readers_.push_back(std::move(reader).value());
+    return success();
+}
+
+Result<void> Recorder::Impl::start() {
+    for (const auto& topic : config_.topics) {
+        const auto& catalogue = dds::topic_catalogue();
+        if (std::none_of(catalogue.begin(), catalogue.end(), [&](const auto& t) { return t.name == topic; })) {
+            return Error{fmt::format("topics: '{}' is not an armada topic (`armada topics` lists them)", topic)};
+        }
+    }
+    std::error_code error;
+    std::filesystem::create_directories(config_.output_dir, error);
+    auto participant = dds::Participant::create(
+        {config_.common.dds.domain_id, config_.common.dds.profile, "armada record", nullptr});
+    if (!participant) {
+        return participant.error();
+    }
+    participant_ = std::move(participant).value();
+    writer_thread_ = std::thread([this] { write_loop(); });
+    Result<void> subscribed = success();
+    dds::for_each_topic_type([&]<class T>() {
+        if (subscribed) {
+            subscribed = subscribe<T>();
+        }
+    });
+    return subscribed;
+}
+
+void Recorder::Impl::on_sample(std::size_t channel, const dds::RawSample& sample, const fdds::SampleInfo& info) {
+    {
+        std::lock_guard lock(mutex_);
+        if (queued_bytes_ + sample.bytes.size() > queue_bytes_max) {
+            ++summary_.dropped_queue_full;
+            return;
+        }
+        queued_bytes_ += sample.bytes.size();
+        queue_.push_back({channel, static_cast<std::uint64_t>(now_ns()), to_ns(info.source_timestamp), sample.bytes});
+    }
+    wakeup_.notify_one();
+}
+
+void Recorder::Impl::fail(const std::string& message) {
+    spdlog::error("{} (the recorder keeps running; what was written so far stays readable; trying a new file "
+                  "in 5 s)",
+                  message);
+    {
+        std::lock_guard lock(mutex_);
+        summary_.last_error = message;
+    }
+    file_.reset();  // its destructor closes what it can
+    failed_at_ = std::chrono::steady_clock::now();
+}
+
+bool Recorder::Impl::open_file() {
+    const auto stamp = fmt::format("{:%Y%m%dT%H%M%S}", fmt::gmtime(std::time(nullptr)));
+    const std::string path =
+        (std::filesystem::path(config_.output_dir) / fmt::format("armada_{}_{}.mcap", stamp, file_number_++)).string();
+    mcap::WriterOptions options;
+    options.compression = config_.compression;
+    options.chunk_size = static_cast<std::size_t>(config_.chunk_size_kb) * 1024;
+    auto opened = mcap::Writer::open(path, options);
+    if (!opened) {
+        fail(opened.error().message);
+        return false;
+    }
+    file_.emplace(std::move(opened).value());
+    channel_ids_.clear();
+    for (const auto& topic : topics_) {
+        auto schema = file_->add_schema(topic.type_name, "omgidl", schema_text(topic.type_name));
+        auto channel = schema ? file_->add_channel(topic.name, schema.value(), "cdr") : Result<std::uint16_t>(schema.error());
+        if (!channel) {
+            fail(channel.error().message);
+            return false;
+        }
+        channel_ids_.push_back(channel.value());
+    }
+    file_opened_ = std::chrono::steady_clock::now();
+    failed_at_.reset();
+    std::lock_guard lock(mutex_);
+    summary_.files.push_back(path);
+    spdlog::info("recording {} topic(s) to {}", topics_.size(), path);
+    return true;
+}
+
+void Recorder::Impl::close_file() {
+    if (!file_) {
+        return;
+    }
+    if (auto closed = file_->close(); !closed) {
+        spdlog::error("{}", closed.error().message);
+    }
+    file_.reset();
+}
+
+void Recorder::Impl::write_loop() {
+    const auto rotate_bytes = static_cast<std::uint64_t>(config_.rotate_size_mb) << 20;
+    const auto rotate_after = std::chrono::minutes(config_.rotate_minutes);
+    while (true) {
+        std::deque<Entry> batch;
+        {
+            std::unique_lock lock(mutex_);
+            wakeup_.wait_for(lock, std::chrono::seconds(1), [&] { return stopping_ || !queue_.empty(); });
+            batch.swap(queue_);
+            queued_bytes_ = 0;
+            if (batch.empty() && stopping_) {
+                break;
+            }
+        }
+        const auto now = std::chrono::steady_clock::now();
+        if (file_ && ((rotate_bytes > 0 && file_->bytes_written() >= rotate_bytes) ||
+                      (config_.rotate_minutes > 0 && now - file_opened_ >= rotate_after))) {
+            close_file();
+        }
+        if (!file_ && (!failed_at_ || now - *failed_at_ >= retry_after) && !topics_.empty()) {
+            open_file();
+        }
+        for (auto& entry : batch) {
+            if (!file_) {
+                std::lock_guard lock(mutex_);
+                ++summary_.dropped_write_failed;
+                continue;
+            }
+            Topic& topic = topics_[entry.channel];
+            auto written = file_->write(channel_ids_[entry.channel], ++topic.sequence, entry.log_time,
+                                        entry.publish_time, entry.bytes.data(), entry.bytes.size());
+            if (!written) {
+                fail(written.error().message);
+                std::lock_guard lock(mutex_);
+                ++summary_.dropped_write_failed;
+                continue;
+            }
+            std::lock_guard lock(mutex_);
+            ++summary_.messages[topic.name];
+            summary_.bytes += entry.bytes.size();
+        }
+    }
+    close_file();
+}
+
+RecorderSummary Recorder::Impl::stop() {
+    readers_.clear();
+    {
+        std::lock_guard lock(mutex_);
+        stopping_ = true;
+    }
+    wakeup_.notify_one();
+    if (writer_thread_.joinable()) {
+        writer_thread_.join();
+    }
+    return summary();
+}
+
+Result<std::unique_ptr<Recorder>> Recorder::start(const config::RecordConfig& config) {
+    auto impl = std::make_unique<Impl>(config);
+    if (auto started = impl->start(); !started) {
+        impl->stop();
+        return started.error();
+    }
+    return std::unique_ptr<Recorder>(new Recorder(std::move(impl)));
+}
+
+Recorder::Recorder(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Recorder::~Recorder() { impl_->stop(); }
+RecorderSummary Recorder::stop() { return impl_->stop(); }
+RecorderSummary Recorder::summary() const { return impl_->summary(); }
+
+}  // namespace armada::record

@@ -1,0 +1,163 @@
+// `armada record` as a process beside a robot node: what the robot published
+// is in the MCAP file bit for bit; a SIGKILLed recorder's file reads up to
+// its last chunk; an unwritable folder is reported while the recorder runs on.
+
+#include <catch2/catch.hpp>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <thread>
+
+#include "armada/dds/participant.hpp"
+#include "armada/mcap/mcap.hpp"
+#include "collector.hpp"
+#include "domains.hpp"
+#include "process.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+namespace msg = armada::msg;
+using armada::test::Collector;
+using armada::test::Process;
+using armada::test::run_armada;
+
+const std::string profile = "loopback-udp";
+
+std::string make_demos(const std::string& dir) {
+    const auto made = run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output",
+                                  dir + "/demos"},
+                                 60s);
+    REQUIRE(made.exit_code == 0);
+    return dir + "/demos";
+}
+
+std::unique_ptr<Process> recorder(int domain, const std::string& output, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{"record", "--output", output, "--domain", std::to_string(domain), "--profile",
+                                  profile, "--json"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(armada::test::armada_binary(), args);
+}
+
+std::unique_ptr<Process> robot(int domain, const std::string& demos, std::vector<std::string> extra) {
+    std::vector<std::string> args{"robot", "--id", "r1", "--task", "pick_place", "--demos", demos, "--domain",
+                                  std::to_string(domain), "--profile", profile, "--seed", "1", "--rate", "50"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(armada::test::armada_binary(), args);
+}
+
+std::vector<std::string> mcap_files(const std::string& dir) {
+    std::vector<std::string> files;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        if (entry.path().extension() == ".mcap") files.push_back(entry.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
+template <class T>
+std::vector<T> decode(const armada::mcap::FileContents& contents, const std::string& topic) {
+    std::vector<T> samples;
+    for (const auto& m : contents.messages) {
+        if (contents.channels.at(m.channel_id).topic != topic) continue;
+        eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.data.size()));
+        std::memcpy(payload.data, m.data.data(), m.data.size());
+        payload.length = static_cast<std::uint32_t>(m.data.size());
+        T sample;
+        typename armada::dds::TopicTraits<T>::PubSubType type;
+        REQUIRE(type.deserialize(&payload, &sample));
+        samples.push_back(sample);
+    }
+    return samples;
+}
+
+}  // namespace
+
+TEST_CASE("a recorded episode round-trips: every embedding and event the robot published is in the file, bit for bit") {
+    const int domain = armada::test::domain::record_round_trip;
+    const std::string dir = armada::test::scratch_dir("record-round-trip");
+    const std::string demos = make_demos(dir);
+    auto participant = armada::dds::Participant::create({domain, profile, "test observer"});
+    REQUIRE(participant.ok());
+    Collector<msg::PolicyEmbedding> embeddings(*participant.value());
+    Collector<msg::EpisodeEvent> events(*participant.value());
+    auto rec = recorder(domain, dir + "/out", {"--chunk-size-kb", "64"});
+    auto node = robot(domain, demos, {"--episodes", "1"});
+    REQUIRE(node->wait(60s) == 0);  // it waits for its reliable samples to be acknowledged
+    REQUIRE(embeddings.wait_until([](const auto& e) { return e.size() >= 10; }, 10s));
+    REQUIRE(events.wait_until([](const auto& e) { return e.size() >= 3; }, 10s));
+    rec->interrupt();
+    REQUIRE(rec->wait(30s) == 0);
+    const auto summary = nlohmann::json::parse(rec->stdout_text());
+    CHECK(summary["dropped_queue_full"] == 0);
+    CHECK(summary["dropped_write_failed"] == 0);
+
+    const auto files = mcap_files(dir + "/out");
+    REQUIRE(files.size() == 1);
+    auto contents = armada::mcap::read_file(files[0]);
+    REQUIRE(contents.ok());
+    CHECK(contents->complete);
+    CHECK(contents->channels.size() == 17);
+    CHECK(contents->chunks > 1);
+    for (const auto& [id, channel] : contents->channels) {
+        CHECK(channel.message_encoding == "cdr");
+        const auto& schema = contents->schemas.at(channel.schema_id);
+        CHECK(schema.encoding == "omgidl");
+        const std::string short_name = schema.name.substr(schema.name.rfind(':') + 1);
+        CHECK(schema.data.find("struct " + short_name + " {") != std::string::npos);
+        CHECK(schema.data.find("struct EpisodeRef {") != std::string::npos);  // self-contained
+    }
+    CHECK(decode<msg::PolicyEmbedding>(*contents, "armada/policy_embedding") == embeddings.samples());
+    CHECK(decode<msg::EpisodeEvent>(*contents, "armada/episode_event") == events.samples());
+    CHECK(contents->statistics->message_count == contents->messages.size());
+    CHECK(summary["message_count"] == contents->messages.size());
+}
+
+TEST_CASE("a SIGKILLed recorder leaves a file readable up to its last complete chunk") {
+    const int domain = armada::test::domain::record_killed;
+    const std::string dir = armada::test::scratch_dir("record-killed");
+    const std::string demos = make_demos(dir);
+    auto participant = armada::dds::Participant::create({domain, profile, "test observer"});
+    REQUIRE(participant.ok());
+    Collector<msg::PolicyEmbedding> embeddings(*participant.value());
+    auto rec = recorder(domain, dir + "/out", {"--chunk-size-kb", "16"});
+    auto node = robot(domain, demos, {});
+    REQUIRE(embeddings.wait_until([](const auto& e) { return e.size() >= 60; }, 60s));
+    rec->kill();
+    const auto files = mcap_files(dir + "/out");
+    REQUIRE(files.size() == 1);
+    auto contents = armada::mcap::read_file(files[0]);
+    REQUIRE(contents.ok());
+    CHECK_FALSE(contents->complete);
+    CHECK(contents->chunks > 0);
+    const auto recorded = decode<msg::PolicyEmbedding>(*contents, "armada/policy_embedding");
+    REQUIRE(!recorded.empty());
+    const auto published = embeddings.samples();
+    for (std::size_t i = 0; i < recorded.size() && i < published.size(); ++i) {
+        CHECK(recorded[i] == published[i]);  // the prefix that made it to disk, intact
+    }
+    node->interrupt();
+    CHECK(node->wait(30s).has_value());
+}
+
+TEST_CASE("an unwritable output folder is reported while the recorder keeps running, and an unknown topic is a usage error") {
+    const int domain = armada::test::domain::record_unwritable;
+    auto rec = recorder(domain, "/proc/armada-cannot-write-here");
+    const auto until = std::chrono::steady_clock::now() + 20s;
+    while (rec->stderr_text().find("cannot create") == std::string::npos && std::chrono::steady_clock::now() < until) {
+        REQUIRE(rec->running());
+        std::this_thread::sleep_for(100ms);
+    }
+    CHECK_THAT(rec->stderr_text(), Catch::Contains("/proc/armada-cannot-write-here/armada_"));
+    CHECK(rec->running());
+    rec->interrupt();
+    REQUIRE(rec->wait(30s) == 0);
+    const auto summary = nlohmann::json::parse(rec->stdout_text());
+    CHECK_THAT(summary["last_error"].get<std::string>(), Catch::Contains("cannot create"));
+
+    const auto unknown = run_armada({"record", "--topics", "armada/telepathy", "--domain", std::to_string(domain)}, 20s);
+    CHECK(unknown.exit_code == 2);
+    CHECK_THAT(unknown.err, Catch::Contains("topics: 'armada/telepathy' is not an armada topic"));
+}
