@@ -42,7 +42,7 @@ TEST_CASE("every subcommand has --help") {
              {"sim", "tasks", "--help"}, {"sim", "demos", "--help"}, {"sim", "rollouts", "--help"},
              {"sim", "evaluate", "--help"}, {"sim", "render", "--help"}, {"float", "serve", "--help"},
              {"float", "feed", "--help"}, {"float", "bench", "--help"}, {"dispatch", "--help"},
-             {"operator", "--help"}, {"robot", "--help"}, {"sim", "calibrate", "--help"}}) {
+             {"operator", "--help"}, {"robot", "--help"}, {"sim", "calibrate", "--help"}, {"record", "--help"}}) {
         const auto result = run_armada(args, 20s);
         INFO(args[0]);
         CHECK(result.exit_code == 0);
