@@ -21,7 +21,7 @@ using armada::test::run_armada;
 TEST_CASE("armada --help lists the subcommands that exist") {
     const auto result = run_armada({"--help"}, 20s);
     CHECK(result.exit_code == 0);
-    for (const char* command : {"doctor", "config", "topics", "float", "sim", "dispatch", "operator", "robot"}) {
+    for (const char* command : {"doctor", "config", "topics", "float", "sim", "dispatch", "operator", "robot", "record"}) {
         CHECK_THAT(result.out, Catch::Contains(command));
     }
 }
