@@ -30,3 +30,10 @@ target_link_libraries(fleet_eval PRIVATE armada::robot armada::float armada::com
 target_compile_definitions(fleet_eval PRIVATE ARMADA_BINARY="$<TARGET_FILE:armada>")
 add_dependencies(fleet_eval armada)
 armada_set_warnings(fleet_eval)
+
+add_executable(record_bench record_bench.cpp)
+target_link_libraries(record_bench PRIVATE armada::mcap armada::dds armada::common CLI11::CLI11
+  nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt)
+target_compile_definitions(record_bench PRIVATE ARMADA_BINARY="$<TARGET_FILE:armada>")
+add_dependencies(record_bench armada)
+armada_set_warnings(record_bench)

@@ -119,6 +119,17 @@ Result<void> Recorder::Impl::subscribe() {
     const std::size_t channel = topics_.size();
     topics_.push_back({name, typename dds::TopicTraits<T>::PubSubType().getName(), 0});
     dds::ReaderOptions<dds::RawSample> options;
+    // Keep-last-1 topics (camera frames) would lose a frame whenever a newer one
+    // arrives before the listener took the last: the recorder keeps more.
+    options.adjust_qos = [](fdds::DataReaderQos& qos) {
+        constexpr std::int32_t recorder_depth = 64;
+        if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS && qos.history().depth < recorder_depth) {
+            qos.history().depth = recorder_depth;
+            qos.resource_limits().max_samples_per_instance = recorder_depth;
+            qos.resource_limits().max_samples =
+                std::max(qos.resource_limits().max_samples, recorder_depth * qos.resource_limits().max_instances);
+        }
+    };
     options.on_sample = [this, channel](const dds::RawSample& s, const fdds::SampleInfo& info) {
         if (info.valid_data) {
             on_sample(channel, s, info);

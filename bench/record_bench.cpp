@@ -1,0 +1,150 @@
+// Recorder throughput: R robots' Observations (side and wrist JPEG of a given
+// size) at H Hz into `armada record` (a child process), for S seconds. In the
+// same run, a bare reader in this process counts what DDS delivered: the
+// baseline the recording is held against. Reports published, delivered to the
+// bare reader, recorded (read back from the MCAP file), drops and MB/s.
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+#include <sys/wait.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <random>
+#include <thread>
+
+#include "armada/common/clock.hpp"
+#include "armada/common/logging.hpp"
+#include "armada/common/process.hpp"
+#include "armada/dds/participant.hpp"
+#include "armada/mcap/mcap.hpp"
+
+namespace {
+
+namespace msg = armada::msg;
+
+msg::CompressedImage image(std::size_t bytes, std::uint32_t seed) {
+    msg::CompressedImage img;
+    img.width(640);
+    img.height(480);
+    img.format("jpeg");
+    // JPEG does not compress further: random bytes are the honest stand-in.
+    std::mt19937 rng(seed);
+    std::vector<std::uint8_t> data(bytes);
+    for (auto& byte : data) byte = static_cast<std::uint8_t>(rng());
+    img.data(std::move(data));
+    return img;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"armada record throughput against a bare DDS reader"};
+    int robots = 10;
+    double rate_hz = 30.0;
+    int image_kb = 30;
+    double seconds = 20.0;
+    int domain = 224;
+    std::string output = "record-bench";
+    bool json = false;
+    app.add_option("--robots", robots)->capture_default_str();
+    app.add_option("--rate", rate_hz, "Observations per robot per second (each with two images)")->capture_default_str();
+    app.add_option("--image-kb", image_kb, "JPEG size per camera")->capture_default_str();
+    app.add_option("--seconds", seconds)->capture_default_str();
+    app.add_option("--domain", domain)->capture_default_str();
+    app.add_option("--output", output)->capture_default_str();
+    app.add_flag("--json", json);
+    CLI11_PARSE(app, argc, argv);
+    armada::logging::init({"record_bench", "", spdlog::level::info});
+    std::filesystem::remove_all(output);
+
+    auto participant = armada::dds::Participant::create({domain, "loopback", "record bench"});
+    if (!participant) {
+        spdlog::error("{}", participant.error().message);
+        return 1;
+    }
+    std::atomic<std::uint64_t> delivered{0};
+    armada::dds::ReaderOptions<msg::Observation> options;
+    options.on_sample = [&](const msg::Observation&, const eprosima::fastdds::dds::SampleInfo& info) {
+        if (info.valid_data) ++delivered;
+    };
+    auto bare = participant.value()->create_reader<msg::Observation>(std::move(options));
+    auto writer = participant.value()->create_writer<msg::Observation>();
+    if (!bare || !writer) {
+        spdlog::error("cannot create the bench's reader or writer");
+        return 1;
+    }
+    auto recorder = armada::spawn_process(ARMADA_BINARY, {"record", "--output", output, "--topics", "armada/observation",
+                                                          "--domain", std::to_string(domain), "--profile", "loopback",
+                                                          "--json"});
+    if (!recorder || !writer->wait_for_matched(2, std::chrono::seconds(30))) {
+        spdlog::error("the recorder did not come up");
+        return 1;
+    }
+    // Matched on the writer's side can precede the reader's: best-effort samples
+    // sent in between are lost by design. Give discovery a second (a bench, not a test).
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    std::vector<msg::Observation> samples(static_cast<std::size_t>(robots));
+    for (int r = 0; r < robots; ++r) {
+        auto& o = samples[static_cast<std::size_t>(r)];
+        o.robot_id(fmt::format("robot_{}", r));
+        o.side_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r)));
+        o.wrist_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r + 100)));
+    }
+    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(1.0 / rate_hz));
+    const auto began = std::chrono::steady_clock::now();
+    auto next = began;
+    std::uint64_t published = 0;
+    std::uint32_t step = 0;
+    while (std::chrono::steady_clock::now() - began < std::chrono::duration<double>(seconds)) {
+        ++step;
+        for (auto& o : samples) {
+            o.step(step);
+            o.stamp_ns(armada::now_ns());
+            if (writer->write(o)) ++published;
+        }
+        next += period;
+        std::this_thread::sleep_until(next);
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(1));  // the last samples in flight (a bench, not a test)
+    ::kill(recorder.value(), SIGINT);
+    int status = 0;
+    ::waitpid(recorder.value(), &status, 0);
+    std::uint64_t recorded = 0;
+    std::uint64_t bytes = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(output)) {
+        auto contents = armada::mcap::read_file(entry.path().string());
+        if (!contents) {
+            spdlog::error("{}", contents.error().message);
+            return 1;
+        }
+        recorded += contents->messages.size();
+        bytes += std::filesystem::file_size(entry.path());
+    }
+    const double payload_mb_s = static_cast<double>(published) * 2 * image_kb / 1024.0 / seconds;
+    const nlohmann::json result{{"robots", robots},
+                                {"rate_hz", rate_hz},
+                                {"image_kb", image_kb},
+                                {"seconds", seconds},
+                                {"published", published},
+                                {"bare_reader_received", delivered.load()},
+                                {"recorded", recorded},
+                                {"recorded_share_of_bare", delivered > 0 ? static_cast<double>(recorded) / static_cast<double>(delivered.load()) : 0.0},
+                                {"offered_mb_per_s", payload_mb_s},
+                                {"file_mb", static_cast<double>(bytes) / 1e6},
+                                {"recorder_exit", WIFEXITED(status) ? WEXITSTATUS(status) : -1}};
+    if (json) {
+        std::cout << result.dump(2) << '\n';
+    } else {
+        std::cout << fmt::format("{} robots x {} Hz x 2 x {} KiB = {:.1f} MB/s offered for {} s: published {}, bare "
+                                 "reader {}, recorded {} ({:.4f} of the bare reader), file {:.1f} MB\n",
+                                 robots, rate_hz, image_kb, payload_mb_s, seconds, published, delivered.load(), recorded,
+                                 result["recorded_share_of_bare"].get<double>(), result["file_mb"].get<double>());
+    }
+    return 0;
+}
