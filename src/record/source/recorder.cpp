@@ -158,14 +158,19 @@ Result<void> Recorder::Impl::start() {
         return participant.error();
     }
     participant_ = std::move(participant).value();
-    writer_thread_ = std::thread([this] { write_loop(); });
+    // Every topic first: the writer thread opens the file with all channels.
+    // Samples arriving meanwhile (durable histories) wait in the queue.
     Result<void> subscribed = success();
     dds::for_each_topic_type([&]<class T>() {
         if (subscribed) {
             subscribed = subscribe<T>();
         }
     });
-    return subscribed;
+    if (!subscribed) {
+        return subscribed;
+    }
+    writer_thread_ = std::thread([this] { write_loop(); });
+    return success();
 }
 
 void Recorder::Impl::on_sample(std::size_t channel, const dds::RawSample& sample, const fdds::SampleInfo& info) {
