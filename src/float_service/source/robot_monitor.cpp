@@ -8,6 +8,7 @@
 #include <set>
 
 #include "armada/common/clock.hpp"
+#include "armada/dds/episodes.hpp"
 
 namespace armada::float_service {
 
@@ -19,31 +20,8 @@ constexpr std::size_t ended_episodes_kept = 16;
 constexpr std::size_t orphan_events_kept = 64;
 constexpr std::size_t latency_window = 1024;
 
-bool same_episode(const msg::EpisodeRef& a, const msg::EpisodeRef& b) {
-    return a.episode() == b.episode() && a.task() == b.task() &&
-           a.policy_version() == b.policy_version();
-}
-
 std::string describe(const msg::EpisodeRef& ref) {
     return fmt::format("episode {} ({} {})", ref.episode(), ref.task(), ref.policy_version());
-}
-
-// A verdict that closes the episode; a false alarm lets the policy continue.
-bool is_final(msg::Verdict verdict) {
-    return verdict == msg::VERDICT_SUCCESS || verdict == msg::VERDICT_FAILURE ||
-           verdict == msg::VERDICT_MISSED_FAILURE || verdict == msg::VERDICT_DISCARDED;
-}
-
-const char* verdict_name(msg::Verdict verdict) {
-    switch (verdict) {
-        case msg::VERDICT_NONE: return "none";
-        case msg::VERDICT_SUCCESS: return "success";
-        case msg::VERDICT_FAILURE: return "failure";
-        case msg::VERDICT_FALSE_ALARM: return "false alarm";
-        case msg::VERDICT_MISSED_FAILURE: return "missed failure";
-        case msg::VERDICT_DISCARDED: return "discarded";
-    }
-    return "unknown";
 }
 
 float percentile_ms(std::vector<float> values, double q) {
@@ -214,12 +192,12 @@ bool RobotMonitor::start_episode(const msg::PolicyEmbedding& sample, MonitorOutp
     episode->outcome.evaluated_step.assign(n, 0);
     // Events that came before the episode's samples (a restart replays both histories).
     for (auto it = orphan_events_.begin(); it != orphan_events_.end();) {
-        if (!same_episode(it->episode(), ref)) {
+        if (!dds::same_episode(it->episode(), ref)) {
             ++it;
             continue;
         }
         if (it->kind() == msg::EVENT_EPISODE_END ||
-            (it->kind() == msg::EVENT_VERDICT && is_final(it->verdict()))) {
+            (it->kind() == msg::EVENT_VERDICT && dds::verdict_ends_episode(it->verdict()))) {
             episode->end_step = episode->end_step.value_or(static_cast<int>(it->step()));
             episode->known_ended = true;
         }
@@ -240,14 +218,14 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
     const msg::PolicyEmbedding& s = work.sample;
     const auto& ref = s.episode();
     for (const auto& ended : ended_) {
-        if (same_episode(ended.ref, ref)) {
+        if (dds::same_episode(ended.ref, ref)) {
             problem(InputProblem::ended_episode,
                     fmt::format("{} step {}: the episode already ended; sample ignored",
                                 describe(ref), s.step()));
             return;
         }
     }
-    if (!current_ || !same_episode(current_->ref, ref)) {
+    if (!current_ || !dds::same_episode(current_->ref, ref)) {
         if (!start_episode(s, out)) {
             return;
         }
@@ -341,7 +319,7 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
     }
     // Verdicts wait until the prefix reaches the step they judge.
     for (auto it = e.pending_verdicts.begin(); it != e.pending_verdicts.end();) {
-        if (!is_final(it->verdict()) && static_cast<int>(it->step()) <= e.last_step) {
+        if (!dds::verdict_ends_episode(it->verdict()) && static_cast<int>(it->step()) <= e.last_step) {
             apply_verdict(*it, e.outcome);
             it = e.pending_verdicts.erase(it);
         } else {
@@ -534,10 +512,10 @@ void RobotMonitor::finalize(MonitorOutputs& out) {
 
 void RobotMonitor::on_event(const msg::EpisodeEvent& event, MonitorOutputs& out) {
     const auto& ref = event.episode();
-    const bool current = current_ && same_episode(current_->ref, ref);
+    const bool current = current_ && dds::same_episode(current_->ref, ref);
     EndedEpisode* ended = nullptr;
     for (auto& candidate : ended_) {
-        if (same_episode(candidate.ref, ref)) {
+        if (dds::same_episode(candidate.ref, ref)) {
             ended = &candidate;
         }
     }
@@ -578,7 +556,7 @@ void RobotMonitor::on_event(const msg::EpisodeEvent& event, MonitorOutputs& out)
     }
     if (event.kind() == msg::EVENT_VERDICT) {
         e.pending_verdicts.push_back(event);
-        if (!is_final(event.verdict())) {
+        if (!dds::verdict_ends_episode(event.verdict())) {
             if (static_cast<int>(event.step()) <= e.last_step) {
                 apply_verdict(event, e.outcome);
                 e.pending_verdicts.pop_back();
@@ -637,7 +615,7 @@ void RobotMonitor::apply_verdict(const msg::EpisodeEvent& event, EndedEpisode& o
             : fmt::format("{}/{}", robot_id_, event.event_id());
     if (settings_.calibrations->apply(key, updates)) {
         spdlog::info("robot '{}': verdict '{}' on {}: {} calibration change(s)", robot_id_,
-                     verdict_name(event.verdict()), describe(o.ref), updates.size());
+                     dds::verdict_name(event.verdict()), describe(o.ref), updates.size());
     }
 }
 

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
 #include "armada/operator/recovery.hpp"
@@ -20,13 +21,6 @@ namespace fdds = eprosima::fastdds::dds;
 namespace {
 
 using Vec3 = Eigen::Vector3d;
-
-msg::Verdict verdict_from(const std::string& name) {
-    if (name == "failure") return msg::VERDICT_FAILURE;
-    if (name == "false_alarm") return msg::VERDICT_FALSE_ALARM;
-    if (name == "discarded") return msg::VERDICT_DISCARDED;
-    return msg::VERDICT_SUCCESS;
-}
 
 }  // namespace
 
@@ -170,7 +164,8 @@ void SimulatedOperator::Impl::work_hold(const msg::Assignment& session, const st
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    end(agent_->release(verdict_from(config_.verdict)), &SimulatedOperatorCounters::accepted);
+    end(agent_->release(dds::parse_verdict(config_.verdict).value_or(msg::VERDICT_SUCCESS)),
+        &SimulatedOperatorCounters::accepted);
     phase_ = Phase::finished;
 }
 

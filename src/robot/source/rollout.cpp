@@ -1,5 +1,7 @@
 #include "armada/robot/rollout.hpp"
 
+#include "armada/dds/episodes.hpp"
+
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
@@ -10,10 +12,6 @@
 namespace armada::robot {
 
 namespace {
-
-bool same_episode(const msg::EpisodeRef& a, const msg::EpisodeRef& b) {
-    return a.episode() == b.episode() && a.task() == b.task() && a.policy_version() == b.policy_version();
-}
 
 msg::EePose to_message(const ArmState& arm) {
     msg::EePose pose;
@@ -38,23 +36,6 @@ msg::CompressedImage compressed(const cv::Mat& image, const std::vector<std::uin
     out.format("jpeg");
     out.data(jpeg);
     return out;
-}
-
-const char* verdict_name(msg::Verdict verdict) {
-    switch (verdict) {
-        case msg::VERDICT_NONE: return "none";
-        case msg::VERDICT_SUCCESS: return "success";
-        case msg::VERDICT_FAILURE: return "failure";
-        case msg::VERDICT_FALSE_ALARM: return "false_alarm";
-        case msg::VERDICT_MISSED_FAILURE: return "missed_failure";
-        case msg::VERDICT_DISCARDED: return "discarded";
-    }
-    return "none";
-}
-
-bool ends_episode(msg::Verdict verdict) {
-    return verdict == msg::VERDICT_SUCCESS || verdict == msg::VERDICT_FAILURE ||
-           verdict == msg::VERDICT_DISCARDED || verdict == msg::VERDICT_MISSED_FAILURE;
 }
 
 bool finite(const msg::TeleopCommand& c) {
@@ -261,7 +242,7 @@ void Rollout::policy_step(std::int64_t now) {
 // ---------------------------------------------------------------- alerts and rewinds
 
 void Rollout::on_alert(const msg::FailureAlert& alert, std::int64_t now) {
-    if (mode_ != Mode::policy || !same_episode(alert.episode(), ref_) || alert.segment() != segment_ ||
+    if (mode_ != Mode::policy || !dds::same_episode(alert.episode(), ref_) || alert.segment() != segment_ ||
         static_cast<int>(alert.step()) > step_) {
         ++counters_.ignored_alerts;
         return;
@@ -450,7 +431,7 @@ void Rollout::on_operator_lost(const msg::Assignment& assignment, std::int64_t n
 }
 
 void Rollout::on_operator_event(const msg::EpisodeEvent& event, std::int64_t now) {
-    if (event.robot_id() != settings_.robot_id || !same_episode(event.episode(), ref_) ||
+    if (event.robot_id() != settings_.robot_id || !dds::same_episode(event.episode(), ref_) ||
         !from_session_operator(event.source_id().to_string())) {
         return;
     }
@@ -469,11 +450,11 @@ void Rollout::on_operator_event(const msg::EpisodeEvent& event, std::int64_t now
             return;
         case msg::EVENT_VERDICT:
             store_event({{"kind", "verdict"},
-                         {"verdict", verdict_name(event.verdict())},
+                         {"verdict", dds::verdict_name(event.verdict())},
                          {"source", event.source_id().to_string()}});
             if (event.verdict() == msg::VERDICT_FALSE_ALARM) {
                 continue_policy(now, "false alarm");
-            } else if (ends_episode(event.verdict())) {
+            } else if (dds::verdict_ends_episode(event.verdict())) {
                 end_episode(now, event.verdict(), event.source_id().to_string());
             }
             return;
@@ -642,7 +623,7 @@ void Rollout::end_episode(std::int64_t now, msg::Verdict verdict, const std::str
                            {"episode", ref_.episode()},
                            {"steps", step_},
                            {"segments", segment_ + 1},
-                           {"verdict", verdict_name(verdict)},
+                           {"verdict", dds::verdict_name(verdict)},
                            {"verdict_source", verdict_source},
                            {"policy_only", policy_only_},
                            {"intervention_steps", intervention_steps_},
@@ -667,7 +648,7 @@ void Rollout::end_episode(std::int64_t now, msg::Verdict verdict, const std::str
         ++counters_.successes;
     }
     spdlog::info("robot '{}': episode {} ended at step {}: {} ({}); {} alert(s), {} human step(s)",
-                 settings_.robot_id, ref_.episode(), step_, verdict_name(verdict), verdict_source,
+                 settings_.robot_id, ref_.episode(), step_, dds::verdict_name(verdict), verdict_source,
                  alerts_.size(), intervention_steps_);
     session_.reset();
     hold_ = HoldReason::none;
