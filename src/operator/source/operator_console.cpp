@@ -182,10 +182,6 @@ void OperatorConsole::Impl::stream_commands() {
             continue;
         }
         const Vec3 target = (sample->position * config_.scaling).cwiseMax(-max_offset_m).cwiseMin(max_offset_m);
-        msg::TeleopCommand c;
-        c.robot_id(session->robot_id());
-        c.operator_id(config_.operator_id);
-        c.assignment_id(session->assignment_id());
         std::uint64_t seq = 0;
         {
             std::lock_guard lock(mutex_);
@@ -193,12 +189,8 @@ void OperatorConsole::Impl::stream_commands() {
             last_sample_ = *sample;
             device_problem_.clear();
         }
-        c.seq(seq);
-        c.stamp_ns(now_ns());
-        c.target().position({target.x(), target.y(), target.z()});
-        c.target().rot6d({1.0, 0.0, 0.0, 0.0, 1.0, 0.0});
-        c.gripper(static_cast<float>(sample->gripper));
-        c.clutch(sample->clutch);
+        const msg::TeleopCommand c =
+            teleop_command(*session, config_.operator_id, seq, target, sample->gripper, sample->clutch);
         if (auto written = command_writer_->write(c); !written) {
             spdlog::error("{}", written.error().message);
         }

@@ -8,11 +8,11 @@
 #include <mutex>
 #include <thread>
 
-#include "armada/common/clock.hpp"
 #include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
 #include "armada/operator/recovery.hpp"
+#include "armada/operator/teleop_device.hpp"
 
 namespace armada::operator_app {
 
@@ -248,16 +248,8 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
 
 void SimulatedOperator::Impl::send_command(const msg::Assignment& session, const msg::SimState& sim) {
     const RecoveryTarget target = recovery_target(recovery_, sim, takeover_pose_);
-    msg::TeleopCommand c;
-    c.robot_id(session.robot_id());
-    c.operator_id(config_.operator_id);
-    c.assignment_id(session.assignment_id());
-    c.seq(++seq_);
-    c.stamp_ns(now_ns());
-    c.target().position({target.displacement.x(), target.displacement.y(), target.displacement.z()});
-    c.target().rot6d({1.0, 0.0, 0.0, 0.0, 1.0, 0.0});  // no rotation from the takeover pose
-    c.gripper(static_cast<float>(target.gripper));
-    c.clutch(true);
+    const msg::TeleopCommand c =
+        teleop_command(session, config_.operator_id, ++seq_, target.displacement, target.gripper, true);
     if (auto written = command_writer_->write(c); !written) {
         spdlog::error("{}", written.error().message);
         return;

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <armada/msg/control.h>
+#include <armada/msg/fleet.h>
 #include <armada/msg/sim.h>
 
 #include <functional>
@@ -56,5 +57,11 @@ Result<std::unique_ptr<TeleopDevice>> make_device(const std::string& kind);
 
 // The device kinds this build has.
 std::vector<std::string> available_devices();
+
+// A command for the session's robot as every operator sends it: a
+// displacement from the takeover pose, no rotation, stamped now.
+msg::TeleopCommand teleop_command(const msg::Assignment& session, const std::string& operator_id,
+                                  std::uint64_t seq, const Eigen::Vector3d& displacement, double gripper,
+                                  bool clutch);
 
 }  // namespace armada::operator_app
