@@ -215,6 +215,7 @@ void add_float_command(CLI::App& app, Run& run) {
     add_eval(*command, run);
     add_float_feed(*command, run);
     add_float_bench(*command, run);
+    add_float_build_library(*command, run);
 }
 
 }  // namespace armada::cli

@@ -24,10 +24,13 @@ void add_dispatch_command(CLI::App& app, Run& run);
 void add_operator_command(CLI::App& app, Run& run);
 void add_robot_command(CLI::App& app, Run& run);
 void add_record_command(CLI::App& app, Run& run);
+void add_analyze_command(CLI::App& app, Run& run);
+void add_export_command(CLI::App& app, Run& run);
 
 // `armada float` subcommands in their own files.
 void add_float_serve(CLI::App& parent, Run& run);
 void add_float_feed(CLI::App& parent, Run& run);
 void add_float_bench(CLI::App& parent, Run& run);
+void add_float_build_library(CLI::App& parent, Run& run);
 
 }  // namespace armada::cli

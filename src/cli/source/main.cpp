@@ -27,9 +27,11 @@ int main(int argc, char** argv) {
         ->capture_default_str();
 
     cli::Run run;
+    cli::add_analyze_command(app, run);
     cli::add_doctor_command(app, run);
     cli::add_config_command(app, run);
     cli::add_dispatch_command(app, run);
+    cli::add_export_command(app, run);
     cli::add_float_command(app, run);
     cli::add_operator_command(app, run);
     cli::add_record_command(app, run);

@@ -13,15 +13,6 @@
 
 namespace armada::float_core {
 
-double percentile(std::vector<double> values, double q) {
-    std::sort(values.begin(), values.end());
-    const double rank = q / 100.0 * static_cast<double>(values.size() - 1);
-    const auto below = static_cast<std::size_t>(std::floor(rank));
-    const auto above = std::min(below + 1, values.size() - 1);
-    const double fraction = rank - static_cast<double>(below);
-    return values[below] + (values[above] - values[below]) * fraction;
-}
-
 std::optional<double> Calibration::threshold() const {
     if (successes_.empty()) {
         return std::nullopt;

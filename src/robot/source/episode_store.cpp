@@ -49,7 +49,7 @@ Result<void> write_all(int fd, const void* data, std::size_t size, const std::st
 }
 
 nlohmann::json step_to_json(const StepRecord& s) {
-    return {{"kind", "step"},
+    return {{"kind", s.step == 0 ? "start" : "step"},
             {"step", s.step},
             {"segment", s.segment},
             {"source", control_source_name(s.source)},
@@ -247,6 +247,8 @@ Result<EpisodeLog> read_episode(const std::string& directory) {
                 log.header = std::move(line);
             } else if (kind == "step") {
                 log.steps.push_back(step_from_json(line));
+            } else if (kind == "start") {
+                log.start = step_from_json(line);
             } else {
                 if (kind == "rewind") {
                     const int to = line.at("to").get<int>();

@@ -185,6 +185,7 @@ void Rollout::start_episode(std::int64_t now) {
     session_operator_.clear();
     scene_reset_done_ = false;
     hold_ = HoldReason::none;
+    actions_.assign(1, StepAction{});
     backend_.mark_step(0);
     if (auto frames = observe(now)) {
         frames_.push_back(std::make_shared<const Frames>(*frames));
@@ -203,6 +204,14 @@ void Rollout::start_episode(std::int64_t now) {
              {"started_ns", now}});
         if (writer) {
             store_.emplace(std::move(writer).value());
+            if (!frames_.empty()) {
+                StepRecord start;
+                start.stamp_ns = now;
+                start.pose = pose_array(poses_.front());
+                start.gripper = poses_.front().gripper;
+                store_result(store_->append_step(std::move(start), frames_.front()->side_jpeg,
+                                                 frames_.front()->wrist_jpeg));
+            }
         } else {
             store_result(writer.error());
         }
@@ -336,6 +345,7 @@ void Rollout::finish_rewind(std::int64_t now) {
                  {"pose", pose_array(backend_.state())}});
     // The steps after t* leave the episode; the next one is t* + 1 of a new segment.
     poses_.resize(static_cast<std::size_t>(rewind_target_) + 1);
+    actions_.resize(static_cast<std::size_t>(rewind_target_) + 1);
     if (frames_.size() > static_cast<std::size_t>(rewind_target_) + 1) {
         frames_.resize(static_cast<std::size_t>(rewind_target_) + 1);
     }
@@ -688,10 +698,15 @@ std::optional<Rollout::Frames> Rollout::observe(std::int64_t now) {
     msg::Observation o;
     o.robot_id(settings_.robot_id);
     o.episode(ref_);
+    o.segment(segment_);
     o.step(static_cast<std::uint32_t>(step_));
     o.stamp_ns(now);
     o.ee_pose(to_message(arm));
     o.gripper(static_cast<float>(arm.gripper));
+    if (static_cast<std::size_t>(step_) < actions_.size()) {
+        o.action(actions_[static_cast<std::size_t>(step_)].action);
+        o.action_mode(static_cast<std::uint8_t>(actions_[static_cast<std::size_t>(step_)].source));
+    }
     if (frames.side_jpeg.size() <= msg::IMAGE_BYTES_MAX && frames.wrist_jpeg.size() <= msg::IMAGE_BYTES_MAX) {
         o.side_cam(compressed(frames.images.side, frames.side_jpeg));
         o.wrist_cam(compressed(frames.images.wrist, frames.wrist_jpeg));
@@ -702,6 +717,8 @@ std::optional<Rollout::Frames> Rollout::observe(std::int64_t now) {
 
 void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& displacement, double gripper) {
     backend_.mark_step(step_);
+    actions_.resize(static_cast<std::size_t>(step_));
+    actions_.push_back({{displacement.x(), displacement.y(), displacement.z(), gripper}, source});
     const ArmState arm = backend_.state();
     poses_.resize(static_cast<std::size_t>(step_));
     poses_.push_back(arm);
@@ -716,7 +733,7 @@ void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& di
     record.stamp_ns = now;
     record.pose = pose_array(arm);
     record.gripper = arm.gripper;
-    record.action = {displacement.x(), displacement.y(), displacement.z(), gripper};
+    record.action = actions_.back().action;
     if (settings_.publish_embeddings && frames) {
         record.embedding = policy_.embed(frames->images);
         msg::PolicyEmbedding e;

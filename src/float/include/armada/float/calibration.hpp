@@ -14,11 +14,11 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
+#include "armada/common/statistics.hpp"
 
 namespace armada::float_core {
 
-// numpy.percentile(values, q) with the default linear method; q in [0, 100].
-double percentile(std::vector<double> values, double q);
+using armada::percentile;
 
 struct CalibrationKey {
     std::string task;

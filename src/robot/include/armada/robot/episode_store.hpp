@@ -59,7 +59,8 @@ public:
     EpisodeWriter& operator=(const EpisodeWriter&) = delete;
     ~EpisodeWriter();
 
-    // Images first, then the line that refers to them.
+    // Images first, then the line that refers to them. Step 0 (before the
+    // first action, no embedding) is the episode's "start" line.
     Result<void> append_step(StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
                              const std::vector<std::uint8_t>& wrist_jpeg);
     // {"kind": ..., ...}: alert, rewind, takeover_start, takeover_end, hand_back, verdict, ...
@@ -85,6 +86,7 @@ private:
 struct EpisodeLog {
     std::string directory;
     nlohmann::json header;
+    std::optional<StepRecord> start;        // step 0: the scene before the first action
     std::vector<StepRecord> steps;          // the episode as it stands: rewound steps removed
     std::vector<StepRecord> rewound;        // steps a rewind took out, in the order they were taken
     std::vector<nlohmann::json> events;     // every non-step line after the header, in order

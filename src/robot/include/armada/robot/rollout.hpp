@@ -16,6 +16,7 @@
 #include <armada/msg/fleet.h>
 #include <armada/msg/perception.h>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -180,6 +181,11 @@ private:
     int human_floor_ = 0;                             // the last human step: never rewound through
     bool policy_only_ = true;
     int intervention_steps_ = 0;
+    struct StepAction {
+        std::array<double, 4> action{};                   // displacement xyz, gripper command
+        ControlSource source = ControlSource::robot;
+    };
+    std::vector<StepAction> actions_;                     // [t]: what produced step t, on its Observations
     nlohmann::json alerts_ = nlohmann::json::array();
     std::optional<bool> policy_would_succeed_;        // ground truth at the first alert
     std::optional<EpisodeWriter> store_;

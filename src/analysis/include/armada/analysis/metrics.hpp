@@ -1,0 +1,79 @@
+#pragma once
+
+// The paper's failure-detection metrics (eqs. 6-7) per task, round (policy
+// version) and detector, and the fleet's, computed from recorded episodes:
+//   TPR = alerted failures / failures, TNR = unalerted successes / successes,
+//   accuracy = (TPR + TNR) / 2, weighted accuracy = TPR * SR + TNR * (1 - SR),
+//   sample-level TNR = the share of evaluated policy steps of successful
+//   episodes whose index stayed at or below the threshold (a recording does
+//   not say when a failed episode started failing, so only the episodes the
+//   policy finished count), human intervention rate = human steps / steps.
+// A rate over an empty set is absent (null in JSON), never 0.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armada/recording/episode_trace.hpp"
+
+namespace armada::analysis {
+
+struct Distribution {
+    std::size_t count = 0;
+    double p50 = 0, p90 = 0, p99 = 0, max = 0, mean = 0;
+};
+Distribution distribution(const std::vector<double>& values);
+
+struct DetectionMetrics {
+    std::string task;
+    std::string policy_version;  // the round
+    std::string detector;        // "none" when no detector ran
+    std::uint32_t episodes = 0;  // labelled: policy success or failure
+    std::uint32_t successes = 0, failures = 0;
+    std::uint32_t true_positives = 0, false_negatives = 0, false_positives = 0, true_negatives = 0;
+    std::uint32_t discarded = 0, unfinished = 0;
+    std::optional<double> tpr, tnr, accuracy, weighted_accuracy, success_rate, sample_tnr;
+    std::uint64_t negative_steps = 0, true_negative_steps = 0;
+    std::optional<double> final_success_rate;  // closed with a success verdict, with or without help
+    std::uint64_t steps = 0, human_steps = 0;
+    std::optional<double> human_intervention_rate;
+    std::uint32_t rewinds = 0, rewound_steps = 0, takeovers = 0;
+    std::int64_t first_start_ns = 0;  // orders the rounds
+};
+
+struct BusyInterval {
+    std::int64_t start_ns = 0, end_ns = 0;
+    std::string robot_id;
+};
+
+struct OperatorTimeline {
+    std::string operator_id;
+    std::int64_t first_seen_ns = 0;
+    std::vector<BusyInterval> busy;
+    double busy_s = 0, observed_s = 0;
+    std::optional<double> occupancy;
+};
+
+struct FleetMetrics {
+    std::uint64_t requests = 0, served = 0, unserved = 0;
+    Distribution queue_wait_ms;     // request enqueued -> assignment active
+    Distribution alert_latency_ms;  // embedding stamped -> alert stamped
+    Distribution index_latency_ms;  // FloatIndex.latency_us
+    std::vector<OperatorTimeline> operators;
+    std::optional<double> occupancy;  // busy / observed over every operator
+    std::int64_t start_ns = 0, end_ns = 0;
+};
+
+struct Analysis {
+    std::vector<std::string> files;
+    std::vector<std::string> warnings;
+    std::uint64_t undecodable = 0;
+    std::vector<DetectionMetrics> groups;  // by task, then round in order of first start, then detector
+    FleetMetrics fleet;
+    std::vector<recording::EpisodeTrace> episodes;
+};
+
+Analysis analyze(const recording::Recording& recording);
+
+}  // namespace armada::analysis

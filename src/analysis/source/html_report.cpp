@@ -1,0 +1,248 @@
+// The HTML report: inline SVG plots drawn here, no scripts and no network.
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <map>
+#include <set>
+
+#include "armada/analysis/report.hpp"
+#include "armada/dds/episodes.hpp"
+
+namespace armada::analysis {
+
+namespace {
+
+std::string escape(const std::string& text) {
+    std::string out;
+    for (char c : text) {
+        switch (c) {
+            case '&': out += "&amp;"; break;
+            case '<': out += "&lt;"; break;
+            case '>': out += "&gt;"; break;
+            case '"': out += "&quot;"; break;
+            default: out += c;
+        }
+    }
+    return out;
+}
+
+std::string cell(const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : "&ndash;"; }
+
+constexpr const char* palette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"};
+
+// Maps data ranges onto a plot area inside an SVG of width x height.
+struct Frame {
+    double width, height, left = 46, right = 12, top = 22, bottom = 28;
+    double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+    double x(double v) const { return left + (v - x0) / std::max(x1 - x0, 1e-12) * (width - left - right); }
+    double y(double v) const { return height - bottom - (v - y0) / std::max(y1 - y0, 1e-12) * (height - top - bottom); }
+
+    std::string open(const std::string& title) const {
+        std::string s = fmt::format(R"(<svg xmlns="http://www.w3.org/2000/svg" width="{0}" height="{1}" viewBox="0 0 {0} {1}">)", width, height);
+        s += fmt::format(R"(<rect x="{}" y="{}" width="{}" height="{}" fill="#fafafa" stroke="#bbb"/>)", left, top,
+                         width - left - right, height - top - bottom);
+        s += fmt::format(R"(<text x="{}" y="14" font-size="12" font-weight="bold">{}</text>)", left, escape(title));
+        return s;
+    }
+    std::string y_ticks(int n, const char* format) const {
+        std::string s;
+        for (int i = 0; i <= n; ++i) {
+            const double v = y0 + (y1 - y0) * i / n;
+            s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="end">{}</text>)", left - 4, y(v) + 3,
+                             fmt::format(fmt::runtime(format), v));
+        }
+        return s;
+    }
+    std::string x_label(const std::string& text) const {
+        return fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)",
+                           (left + width - right) / 2, height - 4, escape(text));
+    }
+};
+
+std::string polyline(const std::vector<std::pair<double, double>>& points, const std::string& style) {
+    std::string s = "<polyline fill=\"none\" " + style + " points=\"";
+    for (const auto& [x, y] : points) s += fmt::format("{:.1f},{:.1f} ", x, y);
+    return s + "\"/>";
+}
+
+std::string rounds_plot(const Analysis& a) {
+    // One line per task for the policy's success rate and one for the human intervention rate, across rounds.
+    std::map<std::string, std::vector<const DetectionMetrics*>> by_task;
+    for (const auto& m : a.groups) {
+        auto& rounds = by_task[m.task];
+        if (rounds.empty() || rounds.back()->policy_version != m.policy_version) rounds.push_back(&m);
+    }
+    std::size_t most = 1;
+    for (const auto& [task, rounds] : by_task) most = std::max(most, rounds.size());
+    Frame f{560, 260};
+    // A single round sits in the middle.
+    f.x0 = most == 1 ? -1 : 0;
+    f.x1 = most == 1 ? 1 : static_cast<double>(most - 1);
+    f.y0 = 0;
+    f.y1 = 1;
+    f.right = 150;
+    std::string s = f.open("Success rate (solid) and human intervention rate (dashed) across rounds") + f.y_ticks(4, "{:.2f}");
+    int colour = 0;
+    for (const auto& [task, rounds] : by_task) {
+        std::vector<std::pair<double, double>> sr, hir;
+        for (std::size_t i = 0; i < rounds.size(); ++i) {
+            const double x = f.x(static_cast<double>(i));
+            if (rounds[i]->success_rate) sr.emplace_back(x, f.y(*rounds[i]->success_rate));
+            if (rounds[i]->human_intervention_rate) hir.emplace_back(x, f.y(*rounds[i]->human_intervention_rate));
+            s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", x, f.height - 14,
+                             escape(rounds[i]->policy_version));
+        }
+        const char* c = palette[colour % 7];
+        s += polyline(sr, fmt::format(R"(stroke="{}" stroke-width="2")", c));
+        s += polyline(hir, fmt::format(R"(stroke="{}" stroke-width="2" stroke-dasharray="5,3")", c));
+        for (const auto& [x, y] : sr) s += fmt::format(R"(<circle cx="{}" cy="{}" r="3" fill="{}"/>)", x, y, c);
+        for (const auto& [x, y] : hir) {
+            s += fmt::format(R"(<circle cx="{}" cy="{}" r="3" fill="white" stroke="{}"/>)", x, y, c);
+        }
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8,
+                         f.top + 14 + 14 * colour, c, escape(task));
+        ++colour;
+    }
+    return s + f.x_label("round (policy version)") + "</svg>";
+}
+
+std::string occupancy_plot(const Analysis& a) {
+    const auto& fleet = a.fleet;
+    const double row = 22;
+    Frame f{900, 60 + row * static_cast<double>(std::max<std::size_t>(fleet.operators.size(), 1))};
+    f.left = 110;
+    f.x0 = 0;
+    f.x1 = std::max(1.0, static_cast<double>(fleet.end_ns - fleet.start_ns) / 1e9);
+    f.y0 = 0;
+    f.y1 = static_cast<double>(std::max<std::size_t>(fleet.operators.size(), 1));
+    std::string s = f.open("Operator occupancy over time (busy with a robot)");
+    std::map<std::string, int> robot_colour;
+    for (std::size_t i = 0; i < fleet.operators.size(); ++i) {
+        const auto& t = fleet.operators[i];
+        const double y = f.y(static_cast<double>(i) + 1) + 3;
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" text-anchor="end">{} ({})</text>)", f.left - 4,
+                         y + row / 2, escape(t.operator_id), t.occupancy ? fmt::format("{:.0f}%", *t.occupancy * 100) : "-");
+        for (const auto& b : t.busy) {
+            const int c = robot_colour.try_emplace(b.robot_id, static_cast<int>(robot_colour.size())).first->second;
+            const double x0 = f.x(static_cast<double>(b.start_ns - fleet.start_ns) / 1e9);
+            const double x1 = f.x(static_cast<double>(b.end_ns - fleet.start_ns) / 1e9);
+            s += fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{}" fill="{}"><title>{}</title></rect>)",
+                             x0, y, std::max(1.0, x1 - x0), row - 6, palette[c % 7], escape(b.robot_id));
+        }
+    }
+    for (int i = 0; i <= 5; ++i) {
+        const double v = f.x1 * i / 5;
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{:.0f}</text>)", f.x(v),
+                         f.height - f.bottom + 12, v);
+    }
+    return s + f.x_label("seconds since the recording started") + "</svg>";
+}
+
+// The detector whose curve an episode plot shows: the one that alerted, else the first.
+std::string shown_detector(const recording::EpisodeTrace& e) {
+    if (!e.alerts.empty()) return e.alerts.front().detector().to_string();
+    return e.indices.empty() ? std::string() : e.indices.begin()->first;
+}
+
+std::string episode_plot(const recording::EpisodeTrace& e) {
+    const std::string detector = shown_detector(e);
+    const auto& points = e.indices.at(detector);
+    Frame f{300, 150};
+    f.left = 40;
+    f.x0 = 0;
+    f.y0 = 0;
+    f.x1 = 1;
+    f.y1 = 1e-9;
+    for (const auto& p : points) {
+        f.x1 = std::max(f.x1, static_cast<double>(p.step));
+        f.y1 = std::max({f.y1, p.index, p.has_threshold ? p.threshold : 0.0});
+    }
+    f.y1 *= 1.1;
+    const std::string title = fmt::format("{} #{} {} · {}", e.id.robot_id, e.id.episode, e.id.policy_version,
+                                          dds::verdict_name(e.verdict));
+    std::string s = f.open(title) + f.y_ticks(2, "{:.2g}");
+    std::map<std::uint32_t, std::vector<std::pair<double, double>>> curves, thresholds;  // per segment
+    for (const auto& p : points) {
+        curves[p.segment].emplace_back(f.x(p.step), f.y(p.index));
+        if (p.has_threshold) thresholds[p.segment].emplace_back(f.x(p.step), f.y(p.threshold));
+    }
+    const std::uint32_t last = curves.empty() ? 0 : curves.rbegin()->first;
+    for (const auto& [segment, curve] : curves) {
+        s += polyline(curve, fmt::format(R"(stroke="#1f77b4" stroke-width="1.5" opacity="{}")", segment == last ? 1.0 : 0.35));
+    }
+    for (const auto& [segment, threshold] : thresholds) {
+        s += polyline(threshold, R"(stroke="#555" stroke-width="1" stroke-dasharray="4,3")");
+    }
+    for (const auto& a : e.alerts) {
+        const double xr = f.x(a.rewind_step());
+        s += fmt::format(R"(<line x1="{0:.1f}" x2="{0:.1f}" y1="{1}" y2="{2}" stroke="#2ca02c" stroke-dasharray="3,2"/>)", xr,
+                         f.top, f.height - f.bottom);
+        s += fmt::format(R"(<circle cx="{:.1f}" cy="{:.1f}" r="4" fill="#d62728"><title>alert at {} (rewind to {})</title></circle>)",
+                         f.x(a.step()), f.y(a.index()), a.step(), a.rewind_step());
+    }
+    s += f.x_label(fmt::format("step ({}, {} human)", detector, e.human_steps()));
+    return s + "</svg>";
+}
+
+}  // namespace
+
+std::string render_html(const Analysis& a, const HtmlOptions& options) {
+    std::string h = fmt::format(R"(<!DOCTYPE html><html><head><meta charset="utf-8"><title>{}</title><style>
+body {{ font-family: "DejaVu Sans", sans-serif; margin: 20px; color: #222; }}
+table {{ border-collapse: collapse; font-size: 13px; margin-bottom: 16px; }}
+th, td {{ border: 1px solid #ccc; padding: 3px 8px; text-align: right; }}
+th {{ background: #eee; }} td.l {{ text-align: left; }}
+.grid {{ display: flex; flex-wrap: wrap; gap: 6px; }} .warn {{ color: #a40; }}
+</style></head><body><h1>{}</h1>
+)",
+                                escape(options.title), escape(options.title));
+    h += fmt::format("<p>{} recording file(s), {} episode(s), from {} robot(s).</p>\n", a.files.size(), a.episodes.size(),
+                     [&] {
+                         std::set<std::string> robots;
+                         for (const auto& e : a.episodes) robots.insert(e.id.robot_id);
+                         return robots.size();
+                     }());
+    for (const auto& w : a.warnings) h += "<p class=\"warn\">" + escape(w) + "</p>\n";
+
+    h += "<h2>Failure detection per task and round</h2>\n<table><tr><th>task</th><th>round</th><th>detector</th>"
+         "<th>episodes</th><th>failures</th><th>successes</th><th>TPR</th><th>TNR</th><th>accuracy</th>"
+         "<th>weighted acc.</th><th>sample TNR</th><th>success rate</th><th>final success</th>"
+         "<th>human intervention</th><th>rewinds</th></tr>\n";
+    for (const auto& m : a.groups) {
+        h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+                         "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                         escape(m.task), escape(m.policy_version), escape(m.detector), m.episodes, m.failures, m.successes,
+                         cell(m.tpr), cell(m.tnr), cell(m.accuracy), cell(m.weighted_accuracy), cell(m.sample_tnr),
+                         cell(m.success_rate), cell(m.final_success_rate), cell(m.human_intervention_rate), m.rewinds);
+    }
+    h += "</table>\n" + rounds_plot(a) + "\n";
+
+    const auto& f = a.fleet;
+    h += "<h2>Fleet</h2>\n<table><tr><th>measure</th><th>count</th><th>p50</th><th>p90</th><th>p99</th><th>max</th></tr>\n";
+    for (const auto& [name, d] : {std::pair{"queue wait (ms)", f.queue_wait_ms}, std::pair{"alert latency (ms)", f.alert_latency_ms},
+                                  std::pair{"index latency (ms)", f.index_latency_ms}}) {
+        h += fmt::format("<tr><td class=l>{}</td><td>{}</td><td>{:.2f}</td><td>{:.2f}</td><td>{:.2f}</td><td>{:.2f}</td></tr>\n",
+                         name, d.count, d.p50, d.p90, d.p99, d.max);
+    }
+    h += fmt::format("</table><p>{} request(s), {} served, {} unserved; operator occupancy {}.</p>\n", f.requests, f.served,
+                     f.unserved, cell(f.occupancy));
+    h += occupancy_plot(a) + "\n";
+
+    h += "<h2>FLOAT curves</h2>\n<p>λ per step (earlier segments faded), Λ dashed, alerts red, rewind targets green.</p>\n<div class=grid>\n";
+    std::size_t drawn = 0, skipped = 0;
+    for (const auto& e : a.episodes) {
+        if (shown_detector(e).empty()) continue;
+        if (drawn < options.max_episode_plots) {
+            h += episode_plot(e) + "\n";
+            ++drawn;
+        } else {
+            ++skipped;
+        }
+    }
+    h += "</div>\n";
+    if (skipped > 0) h += fmt::format("<p>{} more episode(s) not drawn (see the JSON output).</p>\n", skipped);
+    return h + "</body></html>\n";
+}
+
+}  // namespace armada::analysis

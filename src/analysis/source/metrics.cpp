@@ -1,0 +1,215 @@
+#include "armada/analysis/metrics.hpp"
+
+#include <algorithm>
+#include <map>
+#include <numeric>
+#include <set>
+#include <tuple>
+
+#include "armada/common/statistics.hpp"
+
+namespace armada::analysis {
+
+using recording::EpisodeTrace;
+using recording::Outcome;
+
+Distribution distribution(const std::vector<double>& values) {
+    Distribution d;
+    d.count = values.size();
+    if (values.empty()) {
+        return d;
+    }
+    d.p50 = percentile(values, 50);
+    d.p90 = percentile(values, 90);
+    d.p99 = percentile(values, 99);
+    d.max = *std::max_element(values.begin(), values.end());
+    d.mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+    return d;
+}
+
+namespace {
+
+std::optional<double> ratio(std::uint64_t part, std::uint64_t whole) {
+    if (whole == 0) {
+        return std::nullopt;
+    }
+    return static_cast<double>(part) / static_cast<double>(whole);
+}
+
+void count(DetectionMetrics& m, const EpisodeTrace& e) {
+    if (m.first_start_ns == 0 || e.start_ns < m.first_start_ns) m.first_start_ns = e.start_ns;
+    switch (e.outcome) {
+        case Outcome::discarded: ++m.discarded; return;
+        case Outcome::unfinished: ++m.unfinished; return;
+        default: break;
+    }
+    ++m.episodes;
+    const bool alerted = m.detector != "none" && e.first_alert_step(m.detector).has_value();
+    if (e.outcome == Outcome::policy_failure) {
+        ++m.failures;
+        ++(alerted ? m.true_positives : m.false_negatives);
+    } else {
+        ++m.successes;
+        ++(alerted ? m.false_positives : m.true_negatives);
+        if (const auto points = e.indices.find(m.detector); points != e.indices.end()) {
+            for (const auto& p : points->second) {
+                if (!p.human && p.has_threshold) {
+                    ++m.negative_steps;
+                    m.true_negative_steps += p.index <= p.threshold ? 1 : 0;
+                }
+            }
+        }
+    }
+    m.final_success_rate = m.final_success_rate.value_or(0.0) + (e.verdict == msg::VERDICT_SUCCESS ? 1.0 : 0.0);
+    m.steps += e.steps.size();
+    m.human_steps += e.human_steps();
+    m.rewinds += static_cast<std::uint32_t>(std::count_if(e.events.begin(), e.events.end(),
+                                                          [](const auto& ev) { return ev.kind() == msg::EVENT_REWIND_DONE; }));
+    m.rewound_steps += e.rewound_steps;
+    m.takeovers += e.takeovers;
+}
+
+void finish(DetectionMetrics& m) {
+    m.tpr = ratio(m.true_positives, m.failures);
+    m.tnr = ratio(m.true_negatives, m.successes);
+    m.success_rate = ratio(m.successes, m.episodes);
+    if (m.tpr && m.tnr) {
+        m.accuracy = (*m.tpr + *m.tnr) / 2.0;
+        m.weighted_accuracy = *m.tpr * *m.success_rate + *m.tnr * (1.0 - *m.success_rate);
+    }
+    m.sample_tnr = ratio(m.true_negative_steps, m.negative_steps);
+    if (m.final_success_rate) {
+        *m.final_success_rate /= static_cast<double>(m.episodes);
+    }
+    m.human_intervention_rate = ratio(m.human_steps, m.steps);
+}
+
+std::vector<DetectionMetrics> detection_metrics(const std::vector<EpisodeTrace>& episodes) {
+    // The detectors that ran for each (task, round).
+    std::map<std::pair<std::string, std::string>, std::set<std::string>> detectors;
+    for (const auto& e : episodes) {
+        auto& names = detectors[{e.id.task, e.id.policy_version}];
+        for (const auto& [name, points] : e.indices) names.insert(name);
+        for (const auto& a : e.alerts) names.insert(a.detector().to_string());
+    }
+    std::vector<DetectionMetrics> groups;
+    for (auto& [key, names] : detectors) {
+        if (names.empty()) names.insert("none");
+        for (const auto& name : names) {
+            DetectionMetrics m;
+            m.task = key.first;
+            m.policy_version = key.second;
+            m.detector = name;
+            for (const auto& e : episodes) {
+                if (e.id.task == m.task && e.id.policy_version == m.policy_version) count(m, e);
+            }
+            finish(m);
+            groups.push_back(std::move(m));
+        }
+    }
+    std::stable_sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) {
+        return std::tie(a.task, a.first_start_ns, a.detector) < std::tie(b.task, b.first_start_ns, b.detector);
+    });
+    return groups;
+}
+
+void queue_metrics(const recording::Recording& r, FleetMetrics& f) {
+    std::map<std::string, std::int64_t> enqueued;
+    for (const auto& s : r.requests) {
+        enqueued.try_emplace(s.msg.request_id().to_string(), s.msg.enqueued_ns());
+    }
+    std::map<std::string, std::int64_t> activated;
+    for (const auto& s : r.assignments) {
+        if (s.msg.state() == msg::ASSIGNMENT_ACTIVE) activated.try_emplace(s.msg.request_id().to_string(), s.msg.stamp_ns());
+    }
+    std::vector<double> waits;
+    for (const auto& [id, at] : enqueued) {
+        const auto active = activated.find(id);
+        if (active == activated.end()) {
+            ++f.unserved;
+            continue;
+        }
+        ++f.served;
+        waits.push_back(static_cast<double>(active->second - at) / 1e6);
+    }
+    f.requests = enqueued.size();
+    f.queue_wait_ms = distribution(waits);
+}
+
+void latency_metrics(const recording::Recording& r, FleetMetrics& f) {
+    using StepKey = std::tuple<std::string, std::string, std::string, std::uint32_t, std::uint32_t, std::uint32_t>;
+    auto key = [](const auto& m) {
+        return StepKey{m.robot_id().to_string(), m.episode().task().to_string(), m.episode().policy_version().to_string(), m.episode().episode(),
+                       m.segment(), m.step()};
+    };
+    std::map<StepKey, std::int64_t> stamped;
+    for (const auto& e : r.embeddings) stamped.try_emplace(key(e.msg), e.msg.stamp_ns());
+    std::vector<double> alert_ms;
+    for (const auto& a : r.alerts) {
+        if (const auto e = stamped.find(key(a.msg)); e != stamped.end()) {
+            alert_ms.push_back(static_cast<double>(a.msg.stamp_ns() - e->second) / 1e6);
+        }
+    }
+    std::vector<double> index_ms;
+    index_ms.reserve(r.indices.size());
+    for (const auto& i : r.indices) index_ms.push_back(i.msg.latency_us() / 1e3);
+    f.alert_latency_ms = distribution(alert_ms);
+    f.index_latency_ms = distribution(index_ms);
+}
+
+void operator_metrics(const recording::Recording& r, FleetMetrics& f) {
+    std::map<std::string, std::vector<const msg::OperatorStatus*>> by_operator;
+    for (const auto& s : r.operators) by_operator[s.msg.operator_id().to_string()].push_back(&s.msg);
+    double busy_total = 0, observed_total = 0;
+    for (auto& [id, statuses] : by_operator) {
+        std::stable_sort(statuses.begin(), statuses.end(), [](auto* a, auto* b) { return a->stamp_ns() < b->stamp_ns(); });
+        OperatorTimeline t;
+        t.operator_id = id;
+        t.first_seen_ns = statuses.front()->stamp_ns();
+        std::optional<BusyInterval> open;
+        for (const auto* s : statuses) {
+            const bool busy = s->state() == msg::OPERATOR_BUSY;
+            if (open && (!busy || s->robot_id().to_string() != open->robot_id)) {
+                open->end_ns = s->stamp_ns();
+                t.busy.push_back(*open);
+                open.reset();
+            }
+            if (busy && !open) open = BusyInterval{s->stamp_ns(), 0, s->robot_id().to_string()};
+        }
+        const std::int64_t end = std::max<std::int64_t>(f.end_ns, statuses.back()->stamp_ns());
+        if (open) {
+            open->end_ns = end;
+            t.busy.push_back(*open);
+        }
+        for (const auto& b : t.busy) t.busy_s += static_cast<double>(b.end_ns - b.start_ns) / 1e9;
+        t.observed_s = static_cast<double>(end - t.first_seen_ns) / 1e9;
+        if (t.observed_s > 0) t.occupancy = t.busy_s / t.observed_s;
+        busy_total += t.busy_s;
+        observed_total += t.observed_s;
+        f.operators.push_back(std::move(t));
+    }
+    if (observed_total > 0) f.occupancy = busy_total / observed_total;
+}
+
+}  // namespace
+
+Analysis analyze(const recording::Recording& recording) {
+    Analysis a;
+    a.files = recording.files;
+    a.warnings = recording.warnings;
+    a.undecodable = recording.undecodable;
+    a.episodes = recording::episode_traces(recording);
+    a.groups = detection_metrics(a.episodes);
+    a.fleet.start_ns = static_cast<std::int64_t>(recording.start_time);
+    a.fleet.end_ns = static_cast<std::int64_t>(recording.end_time);
+    for (const auto& e : a.episodes) {
+        if (e.start_ns != 0 && (a.fleet.start_ns == 0 || e.start_ns < a.fleet.start_ns)) a.fleet.start_ns = e.start_ns;
+        a.fleet.end_ns = std::max(a.fleet.end_ns, e.end_ns);
+    }
+    queue_metrics(recording, a.fleet);
+    latency_metrics(recording, a.fleet);
+    operator_metrics(recording, a.fleet);
+    return a;
+}
+
+}  // namespace armada::analysis

@@ -1,0 +1,155 @@
+#include "armada/recording/recording.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <map>
+
+#include "armada/dds/topics.hpp"
+#include "armada/mcap/mcap.hpp"
+
+namespace armada::recording {
+
+namespace {
+
+constexpr std::size_t max_warnings_per_file = 5;
+
+template <class T>
+bool decode(const std::vector<std::uint8_t>& bytes, T& out) {
+    typename dds::TopicTraits<T>::PubSubType type;
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+    std::memcpy(payload.data, bytes.data(), bytes.size());
+    payload.length = static_cast<std::uint32_t>(bytes.size());
+    try {
+        return type.deserialize(&payload, &out);
+    } catch (...) {
+        return false;  // fastcdr throws on a payload that ends early
+    }
+}
+
+using Sink = std::function<bool(const mcap::Message&)>;
+
+template <class T>
+void add_sink(std::map<std::string, Sink>& sinks, std::vector<Stamped<T>>& into) {
+    sinks[std::string(dds::TopicTraits<T>::name)] = [&into](const mcap::Message& m) {
+        Stamped<T> s;
+        s.log_time = m.log_time;
+        if (!decode(m.data, s.msg)) {
+            return false;
+        }
+        into.push_back(std::move(s));
+        return true;
+    };
+}
+
+template <class T>
+void sort_by_log_time(std::vector<Stamped<T>>& v) {
+    std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.log_time < b.log_time; });
+}
+
+}  // namespace
+
+Result<std::vector<std::string>> recording_files(const std::vector<std::string>& paths) {
+    namespace fs = std::filesystem;
+    std::vector<std::string> files;
+    for (const auto& path : paths) {
+        std::error_code ec;
+        if (fs::is_directory(path, ec)) {
+            std::vector<std::string> inside;
+            for (const auto& entry : fs::directory_iterator(path, ec)) {
+                if (entry.path().extension() == ".mcap") inside.push_back(entry.path().string());
+            }
+            if (inside.empty()) {
+                return Error{fmt::format("{}: a folder without .mcap files", path)};
+            }
+            std::sort(inside.begin(), inside.end());
+            files.insert(files.end(), inside.begin(), inside.end());
+        } else if (fs::exists(path, ec)) {
+            files.push_back(path);
+        } else {
+            return Error{fmt::format("{}: no such file or folder", path)};
+        }
+    }
+    return files;
+}
+
+Result<Recording> load(const std::vector<std::string>& paths, const LoadOptions& options) {
+    Recording r;
+    std::map<std::string, Sink> sinks;
+    if (options.observations) {
+        add_sink(sinks, r.observations);
+    }
+    add_sink(sinks, r.embeddings);
+    add_sink(sinks, r.indices);
+    add_sink(sinks, r.alerts);
+    add_sink(sinks, r.thresholds);
+    add_sink(sinks, r.requests);
+    add_sink(sinks, r.operators);
+    add_sink(sinks, r.assignments);
+    add_sink(sinks, r.events);
+    std::map<std::string, std::string> type_names;
+    for (const auto& topic : dds::topic_catalogue()) {
+        type_names[topic.name] = topic.type_name;
+    }
+    bool any = false;
+    for (const auto& path : paths) {
+        auto contents = mcap::read_file(path);
+        if (!contents) {
+            return contents.error();
+        }
+        r.files.push_back(path);
+        if (!contents->complete) {
+            r.warnings.push_back(fmt::format("{}: {}; read its {} complete chunk(s)", path,
+                                             contents->truncation, contents->chunks));
+        }
+        std::map<std::uint16_t, const Sink*> by_channel;
+        for (const auto& [id, channel] : contents->channels) {
+            const auto sink = sinks.find(channel.topic);
+            if (sink == sinks.end()) {
+                continue;
+            }
+            const auto schema = contents->schemas.find(channel.schema_id);
+            const std::string schema_name = schema == contents->schemas.end() ? "" : schema->second.name;
+            if (channel.message_encoding != "cdr" || schema_name != type_names[channel.topic]) {
+                r.warnings.push_back(fmt::format("{}: channel '{}' holds '{}' in '{}', not {} in cdr: skipped", path,
+                                                 channel.topic, schema_name, channel.message_encoding,
+                                                 type_names[channel.topic]));
+                continue;
+            }
+            by_channel[id] = &sink->second;
+        }
+        std::size_t file_warnings = 0;
+        for (const auto& m : contents->messages) {
+            if (!any || m.log_time < r.start_time) r.start_time = m.log_time;
+            r.end_time = std::max(r.end_time, m.log_time);
+            any = true;
+            const auto sink = by_channel.find(m.channel_id);
+            if (sink == by_channel.end()) {
+                continue;
+            }
+            if (!(*sink->second)(m)) {
+                ++r.undecodable;
+                if (file_warnings++ < max_warnings_per_file) {
+                    r.warnings.push_back(fmt::format("{}: message {} on '{}' (log time {}) does not decode: skipped",
+                                                     path, m.sequence, contents->channels[m.channel_id].topic,
+                                                     m.log_time));
+                }
+            }
+        }
+    }
+    sort_by_log_time(r.observations);
+    sort_by_log_time(r.embeddings);
+    sort_by_log_time(r.indices);
+    sort_by_log_time(r.alerts);
+    sort_by_log_time(r.thresholds);
+    sort_by_log_time(r.requests);
+    sort_by_log_time(r.operators);
+    sort_by_log_time(r.assignments);
+    sort_by_log_time(r.events);
+    return r;
+}
+
+}  // namespace armada::recording
