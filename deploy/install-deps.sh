@@ -8,9 +8,9 @@ PACKAGES=(
   libfastrtps-dev fastddsgen fastdds-tools
   libeigen3-dev libopencv-dev libyaml-cpp-dev
   catch2 libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
-  libzstd-dev zlib1g-dev libsystemd-dev libspnav-dev
-  xvfb xdotool
-  python3 python3-numpy python3-pot python3-onnx
+  libzstd-dev zlib1g-dev libsystemd-dev libspnav-dev libblosc-dev libhdf5-dev
+  xvfb xdotool chromium fonts-dejavu-core
+  python3 python3-numpy python3-pot python3-onnx python3-zarr python3-h5py python3-zstandard
 )
 
 missing=()

@@ -171,3 +171,16 @@ armada_add_test(operator_console_tests
   SOURCES operator/test_operator_console.cpp
   LIBS armada::operator armada::robot armada::dds fmt::fmt)
 target_compile_definitions(operator_console_tests PRIVATE XVFB="${XVFB_EXECUTABLE}" XDOTOOL="${XDOTOOL_EXECUTABLE}")
+
+armada_add_test(analysis_tests
+  SOURCES analysis/test_analysis.cpp
+  LIBS armada::analysis armada::recording armada::mcap armada::dds)
+target_include_directories(analysis_tests PRIVATE analysis)
+
+find_program(ARMADA_CHROMIUM chromium REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+armada_add_test(analyze_cli_tests
+  SOURCES analysis/test_analyze_cli.cpp
+  LIBS armada::mcap armada::dds ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+target_include_directories(analyze_cli_tests PRIVATE analysis ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(analyze_cli_tests PRIVATE ARMADA_CHROMIUM="${ARMADA_CHROMIUM}")

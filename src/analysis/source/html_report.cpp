@@ -30,6 +30,8 @@ std::string escape(const std::string& text) {
 std::string cell(const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : "&ndash;"; }
 
 constexpr const char* palette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"};
+// Robots on the occupancy timeline: none of the curve, alert and rewind colours.
+constexpr const char* robot_palette[] = {"#9467bd", "#ff7f0e", "#8c564b", "#17becf", "#7f7f7f", "#bcbd22"};
 
 // Maps data ranges onto a plot area inside an SVG of width x height.
 struct Frame {
@@ -128,7 +130,7 @@ std::string occupancy_plot(const Analysis& a) {
             const double x0 = f.x(static_cast<double>(b.start_ns - fleet.start_ns) / 1e9);
             const double x1 = f.x(static_cast<double>(b.end_ns - fleet.start_ns) / 1e9);
             s += fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{}" fill="{}"><title>{}</title></rect>)",
-                             x0, y, std::max(1.0, x1 - x0), row - 6, palette[c % 7], escape(b.robot_id));
+                             x0, y, std::max(1.0, x1 - x0), row - 6, robot_palette[c % 6], escape(b.robot_id));
         }
     }
     for (int i = 0; i <= 5; ++i) {
