@@ -184,3 +184,8 @@ armada_add_test(analyze_cli_tests
   LIBS armada::mcap armada::dds ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 target_include_directories(analyze_cli_tests PRIVATE analysis ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(analyze_cli_tests PRIVATE ARMADA_CHROMIUM="${ARMADA_CHROMIUM}")
+
+armada_add_test(export_tests
+  SOURCES export/test_export.cpp
+  LIBS armada::robot armada::mcap armada::dds ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+target_include_directories(export_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
