@@ -9,6 +9,10 @@ max_steps: 160                  # episode length cap L (<= 1000, the policy_embe
 episodes: 0                     # 0: run episodes until stopped
 pause_between_episodes_s: 0.5
 data_dir: /var/lib/armada/episodes   # the episode store; "" for none
+start:                          # before the first episode, wait (at most timeout_s) until
+  wait_for_observers: 0         #   this many readers subscribe to the observations (recorder, consoles)
+  wait_for_detector: false      #   a FLOAT service subscribes to the embeddings
+  timeout_s: 10
 rewind:
   max_speed_mps: 0.25
   max_accel_mps2: 1.0

@@ -155,9 +155,11 @@ armada_add_test(mcap_tests
   SOURCES mcap/test_mcap.cpp
   LIBS armada::mcap)
 
+find_package(ZLIB REQUIRED)
 armada_add_test(record_process_tests
-  SOURCES record/test_record_processes.cpp
-  LIBS armada::mcap armada::dds nlohmann_json::nlohmann_json fmt::fmt)
+  SOURCES record/test_record_processes.cpp record/test_recorded_session.cpp
+  LIBS armada::mcap armada::dds armada::robot nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB
+  TIMEOUT 300)
 
 armada_add_test(operator_tests
   SOURCES operator/test_console_parts.cpp

@@ -38,5 +38,6 @@ constexpr int operator_console = 139;
 constexpr int record_round_trip = 140;
 constexpr int record_killed = 141;
 constexpr int record_unwritable = 142;
+constexpr int record_session = 143;
 
 }  // namespace armada::test::domain

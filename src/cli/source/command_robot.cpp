@@ -34,6 +34,7 @@ struct RobotArgs {
     std::optional<int> max_steps;
     std::optional<double> rate;
     std::optional<std::string> data_dir;
+    std::optional<int> wait_for_observers;
     bool json = false;
 };
 
@@ -92,6 +93,7 @@ int run_robot(const RobotArgs& args) {
     config.max_steps = args.max_steps.value_or(config.max_steps);
     config.control_rate_hz = args.rate.value_or(config.control_rate_hz);
     config.data_dir = args.data_dir.value_or(config.data_dir);
+    config.start_wait_for_observers = args.wait_for_observers.value_or(config.start_wait_for_observers);
     if (config.robot_id.empty() || config.task.empty()) {
         spdlog::error("--id and --task: a robot id and a task are required (or robot_id and task in --config)");
         return exit_usage_error;
@@ -162,6 +164,10 @@ void add_robot_command(CLI::App& app, Run& run) {
     command->add_option("--rate", args->rate, "Control rate in Hz (overrides control_rate_hz)")
         ->check(CLI::Range(0.1, 1000.0));
     command->add_option("--data-dir", args->data_dir, "Episode store folder (overrides data_dir)");
+    command->add_option("--wait-for-observers", args->wait_for_observers,
+                        "Before the first episode, wait for this many observation subscribers, e.g. a recorder "
+                        "(overrides start.wait_for_observers)")
+        ->check(CLI::Range(0, 64));
     args->dds.add_to(*command);
     command->add_flag("--json", args->json, "Print the summary at exit as JSON");
     command->callback([&run, args] { run = [args] { return run_robot(*args); }; });

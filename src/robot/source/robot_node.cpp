@@ -22,6 +22,7 @@ public:
 
     Result<void> start();
     RobotNodeSummary run(const std::function<bool()>& stop, const std::function<void()>& after_cycle);
+    void wait_for_subscribers(const std::function<bool()>& stop);
     void shutdown();
 
 private:
@@ -227,12 +228,35 @@ void RobotNode::Impl::publish(RolloutOutputs outputs) {
     }
 }
 
+void RobotNode::Impl::wait_for_subscribers(const std::function<bool()>& stop) {
+    const int observers = config_.start_wait_for_observers;
+    const bool detector = config_.start_wait_for_detector && embedding_writer_;
+    if (observers == 0 && !detector) {
+        return;
+    }
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.start_timeout_s);
+    const auto slice = std::chrono::milliseconds(100);
+    while (!stop()) {
+        const bool seen = observation_writer_->wait_for_matched(observers, slice) &&
+                          (!detector || embedding_writer_->wait_for_matched(1, slice));
+        if (seen) {
+            return;
+        }
+        if (std::chrono::steady_clock::now() >= deadline) {
+            spdlog::warn("robot '{}': starting without the subscribers start: asks for ({} observer(s){}) after {} s",
+                         config_.robot_id, observers, detector ? ", a FLOAT service" : "", config_.start_timeout_s);
+            return;
+        }
+    }
+}
+
 RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop,
                                       const std::function<void()>& after_cycle) {
     using clock = std::chrono::steady_clock;
     const auto period = std::chrono::duration_cast<clock::duration>(
         std::chrono::duration<double>(1.0 / config_.control_rate_hz));
     RobotNodeSummary summary;
+    wait_for_subscribers(stop);
     std::vector<double> cycle_ms;
     auto next = clock::now();
     while (!stop() && rollout_->mode() != Mode::finished) {

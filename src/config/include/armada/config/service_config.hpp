@@ -121,6 +121,12 @@ struct RobotConfig {
     int max_steps = 300;                     // episode length cap L
     int episodes = 0;                        // episodes to run, then exit; 0: until stopped
     double pause_between_episodes_s = 0.5;
+    // Before the first episode: wait until this many readers (a recorder, an
+    // operator console) subscribe to the observations, and, when asked, until
+    // a FLOAT service subscribes to the embeddings; start anyway after timeout.
+    int start_wait_for_observers = 0;
+    bool start_wait_for_detector = false;
+    double start_timeout_s = 10.0;
     std::string data_dir = "episodes";       // the episode store; empty: none
     double rewind_max_speed_mps = 0.25;
     double rewind_max_accel_mps2 = 1.0;
