@@ -222,6 +222,7 @@ RobotConfig read_robot(MapReader& root) {
     c.start_wait_for_observers = start.optional("wait_for_observers", c.start_wait_for_observers, in_range(0, 64));
     c.start_wait_for_detector = start.optional("wait_for_detector", c.start_wait_for_detector);
     c.start_timeout_s = start.optional("timeout_s", c.start_timeout_s, in_range(0.0, 3600.0));
+    start.finish();
 
     MapReader rewind = root.map("rewind");
     c.rewind_max_speed_mps = rewind.optional("max_speed_mps", c.rewind_max_speed_mps,

@@ -192,7 +192,8 @@ void RobotQueueAgent::Impl::on_assignment(const msg::Assignment& a) {
             if (serving_this) {
                 return;  // republished
             }
-            const bool ours = a.assignment_id() == offered_id_ || (for_request && phase_ != Phase::idle);
+            // A late copy of an assignment already released is not a new session.
+            const bool ours = phase_ != Phase::idle && (a.assignment_id() == offered_id_ || for_request);
             if (!ours) {
                 return;
             }
