@@ -9,12 +9,15 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "armada/common/clock.hpp"
@@ -40,6 +43,20 @@ msg::CompressedImage image(std::size_t bytes, std::uint32_t seed) {
     return img;
 }
 
+// User and system CPU time of a process so far (/proc/<pid>/stat fields 14 and 15).
+double cpu_seconds(pid_t pid) {
+    std::ifstream in(fmt::format("/proc/{}/stat", pid));
+    std::string stat;
+    std::getline(in, stat);
+    std::istringstream fields(stat.substr(stat.rfind(')') + 2));
+    std::string field;
+    double ticks = 0;
+    for (int n = 3; fields >> field && n <= 15; ++n) {
+        if (n >= 14) ticks += std::stod(field);
+    }
+    return ticks / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -50,6 +67,7 @@ int main(int argc, char** argv) {
     double seconds = 20.0;
     int domain = 224;
     std::string output = "record-bench";
+    std::string compression = "zstd";
     bool json = false;
     app.add_option("--robots", robots)->capture_default_str();
     app.add_option("--rate", rate_hz, "Observations per robot per second (each with two images)")->capture_default_str();
@@ -57,6 +75,9 @@ int main(int argc, char** argv) {
     app.add_option("--seconds", seconds)->capture_default_str();
     app.add_option("--domain", domain)->capture_default_str();
     app.add_option("--output", output)->capture_default_str();
+    app.add_option("--compression", compression, "The recorder's chunk compression: zstd or none")
+        ->check(CLI::IsMember({"zstd", "none"}))
+        ->capture_default_str();
     app.add_flag("--json", json);
     CLI11_PARSE(app, argc, argv);
     armada::logging::init({"record_bench", "", spdlog::level::info});
@@ -78,9 +99,11 @@ int main(int argc, char** argv) {
         spdlog::error("cannot create the bench's reader or writer");
         return 1;
     }
-    auto recorder = armada::spawn_process(ARMADA_BINARY, {"record", "--output", output, "--topics", "armada/observation",
-                                                          "--domain", std::to_string(domain), "--profile", "loopback",
-                                                          "--json"});
+    const std::string config = output + ".yaml";
+    std::ofstream(config) << "compression: " << compression << "\n";
+    auto recorder = armada::spawn_process(ARMADA_BINARY, {"record", "--config", config, "--output", output, "--topics",
+                                                          "armada/observation", "--domain", std::to_string(domain),
+                                                          "--profile", "loopback", "--json"});
     if (!recorder || !writer->wait_for_matched(2, std::chrono::seconds(30))) {
         spdlog::error("the recorder did not come up");
         return 1;
@@ -95,6 +118,7 @@ int main(int argc, char** argv) {
         o.side_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r)));
         o.wrist_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r + 100)));
     }
+    const double cpu_before = cpu_seconds(recorder.value());
     const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(1.0 / rate_hz));
     const auto began = std::chrono::steady_clock::now();
@@ -112,6 +136,8 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_until(next);
     }
     std::this_thread::sleep_for(std::chrono::seconds(1));  // the last samples in flight (a bench, not a test)
+    const double busy = (cpu_seconds(recorder.value()) - cpu_before) /
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
     ::kill(recorder.value(), SIGINT);
     int status = 0;
     ::waitpid(recorder.value(), &status, 0);
@@ -137,14 +163,17 @@ int main(int argc, char** argv) {
                                 {"recorded_share_of_bare", delivered > 0 ? static_cast<double>(recorded) / static_cast<double>(delivered.load()) : 0.0},
                                 {"offered_mb_per_s", payload_mb_s},
                                 {"file_mb", static_cast<double>(bytes) / 1e6},
+                                {"recorder_cpu_share", busy},
                                 {"recorder_exit", WIFEXITED(status) ? WEXITSTATUS(status) : -1}};
     if (json) {
         std::cout << result.dump(2) << '\n';
     } else {
         std::cout << fmt::format("{} robots x {} Hz x 2 x {} KiB = {:.1f} MB/s offered for {} s: published {}, bare "
-                                 "reader {}, recorded {} ({:.4f} of the bare reader), file {:.1f} MB\n",
+                                 "reader {}, recorded {} ({:.4f} of the bare reader), file {:.1f} MB, recorder CPU "
+                                 "{:.0f} % of a core\n",
                                  robots, rate_hz, image_kb, payload_mb_s, seconds, published, delivered.load(), recorded,
-                                 result["recorded_share_of_bare"].get<double>(), result["file_mb"].get<double>());
+                                 result["recorded_share_of_bare"].get<double>(), result["file_mb"].get<double>(),
+                                 busy * 100);
     }
     return 0;
 }

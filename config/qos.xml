@@ -7,14 +7,16 @@
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
-    <!-- observation: Camera frames and pose at the control rate: only the newest matters; a lost frame is replaced by the next. -->
+    <!-- observation: Camera frames and pose at the control rate. Viewers read best effort (only the newest matters);
+       the writer is reliable with the last 8 per robot so a recorder, which reads reliably, gets frames the
+       shared-memory transport drops in a burst sent again. Keep-last: writing never blocks the control loop. -->
     <data_writer profile_name="observation.writer">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-        <resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance><allocated_samples>64</allocated_samples></resourceLimitsQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+        <resourceLimitsQos><max_samples>2048</max_samples><max_instances>256</max_instances><max_samples_per_instance>8</max_samples_per_instance><allocated_samples>64</allocated_samples></resourceLimitsQos>
       </topic>
       <qos>
-        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>

@@ -183,6 +183,15 @@ Result<fdds::Topic*> Participant::find_or_create_topic(
     return topic;
 }
 
+Result<fdds::DataWriterQos> Participant::writer_profile_qos(std::string_view topic_profile) const {
+    const std::string profile = profile_or_default("", topic_profile, "writer");
+    fdds::DataWriterQos qos;
+    if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+        return Error{fmt::format("no data_writer profile '{}' (config/qos.xml)", profile)};
+    }
+    return qos;
+}
+
 Result<std::unique_ptr<detail::WriterHandle>> Participant::create_writer_handle(
     fdds::Topic* topic, std::string_view default_profile, const WriterOptions& options) {
     const std::string profile = profile_or_default(options.profile, default_profile, "writer");

@@ -121,7 +121,16 @@ Result<void> Recorder::Impl::subscribe() {
     dds::ReaderOptions<dds::RawSample> options;
     // Keep-last-1 topics (camera frames) would lose a frame whenever a newer one
     // arrives before the listener took the last: the recorder keeps more.
-    options.adjust_qos = [](fdds::DataReaderQos& qos) {
+    // Ask for what the writers offer: viewers read camera frames best effort,
+    // the recorder reliably, so frames the shared-memory transport drops in a
+    // burst are sent again (the writers keep the last few per robot).
+    auto offered = participant_->writer_profile_qos<T>();
+    if (!offered) {
+        return offered.error();
+    }
+    const auto reliability = offered->reliability().kind;
+    options.adjust_qos = [reliability](fdds::DataReaderQos& qos) {
+        qos.reliability().kind = reliability;
         constexpr std::int32_t recorder_depth = 64;
         if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS && qos.history().depth < recorder_depth) {
             qos.history().depth = recorder_depth;

@@ -283,6 +283,13 @@ public:
         return Reader<RawSample>(std::move(handle).value());
     }
 
+    // The QoS T's writers use (its "<profile>.writer" in config/qos.xml): what a recorder can ask for.
+    template <class T>
+    Result<fdds::DataWriterQos> writer_profile_qos() const {
+        return writer_profile_qos(TopicTraits<T>::profile);
+    }
+    Result<fdds::DataWriterQos> writer_profile_qos(std::string_view topic_profile) const;
+
     fdds::DomainParticipant* native() const { return participant_; }
     int domain_id() const { return domain_id_; }
     const std::string& name() const { return name_; }
