@@ -14,7 +14,7 @@ using Catch::Matchers::WithinAbs;
 namespace analysis = armada::analysis;
 
 analysis::Analysis analyse(const std::string& path) {
-    auto loaded = armada::recording::load({path}, {.observations = false});
+    auto loaded = armada::recording::load({path}, {.observations = false, .progress = {}});
     REQUIRE(loaded.ok());
     return analysis::analyze(loaded.value());
 }

@@ -21,7 +21,8 @@ using armada::test::run_armada;
 TEST_CASE("armada --help lists the subcommands that exist") {
     const auto result = run_armada({"--help"}, 20s);
     CHECK(result.exit_code == 0);
-    for (const char* command : {"doctor", "config", "topics", "float", "sim", "dispatch", "operator", "robot", "record"}) {
+    for (const char* command : {"doctor", "config", "topics", "float", "sim", "dispatch", "operator", "robot", "record",
+                                "analyze", "export"}) {
         CHECK_THAT(result.out, Catch::Contains(command));
     }
 }
@@ -42,7 +43,8 @@ TEST_CASE("every subcommand has --help") {
              {"sim", "tasks", "--help"}, {"sim", "demos", "--help"}, {"sim", "rollouts", "--help"},
              {"sim", "evaluate", "--help"}, {"sim", "render", "--help"}, {"float", "serve", "--help"},
              {"float", "feed", "--help"}, {"float", "bench", "--help"}, {"dispatch", "--help"},
-             {"operator", "--help"}, {"robot", "--help"}, {"sim", "calibrate", "--help"}, {"record", "--help"}}) {
+             {"operator", "--help"}, {"robot", "--help"}, {"sim", "calibrate", "--help"}, {"record", "--help"},
+          {"analyze", "--help"}, {"export", "--help"}, {"float", "build-library", "--help"}}) {
         const auto result = run_armada(args, 20s);
         INFO(args[0]);
         CHECK(result.exit_code == 0);

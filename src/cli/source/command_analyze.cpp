@@ -9,6 +9,7 @@
 #include "armada/analysis/report.hpp"
 #include "armada/recording/recording.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 namespace armada::cli {
 
@@ -28,7 +29,10 @@ int run_analyze(const AnalyzeArgs& args) {
         spdlog::error("{}", files.error().message);
         return exit_usage_error;
     }
-    auto loaded = recording::load(files.value(), {.observations = false});
+    Progress progress("reading recordings", static_cast<int>(files->size()));
+    auto loaded = recording::load(files.value(), {.observations = false, .progress = [&](std::size_t done, std::size_t) {
+                                                      progress.update(static_cast<int>(done));
+                                                  }});
     if (!loaded) {
         spdlog::error("{}", loaded.error().message);
         return exit_runtime_failure;

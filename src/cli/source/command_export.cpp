@@ -45,7 +45,10 @@ int run_export(const ExportArgs& args) {
             spdlog::error("{}", files.error().message);
             return exit_usage_error;
         }
-        auto loaded = recording::load(files.value());
+        Progress reading("reading recordings", static_cast<int>(files->size()));
+        auto loaded = recording::load(files.value(), {.observations = true, .progress = [&](std::size_t done, std::size_t) {
+                                                          reading.update(static_cast<int>(done));
+                                                      }});
         if (!loaded) {
             spdlog::error("{}", loaded.error().message);
             return exit_runtime_failure;

@@ -48,7 +48,7 @@ int run_build_library(const LibraryArgs& args) {
             spdlog::error("{}", files.error().message);
             return exit_usage_error;
         }
-        auto loaded = recording::load(files.value(), {.observations = false});
+        auto loaded = recording::load(files.value(), {.observations = false, .progress = {}});
         if (!loaded) {
             spdlog::error("{}", loaded.error().message);
             return exit_runtime_failure;

@@ -101,6 +101,7 @@ Result<Recording> load(const std::vector<std::string>& paths, const LoadOptions&
             return contents.error();
         }
         r.files.push_back(path);
+        if (options.progress) options.progress(r.files.size(), paths.size());
         if (!contents->complete) {
             r.warnings.push_back(fmt::format("{}: {}; read its {} complete chunk(s)", path,
                                              contents->truncation, contents->chunks));

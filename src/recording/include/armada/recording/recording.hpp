@@ -7,6 +7,7 @@
 // it; a file cut short (a killed recorder) gives what its complete chunks hold.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@ struct Stamped {
 
 struct LoadOptions {
     bool observations = true;  // false: skip the camera topic (analysis needs no images)
+    std::function<void(std::size_t files_read, std::size_t files)> progress;
 };
 
 struct Recording {
