@@ -9,7 +9,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libyaml-cpp-dev
   catch2 libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libzstd-dev zlib1g-dev libsystemd-dev libspnav-dev libblosc-dev libhdf5-dev
-  xvfb xdotool chromium fonts-dejavu-core
+  xvfb xdotool chromium fonts-dejavu-core systemd iproute2
   python3 python3-numpy python3-pot python3-onnx python3-zarr python3-h5py python3-zstandard
 )
 

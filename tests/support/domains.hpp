@@ -39,5 +39,7 @@ constexpr int record_round_trip = 140;
 constexpr int record_killed = 141;
 constexpr int record_unwritable = 142;
 constexpr int record_session = 143;
+constexpr int discovery_server_fleet = 144;
+constexpr int discovery_server_doctor = 145;
 
 }  // namespace armada::test::domain

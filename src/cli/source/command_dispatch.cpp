@@ -12,6 +12,7 @@
 
 #include "armada/common/logging.hpp"
 #include "armada/common/shutdown.hpp"
+#include "armada/common/systemd.hpp"
 #include "armada/config/service_config.hpp"
 #include "armada/dispatch/dispatch_service.hpp"
 #include "armada/operator/operator_console.hpp"
@@ -56,8 +57,11 @@ int run_dispatch(const DispatchArgs& args) {
         spdlog::error("{}", service.error().message);
         return exit_runtime_failure;
     }
-    while (!Shutdown::wait_for(std::chrono::hours(24))) {
+    systemd::notify_ready(config.standby_for.empty() ? "dispatching" : "standing by");
+    while (!Shutdown::wait_for(std::chrono::seconds(1))) {
+        systemd::notify_watchdog();
     }
+    systemd::notify_stopping();
     service.value()->stop();
     const auto s = service.value()->status();
     if (args.json) {

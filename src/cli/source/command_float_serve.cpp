@@ -14,6 +14,7 @@
 #include "armada/common/clock.hpp"
 #include "armada/common/logging.hpp"
 #include "armada/common/shutdown.hpp"
+#include "armada/common/systemd.hpp"
 #include "armada/config/service_config.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/float/npy.hpp"
@@ -54,8 +55,11 @@ int run_serve(const ServeArgs& args) {
                    ? exit_usage_error
                    : exit_runtime_failure;
     }
-    while (!Shutdown::wait_for(std::chrono::hours(24))) {
+    systemd::notify_ready("serving");
+    while (!Shutdown::wait_for(std::chrono::seconds(1))) {
+        systemd::notify_watchdog();
     }
+    systemd::notify_stopping();
     spdlog::info("stopping");
     service.value()->stop();
     const auto s = service.value()->summary();
