@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "armada/dds/profiles.hpp"
+#include "armada/dds/security.hpp"
 
 namespace armada::dds {
 
@@ -127,6 +128,12 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
                                  choice->participant_profile, choice->xml_file.string())};
     }
     qos.name(options.name);
+    const std::string identity = identity_from_environment();
+    if (!identity.empty()) {
+        if (auto secured = apply_security(identity, qos); !secured) {
+            return secured.error();
+        }
+    }
 
     std::shared_ptr<Participant> self(new Participant());
     self->domain_id_ = options.domain_id;
