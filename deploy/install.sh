@@ -96,8 +96,8 @@ put 0755 "$binary" "$prefix/bin/armada"
 for file in "$source_dir"/config/*; do
   put 0644 "$file" "$prefix/share/armada/config/$(basename "$file")"
 done
-for doc in README.md docs/*.md; do
-  put 0644 "$source_dir/$doc" "$prefix/share/doc/armada/$(basename "$doc")"
+for doc in "$source_dir"/README.md "$source_dir"/docs/*.md; do
+  put 0644 "$doc" "$prefix/share/doc/armada/$(basename "$doc")"
 done
 
 # /etc/armada: the product's QoS and loopback profile are replaced; a site's own files are kept.

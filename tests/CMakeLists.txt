@@ -194,7 +194,7 @@ target_include_directories(export_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 find_program(ARMADA_SYSTEMD_ANALYZE systemd-analyze REQUIRED)
 armada_add_test(deploy_tests
-  SOURCES deploy/test_deploy.cpp deploy/test_security.cpp
+  SOURCES deploy/test_deploy.cpp deploy/test_security.cpp deploy/test_multi_host.cpp
   LIBS armada::dds armada::robot nlohmann_json::nlohmann_json fmt::fmt
   TIMEOUT 300)
 target_compile_definitions(deploy_tests PRIVATE

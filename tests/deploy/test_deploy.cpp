@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -23,7 +24,8 @@ using armada::test::Process;
 using armada::test::run_armada;
 
 struct Staging {
-    std::string root = armada::test::scratch_dir("deploy-install");
+    explicit Staging(const std::string& name) : root(armada::test::scratch_dir(name)) {}
+    std::string root;
     std::vector<std::string> args() const {
         return {ARMADA_SOURCE_DIR "/deploy/install.sh", "--prefix", root + "/usr", "--sysconfdir", root + "/etc",
                 "--localstatedir", root + "/var", "--build-dir", ARMADA_BUILD_DIR, "--no-system"};
@@ -33,8 +35,8 @@ struct Staging {
         a.insert(a.end(), extra.begin(), extra.end());
         Process p("/bin/bash", a);
         const auto code = p.wait(120s);
-        INFO(p.stdout_text() << p.stderr_text());
         REQUIRE(code.has_value());
+        if (*code != 0) WARN("install.sh " << fmt::format("{}", fmt::join(extra, " ")) << ": " << p.stdout_text() << p.stderr_text());
         return *code;
     }
 };
@@ -58,7 +60,7 @@ std::string text_of(const std::string& path) {
 }  // namespace
 
 TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps site files and uninstalls") {
-    Staging s;
+    Staging s("deploy-install");
     REQUIRE(s.run() == 0);
     const std::string etc = s.root + "/etc/armada";
     const std::string units = s.root + "/usr/lib/systemd/system";
@@ -96,8 +98,7 @@ TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps
 }
 
 TEST_CASE("systemd-analyze verify passes on every installed unit") {
-    Staging s;
-    s.root = armada::test::scratch_dir("deploy-verify");
+    Staging s("deploy-verify");
     REQUIRE(s.run() == 0);
     std::vector<std::string> args{"verify"};
     for (const auto& entry : fs::directory_iterator(s.root + "/usr/lib/systemd/system")) {
@@ -147,17 +148,21 @@ TEST_CASE("a fleet discovers itself through a local fast-discovery-server, and n
     CHECK(summary["takeovers"] == 1);  // the dispatcher and the operator found it
     CHECK(summary["successes"] == 1);
 
+    service.interrupt();
+    dispatcher.interrupt();
+    op.interrupt();
+    CHECK(service.wait(30s) == 0);
+    CHECK(dispatcher.wait(30s) == 0);
+
     // The self-check through the server passes; with the server gone, nothing is discovered.
     const std::vector<std::string> doctor{"doctor", "--domain", std::to_string(armada::test::domain::discovery_server_doctor),
                                           "--profile", "loopback", "--json"};
-    CHECK(run_armada(doctor, 120s, env).exit_code == 0);
+    const auto through = run_armada(doctor, 120s, env);
+    INFO(through.out << through.err);
+    CHECK(through.exit_code == 0);
     server->interrupt();  // fast-discovery-server ignores SIGTERM
     REQUIRE(server->wait(20s).has_value());
     const auto alone = run_armada(doctor, 120s, env);
     CHECK(alone.exit_code == 1);
     CHECK(nlohmann::json::parse(alone.out)["ok"] == false);
-    service.interrupt();
-    dispatcher.interrupt();
-    op.interrupt();
-    CHECK(service.wait(30s) == 0);
 }

@@ -42,5 +42,6 @@ constexpr int record_session = 143;
 constexpr int discovery_server_fleet = 144;
 constexpr int discovery_server_doctor = 145;
 constexpr int secured_fleet = 146;
+constexpr int multi_host = 147;
 
 }  // namespace armada::test::domain

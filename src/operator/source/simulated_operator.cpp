@@ -8,6 +8,7 @@
 #include <mutex>
 #include <thread>
 
+#include "armada/common/clock.hpp"
 #include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
@@ -46,6 +47,7 @@ private:
     void work_hold(const msg::Assignment& session, const std::function<bool()>& stop);
     void work_teleop(const msg::Assignment& session);
     void send_command(const msg::Assignment& session, const msg::SimState& sim);
+    void send_target(const msg::Assignment& session, const Vec3& displacement, double gripper);
     void end(Result<void> result, std::uint64_t SimulatedOperatorCounters::*counter);
 
     config::OperatorConfig config_;
@@ -68,6 +70,7 @@ private:
     std::uint32_t takeover_step_ = 0;
     std::chrono::steady_clock::time_point teleop_started_;
     std::optional<std::chrono::steady_clock::time_point> holding_since_;
+    int zero_commands_due_ = 0;  // re-anchoring after a hold: zero targets first
     std::uint64_t seq_ = 0;
 };
 
@@ -242,20 +245,41 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
         end(agent_->release(msg::VERDICT_FAILURE), &SimulatedOperatorCounters::gave_up);
         phase_ = Phase::finished;
     } else if (state->mode() == msg::MODE_TELEOP || state->mode() == msg::MODE_HOLDING) {
-        send_command(session, *sim);
+        // A robot that held (commands late, or the link down) re-anchors on the
+        // first command it gets again, taking it as "no displacement". So from
+        // its pose the operator sends zero first and keeps its targets true.
+        constexpr std::int64_t stale_after_ns = 500'000'000;
+        const bool stale = now_ns() - state->stamp_ns() > stale_after_ns;
+        if (stale || state->mode() == msg::MODE_HOLDING) {
+            const auto& p = state->ee_pose().position();
+            takeover_pose_ = Vec3(p[0], p[1], p[2]);
+            zero_commands_due_ = 3;
+        }
+        if (stale) {
+            return;  // nothing gets through until the robot's states are fresh again
+        }
+        if (zero_commands_due_ > 0) {
+            --zero_commands_due_;
+            send_target(session, Vec3::Zero(), sim->gripper());
+        } else {
+            send_command(session, *sim);
+        }
     }
 }
 
-void SimulatedOperator::Impl::send_command(const msg::Assignment& session, const msg::SimState& sim) {
-    const RecoveryTarget target = recovery_target(recovery_, sim, takeover_pose_);
-    const msg::TeleopCommand c =
-        teleop_command(session, config_.operator_id, ++seq_, target.displacement, target.gripper, true);
+void SimulatedOperator::Impl::send_target(const msg::Assignment& session, const Vec3& displacement, double gripper) {
+    const msg::TeleopCommand c = teleop_command(session, config_.operator_id, ++seq_, displacement, gripper, true);
     if (auto written = command_writer_->write(c); !written) {
         spdlog::error("{}", written.error().message);
         return;
     }
     std::lock_guard lock(mutex_);
     ++counters_.commands;
+}
+
+void SimulatedOperator::Impl::send_command(const msg::Assignment& session, const msg::SimState& sim) {
+    const RecoveryTarget target = recovery_target(recovery_, sim, takeover_pose_);
+    send_target(session, target.displacement, target.gripper);
 }
 
 Result<std::unique_ptr<SimulatedOperator>> SimulatedOperator::start(const config::OperatorConfig& config) {
