@@ -19,6 +19,7 @@
 
 #include "armada/common/clock.hpp"
 #include "armada/common/logging.hpp"
+#include "armada/common/statistics.hpp"
 #include "armada/common/process.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
@@ -28,13 +29,7 @@ namespace {
 
 namespace msg = armada::msg;
 
-double percentile(std::vector<double> v, double q) {
-    if (v.empty()) {
-        return 0.0;
-    }
-    std::sort(v.begin(), v.end());
-    return v[std::min(v.size() - 1, static_cast<std::size_t>(q / 100.0 * static_cast<double>(v.size() - 1) + 0.5))];
-}
+using armada::percentile;
 
 // One-way latency of the request sample, writer and reader in separate participants.
 std::vector<double> bare_latency(int domain, int samples) {

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "armada/common/statistics.hpp"
+
 namespace armada::dispatch {
 
 namespace {
@@ -603,13 +605,9 @@ msg::DispatchStatus Dispatcher::status(std::int64_t now) const {
     s.reassignments(reassignments_);
     s.rejected_requests(rejected_);
     if (!waits_ms_.empty()) {
-        std::vector<float> sorted = waits_ms_;
-        std::sort(sorted.begin(), sorted.end());
-        const auto at = [&](double q) {
-            return sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(q * static_cast<double>(sorted.size() - 1) + 0.5))];
-        };
-        s.wait_p50_ms(at(0.5));
-        s.wait_p99_ms(at(0.99));
+        const std::vector<double> waits(waits_ms_.begin(), waits_ms_.end());
+        s.wait_p50_ms(static_cast<float>(percentile(waits, 50)));
+        s.wait_p99_ms(static_cast<float>(percentile(waits, 99)));
     }
     s.occupancy(idle_count + busy > 0 ? static_cast<float>(busy) / static_cast<float>(idle_count + busy) : 0.0F);
     s.stamp_ns(now);

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/common/statistics.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/robot/sim_backend.hpp"
 
@@ -281,9 +282,8 @@ RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop,
     publish(rollout_->take_outputs());
     summary.counters = rollout_->counters();
     if (!cycle_ms.empty()) {
-        std::sort(cycle_ms.begin(), cycle_ms.end());
-        summary.cycle_p50_ms = cycle_ms[cycle_ms.size() / 2];
-        summary.cycle_p99_ms = cycle_ms[std::min(cycle_ms.size() - 1, cycle_ms.size() * 99 / 100)];
+        summary.cycle_p50_ms = percentile(cycle_ms, 50);
+        summary.cycle_p99_ms = percentile(cycle_ms, 99);
     }
     return summary;
 }
