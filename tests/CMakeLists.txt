@@ -199,3 +199,8 @@ armada_add_test(deploy_tests
   TIMEOUT 300)
 target_compile_definitions(deploy_tests PRIVATE
   ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_SYSTEMD_ANALYZE="${ARMADA_SYSTEMD_ANALYZE}")
+
+armada_add_test(demo_tests
+  SOURCES demo/test_demo.cpp
+  LIBS nlohmann_json::nlohmann_json
+  TIMEOUT 300)

@@ -22,7 +22,7 @@ TEST_CASE("armada --help lists the subcommands that exist") {
     const auto result = run_armada({"--help"}, 20s);
     CHECK(result.exit_code == 0);
     for (const char* command : {"doctor", "config", "topics", "float", "sim", "dispatch", "operator", "robot", "record",
-                                "analyze", "export"}) {
+                                "analyze", "export", "demo"}) {
         CHECK_THAT(result.out, Catch::Contains(command));
     }
 }
@@ -44,7 +44,7 @@ TEST_CASE("every subcommand has --help") {
              {"sim", "evaluate", "--help"}, {"sim", "render", "--help"}, {"float", "serve", "--help"},
              {"float", "feed", "--help"}, {"float", "bench", "--help"}, {"dispatch", "--help"},
              {"operator", "--help"}, {"robot", "--help"}, {"sim", "calibrate", "--help"}, {"record", "--help"},
-          {"analyze", "--help"}, {"export", "--help"}, {"float", "build-library", "--help"}}) {
+          {"analyze", "--help"}, {"export", "--help"}, {"float", "build-library", "--help"}, {"demo", "--help"}}) {
         const auto result = run_armada(args, 20s);
         INFO(args[0]);
         CHECK(result.exit_code == 0);

@@ -43,5 +43,6 @@ constexpr int discovery_server_fleet = 144;
 constexpr int discovery_server_doctor = 145;
 constexpr int secured_fleet = 146;
 constexpr int multi_host = 147;
+constexpr int demo_run = 148;
 
 }  // namespace armada::test::domain

@@ -60,7 +60,7 @@ void count(DetectionMetrics& m, const EpisodeTrace& e) {
             }
         }
     }
-    m.final_success_rate = m.final_success_rate.value_or(0.0) + (e.verdict == msg::VERDICT_SUCCESS ? 1.0 : 0.0);
+    m.final_successes += e.verdict == msg::VERDICT_SUCCESS ? 1 : 0;
     m.steps += e.steps.size();
     m.human_steps += e.human_steps();
     m.rewinds += static_cast<std::uint32_t>(std::count_if(e.events.begin(), e.events.end(),
@@ -78,9 +78,7 @@ void finish(DetectionMetrics& m) {
         m.weighted_accuracy = *m.tpr * *m.success_rate + *m.tnr * (1.0 - *m.success_rate);
     }
     m.sample_tnr = ratio(m.true_negative_steps, m.negative_steps);
-    if (m.final_success_rate) {
-        *m.final_success_rate /= static_cast<double>(m.episodes);
-    }
+    m.final_success_rate = ratio(m.final_successes, m.episodes);
     m.human_intervention_rate = ratio(m.human_steps, m.steps);
 }
 
@@ -192,6 +190,33 @@ void operator_metrics(const recording::Recording& r, FleetMetrics& f) {
 }
 
 }  // namespace
+
+DetectionMetrics combine(const std::vector<DetectionMetrics>& groups, const std::string& detector) {
+    DetectionMetrics m;  // task and policy version empty: all of them
+    m.detector = detector;
+    for (const auto& g : groups) {
+        if (g.detector != detector) continue;
+        m.episodes += g.episodes;
+        m.successes += g.successes;
+        m.failures += g.failures;
+        m.true_positives += g.true_positives;
+        m.false_negatives += g.false_negatives;
+        m.false_positives += g.false_positives;
+        m.true_negatives += g.true_negatives;
+        m.discarded += g.discarded;
+        m.unfinished += g.unfinished;
+        m.negative_steps += g.negative_steps;
+        m.true_negative_steps += g.true_negative_steps;
+        m.final_successes += g.final_successes;
+        m.steps += g.steps;
+        m.human_steps += g.human_steps;
+        m.rewinds += g.rewinds;
+        m.rewound_steps += g.rewound_steps;
+        m.takeovers += g.takeovers;
+    }
+    finish(m);
+    return m;
+}
 
 Analysis analyze(const recording::Recording& recording) {
     Analysis a;

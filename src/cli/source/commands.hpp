@@ -25,6 +25,7 @@ void add_operator_command(CLI::App& app, Run& run);
 void add_robot_command(CLI::App& app, Run& run);
 void add_record_command(CLI::App& app, Run& run);
 void add_analyze_command(CLI::App& app, Run& run);
+void add_demo_command(CLI::App& app, Run& run);
 void add_export_command(CLI::App& app, Run& run);
 
 // `armada float` subcommands in their own files.

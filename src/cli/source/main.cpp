@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
     cli::add_analyze_command(app, run);
     cli::add_doctor_command(app, run);
     cli::add_config_command(app, run);
+    cli::add_demo_command(app, run);
     cli::add_dispatch_command(app, run);
     cli::add_export_command(app, run);
     cli::add_float_command(app, run);

@@ -1,6 +1,8 @@
 #include "armada/common/process.hpp"
 
 #include <csignal>
+#include <fcntl.h>
+#include <unistd.h>
 #include <cstring>
 #include <filesystem>
 #include <spawn.h>
@@ -10,7 +12,8 @@ extern char** environ;
 
 namespace armada {
 
-Result<pid_t> spawn_process(const std::string& program, const std::vector<std::string>& args) {
+Result<pid_t> spawn_process(const std::string& program, const std::vector<std::string>& args,
+                            const std::string& log_file) {
     std::vector<std::string> storage{program};
     storage.insert(storage.end(), args.begin(), args.end());
     std::vector<char*> argv;
@@ -25,8 +28,15 @@ Result<pid_t> spawn_process(const std::string& program, const std::vector<std::s
     sigemptyset(&none);
     posix_spawnattr_setsigmask(&attributes, &none);
     posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK);
+    posix_spawn_file_actions_t files;
+    posix_spawn_file_actions_init(&files);
+    if (!log_file.empty()) {
+        posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+        posix_spawn_file_actions_adddup2(&files, STDOUT_FILENO, STDERR_FILENO);
+    }
     pid_t pid = -1;
-    const int rc = posix_spawn(&pid, program.c_str(), nullptr, &attributes, argv.data(), environ);
+    const int rc = posix_spawn(&pid, program.c_str(), &files, &attributes, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&files);
     posix_spawnattr_destroy(&attributes);
     if (rc != 0) {
         return Error{"cannot start " + program + ": " + std::strerror(rc)};

@@ -35,6 +35,7 @@ struct DetectionMetrics {
     std::uint32_t discarded = 0, unfinished = 0;
     std::optional<double> tpr, tnr, accuracy, weighted_accuracy, success_rate, sample_tnr;
     std::uint64_t negative_steps = 0, true_negative_steps = 0;
+    std::uint32_t final_successes = 0;
     std::optional<double> final_success_rate;  // closed with a success verdict, with or without help
     std::uint64_t steps = 0, human_steps = 0;
     std::optional<double> human_intervention_rate;
@@ -75,5 +76,9 @@ struct Analysis {
 };
 
 Analysis analyze(const recording::Recording& recording);
+
+// The groups of one detector taken together (the whole fleet across tasks
+// and rounds): counts summed, rates from the sums.
+DetectionMetrics combine(const std::vector<DetectionMetrics>& groups, const std::string& detector);
 
 }  // namespace armada::analysis

@@ -13,8 +13,10 @@
 
 namespace armada {
 
-// Starts `program` with `args` (argv[1..]) and this process's environment.
-Result<pid_t> spawn_process(const std::string& program, const std::vector<std::string>& args);
+// Starts `program` with `args` (argv[1..]) and this process's environment;
+// with a log file, its stdout and stderr go there (appended).
+Result<pid_t> spawn_process(const std::string& program, const std::vector<std::string>& args,
+                            const std::string& log_file = "");
 
 // The running executable, for commands that start copies of themselves.
 std::string self_executable();

@@ -1,0 +1,80 @@
+// armada demo: the simulated fleet on this machine, watched live, summarised from its recording.
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <iostream>
+
+#include "armada/common/shutdown.hpp"
+#include "armada/demo/demo.hpp"
+#include "commands.hpp"
+
+namespace armada::cli {
+
+namespace {
+
+std::string default_output() {
+    const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+    char stamp[32];
+    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%S", std::gmtime(&now));
+    return std::string("armada-demo-") + stamp;
+}
+
+int run_demo(demo::DemoOptions options, bool json) {
+    if (options.output.empty()) options.output = default_output();
+    options.live_view = !json && isatty(STDERR_FILENO) != 0;
+    Shutdown::install();
+    auto summary = demo::run(options, [] { return Shutdown::requested(); }, std::cerr);
+    if (!summary) {
+        spdlog::error("{}", summary.error().message);
+        return exit_runtime_failure;
+    }
+    const auto& s = summary.value();
+    if (json) {
+        std::cout << s.dump(2) << '\n';
+        return exit_success;
+    }
+    const auto rate = [&](const char* key) { return s[key].is_null() ? std::string("-") : fmt::format("{:.3f}", s[key].get<double>()); };
+    std::cout << fmt::format(
+        "{} episodes: success rate {} (policy alone {}), TPR {}, TNR {}, accuracy {}, weighted accuracy {}, "
+        "intervention rate {}, operator occupancy {}\nrecording: {}\nreport:    {}\ndataset:   {}\nsummary:   {}/summary.json\n",
+        s["episodes"].get<int>(), rate("success_rate"), rate("policy_success_rate"), rate("tpr"), rate("tnr"),
+        rate("accuracy"), rate("weighted_accuracy"), rate("intervention_rate"), rate("operator_occupancy"),
+        s["recordings"].empty() ? "" : s["recordings"][0].get<std::string>(), s["report"].get<std::string>(),
+        s["dataset"].get<std::string>(), options.output);
+    return exit_success;
+}
+
+}  // namespace
+
+void add_demo_command(CLI::App& app, Run& run) {
+    auto* command = app.add_subcommand(
+        "demo", "A simulated fleet on this machine (robots, FLOAT, dispatcher, operator, recorder), watched live, then "
+                "summarised, reported and exported from its recording");
+    auto options = std::make_shared<demo::DemoOptions>();
+    auto json = std::make_shared<bool>(false);
+    command->add_option("--robots", options->robots, "Simulated robots")->check(CLI::Range(1, 32))->capture_default_str();
+    command->add_option("--operators", options->operators, "Operators")->check(CLI::Range(1, 16))->capture_default_str();
+    command->add_option("--tasks", options->tasks, "Tasks the robots take in turn")
+        ->check(CLI::IsMember({"pick_place", "push"}))
+        ->capture_default_str();
+    command->add_option("--episodes", options->episodes_per_robot, "Episodes per robot")
+        ->check(CLI::Range(1, 10000))
+        ->capture_default_str();
+    command->add_option("--duration", options->duration_s, "Stop after this many seconds (0: when the episodes are done)")
+        ->check(CLI::Range(0.0, 86400.0))
+        ->capture_default_str();
+    command->add_option("--output", options->output, "Folder for the recording, report, dataset, logs (default: armada-demo-<time>)");
+    command->add_option("--domain", options->domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+    command->add_option("--profile", options->profile, "DDS profile")->capture_default_str();
+    command->add_option("--rate", options->rate_hz, "Control rate of the robots (Hz)")
+        ->check(CLI::Range(1.0, 100.0))
+        ->capture_default_str();
+    command->add_flag("--gui-operator", options->gui_operator, "The first operator opens the console window (needs a display)");
+    command->add_flag("--json", *json, "Print the summary as JSON (no live view)");
+    command->callback([&run, options, json] { run = [options, json] { return run_demo(*options, *json); }; });
+}
+
+}  // namespace armada::cli

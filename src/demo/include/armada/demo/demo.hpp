@@ -1,0 +1,38 @@
+#pragma once
+
+// The fleet demo: simulated robots, the FLOAT service, the dispatcher,
+// simulated (or GUI) operators and the recorder as separate armada processes
+// over one DDS profile; a live view of the fleet; at the end the summary from
+// the recording (the paper's metrics, intervention rate, operator occupancy),
+// the HTML report and the training export.
+
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "armada/common/result.hpp"
+
+namespace armada::demo {
+
+struct DemoOptions {
+    int robots = 3;
+    int operators = 1;
+    std::vector<std::string> tasks{"pick_place", "push"};  // robots take them in turn
+    int episodes_per_robot = 4;
+    double duration_s = 0.0;       // 0: until every robot ran its episodes
+    std::string output;            // everything goes here
+    int domain = 77;
+    std::string profile = "loopback";
+    double rate_hz = 10.0;
+    bool gui_operator = false;     // the first operator opens the console window
+    bool live_view = true;         // redraw the fleet on the terminal
+};
+
+// Runs the demo until it is done, its duration is up or stop() says so; the
+// summary is also written to <output>/summary.json.
+Result<nlohmann::json> run(const DemoOptions& options, const std::function<bool()>& stop, std::ostream& view);
+
+}  // namespace armada::demo

@@ -1,0 +1,326 @@
+#include "armada/demo/demo.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "armada/analysis/report.hpp"
+#include "armada/common/clock.hpp"
+#include "armada/common/process.hpp"
+#include "armada/dds/participant.hpp"
+#include "armada/export/writers.hpp"
+#include "armada/float/expert_library.hpp"
+#include "armada/recording/recording.hpp"
+
+namespace armada::demo {
+
+namespace fs = std::filesystem;
+namespace msg = armada::msg;
+
+namespace {
+
+struct Child {
+    std::string name;
+    pid_t pid = -1;
+    bool running() const { return pid > 0; }
+};
+
+// Runs an armada command to completion, its output appended to the setup log.
+Result<void> run_step(const std::vector<std::string>& args, const std::string& log) {
+    auto pid = spawn_process(self_executable(), args, log);
+    if (!pid) return pid.error();
+    int status = 0;
+    ::waitpid(pid.value(), &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        return Error{fmt::format("`armada {}` failed; see {}", fmt::join(args, " "), log)};
+    }
+    return success();
+}
+
+// Reaps a child that has exited; true when it has.
+bool exited(Child& child) {
+    int status = 0;
+    if (child.pid > 0 && ::waitpid(child.pid, &status, WNOHANG) == child.pid) {
+        child.pid = -1;
+        return true;
+    }
+    return child.pid <= 0;
+}
+
+void stop_and_wait(std::vector<Child>& children) {
+    for (auto& c : children) {
+        if (c.running()) ::kill(c.pid, SIGINT);
+    }
+    for (auto& c : children) {
+        if (!c.running()) continue;
+        int status = 0;
+        ::waitpid(c.pid, &status, 0);
+        c.pid = -1;
+    }
+}
+
+const char* mode_name(msg::RobotMode mode) {
+    switch (mode) {
+        case msg::MODE_IDLE: return "idle";
+        case msg::MODE_POLICY: return "policy";
+        case msg::MODE_REWINDING: return "rewinding";
+        case msg::MODE_WAITING_FOR_OPERATOR: return "waiting";
+        case msg::MODE_SCENE_RESET: return "scene reset";
+        case msg::MODE_TELEOP: return "teleop";
+        case msg::MODE_HOLDING: return "holding";
+        case msg::MODE_EPISODE_DONE: return "done";
+        case msg::MODE_FAULT: return "fault";
+    }
+    return "?";
+}
+
+// What the live view shows, fed by DDS callbacks.
+class FleetWatch {
+public:
+    Result<void> start(int domain, const std::string& profile) {
+        auto participant = dds::Participant::create({domain, profile, "armada demo view", nullptr});
+        if (!participant) return participant.error();
+        participant_ = participant.value();
+        dds::ReaderOptions<msg::RobotState> states;
+        states.on_sample = [this](const msg::RobotState& s, const auto& info) {
+            if (!info.valid_data) return;
+            std::lock_guard lock(mutex_);
+            robots_[s.robot_id().to_string()].state = s;
+        };
+        dds::ReaderOptions<msg::FloatIndex> indices;
+        indices.on_sample = [this](const msg::FloatIndex& f, const auto& info) {
+            if (!info.valid_data) return;
+            std::lock_guard lock(mutex_);
+            robots_[f.robot_id().to_string()].index = f;
+        };
+        dds::ReaderOptions<msg::DispatchStatus> dispatch;
+        dispatch.on_sample = [this](const msg::DispatchStatus& d, const auto& info) {
+            if (!info.valid_data) return;
+            std::lock_guard lock(mutex_);
+            dispatch_ = d;
+        };
+        dds::ReaderOptions<msg::OperatorStatus> operators;
+        operators.on_sample = [this](const msg::OperatorStatus& o, const auto& info) {
+            if (!info.valid_data) return;
+            std::lock_guard lock(mutex_);
+            operators_[o.operator_id().to_string()] = o;
+        };
+        auto a = participant_->create_reader<msg::RobotState>(std::move(states));
+        auto b = participant_->create_reader<msg::FloatIndex>(std::move(indices));
+        auto c = participant_->create_reader<msg::DispatchStatus>(std::move(dispatch));
+        auto d = participant_->create_reader<msg::OperatorStatus>(std::move(operators));
+        if (!a || !b || !c || !d) return Error{"the demo's view cannot subscribe to the fleet's topics"};
+        states_.emplace(std::move(a).value());
+        indices_.emplace(std::move(b).value());
+        dispatch_reader_.emplace(std::move(c).value());
+        operators_reader_.emplace(std::move(d).value());
+        return success();
+    }
+
+    std::string render(double elapsed_s) const {
+        std::lock_guard lock(mutex_);
+        std::string out = fmt::format("armada demo — {:.0f} s   (Ctrl-C stops it and prints the summary)\n", elapsed_s);
+        out += fmt::format("{:<14} {:<12} {:>7} {:>5}  {:>8} {:>8}  {}\n", "robot", "mode", "episode", "step", "λ", "Λ",
+                           "operator");
+        for (const auto& [id, r] : robots_) {
+            const std::string index = r.index ? fmt::format("{:.4f}", r.index->index()) : "-";
+            const std::string threshold = r.index && r.index->has_threshold() ? fmt::format("{:.4f}", r.index->threshold()) : "-";
+            out += fmt::format("{:<14} {:<12} {:>7} {:>5}  {:>8} {:>8}  {}\n", id, r.state ? mode_name(r.state->mode()) : "-",
+                               r.state ? r.state->episode().episode() : 0, r.state ? r.state->step() : 0, index, threshold,
+                               r.state ? r.state->operator_id().to_string() : "");
+        }
+        if (dispatch_) {
+            out += fmt::format("queue: {} waiting, {} active, {} served; wait p50 {:.0f} ms\n", dispatch_->queue_length(),
+                               dispatch_->active(), dispatch_->served(), dispatch_->wait_p50_ms());
+        }
+        for (const auto& [id, o] : operators_) {
+            const char* state = o.state() == msg::OPERATOR_IDLE ? "idle" : o.state() == msg::OPERATOR_BUSY ? "busy" : "away";
+            out += fmt::format("operator {}: {}{}\n", id, state,
+                               o.state() == msg::OPERATOR_BUSY ? " with " + o.robot_id().to_string() : "");
+        }
+        return out;
+    }
+
+private:
+    struct Robot {
+        std::optional<msg::RobotState> state;
+        std::optional<msg::FloatIndex> index;
+    };
+    std::shared_ptr<dds::Participant> participant_;
+    std::optional<dds::Reader<msg::RobotState>> states_;
+    std::optional<dds::Reader<msg::FloatIndex>> indices_;
+    std::optional<dds::Reader<msg::DispatchStatus>> dispatch_reader_;
+    std::optional<dds::Reader<msg::OperatorStatus>> operators_reader_;
+    mutable std::mutex mutex_;
+    std::map<std::string, Robot> robots_;
+    std::optional<msg::DispatchStatus> dispatch_;
+    std::map<std::string, msg::OperatorStatus> operators_;
+};
+
+nlohmann::json optional(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
+// The fleet's numbers over every task and round.
+nlohmann::json fleet_summary(const analysis::Analysis& a) {
+    const bool detected = std::any_of(a.groups.begin(), a.groups.end(), [](const auto& g) { return g.detector == "float"; });
+    const auto m = analysis::combine(a.groups, detected ? "float" : "none");
+    return {{"episodes", m.episodes},
+            {"success_rate", optional(m.final_success_rate)},
+            {"policy_success_rate", optional(m.success_rate)},
+            {"tpr", optional(m.tpr)},
+            {"tnr", optional(m.tnr)},
+            {"accuracy", optional(m.accuracy)},
+            {"weighted_accuracy", optional(m.weighted_accuracy)},
+            {"sample_tnr", optional(m.sample_tnr)},
+            {"intervention_rate", optional(m.human_intervention_rate)},
+            {"operator_occupancy", optional(a.fleet.occupancy)},
+            {"rewinds", m.rewinds},
+            {"takeovers", m.takeovers},
+            {"queue_wait_p50_ms", a.fleet.queue_wait_ms.p50},
+            {"alert_latency_p50_ms", a.fleet.alert_latency_ms.p50}};
+}
+
+}  // namespace
+
+Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& stop, std::ostream& view) {
+    const fs::path out = o.output;
+    std::error_code ec;
+    fs::create_directories(out / "logs", ec);
+    if (ec) return Error{fmt::format("--output {}: cannot create: {}", o.output, ec.message())};
+    const std::string setup_log = (out / "logs" / "setup.log").string();
+    const std::string state_file = (out / "calibration.yaml").string();
+    fs::remove(state_file, ec);
+    const std::vector<std::string> dds{"--domain", std::to_string(o.domain), "--profile", o.profile};
+
+    // Demonstrations, the expert library and a calibration per task (the simulation's, as in docs/sim.md).
+    std::string libraries;
+    std::map<std::string, int> max_steps;
+    for (const auto& task : o.tasks) {
+        const std::string t = (out / task).string();
+        view << fmt::format("preparing {}: demonstrations, calibration rollouts\n", task) << std::flush;
+        for (const auto& step : std::vector<std::vector<std::string>>{
+                 {"sim", "demos", "--task", task, "--count", "30", "--seed", "1", "--output", t + "/demos"},
+                 {"sim", "rollouts", "--task", task, "--count", "40", "--seed", "5000", "--demos", t + "/demos", "--output",
+                  t + "/calibration"},
+                 {"sim", "calibrate", "--demos", t + "/demos", "--rollouts", t + "/calibration", "--state-file", state_file}}) {
+            if (auto done = run_step(step, setup_log); !done) return done.error();
+        }
+        auto library = float_core::ExpertLibrary::load(t + "/demos/experts");
+        if (!library) return library.error();
+        max_steps[task] = library->max_length();
+        libraries += fmt::format("  - {{task: {}, policy_version: v1, path: {}/demos/experts}}\n", task, t);
+    }
+    const std::string dds_yaml = fmt::format("dds: {{domain_id: {}, profile: {}}}\n", o.domain, o.profile);
+    std::ofstream(out / "float.yaml") << dds_yaml << "calibration: {state_file: " << state_file << "}\nlibraries:\n" << libraries;
+    std::ofstream(out / "dispatch.yaml") << dds_yaml;
+
+    std::vector<Child> services, robots;
+    const auto start = [&](const std::string& name, const std::vector<std::string>& args) -> Result<Child> {
+        auto pid = spawn_process(self_executable(), args, (out / "logs" / (name + ".log")).string());
+        if (!pid) return pid.error();
+        return Child{name, pid.value()};
+    };
+    const auto fail = [&](const Error& e) -> Result<nlohmann::json> {
+        stop_and_wait(robots);
+        stop_and_wait(services);
+        return e;
+    };
+    std::vector<std::string> record{"record", "--output", (out / "recordings").string()};
+    record.insert(record.end(), dds.begin(), dds.end());
+    std::vector<std::pair<std::string, std::vector<std::string>>> service_commands{
+        {"record", record},
+        {"float", {"float", "serve", "--config", (out / "float.yaml").string()}},
+        {"dispatch", {"dispatch", "--config", (out / "dispatch.yaml").string()}}};
+    for (int k = 1; k <= o.operators; ++k) {
+        std::vector<std::string> args{"operator", "--id", fmt::format("op{}", k)};
+        if (!(o.gui_operator && k == 1)) args.insert(args.end(), {"--headless", "--simulated"});
+        args.insert(args.end(), dds.begin(), dds.end());
+        service_commands.emplace_back(fmt::format("op{}", k), args);
+    }
+    for (const auto& [name, args] : service_commands) {
+        auto child = start(name, args);
+        if (!child) return fail(child.error());
+        services.push_back(child.value());
+    }
+    for (int r = 0; r < o.robots; ++r) {
+        const std::string task = o.tasks[static_cast<std::size_t>(r) % o.tasks.size()];
+        const std::string id = fmt::format("robot_{}", r + 1);
+        const fs::path config = out / (id + ".yaml");
+        std::ofstream(config) << fmt::format(
+            "robot_id: {}\ntask: {}\ncontrol_rate_hz: {}\nmax_steps: {}\nepisodes: {}\npause_between_episodes_s: 0.3\n"
+            "data_dir: {}/store\nstart: {{wait_for_observers: 1, wait_for_detector: true, timeout_s: 20}}\n"
+            "sim:\n  demos: {}/{}/demos\n  seed: {}\n  failures: {{slip_rate: 0.1, knock_over_rate: 0.05, stall_rate: 0.05, "
+            "wrong_target_rate: 0.05, lighting_change_rate: 0.05, distractors: 1}}\n{}",
+            id, task, o.rate_hz, max_steps[task], o.episodes_per_robot, out.string(), out.string(), task, 1000 + 100 * r,
+            dds_yaml);
+        auto child = start(id, {"robot", "--config", config.string(), "--json"});
+        if (!child) return fail(child.error());
+        robots.push_back(child.value());
+    }
+
+    FleetWatch watch;
+    if (auto watching = watch.start(o.domain, o.profile); !watching) return fail(watching.error());
+    const auto began = std::chrono::steady_clock::now();
+    auto last_line = began;
+    while (!stop()) {
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+        bool all_done = true;
+        for (auto& r : robots) all_done = exited(r) && all_done;
+        if (all_done || (o.duration_s > 0 && elapsed >= o.duration_s)) break;
+        for (auto& s : services) {
+            if (exited(s)) return fail(Error{fmt::format("{} stopped unexpectedly; see {}/logs/{}.log", s.name, o.output, s.name)});
+        }
+        if (o.live_view) {
+            view << "\033[H\033[2J" << watch.render(elapsed) << std::flush;
+        } else if (std::chrono::steady_clock::now() - last_line > std::chrono::seconds(10)) {
+            view << fmt::format("demo: {:.0f} s\n", elapsed) << std::flush;
+            last_line = std::chrono::steady_clock::now();
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the view's refresh period
+    }
+    // Robots first (an episode in progress ends as stopped), then the services; the recorder last.
+    stop_and_wait(robots);
+    std::vector<Child> last{services.front()};
+    services.erase(services.begin());
+    stop_and_wait(services);
+    stop_and_wait(last);
+
+    view << "analysing the recording\n" << std::flush;
+    auto files = recording::recording_files({(out / "recordings").string()});
+    if (!files) return files.error();
+    auto loaded = recording::load(files.value(), {.observations = false, .progress = {}});
+    if (!loaded) return loaded.error();
+    const auto analysis = analysis::analyze(loaded.value());
+    std::ofstream(out / "report.html") << analysis::render_html(analysis, {"armada demo", 60});
+    std::ofstream(out / "analysis.json") << analysis::to_json(analysis).dump(2) << '\n';
+
+    nlohmann::json summary = fleet_summary(analysis);
+    exporter::Selection selection;
+    auto stored = exporter::from_store((out / "store").string(), selection);
+    std::string dataset;
+    if (stored && !stored->episodes.empty()) {
+        exporter::ExportOptions options;
+        options.overwrite = true;
+        if (auto written = exporter::write_replay_buffer((out / "dataset.zarr").string(), stored->episodes, options); written) {
+            dataset = (out / "dataset.zarr").string();
+            summary["dataset_rows"] = written->rows;
+        } else {
+            spdlog::warn("the training export failed: {}", written.error().message);
+        }
+    }
+    summary["recordings"] = files.value();
+    summary["report"] = (out / "report.html").string();
+    summary["dataset"] = dataset;
+    summary["logs"] = (out / "logs").string();
+    std::ofstream(out / "summary.json") << summary.dump(2) << '\n';
+    return summary;
+}
+
+}  // namespace armada::demo
