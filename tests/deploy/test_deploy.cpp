@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "domains.hpp"
+#include "fleet_cell.hpp"
 #include "process.hpp"
 
 namespace {
@@ -119,18 +120,7 @@ TEST_CASE("a fleet discovers itself through a local fast-discovery-server, and n
     const std::vector<std::string> env{"ROS_DISCOVERY_SERVER=127.0.0.1:" + port};
     auto server = std::make_unique<Process>("/usr/bin/fast-discovery-server",
                                             std::vector<std::string>{"-i", "0", "-l", "127.0.0.1", "-p", port});
-    REQUIRE(run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output",
-                        dir + "/demos"},
-                       60s)
-                .exit_code == 0);
-    std::ofstream(dir + "/calibration.yaml")
-        << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
-           "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.1]}\n";
-    std::ofstream(dir + "/float.yaml") << fmt::format(
-        "dds: {{domain_id: {}, profile: loopback}}\ncalibration: {{state_file: {}/calibration.yaml}}\n"
-        "libraries:\n  - {{task: pick_place, policy_version: v1, path: {}/demos/experts}}\n",
-        domain, dir, dir);
-    std::ofstream(dir + "/dispatch.yaml") << fmt::format("dds: {{domain_id: {}, profile: loopback}}\n", domain);
+    armada::test::write_fleet_cell(dir, domain, "loopback");
     const auto binary = armada::test::armada_binary();
     const std::string d = std::to_string(domain);
     Process service(binary, {"float", "serve", "--config", dir + "/float.yaml"}, env);

@@ -18,6 +18,7 @@
 
 #include "armada/robot/episode_store.hpp"
 #include "domains.hpp"
+#include "fleet_cell.hpp"
 #include "process.hpp"
 
 namespace {
@@ -101,18 +102,7 @@ TEST_CASE("a fleet across four namespaced hosts survives a robot's link cut mid-
     }
     const std::string dir = armada::test::scratch_dir("deploy-multi-host");
     for (const auto& h : hosts) write_profile(dir + "/" + h + ".xml", n, h);
-    REQUIRE(armada::test::run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1",
-                                      "--output", dir + "/demos"},
-                                     60s)
-                .exit_code == 0);
-    std::ofstream(dir + "/calibration.yaml")
-        << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
-           "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.1]}\n";
-    std::ofstream(dir + "/float.yaml") << fmt::format(
-        "dds: {{domain_id: {}, profile: {}/site.xml}}\ncalibration: {{state_file: {}/calibration.yaml}}\n"
-        "libraries:\n  - {{task: pick_place, policy_version: v1, path: {}/demos/experts}}\n",
-        n, dir, dir, dir);
-    std::ofstream(dir + "/dispatch.yaml") << fmt::format("dds: {{domain_id: {}, profile: {}/site.xml}}\n", n, dir);
+    armada::test::write_fleet_cell(dir, n, dir + "/site.xml");
     const auto on = [&](const std::string& host, std::vector<std::string> args) {
         std::vector<std::string> full{"netns", "exec", fmt::format("armada{}-{}", n, host), armada::test::armada_binary()};
         full.insert(full.end(), args.begin(), args.end());

@@ -15,6 +15,7 @@
 #include "armada/robot/episode_store.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
+#include "fleet_cell.hpp"
 #include "process.hpp"
 
 namespace {
@@ -42,18 +43,7 @@ TEST_CASE("a secured fleet works, and participants without valid credentials can
     make_credentials(dir + "/sec", domain, {"float:float", "dispatch:dispatch", "operator:op1", "robot:r1"});
     make_credentials(dir + "/sec", domain, {"--expired", "op_old", "operator:op_old"});
     make_credentials(dir + "/other", domain, {"--ca-name", "someone else", "operator:op2"});
-    REQUIRE(run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output",
-                        dir + "/demos"},
-                       60s)
-                .exit_code == 0);
-    std::ofstream(dir + "/calibration.yaml")
-        << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
-           "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.1]}\n";
-    std::ofstream(dir + "/float.yaml") << fmt::format(
-        "dds: {{domain_id: {}, profile: loopback}}\ncalibration: {{state_file: {}/calibration.yaml}}\n"
-        "libraries:\n  - {{task: pick_place, policy_version: v1, path: {}/demos/experts}}\n",
-        domain, dir, dir);
-    std::ofstream(dir + "/dispatch.yaml") << fmt::format("dds: {{domain_id: {}, profile: loopback}}\n", domain);
+    armada::test::write_fleet_cell(dir, domain, "loopback");
     const auto identity = [&](const std::string& who) { return std::vector<std::string>{"ARMADA_DDS_IDENTITY=" + who}; };
     const auto binary = armada::test::armada_binary();
     const std::string d = std::to_string(domain);

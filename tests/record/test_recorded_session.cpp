@@ -21,6 +21,7 @@
 #include "armada/robot/episode_store.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
+#include "fleet_cell.hpp"
 #include "process.hpp"
 
 namespace {
@@ -71,18 +72,7 @@ std::string file_bytes(const std::filesystem::path& path) {
 TEST_CASE("a recorded simulated session reads back through an independent MCAP reader, analyses and exports like the robots' stores") {
     const int domain = armada::test::domain::record_session;
     const std::string dir = armada::test::scratch_dir("record-session");
-    REQUIRE(run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output",
-                        dir + "/demos"},
-                       60s)
-                .exit_code == 0);
-    std::ofstream(dir + "/calibration.yaml")
-        << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
-           "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.1]}\n";
-    std::ofstream(dir + "/float.yaml") << fmt::format(
-        "dds: {{domain_id: {}, profile: {}}}\ncalibration: {{state_file: {}/calibration.yaml}}\n"
-        "libraries:\n  - {{task: pick_place, policy_version: v1, path: {}/demos/experts}}\n",
-        domain, profile, dir, dir);
-    std::ofstream(dir + "/dispatch.yaml") << fmt::format("dds: {{domain_id: {}, profile: {}}}\n", domain, profile);
+    armada::test::write_fleet_cell(dir, domain, profile);
 
     auto participant = armada::dds::Participant::create({domain, profile, "test observer"});
     REQUIRE(participant.ok());
