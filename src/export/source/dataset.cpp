@@ -14,6 +14,8 @@
 
 namespace armada::exporter {
 
+namespace fs = std::filesystem;
+
 namespace {
 
 // One step as the robot recorded it: the state after the step and the action that produced it.
@@ -153,90 +155,82 @@ Collected from_recording(const recording::Recording& recording, const Selection&
 }
 
 Result<Collected> from_store(const std::string& root, const Selection& selection) {
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    if (!fs::is_directory(root, ec)) {
-        return Error{fmt::format("{}: not an episode store folder", root)};
+    auto folders = robot::list_store_episodes(root);
+    if (!folders) {
+        return folders.error();
     }
-    std::vector<std::string> robots;
-    for (const auto& entry : fs::directory_iterator(root, ec)) {
-        if (entry.is_directory()) robots.push_back(entry.path().filename().string());
-    }
-    std::sort(robots.begin(), robots.end());
     Collected out;
-    for (const auto& robot_id : robots) {
-        for (const auto& folder : robot::list_episodes(root, robot_id)) {
-            auto log = robot::read_episode(folder);
-            if (!log) {
-                out.skipped.push_back(log.error().message);
-                continue;
-            }
-            const auto& h = log->header;
-            const std::string task = h.value("task", "");
-            const std::string version = h.value("policy_version", "");
-            const std::uint32_t episode = h.value("episode", 0U);
-            if (!log->summary) {
-                out.skipped.push_back(fmt::format("{}: unfinished (no episode.json)", folder));
-                continue;
-            }
-            const std::string verdict = log->summary->value("verdict", "none");
-            if (verdict == "discarded" || verdict == "none") {
-                out.skipped.push_back(fmt::format("{}: {}", folder, verdict == "none" ? "no verdict" : "discarded"));
-                continue;
-            }
-            if (!selected(selection, task, version, verdict)) continue;
-            if (!log->start) {
-                out.skipped.push_back(fmt::format("{}: no step 0 (stored by an armada before 0.4)", folder));
-                continue;
-            }
-            std::vector<RawStep> steps;
-            std::string problem;
-            std::vector<const robot::StepRecord*> records{&*log->start};
-            for (const auto& s : log->steps) records.push_back(&s);
-            for (const auto* s : records) {
-                RawStep raw;
-                raw.step = static_cast<std::uint32_t>(s->step);
-                raw.segment = s->segment;
-                raw.stamp_ns = s->stamp_ns;
-                raw.pose = s->pose;
-                raw.gripper = s->gripper;
-                raw.displacement = s->action;
-                raw.mode = static_cast<ActionMode>(static_cast<int>(s->source));
-                auto side = robot::read_image(folder, "side", s->side);
-                auto wrist = robot::read_image(folder, "wrist", s->wrist);
-                if (!side || !wrist) {
-                    problem = !side ? side.error().message : wrist.error().message;
-                    break;
-                }
-                raw.side_jpeg = std::move(side).value();
-                raw.wrist_jpeg = std::move(wrist).value();
-                steps.push_back(std::move(raw));
-            }
-            if (!problem.empty()) {
-                out.skipped.push_back(fmt::format("{}: {}", folder, problem));
-                continue;
-            }
-            DatasetEpisode e;
-            e.robot_id = robot_id;
-            e.task = task;
-            e.policy_version = version;
-            e.episode = episode;
-            std::set<std::string> operators;
-            for (const auto& event : log->events) {
-                const std::string kind = event.value("kind", "");
-                if (kind == "takeover_start") operators.insert(event.value("operator_id", ""));
-                if (kind == "alert" && e.detector.empty()) {
-                    e.detector = event.value("detector", "");
-                    e.detector_threshold = event.value("threshold", 0.0);
-                }
-            }
-            e.operators.assign(operators.begin(), operators.end());
-            e.verdict = verdict;
-            e.source = folder;
-            e.rewound_steps = static_cast<std::uint32_t>(log->rewound.size());
-            e.rows = build_rows(std::move(steps), selection.pre_intervention_steps);
-            out.episodes.push_back(std::move(e));
+    for (const auto& folder : folders.value()) {
+        auto log = robot::read_episode(folder);
+        if (!log) {
+            out.skipped.push_back(log.error().message);
+            continue;
         }
+        const auto& h = log->header;
+        const std::string task = h.value("task", "");
+        const std::string version = h.value("policy_version", "");
+        const std::uint32_t episode = h.value("episode", 0U);
+        if (!log->summary) {
+            out.skipped.push_back(fmt::format("{}: unfinished (no episode.json)", folder));
+            continue;
+        }
+        const std::string verdict = log->summary->value("verdict", "none");
+        if (verdict == "discarded" || verdict == "none") {
+            out.skipped.push_back(fmt::format("{}: {}", folder, verdict == "none" ? "no verdict" : "discarded"));
+            continue;
+        }
+        if (!selected(selection, task, version, verdict)) continue;
+        if (!log->start) {
+            out.skipped.push_back(fmt::format("{}: no step 0 (stored by an armada before 0.4)", folder));
+            continue;
+        }
+        std::vector<RawStep> steps;
+        std::string problem;
+        std::vector<const robot::StepRecord*> records{&*log->start};
+        for (const auto& s : log->steps) records.push_back(&s);
+        for (const auto* s : records) {
+            RawStep raw;
+            raw.step = static_cast<std::uint32_t>(s->step);
+            raw.segment = s->segment;
+            raw.stamp_ns = s->stamp_ns;
+            raw.pose = s->pose;
+            raw.gripper = s->gripper;
+            raw.displacement = s->action;
+            raw.mode = static_cast<ActionMode>(static_cast<int>(s->source));
+            auto side = robot::read_image(folder, "side", s->side);
+            auto wrist = robot::read_image(folder, "wrist", s->wrist);
+            if (!side || !wrist) {
+                problem = !side ? side.error().message : wrist.error().message;
+                break;
+            }
+            raw.side_jpeg = std::move(side).value();
+            raw.wrist_jpeg = std::move(wrist).value();
+            steps.push_back(std::move(raw));
+        }
+        if (!problem.empty()) {
+            out.skipped.push_back(fmt::format("{}: {}", folder, problem));
+            continue;
+        }
+        DatasetEpisode e;
+        e.robot_id = fs::path(folder).parent_path().filename().string();
+        e.task = task;
+        e.policy_version = version;
+        e.episode = episode;
+        std::set<std::string> operators;
+        for (const auto& event : log->events) {
+            const std::string kind = event.value("kind", "");
+            if (kind == "takeover_start") operators.insert(event.value("operator_id", ""));
+            if (kind == "alert" && e.detector.empty()) {
+                e.detector = event.value("detector", "");
+                e.detector_threshold = event.value("threshold", 0.0);
+            }
+        }
+        e.operators.assign(operators.begin(), operators.end());
+        e.verdict = verdict;
+        e.source = folder;
+        e.rewound_steps = static_cast<std::uint32_t>(log->rewound.size());
+        e.rows = build_rows(std::move(steps), selection.pre_intervention_steps);
+        out.episodes.push_back(std::move(e));
     }
     return out;
 }

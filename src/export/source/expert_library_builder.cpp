@@ -63,34 +63,28 @@ CollectedDemos demos_from_recording(const recording::Recording& recording, const
 
 Result<CollectedDemos> demos_from_store(const std::string& root, const std::string& task,
                                         const std::string& policy_version, DemoSelection selection) {
-    std::error_code ec;
-    if (!fs::is_directory(root, ec)) {
-        return Error{fmt::format("{}: not an episode store folder", root)};
+    auto folders = robot::list_store_episodes(root);
+    if (!folders) {
+        return folders.error();
     }
-    std::vector<std::string> robots;
-    for (const auto& entry : fs::directory_iterator(root, ec)) {
-        if (entry.is_directory()) robots.push_back(entry.path().filename().string());
-    }
-    std::sort(robots.begin(), robots.end());
     CollectedDemos out;
-    for (const auto& robot_id : robots) {
-        for (const auto& folder : robot::list_episodes(root, robot_id)) {
-            auto log = robot::read_episode(folder);
-            if (!log) {
-                out.skipped.push_back(log.error().message);
-                continue;
-            }
-            if (log->header.value("task", "") != task || log->header.value("policy_version", "") != policy_version) continue;
-            if (!log->summary) continue;
-            const bool success = log->summary->value("verdict", "") == "success";
-            const bool took_over = !log->summary->value("policy_only", true);
-            const auto human = static_cast<std::size_t>(std::count_if(
-                log->steps.begin(), log->steps.end(), [](const auto& s) { return s.source != robot::ControlSource::robot; }));
-            if (!wanted(selection, success, took_over, human, log->steps.size())) continue;
-            DemoEpisode demo{demo_name(robot_id, log->header.value("episode", 0U)), folder, {}};
-            for (const auto& s : log->steps) demo.embeddings.push_back(s.embedding);
-            out.demos.push_back(std::move(demo));
+    for (const auto& folder : folders.value()) {
+        auto log = robot::read_episode(folder);
+        if (!log) {
+            out.skipped.push_back(log.error().message);
+            continue;
         }
+        if (log->header.value("task", "") != task || log->header.value("policy_version", "") != policy_version) continue;
+        if (!log->summary) continue;
+        const bool success = log->summary->value("verdict", "") == "success";
+        const bool took_over = !log->summary->value("policy_only", true);
+        const auto human = static_cast<std::size_t>(std::count_if(
+            log->steps.begin(), log->steps.end(), [](const auto& s) { return s.source != robot::ControlSource::robot; }));
+        if (!wanted(selection, success, took_over, human, log->steps.size())) continue;
+        const std::string robot_id = fs::path(folder).parent_path().filename().string();
+            DemoEpisode demo{demo_name(robot_id, log->header.value("episode", 0U)), folder, {}};
+        for (const auto& s : log->steps) demo.embeddings.push_back(s.embedding);
+        out.demos.push_back(std::move(demo));
     }
     return out;
 }

@@ -307,6 +307,24 @@ std::vector<std::string> list_episodes(const std::string& root, const std::strin
     return folders;
 }
 
+Result<std::vector<std::string>> list_store_episodes(const std::string& root) {
+    std::error_code error;
+    if (!fs::is_directory(root, error)) {
+        return Error{fmt::format("{}: not an episode store folder", root)};
+    }
+    std::vector<std::string> robots;
+    for (const auto& entry : fs::directory_iterator(root, error)) {
+        if (entry.is_directory()) robots.push_back(entry.path().filename().string());
+    }
+    std::sort(robots.begin(), robots.end());
+    std::vector<std::string> folders;
+    for (const auto& robot_id : robots) {
+        const auto episodes = list_episodes(root, robot_id);
+        folders.insert(folders.end(), episodes.begin(), episodes.end());
+    }
+    return folders;
+}
+
 std::uint32_t next_episode_number(const std::string& root, const std::string& robot_id) {
     std::uint32_t next = 0;
     for (const auto& folder : list_episodes(root, robot_id)) {

@@ -101,6 +101,9 @@ Result<std::vector<std::uint8_t>> read_image(const std::string& directory, const
                                              const ImageRef& ref);
 // Episode folders of a robot, in episode order.
 std::vector<std::string> list_episodes(const std::string& root, const std::string& robot_id);
+// Every robot's episode folders under a store root, by robot id then episode;
+// an Error when root is not a folder.
+Result<std::vector<std::string>> list_store_episodes(const std::string& root);
 // The number after the highest stored episode (0 when none): a restarted node never reuses one.
 std::uint32_t next_episode_number(const std::string& root, const std::string& robot_id);
 
