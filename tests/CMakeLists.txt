@@ -57,7 +57,8 @@ add_executable(float_tests
   float/test_calibration.cpp
   float/test_library.cpp
   float/test_online.cpp
-  float/test_float_eval.cpp)
+  float/test_float_eval.cpp
+  float/test_detectors.cpp)
 target_link_libraries(float_tests PRIVATE armada_test_support armada::float
   nlohmann_json::nlohmann_json)
 target_compile_definitions(float_tests PRIVATE
@@ -202,5 +203,10 @@ target_compile_definitions(deploy_tests PRIVATE
 
 armada_add_test(demo_tests
   SOURCES demo/test_demo.cpp
+  LIBS nlohmann_json::nlohmann_json
+  TIMEOUT 300)
+
+armada_add_test(experiment_tests
+  SOURCES experiment/test_detection_study.cpp
   LIBS nlohmann_json::nlohmann_json
   TIMEOUT 300)

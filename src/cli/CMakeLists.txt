@@ -3,6 +3,7 @@ add_executable(armada
   source/command_analyze.cpp
   source/command_demo.cpp
   source/command_export.cpp
+  source/command_experiment.cpp
   source/command_topics.cpp
   source/command_config.cpp
   source/command_dispatch.cpp
@@ -15,7 +16,7 @@ add_executable(armada
   source/command_robot.cpp
   source/command_sim.cpp)
 target_include_directories(armada PRIVATE source)
-target_link_libraries(armada PRIVATE armada::dds armada::float armada::float_service armada::dispatch armada::fleet armada::operator armada::record armada::recording armada::analysis armada::demo armada::export armada::robot armada::sim armada::config armada::common
+target_link_libraries(armada PRIVATE armada::dds armada::float armada::float_service armada::dispatch armada::fleet armada::operator armada::record armada::recording armada::analysis armada::demo armada::experiment armada::export armada::robot armada::sim armada::config armada::common
   CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads)
 target_compile_definitions(armada PRIVATE ARMADA_VERSION="${PROJECT_VERSION}")
 armada_set_warnings(armada)

@@ -226,6 +226,24 @@ TEST_CASE("the imitation policy succeeds on a fair share of rollouts, and chunks
     CHECK(a.front().delta != b.front().delta);
 }
 
+TEST_CASE("sampling action batches for STAC leaves the executed rollout unchanged") {
+    const sim::Encoder encoder;
+    auto demos = demonstrations(sim::Task::pick_place, 10, encoder);
+    sim::NearestNeighbourPolicy plain(demos, 4), sampled(demos, 4);
+    const auto a = sim::run_policy_episode(sim::Task::pick_place, 77, plain, {}, encoder, 120);
+    const auto b = sim::run_policy_episode(sim::Task::pick_place, 77, sampled, {}, encoder, 120, {8, 6});
+    REQUIRE(a.actions.size() == b.actions.size());
+    for (std::size_t t = 0; t < a.actions.size(); ++t) {
+        CHECK(a.actions[t].delta == b.actions[t].delta);
+    }
+    CHECK(a.action_samples.empty());
+    // One batch before every other step: 8 chunks x 6 actions x 4 values.
+    CHECK(b.action_samples.size() == (b.actions.size() + 1) / 2);
+    CHECK(b.action_samples.front().size() == 8 * 6 * 4);
+    // The chunks of one batch differ: the policy is stochastic.
+    CHECK(b.action_samples.front()[0] != b.action_samples.front()[6 * 4]);
+}
+
 TEST_CASE("episodes survive a write and a read, and bad episode files are named") {
     const sim::Encoder encoder;
     const auto record = sim::run_expert_episode(sim::Task::push, 21, encoder, 160);

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
     cli::add_demo_command(app, run);
     cli::add_dispatch_command(app, run);
     cli::add_export_command(app, run);
+    cli::add_experiment_command(app, run);
     cli::add_float_command(app, run);
     cli::add_operator_command(app, run);
     cli::add_record_command(app, run);

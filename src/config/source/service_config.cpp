@@ -100,7 +100,8 @@ Check<std::string> detector_name() {
 DetectorSettings read_detector(MapReader& entry) {
     DetectorSettings d;
     d.name = entry.optional<std::string>("name", d.name, detector_name());
-    d.kind = entry.optional<std::string>("kind", d.kind, one_of({"float"}));
+    // stac runs offline (armada experiment detection): PolicyEmbedding carries no action samples yet.
+    d.kind = entry.optional<std::string>("kind", d.kind, one_of({"float", "nearest_neighbour"}));
     d.epsilon = entry.optional("epsilon", d.epsilon, positive());
     d.max_iterations = entry.optional("max_iterations", d.max_iterations, in_range(1, 100000));
     d.tolerance = entry.optional("tolerance", d.tolerance, positive());

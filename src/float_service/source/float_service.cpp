@@ -34,7 +34,7 @@ std::vector<fc::DetectorSpec> detector_specs(const config::FloatServiceConfig& c
     for (const auto& d : config.detectors) {
         fc::DetectorSpec spec;
         spec.name = d.name;
-        spec.kind = fc::DetectorKind::float_ot;
+        spec.kind = d.kind == "nearest_neighbour" ? fc::DetectorKind::nearest_neighbour : fc::DetectorKind::float_ot;
         spec.rewind_ratio = d.rewind_ratio;
         auto& o = spec.float_options;
         o.sinkhorn.epsilon = d.epsilon;

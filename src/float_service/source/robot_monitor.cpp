@@ -289,7 +289,7 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
         const std::vector<float>& value =
             this_step || e.embeddings.empty() ? embedding : e.embeddings.back();
         for (auto& run : e.runs) {
-            (void)run.detector->append(value);  // validated above; the library checks again
+            (void)run.detector->append({value, std::nullopt});  // validated above; the library checks again
         }
         e.embeddings.push_back(value);
         e.human.push_back(this_step && s.human_control());
@@ -381,7 +381,7 @@ void RobotMonitor::backfill(std::size_t d, MonitorOutputs& out) {
     tracker.set_threshold(run.tracker.threshold());
     for (int t = 1; t <= e.last_step; ++t) {
         const auto i = static_cast<std::size_t>(t - 1);
-        (void)fresh->append(e.embeddings[i]);  // accepted before
+        (void)fresh->append({e.embeddings[i], std::nullopt});  // accepted before
         if (e.human[i]) {
             tracker.set_human_floor(t);
         }
@@ -472,7 +472,7 @@ void RobotMonitor::truncate(int steps) {
         DetectorRun& run = e.runs[d];
         run.detector = fc::make_detector(settings_.detectors[d], e.library);
         for (const auto& embedding : e.embeddings) {
-            (void)run.detector->append(embedding);  // accepted before
+            (void)run.detector->append({embedding, std::nullopt});  // accepted before
         }
         run.tracker.truncate(steps);
         run.tracker.set_human_floor(human_floor);

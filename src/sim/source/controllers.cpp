@@ -147,8 +147,8 @@ std::vector<double> policy_features(const SceneState& state, int target) {
 NearestNeighbourPolicy::NearestNeighbourPolicy(std::vector<Demonstration> demos, std::uint32_t seed, double noise)
     : demos_(std::move(demos)), rng_(seed), noise_(noise) {}
 
-std::vector<Action> NearestNeighbourPolicy::sample_chunk(const SceneState& state, int target) {
-    const auto features = policy_features(state, target);
+std::vector<Action> NearestNeighbourPolicy::draw(const std::vector<double>& features, int horizon,
+                                                 std::mt19937& rng) const {
     struct Candidate {
         double distance;
         std::size_t demo;
@@ -158,6 +158,9 @@ std::vector<Action> NearestNeighbourPolicy::sample_chunk(const SceneState& state
     std::vector<Candidate> best;
     for (std::size_t d = 0; d < demos_.size(); ++d) {
         for (std::size_t s = 0; s < demos_[d].size(); ++s) {
+            if (demos_[d][s].weight <= 0.0) {
+                continue;
+            }
             double distance = 0.0;
             for (std::size_t f = 0; f < features.size(); ++f) {
                 const double diff = features[f] - demos_[d][s].features[f];
@@ -176,25 +179,39 @@ std::vector<Action> NearestNeighbourPolicy::sample_chunk(const SceneState& state
     }
     std::vector<Action> actions;
     if (best.empty()) {
-        actions.push_back({});
+        actions.assign(static_cast<std::size_t>(horizon), Action{});
         return actions;
     }
-    // Closer neighbours are likelier; several chunks for one state differ.
+    // Closer (and heavier) neighbours are likelier; several chunks for one state differ.
     std::vector<double> weights;
     for (const auto& c : best) {
-        weights.push_back(std::exp(-std::sqrt(c.distance) / 0.05));
+        weights.push_back(demos_[c.demo][c.step].weight * std::exp(-std::sqrt(c.distance) / 0.05));
     }
     std::discrete_distribution<std::size_t> pick(weights.begin(), weights.end());
-    const auto& chosen = best[pick(rng_)];
+    const auto& chosen = best[pick(rng)];
     std::normal_distribution<double> jitter(0.0, noise_);
     const auto& demo = demos_[chosen.demo];
-    for (int i = 0; i < chunk; ++i) {
+    for (int i = 0; i < horizon; ++i) {
         const std::size_t s = std::min(demo.size() - 1, chosen.step + static_cast<std::size_t>(i));
         Action action = demo[s].action;
-        action.delta += Vec3(jitter(rng_), jitter(rng_), jitter(rng_));
+        action.delta += Vec3(jitter(rng), jitter(rng), jitter(rng));
         actions.push_back(action);
     }
     return actions;
+}
+
+std::vector<Action> NearestNeighbourPolicy::sample_chunk(const SceneState& state, int target) {
+    return draw(policy_features(state, target), chunk, rng_);
+}
+
+std::vector<std::vector<Action>> NearestNeighbourPolicy::sample_chunks(const SceneState& state, int target, int count,
+                                                                       int horizon, std::mt19937& rng) const {
+    const auto features = policy_features(state, target);
+    std::vector<std::vector<Action>> chunks;
+    for (int n = 0; n < count; ++n) {
+        chunks.push_back(draw(features, horizon, rng));
+    }
+    return chunks;
 }
 
 Action NearestNeighbourPolicy::act(const SceneState& state, int target) {

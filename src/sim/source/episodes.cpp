@@ -42,19 +42,34 @@ FailureMode mode_from_name(const std::string& name) {
     return FailureMode::none;
 }
 
+// The object the policy goes for: a distractor once a planned wrong-target failure strikes.
+int policy_target(const SceneState& state) {
+    const int distractor = static_cast<int>(state.objects.size()) - 1;
+    const bool wrong = state.planned_failure == FailureMode::wrong_target && state.step >= state.failure_trigger_step;
+    return wrong && distractor >= 2 ? distractor : 0;
+}
+
+std::vector<float> flatten(const std::vector<std::vector<Action>>& chunks) {
+    std::vector<float> row;
+    for (const auto& chunk : chunks) {
+        for (const auto& a : chunk) {
+            row.insert(row.end(), {static_cast<float>(a.delta.x()), static_cast<float>(a.delta.y()),
+                                   static_cast<float>(a.delta.z()), static_cast<float>(a.gripper)});
+        }
+    }
+    return row;
+}
+
 }  // namespace
 
 Action policy_action(World& world, NearestNeighbourPolicy& policy) {
     const SceneState& state = world.state();
     const int t = state.step;
-    const int trigger = state.failure_trigger_step;
-    const int distractor = static_cast<int>(state.objects.size()) - 1;
-    int target = 0;
-    if (state.planned_failure == FailureMode::wrong_target && t >= trigger && distractor >= 2) {
-        target = distractor;
+    const int target = policy_target(state);
+    if (target != 0) {
         world.mark_failure(FailureMode::wrong_target);
     }
-    if (state.planned_failure == FailureMode::stall && t >= trigger) {
+    if (state.planned_failure == FailureMode::stall && t >= state.failure_trigger_step) {
         // Freezes, twitching back and forth: it never gets anywhere again.
         Action twitch;
         twitch.delta = Vec3((t % 2 == 0 ? 1.0 : -1.0) * 0.004, 0.0, 0.0);
@@ -104,15 +119,22 @@ EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& e
 }
 
 EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbourPolicy& policy,
-                                 const FailureOptions& failures, const Encoder& encoder, int max_steps) {
+                                 const FailureOptions& failures, const Encoder& encoder, int max_steps,
+                                 const ActionSampling& sampling) {
     EpisodeRecord record;
     record.task = task;
     record.seed = seed;
     record.failures = failures;
+    record.sampling = sampling;
     World world(task, seed, failures);
     policy.reset();
+    std::mt19937 sampler(seed ^ 0x5bac5bacU);
     std::vector<double> work;
     for (int t = 0; t < max_steps && !world.success(); ++t) {
+        if (sampling.count > 0 && t % NearestNeighbourPolicy::chunk == 0) {
+            record.action_samples.push_back(flatten(
+                policy.sample_chunks(world.state(), policy_target(world.state()), sampling.count, sampling.horizon, sampler)));
+        }
         const Action action = policy_action(world, policy);
         world.step(action);
         record.actions.push_back(action);
@@ -157,6 +179,11 @@ Result<void> write_episode(const EpisodeRecord& record, const std::string& json_
         actions.push_back({a.delta.x(), a.delta.y(), a.delta.z(), a.gripper});
     }
     out["actions"] = actions;
+    if (record.sampling.count > 0) {
+        out["action_samples"] = {{"count", record.sampling.count},
+                                 {"horizon", record.sampling.horizon},
+                                 {"every", NearestNeighbourPolicy::chunk}};
+    }
     if (record.expert) {
         nlohmann::json features = nlohmann::json::array();
         nlohmann::json intended = nlohmann::json::array();
@@ -167,6 +194,12 @@ Result<void> write_episode(const EpisodeRecord& record, const std::string& json_
         }
         out["features"] = features;
         out["expert_actions"] = intended;  // what the expert meant; "actions" is what ran
+        if (std::any_of(record.demonstration.begin(), record.demonstration.end(),
+                        [](const DemoStep& step) { return step.weight != 1.0; })) {
+            nlohmann::json weights = nlohmann::json::array();
+            for (const auto& step : record.demonstration) weights.push_back(step.weight);
+            out["weights"] = weights;
+        }
     }
     std::ofstream file(json_path, std::ios::trunc);
     file << out.dump() << '\n';
@@ -210,12 +243,18 @@ Result<EpisodeRecord> read_episode(const std::string& json_path) {
             return Action{Vec3(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()),
                           a.at(3).get<double>()};
         };
+        if (in.contains("action_samples")) {
+            record.sampling.count = in["action_samples"].at("count").get<int>();
+            record.sampling.horizon = in["action_samples"].at("horizon").get<int>();
+        }
         const auto& actions = in.at("actions");
+        const bool weighted = in.contains("weights");
         for (std::size_t t = 0; t < actions.size(); ++t) {
             record.actions.push_back(to_action(actions[t]));
             if (record.expert) {
                 record.demonstration.push_back({in.at("features").at(t).get<std::vector<double>>(),
-                                                to_action(in.at("expert_actions").at(t))});
+                                                to_action(in.at("expert_actions").at(t)),
+                                                weighted ? in["weights"].at(t).get<double>() : 1.0});
             }
         }
         return record;

@@ -36,7 +36,7 @@ struct ExpertLibrarySettings {
 // One detector the FLOAT service runs on every episode (FloatIndex.detector = name).
 struct DetectorSettings {
     std::string name = "float";              // at most 32 characters
-    std::string kind = "float";              // float (STAC comes with the robot's action samples)
+    std::string kind = "float";              // float | nearest_neighbour (stac: offline only)
     double epsilon = 0.1;                    // entropic regularisation on the 1 - cos cost
     int max_iterations = 1000;
     double tolerance = 1e-9;                 // reference precision: POT's L2 marginal error

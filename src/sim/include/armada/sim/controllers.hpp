@@ -45,6 +45,7 @@ std::vector<double> policy_features(const SceneState& state, int target = 0);
 struct DemoStep {
     std::vector<double> features;
     Action action;
+    double weight = 1.0;  // post-training's sample weight (Sirius-style reweighting); 0 leaves it out
 };
 using Demonstration = std::vector<DemoStep>;
 
@@ -64,11 +65,17 @@ public:
 
     // The next action; a new chunk is sampled every `chunk` steps.
     Action act(const SceneState& state, int target = 0);
-    // A chunk sampled for this state without executing it (for STAC-style detectors).
+    // A chunk sampled for this state without executing it.
     std::vector<Action> sample_chunk(const SceneState& state, int target = 0);
+    // `count` chunks of `horizon` actions predicted for this state, drawn from
+    // `rng` so the executed rollout is unchanged: the batches STAC compares.
+    std::vector<std::vector<Action>> sample_chunks(const SceneState& state, int target, int count, int horizon,
+                                                   std::mt19937& rng) const;
     std::size_t size() const { return demos_.size(); }
 
 private:
+    std::vector<Action> draw(const std::vector<double>& features, int horizon, std::mt19937& rng) const;
+
     std::vector<Demonstration> demos_;
     std::mt19937 rng_;
     double noise_;

@@ -14,6 +14,14 @@
 
 namespace armada::sim {
 
+// Batches of action chunks the policy predicts, sampled without executing
+// them every NearestNeighbourPolicy::chunk steps (before that step's action):
+// what STAC compares.
+struct ActionSampling {
+    int count = 0;    // chunks per batch; 0: none
+    int horizon = 8;  // actions per chunk (the prediction horizon)
+};
+
 struct EpisodeRecord {
     Task task = Task::pick_place;
     std::uint32_t seed = 0;
@@ -26,6 +34,9 @@ struct EpisodeRecord {
     int failure_step = -1;                       // ground truth: when it became a failure
     FailureMode failure = FailureMode::none;
     std::string source;                          // the file it was read from, if any
+    ActionSampling sampling;
+    // One row per sampling time: count x horizon x (dx, dy, dz, gripper), flattened.
+    std::vector<std::vector<float>> action_samples;
     int steps() const { return static_cast<int>(actions.size()); }
 };
 
@@ -43,7 +54,8 @@ bool policy_would_succeed(World world, NearestNeighbourPolicy policy, int steps_
 
 EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps);
 EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbourPolicy& policy,
-                                 const FailureOptions& failures, const Encoder& encoder, int max_steps);
+                                 const FailureOptions& failures, const Encoder& encoder, int max_steps,
+                                 const ActionSampling& sampling = {});
 
 // The scene after every step (index 0: the start), replaying seed and actions.
 std::vector<SceneState> replay(const EpisodeRecord& record);

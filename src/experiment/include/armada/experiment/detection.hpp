@@ -1,0 +1,71 @@
+#pragma once
+
+// The failure-detection study (paper §V-A) in simulation: per task, policy
+// rollouts with the simulation's failure modes, every detector calibrated on
+// held-apart rollouts' successes and scored on the test rollouts: TPR, TNR,
+// accuracy, weighted accuracy and sample-level TNR with 95 % intervals, and
+// FLOAT's accuracy gain over each baseline with its own interval.
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "armada/common/result.hpp"
+#include "armada/experiment/intervals.hpp"
+#include "armada/sim/world.hpp"
+
+namespace armada::experiment {
+
+// The demo's failure mix (docs/sim.md): the policy's own mistakes plus injected ones.
+sim::FailureOptions default_failures();
+
+struct DetectionOptions {
+    std::vector<std::string> tasks{"pick_place", "push"};
+    int demonstrations = 30;
+    int calibration_episodes = 100;
+    int test_episodes = 300;
+    sim::FailureOptions failures = default_failures();
+    int action_samples = 16;     // STAC's batch: chunks per sampling time
+    int horizon = 8;             // actions per sampled chunk
+    double float_delta = 10.0;   // thresholds: the (100 - delta)-th percentile of calibration successes
+    double stac_delta = 5.0;     // STAC's own calibration: the 95th percentile
+    double nn_delta = 10.0;
+    std::function<void(const std::string& stage, int done, int total)> progress;
+};
+
+struct DetectorResult {
+    std::string name;            // float, stac, nearest_neighbour, float+stac
+    double threshold = 0.0;      // for float+stac: FLOAT's (STAC's is its own row)
+    double percentile = 0.0;
+    Estimate tpr, tnr, accuracy, weighted_accuracy, sample_tnr;
+    Estimate accuracy_gain_of_float;  // FLOAT's accuracy minus this one's, paired over episodes
+    std::vector<int> alert_steps;     // per test episode; -1: none
+};
+
+struct TaskResult {
+    std::string task;
+    int calibration_episodes = 0;
+    int calibration_successes = 0;
+    int test_episodes = 0;
+    Estimate success_rate;
+    std::map<std::string, int> outcomes;  // success, policy, slip, ...
+    std::vector<DetectorResult> detectors;
+    double seconds = 0.0;
+};
+
+struct DetectionStudy {
+    DetectionOptions options;
+    std::vector<TaskResult> tasks;
+};
+
+Result<DetectionStudy> run_detection(const DetectionOptions& options);
+
+nlohmann::json to_json(const DetectionStudy& study);
+// One row per task and detector: value [low, high] per metric.
+std::string markdown_table(const DetectionStudy& study);
+
+}  // namespace armada::experiment

@@ -1,0 +1,75 @@
+// `armada experiment detection` end to end on a small study: every detector
+// scored with intervals that hold their value, the OR-combination at least
+// as sensitive and at most as quiet as its parts, results written to files.
+
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "process.hpp"
+
+using namespace std::chrono_literals;
+
+namespace {
+
+const nlohmann::json* detector(const nlohmann::json& task, const std::string& name) {
+    for (const auto& d : task["detectors"]) {
+        if (d["detector"] == name) return &d;
+    }
+    return nullptr;
+}
+
+}  // namespace
+
+TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest neighbour with intervals") {
+    const std::string out = armada::test::scratch_dir("detection-study");
+    const auto run = armada::test::run_armada({"experiment", "detection", "--tasks", "push", "--demos", "12", "--calibration",
+                                               "30", "--episodes", "40", "--output", out, "--json"},
+                                              240s);
+    REQUIRE(run.exit_code == 0);
+    const auto study = nlohmann::json::parse(run.out);
+    REQUIRE(study["tasks"].size() == 1);
+    const auto& task = study["tasks"][0];
+    CHECK(task["test_episodes"] == 40);
+    int outcomes = 0;
+    for (const auto& [mode, n] : task["outcomes"].items()) outcomes += n.get<int>();
+    CHECK(outcomes == 40);
+    for (const std::string name : {"float", "stac", "float+stac", "nearest_neighbour"}) {
+        INFO(name);
+        const auto* d = detector(task, name);
+        REQUIRE(d != nullptr);
+        for (const std::string metric : {"tpr", "tnr", "accuracy", "weighted_accuracy", "sample_tnr"}) {
+            INFO(metric);
+            const auto& m = (*d)[metric];
+            REQUIRE(m.is_object());
+            CHECK(m["low"].get<double>() <= m["value"].get<double>());
+            CHECK(m["value"].get<double>() <= m["high"].get<double>());
+            CHECK(m["low"].get<double>() >= 0.0);
+            CHECK(m["high"].get<double>() <= 1.0);
+        }
+    }
+    const auto value = [&](const std::string& name, const std::string& metric) {
+        return (*detector(task, name))[metric]["value"].get<double>();
+    };
+    CHECK(value("float+stac", "tpr") >= std::max(value("float", "tpr"), value("stac", "tpr")));
+    CHECK(value("float+stac", "tnr") <= std::min(value("float", "tnr"), value("stac", "tnr")));
+    CHECK((*detector(task, "stac"))["percentile"] == 95.0);
+    CHECK(std::filesystem::exists(out + "/detection.json"));
+    std::stringstream table;
+    table << std::ifstream(out + "/detection.md").rdbuf();
+    const std::string text = table.str();
+    CHECK(text.find("| push | stac |") != std::string::npos);
+}
+
+TEST_CASE("the detection study refuses bad options, naming them") {
+    const auto run = armada::test::run_armada({"experiment", "detection", "--horizon", "1"}, 30s);
+    CHECK(run.exit_code == 2);
+    CHECK(run.err.find("--horizon") != std::string::npos);
+    const auto tasks = armada::test::run_armada({"experiment", "detection", "--tasks", "stack"}, 30s);
+    CHECK(tasks.exit_code == 2);
+    CHECK(tasks.err.find("--tasks") != std::string::npos);
+}
