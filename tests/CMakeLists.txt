@@ -207,6 +207,10 @@ armada_add_test(demo_tests
   TIMEOUT 300)
 
 armada_add_test(experiment_tests
-  SOURCES experiment/test_detection_study.cpp
-  LIBS nlohmann_json::nlohmann_json
-  TIMEOUT 300)
+  SOURCES
+    experiment/test_detection_study.cpp
+    experiment/test_post_training.cpp
+    experiment/test_supervised_fleet.cpp
+    experiment/test_adaptation_study.cpp
+  LIBS armada::experiment armada::robot armada::sim fmt::fmt nlohmann_json::nlohmann_json
+  TIMEOUT 600)

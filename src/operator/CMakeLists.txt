@@ -14,6 +14,7 @@ add_library(armada_operator STATIC
   source/operator_console.cpp
   source/recovery.cpp
   source/simulated_operator.cpp
+  source/supervisor.cpp
   source/teleop_device.cpp)
 add_library(armada::operator ALIAS armada_operator)
 target_include_directories(armada_operator PUBLIC include ${OpenCV_INCLUDE_DIRS} PRIVATE source ${SPNAV_INCLUDE_DIR})

@@ -44,5 +44,7 @@ constexpr int discovery_server_doctor = 145;
 constexpr int secured_fleet = 146;
 constexpr int multi_host = 147;
 constexpr int demo_run = 148;
+constexpr int supervised_fleet = 149;
+constexpr int adaptation_study = 150;
 
 }  // namespace armada::test::domain

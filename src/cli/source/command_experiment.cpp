@@ -1,16 +1,22 @@
 // armada experiment: the paper's studies in simulation. `detection` compares
 // FLOAT with STAC, FLOAT + action and a nearest-neighbour baseline on policy
-// rollouts; the results carry 95 % intervals.
+// rollouts; `adaptation` runs rounds of fleet deployment and post-training per
+// arm; `run` does both and writes one report. Results carry 95 % intervals.
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 
+#include "armada/common/shutdown.hpp"
+#include "armada/experiment/adaptation.hpp"
 #include "armada/experiment/detection.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -106,12 +112,124 @@ void add_detection(CLI::App& parent, Run& run) {
     command->callback([&run, args] { run = [args] { return run_detection(*args); }; });
 }
 
+struct AdaptationArgs {
+    experiment::AdaptationOptions options;
+    bool json = false;
+};
+
+std::string default_output() {
+    const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+    char stamp[32];
+    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%S", std::gmtime(&now));
+    return std::string("armada-experiment-") + stamp;
+}
+
+// The adaptation study, and with `detection` the detection study first; one
+// JSON file and one HTML report for whatever ran.
+int run_studies(AdaptationArgs args, std::optional<DetectionArgs> detection) {
+    auto& o = args.options;
+    if (o.output.empty()) o.output = default_output();
+    Shutdown::install();
+    o.stop = [] { return Shutdown::requested(); };
+    o.progress = [](const std::string& line) { std::cerr << line << '\n' << std::flush; };
+    nlohmann::json results;
+    if (detection) {
+        detection->output = o.output;
+        detection->json = false;
+        std::cerr << "detection study: " << detection->options.test_episodes << " test rollouts per task\n";
+        auto study = experiment::run_detection(detection->options);
+        if (!study) {
+            spdlog::error("{}", study.error().message);
+            return exit_runtime_failure;
+        }
+        results["detection"] = experiment::to_json(study.value());
+        std::error_code ec;
+        fs::create_directories(o.output, ec);
+        (void)write_text(fs::path(o.output) / "detection.md", experiment::markdown_table(study.value()));
+    }
+    auto study = experiment::run_adaptation(o);
+    if (!study) {
+        spdlog::error("{}", study.error().message);
+        return exit_runtime_failure;
+    }
+    results["adaptation"] = experiment::to_json(study.value());
+    results["report"] = (fs::path(o.output) / "report.html").string();
+    for (const auto& [name, text] :
+         {std::pair{"results.json", results.dump(2) + "\n"},
+          std::pair{"report.html", experiment::render_html(study.value(), results.value("detection", nlohmann::json()))}}) {
+        if (auto written = write_text(fs::path(o.output) / name, text); !written) {
+            spdlog::error("{}", written.error().message);
+            return exit_runtime_failure;
+        }
+    }
+    if (Shutdown::requested()) spdlog::warn("stopped early: the results hold the rounds that finished");
+    if (args.json) {
+        std::cout << results.dump(2) << '\n';
+        return exit_success;
+    }
+    std::cout << fmt::format("{:<8} {:<11} {:>5} {:>10} {:>10} {:>12} {:>10}\n", "arm", "task", "round", "policy SR", "final SR",
+                             "human rate", "human s");
+    for (const auto& r : study->rounds) {
+        const auto value = [&](const char* key) {
+            const auto& v = r.deployment[key];
+            return v.is_number() ? fmt::format("{:.3f}", v.get<double>()) : std::string("-");
+        };
+        std::cout << fmt::format("{:<8} {:<11} {:>5} {:>10.3f} {:>10} {:>12} {:>10}\n", r.arm, r.task, r.round,
+                                 r.evaluation_success_rate.value.value_or(0.0), value("success_rate"),
+                                 value("intervention_rate"), value("operator_busy_s"));
+    }
+    std::cout << fmt::format("results: {}/results.json\nreport:  {}/report.html\n", o.output, o.output);
+    return exit_success;
+}
+
+void add_adaptation_options(CLI::App& command, AdaptationArgs& args) {
+    auto& o = args.options;
+    command.add_option("--tasks", o.tasks, "Tasks")->check(CLI::IsMember({"pick_place", "push"}))->capture_default_str();
+    command.add_option("--arms", o.arms, "Arms: armada, sirius, single")
+        ->check(CLI::IsMember({"armada", "sirius", "single"}))
+        ->capture_default_str();
+    command.add_option("--rounds", o.rounds, "Deployment rounds (post-training between them)")
+        ->check(CLI::Range(1, 20))->capture_default_str();
+    command.add_option("--episodes", o.episodes, "Deployment episodes per task, round and arm")
+        ->check(CLI::Range(1, 10000))->capture_default_str();
+    command.add_option("--robots", o.robots, "Robots per task in the armada and sirius arms")
+        ->check(CLI::Range(1, 16))->capture_default_str();
+    command.add_option("--demos", o.demonstrations, "Initial demonstrations per task")->check(CLI::Range(1, 1000))->capture_default_str();
+    command.add_option("--evaluation-episodes", o.evaluation_episodes, "Offline evaluation rollouts per task and round")
+        ->check(CLI::Range(1, 100000))->capture_default_str();
+    command.add_option("--output", o.output, "Folder for everything (default: armada-experiment-<time>)");
+    command.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+    command.add_option("--profile", o.profile, "DDS profile")->capture_default_str();
+    command.add_option("--rate", o.rate_hz, "Control rate of the robots (Hz)")->check(CLI::Range(1.0, 100.0))->capture_default_str();
+    command.add_flag("--json", args.json, "Print the results as JSON");
+}
+
 }  // namespace
 
 void add_experiment_command(CLI::App& app, Run& run) {
-    auto* command = app.add_subcommand("experiment", "The paper's studies in simulation: failure detection against baselines");
+    auto* command = app.add_subcommand(
+        "experiment", "The paper's studies in simulation: failure detection against baselines, and rounds of fleet deployment "
+                      "and post-training comparing ARMADA with Sirius-style supervision and a single robot");
     command->require_subcommand(1);
     add_detection(*command, run);
+
+    auto* adaptation = command->add_subcommand(
+        "adaptation", "Rounds of deployment (robots, FLOAT, dispatcher, operators as processes over DDS) and post-training "
+                      "per arm; success rate, human intervention rate and time per round; results.json and report.html");
+    auto args = std::make_shared<AdaptationArgs>();
+    add_adaptation_options(*adaptation, *args);
+    adaptation->callback([&run, args] { run = [args] { return run_studies(*args, std::nullopt); }; });
+
+    auto* all = command->add_subcommand("run", "The detection study, then the adaptation study; one results.json and report.html");
+    auto all_args = std::make_shared<AdaptationArgs>();
+    add_adaptation_options(*all, *all_args);
+    auto detection = std::make_shared<DetectionArgs>();
+    all->add_option("--detection-episodes", detection->options.test_episodes, "Detection study: test rollouts per task")
+        ->check(CLI::Range(1, 100000))->capture_default_str();
+    all->callback([&run, all_args, detection] {
+        detection->options.tasks = all_args->options.tasks;
+        run = [all_args, detection] { return run_studies(*all_args, *detection); };
+    });
 }
 
 }  // namespace armada::cli

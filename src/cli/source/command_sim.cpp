@@ -16,8 +16,11 @@
 #include "armada/float/calibration.hpp"
 #include "armada/float/float_detector.hpp"
 #include "armada/float/npy.hpp"
+#include "armada/common/shutdown.hpp"
+#include "armada/operator/supervisor.hpp"
 #include "armada/sim/episodes.hpp"
 #include "commands.hpp"
+#include "service_options.hpp"
 #include "progress.hpp"
 
 namespace armada::cli {
@@ -409,6 +412,43 @@ int run_calibrate(const CalibrateArgs& args) {
     return exit_success;
 }
 
+struct SuperviseArgs {
+    operator_app::SupervisorOptions options;
+    DdsOverrides dds;
+    bool json = false;
+};
+
+int run_supervise(SuperviseArgs args) {
+    if (auto env = config::apply_environment(args.options.dds); !env) {
+        spdlog::error("{}", env.error().message);
+        return exit_usage_error;
+    }
+    if (auto applied = args.dds.apply(args.options.dds); !applied) {
+        spdlog::error("{}", applied.error().message);
+        return exit_usage_error;
+    }
+    Shutdown::install();
+    auto supervisor = operator_app::Supervisor::start(args.options);
+    if (!supervisor) {
+        spdlog::error("{}", supervisor.error().message);
+        return exit_runtime_failure;
+    }
+    spdlog::info("supervisor '{}' on domain {}: watching every simulated robot (reaction {} steps, patience {} steps)",
+                 args.options.supervisor_id, args.options.dds.domain_id, args.options.reaction_steps,
+                 args.options.patience_steps);
+    supervisor.value()->run([] { return Shutdown::requested(); });
+    const auto c = supervisor.value()->counters();
+    supervisor.value().reset();
+    if (args.json) {
+        std::cout << nlohmann::json{{"supervisor_id", args.options.supervisor_id}, {"alerts", c.alerts},
+                                    {"failures_seen", c.failures_seen}, {"stalls_seen", c.stalls_seen}}.dump()
+                  << '\n';
+    } else {
+        spdlog::info("{} alert(s): {} failures the simulator marked, {} stalls", c.alerts, c.failures_seen, c.stalls_seen);
+    }
+    return exit_success;
+}
+
 }  // namespace
 
 void add_sim_command(CLI::App& app, Run& run) {
@@ -481,6 +521,20 @@ void add_sim_command(CLI::App& app, Run& run) {
         ->check(CLI::Range(0.0, 100.0))->capture_default_str();
     calibrate->add_flag("--json", cal_args->json, "Print the result as JSON");
     calibrate->callback([&run, cal_args] { run = [cal_args] { return run_calibrate(*cal_args); }; });
+
+    auto* supervise = command->add_subcommand(
+        "supervise", "A simulated full-time supervisor (Sirius-style): watches every robot's scene and raises a "
+                     "FailureAlert (detector \"human\", no rewind) when one fails or stops making progress");
+    auto sup_args = std::make_shared<SuperviseArgs>();
+    supervise->add_option("--id", sup_args->options.supervisor_id, "Supervisor id")->capture_default_str();
+    supervise->add_option("--reaction-steps", sup_args->options.reaction_steps, "Steps from seeing a failure to the alert")
+        ->check(CLI::Range(0, 1000))->capture_default_str();
+    supervise->add_option("--patience-steps", sup_args->options.patience_steps,
+                          "Steps without progress that count as a failure")
+        ->check(CLI::Range(1, 10000))->capture_default_str();
+    sup_args->dds.add_to(*supervise);
+    supervise->add_flag("--json", sup_args->json, "Print the counters at exit as JSON");
+    supervise->callback([&run, sup_args] { run = [sup_args] { return run_supervise(*sup_args); }; });
 
     auto* render = command->add_subcommand("render", "A contact sheet (side and wrist frames) of an episode");
     render->add_option("episode", args->episode, "An episode_XXXX.json")->required();

@@ -50,6 +50,19 @@ std::string self_executable() {
     return error ? std::string("/proc/self/exe") : path.string();
 }
 
+Result<void> run_self(const std::vector<std::string>& args, const std::string& log_file) {
+    auto pid = spawn_process(self_executable(), args, log_file);
+    if (!pid) return pid.error();
+    int status = 0;
+    ::waitpid(pid.value(), &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        std::string command;
+        for (const auto& a : args) command += (command.empty() ? "" : " ") + a;
+        return Error{"`armada " + command + "` failed; see " + log_file};
+    }
+    return success();
+}
+
 int terminate_and_wait(pid_t pid) {
     kill(pid, SIGTERM);
     int status = 0;

@@ -33,18 +33,6 @@ struct Child {
     bool running() const { return pid > 0; }
 };
 
-// Runs an armada command to completion, its output appended to the setup log.
-Result<void> run_step(const std::vector<std::string>& args, const std::string& log) {
-    auto pid = spawn_process(self_executable(), args, log);
-    if (!pid) return pid.error();
-    int status = 0;
-    ::waitpid(pid.value(), &status, 0);
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-        return Error{fmt::format("`armada {}` failed; see {}", fmt::join(args, " "), log)};
-    }
-    return success();
-}
-
 // Reaps a child that has exited; true when it has.
 bool exited(Child& child) {
     int status = 0;
@@ -167,10 +155,23 @@ private:
 
 nlohmann::json optional(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
 
-// The fleet's numbers over every task and round.
+// The fleet's numbers over every task and round: per (task, round) the
+// group of the detector that raised the alerts (FLOAT, else a supervisor's).
 nlohmann::json fleet_summary(const analysis::Analysis& a) {
-    const bool detected = std::any_of(a.groups.begin(), a.groups.end(), [](const auto& g) { return g.detector == "float"; });
-    const auto m = analysis::combine(a.groups, detected ? "float" : "none");
+    std::map<std::pair<std::string, std::string>, analysis::DetectionMetrics> primary;
+    const auto rank = [](const std::string& d) { return d == "float" ? 0 : d == "human" ? 1 : d == "none" ? 2 : 3; };
+    for (const auto& g : a.groups) {
+        auto [at, fresh] = primary.try_emplace({g.task, g.policy_version}, g);
+        if (!fresh && rank(g.detector) < rank(at->second.detector)) at->second = g;
+    }
+    std::vector<analysis::DetectionMetrics> groups;
+    for (auto& [key, g] : primary) {
+        g.detector = "fleet";
+        groups.push_back(g);
+    }
+    const auto m = analysis::combine(groups, "fleet");
+    double busy_s = 0.0;
+    for (const auto& o : a.fleet.operators) busy_s += o.busy_s;
     return {{"episodes", m.episodes},
             {"success_rate", optional(m.final_success_rate)},
             {"policy_success_rate", optional(m.success_rate)},
@@ -183,6 +184,10 @@ nlohmann::json fleet_summary(const analysis::Analysis& a) {
             {"operator_occupancy", optional(a.fleet.occupancy)},
             {"rewinds", m.rewinds},
             {"takeovers", m.takeovers},
+            {"steps", m.steps},
+            {"human_steps", m.human_steps},
+            {"operator_busy_s", busy_s},
+            {"duration_s", static_cast<double>(a.fleet.end_ns - a.fleet.start_ns) / 1e9},
             {"queue_wait_p50_ms", a.fleet.queue_wait_ms.p50},
             {"alert_latency_p50_ms", a.fleet.alert_latency_ms.p50}};
 }
@@ -195,28 +200,36 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
     fs::create_directories(out / "logs", ec);
     if (ec) return Error{fmt::format("--output {}: cannot create: {}", o.output, ec.message())};
     const std::string setup_log = (out / "logs" / "setup.log").string();
-    const std::string state_file = (out / "calibration.yaml").string();
-    fs::remove(state_file, ec);
+    const bool prepared = !o.prepared.empty();
+    const std::string state_file = prepared ? o.calibration_file : (out / "calibration.yaml").string();
+    if (!prepared) fs::remove(state_file, ec);
     const std::vector<std::string> dds{"--domain", std::to_string(o.domain), "--profile", o.profile};
 
     // Demonstrations, the expert library and a calibration per task (the simulation's, as in docs/sim.md).
     std::string libraries;
     std::map<std::string, int> max_steps;
+    std::map<std::string, PreparedTask> tasks = o.prepared;
     for (const auto& task : o.tasks) {
-        const std::string t = (out / task).string();
-        view << fmt::format("preparing {}: demonstrations, calibration rollouts\n", task) << std::flush;
-        for (const auto& step : std::vector<std::vector<std::string>>{
-                 {"sim", "demos", "--task", task, "--count", "30", "--seed", "1", "--output", t + "/demos"},
-                 {"sim", "rollouts", "--task", task, "--count", "40", "--seed", "5000", "--demos", t + "/demos", "--output",
-                  t + "/calibration"},
-                 {"sim", "calibrate", "--demos", t + "/demos", "--rollouts", t + "/calibration", "--state-file", state_file}}) {
-            if (auto done = run_step(step, setup_log); !done) return done.error();
+        if (!prepared) {
+            const std::string t = (out / task).string();
+            view << fmt::format("preparing {}: demonstrations, calibration rollouts\n", task) << std::flush;
+            for (const auto& step : std::vector<std::vector<std::string>>{
+                     {"sim", "demos", "--task", task, "--count", "30", "--seed", "1", "--output", t + "/demos"},
+                     {"sim", "rollouts", "--task", task, "--count", "40", "--seed", "5000", "--demos", t + "/demos",
+                      "--output", t + "/calibration"},
+                     {"sim", "calibrate", "--demos", t + "/demos", "--rollouts", t + "/calibration", "--state-file",
+                      state_file}}) {
+                if (auto done = run_self(step, setup_log); !done) return done.error();
+            }
+            tasks[task] = {t + "/demos", t + "/demos/experts"};
         }
-        auto library = float_core::ExpertLibrary::load(t + "/demos/experts");
+        if (!tasks.contains(task)) return Error{fmt::format("task {}: no prepared policy", task)};
+        auto library = float_core::ExpertLibrary::load(tasks[task].experts);
         if (!library) return library.error();
         max_steps[task] = library->max_length();
-        libraries += fmt::format("  - {{task: {}, policy_version: v1, path: {}/demos/experts}}\n", task, t);
+        libraries += fmt::format("  - {{task: {}, policy_version: {}, path: {}}}\n", task, o.policy_version, tasks[task].experts);
     }
+    const bool detector = o.supervision == Supervision::detector;
     const std::string dds_yaml = fmt::format("dds: {{domain_id: {}, profile: {}}}\n", o.domain, o.profile);
     std::ofstream(out / "float.yaml") << dds_yaml << "calibration: {state_file: " << state_file << "}\nlibraries:\n" << libraries;
     std::ofstream(out / "dispatch.yaml") << dds_yaml;
@@ -235,9 +248,14 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
     std::vector<std::string> record{"record", "--output", (out / "recordings").string()};
     record.insert(record.end(), dds.begin(), dds.end());
     std::vector<std::pair<std::string, std::vector<std::string>>> service_commands{
-        {"record", record},
-        {"float", {"float", "serve", "--config", (out / "float.yaml").string()}},
-        {"dispatch", {"dispatch", "--config", (out / "dispatch.yaml").string()}}};
+        {"record", record}, {"dispatch", {"dispatch", "--config", (out / "dispatch.yaml").string()}}};
+    if (detector) {
+        service_commands.emplace_back("float", std::vector<std::string>{"float", "serve", "--config", (out / "float.yaml").string()});
+    } else {
+        std::vector<std::string> supervise{"sim", "supervise"};
+        supervise.insert(supervise.end(), dds.begin(), dds.end());
+        service_commands.emplace_back("supervisor", supervise);
+    }
     for (int k = 1; k <= o.operators; ++k) {
         std::vector<std::string> args{"operator", "--id", fmt::format("op{}", k)};
         if (!(o.gui_operator && k == 1)) args.insert(args.end(), {"--headless", "--simulated"});
@@ -254,12 +272,13 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
         const std::string id = fmt::format("robot_{}", r + 1);
         const fs::path config = out / (id + ".yaml");
         std::ofstream(config) << fmt::format(
-            "robot_id: {}\ntask: {}\ncontrol_rate_hz: {}\nmax_steps: {}\nepisodes: {}\npause_between_episodes_s: 0.3\n"
-            "data_dir: {}/store\nstart: {{wait_for_observers: 1, wait_for_detector: true, timeout_s: 20}}\n"
-            "sim:\n  demos: {}/{}/demos\n  seed: {}\n  failures: {{slip_rate: 0.1, knock_over_rate: 0.05, stall_rate: 0.05, "
+            "robot_id: {}\ntask: {}\npolicy_version: {}\ncontrol_rate_hz: {}\nmax_steps: {}\nepisodes: {}\n"
+            "pause_between_episodes_s: 0.3\ndata_dir: {}/store\n"
+            "start: {{wait_for_observers: 1, wait_for_detector: {}, timeout_s: 20}}\n"
+            "sim:\n  demos: {}\n  seed: {}\n  failures: {{slip_rate: 0.1, knock_over_rate: 0.05, stall_rate: 0.05, "
             "wrong_target_rate: 0.05, lighting_change_rate: 0.05, distractors: 1}}\n{}",
-            id, task, o.rate_hz, max_steps[task], o.episodes_per_robot, out.string(), out.string(), task, 1000 + 100 * r,
-            dds_yaml);
+            id, task, o.policy_version, o.rate_hz, max_steps[task], o.episodes_per_robot, out.string(), detector,
+            tasks[task].demos, o.seed + 100 * static_cast<std::uint32_t>(r), dds_yaml);
         auto child = start(id, {"robot", "--config", config.string(), "--json"});
         if (!child) return fail(child.error());
         robots.push_back(child.value());
@@ -298,12 +317,13 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
     auto loaded = recording::load(files.value(), {.observations = false, .progress = {}});
     if (!loaded) return loaded.error();
     const auto analysis = analysis::analyze(loaded.value());
-    std::ofstream(out / "report.html") << analysis::render_html(analysis, {"armada demo", 60});
+    if (o.export_dataset) std::ofstream(out / "report.html") << analysis::render_html(analysis, {"armada demo", 60});
     std::ofstream(out / "analysis.json") << analysis::to_json(analysis).dump(2) << '\n';
 
     nlohmann::json summary = fleet_summary(analysis);
     exporter::Selection selection;
-    auto stored = exporter::from_store((out / "store").string(), selection);
+    auto stored = o.export_dataset ? exporter::from_store((out / "store").string(), selection)
+                                   : Result<exporter::Collected>(Error{"no export asked for"});
     std::string dataset;
     if (stored && !stored->episodes.empty()) {
         exporter::ExportOptions options;
@@ -316,7 +336,7 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
         }
     }
     summary["recordings"] = files.value();
-    summary["report"] = (out / "report.html").string();
+    summary["report"] = o.export_dataset ? (out / "report.html").string() : std::string();
     summary["dataset"] = dataset;
     summary["logs"] = (out / "logs").string();
     std::ofstream(out / "summary.json") << summary.dump(2) << '\n';

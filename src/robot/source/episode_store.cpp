@@ -49,7 +49,7 @@ Result<void> write_all(int fd, const void* data, std::size_t size, const std::st
 }
 
 nlohmann::json step_to_json(const StepRecord& s) {
-    return {{"kind", s.step == 0 ? "start" : "step"},
+    nlohmann::json line{{"kind", s.step == 0 ? "start" : "step"},
             {"step", s.step},
             {"segment", s.segment},
             {"source", control_source_name(s.source)},
@@ -60,6 +60,8 @@ nlohmann::json step_to_json(const StepRecord& s) {
             {"embedding", s.embedding},
             {"side", {s.side.offset, s.side.length}},
             {"wrist", {s.wrist.offset, s.wrist.length}}};
+    if (!s.scene_features.empty()) line["scene_features"] = s.scene_features;
+    return line;
 }
 
 StepRecord step_from_json(const nlohmann::json& j) {
@@ -76,6 +78,7 @@ StepRecord step_from_json(const nlohmann::json& j) {
     s.gripper = j.at("gripper").get<double>();
     s.action = j.at("action").get<std::array<double, 4>>();
     s.embedding = j.at("embedding").get<std::vector<float>>();
+    if (j.contains("scene_features")) s.scene_features = j.at("scene_features").get<std::vector<double>>();
     s.side = {j.at("side").at(0).get<std::uint64_t>(), j.at("side").at(1).get<std::uint32_t>()};
     s.wrist = {j.at("wrist").at(0).get<std::uint64_t>(), j.at("wrist").at(1).get<std::uint32_t>()};
     return s;

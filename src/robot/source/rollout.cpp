@@ -209,6 +209,7 @@ void Rollout::start_episode(std::int64_t now) {
                 start.stamp_ns = now;
                 start.pose = pose_array(poses_.front());
                 start.gripper = poses_.front().gripper;
+                start.scene_features = backend_.scene_features();
                 store_result(store_->append_step(std::move(start), frames_.front()->side_jpeg,
                                                  frames_.front()->wrist_jpeg));
             }
@@ -276,9 +277,9 @@ void Rollout::on_alert(const msg::FailureAlert& alert, std::int64_t now) {
                           {"received_ns", now}};
     alerts_.push_back(record);
     store_event(record);
-    spdlog::info("robot '{}': FLOAT alert at step {} (index {:.4f} > {:.4f}); rewinding from step {} "
+    spdlog::info("robot '{}': {} alert at step {} (index {:.4f} > {:.4f}); rewinding from step {} "
                  "to {}",
-                 settings_.robot_id, alert.step(), alert.index(), alert.threshold(), step_,
+                 settings_.robot_id, alert.detector().to_string(), alert.step(), alert.index(), alert.threshold(), step_,
                  rewind_target_);
     // The recorded trajectory backwards: the pose after step t-1, t-2, ..., t*.
     rewind_path_.clear();
@@ -337,12 +338,16 @@ void Rollout::rewind_step(std::int64_t now) {
 
 void Rollout::finish_rewind(std::int64_t now) {
     const int rewound_from = step_;
-    store_event({{"kind", "rewind"},
-                 {"from", rewound_from},
-                 {"to", rewind_target_},
-                 {"distance_m", rewind_distance_},
-                 {"duration_s", seconds(now - rewind_started_ns_)},
-                 {"pose", pose_array(backend_.state())}});
+    // An alert that asks for no rewind (a supervisor's, at the present step) rewinds nothing.
+    const bool rewound = rewound_from > rewind_target_;
+    if (rewound) {
+        store_event({{"kind", "rewind"},
+                     {"from", rewound_from},
+                     {"to", rewind_target_},
+                     {"distance_m", rewind_distance_},
+                     {"duration_s", seconds(now - rewind_started_ns_)},
+                     {"pose", pose_array(backend_.state())}});
+    }
     // The steps after t* leave the episode; the next one is t* + 1 of a new segment.
     poses_.resize(static_cast<std::size_t>(rewind_target_) + 1);
     actions_.resize(static_cast<std::size_t>(rewind_target_) + 1);
@@ -352,7 +357,7 @@ void Rollout::finish_rewind(std::int64_t now) {
     step_ = rewind_target_;
     ++segment_;
     policy_only_ = false;
-    emit_event(msg::EVENT_REWIND_DONE, msg::VERDICT_NONE, now);
+    if (rewound) emit_event(msg::EVENT_REWIND_DONE, msg::VERDICT_NONE, now);
 
     msg::RewindReference reference;
     reference.robot_id(settings_.robot_id);
@@ -734,6 +739,7 @@ void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& di
     record.pose = pose_array(arm);
     record.gripper = arm.gripper;
     record.action = actions_.back().action;
+    record.scene_features = backend_.scene_features();
     if (settings_.publish_embeddings && frames) {
         record.embedding = policy_.embed(frames->images);
         msg::PolicyEmbedding e;

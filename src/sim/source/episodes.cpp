@@ -12,15 +12,6 @@ namespace armada::sim {
 
 namespace {
 
-// How far the task is from done: falls as the episode progresses.
-double remaining_work(const SceneState& state) {
-    const auto& item = state.objects[0];
-    const auto& target = state.objects[1];
-    const double to_target = std::hypot(item.position.x() - target.position.x(), item.position.y() - target.position.y());
-    const double to_item = state.held == 0 ? 0.0 : (state.ee - item.position).norm();
-    return to_target + 0.5 * to_item;
-}
-
 // A failure without an injected cause becomes one where progress stopped for good.
 int last_progress_step(const std::vector<double>& work) {
     double best = std::numeric_limits<double>::infinity();
@@ -61,6 +52,14 @@ std::vector<float> flatten(const std::vector<std::vector<Action>>& chunks) {
 }
 
 }  // namespace
+
+double remaining_work(const SceneState& state) {
+    const auto& item = state.objects[0];
+    const auto& target = state.objects[1];
+    const double to_target = std::hypot(item.position.x() - target.position.x(), item.position.y() - target.position.y());
+    const double to_item = state.held == 0 ? 0.0 : (state.ee - item.position).norm();
+    return to_target + 0.5 * to_item;
+}
 
 Action policy_action(World& world, NearestNeighbourPolicy& policy) {
     const SceneState& state = world.state();

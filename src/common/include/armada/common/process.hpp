@@ -21,6 +21,10 @@ Result<pid_t> spawn_process(const std::string& program, const std::vector<std::s
 // The running executable, for commands that start copies of themselves.
 std::string self_executable();
 
+// Runs this executable with `args` to completion, its output appended to
+// `log_file`; an Error naming the command and the log unless it exits 0.
+Result<void> run_self(const std::vector<std::string>& args, const std::string& log_file);
+
 // SIGTERM, then waits for the child; returns its exit code (128 + signal when killed).
 int terminate_and_wait(pid_t pid);
 

@@ -8,7 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <functional>
+#include <map>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -16,6 +18,16 @@
 #include "armada/common/result.hpp"
 
 namespace armada::demo {
+
+// A task's policy and FLOAT library made by the caller (the experiment's rounds).
+struct PreparedTask {
+    std::string demos;    // the simulated policy's data (`armada sim demos` layout)
+    std::string experts;  // FLOAT's expert library
+};
+
+// Who notices a failing robot: FLOAT (with rewinds), or a person watching
+// every robot full time (Sirius-style, `armada sim supervise`, no rewinds).
+enum class Supervision { detector, full_time };
 
 struct DemoOptions {
     int robots = 3;
@@ -29,6 +41,13 @@ struct DemoOptions {
     double rate_hz = 10.0;
     bool gui_operator = false;     // the first operator opens the console window
     bool live_view = true;         // redraw the fleet on the terminal
+    // Set by the experiment; the defaults are the demo's own.
+    std::map<std::string, PreparedTask> prepared;  // every task's, or none: the demo prepares them
+    std::string calibration_file;                  // with prepared: FLOAT's state file, already calibrated
+    std::string policy_version = "v1";
+    Supervision supervision = Supervision::detector;
+    std::uint32_t seed = 1000;     // robot r's episodes run the scenes of seed + 100 r + n
+    bool export_dataset = true;    // dataset.zarr and report.html
 };
 
 // Runs the demo until it is done, its duration is up or stop() says so; the

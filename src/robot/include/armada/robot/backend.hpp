@@ -75,6 +75,9 @@ public:
     // What the backend knows of the episode's truth for evaluation (the
     // simulation: the injected failure and when it struck); null when nothing.
     virtual nlohmann::json ground_truth() const { return nullptr; }
+    // The scene as a state-based policy reads it, stored with every step for
+    // post-training (StepRecord::scene_features); empty when the backend has none.
+    virtual std::vector<double> scene_features() const { return {}; }
 };
 
 class Policy {

@@ -44,6 +44,10 @@ struct StepRecord {
     double gripper = 0.0;
     std::array<double, 4> action{};        // commanded displacement xyz (m) and gripper command
     std::vector<float> embedding;
+    // The low-dimensional scene after the step as a state-based policy reads
+    // it (the simulation's policy features; robomimic's "object" observation);
+    // empty on a real robot. Post-training the simulated policy needs it.
+    std::vector<double> scene_features;
     ImageRef side;                         // set by the writer
     ImageRef wrist;
 };

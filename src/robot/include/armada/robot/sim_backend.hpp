@@ -36,6 +36,7 @@ public:
     void scene_reset(int step) override;
     std::optional<bool> task_done() const override { return world_.success(); }
     nlohmann::json ground_truth() const override;
+    std::vector<double> scene_features() const override { return sim::policy_features(world_.state()); }
 
     sim::World& world() { return world_; }
     const sim::World& world() const { return world_; }

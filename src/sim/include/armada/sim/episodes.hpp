@@ -47,6 +47,9 @@ int default_max_steps(Task task);
 // robot node's simulation backend run the same policy.
 Action policy_action(World& world, NearestNeighbourPolicy& policy);
 
+// How far the task is from done (metres): falls as an episode progresses.
+double remaining_work(const SceneState& state);
+
 // Ground truth for a live rollout that a human interrupted: whether the policy,
 // left alone from this scene (copies of world and policy), finishes the task
 // within steps_left.

@@ -1,0 +1,181 @@
+// The experiment's HTML report: the paper's figures as inline SVG and the
+// numbers behind them, self-contained like the deployment report.
+
+#include <fmt/format.h>
+
+#include <map>
+#include <set>
+
+#include "armada/analysis/svg.hpp"
+#include "armada/experiment/adaptation.hpp"
+
+namespace armada::experiment {
+
+namespace {
+
+using namespace analysis::svg;
+
+std::optional<double> number(const nlohmann::json& j, const char* key) {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return std::nullopt;
+    return j[key].get<double>();
+}
+
+std::string fixed(const std::optional<double>& v, const char* format = "{:.3f}") {
+    return v ? fmt::format(fmt::runtime(format), *v) : "&ndash;";
+}
+
+struct Series {
+    std::string label;
+    std::vector<std::pair<int, double>> points;       // round, value
+    std::vector<std::pair<double, double>> whiskers;  // low, high per point (empty: none)
+};
+
+std::string line_plot(const std::string& title, const std::vector<Series>& series, int rounds, double y_max,
+                      const char* y_format) {
+    Frame f{380, 240};
+    f.x0 = 0.7;
+    f.x1 = rounds + 0.3;
+    f.y0 = 0;
+    f.y1 = y_max;
+    f.right = 80;
+    std::string s = f.open(title) + f.y_ticks(4, y_format);
+    for (int r = 1; r <= rounds; ++r) {
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", f.x(r), f.height - 14, r);
+    }
+    for (std::size_t k = 0; k < series.size(); ++k) {
+        const char* c = palette[k % 7];
+        std::vector<std::pair<double, double>> points;
+        for (std::size_t i = 0; i < series[k].points.size(); ++i) {
+            const auto [round, value] = series[k].points[i];
+            const double x = f.x(round + (static_cast<double>(k) - 1.0) * 0.04);  // a little apart, so whiskers do not hide each other
+            points.emplace_back(x, f.y(value));
+            if (i < series[k].whiskers.size()) {
+                const auto [low, high] = series[k].whiskers[i];
+                s += fmt::format(R"(<line x1="{0}" x2="{0}" y1="{1}" y2="{2}" stroke="{3}" stroke-width="1"/>)", x, f.y(low), f.y(high), c);
+            }
+            s += fmt::format(R"(<circle cx="{}" cy="{}" r="3" fill="{}"/>)", x, f.y(value), c);
+        }
+        s += polyline(points, fmt::format(R"(stroke="{}" stroke-width="2")", c));
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8, f.top + 14 + 14 * k, c,
+                         escape(series[k].label));
+    }
+    return s + f.x_label("round") + "</svg>";
+}
+
+std::string bar_plot(const std::string& title, const std::vector<Series>& series, int rounds, const char* y_format) {
+    double most = 1e-9;
+    for (const auto& s : series) {
+        for (const auto& [r, v] : s.points) most = std::max(most, v);
+    }
+    Frame f{380, 240};
+    f.x0 = 0.5;
+    f.x1 = rounds + 0.5;
+    f.y0 = 0;
+    f.y1 = most * 1.15;
+    f.right = 80;
+    std::string s = f.open(title) + f.y_ticks(4, y_format);
+    const double slot = (f.x(1.5) - f.x(0.5)) * 0.8 / std::max<std::size_t>(series.size(), 1);
+    for (int r = 1; r <= rounds; ++r) {
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", f.x(r), f.height - 14, r);
+    }
+    for (std::size_t k = 0; k < series.size(); ++k) {
+        const char* c = palette[k % 7];
+        for (const auto& [round, value] : series[k].points) {
+            const double x = f.x(round) - slot * static_cast<double>(series.size()) / 2 + slot * static_cast<double>(k);
+            s += fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="{}"/>)", x, f.y(value), slot * 0.9,
+                             f.y(0) - f.y(value), c);
+        }
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8, f.top + 14 + 14 * k, c,
+                         escape(series[k].label));
+    }
+    return s + f.x_label("deployment round") + "</svg>";
+}
+
+std::string detection_table(const nlohmann::json& detection) {
+    if (!detection.is_object() || !detection.contains("tasks")) return "";
+    std::string h = "<h2>Failure detection (simulated rollouts, 95 % intervals)</h2>\n<table><tr><th>task</th><th>detector</th>"
+                    "<th>TPR</th><th>TNR</th><th>accuracy</th><th>weighted acc.</th><th>sample TNR</th></tr>\n";
+    const auto cell = [](const nlohmann::json& m) {
+        if (!m.is_object()) return std::string("&ndash;");
+        return fmt::format("{:.3f} <small>[{:.3f}, {:.3f}]</small>", m["value"].get<double>(), m["low"].get<double>(),
+                           m["high"].get<double>());
+    };
+    for (const auto& t : detection["tasks"]) {
+        for (const auto& d : t["detectors"]) {
+            h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                             escape(t["task"].get<std::string>()), escape(d["detector"].get<std::string>()), cell(d["tpr"]),
+                             cell(d["tnr"]), cell(d["accuracy"]), cell(d["weighted_accuracy"]), cell(d["sample_tnr"]));
+        }
+    }
+    return h + "</table>\n";
+}
+
+}  // namespace
+
+std::string render_html(const AdaptationStudy& study, const nlohmann::json& detection) {
+    const int rounds = study.options.rounds;
+    std::string h = R"(<!DOCTYPE html><html><head><meta charset="utf-8"><title>armada experiment</title><style>
+body { font-family: "DejaVu Sans", sans-serif; margin: 20px; color: #222; }
+table { border-collapse: collapse; font-size: 13px; margin-bottom: 16px; }
+th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; }
+th { background: #eee; } td.l { text-align: left; } .grid { display: flex; flex-wrap: wrap; gap: 8px; }
+</style></head><body><h1>armada experiment</h1>
+)";
+    std::set<std::string> tasks;
+    for (const auto& r : study.rounds) tasks.insert(r.task);
+    if (!study.rounds.empty()) {
+        h += "<h2>Deployment and post-training over rounds</h2>\n<div class=grid>\n";
+        for (const auto& task : tasks) {
+            std::map<std::string, Series> sr, hir, busy, human;
+            for (const auto& r : study.rounds) {
+                if (r.task != task) continue;
+                const auto& e = r.evaluation_success_rate;
+                if (e.value) {
+                    sr[r.arm].label = r.arm;
+                    sr[r.arm].points.emplace_back(r.round, *e.value);
+                    sr[r.arm].whiskers.emplace_back(e.low, e.high);
+                }
+                if (const auto rate = number(r.deployment, "intervention_rate")) {
+                    hir[r.arm].label = r.arm;
+                    hir[r.arm].points.emplace_back(r.round, *rate);
+                }
+                if (r.arm == "armada" || r.arm == "single") {
+                    const std::string label = r.arm == "armada" ? fmt::format("{} robots", study.options.robots) : "1 robot";
+                    if (const auto b = number(r.deployment, "operator_busy_s")) {
+                        busy[r.arm].label = label;
+                        busy[r.arm].points.emplace_back(r.round, *b);
+                    }
+                }
+            }
+            const auto values = [](const std::map<std::string, Series>& m) {
+                std::vector<Series> v;
+                for (const auto& [arm, s] : m) v.push_back(s);
+                return v;
+            };
+            h += line_plot(task + ": policy success rate (offline, 95 % CI)", values(sr), rounds, 1.0, "{:.2f}");
+            h += line_plot(task + ": human intervention rate", values(hir), rounds, 1.0, "{:.2f}");
+            if (!busy.empty()) h += bar_plot(task + ": human intervention time (s)", values(busy), rounds, "{:.0f}");
+        }
+        h += "</div>\n<table><tr><th>arm</th><th>task</th><th>round</th><th>policy SR (offline)</th><th>95 % CI</th>"
+             "<th>episodes</th><th>final SR</th><th>policy SR (deployed)</th><th>human intervention rate</th>"
+             "<th>human time (s)</th><th>human steps</th><th>takeovers</th><th>rewinds</th><th>duration (s)</th>"
+             "<th>training samples</th></tr>\n";
+        for (const auto& r : study.rounds) {
+            const auto& d = r.deployment;
+            const auto& e = r.evaluation_success_rate;
+            h += fmt::format(
+                "<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>[{:.3f}, {:.3f}]</td><td>{}</td><td>{}</td>"
+                "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                escape(r.arm), escape(r.task), r.round, fixed(e.value), e.low, e.high, fixed(number(d, "episodes"), "{:.0f}"),
+                fixed(number(d, "success_rate")), fixed(number(d, "policy_success_rate")), fixed(number(d, "intervention_rate")),
+                fixed(number(d, "operator_busy_s"), "{:.1f}"), fixed(number(d, "human_steps"), "{:.0f}"),
+                fixed(number(d, "takeovers"), "{:.0f}"), fixed(number(d, "rewinds"), "{:.0f}"), fixed(number(d, "duration_s"), "{:.0f}"),
+                r.training_samples);
+        }
+        h += "</table>\n";
+    }
+    h += detection_table(detection);
+    return h + "</body></html>\n";
+}
+
+}  // namespace armada::experiment

@@ -1,0 +1,103 @@
+// Post-training reads the robots' episode store: each successful episode of
+// the task becomes a demonstration pairing the scene before a step with the
+// step's action; Sirius reweighting weighs human steps up and the robot
+// steps just before a takeover to zero; everything else is left out, named.
+
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "armada/experiment/post_training.hpp"
+#include "armada/robot/episode_store.hpp"
+#include "armada/sim/episodes.hpp"
+#include "process.hpp"
+
+namespace {
+
+namespace robot = armada::robot;
+namespace experiment = armada::experiment;
+
+// Scene features after step t: (t, t, ...), so pairs are easy to check.
+std::vector<double> features(int t) { return std::vector<double>(10, static_cast<double>(t)); }
+
+// An episode of `steps` steps; from `human_from` on a human drives.
+void store_episode(const std::string& root, const std::string& robot_id, std::uint32_t n, int steps, int human_from,
+                   const std::string& verdict, bool with_features = true, const std::string& task = "push") {
+    auto writer = robot::EpisodeWriter::create(root, robot_id, n, {{"robot_id", robot_id}, {"task", task}, {"episode", n}});
+    REQUIRE(writer.ok());
+    for (int t = 0; t <= steps; ++t) {
+        robot::StepRecord s;
+        s.step = t;
+        s.source = t >= human_from ? robot::ControlSource::intervention : robot::ControlSource::robot;
+        s.action = {0.001 * t, 0.0, -0.001 * t, t % 2 == 0 ? 1.0 : 0.0};
+        if (with_features) s.scene_features = features(t);
+        if (t > 0) s.embedding = {1.0F};
+        REQUIRE(writer->append_step(s, {}, {}).ok());
+    }
+    REQUIRE(writer->finish({{"verdict", verdict}}).ok());
+}
+
+nlohmann::json read_json(const std::string& path) {
+    std::ifstream file(path);
+    REQUIRE(file.good());
+    return nlohmann::json::parse(file);
+}
+
+}  // namespace
+
+TEST_CASE("post-training turns successful stored episodes into weighted demonstrations") {
+    const std::string dir = armada::test::scratch_dir("post-training");
+    // The policy so far: one demonstration of its own.
+    const armada::sim::Encoder encoder;
+    const auto demo = armada::sim::run_expert_episode(armada::sim::Task::push, 3, encoder, 160);
+    std::filesystem::create_directories(dir + "/policy/episodes");
+    REQUIRE(armada::sim::write_episode(demo, dir + "/policy/episodes/episode_0000.json").ok());
+
+    store_episode(dir + "/store", "r1", 0, 30, 20, "success");                  // robot 1..19, human 20..30
+    store_episode(dir + "/store", "r1", 1, 10, 99, "missed_failure");           // left out: not a success
+    store_episode(dir + "/store", "r2", 0, 10, 99, "success", false);           // left out: no scene features
+    store_episode(dir + "/store", "r2", 1, 10, 99, "success", true, "pick_place");  // left out: another task
+
+    experiment::PostTrainingOptions options;
+    options.task = "push";
+    options.reweighting = experiment::Reweighting::sirius;
+    options.intervention_weight = 2.0;
+    options.pre_intervention_steps = 5;
+    options.label = "r1";
+    auto result = experiment::post_train(dir + "/policy", dir + "/store", dir + "/next", options);
+    REQUIRE(result.ok());
+    CHECK(result->episodes_added == 1);
+    CHECK(result->episodes_skipped == 3);
+    CHECK(result->samples_added == 30);
+    CHECK(result->human_samples == 11);
+
+    CHECK(std::filesystem::exists(dir + "/next/episodes/episode_0000.json"));
+    const auto added = read_json(dir + "/next/episodes/episode_r1_r1_episode_000000.json");
+    REQUIRE(added["features"].size() == 30);
+    for (int t = 1; t <= 30; ++t) {
+        INFO("step " << t);
+        const auto i = static_cast<std::size_t>(t - 1);
+        CHECK(added["features"][i] == nlohmann::json(features(t - 1)));  // the scene before the step
+        CHECK(added["expert_actions"][i][0].get<double>() == Approx(0.001 * t));
+        CHECK(added["expert_actions"][i][3].get<double>() == (t % 2 == 0 ? 1.0 : 0.0));
+        const double weight = t >= 20 ? 2.0 : (t >= 15 ? 0.0 : 1.0);
+        CHECK(added["weights"][i].get<double>() == weight);
+    }
+    // The new policy folder is what a robot loads: every demonstration reads back.
+    auto records = armada::sim::read_episodes(dir + "/next/episodes");
+    REQUIRE(records.ok());
+    CHECK(records->size() == 2);
+    CHECK(records->back().demonstration[16].weight == 0.0);
+
+    // Without reweighting (ARMADA) every sample weighs 1, and no weights are written.
+    options.reweighting = experiment::Reweighting::none;
+    REQUIRE(experiment::post_train(dir + "/policy", dir + "/store", dir + "/plain", options).ok());
+    CHECK_FALSE(read_json(dir + "/plain/episodes/episode_r1_r1_episode_000000.json").contains("weights"));
+
+    // A store that is not there is named.
+    CHECK_THAT(experiment::post_train(dir + "/policy", dir + "/nowhere", dir + "/x", options).error().message,
+               Catch::Contains(dir + "/nowhere"));
+}
