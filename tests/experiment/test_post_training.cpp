@@ -1,7 +1,8 @@
-// Post-training reads the robots' episode store: each successful episode of
-// the task becomes a demonstration pairing the scene before a step with the
-// step's action; Sirius reweighting weighs human steps up and the robot
-// steps just before a takeover to zero; everything else is left out, named.
+// Post-training reads the robots' episode store: successful episodes of the
+// task become demonstrations pairing the scene before a step with the step's
+// action — by default the human's corrections and the episodes the policy
+// finished alone; with every step, Sirius reweighting weighs human steps up
+// and the robot steps just before a takeover to zero. The rest is left out.
 
 #include <catch2/catch.hpp>
 
@@ -60,18 +61,20 @@ TEST_CASE("post-training turns successful stored episodes into weighted demonstr
     store_episode(dir + "/store", "r1", 1, 10, 99, "missed_failure");           // left out: not a success
     store_episode(dir + "/store", "r2", 0, 10, 99, "success", false);           // left out: no scene features
     store_episode(dir + "/store", "r2", 1, 10, 99, "success", true, "pick_place");  // left out: another task
+    store_episode(dir + "/store", "r3", 0, 12, 99, "success");                  // the policy alone
 
     experiment::PostTrainingOptions options;
     options.task = "push";
     options.reweighting = experiment::Reweighting::sirius;
+    options.robot_steps = experiment::RobotSteps::all;
     options.intervention_weight = 2.0;
     options.pre_intervention_steps = 5;
     options.label = "r1";
     auto result = experiment::post_train(dir + "/policy", dir + "/store", dir + "/next", options);
     REQUIRE(result.ok());
-    CHECK(result->episodes_added == 1);
+    CHECK(result->episodes_added == 2);
     CHECK(result->episodes_skipped == 3);
-    CHECK(result->samples_added == 30);
+    CHECK(result->samples_added == 30 + 12);
     CHECK(result->human_samples == 11);
 
     CHECK(std::filesystem::exists(dir + "/next/episodes/episode_0000.json"));
@@ -89,13 +92,21 @@ TEST_CASE("post-training turns successful stored episodes into weighted demonstr
     // The new policy folder is what a robot loads: every demonstration reads back.
     auto records = armada::sim::read_episodes(dir + "/next/episodes");
     REQUIRE(records.ok());
-    CHECK(records->size() == 2);
-    CHECK(records->back().demonstration[16].weight == 0.0);
+    CHECK(records->size() == 3);
+    CHECK(records->at(1).demonstration[16].weight == 0.0);
 
-    // Without reweighting (ARMADA) every sample weighs 1, and no weights are written.
+    // ARMADA's default: the correction and the autonomous success, uniform weights.
     options.reweighting = experiment::Reweighting::none;
-    REQUIRE(experiment::post_train(dir + "/policy", dir + "/store", dir + "/plain", options).ok());
-    CHECK_FALSE(read_json(dir + "/plain/episodes/episode_r1_r1_episode_000000.json").contains("weights"));
+    options.robot_steps = experiment::RobotSteps::autonomous;
+    auto plain = experiment::post_train(dir + "/policy", dir + "/store", dir + "/plain", options);
+    REQUIRE(plain.ok());
+    CHECK(plain->samples_added == 11 + 12);
+    const auto correction = read_json(dir + "/plain/episodes/episode_r1_r1_episode_000000.json");
+    CHECK_FALSE(correction.contains("weights"));
+    REQUIRE(correction["features"].size() == 11);
+    CHECK(correction["features"][0] == nlohmann::json(features(19)));  // where the human took over
+    CHECK(correction["expert_actions"][0][0].get<double>() == Approx(0.020));
+    CHECK(read_json(dir + "/plain/episodes/episode_r1_r3_episode_000000.json")["features"].size() == 12);
 
     // A store that is not there is named.
     CHECK_THAT(experiment::post_train(dir + "/policy", dir + "/nowhere", dir + "/x", options).error().message,

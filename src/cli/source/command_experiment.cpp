@@ -197,6 +197,10 @@ void add_adaptation_options(CLI::App& command, AdaptationArgs& args) {
     command.add_option("--demos", o.demonstrations, "Initial demonstrations per task")->check(CLI::Range(1, 1000))->capture_default_str();
     command.add_option("--evaluation-episodes", o.evaluation_episodes, "Offline evaluation rollouts per task and round")
         ->check(CLI::Range(1, 100000))->capture_default_str();
+    command.add_option("--armada-robot-steps", o.armada_robot_steps,
+                       "ARMADA's post-training: the policy's own steps of helped episodes left out (autonomous) or kept (all)")
+        ->check(CLI::IsMember({"autonomous", "all"}))
+        ->capture_default_str();
     command.add_option("--output", o.output, "Folder for everything (default: armada-experiment-<time>)");
     command.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
     command.add_option("--profile", o.profile, "DDS profile")->capture_default_str();

@@ -23,13 +23,15 @@ namespace {
 struct Arm {
     demo::Supervision supervision = demo::Supervision::detector;
     Reweighting reweighting = Reweighting::none;
+    RobotSteps robot_steps = RobotSteps::autonomous;
     bool single = false;
 };
 
-Result<Arm> arm_of(const std::string& name) {
-    if (name == "armada") return Arm{};
-    if (name == "sirius") return Arm{demo::Supervision::full_time, Reweighting::sirius, false};
-    if (name == "single") return Arm{demo::Supervision::detector, Reweighting::none, true};
+Result<Arm> arm_of(const std::string& name, RobotSteps armada_steps) {
+    // Sirius trains on every sample, reweighted, as published.
+    if (name == "armada") return Arm{demo::Supervision::detector, Reweighting::none, armada_steps, false};
+    if (name == "sirius") return Arm{demo::Supervision::full_time, Reweighting::sirius, RobotSteps::all, false};
+    if (name == "single") return Arm{demo::Supervision::detector, Reweighting::none, armada_steps, true};
     return Error{fmt::format("arms: unknown arm '{}' (armada, sirius or single)", name)};
 }
 
@@ -72,7 +74,7 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
     if (o.rounds < 1) return Error{"rounds: at least 1"};
     std::vector<std::pair<std::string, Arm>> arms;
     for (const auto& name : o.arms) {
-        auto arm = arm_of(name);
+        auto arm = arm_of(name, o.armada_robot_steps == "all" ? RobotSteps::all : RobotSteps::autonomous);
         if (!arm) return arm.error();
         arms.emplace_back(name, arm.value());
     }
@@ -180,6 +182,7 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     PostTrainingOptions p;
                     p.task = task_name;
                     p.reweighting = arm.reweighting;
+                    p.robot_steps = arm.robot_steps;
                     p.label = fmt::format("r{}", round);
                     auto trained = post_train(policy, (round_dir / "store").string(), next, p);
                     if (!trained) return trained.error();
@@ -201,6 +204,7 @@ nlohmann::json to_json(const AdaptationStudy& study) {
     nlohmann::json out{{"tasks", o.tasks},       {"arms", o.arms},       {"rounds", o.rounds},
                        {"episodes", o.episodes}, {"robots", o.robots},   {"demonstrations", o.demonstrations},
                        {"evaluation_episodes", o.evaluation_episodes}, {"rate_hz", o.rate_hz},
+                       {"armada_robot_steps", o.armada_robot_steps},
                        {"results", nlohmann::json::array()}};
     for (const auto& r : study.rounds) {
         const auto& e = r.evaluation_success_rate;

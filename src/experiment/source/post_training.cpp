@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "armada/robot/episode_store.hpp"
@@ -18,21 +19,35 @@ bool human(robot::ControlSource s) {
     return s == robot::ControlSource::human || s == robot::ControlSource::intervention;
 }
 
-// The stored episode as a demonstration; none when it cannot be one.
-std::optional<sim::EpisodeRecord> as_demonstration(const robot::EpisodeLog& log, const PostTrainingOptions& o,
-                                                   sim::Task task, int& human_samples) {
+// The stored episode as demonstrations (one per contiguous run of kept
+// steps); none when it cannot give any.
+std::vector<sim::EpisodeRecord> as_demonstrations(const robot::EpisodeLog& log, const PostTrainingOptions& o, sim::Task task,
+                                                  int& human_samples) {
     if (!log.summary || log.summary->value("verdict", "") != "success" || log.header.value("task", "") != o.task ||
         !log.start || log.start->scene_features.empty() || log.steps.empty()) {
-        return std::nullopt;
+        return {};
     }
-    sim::EpisodeRecord record;
-    record.task = task;
-    record.expert = true;
-    record.success = true;
+    const bool helped = std::any_of(log.steps.begin(), log.steps.end(), [](const auto& s) { return human(s.source); });
+    std::vector<sim::EpisodeRecord> records;
+    bool open = false;
     const std::vector<double>* before = &log.start->scene_features;
     for (std::size_t i = 0; i < log.steps.size(); ++i) {
         const auto& step = log.steps[i];
-        if (step.scene_features.size() != before->size()) return std::nullopt;
+        if (step.scene_features.size() != before->size()) return {};
+        const bool keep = human(step.source) || !helped || o.robot_steps == RobotSteps::all;
+        if (!keep) {
+            open = false;
+            before = &step.scene_features;
+            continue;
+        }
+        if (!open) {
+            records.emplace_back();
+            records.back().task = task;
+            records.back().expert = true;
+            records.back().success = true;
+            open = true;
+        }
+        sim::EpisodeRecord& record = records.back();
         double weight = 1.0;
         if (o.reweighting == Reweighting::sirius) {
             if (human(step.source)) {
@@ -53,7 +68,7 @@ std::optional<sim::EpisodeRecord> as_demonstration(const robot::EpisodeLog& log,
         record.demonstration.push_back({*before, action, weight});
         before = &step.scene_features;
     }
-    return record;
+    return records;
 }
 
 }  // namespace
@@ -83,16 +98,18 @@ Result<PostTrainingResult> post_train(const std::string& policy, const std::stri
             continue;
         }
         int human_samples = 0;
-        auto record = as_demonstration(log.value(), o, *task, human_samples);
-        if (!record) {
+        const auto records = as_demonstrations(log.value(), o, *task, human_samples);
+        if (records.empty()) {
             ++result.episodes_skipped;
             continue;
         }
-        const std::string name = fmt::format("episode_{}_{}_{}.json", o.label, fs::path(directory).parent_path().filename().string(),
-                                             fs::path(directory).filename().string());
-        if (auto written = sim::write_episode(*record, (target / name).string()); !written) return written.error();
+        for (std::size_t k = 0; k < records.size(); ++k) {
+            const std::string name = fmt::format("episode_{}_{}_{}{}.json", o.label, fs::path(directory).parent_path().filename().string(),
+                                                 fs::path(directory).filename().string(), k == 0 ? "" : fmt::format("_{}", k));
+            if (auto written = sim::write_episode(records[k], (target / name).string()); !written) return written.error();
+            result.samples_added += records[k].steps();
+        }
         ++result.episodes_added;
-        result.samples_added += record->steps();
         result.human_samples += human_samples;
     }
     return result;

@@ -7,7 +7,7 @@
 //   armada  FLOAT + rewind, 3 robots per task sharing 1 operator
 //   sirius  no detector and no rewind: a person watches every robot full
 //           time (one operator per robot) and takes over when one fails;
-//           intervention-reweighted post-training
+//           intervention-reweighted post-training on every sample
 //   single  ARMADA with 1 robot and 1 operator for as long as the armada
 //           arm's round took (the paper's 1 vs 3 robots comparison)
 // Each round's policy is also evaluated alone, offline, on the same fixed
@@ -28,10 +28,13 @@ struct AdaptationOptions {
     std::vector<std::string> tasks{"pick_place", "push"};
     std::vector<std::string> arms{"armada", "sirius", "single"};
     int rounds = 3;
-    int episodes = 12;             // deployment episodes per task, round and arm (single: as long as armada took)
+    int episodes = 18;             // deployment episodes per task, round and arm (single: as long as armada took)
     int robots = 3;                // per task in the armada and sirius arms
     int demonstrations = 30;       // the initial training data per task
-    int evaluation_episodes = 60;  // offline evaluation per task and round
+    int evaluation_episodes = 200; // offline evaluation per task and round
+    // Post-training of the ARMADA arms: the policy's own steps of episodes a
+    // human helped with are left out ("autonomous") or kept ("all").
+    std::string armada_robot_steps = "autonomous";
     std::string output;
     int domain = 90;
     std::string profile = "loopback";
