@@ -58,6 +58,17 @@ TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest ne
     CHECK(value("float+stac", "tpr") >= std::max(value("float", "tpr"), value("stac", "tpr")));
     CHECK(value("float+stac", "tnr") <= std::min(value("float", "tnr"), value("stac", "tnr")));
     CHECK((*detector(task, "stac"))["percentile"] == 95.0);
+    // Per outcome: every test episode counted once, the OR alerting wherever either part does.
+    for (const auto& [outcome, n] : task["outcomes"].items()) {
+        INFO(outcome);
+        const auto alerted = [&](const std::string& name) {
+            const auto& by = (*detector(task, name))["alerted_by_outcome"][outcome];
+            CHECK(by["episodes"] == n);
+            return by["alerted"].get<int>();
+        };
+        CHECK(alerted("float+stac") >= std::max(alerted("float"), alerted("stac")));
+        CHECK(alerted("float+stac") <= alerted("float") + alerted("stac"));
+    }
     CHECK(std::filesystem::exists(out + "/detection.json"));
     std::stringstream table;
     table << std::ifstream(out + "/detection.md").rdbuf();

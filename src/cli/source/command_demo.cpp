@@ -4,26 +4,19 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <iostream>
 
 #include "armada/common/shutdown.hpp"
 #include "armada/demo/demo.hpp"
 #include "commands.hpp"
+#include "output_folder.hpp"
 
 namespace armada::cli {
 
 namespace {
 
-std::string default_output() {
-    const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-    char stamp[32];
-    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%S", std::gmtime(&now));
-    return std::string("armada-demo-") + stamp;
-}
-
 int run_demo(demo::DemoOptions options, bool json) {
-    if (options.output.empty()) options.output = default_output();
+    if (options.output.empty()) options.output = timestamped_folder("armada-demo");
     options.live_view = !json && isatty(STDERR_FILENO) != 0;
     Shutdown::install();
     auto summary = demo::run(options, [] { return Shutdown::requested(); }, std::cerr);

@@ -7,8 +7,6 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
-#include <chrono>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -19,6 +17,7 @@
 #include "armada/experiment/adaptation.hpp"
 #include "armada/experiment/detection.hpp"
 #include "commands.hpp"
+#include "output_folder.hpp"
 #include "progress.hpp"
 
 namespace armada::cli {
@@ -117,18 +116,11 @@ struct AdaptationArgs {
     bool json = false;
 };
 
-std::string default_output() {
-    const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-    char stamp[32];
-    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%S", std::gmtime(&now));
-    return std::string("armada-experiment-") + stamp;
-}
-
 // The adaptation study, and with `detection` the detection study first; one
 // JSON file and one HTML report for whatever ran.
 int run_studies(AdaptationArgs args, std::optional<DetectionArgs> detection) {
     auto& o = args.options;
-    if (o.output.empty()) o.output = default_output();
+    if (o.output.empty()) o.output = timestamped_folder("armada-experiment");
     Shutdown::install();
     o.stop = [] { return Shutdown::requested(); };
     o.progress = [](const std::string& line) { std::cerr << line << '\n' << std::flush; };

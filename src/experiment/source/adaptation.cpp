@@ -53,6 +53,13 @@ Result<Policy> load_policy(const std::string& folder) {
     return p;
 }
 
+// `armada sim rollouts` flags for a failure mix.
+std::vector<std::string> failure_flags(const sim::FailureOptions& f) {
+    return {"--slip-rate", fmt::format("{}", f.slip_rate), "--knock-over-rate", fmt::format("{}", f.knock_over_rate),
+            "--stall-rate", fmt::format("{}", f.stall_rate), "--wrong-target-rate", fmt::format("{}", f.wrong_target_rate),
+            "--lighting-change-rate", fmt::format("{}", f.lighting_change_rate), "--distractors", std::to_string(f.distractors)};
+}
+
 // The policy alone on fixed scenes (the same for every arm and round).
 Result<Estimate> evaluate_policy(const std::string& folder, sim::Task task, int episodes, int max_steps) {
     auto policy = load_policy(folder);
@@ -156,12 +163,13 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     // A lab calibrates each new policy version before deploying it.
                     const std::string rollouts = (round_dir / "calibration").string();
                     say(fmt::format("{} {} round {}: calibrating FLOAT for {}", arm_name, task_name, round, version));
-                    for (const auto& step : std::vector<std::vector<std::string>>{
-                             {"sim", "rollouts", "--task", task_name, "--count", "40", "--seed", "5000", "--demos", policy,
-                              "--output", rollouts, "--slip-rate", "0.1", "--knock-over-rate", "0.05", "--stall-rate", "0.05",
-                              "--wrong-target-rate", "0.05", "--lighting-change-rate", "0.05", "--distractors", "1"},
-                             {"sim", "calibrate", "--demos", base.string(), "--rollouts", rollouts, "--policy-version", version,
-                              "--state-file", calibration}}) {
+                    std::vector<std::string> rollout{"sim",    "rollouts", "--task", task_name, "--count", "40", "--seed",
+                                                     "5000",   "--demos",  policy,   "--output", rollouts};
+                    const auto flags = failure_flags(default_failures());
+                    rollout.insert(rollout.end(), flags.begin(), flags.end());
+                    for (const auto& step : {rollout, std::vector<std::string>{"sim", "calibrate", "--demos", base.string(),
+                                                                              "--rollouts", rollouts, "--policy-version",
+                                                                              version, "--state-file", calibration}}) {
                         if (auto done = run_self(step, log); !done) return done.error();
                     }
                     d.calibration_file = calibration;

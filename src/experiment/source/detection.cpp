@@ -119,6 +119,11 @@ DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode
         if (k.safe_steps == 0) return std::nullopt;
         return static_cast<double>(k.safe_quiet) / static_cast<double>(k.safe_steps);
     });
+    for (std::size_t i = 0; i < test.size(); ++i) {
+        auto& [alerted, total] = r.alerted_by_outcome[test[i].outcome];
+        alerted += alerts[i] > 0 ? 1 : 0;
+        ++total;
+    }
     r.alert_steps = std::move(alerts);
     return r;
 }
@@ -296,7 +301,14 @@ nlohmann::json to_json(const DetectionStudy& study) {
                                          {"accuracy", to_json(d.accuracy)},
                                          {"weighted_accuracy", to_json(d.weighted_accuracy)},
                                          {"sample_tnr", to_json(d.sample_tnr)},
-                                         {"float_accuracy_gain", to_json(d.accuracy_gain_of_float)}});
+                                         {"float_accuracy_gain", to_json(d.accuracy_gain_of_float)},
+                                         {"alerted_by_outcome", [&] {
+                                              nlohmann::json by = nlohmann::json::object();
+                                              for (const auto& [outcome, n] : d.alerted_by_outcome) {
+                                                  by[outcome] = {{"alerted", n.first}, {"episodes", n.second}};
+                                              }
+                                              return by;
+                                          }()}});
         }
         out["tasks"].push_back(std::move(task));
     }

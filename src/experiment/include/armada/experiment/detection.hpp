@@ -44,6 +44,7 @@ struct DetectorResult {
     Estimate tpr, tnr, accuracy, weighted_accuracy, sample_tnr;
     Estimate accuracy_gain_of_float;  // FLOAT's accuracy minus this one's, paired over episodes
     std::vector<int> alert_steps;     // per test episode; -1: none
+    std::map<std::string, std::pair<int, int>> alerted_by_outcome;  // outcome -> (episodes alerted, episodes)
 };
 
 struct TaskResult {
