@@ -212,5 +212,5 @@ armada_add_test(experiment_tests
     experiment/test_post_training.cpp
     experiment/test_supervised_fleet.cpp
     experiment/test_adaptation_study.cpp
-  LIBS armada::experiment armada::robot armada::sim fmt::fmt nlohmann_json::nlohmann_json
+  LIBS armada::experiment armada::robot armada::sim armada::dds fmt::fmt nlohmann_json::nlohmann_json
   TIMEOUT 600)

@@ -44,7 +44,7 @@ std::string first_offer(const std::string& policy, const std::vector<msg::Interv
                         std::int64_t now) {
     ad::DispatcherOptions options;
     options.policy = policy;
-    options.instance = "t";
+    options.instance = "test";
     options.ageing_per_s = 1.0;
     ad::Dispatcher d(options);
     for (const auto& r : requests) {
@@ -83,7 +83,7 @@ TEST_CASE("each priority policy serves the request it should first") {
 
 TEST_CASE("an operator is offered only tasks it serves, and a refusal goes to another operator") {
     ad::DispatcherOptions options;
-    options.instance = "t";
+    options.instance = "test";
     ad::Dispatcher d(options);
     const std::int64_t now = 10 * second;
     d.on_request(request("r1", now, 1.5, msg::REASON_FLOAT_ALERT, "push"), now);

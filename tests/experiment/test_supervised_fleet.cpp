@@ -2,17 +2,23 @@
 // simulated full-time supervisor, the dispatcher and a simulated operator.
 // The supervisor sees the failure and raises a "human" alert; the robot asks
 // for help without rewinding; the operator finishes the task from where it
-// went wrong. The store keeps the scene features post-training reads.
+// went wrong. The store keeps the scene features post-training reads. And
+// the baselines' other live part: STAC in the FLOAT service, reading the
+// action chunks the robot samples and sends with its embeddings.
 
 #include <catch2/catch.hpp>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <fstream>
 
+#include "armada/dds/participant.hpp"
 #include "armada/robot/episode_store.hpp"
+#include "collector.hpp"
 #include "domains.hpp"
+#include "fleet_cell.hpp"
 #include "process.hpp"
 
 using namespace std::chrono_literals;
@@ -58,4 +64,40 @@ TEST_CASE("a full-time supervisor's alert brings an operator without a rewind") 
     REQUIRE(log->start.has_value());
     CHECK(log->start->scene_features.size() == 10);
     for (const auto& s : log->steps) CHECK(s.scene_features.size() == 10);
+}
+
+TEST_CASE("STAC runs live in the FLOAT service on the chunks the robot samples") {
+    const std::string dir = armada::test::scratch_dir("live-stac");
+    const int domain = armada::test::domain::live_stac;
+    armada::test::write_fleet_cell(dir, domain, "loopback");
+    // STAC beside FLOAT; only STAC may alert, and it has no calibration yet: no alerts, no operator needed.
+    std::ofstream(dir + "/float.yaml") << fmt::format(
+        "dds: {{domain_id: {}, profile: loopback}}\ncalibration: {{state_file: {}/calibration.yaml}}\n"
+        "detectors:\n  - {{name: float}}\n  - {{name: stac, kind: stac}}\nalert_when: stac\n"
+        "libraries:\n  - {{task: pick_place, policy_version: v1, path: {}/demos/experts}}\n",
+        domain, dir, dir);
+    auto participant = armada::dds::Participant::create({domain, "loopback", "live stac test", nullptr});
+    REQUIRE(participant.ok());
+    armada::test::Collector<armada::msg::FloatIndex> indices(*participant.value());
+    Process service(armada::test::armada_binary(), {"float", "serve", "--config", dir + "/float.yaml"});
+    REQUIRE(indices.wait_for_matched(1, 30s));
+    Process robot(armada::test::armada_binary(),
+                  {"robot", "--id", "r1", "--task", "pick_place", "--demos", dir + "/demos", "--seed", "60", "--episodes", "1",
+                   "--max-steps", "60", "--rate", "20", "--domain", std::to_string(domain), "--profile", "loopback", "--json"});
+    REQUIRE(robot.wait(120s) == 0);
+    REQUIRE(indices.wait_until(
+        [](const auto& all) {
+            return std::count_if(all.begin(), all.end(), [](const auto& i) { return i.detector() == "stac"; }) >= 20;
+        },
+        30s));
+    double most = 0.0;
+    int float_indices = 0;
+    for (const auto& i : indices.samples()) {
+        if (i.detector() == "stac") most = std::max(most, i.index());
+        float_indices += i.detector() == "float" ? 1 : 0;
+    }
+    CHECK(float_indices >= 20);
+    CHECK(most > 0.0);  // consecutive batches of sampled chunks were compared
+    service.interrupt();
+    CHECK(service.wait(30s) == 0);
 }

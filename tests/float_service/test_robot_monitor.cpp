@@ -454,3 +454,55 @@ TEST_CASE("a frozen calibration applies no verdict") {
     CHECK(snapshot[0].second.successes() == std::vector<double>{0.25});
     CHECK(snapshot[0].second.delta() == 10.0);
 }
+
+TEST_CASE("a STAC detector reads the samples' action batches, also after a rewind, and refuses malformed ones") {
+    Fixture f("stac");
+    fc::DetectorSpec stac;
+    stac.name = "stac";
+    stac.kind = fc::DetectorKind::stac;
+    f.settings.detectors.push_back(stac);
+    f.settings.alert_detector = 0;
+    const auto rows = armada::test::synthetic_rollout(f.shape, 12, 0, 3);
+    // Batches of 3 chunks x 4 actions x 1 value every 2 steps; from step 7 on
+    // the chunks disagree with the previous batch's prediction.
+    const auto with_batch = [&](int step, unsigned segment, bool disagree) {
+        auto work = std::get<fs::EmbeddingWork>(embedding(rows, step, segment));
+        if ((step - 1) % 2 == 0) {
+            std::vector<float> values;
+            for (int n = 0; n < 3; ++n) {
+                for (int k = 0; k < 4; ++k) values.push_back(0.1F * static_cast<float>(step + k) + (disagree ? 0.3F * static_cast<float>(n) : 0.01F * static_cast<float>(n)));
+            }
+            work.sample.action_samples(values);
+            work.sample.action_sample_count(3);
+            work.sample.action_horizon(4);
+            work.sample.action_dim(1);
+        }
+        return fs::Work{work};
+    };
+    std::vector<fs::Work> works;
+    for (int t = 1; t <= 8; ++t) works.push_back(with_batch(t, 0, t >= 7));
+    fs::RobotMonitor monitor("r1", f.settings);
+    const auto out = feed_one_by_one(monitor, works);
+    std::vector<double> stac_index;
+    for (const auto& i : out.indices) {
+        if (i.detector() == "stac") stac_index.push_back(i.index());
+    }
+    REQUIRE(stac_index.size() == 8);
+    CHECK(stac_index[5] == Approx(0.0).margin(1e-12));  // consistent batches agree where they overlap
+    CHECK(stac_index[6] > 0.05);                          // the batch of step 7 changed its mind
+
+    // A malformed batch is counted and ignored; the embedding still counts.
+    auto bad = std::get<fs::EmbeddingWork>(with_batch(9, 0, false));
+    bad.sample.action_sample_count(5);
+    const auto bad_out = feed_one_by_one(monitor, {fs::Work{bad}});
+    CHECK(monitor.status()[1].problems().invalid_values() == 1);
+    REQUIRE(bad_out.indices.size() == 2);
+    CHECK(bad_out.indices[1].step() == 9);
+    CHECK(bad_out.indices[1].index() == Approx(stac_index.back()));
+
+    // A rewind to step 4 drops the later batches: the index is rebuilt from the kept ones.
+    const auto rewound = feed_one_by_one(monitor, {with_batch(5, 1, false)});
+    REQUIRE(rewound.indices.size() == 2);
+    CHECK(rewound.indices[1].step() == 5);
+    CHECK(rewound.indices[1].index() == Approx(0.0).margin(1e-12));
+}

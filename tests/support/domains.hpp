@@ -46,5 +46,6 @@ constexpr int multi_host = 147;
 constexpr int demo_run = 148;
 constexpr int supervised_fleet = 149;
 constexpr int adaptation_study = 150;
+constexpr int live_stac = 151;
 
 }  // namespace armada::test::domain

@@ -61,7 +61,7 @@ TEST_CASE("an embedding longer than EMBEDDING_DIM_MAX is refused") {
 TEST_CASE("a payload larger than the type's maximum is refused before decoding") {
     armada::dds::CheckedPubSubType<msg::PolicyEmbedding> checked;
     auto sample = armada::dds::example_sample<msg::PolicyEmbedding>(1);
-    sample.embedding(std::vector<float>(2 * msg::EMBEDDING_DIM_MAX, 0.5F));
+    sample.embedding(std::vector<float>(checked.m_typeSize / sizeof(float) + 16, 0.5F));
     auto payload = serialize_unchecked(sample, checked.m_typeSize * 3);
     REQUIRE(payload.length > checked.m_typeSize);
     msg::PolicyEmbedding decoded;
@@ -74,8 +74,10 @@ TEST_CASE("a sequence length field that lies does not allocate and is refused") 
     armada::dds::CheckedPubSubType<msg::PolicyEmbedding> checked;
     const auto sample = armada::dds::example_sample<msg::PolicyEmbedding>(1);
     auto payload = serialize_unchecked(sample, checked.m_typeSize);
-    // The sequence length is the last uint32 before the 64 floats.
-    const std::uint32_t offset = payload.length - 64 * sizeof(float) - sizeof(std::uint32_t);
+    // The embedding's length is the uint32 before its 64 floats, which the 16
+    // action sample floats (with their length) and three uint16 follow.
+    const std::uint32_t after = 3 * sizeof(std::uint16_t) + 16 * sizeof(float) + sizeof(std::uint32_t);
+    const std::uint32_t offset = payload.length - after - 64 * sizeof(float) - sizeof(std::uint32_t);
     const std::uint32_t claimed = 0xFFFFFFF0U;
     std::memcpy(payload.data + offset, &claimed, sizeof(claimed));
     msg::PolicyEmbedding decoded;

@@ -100,8 +100,7 @@ Check<std::string> detector_name() {
 DetectorSettings read_detector(MapReader& entry) {
     DetectorSettings d;
     d.name = entry.optional<std::string>("name", d.name, detector_name());
-    // stac runs offline (armada experiment detection): PolicyEmbedding carries no action samples yet.
-    d.kind = entry.optional<std::string>("kind", d.kind, one_of({"float", "nearest_neighbour"}));
+    d.kind = entry.optional<std::string>("kind", d.kind, one_of({"float", "stac", "nearest_neighbour"}));
     d.epsilon = entry.optional("epsilon", d.epsilon, positive());
     d.max_iterations = entry.optional("max_iterations", d.max_iterations, in_range(1, 100000));
     d.tolerance = entry.optional("tolerance", d.tolerance, positive());
@@ -262,6 +261,8 @@ RobotConfig read_robot(MapReader& root) {
     c.sim.seed = static_cast<std::uint32_t>(sim.optional("seed", 1, in_range(0, 1000000000)));
     c.sim.embedding_dim = sim.optional("embedding_dim", c.sim.embedding_dim, in_range(1, 4096));
     c.sim.encoder = sim.optional<std::string>("encoder", "");
+    // 128 chunks of 8 actions of 4 values fill PolicyEmbedding's ACTION_SAMPLES_MAX.
+    c.sim.action_samples = sim.optional("action_samples", c.sim.action_samples, in_range(0, 128));
     MapReader failures = sim.map("failures");
     const auto rate = [&](std::string_view key) { return failures.optional(key, 0.0, in_range(0.0, 1.0)); };
     c.sim.slip_rate = rate("slip_rate");

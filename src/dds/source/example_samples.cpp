@@ -72,6 +72,14 @@ msg::PolicyEmbedding example_sample<msg::PolicyEmbedding>(std::uint32_t seed) {
         embedding[i] = static_cast<float>(seed) * 0.5F + static_cast<float>(i) * 0.25F;
     }
     s.embedding(std::move(embedding));
+    std::vector<float> actions(2 * 2 * 4);  // 2 chunks of 2 actions of 4 values
+    for (std::size_t i = 0; i < actions.size(); ++i) {
+        actions[i] = static_cast<float>(seed) * 0.01F + static_cast<float>(i) * 0.001F;
+    }
+    s.action_samples(std::move(actions));
+    s.action_sample_count(2);
+    s.action_horizon(2);
+    s.action_dim(4);
     return s;
 }
 

@@ -34,7 +34,8 @@ std::vector<fc::DetectorSpec> detector_specs(const config::FloatServiceConfig& c
     for (const auto& d : config.detectors) {
         fc::DetectorSpec spec;
         spec.name = d.name;
-        spec.kind = d.kind == "nearest_neighbour" ? fc::DetectorKind::nearest_neighbour : fc::DetectorKind::float_ot;
+        const auto kind = fc::parse_detector_kind(d.kind);  // validated at load
+        spec.kind = kind ? kind.value() : fc::DetectorKind::float_ot;
         spec.rewind_ratio = d.rewind_ratio;
         auto& o = spec.float_options;
         o.sinkhorn.epsilon = d.epsilon;

@@ -75,6 +75,21 @@ struct DetectorRun {
     std::uint64_t skipped_in_episode = 0;
 };
 
+namespace {
+
+struct ActionSamples {
+    std::vector<float> values;
+    int count = 0, horizon = 0, dim = 0;
+};
+
+fc::StepInput step_input(const std::vector<float>& embedding, const std::optional<ActionSamples>& actions) {
+    fc::StepInput input{embedding, std::nullopt};
+    if (actions) input.actions = fc::ActionBatch{actions->values, actions->count, actions->horizon, actions->dim};
+    return input;
+}
+
+}  // namespace
+
 struct RobotMonitor::Episode {
     msg::EpisodeRef ref;
     std::shared_ptr<const fc::ExpertLibrary> library;
@@ -82,6 +97,7 @@ struct RobotMonitor::Episode {
     std::uint32_t segment = 0;
     int last_step = 0;
     std::vector<std::vector<float>> embeddings;
+    std::vector<std::optional<ActionSamples>> actions;  // per step, as the robot sent them
     std::vector<bool> human;
     std::int64_t last_stamp_ns = 0;
     bool last_historical = false;
@@ -283,15 +299,31 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
                 fmt::format("{}: steps {}..{} missing, filled with the last embedding", where(),
                             e.last_step + 1, step - 1));
     }
+    std::optional<ActionSamples> actions;
+    if (!s.action_samples().empty()) {
+        const std::size_t expected = static_cast<std::size_t>(s.action_sample_count()) * s.action_horizon() * s.action_dim();
+        const bool finite = std::all_of(s.action_samples().begin(), s.action_samples().end(), [](float v) { return std::isfinite(v); });
+        if (expected != s.action_samples().size() || s.action_sample_count() < 2 || !finite) {
+            problem(InputProblem::invalid_values,
+                    fmt::format("{}: {} action sample values for {} chunks of {} x {}{}; the samples are ignored, the embedding used",
+                                where(), s.action_samples().size(), s.action_sample_count(), s.action_horizon(),
+                                s.action_dim(), finite ? "" : " (NaN or Inf)"));
+        } else {
+            actions = ActionSamples{std::vector<float>(s.action_samples().begin(), s.action_samples().end()),
+                                    s.action_sample_count(), s.action_horizon(), s.action_dim()};
+        }
+    }
     std::vector<float> embedding(s.embedding().begin(), s.embedding().end());
     while (e.last_step < step) {
         const bool this_step = e.last_step + 1 == step;
         const std::vector<float>& value =
             this_step || e.embeddings.empty() ? embedding : e.embeddings.back();
+        const std::optional<ActionSamples> batch = this_step ? actions : std::nullopt;
         for (auto& run : e.runs) {
-            (void)run.detector->append({value, std::nullopt});  // validated above; the library checks again
+            (void)run.detector->append(step_input(value, batch));  // validated above; the library checks again
         }
         e.embeddings.push_back(value);
+        e.actions.push_back(batch);
         e.human.push_back(this_step && s.human_control());
         ++e.last_step;
     }
@@ -381,7 +413,7 @@ void RobotMonitor::backfill(std::size_t d, MonitorOutputs& out) {
     tracker.set_threshold(run.tracker.threshold());
     for (int t = 1; t <= e.last_step; ++t) {
         const auto i = static_cast<std::size_t>(t - 1);
-        (void)fresh->append({e.embeddings[i], std::nullopt});  // accepted before
+        (void)fresh->append(step_input(e.embeddings[i], e.actions[i]));  // accepted before
         if (e.human[i]) {
             tracker.set_human_floor(t);
         }
@@ -460,6 +492,7 @@ void RobotMonitor::raise_alert(std::size_t d, const fc::Alert& alert, MonitorOut
 void RobotMonitor::truncate(int steps) {
     Episode& e = *current_;
     e.embeddings.resize(static_cast<std::size_t>(steps));
+    e.actions.resize(static_cast<std::size_t>(steps));
     e.human.resize(static_cast<std::size_t>(steps));
     int human_floor = 0;
     for (int t = steps; t >= 1; --t) {
@@ -471,8 +504,8 @@ void RobotMonitor::truncate(int steps) {
     for (std::size_t d = 0; d < e.runs.size(); ++d) {
         DetectorRun& run = e.runs[d];
         run.detector = fc::make_detector(settings_.detectors[d], e.library);
-        for (const auto& embedding : e.embeddings) {
-            (void)run.detector->append({embedding, std::nullopt});  // accepted before
+        for (std::size_t i = 0; i < e.embeddings.size(); ++i) {
+            (void)run.detector->append(step_input(e.embeddings[i], e.actions[i]));  // accepted before
         }
         run.tracker.truncate(steps);
         run.tracker.set_human_floor(human_floor);

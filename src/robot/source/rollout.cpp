@@ -234,6 +234,7 @@ void Rollout::policy_step(std::int64_t now) {
         end_episode(now, verdict, settings_.robot_id);
         return;
     }
+    pending_samples_ = settings_.publish_embeddings ? policy_.sample_actions() : std::nullopt;
     MotionCommand command = policy_.act();
     const ArmState before = backend_.state();
     command.position = clamp_to_workspace(command.position);
@@ -750,8 +751,15 @@ void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& di
         e.human_control(source != ControlSource::robot);
         e.stamp_ns(now);
         e.embedding(record.embedding);
+        if (source == ControlSource::robot && pending_samples_) {
+            e.action_samples(pending_samples_->values);
+            e.action_sample_count(static_cast<std::uint16_t>(pending_samples_->count));
+            e.action_horizon(static_cast<std::uint16_t>(pending_samples_->horizon));
+            e.action_dim(static_cast<std::uint16_t>(pending_samples_->dim));
+        }
         out_.embedding = std::move(e);
     }
+    pending_samples_.reset();
     if (store_ && frames) {
         store_result(store_->append_step(std::move(record), frames->side_jpeg, frames->wrist_jpeg));
     }

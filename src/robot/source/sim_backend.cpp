@@ -153,8 +153,24 @@ Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend,
         }
         encoder.emplace(std::move(onnx).value());
     }
-    return std::unique_ptr<SimPolicy>(new SimPolicy(
-        backend, sim::NearestNeighbourPolicy(std::move(demos), settings.seed), std::move(*encoder)));
+    return std::unique_ptr<SimPolicy>(new SimPolicy(backend, sim::NearestNeighbourPolicy(std::move(demos), settings.seed),
+                                                    std::move(*encoder), settings.action_samples));
+}
+
+std::optional<ActionSamples> SimPolicy::sample_actions() {
+    const sim::SceneState& state = backend_.world().state();
+    if (action_samples_ < 2 || state.step % sim::NearestNeighbourPolicy::chunk != 0) {
+        return std::nullopt;
+    }
+    constexpr int horizon = 8;
+    ActionSamples samples{{}, action_samples_, horizon, 4};
+    for (const auto& chunk : policy_.sample_chunks(state, sim::policy_target(state), action_samples_, horizon, sampler_)) {
+        for (const auto& a : chunk) {
+            samples.values.insert(samples.values.end(), {static_cast<float>(a.delta.x()), static_cast<float>(a.delta.y()),
+                                                         static_cast<float>(a.delta.z()), static_cast<float>(a.gripper)});
+        }
+    }
+    return samples;
 }
 
 MotionCommand SimPolicy::act() {

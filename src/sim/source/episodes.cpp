@@ -33,13 +33,6 @@ FailureMode mode_from_name(const std::string& name) {
     return FailureMode::none;
 }
 
-// The object the policy goes for: a distractor once a planned wrong-target failure strikes.
-int policy_target(const SceneState& state) {
-    const int distractor = static_cast<int>(state.objects.size()) - 1;
-    const bool wrong = state.planned_failure == FailureMode::wrong_target && state.step >= state.failure_trigger_step;
-    return wrong && distractor >= 2 ? distractor : 0;
-}
-
 std::vector<float> flatten(const std::vector<std::vector<Action>>& chunks) {
     std::vector<float> row;
     for (const auto& chunk : chunks) {
@@ -52,6 +45,12 @@ std::vector<float> flatten(const std::vector<std::vector<Action>>& chunks) {
 }
 
 }  // namespace
+
+int policy_target(const SceneState& state) {
+    const int distractor = static_cast<int>(state.objects.size()) - 1;
+    const bool wrong = state.planned_failure == FailureMode::wrong_target && state.step >= state.failure_trigger_step;
+    return wrong && distractor >= 2 ? distractor : 0;
+}
 
 double remaining_work(const SceneState& state) {
     const auto& item = state.objects[0];

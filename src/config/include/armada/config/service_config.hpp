@@ -36,7 +36,7 @@ struct ExpertLibrarySettings {
 // One detector the FLOAT service runs on every episode (FloatIndex.detector = name).
 struct DetectorSettings {
     std::string name = "float";              // at most 32 characters
-    std::string kind = "float";              // float | nearest_neighbour (stac: offline only)
+    std::string kind = "float";              // float | stac (needs the robot's action samples) | nearest_neighbour
     double epsilon = 0.1;                    // entropic regularisation on the 1 - cos cost
     int max_iterations = 1000;
     double tolerance = 1e-9;                 // reference precision: POT's L2 marginal error
@@ -106,6 +106,7 @@ struct SimBackendSettings {
     double lighting_change_rate = 0.0;
     int distractors = 0;
     std::string force = "none";              // none | slip | knock_over | stall | wrong_target | lighting_change
+    int action_samples = 16;                 // chunks of 8 actions published every 2 steps for STAC; 0: none
 };
 
 struct RobotConfig {

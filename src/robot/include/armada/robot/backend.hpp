@@ -80,6 +80,15 @@ public:
     virtual std::vector<double> scene_features() const { return {}; }
 };
 
+// Action chunks a policy sampled for the present state without executing
+// them: count x horizon x dim values, row-major (STAC's input).
+struct ActionSamples {
+    std::vector<float> values;
+    int count = 0;
+    int horizon = 0;
+    int dim = 0;
+};
+
 class Policy {
 public:
     virtual ~Policy() = default;
@@ -88,6 +97,9 @@ public:
     virtual void start_episode(std::uint32_t episode) = 0;
     // The command for the next control step.
     virtual MotionCommand act() = 0;
+    // Before act(): the chunks a sampling policy predicts now, when it
+    // samples at this step and is asked to publish them; none otherwise.
+    virtual std::optional<ActionSamples> sample_actions() { return std::nullopt; }
     // The policy encoder's latent of what the robot sees now (FLOAT's input).
     virtual std::vector<float> embed(const CameraFrames& frames) = 0;
     // Ground truth for evaluation: whether this policy, left alone from here,

@@ -189,6 +189,7 @@ private:
     nlohmann::json alerts_ = nlohmann::json::array();
     std::optional<bool> policy_would_succeed_;        // ground truth at the first alert
     std::optional<EpisodeWriter> store_;
+    std::optional<ActionSamples> pending_samples_;  // sampled before this step's action, sent with its embedding
 
     // The alert being handled and its rewind.
     std::optional<msg::FailureAlert> alert_;

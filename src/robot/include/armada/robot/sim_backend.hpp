@@ -65,18 +65,24 @@ public:
                                                      const config::SimBackendSettings& settings);
 
     // The sampling noise follows the episode's seed: an episode depends on its own seed only.
-    void start_episode(std::uint32_t /*episode*/) override { policy_.reseed(backend_.episode_seed()); }
+    void start_episode(std::uint32_t /*episode*/) override {
+        policy_.reseed(backend_.episode_seed());
+        sampler_.seed(backend_.episode_seed() ^ 0x5bac5bacU);
+    }
     MotionCommand act() override;
+    std::optional<ActionSamples> sample_actions() override;
     std::vector<float> embed(const CameraFrames& frames) override;
     std::optional<bool> would_succeed(int steps_left) override;
 
 private:
-    SimPolicy(SimBackend& backend, sim::NearestNeighbourPolicy policy, sim::Encoder encoder)
-        : backend_(backend), policy_(std::move(policy)), encoder_(std::move(encoder)) {}
+    SimPolicy(SimBackend& backend, sim::NearestNeighbourPolicy policy, sim::Encoder encoder, int action_samples)
+        : backend_(backend), policy_(std::move(policy)), encoder_(std::move(encoder)), action_samples_(action_samples) {}
 
     SimBackend& backend_;
     sim::NearestNeighbourPolicy policy_;
     sim::Encoder encoder_;
+    int action_samples_;      // chunks per published batch; 0: none
+    std::mt19937 sampler_;    // the batches' own draws: the executed rollout does not change
 };
 
 // The scene as the simulator knows it, for the sim_state debug topic.

@@ -47,6 +47,9 @@ int default_max_steps(Task task);
 // robot node's simulation backend run the same policy.
 Action policy_action(World& world, NearestNeighbourPolicy& policy);
 
+// The object the policy goes for: a distractor once a planned wrong-target failure strikes.
+int policy_target(const SceneState& state);
+
 // How far the task is from done (metres): falls as an episode progresses.
 double remaining_work(const SceneState& state);
 
