@@ -12,7 +12,9 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <thread>
 
 #include "armada/dds/participant.hpp"
 #include "armada/robot/episode_store.hpp"
@@ -34,6 +36,23 @@ TEST_CASE("a full-time supervisor's alert brings an operator without a rewind") 
     REQUIRE(armada::test::run_armada({"sim", "demos", "--task", "push", "--count", "12", "--seed", "1", "--output", dir + "/demos"}, 60s)
                 .exit_code == 0);
     Process supervisor(armada::test::armada_binary(), with_dds({"sim", "supervise", "--json"}));
+    // A malformed scene (one object, a NaN arm) first: ignored and counted, the supervisor keeps watching.
+    auto participant = armada::dds::Participant::create({armada::test::domain::supervised_fleet, "loopback", "bad scenes", nullptr});
+    REQUIRE(participant.ok());
+    auto scenes = participant.value()->create_writer<armada::msg::SimState>();
+    REQUIRE(scenes.ok());
+    REQUIRE(scenes->wait_for_matched(1, 30s));
+    armada::msg::SimState bad;
+    bad.robot_id("r1");
+    bad.object_count(1);
+    bad.ee({std::nan(""), 0.0, 0.0});
+    // sim_state is best effort: send it until the supervisor says it ignored one.
+    const auto deadline = std::chrono::steady_clock::now() + 20s;
+    while (supervisor.stderr_text().find("ignored") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+        REQUIRE(scenes->write(bad).ok());
+        std::this_thread::sleep_for(50ms);
+    }
+    REQUIRE(supervisor.stderr_text().find("a sim_state sample with 1 objects or non-finite values") != std::string::npos);
     Process dispatcher(armada::test::armada_binary(), with_dds({"dispatch"}));
     Process op(armada::test::armada_binary(), with_dds({"operator", "--headless", "--simulated", "--id", "op1"}));
     Process robot(armada::test::armada_binary(),
@@ -46,6 +65,7 @@ TEST_CASE("a full-time supervisor's alert brings an operator without a rewind") 
     const auto counters = nlohmann::json::parse(supervisor.stdout_text());
     CHECK(counters["alerts"] == 1);
     CHECK(counters["failures_seen"] == 1);
+    CHECK(counters["malformed_scenes"].get<int>() >= 1);
 
     const auto episodes = armada::robot::list_episodes(dir + "/store", "r1");
     REQUIRE(episodes.size() == 1);

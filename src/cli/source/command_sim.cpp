@@ -441,7 +441,8 @@ int run_supervise(SuperviseArgs args) {
     supervisor.value().reset();
     if (args.json) {
         std::cout << nlohmann::json{{"supervisor_id", args.options.supervisor_id}, {"alerts", c.alerts},
-                                    {"failures_seen", c.failures_seen}, {"stalls_seen", c.stalls_seen}}.dump()
+                                    {"failures_seen", c.failures_seen}, {"stalls_seen", c.stalls_seen},
+                                    {"malformed_scenes", c.malformed_scenes}}.dump()
                   << '\n';
     } else {
         spdlog::info("{} alert(s): {} failures the simulator marked, {} stalls", c.alerts, c.failures_seen, c.stalls_seen);

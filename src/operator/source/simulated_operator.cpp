@@ -14,6 +14,7 @@
 #include "armada/fleet/operator_agent.hpp"
 #include "armada/operator/recovery.hpp"
 #include "armada/operator/teleop_device.hpp"
+#include "armada/robot/sim_backend.hpp"
 
 namespace armada::operator_app {
 
@@ -61,6 +62,7 @@ private:
     mutable std::mutex mutex_;
     std::map<std::string, msg::RobotState> robot_states_;
     std::map<std::string, msg::SimState> sim_states_;
+    std::uint64_t malformed_scenes_ = 0;
     SimulatedOperatorCounters counters_;
 
     // The session being worked (control thread only).
@@ -95,10 +97,17 @@ Result<void> SimulatedOperator::Impl::start() {
     };
     dds::ReaderOptions<msg::SimState> sim_options;
     sim_options.on_sample = [this](const msg::SimState& s, const fdds::SampleInfo& info) {
-        if (info.valid_data) {
-            std::lock_guard lock(mutex_);
-            sim_states_[s.robot_id().to_string()] = s;
+        if (!info.valid_data) return;
+        std::lock_guard lock(mutex_);
+        if (!robot::scene_is_complete(s)) {
+            if (malformed_scenes_++ == 0) {
+                spdlog::warn("operator '{}': robot '{}': a sim_state sample with {} objects or non-finite values; "
+                             "ignored (further ones are not logged)",
+                             config_.operator_id, s.robot_id().to_string(), s.object_count());
+            }
+            return;
         }
+        sim_states_[s.robot_id().to_string()] = s;
     };
     auto states = participant_->create_reader<msg::RobotState>(std::move(state_options));
     auto sims = participant_->create_reader<msg::SimState>(std::move(sim_options));

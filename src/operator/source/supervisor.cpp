@@ -39,6 +39,14 @@ public:
         scenes.on_sample = [this](const msg::SimState& s, const fdds::SampleInfo& info) {
             if (!info.valid_data) return;
             std::lock_guard lock(mutex_);
+            if (!robot::scene_is_complete(s)) {
+                if (counters_.malformed_scenes++ == 0) {
+                    spdlog::warn("supervisor: robot '{}': a sim_state sample with {} objects or non-finite values; "
+                                 "ignored (further ones are counted)",
+                                 s.robot_id().to_string(), s.object_count());
+                }
+                return;
+            }
             watch(s);
         };
         auto a = participant_->create_reader<msg::RobotState>(std::move(states));

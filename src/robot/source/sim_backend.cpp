@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "armada/sim/episodes.hpp"
@@ -208,6 +209,18 @@ msg::SimState describe_scene(const sim::SceneState& scene) {
     s.failure_step(scene.failure_step);
     s.failure(sim::failure_mode_name(scene.failure));
     return s;
+}
+
+bool scene_is_complete(const msg::SimState& state) {
+    if (state.object_count() < 2 || state.object_count() > state.objects().size()) return false;
+    const auto finite = [](const auto& values) {
+        return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+    };
+    if (!finite(state.ee()) || !std::isfinite(state.gripper())) return false;
+    for (std::size_t k = 0; k < state.object_count(); ++k) {
+        if (!finite(state.objects()[k].position()) || !finite(state.objects()[k].size())) return false;
+    }
+    return true;
 }
 
 sim::SceneState scene_from(const msg::SimState& state) {

@@ -30,6 +30,7 @@ struct SupervisorCounters {
     std::uint64_t alerts = 0;
     std::uint64_t failures_seen = 0;  // marked by the simulator
     std::uint64_t stalls_seen = 0;    // no progress for patience_steps
+    std::uint64_t malformed_scenes = 0;  // sim_state samples ignored
 };
 
 class Supervisor {

@@ -89,5 +89,8 @@ private:
 msg::SimState describe_scene(const sim::SceneState& scene);
 // And back: the simulated operator's recovery controller plans on it.
 sim::SceneState scene_from(const msg::SimState& state);
+// Whether a received scene can be planned on: the manipulated object and its
+// target present, every number finite. Anything else is a malformed sample.
+bool scene_is_complete(const msg::SimState& state);
 
 }  // namespace armada::robot
