@@ -76,7 +76,8 @@ int main(int argc, char** argv) {
     std::mutex mutex;
     std::condition_variable changed;
     nlohmann::json log{{"requests", nlohmann::json::array()}, {"active", nlohmann::json::array()},
-                       {"released", nlohmann::json::array()}, {"lost", nlohmann::json::array()}};
+                       {"released", nlohmann::json::array()}, {"lost", nlohmann::json::array()},
+                       {"requeued", nlohmann::json::array()}};
     std::map<std::string, int> released;
     std::map<std::string, std::int64_t> next_request_ns;
     const auto record = [&](const char* what, const msg::Assignment& a) {
@@ -109,6 +110,10 @@ int main(int argc, char** argv) {
         options.on_operator_lost = [&](const msg::Assignment& a) {
             std::lock_guard lock(mutex);
             record("lost", a);
+        };
+        options.on_requeued = [&, robot = robots[i]](const std::string& from, const std::string& to) {
+            std::lock_guard lock(mutex);
+            log["requeued"].push_back({{"robot", robot}, {"from", from}, {"to", to}, {"t_ns", armada::now_ns()}});
         };
         auto agent = armada::fleet::RobotQueueAgent::start(participant.value(), options);
         if (!agent) {

@@ -59,9 +59,15 @@ void check_exactly_once(const nlohmann::json& log) {
     for (const auto& l : log["lost"]) {
         lost.insert(l["request_id"].get<std::string>());
     }
+    // A request the robot had to ask again for (its session never reached it) is served under its new id.
+    std::map<std::string, std::string> requeued;
+    for (const auto& q : log.value("requeued", nlohmann::json::array())) {
+        requeued[q["from"]] = q["to"];
+    }
     for (const auto& r : log["requests"]) {
-        const std::string id = r["request_id"];
-        INFO("request " << id);
+        std::string id = r["request_id"];
+        while (requeued.contains(id) && activations[id].empty()) id = requeued[id];
+        INFO("request " << r["request_id"] << " served as " << id);
         CHECK(activations[id].size() == 1);
     }
     // Operator sessions never overlap (as the robots saw them: two robots

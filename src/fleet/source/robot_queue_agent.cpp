@@ -72,6 +72,7 @@ public:
 
 private:
     void on_assignment(const msg::Assignment& a);
+    void requeue_unserved(const msg::Assignment& a, std::unique_lock<std::mutex>& lock);
     void on_operator_status(const msg::OperatorStatus& s);
     void operator_lost(const msg::Assignment& a, std::unique_lock<std::mutex>& lock);
     void ack(const msg::Assignment& a, bool accepted);
@@ -215,6 +216,8 @@ void RobotQueueAgent::Impl::on_assignment(const msg::Assignment& a) {
                 if (options_.on_released) {
                     options_.on_released(a);
                 }
+            } else if (phase_ == Phase::offered && a.assignment_id() == offered_id_) {
+                requeue_unserved(a, lock);
             }
             return;
         case msg::ASSIGNMENT_REVOKED: {
@@ -228,6 +231,24 @@ void RobotQueueAgent::Impl::on_assignment(const msg::Assignment& a) {
             }
             return;
         }
+    }
+}
+
+// The accepted session ended without this robot seeing it start: ask again at the front.
+void RobotQueueAgent::Impl::requeue_unserved(const msg::Assignment& a, std::unique_lock<std::mutex>& lock) {
+    const std::string old_id = request_->request_id().to_string();
+    msg::InterventionRequest again = *request_;
+    again.request_id(fmt::format("{}-{}", prefix_, ++counter_));
+    again.reason(msg::REASON_OPERATOR_LOST);
+    request_ = again;
+    phase_ = Phase::waiting;
+    offered_id_.clear();
+    lock.unlock();
+    spdlog::warn("robot '{}': assignment {} ended before its start reached this robot; asking again",
+                 options_.robot_id, a.assignment_id().to_string());
+    (void)write_request(again);
+    if (options_.on_requeued) {
+        options_.on_requeued(old_id, again.request_id().to_string());
     }
 }
 

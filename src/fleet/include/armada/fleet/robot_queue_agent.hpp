@@ -36,6 +36,10 @@ struct RobotQueueAgentOptions {
     std::function<void(const msg::Assignment&)> on_active;
     std::function<void(const msg::Assignment&)> on_released;
     std::function<void(const msg::Assignment&)> on_operator_lost;  // re-requested at the front
+    // The session this robot accepted ended before its start reached it (a
+    // restarted dispatcher's ACTIVE can wait out the killed one's ownership
+    // of the instance): not served, so re-requested at the front under a new id.
+    std::function<void(const std::string& old_request_id, const std::string& new_request_id)> on_requeued;
 };
 
 class RobotQueueAgent {
