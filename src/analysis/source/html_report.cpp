@@ -143,15 +143,7 @@ std::string episode_plot(const recording::EpisodeTrace& e) {
 }  // namespace
 
 std::string render_html(const Analysis& a, const HtmlOptions& options) {
-    std::string h = fmt::format(R"(<!DOCTYPE html><html><head><meta charset="utf-8"><title>{}</title><style>
-body {{ font-family: "DejaVu Sans", sans-serif; margin: 20px; color: #222; }}
-table {{ border-collapse: collapse; font-size: 13px; margin-bottom: 16px; }}
-th, td {{ border: 1px solid #ccc; padding: 3px 8px; text-align: right; }}
-th {{ background: #eee; }} td.l {{ text-align: left; }}
-.grid {{ display: flex; flex-wrap: wrap; gap: 6px; }} .warn {{ color: #a40; }}
-</style></head><body><h1>{}</h1>
-)",
-                                escape(options.title), escape(options.title));
+    std::string h = page_start(options.title);
     h += fmt::format("<p>{} recording file(s), {} episode(s), from {} robot(s).</p>\n", a.files.size(), a.episodes.size(),
                      [&] {
                          std::set<std::string> robots;

@@ -32,6 +32,13 @@ struct DetectionArgs {
     bool json = false;
 };
 
+Result<void> make_output(const std::string& dir) {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) return Error{fmt::format("--output {}: cannot create: {}", dir, ec.message())};
+    return success();
+}
+
 Result<void> write_text(const fs::path& path, const std::string& text) {
     std::ofstream file(path, std::ios::trunc);
     file << text;
@@ -40,11 +47,9 @@ Result<void> write_text(const fs::path& path, const std::string& text) {
 }
 
 int run_detection(DetectionArgs args) {
-    std::error_code ec;
     if (!args.output.empty()) {
-        fs::create_directories(args.output, ec);
-        if (ec) {
-            spdlog::error("--output {}: cannot create: {}", args.output, ec.message());
+        if (auto made = make_output(args.output); !made) {
+            spdlog::error("{}", made.error().message);
             return exit_usage_error;
         }
     }
@@ -118,26 +123,29 @@ struct AdaptationArgs {
 
 // The adaptation study, and with `detection` the detection study first; one
 // JSON file and one HTML report for whatever ran.
-int run_studies(AdaptationArgs args, std::optional<DetectionArgs> detection) {
+int run_studies(AdaptationArgs args, std::optional<experiment::DetectionOptions> detection) {
     auto& o = args.options;
     if (o.output.empty()) o.output = timestamped_folder("armada-experiment");
+    if (auto made = make_output(o.output); !made) {
+        spdlog::error("{}", made.error().message);
+        return exit_usage_error;
+    }
     Shutdown::install();
     o.stop = [] { return Shutdown::requested(); };
     o.progress = [](const std::string& line) { std::cerr << line << '\n' << std::flush; };
     nlohmann::json results;
     if (detection) {
-        detection->output = o.output;
-        detection->json = false;
-        std::cerr << "detection study: " << detection->options.test_episodes << " test rollouts per task\n";
-        auto study = experiment::run_detection(detection->options);
+        std::cerr << "detection study: " << detection->test_episodes << " test rollouts per task\n";
+        auto study = experiment::run_detection(*detection);
         if (!study) {
             spdlog::error("{}", study.error().message);
             return exit_runtime_failure;
         }
         results["detection"] = experiment::to_json(study.value());
-        std::error_code ec;
-        fs::create_directories(o.output, ec);
-        (void)write_text(fs::path(o.output) / "detection.md", experiment::markdown_table(study.value()));
+        if (auto written = write_text(fs::path(o.output) / "detection.md", experiment::markdown_table(study.value())); !written) {
+            spdlog::error("{}", written.error().message);
+            return exit_runtime_failure;
+        }
     }
     auto study = experiment::run_adaptation(o);
     if (!study) {
@@ -219,11 +227,11 @@ void add_experiment_command(CLI::App& app, Run& run) {
     auto* all = command->add_subcommand("run", "The detection study, then the adaptation study; one results.json and report.html");
     auto all_args = std::make_shared<AdaptationArgs>();
     add_adaptation_options(*all, *all_args);
-    auto detection = std::make_shared<DetectionArgs>();
-    all->add_option("--detection-episodes", detection->options.test_episodes, "Detection study: test rollouts per task")
+    auto detection = std::make_shared<experiment::DetectionOptions>();
+    all->add_option("--detection-episodes", detection->test_episodes, "Detection study: test rollouts per task")
         ->check(CLI::Range(1, 100000))->capture_default_str();
     all->callback([&run, all_args, detection] {
-        detection->options.tasks = all_args->options.tasks;
+        detection->tasks = all_args->options.tasks;
         run = [all_args, detection] { return run_studies(*all_args, *detection); };
     });
 }

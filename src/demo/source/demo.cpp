@@ -19,6 +19,7 @@
 #include "armada/export/writers.hpp"
 #include "armada/float/expert_library.hpp"
 #include "armada/recording/recording.hpp"
+#include "armada/sim/world.hpp"
 
 namespace armada::demo {
 
@@ -267,6 +268,7 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
         if (!child) return fail(child.error());
         services.push_back(child.value());
     }
+    const sim::FailureOptions failures = sim::standard_failure_mix();
     for (int r = 0; r < o.robots; ++r) {
         const std::string task = o.tasks[static_cast<std::size_t>(r) % o.tasks.size()];
         const std::string id = fmt::format("robot_{}", r + 1);
@@ -275,10 +277,11 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
             "robot_id: {}\ntask: {}\npolicy_version: {}\ncontrol_rate_hz: {}\nmax_steps: {}\nepisodes: {}\n"
             "pause_between_episodes_s: 0.3\ndata_dir: {}/store\n"
             "start: {{wait_for_observers: 1, wait_for_detector: {}, timeout_s: 20}}\n"
-            "sim:\n  demos: {}\n  seed: {}\n  failures: {{slip_rate: 0.1, knock_over_rate: 0.05, stall_rate: 0.05, "
-            "wrong_target_rate: 0.05, lighting_change_rate: 0.05, distractors: 1}}\n{}",
+            "sim:\n  demos: {}\n  seed: {}\n  failures: {{slip_rate: {}, knock_over_rate: {}, stall_rate: {}, "
+            "wrong_target_rate: {}, lighting_change_rate: {}, distractors: {}}}\n{}",
             id, task, o.policy_version, o.rate_hz, max_steps[task], o.episodes_per_robot, out.string(), detector,
-            tasks[task].demos, o.seed + 100 * static_cast<std::uint32_t>(r), dds_yaml);
+            tasks[task].demos, o.seed + 100 * static_cast<std::uint32_t>(r), failures.slip_rate, failures.knock_over_rate,
+            failures.stall_rate, failures.wrong_target_rate, failures.lighting_change_rate, failures.distractors, dds_yaml);
         auto child = start(id, {"robot", "--config", config.string(), "--json"});
         if (!child) return fail(child.error());
         robots.push_back(child.value());

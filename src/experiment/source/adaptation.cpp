@@ -10,7 +10,6 @@
 
 #include "armada/common/process.hpp"
 #include "armada/demo/demo.hpp"
-#include "armada/experiment/detection.hpp"
 #include "armada/experiment/post_training.hpp"
 #include "armada/sim/episodes.hpp"
 
@@ -61,16 +60,14 @@ std::vector<std::string> failure_flags(const sim::FailureOptions& f) {
 }
 
 // The policy alone on fixed scenes (the same for every arm and round).
-Result<Estimate> evaluate_policy(const std::string& folder, sim::Task task, int episodes, int max_steps) {
-    auto policy = load_policy(folder);
-    if (!policy) return policy.error();
-    sim::NearestNeighbourPolicy nn(std::move(policy->demos), 1);
+Estimate evaluate_policy(Policy policy, sim::Task task, int episodes, int max_steps) {
+    sim::NearestNeighbourPolicy nn(std::move(policy.demos), 1);
     const sim::Encoder encoder(64);
     int successes = 0;
     for (int n = 0; n < episodes; ++n) {
         const std::uint32_t seed = 90000 + static_cast<std::uint32_t>(n);
         nn.reseed(seed);
-        successes += sim::run_policy_episode(task, seed, nn, default_failures(), encoder, max_steps).success ? 1 : 0;
+        successes += sim::run_policy_episode(task, seed, nn, sim::standard_failure_mix(), encoder, max_steps).success ? 1 : 0;
     }
     return wilson(successes, episodes);
 }
@@ -135,9 +132,7 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
 
                 say(fmt::format("{} {} round {}: evaluating the policy on {} fixed scenes", arm_name, task_name, round,
                                 o.evaluation_episodes));
-                auto evaluated = evaluate_policy(policy, *task, o.evaluation_episodes, longest);
-                if (!evaluated) return evaluated.error();
-                result.evaluation_success_rate = evaluated.value();
+                result.evaluation_success_rate = evaluate_policy(std::move(loaded).value(), *task, o.evaluation_episodes, longest);
 
                 demo::DemoOptions d;
                 d.tasks = {task_name};
@@ -165,7 +160,7 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     say(fmt::format("{} {} round {}: calibrating FLOAT for {}", arm_name, task_name, round, version));
                     std::vector<std::string> rollout{"sim",    "rollouts", "--task", task_name, "--count", "40", "--seed",
                                                      "5000",   "--demos",  policy,   "--output", rollouts};
-                    const auto flags = failure_flags(default_failures());
+                    const auto flags = failure_flags(sim::standard_failure_mix());
                     rollout.insert(rollout.end(), flags.begin(), flags.end());
                     for (const auto& step : {rollout, std::vector<std::string>{"sim", "calibrate", "--demos", base.string(),
                                                                               "--rollouts", rollouts, "--policy-version",
@@ -215,13 +210,11 @@ nlohmann::json to_json(const AdaptationStudy& study) {
                        {"armada_robot_steps", o.armada_robot_steps},
                        {"results", nlohmann::json::array()}};
     for (const auto& r : study.rounds) {
-        const auto& e = r.evaluation_success_rate;
         out["results"].push_back({{"arm", r.arm},
                                   {"task", r.task},
                                   {"round", r.round},
                                   {"policy_version", r.policy_version},
-                                  {"evaluation_success_rate",
-                                   e.value ? nlohmann::json{{"value", *e.value}, {"low", e.low}, {"high", e.high}} : nlohmann::json()},
+                                  {"evaluation_success_rate", to_json(r.evaluation_success_rate)},
                                   {"training_samples", r.training_samples},
                                   {"human_samples_added", r.human_samples_added},
                                   {"deployment", r.deployment}});

@@ -104,7 +104,7 @@ std::optional<double> weighted_accuracy_of(const Counts& c) {
     return static_cast<double>(c.detected) / c.failures * sr + static_cast<double>(c.quiet) / c.successes * (1.0 - sr);
 }
 
-DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode>& test, std::vector<int> alerts) {
+DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode>& test, const std::vector<int>& alerts) {
     DetectorResult r;
     r.name = name;
     std::vector<std::size_t> all(test.size());
@@ -124,7 +124,6 @@ DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode
         alerted += alerts[i] > 0 ? 1 : 0;
         ++total;
     }
-    r.alert_steps = std::move(alerts);
     return r;
 }
 
@@ -141,17 +140,6 @@ Result<std::vector<sim::EpisodeRecord>> rollouts(sim::Task task, std::uint32_t f
 }
 
 }  // namespace
-
-sim::FailureOptions default_failures() {
-    sim::FailureOptions f;
-    f.slip_rate = 0.1;
-    f.knock_over_rate = 0.05;
-    f.stall_rate = 0.05;
-    f.wrong_target_rate = 0.05;
-    f.lighting_change_rate = 0.05;
-    f.distractors = 1;
-    return f;
-}
 
 Result<DetectionStudy> run_detection(const DetectionOptions& o) {
     if (o.action_samples < 2) return Error{"action samples: STAC needs at least 2 chunks per batch"};
@@ -216,13 +204,14 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
         const std::map<std::string, double> deltas{{"float", o.float_delta}, {"stac", o.stac_delta}, {"nearest_neighbour", o.nn_delta}};
         std::map<std::string, std::vector<int>> alerts;
         std::map<std::string, double> thresholds;
+        result.calibration_successes =
+            static_cast<int>(std::count_if(calibrated.begin(), calibrated.end(), [](const auto& e) { return e.success; }));
+        if (result.calibration_successes == 0) return Error{fmt::format("{}: no calibration rollout succeeded", task_name)};
         for (const auto& [name, delta] : deltas) {
             std::vector<double> finals;
             for (const auto& e : calibrated) {
                 if (e.success) finals.push_back(e.index.at(name).back());
             }
-            result.calibration_successes = static_cast<int>(finals.size());
-            if (finals.empty()) return Error{fmt::format("{}: no calibration rollout succeeded", task_name)};
             thresholds[name] = percentile(finals, 100.0 - delta);
             for (const auto& e : tested) alerts[name].push_back(alert_step(e.index.at(name), thresholds[name]));
         }
@@ -255,11 +244,6 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
 }
 
 namespace {
-
-nlohmann::json to_json(const Estimate& e) {
-    if (!e.value) return nullptr;
-    return {{"value", *e.value}, {"low", e.low}, {"high", e.high}};
-}
 
 std::string cell(const Estimate& e) {
     if (!e.value) return "–";

@@ -9,6 +9,11 @@
 
 namespace armada::experiment {
 
+nlohmann::json to_json(const Estimate& e) {
+    if (!e.value) return nullptr;
+    return {{"value", *e.value}, {"low", e.low}, {"high", e.high}};
+}
+
 Estimate wilson(int successes, int trials, double z) {
     if (trials <= 0) return {};
     const double n = trials;

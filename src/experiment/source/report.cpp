@@ -114,13 +114,7 @@ std::string detection_table(const nlohmann::json& detection) {
 
 std::string render_html(const AdaptationStudy& study, const nlohmann::json& detection) {
     const int rounds = study.options.rounds;
-    std::string h = R"(<!DOCTYPE html><html><head><meta charset="utf-8"><title>armada experiment</title><style>
-body { font-family: "DejaVu Sans", sans-serif; margin: 20px; color: #222; }
-table { border-collapse: collapse; font-size: 13px; margin-bottom: 16px; }
-th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; }
-th { background: #eee; } td.l { text-align: left; } .grid { display: flex; flex-wrap: wrap; gap: 8px; }
-</style></head><body><h1>armada experiment</h1>
-)";
+    std::string h = analysis::svg::page_start("armada experiment");
     std::set<std::string> tasks;
     for (const auto& r : study.rounds) tasks.insert(r.task);
     if (!study.rounds.empty()) {

@@ -73,6 +73,7 @@ public:
 private:
     void on_assignment(const msg::Assignment& a);
     void requeue_unserved(const msg::Assignment& a, std::unique_lock<std::mutex>& lock);
+    std::string ask_at_front(std::unique_lock<std::mutex>& lock, const std::string& why);
     void on_operator_status(const msg::OperatorStatus& s);
     void operator_lost(const msg::Assignment& a, std::unique_lock<std::mutex>& lock);
     void ack(const msg::Assignment& a, bool accepted);
@@ -234,26 +235,9 @@ void RobotQueueAgent::Impl::on_assignment(const msg::Assignment& a) {
     }
 }
 
-// The accepted session ended without this robot seeing it start: ask again at the front.
-void RobotQueueAgent::Impl::requeue_unserved(const msg::Assignment& a, std::unique_lock<std::mutex>& lock) {
-    const std::string old_id = request_->request_id().to_string();
-    msg::InterventionRequest again = *request_;
-    again.request_id(fmt::format("{}-{}", prefix_, ++counter_));
-    again.reason(msg::REASON_OPERATOR_LOST);
-    request_ = again;
-    phase_ = Phase::waiting;
-    offered_id_.clear();
-    lock.unlock();
-    spdlog::warn("robot '{}': assignment {} ended before its start reached this robot; asking again",
-                 options_.robot_id, a.assignment_id().to_string());
-    (void)write_request(again);
-    if (options_.on_requeued) {
-        options_.on_requeued(old_id, again.request_id().to_string());
-    }
-}
-
-// The operator was lost mid-session: hold, and ask again at the front.
-void RobotQueueAgent::Impl::operator_lost(const msg::Assignment& a, std::unique_lock<std::mutex>& lock) {
+// A fresh copy of the live request under a new id, with the reason every
+// policy serves first; unlocks, logs why and publishes it. Returns the new id.
+std::string RobotQueueAgent::Impl::ask_at_front(std::unique_lock<std::mutex>& lock, const std::string& why) {
     serving_.reset();
     msg::InterventionRequest again = *request_;
     again.request_id(fmt::format("{}-{}", prefix_, ++counter_));
@@ -262,9 +246,24 @@ void RobotQueueAgent::Impl::operator_lost(const msg::Assignment& a, std::unique_
     phase_ = Phase::waiting;
     offered_id_.clear();
     lock.unlock();
-    spdlog::warn("robot '{}': operator '{}' lost mid-session; holding and asking again",
-                 options_.robot_id, a.operator_id().to_string());
+    spdlog::warn("robot '{}': {}; asking again", options_.robot_id, why);
     (void)write_request(again);
+    return again.request_id().to_string();
+}
+
+// The accepted session ended without this robot seeing it start: not served.
+void RobotQueueAgent::Impl::requeue_unserved(const msg::Assignment& a, std::unique_lock<std::mutex>& lock) {
+    const std::string old_id = request_->request_id().to_string();
+    const std::string new_id =
+        ask_at_front(lock, fmt::format("assignment {} ended before its start reached this robot", a.assignment_id().to_string()));
+    if (options_.on_requeued) {
+        options_.on_requeued(old_id, new_id);
+    }
+}
+
+// The operator was lost mid-session: hold, and ask again at the front.
+void RobotQueueAgent::Impl::operator_lost(const msg::Assignment& a, std::unique_lock<std::mutex>& lock) {
+    ask_at_front(lock, fmt::format("operator '{}' lost mid-session; holding", a.operator_id().to_string()));
     if (options_.on_operator_lost) {
         options_.on_operator_lost(a);
     }

@@ -39,14 +39,7 @@ public:
     Result<void> append(const StepInput& input) override {
         if (input.actions) {
             const ActionBatch& b = *input.actions;
-            if (b.count < 2 || b.horizon < 1 || b.dim < 1 ||
-                b.values.size() != static_cast<std::size_t>(b.count) * static_cast<std::size_t>(b.horizon * b.dim)) {
-                return Error{fmt::format("action samples: {} values do not make {} chunks of {} x {} (at least 2 chunks)",
-                                         b.values.size(), b.count, b.horizon, b.dim)};
-            }
-            if (!std::all_of(b.values.begin(), b.values.end(), [](float v) { return std::isfinite(v); })) {
-                return Error{"action samples: a value is not finite"};
-            }
+            if (auto usable = check_action_batch(b); !usable) return usable;
             if (previous_ && previous_->horizon == b.horizon && previous_->dim == b.dim) {
                 // The steps both batches predict: the previous one's tail, this one's head.
                 const int shift = steps_ + 1 - previous_step_;
@@ -152,6 +145,18 @@ Result<DetectorKind> parse_detector_kind(const std::string& name) {
 }
 
 bool needs_action_samples(DetectorKind kind) { return kind == DetectorKind::stac; }
+
+Result<void> check_action_batch(const ActionBatch& b) {
+    if (b.count < 2 || b.horizon < 1 || b.dim < 1 ||
+        b.values.size() != static_cast<std::size_t>(b.count) * static_cast<std::size_t>(b.horizon * b.dim)) {
+        return Error{fmt::format("action samples: {} values do not make {} chunks of {} x {} (at least 2 chunks)",
+                                 b.values.size(), b.count, b.horizon, b.dim)};
+    }
+    if (!std::all_of(b.values.begin(), b.values.end(), [](float v) { return std::isfinite(v); })) {
+        return Error{"action samples: a value is not finite"};
+    }
+    return success();
+}
 
 double mmd2_rbf_median(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
     Eigen::MatrixXd pooled(a.rows() + b.rows(), a.cols());

@@ -301,13 +301,10 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
     }
     std::optional<ActionSamples> actions;
     if (!s.action_samples().empty()) {
-        const std::size_t expected = static_cast<std::size_t>(s.action_sample_count()) * s.action_horizon() * s.action_dim();
-        const bool finite = std::all_of(s.action_samples().begin(), s.action_samples().end(), [](float v) { return std::isfinite(v); });
-        if (expected != s.action_samples().size() || s.action_sample_count() < 2 || !finite) {
+        const fc::ActionBatch batch{s.action_samples(), s.action_sample_count(), s.action_horizon(), s.action_dim()};
+        if (auto usable = fc::check_action_batch(batch); !usable) {
             problem(InputProblem::invalid_values,
-                    fmt::format("{}: {} action sample values for {} chunks of {} x {}{}; the samples are ignored, the embedding used",
-                                where(), s.action_samples().size(), s.action_sample_count(), s.action_horizon(),
-                                s.action_dim(), finite ? "" : " (NaN or Inf)"));
+                    fmt::format("{}: {}; the samples are ignored, the embedding used", where(), usable.error().message));
         } else {
             actions = ActionSamples{std::vector<float>(s.action_samples().begin(), s.action_samples().end()),
                                     s.action_sample_count(), s.action_horizon(), s.action_dim()};

@@ -41,6 +41,17 @@ Result<Task> parse_task(const std::string& name) {
 
 std::string task_name(Task task) { return task == Task::pick_place ? "pick_place" : "push"; }
 
+FailureOptions standard_failure_mix() {
+    FailureOptions f;
+    f.slip_rate = 0.1;
+    f.knock_over_rate = 0.05;
+    f.stall_rate = 0.05;
+    f.wrong_target_rate = 0.05;
+    f.lighting_change_rate = 0.05;
+    f.distractors = 1;
+    return f;
+}
+
 const char* failure_mode_name(FailureMode mode) {
     switch (mode) {
         case FailureMode::none: return "none";

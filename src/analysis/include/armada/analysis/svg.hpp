@@ -1,7 +1,7 @@
 #pragma once
 
-// Inline SVG for the HTML reports (deployment analysis, experiments): no
-// scripts, no network. A Frame maps data ranges onto a plot area.
+// Inline SVG and the page frame for the HTML reports (deployment analysis,
+// experiments): no scripts, no network. A Frame maps data ranges onto a plot area.
 
 #include <fmt/format.h>
 
@@ -57,6 +57,19 @@ struct Frame {
                            (left + width - right) / 2, height - 4, escape(text));
     }
 };
+
+// The reports' common start: doctype, one stylesheet, the title as heading.
+inline std::string page_start(const std::string& title) {
+    return fmt::format(R"(<!DOCTYPE html><html><head><meta charset="utf-8"><title>{0}</title><style>
+body {{ font-family: "DejaVu Sans", sans-serif; margin: 20px; color: #222; }}
+table {{ border-collapse: collapse; font-size: 13px; margin-bottom: 16px; }}
+th, td {{ border: 1px solid #ccc; padding: 3px 8px; text-align: right; }}
+th {{ background: #eee; }} td.l {{ text-align: left; }}
+.grid {{ display: flex; flex-wrap: wrap; gap: 6px; }} .warn {{ color: #a40; }}
+</style></head><body><h1>{0}</h1>
+)",
+                       escape(title));
+}
 
 inline std::string polyline(const std::vector<std::pair<double, double>>& points, const std::string& style) {
     std::string s = "<polyline fill=\"none\" " + style + " points=\"";

@@ -20,15 +20,12 @@
 
 namespace armada::experiment {
 
-// The demo's failure mix (docs/sim.md): the policy's own mistakes plus injected ones.
-sim::FailureOptions default_failures();
-
 struct DetectionOptions {
     std::vector<std::string> tasks{"pick_place", "push"};
     int demonstrations = 30;
     int calibration_episodes = 100;
     int test_episodes = 300;
-    sim::FailureOptions failures = default_failures();
+    sim::FailureOptions failures = sim::standard_failure_mix();  // on top of the policy's own mistakes
     int action_samples = 16;     // STAC's batch: chunks per sampling time
     int horizon = 8;             // actions per sampled chunk
     double float_delta = 10.0;   // thresholds: the (100 - delta)-th percentile of calibration successes
@@ -43,7 +40,6 @@ struct DetectorResult {
     double percentile = 0.0;
     Estimate tpr, tnr, accuracy, weighted_accuracy, sample_tnr;
     Estimate accuracy_gain_of_float;  // FLOAT's accuracy minus this one's, paired over episodes
-    std::vector<int> alert_steps;     // per test episode; -1: none
     std::map<std::string, std::pair<int, int>> alerted_by_outcome;  // outcome -> (episodes alerted, episodes)
 };
 

@@ -3,6 +3,8 @@
 // Confidence intervals for the experiment's rates: Wilson's score interval
 // for a proportion, and the percentile bootstrap for statistics of episodes.
 
+#include <nlohmann/json.hpp>
+
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -15,6 +17,9 @@ struct Estimate {
     double low = 0.0;             // 95 % interval
     double high = 0.0;
 };
+
+// {"value", "low", "high"}; null when undefined.
+nlohmann::json to_json(const Estimate& estimate);
 
 // successes of trials; none when trials == 0.
 Estimate wilson(int successes, int trials, double z = 1.959964);

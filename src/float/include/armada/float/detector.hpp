@@ -45,6 +45,10 @@ struct ActionBatch {
     int dim = 0;
 };
 
+// A batch is usable when its values make count (>= 2) chunks of horizon x
+// dim and are all finite; the error says which is wrong.
+Result<void> check_action_batch(const ActionBatch& batch);
+
 struct StepInput {
     std::span<const float> embedding;
     std::optional<ActionBatch> actions;  // none: the policy sampled no batch at this step

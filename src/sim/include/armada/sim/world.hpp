@@ -53,6 +53,10 @@ struct FailureOptions {
     FailureMode force = FailureMode::none;  // tests: this mode happens for sure
 };
 
+// The failure mix of the demo and the experiments (docs/sim.md): slip 0.1,
+// knock-over, stall, wrong target and lighting change 0.05 each, one distractor.
+FailureOptions standard_failure_mix();
+
 // What the controller commands for one step.
 struct Action {
     Vec3 delta = Vec3::Zero();  // end-effector displacement, metres (clipped to the speed limit)
