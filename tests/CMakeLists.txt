@@ -163,8 +163,8 @@ armada_add_test(record_process_tests
   TIMEOUT 300)
 
 armada_add_test(operator_tests
-  SOURCES operator/test_console_parts.cpp
-  LIBS armada::operator)
+  SOURCES operator/test_console_parts.cpp operator/test_judgement.cpp
+  LIBS armada::operator armada::dds nlohmann_json::nlohmann_json)
 
 # The console's window needs an X server: Xvfb, and xdotool for key presses (deploy/install-deps.sh).
 find_program(XVFB_EXECUTABLE Xvfb REQUIRED)
@@ -203,8 +203,8 @@ target_compile_definitions(deploy_tests PRIVATE
 
 armada_add_test(demo_tests
   SOURCES demo/test_demo.cpp
-  LIBS nlohmann_json::nlohmann_json
-  TIMEOUT 300)
+  LIBS armada::robot armada::common nlohmann_json::nlohmann_json
+  TIMEOUT 400)
 
 armada_add_test(experiment_tests
   SOURCES

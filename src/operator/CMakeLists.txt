@@ -12,7 +12,9 @@ add_library(armada_operator STATIC
   source/console_render.cpp
   source/fleet_model.cpp
   source/operator_console.cpp
+  source/judgement.cpp
   source/recovery.cpp
+  source/reviewer.cpp
   source/simulated_operator.cpp
   source/supervisor.cpp
   source/teleop_device.cpp)

@@ -16,6 +16,15 @@
 //   sample TNR: A 10 + D 9 (one above Λ) + H 6 = 24/25, final success 4/5,
 //   human intervention 6/41, 2 rewinds of 5 steps, 1 takeover.
 // Round v2: G r1#2 policy success -> TNR 1, TPR none.
+//
+// The same against the ground truth each robot carries on its EPISODE_END
+// (would the policy alone have finished; was the task done): as the
+// operators said, except that B was fine (op1 took over a robot that would
+// have finished) and E, discarded, would have failed. Round v1:
+//   A TN, B FP, C FN, D FP, E FN, H TN (F never ends: no truth)
+//   TPR 0/2, TNR 2/4, accuracy 1/4, SR 4/6, weighted 0 + 0.5 * 2/6 = 1/6,
+//   sample TNR: A 10 + B 4 of 5 + D 8 of 9 + H 6 = 28/30, final (task done)
+//   A B D H: 4/6, human intervention 6/44.
 // Fleet: 3 requests, 2 served after 2500 and 1000 ms, 1 never; alerts 3 and
 // 5 ms after their embeddings; every index 1 ms; op1 busy 20 s of 100 s, op2
 // 20 s of 50 s: occupancy 0.2, 0.4, overall 40/150.
@@ -44,10 +53,11 @@ public:
 
         // A
         at_ = 1 * s;
+        threshold(10.0, 0.45);
         begin("r1", "v1", 0);
         for (std::uint32_t t = 1; t <= 10; ++t) policy_step(t, 0, 0.01 * t, 0.5);
         verdict(msg::VERDICT_SUCCESS, "r1");
-        end();
+        end(Truth{true, true});
         // B
         at_ = 5 * s;
         begin("r1", "v1", 1);
@@ -58,13 +68,13 @@ public:
         event(msg::EVENT_TAKEOVER_START, msg::VERDICT_NONE, "op1");
         for (std::uint32_t t = 3; t <= 8; ++t) human_step(t, 1, 0.9, 0.45);
         verdict(msg::VERDICT_SUCCESS, "op1");
-        end();
+        end(Truth{true, true});
         // C
         at_ = 20 * s;
         begin("r2", "v1", 0);
         for (std::uint32_t t = 1; t <= 10; ++t) policy_step(t, 0, 0.02 * t, 0.5);
-        verdict(msg::VERDICT_MISSED_FAILURE, "r2");
-        end();
+        end(Truth{false, false});
+        verdict(msg::VERDICT_MISSED_FAILURE, "reviewer");  // after the end, as a reviewer judges
         // D
         at_ = 40 * s;
         begin("r2", "v1", 1);
@@ -74,25 +84,26 @@ public:
         request("req-d", 1000 * ms);
         event(msg::EVENT_REWIND_DONE, msg::VERDICT_NONE, ref_.robot());
         verdict(msg::VERDICT_FALSE_ALARM, "op2");
+        threshold(7.5, 0.5);  // the false alarm raised Λ
         for (std::uint32_t t = 3; t <= 7; ++t) policy_step(t, 1, 0.1, 0.5);
         verdict(msg::VERDICT_SUCCESS, "r2");
-        end();
+        end(Truth{true, true});
         // E
         at_ = 70 * s;
         begin("r3", "v1", 0);
         for (std::uint32_t t = 1; t <= 3; ++t) policy_step(t, 0, 0.05, 0.5);
         verdict(msg::VERDICT_DISCARDED, "op1");
-        end();
+        end(Truth{false, false});
         // H
         begin("r3", "v1", 1);
         for (std::uint32_t t = 1; t <= 6; ++t) policy_step(t, 0, 0.05, 0.5);
         verdict(msg::VERDICT_SUCCESS, "r3");
-        end();
+        end(Truth{true, true});
         // G, the second round
         begin("r1", "v2", 2);
         for (std::uint32_t t = 1; t <= 5; ++t) policy_step(t, 0, 0.05, 0.5);
         verdict(msg::VERDICT_SUCCESS, "r1");
-        end();
+        end(Truth{true, true});
         // F, unfinished, and a request nobody served
         begin("r3", "v1", 2);
         for (std::uint32_t t = 1; t <= 2; ++t) policy_step(t, 0, 0.05, 0.5);
@@ -122,11 +133,37 @@ private:
         ref_ = {robot, version, episode};
         event(msg::EVENT_EPISODE_START, msg::VERDICT_NONE, robot);
     }
-    void end() { event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, ref_.robot()); }
+    struct Truth {
+        bool policy_would_succeed;
+        bool task_done;
+    };
+    void end(Truth truth) {
+        msg::GroundTruth t;
+        t.known(true);
+        t.policy_would_succeed(truth.policy_would_succeed);
+        t.task_done(truth.task_done);
+        event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, ref_.robot(), t);
+    }
     void verdict(msg::Verdict v, const std::string& source) { event(msg::EVENT_VERDICT, v, source); }
 
-    void event(msg::EpisodeEventKind kind, msg::Verdict verdict, const std::string& source) {
+    void threshold(double delta, double value) {
+        msg::ThresholdState t;
+        t.task("pick_place");
+        t.policy_version("v1");
+        t.detector("float");
+        t.delta(delta);
+        t.has_threshold(true);
+        t.threshold(value);
+        t.calibration_count(5);
+        t.stamp_ns(static_cast<std::int64_t>(now()));
+        out_.add(t, now());
+        tick();
+    }
+
+    void event(msg::EpisodeEventKind kind, msg::Verdict verdict, const std::string& source,
+               const msg::GroundTruth& truth = {}) {
         msg::EpisodeEvent e;
+        e.truth(truth);
         e.robot_id(ref_.robot());
         e.event_id(fmt_id("ev"));
         e.episode(episode_ref());

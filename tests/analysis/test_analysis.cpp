@@ -19,8 +19,8 @@ analysis::Analysis analyse(const std::string& path) {
     return analysis::analyze(loaded.value());
 }
 
-const analysis::DetectionMetrics& group(const analysis::Analysis& a, const std::string& round) {
-    for (const auto& g : a.groups) {
+const analysis::DetectionMetrics& group(const std::vector<analysis::DetectionMetrics>& groups, const std::string& round) {
+    for (const auto& g : groups) {
         if (g.policy_version == round) return g;
     }
     FAIL("no group for round " << round);
@@ -35,10 +35,11 @@ TEST_CASE("the paper's metrics of a hand-built recording equal the hand-computed
     const auto a = analyse(path);
 
     REQUIRE(a.episodes.size() == 8);
-    REQUIRE(a.groups.size() == 2);
-    CHECK(a.groups[0].policy_version == "v1");  // rounds in the order they started
-    const auto& v1 = group(a, "v1");
+    REQUIRE(a.operator_groups.size() == 2);
+    CHECK(a.operator_groups[0].policy_version == "v1");  // rounds in the order they started
+    const auto& v1 = group(a.operator_groups, "v1");
     CHECK(v1.detector == "float");
+    CHECK(v1.labels == analysis::Labels::operators);
     CHECK(v1.episodes == 5);
     CHECK(v1.failures == 2);
     CHECK(v1.successes == 3);
@@ -48,6 +49,7 @@ TEST_CASE("the paper's metrics of a hand-built recording equal the hand-computed
     CHECK(v1.true_negatives == 2);
     CHECK(v1.discarded == 1);
     CHECK(v1.unfinished == 1);
+    CHECK(v1.unlabelled == 0);
     CHECK_THAT(*v1.tpr, WithinAbs(0.5, 1e-12));
     CHECK_THAT(*v1.tnr, WithinAbs(2.0 / 3.0, 1e-12));
     CHECK_THAT(*v1.accuracy, WithinAbs(7.0 / 12.0, 1e-12));
@@ -64,13 +66,46 @@ TEST_CASE("the paper's metrics of a hand-built recording equal the hand-computed
     CHECK(v1.rewound_steps == 5);
     CHECK(v1.takeovers == 1);
 
-    const auto& v2 = group(a, "v2");
+    // Wilson's interval for TPR 1/2: 0.5 [0.0945, 0.9055].
+    CHECK_THAT(v1.tpr_interval().low, WithinAbs(0.0945, 1e-4));
+    CHECK_THAT(v1.tpr_interval().high, WithinAbs(0.9055, 1e-4));
+
+    const auto& v2 = group(a.operator_groups, "v2");
     CHECK(v2.episodes == 1);
     CHECK_FALSE(v2.tpr.has_value());  // no failure: a rate over nothing is absent, not 0
     CHECK(*v2.tnr == 1.0);
     CHECK_FALSE(v2.accuracy.has_value());
     CHECK_FALSE(v2.weighted_accuracy.has_value());
     CHECK(*v2.sample_tnr == 1.0);
+
+    // Against the ground truth: B was fine and E would have failed.
+    REQUIRE(a.truth_groups.size() == 2);
+    const auto& t1 = group(a.truth_groups, "v1");
+    CHECK(t1.labels == analysis::Labels::ground_truth);
+    CHECK(t1.episodes == 6);
+    CHECK(t1.failures == 2);
+    CHECK(t1.successes == 4);
+    CHECK(t1.true_positives == 0);
+    CHECK(t1.false_negatives == 2);
+    CHECK(t1.false_positives == 2);
+    CHECK(t1.true_negatives == 2);
+    CHECK(t1.unfinished == 1);
+    CHECK(t1.discarded == 0);
+    CHECK(*t1.tpr == 0.0);
+    CHECK_THAT(*t1.tnr, WithinAbs(0.5, 1e-12));
+    CHECK_THAT(*t1.accuracy, WithinAbs(0.25, 1e-12));
+    CHECK_THAT(*t1.success_rate, WithinAbs(4.0 / 6.0, 1e-12));
+    CHECK_THAT(*t1.weighted_accuracy, WithinAbs(1.0 / 6.0, 1e-12));
+    CHECK(t1.negative_steps == 30);
+    CHECK(t1.true_negative_steps == 28);
+    CHECK_THAT(*t1.final_success_rate, WithinAbs(4.0 / 6.0, 1e-12));
+    CHECK(t1.steps == 44);
+    CHECK_THAT(*t1.human_intervention_rate, WithinAbs(6.0 / 44.0, 1e-12));
+    CHECK(t1.tpr_interval().low == 0.0);
+    CHECK_THAT(t1.tpr_interval().high, WithinAbs(0.6576, 1e-4));  // Wilson at 0 of 2
+    CHECK(*group(a.truth_groups, "v2").tnr == 1.0);
+    CHECK(a.episodes[1].truth->policy_would_succeed);
+    CHECK_FALSE(a.episodes.back().truth.has_value());  // F never ended
 
     const auto& f = a.fleet;
     CHECK(f.requests == 3);
@@ -106,18 +141,31 @@ TEST_CASE("the JSON, the table and the HTML report carry the metrics") {
     armada::test::KnownSession(path).write();
     const auto a = analyse(path);
     const auto json = analysis::to_json(a);
-    CHECK(json["groups"][0]["tpr"] == 0.5);
-    CHECK(json["groups"][1]["tpr"].is_null());
+    CHECK(json["operator_labels"][0]["tpr"] == 0.5);
+    CHECK(json["operator_labels"][0]["labels"] == "operators");
+    CHECK(json["operator_labels"][1]["tpr"].is_null());
+    CHECK(json["ground_truth"][0]["tpr"] == 0.0);
+    CHECK(json["ground_truth"][0]["labels"] == "ground_truth");
+    CHECK(json["ground_truth"][0]["tnr_interval"]["value"] == 0.5);
     CHECK(json["fleet"]["unserved"] == 1);
     CHECK(json["episodes"].size() == 8);
     CHECK(json["episodes"][1]["outcome"] == "policy_failure");
     const std::string table = analysis::render_table(a);
-    CHECK_THAT(table, Catch::Contains("pick_place   v1         float       5    2    3  0.500  0.667  0.583  0.567  0.960  0.600  0.800  0.146"));
+    CHECK_THAT(table, Catch::Contains("against the ground truth"));
+    CHECK_THAT(table, Catch::Contains("pick_place   v1         float       6    2    4    0.00 [0.00,0.66]    0.50 [0.15,0.85]  0.250  0.167  0.933  0.667  0.667  0.136"));
+    CHECK_THAT(table, Catch::Contains("against the operators' labels"));
+    CHECK_THAT(table, Catch::Contains("pick_place   v1         float       5    2    3    0.50 [0.09,0.91]    0.67 [0.21,0.94]  0.583  0.567  0.960  0.600  0.800  0.146"));
     const std::string html = analysis::render_html(a);
     CHECK_THAT(html, Catch::Contains("<svg"));
     CHECK_THAT(html, Catch::Contains("r1 #1 v1"));            // the rewound episode's FLOAT curve
     CHECK_THAT(html, Catch::Contains("alert at 5 (rewind to 2)"));
     CHECK_THAT(html, Catch::Contains("op2 (40%)"));           // the occupancy timeline
+    CHECK_THAT(html, Catch::Contains("Against the ground truth"));
+    CHECK_THAT(html, Catch::Contains("Against the operators' labels"));
+    CHECK_THAT(html, Catch::Contains("0.500 <small>[0.09, 0.91]</small>"));  // TPR with its interval
+    CHECK_THAT(html, Catch::Contains("pick_place v1 float (δ 10.0 → 7.5)"));  // the calibration plot's legend
+    REQUIRE(a.thresholds.size() == 2);
+    CHECK(json["thresholds"][1]["delta"] == 7.5);
 }
 
 TEST_CASE("messages that do not decode are counted and named, and the rest is analysed") {

@@ -46,15 +46,16 @@ TEST_CASE("armada analyze prints the known metrics as JSON and a report that Chr
     const auto run = run_armada({"analyze", path, "--json", "--html", dir + "/report.html"}, 60s);
     REQUIRE(run.exit_code == 0);
     const auto json = nlohmann::json::parse(run.out);
-    CHECK(json["groups"][0]["tpr"] == 0.5);
-    CHECK(json["groups"][0]["weighted_accuracy"].get<double>() == Approx(17.0 / 30.0));
+    CHECK(json["operator_labels"][0]["tpr"] == 0.5);
+    CHECK(json["operator_labels"][0]["weighted_accuracy"].get<double>() == Approx(17.0 / 30.0));
+    CHECK(json["ground_truth"][0]["weighted_accuracy"].get<double>() == Approx(1.0 / 6.0));
     CHECK(json["fleet"]["queue_wait_ms"]["p50"].get<double>() == Approx(1750.0));
 
     const std::string png = std::string(ARMADA_TEST_OUTPUT_DIR) + "/analyze-report.png";
     std::filesystem::remove(png);
     armada::test::Process chromium(ARMADA_CHROMIUM,
                                    {"--headless=new", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-                                    "--user-data-dir=" + dir + "/chromium", "--window-size=1280,1600",
+                                    "--user-data-dir=" + dir + "/chromium", "--window-size=1280,2600",
                                     "--screenshot=" + png, "file://" + dir + "/report.html"});
     REQUIRE(chromium.wait(90s) == 0);
     const cv::Mat shot = cv::imread(png, cv::IMREAD_COLOR);

@@ -1,6 +1,7 @@
 // `armada demo` as the README runs it, made short: the fleet's processes come
-// up, run, stop cleanly, and the summary it prints is what `armada analyze`
-// finds in the recording the demo made.
+// up, run, stop cleanly; the summary it prints is what `armada analyze` finds
+// in the recording the demo made, and its detection figures are the counts
+// worked out here from the ground truth the robots stored (episode.json).
 
 #include <catch2/catch.hpp>
 
@@ -10,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "armada/common/estimate.hpp"
+#include "armada/robot/episode_store.hpp"
 #include "domains.hpp"
 #include "process.hpp"
 
@@ -20,16 +23,58 @@ using armada::test::run_armada;
 
 TEST_CASE("a short demo run stops cleanly and its summary agrees with its own recording") {
     const std::string dir = armada::test::scratch_dir("demo-run");
-    const auto demo = run_armada({"demo", "--robots", "2", "--episodes", "1", "--tasks", "pick_place", "--duration", "60",
+    const auto demo = run_armada({"demo", "--robots", "3", "--episodes", "2", "--tasks", "pick_place", "--duration", "120",
                                   "--rate", "20", "--output", dir + "/out", "--domain",
                                   std::to_string(armada::test::domain::demo_run), "--json"},
-                                 240s);
+                                 300s);
     INFO(demo.err);
     REQUIRE(demo.exit_code == 0);
     const auto summary = nlohmann::json::parse(demo.out);
     for (const char* key : {"success_rate", "tpr", "tnr", "accuracy", "weighted_accuracy", "intervention_rate",
-                            "operator_occupancy"}) {
+                            "operator_occupancy", "operator_labels", "tpr_interval"}) {
         CHECK(summary.contains(key));
+    }
+    CHECK(summary["labels"] == "ground_truth");
+
+    // The ground truth as the robots stored it, counted here.
+    int failures = 0, successes = 0, true_positives = 0, false_positives = 0, done = 0;
+    auto folders = armada::robot::list_store_episodes(dir + "/out/store");
+    REQUIRE(folders.ok());
+    for (const auto& folder : folders.value()) {
+        auto log = armada::robot::read_episode(folder);
+        REQUIRE(log.ok());
+        if (!log->summary) continue;  // stopped mid-episode: no truth
+        const auto& e = *log->summary;
+        INFO(folder << ": " << e.dump());
+        REQUIRE(e.contains("policy_would_succeed"));
+        const bool alerted = !e["alerts"].empty();
+        if (e["policy_would_succeed"].get<bool>()) {
+            ++successes;
+            false_positives += alerted ? 1 : 0;
+        } else {
+            ++failures;
+            true_positives += alerted ? 1 : 0;
+        }
+        done += e["task_done"].get<bool>() ? 1 : 0;
+        // The robot's own verdict is only the simulation's success check; a failure is a person's call.
+        if (e["verdict_source"] == e["robot_id"]) {
+            CHECK((e["verdict"] == "success" || e["verdict"] == "none"));
+        }
+    }
+    CHECK(summary["episodes"] == failures + successes);
+    CHECK(summary["failures"] == failures);
+    CHECK(summary["successes"] == successes);
+    CHECK(summary["true_positives"] == true_positives);
+    CHECK(summary["false_positives"] == false_positives);
+    const auto rate = [](int part, int whole) { return whole == 0 ? nlohmann::json(nullptr) : nlohmann::json(double(part) / whole); };
+    CHECK(summary["tpr"] == rate(true_positives, failures));
+    CHECK(summary["tnr"] == rate(successes - false_positives, successes));
+    CHECK(summary["policy_success_rate"] == rate(successes, failures + successes));
+    CHECK(summary["success_rate"] == rate(done, failures + successes));
+    if (failures > 0) {
+        const auto interval = armada::wilson(true_positives, failures);
+        CHECK(summary["tpr_interval"]["low"].get<double>() == Approx(interval.low));
+        CHECK(summary["tpr_interval"]["high"].get<double>() == Approx(interval.high));
     }
     std::ifstream saved(dir + "/out/summary.json");
     CHECK(nlohmann::json::parse(saved) == summary);
@@ -41,16 +86,17 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
     const auto analysis = run_armada({"analyze", dir + "/out/recordings", "--json"}, 60s);
     REQUIRE(analysis.exit_code == 0);
     const auto a = nlohmann::json::parse(analysis.out);
-    REQUIRE(a["groups"].size() == 1);
-    const auto& g = a["groups"][0];
-    CHECK(g["episodes"] == summary["episodes"]);
-    for (const auto& [mine, theirs] : std::vector<std::pair<std::string, std::string>>{
-             {"tpr", "tpr"}, {"tnr", "tnr"}, {"accuracy", "accuracy"}, {"weighted_accuracy", "weighted_accuracy"},
-             {"policy_success_rate", "success_rate"}, {"success_rate", "final_success_rate"},
-             {"intervention_rate", "human_intervention_rate"}}) {
+    REQUIRE(a["ground_truth"].size() == 1);
+    REQUIRE(a["operator_labels"].size() == 1);
+    const std::vector<std::pair<std::string, std::string>> same{
+        {"tpr", "tpr"}, {"tnr", "tnr"}, {"accuracy", "accuracy"}, {"weighted_accuracy", "weighted_accuracy"},
+        {"policy_success_rate", "success_rate"}, {"success_rate", "final_success_rate"}, {"episodes", "episodes"}};
+    for (const auto& [mine, theirs] : same) {
         INFO(mine);
-        CHECK(summary[mine] == g[theirs]);
+        CHECK(summary[mine] == a["ground_truth"][0][theirs]);
+        CHECK(summary["operator_labels"][mine] == a["operator_labels"][0][theirs]);
     }
+    CHECK(summary["intervention_rate"] == a["ground_truth"][0]["human_intervention_rate"]);
     CHECK(summary["operator_occupancy"] == a["fleet"]["occupancy"]);
     // Every process stopped: its log ends with the service's own stop, not a kill.
     std::ifstream record_log(dir + "/out/logs/record.log");

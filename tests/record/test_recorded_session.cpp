@@ -150,7 +150,8 @@ TEST_CASE("a recorded simulated session reads back through an independent MCAP r
         alerts += static_cast<int>(e["alerts"].size());
     }
     CHECK(alerts >= 1);  // the forced failure
-    CHECK(analysis["groups"][0]["episodes"] == 3);
+    CHECK(analysis["operator_labels"][0]["episodes"].get<int>() + analysis["operator_labels"][0]["unlabelled"].get<int>() == 3);
+    CHECK(analysis["ground_truth"][0]["episodes"] == 3);
     CHECK(analysis["fleet"]["served"].get<int>() >= 1);
 
     // The same rows from the recording as from the stores.

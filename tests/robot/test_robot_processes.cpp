@@ -254,6 +254,55 @@ TEST_CASE("a forced failure is detected, rewound to exactly t*, taken over by th
     stop(*service);
 }
 
+TEST_CASE("an alert on a robot that was not failing is called a false alarm by the simulated operator, which raises Λ through the service") {
+    Cell cell("false-alarm", armada::test::domain::robot_false_alarm, 0.0);
+    // 20 tiny and 20 huge successes: at δ 52.5 the threshold sits on the tiny ones
+    // (every episode alerts at once), one false alarm (δ 50) puts it among the huge ones.
+    std::string successes;
+    for (int k = 0; k < 40; ++k) successes += fmt::format("{}{}", k == 0 ? "" : ", ", k < 20 ? 0.001 : 100.0);
+    std::ofstream(cell.state_file) << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
+                                      "  - {task: pick_place, policy_version: v1, detector: float, delta: 52.5, successes: ["
+                                   << successes << "]}\n";
+    auto participant = observer(cell.domain);
+    Collector<msg::ThresholdState> thresholds(*participant);
+    Collector<msg::EpisodeEvent> events(*participant);
+    Collector<msg::FailureAlert> alerts(*participant);
+    auto service = cell.float_service();
+    auto dispatcher = cell.dispatcher();
+    auto op = cell.simulated_operator("op1");
+    REQUIRE(thresholds.wait_until([](const auto& t) { return !t.empty(); }, 30s));
+    CHECK(thresholds.samples().back().threshold() == Approx(0.001));
+    // Seed 1's clean episode: the policy alone finishes it (the clean-episode test).
+    auto node = cell.robot({"--seed", "1", "--episodes", "1", "--rate", "20"});
+    const auto summary = finished(*node, 120s);
+    CHECK(summary["alerts"] == 1);
+    CHECK(summary["takeovers"] == 0);
+
+    // The operator said false alarm, and only that.
+    REQUIRE(events.wait_until([](const auto& all) {
+        return std::any_of(all.begin(), all.end(), [](const auto& e) { return e.verdict() == msg::VERDICT_FALSE_ALARM; });
+    }, 10s));
+    for (const auto& e : events.samples()) {
+        if (e.source_id() == "op1") {
+            CHECK((e.kind() != msg::EVENT_VERDICT || e.verdict() == msg::VERDICT_FALSE_ALARM));
+            CHECK(e.kind() != msg::EVENT_TAKEOVER_START);
+        }
+    }
+    // δ went down one step: Λ is up among the huge successes.
+    REQUIRE(thresholds.wait_until([](const auto& t) { return t.back().delta() == Approx(50.0); }, 20s));
+    CHECK(thresholds.samples().back().threshold() > 10.0);
+    CHECK(alerts.samples().size() == 1);
+
+    const auto log = cell.episode();
+    REQUIRE(log.has_value());
+    REQUIRE(log->summary.has_value());
+    CHECK(log->summary->at("policy_would_succeed") == true);  // what the operator judged by
+    CHECK(log->summary->at("intervention_steps") == 0);
+    stop(*op);
+    CHECK(nlohmann::json::parse(op->stdout_text())["false_alarms"] == 1);
+    stop(*service);
+}
+
 TEST_CASE("an operator lost mid-takeover leaves the robot holding still until another operator takes over") {
     Cell cell("operator-lost", armada::test::domain::robot_operator_lost, 0.1);
     auto participant = observer(cell.domain);

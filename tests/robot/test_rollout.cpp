@@ -159,7 +159,7 @@ std::vector<msg::EpisodeEventKind> kinds(const std::vector<msg::EpisodeEvent>& e
 
 }  // namespace
 
-TEST_CASE("a policy episode publishes one embedding per step and ends with the robot's verdict") {
+TEST_CASE("a policy episode publishes one embedding per step and ends with its ground truth, never a verdict of its own on a failure") {
     Bench bench("clean");
     bench.run_until([&] { return bench.rollout->mode() == Mode::finished; });
     const auto& e = bench.embeddings;
@@ -171,19 +171,80 @@ TEST_CASE("a policy episode publishes one embedding per step and ends with the r
         CHECK(e[i].embedding().size() == 64);
     }
     const bool done = bench.backend->task_done().value();
-    CHECK(kinds(bench.events) ==
-          std::vector<msg::EpisodeEventKind>{msg::EVENT_EPISODE_START, msg::EVENT_EPISODE_END, msg::EVENT_VERDICT});
-    CHECK(bench.events.back().verdict() == (done ? msg::VERDICT_SUCCESS : msg::VERDICT_MISSED_FAILURE));
+    // Done: the simulation's own success check ends it with a success; at the step cap nobody has judged it yet.
+    CHECK(kinds(bench.events) == (done ? std::vector<msg::EpisodeEventKind>{msg::EVENT_EPISODE_START, msg::EVENT_EPISODE_END,
+                                                                            msg::EVENT_VERDICT}
+                                       : std::vector<msg::EpisodeEventKind>{msg::EVENT_EPISODE_START, msg::EVENT_EPISODE_END}));
+    const auto& end = bench.events.at(1);
+    CHECK(end.verdict() == (done ? msg::VERDICT_SUCCESS : msg::VERDICT_NONE));
+    CHECK(end.truth().known());
+    CHECK(end.truth().task_done() == done);
+    CHECK(end.truth().policy_would_succeed() == done);  // no alert: the episode itself tells
 
     auto log = robot::read_episode(robot::list_episodes(bench.dir + "/store", "r1").at(0));
     REQUIRE(log.ok());
     CHECK(log->steps.size() == e.size());
-    CHECK(log->summary->at("verdict") == (done ? "success" : "missed_failure"));
+    CHECK(log->summary->at("verdict") == (done ? "success" : "none"));
     CHECK(log->summary->at("policy_only") == true);
+    CHECK(log->summary->at("policy_would_succeed") == done);
     auto jpeg = robot::read_image(log->directory, "side", log->steps.back().side);
     REQUIRE(jpeg.ok());
     CHECK((*jpeg)[0] == 0xFF);  // a JPEG's start-of-image marker
     CHECK((*jpeg)[1] == 0xD8);
+}
+
+TEST_CASE("an episode at the step cap waits for a reviewer's verdict, which the store keeps, and only the first counts") {
+    Bench bench("step-cap", "stall");
+    bench.run_until([&] { return bench.rollout->mode() == Mode::finished; });
+    REQUIRE(bench.events.size() == 2);
+    const auto& end = bench.events.back();
+    CHECK(end.kind() == msg::EVENT_EPISODE_END);
+    CHECK(end.verdict() == msg::VERDICT_NONE);
+    CHECK(end.step() == 160);
+    CHECK(end.truth().known());
+    CHECK_FALSE(end.truth().task_done());
+    CHECK_FALSE(end.truth().policy_would_succeed());
+    const std::string folder = robot::list_episodes(bench.dir + "/store", "r1").at(0);
+    CHECK(robot::read_episode(folder)->summary->at("verdict") == "none");
+
+    // Not a verdict that judges an episode, or another robot's: nothing changes.
+    bench.rollout->on_operator_event(bench.operator_event("reviewer", msg::EVENT_VERDICT, msg::VERDICT_FALSE_ALARM), bench.now);
+    auto other = bench.operator_event("reviewer", msg::EVENT_VERDICT, msg::VERDICT_SUCCESS);
+    other.robot_id("r2");
+    bench.rollout->on_operator_event(other, bench.now);
+    CHECK(bench.rollout->counters().reviews == 0);
+
+    bench.rollout->on_operator_event(bench.operator_event("reviewer", msg::EVENT_VERDICT, msg::VERDICT_MISSED_FAILURE),
+                                     bench.now);
+    bench.rollout->on_operator_event(bench.operator_event("someone", msg::EVENT_VERDICT, msg::VERDICT_SUCCESS), bench.now);
+    CHECK(bench.rollout->counters().reviews == 1);
+    const auto reviewed = robot::read_episode(folder);
+    REQUIRE(reviewed.ok());
+    CHECK(reviewed->summary->at("verdict") == "missed_failure");
+    CHECK(reviewed->summary->at("verdict_source") == "reviewer");
+    CHECK(reviewed->summary->at("reviewed") == true);
+    CHECK(reviewed->summary->at("steps") == 160);
+}
+
+TEST_CASE("an alert plays the policy on in the simulation, and the first alert's answer is the episode's ground truth") {
+    Bench bench("counterfactual", "stall");
+    CHECK_FALSE(bench.rollout->alert_counterfactual().has_value());
+    bench.take_over_at(40, 30);
+    // The stalled policy would never have finished.
+    REQUIRE(bench.rollout->alert_counterfactual().has_value());
+    CHECK_FALSE(*bench.rollout->alert_counterfactual());
+    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE), bench.now);
+    REQUIRE(bench.rollout->mode() == Mode::finished);
+    bench.tick();  // takes what the verdict produced
+    const auto end = std::find_if(bench.events.begin(), bench.events.end(),
+                                  [](const auto& e) { return e.kind() == msg::EVENT_EPISODE_END; });
+    REQUIRE(end != bench.events.end());
+    CHECK(end->verdict() == msg::VERDICT_FAILURE);  // the operator's, echoed: no review needed
+    CHECK(end->truth().known());
+    CHECK_FALSE(end->truth().policy_would_succeed());
+    CHECK_FALSE(end->truth().task_done());
+    CHECK(std::none_of(bench.events.begin(), bench.events.end(),
+                       [](const auto& e) { return e.kind() == msg::EVENT_VERDICT; }));  // the robot gave none
 }
 
 TEST_CASE("a rewind retraces the recorded trajectory to exactly t*, within the speed and acceleration limits") {

@@ -47,5 +47,7 @@ constexpr int demo_run = 148;
 constexpr int supervised_fleet = 149;
 constexpr int adaptation_study = 150;
 constexpr int live_stac = 151;
+constexpr int robot_false_alarm = 152;
+constexpr int reviewer_process = 153;
 
 }  // namespace armada::test::domain

@@ -18,13 +18,90 @@ using namespace svg;
 
 std::string cell(const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : "&ndash;"; }
 
+std::string cell(const Estimate& e) {
+    return e.value ? fmt::format("{:.3f} <small>[{:.2f}, {:.2f}]</small>", *e.value, e.low, e.high) : "&ndash;";
+}
+
+// The groups the report's plots of rounds read: the ground truth's where there is one.
+const std::vector<DetectionMetrics>& primary_groups(const Analysis& a) {
+    return a.truth_groups.empty() ? a.operator_groups : a.truth_groups;
+}
+
+std::string detection_table(const std::vector<DetectionMetrics>& groups) {
+    std::string h = "<table><tr><th>task</th><th>round</th><th>detector</th>"
+                    "<th>episodes</th><th>failures</th><th>successes</th><th>TPR [95 % CI]</th><th>TNR [95 % CI]</th>"
+                    "<th>accuracy</th><th>weighted acc.</th><th>sample TNR</th><th>policy success rate [95 % CI]</th>"
+                    "<th>final success</th><th>human intervention</th><th>rewinds</th><th>no label</th></tr>\n";
+    for (const auto& m : groups) {
+        h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+                         "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+                         "<td>{}</td></tr>\n",
+                         escape(m.task), escape(m.policy_version), escape(m.detector), m.episodes, m.failures, m.successes,
+                         cell(m.tpr_interval()), cell(m.tnr_interval()), cell(m.accuracy), cell(m.weighted_accuracy),
+                         cell(m.sample_tnr), cell(m.success_rate_interval()), cell(m.final_success_rate),
+                         cell(m.human_intervention_rate), m.rewinds, m.discarded + m.unfinished + m.unlabelled);
+    }
+    return h + "</table>\n";
+}
+
+// δ (left axis, 0-100) and Λ (right axis) of every calibration over the run: adaptive δ at work.
+std::string threshold_plot(const Analysis& a) {
+    std::map<std::string, std::vector<const ThresholdPoint*>> series;
+    double highest = 1e-9;
+    for (const auto& t : a.thresholds) {
+        series[t.task + " " + t.policy_version + " " + t.detector].push_back(&t);
+        if (t.has_threshold) highest = std::max(highest, t.threshold);
+    }
+    if (series.empty()) return "<p>No ThresholdState in the recording: no detector service ran.</p>\n";
+    const std::int64_t origin = a.fleet.start_ns != 0 ? a.fleet.start_ns : a.thresholds.front().stamp_ns;
+    Frame f{900, 260};
+    f.right = 220;
+    f.x0 = 0;
+    f.x1 = std::max(1.0, static_cast<double>(std::max(a.fleet.end_ns, a.thresholds.back().stamp_ns) - origin) / 1e9);
+    f.y0 = 0;
+    f.y1 = 100;
+    std::string s = f.open("Adaptive δ (solid, left axis) and the threshold Λ (dashed, right axis) over the run") +
+                    f.y_ticks(4, "{:.0f}");
+    const double scale = 100.0 / (highest * 1.1);
+    for (int i = 0; i <= 4; ++i) {
+        const double v = highest * 1.1 * i / 4;
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="10">{:.3g}</text>)", f.width - f.right + 4, f.y(v * scale) + 3, v);
+    }
+    int colour = 0;
+    for (const auto& [name, points] : series) {
+        std::vector<std::pair<double, double>> delta, threshold;
+        for (const auto* p : points) {
+            const double x = f.x(std::max(0.0, static_cast<double>(p->stamp_ns - origin) / 1e9));
+            // Steps: a value holds until the next one.
+            if (!delta.empty()) delta.emplace_back(x, delta.back().second);
+            delta.emplace_back(x, f.y(p->delta));
+            if (p->has_threshold) {
+                if (!threshold.empty()) threshold.emplace_back(x, threshold.back().second);
+                threshold.emplace_back(x, f.y(p->threshold * scale));
+            }
+        }
+        const char* c = palette[colour % 7];
+        s += polyline(delta, fmt::format(R"(stroke="{}" stroke-width="2")", c));
+        s += polyline(threshold, fmt::format(R"(stroke="{}" stroke-width="1.5" stroke-dasharray="5,3")", c));
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{} (δ {:.1f} → {:.1f})</text>)", f.width - f.right + 44,
+                         f.top + 14 + 14 * colour, c, escape(name), points.front()->delta, points.back()->delta);
+        ++colour;
+    }
+    for (int i = 0; i <= 5; ++i) {
+        const double v = f.x1 * i / 5;
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{:.0f}</text>)", f.x(v),
+                         f.height - f.bottom + 12, v);
+    }
+    return s + f.x_label("seconds since the recording started") + "</svg>\n";
+}
+
 // Robots on the occupancy timeline: none of the curve, alert and rewind colours.
 constexpr const char* robot_palette[] = {"#9467bd", "#ff7f0e", "#8c564b", "#17becf", "#7f7f7f", "#bcbd22"};
 
 std::string rounds_plot(const Analysis& a) {
     // One line per task for the policy's success rate and one for the human intervention rate, across rounds.
     std::map<std::string, std::vector<const DetectionMetrics*>> by_task;
-    for (const auto& m : a.groups) {
+    for (const auto& m : primary_groups(a)) {
         auto& rounds = by_task[m.task];
         if (rounds.empty() || rounds.back()->policy_version != m.policy_version) rounds.push_back(&m);
     }
@@ -114,8 +191,9 @@ std::string episode_plot(const recording::EpisodeTrace& e) {
         f.y1 = std::max({f.y1, p.index, p.has_threshold ? p.threshold : 0.0});
     }
     f.y1 *= 1.1;
-    const std::string title = fmt::format("{} #{} {} · {}", e.id.robot_id, e.id.episode, e.id.policy_version,
-                                          dds::verdict_name(e.verdict));
+    const std::string truth = !e.truth ? "" : e.truth->policy_would_succeed ? " · truth: fine" : " · truth: failing";
+    const std::string title = fmt::format("{} #{} {} · {}{}", e.id.robot_id, e.id.episode, e.id.policy_version,
+                                          dds::verdict_name(e.verdict), truth);
     std::string s = f.open(title) + f.y_ticks(2, "{:.2g}");
     std::map<std::uint32_t, std::vector<std::pair<double, double>>> curves, thresholds;  // per segment
     for (const auto& p : points) {
@@ -152,18 +230,21 @@ std::string render_html(const Analysis& a, const HtmlOptions& options) {
                      }());
     for (const auto& w : a.warnings) h += "<p class=\"warn\">" + escape(w) + "</p>\n";
 
-    h += "<h2>Failure detection per task and round</h2>\n<table><tr><th>task</th><th>round</th><th>detector</th>"
-         "<th>episodes</th><th>failures</th><th>successes</th><th>TPR</th><th>TNR</th><th>accuracy</th>"
-         "<th>weighted acc.</th><th>sample TNR</th><th>success rate</th><th>final success</th>"
-         "<th>human intervention</th><th>rewinds</th></tr>\n";
-    for (const auto& m : a.groups) {
-        h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-                         "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                         escape(m.task), escape(m.policy_version), escape(m.detector), m.episodes, m.failures, m.successes,
-                         cell(m.tpr), cell(m.tnr), cell(m.accuracy), cell(m.weighted_accuracy), cell(m.sample_tnr),
-                         cell(m.success_rate), cell(m.final_success_rate), cell(m.human_intervention_rate), m.rewinds);
+    h += "<h2>Failure detection per task and round</h2>\n";
+    if (a.truth_groups.empty()) {
+        h += "<p class=\"warn\">No ground truth in these recordings (a real fleet): the figures are the operators' "
+             "labels only.</p>\n";
+    } else {
+        h += "<h3>Against the ground truth</h3>\n<p>The simulation's answer to \"would the policy alone have finished?\" "
+             "(at the first alert, it played the policy on; without one, the episode itself). Final success: the task "
+             "done in the end.</p>\n" +
+             detection_table(a.truth_groups);
     }
-    h += "</table>\n" + rounds_plot(a) + "\n";
+    h += "<h3>Against the operators' labels</h3>\n<p>What the people said: a takeover not called a false alarm, or a "
+         "failure or missed-failure verdict, marks a policy failure. This is all a real fleet has.</p>\n" +
+         detection_table(a.operator_groups);
+    h += rounds_plot(a) + "\n<h2>Calibration</h2>\n" + threshold_plot(a);
+
 
     const auto& f = a.fleet;
     h += "<h2>Fleet</h2>\n<table><tr><th>measure</th><th>count</th><th>p50</th><th>p90</th><th>p99</th><th>max</th></tr>\n";

@@ -27,7 +27,25 @@ Distribution distribution(const std::vector<double>& values) {
     return d;
 }
 
+const char* labels_name(Labels labels) { return labels == Labels::ground_truth ? "ground_truth" : "operators"; }
+
 namespace {
+
+// Whether the policy failed, by the group's kind of label; none without one.
+std::optional<bool> policy_failed(const EpisodeTrace& e, Labels labels) {
+    if (labels == Labels::ground_truth) {
+        return e.truth ? std::optional<bool>(!e.truth->policy_would_succeed) : std::nullopt;
+    }
+    switch (e.outcome) {
+        case Outcome::policy_failure: return true;
+        case Outcome::policy_success: return false;
+        default: return std::nullopt;
+    }
+}
+
+bool done_in_the_end(const EpisodeTrace& e, Labels labels) {
+    return labels == Labels::ground_truth ? e.truth && e.truth->task_done : e.verdict == msg::VERDICT_SUCCESS;
+}
 
 std::optional<double> ratio(std::uint64_t part, std::uint64_t whole) {
     if (whole == 0) {
@@ -38,14 +56,14 @@ std::optional<double> ratio(std::uint64_t part, std::uint64_t whole) {
 
 void count(DetectionMetrics& m, const EpisodeTrace& e) {
     if (m.first_start_ns == 0 || e.start_ns < m.first_start_ns) m.first_start_ns = e.start_ns;
-    switch (e.outcome) {
-        case Outcome::discarded: ++m.discarded; return;
-        case Outcome::unfinished: ++m.unfinished; return;
-        default: break;
+    const auto failed = policy_failed(e, m.labels);
+    if (!failed) {
+        ++(e.outcome == Outcome::discarded ? m.discarded : e.outcome == Outcome::unfinished ? m.unfinished : m.unlabelled);
+        return;
     }
     ++m.episodes;
     const bool alerted = m.detector != "none" && e.first_alert_step(m.detector).has_value();
-    if (e.outcome == Outcome::policy_failure) {
+    if (*failed) {
         ++m.failures;
         ++(alerted ? m.true_positives : m.false_negatives);
     } else {
@@ -60,7 +78,7 @@ void count(DetectionMetrics& m, const EpisodeTrace& e) {
             }
         }
     }
-    m.final_successes += e.verdict == msg::VERDICT_SUCCESS ? 1 : 0;
+    m.final_successes += done_in_the_end(e, m.labels) ? 1 : 0;
     m.steps += e.steps.size();
     m.human_steps += e.human_steps();
     m.rewinds += static_cast<std::uint32_t>(std::count_if(e.events.begin(), e.events.end(),
@@ -82,7 +100,11 @@ void finish(DetectionMetrics& m) {
     m.human_intervention_rate = ratio(m.human_steps, m.steps);
 }
 
-std::vector<DetectionMetrics> detection_metrics(const std::vector<EpisodeTrace>& episodes) {
+std::vector<DetectionMetrics> detection_metrics(const std::vector<EpisodeTrace>& episodes, Labels labels) {
+    if (labels == Labels::ground_truth &&
+        std::none_of(episodes.begin(), episodes.end(), [](const auto& e) { return e.truth.has_value(); })) {
+        return {};
+    }
     // The detectors that ran for each (task, round).
     std::map<std::pair<std::string, std::string>, std::set<std::string>> detectors;
     for (const auto& e : episodes) {
@@ -98,6 +120,7 @@ std::vector<DetectionMetrics> detection_metrics(const std::vector<EpisodeTrace>&
             m.task = key.first;
             m.policy_version = key.second;
             m.detector = name;
+            m.labels = labels;
             for (const auto& e : episodes) {
                 if (e.id.task == m.task && e.id.policy_version == m.policy_version) count(m, e);
             }
@@ -196,6 +219,7 @@ DetectionMetrics combine(const std::vector<DetectionMetrics>& groups, const std:
     m.detector = detector;
     for (const auto& g : groups) {
         if (g.detector != detector) continue;
+        m.labels = g.labels;
         m.episodes += g.episodes;
         m.successes += g.successes;
         m.failures += g.failures;
@@ -205,6 +229,7 @@ DetectionMetrics combine(const std::vector<DetectionMetrics>& groups, const std:
         m.true_negatives += g.true_negatives;
         m.discarded += g.discarded;
         m.unfinished += g.unfinished;
+        m.unlabelled += g.unlabelled;
         m.negative_steps += g.negative_steps;
         m.true_negative_steps += g.true_negative_steps;
         m.final_successes += g.final_successes;
@@ -224,7 +249,14 @@ Analysis analyze(const recording::Recording& recording) {
     a.warnings = recording.warnings;
     a.undecodable = recording.undecodable;
     a.episodes = recording::episode_traces(recording);
-    a.groups = detection_metrics(a.episodes);
+    a.truth_groups = detection_metrics(a.episodes, Labels::ground_truth);
+    a.operator_groups = detection_metrics(a.episodes, Labels::operators);
+    for (const auto& t : recording.thresholds) {
+        const auto& s = t.msg;
+        a.thresholds.push_back({s.task().to_string(), s.policy_version().to_string(), s.detector().to_string(), s.stamp_ns(),
+                                s.delta(), s.has_threshold(), s.threshold(), s.calibration_count()});
+    }
+    std::stable_sort(a.thresholds.begin(), a.thresholds.end(), [](const auto& x, const auto& y) { return x.stamp_ns < y.stamp_ns; });
     a.fleet.start_ns = static_cast<std::int64_t>(recording.start_time);
     a.fleet.end_ns = static_cast<std::int64_t>(recording.end_time);
     for (const auto& e : a.episodes) {

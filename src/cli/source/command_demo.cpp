@@ -29,14 +29,29 @@ int run_demo(demo::DemoOptions options, bool json) {
         std::cout << s.dump(2) << '\n';
         return exit_success;
     }
-    const auto rate = [&](const char* key) { return s[key].is_null() ? std::string("-") : fmt::format("{:.3f}", s[key].get<double>()); };
+    const auto rate = [](const nlohmann::json& j, const std::string& key) {
+        if (j[key].is_null()) return std::string("-");
+        const auto& ci = j[key + "_interval"];
+        return ci.is_object() ? fmt::format("{:.2f} [{:.2f}, {:.2f}]", j[key].get<double>(), ci["low"].get<double>(),
+                                            ci["high"].get<double>())
+                              : fmt::format("{:.3f}", j[key].get<double>());
+    };
+    const auto detection = [&](const nlohmann::json& j) {
+        return fmt::format("{} episodes ({} failed, {} fine): TPR {}, TNR {}, accuracy {}, weighted accuracy {}, "
+                           "policy alone {}",
+                           j["episodes"].get<int>(), j["failures"].get<int>(), j["successes"].get<int>(), rate(j, "tpr"),
+                           rate(j, "tnr"), rate(j, "accuracy"), rate(j, "weighted_accuracy"), rate(j, "policy_success_rate"));
+    };
+    const bool truth = s["labels"] == "ground_truth";
     std::cout << fmt::format(
-        "{} episodes: success rate {} (policy alone {}), TPR {}, TNR {}, accuracy {}, weighted accuracy {}, "
-        "intervention rate {}, operator occupancy {}\nrecording: {}\nreport:    {}\ndataset:   {}\nsummary:   {}/summary.json\n",
-        s["episodes"].get<int>(), rate("success_rate"), rate("policy_success_rate"), rate("tpr"), rate("tnr"),
-        rate("accuracy"), rate("weighted_accuracy"), rate("intervention_rate"), rate("operator_occupancy"),
-        s["recordings"].empty() ? "" : s["recordings"][0].get<std::string>(), s["report"].get<std::string>(),
-        s["dataset"].get<std::string>(), options.output);
+        "success rate {}, intervention rate {}, operator occupancy {}\n"
+        "detection against {}: {}\n"
+        "detection against the operators' labels: {}\n"
+        "recording: {}\nreport:    {}\ndataset:   {}\nsummary:   {}/summary.json\n",
+        rate(s, "success_rate"), rate(s, "intervention_rate"), rate(s, "operator_occupancy"),
+        truth ? "the ground truth (the simulation's)" : "the operators' labels (no ground truth recorded)", detection(s),
+        detection(s["operator_labels"]), s["recordings"].empty() ? "" : s["recordings"][0].get<std::string>(),
+        s["report"].get<std::string>(), s["dataset"].get<std::string>(), options.output);
     return exit_success;
 }
 
@@ -64,6 +79,10 @@ void add_demo_command(CLI::App& app, Run& run) {
     command->add_option("--profile", options->profile, "DDS profile")->capture_default_str();
     command->add_option("--rate", options->rate_hz, "Control rate of the robots (Hz)")
         ->check(CLI::Range(1.0, 100.0))
+        ->capture_default_str();
+    command->add_option("--judgement-error", options->judgement_error,
+                        "Chance that a simulated operator or the reviewer misjudges an episode")
+        ->check(CLI::Range(0.0, 1.0))
         ->capture_default_str();
     command->add_flag("--gui-operator", options->gui_operator, "The first operator opens the console window (needs a display)");
     command->add_flag("--json", *json, "Print the summary as JSON (no live view)");

@@ -92,6 +92,8 @@ struct OperatorArgs {
     std::optional<double> hold_s;
     std::optional<std::string> verdict;
     std::optional<int> hand_back_after;
+    std::optional<double> judgement_error;
+    std::optional<std::uint32_t> judgement_seed;
     std::optional<std::string> device;
     DdsOverrides dds;
     bool json = false;
@@ -134,6 +136,8 @@ int run_operator(const OperatorArgs& args) {
     config.hold_time_s = args.hold_s.value_or(config.hold_time_s);
     config.verdict = args.verdict.value_or(config.verdict);
     config.hand_back_after_steps = args.hand_back_after.value_or(config.hand_back_after_steps);
+    config.judgement_error = args.judgement_error.value_or(config.judgement_error);
+    config.judgement_seed = args.judgement_seed.value_or(config.judgement_seed);
     config.device = args.device.value_or(config.device);
     if (config.operator_id.empty()) {
         spdlog::error("--id: an operator id is required (or operator_id in --config)");
@@ -169,11 +173,13 @@ int run_operator(const OperatorArgs& args) {
                                     {"commands", c.commands},
                                     {"accepted", c.accepted},
                                     {"handed_back", c.handed_back},
+                                    {"false_alarms", c.false_alarms},
                                     {"gave_up", c.gave_up}}
                          .dump()
                   << '\n';
     } else {
-        spdlog::info("{} session(s), {} takeover(s), {} command(s)", c.sessions, c.takeovers, c.commands);
+        spdlog::info("{} session(s), {} takeover(s), {} false alarm(s), {} command(s)", c.sessions, c.takeovers,
+                     c.false_alarms, c.commands);
     }
     return exit_success;
 }
@@ -222,6 +228,12 @@ void add_operator_command(CLI::App& app, Run& run) {
     command->add_option("--hand-back-after", args->hand_back_after,
                         "teleop: hand the robot back to its policy after this many steps")
         ->check(CLI::Range(0, 100000));
+    command->add_option("--judgement-error", args->judgement_error,
+                        "teleop: chance of misjudging whether an alerted robot was really failing (overrides "
+                        "judgement_error)")
+        ->check(CLI::Range(0.0, 1.0));
+    command->add_option("--judgement-seed", args->judgement_seed, "teleop: seed of the misjudgements")
+        ->check(CLI::Range(0, 1000000000));
     args->dds.add_to(*command);
     command->add_flag("--json", args->json, "Print the summary at exit as JSON");
     command->callback([&run, args] { run = [args] { return run_operator(*args); }; });

@@ -46,6 +46,7 @@ nlohmann::json summary_json(const config::RobotConfig& config, const robot::Robo
             {"alerts", c.alerts},
             {"ignored_alerts", c.ignored_alerts},
             {"takeovers", c.takeovers},
+            {"reviews", c.reviews},
             {"policy_steps", c.policy_steps},
             {"intervention_steps", c.intervention_steps},
             {"store_errors", c.store_errors},

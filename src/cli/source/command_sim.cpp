@@ -17,6 +17,7 @@
 #include "armada/float/float_detector.hpp"
 #include "armada/float/npy.hpp"
 #include "armada/common/shutdown.hpp"
+#include "armada/operator/reviewer.hpp"
 #include "armada/operator/supervisor.hpp"
 #include "armada/sim/episodes.hpp"
 #include "commands.hpp"
@@ -418,15 +419,21 @@ struct SuperviseArgs {
     bool json = false;
 };
 
-int run_supervise(SuperviseArgs args) {
-    if (auto env = config::apply_environment(args.options.dds); !env) {
+// The DDS settings of a simulated person's process: the environment, then the flags.
+bool configure_dds(config::DdsSettings& dds, const DdsOverrides& overrides) {
+    if (auto env = config::apply_environment(dds); !env) {
         spdlog::error("{}", env.error().message);
-        return exit_usage_error;
+        return false;
     }
-    if (auto applied = args.dds.apply(args.options.dds); !applied) {
+    if (auto applied = overrides.apply(dds); !applied) {
         spdlog::error("{}", applied.error().message);
-        return exit_usage_error;
+        return false;
     }
+    return true;
+}
+
+int run_supervise(SuperviseArgs args) {
+    if (!configure_dds(args.options.dds, args.dds)) return exit_usage_error;
     Shutdown::install();
     auto supervisor = operator_app::Supervisor::start(args.options);
     if (!supervisor) {
@@ -446,6 +453,37 @@ int run_supervise(SuperviseArgs args) {
                   << '\n';
     } else {
         spdlog::info("{} alert(s): {} failures the simulator marked, {} stalls", c.alerts, c.failures_seen, c.stalls_seen);
+    }
+    return exit_success;
+}
+
+struct ReviewArgs {
+    operator_app::ReviewerOptions options;
+    DdsOverrides dds;
+    bool json = false;
+};
+
+int run_review(ReviewArgs args) {
+    if (!configure_dds(args.options.dds, args.dds)) return exit_usage_error;
+    Shutdown::install();
+    auto reviewer = operator_app::Reviewer::start(args.options);
+    if (!reviewer) {
+        spdlog::error("{}", reviewer.error().message);
+        return exit_runtime_failure;
+    }
+    spdlog::info("reviewer '{}' on domain {}: judging every episode that ends without a verdict (judgement error {})",
+                 args.options.reviewer_id, args.options.dds.domain_id, args.options.judgement_error);
+    reviewer.value()->run([] { return Shutdown::requested(); });
+    const auto c = reviewer.value()->counters();
+    reviewer.value().reset();
+    if (args.json) {
+        std::cout << nlohmann::json{{"reviewer_id", args.options.reviewer_id}, {"reviewed", c.reviewed},
+                                    {"successes", c.successes}, {"failures", c.failures},
+                                    {"missed_failures", c.missed_failures}, {"without_truth", c.without_truth}}.dump()
+                  << '\n';
+    } else {
+        spdlog::info("{} episode(s) reviewed: {} success(es), {} failure(s), {} missed failure(s); {} without ground truth",
+                     c.reviewed, c.successes, c.failures, c.missed_failures, c.without_truth);
     }
     return exit_success;
 }
@@ -536,6 +574,19 @@ void add_sim_command(CLI::App& app, Run& run) {
     sup_args->dds.add_to(*supervise);
     supervise->add_flag("--json", sup_args->json, "Print the counters at exit as JSON");
     supervise->callback([&run, sup_args] { run = [sup_args] { return run_supervise(*sup_args); }; });
+
+    auto* review = command->add_subcommand(
+        "review", "A simulated reviewer: judges every episode that ends without a verdict (the step cap) from the "
+                  "ground truth the robot carries, flagging a failure no alert was raised for as a missed failure");
+    auto review_args = std::make_shared<ReviewArgs>();
+    review->add_option("--id", review_args->options.reviewer_id, "Reviewer id (the verdicts' source)")->capture_default_str();
+    review->add_option("--judgement-error", review_args->options.judgement_error,
+                       "Chance of calling a failure a success or the other way round")
+        ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+    review->add_option("--seed", review_args->options.seed, "Seed of the misjudgements")->capture_default_str();
+    review_args->dds.add_to(*review);
+    review->add_flag("--json", review_args->json, "Print the counters at exit as JSON");
+    review->callback([&run, review_args] { run = [review_args] { return run_review(*review_args); }; });
 
     auto* render = command->add_subcommand("render", "A contact sheet (side and wrist frames) of an episode");
     render->add_option("episode", args->episode, "An episode_XXXX.json")->required();

@@ -217,6 +217,7 @@ RobotConfig read_robot(MapReader& root) {
     c.episodes = root.optional("episodes", c.episodes, in_range(0, 100000000));
     c.pause_between_episodes_s =
         root.optional("pause_between_episodes_s", c.pause_between_episodes_s, in_range(0.0, 3600.0));
+    c.review_wait_s = root.optional("review_wait_s", c.review_wait_s, in_range(0.0, 3600.0));
     c.data_dir = root.optional<std::string>("data_dir", c.data_dir);
     MapReader start = root.map("start");
     c.start_wait_for_observers = start.optional("wait_for_observers", c.start_wait_for_observers, in_range(0, 64));
@@ -298,6 +299,8 @@ OperatorConfig read_operator(MapReader& root) {
     c.hand_back_after_steps = root.optional("hand_back_after_steps", c.hand_back_after_steps,
                                             in_range(0, 100000));
     c.teleop_timeout_s = root.optional("teleop_timeout_s", c.teleop_timeout_s, in_range(1.0, 86400.0));
+    c.judgement_error = root.optional("judgement_error", c.judgement_error, in_range(0.0, 1.0));
+    c.judgement_seed = static_cast<std::uint32_t>(root.optional("judgement_seed", 1, in_range(0, 1000000000)));
     c.verdict = root.optional<std::string>(
         "verdict", c.verdict, one_of({"success", "failure", "false_alarm", "discarded"}));
     return c;

@@ -156,12 +156,12 @@ private:
 
 nlohmann::json optional(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
 
-// The fleet's numbers over every task and round: per (task, round) the
-// group of the detector that raised the alerts (FLOAT, else a supervisor's).
-nlohmann::json fleet_summary(const analysis::Analysis& a) {
+// One kind of label over every task and round: per (task, round) the group
+// of the detector that raised the alerts (FLOAT, else a supervisor's).
+analysis::DetectionMetrics fleet_metrics(const std::vector<analysis::DetectionMetrics>& all) {
     std::map<std::pair<std::string, std::string>, analysis::DetectionMetrics> primary;
     const auto rank = [](const std::string& d) { return d == "float" ? 0 : d == "human" ? 1 : d == "none" ? 2 : 3; };
-    for (const auto& g : a.groups) {
+    for (const auto& g : all) {
         auto [at, fresh] = primary.try_emplace({g.task, g.policy_version}, g);
         if (!fresh && rank(g.detector) < rank(at->second.detector)) at->second = g;
     }
@@ -170,27 +170,62 @@ nlohmann::json fleet_summary(const analysis::Analysis& a) {
         g.detector = "fleet";
         groups.push_back(g);
     }
-    const auto m = analysis::combine(groups, "fleet");
-    double busy_s = 0.0;
-    for (const auto& o : a.fleet.operators) busy_s += o.busy_s;
-    return {{"episodes", m.episodes},
+    return analysis::combine(groups, "fleet");
+}
+
+nlohmann::json detection_summary(const analysis::DetectionMetrics& m) {
+    return {{"labels", analysis::labels_name(m.labels)},
+            {"episodes", m.episodes},
+            {"failures", m.failures},
+            {"successes", m.successes},
+            {"true_positives", m.true_positives},
+            {"false_positives", m.false_positives},
+            {"unlabelled", m.unlabelled + m.unfinished + m.discarded},
             {"success_rate", optional(m.final_success_rate)},
+            {"success_rate_interval", to_json(m.final_success_rate_interval())},
             {"policy_success_rate", optional(m.success_rate)},
+            {"policy_success_rate_interval", to_json(m.success_rate_interval())},
             {"tpr", optional(m.tpr)},
+            {"tpr_interval", to_json(m.tpr_interval())},
             {"tnr", optional(m.tnr)},
+            {"tnr_interval", to_json(m.tnr_interval())},
             {"accuracy", optional(m.accuracy)},
             {"weighted_accuracy", optional(m.weighted_accuracy)},
-            {"sample_tnr", optional(m.sample_tnr)},
-            {"intervention_rate", optional(m.human_intervention_rate)},
-            {"operator_occupancy", optional(a.fleet.occupancy)},
-            {"rewinds", m.rewinds},
-            {"takeovers", m.takeovers},
-            {"steps", m.steps},
-            {"human_steps", m.human_steps},
-            {"operator_busy_s", busy_s},
-            {"duration_s", static_cast<double>(a.fleet.end_ns - a.fleet.start_ns) / 1e9},
-            {"queue_wait_p50_ms", a.fleet.queue_wait_ms.p50},
-            {"alert_latency_p50_ms", a.fleet.alert_latency_ms.p50}};
+            {"sample_tnr", optional(m.sample_tnr)}};
+}
+
+// The fleet's numbers: detection against the ground truth where the
+// recording has it (else the operators' labels, and `labels` says so), the
+// operators' labels under their own key, and the fleet's work.
+nlohmann::json fleet_summary(const analysis::Analysis& a) {
+    const auto operators = fleet_metrics(a.operator_groups);
+    const auto m = a.truth_groups.empty() ? operators : fleet_metrics(a.truth_groups);
+    double busy_s = 0.0;
+    for (const auto& o : a.fleet.operators) busy_s += o.busy_s;
+    nlohmann::json summary = detection_summary(m);
+    summary.update({{"operator_labels", detection_summary(operators)},
+                    {"intervention_rate", optional(m.human_intervention_rate)},
+                    {"operator_occupancy", optional(a.fleet.occupancy)},
+                    {"rewinds", m.rewinds},
+                    {"takeovers", m.takeovers},
+                    {"steps", m.steps},
+                    {"human_steps", m.human_steps},
+                    {"operator_busy_s", busy_s},
+                    {"duration_s", static_cast<double>(a.fleet.end_ns - a.fleet.start_ns) / 1e9},
+                    {"queue_wait_p50_ms", a.fleet.queue_wait_ms.p50},
+                    {"alert_latency_p50_ms", a.fleet.alert_latency_ms.p50}});
+    if (!a.thresholds.empty()) {
+        std::map<std::string, std::pair<double, double>> deltas;  // per calibration: first and last δ
+        for (const auto& t : a.thresholds) {
+            const std::string key = t.task + "/" + t.policy_version + "/" + t.detector;
+            auto [at, fresh] = deltas.try_emplace(key, t.delta, t.delta);
+            at->second.second = t.delta;
+        }
+        nlohmann::json calibrations = nlohmann::json::object();
+        for (const auto& [key, d] : deltas) calibrations[key] = {{"delta_first", d.first}, {"delta_last", d.second}};
+        summary["calibrations"] = calibrations;
+    }
+    return summary;
 }
 
 }  // namespace
@@ -257,9 +292,16 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
         supervise.insert(supervise.end(), dds.begin(), dds.end());
         service_commands.emplace_back("supervisor", supervise);
     }
+    const std::string judgement_error = fmt::format("{}", o.judgement_error);
+    std::vector<std::string> review{"sim", "review", "--judgement-error", judgement_error, "--seed", std::to_string(o.seed)};
+    review.insert(review.end(), dds.begin(), dds.end());
+    service_commands.emplace_back("reviewer", review);
     for (int k = 1; k <= o.operators; ++k) {
         std::vector<std::string> args{"operator", "--id", fmt::format("op{}", k)};
-        if (!(o.gui_operator && k == 1)) args.insert(args.end(), {"--headless", "--simulated"});
+        if (!(o.gui_operator && k == 1)) {
+            args.insert(args.end(), {"--headless", "--simulated", "--judgement-error", judgement_error, "--judgement-seed",
+                                     std::to_string(o.seed + static_cast<std::uint32_t>(k))});
+        }
         args.insert(args.end(), dds.begin(), dds.end());
         service_commands.emplace_back(fmt::format("op{}", k), args);
     }

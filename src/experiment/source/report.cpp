@@ -91,6 +91,40 @@ std::string bar_plot(const std::string& title, const std::vector<Series>& series
     return s + f.x_label("deployment round") + "</svg>";
 }
 
+std::string interval_cell(const nlohmann::json& summary, const std::string& key) {
+    if (!summary.is_object() || !summary.contains(key) || !summary[key].is_number()) return "&ndash;";
+    const auto& ci = summary.value(key + "_interval", nlohmann::json());
+    if (!ci.is_object()) return fmt::format("{:.3f}", summary[key].get<double>());
+    return fmt::format("{:.3f} <small>[{:.2f}, {:.2f}]</small>", summary[key].get<double>(), ci["low"].get<double>(),
+                       ci["high"].get<double>());
+}
+
+// What the live detector did in each round, by both kinds of label, and where adaptive δ went.
+std::string live_detection_table(const AdaptationStudy& study) {
+    std::string h = "<h2>Live detection in the deployments</h2>\n<p>Against the ground truth (the simulation: would the "
+                    "policy alone have finished?) and against what the operators said (their takeovers and verdicts; "
+                    "all a real fleet has). 95 % Wilson intervals.</p>\n<table><tr><th>arm</th><th>task</th><th>round</th>"
+                    "<th>labelled</th><th>TPR (truth)</th><th>TNR (truth)</th><th>accuracy (truth)</th>"
+                    "<th>TPR (operators)</th><th>TNR (operators)</th><th>δ first → last</th></tr>\n";
+    for (const auto& r : study.rounds) {
+        const auto& d = r.deployment;
+        const auto operators = d.value("operator_labels", nlohmann::json());
+        std::string deltas;
+        const auto calibrations = d.value("calibrations", nlohmann::json::object());
+        for (const auto& [key, c] : calibrations.items()) {
+            deltas += fmt::format("{}{:.1f} → {:.1f}", deltas.empty() ? "" : ", ", c["delta_first"].get<double>(),
+                                  c["delta_last"].get<double>());
+        }
+        h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+                         "<td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                         escape(r.arm), escape(r.task), r.round, fixed(number(d, "episodes"), "{:.0f}"),
+                         interval_cell(d, "tpr"), interval_cell(d, "tnr"), fixed(number(d, "accuracy")),
+                         interval_cell(operators, "tpr"), interval_cell(operators, "tnr"),
+                         deltas.empty() ? "&ndash;" : deltas);
+    }
+    return h + "</table>\n";
+}
+
 std::string detection_table(const nlohmann::json& detection) {
     if (!detection.is_object() || !detection.contains("tasks")) return "";
     std::string h = "<h2>Failure detection (simulated rollouts, 95 % intervals)</h2>\n<table><tr><th>task</th><th>detector</th>"
@@ -151,7 +185,7 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
             if (!busy.empty()) h += bar_plot(task + ": human intervention time (s)", values(busy), rounds, "{:.0f}");
         }
         h += "</div>\n<table><tr><th>arm</th><th>task</th><th>round</th><th>policy SR (offline)</th><th>95 % CI</th>"
-             "<th>episodes</th><th>final SR</th><th>policy SR (deployed)</th><th>human intervention rate</th>"
+             "<th>episodes</th><th>final SR (task done)</th><th>policy-alone SR (truth, deployed)</th><th>human intervention rate</th>"
              "<th>human time (s)</th><th>human steps</th><th>takeovers</th><th>rewinds</th><th>duration (s)</th>"
              "<th>training samples</th></tr>\n";
         for (const auto& r : study.rounds) {
@@ -166,7 +200,7 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
                 fixed(number(d, "takeovers"), "{:.0f}"), fixed(number(d, "rewinds"), "{:.0f}"), fixed(number(d, "duration_s"), "{:.0f}"),
                 r.training_samples);
         }
-        h += "</table>\n";
+        h += "</table>\n" + live_detection_table(study);
     }
     h += detection_table(detection);
     return h + "</body></html>\n";

@@ -175,8 +175,8 @@ Result<Collected> from_store(const std::string& root, const Selection& selection
             continue;
         }
         const std::string verdict = log->summary->value("verdict", "none");
-        if (verdict == "discarded" || verdict == "none") {
-            out.skipped.push_back(fmt::format("{}: {}", folder, verdict == "none" ? "no verdict" : "discarded"));
+        if (verdict == "discarded") {
+            out.skipped.push_back(fmt::format("{}: discarded", folder));
             continue;
         }
         if (!selected(selection, task, version, verdict)) continue;

@@ -12,6 +12,7 @@
 #include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
+#include "armada/operator/judgement.hpp"
 #include "armada/operator/recovery.hpp"
 #include "armada/operator/teleop_device.hpp"
 #include "armada/robot/sim_backend.hpp"
@@ -28,7 +29,8 @@ using Vec3 = Eigen::Vector3d;
 
 class SimulatedOperator::Impl {
 public:
-    explicit Impl(const config::OperatorConfig& config) : config_(config) {}
+    explicit Impl(const config::OperatorConfig& config)
+        : config_(config), judgement_(config.judgement_error, config.judgement_seed) {}
 
     Result<void> start();
     void run(const std::function<bool()>& stop);
@@ -50,6 +52,7 @@ private:
     void send_command(const msg::Assignment& session, const msg::SimState& sim);
     void send_target(const msg::Assignment& session, const Vec3& displacement, double gripper);
     void end(Result<void> result, std::uint64_t SimulatedOperatorCounters::*counter);
+    bool false_alarm(const msg::Assignment& session, const std::optional<msg::SimState>& sim);
 
     config::OperatorConfig config_;
     std::shared_ptr<dds::Participant> participant_;
@@ -58,6 +61,7 @@ private:
     std::optional<dds::Reader<msg::RobotState>> state_reader_;
     std::optional<dds::Reader<msg::SimState>> sim_reader_;
     sim::ScriptedExpert recovery_;
+    Judgement judgement_;  // control thread only
 
     mutable std::mutex mutex_;
     std::map<std::string, msg::RobotState> robot_states_;
@@ -200,6 +204,10 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
         case Phase::awaiting_reset:
             // The robot has put the scene back (the simulation restored it): take over from here.
             if (state->mode() == msg::MODE_SCENE_RESET && state->operator_id() == config_.operator_id) {
+                if (false_alarm(session, sim)) {
+                    phase_ = Phase::finished;
+                    return;
+                }
                 const auto& p = state->ee_pose().position();
                 takeover_pose_ = Vec3(p[0], p[1], p[2]);
                 takeover_step_ = state->step();
@@ -274,6 +282,19 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
             send_command(session, *sim);
         }
     }
+}
+
+// A person looks at the robot before taking over: was it really failing? The
+// simulation's counterfactual at the alert says, through this operator's judgement.
+bool SimulatedOperator::Impl::false_alarm(const msg::Assignment& session, const std::optional<msg::SimState>& sim) {
+    if (!sim || !sim->counterfactual_known() || !dds::same_episode(sim->episode(), session.episode()) ||
+        judgement_.robot_was_failing(sim->policy_would_succeed())) {
+        return false;
+    }
+    spdlog::info("operator '{}': robot '{}' was not failing at its alert; false alarm, the policy continues",
+                 config_.operator_id, session.robot_id().to_string());
+    end(agent_->release(msg::VERDICT_FALSE_ALARM), &SimulatedOperatorCounters::false_alarms);
+    return true;
 }
 
 void SimulatedOperator::Impl::send_target(const msg::Assignment& session, const Vec3& displacement, double gripper) {

@@ -12,6 +12,7 @@ const char* outcome_name(Outcome outcome) {
         case Outcome::policy_failure: return "policy_failure";
         case Outcome::discarded: return "discarded";
         case Outcome::unfinished: return "unfinished";
+        case Outcome::unlabelled: return "unlabelled";
     }
     return "unknown";
 }
@@ -85,11 +86,16 @@ struct Builder {
         bool takeover_pending = false;
         bool failure_verdict = false;
         std::optional<msg::Verdict> closing;
+        bool stopped = false;
         for (const auto& e : trace.events) {
             stamp(e.stamp_ns());
             switch (e.kind()) {
                 case msg::EVENT_EPISODE_END:
                     trace.ended = true;
+                    stopped = e.end_reason() == msg::END_STOPPED;
+                    if (e.truth().known()) {
+                        trace.truth = GroundTruth{e.truth().policy_would_succeed(), e.truth().task_done()};
+                    }
                     break;
                 case msg::EVENT_TAKEOVER_START:
                     ++trace.takeovers;
@@ -121,10 +127,9 @@ struct Builder {
         trace.verdict = closing.value_or(msg::VERDICT_NONE);
         if (closing && *closing == msg::VERDICT_DISCARDED) {
             trace.outcome = Outcome::discarded;
-        } else if (!closing && !trace.ended) {
-            trace.outcome = Outcome::unfinished;
         } else if (!closing) {
-            trace.outcome = Outcome::unfinished;  // stopped without a verdict (node shut down)
+            // Ran to its end without anybody's verdict (the step cap), or stopped, or no end seen.
+            trace.outcome = trace.ended && !stopped ? Outcome::unlabelled : Outcome::unfinished;
         } else {
             trace.outcome = failure_verdict || intervened ? Outcome::policy_failure : Outcome::policy_success;
         }

@@ -196,9 +196,11 @@ Result<void> EpisodeWriter::append_step(StepRecord step, const std::vector<std::
 
 Result<void> EpisodeWriter::append_event(const nlohmann::json& event) { return append_line(event); }
 
-Result<void> EpisodeWriter::finish(const nlohmann::json& summary) {
-    const fs::path path = fs::path(directory_) / summary_file;
-    const fs::path temporary = fs::path(directory_) / (std::string(summary_file) + ".tmp");
+Result<void> EpisodeWriter::finish(const nlohmann::json& summary) { return write_episode_summary(directory_, summary); }
+
+Result<void> write_episode_summary(const std::string& directory, const nlohmann::json& summary) {
+    const fs::path path = fs::path(directory) / summary_file;
+    const fs::path temporary = fs::path(directory) / (std::string(summary_file) + ".tmp");
     {
         std::ofstream out(temporary, std::ios::trunc);
         out << summary.dump(2) << '\n';

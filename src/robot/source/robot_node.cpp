@@ -209,6 +209,10 @@ void RobotNode::Impl::publish(RolloutOutputs outputs) {
         s.robot_id(config_.robot_id);
         s.episode(outputs.state->episode());
         s.task_done(sim_->world().success());
+        if (const auto alone = rollout_->alert_counterfactual()) {
+            s.counterfactual_known(true);
+            s.policy_would_succeed(*alone);
+        }
         s.stamp_ns(outputs.state->stamp_ns());
         write(sim_state_writer_, s);
     }
@@ -275,6 +279,12 @@ RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop,
             next = ended;  // late: start the next period now, do not try to catch up
         }
         std::this_thread::sleep_until(next);
+    }
+    // A reviewer's verdict on the last episode is on its way: the store keeps it.
+    const auto review_deadline = clock::now() + std::chrono::duration<double>(config_.review_wait_s);
+    while (!stop() && rollout_->awaiting_review() && clock::now() < review_deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        drain_inbox(now_ns());
     }
     const std::int64_t now = now_ns();
     drain_inbox(now);

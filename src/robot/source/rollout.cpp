@@ -180,6 +180,7 @@ void Rollout::start_episode(std::int64_t now) {
     intervention_steps_ = 0;
     alerts_ = nlohmann::json::array();
     policy_would_succeed_.reset();
+    alert_counterfactual_.reset();
     alert_.reset();
     session_.reset();
     session_operator_.clear();
@@ -224,14 +225,9 @@ void Rollout::start_episode(std::int64_t now) {
 
 void Rollout::policy_step(std::int64_t now) {
     if (step_ >= settings_.max_steps) {
-        const auto done = backend_.task_done();
-        // Only the backend can tell here (the simulation); otherwise an operator judges.
-        msg::Verdict verdict = msg::VERDICT_NONE;
-        if (done.has_value()) {
-            verdict = *done ? msg::VERDICT_SUCCESS
-                            : (alerts_.empty() ? msg::VERDICT_MISSED_FAILURE : msg::VERDICT_FAILURE);
-        }
-        end_episode(now, verdict, settings_.robot_id);
+        // Whether the policy failed, and whether FLOAT missed it, is a person's
+        // call: a reviewer may judge the ended episode (never the robot itself).
+        end_episode(now, msg::END_STEP_CAP, msg::VERDICT_NONE, settings_.robot_id);
         return;
     }
     pending_samples_ = settings_.publish_embeddings ? policy_.sample_actions() : std::nullopt;
@@ -246,7 +242,7 @@ void Rollout::policy_step(std::int64_t now) {
     ++counters_.policy_steps;
     record_step(now, ControlSource::robot, command.position - before.position, command.gripper);
     if (backend_.task_done().value_or(false)) {
-        end_episode(now, msg::VERDICT_SUCCESS, settings_.robot_id);
+        end_episode(now, msg::END_TASK_DONE, msg::VERDICT_SUCCESS, settings_.robot_id);
     }
 }
 
@@ -263,8 +259,9 @@ void Rollout::on_alert(const msg::FailureAlert& alert, std::int64_t now) {
     alert_received_ns_ = now;
     // Never through a human's steps, never past the present.
     rewind_target_ = std::clamp(static_cast<int>(alert.rewind_step()), human_floor_, step_);
+    alert_counterfactual_ = policy_.would_succeed(settings_.max_steps - step_);
     if (!policy_would_succeed_) {
-        policy_would_succeed_ = policy_.would_succeed(settings_.max_steps - step_);
+        policy_would_succeed_ = alert_counterfactual_;
     }
     nlohmann::json record{{"kind", "alert"},
                           {"step", alert.step()},
@@ -447,7 +444,15 @@ void Rollout::on_operator_lost(const msg::Assignment& assignment, std::int64_t n
 }
 
 void Rollout::on_operator_event(const msg::EpisodeEvent& event, std::int64_t now) {
-    if (event.robot_id() != settings_.robot_id || !dds::same_episode(event.episode(), ref_) ||
+    if (event.robot_id() != settings_.robot_id) {
+        return;
+    }
+    if (event.kind() == msg::EVENT_VERDICT && dds::verdict_ends_episode(event.verdict()) && unjudged_ &&
+        dds::same_episode(event.episode(), unjudged_->ref)) {
+        record_review(event);
+        return;
+    }
+    if (!dds::same_episode(event.episode(), ref_) ||
         !from_session_operator(event.source_id().to_string())) {
         return;
     }
@@ -471,7 +476,7 @@ void Rollout::on_operator_event(const msg::EpisodeEvent& event, std::int64_t now
             if (event.verdict() == msg::VERDICT_FALSE_ALARM) {
                 continue_policy(now, "false alarm");
             } else if (dds::verdict_ends_episode(event.verdict())) {
-                end_episode(now, event.verdict(), event.source_id().to_string());
+                end_episode(now, msg::END_VERDICT, event.verdict(), event.source_id().to_string());
             }
             return;
         case msg::EVENT_TAKEOVER_END:
@@ -623,10 +628,28 @@ void Rollout::hold_still() {
 
 // ---------------------------------------------------------------- episode end
 
-void Rollout::end_episode(std::int64_t now, msg::Verdict verdict, const std::string& verdict_source) {
-    emit_event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, now);
+msg::GroundTruth Rollout::ground_truth() const {
+    msg::GroundTruth truth;
+    const auto done = backend_.task_done();
+    // From the first alert on, the simulation's counterfactual; before any, the episode itself.
+    const std::optional<bool> alone = policy_would_succeed_ ? policy_would_succeed_ : (policy_only_ ? done : std::nullopt);
+    if (done && alone) {
+        truth.known(true);
+        truth.policy_would_succeed(*alone);
+        truth.task_done(*done);
+    }
+    return truth;
+}
+
+void Rollout::end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict verdict,
+                          const std::string& verdict_source) {
+    const msg::GroundTruth truth = ground_truth();
+    msg::EpisodeEvent& end = emit_event(msg::EVENT_EPISODE_END, verdict, now);
+    end.end_reason(reason);
+    end.truth(truth);
     if (verdict != msg::VERDICT_NONE && verdict_source == settings_.robot_id) {
-        emit_event(msg::EVENT_VERDICT, verdict, now);  // an operator's verdict went out from the operator
+        // The backend's own success check (the simulation's); an operator's verdict went out from the operator.
+        emit_event(msg::EVENT_VERDICT, verdict, now);
     }
     if (request_outstanding()) {
         out_.cancel_request = true;
@@ -650,10 +673,12 @@ void Rollout::end_episode(std::int64_t now, msg::Verdict verdict, const std::str
                            {"ground_truth", backend_.ground_truth()}};
     // Whether the policy alone would have succeeded: at the first alert the
     // simulation plays it out; without an alert the episode itself tells.
-    if (policy_would_succeed_) {
-        summary["policy_would_succeed"] = *policy_would_succeed_;
-    } else if (policy_only_ && done) {
-        summary["policy_would_succeed"] = *done;
+    if (truth.known()) {
+        summary["policy_would_succeed"] = truth.policy_would_succeed();
+    }
+    unjudged_.reset();
+    if (verdict == msg::VERDICT_NONE) {
+        unjudged_ = Unjudged{ref_, store_ ? store_->directory() : std::string(), summary};
     }
     if (store_) {
         store_result(store_->finish(summary));
@@ -674,12 +699,27 @@ void Rollout::end_episode(std::int64_t now, msg::Verdict verdict, const std::str
     mode_ = all_done ? Mode::finished : Mode::idle;
 }
 
+void Rollout::record_review(const msg::EpisodeEvent& verdict) {
+    Unjudged ended = std::move(*unjudged_);
+    unjudged_.reset();  // the first verdict judges it
+    ++counters_.reviews;
+    spdlog::info("robot '{}': episode {} reviewed by '{}': {}", settings_.robot_id, ended.ref.episode(),
+                 verdict.source_id().to_string(), dds::verdict_name(verdict.verdict()));
+    if (ended.directory.empty()) {
+        return;
+    }
+    ended.summary["verdict"] = dds::verdict_name(verdict.verdict());
+    ended.summary["verdict_source"] = verdict.source_id().to_string();
+    ended.summary["reviewed"] = true;
+    store_result(write_episode_summary(ended.directory, ended.summary));
+}
+
 void Rollout::stop(std::int64_t now) {
     if (mode_ == Mode::idle || mode_ == Mode::finished) {
         return;
     }
     store_event({{"kind", "stopped"}, {"step", step_}});
-    emit_event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, now);
+    emit_event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, now).end_reason(msg::END_STOPPED);
     if (request_outstanding()) {
         out_.cancel_request = true;
     }
@@ -765,7 +805,7 @@ void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& di
     }
 }
 
-void Rollout::emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now) {
+msg::EpisodeEvent& Rollout::emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now) {
     msg::EpisodeEvent e;
     e.robot_id(settings_.robot_id);
     e.event_id(fmt::format("{}-{}-{}", settings_.robot_id, now, ++event_counter_));
@@ -775,7 +815,7 @@ void Rollout::emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::
     e.step(static_cast<std::uint32_t>(step_));
     e.source_id(settings_.robot_id);
     e.stamp_ns(now);
-    out_.events.push_back(std::move(e));
+    return out_.events.emplace_back(std::move(e));
 }
 
 void Rollout::store_event(nlohmann::json event) {

@@ -13,6 +13,8 @@
 namespace armada::analysis {
 
 nlohmann::json to_json(const Analysis& analysis);
+// One group's counts and rates, with the kind of label and Wilson intervals.
+nlohmann::json to_json(const DetectionMetrics& metrics);
 std::string render_table(const Analysis& analysis);
 
 struct HtmlOptions {

@@ -122,6 +122,9 @@ struct RobotConfig {
     int max_steps = 300;                     // episode length cap L
     int episodes = 0;                        // episodes to run, then exit; 0: until stopped
     double pause_between_episodes_s = 0.5;
+    // After the last episode, how long the node waits for a reviewer's verdict
+    // on an episode that ended without one (so the store keeps it).
+    double review_wait_s = 3.0;
     // Before the first episode: wait until this many readers (a recorder, an
     // operator console) subscribe to the observations, and, when asked, until
     // a FLOAT service subscribes to the embeddings; start anyway after timeout.
@@ -156,6 +159,10 @@ struct OperatorConfig {
     std::string verdict = "success";         // hold: the verdict it gives
     int hand_back_after_steps = 0;           // teleop: hand back to the policy after this many steps; 0: finish the task
     double teleop_timeout_s = 60.0;          // teleop: give up (verdict failure) after this long
+    // teleop: the chance of misjudging whether an alerted robot was really
+    // failing (docs/operator.md, "Judgement"); 0 judges as the ground truth says.
+    double judgement_error = 0.0;
+    std::uint32_t judgement_seed = 1;
 };
 
 struct RecordConfig {

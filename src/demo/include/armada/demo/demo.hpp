@@ -1,7 +1,8 @@
 #pragma once
 
 // The fleet demo: simulated robots, the FLOAT service, the dispatcher,
-// simulated (or GUI) operators and the recorder as separate armada processes
+// simulated (or GUI) operators, a simulated reviewer of the episodes that end
+// without a verdict and the recorder as separate armada processes
 // over one DDS profile; a live view of the fleet; at the end the summary from
 // the recording (the paper's metrics, intervention rate, operator occupancy),
 // the HTML report and the training export.
@@ -41,6 +42,8 @@ struct DemoOptions {
     double rate_hz = 10.0;
     bool gui_operator = false;     // the first operator opens the console window
     bool live_view = true;         // redraw the fleet on the terminal
+    // The simulated operators' and reviewer's chance of misjudging (docs/operator.md, "Judgement").
+    double judgement_error = 0.0;
     // Set by the experiment; the defaults are the demo's own.
     std::map<std::string, PreparedTask> prepared;  // every task's, or none: the demo prepares them
     std::string calibration_file;                  // with prepared: FLOAT's state file, already calibrated

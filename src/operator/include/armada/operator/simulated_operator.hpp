@@ -7,6 +7,10 @@
 // through TeleopCommand with the simulation's recovery controller (reading
 // the robot's RobotState and the sim_state debug topic) and, once the task is
 // done, accepts the episode (verdict success); or hands back after N steps.
+// Before taking over it judges the alert as a person would: when the robot
+// was not really failing (the simulation's counterfactual, through
+// `Judgement` with the configured error rate) it says false alarm and the
+// policy continues.
 
 #include <cstdint>
 #include <functional>
@@ -23,6 +27,7 @@ struct SimulatedOperatorCounters {
     std::uint64_t commands = 0;
     std::uint64_t accepted = 0;     // task finished, verdict success
     std::uint64_t handed_back = 0;
+    std::uint64_t false_alarms = 0;  // the robot was not failing: verdict false alarm, no takeover
     std::uint64_t gave_up = 0;      // teleop_timeout_s passed: verdict failure
 };
 

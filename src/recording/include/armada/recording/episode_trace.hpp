@@ -6,11 +6,16 @@
 // earlier segments' steps from there on), every detector evaluation, the
 // alerts, the events, the final verdict and the operators who took part.
 //
-// The label the paper's metrics need, whether the policy failed, comes from
-// the humans' and robots' verdicts as the FLOAT service reads them:
-// a failure or missed-failure verdict, or a takeover that no false-alarm
-// verdict retracted, means the policy failed; an episode that ended otherwise
-// succeeded under the policy. Discarded and unfinished episodes carry no label.
+// Two kinds of label say whether the policy failed, and they are kept apart:
+// - the operators' (`outcome`), from the verdicts as the FLOAT service reads
+//   them: a failure or missed-failure verdict, or a takeover that no
+//   false-alarm verdict retracted, means the policy failed; an episode closed
+//   otherwise succeeded under the policy. Discarded, unlabelled (ran to the
+//   step cap and nobody judged it) and unfinished (stopped, or no end
+//   recorded) episodes carry none;
+// - the ground truth (`truth`), where the robot's backend knew it (the
+//   simulation) and carried it on its EPISODE_END event: whether the policy
+//   alone would have finished the task.
 
 #include <compare>
 #include <cstdint>
@@ -50,8 +55,13 @@ struct IndexPoint {
     bool human = false;  // evaluated on a step a human drove
 };
 
-enum class Outcome { policy_success, policy_failure, discarded, unfinished };
+enum class Outcome { policy_success, policy_failure, discarded, unfinished, unlabelled };
 const char* outcome_name(Outcome outcome);
+
+struct GroundTruth {
+    bool policy_would_succeed = false;  // the policy alone, from the start, would have finished
+    bool task_done = false;             // done at the end, with help or not
+};
 
 struct EpisodeTrace {
     EpisodeId id;
@@ -65,7 +75,8 @@ struct EpisodeTrace {
     bool ended = false;
     msg::Verdict verdict = msg::VERDICT_NONE;              // the verdict that closed it
     std::string verdict_source;
-    Outcome outcome = Outcome::unfinished;
+    Outcome outcome = Outcome::unfinished;                 // the operators' label
+    std::optional<GroundTruth> truth;                      // none where the backend could not tell
     std::int64_t start_ns = 0;                             // first and last sample stamp
     std::int64_t end_ns = 0;
 

@@ -8,6 +8,7 @@
 //   <root>/<robot_id>/episode_<n>/side.jpg.bin  the side camera's JPEG frames, concatenated
 //   <root>/<robot_id>/episode_<n>/wrist.jpg.bin the wrist camera's
 //   <root>/<robot_id>/episode_<n>/episode.json  the summary, written when the episode ends
+//                                               (and rewritten when a reviewer judges it)
 //
 // A rewind is a line {"kind":"rewind","to":t}: the steps after t leave the
 // episode; read_episode() applies it. docs/robot.md describes every field.
@@ -97,6 +98,10 @@ struct EpisodeLog {
     std::optional<nlohmann::json> summary;  // episode.json; none when the node stopped mid-episode
     bool torn_tail = false;                 // the last line was cut off (the node was killed writing it)
 };
+
+// Writes episode.json atomically (temporary file, then rename): at the end
+// of an episode, and again when a reviewer's verdict comes for it later.
+Result<void> write_episode_summary(const std::string& directory, const nlohmann::json& summary);
 
 // Reads an episode folder; a malformed line other than a torn last one is an
 // error naming the file and line.

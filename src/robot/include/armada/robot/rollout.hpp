@@ -102,6 +102,7 @@ struct RolloutCounters {
     std::uint64_t policy_steps = 0;
     std::uint64_t intervention_steps = 0;
     std::uint64_t store_errors = 0;
+    std::uint64_t reviews = 0;         // verdicts a reviewer gave an episode after it ended
     TeleopCounters teleop;
 };
 
@@ -126,6 +127,12 @@ public:
     std::uint32_t segment() const { return segment_; }
     const msg::EpisodeRef& episode() const { return ref_; }
     const RolloutCounters& counters() const { return counters_; }
+    // The simulation's answer at the latest alert of this episode: would the
+    // policy, left alone from there, have finished? nullopt before an alert
+    // and on backends that cannot tell (the sim_state debug topic carries it).
+    std::optional<bool> alert_counterfactual() const { return alert_counterfactual_; }
+    // The last episode ended without a verdict and no reviewer has judged it yet.
+    bool awaiting_review() const { return unjudged_.has_value(); }
     // The last store problem, empty when none (the node reports it once).
     const std::string& store_problem() const { return store_problem_; }
 
@@ -145,11 +152,13 @@ private:
     void start_teleop(std::int64_t now);
     void continue_policy(std::int64_t now, const char* why);
     void hold(HoldReason reason, std::int64_t now);
-    void end_episode(std::int64_t now, msg::Verdict verdict, const std::string& verdict_source);
+    void end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict verdict, const std::string& verdict_source);
+    msg::GroundTruth ground_truth() const;
+    void record_review(const msg::EpisodeEvent& verdict);
 
     std::optional<Frames> observe(std::int64_t now);
     void record_step(std::int64_t now, ControlSource source, const Vec3& displacement, double gripper);
-    void emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now);
+    msg::EpisodeEvent& emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now);
     void store_event(nlohmann::json event);
     void store_result(const Result<void>& result);
     void publish_state(std::int64_t now);
@@ -188,8 +197,17 @@ private:
     std::vector<StepAction> actions_;                     // [t]: what produced step t, on its Observations
     nlohmann::json alerts_ = nlohmann::json::array();
     std::optional<bool> policy_would_succeed_;        // ground truth at the first alert
+    std::optional<bool> alert_counterfactual_;        // the same at the latest alert
     std::optional<EpisodeWriter> store_;
     std::optional<ActionSamples> pending_samples_;  // sampled before this step's action, sent with its embedding
+
+    // The last ended episode, while a reviewer may still judge it (no verdict ended it).
+    struct Unjudged {
+        msg::EpisodeRef ref;
+        std::string directory;  // its store folder, empty when none
+        nlohmann::json summary;
+    };
+    std::optional<Unjudged> unjudged_;
 
     // The alert being handled and its rewind.
     std::optional<msg::FailureAlert> alert_;
