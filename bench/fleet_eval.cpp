@@ -153,7 +153,7 @@ TaskFigures read_figures(const std::string& store, const std::vector<std::string
                 ++f.would_fail;
                 f.detected += alerted ? 1 : 0;
             }
-            f.final_success += s["verdict"] == "success" ? 1 : 0;
+            f.final_success += s.value("task_done", false) ? 1 : 0;  // ground truth: done in the end, helped or not
             f.steps += s["steps"].get<long>();
             f.human_steps += s["intervention_steps"].get<long>();
             for (const auto& e : log->events) {

@@ -96,7 +96,8 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
         CHECK(summary[mine] == a["ground_truth"][0][theirs]);
         CHECK(summary["operator_labels"][mine] == a["operator_labels"][0][theirs]);
     }
-    CHECK(summary["intervention_rate"] == a["ground_truth"][0]["human_intervention_rate"]);
+    CHECK(summary["intervention_rate"] == a["fleet"]["human_intervention_rate"]);
+    CHECK(summary["recorded_episodes"] == a["episodes"].size());
     CHECK(summary["operator_occupancy"] == a["fleet"]["occupancy"]);
     // Every process stopped: its log ends with the service's own stop, not a kill.
     std::ifstream record_log(dir + "/out/logs/record.log");

@@ -7,8 +7,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 
+#include "armada/common/clock.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/operator/judgement.hpp"
 #include "collector.hpp"
@@ -77,6 +79,7 @@ TEST_CASE("armada sim review judges the robots' episodes that ended without a ve
         e.verdict(verdict);
         e.step(160);
         e.source_id(robot);
+        e.stamp_ns(armada::now_ns());
         e.truth().known(known);
         e.truth().policy_would_succeed(done);
         e.truth().task_done(done);
@@ -93,9 +96,11 @@ TEST_CASE("armada sim review judges the robots' episodes that ended without a ve
     // Judged by nobody: r1's failure no alert was raised for, r2's alerted one.
     REQUIRE(event_writer->write(end_of("r1", 0, msg::END_STEP_CAP, msg::VERDICT_NONE, true, false)).ok());
     REQUIRE(event_writer->write(end_of("r2", 0, msg::END_STEP_CAP, msg::VERDICT_NONE, true, false)).ok());
-    // Not for the reviewer: already judged, no ground truth, stopped.
+    // Not for the reviewer: already judged, no ground truth, stopped, the same end again.
     REQUIRE(event_writer->write(end_of("r3", 0, msg::END_TASK_DONE, msg::VERDICT_SUCCESS, true, true)).ok());
     REQUIRE(event_writer->write(end_of("r4", 0, msg::END_STEP_CAP, msg::VERDICT_NONE, false, false)).ok());
+    REQUIRE(event_writer->write(end_of("r5", 0, msg::END_STOPPED, msg::VERDICT_NONE, true, false)).ok());
+    REQUIRE(event_writer->write(end_of("r1", 0, msg::END_STEP_CAP, msg::VERDICT_NONE, true, false)).ok());
 
     const auto verdict_in = [](const std::vector<msg::EpisodeEvent>& all, const std::string& robot) {
         std::optional<msg::EpisodeEvent> found;
@@ -120,4 +125,9 @@ TEST_CASE("armada sim review judges the robots' episodes that ended without a ve
     CHECK(counters["without_truth"] == 1);
     CHECK_FALSE(verdict_for("r3"));
     CHECK_FALSE(verdict_for("r4"));
+    CHECK_FALSE(verdict_for("r5"));
+    const auto all = events.samples();
+    CHECK(std::count_if(all.begin(), all.end(), [](const auto& e) {
+              return e.kind() == msg::EVENT_VERDICT && e.robot_id() == "r1";
+          }) == 1);
 }

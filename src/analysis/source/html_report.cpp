@@ -54,8 +54,8 @@ std::string threshold_plot(const Analysis& a) {
     }
     if (series.empty()) return "<p>No ThresholdState in the recording: no detector service ran.</p>\n";
     const std::int64_t origin = a.fleet.start_ns != 0 ? a.fleet.start_ns : a.thresholds.front().stamp_ns;
-    Frame f{900, 260};
-    f.right = 220;
+    Frame f{1000, 260};
+    f.right = 320;
     f.x0 = 0;
     f.x1 = std::max(1.0, static_cast<double>(std::max(a.fleet.end_ns, a.thresholds.back().stamp_ns) - origin) / 1e9);
     f.y0 = 0;
@@ -79,6 +79,10 @@ std::string threshold_plot(const Analysis& a) {
                 if (!threshold.empty()) threshold.emplace_back(x, threshold.back().second);
                 threshold.emplace_back(x, f.y(p->threshold * scale));
             }
+        }
+        // The last value holds to the end of the run.
+        for (auto* line : {&delta, &threshold}) {
+            if (!line->empty()) line->emplace_back(f.x(f.x1), line->back().second);
         }
         const char* c = palette[colour % 7];
         s += polyline(delta, fmt::format(R"(stroke="{}" stroke-width="2")", c));

@@ -54,6 +54,11 @@ std::optional<double> ratio(std::uint64_t part, std::uint64_t whole) {
     return static_cast<double>(part) / static_cast<double>(whole);
 }
 
+std::uint32_t rewinds_of(const EpisodeTrace& e) {
+    return static_cast<std::uint32_t>(
+        std::count_if(e.events.begin(), e.events.end(), [](const auto& ev) { return ev.kind() == msg::EVENT_REWIND_DONE; }));
+}
+
 void count(DetectionMetrics& m, const EpisodeTrace& e) {
     if (m.first_start_ns == 0 || e.start_ns < m.first_start_ns) m.first_start_ns = e.start_ns;
     const auto failed = policy_failed(e, m.labels);
@@ -81,8 +86,7 @@ void count(DetectionMetrics& m, const EpisodeTrace& e) {
     m.final_successes += done_in_the_end(e, m.labels) ? 1 : 0;
     m.steps += e.steps.size();
     m.human_steps += e.human_steps();
-    m.rewinds += static_cast<std::uint32_t>(std::count_if(e.events.begin(), e.events.end(),
-                                                          [](const auto& ev) { return ev.kind() == msg::EVENT_REWIND_DONE; }));
+    m.rewinds += rewinds_of(e);
     m.rewound_steps += e.rewound_steps;
     m.takeovers += e.takeovers;
 }
@@ -263,6 +267,15 @@ Analysis analyze(const recording::Recording& recording) {
         if (e.start_ns != 0 && (a.fleet.start_ns == 0 || e.start_ns < a.fleet.start_ns)) a.fleet.start_ns = e.start_ns;
         a.fleet.end_ns = std::max(a.fleet.end_ns, e.end_ns);
     }
+    for (const auto& e : a.episodes) {
+        ++a.fleet.episodes;
+        a.fleet.steps += e.steps.size();
+        a.fleet.human_steps += e.human_steps();
+        a.fleet.rewinds += rewinds_of(e);
+        a.fleet.rewound_steps += e.rewound_steps;
+        a.fleet.takeovers += e.takeovers;
+    }
+    a.fleet.human_intervention_rate = ratio(a.fleet.human_steps, a.fleet.steps);
     queue_metrics(recording, a.fleet);
     latency_metrics(recording, a.fleet);
     operator_metrics(recording, a.fleet);

@@ -196,24 +196,28 @@ nlohmann::json detection_summary(const analysis::DetectionMetrics& m) {
 
 // The fleet's numbers: detection against the ground truth where the
 // recording has it (else the operators' labels, and `labels` says so), the
-// operators' labels under their own key, and the fleet's work.
+// operators' labels under their own key, and the fleet's work over every
+// recorded episode.
 nlohmann::json fleet_summary(const analysis::Analysis& a) {
     const auto operators = fleet_metrics(a.operator_groups);
     const auto m = a.truth_groups.empty() ? operators : fleet_metrics(a.truth_groups);
-    double busy_s = 0.0;
-    for (const auto& o : a.fleet.operators) busy_s += o.busy_s;
     nlohmann::json summary = detection_summary(m);
+    // The fleet's work counts every recorded episode, whatever its labels.
+    const auto& f = a.fleet;
+    double busy_s = 0.0;
+    for (const auto& o : f.operators) busy_s += o.busy_s;
     summary.update({{"operator_labels", detection_summary(operators)},
-                    {"intervention_rate", optional(m.human_intervention_rate)},
-                    {"operator_occupancy", optional(a.fleet.occupancy)},
-                    {"rewinds", m.rewinds},
-                    {"takeovers", m.takeovers},
-                    {"steps", m.steps},
-                    {"human_steps", m.human_steps},
+                    {"recorded_episodes", f.episodes},
+                    {"intervention_rate", optional(f.human_intervention_rate)},
+                    {"operator_occupancy", optional(f.occupancy)},
+                    {"rewinds", f.rewinds},
+                    {"takeovers", f.takeovers},
+                    {"steps", f.steps},
+                    {"human_steps", f.human_steps},
                     {"operator_busy_s", busy_s},
-                    {"duration_s", static_cast<double>(a.fleet.end_ns - a.fleet.start_ns) / 1e9},
-                    {"queue_wait_p50_ms", a.fleet.queue_wait_ms.p50},
-                    {"alert_latency_p50_ms", a.fleet.alert_latency_ms.p50}});
+                    {"duration_s", static_cast<double>(f.end_ns - f.start_ns) / 1e9},
+                    {"queue_wait_p50_ms", f.queue_wait_ms.p50},
+                    {"alert_latency_p50_ms", f.alert_latency_ms.p50}});
     if (!a.thresholds.empty()) {
         std::map<std::string, std::pair<double, double>> deltas;  // per calibration: first and last δ
         for (const auto& t : a.thresholds) {

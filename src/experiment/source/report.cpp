@@ -109,9 +109,12 @@ std::string live_detection_table(const AdaptationStudy& study) {
     for (const auto& r : study.rounds) {
         const auto& d = r.deployment;
         const auto operators = d.value("operator_labels", nlohmann::json());
+        // The round's own policy version (earlier versions' calibrations are recorded too).
         std::string deltas;
         const auto calibrations = d.value("calibrations", nlohmann::json::object());
+        const std::string own = r.task + "/" + r.policy_version + "/";
         for (const auto& [key, c] : calibrations.items()) {
+            if (key.rfind(own, 0) != 0) continue;
             deltas += fmt::format("{}{:.1f} → {:.1f}", deltas.empty() ? "" : ", ", c["delta_first"].get<double>(),
                                   c["delta_last"].get<double>());
         }
@@ -185,7 +188,7 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
             if (!busy.empty()) h += bar_plot(task + ": human intervention time (s)", values(busy), rounds, "{:.0f}");
         }
         h += "</div>\n<table><tr><th>arm</th><th>task</th><th>round</th><th>policy SR (offline)</th><th>95 % CI</th>"
-             "<th>episodes</th><th>final SR (task done)</th><th>policy-alone SR (truth, deployed)</th><th>human intervention rate</th>"
+             "<th>episodes</th><th>final SR</th><th>policy-alone SR (deployed)</th><th>human intervention rate</th>"
              "<th>human time (s)</th><th>human steps</th><th>takeovers</th><th>rewinds</th><th>duration (s)</th>"
              "<th>training samples</th></tr>\n";
         for (const auto& r : study.rounds) {
@@ -200,7 +203,9 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
                 fixed(number(d, "takeovers"), "{:.0f}"), fixed(number(d, "rewinds"), "{:.0f}"), fixed(number(d, "duration_s"), "{:.0f}"),
                 r.training_samples);
         }
-        h += "</table>\n" + live_detection_table(study);
+        h += "</table>\n<p>Final and policy-alone success rates of the deployments are against the ground truth (the "
+             "task done; would the policy alone have finished), as their summaries' <code>labels</code> say.</p>\n" +
+             live_detection_table(study);
     }
     h += detection_table(detection);
     return h + "</body></html>\n";

@@ -3,7 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <map>
+#include <deque>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -27,8 +27,25 @@ EpisodeKey key_of(const std::string& robot, const msg::EpisodeRef& ref) {
     return {robot, ref.task().to_string(), ref.policy_version().to_string(), ref.episode()};
 }
 
-// Alerted episodes remembered per robot: enough for every episode still running.
-constexpr std::size_t alerted_kept = 4096;
+// Episodes remembered, oldest forgotten first: far more than run at once.
+class RecentEpisodes {
+public:
+    bool insert(const EpisodeKey& key) {
+        if (!keys_.insert(key).second) return false;
+        order_.push_back(key);
+        if (order_.size() > kept) {
+            keys_.erase(order_.front());
+            order_.pop_front();
+        }
+        return true;
+    }
+    bool contains(const EpisodeKey& key) const { return keys_.contains(key); }
+
+private:
+    static constexpr std::size_t kept = 4096;
+    std::set<EpisodeKey> keys_;
+    std::deque<EpisodeKey> order_;
+};
 
 }  // namespace
 
@@ -50,13 +67,13 @@ public:
             if (!info.valid_data) return;
             std::lock_guard lock(mutex_);
             alerted_.insert(key_of(a.robot_id().to_string(), a.episode()));
-            while (alerted_.size() > alerted_kept) alerted_.erase(alerted_.begin());
         };
         dds::ReaderOptions<msg::EpisodeEvent> events;
         events.on_sample = [this](const msg::EpisodeEvent& e, const fdds::SampleInfo& info) {
-            // The robot's own end of an episode that no verdict ended.
+            // The robot's own end at the step cap, of an episode that ended while the reviewer
+            // watched (a late-joining reviewer does not judge the robots' history again).
             if (!info.valid_data || e.kind() != msg::EVENT_EPISODE_END || e.source_id() != e.robot_id() ||
-                e.verdict() != msg::VERDICT_NONE) {
+                e.end_reason() != msg::END_STEP_CAP || e.verdict() != msg::VERDICT_NONE || e.stamp_ns() < started_ns_) {
                 return;
             }
             std::lock_guard lock(mutex_);
@@ -73,14 +90,10 @@ public:
 
     void run(const std::function<bool()>& stop) {
         while (!stop()) {
-            std::vector<msg::EpisodeEvent> ended;
-            {
-                std::lock_guard lock(mutex_);
-                ended.swap(ended_);
-            }
-            for (const auto& e : ended) review(e);
+            review_ended();
             std::this_thread::sleep_for(std::chrono::milliseconds(20));
         }
+        review_ended();  // what came in meanwhile
     }
 
     ReviewerCounters counters() const {
@@ -95,10 +108,20 @@ public:
     }
 
 private:
+    void review_ended() {
+        std::vector<msg::EpisodeEvent> ended;
+        {
+            std::lock_guard lock(mutex_);
+            ended.swap(ended_);
+        }
+        for (const auto& e : ended) review(e);
+    }
+
     void review(const msg::EpisodeEvent& end) {
         const std::string robot = end.robot_id().to_string();
+        const EpisodeKey key = key_of(robot, end.episode());
         if (!end.truth().known()) {
-            // A stopped episode, or a robot that cannot tell how it went: a person would have to watch it.
+            // A robot that cannot tell how it went: a person would have to watch it.
             std::lock_guard lock(mutex_);
             ++counters_.without_truth;
             return;
@@ -106,7 +129,8 @@ private:
         bool alerted = false;
         {
             std::lock_guard lock(mutex_);
-            alerted = alerted_.erase(key_of(robot, end.episode())) > 0;
+            if (!reviewed_.insert(key)) return;  // the same end again
+            alerted = alerted_.contains(key);
         }
         const msg::Verdict verdict = judgement_.review(end.truth().task_done(), alerted);
         msg::EpisodeEvent v;
@@ -141,7 +165,9 @@ private:
     std::optional<dds::Reader<msg::FailureAlert>> alert_reader_;
     std::optional<dds::Reader<msg::EpisodeEvent>> event_reader_;
     mutable std::mutex mutex_;
-    std::set<EpisodeKey> alerted_;
+    const std::int64_t started_ns_ = now_ns();
+    RecentEpisodes alerted_;
+    RecentEpisodes reviewed_;
     std::vector<msg::EpisodeEvent> ended_;
     ReviewerCounters counters_;
 };

@@ -103,7 +103,8 @@ struct Builder {
                     trace.operators.insert(e.source_id().to_string());
                     break;
                 case msg::EVENT_VERDICT:
-                    if (e.source_id().to_string() != trace.id.robot_id) {
+                    // A verdict after the end is a reviewer's, who took no part in the episode.
+                    if (e.source_id().to_string() != trace.id.robot_id && !trace.ended) {
                         trace.operators.insert(e.source_id().to_string());
                     }
                     if (e.verdict() == msg::VERDICT_FALSE_ALARM) {

@@ -280,11 +280,12 @@ RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop,
         }
         std::this_thread::sleep_until(next);
     }
-    // A reviewer's verdict on the last episode is on its way: the store keeps it.
+    // A simulated reviewer's verdict on the last episode is on its way: the store keeps it.
     const auto review_deadline = clock::now() + std::chrono::duration<double>(config_.review_wait_s);
     while (!stop() && rollout_->awaiting_review() && clock::now() < review_deadline) {
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
         drain_inbox(now_ns());
+        after_cycle();  // the watchdog
     }
     const std::int64_t now = now_ns();
     drain_inbox(now);

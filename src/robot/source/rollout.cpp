@@ -678,7 +678,7 @@ void Rollout::end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict 
     }
     unjudged_.reset();
     if (verdict == msg::VERDICT_NONE) {
-        unjudged_ = Unjudged{ref_, store_ ? store_->directory() : std::string(), summary};
+        unjudged_ = Unjudged{ref_, store_ ? store_->directory() : std::string(), summary, truth.known()};
     }
     if (store_) {
         store_result(store_->finish(summary));
@@ -703,6 +703,9 @@ void Rollout::record_review(const msg::EpisodeEvent& verdict) {
     Unjudged ended = std::move(*unjudged_);
     unjudged_.reset();  // the first verdict judges it
     ++counters_.reviews;
+    if (verdict.verdict() == msg::VERDICT_SUCCESS) {
+        ++counters_.successes;
+    }
     spdlog::info("robot '{}': episode {} reviewed by '{}': {}", settings_.robot_id, ended.ref.episode(),
                  verdict.source_id().to_string(), dds::verdict_name(verdict.verdict()));
     if (ended.directory.empty()) {

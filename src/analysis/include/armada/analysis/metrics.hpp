@@ -80,6 +80,10 @@ struct OperatorTimeline {
 };
 
 struct FleetMetrics {
+    // The work over every recorded episode, labelled or not.
+    std::uint32_t episodes = 0, rewinds = 0, rewound_steps = 0, takeovers = 0;
+    std::uint64_t steps = 0, human_steps = 0;
+    std::optional<double> human_intervention_rate;
     std::uint64_t requests = 0, served = 0, unserved = 0;
     Distribution queue_wait_ms;     // request enqueued -> assignment active
     Distribution alert_latency_ms;  // embedding stamped -> alert stamped

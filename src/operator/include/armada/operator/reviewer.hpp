@@ -1,7 +1,8 @@
 #pragma once
 
-// A simulated reviewer: the person who looks at every episode that ended
-// without anybody's verdict (the step cap) and says how it went. A failure no
+// A simulated reviewer: the person who looks at every episode that ends at
+// the step cap without anybody's verdict while it watches, and says how it
+// went (once per episode). A failure no
 // alert was raised for is a missed failure, which lowers FLOAT's threshold
 // (adaptive δ). It judges from the ground truth the robot carries on its
 // EPISODE_END event (the simulation's; a real robot carries none, and then

@@ -131,8 +131,9 @@ public:
     // policy, left alone from there, have finished? nullopt before an alert
     // and on backends that cannot tell (the sim_state debug topic carries it).
     std::optional<bool> alert_counterfactual() const { return alert_counterfactual_; }
-    // The last episode ended without a verdict and no reviewer has judged it yet.
-    bool awaiting_review() const { return unjudged_.has_value(); }
+    // The last episode ended without a verdict, carried its ground truth (a
+    // simulated reviewer judges from it) and nobody has judged it yet.
+    bool awaiting_review() const { return unjudged_ && unjudged_->truth_known; }
     // The last store problem, empty when none (the node reports it once).
     const std::string& store_problem() const { return store_problem_; }
 
@@ -206,6 +207,7 @@ private:
         msg::EpisodeRef ref;
         std::string directory;  // its store folder, empty when none
         nlohmann::json summary;
+        bool truth_known = false;
     };
     std::optional<Unjudged> unjudged_;
 
