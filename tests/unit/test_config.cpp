@@ -176,6 +176,20 @@ TEST_CASE("an operator serving more tasks than fit in OperatorStatus is refused"
     CHECK(loaded.error().message == path + ":2:8: tasks: at most 8 tasks, got 9");
 }
 
+TEST_CASE("an operator's judgement error outside [0, 1] and a robot's negative review wait are refused") {
+    const std::string text = "operator_id: op\njudgement_error: 1.5\n";
+    const std::string path = write_yaml("judgement", text);
+    auto loaded = config::load_operator_config(path);
+    REQUIRE_FALSE(loaded.ok());
+    CHECK(loaded.error().message == path + ":2:18: judgement_error: must be between 0 and 1, got 1.5");
+    const std::string robot = valid_robot + "review_wait_s: -1\n";
+    CHECK(robot_error("review-wait", robot) ==
+          write_yaml("review-wait", robot) + ":3:16: review_wait_s: must be between 0 and 3600, got -1");
+    auto fine = config::load_operator_config(write_yaml("judgement-fine", "operator_id: op\njudgement_error: 0.1\n"));
+    REQUIRE(fine.ok());
+    CHECK(fine->judgement_error == 0.1);
+}
+
 TEST_CASE("ARMADA_DOMAIN_ID and ARMADA_DDS_PROFILE override the file, and bad values are named") {
     const std::string path = write_yaml("env", valid_robot);
     setenv("ARMADA_DOMAIN_ID", "42", 1);
