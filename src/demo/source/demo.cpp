@@ -173,25 +173,21 @@ analysis::DetectionMetrics fleet_metrics(const std::vector<analysis::DetectionMe
     return analysis::combine(groups, "fleet");
 }
 
+// One kind of label's figures under the demo's names (README): success_rate
+// is done in the end, with help; policy_success_rate the policy's alone.
 nlohmann::json detection_summary(const analysis::DetectionMetrics& m) {
-    return {{"labels", analysis::labels_name(m.labels)},
-            {"episodes", m.episodes},
-            {"failures", m.failures},
-            {"successes", m.successes},
-            {"true_positives", m.true_positives},
-            {"false_positives", m.false_positives},
-            {"unlabelled", m.unlabelled + m.unfinished + m.discarded},
-            {"success_rate", optional(m.final_success_rate)},
-            {"success_rate_interval", to_json(m.final_success_rate_interval())},
-            {"policy_success_rate", optional(m.success_rate)},
-            {"policy_success_rate_interval", to_json(m.success_rate_interval())},
-            {"tpr", optional(m.tpr)},
-            {"tpr_interval", to_json(m.tpr_interval())},
-            {"tnr", optional(m.tnr)},
-            {"tnr_interval", to_json(m.tnr_interval())},
-            {"accuracy", optional(m.accuracy)},
-            {"weighted_accuracy", optional(m.weighted_accuracy)},
-            {"sample_tnr", optional(m.sample_tnr)}};
+    const auto all = analysis::to_json(m);
+    nlohmann::json summary;
+    for (const char* key : {"labels", "episodes", "failures", "successes", "true_positives", "false_positives", "tpr",
+                            "tpr_interval", "tnr", "tnr_interval", "accuracy", "weighted_accuracy", "sample_tnr"}) {
+        summary[key] = all[key];
+    }
+    summary["success_rate"] = all["final_success_rate"];
+    summary["success_rate_interval"] = all["final_success_rate_interval"];
+    summary["policy_success_rate"] = all["success_rate"];
+    summary["policy_success_rate_interval"] = all["success_rate_interval"];
+    summary["unlabelled"] = m.unlabelled + m.unfinished + m.discarded;
+    return summary;
 }
 
 // The fleet's numbers: detection against the ground truth where the
