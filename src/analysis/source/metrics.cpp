@@ -54,9 +54,15 @@ std::optional<double> ratio(std::uint64_t part, std::uint64_t whole) {
     return static_cast<double>(part) / static_cast<double>(whole);
 }
 
-std::uint32_t rewinds_of(const EpisodeTrace& e) {
-    return static_cast<std::uint32_t>(
+// The fleet's work in an episode, added to a group's or the whole fleet's counts.
+template <class Counts>
+void add_work(Counts& c, const EpisodeTrace& e) {
+    c.steps += e.steps.size();
+    c.human_steps += e.human_steps();
+    c.rewinds += static_cast<std::uint32_t>(
         std::count_if(e.events.begin(), e.events.end(), [](const auto& ev) { return ev.kind() == msg::EVENT_REWIND_DONE; }));
+    c.rewound_steps += e.rewound_steps;
+    c.takeovers += e.takeovers;
 }
 
 void count(DetectionMetrics& m, const EpisodeTrace& e) {
@@ -84,11 +90,7 @@ void count(DetectionMetrics& m, const EpisodeTrace& e) {
         }
     }
     m.final_successes += done_in_the_end(e, m.labels) ? 1 : 0;
-    m.steps += e.steps.size();
-    m.human_steps += e.human_steps();
-    m.rewinds += rewinds_of(e);
-    m.rewound_steps += e.rewound_steps;
-    m.takeovers += e.takeovers;
+    add_work(m, e);
 }
 
 void finish(DetectionMetrics& m) {
@@ -266,14 +268,8 @@ Analysis analyze(const recording::Recording& recording) {
     for (const auto& e : a.episodes) {
         if (e.start_ns != 0 && (a.fleet.start_ns == 0 || e.start_ns < a.fleet.start_ns)) a.fleet.start_ns = e.start_ns;
         a.fleet.end_ns = std::max(a.fleet.end_ns, e.end_ns);
-    }
-    for (const auto& e : a.episodes) {
         ++a.fleet.episodes;
-        a.fleet.steps += e.steps.size();
-        a.fleet.human_steps += e.human_steps();
-        a.fleet.rewinds += rewinds_of(e);
-        a.fleet.rewound_steps += e.rewound_steps;
-        a.fleet.takeovers += e.takeovers;
+        add_work(a.fleet, e);
     }
     a.fleet.human_intervention_rate = ratio(a.fleet.human_steps, a.fleet.steps);
     queue_metrics(recording, a.fleet);

@@ -91,12 +91,16 @@ std::string bar_plot(const std::string& title, const std::vector<Series>& series
     return s + f.x_label("deployment round") + "</svg>";
 }
 
+// A rate with its interval, as to_json(Estimate) wrote it; null: undefined.
+std::string estimate_cell(const nlohmann::json& estimate) {
+    if (!estimate.is_object()) return "&ndash;";
+    return fmt::format("{:.3f} <small>[{:.3f}, {:.3f}]</small>", estimate["value"].get<double>(), estimate["low"].get<double>(),
+                       estimate["high"].get<double>());
+}
+
+// A deployment summary's rate `key` with its interval (`key`_interval).
 std::string interval_cell(const nlohmann::json& summary, const std::string& key) {
-    if (!summary.is_object() || !summary.contains(key) || !summary[key].is_number()) return "&ndash;";
-    const auto& ci = summary.value(key + "_interval", nlohmann::json());
-    if (!ci.is_object()) return fmt::format("{:.3f}", summary[key].get<double>());
-    return fmt::format("{:.3f} <small>[{:.2f}, {:.2f}]</small>", summary[key].get<double>(), ci["low"].get<double>(),
-                       ci["high"].get<double>());
+    return estimate_cell(summary.is_object() ? summary.value(key + "_interval", nlohmann::json()) : nlohmann::json());
 }
 
 // What the live detector did in each round, by both kinds of label, and where adaptive δ went.
@@ -132,16 +136,12 @@ std::string detection_table(const nlohmann::json& detection) {
     if (!detection.is_object() || !detection.contains("tasks")) return "";
     std::string h = "<h2>Failure detection (simulated rollouts, 95 % intervals)</h2>\n<table><tr><th>task</th><th>detector</th>"
                     "<th>TPR</th><th>TNR</th><th>accuracy</th><th>weighted acc.</th><th>sample TNR</th></tr>\n";
-    const auto cell = [](const nlohmann::json& m) {
-        if (!m.is_object()) return std::string("&ndash;");
-        return fmt::format("{:.3f} <small>[{:.3f}, {:.3f}]</small>", m["value"].get<double>(), m["low"].get<double>(),
-                           m["high"].get<double>());
-    };
     for (const auto& t : detection["tasks"]) {
         for (const auto& d : t["detectors"]) {
             h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                             escape(t["task"].get<std::string>()), escape(d["detector"].get<std::string>()), cell(d["tpr"]),
-                             cell(d["tnr"]), cell(d["accuracy"]), cell(d["weighted_accuracy"]), cell(d["sample_tnr"]));
+                             escape(t["task"].get<std::string>()), escape(d["detector"].get<std::string>()), estimate_cell(d["tpr"]),
+                             estimate_cell(d["tnr"]), estimate_cell(d["accuracy"]), estimate_cell(d["weighted_accuracy"]),
+                             estimate_cell(d["sample_tnr"]));
         }
     }
     return h + "</table>\n";

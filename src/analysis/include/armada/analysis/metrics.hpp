@@ -61,9 +61,6 @@ struct DetectionMetrics {
     Estimate tnr_interval() const { return wilson(true_negatives, successes); }
     Estimate success_rate_interval() const { return wilson(successes, episodes); }
     Estimate final_success_rate_interval() const { return wilson(final_successes, episodes); }
-    Estimate sample_tnr_interval() const {
-        return wilson(static_cast<long long>(true_negative_steps), static_cast<long long>(negative_steps));
-    }
 };
 
 struct BusyInterval {
