@@ -11,6 +11,10 @@ PACKAGES=(
   libzstd-dev zlib1g-dev libsystemd-dev libspnav-dev libblosc-dev libhdf5-dev
   xvfb xdotool chromium fonts-dejavu-core systemd iproute2
   python3 python3-numpy python3-pot python3-onnx python3-zarr python3-h5py python3-zstandard
+  # The learned policy (LibTorch, and python3-torch to load its TorchScript
+  # file from Python); OpenBLAS replaces the reference BLAS that LibTorch's
+  # and numpy's matrix products would otherwise run on (5x faster inference).
+  libtorch-dev python3-torch libopenblas0-openmp
 )
 
 missing=()

@@ -214,3 +214,8 @@ armada_add_test(experiment_tests
     experiment/test_adaptation_study.cpp
   LIBS armada::experiment armada::robot armada::sim armada::dds fmt::fmt nlohmann_json::nlohmann_json
   TIMEOUT 600)
+
+armada_add_test(policy_tests
+  SOURCES policy/test_zarr.cpp policy/test_policy.cpp
+  LIBS armada::policy armada::zarr armada::sim)
+target_compile_definitions(policy_tests PRIVATE ARMADA_DEBIAN_PYTHON="${DEBIAN_PYTHON}")

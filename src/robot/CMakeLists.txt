@@ -9,5 +9,5 @@ add_library(armada::robot ALIAS armada_robot)
 target_include_directories(armada_robot PUBLIC include PRIVATE source)
 target_link_libraries(armada_robot PUBLIC armada::common armada::msgs armada::config armada::fleet
   armada::sim nlohmann_json::nlohmann_json
-  PRIVATE armada::dds spdlog::spdlog fmt::fmt Threads::Threads)
+  PRIVATE armada::policy armada::dds spdlog::spdlog fmt::fmt Threads::Threads)
 armada_set_warnings(armada_robot)

@@ -8,5 +8,5 @@ add_library(armada_sim STATIC
 add_library(armada::sim ALIAS armada_sim)
 target_include_directories(armada_sim PUBLIC include ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(armada_sim PUBLIC armada::common Eigen3::Eigen ${OpenCV_LIBS}
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+  PRIVATE armada::zarr nlohmann_json::nlohmann_json fmt::fmt)
 armada_set_warnings(armada_sim)

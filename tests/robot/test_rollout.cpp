@@ -47,7 +47,7 @@ struct Bench {
         auto created = robot::SimBackend::create("pick_place", settings, 64, 64);
         REQUIRE(created.ok());
         backend = std::move(created).value();
-        auto created_policy = robot::SimPolicy::create(*backend, settings);
+        auto created_policy = robot::SimPolicy::create(*backend, settings, 64, 64);
         REQUIRE(created_policy.ok());
         policy = std::move(created_policy).value();
         robot::RolloutSettings s;

@@ -222,7 +222,7 @@ TEST_CASE("the imitation policy succeeds on a fair share of rollouts, and chunks
     sim::World world(sim::Task::push, 2);
     const auto a = policy.sample_chunk(world.state());
     const auto b = policy.sample_chunk(world.state());
-    CHECK(a.size() == sim::NearestNeighbourPolicy::chunk);
+    CHECK(a.size() == sim::NearestNeighbourPolicy::chunk_steps);
     CHECK(a.front().delta != b.front().delta);
 }
 

@@ -19,6 +19,7 @@
 #include "armada/common/shutdown.hpp"
 #include "armada/operator/reviewer.hpp"
 #include "armada/operator/supervisor.hpp"
+#include "armada/policy/sim_policy.hpp"
 #include "armada/sim/episodes.hpp"
 #include "commands.hpp"
 #include "service_options.hpp"
@@ -47,6 +48,8 @@ struct SimArgs {
     bool json = false;
     std::string episode;
     std::string encoder;  // an ONNX model instead of the random-feature encoder
+    std::string zarr;     // demos: also write them as a ReplayBuffer here
+    std::string policy;   // rollouts: a TorchScript policy instead of nearest-neighbour cloning
 };
 
 // The encoder of --encoder, or the random-feature one of --embedding-dim.
@@ -96,9 +99,10 @@ int run_demos(const SimArgs& args) {
     }
     const int max_steps = args.max_steps > 0 ? args.max_steps : sim::default_max_steps(*task);
     int successes = 0;
+    std::vector<sim::EpisodeRecord> records;
     Progress progress("demonstrations", args.count);
     for (int n = 0; n < args.count; ++n) {
-        const auto record = sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), *encoder, max_steps);
+        auto record = sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), *encoder, max_steps);
         successes += record.success ? 1 : 0;
         const std::string stem = fmt::format("{:04d}", n);
         auto written = sim::write_episode(record, fmt::format("{}/episodes/episode_{}.json", args.output, stem));
@@ -109,11 +113,23 @@ int run_demos(const SimArgs& args) {
             spdlog::error("{}", written.error().message);
             return exit_runtime_failure;
         }
+        if (!args.zarr.empty()) {
+            record.embeddings.clear();  // the ReplayBuffer re-renders the scenes
+            records.push_back(std::move(record));
+        }
         progress.update(n + 1);
+    }
+    if (!args.zarr.empty()) {
+        auto written = sim::write_demonstrations_zarr(records, args.zarr);
+        if (!written) {
+            spdlog::error("--zarr: {}", written.error().message);
+            return exit_runtime_failure;
+        }
     }
     if (args.json) {
         std::cout << nlohmann::json{{"task", args.task}, {"count", args.count}, {"successes", successes},
-                                    {"experts", args.output + "/experts"}}.dump(2)
+                                    {"experts", args.output + "/experts"},
+                                    {"zarr", args.zarr.empty() ? nlohmann::json(nullptr) : nlohmann::json(args.zarr)}}.dump(2)
                   << '\n';
     } else {
         std::cout << fmt::format("{} demonstrations of {} ({} succeeded) in {}/episodes; expert library {}/experts\n",
@@ -122,29 +138,55 @@ int run_demos(const SimArgs& args) {
     return exit_success;
 }
 
+// The policy of --policy (TorchScript) or nearest-neighbour cloning over --demos,
+// and the episode cap: --max-steps, else L (the longest demonstration), else the task's.
+Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> rollout_policy(const SimArgs& args, sim::Task task) {
+    int longest = 0;
+    std::vector<sim::Demonstration> demonstrations;
+    if (!args.demos.empty()) {
+        auto demos = sim::read_episodes(args.demos + "/episodes");
+        if (!demos) return Error{fmt::format("--demos: {}", demos.error().message)};
+        for (const auto& record : demos.value()) {
+            if (record.task != task) {
+                return Error{fmt::format("--demos: {} holds {} demonstrations, not {}", args.demos,
+                                         sim::task_name(record.task), args.task)};
+            }
+            if (record.success) {
+                demonstrations.push_back(record.demonstration);
+                longest = std::max(longest, record.steps());
+            }
+        }
+    }
+    const int max_steps = args.max_steps > 0 ? args.max_steps : (longest > 0 ? longest : sim::default_max_steps(task));
+    if (!args.policy.empty()) {
+        auto model = policy::VisuomotorPolicy::load(args.policy);
+        if (!model) return Error{fmt::format("--policy: {}", model.error().message)};
+        policy::set_threads(1);
+        return std::pair{std::unique_ptr<sim::ImitationPolicy>(
+                             std::make_unique<policy::LearnedSimPolicy>(std::move(model).value(), args.seed)),
+                         max_steps};
+    }
+    if (demonstrations.empty()) {
+        return Error{fmt::format("--demos: {} has no successful demonstration to imitate (or give --policy)",
+                                 args.demos.empty() ? "(none given)" : args.demos)};
+    }
+    return std::pair{std::unique_ptr<sim::ImitationPolicy>(
+                         std::make_unique<sim::NearestNeighbourPolicy>(std::move(demonstrations), args.seed)),
+                     max_steps};
+}
+
 int run_rollouts(const SimArgs& args) {
     const auto task = sim::parse_task(args.task);
     if (!task) {
         spdlog::error("--task: {}", task.error().message);
         return exit_usage_error;
     }
-    auto demos = sim::read_episodes(args.demos + "/episodes");
-    if (!demos) {
-        spdlog::error("--demos: {}", demos.error().message);
+    auto chosen = rollout_policy(args, *task);
+    if (!chosen) {
+        spdlog::error("{}", chosen.error().message);
         return exit_usage_error;
     }
-    std::vector<sim::Demonstration> demonstrations;
-    int longest = 0;
-    for (const auto& record : demos.value()) {
-        if (record.task != *task) {
-            spdlog::error("--demos: {} holds {} demonstrations, not {}", args.demos, sim::task_name(record.task), args.task);
-            return exit_usage_error;
-        }
-        if (record.success) {
-            demonstrations.push_back(record.demonstration);
-            longest = std::max(longest, record.steps());
-        }
-    }
+    auto& [policy, max_steps] = chosen.value();
     if (auto made = prepare_output(args.output); !made) {
         spdlog::error("{}", made.error().message);
         return exit_usage_error;
@@ -161,18 +203,11 @@ int run_rollouts(const SimArgs& args) {
         spdlog::error("--encoder: {}", encoder.error().message);
         return exit_usage_error;
     }
-    if (demonstrations.empty()) {
-        spdlog::error("--demos: {} has no successful demonstration to imitate", args.demos);
-        return exit_usage_error;
-    }
-    sim::NearestNeighbourPolicy policy(std::move(demonstrations), args.seed);
-    // Episodes are capped at L, the longest demonstration: FLOAT's problem size.
-    const int max_steps = args.max_steps > 0 ? args.max_steps : longest;
     int successes = 0;
     std::map<std::string, int> modes;
     Progress progress("rollouts", args.count);
     for (int n = 0; n < args.count; ++n) {
-        const auto record = sim::run_policy_episode(*task, args.seed + static_cast<std::uint32_t>(n), policy, failures,
+        const auto record = sim::run_policy_episode(*task, args.seed + static_cast<std::uint32_t>(n), *policy, failures,
                                                     *encoder, max_steps);
         successes += record.success ? 1 : 0;
         if (!record.success) {
@@ -522,11 +557,16 @@ void add_sim_command(CLI::App& app, Run& run) {
 
     auto* demos = command->add_subcommand("demos", "Scripted demonstrations: DIR/episodes/*.json and the expert library DIR/experts/*.npy");
     task_option(demos);
+    demos->add_option("--zarr", args->zarr, "Also write the successful ones as a zarr ReplayBuffer here (what "
+                                            "`armada policy train` reads)");
     demos->callback([&run, args] { run = [args] { return run_demos(*args); }; });
 
     auto* rollouts = command->add_subcommand("rollouts", "Policy rollouts without DDS: episode_XXXX.npy (embeddings) and .json (ground truth)");
     task_option(rollouts);
-    rollouts->add_option("--demos", args->demos, "Folder written by `armada sim demos`")->required();
+    rollouts->add_option("--demos", args->demos, "Folder written by `armada sim demos`: nearest-neighbour cloning over "
+                                                 "its demonstrations (and L, the episode cap)");
+    rollouts->add_option("--policy", args->policy, "A TorchScript policy (`armada policy train`) instead; it embeds "
+                                                   "with its own latent");
     rollouts->add_option("--slip-rate", args->slip_rate, "Probability of a grasp slip per episode")->check(CLI::Range(0.0, 1.0));
     rollouts->add_option("--knock-over-rate", args->knock_over_rate, "... of knocking the object over")->check(CLI::Range(0.0, 1.0));
     rollouts->add_option("--stall-rate", args->stall_rate, "... of the policy stalling")->check(CLI::Range(0.0, 1.0));

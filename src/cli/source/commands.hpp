@@ -28,6 +28,7 @@ void add_analyze_command(CLI::App& app, Run& run);
 void add_demo_command(CLI::App& app, Run& run);
 void add_export_command(CLI::App& app, Run& run);
 void add_experiment_command(CLI::App& app, Run& run);
+void add_policy_command(CLI::App& app, Run& run);
 
 // `armada float` subcommands in their own files.
 void add_float_serve(CLI::App& parent, Run& run);

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
     cli::add_experiment_command(app, run);
     cli::add_float_command(app, run);
     cli::add_operator_command(app, run);
+    cli::add_policy_command(app, run);
     cli::add_record_command(app, run);
     cli::add_robot_command(app, run);
     cli::add_sim_command(app, run);

@@ -258,6 +258,11 @@ RobotConfig read_robot(MapReader& root) {
     camera.finish();
 
     MapReader sim = root.map("sim");
+    c.sim.policy = sim.optional<std::string>("policy", c.sim.policy, one_of({"nearest_neighbour", "torchscript"}));
+    c.sim.policy_file = sim.optional<std::string>("policy_file", "");
+    if (c.sim.policy == "torchscript" && c.sim.policy_file.empty()) {
+        sim.report("policy_file", "required when sim.policy is torchscript (a file from `armada policy train`)");
+    }
     c.sim.demos = sim.optional<std::string>("demos", "");
     c.sim.seed = static_cast<std::uint32_t>(sim.optional("seed", 1, in_range(0, 1000000000)));
     c.sim.embedding_dim = sim.optional("embedding_dim", c.sim.embedding_dim, in_range(1, 4096));

@@ -43,7 +43,7 @@ Result<ScoredEpisode> score(const sim::EpisodeRecord& record, const std::shared_
         auto& series = scored.index[fc::detector_kind_name(kind)];
         for (int t = 1; t <= record.steps(); ++t) {
             fc::StepInput input{record.embeddings[static_cast<std::size_t>(t - 1)], std::nullopt};
-            const int every = sim::NearestNeighbourPolicy::chunk;
+            const int every = record.sampling.every;
             if ((t - 1) % every == 0 && static_cast<std::size_t>((t - 1) / every) < record.action_samples.size()) {
                 input.actions = fc::ActionBatch{record.action_samples[static_cast<std::size_t>((t - 1) / every)],
                                                 record.sampling.count, record.sampling.horizon, 4};
@@ -128,7 +128,7 @@ DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode
 }
 
 Result<std::vector<sim::EpisodeRecord>> rollouts(sim::Task task, std::uint32_t first_seed, int count,
-                                                 sim::NearestNeighbourPolicy& policy, const DetectionOptions& o,
+                                                 sim::ImitationPolicy& policy, const DetectionOptions& o,
                                                  const sim::Encoder& encoder, int max_steps, const std::string& stage) {
     std::vector<sim::EpisodeRecord> records;
     for (int n = 0; n < count; ++n) {
@@ -143,9 +143,9 @@ Result<std::vector<sim::EpisodeRecord>> rollouts(sim::Task task, std::uint32_t f
 
 Result<DetectionStudy> run_detection(const DetectionOptions& o) {
     if (o.action_samples < 2) return Error{"action samples: STAC needs at least 2 chunks per batch"};
-    if (o.horizon <= sim::NearestNeighbourPolicy::chunk) {
+    if (o.horizon <= sim::NearestNeighbourPolicy::chunk_steps) {
         return Error{fmt::format("horizon: chunks of {} actions do not overlap when {} are executed", o.horizon,
-                                 sim::NearestNeighbourPolicy::chunk)};
+                                 sim::NearestNeighbourPolicy::chunk_steps)};
     }
     DetectionStudy study;
     study.options = o;

@@ -1,5 +1,7 @@
 #include "armada/export/writers.hpp"
 
+#include "armada/zarr/replay_buffer.hpp"
+
 #include <fmt/format.h>
 #include <hdf5.h>
 #include <nlohmann/json.hpp>
@@ -148,76 +150,36 @@ Result<ExportSummary> write_replay_buffer(const std::string& path, const std::ve
                                           const ExportOptions& options) {
     auto staging = Staging::begin(path, options.overwrite);
     if (!staging) return staging.error();
-    const std::string root = staging->path();
-    nlohmann::json tags = nlohmann::json::array();
-    for (const auto& e : episodes) tags.push_back(episode_tags(e, e.rows.size()));
-    for (auto [dir, attrs] : {std::pair{root, nlohmann::json{{"producer", "armada export"}, {"layout", "diffusion_policy.ReplayBuffer"}}},
-                              std::pair{root + "/data", nlohmann::json()},
-                              std::pair{root + "/meta", nlohmann::json{{"episodes", tags}}}}) {
-        if (auto g = create_zarr_group(dir, attrs.is_null() ? "" : attrs.dump(2) + "\n"); !g) return g.error();
-    }
+    auto writer = zarr::ReplayBufferWriter::create(
+        staging->path(), {{"producer", "armada export"}, {"layout", "diffusion_policy.ReplayBuffer"}},
+        {options.compression, options.image_chunk_rows, options.lowdim_chunk_rows});
+    if (!writer) return writer.error();
     FrameDecoder decoder;
     ExportSummary summary;
-    std::optional<ZarrArray> side, wrist;
-    auto lowdim = [&](const std::string& name, const char* dtype, std::size_t width) {
-        return ZarrArray::create(root + "/data/" + name, dtype, width ? std::vector<std::size_t>{width} : std::vector<std::size_t>{},
-                                 options.lowdim_chunk_rows, options.compression);
-    };
-    auto tcp = lowdim("tcp_pose", "<f8", 9);
-    auto gripper = lowdim("gripper", "<f8", 1);
-    auto action = lowdim("action", "<f8", 10);
-    auto mode = lowdim("action_mode", "<i8", 0);
-    auto timestamp = lowdim("timestamp", "<f8", 0);
-    auto step = lowdim("step", "<i8", 0);
-    for (auto* a : {&tcp, &gripper, &action, &mode, &timestamp, &step}) {
-        if (!*a) return a->error();
-    }
-    std::vector<std::int64_t> ends;
     for (const auto& e : episodes) {
         for (const auto& r : e.rows) {
             auto frames = decoder.decode(e, r);
             if (!frames) return frames.error();
-            if (!side) {
-                const std::vector<std::size_t> image{static_cast<std::size_t>(decoder.height()),
-                                                     static_cast<std::size_t>(decoder.width()), 3};
-                auto s = ZarrArray::create(root + "/data/side_cam", "|u1", image, options.image_chunk_rows, options.compression);
-                auto w = ZarrArray::create(root + "/data/wrist_cam", "|u1", image, options.image_chunk_rows, options.compression);
-                if (!s || !w) return !s ? s.error() : w.error();
-                side.emplace(std::move(s).value());
-                wrist.emplace(std::move(w).value());
-            }
-            const std::int64_t m = static_cast<std::int64_t>(r.mode);
-            const std::int64_t t = r.step;
-            const double seconds = static_cast<double>(r.stamp_ns) / 1e9;
-            for (auto result : {side->append(frames->side.data, 1), wrist->append(frames->wrist.data, 1),
-                                tcp->append(r.tcp_pose.data(), 1), gripper->append(&r.gripper, 1),
-                                action->append(r.action.data(), 1), mode->append(&m, 1),
-                                timestamp->append(&seconds, 1), step->append(&t, 1)}) {
-                if (!result) return result.error();
+            zarr::ReplayRow row;
+            row.side = frames->side.data;
+            row.wrist = frames->wrist.data;
+            row.tcp_pose = r.tcp_pose;
+            row.gripper = r.gripper;
+            row.action = r.action;
+            row.action_mode = static_cast<std::int64_t>(r.mode);
+            row.timestamp = static_cast<double>(r.stamp_ns) / 1e9;
+            row.step = r.step;
+            if (auto appended = writer->append(row, decoder.height(), decoder.width()); !appended) {
+                return appended.error();
             }
         }
         count_modes(summary, e);
-        ends.push_back(static_cast<std::int64_t>(summary.rows));
+        writer->end_episode(episode_tags(e, e.rows.size()));
         if (options.progress) options.progress(summary.episodes, episodes.size());
     }
-    if (options.sample_weights) {
-        const auto weights = sirius_weights(episodes);
-        auto w = lowdim("sample_weight", "<f4", 0);
-        if (!w) return w.error();
-        if (auto r = w->append(weights.data(), weights.size()); !r) return r.error();
-        if (auto r = w->close(); !r) return r.error();
-    }
-    auto episode_ends = ZarrArray::create(root + "/meta/episode_ends", "<i8", {}, std::max<std::size_t>(ends.size(), 1),
-                                          options.compression);
-    if (!episode_ends) return episode_ends.error();
-    if (auto r = episode_ends->append(ends.data(), ends.size()); !r) return r.error();
-    for (auto* a : {&*episode_ends, &*tcp, &*gripper, &*action, &*mode, &*timestamp, &*step}) {
-        if (auto r = a->close(); !r) return r.error();
-    }
-    if (side) {
-        for (auto* a : {&*side, &*wrist}) {
-            if (auto r = a->close(); !r) return r.error();
-        }
+    const auto weights = options.sample_weights ? sirius_weights(episodes) : std::vector<float>{};
+    if (auto finished = writer->finish(options.sample_weights ? &weights : nullptr); !finished) {
+        return finished.error();
     }
     summary.image_height = decoder.height();
     summary.image_width = decoder.width();

@@ -67,7 +67,7 @@ Result<void> RobotNode::Impl::start() {
         return backend.error();
     }
     sim_ = std::move(backend).value();
-    auto policy = SimPolicy::create(*sim_, config_.sim);
+    auto policy = SimPolicy::create(*sim_, config_.sim, config_.camera_width, config_.camera_height);
     if (!policy) {
         return policy.error();
     }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "armada/policy/sim_policy.hpp"
 #include "armada/sim/episodes.hpp"
 
 namespace armada::robot {
@@ -122,8 +123,9 @@ void SimBackend::scene_reset(int step) {
     }
 }
 
-Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend,
-                                                     const config::SimBackendSettings& settings) {
+namespace {
+
+Result<std::unique_ptr<sim::ImitationPolicy>> nearest_neighbour(const config::SimBackendSettings& settings) {
     const std::string episodes = settings.demos + "/episodes";
     std::error_code error;
     if (!std::filesystem::is_directory(episodes, error)) {
@@ -144,6 +146,33 @@ Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend,
     if (demos.empty()) {
         return Error{fmt::format("sim.demos: {} holds no successful demonstration", episodes)};
     }
+    return std::unique_ptr<sim::ImitationPolicy>(
+        std::make_unique<sim::NearestNeighbourPolicy>(std::move(demos), settings.seed));
+}
+
+Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSettings& settings, int camera_width,
+                                                      int camera_height) {
+    auto model = policy::VisuomotorPolicy::load(settings.policy_file);
+    if (!model) {
+        return Error{fmt::format("sim.policy_file: {}", model.error().message)};
+    }
+    policy::set_threads(1);  // one core for the policy; the node's other threads keep theirs
+    policy::SimPolicyOptions options;
+    options.camera_width = camera_width;
+    options.camera_height = camera_height;
+    return std::unique_ptr<sim::ImitationPolicy>(
+        std::make_unique<policy::LearnedSimPolicy>(std::move(model).value(), settings.seed, options));
+}
+
+}  // namespace
+
+Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const config::SimBackendSettings& settings,
+                                                     int camera_width, int camera_height) {
+    auto policy = settings.policy == "torchscript" ? learned(settings, camera_width, camera_height)
+                                                   : nearest_neighbour(settings);
+    if (!policy) {
+        return policy.error();
+    }
     std::optional<sim::Encoder> encoder;
     if (settings.encoder.empty()) {
         encoder.emplace(settings.embedding_dim);
@@ -154,18 +183,18 @@ Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend,
         }
         encoder.emplace(std::move(onnx).value());
     }
-    return std::unique_ptr<SimPolicy>(new SimPolicy(backend, sim::NearestNeighbourPolicy(std::move(demos), settings.seed),
-                                                    std::move(*encoder), settings.action_samples));
+    return std::unique_ptr<SimPolicy>(
+        new SimPolicy(backend, std::move(policy).value(), std::move(*encoder), settings.action_samples));
 }
 
 std::optional<ActionSamples> SimPolicy::sample_actions() {
     const sim::SceneState& state = backend_.world().state();
-    if (action_samples_ < 2 || state.step % sim::NearestNeighbourPolicy::chunk != 0) {
+    if (action_samples_ < 2 || state.step % policy_->chunk() != 0) {
         return std::nullopt;
     }
     constexpr int horizon = 8;
     ActionSamples samples{{}, action_samples_, horizon, 4};
-    for (const auto& chunk : policy_.sample_chunks(state, sim::policy_target(state), action_samples_, horizon, sampler_)) {
+    for (const auto& chunk : policy_->sample_chunks(state, sim::policy_target(state), action_samples_, horizon, sampler_)) {
         for (const auto& a : chunk) {
             samples.values.insert(samples.values.end(), {static_cast<float>(a.delta.x()), static_cast<float>(a.delta.y()),
                                                          static_cast<float>(a.delta.z()), static_cast<float>(a.gripper)});
@@ -175,16 +204,18 @@ std::optional<ActionSamples> SimPolicy::sample_actions() {
 }
 
 MotionCommand SimPolicy::act() {
-    const sim::Action action = sim::policy_action(backend_.world(), policy_);
+    const sim::Action action = sim::policy_action(backend_.world(), *policy_);
     return {backend_.world().state().ee + action.delta, action.gripper};
 }
 
 std::vector<float> SimPolicy::embed(const CameraFrames& frames) {
-    return encoder_.encode({frames.side, frames.wrist}, backend_.world().state());
+    const sim::CameraImages images{frames.side, frames.wrist};
+    auto latent = policy_->embed(images, backend_.world().state());
+    return latent ? std::move(*latent) : encoder_.encode(images, backend_.world().state());
 }
 
 std::optional<bool> SimPolicy::would_succeed(int steps_left) {
-    return sim::policy_would_succeed(backend_.world(), policy_, steps_left);
+    return sim::policy_would_succeed(backend_.world(), *policy_, steps_left);
 }
 
 msg::SimState describe_scene(const sim::SceneState& scene) {

@@ -201,7 +201,7 @@ std::vector<Action> NearestNeighbourPolicy::draw(const std::vector<double>& feat
 }
 
 std::vector<Action> NearestNeighbourPolicy::sample_chunk(const SceneState& state, int target) {
-    return draw(policy_features(state, target), chunk, rng_);
+    return draw(policy_features(state, target), chunk_steps, rng_);
 }
 
 std::vector<std::vector<Action>> NearestNeighbourPolicy::sample_chunks(const SceneState& state, int target, int count,

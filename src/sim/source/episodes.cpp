@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "armada/zarr/replay_buffer.hpp"
+
 namespace armada::sim {
 
 namespace {
@@ -60,7 +62,7 @@ double remaining_work(const SceneState& state) {
     return to_target + 0.5 * to_item;
 }
 
-Action policy_action(World& world, NearestNeighbourPolicy& policy) {
+Action policy_action(World& world, ImitationPolicy& policy) {
     const SceneState& state = world.state();
     const int t = state.step;
     const int target = policy_target(state);
@@ -78,9 +80,10 @@ Action policy_action(World& world, NearestNeighbourPolicy& policy) {
     return policy.act(state, target);
 }
 
-bool policy_would_succeed(World world, NearestNeighbourPolicy policy, int steps_left) {
+bool policy_would_succeed(World world, const ImitationPolicy& policy, int steps_left) {
+    const auto alone = policy.clone();
     for (int t = 0; t < steps_left && !world.success(); ++t) {
-        world.step(policy_action(world, policy));
+        world.step(policy_action(world, *alone));
     }
     return world.success();
 }
@@ -116,7 +119,7 @@ EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& e
     return record;
 }
 
-EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbourPolicy& policy,
+EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy,
                                  const FailureOptions& failures, const Encoder& encoder, int max_steps,
                                  const ActionSampling& sampling) {
     EpisodeRecord record;
@@ -124,19 +127,22 @@ EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbour
     record.seed = seed;
     record.failures = failures;
     record.sampling = sampling;
+    record.sampling.every = policy.chunk();
     World world(task, seed, failures);
     policy.reset();
     std::mt19937 sampler(seed ^ 0x5bac5bacU);
     std::vector<double> work;
     for (int t = 0; t < max_steps && !world.success(); ++t) {
-        if (sampling.count > 0 && t % NearestNeighbourPolicy::chunk == 0) {
+        if (sampling.count > 0 && t % policy.chunk() == 0) {
             record.action_samples.push_back(flatten(
                 policy.sample_chunks(world.state(), policy_target(world.state()), sampling.count, sampling.horizon, sampler)));
         }
         const Action action = policy_action(world, policy);
         world.step(action);
         record.actions.push_back(action);
-        record.embeddings.push_back(encoder.encode(render(world.state()), world.state()));
+        const CameraImages images = render(world.state());
+        auto latent = policy.embed(images, world.state());
+        record.embeddings.push_back(latent ? std::move(*latent) : encoder.encode(images, world.state()));
         work.push_back(remaining_work(world.state()));
     }
     record.success = world.success();
@@ -180,7 +186,7 @@ Result<void> write_episode(const EpisodeRecord& record, const std::string& json_
     if (record.sampling.count > 0) {
         out["action_samples"] = {{"count", record.sampling.count},
                                  {"horizon", record.sampling.horizon},
-                                 {"every", NearestNeighbourPolicy::chunk}};
+                                 {"every", record.sampling.every}};
     }
     if (record.expert) {
         nlohmann::json features = nlohmann::json::array();
@@ -244,6 +250,7 @@ Result<EpisodeRecord> read_episode(const std::string& json_path) {
         if (in.contains("action_samples")) {
             record.sampling.count = in["action_samples"].at("count").get<int>();
             record.sampling.horizon = in["action_samples"].at("horizon").get<int>();
+            record.sampling.every = in["action_samples"].value("every", NearestNeighbourPolicy::chunk_steps);
         }
         const auto& actions = in.at("actions");
         const bool weighted = in.contains("weights");
@@ -305,6 +312,49 @@ cv::Mat contact_sheet(const EpisodeRecord& record, int columns) {
                     cv::Scalar(230, 230, 230), 1);
     }
     return sheet;
+}
+
+Result<int> write_demonstrations_zarr(const std::vector<EpisodeRecord>& records, const std::string& path,
+                                      int camera_width, int camera_height) {
+    std::error_code ec;
+    if (std::filesystem::exists(path, ec)) {
+        std::filesystem::remove_all(path, ec);
+        if (ec) return Error{fmt::format("{}: cannot replace: {}", path, ec.message())};
+    }
+    auto writer = zarr::ReplayBufferWriter::create(
+        path, {{"producer", "armada sim demos"}, {"layout", "diffusion_policy.ReplayBuffer"}}, {});
+    if (!writer) return writer.error();
+    int episodes = 0;
+    for (const auto& record : records) {
+        if (!record.expert || !record.success || record.demonstration.size() != record.actions.size()) continue;
+        const auto states = replay(record);
+        for (std::size_t t = 0; t < record.actions.size(); ++t) {
+            const SceneState& s = states[t];
+            const auto images = render(s, camera_width, camera_height);
+            cv::Mat side, wrist;
+            cv::cvtColor(images.side, side, cv::COLOR_BGR2RGB);
+            cv::cvtColor(images.wrist, wrist, cv::COLOR_BGR2RGB);
+            zarr::ReplayRow row;
+            row.side = side.data;
+            row.wrist = wrist.data;
+            const auto rot6d = rot6d_from_yaw(s.ee_yaw);
+            row.tcp_pose = {s.ee.x(), s.ee.y(), s.ee.z(), rot6d[0], rot6d[1], rot6d[2], rot6d[3], rot6d[4], rot6d[5]};
+            row.gripper = s.gripper;
+            const Action& intended = record.demonstration[t].action;
+            const Vec3 target = s.ee + intended.delta;
+            row.action = {target.x(), target.y(), target.z(), rot6d[0], rot6d[1], rot6d[2], rot6d[3], rot6d[4], rot6d[5],
+                          intended.gripper};
+            row.action_mode = 0;  // HUMAN: a demonstration
+            row.timestamp = static_cast<double>(t) * World::dt;
+            row.step = static_cast<std::int64_t>(t);
+            if (auto appended = writer->append(row, camera_height, camera_width); !appended) return appended.error();
+        }
+        writer->end_episode({{"task", task_name(record.task)}, {"seed", record.seed}, {"verdict", "success"},
+                             {"rows", record.actions.size()}, {"source", record.source}});
+        ++episodes;
+    }
+    if (auto finished = writer->finish(); !finished) return finished.error();
+    return episodes;
 }
 
 }  // namespace armada::sim

@@ -95,6 +95,10 @@ struct Workspace {
 // The simulation backend's world: where its policy's demonstrations are and
 // which failures it injects (docs/sim.md).
 struct SimBackendSettings {
+    // nearest_neighbour: cloning over the demonstrations of `demos`;
+    // torchscript: the learned visuomotor policy of `policy_file` (armada policy train).
+    std::string policy = "nearest_neighbour";
+    std::string policy_file;
     std::string demos;                       // folder from `armada sim demos` (episodes/*.json)
     std::uint32_t seed = 1;                  // episode n runs the scene of seed + n
     int embedding_dim = 64;                  // the random-feature encoder's (as `armada sim demos --embedding-dim`)

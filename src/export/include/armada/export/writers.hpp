@@ -22,9 +22,11 @@
 
 #include "armada/common/result.hpp"
 #include "armada/export/dataset.hpp"
-#include "armada/export/zarr_array.hpp"
+#include "armada/zarr/zarr_array.hpp"
 
 namespace armada::exporter {
+
+using zarr::Compression;
 
 struct ExportOptions {
     Compression compression = Compression::blosc_zstd;  // HDF5: gzip when not none

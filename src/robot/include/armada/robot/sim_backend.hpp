@@ -1,8 +1,9 @@
 #pragma once
 
 // The simulation behind RobotBackend: the tabletop world of armada::sim with
-// its cameras, and its nearest-neighbour imitation policy with the random
-// feature (or ONNX) encoder. One World step per control period.
+// its cameras, and the policy that drives it: the learned visuomotor policy
+// (TorchScript, embedding with its own latent) or nearest-neighbour cloning
+// with the random-feature (or ONNX) encoder. One World step per control period.
 
 #include <memory>
 #include <string>
@@ -60,13 +61,15 @@ private:
 
 class SimPolicy final : public Policy {
 public:
-    // Reads the demonstrations of `demos` (from `armada sim demos`).
+    // sim.policy torchscript: loads policy_file; nearest_neighbour: reads the
+    // demonstrations of `demos` (from `armada sim demos`).
     static Result<std::unique_ptr<SimPolicy>> create(SimBackend& backend,
-                                                     const config::SimBackendSettings& settings);
+                                                     const config::SimBackendSettings& settings,
+                                                     int camera_width, int camera_height);
 
     // The sampling noise follows the episode's seed: an episode depends on its own seed only.
     void start_episode(std::uint32_t /*episode*/) override {
-        policy_.reseed(backend_.episode_seed());
+        policy_->reseed(backend_.episode_seed());
         sampler_.seed(backend_.episode_seed() ^ 0x5bac5bacU);
     }
     MotionCommand act() override;
@@ -75,12 +78,13 @@ public:
     std::optional<bool> would_succeed(int steps_left) override;
 
 private:
-    SimPolicy(SimBackend& backend, sim::NearestNeighbourPolicy policy, sim::Encoder encoder, int action_samples)
+    SimPolicy(SimBackend& backend, std::unique_ptr<sim::ImitationPolicy> policy, sim::Encoder encoder,
+              int action_samples)
         : backend_(backend), policy_(std::move(policy)), encoder_(std::move(encoder)), action_samples_(action_samples) {}
 
     SimBackend& backend_;
-    sim::NearestNeighbourPolicy policy_;
-    sim::Encoder encoder_;
+    std::unique_ptr<sim::ImitationPolicy> policy_;
+    sim::Encoder encoder_;    // stands in where the policy has no latent of its own
     int action_samples_;      // chunks per published batch; 0: none
     std::mt19937 sampler_;    // the batches' own draws: the executed rollout does not change
 };

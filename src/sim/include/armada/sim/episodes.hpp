@@ -15,11 +15,12 @@
 namespace armada::sim {
 
 // Batches of action chunks the policy predicts, sampled without executing
-// them every NearestNeighbourPolicy::chunk steps (before that step's action):
+// them every chunk() steps of the policy (before that step's action):
 // what STAC compares.
 struct ActionSampling {
     int count = 0;    // chunks per batch; 0: none
     int horizon = 8;  // actions per chunk (the prediction horizon)
+    int every = NearestNeighbourPolicy::chunk_steps;  // steps between batches: the policy's chunk()
 };
 
 struct EpisodeRecord {
@@ -45,7 +46,7 @@ int default_max_steps(Task task);
 // The policy's action for the world's next step, with the episode's injected
 // policy failures (wrong target, stall) applied: offline rollouts and the
 // robot node's simulation backend run the same policy.
-Action policy_action(World& world, NearestNeighbourPolicy& policy);
+Action policy_action(World& world, ImitationPolicy& policy);
 
 // The object the policy goes for: a distractor once a planned wrong-target failure strikes.
 int policy_target(const SceneState& state);
@@ -56,10 +57,11 @@ double remaining_work(const SceneState& state);
 // Ground truth for a live rollout that a human interrupted: whether the policy,
 // left alone from this scene (copies of world and policy), finishes the task
 // within steps_left.
-bool policy_would_succeed(World world, NearestNeighbourPolicy policy, int steps_left);
+bool policy_would_succeed(World world, const ImitationPolicy& policy, int steps_left);
 
 EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps);
-EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, NearestNeighbourPolicy& policy,
+// Embeddings: the policy's own latent where it has one, else the encoder's.
+EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy,
                                  const FailureOptions& failures, const Encoder& encoder, int max_steps,
                                  const ActionSampling& sampling = {});
 
@@ -71,6 +73,13 @@ Result<EpisodeRecord> read_episode(const std::string& json_path);
 
 // Every episode_*.json in a folder, in name order.
 Result<std::vector<EpisodeRecord>> read_episodes(const std::string& folder);
+
+// Successful demonstrations as a Diffusion Policy ReplayBuffer (the layout
+// `armada export` writes): row i is the scene after step i seen by both
+// cameras (RGB), the arm's pose, and the expert's intended action from there
+// as an absolute target; action_mode HUMAN. What `armada policy train` reads.
+Result<int> write_demonstrations_zarr(const std::vector<EpisodeRecord>& records, const std::string& path,
+                                      int camera_width = 96, int camera_height = 96);
 
 // A grid of side and wrist frames across the episode, for a person to look at.
 cv::Mat contact_sheet(const EpisodeRecord& record, int columns = 8);

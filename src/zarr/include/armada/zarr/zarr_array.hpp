@@ -12,7 +12,7 @@
 
 #include "armada/common/result.hpp"
 
-namespace armada::exporter {
+namespace armada::zarr {
 
 enum class Compression { none, blosc_zstd };
 
@@ -38,6 +38,27 @@ private:
 };
 
 // A zarr group: the folder and its .zgroup, attributes (.zattrs) when given.
-Result<void> create_zarr_group(const std::string& directory, const std::string& attributes_json = "");
+Result<void> create_group(const std::string& directory, const std::string& attributes_json = "");
 
-}  // namespace armada::exporter
+}  // namespace armada::zarr
+
+namespace armada::zarr {
+
+// A whole zarr v2 array read back into memory: the reading side of ZarrArray,
+// for arrays made by armada or by zarr-python (C order, no filters, chunks
+// split along the first axis only, raw or Blosc-compressed chunks).
+struct ZarrData {
+    std::string dtype;                // numpy notation: "|u1", "<f4", "<f8", "<i8", ...
+    std::vector<std::size_t> shape;   // [rows, ...]
+    std::vector<std::uint8_t> bytes;  // C order, rows x row size
+    std::size_t rows() const { return shape.empty() ? 0 : shape.front(); }
+    std::size_t row_size() const;     // elements per row
+};
+
+Result<ZarrData> read_zarr_array(const std::string& directory);
+
+// The array's values as doubles / integers, whatever its numeric dtype.
+Result<std::vector<double>> to_doubles(const ZarrData& data, const std::string& name);
+Result<std::vector<std::int64_t>> to_integers(const ZarrData& data, const std::string& name);
+
+}  // namespace armada::zarr

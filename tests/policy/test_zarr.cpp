@@ -1,0 +1,101 @@
+// The zarr reader and the ReplayBuffer layout: what the writer writes reads
+// back exactly, raw or Blosc-compressed; broken stores fail with the file named.
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "armada/zarr/replay_buffer.hpp"
+#include "process.hpp"
+
+namespace fs = std::filesystem;
+using namespace armada;
+
+namespace {
+
+// Two episodes of 3 and 2 rows of 4 x 5 images whose bytes encode row and camera.
+std::string write_buffer(const std::string& name, zarr::Compression compression) {
+    const std::string dir = test::scratch_dir(name) + "/buffer.zarr";
+    auto writer = zarr::ReplayBufferWriter::create(dir, {{"producer", "test"}}, {compression, 2, 3});
+    REQUIRE(writer.ok());
+    for (int r = 0; r < 5; ++r) {
+        std::vector<std::uint8_t> side(4 * 5 * 3, static_cast<std::uint8_t>(10 + r));
+        std::vector<std::uint8_t> wrist(4 * 5 * 3, static_cast<std::uint8_t>(100 + r));
+        zarr::ReplayRow row;
+        row.side = side.data();
+        row.wrist = wrist.data();
+        row.tcp_pose = {0.1 * r, 0.2, 0.3, 1, 0, 0, 0, -1, 0};
+        row.gripper = r % 2;
+        row.action = {0.1 * r + 0.01, 0.2, 0.3, 1, 0, 0, 0, -1, 0, 1.0};
+        row.action_mode = r < 3 ? 0 : 3;
+        row.step = r;
+        REQUIRE(writer->append(row, 4, 5).ok());
+        if (r == 2 || r == 4) writer->end_episode({{"episode", r}});
+    }
+    const std::vector<float> weights{1, 1, 1, 2, 2};
+    REQUIRE(writer->finish(&weights).ok());
+    return dir;
+}
+
+}  // namespace
+
+TEST_CASE("a replay buffer reads back as written, raw and blosc-compressed") {
+    for (auto compression : {zarr::Compression::none, zarr::Compression::blosc_zstd}) {
+        const auto dir = write_buffer(compression == zarr::Compression::none ? "zarr-raw" : "zarr-blosc", compression);
+        auto buffer = zarr::read_replay_buffer(dir);
+        REQUIRE(buffer.ok());
+        CHECK(buffer->rows == 5);
+        CHECK(buffer->height == 4);
+        CHECK(buffer->width == 5);
+        CHECK(buffer->episode_ends == std::vector<std::int64_t>{3, 5});
+        CHECK(buffer->side[4 * 5 * 3 * 4] == 14);   // row 4's first byte
+        CHECK(buffer->wrist[4 * 5 * 3 * 2 + 7] == 102);
+        CHECK(buffer->tcp_pose[9 * 3] == Approx(0.3));
+        CHECK(buffer->action[10 * 4 + 9] == 1.0);
+        CHECK(buffer->gripper == std::vector<double>{0, 1, 0, 1, 0});
+        CHECK(buffer->action_mode == std::vector<std::int64_t>{0, 0, 0, 3, 3});
+        CHECK(buffer->sample_weight == std::vector<float>{1, 1, 1, 2, 2});
+        REQUIRE(buffer->episodes.is_array());
+        CHECK(buffer->episodes.size() == 2);
+    }
+}
+
+TEST_CASE("a broken replay buffer is refused with the array named") {
+    const auto dir = write_buffer("zarr-broken", zarr::Compression::blosc_zstd);
+    SECTION("a missing array") {
+        fs::remove_all(dir + "/data/action");
+        auto buffer = zarr::read_replay_buffer(dir);
+        REQUIRE_FALSE(buffer.ok());
+        CHECK_THAT(buffer.error().message, Catch::Contains("data/action"));
+    }
+    SECTION("a corrupt chunk") {
+        std::ofstream(dir + "/data/tcp_pose/0.0", std::ios::trunc) << "not blosc";
+        auto buffer = zarr::read_replay_buffer(dir);
+        REQUIRE_FALSE(buffer.ok());
+        CHECK_THAT(buffer.error().message, Catch::Contains("data/tcp_pose/0.0"));
+    }
+    SECTION("metadata that is not JSON") {
+        std::ofstream(dir + "/data/gripper/.zarray", std::ios::trunc) << "{";
+        auto buffer = zarr::read_replay_buffer(dir);
+        REQUIRE_FALSE(buffer.ok());
+        CHECK_THAT(buffer.error().message, Catch::Contains("data/gripper/.zarray"));
+    }
+    SECTION("episode ends that do not cover the rows") {
+        const std::string ends = dir + "/meta/episode_ends";
+        fs::remove_all(ends);
+        auto writer = zarr::ZarrArray::create(ends, "<i8", {}, 2, zarr::Compression::none);
+        REQUIRE(writer.ok());
+        const std::int64_t values[2] = {3, 4};
+        REQUIRE(writer->append(values, 2).ok());
+        REQUIRE(writer->close().ok());
+        auto buffer = zarr::read_replay_buffer(dir);
+        REQUIRE_FALSE(buffer.ok());
+        CHECK_THAT(buffer.error().message, Catch::Contains("episode_ends"));
+    }
+    SECTION("not a folder") {
+        auto buffer = zarr::read_replay_buffer(dir + "/nothing-here");
+        REQUIRE_FALSE(buffer.ok());
+        CHECK_THAT(buffer.error().message, Catch::Contains("nothing-here"));
+    }
+}
