@@ -37,3 +37,8 @@ target_link_libraries(record_bench PRIVATE armada::mcap armada::dds armada::comm
 target_compile_definitions(record_bench PRIVATE ARMADA_BINARY="$<TARGET_FILE:armada>")
 add_dependencies(record_bench armada)
 armada_set_warnings(record_bench)
+
+add_executable(policy_bench policy_bench.cpp)
+target_link_libraries(policy_bench PRIVATE armada::policy armada::zarr armada::sim armada::common CLI11::CLI11
+  nlohmann_json::nlohmann_json fmt::fmt)
+armada_set_warnings(policy_bench)

@@ -145,7 +145,7 @@ add_dependencies(dispatch_process_tests fleet_robots request_peer)
 
 armada_add_test(robot_tests
   SOURCES robot/test_rollout.cpp
-  LIBS armada::robot armada::sim fmt::fmt)
+  LIBS armada::robot armada::policy armada::sim fmt::fmt)
 
 armada_add_test(robot_process_tests
   TIMEOUT 300

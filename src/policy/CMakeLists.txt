@@ -6,7 +6,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 add_library(armada_policy STATIC
   source/visuomotor_policy.cpp
   source/training.cpp
-  source/sim_policy.cpp)
+  source/sim_policy.cpp
+  source/policy_cache.cpp)
 add_library(armada::policy ALIAS armada_policy)
 target_include_directories(armada_policy PUBLIC include ${OpenCV_INCLUDE_DIRS} PRIVATE source)
 target_include_directories(armada_policy SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})

@@ -38,10 +38,15 @@ TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest ne
     int outcomes = 0;
     for (const auto& [mode, n] : task["outcomes"].items()) outcomes += n.get<int>();
     CHECK(outcomes == 40);
-    for (const std::string name : {"float", "stac", "float+stac", "nearest_neighbour"}) {
+    for (const std::string name : {"float", "stac", "float+stac", "nearest_neighbour", "clock"}) {
         INFO(name);
         const auto* d = detector(task, name);
         REQUIRE(d != nullptr);
+        // Caught within K steps of the onset is a subset of caught.
+        if ((*d)["tpr"].is_object()) {
+            CHECK((*d)["tpr_within_window"]["value"].get<double>() <= (*d)["tpr"]["value"].get<double>());
+            CHECK((*d)["delay_steps"].is_object() == ((*d)["tpr"]["value"].get<double>() > 0.0));
+        }
         for (const std::string metric : {"tpr", "tnr", "accuracy", "weighted_accuracy", "sample_tnr"}) {
             INFO(metric);
             const auto& m = (*d)[metric];
@@ -58,6 +63,11 @@ TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest ne
     CHECK(value("float+stac", "tpr") >= std::max(value("float", "tpr"), value("stac", "tpr")));
     CHECK(value("float+stac", "tnr") <= std::min(value("float", "tnr"), value("stac", "tnr")));
     CHECK((*detector(task, "stac"))["percentile"] == 95.0);
+    // The clock's threshold is an episode length: the 90th percentile of the calibration successes'.
+    const double clock = (*detector(task, "clock"))["threshold"].get<double>();
+    CHECK(clock >= 1.0);
+    CHECK(clock <= 160.0);
+    CHECK(detector(task, "float_random_embedding") == nullptr);  // only for the learned policy
     // Per outcome: every test episode counted once, the OR alerting wherever either part does.
     for (const auto& [outcome, n] : task["outcomes"].items()) {
         INFO(outcome);
@@ -74,6 +84,23 @@ TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest ne
     table << std::ifstream(out + "/detection.md").rdbuf();
     const std::string text = table.str();
     CHECK(text.find("| push | stac |") != std::string::npos);
+}
+
+TEST_CASE("the detection study is deterministic under its seed, and --seed draws other scenes") {
+    const auto study = [](const std::string& seed) {
+        const auto run = armada::test::run_armada({"experiment", "detection", "--tasks", "pick_place", "--demos", "6",
+                                                   "--calibration", "10", "--episodes", "12", "--seed", seed, "--json"},
+                                                  180s);
+        REQUIRE(run.exit_code == 0);
+        auto json = nlohmann::json::parse(run.out);
+        for (auto& task : json["tasks"]) task.erase("seconds");
+        return json;
+    };
+    const auto first = study("0");
+    CHECK(study("0") == first);
+    const auto other = study("7");
+    CHECK(other["seed"] == 7);
+    CHECK(other["tasks"] != first["tasks"]);
 }
 
 TEST_CASE("the detection study refuses bad options, naming them") {

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "armada/policy/policy_cache.hpp"
 #include "armada/policy/sim_policy.hpp"
 #include "armada/policy/training.hpp"
 #include "armada/sim/episodes.hpp"
@@ -218,4 +219,41 @@ TEST_CASE("the learned policy drives the simulation from its cameras and embeds 
         CHECK(a.delta.isApprox(b.delta));
         world.step(a);
     }
+}
+
+TEST_CASE("a policy is trained once per request and then loaded from the cache") {
+    const sim::Encoder encoder(8);
+    policy::PolicyRequest request;
+    request.task = "pick_place";
+    for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+        request.demonstrations.push_back(sim::run_expert_episode(sim::Task::pick_place, seed, encoder, 160));
+    }
+    request.shape = tiny();
+    request.training = quick(1);
+    request.camera_width = request.camera_height = 32;
+    request.cache_dir = test::scratch_dir("policy-cache");
+    auto first = policy::cached_policy(request);
+    REQUIRE(first.ok());
+    CHECK(first->trained_now);
+    auto again = policy::cached_policy(request);
+    REQUIRE(again.ok());
+    CHECK_FALSE(again->trained_now);
+    CHECK(again->path == first->path);
+    CHECK(again->policy.metadata().value("task", "") == "pick_place");
+
+    // Other demonstrations are another policy; a damaged entry is trained again.
+    request.demonstrations.pop_back();
+    auto other = policy::cached_policy(request);
+    REQUIRE(other.ok());
+    CHECK(other->trained_now);
+    CHECK(other->path != first->path);
+    std::ofstream(other->path, std::ios::trunc) << "damaged";
+    auto repaired = policy::cached_policy(request);
+    REQUIRE(repaired.ok());
+    CHECK(repaired->trained_now);
+
+    // The library re-embedded by the policy: one latent per step of the demonstration.
+    const auto latents = policy::embed_steps(first->policy, request.demonstrations.front(), 32, 32);
+    CHECK(latents.size() == static_cast<std::size_t>(request.demonstrations.front().steps()));
+    CHECK(latents.front().size() == 16);
 }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "armada/policy/visuomotor_policy.hpp"
 #include "armada/robot/episode_store.hpp"
 #include "armada/robot/rollout.hpp"
 #include "armada/robot/sim_backend.hpp"
@@ -38,16 +39,22 @@ std::string write_demos(const std::string& name) {
 
 // A robot with the simulation, its clock advanced by hand.
 struct Bench {
-    explicit Bench(const std::string& name, const std::string& force = "none", bool store = true) {
+    explicit Bench(const std::string& name, const std::string& force = "none", bool store = true,
+                   const std::string& policy_file = "") {
         dir = write_demos(name);
         armada::config::SimBackendSettings settings;
         settings.demos = dir;
+        if (!policy_file.empty()) {
+            settings.policy = "torchscript";
+            settings.policy_file = policy_file;
+        }
         settings.seed = 7;
         settings.force = force;
         auto created = robot::SimBackend::create("pick_place", settings, 64, 64);
         REQUIRE(created.ok());
         backend = std::move(created).value();
         auto created_policy = robot::SimPolicy::create(*backend, settings, 64, 64);
+        INFO((created_policy.ok() ? std::string() : created_policy.error().message));
         REQUIRE(created_policy.ok());
         policy = std::move(created_policy).value();
         robot::RolloutSettings s;
@@ -493,4 +500,47 @@ TEST_CASE("the episode store reads a torn last line, refuses a corrupted one wit
     auto broken = robot::read_episode(dir);
     REQUIRE_FALSE(broken.ok());
     CHECK_THAT(broken.error().message, Catch::StartsWith(steps + ":9: "));
+}
+
+TEST_CASE("the robot runs the learned policy from a TorchScript file and publishes its latent") {
+    armada::policy::PolicyShape shape;
+    shape.embedding_dim = 24;
+    shape.horizon = 4;
+    shape.image_size = 16;
+    shape.channels = 8;
+    shape.hidden = 32;
+    shape.modes = 2;
+    armada::policy::Normalisation n;
+    n.proprio_std.fill(1.0F);
+    n.action_scale = {0.01F, 0.01F, 0.01F, 0.5F};
+    n.action_offset = {0.0F, 0.0F, 0.0F, 0.5F};
+    auto model = armada::policy::VisuomotorPolicy::create(shape, n, 1);
+    REQUIRE(model.ok());
+    const std::string file = armada::test::scratch_dir("robot-policy-file") + "/policy.pt";
+    REQUIRE(model->save(file).ok());
+
+    Bench bench("torchscript", "none", false, file);
+    bench.run_until([&] { return bench.embeddings.size() >= 6; });
+    CHECK(bench.embeddings.back().embedding().size() == 24);  // the policy's latent, not the 64-d encoder's
+    bool sampled = false;
+    for (const auto& e : bench.embeddings) {
+        if (e.action_sample_count() > 0) {
+            sampled = true;
+            CHECK(e.action_samples().size() == static_cast<std::size_t>(e.action_sample_count()) * e.action_horizon() * 4);
+        }
+    }
+    CHECK(sampled);
+}
+
+TEST_CASE("a robot whose policy file is not a policy is refused at start, naming the key") {
+    const std::string dir = armada::test::scratch_dir("robot-bad-policy");
+    std::ofstream(dir + "/policy.pt") << "not a policy";
+    armada::config::SimBackendSettings settings;
+    settings.policy = "torchscript";
+    settings.policy_file = dir + "/policy.pt";
+    auto backend = robot::SimBackend::create("pick_place", settings, 64, 64);
+    REQUIRE(backend.ok());
+    auto policy = robot::SimPolicy::create(**backend, settings, 64, 64);
+    REQUIRE_FALSE(policy.ok());
+    CHECK_THAT(policy.error().message, Catch::Contains("sim.policy_file"));
 }

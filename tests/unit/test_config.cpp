@@ -147,6 +147,18 @@ TEST_CASE("a workspace whose max is not above its min is refused") {
           path + ":6:10: teleop.workspace.max: every axis of max must be greater than min");
 }
 
+TEST_CASE("a torchscript policy without its file is refused, and an unknown policy lists the choices") {
+    const auto missing = robot_error("policy-file", valid_robot + "sim:\n  policy: torchscript\n");
+    CHECK_THAT(missing, Catch::Contains("sim.policy_file: required when sim.policy is torchscript"));
+    const auto unknown = robot_error("policy-kind", valid_robot + "sim:\n  policy: diffusion\n");
+    CHECK_THAT(unknown, Catch::Contains("sim.policy"));
+    CHECK_THAT(unknown, Catch::Contains("torchscript"));
+    const std::string ok = write_yaml("policy-ok", valid_robot + "sim:\n  policy: torchscript\n  policy_file: /x/p.pt\n");
+    auto loaded = config::load_robot_config(ok);
+    REQUIRE(loaded.ok());
+    CHECK(loaded->sim.policy_file == "/x/p.pt");
+}
+
 TEST_CASE("every problem of a file is reported, not only the first") {
     const std::string text = "task: pick_place\nmax_steps: -1\ncamera:\n  width: 5\n";
     const std::string path = write_yaml("several", text);

@@ -111,6 +111,18 @@ void add_detection(CLI::App& parent, Run& run) {
     command->add_option("--stac-delta", o.stac_delta, "STAC's delta")->check(CLI::Range(0.0, 100.0))->capture_default_str();
     command->add_option("--nn-delta", o.nn_delta, "The nearest-neighbour baseline's delta")
         ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+    command->add_option("--policy", o.policy,
+                        "nearest_neighbour (cloning over object positions, random-feature embeddings) or learned "
+                        "(the visuomotor policy trained on the demonstrations, cached; FLOAT watches its latent)")
+        ->check(CLI::IsMember({"nearest_neighbour", "learned"}))->capture_default_str();
+    command->add_option("--seed", o.seed, "Added to every scene seed (demonstrations, calibration, test)")->capture_default_str();
+    command->add_option("--onset-window", o.onset_window, "K: TPR within K steps of the failure's onset")
+        ->check(CLI::Range(0, 10000))->capture_default_str();
+    command->add_option("--policy-demos", o.policy_demonstrations, "learned: demonstrations it is trained on")
+        ->check(CLI::Range(1, 100000))->capture_default_str();
+    command->add_option("--policy-epochs", o.policy_epochs, "learned: training epochs")->check(CLI::Range(1, 10000))->capture_default_str();
+    command->add_option("--cache", o.cache_dir, "learned: where trained policies are kept (default $ARMADA_CACHE_DIR, "
+                                                "$XDG_CACHE_HOME/armada or ~/.cache/armada)");
     command->add_option("--output", args->output, "Folder for detection.json and detection.md");
     command->add_flag("--json", args->json, "Print the results as JSON");
     command->callback([&run, args] { run = [args] { return run_detection(*args); }; });

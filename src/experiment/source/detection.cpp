@@ -9,6 +9,8 @@
 #include "armada/common/statistics.hpp"
 #include "armada/float/detector.hpp"
 #include "armada/float/expert_library.hpp"
+#include "armada/policy/policy_cache.hpp"
+#include "armada/policy/sim_policy.hpp"
 #include "armada/sim/episodes.hpp"
 
 namespace armada::experiment {
@@ -29,7 +31,26 @@ struct ScoredEpisode {
 const std::vector<fc::DetectorKind> kinds{fc::DetectorKind::float_ot, fc::DetectorKind::stac,
                                           fc::DetectorKind::nearest_neighbour};
 
-Result<ScoredEpisode> score(const sim::EpisodeRecord& record, const std::shared_ptr<const fc::ExpertLibrary>& library) {
+using Library = std::shared_ptr<const fc::ExpertLibrary>;
+
+// FLOAT over one series of embeddings.
+Result<std::vector<double>> float_series(const std::vector<std::vector<float>>& embeddings, const Library& library) {
+    fc::DetectorSpec spec;
+    spec.kind = fc::DetectorKind::float_ot;
+    auto detector = fc::make_detector(spec, library);
+    std::vector<double> series;
+    for (std::size_t t = 0; t < embeddings.size(); ++t) {
+        if (auto appended = detector->append({embeddings[t], std::nullopt}); !appended) return appended.error();
+        auto reading = detector->evaluate();
+        if (!reading) return reading.error();
+        series.push_back(reading->index);
+    }
+    return series;
+}
+
+// `library` holds the same embeddings as the record's; `random_library` the
+// random-feature encoder's, for records that keep those too.
+Result<ScoredEpisode> score(const sim::EpisodeRecord& record, const Library& library, const Library& random_library) {
     ScoredEpisode scored;
     scored.success = record.success;
     scored.steps = record.steps();
@@ -57,6 +78,14 @@ Result<ScoredEpisode> score(const sim::EpisodeRecord& record, const std::shared_
             }
             series.push_back(reading->index);
         }
+    }
+    // The clock: how long the episode has run (its threshold: a calibration success's length).
+    auto& clock = scored.index["clock"];
+    for (int t = 1; t <= record.steps(); ++t) clock.push_back(t);
+    if (random_library && !record.encoder_embeddings.empty()) {
+        auto series = float_series(record.encoder_embeddings, random_library);
+        if (!series) return Error{fmt::format("float on random embeddings: {}", series.error().message)};
+        scored.index["float_random_embedding"] = std::move(series).value();
     }
     return scored;
 }
@@ -104,9 +133,26 @@ std::optional<double> weighted_accuracy_of(const Counts& c) {
     return static_cast<double>(c.detected) / c.failures * sr + static_cast<double>(c.quiet) / c.successes * (1.0 - sr);
 }
 
-DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode>& test, const std::vector<int>& alerts) {
+DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode>& test, const std::vector<int>& alerts,
+                        int window) {
     DetectorResult r;
     r.name = name;
+    std::vector<double> delays;
+    int failures = 0, early = 0;
+    for (std::size_t i = 0; i < test.size(); ++i) {
+        if (test[i].success) continue;
+        ++failures;
+        if (alerts[i] <= 0) continue;
+        const int delay = alerts[i] - std::max(0, test[i].failure_step);
+        delays.push_back(delay);
+        early += delay <= window ? 1 : 0;
+    }
+    r.tpr_within_window = wilson(early, failures);
+    if (!delays.empty()) {
+        r.delay_median = percentile(delays, 50.0);
+        r.delay_q25 = percentile(delays, 25.0);
+        r.delay_q75 = percentile(delays, 75.0);
+    }
     std::vector<std::size_t> all(test.size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
     const Counts c = count(test, alerts, all);
@@ -132,6 +178,7 @@ Result<std::vector<sim::EpisodeRecord>> rollouts(sim::Task task, std::uint32_t f
                                                  const sim::Encoder& encoder, int max_steps, const std::string& stage) {
     std::vector<sim::EpisodeRecord> records;
     for (int n = 0; n < count; ++n) {
+        policy.reseed(first_seed + static_cast<std::uint32_t>(n));
         records.push_back(sim::run_policy_episode(task, first_seed + static_cast<std::uint32_t>(n), policy, o.failures,
                                                   encoder, max_steps, {o.action_samples, o.horizon}));
         if (o.progress) o.progress(stage, n + 1, count);
@@ -155,37 +202,79 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
         auto task = sim::parse_task(task_name);
         if (!task) return Error{fmt::format("tasks: {}", task.error().message)};
         // Demonstrations: the policy's training data and FLOAT's expert library.
-        std::vector<sim::Demonstration> demos;
-        std::vector<fc::NpyMatrix> experts;
-        std::vector<std::string> names;
+        std::vector<sim::EpisodeRecord> records, training;
         int longest = 0;
-        for (int n = 0; n < o.demonstrations; ++n) {
-            const auto record = sim::run_expert_episode(*task, 1 + static_cast<std::uint32_t>(n), encoder,
-                                                        sim::default_max_steps(*task));
+        const int generated = o.policy == "learned" ? std::max(o.demonstrations, o.policy_demonstrations) : o.demonstrations;
+        for (int n = 0; n < generated; ++n) {
+            auto record = sim::run_expert_episode(*task, o.seed + 1 + static_cast<std::uint32_t>(n), encoder,
+                                                  sim::default_max_steps(*task));
             if (!record.success) continue;
-            demos.push_back(record.demonstration);
-            fc::NpyMatrix m(record.steps(), static_cast<Eigen::Index>(record.embeddings.front().size()));
-            for (int t = 0; t < record.steps(); ++t) {
-                for (Eigen::Index k = 0; k < m.cols(); ++k) m(t, k) = record.embeddings[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)];
+            if (n < o.demonstrations) {
+                longest = std::max(longest, record.steps());
+                records.push_back(record);
             }
-            experts.push_back(std::move(m));
-            names.push_back(fmt::format("{}/demo_{:04d}", task_name, n));
-            longest = std::max(longest, record.steps());
+            if (n < o.policy_demonstrations) training.push_back(std::move(record));
         }
-        if (demos.empty()) return Error{fmt::format("{}: no demonstration succeeded", task_name)};
-        auto library = fc::ExpertLibrary::from_matrices(experts, names);
-        if (!library) return library.error();
-        const auto shared = std::make_shared<const fc::ExpertLibrary>(std::move(library).value());
-        sim::NearestNeighbourPolicy policy(demos, 1);
+        if (records.empty()) return Error{fmt::format("{}: no demonstration succeeded", task_name)};
+        const auto library_of = [&](const std::vector<std::vector<std::vector<float>>>& series) -> Result<Library> {
+            std::vector<fc::NpyMatrix> experts;
+            std::vector<std::string> names;
+            for (std::size_t d = 0; d < series.size(); ++d) {
+                fc::NpyMatrix m(static_cast<Eigen::Index>(series[d].size()), static_cast<Eigen::Index>(series[d].front().size()));
+                for (Eigen::Index t = 0; t < m.rows(); ++t) {
+                    for (Eigen::Index k = 0; k < m.cols(); ++k) {
+                        m(t, k) = series[d][static_cast<std::size_t>(t)][static_cast<std::size_t>(k)];
+                    }
+                }
+                experts.push_back(std::move(m));
+                names.push_back(fmt::format("{}/demo_{:04d}", task_name, records[d].seed));
+            }
+            auto library = fc::ExpertLibrary::from_matrices(experts, names);
+            if (!library) return library.error();
+            return Library(std::make_shared<const fc::ExpertLibrary>(std::move(library).value()));
+        };
+        std::vector<std::vector<std::vector<float>>> random_series;
+        for (const auto& r : records) random_series.push_back(r.embeddings);
+        auto random_library = library_of(random_series);
+        if (!random_library) return random_library.error();
 
-        auto calibration = rollouts(*task, 5000, o.calibration_episodes, policy, o, encoder, longest, task_name + ": calibration");
-        auto test = rollouts(*task, 20000, o.test_episodes, policy, o, encoder, longest, task_name + ": test");
+        std::unique_ptr<sim::ImitationPolicy> policy;
+        Library shared = *random_library;
+        std::string policy_file;
+        if (o.policy == "learned") {
+            policy::PolicyRequest request;
+            request.task = task_name;
+            request.demonstrations = training;
+            request.training.epochs = o.policy_epochs;
+            request.cache_dir = o.cache_dir;
+            if (o.progress) o.progress(task_name + ": policy (trained once, then cached)", 0, 1);
+            auto cached = policy::cached_policy(request);
+            if (!cached) return Error{fmt::format("{}: the learned policy: {}", task_name, cached.error().message)};
+            policy_file = cached->path;
+            // FLOAT's library: the demonstrations re-embedded by the policy's own encoder.
+            std::vector<std::vector<std::vector<float>>> latent_series;
+            for (const auto& r : records) latent_series.push_back(policy::embed_steps(cached->policy, r));
+            auto latent_library = library_of(latent_series);
+            if (!latent_library) return latent_library.error();
+            shared = *latent_library;
+            policy::set_threads(1);
+            policy = std::make_unique<policy::LearnedSimPolicy>(std::move(cached->policy), 1);
+        } else {
+            std::vector<sim::Demonstration> demos;
+            for (const auto& r : records) demos.push_back(r.demonstration);
+            policy = std::make_unique<sim::NearestNeighbourPolicy>(std::move(demos), 1);
+        }
+        const Library baseline = o.policy == "learned" ? *random_library : nullptr;
+
+        auto calibration = rollouts(*task, o.seed + 5000, o.calibration_episodes, *policy, o, encoder, longest,
+                                    task_name + ": calibration");
+        auto test = rollouts(*task, o.seed + 20000, o.test_episodes, *policy, o, encoder, longest, task_name + ": test");
         if (!calibration) return calibration.error();
         if (!test) return test.error();
         std::vector<ScoredEpisode> calibrated, tested;
         for (const auto* set : {&calibration.value(), &test.value()}) {
             for (const auto& record : *set) {
-                auto scored = score(record, shared);
+                auto scored = score(record, shared, baseline);
                 if (!scored) return Error{fmt::format("{} seed {}: {}", task_name, record.seed, scored.error().message)};
                 (set == &calibration.value() ? calibrated : tested).push_back(std::move(scored).value());
             }
@@ -193,6 +282,7 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
 
         TaskResult result;
         result.task = task_name;
+        result.policy_file = policy_file;
         result.calibration_episodes = static_cast<int>(calibrated.size());
         result.test_episodes = static_cast<int>(tested.size());
         int successes = 0;
@@ -201,7 +291,11 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
             successes += e.success ? 1 : 0;
         }
         result.success_rate = wilson(successes, result.test_episodes);
-        const std::map<std::string, double> deltas{{"float", o.float_delta}, {"stac", o.stac_delta}, {"nearest_neighbour", o.nn_delta}};
+        std::map<std::string, double> deltas{{"float", o.float_delta},
+                                             {"stac", o.stac_delta},
+                                             {"nearest_neighbour", o.nn_delta},
+                                             {"clock", o.float_delta}};
+        if (baseline) deltas["float_random_embedding"] = o.float_delta;
         std::map<std::string, std::vector<int>> alerts;
         std::map<std::string, double> thresholds;
         result.calibration_successes =
@@ -222,8 +316,10 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
             either.push_back(a < 0 ? b : (b < 0 ? a : std::min(a, b)));
         }
         alerts["float+stac"] = either;
-        for (const std::string name : {"float", "stac", "float+stac", "nearest_neighbour"}) {
-            DetectorResult r = evaluate(name, tested, alerts[name]);
+        std::vector<std::string> reported{"float", "stac", "float+stac", "nearest_neighbour", "clock"};
+        if (baseline) reported.push_back("float_random_embedding");
+        for (const std::string& name : reported) {
+            DetectorResult r = evaluate(name, tested, alerts[name], o.onset_window);
             const std::string own = name == "float+stac" ? "float" : name;
             r.threshold = thresholds[own];
             r.percentile = 100.0 - deltas.at(own);
@@ -254,7 +350,11 @@ std::string cell(const Estimate& e) {
 
 nlohmann::json to_json(const DetectionStudy& study) {
     const auto& o = study.options;
-    nlohmann::json out{{"demonstrations", o.demonstrations},
+    nlohmann::json out{{"policy", o.policy},
+                       {"policy_demonstrations", o.policy == "learned" ? nlohmann::json(o.policy_demonstrations) : nlohmann::json(nullptr)},
+                       {"seed", o.seed},
+                       {"onset_window", o.onset_window},
+                       {"demonstrations", o.demonstrations},
                        {"calibration_episodes", o.calibration_episodes},
                        {"test_episodes", o.test_episodes},
                        {"action_samples", o.action_samples},
@@ -275,6 +375,7 @@ nlohmann::json to_json(const DetectionStudy& study) {
                             {"success_rate", to_json(t.success_rate)},
                             {"outcomes", t.outcomes},
                             {"seconds", t.seconds},
+                            {"policy_file", t.policy_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(t.policy_file)},
                             {"detectors", nlohmann::json::array()}};
         for (const auto& d : t.detectors) {
             task["detectors"].push_back({{"detector", d.name},
@@ -286,6 +387,12 @@ nlohmann::json to_json(const DetectionStudy& study) {
                                          {"weighted_accuracy", to_json(d.weighted_accuracy)},
                                          {"sample_tnr", to_json(d.sample_tnr)},
                                          {"float_accuracy_gain", to_json(d.accuracy_gain_of_float)},
+                                         {"tpr_within_window", to_json(d.tpr_within_window)},
+                                         {"delay_steps",
+                                          d.delay_median ? nlohmann::json{{"median", *d.delay_median},
+                                                                          {"q25", *d.delay_q25},
+                                                                          {"q75", *d.delay_q75}}
+                                                         : nlohmann::json(nullptr)},
                                          {"alerted_by_outcome", [&] {
                                               nlohmann::json by = nlohmann::json::object();
                                               for (const auto& [outcome, n] : d.alerted_by_outcome) {
@@ -300,13 +407,19 @@ nlohmann::json to_json(const DetectionStudy& study) {
 }
 
 std::string markdown_table(const DetectionStudy& study) {
-    std::string out = "| task | detector | TPR | TNR | accuracy | weighted accuracy | sample-level TNR | FLOAT's accuracy gain |\n"
-                      "|---|---|---|---|---|---|---|---|\n";
+    std::string out = fmt::format(
+        "| task | detector | TPR | TNR | accuracy | weighted accuracy | sample-level TNR | FLOAT's accuracy gain | "
+        "TPR within {} steps of onset | delay (median [q25, q75]) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n",
+        study.options.onset_window);
     for (const auto& t : study.tasks) {
         for (const auto& d : t.detectors) {
-            out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} |\n", t.task, d.name, cell(d.tpr), cell(d.tnr),
-                               cell(d.accuracy), cell(d.weighted_accuracy), cell(d.sample_tnr),
-                               d.name == "float" ? std::string("–") : cell(d.accuracy_gain_of_float));
+            const std::string delay = d.delay_median ? fmt::format("{:.0f} [{:.0f}, {:.0f}]", *d.delay_median, *d.delay_q25, *d.delay_q75)
+                                                     : std::string("–");
+            out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", t.task, d.name, cell(d.tpr),
+                               cell(d.tnr), cell(d.accuracy), cell(d.weighted_accuracy), cell(d.sample_tnr),
+                               d.name == "float" ? std::string("–") : cell(d.accuracy_gain_of_float),
+                               cell(d.tpr_within_window), delay);
         }
     }
     return out;

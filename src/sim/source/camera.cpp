@@ -36,37 +36,53 @@ CameraImages draw(const SceneState& state, int width, int height) {
     const Lighting& light = state.lighting;
     CameraImages images;
 
-    // Side camera: looking along +y; x across, z up; the table fills the lower third.
+    // Side camera: in front of the table, looking across it (+y) and down, so
+    // an object's x and y (depth) and the gripper's height all show; the
+    // gripper casts a shadow on the table below it.
     cv::Mat side(height, width, CV_8UC3, lit({0.75, 0.75, 0.72}, light));
-    const auto to_side = [&](double x, double z) {
+    const auto to_side = [&](double x, double y, double z) {
         return cv::Point(static_cast<int>((x + 0.45) / 0.9 * width),
-                         static_cast<int>(height - 1 - (z + 0.15) / 0.6 * height));
+                         static_cast<int>(height * (0.70 - 0.714 * y - 0.9 * z)));
     };
-    const cv::Point table_left = to_side(-0.5, 0.0);
-    cv::rectangle(side, cv::Rect(0, table_left.y, width, height - table_left.y), lit({0.5, 0.6, 0.7}, light), cv::FILLED);
-    draw_table_texture(side, cv::Rect(0, table_left.y, width, height - table_left.y), state.texture_seed, light);
+    const int far_edge = to_side(0.0, 0.5, 0.0).y;
+    cv::rectangle(side, cv::Rect(0, far_edge, width, height - far_edge), lit({0.5, 0.6, 0.7}, light), cv::FILLED);
+    draw_table_texture(side, cv::Rect(0, far_edge, width, height - far_edge), state.texture_seed, light);
     std::vector<std::size_t> order(state.objects.size());
     for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
         return state.objects[a].position.y() > state.objects[b].position.y();  // far first
     });
+    const cv::Point shadow = to_side(state.ee.x(), state.ee.y(), 0.0);
+    const int shadow_radius = std::max(2, static_cast<int>(0.03 / 0.9 * width));
+    cv::ellipse(side, shadow, cv::Size(shadow_radius, std::max(1, shadow_radius / 2)), 0, 0, 360,
+                lit({0.3, 0.35, 0.4}, light), cv::FILLED);
     for (std::size_t k : order) {
         const auto& object = state.objects[k];
         if (object.position.z() < -0.1) continue;  // fallen off the table
-        const double shade = 1.0 - 0.4 * std::clamp(object.position.y() + 0.3, 0.0, 0.8);
         const double w = object.upright ? object.size.x() : object.size.z();
         const double h = object.upright ? object.size.z() : object.size.x();
-        const cv::Point a = to_side(object.position.x() - w / 2.0, object.position.z() - h / 2.0);
-        const cv::Point b = to_side(object.position.x() + w / 2.0, object.position.z() + h / 2.0);
+        const double d = object.size.y();
+        const Vec3& p = object.position;
+        // The front face (shaded), then the top face (lit) seen from above the front.
+        const cv::Point front_top_left = to_side(p.x() - w / 2.0, p.y() - d / 2.0, p.z() + h / 2.0);
+        const cv::Point front_bottom_right = to_side(p.x() + w / 2.0, p.y() - d / 2.0, p.z() - h / 2.0);
+        const cv::Point back_top_left = to_side(p.x() - w / 2.0, p.y() + d / 2.0, p.z() + h / 2.0);
+        const cv::Rect front(front_top_left, front_bottom_right);
+        const cv::Rect top(back_top_left, cv::Point(front_bottom_right.x, front_top_left.y));
         if (object.kind == ObjectKind::bin) {
-            cv::rectangle(side, cv::Rect(a, b), lit(object.color, light, shade), 2);
+            cv::rectangle(side, top, lit(object.color, light), 2);
+            cv::rectangle(side, front, lit(object.color, light, 0.7), 2);
+        } else if (object.kind == ObjectKind::goal) {
+            cv::ellipse(side, (top.tl() + top.br()) / 2, cv::Size(std::max(1, top.width / 2), std::max(1, top.height / 2)),
+                        0, 0, 360, lit(object.color, light), 2);
         } else {
-            cv::rectangle(side, cv::Rect(a, b), lit(object.color, light, shade), cv::FILLED);
+            cv::rectangle(side, front, lit(object.color, light, 0.7), cv::FILLED);
+            cv::rectangle(side, top, lit(object.color, light), cv::FILLED);
         }
     }
-    const cv::Point wrist = to_side(state.ee.x(), state.ee.z());
+    const cv::Point wrist = to_side(state.ee.x(), state.ee.y(), state.ee.z());
     const int opening = static_cast<int>(2 + 5 * (1.0 - state.gripper));
-    cv::line(side, to_side(state.ee.x() - 0.1, 0.6), {wrist.x, wrist.y - 6}, lit({0.3, 0.3, 0.3}, light), 2);
+    cv::line(side, to_side(state.ee.x() - 0.1, state.ee.y() + 0.1, 0.6), {wrist.x, wrist.y - 6}, lit({0.3, 0.3, 0.3}, light), 2);
     cv::line(side, {wrist.x - opening, wrist.y - 6}, {wrist.x - opening, wrist.y}, lit({0.1, 0.1, 0.1}, light), 2);
     cv::line(side, {wrist.x + opening, wrist.y - 6}, {wrist.x + opening, wrist.y}, lit({0.1, 0.1, 0.1}, light), 2);
     images.side = side;

@@ -142,7 +142,12 @@ EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy&
         record.actions.push_back(action);
         const CameraImages images = render(world.state());
         auto latent = policy.embed(images, world.state());
-        record.embeddings.push_back(latent ? std::move(*latent) : encoder.encode(images, world.state()));
+        if (latent) {
+            record.embeddings.push_back(std::move(*latent));
+            record.encoder_embeddings.push_back(encoder.encode(images, world.state()));
+        } else {
+            record.embeddings.push_back(encoder.encode(images, world.state()));
+        }
         work.push_back(remaining_work(world.state()));
     }
     record.success = world.success();

@@ -2,9 +2,10 @@
 
 // Behaviour cloning of a VisuomotorPolicy from a ReplayBuffer (the zarr
 // export): row i's images and proprioception -> the chunk of the per-step
-// actions from row i on (held still past the episode's end), by the mixture's
-// negative log-likelihood, weighted by the buffer's sample_weight when it has
-// one. Random image shifts augment; a share of whole episodes is held out to
+// actions from row i on (held still past the episode's end), by the model's
+// loss (the mixture's negative log-likelihood plus a regression term on its
+// heaviest mode, docs/policy.md), weighted by the buffer's sample_weight when
+// it has one. Random image shifts augment; a share of whole episodes is held out to
 // report a validation loss. Fine-tuning is train() on a loaded policy.
 
 #include <functional>
@@ -17,7 +18,7 @@
 namespace armada::policy {
 
 struct TrainingOptions {
-    int epochs = 40;
+    int epochs = 30;
     int batch_size = 64;
     double learning_rate = 1e-3;
     double weight_decay = 1e-5;

@@ -30,6 +30,9 @@ struct EpisodeRecord {
     FailureOptions failures;
     std::vector<Action> actions;
     std::vector<std::vector<float>> embeddings;  // one per step, after the step's action
+    // The random-feature encoder's embeddings too, when `embeddings` are the
+    // policy's own latent (the random-embedding baseline); else empty.
+    std::vector<std::vector<float>> encoder_embeddings;
     Demonstration demonstration;                 // features before each action, and the action
     bool success = false;
     int failure_step = -1;                       // ground truth: when it became a failure

@@ -1,0 +1,119 @@
+#include "armada/policy/policy_cache.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "armada/policy/sim_policy.hpp"
+
+namespace armada::policy {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class Fingerprint {
+public:
+    void add(const void* data, std::size_t size) {
+        const auto* bytes = static_cast<const std::uint8_t*>(data);
+        for (std::size_t k = 0; k < size; ++k) hash_ = (hash_ ^ bytes[k]) * 1099511628211ULL;
+    }
+    template <class T>
+    void add(const T& value) {
+        add(&value, sizeof(value));
+    }
+    void add(const std::string& text) { add(text.data(), text.size()); }
+    std::uint64_t value() const { return hash_; }
+
+private:
+    std::uint64_t hash_ = 1469598103934665603ULL;
+};
+
+void add_pixels(Fingerprint& f, const cv::Mat& image) {
+    const cv::Mat continuous = image.isContinuous() ? image : image.clone();
+    f.add(continuous.data, continuous.total() * continuous.elemSize());
+}
+
+std::uint64_t fingerprint(const PolicyRequest& r) {
+    Fingerprint f;
+    f.add(r.task);
+    const PolicyShape& s = r.shape;
+    for (int v : {s.embedding_dim, s.horizon, s.image_size, s.channels, s.hidden, s.modes, r.camera_width, r.camera_height,
+                  r.training.epochs, r.training.batch_size, r.training.shift}) {
+        f.add(v);
+    }
+    f.add(r.training.learning_rate);
+    f.add(r.training.weight_decay);
+    f.add(r.training.validation_share);
+    f.add(r.training.seed);
+    for (const auto& d : r.demonstrations) {
+        if (!d.expert || !d.success) continue;
+        f.add(d.seed);
+        for (const auto& step : d.demonstration) {
+            f.add(step.action.delta.x());
+            f.add(step.action.delta.y());
+            f.add(step.action.delta.z());
+            f.add(step.action.gripper);
+        }
+        const auto first = sim::render(sim::replay(d).front(), r.camera_width, r.camera_height);
+        for (const cv::Mat* image : {&first.side, &first.wrist}) add_pixels(f, *image);
+    }
+    return f.value();
+}
+
+}  // namespace
+
+std::string default_cache_dir() {
+    if (const char* dir = std::getenv("ARMADA_CACHE_DIR"); dir != nullptr && *dir != '\0') return dir;
+    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg != '\0') return std::string(xdg) + "/armada";
+    if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0') return std::string(home) + "/.cache/armada";
+    return "/tmp/armada-cache";
+}
+
+Result<CachedPolicy> cached_policy(const PolicyRequest& request) {
+    const std::string dir = (request.cache_dir.empty() ? default_cache_dir() : request.cache_dir) + "/policies";
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) return Error{fmt::format("policy cache {}: cannot create: {}", dir, ec.message())};
+    const std::string stem = fmt::format("{}/{}-{:016x}", dir, request.task, fingerprint(request));
+    const std::string path = stem + ".pt";
+    if (fs::exists(path, ec)) {
+        auto loaded = VisuomotorPolicy::load(path);
+        if (loaded) return CachedPolicy{std::move(loaded).value(), path, false};
+        // A damaged cache entry is trained again, never trusted.
+        fs::remove(path, ec);
+    }
+    const std::string data = stem + ".zarr";
+    auto written = sim::write_demonstrations_zarr(request.demonstrations, data, request.camera_width, request.camera_height);
+    if (!written) return written.error();
+    if (*written == 0) return Error{fmt::format("{}: no successful demonstration to train on", request.task)};
+    auto buffer = zarr::read_replay_buffer(data);
+    if (!buffer) return buffer.error();
+    auto model = VisuomotorPolicy::create(request.shape, normalisation_of(*buffer), request.training.seed);
+    if (!model) return model.error();
+    auto report = train(*model, *buffer, request.training);
+    if (!report) return report.error();
+    model->set_metadata({{"task", request.task},
+                         {"version", "v1"},
+                         {"trained_on", data},
+                         {"training", report->to_json()},
+                         {"lineage", nullptr}});
+    if (auto saved = model->save(path); !saved) return saved.error();
+    return CachedPolicy{std::move(model).value(), path, true};
+}
+
+std::vector<std::vector<float>> embed_steps(const VisuomotorPolicy& policy, const sim::EpisodeRecord& record,
+                                            int camera_width, int camera_height) {
+    const auto states = sim::replay(record);
+    std::vector<std::vector<float>> out;
+    for (std::size_t t = 1; t < states.size(); ++t) {
+        const auto images = sim::render(states[t], camera_width, camera_height);
+        auto latent = policy.encode({images.side, images.wrist, proprio_of(states[t])});
+        out.push_back(latent ? std::move(latent).value()
+                             : std::vector<float>(static_cast<std::size_t>(policy.shape().embedding_dim), 0.0F));
+    }
+    return out;
+}
+
+}  // namespace armada::policy
