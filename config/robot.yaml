@@ -28,6 +28,8 @@ camera:
   height: 96
   jpeg_quality: 90
 sim:
+  policy: nearest_neighbour     # or torchscript: the learned visuomotor policy of policy_file (docs/policy.md)
+  # policy_file: /var/lib/armada/policies/pick_place.pt   # from `armada policy train`; required for torchscript
   demos: /var/lib/armada/demos/pick_place   # from `armada sim demos`: the policy's demonstrations
   seed: 1                       # episode n runs the scene of seed + n
   embedding_dim: 64             # the encoder of the demonstrations (armada sim demos --embedding-dim)

@@ -216,6 +216,6 @@ armada_add_test(experiment_tests
   TIMEOUT 600)
 
 armada_add_test(policy_tests
-  SOURCES policy/test_zarr.cpp policy/test_policy.cpp
+  SOURCES policy/test_zarr.cpp policy/test_policy.cpp policy/test_policy_cli.cpp
   LIBS armada::policy armada::zarr armada::sim)
 target_compile_definitions(policy_tests PRIVATE ARMADA_DEBIAN_PYTHON="${DEBIAN_PYTHON}")

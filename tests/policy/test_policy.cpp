@@ -207,18 +207,44 @@ TEST_CASE("the learned policy drives the simulation from its cameras and embeds 
     REQUIRE(record.action_samples.size() == 6);
     CHECK(record.action_samples.front().size() == 3 * 4 * 4);
 
-    // The same scene embeds the same; a copy acts as the original from the same state.
+    // Its embedding is the model's latent of the rendered scene and proprioception.
     sim::World world(sim::Task::pick_place, 31);
     const auto images = sim::render(world.state(), 32, 32);
-    CHECK(*learned.embed(images, world.state()) == *learned.embed(images, world.state()));
+    const auto direct = learned.model().encode({images.side, images.wrist, policy::proprio_of(world.state())});
+    REQUIRE(direct.ok());
+    CHECK(*learned.embed(images, world.state()) == *direct);
+}
+
+TEST_CASE("a copy of a sampling learned policy draws what the original draws, and reseeding replays it") {
+    auto model = policy::VisuomotorPolicy::create(tiny(), policy::normalisation_of(demonstrations()), 11);
+    REQUIRE(model.ok());
+    policy::SimPolicyOptions options;
+    options.camera_width = options.camera_height = 32;
+    options.temperature = 1.0;  // draws a mode and adds spread: the generator matters
+    policy::LearnedSimPolicy learned(std::move(model).value(), 4, options);
+    const auto run = [](sim::ImitationPolicy& p, int steps) {
+        sim::World world(sim::Task::pick_place, 31);
+        std::vector<sim::Action> actions;
+        for (int t = 0; t < steps; ++t) {
+            actions.push_back(p.act(world.state()));
+            world.step(actions.back());
+        }
+        return actions;
+    };
     learned.reseed(2);
     auto copy = learned.clone();
-    for (int t = 0; t < 4; ++t) {
-        const auto a = learned.act(world.state());
-        const auto b = copy->act(world.state());
-        CHECK(a.delta.isApprox(b.delta));
-        world.step(a);
+    const auto a = run(learned, 6), b = run(*copy, 6);
+    learned.reseed(2);
+    const auto c = run(learned, 6);
+    learned.reseed(3);
+    const auto d = run(learned, 6);
+    bool differs = false;
+    for (std::size_t t = 0; t < a.size(); ++t) {
+        CHECK(a[t].delta.isApprox(b[t].delta));
+        CHECK(a[t].delta.isApprox(c[t].delta));
+        differs = differs || !a[t].delta.isApprox(d[t].delta);
     }
+    CHECK(differs);  // another seed draws other chunks
 }
 
 TEST_CASE("a policy is trained once per request and then loaded from the cache") {

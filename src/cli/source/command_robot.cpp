@@ -28,6 +28,7 @@ struct RobotArgs {
     std::optional<std::string> task;
     std::optional<std::string> policy_version;
     std::optional<std::string> demos;
+    std::optional<std::string> policy_file;
     std::optional<std::uint32_t> seed;
     std::optional<std::string> force;
     std::optional<int> episodes;
@@ -88,6 +89,10 @@ int run_robot(const RobotArgs& args) {
     config.task = args.task.value_or(config.task);
     config.policy_version = args.policy_version.value_or(config.policy_version);
     config.sim.demos = args.demos.value_or(config.sim.demos);
+    if (args.policy_file) {
+        config.sim.policy = "torchscript";
+        config.sim.policy_file = *args.policy_file;
+    }
     config.sim.seed = args.seed.value_or(config.sim.seed);
     config.sim.force = args.force.value_or(config.sim.force);
     config.episodes = args.episodes.value_or(config.episodes);
@@ -154,6 +159,9 @@ void add_robot_command(CLI::App& app, Run& run) {
     command->add_option("--task", args->task, "Task (overrides task)");
     command->add_option("--policy-version", args->policy_version, "Policy version (overrides policy_version)");
     command->add_option("--demos", args->demos, "Simulation: the policy's demonstrations (overrides sim.demos)");
+    command->add_option("--policy-file", args->policy_file,
+                        "Simulation: drive with this learned policy (`armada policy train`; sets sim.policy: "
+                        "torchscript and sim.policy_file)");
     command->add_option("--seed", args->seed, "Simulation: episode n runs seed + n (overrides sim.seed)");
     command->add_option("--force-failure", args->force,
                         "Simulation: this failure happens in every episode (overrides sim.failures.force)")

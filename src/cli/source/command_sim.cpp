@@ -19,6 +19,7 @@
 #include "armada/common/shutdown.hpp"
 #include "armada/operator/reviewer.hpp"
 #include "armada/operator/supervisor.hpp"
+#include "armada/policy/policy_cache.hpp"
 #include "armada/policy/sim_policy.hpp"
 #include "armada/sim/episodes.hpp"
 #include "commands.hpp"
@@ -98,11 +99,22 @@ int run_demos(const SimArgs& args) {
         return exit_usage_error;
     }
     const int max_steps = args.max_steps > 0 ? args.max_steps : sim::default_max_steps(*task);
+    // With --policy the expert library is in that policy's latent (what FLOAT compares its rollouts with).
+    std::optional<policy::VisuomotorPolicy> latent_of;
+    if (!args.policy.empty()) {
+        auto model = policy::VisuomotorPolicy::load(args.policy);
+        if (!model) {
+            spdlog::error("--policy: {}", model.error().message);
+            return exit_usage_error;
+        }
+        latent_of.emplace(std::move(model).value());
+    }
     int successes = 0;
     std::vector<sim::EpisodeRecord> records;
     Progress progress("demonstrations", args.count);
     for (int n = 0; n < args.count; ++n) {
         auto record = sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), *encoder, max_steps);
+        if (latent_of) record.embeddings = policy::embed_steps(*latent_of, record);
         successes += record.success ? 1 : 0;
         const std::string stem = fmt::format("{:04d}", n);
         auto written = sim::write_episode(record, fmt::format("{}/episodes/episode_{}.json", args.output, stem));
@@ -557,6 +569,8 @@ void add_sim_command(CLI::App& app, Run& run) {
 
     auto* demos = command->add_subcommand("demos", "Scripted demonstrations: DIR/episodes/*.json and the expert library DIR/experts/*.npy");
     task_option(demos);
+    demos->add_option("--policy", args->policy, "Embed the expert library with this learned policy's latent (for "
+                                                "rollouts with `--policy`) instead of the random-feature encoder");
     demos->add_option("--zarr", args->zarr, "Also write the successful ones as a zarr ReplayBuffer here (what "
                                             "`armada policy train` reads)");
     demos->callback([&run, args] { run = [args] { return run_demos(*args); }; });

@@ -1,6 +1,6 @@
 #pragma once
 
-// Internal: the TorchScript module behind VisuomotorPolicy, for the training code.
+// Internal: the TorchScript module behind VisuomotorPolicy, shared with the training code.
 
 #include <torch/script.h>
 
@@ -11,11 +11,5 @@ namespace armada::policy {
 struct VisuomotorPolicy::Module {
     torch::jit::Module script;
 };
-
-// Observation -> the model's inputs: [1, H, W, 3] uint8 RGB images, [1, 10] proprio.
-struct Inputs {
-    torch::Tensor side, wrist, proprio;
-};
-Result<Inputs> to_inputs(const Observation& observation);
 
 }  // namespace armada::policy

@@ -37,6 +37,7 @@ void add_pixels(Fingerprint& f, const cv::Mat& image) {
 
 std::uint64_t fingerprint(const PolicyRequest& r) {
     Fingerprint f;
+    f.add(network_fingerprint());
     f.add(r.task);
     const PolicyShape& s = r.shape;
     for (int v : {s.embedding_dim, s.horizon, s.image_size, s.channels, s.hidden, s.modes, r.camera_width, r.camera_height,
@@ -72,6 +73,9 @@ std::string default_cache_dir() {
 }
 
 Result<CachedPolicy> cached_policy(const PolicyRequest& request) {
+    if (request.task.empty() || request.task.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") != std::string::npos) {
+        return Error{fmt::format("policy cache: task name '{}' must be lower-case letters, digits, _ or -", request.task)};
+    }
     const std::string dir = (request.cache_dir.empty() ? default_cache_dir() : request.cache_dir) + "/policies";
     std::error_code ec;
     fs::create_directories(dir, ec);

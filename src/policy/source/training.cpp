@@ -148,6 +148,9 @@ Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer&
     if (options.epochs < 1 || options.batch_size < 1 || !(options.learning_rate > 0.0)) {
         return Error{"training: epochs and batch_size must be at least 1 and the learning rate positive"};
     }
+    if (!(options.validation_share >= 0.0 && options.validation_share < 1.0)) {
+        return Error{fmt::format("training: validation_share {} must lie in [0, 1)", options.validation_share)};
+    }
     const auto started = std::chrono::steady_clock::now();
     set_threads(options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency()));
     torch::manual_seed(options.seed);
@@ -162,9 +165,13 @@ Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer&
         std::vector<std::size_t> episodes(data.episode_count());
         std::iota(episodes.begin(), episodes.end(), 0);
         std::shuffle(episodes.begin(), episodes.end(), rng);
-        const std::size_t held = episodes.size() > 1
-                                     ? static_cast<std::size_t>(std::floor(options.validation_share * static_cast<double>(episodes.size())))
-                                     : 0;
+        // At least one episode held out when there are two or more and a share is asked for.
+        const std::size_t held =
+            episodes.size() > 1 && options.validation_share > 0.0
+                ? std::clamp<std::size_t>(
+                      static_cast<std::size_t>(std::round(options.validation_share * static_cast<double>(episodes.size()))), 1,
+                      episodes.size() - 1)
+                : 0;
         std::vector<std::int64_t> training, validation;
         for (std::size_t k = 0; k < episodes.size(); ++k) {
             const std::size_t e = episodes[k];
@@ -173,6 +180,9 @@ Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer&
         }
         report.training_rows = training.size();
         report.validation_rows = validation.size();
+        if (training.empty()) {
+            return Error{"training data: no rows left to train on after holding out the validation episodes"};
+        }
 
         std::vector<torch::Tensor> parameters;
         for (auto parameter : script.parameters()) {
@@ -224,9 +234,11 @@ Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer&
             report.validation_loss =
                 batch_loss(script, p, index, p.side.index_select(0, index), p.wrist.index_select(0, index)).item<double>();
         }
-    } catch (const c10::Error& error) {
+    } catch (const std::exception& error) {
+        for (auto parameter : script.parameters()) parameter.requires_grad_(false);
         script.eval();
-        return Error{fmt::format("training: {}", error.what_without_backtrace())};
+        const auto* c10 = dynamic_cast<const c10::Error*>(&error);
+        return Error{fmt::format("training: {}", c10 != nullptr ? c10->what_without_backtrace() : error.what())};
     }
     report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     return report;

@@ -127,7 +127,32 @@ Result<int> int_attribute(const torch::jit::Module& m, const char* name) {
     return static_cast<int>(m.attr(name).toInt());
 }
 
-std::string torch_message(const c10::Error& error) { return error.what_without_backtrace(); }
+// LibTorch throws c10::Error, the TorchScript runtime std::runtime_error
+// subclasses (ErrorReport, JITException), allocation std::bad_alloc.
+std::string torch_message(const std::exception& error) {
+    if (const auto* c10 = dynamic_cast<const c10::Error*>(&error)) return c10->what_without_backtrace();
+    return error.what();
+}
+
+// Observation -> the model's inputs: [1, H, W, 3] uint8 RGB images, [1, 10] proprio.
+struct Inputs {
+    torch::Tensor side, wrist, proprio;
+};
+
+Result<Inputs> to_inputs(const Observation& observation) {
+    Inputs inputs;
+    for (auto [image, into] : {std::pair{&observation.side, &inputs.side}, std::pair{&observation.wrist, &inputs.wrist}}) {
+        if (image->empty() || image->type() != CV_8UC3) {
+            return Error{"observation: both camera images must be non-empty 8-bit, 3-channel (BGR)"};
+        }
+        cv::Mat rgb;
+        cv::cvtColor(*image, rgb, cv::COLOR_BGR2RGB);
+        *into = torch::from_blob(rgb.data, {1, rgb.rows, rgb.cols, 3}, torch::kUInt8).clone();
+    }
+    inputs.proprio = torch::tensor(std::vector<float>(observation.proprio.begin(), observation.proprio.end()))
+                         .reshape({1, proprio_size});
+    return inputs;
+}
 
 }  // namespace
 
@@ -222,7 +247,7 @@ Result<VisuomotorPolicy> VisuomotorPolicy::load(const std::string& path) {
     torch::jit::Module m;
     try {
         m = torch::jit::load(path, torch::kCPU, extra);
-    } catch (const c10::Error& error) {
+    } catch (const std::exception& error) {
         return Error{fmt::format("{}: not a TorchScript file: {}", path, torch_message(error))};
     }
     VisuomotorPolicy policy;
@@ -246,7 +271,7 @@ Result<VisuomotorPolicy> VisuomotorPolicy::load(const std::string& path) {
     if (auto checked = shape.check(); !checked) {
         return Error{fmt::format("{}: {}", path, checked.error().message)};
     }
-    for (const char* method : {"encode", "decode", "loss", "forward", "sample"}) {
+    for (const char* method : {"encode", "decode", "loss", "forward", "sample", "preprocess", "encode_preprocessed"}) {
         if (!m.find_method(method)) {
             return Error{fmt::format("{}: the module has no method '{}' (see docs/policy.md)", path, method)};
         }
@@ -282,7 +307,7 @@ Result<void> VisuomotorPolicy::save(const std::string& path) const {
     const std::string temporary = path + ".partial";
     try {
         module_->script.save(temporary, {{metadata_file, metadata.dump(2)}});
-    } catch (const c10::Error& error) {
+    } catch (const std::exception& error) {
         return Error{fmt::format("{}: cannot write the policy: {}", path, torch_message(error))};
     }
     std::error_code ec;
@@ -299,21 +324,6 @@ VisuomotorPolicy VisuomotorPolicy::clone() const {
     return copy;
 }
 
-Result<Inputs> to_inputs(const Observation& observation) {
-    Inputs inputs;
-    for (auto [image, into] : {std::pair{&observation.side, &inputs.side}, std::pair{&observation.wrist, &inputs.wrist}}) {
-        if (image->empty() || image->type() != CV_8UC3) {
-            return Error{"observation: both camera images must be non-empty 8-bit, 3-channel (BGR)"};
-        }
-        cv::Mat rgb;
-        cv::cvtColor(*image, rgb, cv::COLOR_BGR2RGB);
-        *into = torch::from_blob(rgb.data, {1, rgb.rows, rgb.cols, 3}, torch::kUInt8).clone();
-    }
-    inputs.proprio = torch::tensor(std::vector<float>(observation.proprio.begin(), observation.proprio.end()))
-                         .reshape({1, proprio_size});
-    return inputs;
-}
-
 Result<std::vector<float>> VisuomotorPolicy::encode(const Observation& observation) const {
     auto inputs = to_inputs(observation);
     if (!inputs) return inputs.error();
@@ -323,7 +333,7 @@ Result<std::vector<float>> VisuomotorPolicy::encode(const Observation& observati
             module_->script.get_method("encode")({inputs->side, inputs->wrist, inputs->proprio}).toTensor().contiguous();
         const float* data = latent.data_ptr<float>();
         return std::vector<float>(data, data + latent.numel());
-    } catch (const c10::Error& error) {
+    } catch (const std::exception& error) {
         return Error{fmt::format("policy encode: {}", torch_message(error))};
     }
 }
@@ -337,12 +347,22 @@ Result<ChunkMixture> VisuomotorPolicy::decode(const std::vector<float>& latent) 
         torch::NoGradGuard no_grad;
         const auto input = torch::tensor(latent).reshape({1, shape_.embedding_dim});
         const auto out = module_->script.get_method("decode")({input}).toTuple();
-        const torch::Tensor log_weights = out->elements()[0].toTensor().contiguous();
-        const torch::Tensor mean = out->elements()[1].toTensor().contiguous();
-        const torch::Tensor std = out->elements()[2].toTensor().contiguous();
+        if (out->elements().size() != 3) {
+            return Error{"policy decode: the module's decode does not return (weights, means, spreads)"};
+        }
+        const torch::Tensor log_weights = out->elements()[0].toTensor().to(torch::kFloat).contiguous();
+        const torch::Tensor mean = out->elements()[1].toTensor().to(torch::kFloat).contiguous();
+        const torch::Tensor std = out->elements()[2].toTensor().to(torch::kFloat).contiguous();
         ChunkMixture mixture;
         const auto modes = static_cast<std::size_t>(shape_.modes);
         const auto horizon = static_cast<std::size_t>(shape_.horizon);
+        const auto values = static_cast<std::int64_t>(modes * horizon * action_size);
+        if (log_weights.numel() != shape_.modes || mean.numel() != values || std.numel() != values) {
+            return Error{fmt::format("policy decode: outputs of {}, {} and {} values; modes {} and horizon {} make {}, {} "
+                                     "and {}",
+                                     log_weights.numel(), mean.numel(), std.numel(), modes, horizon, modes, values,
+                                     values)};
+        }
         const float* w = log_weights.data_ptr<float>();
         const float* m = mean.data_ptr<float>();
         const float* s = std.data_ptr<float>();
@@ -360,9 +380,13 @@ Result<ChunkMixture> VisuomotorPolicy::decode(const std::vector<float>& latent) 
             mixture.stds.push_back(std::move(sigma));
         }
         return mixture;
-    } catch (const c10::Error& error) {
+    } catch (const std::exception& error) {
         return Error{fmt::format("policy decode: {}", torch_message(error))};
     }
+}
+
+std::string network_fingerprint() {
+    return fmt::format("{}|{}|{}", network_source, regression_weight, format_version);
 }
 
 void set_threads(int threads) {

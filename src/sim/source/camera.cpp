@@ -50,7 +50,10 @@ CameraImages draw(const SceneState& state, int width, int height) {
     std::vector<std::size_t> order(state.objects.size());
     for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-        return state.objects[a].position.y() > state.objects[b].position.y();  // far first
+        // The flat goal mat first (everything stands on it), then far before near.
+        const bool goal_a = state.objects[a].kind == ObjectKind::goal, goal_b = state.objects[b].kind == ObjectKind::goal;
+        if (goal_a != goal_b) return goal_a;
+        return state.objects[a].position.y() > state.objects[b].position.y();
     });
     const cv::Point shadow = to_side(state.ee.x(), state.ee.y(), 0.0);
     const int shadow_radius = std::max(2, static_cast<int>(0.03 / 0.9 * width));
@@ -74,7 +77,7 @@ CameraImages draw(const SceneState& state, int width, int height) {
             cv::rectangle(side, front, lit(object.color, light, 0.7), 2);
         } else if (object.kind == ObjectKind::goal) {
             cv::ellipse(side, (top.tl() + top.br()) / 2, cv::Size(std::max(1, top.width / 2), std::max(1, top.height / 2)),
-                        0, 0, 360, lit(object.color, light), 2);
+                        0, 0, 360, lit(object.color, light), cv::FILLED);
         } else {
             cv::rectangle(side, front, lit(object.color, light, 0.7), cv::FILLED);
             cv::rectangle(side, top, lit(object.color, light), cv::FILLED);
@@ -96,14 +99,18 @@ CameraImages draw(const SceneState& state, int width, int height) {
                            static_cast<float>((state.ee.y() - y + half_view) / (2 * half_view) * height));
     };
     const double pixels_per_metre = width / (2 * half_view);
-    for (std::size_t k = 0; k < state.objects.size(); ++k) {
+    std::vector<std::size_t> flat_first(state.objects.size());
+    for (std::size_t k = 0; k < flat_first.size(); ++k) flat_first[k] = k;
+    std::stable_partition(flat_first.begin(), flat_first.end(),
+                          [&](std::size_t k) { return state.objects[k].kind == ObjectKind::goal; });
+    for (std::size_t k : flat_first) {
         const auto& object = state.objects[k];
         if (object.position.z() < -0.1) continue;
         const cv::Point2f centre = to_top(object.position.x(), object.position.y());
         const double height_gain = 1.0 + 0.5 * object.position.z() / std::max(0.05, state.ee.z());
         if (object.kind == ObjectKind::puck || object.kind == ObjectKind::goal) {
             const int radius = std::max(1, static_cast<int>(object.size.x() / 2 * pixels_per_metre));
-            cv::circle(top, centre, radius, lit(object.color, light), object.kind == ObjectKind::goal ? 2 : cv::FILLED);
+            cv::circle(top, centre, radius, lit(object.color, light), cv::FILLED);
             continue;
         }
         const double length = object.upright ? object.size.x() : object.size.z();

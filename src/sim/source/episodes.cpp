@@ -323,6 +323,10 @@ Result<int> write_demonstrations_zarr(const std::vector<EpisodeRecord>& records,
                                       int camera_width, int camera_height) {
     std::error_code ec;
     if (std::filesystem::exists(path, ec)) {
+        // Replaces an earlier ReplayBuffer, never anything else that happens to be there.
+        if (!std::filesystem::exists(std::filesystem::path(path) / ".zgroup", ec)) {
+            return Error{fmt::format("{}: exists and is not a zarr group; not replacing it", path)};
+        }
         std::filesystem::remove_all(path, ec);
         if (ec) return Error{fmt::format("{}: cannot replace: {}", path, ec.message())};
     }

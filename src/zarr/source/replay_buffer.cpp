@@ -99,8 +99,8 @@ Result<ReplayBuffer> read_replay_buffer(const std::string& path) {
     std::int64_t previous = 0;
     for (std::size_t k = 0; k < values->size(); ++k) {
         const std::int64_t end = (*values)[k];
-        if (end <= previous || end > static_cast<std::int64_t>(buffer.rows)) {
-            return Error{fmt::format("{}/meta/episode_ends[{}] = {}: ends must increase, from above 0 up to the {} rows",
+        if (end < previous || end > static_cast<std::int64_t>(buffer.rows)) {
+            return Error{fmt::format("{}/meta/episode_ends[{}] = {}: ends must not decrease, and stay within the {} rows",
                                      path, k, end, buffer.rows)};
         }
         previous = end;

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cstdint>
 #include <cstring>
 #include <iterator>
 #include <numeric>
@@ -218,10 +219,17 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
             return Error{fmt::format("{}/.zarray: compressor {} (raw or blosc chunks are read)", directory,
                                      compressor.value("id", "?"))};
         }
-        const std::size_t row_bytes = data.row_size() * item;
-        const std::size_t chunk_bytes = chunks.front() * row_bytes;
+        std::size_t row_bytes = item, chunk_bytes = 0, total_bytes = 0;
+        for (std::size_t d = 1; d < data.shape.size(); ++d) {
+            if (__builtin_mul_overflow(row_bytes, data.shape[d], &row_bytes)) row_bytes = SIZE_MAX;
+        }
+        constexpr std::size_t limit = std::size_t{1} << 40;  // 1 TiB: a shape beyond it is a broken header
+        if (row_bytes > limit || __builtin_mul_overflow(chunks.front(), row_bytes, &chunk_bytes) ||
+            __builtin_mul_overflow(data.shape.front(), row_bytes, &total_bytes) || chunk_bytes > limit || total_bytes > limit) {
+            return Error{fmt::format("{}/.zarray: shape {} is too large to read", directory, field("shape").dump())};
+        }
         const std::size_t rows = data.shape.front();
-        data.bytes.assign(rows * row_bytes, 0);  // a missing chunk holds the fill value (0 here)
+        data.bytes.assign(total_bytes, 0);  // a missing chunk holds the fill value (0 here)
         std::vector<std::uint8_t> unpacked(chunk_bytes);
         for (std::size_t c = 0; c * chunks.front() < rows; ++c) {
             std::string key = std::to_string(c);

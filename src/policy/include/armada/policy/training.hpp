@@ -23,7 +23,7 @@ struct TrainingOptions {
     double learning_rate = 1e-3;
     double weight_decay = 1e-5;
     int shift = 4;                   // random image shift, pixels at the model's image size
-    double validation_share = 0.1;   // of the episodes, held out (none when there is one episode)
+    double validation_share = 0.1;   // of the episodes, held out: at least one of two or more; [0, 1)
     std::uint32_t seed = 1;
     int threads = 0;                 // LibTorch's threads; 0: every core
     // After every epoch: done epochs, total, the epoch's mean training loss.

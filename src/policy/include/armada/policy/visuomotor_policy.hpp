@@ -96,6 +96,10 @@ private:
     std::shared_ptr<Module> module_;  // shared by copies: inference does not change it
 };
 
+// What makes two builds' policies differ for the same data: the network's
+// source, the loss constants and the file format (the cache keys on it).
+std::string network_fingerprint();
+
 // Sets the number of threads LibTorch uses in this process (training: every
 // core; a robot's inference: one, beside the rest of the node).
 void set_threads(int threads);

@@ -78,8 +78,8 @@ Result<EpisodeRecord> read_episode(const std::string& json_path);
 Result<std::vector<EpisodeRecord>> read_episodes(const std::string& folder);
 
 // Successful demonstrations as a Diffusion Policy ReplayBuffer (the layout
-// `armada export` writes): row i is the scene after step i seen by both
-// cameras (RGB), the arm's pose, and the expert's intended action from there
+// `armada export` writes): row i is the scene after step i (row 0: the
+// start) seen by both cameras (RGB), the arm's pose, and the expert's intended action from there
 // as an absolute target; action_mode HUMAN. What `armada policy train` reads.
 Result<int> write_demonstrations_zarr(const std::vector<EpisodeRecord>& records, const std::string& path,
                                       int camera_width = 96, int camera_height = 96);
