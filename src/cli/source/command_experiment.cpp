@@ -111,6 +111,8 @@ void add_detection(CLI::App& parent, Run& run) {
     command->add_option("--stac-delta", o.stac_delta, "STAC's delta")->check(CLI::Range(0.0, 100.0))->capture_default_str();
     command->add_option("--nn-delta", o.nn_delta, "The nearest-neighbour baseline's delta")
         ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+    command->add_option("--clock-delta", o.clock_delta, "The clock baseline's delta (on calibration success lengths)")
+        ->check(CLI::Range(0.0, 100.0))->capture_default_str();
     command->add_option("--policy", o.policy,
                         "nearest_neighbour (cloning over object positions, random-feature embeddings) or learned "
                         "(the visuomotor policy trained on the demonstrations, cached; FLOAT watches its latent)")

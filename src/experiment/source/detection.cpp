@@ -294,7 +294,7 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
         std::map<std::string, double> deltas{{"float", o.float_delta},
                                              {"stac", o.stac_delta},
                                              {"nearest_neighbour", o.nn_delta},
-                                             {"clock", o.float_delta}};
+                                             {"clock", o.clock_delta}};
         if (baseline) deltas["float_random_embedding"] = o.float_delta;
         std::map<std::string, std::vector<int>> alerts;
         std::map<std::string, double> thresholds;

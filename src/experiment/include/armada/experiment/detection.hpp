@@ -41,6 +41,7 @@ struct DetectionOptions {
     double float_delta = 10.0;   // thresholds: the (100 - delta)-th percentile of calibration successes
     double stac_delta = 5.0;     // STAC's own calibration: the 95th percentile
     double nn_delta = 10.0;
+    double clock_delta = 10.0;   // the clock alerts past the (100 - delta)-th percentile of success lengths
     int onset_window = 20;       // K: a failure counts as caught early when alerted within K steps of its onset
     int policy_epochs = 30;      // learned: training epochs
     std::string cache_dir;       // learned: where trained policies are kept (empty: the default cache)
