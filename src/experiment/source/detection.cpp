@@ -33,16 +33,29 @@ const std::vector<fc::DetectorKind> kinds{fc::DetectorKind::float_ot, fc::Detect
 
 using Library = std::shared_ptr<const fc::ExpertLibrary>;
 
-// FLOAT over one series of embeddings.
-Result<std::vector<double>> float_series(const std::vector<std::vector<float>>& embeddings, const Library& library) {
+// One detector's index after each step over `embeddings`, fed the record's
+// sampled chunks when `with_actions` (they belong to the record's own embeddings).
+Result<std::vector<double>> index_series(fc::DetectorKind kind, const Library& library,
+                                         const std::vector<std::vector<float>>& embeddings,
+                                         const sim::EpisodeRecord& record, bool with_actions) {
     fc::DetectorSpec spec;
-    spec.kind = fc::DetectorKind::float_ot;
+    spec.kind = kind;
     auto detector = fc::make_detector(spec, library);
     std::vector<double> series;
+    const int every = record.sampling.every;
     for (std::size_t t = 0; t < embeddings.size(); ++t) {
-        if (auto appended = detector->append({embeddings[t], std::nullopt}); !appended) return appended.error();
+        fc::StepInput input{embeddings[t], std::nullopt};
+        const std::size_t batch = t / static_cast<std::size_t>(every);
+        if (with_actions && t % static_cast<std::size_t>(every) == 0 && batch < record.action_samples.size()) {
+            input.actions = fc::ActionBatch{record.action_samples[batch], record.sampling.count, record.sampling.horizon, 4};
+        }
+        if (auto appended = detector->append(input); !appended) {
+            return Error{fmt::format("{} at step {}: {}", fc::detector_kind_name(kind), t + 1, appended.error().message)};
+        }
         auto reading = detector->evaluate();
-        if (!reading) return reading.error();
+        if (!reading) {
+            return Error{fmt::format("{} at step {}: {}", fc::detector_kind_name(kind), t + 1, reading.error().message)};
+        }
         series.push_back(reading->index);
     }
     return series;
@@ -58,32 +71,15 @@ Result<ScoredEpisode> score(const sim::EpisodeRecord& record, const Library& lib
     scored.outcome = record.success ? "success"
                                     : (record.failure == sim::FailureMode::none ? "policy" : sim::failure_mode_name(record.failure));
     for (const auto kind : kinds) {
-        fc::DetectorSpec spec;
-        spec.kind = kind;
-        auto detector = fc::make_detector(spec, library);
-        auto& series = scored.index[fc::detector_kind_name(kind)];
-        for (int t = 1; t <= record.steps(); ++t) {
-            fc::StepInput input{record.embeddings[static_cast<std::size_t>(t - 1)], std::nullopt};
-            const int every = record.sampling.every;
-            if ((t - 1) % every == 0 && static_cast<std::size_t>((t - 1) / every) < record.action_samples.size()) {
-                input.actions = fc::ActionBatch{record.action_samples[static_cast<std::size_t>((t - 1) / every)],
-                                                record.sampling.count, record.sampling.horizon, 4};
-            }
-            if (auto appended = detector->append(input); !appended) {
-                return Error{fmt::format("{} at step {}: {}", fc::detector_kind_name(kind), t, appended.error().message)};
-            }
-            auto reading = detector->evaluate();
-            if (!reading) {
-                return Error{fmt::format("{} at step {}: {}", fc::detector_kind_name(kind), t, reading.error().message)};
-            }
-            series.push_back(reading->index);
-        }
+        auto series = index_series(kind, library, record.embeddings, record, true);
+        if (!series) return series.error();
+        scored.index[fc::detector_kind_name(kind)] = std::move(series).value();
     }
-    // The clock: how long the episode has run (its threshold: a calibration success's length).
+// The clock: how long the episode has run (its threshold: a calibration success's length).
     auto& clock = scored.index["clock"];
     for (int t = 1; t <= record.steps(); ++t) clock.push_back(t);
     if (random_library && !record.encoder_embeddings.empty()) {
-        auto series = float_series(record.encoder_embeddings, random_library);
+        auto series = index_series(fc::DetectorKind::float_ot, random_library, record.encoder_embeddings, record, false);
         if (!series) return Error{fmt::format("float on random embeddings: {}", series.error().message)};
         scored.index["float_random_embedding"] = std::move(series).value();
     }

@@ -6,34 +6,13 @@
 #include <filesystem>
 
 #include "armada/policy/sim_policy.hpp"
+#include "fingerprint.hpp"
 
 namespace armada::policy {
 
 namespace {
 
 namespace fs = std::filesystem;
-
-class Fingerprint {
-public:
-    void add(const void* data, std::size_t size) {
-        const auto* bytes = static_cast<const std::uint8_t*>(data);
-        for (std::size_t k = 0; k < size; ++k) hash_ = (hash_ ^ bytes[k]) * 1099511628211ULL;
-    }
-    template <class T>
-    void add(const T& value) {
-        add(&value, sizeof(value));
-    }
-    void add(const std::string& text) { add(text.data(), text.size()); }
-    std::uint64_t value() const { return hash_; }
-
-private:
-    std::uint64_t hash_ = 1469598103934665603ULL;
-};
-
-void add_pixels(Fingerprint& f, const cv::Mat& image) {
-    const cv::Mat continuous = image.isContinuous() ? image : image.clone();
-    f.add(continuous.data, continuous.total() * continuous.elemSize());
-}
 
 std::uint64_t fingerprint(const PolicyRequest& r) {
     Fingerprint f;
@@ -58,7 +37,8 @@ std::uint64_t fingerprint(const PolicyRequest& r) {
             f.add(step.action.gripper);
         }
         const auto first = sim::render(sim::replay(d).front(), r.camera_width, r.camera_height);
-        for (const cv::Mat* image : {&first.side, &first.wrist}) add_pixels(f, *image);
+        f.add(first.side);
+        f.add(first.wrist);
     }
     return f.value();
 }

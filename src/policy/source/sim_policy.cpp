@@ -5,24 +5,19 @@
 #include <algorithm>
 #include <utility>
 
+#include "fingerprint.hpp"
+
 namespace armada::policy {
 
 namespace {
 
-// FNV-1a over the pixels and proprioception: equal observations, equal keys.
+// Equal observations, equal keys.
 std::uint64_t key_of(const Observation& o) {
-    std::uint64_t hash = 1469598103934665603ULL;
-    const auto mix = [&hash](const std::uint8_t* data, std::size_t size) {
-        for (std::size_t k = 0; k < size; ++k) {
-            hash = (hash ^ data[k]) * 1099511628211ULL;
-        }
-    };
-    for (const cv::Mat* image : {&o.side, &o.wrist}) {
-        const cv::Mat continuous = image->isContinuous() ? *image : image->clone();
-        mix(continuous.data, continuous.total() * continuous.elemSize());
-    }
-    mix(reinterpret_cast<const std::uint8_t*>(o.proprio.data()), sizeof(o.proprio));
-    return hash;
+    Fingerprint f;
+    f.add(o.side);
+    f.add(o.wrist);
+    f.add(o.proprio);
+    return f.value();
 }
 
 sim::Action to_action(const StepAction& a) {
