@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <type_traits>
 
 #include "armada/zarr/zarr_array.hpp"
 
@@ -25,6 +26,21 @@ Result<ZarrData> array(const std::string& root, const std::string& name, std::si
                                  width == 0 ? 1 : width)};
     }
     return data;
+}
+
+// A data/ column: `width` values per row (0: one), one row per camera row.
+template <class T>
+Result<std::vector<T>> column(const std::string& root, const std::string& name, std::size_t width, std::size_t rows) {
+    auto data = array(root, name, width);
+    if (!data) return data.error();
+    if (data->rows() != rows) {
+        return Error{fmt::format("{}/{}: {} rows, the cameras have {}", root, name, data->rows(), rows)};
+    }
+    if constexpr (std::is_same_v<T, double>) {
+        return to_doubles(*data, root + "/" + name);
+    } else {
+        return to_integers(*data, root + "/" + name);
+    }
 }
 
 bool present(const std::string& root, const std::string& name) {
@@ -63,33 +79,18 @@ Result<ReplayBuffer> read_replay_buffer(const std::string& path) {
     };
     for (const Lowdim& l : {Lowdim{"data/tcp_pose", 9, &buffer.tcp_pose}, Lowdim{"data/gripper", 0, &buffer.gripper},
                             Lowdim{"data/action", 10, &buffer.action}}) {
-        auto data = array(path, l.name, l.width);
-        if (!data) return data.error();
-        if (data->rows() != buffer.rows) {
-            return Error{fmt::format("{}/{}: {} rows, the cameras have {}", path, l.name, data->rows(), buffer.rows)};
-        }
-        auto values = to_doubles(*data, path + "/" + l.name);
+        auto values = column<double>(path, l.name, l.width, buffer.rows);
         if (!values) return values.error();
         *l.out = std::move(values).value();
     }
     if (present(path, "data/action_mode")) {
-        auto data = array(path, "data/action_mode", 0);
-        if (!data) return data.error();
-        auto modes = to_integers(*data, path + "/data/action_mode");
+        auto modes = column<std::int64_t>(path, "data/action_mode", 0, buffer.rows);
         if (!modes) return modes.error();
-        if (modes->size() != buffer.rows) {
-            return Error{fmt::format("{}/data/action_mode: {} rows, the cameras have {}", path, modes->size(), buffer.rows)};
-        }
         buffer.action_mode = std::move(modes).value();
     }
     if (present(path, "data/sample_weight")) {
-        auto data = array(path, "data/sample_weight", 0);
-        if (!data) return data.error();
-        auto weights = to_doubles(*data, path + "/data/sample_weight");
+        auto weights = column<double>(path, "data/sample_weight", 0, buffer.rows);
         if (!weights) return weights.error();
-        if (weights->size() != buffer.rows) {
-            return Error{fmt::format("{}/data/sample_weight: {} rows, the cameras have {}", path, weights->size(), buffer.rows)};
-        }
         buffer.sample_weight.assign(weights->begin(), weights->end());
     }
     auto ends = array(path, "meta/episode_ends", 0);
