@@ -25,6 +25,7 @@ calibration:
   delta_step: 2.5
   state_file: float-calibration.yaml
   frozen: false                 # true: verdicts change nothing (evaluate at a fixed threshold)
+  false_alarm_margin: 0.1       # after a false alarm, the episode alerts again only 10 % above that alert's index, after its step
 replay_age_ms: 500              # older on arrival: replayed history, every step evaluated
 robots: []                      # robots served; empty: any
 max_robots: 128

@@ -212,8 +212,10 @@ armada_add_test(experiment_tests
     experiment/test_post_training.cpp
     experiment/test_supervised_fleet.cpp
     experiment/test_adaptation_study.cpp
-  LIBS armada::experiment armada::robot armada::sim armada::dds fmt::fmt nlohmann_json::nlohmann_json
+  LIBS armada::experiment armada::policy armada::export armada::zarr armada::robot armada::sim armada::dds ${OpenCV_LIBS} fmt::fmt
+    nlohmann_json::nlohmann_json
   TIMEOUT 600)
+target_include_directories(experiment_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 armada_add_test(policy_tests
   SOURCES policy/test_zarr.cpp policy/test_policy.cpp policy/test_policy_cli.cpp

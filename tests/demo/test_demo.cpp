@@ -23,9 +23,11 @@ using armada::test::run_armada;
 
 TEST_CASE("a short demo run stops cleanly and its summary agrees with its own recording") {
     const std::string dir = armada::test::scratch_dir("demo-run");
+    // The default learned policy, trained tiny here into the test's own cache.
     const auto demo = run_armada({"demo", "--robots", "3", "--episodes", "2", "--tasks", "pick_place", "--duration", "120",
-                                  "--rate", "20", "--output", dir + "/out", "--domain",
-                                  std::to_string(armada::test::domain::demo_run), "--json"},
+                                  "--rate", "20", "--policy-demos", "8", "--policy-epochs", "2", "--cache", dir + "/cache",
+                                  "--output", dir + "/out", "--domain", std::to_string(armada::test::domain::demo_run),
+                                  "--json"},
                                  300s);
     INFO(demo.err);
     REQUIRE(demo.exit_code == 0);
@@ -35,6 +37,10 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
         CHECK(summary.contains(key));
     }
     CHECK(summary["labels"] == "ground_truth");
+    std::ifstream robot_config(dir + "/out/robot_1.yaml");
+    std::stringstream config;
+    config << robot_config.rdbuf();
+    CHECK_THAT(config.str(), Catch::Contains("policy: torchscript") && Catch::Contains(dir + "/cache/policies/pick_place-"));
 
     // The ground truth as the robots stored it, counted here.
     int failures = 0, successes = 0, true_positives = 0, false_positives = 0, done = 0;

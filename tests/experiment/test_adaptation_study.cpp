@@ -19,7 +19,7 @@ using namespace std::chrono_literals;
 TEST_CASE("the adaptation study runs every arm's rounds and reports them") {
     const std::string out = armada::test::scratch_dir("adaptation-study");
     const auto run = armada::test::run_armada(
-        {"experiment", "adaptation", "--tasks", "push", "--rounds", "2", "--episodes", "2", "--robots", "2",
+        {"experiment", "adaptation", "--policy", "nearest_neighbour", "--tasks", "push", "--rounds", "2", "--episodes", "2", "--robots", "2",
          "--evaluation-episodes", "10", "--domain", std::to_string(armada::test::domain::adaptation_study), "--output", out,
          "--json"},
         540s);

@@ -27,7 +27,7 @@ const nlohmann::json* detector(const nlohmann::json& task, const std::string& na
 
 TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest neighbour with intervals") {
     const std::string out = armada::test::scratch_dir("detection-study");
-    const auto run = armada::test::run_armada({"experiment", "detection", "--tasks", "push", "--demos", "12", "--calibration",
+    const auto run = armada::test::run_armada({"experiment", "detection", "--policy", "nearest_neighbour", "--tasks", "push", "--demos", "12", "--calibration",
                                                "30", "--episodes", "40", "--output", out, "--json"},
                                               240s);
     REQUIRE(run.exit_code == 0);
@@ -88,7 +88,7 @@ TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest ne
 
 TEST_CASE("the detection study is deterministic under its seed, and --seed draws other scenes") {
     const auto study = [](const std::string& seed) {
-        const auto run = armada::test::run_armada({"experiment", "detection", "--tasks", "pick_place", "--demos", "6",
+        const auto run = armada::test::run_armada({"experiment", "detection", "--policy", "nearest_neighbour", "--tasks", "pick_place", "--demos", "6",
                                                    "--calibration", "10", "--episodes", "12", "--seed", seed, "--json"},
                                                   180s);
         REQUIRE(run.exit_code == 0);

@@ -11,9 +11,15 @@
 #include <filesystem>
 #include <fstream>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "armada/experiment/post_training.hpp"
+#include "armada/export/dataset.hpp"
+#include "armada/export/writers.hpp"
+#include "armada/policy/training.hpp"
 #include "armada/robot/episode_store.hpp"
 #include "armada/sim/episodes.hpp"
+#include "armada/zarr/replay_buffer.hpp"
 #include "process.hpp"
 
 namespace {
@@ -24,9 +30,16 @@ namespace experiment = armada::experiment;
 // Scene features after step t: (t, t, ...), so pairs are easy to check.
 std::vector<double> features(int t) { return std::vector<double>(10, static_cast<double>(t)); }
 
+std::vector<std::uint8_t> jpeg(int shade) {
+    std::vector<std::uint8_t> bytes;
+    cv::imencode(".jpg", cv::Mat(24, 24, CV_8UC3, cv::Scalar(shade, 128, 255 - shade)), bytes);
+    return bytes;
+}
+
 // An episode of `steps` steps; from `human_from` on a human drives.
 void store_episode(const std::string& root, const std::string& robot_id, std::uint32_t n, int steps, int human_from,
-                   const std::string& verdict, bool with_features = true, const std::string& task = "push") {
+                   const std::string& verdict, bool with_features = true, const std::string& task = "push",
+                   bool with_images = false) {
     auto writer = robot::EpisodeWriter::create(root, robot_id, n, {{"robot_id", robot_id}, {"task", task}, {"episode", n}});
     REQUIRE(writer.ok());
     for (int t = 0; t <= steps; ++t) {
@@ -36,7 +49,9 @@ void store_episode(const std::string& root, const std::string& robot_id, std::ui
         s.action = {0.001 * t, 0.0, -0.001 * t, t % 2 == 0 ? 1.0 : 0.0};
         if (with_features) s.scene_features = features(t);
         if (t > 0) s.embedding = {1.0F};
-        REQUIRE(writer->append_step(s, {}, {}).ok());
+        s.pose = {0.01 * t, 0.0, 0.1, 1, 0, 0, 0, -1, 0};
+        const auto image = with_images ? jpeg(t * 4) : std::vector<std::uint8_t>{};
+        REQUIRE(writer->append_step(s, image, image).ok());
     }
     REQUIRE(writer->finish({{"verdict", verdict}}).ok());
 }
@@ -111,4 +126,91 @@ TEST_CASE("post-training turns successful stored episodes into weighted demonstr
     // A store that is not there is named.
     CHECK_THAT(experiment::post_train(dir + "/policy", dir + "/nowhere", dir + "/x", options).error().message,
                Catch::Contains(dir + "/nowhere"));
+}
+
+TEST_CASE("fine-tuning a learned policy trains its weights on its data plus the round's kept rows, and records the lineage") {
+    namespace policy = armada::policy;
+    const std::string dir = armada::test::scratch_dir("fine-tuning");
+    // The parent: a tiny policy trained (one epoch) on a buffer of 24 x 24 images.
+    store_episode(dir + "/initial", "r0", 0, 20, 99, "success", false, "push", true);
+    auto initial = armada::exporter::from_store(dir + "/initial", {});
+    REQUIRE(initial.ok());
+    armada::exporter::ExportOptions export_options;
+    REQUIRE(armada::exporter::write_replay_buffer(dir + "/parent.zarr", initial->episodes, export_options).ok());
+    auto parent_data = armada::zarr::read_replay_buffer(dir + "/parent.zarr");
+    REQUIRE(parent_data.ok());
+    REQUIRE(parent_data->rows == 20);
+    policy::PolicyShape shape{16, 8, 16, 8, 32, 2};
+    auto parent = policy::VisuomotorPolicy::create(shape, policy::normalisation_of(*parent_data), 1);
+    REQUIRE(parent.ok());
+    parent->set_metadata({{"version", "v1"}});
+    REQUIRE(parent->save(dir + "/v1.pt").ok());
+
+    store_episode(dir + "/store", "r1", 0, 30, 20, "success", true, "push", true);   // robot rows 0..18, human 19..29
+    store_episode(dir + "/store", "r1", 1, 10, 99, "failure", true, "push", true);   // left out: not a success
+    store_episode(dir + "/store", "r3", 0, 12, 99, "success", true, "push", true);   // the policy alone
+    experiment::PostTrainingOptions options;
+    options.task = "push";
+    experiment::FineTuneOptions tuning;
+    tuning.parent_data = {dir + "/parent.zarr"};
+    tuning.version = "v2";
+    tuning.epochs = 1;
+    auto tuned = experiment::fine_tune(dir + "/v1.pt", dir + "/store", dir + "/v2", options, tuning);
+    INFO((tuned.ok() ? std::string() : tuned.error().message));
+    REQUIRE(tuned.ok());
+    // ARMADA: the human's correction and the policy's own success; its steps of the helped episode are left out.
+    CHECK(tuned->added.episodes_added == 2);
+    CHECK(tuned->added.samples_added == 11 + 12);
+    CHECK(tuned->added.human_samples == 11);
+    CHECK(tuned->data == std::vector<std::string>{dir + "/parent.zarr", dir + "/v2/round.zarr"});
+    auto round = armada::zarr::read_replay_buffer(dir + "/v2/round.zarr");
+    REQUIRE(round.ok());
+    CHECK(round->episode_ends == std::vector<std::int64_t>{11, 23});
+    CHECK(std::count(round->action_mode.begin(), round->action_mode.begin() + 11, 3) == 11);  // intervention rows only
+    CHECK(round->sample_weight.empty());
+
+    auto child = policy::VisuomotorPolicy::load(tuned->policy_file);
+    REQUIRE(child.ok());
+    const auto& m = child->metadata();
+    CHECK(m["version"] == "v2");
+    CHECK(m["lineage"]["parent"] == dir + "/v1.pt");
+    CHECK(m["lineage"]["parent_version"] == "v1");
+    CHECK(m["training"]["rows"] == 20 + 23);
+    CHECK(m["trained_on"] == nlohmann::json(tuned->data));
+    // Real training: the weights moved.
+    auto observation = [&] {
+        policy::Observation o;
+        o.side = cv::Mat(24, 24, CV_8UC3, cv::Scalar(40, 128, 200));
+        o.wrist = o.side;
+        return o;
+    }();
+    auto before = parent->encode(observation);
+    auto after = child->encode(observation);
+    REQUIRE(before.ok());
+    REQUIRE(after.ok());
+    CHECK(before.value() != after.value());
+
+    // Sirius: every row of the successes, the ones before the takeover weighed 0.
+    options.reweighting = experiment::Reweighting::sirius;
+    options.pre_intervention_steps = 5;
+    auto sirius = experiment::fine_tune(dir + "/v1.pt", dir + "/store", dir + "/v2-sirius", options, tuning);
+    REQUIRE(sirius.ok());
+    CHECK(sirius->added.samples_added == 30 + 12);
+    auto weighted = armada::zarr::read_replay_buffer(dir + "/v2-sirius/round.zarr");
+    REQUIRE(weighted.ok());
+    REQUIRE(weighted->sample_weight.size() == 42);
+    CHECK(std::count(weighted->sample_weight.begin(), weighted->sample_weight.end(), 0.0F) == 5);
+
+    // Nothing to add: the parent's weights under the new version, said so.
+    auto empty = experiment::fine_tune(dir + "/v1.pt", dir + "/initial-none", dir + "/v2-none", options, tuning);
+    REQUIRE_FALSE(empty.ok());  // a store that is not there is an error
+    std::filesystem::create_directories(dir + "/empty-store");
+    auto unchanged = experiment::fine_tune(dir + "/v1.pt", dir + "/empty-store", dir + "/v2-none", options, tuning);
+    REQUIRE(unchanged.ok());
+    CHECK(unchanged->added.samples_added == 0);
+    auto same = policy::VisuomotorPolicy::load(unchanged->policy_file);
+    REQUIRE(same.ok());
+    CHECK(same->metadata()["version"] == "v2");
+    CHECK(same->metadata()["lineage"]["note"] == "no new data: the parent's weights");
+    CHECK(same->encode(observation).value() == before.value());
 }

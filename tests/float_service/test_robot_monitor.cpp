@@ -306,6 +306,35 @@ TEST_CASE("a rewind starts a segment that continues from the rewind target") {
     CHECK(monitor.status()[0].problems().stale_segment() == 1);
 }
 
+TEST_CASE("after a false alarm the episode alerts again only past that alert's step and index margin, rewinding no further back") {
+    Fixture f("false-alarm");
+    f.settings.false_alarm_margin = 0.1;
+    const auto rows = armada::test::synthetic_rollout(f.shape, 60, 20, 9);
+    fs::RobotMonitor monitor("r1", f.settings);
+    auto first = feed_one_by_one(monitor, steps(rows, 1, 35));
+    REQUIRE(first.alerts.size() == 1);
+    const auto dismissed = first.alerts[0];
+    const int target = static_cast<int>(dismissed.rewind_step());
+    // The robot rewound; the operator calls it a false alarm; a deterministic policy replays the same path.
+    feed_one_by_one(monitor, {event(msg::EVENT_VERDICT, target, msg::VERDICT_FALSE_ALARM)});
+    std::vector<fs::Work> replay;
+    for (int t = target + 1; t <= 60; ++t) replay.push_back(embedding(rows, t, 1));
+    const auto out = feed_one_by_one(monitor, replay);
+    const double bar = std::max(calibrated_threshold, dismissed.index() * 1.1);
+    std::optional<int> expected;
+    for (const auto& index : out.indices) {
+        if (index.step() > dismissed.step() && index.index() > bar) {
+            expected = static_cast<int>(index.step());
+            break;
+        }
+    }
+    REQUIRE(expected.has_value());  // the synthetic failure keeps diverging
+    REQUIRE(out.alerts.size() == 1);
+    CHECK(static_cast<int>(out.alerts[0].step()) == *expected);
+    CHECK(out.alerts[0].rewind_step() >= dismissed.step());
+    CHECK(out.alerts[0].threshold() == Approx(bar));
+}
+
 TEST_CASE("human-driven steps never alert, and rewinds stop at them") {
     Fixture f("human");
     const auto rows = armada::test::synthetic_rollout(f.shape, 40, 10, 4);

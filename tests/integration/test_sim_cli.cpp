@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "process.hpp"
 
@@ -83,6 +84,46 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
     const cv::Mat sheet = cv::imread(dir + "/sheet.png");
     REQUIRE_FALSE(sheet.empty());
     CHECK(sheet.cols == 8 * 96);
+}
+
+TEST_CASE("sim calibrate seeds a version's threshold, and a fine-tuned version inherits its parent's delta, flagged") {
+    const std::string dir = armada::test::scratch_dir("sim-calibrate");
+    REQUIRE(run_armada({"sim", "demos", "--task", "push", "--count", "8", "--output", dir + "/demos"}, 120s).exit_code == 0);
+    // Calibration rollouts without injected failures.
+    REQUIRE(run_armada({"sim", "rollouts", "--task", "push", "--count", "6", "--seed", "40", "--demos", dir + "/demos", "--slip-rate",
+                        "0", "--knock-over-rate", "0", "--stall-rate", "0", "--wrong-target-rate", "0", "--lighting-change-rate",
+                        "0", "--distractors", "0", "--output", dir + "/calibration"},
+                       120s)
+                .exit_code == 0);
+    const std::string state = dir + "/calibration.yaml";
+    const auto calibrate = [&](const std::vector<std::string>& extra) {
+        std::vector<std::string> args{"sim", "calibrate", "--demos", dir + "/demos", "--rollouts", dir + "/calibration",
+                                      "--state-file", state, "--json"};
+        args.insert(args.end(), extra.begin(), extra.end());
+        return run_armada(args, 120s);
+    };
+    const auto first = calibrate({"--policy-version", "v1", "--delta", "25"});
+    INFO(first.err);
+    REQUIRE(first.exit_code == 0);
+    const auto v1 = nlohmann::json::parse(first.out);
+    CHECK(v1["successes"].get<int>() >= 1);
+    CHECK(v1["delta"] == 25.0);
+    CHECK(v1["inherited_from"].is_null());
+
+    const auto second = calibrate({"--policy-version", "v2", "--inherit-from", "v1"});
+    INFO(second.err);
+    REQUIRE(second.exit_code == 0);
+    const auto v2 = nlohmann::json::parse(second.out);
+    CHECK(v2["delta"] == 25.0);
+    CHECK(v2["inherited_from"] == "v1");
+    std::ifstream saved(state);
+    std::stringstream text;
+    text << saved.rdbuf();
+    CHECK_THAT(text.str(), Catch::Contains("inherited_from: v1"));
+
+    const auto orphan = calibrate({"--policy-version", "v3", "--inherit-from", "v9"});
+    CHECK(orphan.exit_code == 2);
+    CHECK_THAT(orphan.err, Catch::Contains("--inherit-from") && Catch::Contains("v9"));
 }
 
 TEST_CASE("sim commands refuse bad input with exit code 2") {

@@ -48,15 +48,22 @@ TEST_CASE("armada policy trains from sim demos --zarr, describes and evaluates t
     CHECK(evaluated["success_rate"]["low"].get<double>() <= evaluated["success_rate"]["high"].get<double>());
 
     // Fine-tuning records its parent.
-    const auto tune = run_armada({"policy", "train", "--data", dir + "/demos.zarr", "--output", dir + "/push-v4.pt",
-                                  "--init", dir + "/push.pt", "--version", "v4", "--epochs", "1", "--threads", "1"},
+    // Fine-tuning on the aggregated data (here the same buffer twice) records its parent and its data.
+    const auto tune = run_armada({"policy", "train", "--data", dir + "/demos.zarr", dir + "/demos.zarr", "--output",
+                                  dir + "/push-v4.pt", "--init", dir + "/push.pt", "--version", "v4", "--epochs", "1",
+                                  "--threads", "1", "--json"},
                                  300s);
     REQUIRE(tune.exit_code == 0);
+    CHECK(nlohmann::json::parse(tune.out)["training"]["episodes"] == 6);
     const auto child = run_armada({"policy", "info", dir + "/push-v4.pt", "--json"}, 60s);
     REQUIRE(child.exit_code == 0);
     const auto lineage = nlohmann::json::parse(child.out)["metadata"]["lineage"];
     CHECK(lineage["parent"] == dir + "/push.pt");
     CHECK(lineage["parent_version"] == "v3");
+    const auto data = nlohmann::json::parse(child.out)["metadata"]["trained_on"];
+    CHECK(data == nlohmann::json::array({dir + "/demos.zarr", dir + "/demos.zarr"}));
+    const auto text = run_armada({"policy", "info", dir + "/push-v4.pt"}, 60s);
+    CHECK(text.out.find("trained on " + dir + "/demos.zarr + " + dir + "/demos.zarr") != std::string::npos);
 }
 
 TEST_CASE("armada policy refuses bad files and arguments with exit code 2, naming them") {

@@ -61,6 +61,34 @@ TEST_CASE("a replay buffer reads back as written, raw and blosc-compressed") {
     }
 }
 
+TEST_CASE("replay buffers join episode by episode, filling modes and weights a part lacks") {
+    auto first = zarr::read_replay_buffer(write_buffer("zarr-join-a", zarr::Compression::none));
+    auto second = zarr::read_replay_buffer(write_buffer("zarr-join-b", zarr::Compression::none));
+    REQUIRE(first.ok());
+    REQUIRE(second.ok());
+    second->action_mode.clear();  // as a demonstrations buffer without modes or weights
+    second->sample_weight.clear();
+    zarr::ReplayBuffer joined;
+    REQUIRE(zarr::append_buffer(joined, std::move(first).value()).ok());
+    REQUIRE(zarr::append_buffer(joined, std::move(second).value()).ok());
+    CHECK(joined.rows == 10);
+    CHECK(joined.episode_ends == std::vector<std::int64_t>{3, 5, 8, 10});
+    CHECK(joined.action_mode == std::vector<std::int64_t>{0, 0, 0, 3, 3, 1, 1, 1, 1, 1});
+    CHECK(joined.sample_weight == std::vector<float>{1, 1, 1, 2, 2, 1, 1, 1, 1, 1});
+    CHECK(joined.side.size() == 10 * 4 * 5 * 3);
+    CHECK(joined.side[4 * 5 * 3 * 9] == 14);  // the second part's row 4
+    CHECK(joined.tcp_pose.size() == 10 * 9);
+    CHECK(joined.episodes.size() == 4);
+
+    auto other = zarr::read_replay_buffer(write_buffer("zarr-join-c", zarr::Compression::none));
+    REQUIRE(other.ok());
+    other->height = 8;
+    const auto refused = zarr::append_buffer(joined, std::move(other).value());
+    REQUIRE_FALSE(refused.ok());
+    CHECK_THAT(refused.error().message, Catch::Contains("5x8"));
+    CHECK(joined.rows == 10);
+}
+
 TEST_CASE("a broken replay buffer is refused with the array named") {
     const auto dir = write_buffer("zarr-broken", zarr::Compression::blosc_zstd);
     SECTION("a missing array") {

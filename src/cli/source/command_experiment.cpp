@@ -215,6 +215,18 @@ void add_adaptation_options(CLI::App& command, AdaptationArgs& args) {
                        "ARMADA's post-training: the policy's own steps of helped episodes left out (autonomous) or kept (all)")
         ->check(CLI::IsMember({"autonomous", "all"}))
         ->capture_default_str();
+    command.add_option("--policy", o.policy,
+                       "learned (the visuomotor policy, trained on first use and cached, fine-tuned every round) or "
+                       "nearest_neighbour (cloning over object positions; post-training holds the new samples)")
+        ->check(CLI::IsMember({"learned", "nearest_neighbour"}))->capture_default_str();
+    command.add_option("--policy-demos", o.policy_demonstrations, "learned: the initial version's demonstrations")
+        ->check(CLI::Range(1, 100000))->capture_default_str();
+    command.add_option("--policy-epochs", o.policy_epochs, "learned: the initial version's training epochs")
+        ->check(CLI::Range(1, 10000))->capture_default_str();
+    command.add_option("--fine-tune-epochs", o.fine_tune_epochs, "learned: epochs of each round's fine-tuning")
+        ->check(CLI::Range(1, 10000))->capture_default_str();
+    command.add_option("--cache", o.cache_dir, "learned: where trained policies are kept (default $ARMADA_CACHE_DIR, "
+                                               "$XDG_CACHE_HOME/armada or ~/.cache/armada)");
     command.add_option("--output", o.output, "Folder for everything (default: armada-experiment-<time>)");
     command.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
     command.add_option("--profile", o.profile, "DDS profile")->capture_default_str();
@@ -245,7 +257,12 @@ void add_experiment_command(CLI::App& app, Run& run) {
     all->add_option("--detection-episodes", detection->test_episodes, "Detection study: test rollouts per task")
         ->check(CLI::Range(1, 100000))->capture_default_str();
     all->callback([&run, all_args, detection] {
-        detection->tasks = all_args->options.tasks;
+        const auto& o = all_args->options;
+        detection->tasks = o.tasks;
+        detection->policy = o.policy;
+        detection->policy_demonstrations = o.policy_demonstrations;
+        detection->policy_epochs = o.policy_epochs;
+        detection->cache_dir = o.cache_dir;
         run = [all_args, detection] { return run_studies(*all_args, *detection); };
     });
 }

@@ -25,7 +25,7 @@ namespace armada::cli {
 namespace {
 
 struct TrainArgs {
-    std::string data;
+    std::vector<std::string> data;  // one buffer, or several trained on together
     std::string output;
     std::string init;  // fine-tune from this policy's weights
     std::string task;
@@ -36,10 +36,17 @@ struct TrainArgs {
 };
 
 int run_train(const TrainArgs& args) {
-    auto data = zarr::read_replay_buffer(args.data);
-    if (!data) {
-        spdlog::error("--data: {}", data.error().message);
-        return exit_usage_error;
+    zarr::ReplayBuffer data;
+    for (const auto& path : args.data) {
+        auto buffer = zarr::read_replay_buffer(path);
+        if (!buffer) {
+            spdlog::error("--data: {}", buffer.error().message);
+            return exit_usage_error;
+        }
+        if (auto joined = zarr::append_buffer(data, std::move(buffer).value()); !joined) {
+            spdlog::error("--data {}: {}", path, joined.error().message);
+            return exit_usage_error;
+        }
     }
     std::optional<policy::VisuomotorPolicy> model;
     nlohmann::json lineage = nullptr;
@@ -52,7 +59,7 @@ int run_train(const TrainArgs& args) {
         lineage = {{"parent", args.init}, {"parent_version", parent->metadata().value("version", "")}};
         model.emplace(parent->clone());
     } else {
-        auto fresh = policy::VisuomotorPolicy::create(args.shape, policy::normalisation_of(*data), args.training.seed);
+        auto fresh = policy::VisuomotorPolicy::create(args.shape, policy::normalisation_of(data), args.training.seed);
         if (!fresh) {
             spdlog::error("{}", fresh.error().message);
             return exit_usage_error;
@@ -65,21 +72,13 @@ int run_train(const TrainArgs& args) {
         progress.update(done);
         spdlog::debug("epoch {}/{}: loss {:.4f}", done, total, loss);
     };
-    auto report = policy::train(*model, *data, options);
+    auto report = policy::train(*model, data, options);
     if (!report) {
         spdlog::error("{}", report.error().message);
         return exit_runtime_failure;
     }
-    nlohmann::json metadata = model->metadata();
-    metadata["task"] = args.task;
-    metadata["version"] = args.version;
-    metadata["trained_on"] = args.data;
-    metadata["training"] = report->to_json();
-    metadata["training"]["seed"] = options.seed;
-    metadata["training"]["learning_rate"] = options.learning_rate;
-    metadata["training"]["batch_size"] = options.batch_size;
-    metadata["lineage"] = lineage;
-    model->set_metadata(metadata);
+    const nlohmann::json trained_on = args.data.size() == 1 ? nlohmann::json(args.data.front()) : nlohmann::json(args.data);
+    model->set_metadata(policy::training_metadata(args.task, args.version, trained_on, *report, options, lineage));
     if (auto saved = model->save(args.output); !saved) {
         spdlog::error("--output: {}", saved.error().message);
         return exit_runtime_failure;
@@ -125,7 +124,12 @@ int run_info(const InfoArgs& args) {
                              info["image_size"].get<int>());
     if (m.contains("training")) {
         const auto& t = m["training"];
-        std::cout << fmt::format("  trained on {} ({} rows, {} episodes, {} epochs, {:.0f} s)\n", m.value("trained_on", "?"),
+        const auto& on = m.value("trained_on", nlohmann::json("?"));
+        std::string data = on.is_string() ? on.get<std::string>() : "";
+        for (const auto& path : on.is_array() ? on : nlohmann::json::array()) {
+            data += (data.empty() ? "" : " + ") + (path.is_string() ? path.get<std::string>() : path.dump());
+        }
+        std::cout << fmt::format("  trained on {} ({} rows, {} episodes, {} epochs, {:.0f} s)\n", data,
                                  t.value("rows", 0), t.value("episodes", 0), t.value("epochs", 0), t.value("seconds", 0.0));
     }
     if (m.contains("lineage") && m["lineage"].is_object()) {
@@ -220,7 +224,8 @@ void add_policy_command(CLI::App& app, Run& run) {
 
     auto train = std::make_shared<TrainArgs>();
     auto* t = command->add_subcommand("train", "Behaviour cloning from a zarr ReplayBuffer to a TorchScript policy");
-    t->add_option("--data", train->data, "A ReplayBuffer: `armada export --format zarr` or `armada sim demos --zarr`")
+    t->add_option("--data", train->data, "ReplayBuffers (`armada export --format zarr`, `armada sim demos --zarr`); several are "
+                                     "trained on together, in order")
         ->required();
     t->add_option("--output", train->output, "TorchScript file to write (.pt)")->required();
     t->add_option("--init", train->init, "Fine-tune from this policy's weights (its shape and normalisation)");

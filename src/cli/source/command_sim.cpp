@@ -405,6 +405,7 @@ struct CalibrateArgs {
     std::string detector = "float";
     std::string state_file;
     double delta = 10.0;
+    std::string inherit_from;  // a previous version whose delta this one starts from
     bool json = false;
 };
 
@@ -438,10 +439,22 @@ int run_calibrate(const CalibrateArgs& args) {
         spdlog::error("--state-file: {}", store.error().message);
         return exit_usage_error;
     }
-    float_core::Calibration& calibration =
-        store->get({task, args.policy_version, args.detector}, args.delta);
+    double delta = args.delta;
+    if (!args.inherit_from.empty()) {
+        // A fine-tuned version keeps what operators taught its parent's threshold; its
+        // successes are its own (its latent is not its parent's).
+        const auto* parent = store->find({task, args.inherit_from, args.detector});
+        if (parent == nullptr) {
+            spdlog::error("--inherit-from: {} has no calibration of {} {} detector '{}'", args.state_file, task,
+                          args.inherit_from, args.detector);
+            return exit_usage_error;
+        }
+        delta = parent->delta();
+    }
+    float_core::Calibration& calibration = store->get({task, args.policy_version, args.detector}, delta);
     calibration.set_successes(successes);
-    calibration.set_delta(args.delta);
+    calibration.set_delta(delta);
+    calibration.set_inherited_from(args.inherit_from);
     if (auto saved = store->save(args.state_file); !saved) {
         spdlog::error("--state-file: {}", saved.error().message);
         return exit_runtime_failure;
@@ -450,12 +463,14 @@ int run_calibrate(const CalibrateArgs& args) {
     if (args.json) {
         std::cout << nlohmann::json{{"task", task}, {"policy_version", args.policy_version},
                                     {"detector", args.detector}, {"successes", successes.size()},
-                                    {"delta", args.delta}, {"threshold", threshold}}.dump(2)
+                                    {"delta", delta}, {"threshold", threshold},
+                                    {"inherited_from", args.inherit_from.empty() ? nlohmann::json(nullptr)
+                                                                                 : nlohmann::json(args.inherit_from)}}.dump(2)
                   << '\n';
     } else {
-        std::cout << fmt::format("{}: {} {} detector '{}': {} successes, delta {}, threshold {:.4f}\n",
-                                 args.state_file, task, args.policy_version, args.detector,
-                                 successes.size(), args.delta, threshold);
+        std::cout << fmt::format("{}: {} {} detector '{}': {} successes, delta {}{}, threshold {:.4f}\n",
+                                 args.state_file, task, args.policy_version, args.detector, successes.size(), delta,
+                                 args.inherit_from.empty() ? "" : " (inherited from " + args.inherit_from + ")", threshold);
     }
     return exit_success;
 }
@@ -612,6 +627,9 @@ void add_sim_command(CLI::App& app, Run& run) {
                           "The FLOAT service's calibration.state_file (created or updated)")->required();
     calibrate->add_option("--delta", cal_args->delta, "delta: threshold = (100 - delta)-th percentile")
         ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+    calibrate->add_option("--inherit-from", cal_args->inherit_from,
+                          "Start from this earlier version's delta (a fine-tuned policy), flagged as inherited; the "
+                          "successes are still the rollouts'")->excludes("--delta");
     calibrate->add_flag("--json", cal_args->json, "Print the result as JSON");
     calibrate->callback([&run, cal_args] { run = [cal_args] { return run_calibrate(*cal_args); }; });
 

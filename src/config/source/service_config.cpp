@@ -151,6 +151,7 @@ FloatServiceConfig read_float(MapReader& root) {
     c.delta_step = calibration.optional("delta_step", c.delta_step, in_range(0.0, 100.0));
     c.state_file = calibration.optional<std::string>("state_file", c.state_file, not_empty());
     c.calibration_frozen = calibration.optional("frozen", c.calibration_frozen);
+    c.false_alarm_margin = calibration.optional("false_alarm_margin", c.false_alarm_margin, in_range(0.0, 10.0));
     calibration.finish();
 
     c.replay_age_ms = root.optional("replay_age_ms", c.replay_age_ms, in_range(1.0, 3600000.0));

@@ -18,7 +18,9 @@
 #include "armada/dds/participant.hpp"
 #include "armada/export/writers.hpp"
 #include "armada/float/expert_library.hpp"
+#include "armada/policy/policy_cache.hpp"
 #include "armada/recording/recording.hpp"
+#include "armada/sim/episodes.hpp"
 #include "armada/sim/world.hpp"
 
 namespace armada::demo {
@@ -230,6 +232,14 @@ nlohmann::json fleet_summary(const analysis::Analysis& a) {
 
 }  // namespace
 
+Result<bool> seed_calibration(const std::vector<std::string>& calibrate, const std::string& rollouts, const std::string& log) {
+    auto records = sim::read_episodes(rollouts);
+    if (!records) return records.error();
+    if (std::none_of(records->begin(), records->end(), [](const auto& r) { return r.success; })) return false;
+    if (auto done = run_self(calibrate, log); !done) return done.error();
+    return true;
+}
+
 Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& stop, std::ostream& view) {
     const fs::path out = o.output;
     std::error_code ec;
@@ -248,16 +258,50 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
     for (const auto& task : o.tasks) {
         if (!prepared) {
             const std::string t = (out / task).string();
+            std::string policy_file;
+            if (o.policy == "learned") {
+                policy::ScriptedPolicyRequest request;
+                request.task = task;
+                request.demonstrations = o.policy_demonstrations;
+                request.training.epochs = o.policy_epochs;
+                request.training.progress = [&](int done, int total, double loss) {
+                    view << fmt::format("preparing {}: training the policy, epoch {}/{} (loss {:.3f})\n", task, done, total, loss)
+                         << std::flush;
+                };
+                request.cache_dir = o.cache_dir;
+                view << fmt::format("preparing {}: the learned policy ({} demonstrations; trained once, then cached)\n", task,
+                                    o.policy_demonstrations)
+                     << std::flush;
+                auto cached = policy::scripted_task_policy(request);
+                if (!cached) return Error{fmt::format("{}: the learned policy: {}", task, cached.error().message)};
+                policy_file = cached->path;
+            } else if (o.policy != "nearest_neighbour") {
+                return Error{fmt::format("policy: unknown policy '{}' (learned or nearest_neighbour)", o.policy)};
+            }
+            std::vector<std::string> demos{"sim", "demos", "--task", task, "--count", "30", "--seed", "1", "--output", t + "/demos"};
+            // The demonstrations cap the rollouts at the library's length.
+            std::vector<std::string> rollouts{"sim",    "rollouts", "--task", task,          "--count",  "40",
+                                              "--seed", "5000",     "--demos", t + "/demos", "--output", t + "/calibration"};
+            if (!policy_file.empty()) {
+                // The library in the policy's latent; the policy runs the calibration rollouts.
+                demos.insert(demos.end(), {"--policy", policy_file});
+                rollouts.insert(rollouts.end(), {"--policy", policy_file});
+            }
             view << fmt::format("preparing {}: demonstrations, calibration rollouts\n", task) << std::flush;
-            for (const auto& step : std::vector<std::vector<std::string>>{
-                     {"sim", "demos", "--task", task, "--count", "30", "--seed", "1", "--output", t + "/demos"},
-                     {"sim", "rollouts", "--task", task, "--count", "40", "--seed", "5000", "--demos", t + "/demos",
-                      "--output", t + "/calibration"},
-                     {"sim", "calibrate", "--demos", t + "/demos", "--rollouts", t + "/calibration", "--state-file",
-                      state_file}}) {
+            for (const auto& step : {demos, rollouts}) {
                 if (auto done = run_self(step, setup_log); !done) return done.error();
             }
-            tasks[task] = {t + "/demos", t + "/demos/experts"};
+            auto calibrated = seed_calibration({"sim", "calibrate", "--demos", t + "/demos", "--rollouts", t + "/calibration",
+                                                "--state-file", state_file},
+                                               t + "/calibration", setup_log);
+            if (!calibrated) return calibrated.error();
+            if (!*calibrated) {
+                view << fmt::format("preparing {}: no calibration rollout succeeded; FLOAT calibrates on the fleet's first "
+                                    "successes\n",
+                                    task)
+                     << std::flush;
+            }
+            tasks[task] = {t + "/demos", t + "/demos/experts", policy_file};
         }
         if (!tasks.contains(task)) return Error{fmt::format("task {}: no prepared policy", task)};
         auto library = float_core::ExpertLibrary::load(tasks[task].experts);
@@ -319,10 +363,12 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
             "robot_id: {}\ntask: {}\npolicy_version: {}\ncontrol_rate_hz: {}\nmax_steps: {}\nepisodes: {}\n"
             "pause_between_episodes_s: 0.3\ndata_dir: {}/store\n"
             "start: {{wait_for_observers: 1, wait_for_detector: {}, timeout_s: 20}}\n"
-            "sim:\n  demos: {}\n  seed: {}\n  failures: {{slip_rate: {}, knock_over_rate: {}, stall_rate: {}, "
+            "sim:\n  {}\n  seed: {}\n  failures: {{slip_rate: {}, knock_over_rate: {}, stall_rate: {}, "
             "wrong_target_rate: {}, lighting_change_rate: {}, distractors: {}}}\n{}",
             id, task, o.policy_version, o.rate_hz, max_steps[task], o.episodes_per_robot, out.string(), detector,
-            tasks[task].demos, o.seed + 100 * static_cast<std::uint32_t>(r), failures.slip_rate, failures.knock_over_rate,
+            tasks[task].policy_file.empty() ? "demos: " + tasks[task].demos
+                                            : "policy: torchscript\n  policy_file: " + tasks[task].policy_file,
+            o.seed + 100 * static_cast<std::uint32_t>(r), failures.slip_rate, failures.knock_over_rate,
             failures.stall_rate, failures.wrong_target_rate, failures.lighting_change_rate, failures.distractors, dds_yaml);
         auto child = start(id, {"robot", "--config", config.string(), "--json"});
         if (!child) return fail(child.error());

@@ -11,6 +11,9 @@
 #include "armada/common/process.hpp"
 #include "armada/demo/demo.hpp"
 #include "armada/experiment/post_training.hpp"
+#include "armada/float/calibration.hpp"
+#include "armada/policy/policy_cache.hpp"
+#include "armada/policy/sim_policy.hpp"
 #include "armada/sim/episodes.hpp"
 
 namespace armada::experiment {
@@ -34,15 +37,23 @@ Result<Arm> arm_of(const std::string& name, RobotSteps armada_steps) {
     return Error{fmt::format("arms: unknown arm '{}' (armada, sirius or single)", name)};
 }
 
-struct Policy {
+// A round's policy: nearest-neighbour cloning over a `sim demos` folder, or a
+// TorchScript file with the ReplayBuffers it was trained on.
+struct RoundPolicy {
+    std::string folder;              // nearest neighbour: its data
+    std::string file;                // learned
+    std::vector<std::string> data;   // learned: its training data
+};
+
+struct NeighbourData {
     std::vector<sim::Demonstration> demos;
     int samples = 0;
 };
 
-Result<Policy> load_policy(const std::string& folder) {
+Result<NeighbourData> load_demonstrations(const std::string& folder) {
     auto records = sim::read_episodes(folder + "/episodes");
     if (!records) return records.error();
-    Policy p;
+    NeighbourData p;
     for (auto& r : records.value()) {
         if (!r.expert || !r.success) continue;
         p.samples += r.steps();
@@ -50,6 +61,22 @@ Result<Policy> load_policy(const std::string& folder) {
     }
     if (p.demos.empty()) return Error{fmt::format("{}: no demonstration", folder)};
     return p;
+}
+
+// The round's policy as the offline evaluation runs it, and how many samples it learned from.
+Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> instantiate(const RoundPolicy& p) {
+    if (p.file.empty()) {
+        auto loaded = load_demonstrations(p.folder);
+        if (!loaded) return loaded.error();
+        const int samples = loaded->samples;
+        return std::pair{std::unique_ptr<sim::ImitationPolicy>(std::make_unique<sim::NearestNeighbourPolicy>(std::move(loaded->demos), 1)),
+                         samples};
+    }
+    auto model = policy::VisuomotorPolicy::load(p.file);
+    if (!model) return model.error();
+    const int samples = model->metadata().contains("training") ? model->metadata()["training"].value("rows", 0) : 0;
+    return std::pair{std::unique_ptr<sim::ImitationPolicy>(std::make_unique<policy::LearnedSimPolicy>(std::move(model).value(), 1)),
+                     samples};
 }
 
 // `armada sim rollouts` flags for a failure mix.
@@ -60,14 +87,13 @@ std::vector<std::string> failure_flags(const sim::FailureOptions& f) {
 }
 
 // The policy alone on fixed scenes (the same for every arm and round).
-Estimate evaluate_policy(Policy policy, sim::Task task, int episodes, int max_steps) {
-    sim::NearestNeighbourPolicy nn(std::move(policy.demos), 1);
+Estimate evaluate_policy(sim::ImitationPolicy& policy, sim::Task task, int episodes, int max_steps) {
     const sim::Encoder encoder(64);
     int successes = 0;
     for (int n = 0; n < episodes; ++n) {
         const std::uint32_t seed = 90000 + static_cast<std::uint32_t>(n);
-        nn.reseed(seed);
-        successes += sim::run_policy_episode(task, seed, nn, sim::standard_failure_mix(), encoder, max_steps).success ? 1 : 0;
+        policy.reseed(seed);
+        successes += sim::run_policy_episode(task, seed, policy, sim::standard_failure_mix(), encoder, max_steps).success ? 1 : 0;
     }
     return wilson(successes, episodes);
 }
@@ -98,6 +124,10 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
     AdaptationStudy study;
     study.options = o;
     std::map<std::pair<std::string, int>, double> armada_seconds;  // (task, round) -> the armada arm's run
+    const bool learned = o.policy == "learned";
+    if (!learned && o.policy != "nearest_neighbour") {
+        return Error{fmt::format("policy: unknown policy '{}' (learned or nearest_neighbour)", o.policy)};
+    }
     for (const auto& task_name : o.tasks) {
         auto task = sim::parse_task(task_name);
         if (!task) return Error{fmt::format("tasks: {}", task.error().message)};
@@ -109,15 +139,32 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
             !made) {
             return made.error();
         }
-        auto base_policy = load_policy(base.string());
-        if (!base_policy) return base_policy.error();
+        auto base_demos = load_demonstrations(base.string());
+        if (!base_demos) return base_demos.error();
         int longest = 0;
-        for (const auto& d : base_policy->demos) longest = std::max(longest, static_cast<int>(d.size()));
+        for (const auto& d : base_demos->demos) longest = std::max(longest, static_cast<int>(d.size()));
+        RoundPolicy initial{base.string(), "", {}};
+        if (learned) {
+            policy::ScriptedPolicyRequest request;
+            request.task = task_name;
+            request.demonstrations = o.policy_demonstrations;
+            request.training.epochs = o.policy_epochs;
+            request.training.progress = [&](int done, int total, double loss) {
+                say(fmt::format("{}: training the initial policy, epoch {}/{} (loss {:.3f})", task_name, done, total, loss));
+            };
+            request.cache_dir = o.cache_dir;
+            say(fmt::format("{}: the initial policy ({} demonstrations; trained once, then cached)", task_name,
+                            o.policy_demonstrations));
+            auto cached = policy::scripted_task_policy(request);
+            if (!cached) return Error{fmt::format("{}: the learned policy: {}", task_name, cached.error().message)};
+            initial.file = cached->path;
+            initial.data = {cached->policy.metadata().value("trained_on", "")};
+        }
 
         for (const auto& [arm_name, arm] : arms) {
             const fs::path arm_dir = out / arm_name / task_name;
             const std::string calibration = (arm_dir / "calibration.yaml").string();
-            std::string policy = base.string();
+            RoundPolicy current = initial;
             for (int round = 1; round <= o.rounds && !stopped(); ++round) {
                 const std::string version = fmt::format("v{}", round);
                 const fs::path round_dir = arm_dir / fmt::format("round_{}", round);
@@ -126,17 +173,29 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                 result.task = task_name;
                 result.round = round;
                 result.policy_version = version;
-                auto loaded = load_policy(policy);
-                if (!loaded) return loaded.error();
-                result.training_samples = loaded->samples;
-
+                auto evaluated = instantiate(current);
+                if (!evaluated) return evaluated.error();
+                result.training_samples = evaluated->second;
                 say(fmt::format("{} {} round {}: evaluating the policy on {} fixed scenes", arm_name, task_name, round,
                                 o.evaluation_episodes));
-                result.evaluation_success_rate = evaluate_policy(std::move(loaded).value(), *task, o.evaluation_episodes, longest);
+                result.evaluation_success_rate = evaluate_policy(*evaluated->first, *task, o.evaluation_episodes, longest);
 
+                // FLOAT's library: the nearest-neighbour arms share the random-feature one; a
+                // learned version re-embeds the demonstrations with its own encoder.
+                std::string library = base.string();
+                if (learned) {
+                    library = (round_dir / "library").string();
+                    if (auto made = run_self({"sim", "demos", "--task", task_name, "--count", std::to_string(o.demonstrations),
+                                              "--seed", "1", "--policy", current.file, "--output", library},
+                                             log);
+                        !made) {
+                        return made.error();
+                    }
+                }
+                const demo::PreparedTask prepared{current.folder, library + "/experts", current.file};
                 demo::DemoOptions d;
                 d.tasks = {task_name};
-                d.prepared = {{task_name, {policy, (base / "experts").string()}}};
+                d.prepared = {{task_name, prepared}};
                 d.policy_version = version;
                 d.output = round_dir.string();
                 d.domain = o.domain;
@@ -155,18 +214,31 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     d.episodes_per_robot = 10000;
                 }
                 if (arm.supervision == demo::Supervision::detector) {
-                    // A lab calibrates each new policy version before deploying it.
+                    // A lab calibrates each new policy version before deploying it; a
+                    // fine-tuned one keeps the δ its parent's operators set (flagged).
                     const std::string rollouts = (round_dir / "calibration").string();
                     say(fmt::format("{} {} round {}: calibrating FLOAT for {}", arm_name, task_name, round, version));
-                    std::vector<std::string> rollout{"sim",    "rollouts", "--task", task_name, "--count", "40", "--seed",
-                                                     "5000",   "--demos",  policy,   "--output", rollouts};
+                    // The library's demonstrations cap a learned policy's rollouts at its length.
+                    std::vector<std::string> rollout{"sim", "rollouts", "--task", task_name, "--count", "40", "--seed", "5000",
+                                                     "--output", rollouts};
+                    if (learned) {
+                        rollout.insert(rollout.end(), {"--policy", current.file, "--demos", library});
+                    } else {
+                        rollout.insert(rollout.end(), {"--demos", current.folder});
+                    }
                     const auto flags = failure_flags(sim::standard_failure_mix());
                     rollout.insert(rollout.end(), flags.begin(), flags.end());
-                    for (const auto& step : {rollout, std::vector<std::string>{"sim", "calibrate", "--demos", base.string(),
-                                                                              "--rollouts", rollouts, "--policy-version",
-                                                                              version, "--state-file", calibration}}) {
-                        if (auto done = run_self(step, log); !done) return done.error();
+                    std::vector<std::string> calibrate{"sim",    "calibrate", "--demos", library, "--rollouts", rollouts,
+                                                       "--policy-version", version, "--state-file", calibration};
+                    const std::string parent = fmt::format("v{}", round - 1);
+                    const auto state = float_core::CalibrationStore::load(calibration);
+                    if (learned && round > 1 && state && state->find({task_name, parent, "float"}) != nullptr) {
+                        calibrate.insert(calibrate.end(), {"--inherit-from", parent});
                     }
+                    if (auto done = run_self(rollout, log); !done) return done.error();
+                    auto calibrated = demo::seed_calibration(calibrate, rollouts, log);
+                    if (!calibrated) return calibrated.error();
+                    if (!*calibrated) say(fmt::format("{} {} round {}: no calibration rollout succeeded", arm_name, task_name, round));
                     d.calibration_file = calibration;
                 }
                 say(fmt::format("{} {} round {}: deploying {} robot(s), {} operator(s){}", arm_name, task_name, round, d.robots,
@@ -181,19 +253,35 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                 result.deployment = deployed.value();
 
                 if (round < o.rounds) {
-                    const std::string next = (arm_dir / fmt::format("policy_v{}", round + 1)).string();
+                    const fs::path next = arm_dir / fmt::format("policy_v{}", round + 1);
                     PostTrainingOptions p;
                     p.task = task_name;
                     p.reweighting = arm.reweighting;
                     p.robot_steps = arm.robot_steps;
                     p.label = fmt::format("r{}", round);
-                    auto trained = post_train(policy, (round_dir / "store").string(), next, p);
-                    if (!trained) return trained.error();
-                    result.human_samples_added = trained->human_samples;
+                    const std::string store = (round_dir / "store").string();
+                    PostTrainingResult added;
+                    if (learned) {
+                        FineTuneOptions f;
+                        f.parent_data = current.data;
+                        f.version = fmt::format("v{}", round + 1);
+                        f.epochs = o.fine_tune_epochs;
+                        say(fmt::format("{} {} round {}: fine-tuning v{} ({} epochs)", arm_name, task_name, round, round + 1,
+                                        f.epochs));
+                        auto tuned = fine_tune(current.file, store, next.string(), p, f);
+                        if (!tuned) return tuned.error();
+                        added = tuned->added;
+                        current = {"", tuned->policy_file, tuned->data};
+                    } else {
+                        auto trained = post_train(current.folder, store, next.string(), p);
+                        if (!trained) return trained.error();
+                        added = trained.value();
+                        current.folder = next.string();
+                    }
+                    result.human_samples_added = added.human_samples;
                     say(fmt::format("{} {} round {}: post-trained v{} on {} more episodes ({} samples, {} by a human)", arm_name,
-                                    task_name, round, round + 1, trained->episodes_added, trained->samples_added,
-                                    trained->human_samples));
-                    policy = next;
+                                    task_name, round, round + 1, added.episodes_added, added.samples_added,
+                                    added.human_samples));
                 }
                 study.rounds.push_back(std::move(result));
             }
@@ -204,7 +292,10 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
 
 nlohmann::json to_json(const AdaptationStudy& study) {
     const auto& o = study.options;
-    nlohmann::json out{{"tasks", o.tasks},       {"arms", o.arms},       {"rounds", o.rounds},
+    nlohmann::json out{{"policy", o.policy},
+                       {"policy_demonstrations", o.policy == "learned" ? nlohmann::json(o.policy_demonstrations) : nlohmann::json(nullptr)},
+                       {"fine_tune_epochs", o.policy == "learned" ? nlohmann::json(o.fine_tune_epochs) : nlohmann::json(nullptr)},
+                       {"tasks", o.tasks},       {"arms", o.arms},       {"rounds", o.rounds},
                        {"episodes", o.episodes}, {"robots", o.robots},   {"demonstrations", o.demonstrations},
                        {"evaluation_episodes", o.evaluation_episodes}, {"rate_hz", o.rate_hz},
                        {"armada_robot_steps", o.armada_robot_steps},

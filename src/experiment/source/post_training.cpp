@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "armada/export/dataset.hpp"
+#include "armada/export/writers.hpp"
+#include "armada/policy/training.hpp"
 #include "armada/robot/episode_store.hpp"
 #include "armada/sim/episodes.hpp"
 
@@ -71,7 +74,95 @@ std::vector<sim::EpisodeRecord> as_demonstrations(const robot::EpisodeLog& log, 
     return records;
 }
 
+bool human_row(const exporter::DatasetRow& row) {
+    return row.mode == exporter::ActionMode::human || row.mode == exporter::ActionMode::intervention;
+}
+
+// The rows of one successful episode the round keeps, as episodes: all of
+// them, or (the policy's steps of a helped episode left out) each contiguous
+// human segment.
+std::vector<exporter::DatasetEpisode> kept_rows(exporter::DatasetEpisode episode, const PostTrainingOptions& o) {
+    const bool helped = std::any_of(episode.rows.begin(), episode.rows.end(), human_row);
+    if (!helped || o.robot_steps == RobotSteps::all || o.reweighting == Reweighting::sirius) return {std::move(episode)};
+    std::vector<exporter::DatasetEpisode> segments;
+    std::vector<exporter::DatasetRow> rows = std::move(episode.rows);
+    episode.rows.clear();
+    for (auto& row : rows) {
+        if (!human_row(row)) {
+            if (!episode.rows.empty()) segments.push_back(episode);
+            episode.rows.clear();
+            continue;
+        }
+        episode.rows.push_back(std::move(row));
+    }
+    if (!episode.rows.empty()) segments.push_back(std::move(episode));
+    return segments;
+}
+
 }  // namespace
+
+Result<FineTuneResult> fine_tune(const std::string& parent, const std::string& store, const std::string& output,
+                                 const PostTrainingOptions& o, const FineTuneOptions& f) {
+    auto model = policy::VisuomotorPolicy::load(parent);
+    if (!model) return model.error();
+    exporter::Selection selection;
+    selection.tasks = {o.task};
+    selection.successful_only = true;
+    selection.pre_intervention_steps = o.pre_intervention_steps;
+    auto collected = exporter::from_store(store, selection);
+    if (!collected) return collected.error();
+    FineTuneResult result;
+    result.added.episodes_skipped = static_cast<int>(collected->skipped.size());
+    std::vector<exporter::DatasetEpisode> kept;
+    for (auto& episode : collected->episodes) {
+        const auto segments = kept_rows(std::move(episode), o);
+        result.added.episodes_added += segments.empty() ? 0 : 1;
+        for (const auto& segment : segments) {
+            result.added.samples_added += static_cast<int>(segment.rows.size());
+            result.added.human_samples += static_cast<int>(std::count_if(segment.rows.begin(), segment.rows.end(), human_row));
+            kept.push_back(segment);
+        }
+    }
+    std::error_code ec;
+    fs::create_directories(output, ec);
+    if (ec) return Error{fmt::format("{}: cannot create: {}", output, ec.message())};
+    result.policy_file = (fs::path(output) / "policy.pt").string();
+    result.data = f.parent_data;
+    nlohmann::json lineage{{"parent", parent}, {"parent_version", model->metadata().value("version", "")}};
+    policy::VisuomotorPolicy child = model->clone();
+    if (kept.empty()) {
+        nlohmann::json metadata = model->metadata();
+        metadata["version"] = f.version;
+        metadata["lineage"] = lineage;
+        metadata["lineage"]["note"] = "no new data: the parent's weights";
+        child.set_metadata(metadata);
+    } else {
+        const std::string round = (fs::path(output) / "round.zarr").string();
+        exporter::ExportOptions export_options;
+        export_options.overwrite = true;
+        export_options.sample_weights = o.reweighting == Reweighting::sirius;
+        if (auto written = exporter::write_replay_buffer(round, kept, export_options); !written) return written.error();
+        result.data.push_back(round);
+        zarr::ReplayBuffer data;
+        for (const auto& path : result.data) {
+            auto buffer = zarr::read_replay_buffer(path);
+            if (!buffer) return buffer.error();
+            if (auto joined = zarr::append_buffer(data, std::move(buffer).value()); !joined) {
+                return Error{fmt::format("{}: {}", path, joined.error().message)};
+            }
+        }
+        policy::TrainingOptions training;
+        training.epochs = f.epochs;
+        training.learning_rate = f.learning_rate;
+        training.seed = f.seed;
+        auto report = policy::train(child, data, training);
+        if (!report) return report.error();
+        result.seconds = report->seconds;
+        child.set_metadata(policy::training_metadata(o.task, f.version, result.data, *report, training, lineage));
+    }
+    if (auto saved = child.save(result.policy_file); !saved) return saved.error();
+    return result;
+}
 
 Result<PostTrainingResult> post_train(const std::string& policy, const std::string& store, const std::string& output,
                                       const PostTrainingOptions& o) {

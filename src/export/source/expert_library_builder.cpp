@@ -19,9 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool wanted(DemoSelection selection, bool success, bool took_over, std::size_t human_steps, std::size_t steps) {
+bool wanted(DemoSelection selection, bool success, bool helped, std::size_t human_steps, std::size_t steps) {
     switch (selection) {
-        case DemoSelection::policy_success: return success && !took_over && human_steps == 0;
+        case DemoSelection::policy_success: return success && !helped && human_steps == 0;
         case DemoSelection::success: return success;
         case DemoSelection::human: return steps > 0 && human_steps == steps;
     }
@@ -49,7 +49,10 @@ CollectedDemos demos_from_recording(const recording::Recording& recording, const
         if (trace.id.task != task || trace.id.policy_version != policy_version) continue;
         if (trace.outcome == recording::Outcome::unfinished || trace.outcome == recording::Outcome::discarded) continue;
         const bool success = trace.verdict == msg::VERDICT_SUCCESS;
-        if (!wanted(selection, success, trace.takeovers > 0, trace.human_steps(), trace.steps.size())) continue;
+        // As the robot's policy_only: a rewind (a false alarm's too) is help.
+        const bool rewound = trace.rewound_steps > 0 ||
+                             std::any_of(trace.steps.begin(), trace.steps.end(), [](const auto& s) { return s.segment > 0; });
+        if (!wanted(selection, success, trace.takeovers > 0 || rewound, trace.human_steps(), trace.steps.size())) continue;
         DemoEpisode demo{demo_name(trace.id.robot_id, trace.id.episode), source, {}};
         for (const auto& step : trace.steps) {
             if (const auto row = rows.find({trace.id, step.segment, step.step}); row != rows.end()) {
@@ -77,10 +80,10 @@ Result<CollectedDemos> demos_from_store(const std::string& root, const std::stri
         if (log->header.value("task", "") != task || log->header.value("policy_version", "") != policy_version) continue;
         if (!log->summary) continue;
         const bool success = log->summary->value("verdict", "") == "success";
-        const bool took_over = !log->summary->value("policy_only", true);
+        const bool helped = !log->summary->value("policy_only", true);
         const auto human = static_cast<std::size_t>(std::count_if(
             log->steps.begin(), log->steps.end(), [](const auto& s) { return s.source != robot::ControlSource::robot; }));
-        if (!wanted(selection, success, took_over, human, log->steps.size())) continue;
+        if (!wanted(selection, success, helped, human, log->steps.size())) continue;
         const std::string robot_id = fs::path(folder).parent_path().filename().string();
             DemoEpisode demo{demo_name(robot_id, log->header.value("episode", 0U)), folder, {}};
         for (const auto& s : log->steps) demo.embeddings.push_back(s.embedding);

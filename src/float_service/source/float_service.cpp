@@ -136,6 +136,7 @@ private:
 Result<void> FloatService::Impl::start() {
     monitor_settings_.service_id = config_.service_id;
     monitor_settings_.detectors = detector_specs(config_);
+    monitor_settings_.false_alarm_margin = config_.false_alarm_margin;
     for (std::size_t d = 0; d < config_.detectors.size(); ++d) {
         if (config_.detectors[d].name == config_.alert_when) {
             monitor_settings_.alert_detector = static_cast<int>(d);

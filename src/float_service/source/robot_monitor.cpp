@@ -103,6 +103,19 @@ struct RobotMonitor::Episode {
     bool last_historical = false;
     std::vector<DetectorRun> runs;
     bool alert_raised = false;     // a FailureAlert went out in this segment
+    struct Vetted {
+        int step = 0;
+        double index = 0.0;
+    };
+    std::optional<Vetted> last_alert;  // the last FailureAlert that went out
+    std::optional<Vetted> vetted;      // an alert an operator called a false alarm
+
+    // The threshold this episode alerts above, and whether `step` may alert.
+    std::optional<double> threshold(std::optional<double> calibrated, double margin) const {
+        if (!calibrated || !vetted) return calibrated;
+        return std::max(*calibrated, vetted->index * (1.0 + margin));
+    }
+    bool vetted_step(int step) const { return vetted && step <= vetted->step; }
     std::optional<int> end_step;   // the end is known: finalize when the prefix reaches it
     bool known_ended = false;      // ended before this service saw it (recovery): no alerts
     std::vector<msg::EpisodeEvent> pending_verdicts;
@@ -363,14 +376,15 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
 void RobotMonitor::evaluate(std::size_t d, bool may_alert, MonitorOutputs& out) {
     Episode& e = *current_;
     DetectorRun& run = e.runs[d];
-    run.tracker.set_threshold(
-        settings_.calibrations->threshold(e.outcome.keys[d], e.inherit_from));
+    run.tracker.set_threshold(e.threshold(settings_.calibrations->threshold(e.outcome.keys[d], e.inherit_from),
+                                          settings_.false_alarm_margin));
     auto reading = run.detector->evaluate();
     if (!reading) {
         problem(InputProblem::invalid_values,
                 fmt::format("{}: evaluation failed: {}", describe(e.ref), reading.error().message));
         return;
     }
+    may_alert = may_alert && !e.vetted_step(reading->step);
     run.last = reading.value();
     run.unevaluated = false;
     ++evaluations_[d];
@@ -426,7 +440,7 @@ void RobotMonitor::backfill(std::size_t d, MonitorOutputs& out) {
         if (!published.contains(t)) {
             emit_index(d, reading.value(), out);
         }
-        if (auto alert = tracker.observe(t, reading->index, !e.human[i] && !e.known_ended)) {
+        if (auto alert = tracker.observe(t, reading->index, !e.human[i] && !e.known_ended && !e.vetted_step(t))) {
             raise_alert(d, *alert, out);
         }
         run.last = reading.value();
@@ -479,6 +493,7 @@ void RobotMonitor::raise_alert(std::size_t d, const fc::Alert& alert, MonitorOut
     message.index(alert.index);
     message.threshold(alert.threshold);
     message.rewind_step(static_cast<std::uint32_t>(alert.rewind_step));
+    e.last_alert = Episode::Vetted{alert.step, alert.index};
     message.stamp_ns(now_ns());
     out.alerts.push_back(message);
     spdlog::info("robot '{}': ALERT {} step {}: {} {:.6f} > threshold {:.6f}; rewind to step {}",
@@ -498,6 +513,7 @@ void RobotMonitor::truncate(int steps) {
             break;
         }
     }
+    if (e.vetted) human_floor = std::max(human_floor, e.vetted->step);  // alerts come after it (vetted_step)
     for (std::size_t d = 0; d < e.runs.size(); ++d) {
         DetectorRun& run = e.runs[d];
         run.detector = fc::make_detector(settings_.detectors[d], e.library);
@@ -585,6 +601,10 @@ void RobotMonitor::on_event(const msg::EpisodeEvent& event, MonitorOutputs& out)
         return;
     }
     if (event.kind() == msg::EVENT_VERDICT) {
+        if (event.verdict() == msg::VERDICT_FALSE_ALARM && e.last_alert) {
+            e.vetted = e.last_alert;
+            for (auto& run : e.runs) run.tracker.set_human_floor(e.vetted->step);  // alerts come after it (vetted_step)
+        }
         e.pending_verdicts.push_back(event);
         if (!dds::verdict_ends_episode(event.verdict())) {
             if (static_cast<int>(event.step()) <= e.last_step) {

@@ -78,13 +78,25 @@ Result<CachedPolicy> cached_policy(const PolicyRequest& request) {
     if (!model) return model.error();
     auto report = train(*model, *buffer, request.training);
     if (!report) return report.error();
-    model->set_metadata({{"task", request.task},
-                         {"version", "v1"},
-                         {"trained_on", data},
-                         {"training", report->to_json()},
-                         {"lineage", nullptr}});
+    model->set_metadata(training_metadata(request.task, "v1", data, *report, request.training, nullptr));
     if (auto saved = model->save(path); !saved) return saved.error();
     return CachedPolicy{std::move(model).value(), path, true};
+}
+
+Result<CachedPolicy> scripted_task_policy(const ScriptedPolicyRequest& request) {
+    auto task = sim::parse_task(request.task);
+    if (!task) return task.error();
+    if (request.demonstrations < 1) return Error{"policy demonstrations: at least 1"};
+    PolicyRequest r;
+    r.task = request.task;
+    r.training = request.training;
+    r.cache_dir = request.cache_dir;
+    const sim::Encoder encoder(64);  // unused by training; the records carry its embeddings
+    for (int n = 1; n <= request.demonstrations; ++n) {
+        auto record = sim::run_expert_episode(*task, static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(*task));
+        if (record.success) r.demonstrations.push_back(std::move(record));
+    }
+    return cached_policy(r);
 }
 
 std::vector<std::vector<float>> embed_steps(const VisuomotorPolicy& policy, const sim::EpisodeRecord& record,

@@ -104,6 +104,15 @@ nlohmann::json TrainingReport::to_json() const {
             {"seconds", seconds}};
 }
 
+nlohmann::json training_metadata(const std::string& task, const std::string& version, const nlohmann::json& trained_on,
+                                 const TrainingReport& report, const TrainingOptions& options, const nlohmann::json& lineage) {
+    nlohmann::json training = report.to_json();
+    training["seed"] = options.seed;
+    training["learning_rate"] = options.learning_rate;
+    training["batch_size"] = options.batch_size;
+    return {{"task", task}, {"version", version}, {"trained_on", trained_on}, {"training", training}, {"lineage", lineage}};
+}
+
 StepAction step_action(const zarr::ReplayBuffer& data, std::size_t row) {
     return {static_cast<float>(data.action[row * 10 + 0] - data.tcp_pose[row * 9 + 0]),
             static_cast<float>(data.action[row * 10 + 1] - data.tcp_pose[row * 9 + 1]),

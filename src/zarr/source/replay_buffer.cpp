@@ -121,6 +121,42 @@ Result<ReplayBuffer> read_replay_buffer(const std::string& path) {
     return buffer;
 }
 
+Result<void> append_buffer(ReplayBuffer& into, ReplayBuffer&& more) {
+    if (into.rows == 0 && into.episode_ends.empty()) {
+        into = std::move(more);
+        return success();
+    }
+    if (more.rows == 0) return success();
+    if (more.height != into.height || more.width != into.width) {
+        return Error{fmt::format("images of {}x{} cannot join images of {}x{}", more.width, more.height, into.width, into.height)};
+    }
+    const auto join = [&](auto& mine, auto& theirs, auto fill) {
+        using Value = typename std::decay_t<decltype(mine)>::value_type;
+        if (mine.empty() && theirs.empty()) return;
+        if (mine.empty()) mine.assign(into.rows, static_cast<Value>(fill));
+        if (theirs.empty()) theirs.assign(more.rows, static_cast<Value>(fill));
+        mine.insert(mine.end(), theirs.begin(), theirs.end());
+    };
+    join(into.action_mode, more.action_mode, 1);  // ROBOT
+    join(into.sample_weight, more.sample_weight, 1.0F);
+    for (auto [mine, theirs] : {std::pair{&into.side, &more.side}, std::pair{&into.wrist, &more.wrist}}) {
+        mine->insert(mine->end(), theirs->begin(), theirs->end());
+    }
+    for (auto [mine, theirs] : {std::pair{&into.tcp_pose, &more.tcp_pose}, std::pair{&into.gripper, &more.gripper},
+                                std::pair{&into.action, &more.action}}) {
+        mine->insert(mine->end(), theirs->begin(), theirs->end());
+    }
+    for (const std::int64_t end : more.episode_ends) into.episode_ends.push_back(end + static_cast<std::int64_t>(into.rows));
+    if (into.episodes.is_array() && more.episodes.is_array()) {
+        into.episodes.insert(into.episodes.end(), more.episodes.begin(), more.episodes.end());
+    } else {
+        into.episodes = nullptr;  // tags of only some episodes would misname the rest
+    }
+    into.rows += more.rows;
+    more = ReplayBuffer{};
+    return success();
+}
+
 Result<ReplayBufferWriter> ReplayBufferWriter::create(const std::string& root, const nlohmann::json& root_attributes,
                                                       const WriterOptions& options) {
     ReplayBufferWriter w;

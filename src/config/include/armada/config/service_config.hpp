@@ -60,6 +60,7 @@ struct FloatServiceConfig {
     double delta_step = 2.5;                 // percent per false alarm / missed failure
     std::string state_file = "float-calibration.yaml";
     bool calibration_frozen = false;         // verdicts change nothing (evaluations at a fixed threshold)
+    double false_alarm_margin = 0.1;         // MonitorSettings::false_alarm_margin
     // A sample older than this on arrival is replayed history (a restart, a
     // reconnect): every step is evaluated. Fresher ones are live: when the
     // service falls behind, the newest is evaluated and the rest counted.

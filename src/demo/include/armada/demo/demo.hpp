@@ -22,8 +22,9 @@ namespace armada::demo {
 
 // A task's policy and FLOAT library made by the caller (the experiment's rounds).
 struct PreparedTask {
-    std::string demos;    // the simulated policy's data (`armada sim demos` layout)
-    std::string experts;  // FLOAT's expert library
+    std::string demos;        // nearest neighbour: the simulated policy's data (`armada sim demos` layout)
+    std::string experts;      // FLOAT's expert library
+    std::string policy_file;  // learned: the TorchScript policy the robots run (then `demos` is unused)
 };
 
 // Who notices a failing robot: FLOAT (with rewinds), or a person watching
@@ -50,8 +51,20 @@ struct DemoOptions {
     std::string policy_version = "v1";
     Supervision supervision = Supervision::detector;
     std::uint32_t seed = 1000;     // robot r's episodes run the scenes of seed + 100 r + n
+    // The robots' policy when the demo prepares the tasks: learned (the
+    // visuomotor policy, trained on first use and cached) or nearest_neighbour.
+    std::string policy = "learned";
+    int policy_demonstrations = 200;
+    int policy_epochs = 30;
+    std::string cache_dir;         // empty: the policy cache's default
     bool export_dataset = true;    // dataset.zarr and report.html
 };
+
+// Seeds FLOAT's calibration from the `rollouts` folder with `calibrate` (an
+// `armada sim calibrate` command line); false, with nothing run, when no
+// rollout succeeded: FLOAT then has no threshold, and raises no alert, until
+// the fleet's first success.
+Result<bool> seed_calibration(const std::vector<std::string>& calibrate, const std::string& rollouts, const std::string& log);
 
 // Runs the demo until it is done, its duration is up or stop() says so; the
 // summary is also written to <output>/summary.json.

@@ -35,6 +35,14 @@ struct AdaptationOptions {
     // Post-training of the ARMADA arms: the policy's own steps of episodes a
     // human helped with are left out ("autonomous") or kept ("all").
     std::string armada_robot_steps = "autonomous";
+    // learned: the visuomotor policy (trained on first use and cached, like the
+    // demo's), fine-tuned from the previous version each round; nearest_neighbour:
+    // cloning over object positions, "post-trained" by holding the new samples.
+    std::string policy = "learned";
+    int policy_demonstrations = 200;  // learned: the initial version's training data
+    int policy_epochs = 30;
+    int fine_tune_epochs = 10;
+    std::string cache_dir;            // empty: policy::default_cache_dir()
     std::string output;
     int domain = 90;
     std::string profile = "loopback";
@@ -49,7 +57,7 @@ struct RoundResult {
     std::string policy_version;
     Estimate evaluation_success_rate;  // the round's policy alone, offline
     nlohmann::json deployment;         // the fleet run's summary (armada demo's keys)
-    int training_samples = 0;          // the round's policy's data
+    int training_samples = 0;          // the round's policy's data (learned: rows it was trained on)
     int human_samples_added = 0;       // by post-training after this round
 };
 

@@ -29,7 +29,7 @@ struct DetectionOptions {
     // nearest_neighbour: cloning over object positions, embedded by the
     // random-feature encoder; learned: the visuomotor policy trained on the
     // demonstrations (cached), embedded by its own latent.
-    std::string policy = "nearest_neighbour";
+    std::string policy = "learned";
     std::uint32_t seed = 0;      // added to every scene seed (demonstrations, calibration, test)
     int demonstrations = 30;     // FLOAT's expert library (and the nearest-neighbour policy's data)
     int policy_demonstrations = 200;  // learned: its training data (the library is the first `demonstrations`)

@@ -18,6 +18,7 @@
 // scales how likely a neighbour's chunk is drawn.
 
 #include <string>
+#include <vector>
 
 #include "armada/common/result.hpp"
 
@@ -45,5 +46,30 @@ struct PostTrainingResult {
 // Writes <output>/episodes: <policy>/episodes/* and the store's successes.
 Result<PostTrainingResult> post_train(const std::string& policy, const std::string& store, const std::string& output,
                                       const PostTrainingOptions& options);
+
+// The learned policy's post-training: real fine-tuning from the parent's
+// weights (and normalisation) on its training data plus the round's, which
+// is the store's successes exported as a ReplayBuffer (<output>/round.zarr)
+// with the rows `options` keeps — human segments split into episodes of
+// their own when the policy's steps are left out; Sirius: every row with the
+// export's intervention weights (docs/export.md). <output>/policy.pt is the
+// new version; with nothing added it is the parent's weights, relabelled.
+struct FineTuneOptions {
+    std::vector<std::string> parent_data;  // the ReplayBuffers the parent was trained on
+    std::string version;                   // the new version's name
+    int epochs = 10;
+    double learning_rate = 3e-4;
+    std::uint32_t seed = 1;
+};
+
+struct FineTuneResult {
+    PostTrainingResult added;
+    std::string policy_file;               // <output>/policy.pt
+    std::vector<std::string> data;         // parent_data + the round's buffer: the new version's data
+    double seconds = 0.0;                  // training time
+};
+
+Result<FineTuneResult> fine_tune(const std::string& parent, const std::string& store, const std::string& output,
+                                 const PostTrainingOptions& options, const FineTuneOptions& fine_tuning);
 
 }  // namespace armada::experiment

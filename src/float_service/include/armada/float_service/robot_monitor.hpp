@@ -64,6 +64,11 @@ struct MonitorSettings {
     std::string service_id = "float";
     std::vector<float_core::DetectorSpec> detectors;
     int alert_detector = -1;  // index into detectors; -1: any detector alerts
+    // An operator called the episode's last alert a false alarm: it alerts
+    // again only above that alert's index by this fraction, after its step,
+    // and rewinds no further back than it. (A deterministic policy rewound
+    // onto the same path would cross at the same step, forever.)
+    double false_alarm_margin = 0.1;
     LibraryCache* libraries = nullptr;
     CalibrationBook* calibrations = nullptr;
     // Service-level problems (an unusable library), reported once each.

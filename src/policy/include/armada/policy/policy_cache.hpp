@@ -36,6 +36,18 @@ std::string default_cache_dir();
 
 Result<CachedPolicy> cached_policy(const PolicyRequest& request);
 
+// The default learned policy of a simulated task (the demo's, the adaptation
+// study's): trained on the scripted demonstrations of scene seeds
+// 1..demonstrations — the detection study's with its default seed, so one
+// training serves all three.
+struct ScriptedPolicyRequest {
+    std::string task;
+    int demonstrations = 200;
+    TrainingOptions training;
+    std::string cache_dir;  // empty: default_cache_dir()
+};
+Result<CachedPolicy> scripted_task_policy(const ScriptedPolicyRequest& request);
+
 // The policy's latent after every step of a recorded episode (replayed and
 // re-rendered): how a new policy re-embeds its expert library.
 std::vector<std::vector<float>> embed_steps(const VisuomotorPolicy& policy, const sim::EpisodeRecord& record,

@@ -36,6 +36,11 @@ struct ReplayBuffer {
 
 Result<ReplayBuffer> read_replay_buffer(const std::string& path);
 
+// `more`'s episodes after `into`'s (post-training on the aggregated data):
+// the cameras must agree in size; a buffer without action modes or sample
+// weights counts as robot rows of weight 1 when the other has them.
+Result<void> append_buffer(ReplayBuffer& into, ReplayBuffer&& more);
+
 // One row as the writer takes it.
 struct ReplayRow {
     const std::uint8_t* side = nullptr;   // height x width x 3, RGB
