@@ -10,6 +10,7 @@
 #include "armada/demo/demo.hpp"
 #include "commands.hpp"
 #include "output_folder.hpp"
+#include "policy_options.hpp"
 
 namespace armada::cli {
 
@@ -84,17 +85,10 @@ void add_demo_command(CLI::App& app, Run& run) {
                         "Chance that a simulated operator or the reviewer misjudges an episode")
         ->check(CLI::Range(0.0, 1.0))
         ->capture_default_str();
-    command->add_option("--policy", options->policy,
-                        "The robots' policy: learned (the visuomotor policy; trained on first use, ~7 min per task on 2 "
-                        "cores, then cached) or nearest_neighbour (cloning over object positions)")
-        ->check(CLI::IsMember({"learned", "nearest_neighbour"}))
-        ->capture_default_str();
-    command->add_option("--policy-demos", options->policy_demonstrations, "learned: demonstrations it is trained on")
-        ->check(CLI::Range(1, 100000))->capture_default_str();
-    command->add_option("--policy-epochs", options->policy_epochs, "learned: training epochs")
-        ->check(CLI::Range(1, 10000))->capture_default_str();
-    command->add_option("--cache", options->cache_dir, "learned: where trained policies are kept (default $ARMADA_CACHE_DIR, "
-                                                       "$XDG_CACHE_HOME/armada or ~/.cache/armada)");
+    add_policy_options(*command,
+                       {options->policy, options->policy_demonstrations, options->policy_epochs, options->cache_dir},
+                       "the visuomotor policy; trained on first use, about 7 minutes per task on 2 cores, then cached",
+                       "cloning over object positions");
     command->add_flag("--gui-operator", options->gui_operator, "The first operator opens the console window (needs a display)");
     command->add_flag("--json", *json, "Print the summary as JSON (no live view)");
     command->callback([&run, options, json] { run = [options, json] { return run_demo(*options, *json); }; });

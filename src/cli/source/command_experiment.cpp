@@ -18,6 +18,7 @@
 #include "armada/experiment/detection.hpp"
 #include "commands.hpp"
 #include "output_folder.hpp"
+#include "policy_options.hpp"
 #include "progress.hpp"
 
 namespace armada::cli {
@@ -113,18 +114,12 @@ void add_detection(CLI::App& parent, Run& run) {
         ->check(CLI::Range(0.0, 100.0))->capture_default_str();
     command->add_option("--clock-delta", o.clock_delta, "The clock baseline's delta (on calibration success lengths)")
         ->check(CLI::Range(0.0, 100.0))->capture_default_str();
-    command->add_option("--policy", o.policy,
-                        "nearest_neighbour (cloning over object positions, random-feature embeddings) or learned "
-                        "(the visuomotor policy trained on the demonstrations, cached; FLOAT watches its latent)")
-        ->check(CLI::IsMember({"nearest_neighbour", "learned"}))->capture_default_str();
+    add_policy_options(*command, {o.policy, o.policy_demonstrations, o.policy_epochs, o.cache_dir},
+                       "the visuomotor policy, trained on first use and cached; FLOAT watches its latent",
+                       "cloning over object positions, random-feature embeddings");
     command->add_option("--seed", o.seed, "Added to every scene seed (demonstrations, calibration, test)")->capture_default_str();
     command->add_option("--onset-window", o.onset_window, "K: TPR within K steps of the failure's onset")
         ->check(CLI::Range(0, 10000))->capture_default_str();
-    command->add_option("--policy-demos", o.policy_demonstrations, "learned: demonstrations it is trained on")
-        ->check(CLI::Range(1, 100000))->capture_default_str();
-    command->add_option("--policy-epochs", o.policy_epochs, "learned: training epochs")->check(CLI::Range(1, 10000))->capture_default_str();
-    command->add_option("--cache", o.cache_dir, "learned: where trained policies are kept (default $ARMADA_CACHE_DIR, "
-                                                "$XDG_CACHE_HOME/armada or ~/.cache/armada)");
     command->add_option("--output", args->output, "Folder for detection.json and detection.md");
     command->add_flag("--json", args->json, "Print the results as JSON");
     command->callback([&run, args] { run = [args] { return run_detection(*args); }; });
@@ -215,18 +210,11 @@ void add_adaptation_options(CLI::App& command, AdaptationArgs& args) {
                        "ARMADA's post-training: the policy's own steps of helped episodes left out (autonomous) or kept (all)")
         ->check(CLI::IsMember({"autonomous", "all"}))
         ->capture_default_str();
-    command.add_option("--policy", o.policy,
-                       "learned (the visuomotor policy, trained on first use and cached, fine-tuned every round) or "
-                       "nearest_neighbour (cloning over object positions; post-training holds the new samples)")
-        ->check(CLI::IsMember({"learned", "nearest_neighbour"}))->capture_default_str();
-    command.add_option("--policy-demos", o.policy_demonstrations, "learned: the initial version's demonstrations")
-        ->check(CLI::Range(1, 100000))->capture_default_str();
-    command.add_option("--policy-epochs", o.policy_epochs, "learned: the initial version's training epochs")
-        ->check(CLI::Range(1, 10000))->capture_default_str();
+    add_policy_options(command, {o.policy, o.policy_demonstrations, o.policy_epochs, o.cache_dir},
+                       "the visuomotor policy, trained on first use and cached, fine-tuned every round",
+                       "cloning over object positions; post-training holds the new samples");
     command.add_option("--fine-tune-epochs", o.fine_tune_epochs, "learned: epochs of each round's fine-tuning")
         ->check(CLI::Range(1, 10000))->capture_default_str();
-    command.add_option("--cache", o.cache_dir, "learned: where trained policies are kept (default $ARMADA_CACHE_DIR, "
-                                               "$XDG_CACHE_HOME/armada or ~/.cache/armada)");
     command.add_option("--output", o.output, "Folder for everything (default: armada-experiment-<time>)");
     command.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
     command.add_option("--profile", o.profile, "DDS profile")->capture_default_str();

@@ -41,7 +41,7 @@ struct AdaptationOptions {
     std::string policy = "learned";
     int policy_demonstrations = 200;  // learned: the initial version's training data
     int policy_epochs = 30;
-    int fine_tune_epochs = 10;
+    int fine_tune_epochs = 5;
     std::string cache_dir;            // empty: policy::default_cache_dir()
     std::string output;
     int domain = 90;

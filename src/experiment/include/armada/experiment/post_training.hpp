@@ -57,7 +57,7 @@ Result<PostTrainingResult> post_train(const std::string& policy, const std::stri
 struct FineTuneOptions {
     std::vector<std::string> parent_data;  // the ReplayBuffers the parent was trained on
     std::string version;                   // the new version's name
-    int epochs = 10;
+    int epochs = 5;
     double learning_rate = 3e-4;
     std::uint32_t seed = 1;
 };
