@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "armada/zarr/replay_buffer.hpp"
 #include "process.hpp"
@@ -87,6 +88,46 @@ TEST_CASE("replay buffers join episode by episode, filling modes and weights a p
     REQUIRE_FALSE(refused.ok());
     CHECK_THAT(refused.error().message, Catch::Contains("5x8"));
     CHECK(joined.rows == 10);
+}
+
+TEST_CASE("arrays written by python3-zarr read back: nested chunk keys, blosc, missing chunks, fill values") {
+    const std::string dir = test::scratch_dir("zarr-python");
+    const std::string script = dir + "/write.py";
+    std::ofstream(script) << "import sys, numpy as np, zarr\n"
+                             "from numcodecs import Blosc\n"
+                             "root = sys.argv[1]\n"
+                             "a = zarr.open(root + '/nested', mode='w', shape=(5, 2, 3), chunks=(2, 2, 3), dtype='<f4',\n"
+                             "              compressor=Blosc(cname='lz4'), dimension_separator='/')\n"
+                             "a[:] = np.arange(30, dtype='<f4').reshape(5, 2, 3)\n"
+                             "b = zarr.open(root + '/sparse', mode='w', shape=(4,), chunks=(2,), dtype='<i8', fill_value=0)\n"
+                             "b[0:2] = [7, 8]\n"
+                             "c = zarr.open(root + '/filled', mode='w', shape=(4,), chunks=(2,), dtype='<i8', fill_value=-1)\n"
+                             "c[0:2] = [7, 8]\n"
+                             "print('ok')\n";
+    const std::string command = std::string(ARMADA_DEBIAN_PYTHON) + " " + script + " " + dir + " > " + dir + "/out.txt 2>&1";
+    const int status = std::system(command.c_str());
+    std::ifstream out(dir + "/out.txt");
+    std::stringstream text;
+    text << out.rdbuf();
+    INFO(text.str());
+    REQUIRE(status == 0);
+
+    auto nested = zarr::read_zarr_array(dir + "/nested");
+    REQUIRE(nested.ok());
+    CHECK(nested->shape == std::vector<std::size_t>{5, 2, 3});
+    auto values = zarr::to_doubles(*nested, "nested");
+    REQUIRE(values.ok());
+    for (std::size_t k = 0; k < 30; ++k) CHECK(values.value()[k] == static_cast<double>(k));
+
+    auto sparse = zarr::read_zarr_array(dir + "/sparse");
+    REQUIRE(sparse.ok());
+    auto integers = zarr::to_integers(*sparse, "sparse");
+    REQUIRE(integers.ok());
+    CHECK(integers.value() == std::vector<std::int64_t>{7, 8, 0, 0});  // the unwritten chunk is its fill value
+
+    auto filled = zarr::read_zarr_array(dir + "/filled");
+    REQUIRE_FALSE(filled.ok());
+    CHECK_THAT(filled.error().message, Catch::Contains("filled/1") && Catch::Contains("fill_value -1"));
 }
 
 TEST_CASE("a broken replay buffer is refused with the array named") {

@@ -214,6 +214,9 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
         }
         const std::size_t item = static_cast<std::size_t>(std::stoi(data.dtype.substr(2)));
         const std::string separator = meta.value("dimension_separator", std::string("."));
+        const nlohmann::json fill = meta.value("fill_value", nlohmann::json(nullptr));
+        const bool zero_fill = fill.is_null() || (fill.is_number() && fill.get<double>() == 0.0) ||
+                               (fill.is_boolean() && !fill.get<bool>());
         const nlohmann::json& compressor = field("compressor");
         if (!compressor.is_null() && compressor.value("id", "") != "blosc") {
             return Error{fmt::format("{}/.zarray: compressor {} (raw or blosc chunks are read)", directory,
@@ -229,13 +232,19 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
             return Error{fmt::format("{}/.zarray: shape {} is too large to read", directory, field("shape").dump())};
         }
         const std::size_t rows = data.shape.front();
-        data.bytes.assign(total_bytes, 0);  // a missing chunk holds the fill value (0 here)
+        data.bytes.assign(total_bytes, 0);  // a missing chunk holds the fill value: 0, checked below
         std::vector<std::uint8_t> unpacked(chunk_bytes);
         for (std::size_t c = 0; c * chunks.front() < rows; ++c) {
             std::string key = std::to_string(c);
             for (std::size_t d = 1; d < data.shape.size(); ++d) key += separator + "0";
             std::error_code ec;
-            if (!fs::exists(dir / key, ec)) continue;
+            if (!fs::exists(dir / key, ec)) {
+                if (!zero_fill) {
+                    return Error{fmt::format("{}/{}: missing, and its fill_value {} is not read (only 0)", directory, key,
+                                             fill.dump())};
+                }
+                continue;
+            }
             auto packed = read_bytes(dir / key);
             if (!packed) return packed.error();
             const std::uint8_t* source = packed->data();
