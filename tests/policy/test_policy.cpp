@@ -280,6 +280,7 @@ TEST_CASE("a policy is trained once per request and then loaded from the cache")
 
     // The library re-embedded by the policy: one latent per step of the demonstration.
     const auto latents = policy::embed_steps(first->policy, request.demonstrations.front(), 32, 32);
-    CHECK(latents.size() == static_cast<std::size_t>(request.demonstrations.front().steps()));
-    CHECK(latents.front().size() == 16);
+    REQUIRE(latents.ok());
+    CHECK(latents->size() == static_cast<std::size_t>(request.demonstrations.front().steps()));
+    CHECK(latents->front().size() == 16);
 }

@@ -114,7 +114,14 @@ int run_demos(const SimArgs& args) {
     Progress progress("demonstrations", args.count);
     for (int n = 0; n < args.count; ++n) {
         auto record = sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), *encoder, max_steps);
-        if (latent_of) record.embeddings = policy::embed_steps(*latent_of, record);
+        if (latent_of) {
+            auto latent = policy::embed_steps(*latent_of, record);
+            if (!latent) {
+                spdlog::error("--policy: {}", latent.error().message);
+                return exit_runtime_failure;
+            }
+            record.embeddings = std::move(latent).value();
+        }
         successes += record.success ? 1 : 0;
         const std::string stem = fmt::format("{:04d}", n);
         auto written = sim::write_episode(record, fmt::format("{}/episodes/episode_{}.json", args.output, stem));

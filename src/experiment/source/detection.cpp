@@ -249,7 +249,11 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
             policy_file = cached->path;
             // FLOAT's library: the demonstrations re-embedded by the policy's own encoder.
             std::vector<std::vector<std::vector<float>>> latent_series;
-            for (const auto& r : records) latent_series.push_back(policy::embed_steps(cached->policy, r));
+            for (const auto& r : records) {
+                auto latent = policy::embed_steps(cached->policy, r);
+                if (!latent) return Error{fmt::format("{}: the library in the policy's latent: {}", task_name, latent.error().message)};
+                latent_series.push_back(std::move(latent).value());
+            }
             auto latent_library = library_of(latent_series);
             if (!latent_library) return latent_library.error();
             shared = *latent_library;

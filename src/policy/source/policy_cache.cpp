@@ -99,15 +99,15 @@ Result<CachedPolicy> scripted_task_policy(const ScriptedPolicyRequest& request) 
     return cached_policy(r);
 }
 
-std::vector<std::vector<float>> embed_steps(const VisuomotorPolicy& policy, const sim::EpisodeRecord& record,
-                                            int camera_width, int camera_height) {
+Result<std::vector<std::vector<float>>> embed_steps(const VisuomotorPolicy& policy, const sim::EpisodeRecord& record,
+                                                    int camera_width, int camera_height) {
     const auto states = sim::replay(record);
     std::vector<std::vector<float>> out;
     for (std::size_t t = 1; t < states.size(); ++t) {
         const auto images = sim::render(states[t], camera_width, camera_height);
         auto latent = policy.encode({images.side, images.wrist, proprio_of(states[t])});
-        out.push_back(latent ? std::move(latent).value()
-                             : std::vector<float>(static_cast<std::size_t>(policy.shape().embedding_dim), 0.0F));
+        if (!latent) return Error{fmt::format("episode of seed {}, step {}: {}", record.seed, t, latent.error().message)};
+        out.push_back(std::move(latent).value());
     }
     return out;
 }

@@ -50,7 +50,7 @@ Result<CachedPolicy> scripted_task_policy(const ScriptedPolicyRequest& request);
 
 // The policy's latent after every step of a recorded episode (replayed and
 // re-rendered): how a new policy re-embeds its expert library.
-std::vector<std::vector<float>> embed_steps(const VisuomotorPolicy& policy, const sim::EpisodeRecord& record,
+Result<std::vector<std::vector<float>>> embed_steps(const VisuomotorPolicy& policy, const sim::EpisodeRecord& record,
                                             int camera_width = 96, int camera_height = 96);
 
 }  // namespace armada::policy
