@@ -65,6 +65,7 @@ TEST_CASE("the adaptation study runs every arm's rounds and reports them") {
     CHECK(html.find("human intervention rate") != std::string::npos);
     CHECK(html.find("human intervention time") != std::string::npos);
     CHECK(html.find("<svg") != std::string::npos);
+    CHECK(html.find("Nearest-neighbour cloning over object positions") != std::string::npos);  // which policy it was
     std::ifstream saved(out + "/results.json");
     CHECK(nlohmann::json::parse(saved)["adaptation"]["results"].size() == 6);
 }

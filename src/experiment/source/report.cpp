@@ -155,7 +155,15 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
     std::set<std::string> tasks;
     for (const auto& r : study.rounds) tasks.insert(r.task);
     if (!study.rounds.empty()) {
-        h += "<h2>Deployment and post-training over rounds</h2>\n<div class=grid>\n";
+        const auto& o = study.options;
+        h += "<h2>Deployment and post-training over rounds</h2>\n<p>" +
+             (o.policy == "learned"
+                  ? fmt::format("The learned visuomotor policy, fine-tuned from the previous version's weights every round "
+                                "({} epochs on its data plus the round's); FLOAT watches its latent.",
+                                o.fine_tune_epochs)
+                  : std::string("Nearest-neighbour cloning over object positions, post-trained by holding the new samples; "
+                                "FLOAT watches random-feature embeddings.")) +
+             "</p>\n<div class=grid>\n";
         for (const auto& task : tasks) {
             std::map<std::string, Series> sr, hir, busy, human;
             for (const auto& r : study.rounds) {
