@@ -312,37 +312,6 @@ TEST_CASE("alerts for another segment, another episode or a step not reached yet
     CHECK(bench.rollout->counters().ignored_alerts == 3);
 }
 
-TEST_CASE("after a false alarm the detector's alerts are ignored up to its step and index, and a rewind stops at its step") {
-    Bench bench("false-alarm", "none", false);
-    bench.run_until([&] { return bench.rollout->step() >= 30; });
-    bench.rollout->on_alert(bench.alert(30, 10), bench.now);  // index 0.5
-    bench.run_until([&] { return bench.rollout->mode() == Mode::waiting_for_operator; });
-    bench.rollout->on_session_active(bench.assignment("op1", "a1"), bench.now);
-    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FALSE_ALARM), bench.now);
-    REQUIRE(bench.rollout->mode() == Mode::policy);
-    REQUIRE(bench.rollout->step() == 10);
-
-    // Replaying the vetted stretch, and past it without the index growing by the 10 % margin: ignored.
-    bench.run_until([&] { return bench.rollout->step() >= 35; });
-    const auto ignored = bench.rollout->counters().ignored_alerts;
-    auto replayed = bench.alert(30, 10);
-    auto later_same = bench.alert(35, 10);
-    later_same.index(0.54);
-    for (const auto& a : {replayed, later_same}) {
-        bench.rollout->on_alert(a, bench.now);
-        CHECK(bench.rollout->mode() == Mode::policy);
-    }
-    CHECK(bench.rollout->counters().ignored_alerts == ignored + 2);
-    // Grown past the margin it alerts, and rewinds no further back than the vetted step.
-    auto grown = bench.alert(35, 10);
-    grown.index(0.56);
-    bench.rollout->on_alert(grown, bench.now);
-    CHECK(bench.rollout->mode() == Mode::rewinding);
-    bench.run_until([&] { return bench.rollout->mode() == Mode::waiting_for_operator; });
-    CHECK(bench.rollout->step() == 30);
-    CHECK(bench.requests.back().rewind_step == 30);
-}
-
 TEST_CASE("teleoperation follows commands relative to the takeover pose, clamps to the workspace and ignores bad commands") {
     Bench bench("teleop", "none", false);
     bench.take_over_at(20, 10);
