@@ -16,6 +16,7 @@
 #include "armada/common/shutdown.hpp"
 #include "armada/common/systemd.hpp"
 #include "armada/config/service_config.hpp"
+#include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/float/npy.hpp"
 #include "armada/float_service/float_service.hpp"
@@ -95,14 +96,6 @@ struct FeedArgs {
     bool json = false;
     DdsOverrides dds;
 };
-
-msg::Verdict parse_verdict(const std::string& name) {
-    if (name == "success") return msg::VERDICT_SUCCESS;
-    if (name == "failure") return msg::VERDICT_FAILURE;
-    if (name == "false_alarm") return msg::VERDICT_FALSE_ALARM;
-    if (name == "missed_failure") return msg::VERDICT_MISSED_FAILURE;
-    return msg::VERDICT_NONE;
-}
 
 int run_feed(const FeedArgs& args) {
     auto rollout = float_core::read_npy(args.rollout);
@@ -191,7 +184,8 @@ int run_feed(const FeedArgs& args) {
     if (published == steps) {
         (void)event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, last, "end");
         if (args.verdict != "none") {
-            (void)event(msg::EVENT_VERDICT, parse_verdict(args.verdict), last, "verdict");
+            // --verdict is one of the names dds::parse_verdict knows (checked by the option).
+            (void)event(msg::EVENT_VERDICT, dds::parse_verdict(args.verdict).value_or(msg::VERDICT_NONE), last, "verdict");
         }
     }
     (void)embeddings->wait_for_acknowledgments(wait);
