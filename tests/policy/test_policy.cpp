@@ -156,16 +156,10 @@ TEST_CASE("python3-torch loads the TorchScript file and runs its contract") {
                              "assert tuple(m.forward(side, side, p).shape) == (2, m.horizon, 4)\n"
                              "assert tuple(m.sample(z, 5).shape) == (2, 5, m.horizon, 4)\n"
                              "print('ok')\n";
-    const std::string command = std::string(ARMADA_DEBIAN_PYTHON) + " " + script + " " + dir + "/policy.pt > " + dir +
-                                "/out.txt 2>&1";
-    const int status = std::system(command.c_str());
-    std::ifstream out(dir + "/out.txt");
-    std::stringstream read;
-    read << out.rdbuf();
-    const std::string text = read.str();
-    INFO(text);
-    CHECK(status == 0);
-    CHECK_THAT(text, Catch::Contains("ok"));
+    const auto checked = test::run_program(ARMADA_DEBIAN_PYTHON, {script, dir + "/policy.pt"}, std::chrono::seconds(120));
+    INFO(checked.out << checked.err);
+    CHECK(checked.exit_code == 0);
+    CHECK_THAT(checked.out, Catch::Contains("ok"));
 }
 
 TEST_CASE("a file that is not an armada policy is refused with the reason") {

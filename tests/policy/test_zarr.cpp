@@ -104,13 +104,9 @@ TEST_CASE("arrays written by python3-zarr read back: nested chunk keys, blosc, m
                              "c = zarr.open(root + '/filled', mode='w', shape=(4,), chunks=(2,), dtype='<i8', fill_value=-1)\n"
                              "c[0:2] = [7, 8]\n"
                              "print('ok')\n";
-    const std::string command = std::string(ARMADA_DEBIAN_PYTHON) + " " + script + " " + dir + " > " + dir + "/out.txt 2>&1";
-    const int status = std::system(command.c_str());
-    std::ifstream out(dir + "/out.txt");
-    std::stringstream text;
-    text << out.rdbuf();
-    INFO(text.str());
-    REQUIRE(status == 0);
+    const auto written = test::run_program(ARMADA_DEBIAN_PYTHON, {script, dir}, std::chrono::seconds(120));
+    INFO(written.out << written.err);
+    REQUIRE(written.exit_code == 0);
 
     auto nested = zarr::read_zarr_array(dir + "/nested");
     REQUIRE(nested.ok());

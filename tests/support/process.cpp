@@ -138,15 +138,19 @@ void Process::interrupt() {
 std::string Process::stdout_text() const { return read_file(stdout_path_); }
 std::string Process::stderr_text() const { return read_file(stderr_path_); }
 
-Completed run_armada(std::vector<std::string> args, std::chrono::milliseconds timeout,
-                     std::vector<std::string> env) {
-    Process process(armada_binary(), std::move(args), std::move(env));
+Completed run_program(const std::string& program, std::vector<std::string> args, std::chrono::milliseconds timeout,
+                      std::vector<std::string> env) {
+    Process process(program, std::move(args), std::move(env));
     const auto code = process.wait(timeout);
     if (!code) {
-        FAIL("armada did not finish within " << timeout.count() << " ms; stderr:\n"
-                                              << process.stderr_text());
+        FAIL(program << " did not finish within " << timeout.count() << " ms; stderr:\n" << process.stderr_text());
     }
     return {*code, process.stdout_text(), process.stderr_text()};
+}
+
+Completed run_armada(std::vector<std::string> args, std::chrono::milliseconds timeout,
+                     std::vector<std::string> env) {
+    return run_program(armada_binary(), std::move(args), timeout, std::move(env));
 }
 
 }  // namespace armada::test

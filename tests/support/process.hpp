@@ -47,6 +47,9 @@ struct Completed {
 };
 Completed run_armada(std::vector<std::string> args, std::chrono::milliseconds timeout,
                      std::vector<std::string> env = {});
+// Any program (a Python checker, say), the same way.
+Completed run_program(const std::string& program, std::vector<std::string> args, std::chrono::milliseconds timeout,
+                      std::vector<std::string> env = {});
 
 // A fresh folder under the build tree's test output area.
 std::string scratch_dir(const std::string& name);
