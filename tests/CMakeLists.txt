@@ -125,6 +125,10 @@ target_link_libraries(fleet_robots PRIVATE armada::fleet armada::dds armada::com
   nlohmann_json::nlohmann_json fmt::fmt)
 armada_set_warnings(fleet_robots)
 
+armada_add_test(fleet_tests
+  SOURCES fleet/test_robot_session.cpp fleet/test_operator_session.cpp
+  LIBS armada::fleet)
+
 armada_add_test(dispatch_tests
   SOURCES dispatch/test_dispatcher.cpp
   LIBS armada::dispatch fmt::fmt)

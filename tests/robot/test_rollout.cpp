@@ -74,7 +74,7 @@ struct Bench {
         auto out = rollout->take_outputs();
         for (const auto& e : out.events) events.push_back(e);
         if (out.embedding) embeddings.push_back(*out.embedding);
-        if (out.request) requests.push_back(*out.request);
+        for (const auto& r : out.queue.requests) requests.push_back(r);
         if (out.reference) references.push_back(*out.reference);
         return out;
     }
@@ -99,24 +99,46 @@ struct Bench {
         return a;
     }
 
-    msg::Assignment assignment(const std::string& op, const std::string& id) const {
+    // For the robot's latest request.
+    msg::Assignment assignment(const std::string& op, const std::string& id,
+                               msg::AssignmentState state = msg::ASSIGNMENT_ACTIVE) const {
         msg::Assignment a;
         a.robot_id("r1");
         a.assignment_id(id);
+        a.request_id(requests.empty() ? std::string() : requests.back().request_id().to_string());
         a.operator_id(op);
-        a.state(msg::ASSIGNMENT_ACTIVE);
+        a.state(state);
         return a;
     }
 
+    // Offered, accepted by the robot, active.
+    void assign(const std::string& op, const std::string& id) {
+        rollout->on_assignment(assignment(op, id, msg::ASSIGNMENT_OFFERED), now);
+        rollout->on_assignment(assignment(op, id), now);
+    }
+
     msg::EpisodeEvent operator_event(const std::string& op, msg::EpisodeEventKind kind,
-                                     msg::Verdict verdict = msg::VERDICT_NONE) const {
+                                     msg::Verdict verdict = msg::VERDICT_NONE, const std::string& session = "") const {
         msg::EpisodeEvent e;
         e.robot_id("r1");
         e.episode(rollout->episode());
         e.kind(kind);
         e.verdict(verdict);
         e.source_id(op);
+        e.assignment_id(session);
         return e;
+    }
+
+    msg::OperatorStatus status(const std::string& op, msg::OperatorState state, const std::string& ended = "",
+                               msg::Verdict verdict = msg::VERDICT_NONE, bool handed_back = false) const {
+        msg::OperatorStatus s;
+        s.operator_id(op);
+        s.state(state);
+        s.last_ended().robot_id(ended.empty() ? "" : "r1");
+        s.last_ended().assignment_id(ended);
+        s.last_ended().outcome().verdict(verdict);
+        s.last_ended().outcome().handed_back(handed_back);
+        return s;
     }
 
     msg::TeleopCommand command(const std::string& op, const std::string& id, std::uint64_t seq, Vec3 target,
@@ -139,9 +161,9 @@ struct Bench {
         run_until([&] { return rollout->step() >= step; });
         rollout->on_alert(alert(step, rewind_step), now);
         run_until([&] { return rollout->mode() == Mode::waiting_for_operator; });
-        rollout->on_session_active(assignment(op, id), now);
+        assign(op, id);
         REQUIRE(rollout->mode() == Mode::scene_reset);
-        rollout->on_operator_event(operator_event(op, msg::EVENT_TAKEOVER_START), now);
+        rollout->on_operator_event(operator_event(op, msg::EVENT_TAKEOVER_START, msg::VERDICT_NONE, id), now);
         REQUIRE(rollout->mode() == Mode::teleop);
     }
 
@@ -154,7 +176,7 @@ struct Bench {
     std::int64_t now = 1'000'000'000'000;
     std::vector<msg::EpisodeEvent> events;
     std::vector<msg::PolicyEmbedding> embeddings;
-    std::vector<armada::fleet::RequestSpec> requests;
+    std::vector<msg::InterventionRequest> requests;
     std::vector<msg::RewindReference> references;
 };
 
@@ -240,7 +262,7 @@ TEST_CASE("an alert plays the policy on in the simulation, and the first alert's
     // The stalled policy would never have finished.
     REQUIRE(bench.rollout->alert_counterfactual().has_value());
     CHECK_FALSE(*bench.rollout->alert_counterfactual());
-    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE), bench.now);
+    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a1"), bench.now);
     REQUIRE(bench.rollout->mode() == Mode::finished);
     bench.tick();  // takes what the verdict produced
     const auto end = std::find_if(bench.events.begin(), bench.events.end(),
@@ -289,8 +311,8 @@ TEST_CASE("a rewind retraces the recorded trajectory to exactly t*, within the s
     CHECK(bench.rollout->step() == t_star);
     CHECK(bench.rollout->segment() == 1);
     REQUIRE(bench.requests.size() == 1);
-    CHECK(bench.requests[0].rewind_step == t_star);
-    CHECK(bench.requests[0].step == 28);
+    CHECK(bench.requests[0].rewind_step() == t_star);
+    CHECK(bench.requests[0].step() == 28);
     REQUIRE(bench.references.size() == 1);
     CHECK(bench.references[0].rewind_step() == t_star);
     CHECK(!bench.references[0].side_cam().data().empty());
@@ -399,19 +421,15 @@ TEST_CASE("missed command deadlines hold the arm, and commands resuming or a clu
 TEST_CASE("an operator silent for longer than reassign_after is given up once, and the robot waits for another") {
     Bench bench("silent", "none", false);
     bench.take_over_at(20, 10);
-    bool gave_up = false;
-    int give_ups = 0;
+    const std::size_t requests_before = bench.requests.size();
     for (int n = 0; n < 150; ++n) {  // 15 s of silence, reassign_after 10 s
-        const auto out = bench.tick();
-        give_ups += out.give_up_session ? 1 : 0;
-        gave_up = gave_up || out.give_up_session;
+        bench.tick();
     }
-    CHECK(gave_up);
-    CHECK(give_ups == 1);
-    CHECK(bench.rollout->hold_reason() == robot::HoldReason::command_deadline);
-    bench.rollout->on_operator_lost(bench.assignment("op1", "a1"), bench.now);  // the queue agent asked again
+    REQUIRE(bench.requests.size() == requests_before + 1);  // asked again once
+    CHECK(bench.requests.back().reason() == msg::REASON_OPERATOR_LOST);
+    CHECK(bench.requests.back().request_id() != bench.requests[requests_before - 1].request_id());
     CHECK(bench.rollout->hold_reason() == robot::HoldReason::operator_lost);
-    bench.rollout->on_session_active(bench.assignment("op2", "a2"), bench.now);
+    bench.assign("op2", "a2");
     CHECK(bench.rollout->mode() == Mode::scene_reset);
 }
 
@@ -420,7 +438,7 @@ TEST_CASE("a lost operator holds the robot until another one is assigned, who ta
     bench.take_over_at(20, 10);
     bench.rollout->on_teleop(bench.command("op1", "a1", 1, Vec3(0.0, 0.02, 0.0)), bench.now);
     bench.tick();
-    bench.rollout->on_operator_lost(bench.assignment("op1", "a1"), bench.now);
+    bench.rollout->on_operator_status(bench.status("op1", msg::OPERATOR_OFFLINE), bench.now);
     CHECK(bench.rollout->mode() == Mode::holding);
     CHECK(bench.rollout->hold_reason() == robot::HoldReason::operator_lost);
     const Vec3 held = bench.position();
@@ -428,12 +446,14 @@ TEST_CASE("a lost operator holds the robot until another one is assigned, who ta
     bench.tick();
     CHECK((bench.position() - held).norm() < 1e-9);
 
-    bench.rollout->on_session_active(bench.assignment("op2", "a2"), bench.now);
+    bench.assign("op2", "a2");
     CHECK(bench.rollout->mode() == Mode::scene_reset);
     CHECK((bench.position() - held).norm() < 1e-9);  // no second scene reset
-    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_TAKEOVER_START), bench.now);
+    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_TAKEOVER_START, msg::VERDICT_NONE, "a1"),
+                                     bench.now);
     CHECK(bench.rollout->mode() == Mode::scene_reset);  // not from the lost operator
-    bench.rollout->on_operator_event(bench.operator_event("op2", msg::EVENT_TAKEOVER_START), bench.now);
+    bench.rollout->on_operator_event(bench.operator_event("op2", msg::EVENT_TAKEOVER_START, msg::VERDICT_NONE, "a2"),
+                                     bench.now);
     CHECK(bench.rollout->mode() == Mode::teleop);
     bench.rollout->on_teleop(bench.command("op2", "a2", 1, Vec3(0.0, 0.0, 0.01)), bench.now);
     bench.tick();
@@ -441,26 +461,64 @@ TEST_CASE("a lost operator holds the robot until another one is assigned, who ta
 
     // Handed back: the policy continues the episode in the same segment.
     const int step = bench.rollout->step();
-    bench.rollout->on_operator_event(bench.operator_event("op2", msg::EVENT_HAND_BACK), bench.now);
+    bench.rollout->on_operator_event(bench.operator_event("op2", msg::EVENT_HAND_BACK, msg::VERDICT_NONE, "a2"),
+                                     bench.now);
     CHECK(bench.rollout->mode() == Mode::policy);
     bench.tick();
     CHECK(bench.embeddings.back().step() == static_cast<std::uint32_t>(step + 1));
     CHECK_FALSE(bench.embeddings.back().human_control());
 }
 
-TEST_CASE("a released session without a verdict continues the policy after the grace period, and a late verdict still ends it") {
-    Bench bench("released", "none", false);
-    bench.take_over_at(20, 10);
-    bench.rollout->on_session_released(bench.assignment("op1", "a1"), bench.now);
-    CHECK(bench.rollout->hold_reason() == robot::HoldReason::released);
-    bench.rollout->on_operator_event(
-        bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_DISCARDED), bench.now);
-    CHECK(bench.rollout->mode() == Mode::finished);
-
-    Bench other("released-grace", "none", false);
-    other.take_over_at(20, 10);
-    other.rollout->on_session_released(other.assignment("op1", "a1"), other.now);
-    other.run_until([&] { return other.rollout->mode() == Mode::policy; }, 30);
+TEST_CASE("a session ends at the first message that carries its end, with its verdict, and later copies change nothing") {
+    SECTION("the dispatcher's RELEASED first") {
+        Bench bench("end-released", "none", false);
+        bench.take_over_at(20, 10);
+        auto released = bench.assignment("op1", "a1", msg::ASSIGNMENT_RELEASED);
+        released.outcome().verdict(msg::VERDICT_DISCARDED);
+        bench.rollout->on_assignment(released, bench.now);
+        CHECK(bench.rollout->mode() == Mode::finished);  // at once: no grace period waiting for the event
+        bench.rollout->on_operator_status(bench.status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_DISCARDED),
+                                          bench.now);
+        bench.rollout->on_operator_event(
+            bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_DISCARDED, "a1"), bench.now);
+        CHECK(bench.rollout->counters().episodes == 1);
+    }
+    SECTION("the operator's status first: a hand-back") {
+        Bench bench("end-status", "none", false);
+        bench.take_over_at(20, 10);
+        bench.rollout->on_operator_status(bench.status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_NONE, true),
+                                          bench.now);
+        CHECK(bench.rollout->mode() == Mode::policy);
+        bench.rollout->on_assignment(bench.assignment("op1", "a1", msg::ASSIGNMENT_RELEASED), bench.now);
+        bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_HAND_BACK, msg::VERDICT_NONE, "a1"),
+                                         bench.now);
+        CHECK(bench.rollout->mode() == Mode::policy);
+        CHECK(bench.rollout->session().phase() == armada::fleet::RobotSession::Phase::idle);
+    }
+    SECTION("released without a verdict: the policy continues at once") {
+        Bench bench("end-none", "none", false);
+        bench.take_over_at(20, 10);
+        bench.rollout->on_assignment(bench.assignment("op1", "a1", msg::ASSIGNMENT_RELEASED), bench.now);
+        CHECK(bench.rollout->mode() == Mode::policy);
+    }
+    SECTION("a late verdict of an earlier session with the same operator does not end the next one") {
+        Bench bench("end-late", "none", false);
+        bench.take_over_at(20, 10);
+        bench.rollout->on_operator_status(bench.status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_FALSE_ALARM),
+                                          bench.now);
+        REQUIRE(bench.rollout->mode() == Mode::policy);
+        bench.run_until([&] { return bench.rollout->step() >= 30; });
+        bench.rollout->on_alert(bench.alert(30, 25), bench.now);
+        bench.run_until([&] { return bench.rollout->mode() == Mode::waiting_for_operator; });
+        bench.assign("op1", "a2");
+        REQUIRE(bench.rollout->mode() == Mode::scene_reset);
+        bench.rollout->on_operator_event(
+            bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a1"), bench.now);
+        CHECK(bench.rollout->mode() == Mode::scene_reset);
+        bench.rollout->on_operator_event(
+            bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a2"), bench.now);
+        CHECK(bench.rollout->mode() == Mode::finished);
+    }
 }
 
 TEST_CASE("the episode store reads a torn last line, refuses a corrupted one with its line number, and applies rewinds") {

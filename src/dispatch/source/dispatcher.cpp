@@ -199,9 +199,9 @@ void Dispatcher::on_operator_status(const msg::OperatorStatus& s, std::int64_t n
         if (a.operator_id() != id) {
             continue;
         }
-        if (s.state() == msg::OPERATOR_IDLE && a.state() == msg::ASSIGNMENT_ACTIVE &&
-            s.assignment_id() == a.assignment_id()) {
-            release(robot, now);
+        // The operator names the session it ended in any state (it may be away or busy again already).
+        if (a.state() == msg::ASSIGNMENT_ACTIVE && s.last_ended().assignment_id() == a.assignment_id()) {
+            release(robot, s.last_ended().outcome(), now);
         } else if (s.state() == msg::OPERATOR_AWAY || s.state() == msg::OPERATOR_OFFLINE) {
             operator_unavailable(id, "went away", now);
             break;
@@ -213,8 +213,8 @@ void Dispatcher::on_operator_status(const msg::OperatorStatus& s, std::int64_t n
 // predecessor died before publishing the release): the robot still waits
 // for it, so release it here, once.
 void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) {
-    const std::string robot = s.robot_id().to_string();
-    const std::string assignment_id = s.assignment_id().to_string();
+    const std::string robot = s.last_ended().robot_id().to_string();
+    const std::string assignment_id = s.last_ended().assignment_id().to_string();
     if (robot.empty() || assignment_id.empty() || current_.contains(robot) ||
         released_ids_.contains(assignment_id)) {
         return;
@@ -229,6 +229,7 @@ void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) 
     cur.assignment.robot_id(robot);
     cur.assignment.assignment_id(assignment_id);
     cur.assignment.operator_id(s.operator_id());
+    cur.assignment.outcome(s.last_ended().outcome());
     publish(cur, msg::ASSIGNMENT_RELEASED, now);
     spdlog::info("assignment {} (robot '{}') released by operator '{}' while no dispatcher held it",
                  assignment_id, robot, s.operator_id().to_string());
@@ -306,8 +307,9 @@ void Dispatcher::activate(const std::string& robot, std::int64_t now) {
                  cur.assignment.operator_id().to_string());
 }
 
-void Dispatcher::release(const std::string& robot, std::int64_t now) {
+void Dispatcher::release(const std::string& robot, const msg::SessionOutcome& outcome, std::int64_t now) {
     Current& cur = current_.at(robot);
+    cur.assignment.outcome(outcome);
     released_ids_.insert(cur.assignment.assignment_id().to_string());
     publish(cur, msg::ASSIGNMENT_RELEASED, now);
     spdlog::info("assignment {} released by operator '{}'", cur.assignment.assignment_id().to_string(),
@@ -497,7 +499,7 @@ void Dispatcher::tick(std::int64_t now) {
     }
     // Durable statuses and acks replay in any order: look again every tick.
     for (const auto& [id, view] : operators_) {
-        if (view.alive && view.status.state() == msg::OPERATOR_IDLE) {
+        if (view.alive) {
             release_orphan(view.status, now);
         }
     }

@@ -4,10 +4,8 @@
 #include <spdlog/spdlog.h>
 
 #include <map>
-#include <mutex>
 
 #include "armada/common/clock.hpp"
-#include "armada/common/task_thread.hpp"
 #include "armada/dds/participant.hpp"
 
 namespace armada::fleet {
@@ -16,296 +14,32 @@ namespace fdds = eprosima::fastdds::dds;
 
 namespace {
 
-// One Assignment and one OperatorStatus reader per participant, shared by the
-// robot agents on it: a host running many robots (a simulated fleet) decodes
-// each sample once, not once per robot.
+// The readers one participant's robots share.
 class QueueHub {
 public:
     static Result<std::shared_ptr<QueueHub>> of(const std::shared_ptr<dds::Participant>& participant);
 
-    void add(const std::string& robot_id, RobotQueueAgent::Impl* agent) {
+    void add(const RobotQueueLinkOptions* robot) {
         std::lock_guard lock(mutex_);
-        agents_[robot_id] = agent;
+        robots_[robot->robot_id] = robot;
     }
+    // No delivery to the robot once it returns.
     void remove(const std::string& robot_id) {
         std::lock_guard lock(mutex_);
-        agents_.erase(robot_id);
+        robots_.erase(robot_id);
     }
 
 private:
     Result<void> start(const std::shared_ptr<dds::Participant>& participant);
 
-    std::mutex mutex_;  // held while a callback hands a sample to an agent
-    std::map<std::string, RobotQueueAgent::Impl*> agents_;
+    std::mutex mutex_;  // held while a callback hands a sample to a robot
+    std::map<std::string, const RobotQueueLinkOptions*> robots_;
     std::optional<dds::Reader<msg::Assignment>> assignments_;
     std::optional<dds::Reader<msg::OperatorStatus>> operators_;
 };
 
 std::mutex hubs_mutex;
 std::map<const dds::Participant*, std::weak_ptr<QueueHub>> hubs;
-
-}  // namespace
-
-class RobotQueueAgent::Impl {
-public:
-    // Called by the hub on a DDS thread: only hand over.
-    void deliver(const msg::Assignment& a) {
-        thread_.post([this, a] { on_assignment(a); });
-    }
-    void deliver(const msg::OperatorStatus& s) {
-        thread_.post([this, s] { on_operator_status(s); });
-    }
-
-    Impl(std::shared_ptr<dds::Participant> participant, RobotQueueAgentOptions options)
-        : participant_(std::move(participant)), options_(std::move(options)),
-          prefix_(fmt::format("{}-{:x}", options_.robot_id, now_ns() / 1'000'000)) {}
-
-    Result<void> start();
-    void stop();
-    Result<std::string> request(const RequestSpec& spec);
-    Result<void> cancel();
-    Result<void> ask_again();
-    Phase phase() const {
-        std::lock_guard lock(mutex_);
-        return phase_;
-    }
-
-private:
-    void on_assignment(const msg::Assignment& a);
-    void requeue_unserved(const msg::Assignment& a, std::unique_lock<std::mutex>& lock);
-    std::string ask_at_front(std::unique_lock<std::mutex>& lock, const std::string& why);
-    void on_operator_status(const msg::OperatorStatus& s);
-    void operator_lost(const msg::Assignment& a, std::unique_lock<std::mutex>& lock);
-    void ack(const msg::Assignment& a, bool accepted);
-    Result<void> write_request(const msg::InterventionRequest& r);
-
-    std::shared_ptr<dds::Participant> participant_;
-    RobotQueueAgentOptions options_;
-    std::string prefix_;  // request ids never repeat across restarts of the robot
-    std::optional<dds::Writer<msg::InterventionRequest>> request_writer_;
-    std::optional<dds::Writer<msg::AssignmentAck>> ack_writer_;
-    std::shared_ptr<QueueHub> hub_;
-    TaskThread thread_;
-
-    mutable std::mutex mutex_;
-    Phase phase_ = Phase::idle;
-    std::optional<msg::InterventionRequest> request_;  // the live (or last served) request
-    std::string offered_id_;
-    std::optional<msg::Assignment> serving_;
-    std::uint64_t counter_ = 0;
-};
-
-Result<void> RobotQueueAgent::Impl::start() {
-    auto requests = participant_->create_writer<msg::InterventionRequest>();
-    auto acks = participant_->create_writer<msg::AssignmentAck>();
-    if (!requests || !acks) {
-        return !requests ? requests.error() : acks.error();
-    }
-    request_writer_.emplace(std::move(requests).value());
-    ack_writer_.emplace(std::move(acks).value());
-    auto hub = QueueHub::of(participant_);
-    if (!hub) {
-        return hub.error();
-    }
-    hub_ = std::move(hub).value();
-    hub_->add(options_.robot_id, this);
-    return success();
-}
-
-Result<void> RobotQueueAgent::Impl::write_request(const msg::InterventionRequest& r) {
-    return request_writer_->write(r);
-}
-
-Result<std::string> RobotQueueAgent::Impl::request(const RequestSpec& spec) {
-    msg::InterventionRequest r;
-    {
-        std::lock_guard lock(mutex_);
-        r.robot_id(options_.robot_id);
-        r.request_id(fmt::format("{}-{}", prefix_, ++counter_));
-        r.episode(spec.episode);
-        r.step(spec.step);
-        r.reason(spec.reason);
-        r.index(spec.index);
-        r.threshold(spec.threshold);
-        r.rewind_step(spec.rewind_step);
-        r.enqueued_ns(now_ns());
-        request_ = r;
-        phase_ = Phase::waiting;
-        offered_id_.clear();
-    }
-    if (auto written = write_request(r); !written) {
-        return written.error();
-    }
-    return r.request_id().to_string();
-}
-
-Result<void> RobotQueueAgent::Impl::cancel() {
-    std::optional<msg::InterventionRequest> r;
-    {
-        std::lock_guard lock(mutex_);
-        if (phase_ != Phase::waiting && phase_ != Phase::offered) {
-            return success();
-        }
-        r = request_;
-        phase_ = Phase::idle;
-    }
-    return request_writer_->dispose(*r);
-}
-
-Result<void> RobotQueueAgent::Impl::ask_again() {
-    std::unique_lock lock(mutex_);
-    if (!serving_) {
-        return Error{fmt::format("robot '{}' has no session to give up", options_.robot_id)};
-    }
-    const msg::Assignment session = *serving_;  // operator_lost() clears serving_
-    operator_lost(session, lock);
-    return success();
-}
-
-void RobotQueueAgent::Impl::ack(const msg::Assignment& a, bool accepted) {
-    msg::AssignmentAck ack;
-    ack.robot_id(options_.robot_id);
-    ack.party(msg::ACK_FROM_ROBOT);
-    ack.assignment_id(a.assignment_id());
-    ack.sender_id(options_.robot_id);
-    ack.accepted(accepted);
-    ack.stamp_ns(now_ns());
-    if (auto written = ack_writer_->write(ack); !written) {
-        spdlog::error("{}", written.error().message);
-    }
-}
-
-void RobotQueueAgent::Impl::on_assignment(const msg::Assignment& a) {
-    std::unique_lock lock(mutex_);
-    const bool for_request = request_ && a.request_id() == request_->request_id();
-    const bool serving_this = serving_ && serving_->assignment_id() == a.assignment_id();
-    switch (a.state()) {
-        case msg::ASSIGNMENT_OFFERED: {
-            const bool accept = for_request && (phase_ == Phase::waiting || phase_ == Phase::offered);
-            if (accept) {
-                phase_ = Phase::offered;
-                offered_id_ = a.assignment_id().to_string();
-            }
-            lock.unlock();
-            ack(a, accept);
-            return;
-        }
-        case msg::ASSIGNMENT_ACTIVE: {
-            if (serving_this) {
-                return;  // republished
-            }
-            // A late copy of an assignment already released is not a new session.
-            const bool ours = phase_ != Phase::idle && (a.assignment_id() == offered_id_ || for_request);
-            if (!ours) {
-                return;
-            }
-            phase_ = Phase::served;
-            serving_ = a;
-            const auto served = *request_;
-            lock.unlock();
-            (void)request_writer_->dispose(served);  // served: out of the queue
-            if (options_.on_active) {
-                options_.on_active(a);
-            }
-            return;
-        }
-        case msg::ASSIGNMENT_RELEASED:
-            if (serving_this) {
-                serving_.reset();
-                phase_ = Phase::idle;
-                lock.unlock();
-                if (options_.on_released) {
-                    options_.on_released(a);
-                }
-            } else if (phase_ == Phase::offered && a.assignment_id() == offered_id_) {
-                requeue_unserved(a, lock);
-            }
-            return;
-        case msg::ASSIGNMENT_REVOKED: {
-            if (a.assignment_id() == offered_id_ && phase_ == Phase::offered) {
-                phase_ = Phase::waiting;  // the request is still queued
-                offered_id_.clear();
-                return;
-            }
-            if (serving_this) {
-                operator_lost(a, lock);
-            }
-            return;
-        }
-    }
-}
-
-// A fresh copy of the live request under a new id, with the reason every
-// policy serves first; unlocks, logs why and publishes it. Returns the new id.
-std::string RobotQueueAgent::Impl::ask_at_front(std::unique_lock<std::mutex>& lock, const std::string& why) {
-    serving_.reset();
-    msg::InterventionRequest again = *request_;
-    again.request_id(fmt::format("{}-{}", prefix_, ++counter_));
-    again.reason(msg::REASON_OPERATOR_LOST);
-    request_ = again;
-    phase_ = Phase::waiting;
-    offered_id_.clear();
-    lock.unlock();
-    spdlog::warn("robot '{}': {}; asking again", options_.robot_id, why);
-    (void)write_request(again);
-    return again.request_id().to_string();
-}
-
-// The accepted session ended without this robot seeing it start: not served.
-void RobotQueueAgent::Impl::requeue_unserved(const msg::Assignment& a, std::unique_lock<std::mutex>& lock) {
-    const std::string old_id = request_->request_id().to_string();
-    const std::string new_id =
-        ask_at_front(lock, fmt::format("assignment {} ended before its start reached this robot", a.assignment_id().to_string()));
-    if (options_.on_requeued) {
-        options_.on_requeued(old_id, new_id);
-    }
-}
-
-// The operator was lost mid-session: hold, and ask again at the front.
-void RobotQueueAgent::Impl::operator_lost(const msg::Assignment& a, std::unique_lock<std::mutex>& lock) {
-    ask_at_front(lock, fmt::format("operator '{}' lost mid-session; holding", a.operator_id().to_string()));
-    if (options_.on_operator_lost) {
-        options_.on_operator_lost(a);
-    }
-}
-
-void RobotQueueAgent::Impl::on_operator_status(const msg::OperatorStatus& s) {
-    std::unique_lock lock(mutex_);
-    if (!serving_ || s.operator_id() != serving_->operator_id()) {
-        return;
-    }
-    const bool names_session = s.assignment_id() == serving_->assignment_id();
-    if (s.state() == msg::OPERATOR_OFFLINE || s.state() == msg::OPERATOR_AWAY) {
-        const msg::Assignment session = *serving_;  // operator_lost() clears serving_
-        operator_lost(session, lock);
-        return;
-    }
-    // Idle naming this session, or already busy with another: the session is over.
-    if ((s.state() == msg::OPERATOR_IDLE && names_session) ||
-        (s.state() == msg::OPERATOR_BUSY && !names_session)) {
-        msg::Assignment ended = *serving_;
-        ended.state(msg::ASSIGNMENT_RELEASED);
-        serving_.reset();
-        phase_ = Phase::idle;
-        lock.unlock();
-        if (options_.on_released) {
-            options_.on_released(ended);
-        }
-    }
-}
-
-void RobotQueueAgent::Impl::stop() {
-    if (hub_) {
-        hub_->remove(options_.robot_id);
-    }
-    thread_.stop();
-    if (request_writer_) {
-        (void)request_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
-        (void)ack_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
-    }
-}
-
-namespace {
 
 Result<std::shared_ptr<QueueHub>> QueueHub::of(const std::shared_ptr<dds::Participant>& participant) {
     std::lock_guard lock(hubs_mutex);
@@ -327,8 +61,8 @@ Result<void> QueueHub::start(const std::shared_ptr<dds::Participant>& participan
             return;
         }
         std::lock_guard lock(mutex_);
-        if (auto agent = agents_.find(a.robot_id().to_string()); agent != agents_.end()) {
-            agent->second->deliver(a);
+        if (auto robot = robots_.find(a.robot_id().to_string()); robot != robots_.end()) {
+            robot->second->on_assignment(a);
         }
     };
     auto assignments = participant->create_reader<msg::Assignment>(std::move(assignment_options));
@@ -344,8 +78,8 @@ Result<void> QueueHub::start(const std::shared_ptr<dds::Participant>& participan
             return;
         }
         std::lock_guard lock(mutex_);
-        for (auto& [robot, agent] : agents_) {
-            agent->deliver(s);
+        for (const auto& [id, robot] : robots_) {
+            robot->on_operator_status(s);
         }
     };
     auto operators = participant->create_reader<msg::OperatorStatus>(std::move(operator_options));
@@ -358,21 +92,166 @@ Result<void> QueueHub::start(const std::shared_ptr<dds::Participant>& participan
 
 }  // namespace
 
-Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(
-    std::shared_ptr<dds::Participant> participant, RobotQueueAgentOptions options) {
+class RobotQueueLink::Impl {
+public:
+    Impl(std::shared_ptr<dds::Participant> participant, RobotQueueLinkOptions options)
+        : participant_(std::move(participant)), options_(std::move(options)) {}
+
+    Result<void> start() {
+        auto requests = participant_->create_writer<msg::InterventionRequest>();
+        if (!requests) {
+            return requests.error();
+        }
+        requests_.emplace(std::move(requests).value());
+        auto acks = participant_->create_writer<msg::AssignmentAck>();
+        if (!acks) {
+            return acks.error();
+        }
+        acks_.emplace(std::move(acks).value());
+        auto hub = QueueHub::of(participant_);
+        if (!hub) {
+            return hub.error();
+        }
+        hub_ = std::move(hub).value();
+        hub_->add(&options_);
+        return success();
+    }
+
+    void stop() {
+        if (hub_) {
+            hub_->remove(options_.robot_id);
+        }
+        if (requests_) {
+            (void)requests_->wait_for_acknowledgments(std::chrono::seconds(2));
+        }
+        if (acks_) {
+            (void)acks_->wait_for_acknowledgments(std::chrono::seconds(2));
+        }
+    }
+
+    Result<void> write(const QueueOutputs& out) {
+        Result<void> first = success();
+        const auto keep_first = [&first](Result<void> result) {
+            if (!result && first) {
+                first = std::move(result);
+            }
+        };
+        for (const auto& r : out.withdrawals) keep_first(requests_->dispose(r));
+        for (const auto& r : out.requests) keep_first(requests_->write(r));
+        for (const auto& a : out.acks) keep_first(acks_->write(a));
+        return first;
+    }
+
+private:
+    std::shared_ptr<dds::Participant> participant_;
+    RobotQueueLinkOptions options_;
+    std::optional<dds::Writer<msg::InterventionRequest>> requests_;
+    std::optional<dds::Writer<msg::AssignmentAck>> acks_;
+    std::shared_ptr<QueueHub> hub_;
+};
+
+Result<std::unique_ptr<RobotQueueLink>> RobotQueueLink::start(std::shared_ptr<dds::Participant> participant,
+                                                             RobotQueueLinkOptions options) {
     auto impl = std::make_unique<Impl>(std::move(participant), std::move(options));
     if (auto started = impl->start(); !started) {
         impl->stop();
         return started.error();
     }
-    return std::unique_ptr<RobotQueueAgent>(new RobotQueueAgent(std::move(impl)));
+    return std::unique_ptr<RobotQueueLink>(new RobotQueueLink(std::move(impl)));
 }
 
-RobotQueueAgent::RobotQueueAgent(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-RobotQueueAgent::~RobotQueueAgent() { impl_->stop(); }
-Result<std::string> RobotQueueAgent::request(const RequestSpec& spec) { return impl_->request(spec); }
-Result<void> RobotQueueAgent::cancel() { return impl_->cancel(); }
-Result<void> RobotQueueAgent::ask_again() { return impl_->ask_again(); }
-RobotQueueAgent::Phase RobotQueueAgent::phase() const { return impl_->phase(); }
+RobotQueueLink::RobotQueueLink(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RobotQueueLink::~RobotQueueLink() { impl_->stop(); }
+Result<void> RobotQueueLink::write(const QueueOutputs& outputs) { return impl_->write(outputs); }
+
+// ---------------------------------------------------------------- the agent
+
+RobotQueueAgent::RobotQueueAgent(RobotQueueAgentOptions options, std::string request_prefix)
+    : options_(std::move(options)), session_(options_.robot_id, std::move(request_prefix)) {}
+
+template <class F>
+auto RobotQueueAgent::apply(F&& change) {
+    std::unique_lock lock(mutex_);
+    auto result = change(session_);
+    // Written under the lock: a withdrawal disposes the robot's request
+    // instance, so it must not overtake the request that follows it.
+    if (auto written = link_->write(session_.take_outputs()); !written) {
+        spdlog::error("robot '{}': {}", options_.robot_id, written.error().message);
+    }
+    const std::vector<RobotSessionEvent> events = session_.take_events();
+    lock.unlock();
+    for (const auto& e : events) {
+        const auto& call = [&](const auto& callback, const auto&... args) {
+            if (callback) callback(args...);
+        };
+        switch (e.kind) {
+            case RobotSessionEvent::Kind::started: call(options_.on_active, e.assignment); break;
+            case RobotSessionEvent::Kind::ended: {
+                msg::Assignment ended = e.assignment;
+                ended.state(msg::ASSIGNMENT_RELEASED);
+                ended.outcome(e.outcome);
+                call(options_.on_released, ended);
+                break;
+            }
+            case RobotSessionEvent::Kind::operator_lost:
+                spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);
+                call(options_.on_operator_lost, e.assignment);
+                break;
+            case RobotSessionEvent::Kind::requeued:
+                spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);
+                call(options_.on_requeued, e.assignment.request_id().to_string(), e.request_id);
+                break;
+            case RobotSessionEvent::Kind::taken_over: break;
+        }
+    }
+    return result;
+}
+
+Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(std::shared_ptr<dds::Participant> participant,
+                                                               RobotQueueAgentOptions options) {
+    const std::string prefix = fmt::format("{}-{:x}", options.robot_id, now_ns() / 1'000'000);
+    std::unique_ptr<RobotQueueAgent> agent(new RobotQueueAgent(std::move(options), prefix));
+    RobotQueueLinkOptions link;
+    link.robot_id = agent->options_.robot_id;
+    RobotQueueAgent* self = agent.get();
+    link.on_assignment = [self](const msg::Assignment& a) {
+        self->thread_.post([self, a] { self->apply([&](RobotSession& s) { s.on_assignment(a, now_ns()); return 0; }); });
+    };
+    link.on_operator_status = [self](const msg::OperatorStatus& st) {
+        self->thread_.post([self, st] { self->apply([&](RobotSession& s) { s.on_operator_status(st); return 0; }); });
+    };
+    auto started = RobotQueueLink::start(std::move(participant), std::move(link));
+    if (!started) {
+        return started.error();
+    }
+    agent->link_ = std::move(started).value();
+    return agent;
+}
+
+RobotQueueAgent::~RobotQueueAgent() {
+    thread_.stop();  // runs what was delivered; later deliveries are dropped
+    link_.reset();
+}
+
+Result<std::string> RobotQueueAgent::request(const RequestSpec& spec) {
+    return apply([&](RobotSession& s) { return s.request(spec, now_ns()); });
+}
+
+Result<void> RobotQueueAgent::cancel() {
+    apply([](RobotSession& s) { s.withdraw(); return 0; });
+    return success();
+}
+
+Result<void> RobotQueueAgent::ask_again() {
+    if (!apply([](RobotSession& s) { return s.give_up(); })) {
+        return Error{fmt::format("robot '{}' has no session to give up", options_.robot_id)};
+    }
+    return success();
+}
+
+RobotQueueAgent::Phase RobotQueueAgent::phase() const {
+    std::lock_guard lock(mutex_);
+    return session_.phase();
+}
 
 }  // namespace armada::fleet

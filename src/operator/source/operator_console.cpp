@@ -73,8 +73,6 @@ private:
     mutable std::mutex mutex_;  // guards what the window, the command stream and DDS threads share
     std::string device_problem_;
     std::string notice_;
-    bool away_ = false;
-    bool taking_over_ = false;
     Vec3 takeover_pose_ = Vec3::Zero();
     std::uint64_t seq_ = 0;
     DeviceSample last_sample_;
@@ -133,7 +131,6 @@ Result<void> OperatorConsole::Impl::start() {
     };
     options.on_session_end = [this](const msg::Assignment& a, msg::AssignmentState how) {
         std::lock_guard lock(mutex_);
-        taking_over_ = false;
         notice_ = fmt::format("session with {} {}", a.robot_id().to_string(),
                               how == msg::ASSIGNMENT_RELEASED ? "ended" : "revoked");
     };
@@ -158,11 +155,10 @@ void OperatorConsole::Impl::stream_commands() {
         std::this_thread::sleep_until(next);
         next = std::max(next, std::chrono::steady_clock::now());
         const auto session = agent_->session();
-        bool taking_over = false;
+        const bool taking_over = session && agent_->taken_over();
         Vec3 takeover_pose;
         {
             std::lock_guard lock(mutex_);
-            taking_over = taking_over_ && session.has_value();
             takeover_pose = takeover_pose_;
         }
         if (!taking_over || !device_) {
@@ -217,18 +213,10 @@ bool OperatorConsole::Impl::handle_key(int key) {
         return false;
     }
     const auto session = agent_->session();
-    bool taking_over = false;
-    {
-        std::lock_guard lock(mutex_);
-        taking_over = taking_over_;
-    }
+    const bool taking_over = session && agent_->taken_over();
     if (!session) {
         if (key == 'i' || key == 'p') {
             const bool away = key == 'p';
-            {
-                std::lock_guard lock(mutex_);
-                away_ = away;
-            }
             agent_->set_away(away);
             act(success(), away ? "away: no robots are assigned to you" : "idle: robots may be assigned to you");
         }
@@ -265,7 +253,6 @@ bool OperatorConsole::Impl::handle_key(int key) {
                 device_->recentre();
                 std::lock_guard lock(mutex_);
                 takeover_pose_ = Vec3(p[0], p[1], p[2]);
-                taking_over_ = true;
                 seq_ = 0;
             }
             act(std::move(taken), fmt::format("took over robot {}", robot));
@@ -283,11 +270,12 @@ ConsoleStatus OperatorConsole::Impl::status() const {
     s.operator_id = config_.operator_id;
     s.device = device_ ? device_->name() : config_.device;
     s.session = agent_->session();
+    s.taking_over = s.session && agent_->taken_over();
     s.now_ns = now_ns();
+    const bool away = agent_->away();
     std::lock_guard lock(mutex_);
     s.device_problem = device_problem_;
-    s.state = s.session ? "busy" : (away_ ? "away" : "idle");
-    s.taking_over = taking_over_ && s.session.has_value();
+    s.state = s.session ? "busy" : (away ? "away" : "idle");
     s.commands_sent = seq_;
     s.clutch = last_sample_.clutch;
     s.gripper = last_sample_.gripper;

@@ -12,6 +12,7 @@
 #include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
+#include "armada/fleet/operator_session.hpp"
 #include "armada/operator/judgement.hpp"
 #include "armada/operator/recovery.hpp"
 #include "armada/operator/teleop_device.hpp"
@@ -30,7 +31,8 @@ using Vec3 = Eigen::Vector3d;
 class SimulatedOperator::Impl {
 public:
     explicit Impl(const config::OperatorConfig& config)
-        : config_(config), judgement_(config.judgement_error, config.judgement_seed) {}
+        : config_(config), judgement_(config.judgement_error, config.judgement_seed),
+          session_(config.operator_id, config.tasks, now_ns()) {}
 
     Result<void> start();
     void run(const std::function<bool()>& stop);
@@ -39,55 +41,78 @@ public:
         return counters_;
     }
     void shutdown() {
-        agent_.reset();
         state_reader_.reset();
         sim_reader_.reset();
+        if (link_) {
+            (void)link_->write(session_.offline(now_ns()));  // leaving on purpose: offline at once
+        }
+        link_.reset();
     }
 
 private:
-    enum class Phase { none, awaiting_reset, teleop, finished };
+    using Input = std::function<void(fleet::OperatorSession&, std::int64_t now)>;
 
-    void work_hold(const msg::Assignment& session, const std::function<bool()>& stop);
-    void work_teleop(const msg::Assignment& session);
+    // What this operator does in the session being served (control thread only).
+    struct Work {
+        std::int64_t started_ns = 0;
+        Vec3 takeover_pose = Vec3::Zero();
+        std::uint32_t takeover_step = 0;
+        std::int64_t teleop_started_ns = 0;
+        std::optional<std::int64_t> holding_since_ns;
+        int zero_commands_due = 0;  // re-anchoring after a hold: zero targets first
+        std::uint64_t seq = 0;
+    };
+
+    void post(Input input) {
+        std::lock_guard lock(mutex_);
+        inbox_.push_back(std::move(input));
+    }
+    // Writes what the session produced and follows its sessions starting and ending.
+    void flush(std::int64_t now);
+    void work_hold(std::int64_t now);
+    void work_teleop(const msg::Assignment& session, std::int64_t now);
+    void take_over(const msg::RobotState& state, std::int64_t now);
     void send_command(const msg::Assignment& session, const msg::SimState& sim);
     void send_target(const msg::Assignment& session, const Vec3& displacement, double gripper);
-    void end(Result<void> result, std::uint64_t SimulatedOperatorCounters::*counter);
-    bool false_alarm(const msg::Assignment& session, const std::optional<msg::SimState>& sim);
+    void end(Result<void> result, std::uint64_t SimulatedOperatorCounters::*counter, std::int64_t now);
+    bool false_alarm(const msg::Assignment& session, const std::optional<msg::SimState>& sim, std::int64_t now);
 
     config::OperatorConfig config_;
-    std::shared_ptr<dds::Participant> participant_;
-    std::unique_ptr<fleet::OperatorAgent> agent_;
+    std::unique_ptr<fleet::OperatorLink> link_;
     std::optional<dds::Writer<msg::TeleopCommand>> command_writer_;
     std::optional<dds::Reader<msg::RobotState>> state_reader_;
     std::optional<dds::Reader<msg::SimState>> sim_reader_;
     sim::ScriptedExpert recovery_;
-    Judgement judgement_;  // control thread only
+    Judgement judgement_;              // control thread only
+    fleet::OperatorSession session_;   // control thread only
+    std::optional<Work> work_;         // control thread only
 
     mutable std::mutex mutex_;
+    std::vector<Input> inbox_;
     std::map<std::string, msg::RobotState> robot_states_;
     std::map<std::string, msg::SimState> sim_states_;
     std::uint64_t malformed_scenes_ = 0;
     SimulatedOperatorCounters counters_;
-
-    // The session being worked (control thread only).
-    std::string session_id_;
-    Phase phase_ = Phase::none;
-    Vec3 takeover_pose_ = Vec3::Zero();
-    std::uint32_t takeover_step_ = 0;
-    std::chrono::steady_clock::time_point teleop_started_;
-    std::optional<std::chrono::steady_clock::time_point> holding_since_;
-    int zero_commands_due_ = 0;  // re-anchoring after a hold: zero targets first
-    std::uint64_t seq_ = 0;
 };
 
 Result<void> SimulatedOperator::Impl::start() {
-    auto participant = dds::Participant::create({config_.common.dds.domain_id, config_.common.dds.profile,
-                                                 "armada operator " + config_.operator_id, nullptr});
-    if (!participant) {
-        return participant.error();
+    fleet::OperatorLinkOptions options;
+    options.operator_id = config_.operator_id;
+    options.domain_id = config_.common.dds.domain_id;
+    options.profile = config_.common.dds.profile;
+    options.on_assignment = [this](const msg::Assignment& a) {
+        post([a](fleet::OperatorSession& s, std::int64_t now) { s.on_assignment(a, now); });
+    };
+    options.on_request = [this](const msg::InterventionRequest& r) {
+        post([r](fleet::OperatorSession& s, std::int64_t) { s.on_request(r); });
+    };
+    auto link = fleet::OperatorLink::start(options);
+    if (!link) {
+        return link.error();
     }
-    participant_ = std::move(participant).value();
-    auto commands = participant_->create_writer<msg::TeleopCommand>();
+    link_ = std::move(link).value();
+    const auto participant = link_->participant();
+    auto commands = participant->create_writer<msg::TeleopCommand>();
     if (!commands) {
         return commands.error();
     }
@@ -113,33 +138,44 @@ Result<void> SimulatedOperator::Impl::start() {
         }
         sim_states_[s.robot_id().to_string()] = s;
     };
-    auto states = participant_->create_reader<msg::RobotState>(std::move(state_options));
-    auto sims = participant_->create_reader<msg::SimState>(std::move(sim_options));
+    auto states = participant->create_reader<msg::RobotState>(std::move(state_options));
+    auto sims = participant->create_reader<msg::SimState>(std::move(sim_options));
     if (!states || !sims) {
         return !states ? states.error() : sims.error();
     }
     state_reader_.emplace(std::move(states).value());
     sim_reader_.emplace(std::move(sims).value());
-
-    fleet::OperatorAgentOptions options;
-    options.operator_id = config_.operator_id;
-    options.tasks = config_.tasks;
-    options.participant = participant_;
-    auto agent = fleet::OperatorAgent::start(options);
-    if (!agent) {
-        return agent.error();
-    }
-    agent_ = std::move(agent).value();
+    flush(now_ns());  // the first status: idle
     return success();
 }
 
-void SimulatedOperator::Impl::end(Result<void> result, std::uint64_t SimulatedOperatorCounters::*counter) {
+void SimulatedOperator::Impl::flush(std::int64_t now) {
+    if (auto written = link_->write(session_.take_outputs()); !written) {
+        spdlog::error("operator '{}': {}", config_.operator_id, written.error().message);
+    }
+    for (const auto& e : session_.take_events()) {
+        if (e.kind == fleet::OperatorSessionEvent::Kind::started) {
+            work_ = Work{};
+            work_->started_ns = now;
+            std::lock_guard lock(mutex_);
+            ++counters_.sessions;
+        } else {
+            work_.reset();
+        }
+    }
+}
+
+void SimulatedOperator::Impl::end(Result<void> result, std::uint64_t SimulatedOperatorCounters::*counter,
+                                  std::int64_t now) {
     if (!result) {
-        spdlog::warn("{}", result.error().message);  // the session ended meanwhile
+        spdlog::warn("{}", result.error().message);
         return;
     }
-    std::lock_guard lock(mutex_);
-    ++(counters_.*counter);
+    {
+        std::lock_guard lock(mutex_);
+        ++(counters_.*counter);
+    }
+    flush(now);
 }
 
 void SimulatedOperator::Impl::run(const std::function<bool()>& stop) {
@@ -150,42 +186,57 @@ void SimulatedOperator::Impl::run(const std::function<bool()>& stop) {
         next += period;
         std::this_thread::sleep_until(next);
         next = std::max(next, std::chrono::steady_clock::now());
-        const auto session = agent_->session();
-        if (!session) {
-            phase_ = Phase::none;
-            session_id_.clear();
+        const std::int64_t now = now_ns();
+        std::vector<Input> inputs;
+        {
+            std::lock_guard lock(mutex_);
+            inputs.swap(inbox_);
+        }
+        for (auto& input : inputs) {
+            input(session_, now);
+        }
+        session_.tick(now);
+        flush(now);
+        const auto session = session_.session();
+        if (!session || !work_) {
             continue;
         }
-        if (session->assignment_id() != session_id_) {
-            session_id_ = session->assignment_id().to_string();
-            phase_ = Phase::awaiting_reset;
-            std::lock_guard lock(mutex_);
-            ++counters_.sessions;
-        }
         if (config_.simulated_behaviour == "hold") {
-            work_hold(*session, stop);
+            work_hold(now);
         } else {
-            work_teleop(*session);
+            work_teleop(*session, now);
         }
     }
 }
 
 // Queue tests without robot nodes: the work takes hold_time_s.
-void SimulatedOperator::Impl::work_hold(const msg::Assignment& session, const std::function<bool()>& stop) {
-    const auto until = std::chrono::steady_clock::now() +
-                       std::chrono::milliseconds(static_cast<long>(config_.hold_time_s * 1000));
-    while (std::chrono::steady_clock::now() < until) {
-        if (stop() || !agent_->session() || agent_->session()->assignment_id() != session.assignment_id()) {
-            return;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+void SimulatedOperator::Impl::work_hold(std::int64_t now) {
+    if (static_cast<double>(now - work_->started_ns) / 1e9 < config_.hold_time_s) {
+        return;
     }
-    end(agent_->release(dds::parse_verdict(config_.verdict).value_or(msg::VERDICT_SUCCESS)),
-        &SimulatedOperatorCounters::accepted);
-    phase_ = Phase::finished;
+    end(session_.release(dds::parse_verdict(config_.verdict).value_or(msg::VERDICT_SUCCESS), now),
+        &SimulatedOperatorCounters::accepted, now);
 }
 
-void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
+void SimulatedOperator::Impl::take_over(const msg::RobotState& state, std::int64_t now) {
+    const auto& p = state.ee_pose().position();
+    work_->takeover_pose = Vec3(p[0], p[1], p[2]);
+    work_->takeover_step = state.step();
+    if (auto taken = session_.take_over(now); !taken) {
+        spdlog::warn("{}", taken.error().message);
+        return;
+    }
+    flush(now);
+    {
+        std::lock_guard lock(mutex_);
+        ++counters_.takeovers;
+    }
+    work_->teleop_started_ns = now;
+    spdlog::info("operator '{}': took over robot '{}' at step {}", config_.operator_id, state.robot_id().to_string(),
+                 work_->takeover_step);
+}
+
+void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session, std::int64_t now) {
     const std::string robot = session.robot_id().to_string();
     std::optional<msg::RobotState> state;
     std::optional<msg::SimState> sim;
@@ -197,86 +248,57 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
     if (!state) {
         return;
     }
-    switch (phase_) {
-        case Phase::none:
-        case Phase::finished:
-            return;
-        case Phase::awaiting_reset:
-            // The robot has put the scene back (the simulation restored it): take over from here.
-            if (state->mode() == msg::MODE_SCENE_RESET && state->operator_id() == config_.operator_id) {
-                if (false_alarm(session, sim)) {
-                    phase_ = Phase::finished;
-                    return;
-                }
-                const auto& p = state->ee_pose().position();
-                takeover_pose_ = Vec3(p[0], p[1], p[2]);
-                takeover_step_ = state->step();
-                if (auto taken = agent_->take_over(); !taken) {
-                    spdlog::warn("{}", taken.error().message);
-                    return;
-                }
-                {
-                    std::lock_guard lock(mutex_);
-                    ++counters_.takeovers;
-                }
-                teleop_started_ = std::chrono::steady_clock::now();
-                holding_since_.reset();
-                seq_ = 0;
-                phase_ = Phase::teleop;
-                spdlog::info("operator '{}': took over robot '{}' at step {}", config_.operator_id, robot,
-                             takeover_step_);
-            }
-            return;
-        case Phase::teleop:
-            break;
+    if (!session_.taken_over()) {
+        // The robot has put the scene back (the simulation restored it): take over from here.
+        if (state->mode() == msg::MODE_SCENE_RESET && state->operator_id() == config_.operator_id &&
+            !false_alarm(session, sim, now)) {
+            take_over(*state, now);
+        }
+        return;
     }
     if (!sim) {
         return;
     }
-    const auto now = std::chrono::steady_clock::now();
-    const double elapsed = std::chrono::duration<double>(now - teleop_started_).count();
+    Work& work = *work_;
+    const double elapsed = static_cast<double>(now - work.teleop_started_ns) / 1e9;
     // Commands go out at command_rate_hz, so a robot holding for long holds for
     // another reason: its episode reached the step cap.
     if (state->mode() != msg::MODE_HOLDING) {
-        holding_since_.reset();
-    } else if (!holding_since_) {
-        holding_since_ = now;
+        work.holding_since_ns.reset();
+    } else if (!work.holding_since_ns) {
+        work.holding_since_ns = now;
     }
-    constexpr double hold_before_giving_up_s = 2.0;
-    const bool stuck = holding_since_ &&
-                       std::chrono::duration<double>(now - *holding_since_).count() > hold_before_giving_up_s;
+    constexpr std::int64_t hold_before_giving_up_ns = 2'000'000'000;
+    const bool stuck = work.holding_since_ns && now - *work.holding_since_ns > hold_before_giving_up_ns;
     if (sim->task_done()) {
         spdlog::info("operator '{}': robot '{}' finished the task under teleoperation; accepted",
                      config_.operator_id, robot);
-        end(agent_->release(msg::VERDICT_SUCCESS), &SimulatedOperatorCounters::accepted);
-        phase_ = Phase::finished;
+        end(session_.release(msg::VERDICT_SUCCESS, now), &SimulatedOperatorCounters::accepted, now);
     } else if (config_.hand_back_after_steps > 0 &&
-               state->step() >= takeover_step_ + static_cast<std::uint32_t>(config_.hand_back_after_steps)) {
+               state->step() >= work.takeover_step + static_cast<std::uint32_t>(config_.hand_back_after_steps)) {
         spdlog::info("operator '{}': handing robot '{}' back to the policy at step {}", config_.operator_id,
                      robot, state->step());
-        end(agent_->hand_back(), &SimulatedOperatorCounters::handed_back);
-        phase_ = Phase::finished;
+        end(session_.hand_back(now), &SimulatedOperatorCounters::handed_back, now);
     } else if (elapsed > config_.teleop_timeout_s || stuck) {
         spdlog::warn("operator '{}': robot '{}' not done after {:.0f} s of teleoperation{}; failure",
                      config_.operator_id, robot, elapsed, stuck ? " (it holds: the step cap)" : "");
-        end(agent_->release(msg::VERDICT_FAILURE), &SimulatedOperatorCounters::gave_up);
-        phase_ = Phase::finished;
+        end(session_.release(msg::VERDICT_FAILURE, now), &SimulatedOperatorCounters::gave_up, now);
     } else if (state->mode() == msg::MODE_TELEOP || state->mode() == msg::MODE_HOLDING) {
         // A robot that held (commands late, or the link down) re-anchors on the
         // first command it gets again, taking it as "no displacement". So from
         // its pose the operator sends zero first and keeps its targets true.
         constexpr std::int64_t stale_after_ns = 500'000'000;
-        const bool stale = now_ns() - state->stamp_ns() > stale_after_ns;
+        const bool stale = now - state->stamp_ns() > stale_after_ns;
         if (stale || state->mode() == msg::MODE_HOLDING) {
             const auto& p = state->ee_pose().position();
-            takeover_pose_ = Vec3(p[0], p[1], p[2]);
-            zero_commands_due_ = 3;
+            work.takeover_pose = Vec3(p[0], p[1], p[2]);
+            work.zero_commands_due = 3;
         }
         if (stale) {
             return;  // nothing gets through until the robot's states are fresh again
         }
-        if (zero_commands_due_ > 0) {
-            --zero_commands_due_;
+        if (work.zero_commands_due > 0) {
+            --work.zero_commands_due;
             send_target(session, Vec3::Zero(), sim->gripper());
         } else {
             send_command(session, *sim);
@@ -286,19 +308,21 @@ void SimulatedOperator::Impl::work_teleop(const msg::Assignment& session) {
 
 // A person looks at the robot before taking over: was it really failing? The
 // simulation's counterfactual at the alert says, through this operator's judgement.
-bool SimulatedOperator::Impl::false_alarm(const msg::Assignment& session, const std::optional<msg::SimState>& sim) {
+bool SimulatedOperator::Impl::false_alarm(const msg::Assignment& session, const std::optional<msg::SimState>& sim,
+                                          std::int64_t now) {
     if (!sim || !sim->counterfactual_known() || !dds::same_episode(sim->episode(), session.episode()) ||
         judgement_.robot_was_failing(sim->policy_would_succeed())) {
         return false;
     }
     spdlog::info("operator '{}': robot '{}' was not failing at its alert; false alarm, the policy continues",
                  config_.operator_id, session.robot_id().to_string());
-    end(agent_->release(msg::VERDICT_FALSE_ALARM), &SimulatedOperatorCounters::false_alarms);
+    end(session_.release(msg::VERDICT_FALSE_ALARM, now), &SimulatedOperatorCounters::false_alarms, now);
     return true;
 }
 
 void SimulatedOperator::Impl::send_target(const msg::Assignment& session, const Vec3& displacement, double gripper) {
-    const msg::TeleopCommand c = teleop_command(session, config_.operator_id, ++seq_, displacement, gripper, true);
+    const msg::TeleopCommand c =
+        teleop_command(session, config_.operator_id, ++work_->seq, displacement, gripper, true);
     if (auto written = command_writer_->write(c); !written) {
         spdlog::error("{}", written.error().message);
         return;
@@ -308,7 +332,7 @@ void SimulatedOperator::Impl::send_target(const msg::Assignment& session, const 
 }
 
 void SimulatedOperator::Impl::send_command(const msg::Assignment& session, const msg::SimState& sim) {
-    const RecoveryTarget target = recovery_target(recovery_, sim, takeover_pose_);
+    const RecoveryTarget target = recovery_target(recovery_, sim, work_->takeover_pose);
     send_target(session, target.displacement, target.gripper);
 }
 

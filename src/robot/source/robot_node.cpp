@@ -11,6 +11,7 @@
 #include "armada/common/clock.hpp"
 #include "armada/common/statistics.hpp"
 #include "armada/dds/participant.hpp"
+#include "armada/fleet/robot_queue_agent.hpp"
 #include "armada/robot/sim_backend.hpp"
 
 namespace armada::robot {
@@ -53,7 +54,7 @@ private:
     std::optional<dds::Reader<msg::FailureAlert>> alert_reader_;
     std::optional<dds::Reader<msg::TeleopCommand>> teleop_reader_;
     std::optional<dds::Reader<msg::EpisodeEvent>> event_reader_;
-    std::unique_ptr<fleet::RobotQueueAgent> queue_;
+    std::unique_ptr<fleet::RobotQueueLink> queue_;
 
     std::mutex inbox_mutex_;
     std::vector<Input> inbox_;
@@ -93,6 +94,7 @@ Result<void> RobotNode::Impl::start() {
     settings.publish_embeddings = config_.embeddings == "node";
     settings.jpeg_quality = config_.jpeg_quality;
     settings.data_dir = config_.data_dir;
+    settings.request_prefix = fmt::format("{}-{:x}", id, now_ns() / 1'000'000);
     rollout_ = std::make_unique<Rollout>(settings, *sim_, *policy_);
 
     auto participant = dds::Participant::create(
@@ -154,18 +156,15 @@ Result<void> RobotNode::Impl::start() {
     teleop_reader_.emplace(std::move(teleop).value());
     event_reader_.emplace(std::move(operator_events).value());
 
-    fleet::RobotQueueAgentOptions queue_options;
+    fleet::RobotQueueLinkOptions queue_options;
     queue_options.robot_id = id;
-    queue_options.on_active = [this](const msg::Assignment& a) {
-        post([a](Rollout& r, std::int64_t now) { r.on_session_active(a, now); });
+    queue_options.on_assignment = [this](const msg::Assignment& a) {
+        post([a](Rollout& r, std::int64_t now) { r.on_assignment(a, now); });
     };
-    queue_options.on_released = [this](const msg::Assignment& a) {
-        post([a](Rollout& r, std::int64_t now) { r.on_session_released(a, now); });
+    queue_options.on_operator_status = [this](const msg::OperatorStatus& s) {
+        post([s](Rollout& r, std::int64_t now) { r.on_operator_status(s, now); });
     };
-    queue_options.on_operator_lost = [this](const msg::Assignment& a) {
-        post([a](Rollout& r, std::int64_t now) { r.on_operator_lost(a, now); });
-    };
-    auto queue = fleet::RobotQueueAgent::start(participant_, std::move(queue_options));
+    auto queue = fleet::RobotQueueLink::start(participant_, std::move(queue_options));
     if (!queue) {
         return queue.error();
     }
@@ -196,7 +195,6 @@ void RobotNode::Impl::write(std::optional<dds::Writer<T>>& writer, const T& samp
 }
 
 void RobotNode::Impl::publish(RolloutOutputs outputs) {
-    // The request after the reference image, so that the operator assigned has it.
     if (outputs.reference) write(reference_writer_, *outputs.reference);
     if (outputs.embedding) write(embedding_writer_, *outputs.embedding);
     for (const auto& event : outputs.events) {
@@ -216,19 +214,9 @@ void RobotNode::Impl::publish(RolloutOutputs outputs) {
         s.stamp_ns(outputs.state->stamp_ns());
         write(sim_state_writer_, s);
     }
-    if (outputs.give_up_session) {
-        if (auto asked = queue_->ask_again(); !asked) {
-            spdlog::error("robot '{}': {}", config_.robot_id, asked.error().message);
-        }
-    }
-    if (outputs.cancel_request) {
-        if (auto cancelled = queue_->cancel(); !cancelled) {
-            spdlog::error("robot '{}': {}", config_.robot_id, cancelled.error().message);
-        }
-    }
-    if (outputs.request) {
-        if (auto requested = queue_->request(*outputs.request); !requested) {
-            spdlog::error("robot '{}': intervention request: {}", config_.robot_id, requested.error().message);
+    if (!outputs.queue.empty()) {
+        if (auto written = queue_->write(outputs.queue); !written) {
+            spdlog::error("robot '{}': intervention queue: {}", config_.robot_id, written.error().message);
         }
     }
 }

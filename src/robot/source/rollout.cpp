@@ -72,7 +72,6 @@ const char* hold_reason_name(HoldReason reason) {
         case HoldReason::command_deadline: return "command_deadline";
         case HoldReason::operator_lost: return "operator_lost";
         case HoldReason::step_cap: return "step_cap";
-        case HoldReason::released: return "released";
     }
     return "none";
 }
@@ -94,7 +93,8 @@ msg::RobotMode to_message(Mode mode) {
 Rollout::Rollout(RolloutSettings settings, RobotBackend& backend, Policy& policy)
     : settings_(std::move(settings)),
       motion_dt_(backend.step_duration_s().value_or(settings_.control_period_s)),
-      backend_(backend), policy_(policy), next_episode_(settings_.first_episode) {
+      backend_(backend), policy_(policy), next_episode_(settings_.first_episode),
+      session_(settings_.robot_id, settings_.request_prefix.empty() ? settings_.robot_id : settings_.request_prefix) {
     const ArmLimits limits = backend_.limits();
     // The node's workspace within the arm's own.
     settings_.workspace_min = settings_.workspace_min.cwiseMax(limits.workspace_min);
@@ -104,6 +104,7 @@ Rollout::Rollout(RolloutSettings settings, RobotBackend& backend, Policy& policy
 RolloutOutputs Rollout::take_outputs() {
     RolloutOutputs taken = std::move(out_);
     out_ = RolloutOutputs{};
+    taken.queue = session_.take_outputs();
     return taken;
 }
 
@@ -126,20 +127,12 @@ void Rollout::tick(std::int64_t now) {
             teleop_step(now);
             break;
         case Mode::holding:
-            if (hold_ == HoldReason::released && now - released_at_ns_ > settings_.release_grace_ns) {
-                spdlog::warn("robot '{}': operator '{}' released the session without a verdict; the "
-                             "policy continues",
-                             settings_.robot_id, session_operator_);
-                continue_policy(now, "released without a verdict");
-                break;
-            }
-            if (hold_ == HoldReason::command_deadline && !gave_up_ &&
-                now - holding_since_ns_ > settings_.reassign_after_ns) {
+            if (hold_ == HoldReason::command_deadline && now - holding_since_ns_ > settings_.reassign_after_ns) {
                 spdlog::warn("robot '{}': no commands from operator '{}' for {:.1f} s; asking for another operator",
-                             settings_.robot_id, session_operator_, seconds(now - holding_since_ns_));
-                store_event({{"kind", "gave_up"}, {"operator_id", session_operator_}, {"step", step_}});
-                out_.give_up_session = true;
-                gave_up_ = true;
+                             settings_.robot_id, session_.operator_id(), seconds(now - holding_since_ns_));
+                store_event({{"kind", "gave_up"}, {"operator_id", session_.operator_id()}, {"step", step_}});
+                session_.give_up();
+                apply_session_events(now);  // holds for the next operator
             }
             hold_still();
             break;
@@ -182,8 +175,6 @@ void Rollout::start_episode(std::int64_t now) {
     policy_would_succeed_.reset();
     alert_counterfactual_.reset();
     alert_.reset();
-    session_.reset();
-    session_operator_.clear();
     scene_reset_done_ = false;
     hold_ = HoldReason::none;
     actions_.assign(1, StepAction{});
@@ -380,7 +371,7 @@ void Rollout::finish_rewind(std::int64_t now) {
     request.index = alert_ ? alert_->index() : 0.0;
     request.threshold = alert_ ? alert_->threshold() : 0.0;
     request.rewind_step = static_cast<std::uint32_t>(rewind_target_);
-    out_.request = request;
+    session_.request(request, now);
     scene_reset_done_ = false;
     mode_ = Mode::waiting_for_operator;
     spdlog::info("robot '{}': rewound {:.3f} m to step {}; waiting for an operator", settings_.robot_id,
@@ -389,58 +380,18 @@ void Rollout::finish_rewind(std::int64_t now) {
 
 // ---------------------------------------------------------------- the operator
 
-bool Rollout::request_outstanding() const {
-    return mode_ == Mode::waiting_for_operator || (mode_ == Mode::holding && hold_ == HoldReason::operator_lost);
+bool Rollout::with_operator() const {
+    return mode_ == Mode::scene_reset || mode_ == Mode::teleop || mode_ == Mode::holding;
 }
 
-bool Rollout::from_session_operator(const std::string& operator_id) const {
-    return session_ ? session_->operator_id() == operator_id : operator_id == session_operator_;
+void Rollout::on_assignment(const msg::Assignment& assignment, std::int64_t now) {
+    session_.on_assignment(assignment, now);
+    apply_session_events(now);
 }
 
-void Rollout::on_session_active(const msg::Assignment& assignment, std::int64_t now) {
-    const bool waiting = mode_ == Mode::waiting_for_operator ||
-                         (mode_ == Mode::holding && hold_ == HoldReason::operator_lost);
-    if (!waiting) {
-        spdlog::warn("robot '{}': assignment {} became active while {}; ignored", settings_.robot_id,
-                     assignment.assignment_id().to_string(), mode_name(mode_));
-        return;
-    }
-    session_ = assignment;
-    session_operator_ = assignment.operator_id().to_string();
-    store_event({{"kind", "assigned"},
-                 {"operator_id", session_operator_},
-                 {"assignment_id", assignment.assignment_id().to_string()},
-                 {"since_alert_s", seconds(now - alert_received_ns_)}});
-    if (!scene_reset_done_) {
-        // The operator puts the scene back as it was at t* (the simulation restores it).
-        backend_.scene_reset(step_);
-        scene_reset_done_ = true;
-    }
-    hold_ = HoldReason::none;
-    mode_ = Mode::scene_reset;
-    spdlog::info("robot '{}': operator '{}' assigned ({}); scene reset to step {}", settings_.robot_id,
-                 session_operator_, assignment.assignment_id().to_string(), step_);
-}
-
-void Rollout::on_session_released(const msg::Assignment& assignment, std::int64_t now) {
-    if (!session_ || session_->assignment_id() != assignment.assignment_id()) {
-        return;
-    }
-    session_.reset();
-    if (mode_ == Mode::scene_reset || mode_ == Mode::teleop || mode_ == Mode::holding) {
-        released_at_ns_ = now;
-        hold(HoldReason::released, now);  // the verdict or hand-back may still be on its way
-    }
-}
-
-void Rollout::on_operator_lost(const msg::Assignment& assignment, std::int64_t now) {
-    if (!session_ || session_->assignment_id() != assignment.assignment_id()) {
-        return;
-    }
-    session_.reset();
-    if (mode_ == Mode::scene_reset || mode_ == Mode::teleop || mode_ == Mode::holding) {
-        hold(HoldReason::operator_lost, now);  // the queue agent asked again, at the front
-    }
+void Rollout::on_operator_status(const msg::OperatorStatus& status, std::int64_t now) {
+    session_.on_operator_status(status);
+    apply_session_events(now);
 }
 
 void Rollout::on_operator_event(const msg::EpisodeEvent& event, std::int64_t now) {
@@ -452,40 +403,89 @@ void Rollout::on_operator_event(const msg::EpisodeEvent& event, std::int64_t now
         record_review(event);
         return;
     }
-    if (!dds::same_episode(event.episode(), ref_) ||
-        !from_session_operator(event.source_id().to_string())) {
+    if (event.kind() == msg::EVENT_TAKEOVER_END && session_.session() &&
+        event.assignment_id() == session_.session()->assignment_id()) {
+        store_event({{"kind", "takeover_end"}, {"operator_id", event.source_id().to_string()}});
+    }
+    session_.on_operator_event(event);
+    apply_session_events(now);
+}
+
+void Rollout::apply_session_events(std::int64_t now) {
+    using Kind = fleet::RobotSessionEvent::Kind;
+    for (const auto& e : session_.take_events()) {
+        switch (e.kind) {
+            case Kind::started:
+                session_started(e.assignment, now);
+                break;
+            case Kind::taken_over:
+                if (mode_ == Mode::scene_reset) {
+                    start_teleop(now);
+                }
+                break;
+            case Kind::ended:
+                session_ended(e, now);
+                break;
+            case Kind::operator_lost:
+                spdlog::warn("robot '{}': {}; holding, asking again", settings_.robot_id, e.why);
+                if (with_operator()) {
+                    hold(HoldReason::operator_lost, now);
+                }
+                break;
+            case Kind::requeued:
+                spdlog::warn("robot '{}': {}; asking again", settings_.robot_id, e.why);
+                store_event({{"kind", "requeued"}, {"assignment_id", e.assignment.assignment_id().to_string()}});
+                break;
+        }
+    }
+}
+
+void Rollout::session_started(const msg::Assignment& assignment, std::int64_t now) {
+    const bool waiting = mode_ == Mode::waiting_for_operator ||
+                         (mode_ == Mode::holding && hold_ == HoldReason::operator_lost);
+    if (!waiting) {
+        spdlog::warn("robot '{}': assignment {} became active while {}; ignored", settings_.robot_id,
+                     assignment.assignment_id().to_string(), mode_name(mode_));
         return;
     }
-    const bool with_operator = mode_ == Mode::scene_reset || mode_ == Mode::teleop || mode_ == Mode::holding;
-    if (!with_operator) {
+    const std::string operator_id = assignment.operator_id().to_string();
+    store_event({{"kind", "assigned"},
+                 {"operator_id", operator_id},
+                 {"assignment_id", assignment.assignment_id().to_string()},
+                 {"since_alert_s", seconds(now - alert_received_ns_)}});
+    if (!scene_reset_done_) {
+        // The operator puts the scene back as it was at t* (the simulation restores it).
+        backend_.scene_reset(step_);
+        scene_reset_done_ = true;
+    }
+    hold_ = HoldReason::none;
+    mode_ = Mode::scene_reset;
+    spdlog::info("robot '{}': operator '{}' assigned ({}); scene reset to step {}", settings_.robot_id, operator_id,
+                 assignment.assignment_id().to_string(), step_);
+    if (session_.taken_over()) {
+        start_teleop(now);  // the takeover came before the start
+    }
+}
+
+void Rollout::session_ended(const fleet::RobotSessionEvent& ended, std::int64_t now) {
+    if (!with_operator() && mode_ != Mode::waiting_for_operator) {
         return;
     }
-    switch (event.kind()) {
-        case msg::EVENT_TAKEOVER_START:
-            if (mode_ == Mode::scene_reset) {
-                start_teleop(now);
-            }
-            return;
-        case msg::EVENT_HAND_BACK:
-            continue_policy(now, "handed back");
-            return;
-        case msg::EVENT_VERDICT:
-            store_event({{"kind", "verdict"},
-                         {"verdict", dds::verdict_name(event.verdict())},
-                         {"source", event.source_id().to_string()}});
-            if (event.verdict() == msg::VERDICT_FALSE_ALARM) {
-                continue_policy(now, "false alarm");
-            } else if (dds::verdict_ends_episode(event.verdict())) {
-                end_episode(now, msg::END_VERDICT, event.verdict(), event.source_id().to_string());
-            }
-            return;
-        case msg::EVENT_TAKEOVER_END:
-            store_event({{"kind", "takeover_end"}, {"operator_id", event.source_id().to_string()}});
-            return;
-        case msg::EVENT_EPISODE_START:
-        case msg::EVENT_EPISODE_END:
-        case msg::EVENT_REWIND_DONE:
-            return;
+    const msg::Verdict verdict = ended.outcome.verdict();
+    const std::string operator_id = ended.assignment.operator_id().to_string();
+    if (verdict != msg::VERDICT_NONE) {
+        store_event({{"kind", "verdict"}, {"verdict", dds::verdict_name(verdict)}, {"source", operator_id}});
+    }
+    if (verdict == msg::VERDICT_FALSE_ALARM) {
+        continue_policy(now, "false alarm");
+    } else if (dds::verdict_ends_episode(verdict)) {
+        end_episode(now, msg::END_VERDICT, verdict, operator_id);
+    } else if (ended.outcome.handed_back()) {
+        continue_policy(now, "handed back");
+    } else {
+        spdlog::warn("robot '{}': operator '{}' ended the session without a verdict ({}); the policy continues",
+                     settings_.robot_id, operator_id, ended.why);
+        continue_policy(now, "released without a verdict");
     }
 }
 
@@ -503,16 +503,16 @@ void Rollout::start_teleop(std::int64_t now) {
     hold_ = HoldReason::none;
     mode_ = Mode::teleop;
     store_event({{"kind", "takeover_start"},
-                 {"operator_id", session_operator_},
+                 {"operator_id", session_.operator_id()},
                  {"step", step_},
                  {"since_alert_s", alert_ ? seconds(now - alert_received_ns_) : 0.0},
                  {"pose", pose_array(takeover)}});
-    spdlog::info("robot '{}': operator '{}' took over at step {}", settings_.robot_id,
-                 session_operator_, step_);
+    spdlog::info("robot '{}': operator '{}' took over at step {}", settings_.robot_id, session_.operator_id(),
+                 step_);
 }
 
 void Rollout::continue_policy(std::int64_t now, const char* why) {
-    store_event({{"kind", "hand_back"}, {"operator_id", session_operator_}, {"why", why}, {"step", step_}});
+    store_event({{"kind", "hand_back"}, {"operator_id", session_.operator_id()}, {"why", why}, {"step", step_}});
     emit_event(msg::EVENT_HAND_BACK, msg::VERDICT_NONE, now);
     hold_ = HoldReason::none;
     alert_.reset();
@@ -527,7 +527,6 @@ void Rollout::hold(HoldReason reason, std::int64_t now) {
     mode_ = Mode::holding;
     hold_ = reason;
     holding_since_ns_ = now;
-    gave_up_ = false;
     command_.reset();
     store_event({{"kind", "hold"}, {"reason", hold_reason_name(reason)}, {"step", step_}, {"at_ns", now}});
     spdlog::warn("robot '{}': holding still ({})", settings_.robot_id, hold_reason_name(reason));
@@ -537,12 +536,11 @@ void Rollout::on_teleop(const msg::TeleopCommand& command, std::int64_t now) {
     TeleopCounters& c = counters_.teleop;
     const bool taking_over =
         mode_ == Mode::teleop || (mode_ == Mode::holding && hold_ == HoldReason::command_deadline);
-    if (!taking_over || !session_) {
+    if (!taking_over || !session_.session()) {
         ++c.no_takeover;
         return;
     }
-    if (command.operator_id() != session_->operator_id() ||
-        command.assignment_id() != session_->assignment_id()) {
+    if (!session_.commands_from(command.operator_id().to_string(), command.assignment_id().to_string())) {
         ++c.wrong_sender;
         return;
     }
@@ -651,9 +649,7 @@ void Rollout::end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict 
         // The backend's own success check (the simulation's); an operator's verdict went out from the operator.
         emit_event(msg::EVENT_VERDICT, verdict, now);
     }
-    if (request_outstanding()) {
-        out_.cancel_request = true;
-    }
+    session_.withdraw();
     const auto done = backend_.task_done();
     const bool success = verdict == msg::VERDICT_SUCCESS;
     nlohmann::json summary{{"robot_id", settings_.robot_id},
@@ -691,7 +687,6 @@ void Rollout::end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict 
     spdlog::info("robot '{}': episode {} ended at step {}: {} ({}); {} alert(s), {} human step(s)",
                  settings_.robot_id, ref_.episode(), step_, dds::verdict_name(verdict), verdict_source,
                  alerts_.size(), intervention_steps_);
-    session_.reset();
     hold_ = HoldReason::none;
     next_start_ns_ = now + static_cast<std::int64_t>(settings_.pause_between_episodes_s * 1e9);
     const bool all_done = settings_.episodes > 0 &&
@@ -723,9 +718,7 @@ void Rollout::stop(std::int64_t now) {
     }
     store_event({{"kind", "stopped"}, {"step", step_}});
     emit_event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, now).end_reason(msg::END_STOPPED);
-    if (request_outstanding()) {
-        out_.cancel_request = true;
-    }
+    session_.withdraw();
     store_.reset();  // no summary: the episode was interrupted
     mode_ = Mode::finished;
 }
@@ -852,7 +845,7 @@ void Rollout::publish_state(std::int64_t now) {
     for (std::size_t i = 0; i < 6; ++i) {
         s.wrench()[i] = arm.wrench[i];
     }
-    s.operator_id(session_ ? session_operator_ : std::string());
+    s.operator_id(session_.session() ? session_.operator_id() : std::string());
     s.rewind_step(static_cast<std::uint32_t>(rewind_target_));
     s.stamp_ns(now);
     out_.state = std::move(s);

@@ -100,7 +100,7 @@ private:
     void offer(Waiting& waiting, const std::string& operator_id, std::int64_t now);
     void publish(Current& current, msg::AssignmentState state, std::int64_t now);
     void revoke(const std::string& robot_id, const std::string& why, std::int64_t now);
-    void release(const std::string& robot_id, std::int64_t now);
+    void release(const std::string& robot_id, const msg::SessionOutcome& outcome, std::int64_t now);
     void activate(const std::string& robot_id, std::int64_t now);
     void operator_unavailable(const std::string& operator_id, const std::string& why, std::int64_t now);
     void rebuild(std::int64_t now);

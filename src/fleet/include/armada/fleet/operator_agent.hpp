@@ -1,19 +1,31 @@
 #pragma once
 
-// An operator on the queue topics: publishes its status (idle, busy with a
-// robot, away), accepts an offered assignment when free, and ends a session
-// with a verdict. The operator app and the simulated operator both run this.
+// The DDS side of an operator on the queue topics.
+//
+// OperatorLink carries an OperatorSession's samples: it hands the operator
+// every assignment and intervention request (on a DDS thread: the receiver
+// only posts them on) and writes the status, acknowledgements and episode
+// events the session produced. The simulated operator drives its
+// OperatorSession on its own loop through a link.
+//
+// OperatorAgent is an OperatorSession on a thread of its own behind a link,
+// for the operator console (and the queue benchmark).
 
+#include <condition_variable>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <armada/msg/episode.h>
 #include <armada/msg/fleet.h>
 
 #include "armada/common/result.hpp"
+#include "armada/common/task_thread.hpp"
+#include "armada/fleet/operator_session.hpp"
 
 namespace armada::dds {
 class Participant;
@@ -21,13 +33,43 @@ class Participant;
 
 namespace armada::fleet {
 
+struct OperatorLinkOptions {
+    std::string operator_id;
+    int domain_id = 0;
+    std::string profile = "loopback";
+    // One participant for the whole operator process; null: the link creates its own.
+    std::shared_ptr<dds::Participant> participant;
+    // Called on a DDS thread: hand over, do not block.
+    std::function<void(const msg::Assignment&)> on_assignment;
+    std::function<void(const msg::InterventionRequest&)> on_request;
+};
+
+class OperatorLink {
+public:
+    static Result<std::unique_ptr<OperatorLink>> start(OperatorLinkOptions options);
+    // No delivery after it returns; waits (bounded) for what was written to be acknowledged.
+    ~OperatorLink();
+    OperatorLink(const OperatorLink&) = delete;
+    OperatorLink& operator=(const OperatorLink&) = delete;
+
+    // The first failure.
+    Result<void> write(const OperatorOutputs& outputs);
+    Result<void> write(const msg::OperatorStatus& status);
+    std::shared_ptr<dds::Participant> participant() const;
+
+    class Impl;
+
+private:
+    explicit OperatorLink(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
 struct OperatorAgentOptions {
     std::string operator_id;
     std::vector<std::string> tasks;  // served; empty: every task
     int domain_id = 0;
     std::string profile = "loopback";
-    // One participant for the whole operator process; null: the agent creates its own.
-    std::shared_ptr<dds::Participant> participant;
+    std::shared_ptr<dds::Participant> participant;  // as OperatorLinkOptions
     // Called on the agent's thread.
     std::function<void(const msg::Assignment&)> on_session_start;
     std::function<void(const msg::Assignment&, msg::AssignmentState how)> on_session_end;
@@ -40,21 +82,30 @@ public:
     OperatorAgent(const OperatorAgent&) = delete;
     OperatorAgent& operator=(const OperatorAgent&) = delete;
 
-    // Tells the robot that the scene is reset and the operator drives now.
+    // See OperatorSession.
     Result<void> take_over();
-    // Ends the current session with a verdict (an EpisodeEvent), then idle.
     Result<void> release(msg::Verdict verdict);
-    // Ends the current session handing the robot back to its policy, then idle.
     Result<void> hand_back();
     void set_away(bool away);
     std::optional<msg::Assignment> session() const;
+    bool taken_over() const;
+    bool away() const;
     std::uint64_t sessions_served() const;
 
-    class Impl;
-
 private:
-    explicit OperatorAgent(std::unique_ptr<Impl> impl);
-    std::unique_ptr<Impl> impl_;
+    explicit OperatorAgent(OperatorAgentOptions options);
+    // Runs `change` on the session under the lock, writes what it produced, then reports its events.
+    template <class F>
+    auto apply(F&& change);
+
+    OperatorAgentOptions options_;
+    mutable std::mutex mutex_;
+    OperatorSession session_;
+    std::unique_ptr<OperatorLink> link_;
+    TaskThread thread_;
+    std::thread ticker_;  // offers lapse without any sample arriving
+    std::condition_variable stop_ticker_;
+    bool stopping_ = false;
 };
 
 }  // namespace armada::fleet

@@ -1,19 +1,28 @@
 #pragma once
 
-// A robot on the queue topics: puts its intervention request in the queue,
-// acknowledges the assignment offered for it, withdraws the request once it is
-// served, and asks again, at the front of the queue, when its operator is lost
-// mid-session. The robot node runs this; tests run many of them.
+// The DDS side of a robot on the queue topics.
+//
+// RobotQueueLink carries a RobotSession's samples: it hands the robot the
+// assignments naming it and every operator status (on a DDS thread: the
+// receiver only posts them on), and writes what the session produced. One
+// Assignment and one OperatorStatus reader per participant serve every robot
+// on it: a host running many robots (a simulated fleet) decodes each sample
+// once, not once per robot. The robot node drives its RobotSession on its
+// control loop through a link.
+//
+// RobotQueueAgent is a RobotSession on a thread of its own behind a link,
+// for a robot program without a control loop (the queue tests and benchmarks).
 
-#include <cstdint>
 #include <functional>
 #include <memory>
-#include <optional>
+#include <mutex>
 #include <string>
 
 #include <armada/msg/fleet.h>
 
 #include "armada/common/result.hpp"
+#include "armada/common/task_thread.hpp"
+#include "armada/fleet/robot_session.hpp"
 
 namespace armada::dds {
 class Participant;
@@ -21,13 +30,30 @@ class Participant;
 
 namespace armada::fleet {
 
-struct RequestSpec {
-    msg::EpisodeRef episode;
-    std::uint32_t step = 0;
-    msg::RequestReason reason = msg::REASON_FLOAT_ALERT;
-    double index = 0.0;
-    double threshold = 0.0;
-    std::uint32_t rewind_step = 0;
+struct RobotQueueLinkOptions {
+    std::string robot_id;
+    // Called on a DDS thread: hand over, do not block.
+    std::function<void(const msg::Assignment&)> on_assignment;
+    std::function<void(const msg::OperatorStatus&)> on_operator_status;
+};
+
+class RobotQueueLink {
+public:
+    static Result<std::unique_ptr<RobotQueueLink>> start(std::shared_ptr<dds::Participant> participant,
+                                                        RobotQueueLinkOptions options);
+    // No delivery after it returns; waits (bounded) for what was written to be acknowledged.
+    ~RobotQueueLink();
+    RobotQueueLink(const RobotQueueLink&) = delete;
+    RobotQueueLink& operator=(const RobotQueueLink&) = delete;
+
+    // Writes requests and acknowledgements, disposes withdrawn requests; the first failure.
+    Result<void> write(const QueueOutputs& outputs);
+
+    class Impl;
+
+private:
+    explicit RobotQueueLink(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
 };
 
 struct RobotQueueAgentOptions {
@@ -36,18 +62,17 @@ struct RobotQueueAgentOptions {
     std::function<void(const msg::Assignment&)> on_active;
     std::function<void(const msg::Assignment&)> on_released;
     std::function<void(const msg::Assignment&)> on_operator_lost;  // re-requested at the front
-    // The session this robot accepted ended before its start reached it (a
-    // restarted dispatcher's ACTIVE can wait out the killed one's ownership
-    // of the instance): not served, so re-requested at the front under a new id.
+    // The accepted offer ended before its start reached this robot: not
+    // served, so re-requested at the front under a new id.
     std::function<void(const std::string& old_request_id, const std::string& new_request_id)> on_requeued;
 };
 
 class RobotQueueAgent {
 public:
-    enum class Phase { idle, waiting, offered, served };
+    using Phase = RobotSession::Phase;
 
-    static Result<std::unique_ptr<RobotQueueAgent>> start(
-        std::shared_ptr<dds::Participant> participant, RobotQueueAgentOptions options);
+    static Result<std::unique_ptr<RobotQueueAgent>> start(std::shared_ptr<dds::Participant> participant,
+                                                         RobotQueueAgentOptions options);
     ~RobotQueueAgent();
     RobotQueueAgent(const RobotQueueAgent&) = delete;
     RobotQueueAgent& operator=(const RobotQueueAgent&) = delete;
@@ -56,17 +81,21 @@ public:
     Result<std::string> request(const RequestSpec& spec);
     // Withdraws the waiting request (disposes it).
     Result<void> cancel();
-    // Gives up the session being served (its operator is alive but silent):
-    // asks again at the front, as if the operator were lost; the dispatcher
-    // revokes the old assignment. on_operator_lost runs.
+    // Gives up the session being served; see RobotSession::give_up.
     Result<void> ask_again();
     Phase phase() const;
 
-    class Impl;
-
 private:
-    explicit RobotQueueAgent(std::unique_ptr<Impl> impl);
-    std::unique_ptr<Impl> impl_;
+    RobotQueueAgent(RobotQueueAgentOptions options, std::string request_prefix);
+    // Runs `change` on the session under the lock, then writes and reports what came of it.
+    template <class F>
+    auto apply(F&& change);
+
+    RobotQueueAgentOptions options_;
+    mutable std::mutex mutex_;
+    RobotSession session_;
+    std::unique_ptr<RobotQueueLink> link_;
+    TaskThread thread_;
 };
 
 }  // namespace armada::fleet

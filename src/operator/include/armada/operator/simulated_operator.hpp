@@ -2,7 +2,8 @@
 
 // The simulated operator: a person at a workstation, played by a program so
 // the fleet runs without people. It takes the queue's assignments like a real
-// operator (OperatorAgent) and, in teleop behaviour, does what ARMADA's
+// operator (the same OperatorSession, driven on its own command loop) and,
+// in teleop behaviour, does what ARMADA's
 // operators do: waits for the robot's scene reset, takes over, steers the arm
 // through TeleopCommand with the simulation's recovery controller (reading
 // the robot's RobotState and the sim_state debug topic) and, once the task is

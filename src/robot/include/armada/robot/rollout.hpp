@@ -6,9 +6,11 @@
 //        -(take over)-> TELEOP -(hand back | false alarm)-> POLICY, or a verdict ends the episode;
 //   HOLDING: commands stopped, the operator was lost, or the step cap came during a takeover.
 //
-// The node feeds it alerts, assignments, operator events and teleop commands,
-// calls tick() once per control period and publishes what it produced
-// (take_outputs()). Everything runs on the node's control thread.
+// The node feeds it alerts, the queue's assignments and operator statuses,
+// operator events and teleop commands, stamped on arrival; calls tick() once
+// per control period and publishes what it produced (take_outputs()).
+// Everything runs on the node's control thread. The operator session is the
+// RobotSession's: the mode machine reacts to its events.
 
 #include <armada/msg/control.h>
 #include <armada/msg/detection.h>
@@ -23,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "armada/fleet/robot_queue_agent.hpp"
+#include "armada/fleet/robot_session.hpp"
 #include "armada/robot/backend.hpp"
 #include "armada/robot/episode_store.hpp"
 
@@ -40,7 +42,7 @@ enum class Mode {
     finished  // ran its configured number of episodes
 };
 
-enum class HoldReason { none, command_deadline, operator_lost, step_cap, released };
+enum class HoldReason { none, command_deadline, operator_lost, step_cap };
 
 const char* mode_name(Mode mode);
 const char* hold_reason_name(HoldReason reason);
@@ -67,9 +69,7 @@ struct RolloutSettings {
     bool publish_embeddings = true;          // false: an external policy process publishes them
     int jpeg_quality = 90;
     std::string data_dir;                    // the episode store; empty: none
-    // A released session without a verdict or hand-back waits this long for
-    // the operator's event (a different topic) before the policy continues.
-    std::int64_t release_grace_ns = 2'000'000'000;
+    std::string request_prefix;              // request ids: unique across restarts of the robot
 };
 
 struct RolloutOutputs {
@@ -78,9 +78,7 @@ struct RolloutOutputs {
     std::optional<msg::RobotState> state;
     std::optional<msg::RewindReference> reference;
     std::vector<msg::EpisodeEvent> events;
-    std::optional<fleet::RequestSpec> request;
-    bool cancel_request = false;
-    bool give_up_session = false;  // the operator stayed silent: ask for another one
+    fleet::QueueOutputs queue;  // the request, its withdrawal and acknowledgements
 };
 
 struct TeleopCounters {
@@ -112,9 +110,8 @@ public:
 
     void tick(std::int64_t now);
     void on_alert(const msg::FailureAlert& alert, std::int64_t now);
-    void on_session_active(const msg::Assignment& assignment, std::int64_t now);
-    void on_session_released(const msg::Assignment& assignment, std::int64_t now);
-    void on_operator_lost(const msg::Assignment& assignment, std::int64_t now);
+    void on_assignment(const msg::Assignment& assignment, std::int64_t now);
+    void on_operator_status(const msg::OperatorStatus& status, std::int64_t now);
     void on_operator_event(const msg::EpisodeEvent& event, std::int64_t now);
     void on_teleop(const msg::TeleopCommand& command, std::int64_t now);
     // Ends a running episode as interrupted (the node is stopping).
@@ -127,6 +124,7 @@ public:
     std::uint32_t segment() const { return segment_; }
     const msg::EpisodeRef& episode() const { return ref_; }
     const RolloutCounters& counters() const { return counters_; }
+    const fleet::RobotSession& session() const { return session_; }
     // The simulation's answer at the latest alert of this episode: would the
     // policy, left alone from there, have finished? nullopt before an alert
     // and on backends that cannot tell (the sim_state debug topic carries it).
@@ -153,6 +151,10 @@ private:
     void start_teleop(std::int64_t now);
     void continue_policy(std::int64_t now, const char* why);
     void hold(HoldReason reason, std::int64_t now);
+    void apply_session_events(std::int64_t now);
+    void session_started(const msg::Assignment& assignment, std::int64_t now);
+    void session_ended(const fleet::RobotSessionEvent& ended, std::int64_t now);
+    bool with_operator() const;
     void end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict verdict, const std::string& verdict_source);
     msg::GroundTruth ground_truth() const;
     void record_review(const msg::EpisodeEvent& verdict);
@@ -164,8 +166,6 @@ private:
     void store_result(const Result<void>& result);
     void publish_state(std::int64_t now);
     Vec3 clamp_to_workspace(const Vec3& target, bool* clamped = nullptr) const;
-    bool from_session_operator(const std::string& operator_id) const;
-    bool request_outstanding() const;
 
     RolloutSettings settings_;
     double motion_dt_;  // the arm's time per step, for speed and acceleration limits
@@ -224,12 +224,9 @@ private:
     std::int64_t rewind_started_ns_ = 0;
 
     // The operator session.
-    std::optional<msg::Assignment> session_;
-    std::string session_operator_;                    // kept after a release: its late events still count
+    fleet::RobotSession session_;
     bool scene_reset_done_ = false;
-    std::int64_t released_at_ns_ = 0;
     std::int64_t holding_since_ns_ = 0;
-    bool gave_up_ = false;  // asked for another operator in this hold
 
     // Teleoperation.
     std::optional<msg::TeleopCommand> command_;

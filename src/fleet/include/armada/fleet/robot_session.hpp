@@ -1,0 +1,120 @@
+#pragma once
+
+// One robot's side of the intervention queue, without DDS: its request, the
+// offer it accepted and the operator session it is served in. The one owner
+// of that state on the robot. Its driver (the robot node's control loop, or
+// RobotQueueAgent for a robot with no loop of its own) feeds it the samples
+// it receives, stamped on arrival, and writes what it produced
+// (take_outputs()); the session's changes come out as events (take_events()).
+//
+// A session ends once, with its outcome: the operator's status naming it,
+// the dispatcher's RELEASED and the operator's closing EpisodeEvent all carry
+// the outcome, and the first to arrive ends it. Nothing here depends on the
+// order in which samples of different topics arrive.
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <armada/msg/episode.h>
+#include <armada/msg/fleet.h>
+
+namespace armada::fleet {
+
+struct RequestSpec {
+    msg::EpisodeRef episode;
+    std::uint32_t step = 0;
+    msg::RequestReason reason = msg::REASON_FLOAT_ALERT;
+    double index = 0.0;
+    double threshold = 0.0;
+    std::uint32_t rewind_step = 0;
+};
+
+struct RobotSessionEvent {
+    enum class Kind {
+        started,        // the session is active: the operator resets the scene
+        taken_over,     // the operator drives now
+        ended,          // with `outcome` (unknown when `outcome_known` is false)
+        operator_lost,  // mid-session; the request is queued again, at the front
+        requeued,       // the accepted offer ended before it started: queued again under `request_id`
+    };
+    Kind kind;
+    msg::Assignment assignment;
+    msg::SessionOutcome outcome;
+    bool outcome_known = false;
+    std::string request_id;  // requeued: the new request's id
+    std::string why;         // which message told, for the log
+};
+
+// What the driver writes on the queue topics.
+struct QueueOutputs {
+    std::vector<msg::InterventionRequest> requests;
+    std::vector<msg::InterventionRequest> withdrawals;  // disposed
+    std::vector<msg::AssignmentAck> acks;
+
+    bool empty() const { return requests.empty() && withdrawals.empty() && acks.empty(); }
+};
+
+class RobotSession {
+public:
+    enum class Phase { idle, waiting, offered, served };
+
+    // `request_prefix` makes request ids unique across restarts of the robot.
+    RobotSession(std::string robot_id, std::string request_prefix);
+
+    // Queues a request (replacing a waiting one); returns its id.
+    std::string request(const RequestSpec& spec, std::int64_t now);
+    // Withdraws the waiting or offered request; nothing when there is none.
+    void withdraw();
+    // Gives up the session being served (its operator is alive but silent):
+    // asks again at the front; the dispatcher revokes the old assignment.
+    // False when no session is being served.
+    bool give_up();
+
+    void on_assignment(const msg::Assignment& assignment, std::int64_t now);
+    void on_operator_status(const msg::OperatorStatus& status);
+    // An operator's event: the ones naming this robot's session matter.
+    void on_operator_event(const msg::EpisodeEvent& event);
+
+    Phase phase() const { return phase_; }
+    // The session being served.
+    const std::optional<msg::Assignment>& session() const { return serving_; }
+    // The operator of the session being served, or of the last one.
+    const std::string& operator_id() const { return operator_id_; }
+    bool taken_over() const { return taken_over_; }
+    // A teleop command's sender is the session's operator, in this session.
+    bool commands_from(const std::string& operator_id, const std::string& assignment_id) const;
+
+    std::vector<RobotSessionEvent> take_events();
+    QueueOutputs take_outputs();
+
+private:
+    void ack(const msg::Assignment& assignment, bool accepted, std::int64_t now);
+    void start(const msg::Assignment& assignment);
+    void end(const std::string& assignment_id, const std::optional<msg::SessionOutcome>& outcome, std::string why);
+    void ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why);
+    std::string next_request_id();
+    // The assignment id this robot holds (served or accepted), empty when none.
+    std::string held_id() const;
+    bool is_over(const std::string& assignment_id) const;
+    void remember_over(const std::string& assignment_id);
+
+    std::string robot_id_;
+    std::string prefix_;
+    std::uint64_t counter_ = 0;
+    Phase phase_ = Phase::idle;
+    std::optional<msg::InterventionRequest> request_;  // the live (or last served) request
+    std::optional<msg::Assignment> offered_;           // the offer accepted, not yet active
+    std::optional<msg::Assignment> serving_;
+    std::string operator_id_;
+    bool taken_over_ = false;
+    std::deque<std::string> ended_;  // the latest assignment ids over: their late copies change nothing
+    std::vector<RobotSessionEvent> events_;
+    QueueOutputs out_;
+};
+
+const char* phase_name(RobotSession::Phase phase);
+
+}  // namespace armada::fleet
