@@ -18,6 +18,7 @@ option(ARMADA_WERROR "Treat warnings as errors" OFF)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(ArmadaWarnings)
+include(ArmadaLibrary)
 include(ArmadaIdl)
 
 find_package(fastcdr REQUIRED)

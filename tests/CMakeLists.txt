@@ -170,27 +170,54 @@ armada_add_test(operator_tests
   SOURCES operator/test_console_parts.cpp operator/test_judgement.cpp
   LIBS armada::operator armada::dds nlohmann_json::nlohmann_json)
 
-# The console's window needs an X server: Xvfb, and xdotool for key presses (deploy/install-deps.sh).
-find_program(XVFB_EXECUTABLE Xvfb REQUIRED)
-find_program(XDOTOOL_EXECUTABLE xdotool REQUIRED)
-armada_add_test(operator_console_tests
-  TIMEOUT 300
-  SOURCES operator/test_operator_console.cpp
-  LIBS armada::operator armada::robot armada::dds fmt::fmt)
-target_compile_definitions(operator_console_tests PRIVATE XVFB="${XVFB_EXECUTABLE}" XDOTOOL="${XDOTOOL_EXECUTABLE}")
+# Tests that drive desktop tools: the console's window (Xvfb, xdotool for key
+# presses) and the HTML report (chromium). AUTO builds them where the tools
+# are (deploy/install-deps.sh installs them), ON requires the tools, OFF
+# leaves the tests out.
+set(ARMADA_DESKTOP_TESTS AUTO CACHE STRING "Tests that need Xvfb, xdotool and chromium: AUTO, ON or OFF")
+set_property(CACHE ARMADA_DESKTOP_TESTS PROPERTY STRINGS AUTO ON OFF)
+function(armada_find_desktop_tool var name)
+  if(ARMADA_DESKTOP_TESTS STREQUAL "OFF")
+    return()
+  endif()
+  find_program(${var} ${name})
+  if(NOT ${var})
+    if(ARMADA_DESKTOP_TESTS STREQUAL "ON")
+      message(FATAL_ERROR "ARMADA_DESKTOP_TESTS=ON needs ${name}: deploy/install-deps.sh installs it")
+    endif()
+    message(STATUS "${name} not found: the tests that need it are not built (deploy/install-deps.sh installs it)")
+  endif()
+endfunction()
+armada_find_desktop_tool(XVFB_EXECUTABLE Xvfb)
+armada_find_desktop_tool(XDOTOOL_EXECUTABLE xdotool)
+armada_find_desktop_tool(ARMADA_CHROMIUM chromium)
+
+if(XVFB_EXECUTABLE AND XDOTOOL_EXECUTABLE)
+  armada_add_test(operator_console_tests
+    TIMEOUT 300
+    SOURCES operator/test_operator_console.cpp
+    LIBS armada::operator armada::robot armada::dds fmt::fmt)
+  target_compile_definitions(operator_console_tests PRIVATE XVFB="${XVFB_EXECUTABLE}" XDOTOOL="${XDOTOOL_EXECUTABLE}")
+endif()
 
 armada_add_test(analysis_tests
   SOURCES analysis/test_analysis.cpp
   LIBS armada::analysis armada::recording armada::mcap armada::dds)
 target_include_directories(analysis_tests PRIVATE analysis)
 
-find_program(ARMADA_CHROMIUM chromium REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 armada_add_test(analyze_cli_tests
   SOURCES analysis/test_analyze_cli.cpp
-  LIBS armada::mcap armada::dds ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
-target_include_directories(analyze_cli_tests PRIVATE analysis ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(analyze_cli_tests PRIVATE ARMADA_CHROMIUM="${ARMADA_CHROMIUM}")
+  LIBS armada::mcap armada::dds nlohmann_json::nlohmann_json)
+target_include_directories(analyze_cli_tests PRIVATE analysis)
+
+if(ARMADA_CHROMIUM)
+  armada_add_test(report_render_tests
+    SOURCES analysis/test_report_render.cpp
+    LIBS armada::mcap armada::dds ${OpenCV_LIBS})
+  target_include_directories(report_render_tests PRIVATE analysis ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(report_render_tests PRIVATE ARMADA_CHROMIUM="${ARMADA_CHROMIUM}")
+endif()
 
 armada_add_test(export_tests
   SOURCES export/test_export.cpp

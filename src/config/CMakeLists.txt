@@ -1,5 +1,3 @@
-add_library(armada_config STATIC source/yaml_reader.cpp source/service_config.cpp)
-add_library(armada::config ALIAS armada_config)
-target_include_directories(armada_config PUBLIC include)
-target_link_libraries(armada_config PUBLIC armada::common yaml-cpp spdlog::spdlog)
-armada_set_warnings(armada_config)
+armada_add_library(config
+  SOURCES source/yaml_reader.cpp source/service_config.cpp
+  PUBLIC armada::common yaml-cpp spdlog::spdlog)

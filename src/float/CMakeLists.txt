@@ -1,20 +1,18 @@
 # FLOAT: pure algorithm (Eigen, no DDS), shared by the service, the robot, benchmarks and offline tools.
-add_library(armada_float STATIC
-  source/alert_tracker.cpp
-  source/calibration.cpp
-  source/detector.cpp
-  source/expert_library.cpp
-  source/float_detector.cpp
-  source/kernels.cpp
-  source/npy.cpp
-  source/online_float.cpp
-  source/rewind.cpp
-  source/vector_math.cpp)
-add_library(armada::float ALIAS armada_float)
-target_include_directories(armada_float PUBLIC include PRIVATE source)
-target_link_libraries(armada_float PUBLIC armada::common Eigen3::Eigen PRIVATE armada::config
-  yaml-cpp fmt::fmt)
+armada_add_library(float
+  SOURCES
+    source/alert_tracker.cpp
+    source/calibration.cpp
+    source/detector.cpp
+    source/expert_library.cpp
+    source/float_detector.cpp
+    source/kernels.cpp
+    source/npy.cpp
+    source/online_float.cpp
+    source/rewind.cpp
+    source/vector_math.cpp
+  PUBLIC armada::common Eigen3::Eigen
+  PRIVATE armada::config yaml-cpp fmt::fmt)
 # Vectorised reductions in the Sinkhorn kernels without -ffast-math.
 target_compile_options(armada_float PRIVATE -fopenmp-simd)
-armada_set_warnings(armada_float)
 set_source_files_properties(source/vector_math.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math")

@@ -8,24 +8,24 @@ find_library(SPNAV_LIBRARY spnav REQUIRED)
 find_path(DHD_INCLUDE_DIR dhdc.h)
 find_library(DHD_LIBRARY dhd)
 
-add_library(armada_operator STATIC
-  source/console_render.cpp
-  source/fleet_model.cpp
-  source/operator_console.cpp
-  source/judgement.cpp
-  source/recovery.cpp
-  source/reviewer.cpp
-  source/simulated_operator.cpp
-  source/supervisor.cpp
-  source/teleop_device.cpp)
-add_library(armada::operator ALIAS armada_operator)
-target_include_directories(armada_operator PUBLIC include ${OpenCV_INCLUDE_DIRS} PRIVATE source ${SPNAV_INCLUDE_DIR})
-target_link_libraries(armada_operator PUBLIC armada::common armada::config armada::msgs armada::sim ${OpenCV_LIBS}
-  PRIVATE armada::fleet armada::robot armada::dds ${SPNAV_LIBRARY} spdlog::spdlog fmt::fmt Threads::Threads)
+armada_add_library(operator
+  SOURCES
+    source/console_render.cpp
+    source/fleet_model.cpp
+    source/operator_console.cpp
+    source/judgement.cpp
+    source/recovery.cpp
+    source/reviewer.cpp
+    source/simulated_operator.cpp
+    source/supervisor.cpp
+    source/teleop_device.cpp
+  PUBLIC armada::common armada::config armada::msgs armada::sim ${OpenCV_LIBS}
+  PRIVATE armada::fleet armada::robot armada::dds ${SPNAV_LIBRARY} spdlog::spdlog fmt::fmt
+    Threads::Threads)
+target_include_directories(armada_operator PRIVATE ${OpenCV_INCLUDE_DIRS} ${SPNAV_INCLUDE_DIR})
 if(DHD_INCLUDE_DIR AND DHD_LIBRARY)
   message(STATUS "Force Dimension SDK found: the force_dimension teleop device is built")
   target_compile_definitions(armada_operator PRIVATE ARMADA_HAVE_DHD)
   target_include_directories(armada_operator PRIVATE ${DHD_INCLUDE_DIR})
   target_link_libraries(armada_operator PRIVATE ${DHD_LIBRARY})
 endif()
-armada_set_warnings(armada_operator)

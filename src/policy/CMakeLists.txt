@@ -3,14 +3,13 @@
 # simulation. The only library that includes LibTorch's headers.
 find_package(Torch REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-add_library(armada_policy STATIC
-  source/visuomotor_policy.cpp
-  source/training.cpp
-  source/sim_policy.cpp
-  source/policy_cache.cpp)
-add_library(armada::policy ALIAS armada_policy)
-target_include_directories(armada_policy PUBLIC include ${OpenCV_INCLUDE_DIRS} PRIVATE source)
-target_include_directories(armada_policy SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-target_link_libraries(armada_policy PUBLIC armada::common armada::zarr armada::sim nlohmann_json::nlohmann_json ${OpenCV_LIBS}
+armada_add_library(policy
+  SOURCES
+    source/visuomotor_policy.cpp
+    source/training.cpp
+    source/sim_policy.cpp
+    source/policy_cache.cpp
+  PUBLIC armada::common armada::zarr armada::sim nlohmann_json::nlohmann_json ${OpenCV_LIBS}
   PRIVATE ${TORCH_LIBRARIES} fmt::fmt spdlog::spdlog)
-armada_set_warnings(armada_policy)
+target_include_directories(armada_policy PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_include_directories(armada_policy SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})

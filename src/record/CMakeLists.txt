@@ -7,9 +7,7 @@ add_custom_command(
   DEPENDS ${ARMADA_IDL_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_idl.cmake
   COMMENT "embedding idl/*.idl for MCAP schemas"
   VERBATIM)
-add_library(armada_record STATIC source/recorder.cpp ${idl_text})
-add_library(armada::record ALIAS armada_record)
-target_include_directories(armada_record PUBLIC include PRIVATE source)
-target_link_libraries(armada_record PUBLIC armada::common armada::config
+armada_add_library(record
+  SOURCES source/recorder.cpp ${idl_text}
+  PUBLIC armada::common armada::config
   PRIVATE armada::dds armada::mcap spdlog::spdlog fmt::fmt Threads::Threads)
-armada_set_warnings(armada_record)

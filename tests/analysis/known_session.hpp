@@ -31,6 +31,7 @@
 
 #include <string>
 
+#include "process.hpp"
 #include "recording_builder.hpp"
 
 namespace armada::test {
@@ -263,5 +264,14 @@ private:
     std::int64_t last_embedding_ns_ = 0;
     int ids_ = 0;
 };
+
+// The known session in a scratch folder, in small chunks so that a cut file keeps some.
+inline std::string known_recording(const std::string& name) {
+    const std::string path = scratch_dir(name) + "/known.mcap";
+    mcap::WriterOptions options;
+    options.chunk_size = 2048;
+    KnownSession(path, options).write();
+    return path;
+}
 
 }  // namespace armada::test

@@ -13,7 +13,6 @@ namespace armada::dispatch {
 namespace {
 
 constexpr std::size_t served_ids_kept = 64;
-constexpr std::size_t wait_window = 1024;
 constexpr int ending_repeats = 6;  // x republish period: beyond the 4 s participant lease
 constexpr int robot_party = static_cast<int>(msg::ACK_FROM_ROBOT);
 constexpr int operator_party = static_cast<int>(msg::ACK_FROM_OPERATOR);
@@ -293,12 +292,7 @@ void Dispatcher::activate(const std::string& robot, std::int64_t now) {
     if (auto w = waiting_.find(robot); w != waiting_.end()) {
         const auto wait_ms = static_cast<float>(
             std::max<std::int64_t>(0, now - w->second.request.enqueued_ns()) / 1e6);
-        if (waits_ms_.size() < wait_window) {
-            waits_ms_.push_back(wait_ms);
-        } else {
-            waits_ms_[wait_next_] = wait_ms;
-        }
-        wait_next_ = (wait_next_ + 1) % wait_window;
+        waits_ms_.add(wait_ms);
         waiting_.erase(w);
     }
     remember_served(robot, cur.assignment.request_id().to_string());
@@ -606,11 +600,8 @@ msg::DispatchStatus Dispatcher::status(std::int64_t now) const {
     s.served(served_count_);
     s.reassignments(reassignments_);
     s.rejected_requests(rejected_);
-    if (!waits_ms_.empty()) {
-        const std::vector<double> waits(waits_ms_.begin(), waits_ms_.end());
-        s.wait_p50_ms(static_cast<float>(percentile(waits, 50)));
-        s.wait_p99_ms(static_cast<float>(percentile(waits, 99)));
-    }
+    s.wait_p50_ms(static_cast<float>(waits_ms_.percentile(50)));
+    s.wait_p99_ms(static_cast<float>(waits_ms_.percentile(99)));
     s.occupancy(idle_count + busy > 0 ? static_cast<float>(busy) / static_cast<float>(idle_count + busy) : 0.0F);
     s.stamp_ns(now);
     return s;

@@ -18,17 +18,9 @@ namespace {
 
 constexpr std::size_t ended_episodes_kept = 16;
 constexpr std::size_t orphan_events_kept = 64;
-constexpr std::size_t latency_window = 1024;
 
 std::string describe(const msg::EpisodeRef& ref) {
     return fmt::format("episode {} ({} {})", ref.episode(), ref.task(), ref.policy_version());
-}
-
-float percentile_ms(std::vector<float> values, double q) {
-    if (values.empty()) {
-        return 0.0F;
-    }
-    return static_cast<float>(fc::percentile({values.begin(), values.end()}, q));
 }
 
 }  // namespace
@@ -390,13 +382,7 @@ void RobotMonitor::evaluate(std::size_t d, bool may_alert, MonitorOutputs& out) 
     ++evaluations_[d];
     const std::int64_t now = now_ns();
     if (!e.last_historical && e.last_stamp_ns > 0 && now >= e.last_stamp_ns) {
-        const auto latency_ms = static_cast<float>(static_cast<double>(now - e.last_stamp_ns) / 1e6);
-        if (latencies_ms_.size() < latency_window) {
-            latencies_ms_.push_back(latency_ms);
-        } else {
-            latencies_ms_[latency_next_] = latency_ms;
-        }
-        latency_next_ = (latency_next_ + 1) % latency_window;
+        latencies_ms_.add(static_cast<double>(now - e.last_stamp_ns) / 1e6);
     }
     const auto& threshold = run.tracker.threshold();
     if (run.skipped_in_segment && may_alert && threshold && reading->index > *threshold &&
@@ -682,9 +668,9 @@ std::vector<msg::DetectorStatus> RobotMonitor::status() const {
     counts.stale_segment(problems_[7]);
     counts.no_library(problems_[8]);
     counts.queue_overflow(problems_[9]);
-    const float p50 = percentile_ms(latencies_ms_, 50.0);
-    const float p90 = percentile_ms(latencies_ms_, 90.0);
-    const float p99 = percentile_ms(latencies_ms_, 99.0);
+    const auto p50 = static_cast<float>(latencies_ms_.percentile(50.0));
+    const auto p90 = static_cast<float>(latencies_ms_.percentile(90.0));
+    const auto p99 = static_cast<float>(latencies_ms_.percentile(99.0));
     for (std::size_t d = 0; d < settings_.detectors.size(); ++d) {
         msg::DetectorStatus s;
         s.robot_id(robot_id_);

@@ -21,4 +21,28 @@ inline double percentile(std::vector<double> values, double q) {
     return values[below] + (values[above] - values[below]) * fraction;
 }
 
+// The last `capacity` values (a ring), for latency and wait percentiles in
+// status messages.
+class RollingWindow {
+public:
+    explicit RollingWindow(std::size_t capacity) : capacity_(capacity) {}
+
+    void add(double value) {
+        if (values_.size() < capacity_) {
+            values_.push_back(value);
+        } else {
+            values_[next_] = value;
+        }
+        next_ = (next_ + 1) % capacity_;
+    }
+    bool empty() const { return values_.empty(); }
+    // 0 when empty.
+    double percentile(double q) const { return armada::percentile(values_, q); }
+
+private:
+    std::size_t capacity_;
+    std::size_t next_ = 0;
+    std::vector<double> values_;
+};
+
 }  // namespace armada

@@ -21,6 +21,8 @@
 
 #include <armada/msg/fleet.h>
 
+#include "armada/common/statistics.hpp"
+
 namespace armada::dispatch {
 
 struct Waiting {
@@ -125,8 +127,7 @@ private:
     std::uint64_t served_count_ = 0;
     std::uint64_t reassignments_ = 0;
     std::uint64_t rejected_ = 0;
-    std::vector<float> waits_ms_;
-    std::size_t wait_next_ = 0;
+    RollingWindow waits_ms_{1024};  // request enqueued to assignment active
 };
 
 }  // namespace armada::dispatch

@@ -22,6 +22,7 @@
 #include <armada/msg/episode.h>
 #include <armada/msg/perception.h>
 
+#include "armada/common/statistics.hpp"
 #include "armada/float/alert_tracker.hpp"
 #include "armada/float/detector.hpp"
 #include "armada/float_service/calibration_book.hpp"
@@ -129,8 +130,7 @@ private:
     std::vector<std::uint64_t> evaluations_;  // per detector, since start
     std::vector<std::uint64_t> skipped_;
     std::uint64_t alerts_ = 0;
-    std::vector<float> latencies_ms_;  // ring of the last latency_window evaluations
-    std::size_t latency_next_ = 0;
+    RollingWindow latencies_ms_{1024};  // sample stamped to evaluated, the last evaluations
 };
 
 }  // namespace armada::float_service

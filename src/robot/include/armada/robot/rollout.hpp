@@ -27,7 +27,10 @@
 
 #include "armada/fleet/robot_session.hpp"
 #include "armada/robot/backend.hpp"
+#include "armada/robot/episode_journal.hpp"
 #include "armada/robot/episode_store.hpp"
+#include "armada/robot/rewind_player.hpp"
+#include "armada/robot/teleop_follower.hpp"
 
 namespace armada::robot {
 
@@ -81,16 +84,6 @@ struct RolloutOutputs {
     fleet::QueueOutputs queue;  // the request, its withdrawal and acknowledgements
 };
 
-struct TeleopCounters {
-    std::uint64_t accepted = 0;
-    std::uint64_t stale = 0;          // older than the command deadline on arrival
-    std::uint64_t out_of_order = 0;   // sequence number not above the last accepted
-    std::uint64_t wrong_sender = 0;   // not the assigned operator or assignment
-    std::uint64_t no_takeover = 0;    // arrived while no takeover was running
-    std::uint64_t invalid = 0;        // NaN or Inf
-    std::uint64_t clamped = 0;        // targets outside the workspace, clamped to it
-};
-
 struct RolloutCounters {
     std::uint64_t episodes = 0;
     std::uint64_t successes = 0;
@@ -131,9 +124,9 @@ public:
     std::optional<bool> alert_counterfactual() const { return alert_counterfactual_; }
     // The last episode ended without a verdict, carried its ground truth (a
     // simulated reviewer judges from it) and nobody has judged it yet.
-    bool awaiting_review() const { return unjudged_ && unjudged_->truth_known; }
+    bool awaiting_review() const { return journal_.awaiting_review(); }
     // The last store problem, empty when none (the node reports it once).
-    const std::string& store_problem() const { return store_problem_; }
+    const std::string& store_problem() const { return journal_.problem(); }
 
 private:
     struct Frames {
@@ -157,13 +150,11 @@ private:
     bool with_operator() const;
     void end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict verdict, const std::string& verdict_source);
     msg::GroundTruth ground_truth() const;
-    void record_review(const msg::EpisodeEvent& verdict);
 
     std::optional<Frames> observe(std::int64_t now);
     void record_step(std::int64_t now, ControlSource source, const Vec3& displacement, double gripper);
     msg::EpisodeEvent& emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now);
-    void store_event(nlohmann::json event);
-    void store_result(const Result<void>& result);
+    void store_event(const nlohmann::json& event);
     void publish_state(std::int64_t now);
     Vec3 clamp_to_workspace(const Vec3& target, bool* clamped = nullptr) const;
 
@@ -173,7 +164,9 @@ private:
     Policy& policy_;
     RolloutOutputs out_;
     RolloutCounters counters_;
-    std::string store_problem_;
+    EpisodeJournal journal_;
+    RewindPlayer rewind_;
+    TeleopFollower teleop_;
 
     Mode mode_ = Mode::idle;
     HoldReason hold_ = HoldReason::none;
@@ -199,28 +192,12 @@ private:
     nlohmann::json alerts_ = nlohmann::json::array();
     std::optional<bool> policy_would_succeed_;        // ground truth at the first alert
     std::optional<bool> alert_counterfactual_;        // the same at the latest alert
-    std::optional<EpisodeWriter> store_;
     std::optional<ActionSamples> pending_samples_;  // sampled before this step's action, sent with its embedding
-
-    // The last ended episode, while a reviewer may still judge it (no verdict ended it).
-    struct Unjudged {
-        msg::EpisodeRef ref;
-        std::string directory;  // its store folder, empty when none
-        nlohmann::json summary;
-        bool truth_known = false;
-    };
-    std::optional<Unjudged> unjudged_;
 
     // The alert being handled and its rewind.
     std::optional<msg::FailureAlert> alert_;
     std::int64_t alert_received_ns_ = 0;
     int rewind_target_ = 0;
-    std::vector<Vec3> rewind_path_;
-    std::vector<double> rewind_grippers_;
-    std::size_t rewind_next_ = 0;
-    Vec3 rewind_point_ = Vec3::Zero();
-    double rewind_speed_ = 0.0;
-    double rewind_distance_ = 0.0;
     std::int64_t rewind_started_ns_ = 0;
 
     // The operator session.
@@ -228,14 +205,6 @@ private:
     bool scene_reset_done_ = false;
     std::int64_t holding_since_ns_ = 0;
 
-    // Teleoperation.
-    std::optional<msg::TeleopCommand> command_;
-    std::int64_t command_at_ns_ = 0;
-    bool have_seq_ = false;
-    std::uint64_t last_seq_ = 0;
-    bool anchored_ = false;
-    Vec3 anchor_pose_ = Vec3::Zero();
-    Vec3 anchor_command_ = Vec3::Zero();
 };
 
 }  // namespace armada::robot

@@ -1,0 +1,74 @@
+#include "armada/robot/episode_journal.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "armada/dds/episodes.hpp"
+
+namespace armada::robot {
+
+void EpisodeJournal::report(const Result<void>& result) {
+    if (result) {
+        return;
+    }
+    ++errors_;
+    if (problem_ != result.error().message) {
+        spdlog::error("robot '{}': episode store: {} (the robot keeps running; steps are not stored)", robot_id_,
+                      result.error().message);
+        problem_ = result.error().message;
+    }
+}
+
+void EpisodeJournal::start(std::uint32_t episode, const nlohmann::json& header) {
+    writer_.reset();
+    if (data_dir_.empty()) {
+        return;
+    }
+    auto writer = EpisodeWriter::create(data_dir_, robot_id_, episode, header);
+    if (!writer) {
+        report(writer.error());
+        return;
+    }
+    writer_.emplace(std::move(writer).value());
+}
+
+void EpisodeJournal::append_step(StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
+                                 const std::vector<std::uint8_t>& wrist_jpeg) {
+    if (writer_) {
+        report(writer_->append_step(std::move(step), side_jpeg, wrist_jpeg));
+    }
+}
+
+void EpisodeJournal::event(const nlohmann::json& event) {
+    if (writer_) {
+        report(writer_->append_event(event));
+    }
+}
+
+void EpisodeJournal::finish(const msg::EpisodeRef& ref, const nlohmann::json& summary, bool judged,
+                            bool truth_known) {
+    unjudged_.reset();
+    if (!judged) {
+        unjudged_ = Unjudged{ref, writer_ ? writer_->directory() : std::string(), summary, truth_known};
+    }
+    if (writer_) {
+        report(writer_->finish(summary));
+        writer_.reset();
+    }
+}
+
+bool EpisodeJournal::review(const msg::EpisodeEvent& verdict) {
+    if (!unjudged_ || !dds::same_episode(verdict.episode(), unjudged_->ref)) {
+        return false;
+    }
+    Unjudged ended = std::move(*unjudged_);
+    unjudged_.reset();
+    if (!ended.directory.empty()) {
+        ended.summary["verdict"] = dds::verdict_name(verdict.verdict());
+        ended.summary["verdict_source"] = verdict.source_id().to_string();
+        ended.summary["reviewed"] = true;
+        report(write_episode_summary(ended.directory, ended.summary));
+    }
+    return true;
+}
+
+}  // namespace armada::robot

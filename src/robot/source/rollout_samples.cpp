@@ -1,0 +1,132 @@
+// Rollout: what each step produces: the cameras' views as an Observation,
+// the embedding, the stored step, events and the robot's state.
+
+#include "armada/robot/rollout.hpp"
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <spdlog/spdlog.h>
+
+#include "rollout_messages.hpp"
+
+namespace armada::robot {
+
+std::optional<Rollout::Frames> Rollout::observe(std::int64_t now) {
+    auto captured = backend_.capture();
+    if (!captured) {
+        spdlog::error("robot '{}': camera: {}", settings_.robot_id, captured.error().message);
+        return std::nullopt;
+    }
+    Frames frames;
+    frames.images = std::move(captured).value();
+    const std::vector<int> params{cv::IMWRITE_JPEG_QUALITY, settings_.jpeg_quality};
+    cv::imencode(".jpg", frames.images.side, frames.side_jpeg, params);
+    cv::imencode(".jpg", frames.images.wrist, frames.wrist_jpeg, params);
+    const ArmState arm = backend_.state();
+    msg::Observation o;
+    o.robot_id(settings_.robot_id);
+    o.episode(ref_);
+    o.segment(segment_);
+    o.step(static_cast<std::uint32_t>(step_));
+    o.stamp_ns(now);
+    o.ee_pose(to_message(arm));
+    o.gripper(static_cast<float>(arm.gripper));
+    if (static_cast<std::size_t>(step_) < actions_.size()) {
+        o.action(actions_[static_cast<std::size_t>(step_)].action);
+        o.action_mode(static_cast<std::uint8_t>(actions_[static_cast<std::size_t>(step_)].source));
+    }
+    if (frames.side_jpeg.size() <= msg::IMAGE_BYTES_MAX && frames.wrist_jpeg.size() <= msg::IMAGE_BYTES_MAX) {
+        o.side_cam(compressed(frames.images.side, frames.side_jpeg));
+        o.wrist_cam(compressed(frames.images.wrist, frames.wrist_jpeg));
+    }
+    out_.observation = std::move(o);
+    return frames;
+}
+
+void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& displacement, double gripper) {
+    backend_.mark_step(step_);
+    actions_.resize(static_cast<std::size_t>(step_));
+    actions_.push_back({{displacement.x(), displacement.y(), displacement.z(), gripper}, source});
+    const ArmState arm = backend_.state();
+    poses_.resize(static_cast<std::size_t>(step_));
+    poses_.push_back(arm);
+    auto frames = observe(now);
+    frames_.resize(static_cast<std::size_t>(step_));
+    frames_.push_back(frames ? std::make_shared<const Frames>(*frames) : nullptr);
+
+    StepRecord record;
+    record.step = step_;
+    record.segment = segment_;
+    record.source = source;
+    record.stamp_ns = now;
+    record.pose = pose_array(arm);
+    record.gripper = arm.gripper;
+    record.action = actions_.back().action;
+    record.scene_features = backend_.scene_features();
+    if (settings_.publish_embeddings && frames) {
+        record.embedding = policy_.embed(frames->images);
+        msg::PolicyEmbedding e;
+        e.robot_id(settings_.robot_id);
+        e.episode(ref_);
+        e.segment(segment_);
+        e.step(static_cast<std::uint32_t>(step_));
+        e.human_control(source != ControlSource::robot);
+        e.stamp_ns(now);
+        e.embedding(record.embedding);
+        if (source == ControlSource::robot && pending_samples_) {
+            e.action_samples(pending_samples_->values);
+            e.action_sample_count(static_cast<std::uint16_t>(pending_samples_->count));
+            e.action_horizon(static_cast<std::uint16_t>(pending_samples_->horizon));
+            e.action_dim(static_cast<std::uint16_t>(pending_samples_->dim));
+        }
+        out_.embedding = std::move(e);
+    }
+    pending_samples_.reset();
+    if (frames) {
+        journal_.append_step(std::move(record), frames->side_jpeg, frames->wrist_jpeg);
+    }
+}
+
+msg::EpisodeEvent& Rollout::emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now) {
+    msg::EpisodeEvent e;
+    e.robot_id(settings_.robot_id);
+    e.event_id(fmt::format("{}-{}-{}", settings_.robot_id, now, ++event_counter_));
+    e.episode(ref_);
+    e.kind(kind);
+    e.verdict(verdict);
+    e.step(static_cast<std::uint32_t>(step_));
+    e.source_id(settings_.robot_id);
+    e.stamp_ns(now);
+    return out_.events.emplace_back(std::move(e));
+}
+
+void Rollout::store_event(const nlohmann::json& event) { journal_.event(event); }
+
+void Rollout::publish_state(std::int64_t now) {
+    const ArmState arm = backend_.state();
+    msg::RobotState s;
+    s.robot_id(settings_.robot_id);
+    s.episode(ref_);
+    s.segment(segment_);
+    s.step(static_cast<std::uint32_t>(step_));
+    s.mode(to_message(mode_));
+    s.ee_pose(to_message(arm));
+    s.gripper(static_cast<float>(arm.gripper));
+    for (std::size_t i = 0; i < 6; ++i) {
+        s.wrench()[i] = arm.wrench[i];
+    }
+    s.operator_id(session_.session() ? session_.operator_id() : std::string());
+    s.rewind_step(static_cast<std::uint32_t>(rewind_target_));
+    s.stamp_ns(now);
+    out_.state = std::move(s);
+}
+
+Vec3 Rollout::clamp_to_workspace(const Vec3& target, bool* clamped) const {
+    const Vec3 inside = target.cwiseMax(settings_.workspace_min).cwiseMin(settings_.workspace_max);
+    if (clamped != nullptr) {
+        *clamped = (inside - target).norm() > 1e-12;
+    }
+    return inside;
+}
+
+}  // namespace armada::robot
