@@ -52,9 +52,7 @@ int run_serve(const ServeArgs& args) {
     auto service = float_service::FloatService::start(config);
     if (!service) {
         spdlog::error("{}", service.error().message);
-        return service.error().message.starts_with("calibration.state_file")
-                   ? exit_usage_error
-                   : exit_runtime_failure;
+        return exit_code(service.error());
     }
     systemd::notify_ready("serving");
     while (!Shutdown::wait_for(std::chrono::seconds(1))) {

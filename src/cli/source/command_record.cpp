@@ -42,7 +42,7 @@ int run_record(const RecordArgs& args) {
     auto recorder = record::Recorder::start(config);
     if (!recorder) {
         spdlog::error("{}", recorder.error().message);
-        return recorder.error().message.starts_with("topics:") ? exit_usage_error : exit_runtime_failure;
+        return exit_code(recorder.error());
     }
     systemd::notify_ready("recording");
     while (!Shutdown::wait_for(std::chrono::seconds(1))) {

@@ -7,11 +7,18 @@
 
 #include <functional>
 
+#include "armada/common/result.hpp"
+
 namespace armada::cli {
 
 constexpr int exit_success = 0;
 constexpr int exit_runtime_failure = 1;
 constexpr int exit_usage_error = 2;
+
+// The exit code an error's kind asks for.
+inline int exit_code(const Error& error) {
+    return error.kind == ErrorKind::runtime ? exit_runtime_failure : exit_usage_error;
+}
 
 using Run = std::function<int()>;
 

@@ -73,12 +73,12 @@ Result<Config> load(const std::string& path, const std::function<Config(MapReade
     Issues issues;
     auto root = MapReader::open_file(path, issues);
     if (!root) {
-        return Error{issues.to_string()};
+        return config_error(issues.to_string());
     }
     Config config = read(*root);
     root->finish();
     if (!issues.empty()) {
-        return Error{issues.to_string()};
+        return config_error(issues.to_string());
     }
     if (auto env = apply_environment(config.common.dds); !env) {
         return env.error();
@@ -363,8 +363,8 @@ Result<void> check_config(const std::string& kind, const std::string& path) {
     if (kind == "robot") return discard_value(load_robot_config(path));
     if (kind == "operator") return discard_value(load_operator_config(path));
     if (kind == "record") return discard_value(load_record_config(path));
-    return Error{fmt::format("unknown service '{}' (expected {})", kind,
-                             fmt::join(service_kinds(), ", "))};
+    return config_error(fmt::format("unknown service '{}' (expected {})", kind,
+                             fmt::join(service_kinds(), ", ")));
 }
 
 Result<void> apply_environment(DdsSettings& dds) {
@@ -372,15 +372,15 @@ Result<void> apply_environment(DdsSettings& dds) {
         char* end = nullptr;
         const long value = std::strtol(domain, &end, 10);
         if (*end != '\0' || value < 0 || value > max_domain_id) {
-            return Error{fmt::format("environment variable ARMADA_DOMAIN_ID: must be an integer "
+            return config_error(fmt::format("environment variable ARMADA_DOMAIN_ID: must be an integer "
                                      "between 0 and {}, got '{}'",
-                                     max_domain_id, domain)};
+                                     max_domain_id, domain));
         }
         dds.domain_id = static_cast<int>(value);
     }
     if (const char* profile = std::getenv("ARMADA_DDS_PROFILE"); profile && *profile) {
         if (auto problem = dds_profile()(profile)) {
-            return Error{"environment variable ARMADA_DDS_PROFILE: " + *problem};
+            return config_error("environment variable ARMADA_DDS_PROFILE: " + *problem);
         }
         dds.profile = profile;
     }

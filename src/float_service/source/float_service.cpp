@@ -145,7 +145,7 @@ Result<void> FloatService::Impl::start() {
     auto book = CalibrationBook::open(config_.state_file, config_.delta_initial, config_.delta_step,
                                       config_.calibration_frozen);
     if (!book) {
-        return Error{fmt::format("calibration.state_file: {}", book.error().message)};
+        return config_error(fmt::format("calibration.state_file: {}", book.error().message));
     }
     calibrations_ = std::move(book).value();
     monitor_settings_.libraries = &libraries_;

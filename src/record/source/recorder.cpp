@@ -184,7 +184,7 @@ Result<void> Recorder::Impl::start() {
     for (const auto& topic : config_.topics) {
         const auto& catalogue = dds::topic_catalogue();
         if (std::none_of(catalogue.begin(), catalogue.end(), [&](const auto& t) { return t.name == topic; })) {
-            return Error{fmt::format("topics: '{}' is not an armada topic (`armada topics` lists them)", topic)};
+            return config_error(fmt::format("topics: '{}' is not an armada topic (`armada topics` lists them)", topic));
         }
     }
     std::error_code error;

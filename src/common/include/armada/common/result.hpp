@@ -9,9 +9,17 @@
 
 namespace armada {
 
+// What an executable does about an error: a usage or configuration error
+// (the caller can fix the arguments or the file) exits 2, a runtime failure 1.
+enum class ErrorKind { runtime, usage, config };
+
 struct Error {
     std::string message;
+    ErrorKind kind = ErrorKind::runtime;
 };
+
+inline Error usage_error(std::string message) { return {std::move(message), ErrorKind::usage}; }
+inline Error config_error(std::string message) { return {std::move(message), ErrorKind::config}; }
 
 template <class T>
 class [[nodiscard]] Result {
