@@ -5,6 +5,7 @@ armada_add_library(dds
     source/profiles.cpp
     source/topics.cpp
     source/fastdds_log_bridge.cpp
+    source/heartbeat.cpp
     source/example_samples.cpp
     source/locators.cpp
     source/self_check.cpp

@@ -70,9 +70,12 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
         const auto metrics = nlohmann::json::parse(evaluate.out);
         for (const char* key : {"tpr", "tnr", "accuracy", "weighted_accuracy", "sample_tnr", "success_rate"}) {
             INFO(key);
+            if (metrics[key].is_null()) continue;  // nothing to count: undefined, never 0
             CHECK(metrics[key].get<double>() >= 0.0);
             CHECK(metrics[key].get<double>() <= 1.0);
         }
+        CHECK(metrics["tnr"].is_number());  // some rollout succeeded
+        CHECK(metrics["tpr"].is_null() == (summary["success_rate"].get<double>() == 1.0));
         CHECK(metrics["episodes"] == 6);
         CHECK(metrics["success_rate"] == summary["success_rate"]);
     }

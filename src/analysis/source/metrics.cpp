@@ -94,13 +94,13 @@ void count(DetectionMetrics& m, const EpisodeTrace& e) {
 }
 
 void finish(DetectionMetrics& m) {
-    m.tpr = ratio(m.true_positives, m.failures);
-    m.tnr = ratio(m.true_negatives, m.successes);
-    m.success_rate = ratio(m.successes, m.episodes);
-    if (m.tpr && m.tnr) {
-        m.accuracy = (*m.tpr + *m.tnr) / 2.0;
-        m.weighted_accuracy = *m.tpr * *m.success_rate + *m.tnr * (1.0 - *m.success_rate);
-    }
+    const DetectionCounts c = m.counts();
+    m.tpr = c.tpr();
+    m.tnr = c.tnr();
+    m.success_rate = c.success_rate();
+    m.accuracy = c.accuracy();
+    m.weighted_accuracy = c.weighted_accuracy();
+    // Recordings know no failure step: the steps of successful episodes whose index stayed at or below Λ.
     m.sample_tnr = ratio(m.true_negative_steps, m.negative_steps);
     m.final_success_rate = ratio(m.final_successes, m.episodes);
     m.human_intervention_rate = ratio(m.human_steps, m.steps);

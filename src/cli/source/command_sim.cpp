@@ -16,6 +16,7 @@
 #include "armada/float/calibration.hpp"
 #include "armada/float/float_detector.hpp"
 #include "armada/float/npy.hpp"
+#include "armada/common/detection_counts.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/operator/reviewer.hpp"
 #include "armada/operator/supervisor.hpp"
@@ -358,47 +359,42 @@ int run_evaluate(const EvaluateArgs& args) {
         spdlog::error("--rollouts: {}", outcomes.error().message);
         return exit_usage_error;
     }
-    int failures = 0, detected = 0, successes = 0, quiet = 0;
-    long safe_steps = 0, safe_steps_quiet = 0;
+    DetectionCounts counts;
+    SafeSteps safe;
     std::map<std::string, int> mix;
     for (const auto& o : outcomes.value()) {
         ++mix[o.mode];
-        // Steps before the failure (every step of a success) and how many of them passed without an alert.
-        const int horizon = o.success ? o.steps : std::max(0, o.failure_step);
-        safe_steps += horizon;
-        safe_steps_quiet += o.alert_step ? std::min(horizon, *o.alert_step - 1) : horizon;
-        if (o.success) {
-            ++successes;
-            quiet += o.alert_step ? 0 : 1;
-        } else {
-            ++failures;
-            detected += o.alert_step ? 1 : 0;
-        }
+        counts.add(!o.success, o.alert_step.has_value());
+        safe.add(o.success, o.steps, o.failure_step, o.alert_step.value_or(0));
     }
-    const double total = static_cast<double>(outcomes->size());
-    const double success_rate = successes / total;
-    const double tpr = failures > 0 ? static_cast<double>(detected) / failures : 0.0;
-    const double tnr = successes > 0 ? static_cast<double>(quiet) / successes : 0.0;
-    const double sample_tnr = safe_steps > 0 ? static_cast<double>(safe_steps_quiet) / static_cast<double>(safe_steps) : 0.0;
+    const auto number = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
     nlohmann::json out{{"episodes", outcomes->size()},
-                       {"success_rate", success_rate},
+                       {"success_rate", number(counts.success_rate())},
                        {"threshold", threshold},
                        {"delta", args.delta},
                        {"calibration_successes", calibration_set.size()},
-                       {"tpr", tpr},
-                       {"tnr", tnr},
-                       {"accuracy", (tpr + tnr) / 2.0},
-                       {"weighted_accuracy", tpr * success_rate + tnr * (1.0 - success_rate)},
-                       {"sample_tnr", sample_tnr},
+                       {"tpr", number(counts.tpr())},
+                       {"tnr", number(counts.tnr())},
+                       {"accuracy", number(counts.accuracy())},
+                       {"weighted_accuracy", number(counts.weighted_accuracy())},
+                       {"sample_tnr", number(safe.tnr())},
                        {"outcomes", mix}};
     if (args.json) {
         std::cout << out.dump(2) << '\n';
         return exit_success;
     }
-    std::cout << fmt::format("{} episodes, success rate {:.2f}; threshold {:.4f} (delta {}, {} calibration successes)\n",
-                             outcomes->size(), success_rate, threshold, args.delta, calibration_set.size());
-    std::cout << fmt::format("TPR {:.2f}  TNR {:.2f}  accuracy {:.2f}  weighted accuracy {:.2f}  sample-level TNR {:.2f}\n",
-                             tpr, tnr, (tpr + tnr) / 2.0, tpr * success_rate + tnr * (1.0 - success_rate), sample_tnr);
+    const auto text = [](const std::optional<double>& v) { return v ? fmt::format("{:.2f}", *v) : std::string("n/a"); };
+    const auto rate = [&](const Estimate& e, std::uint64_t part, std::uint64_t whole) {
+        return e.value ? fmt::format("{:.2f} [{:.2f}, {:.2f}] ({}/{})", *e.value, e.low, e.high, part, whole)
+                       : std::string("n/a (none)");
+    };
+    std::cout << fmt::format("{} episodes, success rate {}; threshold {:.4f} (delta {}, {} calibration successes)\n",
+                             outcomes->size(), text(counts.success_rate()), threshold, args.delta,
+                             calibration_set.size());
+    std::cout << fmt::format("TPR {}  TNR {}\naccuracy {}  weighted accuracy {}  sample-level TNR {}\n",
+                             rate(counts.tpr_interval(), counts.detected, counts.failures),
+                             rate(counts.tnr_interval(), counts.quiet, counts.successes), text(counts.accuracy()),
+                             text(counts.weighted_accuracy()), text(safe.tnr()));
     for (const auto& [mode, count] : mix) {
         std::cout << fmt::format("  {:<16} {}\n", mode, count);
     }

@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <condition_variable>
 #include <deque>
@@ -14,6 +13,7 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/dds/heartbeat.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/dispatch/dispatcher.hpp"
 
@@ -76,7 +76,7 @@ private:
     std::shared_ptr<dds::Participant> participant_;
     std::optional<dds::Writer<msg::Assignment>> assignment_writer_;
     std::optional<dds::Writer<msg::DispatchStatus>> status_writer_;
-    std::optional<dds::Writer<msg::ServiceStatus>> heartbeat_writer_;
+    std::optional<dds::Heartbeat> service_status_;
     std::optional<dds::Reader<msg::InterventionRequest>> request_reader_;
     std::optional<dds::Reader<msg::OperatorStatus>> operator_reader_;
     std::optional<dds::Reader<msg::AssignmentAck>> ack_reader_;
@@ -100,7 +100,6 @@ private:
 
     mutable std::mutex status_mutex_;
     msg::DispatchStatus last_status_;
-    std::uint64_t heartbeats_ = 0;
     std::uint64_t status_count_ = 0;  // loop thread: a metrics line every 10 statuses
 };
 
@@ -131,7 +130,7 @@ Result<void> DispatchService::Impl::start() {
     if (!heartbeats) {
         return heartbeats.error();
     }
-    heartbeat_writer_.emplace(std::move(heartbeats).value());
+    service_status_.emplace(std::move(heartbeats).value(), config_.dispatcher_id, "dispatch", started_ns_);
     publish_heartbeat(msg::SERVICE_STARTING);
 
     dds::ReaderOptions<msg::InterventionRequest> request_options;
@@ -315,18 +314,7 @@ void DispatchService::Impl::loop() {
 }
 
 void DispatchService::Impl::publish_heartbeat(msg::ServiceState state) {
-    msg::ServiceStatus s;
-    s.service_id(config_.dispatcher_id);
-    s.kind("dispatch");
-    char host[64] = {};
-    gethostname(host, sizeof(host) - 1);
-    s.host(host);
-    s.pid(static_cast<std::uint32_t>(getpid()));
-    s.state(state);
-    s.heartbeat_count(++heartbeats_);
-    s.started_ns(started_ns_);
-    s.stamp_ns(now_ns());
-    (void)heartbeat_writer_->write(s);
+    (void)service_status_->publish(state);
 }
 
 void DispatchService::Impl::stop() {
@@ -346,9 +334,9 @@ void DispatchService::Impl::stop() {
     if (thread_.joinable()) {
         thread_.join();
     }
-    if (heartbeat_writer_) {
+    if (service_status_) {
         publish_heartbeat(msg::SERVICE_STOPPING);
-        (void)heartbeat_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+        service_status_->flush();
     }
     if (assignment_writer_) {
         (void)assignment_writer_->wait_for_acknowledgments(std::chrono::seconds(2));

@@ -80,12 +80,6 @@ Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> instantiate(const 
 }
 
 // `armada sim rollouts` flags for a failure mix.
-std::vector<std::string> failure_flags(const sim::FailureOptions& f) {
-    return {"--slip-rate", fmt::format("{}", f.slip_rate), "--knock-over-rate", fmt::format("{}", f.knock_over_rate),
-            "--stall-rate", fmt::format("{}", f.stall_rate), "--wrong-target-rate", fmt::format("{}", f.wrong_target_rate),
-            "--lighting-change-rate", fmt::format("{}", f.lighting_change_rate), "--distractors", std::to_string(f.distractors)};
-}
-
 // The policy alone on fixed scenes (the same for every arm and round).
 Estimate evaluate_policy(sim::ImitationPolicy& policy, sim::Task task, int episodes, int max_steps) {
     const sim::Encoder encoder(64);
@@ -226,7 +220,7 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     } else {
                         rollout.insert(rollout.end(), {"--demos", current.folder});
                     }
-                    const auto flags = failure_flags(sim::standard_failure_mix());
+                    const auto flags = sim::failure_flags(sim::standard_failure_mix());
                     rollout.insert(rollout.end(), flags.begin(), flags.end());
                     std::vector<std::string> calibrate{"sim",    "calibrate", "--demos", library, "--rollouts", rollouts,
                                                        "--policy-version", version, "--state-file", calibration};

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <memory>
 
+#include "armada/common/detection_counts.hpp"
 #include "armada/common/statistics.hpp"
 #include "armada/float/detector.hpp"
 #include "armada/float/expert_library.hpp"
@@ -95,38 +96,18 @@ int alert_step(const std::vector<double>& index, double threshold) {
 }
 
 struct Counts {
-    int failures = 0, detected = 0, successes = 0, quiet = 0;
-    long safe_steps = 0, safe_quiet = 0;
+    DetectionCounts episodes;
+    SafeSteps steps;
 };
 
 Counts count(const std::vector<ScoredEpisode>& episodes, const std::vector<int>& alerts, const std::vector<std::size_t>& which) {
     Counts c;
     for (const std::size_t i : which) {
         const auto& e = episodes[i];
-        const int alert = alerts[i];
-        const int horizon = e.success ? e.steps : std::max(0, e.failure_step);
-        c.safe_steps += horizon;
-        c.safe_quiet += alert > 0 ? std::min(horizon, alert - 1) : horizon;
-        if (e.success) {
-            ++c.successes;
-            c.quiet += alert > 0 ? 0 : 1;
-        } else {
-            ++c.failures;
-            c.detected += alert > 0 ? 1 : 0;
-        }
+        c.episodes.add(!e.success, alerts[i] > 0);
+        c.steps.add(e.success, e.steps, e.failure_step, alerts[i]);
     }
     return c;
-}
-
-std::optional<double> accuracy_of(const Counts& c) {
-    if (c.failures == 0 || c.successes == 0) return std::nullopt;
-    return (static_cast<double>(c.detected) / c.failures + static_cast<double>(c.quiet) / c.successes) / 2.0;
-}
-
-std::optional<double> weighted_accuracy_of(const Counts& c) {
-    if (c.failures == 0 || c.successes == 0) return std::nullopt;
-    const double sr = static_cast<double>(c.successes) / (c.successes + c.failures);
-    return static_cast<double>(c.detected) / c.failures * sr + static_cast<double>(c.quiet) / c.successes * (1.0 - sr);
 }
 
 DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode>& test, const std::vector<int>& alerts,
@@ -152,15 +133,12 @@ DetectorResult evaluate(const std::string& name, const std::vector<ScoredEpisode
     std::vector<std::size_t> all(test.size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
     const Counts c = count(test, alerts, all);
-    r.tpr = wilson(c.detected, c.failures);
-    r.tnr = wilson(c.quiet, c.successes);
-    r.accuracy = bootstrap(test.size(), [&](const auto& s) { return accuracy_of(count(test, alerts, s)); });
-    r.weighted_accuracy = bootstrap(test.size(), [&](const auto& s) { return weighted_accuracy_of(count(test, alerts, s)); });
-    r.sample_tnr = bootstrap(test.size(), [&](const auto& s) -> std::optional<double> {
-        const Counts k = count(test, alerts, s);
-        if (k.safe_steps == 0) return std::nullopt;
-        return static_cast<double>(k.safe_quiet) / static_cast<double>(k.safe_steps);
-    });
+    r.tpr = c.episodes.tpr_interval();
+    r.tnr = c.episodes.tnr_interval();
+    r.accuracy = bootstrap(test.size(), [&](const auto& s) { return count(test, alerts, s).episodes.accuracy(); });
+    r.weighted_accuracy =
+        bootstrap(test.size(), [&](const auto& s) { return count(test, alerts, s).episodes.weighted_accuracy(); });
+    r.sample_tnr = bootstrap(test.size(), [&](const auto& s) { return count(test, alerts, s).steps.tnr(); });
     for (std::size_t i = 0; i < test.size(); ++i) {
         auto& [alerted, total] = r.alerted_by_outcome[test[i].outcome];
         alerted += alerts[i] > 0 ? 1 : 0;
@@ -326,8 +304,8 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
             const auto& mine = alerts["float"];
             const auto& theirs = alerts[name];
             r.accuracy_gain_of_float = bootstrap(tested.size(), [&](const auto& s) -> std::optional<double> {
-                const auto a = accuracy_of(count(tested, mine, s));
-                const auto b = accuracy_of(count(tested, theirs, s));
+                const auto a = count(tested, mine, s).episodes.accuracy();
+                const auto b = count(tested, theirs, s).episodes.accuracy();
                 if (!a || !b) return std::nullopt;
                 return *a - *b;
             });
@@ -359,13 +337,7 @@ nlohmann::json to_json(const DetectionStudy& study) {
                        {"test_episodes", o.test_episodes},
                        {"action_samples", o.action_samples},
                        {"horizon", o.horizon},
-                       {"failures",
-                        {{"slip_rate", o.failures.slip_rate},
-                         {"knock_over_rate", o.failures.knock_over_rate},
-                         {"stall_rate", o.failures.stall_rate},
-                         {"wrong_target_rate", o.failures.wrong_target_rate},
-                         {"lighting_change_rate", o.failures.lighting_change_rate},
-                         {"distractors", o.failures.distractors}}},
+                       {"failures", sim::failure_json(o.failures)},
                        {"tasks", nlohmann::json::array()}};
     for (const auto& t : study.tasks) {
         nlohmann::json task{{"task", t.task},

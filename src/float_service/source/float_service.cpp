@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <condition_variable>
@@ -14,6 +13,7 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/dds/heartbeat.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/float_service/calibration_book.hpp"
 #include "armada/float_service/library_cache.hpp"
@@ -50,14 +50,6 @@ std::vector<fc::DetectorSpec> detector_specs(const config::FloatServiceConfig& c
         specs.push_back(std::move(spec));
     }
     return specs;
-}
-
-std::string host_name() {
-    char name[256] = {};
-    if (gethostname(name, sizeof(name) - 1) != 0) {
-        return "unknown";
-    }
-    return name;
 }
 
 }  // namespace
@@ -109,7 +101,7 @@ private:
     std::optional<dds::Writer<msg::FailureAlert>> alert_writer_;
     std::optional<dds::Writer<msg::ThresholdState>> threshold_writer_;
     std::optional<dds::Writer<msg::DetectorStatus>> status_writer_;
-    std::optional<dds::Writer<msg::ServiceStatus>> heartbeat_writer_;
+    std::optional<dds::Heartbeat> service_status_;
     std::optional<dds::Reader<msg::PolicyEmbedding>> embedding_reader_;
     std::optional<dds::Reader<msg::EpisodeEvent>> event_reader_;
 
@@ -129,8 +121,6 @@ private:
     std::string unknown_robots_note_;
     std::string undecodable_note_;
     bool degraded_ = false;
-    std::uint64_t heartbeat_count_ = 0;
-    std::mutex heartbeat_mutex_;
 };
 
 Result<void> FloatService::Impl::start() {
@@ -179,7 +169,7 @@ Result<void> FloatService::Impl::start() {
     alert_writer_.emplace(std::move(alert_writer).value());
     threshold_writer_.emplace(std::move(threshold_writer).value());
     status_writer_.emplace(std::move(status_writer).value());
-    heartbeat_writer_.emplace(std::move(heartbeat_writer).value());
+    service_status_.emplace(std::move(heartbeat_writer).value(), config_.service_id, "float", started_ns_);
 
     // Late joiners see every known calibration, and every change after.
     calibrations_->set_on_change(
@@ -377,7 +367,7 @@ void FloatService::Impl::service_problem(const std::string& message) {
 }
 
 void FloatService::Impl::publish_heartbeat(msg::ServiceState state) {
-    msg::ServiceStatus status;
+    std::string message;
     {
         std::lock_guard lock(mutex_);
         const std::string save_error = calibrations_ ? calibrations_->save_error() : "";
@@ -390,18 +380,9 @@ void FloatService::Impl::publish_heartbeat(msg::ServiceState state) {
                 notes.push_back(note);
             }
         }
-        status.message(fmt::format("{}", fmt::join(notes, "; ")).substr(0, msg::TEXT_MAX));
-        status.heartbeat_count(++heartbeat_count_);
+        message = fmt::format("{}", fmt::join(notes, "; "));
     }
-    status.service_id(config_.service_id);
-    status.kind("float");
-    status.host(host_name().substr(0, msg::ID_MAX));
-    status.pid(static_cast<std::uint32_t>(getpid()));
-    status.state(state);
-    status.started_ns(started_ns_);
-    status.stamp_ns(now_ns());
-    std::lock_guard lock(heartbeat_mutex_);
-    if (auto written = heartbeat_writer_->write(status); !written) {
+    if (auto written = service_status_->publish(state, message); !written) {
         spdlog::error("{}", written.error().message);
     }
 }
@@ -452,7 +433,7 @@ void FloatService::Impl::stop() {
     if (heartbeat_.joinable()) {
         heartbeat_.join();
     }
-    if (heartbeat_writer_) {
+    if (service_status_) {
         std::vector<msg::DetectorStatus> statuses;
         for (const auto& [robot_id, slot] : robots_) {
             statuses.insert(statuses.end(), slot.status.begin(), slot.status.end());
@@ -464,7 +445,7 @@ void FloatService::Impl::stop() {
         // Let reliable readers have the last samples before the writers go.
         (void)index_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
         (void)alert_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
-        (void)heartbeat_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+        service_status_->flush();
     }
 }
 

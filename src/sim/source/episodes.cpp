@@ -168,6 +168,28 @@ std::vector<SceneState> replay(const EpisodeRecord& record) {
     return states;
 }
 
+nlohmann::json failure_json(const FailureOptions& f) {
+    return {{"slip_rate", f.slip_rate},
+            {"knock_over_rate", f.knock_over_rate},
+            {"stall_rate", f.stall_rate},
+            {"wrong_target_rate", f.wrong_target_rate},
+            {"lighting_change_rate", f.lighting_change_rate},
+            {"distractors", f.distractors},
+            {"force", failure_mode_name(f.force)}};
+}
+
+FailureOptions failure_options(const nlohmann::json& in) {
+    FailureOptions f;
+    f.slip_rate = in.at("slip_rate").get<double>();
+    f.knock_over_rate = in.at("knock_over_rate").get<double>();
+    f.stall_rate = in.at("stall_rate").get<double>();
+    f.wrong_target_rate = in.at("wrong_target_rate").get<double>();
+    f.lighting_change_rate = in.at("lighting_change_rate").get<double>();
+    f.distractors = in.at("distractors").get<int>();
+    f.force = mode_from_name(in.at("force").get<std::string>());
+    return f;
+}
+
 Result<void> write_episode(const EpisodeRecord& record, const std::string& json_path) {
     nlohmann::json out{{"task", task_name(record.task)},
                        {"seed", record.seed},
@@ -176,13 +198,7 @@ Result<void> write_episode(const EpisodeRecord& record, const std::string& json_
                        {"success", record.success},
                        {"failure_step", record.success ? nlohmann::json(nullptr) : nlohmann::json(record.failure_step)},
                        {"failure_mode", failure_mode_name(record.failure)}};
-    out["failures"] = {{"slip_rate", record.failures.slip_rate},
-                       {"knock_over_rate", record.failures.knock_over_rate},
-                       {"stall_rate", record.failures.stall_rate},
-                       {"wrong_target_rate", record.failures.wrong_target_rate},
-                       {"lighting_change_rate", record.failures.lighting_change_rate},
-                       {"distractors", record.failures.distractors},
-                       {"force", failure_mode_name(record.failures.force)}};
+    out["failures"] = failure_json(record.failures);
     nlohmann::json actions = nlohmann::json::array();
     for (const auto& a : record.actions) {
         actions.push_back({a.delta.x(), a.delta.y(), a.delta.z(), a.gripper});
@@ -240,14 +256,7 @@ Result<EpisodeRecord> read_episode(const std::string& json_path) {
         record.success = in.at("success").get<bool>();
         record.failure_step = in.at("failure_step").is_null() ? -1 : in.at("failure_step").get<int>();
         record.failure = mode_from_name(in.at("failure_mode").get<std::string>());
-        const auto& f = in.at("failures");
-        record.failures.slip_rate = f.at("slip_rate").get<double>();
-        record.failures.knock_over_rate = f.at("knock_over_rate").get<double>();
-        record.failures.stall_rate = f.at("stall_rate").get<double>();
-        record.failures.wrong_target_rate = f.at("wrong_target_rate").get<double>();
-        record.failures.lighting_change_rate = f.at("lighting_change_rate").get<double>();
-        record.failures.distractors = f.at("distractors").get<int>();
-        record.failures.force = mode_from_name(f.at("force").get<std::string>());
+        record.failures = failure_options(in.at("failures"));
         const auto to_action = [](const nlohmann::json& a) {
             return Action{Vec3(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()),
                           a.at(3).get<double>()};

@@ -52,6 +52,15 @@ FailureOptions standard_failure_mix() {
     return f;
 }
 
+std::vector<std::string> failure_flags(const FailureOptions& f) {
+    return {"--slip-rate",          fmt::format("{}", f.slip_rate),
+            "--knock-over-rate",    fmt::format("{}", f.knock_over_rate),
+            "--stall-rate",         fmt::format("{}", f.stall_rate),
+            "--wrong-target-rate",  fmt::format("{}", f.wrong_target_rate),
+            "--lighting-change-rate", fmt::format("{}", f.lighting_change_rate),
+            "--distractors",        std::to_string(f.distractors)};
+}
+
 const char* failure_mode_name(FailureMode mode) {
     switch (mode) {
         case FailureMode::none: return "none";

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "armada/common/detection_counts.hpp"
 #include "armada/common/estimate.hpp"
 #include "armada/recording/episode_trace.hpp"
 
@@ -57,8 +58,9 @@ struct DetectionMetrics {
     std::int64_t first_start_ns = 0;  // orders the rounds
 
     // The rates with their Wilson 95 % intervals.
-    Estimate tpr_interval() const { return wilson(true_positives, failures); }
-    Estimate tnr_interval() const { return wilson(true_negatives, successes); }
+    DetectionCounts counts() const { return {successes, failures, true_positives, true_negatives}; }
+    Estimate tpr_interval() const { return counts().tpr_interval(); }
+    Estimate tnr_interval() const { return counts().tnr_interval(); }
     Estimate success_rate_interval() const { return wilson(successes, episodes); }
     Estimate final_success_rate_interval() const { return wilson(final_successes, episodes); }
 };

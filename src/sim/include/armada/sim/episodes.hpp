@@ -4,6 +4,8 @@
 // per-step embeddings and ground truth, saved as JSON (+ .npy embeddings) and
 // replayable bit for bit from seed and actions.
 
+#include <nlohmann/json.hpp>
+
 #include <optional>
 #include <string>
 #include <vector>
@@ -70,6 +72,11 @@ EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy&
 
 // The scene after every step (index 0: the start), replaying seed and actions.
 std::vector<SceneState> replay(const EpisodeRecord& record);
+
+// The failure options as episode files, study summaries and robot
+// configurations (sim.failures) write them; read back with every key required.
+nlohmann::json failure_json(const FailureOptions& failures);
+FailureOptions failure_options(const nlohmann::json& json);  // throws nlohmann::json::exception
 
 Result<void> write_episode(const EpisodeRecord& record, const std::string& json_path);
 Result<EpisodeRecord> read_episode(const std::string& json_path);

@@ -57,6 +57,9 @@ struct FailureOptions {
 // knock-over, stall, wrong target and lighting change 0.05 each, one distractor.
 FailureOptions standard_failure_mix();
 
+// The options as `armada sim rollouts` takes them (--slip-rate 0.1 ...), for child processes.
+std::vector<std::string> failure_flags(const FailureOptions& failures);
+
 // What the controller commands for one step.
 struct Action {
     Vec3 delta = Vec3::Zero();  // end-effector displacement, metres (clipped to the speed limit)
