@@ -13,6 +13,6 @@ armada_add_library(robot
     source/rollout_samples.cpp
     source/teleop_follower.cpp
     source/sim_backend.cpp
-  PUBLIC armada::common armada::msgs armada::config armada::fleet armada::sim
+  PUBLIC armada::common armada::msgs armada::config armada::fleet armada::float armada::sim
     nlohmann_json::nlohmann_json
   PRIVATE armada::policy armada::dds spdlog::spdlog fmt::fmt Threads::Threads)

@@ -69,14 +69,11 @@ struct DetectorRun {
 
 namespace {
 
-struct ActionSamples {
-    std::vector<float> values;
-    int count = 0, horizon = 0, dim = 0;
-};
+using fc::ActionSamples;
 
 fc::StepInput step_input(const std::vector<float>& embedding, const std::optional<ActionSamples>& actions) {
     fc::StepInput input{embedding, std::nullopt};
-    if (actions) input.actions = fc::ActionBatch{actions->values, actions->count, actions->horizon, actions->dim};
+    if (actions) input.actions = actions->batch();
     return input;
 }
 

@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <vector>
 #include <string>
 
 #include <Eigen/Core>
@@ -43,6 +44,16 @@ struct ActionBatch {
     int count = 0;
     int horizon = 0;
     int dim = 0;
+};
+
+// An owned batch: what a policy samples and the FLOAT service keeps per step.
+struct ActionSamples {
+    std::vector<float> values;
+    int count = 0;
+    int horizon = 0;
+    int dim = 0;
+
+    ActionBatch batch() const { return {values, count, horizon, dim}; }
 };
 
 // A batch is usable when its values make count (>= 2) chunks of horizon x

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
+#include "armada/float/detector.hpp"
 
 namespace armada::robot {
 
@@ -82,12 +83,7 @@ public:
 
 // Action chunks a policy sampled for the present state without executing
 // them: count x horizon x dim values, row-major (STAC's input).
-struct ActionSamples {
-    std::vector<float> values;
-    int count = 0;
-    int horizon = 0;
-    int dim = 0;
-};
+using float_core::ActionSamples;  // sampled action chunks: STAC's input
 
 class Policy {
 public:
