@@ -110,6 +110,28 @@ TEST_CASE("the fleet view lists every robot with its mode, and the session view 
     CHECK(shows(view, "Enter  accept (save)", 0.5, op::row_text_color, {48, 48, 48}));
 }
 
+TEST_CASE("the session view blends only the reference of the rewind its robot stands at") {
+    op::FleetModel model;
+    model.set_session_robot("r1");
+    msg::RewindReference older;
+    older.robot_id("r1");
+    older.episode().task("pick_place");
+    older.episode().episode(3);
+    older.segment(1);
+    model.on_reference(older);
+    auto now = state("r1", 3, 20, msg::MODE_SCENE_RESET);
+    now.segment(2);  // a second rewind: its reference has not arrived yet
+    model.on_state(now);
+    CHECK_FALSE(model.snapshot().session_reference.has_value());
+    auto current = older;
+    current.segment(2);
+    model.on_reference(current);
+    REQUIRE(model.snapshot().session_reference.has_value());
+    CHECK(model.snapshot().session_reference->segment() == 2);
+    model.on_state(state("r1", 4, 1, msg::MODE_POLICY));  // the next episode
+    CHECK_FALSE(model.snapshot().session_reference.has_value());
+}
+
 TEST_CASE("devices: the keyboard moves 1 cm a key and toggles clutch and gripper, an absent device is an error") {
     auto keyboard = op::make_device("keyboard");
     REQUIRE(keyboard.ok());

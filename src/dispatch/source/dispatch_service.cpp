@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/common/first_error.hpp"
 #include "armada/dds/heartbeat.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/dispatch/dispatcher.hpp"
@@ -205,11 +206,8 @@ Result<void> DispatchService::Impl::start() {
     auto operators = participant_->create_reader<msg::OperatorStatus>(std::move(operator_options));
     auto others = participant_->create_reader<msg::Assignment>(std::move(assignment_reader_options));
     auto requests = participant_->create_reader<msg::InterventionRequest>(std::move(request_options));
-    for (const Error* error : {acks ? nullptr : &acks.error(), operators ? nullptr : &operators.error(),
-                               others ? nullptr : &others.error(), requests ? nullptr : &requests.error()}) {
-        if (error != nullptr) {
-            return *error;
-        }
+    if (auto created = first_error(acks, operators, others, requests); !created) {
+        return created;
     }
     ack_reader_.emplace(std::move(acks).value());
     operator_reader_.emplace(std::move(operators).value());

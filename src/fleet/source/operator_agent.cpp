@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "armada/common/clock.hpp"
+#include "armada/common/first_error.hpp"
 #include "armada/dds/participant.hpp"
 
 namespace armada::fleet {
@@ -63,15 +64,12 @@ public:
     }
 
     Result<void> write(const OperatorOutputs& out) {
-        Result<void> first = success();
-        const auto keep_first = [&first](Result<void> result) {
-            if (!result && first) first = std::move(result);
-        };
+        FirstError first;
         // Events before the status: a reader that gets both in order sees the verdict first.
-        for (const auto& e : out.events) keep_first(events_->write(e));
-        if (out.status) keep_first(status_->write(*out.status));
-        for (const auto& a : out.acks) keep_first(acks_->write(a));
-        return first;
+        for (const auto& e : out.events) first.keep(events_->write(e));
+        if (out.status) first.keep(status_->write(*out.status));
+        for (const auto& a : out.acks) first.keep(acks_->write(a));
+        return first.result();
     }
 
     Result<void> write(const msg::OperatorStatus& status) { return status_->write(status); }

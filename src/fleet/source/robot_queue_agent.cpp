@@ -6,6 +6,7 @@
 #include <map>
 
 #include "armada/common/clock.hpp"
+#include "armada/common/first_error.hpp"
 #include "armada/dds/participant.hpp"
 
 namespace armada::fleet {
@@ -130,16 +131,11 @@ public:
     }
 
     Result<void> write(const QueueOutputs& out) {
-        Result<void> first = success();
-        const auto keep_first = [&first](Result<void> result) {
-            if (!result && first) {
-                first = std::move(result);
-            }
-        };
-        for (const auto& r : out.withdrawals) keep_first(requests_->dispose(r));
-        for (const auto& r : out.requests) keep_first(requests_->write(r));
-        for (const auto& a : out.acks) keep_first(acks_->write(a));
-        return first;
+        FirstError first;
+        for (const auto& r : out.withdrawals) first.keep(requests_->dispose(r));
+        for (const auto& r : out.requests) first.keep(requests_->write(r));
+        for (const auto& a : out.acks) first.keep(acks_->write(a));
+        return first.result();
     }
 
 private:

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/common/first_error.hpp"
 #include "armada/dds/heartbeat.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/float_service/calibration_book.hpp"
@@ -156,14 +157,9 @@ Result<void> FloatService::Impl::start() {
     auto threshold_writer = participant_->create_writer<msg::ThresholdState>();
     auto status_writer = participant_->create_writer<msg::DetectorStatus>();
     auto heartbeat_writer = participant_->create_writer<msg::ServiceStatus>();
-    for (const Error* error :
-         {index_writer ? nullptr : &index_writer.error(), alert_writer ? nullptr : &alert_writer.error(),
-          threshold_writer ? nullptr : &threshold_writer.error(),
-          status_writer ? nullptr : &status_writer.error(),
-          heartbeat_writer ? nullptr : &heartbeat_writer.error()}) {
-        if (error != nullptr) {
-            return *error;
-        }
+    if (auto created = first_error(index_writer, alert_writer, threshold_writer, status_writer, heartbeat_writer);
+        !created) {
+        return created;
     }
     index_writer_.emplace(std::move(index_writer).value());
     alert_writer_.emplace(std::move(alert_writer).value());

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "armada/dds/episodes.hpp"
+
 namespace armada::operator_app {
 
 namespace {
@@ -116,8 +118,14 @@ FleetSnapshot FleetModel::snapshot() const {
               [](const QueueEntry& a, const QueueEntry& b) { return a.enqueued_ns < b.enqueued_ns; });
     s.dispatcher = dispatcher_;
     s.session_view = session_view_;
-    if (auto found = references_.find(session_robot_); found != references_.end()) {
-        s.session_reference = found->second;
+    // The reference of the rewind the robot stands at: its episode and segment
+    // (a newer rewind's may still be on its way, an older one's must not show).
+    const auto reference = references_.find(session_robot_);
+    const auto robot = robots_.find(session_robot_);
+    if (reference != references_.end() && robot != robots_.end() && robot->second.state &&
+        dds::same_episode(reference->second.episode(), robot->second.state->episode()) &&
+        reference->second.segment() == robot->second.state->segment()) {
+        s.session_reference = reference->second;
     }
     s.session_sim = session_sim_;
     return s;

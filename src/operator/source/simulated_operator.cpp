@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/common/first_error.hpp"
 #include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
@@ -140,8 +141,8 @@ Result<void> SimulatedOperator::Impl::start() {
     };
     auto states = participant->create_reader<msg::RobotState>(std::move(state_options));
     auto sims = participant->create_reader<msg::SimState>(std::move(sim_options));
-    if (!states || !sims) {
-        return !states ? states.error() : sims.error();
+    if (auto created = first_error(states, sims); !created) {
+        return created;
     }
     state_reader_.emplace(std::move(states).value());
     sim_reader_.emplace(std::move(sims).value());

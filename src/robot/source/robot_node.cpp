@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/common/first_error.hpp"
 #include "armada/common/statistics.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/robot_queue_agent.hpp"
@@ -109,13 +110,8 @@ Result<void> RobotNode::Impl::start() {
     auto events = participant_->create_writer<msg::EpisodeEvent>();
     auto references = participant_->create_writer<msg::RewindReference>();
     auto sim_states = participant_->create_writer<msg::SimState>();
-    for (const Result<void>& created :
-         {observations ? success() : observations.error(), embeddings ? success() : embeddings.error(),
-          states ? success() : states.error(), events ? success() : events.error(),
-          references ? success() : references.error(), sim_states ? success() : sim_states.error()}) {
-        if (!created) {
-            return created.error();
-        }
+    if (auto created = first_error(observations, embeddings, states, events, references, sim_states); !created) {
+        return created;
     }
     observation_writer_.emplace(std::move(observations).value());
     if (settings.publish_embeddings) {
@@ -149,8 +145,8 @@ Result<void> RobotNode::Impl::start() {
     auto alerts = participant_->create_reader<msg::FailureAlert>(std::move(alert_options));
     auto teleop = participant_->create_reader<msg::TeleopCommand>(std::move(teleop_options));
     auto operator_events = participant_->create_reader<msg::EpisodeEvent>(std::move(event_options));
-    if (!alerts || !teleop || !operator_events) {
-        return !alerts ? alerts.error() : (!teleop ? teleop.error() : operator_events.error());
+    if (auto created = first_error(alerts, teleop, operator_events); !created) {
+        return created;
     }
     alert_reader_.emplace(std::move(alerts).value());
     teleop_reader_.emplace(std::move(teleop).value());
