@@ -7,86 +7,14 @@
 #include <cmath>
 
 #include "armada/common/statistics.hpp"
+#include "dispatcher_constants.hpp"
 
 namespace armada::dispatch {
-
-namespace {
-
-constexpr std::size_t served_ids_kept = 64;
-constexpr int ending_repeats = 6;  // x republish period: beyond the 4 s participant lease
-constexpr int robot_party = static_cast<int>(msg::ACK_FROM_ROBOT);
-constexpr int operator_party = static_cast<int>(msg::ACK_FROM_OPERATOR);
-
-double margin(const msg::InterventionRequest& r) {
-    return r.threshold() > 0.0 ? r.index() / r.threshold() : 0.0;
-}
-
-class Fifo final : public PriorityPolicy {
-public:
-    std::string_view name() const override { return "fifo"; }
-    Key key(const Waiting& w, std::int64_t) const override {
-        return {0.0, 0.0, static_cast<double>(w.request.enqueued_ns())};
-    }
-};
-
-// The request whose index is furthest over its threshold first.
-class Margin final : public PriorityPolicy {
-public:
-    std::string_view name() const override { return "margin"; }
-    Key key(const Waiting& w, std::int64_t) const override {
-        return {-margin(w.request), 0.0, static_cast<double>(w.request.enqueued_ns())};
-    }
-};
-
-// Margin plus a priority that grows with waiting time, so nothing starves.
-class Ageing final : public PriorityPolicy {
-public:
-    explicit Ageing(double per_s) : per_s_(per_s) {}
-    std::string_view name() const override { return "ageing"; }
-    Key key(const Waiting& w, std::int64_t now) const override {
-        const double waited_s =
-            std::max<double>(0.0, static_cast<double>(now - w.request.enqueued_ns()) / 1e9);
-        return {-(margin(w.request) + per_s_ * waited_s), 0.0,
-                static_cast<double>(w.request.enqueued_ns())};
-    }
-
-private:
-    double per_s_;
-};
-
-// Fleet-DAgger's lexicographic order (Hoque et al.): robots that need a reset
-// to continue (a timed-out episode) before risky ones (alerts, by margin),
-// before requests for help; oldest first within a class.
-class FleetDagger final : public PriorityPolicy {
-public:
-    std::string_view name() const override { return "fleet_dagger"; }
-    Key key(const Waiting& w, std::int64_t) const override {
-        double rank = 2.0;
-        switch (w.request.reason()) {
-            case msg::REASON_OPERATOR_LOST: rank = 0.0; break;
-            case msg::REASON_EPISODE_TIMEOUT: rank = 0.0; break;
-            case msg::REASON_FLOAT_ALERT: rank = 1.0; break;
-            case msg::REASON_MANUAL_HELP: rank = 2.0; break;
-        }
-        return {rank, rank == 1.0 ? -margin(w.request) : 0.0,
-                static_cast<double>(w.request.enqueued_ns())};
-    }
-};
-
-}  // namespace
-
-std::unique_ptr<PriorityPolicy> make_policy(std::string_view name, double ageing_per_s) {
-    if (name == "fifo") return std::make_unique<Fifo>();
-    if (name == "margin") return std::make_unique<Margin>();
-    if (name == "ageing") return std::make_unique<Ageing>(ageing_per_s);
-    if (name == "fleet_dagger") return std::make_unique<FleetDagger>();
-    return nullptr;
-}
 
 Dispatcher::Dispatcher(DispatcherOptions options)
     : options_(std::move(options)), policy_(make_policy(options_.policy, options_.ageing_per_s)) {
     if (!policy_) {
-        policy_ = std::make_unique<Fifo>();
+        policy_ = make_policy("fifo", 0.0);
     }
 }
 
@@ -208,32 +136,6 @@ void Dispatcher::on_operator_status(const msg::OperatorStatus& s, std::int64_t n
     }
 }
 
-// An operator released a session this dispatcher does not hold (its
-// predecessor died before publishing the release): the robot still waits
-// for it, so release it here, once.
-void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) {
-    const std::string robot = s.last_ended().robot_id().to_string();
-    const std::string assignment_id = s.last_ended().assignment_id().to_string();
-    if (robot.empty() || assignment_id.empty() || current_.contains(robot) ||
-        released_ids_.contains(assignment_id)) {
-        return;
-    }
-    const auto robot_ack = acks_.find({robot, robot_party});
-    if (robot_ack == acks_.end() || !robot_ack->second.accepted() ||
-        robot_ack->second.assignment_id() != assignment_id) {
-        return;
-    }
-    released_ids_.insert(assignment_id);
-    Current cur;
-    cur.assignment.robot_id(robot);
-    cur.assignment.assignment_id(assignment_id);
-    cur.assignment.operator_id(s.operator_id());
-    cur.assignment.outcome(s.last_ended().outcome());
-    publish(cur, msg::ASSIGNMENT_RELEASED, now);
-    spdlog::info("assignment {} (robot '{}') released by operator '{}' while no dispatcher held it",
-                 assignment_id, robot, s.operator_id().to_string());
-}
-
 void Dispatcher::on_operator_gone(const std::string& operator_id, std::int64_t now) {
     auto found = operators_.find(operator_id);
     if (found == operators_.end() || !found->second.alive) {
@@ -333,100 +235,6 @@ void Dispatcher::publish(Current& current, msg::AssignmentState state, std::int6
         // Repeated for a while: a reader still counting a dead dispatcher as
         // the owner (until its participant lease ends) drops the first copy.
         ending_[current.assignment.robot_id().to_string()] = {current, ending_repeats};
-    }
-}
-
-void Dispatcher::on_assignment(const msg::Assignment& a, std::int64_t now) {
-    if (a.dispatcher_id() == options_.dispatcher_id) {
-        return;  // our own, echoed
-    }
-    const std::string robot = a.robot_id().to_string();
-    auto cur = current_.find(robot);
-    switch (a.state()) {
-        case msg::ASSIGNMENT_OFFERED:
-        case msg::ASSIGNMENT_ACTIVE: {
-            Current adopted;
-            adopted.assignment = a;
-            adopted.offered_ns = now;
-            adopted.published_ns = now;
-            const auto robot_ack = acks_.find({robot, robot_party});
-            const auto operator_ack = acks_.find({robot, operator_party});
-            adopted.robot_ack = robot_ack != acks_.end() &&
-                                robot_ack->second.assignment_id() == a.assignment_id() &&
-                                robot_ack->second.accepted();
-            adopted.operator_ack = operator_ack != acks_.end() &&
-                                   operator_ack->second.assignment_id() == a.assignment_id() &&
-                                   operator_ack->second.accepted();
-            current_[robot] = adopted;
-            if (a.state() == msg::ASSIGNMENT_ACTIVE) {
-                waiting_.erase(robot);
-                remember_served(robot, a.request_id().to_string());
-            }
-            break;
-        }
-        case msg::ASSIGNMENT_RELEASED:
-            remember_served(robot, a.request_id().to_string());
-            [[fallthrough]];
-        case msg::ASSIGNMENT_REVOKED:
-            if (cur != current_.end() && cur->second.assignment.assignment_id() == a.assignment_id()) {
-                current_.erase(cur);
-            }
-            break;
-    }
-}
-
-void Dispatcher::set_deciding(bool deciding, std::int64_t now) {
-    if (deciding && !deciding_) {
-        rebuild(now);
-    }
-    deciding_ = deciding;
-}
-
-// After a restart (or a takeover): what the durable acknowledgements and
-// operator statuses say about assignments this dispatcher no longer holds.
-// Both sides accepted: active (activated now if the robot still waits).
-// Only the operator accepted: offered again. Anything else an operator is
-// busy with lapses on the operator's side.
-void Dispatcher::rebuild(std::int64_t now) {
-    for (const auto& [id, view] : operators_) {
-        const msg::OperatorStatus& s = view.status;
-        const std::string assignment_id = s.assignment_id().to_string();
-        const std::string robot = s.robot_id().to_string();
-        if (!view.alive || s.state() != msg::OPERATOR_BUSY || assignment_id.empty() ||
-            current_.contains(robot)) {
-            continue;
-        }
-        const auto accepted = [&](int party, const std::string& sender) {
-            const auto found = acks_.find({robot, party});
-            return found != acks_.end() && found->second.accepted() &&
-                   found->second.assignment_id() == assignment_id &&
-                   (sender.empty() || found->second.sender_id() == sender);
-        };
-        if (!accepted(operator_party, id)) {
-            continue;
-        }
-        Current cur;
-        cur.assignment.robot_id(robot);
-        cur.assignment.assignment_id(assignment_id);
-        cur.assignment.operator_id(id);
-        cur.assignment.assigned_ns(now);
-        cur.robot_ack = accepted(robot_party, "");
-        cur.operator_ack = true;
-        cur.offered_ns = now;
-        if (auto w = waiting_.find(robot); w != waiting_.end()) {
-            cur.assignment.request_id(w->second.request.request_id());
-            cur.assignment.episode(w->second.request.episode());
-        }
-        current_[robot] = cur;
-        spdlog::info("recovered assignment {}: robot '{}' with operator '{}' ({})", assignment_id,
-                     robot, id, cur.robot_ack ? "both accepted" : "the robot's answer is due");
-        if (!cur.robot_ack) {
-            publish(current_.at(robot), msg::ASSIGNMENT_OFFERED, now);
-        } else if (waiting_.contains(robot)) {
-            activate(robot, now);  // the activation was lost with the last dispatcher
-        } else {
-            publish(current_.at(robot), msg::ASSIGNMENT_ACTIVE, now);
-        }
     }
 }
 
