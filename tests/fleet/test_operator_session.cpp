@@ -87,6 +87,10 @@ TEST_CASE("ending a session tells its outcome in the closing event, naming the s
     CHECK_FALSE(s.taken_over());
     CHECK(s.sessions_served() == 1);
     CHECK(s.offline(t0).last_ended().assignment_id() == "a1");
+    (void)s.take_events();
+    s.on_assignment(assignment("a1", msg::ASSIGNMENT_ACTIVE), t0);  // a republished copy of the ended session
+    CHECK_FALSE(s.session().has_value());
+    CHECK(s.take_events().empty());
 
     serve(s, "a2");
     REQUIRE(s.hand_back(t0).ok());
@@ -107,13 +111,20 @@ TEST_CASE("a session is taken away when the queue revokes it, the robot's assign
         REQUIRE(events.size() == 2);
         CHECK(events[1].kind == Kind::ended);
         CHECK(events[1].how == msg::ASSIGNMENT_REVOKED);
+        // Taken away, not ended by this operator: its status does not name it as ended.
+        const auto out = s.take_outputs();
+        REQUIRE(out.status.has_value());
+        CHECK(out.status->state() == msg::OPERATOR_IDLE);
+        CHECK(out.status->last_ended().assignment_id() == "");
     }
     SECTION("the robot's assignment moved on") {
         OperatorSession s("op1", {}, t0);
         serve(s, "a1");
         s.on_assignment(assignment("a7", msg::ASSIGNMENT_OFFERED, "op2"), t0);
         CHECK_FALSE(s.session().has_value());
-        CHECK(s.take_events().back().how == msg::ASSIGNMENT_REVOKED);
+        const auto events = s.take_events();
+        REQUIRE_FALSE(events.empty());
+        CHECK(events.back().how == msg::ASSIGNMENT_REVOKED);
     }
     SECTION("an offer neither republished nor activated lapses") {
         OperatorSession s("op1", {}, t0);

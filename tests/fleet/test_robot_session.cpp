@@ -243,17 +243,40 @@ TEST_CASE("a takeover that arrives before the session's start is kept for it") {
     CHECK(robot.kinds().empty());
 }
 
-TEST_CASE("an operator busy with another session has ended this one, its verdict still to come") {
-    Robot robot;
-    robot.serve("a1");
-    robot.session.on_operator_status(status("op1", msg::OPERATOR_BUSY, "a0"));
-    auto busy = status("op1", msg::OPERATOR_BUSY, "a0");
-    busy.assignment_id("a9");
-    robot.session.on_operator_status(busy);
-    const auto events = robot.session.take_events();
-    REQUIRE(events.size() == 2);
-    CHECK(events[1].kind == Kind::ended);
-    CHECK_FALSE(events[1].outcome_known);
+TEST_CASE("an operator busy with another session ends this one only with its outcome, from whichever message has it") {
+    SECTION("the status names this session as the last one ended") {
+        Robot robot;
+        robot.serve("a1");
+        auto busy = status("op1", msg::OPERATOR_BUSY, "a1", msg::VERDICT_FAILURE);
+        busy.assignment_id("a9");
+        robot.session.on_operator_status(busy);
+        const auto events = robot.session.take_events();
+        REQUIRE(events.size() == 2);
+        CHECK(events[1].kind == Kind::ended);
+        CHECK(events[1].outcome.verdict() == msg::VERDICT_FAILURE);
+    }
+    SECTION("it names a later one: the robot holds until RELEASED brings the verdict") {
+        Robot robot;
+        robot.serve("a1");
+        auto busy = status("op1", msg::OPERATOR_BUSY, "a5");
+        busy.assignment_id("a9");
+        robot.session.on_operator_status(busy);
+        CHECK(robot.session.phase() == Phase::served);
+        auto released = robot.assignment("a1", msg::ASSIGNMENT_RELEASED);
+        released.outcome().verdict(msg::VERDICT_DISCARDED);
+        robot.session.on_assignment(released, t0);
+        const auto events = robot.session.take_events();
+        REQUIRE(events.size() == 2);
+        CHECK(events[1].outcome.verdict() == msg::VERDICT_DISCARDED);
+    }
+}
+
+TEST_CASE("a request withdrawn in the same batch it was made in is never written") {
+    Robot robot;  // its request is not taken yet
+    robot.session.withdraw();
+    const auto out = robot.session.take_outputs();
+    CHECK(out.requests.empty());
+    CHECK(out.withdrawals.size() == 1);
 }
 
 TEST_CASE("withdrawing disposes a waiting or offered request and nothing else") {

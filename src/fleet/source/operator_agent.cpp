@@ -109,7 +109,7 @@ template <class F>
 auto OperatorAgent::apply(F&& change) {
     std::unique_lock lock(mutex_);
     auto result = change(session_);
-    if (auto written = link_->write(session_.take_outputs()); !written) {
+    if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
         spdlog::error("operator '{}': {}", options_.operator_id, written.error().message);
     }
     const auto events = session_.take_events();
@@ -136,14 +136,18 @@ Result<std::unique_ptr<OperatorAgent>> OperatorAgent::start(OperatorAgentOptions
         self->thread_.post([self, a] { self->apply([&](OperatorSession& s) { s.on_assignment(a, now_ns()); return 0; }); });
     };
     link.on_request = [self](const msg::InterventionRequest& r) {
-        std::lock_guard lock(self->mutex_);
-        self->session_.on_request(r);
+        self->thread_.post([self, r] { self->apply([&](OperatorSession& s) { s.on_request(r); return 0; }); });
     };
+    // Samples may arrive while the link starts (durable history): their tasks wait for it.
+    std::unique_lock starting(agent->mutex_);
     auto started = OperatorLink::start(std::move(link));
     if (!started) {
+        starting.unlock();
+        agent->thread_.stop();
         return started.error();
     }
     agent->link_ = std::move(started).value();
+    starting.unlock();
     agent->apply([](OperatorSession&) { return 0; });  // the first status: idle
     agent->ticker_ = std::thread([self] {
         std::unique_lock lock(self->mutex_);

@@ -90,6 +90,9 @@ void OperatorSession::on_assignment(const msg::Assignment& a, std::int64_t now) 
             }
             return;
         case msg::ASSIGNMENT_ACTIVE:
+            if (a.assignment_id() == last_ended_.assignment_id()) {
+                return;  // a republished copy of a session this operator ended
+            }
             if ((same || !held_) && !active_) {
                 held_ = a;  // also a session recovered by a restarted dispatcher
                 active_ = true;
@@ -104,7 +107,7 @@ void OperatorSession::on_assignment(const msg::Assignment& a, std::int64_t now) 
         case msg::ASSIGNMENT_RELEASED:
         case msg::ASSIGNMENT_REVOKED:
             if (same) {
-                end(*held_, a.state(), {}, now);
+                end(*held_, msg::ASSIGNMENT_REVOKED, {}, now);  // taken away: this operator gave no outcome
             }
             return;
     }
@@ -124,9 +127,13 @@ void OperatorSession::end(const msg::Assignment& assignment, msg::AssignmentStat
     held_.reset();
     active_ = false;
     taken_over_ = false;
-    last_ended_.robot_id(ended.robot_id());
-    last_ended_.assignment_id(ended.assignment_id());
-    last_ended_.outcome(outcome);
+    if (how == msg::ASSIGNMENT_RELEASED) {
+        // Only a session this operator ended is named as ended: a revoked or
+        // lapsed one is the queue's to tell, and its robot still waits.
+        last_ended_.robot_id(ended.robot_id());
+        last_ended_.assignment_id(ended.assignment_id());
+        last_ended_.outcome(outcome);
+    }
     publish_status(now);
     events_.push_back({OperatorSessionEvent::Kind::ended, ended, how});
 }

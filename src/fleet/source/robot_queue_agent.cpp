@@ -171,7 +171,7 @@ auto RobotQueueAgent::apply(F&& change) {
     auto result = change(session_);
     // Written under the lock: a withdrawal disposes the robot's request
     // instance, so it must not overtake the request that follows it.
-    if (auto written = link_->write(session_.take_outputs()); !written) {
+    if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
         spdlog::error("robot '{}': {}", options_.robot_id, written.error().message);
     }
     const std::vector<RobotSessionEvent> events = session_.take_events();
@@ -216,8 +216,12 @@ Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(std::shared_ptr<
     link.on_operator_status = [self](const msg::OperatorStatus& st) {
         self->thread_.post([self, st] { self->apply([&](RobotSession& s) { s.on_operator_status(st); return 0; }); });
     };
+    // Samples may arrive while the link starts (durable history): their tasks wait for it.
+    std::unique_lock lock(agent->mutex_);
     auto started = RobotQueueLink::start(std::move(participant), std::move(link));
     if (!started) {
+        lock.unlock();
+        agent->thread_.stop();  // tasks posted meanwhile find no link: dropped with the agent
         return started.error();
     }
     agent->link_ = std::move(started).value();

@@ -72,6 +72,7 @@ void RobotSession::withdraw() {
     if (phase_ != Phase::waiting && phase_ != Phase::offered) {
         return;
     }
+    out_.requests.clear();  // not written yet: withdrawn before it went out (the link disposes first)
     out_.withdrawals.push_back(*request_);
     phase_ = Phase::idle;
     offered_.reset();
@@ -217,13 +218,12 @@ void RobotSession::on_operator_status(const msg::OperatorStatus& s) {
     if (!serving_) {
         return;  // an offer: the dispatcher revokes it when the operator does not take it
     }
+    // Busy with another session without naming this one as ended: the
+    // operator ended another since, and this one's outcome is on its way
+    // (RELEASED, the closing event); until then the robot holds.
     if (s.state() == msg::OPERATOR_OFFLINE || s.state() == msg::OPERATOR_AWAY) {
         ask_at_front(RobotSessionEvent::Kind::operator_lost, *serving_,
                      fmt::format("operator '{}' lost mid-session", s.operator_id().to_string()));
-    } else if (s.state() == msg::OPERATOR_BUSY && s.assignment_id() != id) {
-        // Busy with another session, and that one's end is not this one: this
-        // one is over, how it ended is on its way on the other topics.
-        end(id, std::nullopt, "operator busy with another session");
     }
 }
 
