@@ -58,8 +58,9 @@ add_executable(float_tests
   float/test_library.cpp
   float/test_online.cpp
   float/test_float_eval.cpp
-  float/test_detectors.cpp)
-target_link_libraries(float_tests PRIVATE armada_test_support armada::float
+  float/test_detectors.cpp
+  float/test_detector_run.cpp)
+target_link_libraries(float_tests PRIVATE armada_test_support armada_float_test_data armada::float
   nlohmann_json::nlohmann_json)
 target_compile_definitions(float_tests PRIVATE
   ARMADA_FLOAT_REFERENCE_DIR="${ARMADA_FLOAT_REFERENCE_DIR}")

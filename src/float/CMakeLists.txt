@@ -4,8 +4,8 @@ armada_add_library(float
     source/alert_tracker.cpp
     source/calibration.cpp
     source/detector.cpp
+    source/detector_run.cpp
     source/expert_library.cpp
-    source/float_detector.cpp
     source/kernels.cpp
     source/npy.cpp
     source/online_float.cpp

@@ -4,7 +4,10 @@ armada_add_library(float_service
   SOURCES
     source/calibration_book.cpp
     source/float_service.cpp
+    source/input_checks.cpp
     source/library_cache.cpp
+    source/monitor_events.cpp
+    source/monitor_status.cpp
     source/robot_monitor.cpp
   PUBLIC armada::float armada::config armada::common armada::msgs
   PRIVATE armada::dds spdlog::spdlog fmt::fmt Threads::Threads)

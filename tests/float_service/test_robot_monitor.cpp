@@ -11,7 +11,7 @@
 #include <limits>
 
 #include "armada/common/clock.hpp"
-#include "armada/float/float_detector.hpp"
+#include "armada/float/detector_run.hpp"
 #include "armada/float_service/robot_monitor.hpp"
 #include "process.hpp"
 #include "synthetic_float.hpp"
@@ -122,13 +122,13 @@ struct Offline {
 };
 
 Offline offline(const Fixture& f, const fc::EmbeddingMatrix& rows, std::optional<double> threshold) {
-    fc::FloatDetector detector(f.library(), {}, 0.2);
+    fc::DetectorRun detector({}, f.library());
     detector.set_threshold(threshold);
     Offline result;
     for (Eigen::Index t = 0; t < rows.rows(); ++t) {
-        auto decision = detector.step(fc::embedding_row(rows, t));
+        auto decision = detector.step({fc::embedding_row(rows, t), std::nullopt});
         REQUIRE(decision.ok());
-        result.index.push_back((*decision)->evaluation.index);
+        result.index.push_back((*decision)->reading.index);
     }
     result.alert = detector.alert();
     return result;

@@ -12,7 +12,7 @@
 #include <optional>
 
 #include "armada/float/calibration.hpp"
-#include "armada/float/float_detector.hpp"
+#include "armada/float/detector_run.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
 
@@ -93,7 +93,7 @@ int run_eval(const EvalArgs& args) {
                                                 : fc::ExpertSelection::balanced_argmin;
     options.precision = args.reference ? fc::Precision::reference : fc::Precision::fast;
     options.stride = args.stride;
-    fc::FloatDetector detector(shared, options, args.rewind_ratio);
+    fc::DetectorRun detector({"float", fc::DetectorKind::float_ot, options, args.rewind_ratio}, shared);
     detector.set_threshold(threshold.value());
 
     const fc::EmbeddingMatrix steps = rollout->cast<float>();
@@ -106,7 +106,7 @@ int run_eval(const EvalArgs& args) {
     }
     for (Eigen::Index t = 0; t < steps.rows(); ++t) {
         progress.update(static_cast<int>(t + 1));
-        auto decision = detector.step(fc::embedding_row(steps, t));
+        auto decision = detector.step({fc::embedding_row(steps, t), std::nullopt});
         if (!decision) {
             spdlog::error("{}: {}", args.rollout, decision.error().message);
             return exit_runtime_failure;
@@ -115,13 +115,13 @@ int run_eval(const EvalArgs& args) {
             continue;
         }
         const auto& d = **decision;
-        const auto& e = d.evaluation;
+        const auto& e = d.reading;
         total_seconds += e.seconds;
-        const std::string& expert_name = shared->expert(static_cast<std::size_t>(e.expert)).name;
+        const std::string& expert_name = shared->expert(static_cast<std::size_t>(e.best_expert)).name;
         if (args.json) {
             evaluations.push_back({{"step", e.step},
                                    {"index", e.index},
-                                   {"expert", e.expert},
+                                   {"expert", e.best_expert},
                                    {"expert_name", expert_name},
                                    {"iterations", e.iterations},
                                    {"marginal_error", e.marginal_error},
@@ -131,7 +131,7 @@ int run_eval(const EvalArgs& args) {
                                    {"alert", d.alert.has_value()}});
         } else {
             std::cout << fmt::format("{:>6} {:>12.6f} {:>8} {:>10} {:>10.3f} {:>9}\n", e.step,
-                                     e.index, e.expert, e.iterations, e.seconds * 1e3,
+                                     e.index, e.best_expert, e.iterations, e.seconds * 1e3,
                                      d.alert ? "ALERT" : (e.converged ? "" : "residual"));
         }
     }
@@ -165,7 +165,7 @@ int run_eval(const EvalArgs& args) {
                                  *threshold.value());
     }
     std::cout << fmt::format("{} evaluations in {:.1f} ms ({} experts, L = {}, d = {})\n",
-                             detector.history().size(), total_seconds * 1e3, shared->size(),
+                             detector.tracker().history().size(), total_seconds * 1e3, shared->size(),
                              shared->max_length(), shared->dimension());
     return exit_success;
 }

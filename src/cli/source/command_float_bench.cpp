@@ -23,7 +23,7 @@
 #include "armada/common/shutdown.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/float/calibration.hpp"
-#include "armada/float/float_detector.hpp"
+#include "armada/float/detector_run.hpp"
 #include "armada/float/npy.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -89,16 +89,15 @@ int run_bench(const BenchArgs& args) {
         spdlog::error("{}", library.error().message);
         return exit_runtime_failure;
     }
-    fc::FloatDetector offline(std::make_shared<const fc::ExpertLibrary>(std::move(library).value()),
-                              {}, 0.2);
+    fc::DetectorRun offline({}, std::make_shared<const fc::ExpertLibrary>(std::move(library).value()));
     Latencies compute;
     for (Eigen::Index t = 0; t < rollout.rows(); ++t) {
-        auto decision = offline.step(fc::embedding_row(rollout, t));
+        auto decision = offline.step({fc::embedding_row(rollout, t), std::nullopt});
         if (!decision) {
             spdlog::error("{}", decision.error().message);
             return exit_runtime_failure;
         }
-        compute.ms.push_back((*decision)->evaluation.seconds * 1e3);
+        compute.ms.push_back((*decision)->reading.seconds * 1e3);
     }
 
     const auto config = dir / "float.yaml";

@@ -14,7 +14,7 @@
 #include <optional>
 
 #include "armada/float/calibration.hpp"
-#include "armada/float/float_detector.hpp"
+#include "armada/float/detector_run.hpp"
 #include "armada/float/npy.hpp"
 #include "armada/common/detection_counts.hpp"
 #include "armada/common/shutdown.hpp"
@@ -298,16 +298,16 @@ Result<std::vector<EpisodeOutcome>> run_float(const std::string& folder,
         if (!embeddings) {
             return embeddings.error();
         }
-        float_core::FloatDetector detector(library, {}, 0.2);
+        float_core::DetectorRun detector({}, library);
         detector.set_threshold(threshold);
         const float_core::EmbeddingMatrix steps = embeddings->cast<float>();
         double last = 0.0;
         for (Eigen::Index t = 0; t < steps.rows(); ++t) {
-            auto decision = detector.step(float_core::embedding_row(steps, t));
+            auto decision = detector.step({float_core::embedding_row(steps, t), std::nullopt});
             if (!decision) {
                 return Error{fmt::format("{}: {}", folder, decision.error().message)};
             }
-            last = (**decision).evaluation.index;
+            last = (**decision).reading.index;
         }
         if (final_indices != nullptr && record.success) {
             final_indices->push_back(last);

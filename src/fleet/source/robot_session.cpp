@@ -18,16 +18,6 @@ bool says_how(const msg::SessionOutcome& outcome) {
 
 }  // namespace
 
-const char* phase_name(RobotSession::Phase phase) {
-    switch (phase) {
-        case RobotSession::Phase::idle: return "idle";
-        case RobotSession::Phase::waiting: return "waiting";
-        case RobotSession::Phase::offered: return "offered";
-        case RobotSession::Phase::served: return "served";
-    }
-    return "idle";
-}
-
 RobotSession::RobotSession(std::string robot_id, std::string request_prefix)
     : robot_id_(std::move(robot_id)), prefix_(std::move(request_prefix)) {}
 

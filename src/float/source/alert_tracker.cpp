@@ -18,9 +18,9 @@ std::optional<Alert> AlertTracker::observe(int step, double index, bool may_aler
     return alert_;
 }
 
-void AlertTracker::truncate(int steps) {
+void AlertTracker::truncate(int steps, int human_floor) {
     std::erase_if(history_, [steps](const IndexPoint& point) { return point.step > steps; });
-    human_floor_ = std::min(human_floor_, steps);
+    human_floor_ = human_floor;
     alert_.reset();
 }
 

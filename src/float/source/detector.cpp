@@ -25,7 +25,8 @@ public:
             return evaluation.error();
         }
         const Evaluation& e = evaluation.value();
-        return Reading{e.step, e.index, e.expert, e.converged, e.out_of_time, e.seconds};
+        return Reading{e.step,    e.index,      e.expert,         e.converged,     e.out_of_time,
+                       e.seconds, e.iterations, e.marginal_error, e.experts_pruned};
     }
 
     int steps() const override { return online_.steps(); }

@@ -121,12 +121,8 @@ void Rollout::publish_state(std::int64_t now) {
     out_.state = std::move(s);
 }
 
-Vec3 Rollout::clamp_to_workspace(const Vec3& target, bool* clamped) const {
-    const Vec3 inside = target.cwiseMax(settings_.workspace_min).cwiseMin(settings_.workspace_max);
-    if (clamped != nullptr) {
-        *clamped = (inside - target).norm() > 1e-12;
-    }
-    return inside;
+Vec3 Rollout::clamp_to_workspace(const Vec3& target) const {
+    return target.cwiseMax(settings_.workspace_min).cwiseMin(settings_.workspace_max);
 }
 
 }  // namespace armada::robot

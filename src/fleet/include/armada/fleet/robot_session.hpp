@@ -115,6 +115,4 @@ private:
     QueueOutputs out_;
 };
 
-const char* phase_name(RobotSession::Phase phase);
-
 }  // namespace armada::fleet

@@ -35,6 +35,11 @@ struct Reading {
     bool converged = true;
     bool out_of_time = false;
     double seconds = 0.0;
+    // FLOAT's solver: Sinkhorn iterations over all experts, the worst
+    // marginal error, experts pruned by their bound (zero for the others).
+    int iterations = 0;
+    double marginal_error = 0.0;
+    int experts_pruned = 0;
 };
 
 // A batch of `count` action chunks of `horizon` actions of `dim` values,

@@ -1,7 +1,7 @@
 #pragma once
 
 // One robot as the FLOAT service sees it: its current episode's prefix, a
-// detector state and an alert tracker per configured detector, and every
+// detector run (float_core::DetectorRun) per configured detector, and every
 // sample it refused, by cause. No DDS here: the service hands it batches of
 // received samples (on a worker thread, one batch at a time per robot) and
 // publishes what comes back.
@@ -24,7 +24,7 @@
 
 #include "armada/common/statistics.hpp"
 #include "armada/float/alert_tracker.hpp"
-#include "armada/float/detector.hpp"
+#include "armada/float/detector_run.hpp"
 #include "armada/float_service/calibration_book.hpp"
 #include "armada/float_service/library_cache.hpp"
 
@@ -109,14 +109,18 @@ private:
                       MonitorOutputs& out);
     void on_event(const msg::EpisodeEvent& event, MonitorOutputs& out);
     bool start_episode(const msg::PolicyEmbedding& sample, MonitorOutputs& out);
+    void adopt_orphan_events(Episode& episode);
     void evaluate(std::size_t detector, bool may_alert, MonitorOutputs& out);
     // Re-evaluates every step of the prefix afresh, in order (after skips).
-    void backfill(std::size_t detector, MonitorOutputs& out);
-    void emit_index(std::size_t detector, const float_core::Reading& reading, MonitorOutputs& out);
+    void replay(std::size_t detector, bool last_step_published, MonitorOutputs& out);
+    void publish(std::size_t detector, const float_core::Decision& decision, MonitorOutputs& out);
+    void emit_index(std::size_t detector, const float_core::Decision& decision, MonitorOutputs& out);
     void raise_alert(std::size_t detector, const float_core::Alert& alert, MonitorOutputs& out);
     void finalize(MonitorOutputs& out);
+    void apply_reached_verdicts(Episode& episode);
     void apply_verdict(const msg::EpisodeEvent& event, EndedEpisode& episode);
-    void truncate(int steps);
+    // Drops the steps after `steps` from the prefix and rebuilds the runs (a rewind).
+    void rewind(int steps);
     void problem(InputProblem problem, const std::string& detail);
 
     std::string robot_id_;

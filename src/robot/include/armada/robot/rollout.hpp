@@ -156,7 +156,7 @@ private:
     msg::EpisodeEvent& emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now);
     void store_event(const nlohmann::json& event);
     void publish_state(std::int64_t now);
-    Vec3 clamp_to_workspace(const Vec3& target, bool* clamped = nullptr) const;
+    Vec3 clamp_to_workspace(const Vec3& target) const;
 
     RolloutSettings settings_;
     double motion_dt_;  // the arm's time per step, for speed and acceleration limits
