@@ -7,6 +7,7 @@ armada_add_library(experiment
     source/intervals.cpp
     source/post_training.cpp
     source/report.cpp
-  PUBLIC armada::common armada::sim nlohmann_json::nlohmann_json
-  PRIVATE armada::float armada::policy armada::demo armada::robot armada::export armada::analysis
+    source/saved_rollouts.cpp
+  PUBLIC armada::common armada::float armada::sim nlohmann_json::nlohmann_json
+  PRIVATE armada::policy armada::demo armada::robot armada::export armada::analysis
     fmt::fmt spdlog::spdlog)

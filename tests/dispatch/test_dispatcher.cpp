@@ -43,7 +43,7 @@ msg::OperatorStatus idle(const std::string& id, const std::vector<std::string>& 
 std::string first_offer(const std::string& policy, const std::vector<msg::InterventionRequest>& requests,
                         std::int64_t now) {
     ad::DispatcherOptions options;
-    options.policy = policy;
+    options.policy = armada::config::parse_choice(armada::config::dispatch_policies, policy).value();
     options.instance = "test";
     options.ageing_per_s = 1.0;
     ad::Dispatcher d(options);

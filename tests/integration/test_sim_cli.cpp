@@ -134,7 +134,7 @@ TEST_CASE("sim commands refuse bad input with exit code 2") {
     CHECK(run_armada({"sim", "demos", "--task", "stack", "--output", dir}, 20s).exit_code == 2);
     const auto no_demos = run_armada({"sim", "rollouts", "--task", "push", "--demos", dir + "/none", "--output", dir}, 20s);
     CHECK(no_demos.exit_code == 2);
-    CHECK_THAT(no_demos.err, Catch::Contains("no such folder"));
+    CHECK_THAT(no_demos.err, Catch::Contains("none has no episodes/ folder"));
     std::ofstream(dir + "/episode.json") << "not json";
     const auto bad = run_armada({"sim", "render", dir + "/episode.json", "--output", dir + "/x.png"}, 20s);
     CHECK(bad.exit_code == 2);

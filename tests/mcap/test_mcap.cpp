@@ -23,7 +23,7 @@ struct Written {
     mcap::Statistics stats;
 };
 
-Written write_sample(const std::string& name, const std::string& compression, std::size_t chunk_size) {
+Written write_sample(const std::string& name, mcap::Compression compression, std::size_t chunk_size) {
     Written w;
     w.path = armada::test::scratch_dir("mcap-" + name) + "/sample.mcap";
     mcap::WriterOptions options;
@@ -82,9 +82,10 @@ void check_same(const std::vector<mcap::Message>& got, const std::vector<mcap::M
 }  // namespace
 
 TEST_CASE("an MCAP file round-trips every message bit for bit, zstd-chunked and uncompressed") {
-    for (const std::string compression : {"zstd", "none"}) {
-        INFO(compression);
-        const auto w = write_sample("roundtrip-" + compression, compression, 32 * 1024);
+    for (const auto compression : {mcap::Compression::zstd, mcap::Compression::none}) {
+        const std::string name = compression == mcap::Compression::zstd ? "zstd" : "none";
+        INFO(name);
+        const auto w = write_sample("roundtrip-" + name, compression, 32 * 1024);
         auto read = mcap::read_file(w.path);
         REQUIRE(read.ok());
         CHECK(read->complete);
@@ -104,7 +105,7 @@ TEST_CASE("an MCAP file round-trips every message bit for bit, zstd-chunked and 
 }
 
 TEST_CASE("the file is laid out as the MCAP spec says: magic, footer, summary offsets, chunk and message indexes") {
-    const auto w = write_sample("layout", "zstd", 32 * 1024);
+    const auto w = write_sample("layout", mcap::Compression::zstd, 32 * 1024);
     const auto b = bytes_of(w.path);
     const std::vector<std::uint8_t> magic{0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
     REQUIRE(std::equal(magic.begin(), magic.end(), b.begin()));
@@ -152,7 +153,7 @@ TEST_CASE("the file is laid out as the MCAP spec says: magic, footer, summary of
 }
 
 TEST_CASE("a file cut short is read up to its last complete chunk, and corruption is refused with its offset") {
-    const auto w = write_sample("cut", "zstd", 32 * 1024);
+    const auto w = write_sample("cut", mcap::Compression::zstd, 32 * 1024);
     const auto whole = bytes_of(w.path);
     auto read = mcap::read_file(w.path);
     REQUIRE(read.ok());
@@ -194,9 +195,4 @@ TEST_CASE("a writer refuses an unwritable path and unknown channels with errors 
     const std::uint8_t byte = 1;
     CHECK_FALSE(writer->write(3, 0, 1, 1, &byte, 1).ok());
     CHECK_FALSE(writer->add_channel("t", 9, "cdr").ok());
-    mcap::WriterOptions lz5;
-    lz5.compression = "lz5";
-    auto unknown = mcap::Writer::open(armada::test::scratch_dir("mcap-refuse2") + "/x.mcap", lz5);
-    REQUIRE_FALSE(unknown.ok());
-    CHECK_THAT(unknown.error().message, Catch::Contains("unknown compression 'lz5'"));
 }

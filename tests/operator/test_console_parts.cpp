@@ -133,7 +133,7 @@ TEST_CASE("the session view blends only the reference of the rewind its robot st
 }
 
 TEST_CASE("devices: the keyboard moves 1 cm a key and toggles clutch and gripper, an absent device is an error") {
-    auto keyboard = op::make_device("keyboard");
+    auto keyboard = op::make_device(armada::config::Device::keyboard);
     REQUIRE(keyboard.ok());
     auto& device = *keyboard.value();
     for (int key : {'d', 'd', 'w', 'f', 'g', 'c'}) {
@@ -147,18 +147,14 @@ TEST_CASE("devices: the keyboard moves 1 cm a key and toggles clutch and gripper
     device.recentre();
     CHECK(device.poll({})->position.isZero());
 
-    auto simulated = op::make_device("simulated");
+    auto simulated = op::make_device(armada::config::Device::simulated);
     REQUIRE(simulated.ok());
     const auto no_scene = simulated.value()->poll({});
     REQUIRE_FALSE(no_scene.ok());
     CHECK_THAT(no_scene.error().message, Catch::Contains("no sim_state"));
 
-    const auto unknown = op::make_device("joystick");
-    REQUIRE_FALSE(unknown.ok());
-    CHECK_THAT(unknown.error().message, Catch::Contains("expected keyboard, spacemouse, simulated"));
-    const auto kinds = op::available_devices();
-    if (std::find(kinds.begin(), kinds.end(), "force_dimension") == kinds.end()) {
-        const auto haptic = op::make_device("force_dimension");
+    if (!op::device_available(armada::config::Device::force_dimension)) {
+        const auto haptic = op::make_device(armada::config::Device::force_dimension);
         REQUIRE_FALSE(haptic.ok());
         CHECK_THAT(haptic.error().message, Catch::Contains("no Force Dimension SDK"));
     }

@@ -45,7 +45,7 @@ struct Bench {
         armada::config::SimBackendSettings settings;
         settings.demos = dir;
         if (!policy_file.empty()) {
-            settings.policy = "torchscript";
+            settings.policy = armada::config::SimPolicy::torchscript;
             settings.policy_file = policy_file;
         }
         settings.seed = 7;
@@ -594,7 +594,7 @@ TEST_CASE("a robot whose policy file is not a policy is refused at start, naming
     const std::string dir = armada::test::scratch_dir("robot-bad-policy");
     std::ofstream(dir + "/policy.pt") << "not a policy";
     armada::config::SimBackendSettings settings;
-    settings.policy = "torchscript";
+    settings.policy = armada::config::SimPolicy::torchscript;
     settings.policy_file = dir + "/policy.pt";
     auto backend = robot::SimBackend::create("pick_place", settings, 64, 64);
     REQUIRE(backend.ok());

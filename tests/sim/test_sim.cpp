@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "armada/sim/episodes.hpp"
+#include "process.hpp"
 
 namespace {
 
@@ -289,4 +290,39 @@ TEST_CASE("the scripted recovery controller finishes the task from a disturbed s
         }
         CHECK(recovered >= 5);
     }
+}
+
+TEST_CASE("a demonstrations folder yields its successful expert episodes, and only of one task") {
+    const std::string dir = armada::test::scratch_dir("sim-demonstrations");
+    std::filesystem::create_directories(dir + "/episodes");
+    const sim::Encoder encoder(16);
+    int successes = 0, samples = 0, longest = 0;
+    for (std::uint32_t n = 0; n < 3; ++n) {
+        const auto record = sim::run_expert_episode(sim::Task::push, 40 + n, encoder, sim::default_max_steps(sim::Task::push));
+        if (record.success) {
+            ++successes;
+            samples += record.steps();
+            longest = std::max(longest, record.steps());
+        }
+        REQUIRE(sim::write_episode(record, dir + "/episodes/episode_000" + std::to_string(n) + ".json").ok());
+    }
+    REQUIRE(successes > 0);
+    // A policy rollout beside them is no demonstration.
+    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::push, 2, encoder), 1);
+    const auto rollout = sim::run_policy_episode(sim::Task::push, 9, policy, {}, encoder, 20);
+    REQUIRE(sim::write_episode(rollout, dir + "/episodes/episode_0009.json").ok());
+
+    auto set = sim::read_demonstrations(dir);
+    REQUIRE(set.ok());
+    CHECK(set->task == sim::Task::push);
+    CHECK(static_cast<int>(set->demonstrations.size()) == successes);
+    CHECK(set->samples == samples);
+    CHECK(set->longest == longest);
+
+    auto other_task = sim::read_demonstrations(dir, sim::Task::pick_place);
+    REQUIRE(!other_task.ok());
+    CHECK_THAT(other_task.error().message, Catch::Contains("holds push episodes, not only pick_place"));
+    auto none = sim::read_demonstrations(dir + "/missing");
+    REQUIRE(!none.ok());
+    CHECK_THAT(none.error().message, Catch::Contains("has no episodes/ folder"));
 }

@@ -6,6 +6,10 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "armada/config/dispatch_config.hpp"
+#include "armada/config/float_config.hpp"
+#include "armada/config/operator_config.hpp"
+#include "armada/config/robot_config.hpp"
 #include "armada/config/service_config.hpp"
 #include "process.hpp"
 
@@ -219,4 +223,29 @@ TEST_CASE("ARMADA_DOMAIN_ID and ARMADA_DDS_PROFILE override the file, and bad va
     CHECK(bad.error().message ==
           "environment variable ARMADA_DOMAIN_ID: must be an integer between 0 and 232, got "
           "'forty'");
+}
+
+TEST_CASE("choices are parsed into their enums at load, and an unknown one names every choice") {
+    auto dispatch = config::load_dispatch_config(write_yaml("dispatch-policy", "policy: fleet_dagger\n"));
+    REQUIRE(dispatch.ok());
+    CHECK(dispatch->policy == config::DispatchPolicy::fleet_dagger);
+    auto operator_config = config::load_operator_config(write_yaml(
+        "operator-choices", "operator_id: op1\ndevice: keyboard\nsimulated_behaviour: hold\nverdict: false_alarm\n"));
+    REQUIRE(operator_config.ok());
+    CHECK(operator_config->device == config::Device::keyboard);
+    CHECK(operator_config->simulated_behaviour == config::SimulatedBehaviour::hold);
+    CHECK(operator_config->verdict == config::ReleaseVerdict::false_alarm);
+    auto float_config = config::load_float_config(write_yaml(
+        "float-choices", "detectors:\n  - {name: s, kind: stac, expert_selection: balanced_argmin, precision: reference}\n"));
+    REQUIRE(float_config.ok());
+    CHECK(float_config->detectors.at(0).kind == config::DetectorKind::stac);
+    CHECK(float_config->detectors.at(0).expert_selection == config::ExpertSelection::balanced_argmin);
+    CHECK(float_config->detectors.at(0).precision == config::Precision::reference);
+
+    const std::string path = write_yaml("dispatch-lifo", "policy: lifo\n");
+    auto unknown = config::load_dispatch_config(path);
+    REQUIRE_FALSE(unknown.ok());
+    CHECK(unknown.error().message ==
+          path + ":1:9: policy: must be one of fifo, margin, ageing, fleet_dagger, got 'lifo'");
+    CHECK(unknown.error().kind == armada::ErrorKind::config);
 }

@@ -13,7 +13,8 @@
 #include "armada/common/logging.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/common/systemd.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/dispatch_config.hpp"
+#include "armada/config/operator_config.hpp"
 #include "armada/dispatch/dispatch_service.hpp"
 #include "armada/operator/operator_console.hpp"
 #include "armada/operator/simulated_operator.hpp"
@@ -29,7 +30,7 @@ struct DispatchArgs {
     DdsOverrides dds;
     std::optional<std::string> dispatcher_id;
     std::optional<std::string> standby_for;
-    std::optional<std::string> policy;
+    std::optional<config::DispatchPolicy> policy;
     std::optional<int> strength;
     bool json = false;
 };
@@ -88,13 +89,13 @@ struct OperatorArgs {
     bool simulated = false;
     std::optional<std::string> operator_id;
     std::optional<std::vector<std::string>> tasks;
-    std::optional<std::string> behaviour;
+    std::optional<config::SimulatedBehaviour> behaviour;
     std::optional<double> hold_s;
-    std::optional<std::string> verdict;
+    std::optional<config::ReleaseVerdict> verdict;
     std::optional<int> hand_back_after;
     std::optional<double> judgement_error;
     std::optional<std::uint32_t> judgement_seed;
-    std::optional<std::string> device;
+    std::optional<config::Device> device;
     DdsOverrides dds;
     bool json = false;
 };
@@ -113,7 +114,7 @@ int run_console(const config::OperatorConfig& config) {
         return exit_runtime_failure;
     }
     spdlog::info("operator console '{}' on domain {} (display {}), device {}", config.operator_id,
-                 config.common.dds.domain_id, display, config.device);
+                 config.common.dds.domain_id, display, config::name_of(config::devices, config.device));
     console.value()->run([] { return Shutdown::requested(); });
     return exit_success;
 }
@@ -153,9 +154,10 @@ int run_operator(const OperatorArgs& args) {
         spdlog::error("{}", simulated.error().message);
         return exit_runtime_failure;
     }
-    if (config.simulated_behaviour == "hold") {
+    if (config.simulated_behaviour == config::SimulatedBehaviour::hold) {
         spdlog::info("simulated operator '{}' on domain {}: holds each robot {} s, verdict {}",
-                     config.operator_id, config.common.dds.domain_id, config.hold_time_s, config.verdict);
+                     config.operator_id, config.common.dds.domain_id, config.hold_time_s,
+                     config::name_of(config::release_verdicts, config.verdict));
     } else {
         spdlog::info("simulated operator '{}' on domain {}: teleoperates each robot it is assigned{}",
                      config.operator_id, config.common.dds.domain_id,
@@ -196,8 +198,7 @@ void add_dispatch_command(CLI::App& app, Run& run) {
     command->add_option("--id", args->dispatcher_id, "Dispatcher id (overrides dispatcher_id)");
     command->add_option("--standby-for", args->standby_for,
                         "Run as hot standby for this dispatcher id (overrides standby_for)");
-    command->add_option("--policy", args->policy, "fifo, margin, ageing or fleet_dagger")
-        ->check(CLI::IsMember({"fifo", "margin", "ageing", "fleet_dagger"}));
+    add_choice(*command, "--policy", args->policy, config::dispatch_policies, "How waiting requests are ranked");
     command->add_option("--strength", args->strength, "Ownership strength of the assignments")
         ->check(CLI::Range(0, 1000000));
     command->add_flag("--json", args->json, "Print the summary at exit as JSON");
@@ -211,20 +212,17 @@ void add_operator_command(CLI::App& app, Run& run) {
     command->add_option("--config", args->config_file, "Operator configuration (config/operator.yaml)")
         ->check(CLI::ExistingFile);
     command->add_flag("--headless", args->headless, "No window (with --simulated)");
-    command->add_option("--device", args->device, "Teleoperation device (overrides device)")
-        ->check(CLI::IsMember({"keyboard", "spacemouse", "simulated", "force_dimension"}));
+    add_choice(*command, "--device", args->device, config::devices, "Teleoperation device (overrides device)");
     command->add_flag("--simulated", args->simulated,
                       "A simulated operator: accepts assignments and teleoperates (or holds) the robot");
     command->add_option("--id", args->operator_id, "Operator id (overrides operator_id)");
     command->add_option("--tasks", args->tasks, "Tasks served (overrides tasks; none: every task)");
-    command->add_option("--behaviour", args->behaviour,
-                        "teleop: steer the arm until the task is done; hold: hold the robot --hold "
-                        "seconds, then release it with --verdict")
-        ->check(CLI::IsMember({"teleop", "hold"}));
+    add_choice(*command, "--behaviour", args->behaviour, config::simulated_behaviours,
+               "teleop steers the arm until the task is done; hold holds the robot --hold seconds, then "
+               "releases it with --verdict");
     command->add_option("--hold", args->hold_s, "hold: seconds spent per intervention")
         ->check(CLI::Range(0.0, 3600.0));
-    command->add_option("--verdict", args->verdict, "hold: verdict given at release")
-        ->check(CLI::IsMember({"success", "failure", "false_alarm", "discarded"}));
+    add_choice(*command, "--verdict", args->verdict, config::release_verdicts, "hold: verdict given at release");
     command->add_option("--hand-back-after", args->hand_back_after,
                         "teleop: hand the robot back to its policy after this many steps")
         ->check(CLI::Range(0, 100000));

@@ -13,18 +13,18 @@
 
 #include "armada/common/process.hpp"
 #include "armada/common/shutdown.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/common_settings.hpp"
 #include "armada/dds/profiles.hpp"
 #include "armada/dds/self_check.hpp"
 #include "commands.hpp"
+#include "service_options.hpp"
 
 namespace armada::cli {
 
 namespace {
 
 struct DoctorArgs {
-    std::optional<int> domain_id;
-    std::optional<std::string> profile;
+    DdsOverrides dds;
     double timeout_s = 20.0;
     std::string role = "both";
     bool json = false;
@@ -88,11 +88,7 @@ void add_doctor_command(CLI::App& app, Run& run) {
     auto* command = app.add_subcommand(
         "doctor", "Check DDS on this host: exchange every topic type between two processes");
     auto args = std::make_shared<DoctorArgs>();
-    command->add_option("--domain", args->domain_id, "DDS domain id (default: ARMADA_DOMAIN_ID or 0)")
-        ->check(CLI::Range(0, 232));
-    command->add_option("--profile", args->profile,
-                        "loopback, lan, discovery-client or an XML file (default: "
-                        "ARMADA_DDS_PROFILE or loopback)");
+    args->dds.add_to(*command, environment_defaults);
     command->add_option("--timeout", args->timeout_s, "Seconds to wait for every topic")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
@@ -102,17 +98,12 @@ void add_doctor_command(CLI::App& app, Run& run) {
     command->add_flag("--json", args->json, "Print the report as JSON");
     command->callback([&run, args] {
         run = [args] {
-            config::DdsSettings dds;
-            if (auto env = config::apply_environment(dds); !env) {
-                spdlog::error("{}", env.error().message);
+            auto settings = args->dds.settings();
+            if (!settings) {
+                spdlog::error("{}", settings.error().message);
                 return exit_usage_error;
             }
-            dds.domain_id = args->domain_id.value_or(dds.domain_id);
-            dds.profile = args->profile.value_or(dds.profile);
-            if (auto profile = dds::resolve_profile(dds.profile); !profile) {
-                spdlog::error("--profile: {}", profile.error().message);
-                return exit_usage_error;
-            }
+            const config::DdsSettings& dds = settings.value();
             Shutdown::install();
             const auto timeout = std::chrono::milliseconds(static_cast<long>(args->timeout_s * 1000));
             dds::ParticipantOptions options{dds.domain_id, dds.profile, "armada-doctor-" + args->role};

@@ -15,7 +15,7 @@
 #include "armada/common/logging.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/common/systemd.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/float_config.hpp"
 #include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/float/npy.hpp"
@@ -101,15 +101,12 @@ int run_feed(const FeedArgs& args) {
         spdlog::error("--rollout: {}", rollout.error().message);
         return exit_usage_error;
     }
-    config::DdsSettings dds;
-    if (auto env = config::apply_environment(dds); !env) {
-        spdlog::error("{}", env.error().message);
+    auto settings = args.dds.settings();
+    if (!settings) {
+        spdlog::error("{}", settings.error().message);
         return exit_usage_error;
     }
-    if (auto applied = args.dds.apply(dds); !applied) {
-        spdlog::error("{}", applied.error().message);
-        return exit_usage_error;
-    }
+    const config::DdsSettings& dds = settings.value();
     Shutdown::install();
     auto participant = dds::Participant::create(
         {dds.domain_id, dds.profile, "armada float feed " + args.robot_id, nullptr});
@@ -245,7 +242,7 @@ void add_float_feed(CLI::App& parent, Run& run) {
     feed->add_flag("--linger", args->linger,
                    "Stay until interrupted, keeping the durable history for a restarted service");
     feed->add_flag("--json", args->json, "Print the summary as JSON");
-    args->dds.add_to(*feed);
+    args->dds.add_to(*feed, environment_defaults);
     feed->callback([&run, args] { run = [args] { return run_feed(*args); }; });
 }
 

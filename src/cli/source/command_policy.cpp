@@ -175,8 +175,7 @@ int run_eval(const EvalArgs& args) {
         const auto record = sim::run_policy_episode(*task, seed, learned, failures, unused, max_steps);
         successes += record.success ? 1 : 0;
         steps += record.steps();
-        ++outcomes[record.success ? "success"
-                                  : (record.failure == sim::FailureMode::none ? "policy" : sim::failure_mode_name(record.failure))];
+        ++outcomes[sim::outcome_name(record)];
         progress.update(n + 1);
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();

@@ -9,7 +9,7 @@
 #include "armada/common/logging.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/common/systemd.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/record_config.hpp"
 #include "armada/record/recorder.hpp"
 #include "commands.hpp"
 #include "service_options.hpp"

@@ -12,7 +12,7 @@
 #include "armada/common/logging.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/common/systemd.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/robot_config.hpp"
 #include "armada/robot/robot_node.hpp"
 #include "commands.hpp"
 #include "service_options.hpp"
@@ -65,32 +65,21 @@ nlohmann::json summary_json(const config::RobotConfig& config, const robot::Robo
 }
 
 int run_robot(const RobotArgs& args) {
-    config::RobotConfig config;
-    if (!args.config_file.empty()) {
-        auto loaded = load_service_config<config::RobotConfig>(args.config_file, config::load_robot_config,
-                                                               args.dds);
-        if (!loaded) {
-            spdlog::error("{}", loaded.error().message);
-            return exit_usage_error;
-        }
-        config = std::move(loaded).value();
-    } else {
+    auto loaded = load_service_config<config::RobotConfig>(args.config_file, config::load_robot_config, args.dds);
+    if (!loaded) {
+        spdlog::error("{}", loaded.error().message);
+        return exit_usage_error;
+    }
+    config::RobotConfig config = std::move(loaded).value();
+    if (args.config_file.empty()) {
         config.data_dir.clear();  // no store unless asked for (--data-dir)
-        if (auto env = config::apply_environment(config.common.dds); !env) {
-            spdlog::error("{}", env.error().message);
-            return exit_usage_error;
-        }
-        if (auto applied = args.dds.apply(config.common.dds); !applied) {
-            spdlog::error("{}", applied.error().message);
-            return exit_usage_error;
-        }
     }
     config.robot_id = args.robot_id.value_or(config.robot_id);
     config.task = args.task.value_or(config.task);
     config.policy_version = args.policy_version.value_or(config.policy_version);
     config.sim.demos = args.demos.value_or(config.sim.demos);
     if (args.policy_file) {
-        config.sim.policy = "torchscript";
+        config.sim.policy = config::SimPolicy::torchscript;
         config.sim.policy_file = *args.policy_file;
     }
     config.sim.seed = args.seed.value_or(config.sim.seed);

@@ -14,10 +14,9 @@
 #include <optional>
 
 #include "armada/float/calibration.hpp"
-#include "armada/float/detector_run.hpp"
-#include "armada/float/npy.hpp"
 #include "armada/common/detection_counts.hpp"
 #include "armada/common/shutdown.hpp"
+#include "armada/experiment/saved_rollouts.hpp"
 #include "armada/operator/reviewer.hpp"
 #include "armada/operator/supervisor.hpp"
 #include "armada/policy/policy_cache.hpp"
@@ -60,17 +59,6 @@ Result<sim::Encoder> make_encoder(const SimArgs& args) {
         return sim::Encoder(args.dimension);
     }
     return sim::Encoder::from_onnx(args.encoder);
-}
-
-Result<void> write_embeddings(const sim::EpisodeRecord& record, const std::string& path) {
-    float_core::EmbeddingMatrix matrix(static_cast<Eigen::Index>(record.embeddings.size()),
-                                       static_cast<Eigen::Index>(record.embeddings.front().size()));
-    for (std::size_t t = 0; t < record.embeddings.size(); ++t) {
-        for (std::size_t k = 0; k < record.embeddings[t].size(); ++k) {
-            matrix(static_cast<Eigen::Index>(t), static_cast<Eigen::Index>(k)) = record.embeddings[t][k];
-        }
-    }
-    return float_core::write_npy(path, matrix);
 }
 
 Result<void> prepare_output(const std::string& dir) {
@@ -127,7 +115,7 @@ int run_demos(const SimArgs& args) {
         const std::string stem = fmt::format("{:04d}", n);
         auto written = sim::write_episode(record, fmt::format("{}/episodes/episode_{}.json", args.output, stem));
         if (written) {
-            written = write_embeddings(record, fmt::format("{}/experts/demo_{}.npy", args.output, stem));
+            written = experiment::write_embeddings(record, fmt::format("{}/experts/demo_{}.npy", args.output, stem));
         }
         if (!written) {
             spdlog::error("{}", written.error().message);
@@ -164,18 +152,10 @@ Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> rollout_policy(con
     int longest = 0;
     std::vector<sim::Demonstration> demonstrations;
     if (!args.demos.empty()) {
-        auto demos = sim::read_episodes(args.demos + "/episodes");
+        auto demos = sim::read_demonstrations(args.demos, task);
         if (!demos) return Error{fmt::format("--demos: {}", demos.error().message)};
-        for (const auto& record : demos.value()) {
-            if (record.task != task) {
-                return Error{fmt::format("--demos: {} holds {} demonstrations, not {}", args.demos,
-                                         sim::task_name(record.task), args.task)};
-            }
-            if (record.success) {
-                demonstrations.push_back(record.demonstration);
-                longest = std::max(longest, record.steps());
-            }
-        }
+        longest = demos->longest;
+        demonstrations = std::move(demos->demonstrations);
     }
     const int max_steps = args.max_steps > 0 ? args.max_steps : (longest > 0 ? longest : sim::default_max_steps(task));
     if (!args.policy.empty()) {
@@ -187,8 +167,7 @@ Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> rollout_policy(con
                          max_steps};
     }
     if (demonstrations.empty()) {
-        return Error{fmt::format("--demos: {} has no successful demonstration to imitate (or give --policy)",
-                                 args.demos.empty() ? "(none given)" : args.demos)};
+        return Error{"--demos: a `armada sim demos` folder to imitate is needed (or give --policy)"};
     }
     return std::pair{std::unique_ptr<sim::ImitationPolicy>(
                          std::make_unique<sim::NearestNeighbourPolicy>(std::move(demonstrations), args.seed)),
@@ -231,12 +210,12 @@ int run_rollouts(const SimArgs& args) {
                                                     *encoder, max_steps);
         successes += record.success ? 1 : 0;
         if (!record.success) {
-            ++modes[record.failure == sim::FailureMode::none ? "policy" : sim::failure_mode_name(record.failure)];
+            ++modes[sim::outcome_name(record)];
         }
         const std::string stem = fmt::format("{}/episode_{:04d}", args.output, n);
         auto written = sim::write_episode(record, stem + ".json");
         if (written) {
-            written = write_embeddings(record, stem + ".npy");
+            written = experiment::write_embeddings(record, stem + ".npy");
         }
         if (!written) {
             spdlog::error("{}", written.error().message);
@@ -275,57 +254,6 @@ int run_render(const SimArgs& args) {
     return exit_success;
 }
 
-struct EpisodeOutcome {
-    bool success = false;
-    int failure_step = -1;
-    int steps = 0;
-    std::optional<int> alert_step;
-    std::string mode;
-};
-
-// FLOAT over every rollout of a folder: final index and alert per episode.
-Result<std::vector<EpisodeOutcome>> run_float(const std::string& folder,
-                                              const std::shared_ptr<const float_core::ExpertLibrary>& library,
-                                              std::optional<double> threshold, std::vector<double>* final_indices) {
-    auto records = sim::read_episodes(folder);
-    if (!records) {
-        return records.error();
-    }
-    std::vector<EpisodeOutcome> outcomes;
-    for (const auto& record : records.value()) {
-        const std::string npy = fs::path(record.source).replace_extension(".npy").string();
-        auto embeddings = float_core::read_npy(npy);
-        if (!embeddings) {
-            return embeddings.error();
-        }
-        float_core::DetectorRun detector({}, library);
-        detector.set_threshold(threshold);
-        const float_core::EmbeddingMatrix steps = embeddings->cast<float>();
-        double last = 0.0;
-        for (Eigen::Index t = 0; t < steps.rows(); ++t) {
-            auto decision = detector.step({float_core::embedding_row(steps, t), std::nullopt});
-            if (!decision) {
-                return Error{fmt::format("{}: {}", folder, decision.error().message)};
-            }
-            last = (**decision).reading.index;
-        }
-        if (final_indices != nullptr && record.success) {
-            final_indices->push_back(last);
-        }
-        EpisodeOutcome outcome;
-        outcome.success = record.success;
-        outcome.failure_step = record.failure_step;
-        outcome.steps = record.steps();
-        outcome.mode = record.success ? "success"
-                                      : (record.failure == sim::FailureMode::none ? "policy" : sim::failure_mode_name(record.failure));
-        if (detector.alert()) {
-            outcome.alert_step = detector.alert()->step;
-        }
-        outcomes.push_back(outcome);
-    }
-    return outcomes;
-}
-
 struct EvaluateArgs {
     std::string demos;
     std::string calibration;
@@ -343,59 +271,41 @@ int run_evaluate(const EvaluateArgs& args) {
         return exit_usage_error;
     }
     const auto shared = std::make_shared<const float_core::ExpertLibrary>(std::move(library).value());
-    std::vector<double> calibration_set;
-    auto calibration = run_float(args.calibration, shared, std::nullopt, &calibration_set);
+    auto calibration = experiment::score_rollouts(args.calibration, shared, std::nullopt);
     if (!calibration) {
         spdlog::error("--calibration: {}", calibration.error().message);
         return exit_usage_error;
     }
+    const std::vector<double> calibration_set = experiment::success_indices(calibration.value());
     if (calibration_set.empty()) {
         spdlog::error("--calibration: {} has no successful rollout to calibrate on", args.calibration);
         return exit_usage_error;
     }
     const double threshold = float_core::percentile(calibration_set, 100.0 - args.delta);
-    auto outcomes = run_float(args.rollouts, shared, threshold, nullptr);
-    if (!outcomes) {
-        spdlog::error("--rollouts: {}", outcomes.error().message);
+    auto test = experiment::score_rollouts(args.rollouts, shared, threshold);
+    if (!test) {
+        spdlog::error("--rollouts: {}", test.error().message);
         return exit_usage_error;
     }
-    DetectionCounts counts;
-    SafeSteps safe;
-    std::map<std::string, int> mix;
-    for (const auto& o : outcomes.value()) {
-        ++mix[o.mode];
-        counts.add(!o.success, o.alert_step.has_value());
-        safe.add(o.success, o.steps, o.failure_step, o.alert_step.value_or(0));
-    }
-    const auto number = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
-    nlohmann::json out{{"episodes", outcomes->size()},
-                       {"success_rate", number(counts.success_rate())},
-                       {"threshold", threshold},
-                       {"delta", args.delta},
-                       {"calibration_successes", calibration_set.size()},
-                       {"tpr", number(counts.tpr())},
-                       {"tnr", number(counts.tnr())},
-                       {"accuracy", number(counts.accuracy())},
-                       {"weighted_accuracy", number(counts.weighted_accuracy())},
-                       {"sample_tnr", number(safe.tnr())},
-                       {"outcomes", mix}};
+    const auto evaluation = experiment::evaluate_rollouts(test.value(), threshold, args.delta, calibration_set.size());
     if (args.json) {
-        std::cout << out.dump(2) << '\n';
+        std::cout << experiment::to_json(evaluation).dump(2) << '\n';
         return exit_success;
     }
+    const auto& counts = evaluation.counts;
     const auto text = [](const std::optional<double>& v) { return v ? fmt::format("{:.2f}", *v) : std::string("n/a"); };
     const auto rate = [&](const Estimate& e, std::uint64_t part, std::uint64_t whole) {
         return e.value ? fmt::format("{:.2f} [{:.2f}, {:.2f}] ({}/{})", *e.value, e.low, e.high, part, whole)
                        : std::string("n/a (none)");
     };
     std::cout << fmt::format("{} episodes, success rate {}; threshold {:.4f} (delta {}, {} calibration successes)\n",
-                             outcomes->size(), text(counts.success_rate()), threshold, args.delta,
+                             evaluation.episodes, text(counts.success_rate()), threshold, args.delta,
                              calibration_set.size());
     std::cout << fmt::format("TPR {}  TNR {}\naccuracy {}  weighted accuracy {}  sample-level TNR {}\n",
                              rate(counts.tpr_interval(), counts.detected, counts.failures),
                              rate(counts.tnr_interval(), counts.quiet, counts.successes), text(counts.accuracy()),
-                             text(counts.weighted_accuracy()), text(safe.tnr()));
-    for (const auto& [mode, count] : mix) {
+                             text(counts.weighted_accuracy()), text(evaluation.safe.tnr()));
+    for (const auto& [mode, count] : evaluation.outcomes) {
         std::cout << fmt::format("  {:<16} {}\n", mode, count);
     }
     return exit_success;
@@ -421,18 +331,14 @@ int run_calibrate(const CalibrateArgs& args) {
         spdlog::error("--demos: {}", library.error().message);
         return exit_usage_error;
     }
-    auto records = sim::read_episodes(args.rollouts);
-    if (!records) {
-        spdlog::error("--rollouts: {}", records.error().message);
-        return exit_usage_error;
-    }
-    const std::string task = sim::task_name(records->front().task);
     const auto shared = std::make_shared<const float_core::ExpertLibrary>(std::move(library).value());
-    std::vector<double> successes;
-    if (auto run = run_float(args.rollouts, shared, std::nullopt, &successes); !run) {
-        spdlog::error("--rollouts: {}", run.error().message);
+    auto scored = experiment::score_rollouts(args.rollouts, shared, std::nullopt);
+    if (!scored) {
+        spdlog::error("--rollouts: {}", scored.error().message);
         return exit_usage_error;
     }
+    const std::string task = sim::task_name(scored->front().record.task);
+    const std::vector<double> successes = experiment::success_indices(scored.value());
     if (successes.empty()) {
         spdlog::error("--rollouts: {} has no successful rollout to calibrate on", args.rollouts);
         return exit_usage_error;
@@ -486,14 +392,12 @@ struct SuperviseArgs {
 
 // The DDS settings of a simulated person's process: the environment, then the flags.
 bool configure_dds(config::DdsSettings& dds, const DdsOverrides& overrides) {
-    if (auto env = config::apply_environment(dds); !env) {
-        spdlog::error("{}", env.error().message);
+    auto settings = overrides.settings();
+    if (!settings) {
+        spdlog::error("{}", settings.error().message);
         return false;
     }
-    if (auto applied = overrides.apply(dds); !applied) {
-        spdlog::error("{}", applied.error().message);
-        return false;
-    }
+    dds = std::move(settings).value();
     return true;
 }
 
@@ -646,7 +550,7 @@ void add_sim_command(CLI::App& app, Run& run) {
     supervise->add_option("--patience-steps", sup_args->options.patience_steps,
                           "Steps without progress that count as a failure")
         ->check(CLI::Range(1, 10000))->capture_default_str();
-    sup_args->dds.add_to(*supervise);
+    sup_args->dds.add_to(*supervise, environment_defaults);
     supervise->add_flag("--json", sup_args->json, "Print the counters at exit as JSON");
     supervise->callback([&run, sup_args] { run = [sup_args] { return run_supervise(*sup_args); }; });
 
@@ -659,7 +563,7 @@ void add_sim_command(CLI::App& app, Run& run) {
                        "Chance of calling a failure a success or the other way round")
         ->check(CLI::Range(0.0, 1.0))->capture_default_str();
     review->add_option("--seed", review_args->options.seed, "Seed of the misjudgements")->capture_default_str();
-    review_args->dds.add_to(*review);
+    review_args->dds.add_to(*review, environment_defaults);
     review->add_flag("--json", review_args->json, "Print the counters at exit as JSON");
     review->callback([&run, review_args] { run = [review_args] { return run_review(*review_args); }; });
 

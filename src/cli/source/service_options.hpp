@@ -11,21 +11,27 @@
 #include <string>
 
 #include "armada/common/result.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/common_settings.hpp"
+#include "armada/config/yaml_reader.hpp"
 #include "armada/dds/profiles.hpp"
 
 namespace armada::cli {
+
+// The defaults of a program that reads no configuration file.
+inline constexpr const char* environment_defaults = "ARMADA_DOMAIN_ID / ARMADA_DDS_PROFILE, else 0 / loopback";
 
 struct DdsOverrides {
     std::optional<int> domain_id;
     std::optional<std::string> profile;
 
-    void add_to(CLI::App& command) {
-        command.add_option("--domain", domain_id, "DDS domain id (overrides the configuration)")
+    // `defaults`: what applies without the flag (the configuration, or the environment).
+    void add_to(CLI::App& command, const std::string& defaults = "the configuration") {
+        command.add_option("--domain", domain_id, fmt::format("DDS domain id (default: {})", defaults))
             ->check(CLI::Range(0, 232));
         command.add_option("--profile", profile,
-                           "loopback, loopback-udp, lan, discovery-client or an XML file "
-                           "(overrides the configuration)");
+                           fmt::format("loopback, loopback-udp, lan, discovery-client or an XML file "
+                                       "(default: {})",
+                                       defaults));
     }
 
     // Command line over environment over file.
@@ -37,7 +43,30 @@ struct DdsOverrides {
         }
         return success();
     }
+
+    // A program without a configuration file: the environment, then the command line.
+    Result<config::DdsSettings> settings() const {
+        config::DdsSettings dds;
+        if (auto env = config::apply_environment(dds); !env) {
+            return env.error();
+        }
+        if (auto applied = apply(dds); !applied) {
+            return applied.error();
+        }
+        return dds;
+    }
 };
+
+// A flag whose value is one of a configuration enum's names.
+template <class E, std::size_t N>
+CLI::Option* add_choice(CLI::App& command, const std::string& flag, std::optional<E>& target,
+                        const std::array<config::Choice<E>, N>& choices, const std::string& description) {
+    return command
+        .add_option_function<std::string>(
+            flag, [&target, choices](const std::string& name) { target = config::parse_choice(choices, name); },
+            description)
+        ->check(CLI::IsMember(config::choice_names(choices)));
+}
 
 // The file's configuration, or the defaults with the environment applied;
 // then the command line's DDS settings.

@@ -88,6 +88,10 @@ Check<double> positive() {
 }
 
 Check<std::string> one_of(std::initializer_list<std::string_view> choices) {
+    return one_of(std::vector<std::string_view>(choices));
+}
+
+Check<std::string> one_of(const std::vector<std::string_view>& choices) {
     std::vector<std::string> options(choices.begin(), choices.end());
     return [options](const std::string& value) -> std::optional<std::string> {
         if (std::find(options.begin(), options.end(), value) != options.end()) {

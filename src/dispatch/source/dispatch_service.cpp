@@ -235,7 +235,7 @@ Result<void> DispatchService::Impl::start() {
     spdlog::info("dispatcher '{}' on domain {} ({}): policy {}, {}; collecting the durable state "
                  "for {} s",
                  config_.dispatcher_id, config_.common.dds.domain_id, config_.common.dds.profile,
-                 config_.policy,
+                 config::name_of(config::dispatch_policies, config_.policy),
                  config_.standby_for.empty()
                      ? fmt::format("primary (ownership strength {})", config_.ownership_strength)
                      : fmt::format("hot standby for '{}' (ownership strength {})",

@@ -12,11 +12,7 @@
 namespace armada::dispatch {
 
 Dispatcher::Dispatcher(DispatcherOptions options)
-    : options_(std::move(options)), policy_(make_policy(options_.policy, options_.ageing_per_s)) {
-    if (!policy_) {
-        policy_ = make_policy("fifo", 0.0);
-    }
-}
+    : options_(std::move(options)), policy_(make_policy(options_.policy, options_.ageing_per_s)) {}
 
 bool Dispatcher::admissible(const msg::InterventionRequest& r, std::string& why) const {
     if (r.robot_id().size() == 0) {

@@ -66,12 +66,14 @@ public:
 
 }  // namespace
 
-std::unique_ptr<PriorityPolicy> make_policy(std::string_view name, double ageing_per_s) {
-    if (name == "fifo") return std::make_unique<Fifo>();
-    if (name == "margin") return std::make_unique<Margin>();
-    if (name == "ageing") return std::make_unique<Ageing>(ageing_per_s);
-    if (name == "fleet_dagger") return std::make_unique<FleetDagger>();
-    return nullptr;
+std::unique_ptr<PriorityPolicy> make_policy(config::DispatchPolicy policy, double ageing_per_s) {
+    switch (policy) {
+        case config::DispatchPolicy::fifo: return std::make_unique<Fifo>();
+        case config::DispatchPolicy::margin: return std::make_unique<Margin>();
+        case config::DispatchPolicy::ageing: return std::make_unique<Ageing>(ageing_per_s);
+        case config::DispatchPolicy::fleet_dagger: return std::make_unique<FleetDagger>();
+    }
+    return std::make_unique<Fifo>();
 }
 
 }  // namespace armada::dispatch

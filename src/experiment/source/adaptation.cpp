@@ -45,31 +45,14 @@ struct RoundPolicy {
     std::vector<std::string> data;   // learned: its training data
 };
 
-struct NeighbourData {
-    std::vector<sim::Demonstration> demos;
-    int samples = 0;
-};
-
-Result<NeighbourData> load_demonstrations(const std::string& folder) {
-    auto records = sim::read_episodes(folder + "/episodes");
-    if (!records) return records.error();
-    NeighbourData p;
-    for (auto& r : records.value()) {
-        if (!r.expert || !r.success) continue;
-        p.samples += r.steps();
-        p.demos.push_back(std::move(r.demonstration));
-    }
-    if (p.demos.empty()) return Error{fmt::format("{}: no demonstration", folder)};
-    return p;
-}
-
 // The round's policy as the offline evaluation runs it, and how many samples it learned from.
 Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> instantiate(const RoundPolicy& p) {
     if (p.file.empty()) {
-        auto loaded = load_demonstrations(p.folder);
+        auto loaded = sim::read_demonstrations(p.folder);
         if (!loaded) return loaded.error();
         const int samples = loaded->samples;
-        return std::pair{std::unique_ptr<sim::ImitationPolicy>(std::make_unique<sim::NearestNeighbourPolicy>(std::move(loaded->demos), 1)),
+        return std::pair{std::unique_ptr<sim::ImitationPolicy>(
+                             std::make_unique<sim::NearestNeighbourPolicy>(std::move(loaded->demonstrations), 1)),
                          samples};
     }
     auto model = policy::VisuomotorPolicy::load(p.file);
@@ -133,10 +116,9 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
             !made) {
             return made.error();
         }
-        auto base_demos = load_demonstrations(base.string());
+        auto base_demos = sim::read_demonstrations(base.string());
         if (!base_demos) return base_demos.error();
-        int longest = 0;
-        for (const auto& d : base_demos->demos) longest = std::max(longest, static_cast<int>(d.size()));
+        const int longest = base_demos->longest;
         RoundPolicy initial{base.string(), "", {}};
         if (learned) {
             policy::ScriptedPolicyRequest request;

@@ -69,8 +69,7 @@ Result<ScoredEpisode> score(const sim::EpisodeRecord& record, const Library& lib
     scored.success = record.success;
     scored.steps = record.steps();
     scored.failure_step = record.failure_step;
-    scored.outcome = record.success ? "success"
-                                    : (record.failure == sim::FailureMode::none ? "policy" : sim::failure_mode_name(record.failure));
+    scored.outcome = sim::outcome_name(record);
     for (const auto kind : kinds) {
         auto series = index_series(kind, library, record.embeddings, record, true);
         if (!series) return series.error();

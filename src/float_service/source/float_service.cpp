@@ -35,8 +35,11 @@ std::vector<fc::DetectorSpec> detector_specs(const config::FloatServiceConfig& c
     for (const auto& d : config.detectors) {
         fc::DetectorSpec spec;
         spec.name = d.name;
-        const auto kind = fc::parse_detector_kind(d.kind);  // validated at load
-        spec.kind = kind ? kind.value() : fc::DetectorKind::float_ot;
+        switch (d.kind) {
+            case config::DetectorKind::float_ot: spec.kind = fc::DetectorKind::float_ot; break;
+            case config::DetectorKind::stac: spec.kind = fc::DetectorKind::stac; break;
+            case config::DetectorKind::nearest_neighbour: spec.kind = fc::DetectorKind::nearest_neighbour; break;
+        }
         spec.rewind_ratio = d.rewind_ratio;
         auto& o = spec.float_options;
         o.sinkhorn.epsilon = d.epsilon;
@@ -44,9 +47,9 @@ std::vector<fc::DetectorSpec> detector_specs(const config::FloatServiceConfig& c
         o.sinkhorn.tolerance = d.tolerance;
         o.fast_tolerance = d.fast_tolerance;
         o.budget = std::chrono::microseconds(static_cast<std::int64_t>(d.budget_ms * 1000.0));
-        o.selection = d.expert_selection == "min" ? fc::ExpertSelection::minimum
-                                                  : fc::ExpertSelection::balanced_argmin;
-        o.precision = d.precision == "reference" ? fc::Precision::reference : fc::Precision::fast;
+        o.selection = d.expert_selection == config::ExpertSelection::minimum ? fc::ExpertSelection::minimum
+                                                                             : fc::ExpertSelection::balanced_argmin;
+        o.precision = d.precision == config::Precision::reference ? fc::Precision::reference : fc::Precision::fast;
         o.stride = d.stride;
         specs.push_back(std::move(spec));
     }

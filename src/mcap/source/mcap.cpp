@@ -132,9 +132,6 @@ struct In {
 // ---------------------------------------------------------------- writing
 
 Result<Writer> Writer::open(const std::string& path, WriterOptions options) {
-    if (options.compression != "zstd" && options.compression != "none") {
-        return Error{fmt::format("{}: unknown compression '{}' (zstd or none)", path, options.compression)};
-    }
     Writer w;
     w.path_ = path;
     w.options_ = std::move(options);
@@ -256,7 +253,7 @@ Result<void> Writer::write_chunk() {
         return success();
     }
     std::string payload = chunk_;
-    if (options_.compression == "zstd") {
+    if (options_.compression == Compression::zstd) {
         payload.resize(ZSTD_compressBound(chunk_.size()));
         const std::size_t n = ZSTD_compress(payload.data(), payload.size(), chunk_.data(), chunk_.size(),
                                             options_.zstd_level);
@@ -270,7 +267,7 @@ Result<void> Writer::write_chunk() {
     content.integer(chunk_end_);
     content.integer<std::uint64_t>(chunk_.size());
     content.integer<std::uint32_t>(crc32_of(chunk_));
-    content.string(options_.compression == "zstd" ? "zstd" : "");
+    content.string(options_.compression == Compression::zstd ? "zstd" : "");
     content.integer<std::uint64_t>(payload.size());
     content.bytes += payload;
     ChunkIndex index{chunk_start_, chunk_end_, offset_, 0, {}, 0, payload.size(), chunk_.size()};
@@ -369,7 +366,7 @@ Result<Statistics> Writer::close() {
         c.integer(ci.chunk_length);
         c.offset_map(ci.index_offsets);
         c.integer(ci.index_length);
-        c.string(options_.compression == "zstd" ? "zstd" : "");
+        c.string(options_.compression == Compression::zstd ? "zstd" : "");
         c.integer(ci.compressed_size);
         c.integer(ci.uncompressed_size);
         chunks += record(op_chunk_index, c.bytes);

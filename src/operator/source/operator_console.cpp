@@ -268,7 +268,7 @@ bool OperatorConsole::Impl::handle_key(int key) {
 ConsoleStatus OperatorConsole::Impl::status() const {
     ConsoleStatus s;
     s.operator_id = config_.operator_id;
-    s.device = device_ ? device_->name() : config_.device;
+    s.device = device_ ? device_->name() : std::string(config::name_of(config::devices, config_.device));
     s.session = agent_->session();
     s.taking_over = s.session && agent_->taken_over();
     s.now_ns = now_ns();

@@ -202,7 +202,7 @@ void SimulatedOperator::Impl::run(const std::function<bool()>& stop) {
         if (!session || !work_) {
             continue;
         }
-        if (config_.simulated_behaviour == "hold") {
+        if (config_.simulated_behaviour == config::SimulatedBehaviour::hold) {
             work_hold(now);
         } else {
             work_teleop(*session, now);
@@ -210,12 +210,26 @@ void SimulatedOperator::Impl::run(const std::function<bool()>& stop) {
     }
 }
 
+namespace {
+
+msg::Verdict release_verdict(config::ReleaseVerdict verdict) {
+    switch (verdict) {
+        case config::ReleaseVerdict::success: return msg::VERDICT_SUCCESS;
+        case config::ReleaseVerdict::failure: return msg::VERDICT_FAILURE;
+        case config::ReleaseVerdict::false_alarm: return msg::VERDICT_FALSE_ALARM;
+        case config::ReleaseVerdict::discarded: return msg::VERDICT_DISCARDED;
+    }
+    return msg::VERDICT_SUCCESS;
+}
+
+}  // namespace
+
 // Queue tests without robot nodes: the work takes hold_time_s.
 void SimulatedOperator::Impl::work_hold(std::int64_t now) {
     if (static_cast<double>(now - work_->started_ns) / 1e9 < config_.hold_time_s) {
         return;
     }
-    end(session_.release(dds::parse_verdict(config_.verdict).value_or(msg::VERDICT_SUCCESS), now),
+    end(session_.release(release_verdict(config_.verdict), now),
         &SimulatedOperatorCounters::accepted, now);
 }
 

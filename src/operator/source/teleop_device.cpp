@@ -140,27 +140,28 @@ private:
 
 }  // namespace
 
-Result<std::unique_ptr<TeleopDevice>> make_device(const std::string& kind) {
-    if (kind == "keyboard") return std::unique_ptr<TeleopDevice>(new KeyboardDevice());
-    if (kind == "simulated") return std::unique_ptr<TeleopDevice>(new SimulatedDevice());
-    if (kind == "spacemouse") return SpaceMouseDevice::open();
-    if (kind == "force_dimension") {
+Result<std::unique_ptr<TeleopDevice>> make_device(config::Device kind) {
+    switch (kind) {
+        case config::Device::keyboard: return std::unique_ptr<TeleopDevice>(new KeyboardDevice());
+        case config::Device::simulated: return std::unique_ptr<TeleopDevice>(new SimulatedDevice());
+        case config::Device::spacemouse: return SpaceMouseDevice::open();
+        case config::Device::force_dimension:
 #ifdef ARMADA_HAVE_DHD
-        return ForceDimensionDevice::open();
+            return ForceDimensionDevice::open();
 #else
-        return Error{"device force_dimension: this build has no Force Dimension SDK (install it and "
-                     "rebuild; CMake looks for dhdc.h and libdhd)"};
+            return Error{"device force_dimension: this build has no Force Dimension SDK (install it and "
+                         "rebuild; CMake looks for dhdc.h and libdhd)"};
 #endif
     }
-    return Error{fmt::format("device '{}': unknown (expected {})", kind, fmt::join(available_devices(), ", "))};
+    return Error{"device: unknown kind"};
 }
 
-std::vector<std::string> available_devices() {
-    std::vector<std::string> kinds{"keyboard", "spacemouse", "simulated"};
+bool device_available(config::Device kind) {
 #ifdef ARMADA_HAVE_DHD
-    kinds.emplace_back("force_dimension");
+    return true;
+#else
+    return kind != config::Device::force_dimension;
 #endif
-    return kinds;
 }
 
 msg::TeleopCommand teleop_command(const msg::Assignment& session, const std::string& operator_id,

@@ -240,7 +240,8 @@ bool Recorder::Impl::open_file() {
     const std::string path =
         (std::filesystem::path(config_.output_dir) / fmt::format("armada_{}_{}.mcap", stamp, file_number_++)).string();
     mcap::WriterOptions options;
-    options.compression = config_.compression;
+    options.compression =
+        config_.compression == config::Compression::zstd ? mcap::Compression::zstd : mcap::Compression::none;
     options.chunk_size = static_cast<std::size_t>(config_.chunk_size_kb) * 1024;
     auto opened = mcap::Writer::open(path, options);
     if (!opened) {

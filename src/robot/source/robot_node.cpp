@@ -79,7 +79,7 @@ Result<void> RobotNode::Impl::start() {
     settings.robot_id = id;
     settings.task = config_.task;
     settings.policy_version = config_.policy_version;
-    settings.backend = config_.backend;
+    settings.backend = std::string(config::name_of(config::backends, config_.backend));
     settings.max_steps = config_.max_steps;
     settings.episodes = config_.episodes;
     settings.first_episode = config_.data_dir.empty() ? 0 : next_episode_number(config_.data_dir, id);
@@ -92,7 +92,7 @@ Result<void> RobotNode::Impl::start() {
     settings.reassign_after_ns = static_cast<std::int64_t>(config_.teleop_reassign_after_s * 1e9);
     settings.workspace_min = Vec3(config_.workspace.min[0], config_.workspace.min[1], config_.workspace.min[2]);
     settings.workspace_max = Vec3(config_.workspace.max[0], config_.workspace.max[1], config_.workspace.max[2]);
-    settings.publish_embeddings = config_.embeddings == "node";
+    settings.publish_embeddings = config_.embeddings == config::EmbeddingSource::node;
     settings.jpeg_quality = config_.jpeg_quality;
     settings.data_dir = config_.data_dir;
     settings.request_prefix = fmt::format("{}-{:x}", id, now_ns() / 1'000'000);

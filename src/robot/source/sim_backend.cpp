@@ -126,28 +126,12 @@ void SimBackend::scene_reset(int step) {
 namespace {
 
 Result<std::unique_ptr<sim::ImitationPolicy>> nearest_neighbour(const config::SimBackendSettings& settings) {
-    const std::string episodes = settings.demos + "/episodes";
-    std::error_code error;
-    if (!std::filesystem::is_directory(episodes, error)) {
-        return Error{fmt::format("sim.demos: {} has no episodes/ folder (make one with `armada sim "
-                                 "demos --output {}`)",
-                                 settings.demos, settings.demos)};
-    }
-    auto records = sim::read_episodes(episodes);
-    if (!records) {
-        return Error{fmt::format("sim.demos: {}", records.error().message)};
-    }
-    std::vector<sim::Demonstration> demos;
-    for (auto& record : records.value()) {
-        if (record.expert && record.success) {
-            demos.push_back(std::move(record.demonstration));
-        }
-    }
-    if (demos.empty()) {
-        return Error{fmt::format("sim.demos: {} holds no successful demonstration", episodes)};
+    auto demos = sim::read_demonstrations(settings.demos);
+    if (!demos) {
+        return Error{fmt::format("sim.demos: {}", demos.error().message)};
     }
     return std::unique_ptr<sim::ImitationPolicy>(
-        std::make_unique<sim::NearestNeighbourPolicy>(std::move(demos), settings.seed));
+        std::make_unique<sim::NearestNeighbourPolicy>(std::move(demos->demonstrations), settings.seed));
 }
 
 Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSettings& settings, int camera_width,
@@ -168,7 +152,7 @@ Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSe
 
 Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const config::SimBackendSettings& settings,
                                                      int camera_width, int camera_height) {
-    auto policy = settings.policy == "torchscript" ? learned(settings, camera_width, camera_height)
+    auto policy = settings.policy == config::SimPolicy::torchscript ? learned(settings, camera_width, camera_height)
                                                    : nearest_neighbour(settings);
     if (!policy) {
         return policy.error();

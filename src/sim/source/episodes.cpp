@@ -309,6 +309,41 @@ Result<std::vector<EpisodeRecord>> read_episodes(const std::string& folder) {
     return records;
 }
 
+Result<DemonstrationSet> read_demonstrations(const std::string& folder, std::optional<Task> task) {
+    const std::string episodes = folder + "/episodes";
+    std::error_code error;
+    if (!std::filesystem::is_directory(episodes, error)) {
+        return Error{fmt::format("{} has no episodes/ folder (make one with `armada sim demos --output {}`)",
+                                 folder, folder)};
+    }
+    auto records = read_episodes(episodes);
+    if (!records) {
+        return records.error();
+    }
+    DemonstrationSet set;
+    set.task = task.value_or(records->front().task);
+    for (auto& record : records.value()) {
+        if (record.task != set.task) {
+            return Error{fmt::format("{} holds {} episodes, not only {}", folder, task_name(record.task),
+                                     task_name(set.task))};
+        }
+        if (record.expert && record.success) {
+            set.samples += record.steps();
+            set.longest = std::max(set.longest, record.steps());
+            set.demonstrations.push_back(std::move(record.demonstration));
+        }
+    }
+    if (set.demonstrations.empty()) {
+        return Error{fmt::format("{} holds no successful demonstration", episodes)};
+    }
+    return set;
+}
+
+std::string outcome_name(const EpisodeRecord& record) {
+    if (record.success) return "success";
+    return record.failure == FailureMode::none ? "policy" : failure_mode_name(record.failure);
+}
+
 cv::Mat contact_sheet(const EpisodeRecord& record, int columns) {
     const auto states = replay(record);
     const int frames = std::min<int>(columns * 2, static_cast<int>(states.size()));

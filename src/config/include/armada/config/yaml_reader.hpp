@@ -6,6 +6,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <functional>
 #include <initializer_list>
 #include <memory>
@@ -49,9 +50,41 @@ Check<double> in_range(double low, double high);
 Check<int> in_range(int low, int high);
 Check<double> positive();
 Check<std::string> one_of(std::initializer_list<std::string_view> choices);
+Check<std::string> one_of(const std::vector<std::string_view>& choices);
 // Ids travel in bounded DDS strings (ID_MAX = 64): letters, digits, '_', '-', '.'.
 Check<std::string> identifier();
 Check<std::string> not_empty();
+
+// An enumeration's YAML spelling: configurations hold the enum, parsed at
+// load, never the string.
+template <class E>
+struct Choice {
+    std::string_view name;
+    E value;
+};
+
+template <class E, std::size_t N>
+constexpr std::string_view name_of(const std::array<Choice<E>, N>& choices, E value) {
+    for (const auto& choice : choices) {
+        if (choice.value == value) return choice.name;
+    }
+    return "unknown";
+}
+
+template <class E, std::size_t N>
+constexpr std::optional<E> parse_choice(const std::array<Choice<E>, N>& choices, std::string_view name) {
+    for (const auto& choice : choices) {
+        if (choice.name == name) return choice.value;
+    }
+    return std::nullopt;
+}
+
+template <class E, std::size_t N>
+std::vector<std::string> choice_names(const std::array<Choice<E>, N>& choices) {
+    std::vector<std::string> names;
+    for (const auto& choice : choices) names.emplace_back(choice.name);
+    return names;
+}
 
 // A view on one YAML mapping at a key path. Reading a key marks it as known;
 // finish() reports every key that nothing read (usually a typo).
@@ -66,6 +99,9 @@ public:
     T required(std::string_view key, const Check<T>& check = {});
     template <class T>
     T optional(std::string_view key, T fallback, const Check<T>& check = {});
+    // One of `choices` by name; anything else is an issue naming them all.
+    template <class E, std::size_t N>
+    E choice(std::string_view key, E fallback, const std::array<Choice<E>, N>& choices);
     std::vector<std::string> string_list(std::string_view key, std::vector<std::string> fallback,
                                          const Check<std::string>& check = {});
     // A nested mapping; a missing key gives an empty mapping (all defaults).
@@ -114,6 +150,14 @@ T MapReader::optional(std::string_view key, T fallback, const Check<T>& check) {
         return fallback;
     }
     return decode<T>(key, check).value_or(fallback);
+}
+
+template <class E, std::size_t N>
+E MapReader::choice(std::string_view key, E fallback, const std::array<Choice<E>, N>& choices) {
+    std::vector<std::string_view> names;
+    for (const auto& c : choices) names.push_back(c.name);
+    const std::string name = optional<std::string>(key, std::string(name_of(choices, fallback)), one_of(names));
+    return parse_choice(choices, name).value_or(fallback);  // anything else was reported by one_of
 }
 
 }  // namespace armada::config

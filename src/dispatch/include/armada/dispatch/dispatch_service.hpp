@@ -10,7 +10,7 @@
 #include <armada/msg/fleet.h>
 
 #include "armada/common/result.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/dispatch_config.hpp"
 
 namespace armada::dispatch {
 

@@ -22,6 +22,7 @@
 #include <armada/msg/fleet.h>
 
 #include "armada/common/statistics.hpp"
+#include "armada/config/dispatch_config.hpp"
 
 namespace armada::dispatch {
 
@@ -42,13 +43,12 @@ public:
     virtual Key key(const Waiting& waiting, std::int64_t now_ns) const = 0;
 };
 
-// fifo | margin | ageing | fleet_dagger; nullptr for an unknown name.
-std::unique_ptr<PriorityPolicy> make_policy(std::string_view name, double ageing_per_s);
+std::unique_ptr<PriorityPolicy> make_policy(config::DispatchPolicy policy, double ageing_per_s);
 
 struct DispatcherOptions {
     std::string dispatcher_id = "dispatch";
     std::string instance;  // unique per start: assignment ids never repeat across restarts
-    std::string policy = "fifo";
+    config::DispatchPolicy policy = config::DispatchPolicy::fifo;
     double ageing_per_s = 0.01;
     std::int64_t ack_timeout_ns = 5'000'000'000;
     std::int64_t republish_ns = 1'000'000'000;

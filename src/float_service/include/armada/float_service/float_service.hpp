@@ -14,7 +14,7 @@
 #include <string>
 
 #include "armada/common/result.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/float_config.hpp"
 
 namespace armada::float_service {
 

@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "armada/config/service_config.hpp"
+#include "armada/config/float_config.hpp"
 #include "armada/float/expert_library.hpp"
 
 namespace armada::float_service {

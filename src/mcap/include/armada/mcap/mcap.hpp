@@ -18,8 +18,10 @@
 
 namespace armada::mcap {
 
+enum class Compression { zstd, none };
+
 struct WriterOptions {
-    std::string compression = "zstd";       // zstd | none
+    Compression compression = Compression::zstd;  // of the chunks
     std::size_t chunk_size = 1024 * 1024;    // uncompressed bytes per chunk before it is written
     int zstd_level = 3;
     std::string profile;                     // Header.profile; empty: none

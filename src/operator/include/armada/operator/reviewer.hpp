@@ -14,7 +14,7 @@
 #include <string>
 
 #include "armada/common/result.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/common_settings.hpp"
 
 namespace armada::operator_app {
 

@@ -18,7 +18,7 @@
 #include <memory>
 
 #include "armada/common/result.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/operator_config.hpp"
 
 namespace armada::operator_app {
 

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "armada/common/result.hpp"
+#include "armada/config/operator_config.hpp"
 
 namespace armada::operator_app {
 
@@ -52,11 +53,10 @@ public:
     virtual void render_force(const Eigen::Vector3d& /*force*/) {}
 };
 
-// kind: keyboard, spacemouse, simulated, force_dimension.
-Result<std::unique_ptr<TeleopDevice>> make_device(const std::string& kind);
+Result<std::unique_ptr<TeleopDevice>> make_device(config::Device kind);
 
-// The device kinds this build has.
-std::vector<std::string> available_devices();
+// Whether this build has the device's driver (force_dimension needs its SDK).
+bool device_available(config::Device kind);
 
 // A command for the session's robot as every operator sends it: a
 // displacement from the takeover pose, no rotation, stamped now.

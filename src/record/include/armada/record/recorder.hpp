@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/record_config.hpp"
 
 namespace armada::record {
 

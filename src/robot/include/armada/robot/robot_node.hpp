@@ -12,7 +12,7 @@
 #include <memory>
 
 #include "armada/common/result.hpp"
-#include "armada/config/service_config.hpp"
+#include "armada/config/robot_config.hpp"
 #include "armada/robot/rollout.hpp"
 
 namespace armada::robot {

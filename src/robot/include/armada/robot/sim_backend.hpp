@@ -11,7 +11,7 @@
 
 #include <armada/msg/sim.h>
 
-#include "armada/config/service_config.hpp"
+#include "armada/config/robot_config.hpp"
 #include "armada/robot/backend.hpp"
 #include "armada/sim/camera.hpp"
 #include "armada/sim/controllers.hpp"

@@ -84,6 +84,21 @@ Result<EpisodeRecord> read_episode(const std::string& json_path);
 // Every episode_*.json in a folder, in name order.
 Result<std::vector<EpisodeRecord>> read_episodes(const std::string& folder);
 
+// What nearest-neighbour cloning imitates: the successful expert episodes
+// of a `armada sim demos` folder (<folder>/episodes).
+struct DemonstrationSet {
+    Task task = Task::pick_place;
+    std::vector<Demonstration> demonstrations;
+    int samples = 0;  // their steps, summed
+    int longest = 0;  // L: the longest one's steps
+};
+// Fails when the folder holds none, or (given `task`) episodes of another task.
+Result<DemonstrationSet> read_demonstrations(const std::string& folder, std::optional<Task> task = std::nullopt);
+
+// How an episode ended, as summaries count it: "success", "policy" (a
+// failure nobody injected) or the injected failure's mode.
+std::string outcome_name(const EpisodeRecord& record);
+
 // Successful demonstrations as a Diffusion Policy ReplayBuffer (the layout
 // `armada export` writes): row i is the scene after step i (row 0: the
 // start) seen by both cameras (RGB), the arm's pose, and the expert's intended action from there

@@ -1,0 +1,30 @@
+#pragma once
+
+// `armada record`'s configuration (docs/configuration.md, "record").
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "armada/config/common_settings.hpp"
+#include "armada/config/yaml_reader.hpp"
+
+namespace armada::config {
+
+enum class Compression { zstd, none };
+inline constexpr std::array<Choice<Compression>, 2> compressions{
+    {{"zstd", Compression::zstd}, {"none", Compression::none}}};
+
+struct RecordConfig {
+    CommonSettings common;
+    std::string output_dir = "recordings";
+    std::vector<std::string> topics;         // empty: every armada topic
+    Compression compression = Compression::zstd;
+    int chunk_size_kb = 1024;
+    int rotate_size_mb = 0;                  // 0: no rotation by size
+    int rotate_minutes = 0;                  // 0: no rotation by time
+};
+
+Result<RecordConfig> load_record_config(const std::string& path);
+
+}  // namespace armada::config

@@ -1,0 +1,87 @@
+#pragma once
+
+// `armada robot`'s configuration (docs/configuration.md, "robot").
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "armada/config/common_settings.hpp"
+#include "armada/config/yaml_reader.hpp"
+
+namespace armada::config {
+
+struct Workspace {
+    std::array<double, 3> min{-0.5, -0.5, 0.0};
+    std::array<double, 3> max{0.5, 0.5, 0.6};
+};
+
+// nearest_neighbour: cloning over the demonstrations of `demos`;
+// torchscript: the learned visuomotor policy of `policy_file` (armada policy train).
+enum class SimPolicy { nearest_neighbour, torchscript };
+inline constexpr std::array<Choice<SimPolicy>, 2> sim_policies{
+    {{"nearest_neighbour", SimPolicy::nearest_neighbour}, {"torchscript", SimPolicy::torchscript}}};
+
+// The simulation backend's world: where its policy's demonstrations are and
+// which failures it injects (docs/sim.md).
+struct SimBackendSettings {
+    SimPolicy policy = SimPolicy::nearest_neighbour;
+    std::string policy_file;
+    std::string demos;                       // folder from `armada sim demos` (episodes/*.json)
+    std::uint32_t seed = 1;                  // episode n runs the scene of seed + n
+    int embedding_dim = 64;                  // the random-feature encoder's (as `armada sim demos --embedding-dim`)
+    std::string encoder;                     // an ONNX encoder instead (as `armada sim demos --encoder`)
+    double slip_rate = 0.0;
+    double knock_over_rate = 0.0;
+    double stall_rate = 0.0;
+    double wrong_target_rate = 0.0;
+    double lighting_change_rate = 0.0;
+    int distractors = 0;
+    std::string force = "none";              // none or a failure mode (sim::parse_failure_mode)
+    int action_samples = 16;                 // chunks of 8 actions published every 2 steps for STAC; 0: none
+};
+
+enum class Backend { sim };
+inline constexpr std::array<Choice<Backend>, 1> backends{{{"sim", Backend::sim}}};
+// node: the node's policy publishes the embeddings; external: another
+// process (a Python policy) publishes them for this robot (docs/robot.md).
+enum class EmbeddingSource { node, external };
+inline constexpr std::array<Choice<EmbeddingSource>, 2> embedding_sources{
+    {{"node", EmbeddingSource::node}, {"external", EmbeddingSource::external}}};
+
+struct RobotConfig {
+    CommonSettings common;
+    std::string robot_id;
+    std::string task;
+    std::string policy_version = "v1";
+    Backend backend = Backend::sim;
+    EmbeddingSource embeddings = EmbeddingSource::node;
+    double control_rate_hz = 10.0;
+    int max_steps = 300;                     // episode length cap L
+    int episodes = 0;                        // episodes to run, then exit; 0: until stopped
+    double pause_between_episodes_s = 0.5;
+    // After the last episode, how long the node waits for a reviewer's verdict
+    // on an episode that ended without one (so the store keeps it).
+    double review_wait_s = 3.0;
+    // Before the first episode: wait until this many readers (a recorder, an
+    // operator console) subscribe to the observations, and, when asked, until
+    // a FLOAT service subscribes to the embeddings; start anyway after timeout.
+    int start_wait_for_observers = 0;
+    bool start_wait_for_detector = false;
+    double start_timeout_s = 10.0;
+    std::string data_dir = "episodes";       // the episode store; empty: none
+    double rewind_max_speed_mps = 0.25;
+    double rewind_max_accel_mps2 = 1.0;
+    double teleop_max_speed_mps = 0.5;
+    double teleop_deadline_ms = 200.0;       // hold still when no command arrives for this long
+    double teleop_reassign_after_s = 10.0;   // held that long without commands: ask for another operator
+    Workspace workspace;
+    int camera_width = 96;
+    int camera_height = 96;
+    int jpeg_quality = 90;
+    SimBackendSettings sim;
+};
+
+Result<RobotConfig> load_robot_config(const std::string& path);
+
+}  // namespace armada::config

@@ -1,0 +1,29 @@
+#include "armada/config/record_config.hpp"
+
+#include "schema.hpp"
+
+namespace armada::config {
+
+namespace {
+
+RecordConfig read_record(MapReader& root) {
+    RecordConfig c;
+    c.common = read_common(root);
+    c.output_dir = root.optional<std::string>("output_dir", c.output_dir, not_empty());
+    c.topics = root.string_list("topics", {}, not_empty());
+    c.compression = root.choice("compression", c.compression, compressions);
+    c.chunk_size_kb = root.optional("chunk_size_kb", c.chunk_size_kb, in_range(1, 1048576));
+    MapReader rotate = root.map("rotate");
+    c.rotate_size_mb = rotate.optional("size_mb", c.rotate_size_mb, in_range(0, 1048576));
+    c.rotate_minutes = rotate.optional("minutes", c.rotate_minutes, in_range(0, 10080));
+    rotate.finish();
+    return c;
+}
+
+}  // namespace
+
+Result<RecordConfig> load_record_config(const std::string& path) {
+    return load<RecordConfig>(path, read_record);
+}
+
+}  // namespace armada::config

@@ -1,0 +1,97 @@
+#include "armada/config/robot_config.hpp"
+
+#include "schema.hpp"
+
+namespace armada::config {
+
+namespace {
+
+RobotConfig read_robot(MapReader& root) {
+    RobotConfig c;
+    c.common = read_common(root);
+    c.robot_id = root.required<std::string>("robot_id", identifier());
+    c.task = root.required<std::string>("task", identifier());
+    c.policy_version = root.optional<std::string>("policy_version", c.policy_version, identifier());
+    c.backend = root.choice("backend", c.backend, backends);
+    c.embeddings = root.choice("embeddings", c.embeddings, embedding_sources);
+    c.control_rate_hz = root.optional("control_rate_hz", c.control_rate_hz, in_range(0.1, 1000.0));
+    // PolicyEmbedding keeps 1000 steps per robot: a restarted FLOAT service recovers the whole episode.
+    c.max_steps = root.optional("max_steps", c.max_steps, in_range(1, 1000));
+    c.episodes = root.optional("episodes", c.episodes, in_range(0, 100000000));
+    c.pause_between_episodes_s =
+        root.optional("pause_between_episodes_s", c.pause_between_episodes_s, in_range(0.0, 3600.0));
+    c.review_wait_s = root.optional("review_wait_s", c.review_wait_s, in_range(0.0, 3600.0));
+    c.data_dir = root.optional<std::string>("data_dir", c.data_dir);
+    MapReader start = root.map("start");
+    c.start_wait_for_observers = start.optional("wait_for_observers", c.start_wait_for_observers, in_range(0, 64));
+    c.start_wait_for_detector = start.optional("wait_for_detector", c.start_wait_for_detector);
+    c.start_timeout_s = start.optional("timeout_s", c.start_timeout_s, in_range(0.0, 3600.0));
+    start.finish();
+
+    MapReader rewind = root.map("rewind");
+    c.rewind_max_speed_mps = rewind.optional("max_speed_mps", c.rewind_max_speed_mps,
+                                             in_range(0.001, 2.0));
+    c.rewind_max_accel_mps2 = rewind.optional("max_accel_mps2", c.rewind_max_accel_mps2,
+                                              in_range(0.01, 100.0));
+    rewind.finish();
+
+    MapReader teleop = root.map("teleop");
+    c.teleop_max_speed_mps = teleop.optional("max_speed_mps", c.teleop_max_speed_mps,
+                                             in_range(0.001, 2.0));
+    c.teleop_deadline_ms = teleop.optional("command_deadline_ms", c.teleop_deadline_ms,
+                                           in_range(1.0, 10000.0));
+    c.teleop_reassign_after_s = teleop.optional("reassign_after_s", c.teleop_reassign_after_s,
+                                                in_range(0.5, 3600.0));
+    MapReader workspace = teleop.map("workspace");
+    c.workspace.min = read_vector3(workspace, "min", c.workspace.min);
+    c.workspace.max = read_vector3(workspace, "max", c.workspace.max);
+    for (std::size_t i = 0; i < 3; ++i) {
+        if (c.workspace.min[i] >= c.workspace.max[i]) {
+            workspace.report("max", "every axis of max must be greater than min");
+            break;
+        }
+    }
+    workspace.finish();
+    teleop.finish();
+
+    MapReader camera = root.map("camera");
+    c.camera_width = camera.optional("width", c.camera_width, in_range(16, 4096));
+    c.camera_height = camera.optional("height", c.camera_height, in_range(16, 4096));
+    c.jpeg_quality = camera.optional("jpeg_quality", c.jpeg_quality, in_range(1, 100));
+    camera.finish();
+
+    MapReader sim = root.map("sim");
+    c.sim.policy = sim.choice("policy", c.sim.policy, sim_policies);
+    c.sim.policy_file = sim.optional<std::string>("policy_file", "");
+    if (c.sim.policy == SimPolicy::torchscript && c.sim.policy_file.empty()) {
+        sim.report("policy_file", "required when sim.policy is torchscript (a file from `armada policy train`)");
+    }
+    c.sim.demos = sim.optional<std::string>("demos", "");
+    c.sim.seed = static_cast<std::uint32_t>(sim.optional("seed", 1, in_range(0, 1000000000)));
+    c.sim.embedding_dim = sim.optional("embedding_dim", c.sim.embedding_dim, in_range(1, 4096));
+    c.sim.encoder = sim.optional<std::string>("encoder", "");
+    // 128 chunks of 8 actions of 4 values fill PolicyEmbedding's ACTION_SAMPLES_MAX.
+    c.sim.action_samples = sim.optional("action_samples", c.sim.action_samples, in_range(0, 128));
+    MapReader failures = sim.map("failures");
+    const auto rate = [&](std::string_view key) { return failures.optional(key, 0.0, in_range(0.0, 1.0)); };
+    c.sim.slip_rate = rate("slip_rate");
+    c.sim.knock_over_rate = rate("knock_over_rate");
+    c.sim.stall_rate = rate("stall_rate");
+    c.sim.wrong_target_rate = rate("wrong_target_rate");
+    c.sim.lighting_change_rate = rate("lighting_change_rate");
+    c.sim.distractors = failures.optional("distractors", 0, in_range(0, 3));
+    c.sim.force = failures.optional<std::string>(
+        "force", c.sim.force,
+        one_of({"none", "slip", "knock_over", "stall", "wrong_target", "lighting_change"}));
+    failures.finish();
+    sim.finish();
+    return c;
+}
+
+}  // namespace
+
+Result<RobotConfig> load_robot_config(const std::string& path) {
+    return load<RobotConfig>(path, read_robot);
+}
+
+}  // namespace armada::config
