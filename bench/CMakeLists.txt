@@ -12,7 +12,7 @@ add_custom_target(benchmark
   COMMENT "Round-trip latency, loopback (SHM) against UDP-only loopback")
 
 add_executable(float_bench float_bench.cpp)
-target_link_libraries(float_bench PRIVATE armada::float CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(float_bench PRIVATE armada::float_core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(float_bench PRIVATE ARMADA_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_options(float_bench PRIVATE -fopenmp-simd)
 armada_set_warnings(float_bench)
@@ -25,7 +25,7 @@ add_dependencies(dispatch_bench armada)
 armada_set_warnings(dispatch_bench)
 
 add_executable(fleet_eval fleet_eval.cpp)
-target_link_libraries(fleet_eval PRIVATE armada::robot armada::float armada::common CLI11::CLI11
+target_link_libraries(fleet_eval PRIVATE armada::robot armada::float_core armada::common CLI11::CLI11
   nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt)
 target_compile_definitions(fleet_eval PRIVATE ARMADA_BINARY="$<TARGET_FILE:armada>")
 add_dependencies(fleet_eval armada)

@@ -3,10 +3,10 @@
 // robot times the round trip. Run over the loopback profile (SHM + UDP) and,
 // as the baseline in the same run, over UDP-only loopback.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <condition_variable>
@@ -81,8 +81,7 @@ Stats summarize(std::vector<double> samples) {
 // Round trips for each embedding dimension over one profile; empty on failure.
 std::vector<Stats> measure(const std::string& self, int domain, const std::string& profile,
                            const std::vector<int>& dims, int samples) {
-    auto spawned = armada::spawn_process(
-        self, {"--echo", "--domain", std::to_string(domain), "--profile", profile});
+    auto spawned = armada::spawn_process(self, {"--echo", "--domain", std::to_string(domain), "--profile", profile});
     if (!spawned) {
         spdlog::error("{}", spawned.error().message);
         return {};
@@ -112,8 +111,7 @@ std::vector<Stats> measure(const std::string& self, int domain, const std::strin
         };
         auto reader = participant.value()->create_reader<msg::FloatIndex>(std::move(options));
         auto writer = participant.value()->create_writer<msg::PolicyEmbedding>();
-        if (!reader || !writer || !writer->wait_for_matched(1, 30s) ||
-            !reader->wait_for_matched(1, 30s)) {
+        if (!reader || !writer || !writer->wait_for_matched(1, 30s) || !reader->wait_for_matched(1, 30s)) {
             spdlog::error("the echo process did not match within 30 s");
             armada::terminate_and_wait(echo);
             return {};
@@ -136,8 +134,7 @@ std::vector<Stats> measure(const std::string& self, int domain, const std::strin
                     break;
                 }
                 if (i >= warmup) {
-                    round_trips.push_back(
-                        std::chrono::duration<double, std::micro>(Clock::now() - start).count());
+                    round_trips.push_back(std::chrono::duration<double, std::micro>(Clock::now() - start).count());
                 }
             }
             if (round_trips.size() != static_cast<std::size_t>(samples)) {
@@ -145,8 +142,7 @@ std::vector<Stats> measure(const std::string& self, int domain, const std::strin
                 break;
             }
             results.push_back(summarize(std::move(round_trips)));
-            std::cerr << fmt::format("  {} dim {}: median {:.1f} us\n", profile, dim,
-                                     results.back().median_us);
+            std::cerr << fmt::format("  {} dim {}: median {:.1f} us\n", profile, dim, results.back().median_us);
         }
     }
     armada::terminate_and_wait(echo);
@@ -184,14 +180,14 @@ int main(int argc, char** argv) {
         return 1;
     }
     nlohmann::json out = nlohmann::json::array();
-    std::cout << fmt::format("{:>6} {:>16} {:>16} {:>16} {:>16} {:>8}\n", "dim", "udp median us",
-                             "udp p99 us", "shm median us", "shm p99 us", "speedup");
+    std::cout << fmt::format("{:>6} {:>16} {:>16} {:>16} {:>16} {:>8}\n", "dim", "udp median us", "udp p99 us",
+                             "shm median us", "shm p99 us", "speedup");
     for (std::size_t i = 0; i < dims.size(); ++i) {
         const double speedup = baseline[i].median_us / shm[i].median_us;
         if (!json) {
-            std::cout << fmt::format("{:>6} {:>16.1f} {:>16.1f} {:>16.1f} {:>16.1f} {:>7.2f}x\n",
-                                     dims[i], baseline[i].median_us, baseline[i].p99_us,
-                                     shm[i].median_us, shm[i].p99_us, speedup);
+            std::cout << fmt::format("{:>6} {:>16.1f} {:>16.1f} {:>16.1f} {:>16.1f} {:>7.2f}x\n", dims[i],
+                                     baseline[i].median_us, baseline[i].p99_us, shm[i].median_us, shm[i].p99_us,
+                                     speedup);
         }
         out.push_back({{"dim", dims[i]},
                        {"udp_median_us", baseline[i].median_us},

@@ -4,10 +4,10 @@
 // the same run, the bare Fast DDS one-way latency of an InterventionRequest
 // between two participants. Every request must be activated exactly once.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <condition_variable>
 #include <iostream>
@@ -19,8 +19,8 @@
 
 #include "armada/common/clock.hpp"
 #include "armada/common/logging.hpp"
-#include "armada/common/statistics.hpp"
 #include "armada/common/process.hpp"
+#include "armada/common/statistics.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
 #include "armada/fleet/robot_queue_agent.hpp"
@@ -83,8 +83,8 @@ int main(int argc, char** argv) {
     armada::logging::init({"dispatch_bench", "", spdlog::level::warn});
 
     const auto bare = bare_latency(domain, 1000);
-    auto dispatcher = armada::spawn_process(ARMADA_BINARY, {"dispatch", "--domain", std::to_string(domain),
-                                                            "--profile", "loopback", "--id", "bench"});
+    auto dispatcher = armada::spawn_process(
+        ARMADA_BINARY, {"dispatch", "--domain", std::to_string(domain), "--profile", "loopback", "--id", "bench"});
     if (!dispatcher) {
         spdlog::error("{}", dispatcher.error().message);
         return 1;
@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
     auto fleet = armada::dds::Participant::create({domain, "loopback", "bench robots"});
     std::mutex mutex;
     std::condition_variable changed;
-    std::map<std::string, std::int64_t> requested_at;   // request id -> when
+    std::map<std::string, std::int64_t> requested_at;     // request id -> when
     std::map<std::string, std::set<std::string>> active;  // request id -> assignment ids
     std::vector<double> offer_ms;
     std::set<int> idle_robots;
@@ -145,8 +145,8 @@ int main(int argc, char** argv) {
     }
     // Discovery and the dispatcher's recovery window.
     std::this_thread::sleep_for(std::chrono::seconds(3));
-    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(1.0 / rate));
+    const auto period =
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / rate));
     auto next = std::chrono::steady_clock::now();
     std::mt19937 rng(1);
     int sent = 0;
@@ -198,11 +198,16 @@ int main(int argc, char** argv) {
             ++doubled;
         }
     }
-    nlohmann::json out{{"robots", robots}, {"operators", operators}, {"requests", sent},
-                       {"rate_per_s", rate}, {"lost", lost}, {"doubled", doubled},
-                       {"bare_one_way_ms", {{"p50", percentile(bare, 50)}, {"p99", percentile(bare, 99)}}},
-                       {"request_to_offer_ms", {{"p50", percentile(offer_ms, 50)}, {"p99", percentile(offer_ms, 99)},
-                                                {"max", percentile(offer_ms, 100)}}}};
+    nlohmann::json out{
+        {"robots", robots},
+        {"operators", operators},
+        {"requests", sent},
+        {"rate_per_s", rate},
+        {"lost", lost},
+        {"doubled", doubled},
+        {"bare_one_way_ms", {{"p50", percentile(bare, 50)}, {"p99", percentile(bare, 99)}}},
+        {"request_to_offer_ms",
+         {{"p50", percentile(offer_ms, 50)}, {"p99", percentile(offer_ms, 99)}, {"max", percentile(offer_ms, 100)}}}};
     if (json) {
         std::cout << out.dump(2) << '\n';
     } else {
@@ -211,8 +216,8 @@ int main(int argc, char** argv) {
             "bare Fast DDS one way:        p50 {:.3f} ms  p99 {:.3f} ms\n"
             "request -> assignment offer:  p50 {:.3f} ms  p99 {:.3f} ms  max {:.3f} ms\n"
             "lost {}, doubled {}\n",
-            robots, operators, sent, rate, percentile(bare, 50), percentile(bare, 99),
-            percentile(offer_ms, 50), percentile(offer_ms, 99), percentile(offer_ms, 100), lost, doubled);
+            robots, operators, sent, rate, percentile(bare, 50), percentile(bare, 99), percentile(offer_ms, 50),
+            percentile(offer_ms, 99), percentile(offer_ms, 100), lost, doubled);
     }
     return lost == 0 && doubled == 0 ? 0 : 1;
 }

@@ -6,11 +6,11 @@
 // run, `armada sim evaluate` on offline rollouts of the same policy and
 // calibration: the baseline the live figures should match within noise.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -22,9 +22,11 @@
 
 #include "armada/common/logging.hpp"
 #include "armada/common/process.hpp"
-#include "armada/float/calibration.hpp"
-#include "armada/float/expert_library.hpp"
-#include "armada/robot/episode_store.hpp"
+#include "armada/episode_store/episode_store.hpp"
+#include "armada/float_core/calibration.hpp"
+#include "armada/float_core/expert_library.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 
@@ -41,9 +43,9 @@ struct Options {
     bool json = false;
 };
 
-const std::vector<std::string> failure_flags{"--slip-rate", "0.1", "--knock-over-rate", "0.05", "--stall-rate", "0.05",
-                                             "--wrong-target-rate", "0.05", "--lighting-change-rate", "0.05",
-                                             "--distractors", "1"};
+const std::vector<std::string> failure_flags{
+    "--slip-rate",         "0.1",  "--knock-over-rate",      "0.05", "--stall-rate",  "0.05",
+    "--wrong-target-rate", "0.05", "--lighting-change-rate", "0.05", "--distractors", "1"};
 
 // Runs armada to completion, its output into `log`; false on failure.
 bool run(const std::vector<std::string>& args, const std::string& log, std::string* out = nullptr) {
@@ -102,8 +104,7 @@ struct TaskFigures {
     int would_fail = 0, detected = 0, would_succeed = 0, quiet = 0, unlabelled = 0;
     int final_success = 0;
     long steps = 0, human_steps = 0;
-    std::vector<double> rewind_m, rewound_steps, rewind_s, alert_to_assigned_s, alert_to_takeover_s,
-        alert_latency_ms;
+    std::vector<double> rewind_m, rewound_steps, rewind_s, alert_to_assigned_s, alert_to_takeover_s, alert_latency_ms;
 };
 
 nlohmann::json figures_json(const TaskFigures& f) {
@@ -123,7 +124,8 @@ nlohmann::json figures_json(const TaskFigures& f) {
             {"quiet", f.quiet},
             {"unlabelled", f.unlabelled},
             {"final_success_rate", f.episodes > 0 ? static_cast<double>(f.final_success) / f.episodes : 0.0},
-            {"human_intervention_rate", f.steps > 0 ? static_cast<double>(f.human_steps) / static_cast<double>(f.steps) : 0.0},
+            {"human_intervention_rate",
+             f.steps > 0 ? static_cast<double>(f.human_steps) / static_cast<double>(f.steps) : 0.0},
             {"rewind_distance_m", spread(f.rewind_m)},
             {"rewound_steps", spread(f.rewound_steps)},
             {"rewind_duration_s", spread(f.rewind_s)},
@@ -136,8 +138,8 @@ nlohmann::json figures_json(const TaskFigures& f) {
 TaskFigures read_figures(const std::string& store, const std::vector<std::string>& robots) {
     TaskFigures f;
     for (const auto& robot_id : robots) {
-        for (const auto& folder : armada::robot::list_episodes(store, robot_id)) {
-            auto log = armada::robot::read_episode(folder);
+        for (const auto& folder : armada::episode_store::list_episodes(store, robot_id)) {
+            auto log = armada::episode_store::read_episode(folder);
             if (!log || !log->summary) {
                 continue;  // interrupted
             }
@@ -200,10 +202,10 @@ int run_eval(const Options& o) {
     for (const auto& task : o.tasks) {
         const std::string t = dir + "/" + task;
         spdlog::info("{}: 30 demonstrations, 100 calibration and 100 offline rollouts", task);
-        std::vector<std::string> cal{"sim", "rollouts", "--task", task, "--count", "100", "--seed", "5000",
-                                     "--demos", t + "/demos", "--output", t + "/calibration"};
-        std::vector<std::string> offline{"sim", "rollouts", "--task", task, "--count", "100", "--seed", "1000",
-                                         "--demos", t + "/demos", "--output", t + "/offline"};
+        std::vector<std::string> cal{"sim",    "rollouts", "--task",  task,         "--count",  "100",
+                                     "--seed", "5000",     "--demos", t + "/demos", "--output", t + "/calibration"};
+        std::vector<std::string> offline{"sim",    "rollouts", "--task",  task,         "--count",  "100",
+                                         "--seed", "1000",     "--demos", t + "/demos", "--output", t + "/offline"};
         cal.insert(cal.end(), failure_flags.begin(), failure_flags.end());
         offline.insert(offline.end(), failure_flags.begin(), failure_flags.end());
         std::string evaluation;
@@ -275,7 +277,7 @@ int run_eval(const Options& o) {
         int done = 0;
         for (const auto& [task, ids] : robots) {
             for (const auto& id : ids) {
-                done += static_cast<int>(armada::robot::list_episodes(dir + "/store", id).size());
+                done += static_cast<int>(armada::episode_store::list_episodes(dir + "/store", id).size());
             }
         }
         spdlog::info("{} / {} episodes started, {} robots running, {:.0f} s", done, total, running,
@@ -294,15 +296,16 @@ int run_eval(const Options& o) {
         return 0;
     }
     std::cout << fmt::format("{:<11} {:>9} {:>8} {:>6} {:>6} {:>6} {:>6} {:>10} {:>14} {:>14}\n", "task", "episodes",
-                             "policy SR", "TPR", "TNR", "off TPR", "off TNR", "rewind m", "alert->assign", "alert->takeover");
+                             "policy SR", "TPR", "TNR", "off TPR", "off TNR", "rewind m", "alert->assign",
+                             "alert->takeover");
     for (const auto& task : o.tasks) {
         const auto& live = result["live"][task];
         const auto& off = result["offline"][task];
         const auto p50 = [&](const char* key) {
             return live[key].is_null() ? std::string("-") : fmt::format("{:.2f}", live[key]["p50"].get<double>());
         };
-        std::cout << fmt::format("{:<11} {:>9} {:>8.2f} {:>6.2f} {:>6.2f} {:>6.2f} {:>6.2f} {:>10} {:>14} {:>14}\n", task,
-                                 live["episodes"].get<int>(), live["policy_success_rate"].get<double>(),
+        std::cout << fmt::format("{:<11} {:>9} {:>8.2f} {:>6.2f} {:>6.2f} {:>6.2f} {:>6.2f} {:>10} {:>14} {:>14}\n",
+                                 task, live["episodes"].get<int>(), live["policy_success_rate"].get<double>(),
                                  live["tpr"].get<double>(), live["tnr"].get<double>(), off["tpr"].get<double>(),
                                  off["tnr"].get<double>(), p50("rewind_distance_m"), p50("alert_to_assigned_s"),
                                  p50("alert_to_takeover_s"));
@@ -321,7 +324,8 @@ int main(int argc, char** argv) {
     app.add_option("--robots-per-task", o.robots_per_task, "Robot nodes per task")->capture_default_str();
     app.add_option("--episodes-per-robot", o.episodes_per_robot, "Episodes each robot runs")->capture_default_str();
     app.add_option("--operators", o.operators, "Simulated operators")->capture_default_str();
-    app.add_option("--rate", o.rate_hz, "Control rate (Hz); the simulation steps once per period")->capture_default_str();
+    app.add_option("--rate", o.rate_hz, "Control rate (Hz); the simulation steps once per period")
+        ->capture_default_str();
     app.add_option("--domain", o.domain, "DDS domain id")->capture_default_str();
     app.add_flag("--json", o.json, "Print the result as JSON");
     CLI11_PARSE(app, argc, argv);

@@ -5,8 +5,8 @@
 // iterations actually run, and (with --pot) POT's ot.sinkhorn on identical
 // inputs through bench/pot_reference.py.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -18,7 +18,7 @@
 #include <numeric>
 #include <random>
 
-#include "armada/float/online_float.hpp"
+#include "armada/float_core/online_float.hpp"
 
 namespace {
 
@@ -69,7 +69,8 @@ Inputs make_inputs(const Case& c, std::uint32_t seed) {
     for (int t = 0; t < c.length; ++t) {
         const double amount = 1.5 * t / c.length;
         for (int k = 0; k < c.dim; ++k) {
-            inputs.rollout(t, k) = static_cast<float>(base(t, k) + 0.2 * normal(rng) + amount * drift[static_cast<std::size_t>(k)]);
+            inputs.rollout(t, k) =
+                static_cast<float>(base(t, k) + 0.2 * normal(rng) + amount * drift[static_cast<std::size_t>(k)]);
         }
     }
     return inputs;
@@ -99,8 +100,8 @@ double quantile(std::vector<double> values, double q) {
     return values[std::min(values.size() - 1, static_cast<std::size_t>(q * static_cast<double>(values.size())))];
 }
 
-nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double bandwidth,
-                        const std::string& pot_script, const std::string& work_dir) {
+nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double bandwidth, const std::string& pot_script,
+                        const std::string& work_dir) {
     const Inputs inputs = make_inputs(c, 20261213);
     std::vector<std::string> names;
     for (int n = 0; n < c.experts; ++n) {
@@ -137,11 +138,15 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
     }
     const double episode_ms = std::chrono::duration<double, std::milli>(Clock::now() - episode_start).count();
 
-    nlohmann::json out{{"experts", c.experts}, {"length", c.length}, {"dim", c.dim},
+    nlohmann::json out{{"experts", c.experts},
+                       {"length", c.length},
+                       {"dim", c.dim},
                        {"epsilon", c.epsilon},
                        {"selection", selection == fc::ExpertSelection::minimum ? "min" : "balanced_argmin"},
-                       {"median_ms", quantile(step_ms, 0.5)}, {"p99_ms", quantile(step_ms, 0.99)},
-                       {"episode_ms", episode_ms}, {"unconverged_steps", unconverged}};
+                       {"median_ms", quantile(step_ms, 0.5)},
+                       {"p99_ms", quantile(step_ms, 0.99)},
+                       {"episode_ms", episode_ms},
+                       {"unconverged_steps", unconverged}};
     nlohmann::json at = nlohmann::json::array();
     for (int t0 : {c.length / 4, c.length / 2, c.length}) {
         const auto k = static_cast<std::size_t>(t0 - 1);
@@ -151,8 +156,11 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
         const double columns = t0 + 1;
         const double rows = c.length;
         bytes = static_cast<double>(iterations[k]) * rows * columns * sizeof(float);
-        at.push_back({{"t0", t0}, {"ms", step_ms[k]}, {"iterations", iterations[k]},
-                      {"experts_solved", solved[k]}, {"index", indices[k]},
+        at.push_back({{"t0", t0},
+                      {"ms", step_ms[k]},
+                      {"iterations", iterations[k]},
+                      {"experts_solved", solved[k]},
+                      {"index", indices[k]},
                       {"traffic_bound_ms", bytes / bandwidth * 1e3}});
     }
     out["at"] = at;
@@ -166,8 +174,9 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
         }
         (void)fc::write_npy(dir + "/rollout.npy", inputs.rollout);
         const std::string form = selection == fc::ExpertSelection::minimum ? "partial" : "balanced";
-        const std::string command = fmt::format("OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /usr/bin/python3 {} {} {} {} {} {}",
-                                                pot_script, dir, c.epsilon, form, c.length / 4, c.length / 2);
+        const std::string command =
+            fmt::format("OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /usr/bin/python3 {} {} {} {} {} {}", pot_script, dir,
+                        c.epsilon, form, c.length / 4, c.length / 2);
         std::string output;
         if (FILE* pipe = popen((command + " " + std::to_string(c.length)).c_str(), "r")) {
             char buffer[4096];
@@ -183,7 +192,8 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
                 out["at"][i]["pot_ms"] = pot_ms;
                 out["at"][i]["pot_index"] = pot["index"][i];
                 out["at"][i]["speedup"] = pot_ms / out["at"][i]["ms"].get<double>();
-                out["at"][i]["index_difference"] = std::abs(pot["index"][i].get<double>() - out["at"][i]["index"].get<double>());
+                out["at"][i]["index_difference"] =
+                    std::abs(pot["index"][i].get<double>() - out["at"][i]["index"].get<double>());
             }
         }
     }
@@ -205,14 +215,16 @@ int main(int argc, char** argv) {
     app.add_option("--lengths", lengths, "L values")->expected(1, 10);
     app.add_option("--dims", dims, "d values")->expected(1, 10);
     app.add_option("--epsilons", epsilons, "epsilon values")->expected(1, 10);
-    app.add_option("--selection", selection, "min or balanced_argmin")->check(CLI::IsMember({"min", "balanced_argmin"}));
+    app.add_option("--selection", selection, "min or balanced_argmin")
+        ->check(CLI::IsMember({"min", "balanced_argmin"}));
     app.add_flag("--pot", pot, "Also time POT's ot.sinkhorn on identical inputs");
     app.add_flag("--json", json, "Print JSON");
     CLI11_PARSE(app, argc, argv);
 
     const double bandwidth = memory_bandwidth();
     std::cerr << fmt::format("memory read bandwidth: {:.1f} GB/s\n", bandwidth / 1e9);
-    const std::string work_dir = (std::filesystem::temp_directory_path() / fmt::format("armada-float-bench-{}", getpid())).string();
+    const std::string work_dir =
+        (std::filesystem::temp_directory_path() / fmt::format("armada-float-bench-{}", getpid())).string();
     const std::string pot_script = pot ? std::string(ARMADA_BENCH_DIR) + "/pot_reference.py" : "";
     nlohmann::json results = nlohmann::json::array();
     const auto mode = selection == "min" ? fc::ExpertSelection::minimum : fc::ExpertSelection::balanced_argmin;
@@ -223,13 +235,16 @@ int main(int argc, char** argv) {
                     std::cerr << fmt::format("N={} L={} d={} eps={}...\n", n, l, d, e);
                     auto r = run_case({n, l, d, e}, mode, bandwidth, pot_script, work_dir);
                     if (!json) {
-                        std::cout << fmt::format("N={:<4} L={:<5} d={:<4} eps={:<5} median {:8.3f} ms  p99 {:8.3f} ms  episode {:9.1f} ms  unconverged {}\n",
-                                                 n, l, d, e, r["median_ms"].get<double>(), r["p99_ms"].get<double>(),
-                                                 r["episode_ms"].get<double>(), r["unconverged_steps"].get<int>());
+                        std::cout << fmt::format(
+                            "N={:<4} L={:<5} d={:<4} eps={:<5} median {:8.3f} ms  p99 {:8.3f} ms  episode {:9.1f} ms  "
+                            "unconverged {}\n",
+                            n, l, d, e, r["median_ms"].get<double>(), r["p99_ms"].get<double>(),
+                            r["episode_ms"].get<double>(), r["unconverged_steps"].get<int>());
                         for (const auto& a : r["at"]) {
-                            std::cout << fmt::format("    t0={:<5} {:8.3f} ms  iters {:6}  solved {:4}  bound {:8.3f} ms",
-                                                     a["t0"].get<int>(), a["ms"].get<double>(), a["iterations"].get<int>(),
-                                                     a["experts_solved"].get<int>(), a["traffic_bound_ms"].get<double>());
+                            std::cout << fmt::format(
+                                "    t0={:<5} {:8.3f} ms  iters {:6}  solved {:4}  bound {:8.3f} ms",
+                                a["t0"].get<int>(), a["ms"].get<double>(), a["iterations"].get<int>(),
+                                a["experts_solved"].get<int>(), a["traffic_bound_ms"].get<double>());
                             if (a.contains("pot_ms")) {
                                 std::cout << fmt::format("  POT {:9.1f} ms  speedup {:7.1f}x  |dlambda| {:.2e}",
                                                          a["pot_ms"].get<double>(), a["speedup"].get<double>(),

@@ -6,8 +6,8 @@
 // demonstrations), and closed-loop success of both policies on the same
 // scenes against the simulator's ground truth.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -25,7 +25,9 @@ namespace {
 using namespace armada;
 using Clock = std::chrono::steady_clock;
 
-double since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+double since(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
 
 struct Latency {
     double median_ms, p99_ms;
@@ -51,7 +53,8 @@ nlohmann::json success_of(sim::ImitationPolicy& policy, sim::Task task, int epis
     for (int n = 0; n < episodes; ++n) {
         const std::uint32_t seed = 20000 + static_cast<std::uint32_t>(n);
         policy.reseed(seed);
-        successes += sim::run_policy_episode(task, seed, policy, {}, encoder, sim::default_max_steps(task)).success ? 1 : 0;
+        successes +=
+            sim::run_policy_episode(task, seed, policy, {}, encoder, sim::default_max_steps(task)).success ? 1 : 0;
     }
     return to_json(wilson(successes, episodes));
 }
@@ -82,7 +85,8 @@ int main(int argc, char** argv) {
     std::vector<sim::EpisodeRecord> records;
     std::vector<sim::Demonstration> demonstrations;
     for (int n = 0; n < demos; ++n) {
-        auto record = sim::run_expert_episode(*task, 1 + static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(*task));
+        auto record =
+            sim::run_expert_episode(*task, 1 + static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(*task));
         if (record.success) demonstrations.push_back(record.demonstration);
         records.push_back(std::move(record));
     }
@@ -130,13 +134,11 @@ int main(int argc, char** argv) {
         auto latent = model->encode({images.side, images.wrist, policy::proprio_of(s)});
         if (latent) (void)model->decode(*latent);
     });
-    const Latency encoder_ms = time_steps(*task, 7, steps, [&](const sim::SceneState& s) {
-        (void)encoder.encode(sim::render(s), s);
-    });
+    const Latency encoder_ms =
+        time_steps(*task, 7, steps, [&](const sim::SceneState& s) { (void)encoder.encode(sim::render(s), s); });
     std::mt19937 rng(3);
-    const Latency nearest_ms = time_steps(*task, 7, steps, [&](const sim::SceneState& s) {
-        (void)nearest.sample_chunks(s, 0, 1, 8, rng);
-    });
+    const Latency nearest_ms =
+        time_steps(*task, 7, steps, [&](const sim::SceneState& s) { (void)nearest.sample_chunks(s, 0, 1, 8, rng); });
     const auto learned_success = success_of(learned, *task, episodes, encoder);
     const auto nearest_success = success_of(nearest, *task, episodes, encoder);
 
@@ -151,7 +153,8 @@ int main(int argc, char** argv) {
           {"random_feature_encoder", {{"median", encoder_ms.median_ms}, {"p99", encoder_ms.p99_ms}}},
           {"nearest_neighbour_chunk", {{"median", nearest_ms.median_ms}, {"p99", nearest_ms.p99_ms}}},
           {"learned_over_encoder_plus_nearest", learned_ms.median_ms / (encoder_ms.median_ms + nearest_ms.median_ms)}}},
-        {"success_rate", {{"episodes", episodes}, {"learned", learned_success}, {"nearest_neighbour", nearest_success}}}};
+        {"success_rate",
+         {{"episodes", episodes}, {"learned", learned_success}, {"nearest_neighbour", nearest_success}}}};
     std::cout << out.dump(2) << '\n';
     return 0;
 }

@@ -4,12 +4,12 @@
 // baseline the recording is held against. Reports published, delivered to the
 // bare reader, recorded (read back from the MCAP file), drops and MB/s.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <csignal>
@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
     std::string compression = "zstd";
     bool json = false;
     app.add_option("--robots", robots)->capture_default_str();
-    app.add_option("--rate", rate_hz, "Observations per robot per second (each with two images)")->capture_default_str();
+    app.add_option("--rate", rate_hz, "Observations per robot per second (each with two images)")
+        ->capture_default_str();
     app.add_option("--image-kb", image_kb, "JPEG size per camera")->capture_default_str();
     app.add_option("--seconds", seconds)->capture_default_str();
     app.add_option("--domain", domain)->capture_default_str();
@@ -101,9 +102,9 @@ int main(int argc, char** argv) {
     }
     const std::string config = output + ".yaml";
     std::ofstream(config) << "compression: " << compression << "\n";
-    auto recorder = armada::spawn_process(ARMADA_BINARY, {"record", "--config", config, "--output", output, "--topics",
-                                                          "armada/observation", "--domain", std::to_string(domain),
-                                                          "--profile", "loopback", "--json"});
+    auto recorder = armada::spawn_process(
+        ARMADA_BINARY, {"record", "--config", config, "--output", output, "--topics", "armada/observation", "--domain",
+                        std::to_string(domain), "--profile", "loopback", "--json"});
     if (!recorder || !writer->wait_for_matched(2, std::chrono::seconds(30))) {
         spdlog::error("the recorder did not come up");
         return 1;
@@ -119,8 +120,8 @@ int main(int argc, char** argv) {
         o.wrist_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r + 100)));
     }
     const double cpu_before = cpu_seconds(recorder.value());
-    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(1.0 / rate_hz));
+    const auto period =
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / rate_hz));
     const auto began = std::chrono::steady_clock::now();
     auto next = began;
     std::uint64_t published = 0;
@@ -153,27 +154,29 @@ int main(int argc, char** argv) {
         bytes += std::filesystem::file_size(entry.path());
     }
     const double payload_mb_s = static_cast<double>(published) * 2 * image_kb / 1024.0 / seconds;
-    const nlohmann::json result{{"robots", robots},
-                                {"rate_hz", rate_hz},
-                                {"image_kb", image_kb},
-                                {"seconds", seconds},
-                                {"published", published},
-                                {"bare_reader_received", delivered.load()},
-                                {"recorded", recorded},
-                                {"recorded_share_of_bare", delivered > 0 ? static_cast<double>(recorded) / static_cast<double>(delivered.load()) : 0.0},
-                                {"offered_mb_per_s", payload_mb_s},
-                                {"file_mb", static_cast<double>(bytes) / 1e6},
-                                {"recorder_cpu_share", busy},
-                                {"recorder_exit", WIFEXITED(status) ? WEXITSTATUS(status) : -1}};
+    const nlohmann::json result{
+        {"robots", robots},
+        {"rate_hz", rate_hz},
+        {"image_kb", image_kb},
+        {"seconds", seconds},
+        {"published", published},
+        {"bare_reader_received", delivered.load()},
+        {"recorded", recorded},
+        {"recorded_share_of_bare",
+         delivered > 0 ? static_cast<double>(recorded) / static_cast<double>(delivered.load()) : 0.0},
+        {"offered_mb_per_s", payload_mb_s},
+        {"file_mb", static_cast<double>(bytes) / 1e6},
+        {"recorder_cpu_share", busy},
+        {"recorder_exit", WIFEXITED(status) ? WEXITSTATUS(status) : -1}};
     if (json) {
         std::cout << result.dump(2) << '\n';
     } else {
-        std::cout << fmt::format("{} robots x {} Hz x 2 x {} KiB = {:.1f} MB/s offered for {} s: published {}, bare "
-                                 "reader {}, recorded {} ({:.4f} of the bare reader), file {:.1f} MB, recorder CPU "
-                                 "{:.0f} % of a core\n",
-                                 robots, rate_hz, image_kb, payload_mb_s, seconds, published, delivered.load(), recorded,
-                                 result["recorded_share_of_bare"].get<double>(), result["file_mb"].get<double>(),
-                                 busy * 100);
+        std::cout << fmt::format(
+            "{} robots x {} Hz x 2 x {} KiB = {:.1f} MB/s offered for {} s: published {}, bare "
+            "reader {}, recorded {} ({:.4f} of the bare reader), file {:.1f} MB, recorder CPU "
+            "{:.0f} % of a core\n",
+            robots, rate_hz, image_kb, payload_mb_s, seconds, published, delivered.load(), recorded,
+            result["recorded_share_of_bare"].get<double>(), result["file_mb"].get<double>(), busy * 100);
     }
     return 0;
 }

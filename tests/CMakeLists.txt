@@ -60,7 +60,7 @@ add_executable(float_tests
   float/test_float_eval.cpp
   float/test_detectors.cpp
   float/test_detector_run.cpp)
-target_link_libraries(float_tests PRIVATE armada_test_support armada_float_test_data armada::float
+target_link_libraries(float_tests PRIVATE armada_test_support armada_float_test_data armada::float_core
   nlohmann_json::nlohmann_json)
 target_compile_definitions(float_tests PRIVATE
   ARMADA_FLOAT_REFERENCE_DIR="${ARMADA_FLOAT_REFERENCE_DIR}")
@@ -80,7 +80,7 @@ add_test(NAME onnx_tiny_encoder
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sim/make_tiny_encoder.py ${ARMADA_ONNX_ENCODER_DIR})
 set_tests_properties(onnx_tiny_encoder PROPERTIES FIXTURES_SETUP onnx_encoder TIMEOUT 120)
 add_executable(onnx_tests sim/test_onnx_encoder.cpp)
-target_link_libraries(onnx_tests PRIVATE armada_test_support armada::sim armada::float)
+target_link_libraries(onnx_tests PRIVATE armada_test_support armada::sim armada::float_core)
 target_compile_definitions(onnx_tests PRIVATE ARMADA_ONNX_ENCODER_DIR="${ARMADA_ONNX_ENCODER_DIR}")
 armada_set_warnings(onnx_tests)
 catch_discover_tests(onnx_tests
@@ -103,7 +103,7 @@ armada_add_test(process_tests
 # Deterministic FLOAT inputs shared by the FLOAT service tests.
 add_library(armada_float_test_data STATIC support/synthetic_float.cpp)
 target_include_directories(armada_float_test_data PUBLIC support)
-target_link_libraries(armada_float_test_data PUBLIC armada::float Catch2::Catch2 PRIVATE fmt::fmt)
+target_link_libraries(armada_float_test_data PUBLIC armada::float_core Catch2::Catch2 PRIVATE fmt::fmt)
 armada_set_warnings(armada_float_test_data)
 
 armada_add_test(float_service_tests
@@ -169,7 +169,7 @@ armada_add_test(record_process_tests
 
 armada_add_test(operator_tests
   SOURCES operator/test_console_parts.cpp operator/test_judgement.cpp
-  LIBS armada::operator armada::dds nlohmann_json::nlohmann_json)
+  LIBS armada::operator_app armada::dds nlohmann_json::nlohmann_json)
 
 # Tests that drive desktop tools: the console's window (Xvfb, xdotool for key
 # presses) and the HTML report (chromium). AUTO builds them where the tools
@@ -197,7 +197,7 @@ if(XVFB_EXECUTABLE AND XDOTOOL_EXECUTABLE)
   armada_add_test(operator_console_tests
     TIMEOUT 300
     SOURCES operator/test_operator_console.cpp
-    LIBS armada::operator armada::robot armada::dds fmt::fmt)
+    LIBS armada::operator_app armada::robot armada::dds fmt::fmt)
   target_compile_definitions(operator_console_tests PRIVATE XVFB="${XVFB_EXECUTABLE}" XDOTOOL="${XDOTOOL_EXECUTABLE}")
 endif()
 
@@ -209,20 +209,20 @@ target_include_directories(analysis_tests PRIVATE analysis)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 armada_add_test(analyze_cli_tests
   SOURCES analysis/test_analyze_cli.cpp
-  LIBS armada::mcap armada::dds nlohmann_json::nlohmann_json)
+  LIBS armada::messages armada::mcap armada::dds nlohmann_json::nlohmann_json)
 target_include_directories(analyze_cli_tests PRIVATE analysis)
 
 if(ARMADA_CHROMIUM)
   armada_add_test(report_render_tests
     SOURCES analysis/test_report_render.cpp
-    LIBS armada::mcap armada::dds ${OpenCV_LIBS})
+    LIBS armada::messages armada::mcap armada::dds ${OpenCV_LIBS})
   target_include_directories(report_render_tests PRIVATE analysis ${OpenCV_INCLUDE_DIRS})
   target_compile_definitions(report_render_tests PRIVATE ARMADA_CHROMIUM="${ARMADA_CHROMIUM}")
 endif()
 
 armada_add_test(export_tests
   SOURCES export/test_export.cpp
-  LIBS armada::robot armada::mcap armada::dds ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+  LIBS armada::robot armada::recording armada::mcap armada::dds ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 target_include_directories(export_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 find_program(ARMADA_SYSTEMD_ANALYZE systemd-analyze REQUIRED)
@@ -244,7 +244,7 @@ armada_add_test(experiment_tests
     experiment/test_post_training.cpp
     experiment/test_supervised_fleet.cpp
     experiment/test_adaptation_study.cpp
-  LIBS armada::experiment armada::policy armada::export armada::zarr armada::robot armada::sim armada::dds ${OpenCV_LIBS} fmt::fmt
+  LIBS armada::experiment armada::policy armada::exporter armada::zarr armada::robot armada::sim armada::dds ${OpenCV_LIBS} fmt::fmt
     nlohmann_json::nlohmann_json
   TIMEOUT 600)
 target_include_directories(experiment_tests PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -3,4 +3,4 @@
 armada_add_library(analysis
   SOURCES source/metrics.cpp source/report.cpp source/html_report.cpp
   PUBLIC armada::recording nlohmann_json::nlohmann_json
-  PRIVATE fmt::fmt)
+  PRIVATE armada::messages fmt::fmt)

@@ -8,6 +8,6 @@ armada_add_library(experiment
     source/post_training.cpp
     source/report.cpp
     source/saved_rollouts.cpp
-  PUBLIC armada::common armada::float armada::sim nlohmann_json::nlohmann_json
-  PRIVATE armada::policy armada::demo armada::robot armada::export armada::analysis
+  PUBLIC armada::common armada::float_core armada::sim nlohmann_json::nlohmann_json
+  PRIVATE armada::episode_store armada::policy armada::demo armada::exporter armada::analysis
     fmt::fmt spdlog::spdlog)

@@ -9,5 +9,5 @@ armada_add_library(float_service
     source/monitor_events.cpp
     source/monitor_status.cpp
     source/robot_monitor.cpp
-  PUBLIC armada::float armada::config armada::common armada::msgs
-  PRIVATE armada::dds spdlog::spdlog fmt::fmt Threads::Threads)
+  PUBLIC armada::float_core armada::config armada::common armada::msgs
+  PRIVATE armada::messages armada::dds spdlog::spdlog fmt::fmt Threads::Threads)

@@ -3,6 +3,6 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 find_package(ZLIB REQUIRED)
 armada_add_library(mcap
-  SOURCES source/mcap.cpp
+  SOURCES source/reader.cpp source/writer.cpp
   PUBLIC armada::common
   PRIVATE PkgConfig::ZSTD ZLIB::ZLIB fmt::fmt)

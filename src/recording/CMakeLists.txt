@@ -3,5 +3,5 @@
 # No participant: analysis and export run offline.
 armada_add_library(recording
   SOURCES source/recording.cpp source/episode_trace.cpp
-  PUBLIC armada::common armada::msgs armada::dds
+  PUBLIC armada::common armada::msgs armada::messages armada::dds
   PRIVATE armada::mcap fmt::fmt)

@@ -3,7 +3,6 @@
 # and episode journal), the episode store, and the node that puts it on DDS.
 armada_add_library(robot
   SOURCES
-    source/episode_store.cpp
     source/robot_node.cpp
     source/episode_journal.cpp
     source/rewind_player.cpp
@@ -13,6 +12,6 @@ armada_add_library(robot
     source/rollout_samples.cpp
     source/teleop_follower.cpp
     source/sim_backend.cpp
-  PUBLIC armada::common armada::msgs armada::config armada::fleet armada::float armada::sim
+  PUBLIC armada::episode_store armada::common armada::msgs armada::config armada::fleet armada::float_core armada::sim
     nlohmann_json::nlohmann_json
-  PRIVATE armada::policy armada::dds spdlog::spdlog fmt::fmt Threads::Threads)
+  PRIVATE armada::messages armada::sim_bridge armada::policy armada::dds spdlog::spdlog fmt::fmt Threads::Threads)

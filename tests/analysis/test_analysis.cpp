@@ -19,7 +19,8 @@ analysis::Analysis analyse(const std::string& path) {
     return analysis::analyze(loaded.value());
 }
 
-const analysis::DetectionMetrics& group(const std::vector<analysis::DetectionMetrics>& groups, const std::string& round) {
+const analysis::DetectionMetrics& group(const std::vector<analysis::DetectionMetrics>& groups,
+                                        const std::string& round) {
     for (const auto& g : groups) {
         if (g.policy_version == round) return g;
     }
@@ -152,17 +153,19 @@ TEST_CASE("the JSON, the table and the HTML report carry the metrics") {
     CHECK(json["episodes"][1]["outcome"] == "policy_failure");
     const std::string table = analysis::render_table(a);
     CHECK_THAT(table, Catch::Contains("against the ground truth"));
-    CHECK_THAT(table, Catch::Contains("pick_place   v1         float       6    2    4    0.00 [0.00,0.66]    0.50 [0.15,0.85]  0.250  0.167  0.933  0.667  0.667  0.136"));
+    CHECK_THAT(table, Catch::Contains("pick_place   v1         float       6    2    4    0.00 [0.00,0.66]    0.50 "
+                                      "[0.15,0.85]  0.250  0.167  0.933  0.667  0.667  0.136"));
     CHECK_THAT(table, Catch::Contains("against the operators' labels"));
-    CHECK_THAT(table, Catch::Contains("pick_place   v1         float       5    2    3    0.50 [0.09,0.91]    0.67 [0.21,0.94]  0.583  0.567  0.960  0.600  0.800  0.146"));
+    CHECK_THAT(table, Catch::Contains("pick_place   v1         float       5    2    3    0.50 [0.09,0.91]    0.67 "
+                                      "[0.21,0.94]  0.583  0.567  0.960  0.600  0.800  0.146"));
     const std::string html = analysis::render_html(a);
     CHECK_THAT(html, Catch::Contains("<svg"));
-    CHECK_THAT(html, Catch::Contains("r1 #1 v1"));            // the rewound episode's FLOAT curve
+    CHECK_THAT(html, Catch::Contains("r1 #1 v1"));  // the rewound episode's FLOAT curve
     CHECK_THAT(html, Catch::Contains("alert at 5 (rewind to 2)"));
-    CHECK_THAT(html, Catch::Contains("op2 (40%)"));           // the occupancy timeline
+    CHECK_THAT(html, Catch::Contains("op2 (40%)"));  // the occupancy timeline
     CHECK_THAT(html, Catch::Contains("Against the ground truth"));
     CHECK_THAT(html, Catch::Contains("Against the operators' labels"));
-    CHECK_THAT(html, Catch::Contains("0.500 <small>[0.09, 0.91]</small>"));  // TPR with its interval
+    CHECK_THAT(html, Catch::Contains("0.500 <small>[0.09, 0.91]</small>"));   // TPR with its interval
     CHECK_THAT(html, Catch::Contains("pick_place v1 float (δ 10.0 → 7.5)"));  // the calibration plot's legend
     REQUIRE(a.thresholds.size() == 2);
     CHECK(json["thresholds"][1]["delta"] == 7.5);

@@ -34,8 +34,16 @@ TEST_CASE("armada analyze prints the known metrics as JSON and writes the HTML r
 
 TEST_CASE("armada analyze reads a cut-short recording up to its last chunk and says so") {
     const std::string path = known_recording("analyze-cli-truncated");
-    const auto size = std::filesystem::file_size(path);
-    std::filesystem::resize_file(path, size * 6 / 10);
+    // Cut inside the data: the footer's summary_start is where it ends (the
+    // summary repeats every schema, the IDL text, so it is most of the file).
+    std::uint64_t data_end = 0;
+    {
+        std::ifstream in(path, std::ios::binary);
+        in.seekg(-28, std::ios::end);
+        in.read(reinterpret_cast<char*>(&data_end), sizeof data_end);
+    }
+    REQUIRE(data_end > 0);
+    std::filesystem::resize_file(path, data_end * 6 / 10);
     const auto run = run_armada({"analyze", path, "--json"}, 60s);
     REQUIRE(run.exit_code == 0);
     CHECK_THAT(run.err, Catch::Contains("known.mcap: cut short at offset"));

@@ -33,10 +33,10 @@ TEST_CASE("the analysis report renders in Chromium with its plots and text") {
     REQUIRE(armada::test::run_armada({"analyze", path, "--html", dir + "/report.html"}, 60s).exit_code == 0);
     const std::string png = std::string(ARMADA_TEST_OUTPUT_DIR) + "/analyze-report.png";
     std::filesystem::remove(png);
-    armada::test::Process chromium(ARMADA_CHROMIUM,
-                                   {"--headless=new", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-                                    "--user-data-dir=" + dir + "/chromium", "--window-size=1280,2600",
-                                    "--screenshot=" + png, "file://" + dir + "/report.html"});
+    armada::test::Process chromium(
+        ARMADA_CHROMIUM,
+        {"--headless=new", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--user-data-dir=" + dir + "/chromium",
+         "--window-size=1280,2600", "--screenshot=" + png, "file://" + dir + "/report.html"});
     REQUIRE(chromium.wait(90s) == 0);
     const cv::Mat shot = cv::imread(png, cv::IMREAD_COLOR);
     REQUIRE_FALSE(shot.empty());

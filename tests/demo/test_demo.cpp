@@ -12,9 +12,11 @@
 #include <sstream>
 
 #include "armada/common/estimate.hpp"
-#include "armada/robot/episode_store.hpp"
+#include "armada/episode_store/episode_store.hpp"
 #include "domains.hpp"
 #include "process.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 using namespace std::chrono_literals;
@@ -24,9 +26,27 @@ using armada::test::run_armada;
 TEST_CASE("a short demo run stops cleanly and its summary agrees with its own recording") {
     const std::string dir = armada::test::scratch_dir("demo-run");
     // The default learned policy, trained tiny here into the test's own cache.
-    const auto demo = run_armada({"demo", "--robots", "3", "--episodes", "2", "--tasks", "pick_place", "--duration", "120",
-                                  "--rate", "20", "--policy-demos", "8", "--policy-epochs", "2", "--cache", dir + "/cache",
-                                  "--output", dir + "/out", "--domain", std::to_string(armada::test::domain::demo_run),
+    const auto demo = run_armada({"demo",
+                                  "--robots",
+                                  "3",
+                                  "--episodes",
+                                  "2",
+                                  "--tasks",
+                                  "pick_place",
+                                  "--duration",
+                                  "120",
+                                  "--rate",
+                                  "20",
+                                  "--policy-demos",
+                                  "8",
+                                  "--policy-epochs",
+                                  "2",
+                                  "--cache",
+                                  dir + "/cache",
+                                  "--output",
+                                  dir + "/out",
+                                  "--domain",
+                                  std::to_string(armada::test::domain::demo_run),
                                   "--json"},
                                  300s);
     INFO(demo.err);
@@ -40,14 +60,15 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
     std::ifstream robot_config(dir + "/out/robot_1.yaml");
     std::stringstream config;
     config << robot_config.rdbuf();
-    CHECK_THAT(config.str(), Catch::Contains("policy: torchscript") && Catch::Contains(dir + "/cache/policies/pick_place-"));
+    CHECK_THAT(config.str(),
+               Catch::Contains("policy: torchscript") && Catch::Contains(dir + "/cache/policies/pick_place-"));
 
     // The ground truth as the robots stored it, counted here.
     int failures = 0, successes = 0, true_positives = 0, false_positives = 0, done = 0;
-    auto folders = armada::robot::list_store_episodes(dir + "/out/store");
+    auto folders = armada::episode_store::list_store_episodes(dir + "/out/store");
     REQUIRE(folders.ok());
     for (const auto& folder : folders.value()) {
-        auto log = armada::robot::read_episode(folder);
+        auto log = armada::episode_store::read_episode(folder);
         REQUIRE(log.ok());
         if (!log->summary) continue;  // stopped mid-episode: no truth
         const auto& e = *log->summary;
@@ -72,7 +93,9 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
     CHECK(summary["successes"] == successes);
     CHECK(summary["true_positives"] == true_positives);
     CHECK(summary["false_positives"] == false_positives);
-    const auto rate = [](int part, int whole) { return whole == 0 ? nlohmann::json(nullptr) : nlohmann::json(double(part) / whole); };
+    const auto rate = [](int part, int whole) {
+        return whole == 0 ? nlohmann::json(nullptr) : nlohmann::json(double(part) / whole);
+    };
     CHECK(summary["tpr"] == rate(true_positives, failures));
     CHECK(summary["tnr"] == rate(successes - false_positives, successes));
     CHECK(summary["policy_success_rate"] == rate(successes, failures + successes));
@@ -94,9 +117,13 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
     const auto a = nlohmann::json::parse(analysis.out);
     REQUIRE(a["ground_truth"].size() == 1);
     REQUIRE(a["operator_labels"].size() == 1);
-    const std::vector<std::pair<std::string, std::string>> same{
-        {"tpr", "tpr"}, {"tnr", "tnr"}, {"accuracy", "accuracy"}, {"weighted_accuracy", "weighted_accuracy"},
-        {"policy_success_rate", "success_rate"}, {"success_rate", "final_success_rate"}, {"episodes", "episodes"}};
+    const std::vector<std::pair<std::string, std::string>> same{{"tpr", "tpr"},
+                                                                {"tnr", "tnr"},
+                                                                {"accuracy", "accuracy"},
+                                                                {"weighted_accuracy", "weighted_accuracy"},
+                                                                {"policy_success_rate", "success_rate"},
+                                                                {"success_rate", "final_success_rate"},
+                                                                {"episodes", "episodes"}};
     for (const auto& [mine, theirs] : same) {
         INFO(mine);
         CHECK(summary[mine] == a["ground_truth"][0][theirs]);

@@ -28,8 +28,16 @@ struct Staging {
     explicit Staging(const std::string& name) : root(armada::test::scratch_dir(name)) {}
     std::string root;
     std::vector<std::string> args() const {
-        return {ARMADA_SOURCE_DIR "/deploy/install.sh", "--prefix", root + "/usr", "--sysconfdir", root + "/etc",
-                "--localstatedir", root + "/var", "--build-dir", ARMADA_BUILD_DIR, "--no-system"};
+        return {ARMADA_SOURCE_DIR "/deploy/install.sh",
+                "--prefix",
+                root + "/usr",
+                "--sysconfdir",
+                root + "/etc",
+                "--localstatedir",
+                root + "/var",
+                "--build-dir",
+                ARMADA_BUILD_DIR,
+                "--no-system"};
     }
     int run(std::vector<std::string> extra = {}) const {
         auto a = args();
@@ -37,7 +45,9 @@ struct Staging {
         Process p("/bin/bash", a);
         const auto code = p.wait(120s);
         REQUIRE(code.has_value());
-        if (*code != 0) WARN("install.sh " << fmt::format("{}", fmt::join(extra, " ")) << ": " << p.stdout_text() << p.stderr_text());
+        if (*code != 0)
+            WARN("install.sh " << fmt::format("{}", fmt::join(extra, " ")) << ": " << p.stdout_text()
+                               << p.stderr_text());
         return *code;
     }
 };
@@ -65,15 +75,16 @@ TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps
     REQUIRE(s.run() == 0);
     const std::string etc = s.root + "/etc/armada";
     const std::string units = s.root + "/usr/lib/systemd/system";
-    for (const char* file : {"/usr/bin/armada", "/usr/share/armada/config/qos.xml", "/etc/armada/float.yaml",
-                             "/etc/armada/robot.yaml", "/etc/armada/loopback.xml", "/usr/lib/sysusers.d/armada.conf",
-                             "/usr/share/doc/armada/deploy.md", "/usr/lib/systemd/system/armada-robot@.service",
-                             "/usr/lib/systemd/system/armada-site-server.target"}) {
+    for (const char* file :
+         {"/usr/bin/armada", "/usr/share/armada/config/qos.xml", "/etc/armada/float.yaml", "/etc/armada/robot.yaml",
+          "/etc/armada/loopback.xml", "/usr/lib/sysusers.d/armada.conf", "/usr/share/doc/armada/deploy.md",
+          "/usr/lib/systemd/system/armada-robot@.service", "/usr/lib/systemd/system/armada-site-server.target"}) {
         CHECK(fs::exists(s.root + file));
     }
     // The units name this installation's paths.
     const std::string robot_unit = text_of(units + "/armada-robot@.service");
-    CHECK_THAT(robot_unit, Catch::Contains("ExecStart=" + s.root + "/usr/bin/armada robot --config " + etc + "/robot-%i.yaml"));
+    CHECK_THAT(robot_unit,
+               Catch::Contains("ExecStart=" + s.root + "/usr/bin/armada robot --config " + etc + "/robot-%i.yaml"));
     CHECK_THAT(robot_unit, Catch::Contains("Environment=ARMADA_CONFIG_DIR=" + etc));
 
     // A site edits its configuration; a second install changes nothing else and keeps the edit.
@@ -84,8 +95,7 @@ TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps
     CHECK_THAT(text_of(etc + "/float.yaml"), Catch::EndsWith("# site edit\n"));
 
     // The installed executable runs with the installed configuration.
-    const auto check = run_armada({"config", "check", "float", etc + "/float.yaml"}, 30s,
-                                  {"ARMADA_CONFIG_DIR=" + etc});
+    const auto check = run_armada({"config", "check", "float", etc + "/float.yaml"}, 30s, {"ARMADA_CONFIG_DIR=" + etc});
     CHECK(check.exit_code == 0);
 
     REQUIRE(s.run({"--uninstall"}) == 0);
@@ -125,12 +135,14 @@ TEST_CASE("a fleet discovers itself through a local fast-discovery-server, and n
     const std::string d = std::to_string(domain);
     Process service(binary, {"float", "serve", "--config", dir + "/float.yaml"}, env);
     Process dispatcher(binary, {"dispatch", "--config", dir + "/dispatch.yaml"}, env);
-    Process op(binary, {"operator", "--headless", "--simulated", "--id", "op1", "--domain", d, "--profile", "loopback"}, env);
-    Process robot(binary,
-                  {"robot", "--id", "r1", "--task", "pick_place", "--demos", dir + "/demos", "--domain", d, "--profile",
-                   "loopback", "--seed", "100", "--force-failure", "knock_over", "--episodes", "1", "--rate", "20",
-                   "--max-steps", "160", "--json"},
-                  env);
+    Process op(binary, {"operator", "--headless", "--simulated", "--id", "op1", "--domain", d, "--profile", "loopback"},
+               env);
+    Process robot(
+        binary,
+        {"robot", "--id",      "r1",       "--task",      "pick_place", "--demos",         dir + "/demos", "--domain",
+         d,       "--profile", "loopback", "--seed",      "100",        "--force-failure", "knock_over",   "--episodes",
+         "1",     "--rate",    "20",       "--max-steps", "160",        "--json"},
+        env);
     REQUIRE(robot.wait(150s) == 0);
     const auto summary = nlohmann::json::parse(robot.stdout_text());
     INFO(robot.stderr_text());
@@ -145,8 +157,9 @@ TEST_CASE("a fleet discovers itself through a local fast-discovery-server, and n
     CHECK(dispatcher.wait(30s) == 0);
 
     // The self-check through the server passes; with the server gone, nothing is discovered.
-    const std::vector<std::string> doctor{"doctor", "--domain", std::to_string(armada::test::domain::discovery_server_doctor),
-                                          "--profile", "loopback", "--json"};
+    const std::vector<std::string> doctor{
+        "doctor",    "--domain", std::to_string(armada::test::domain::discovery_server_doctor),
+        "--profile", "loopback", "--json"};
     const auto through = run_armada(doctor, 120s, env);
     INFO(through.out << through.err);
     CHECK(through.exit_code == 0);

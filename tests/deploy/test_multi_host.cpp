@@ -16,10 +16,12 @@
 #include <sstream>
 #include <thread>
 
-#include "armada/robot/episode_store.hpp"
+#include "armada/episode_store/episode_store.hpp"
 #include "domains.hpp"
 #include "fleet_cell.hpp"
 #include "process.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 
@@ -36,7 +38,9 @@ int netns(std::vector<std::string> args) {
     return code.value_or(-1);
 }
 
-std::string address_of(int n, const std::string& host) { return fmt::format("10.231.{}.{}", n, 10 + (std::find(hosts.begin(), hosts.end(), host) - hosts.begin())); }
+std::string address_of(int n, const std::string& host) {
+    return fmt::format("10.231.{}.{}", n, 10 + (std::find(hosts.begin(), hosts.end(), host) - hosts.begin()));
+}
 
 // UDP on the host's own address only; every other host an initial peer. A 10 s lease,
 // as over Wi-Fi: a few seconds without a link do not end a participant.
@@ -104,16 +108,19 @@ TEST_CASE("a fleet across four namespaced hosts survives a robot's link cut mid-
     for (const auto& h : hosts) write_profile(dir + "/" + h + ".xml", n, h);
     armada::test::write_fleet_cell(dir, n, dir + "/site.xml");
     const auto on = [&](const std::string& host, std::vector<std::string> args) {
-        std::vector<std::string> full{"netns", "exec", fmt::format("armada{}-{}", n, host), armada::test::armada_binary()};
+        std::vector<std::string> full{"netns", "exec", fmt::format("armada{}-{}", n, host),
+                                      armada::test::armada_binary()};
         full.insert(full.end(), args.begin(), args.end());
         return std::make_unique<Process>("/usr/sbin/ip", full);
     };
     const std::string d = std::to_string(n);
     auto service = on("site", {"float", "serve", "--config", dir + "/float.yaml"});
     auto dispatcher = on("site", {"dispatch", "--config", dir + "/dispatch.yaml", "--json"});
-    auto op = on("ops", {"operator", "--headless", "--simulated", "--id", "op1", "--domain", d, "--profile", dir + "/ops.xml"});
-    const std::vector<std::string> robot_args{"robot", "--task", "pick_place", "--demos", dir + "/demos", "--domain", d,
-                                              "--rate", "20", "--max-steps", "200", "--data-dir", dir + "/store", "--json"};
+    auto op = on(
+        "ops", {"operator", "--headless", "--simulated", "--id", "op1", "--domain", d, "--profile", dir + "/ops.xml"});
+    const std::vector<std::string> robot_args{
+        "robot",  "--task", "pick_place",  "--demos", dir + "/demos", "--domain",     d,
+        "--rate", "20",     "--max-steps", "200",     "--data-dir",   dir + "/store", "--json"};
     auto robot = [&](const std::string& host, std::vector<std::string> extra) {
         auto args = robot_args;
         args.insert(args.end(), {"--id", host, "--profile", dir + "/" + host + ".xml"});
@@ -141,7 +148,7 @@ TEST_CASE("a fleet across four namespaced hosts survives a robot's link cut mid-
     CHECK(nlohmann::json::parse(r2->stdout_text())["episodes"] == 2);
 
     // While held, no step was taken; every assignment the robot got is a distinct one.
-    auto log = armada::robot::read_episode(dir + "/store/r1/episode_000000");
+    auto log = armada::episode_store::read_episode(dir + "/store/r1/episode_000000");
     REQUIRE(log.ok());
     CHECK(log->summary->at("verdict") == "success");
     std::set<std::string> assignments;

@@ -12,11 +12,13 @@
 #include <fstream>
 
 #include "armada/dds/participant.hpp"
-#include "armada/robot/episode_store.hpp"
+#include "armada/episode_store/episode_store.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
 #include "fleet_cell.hpp"
 #include "process.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 
@@ -44,14 +46,16 @@ TEST_CASE("a secured fleet works, and participants without valid credentials can
     make_credentials(dir + "/sec", domain, {"--expired", "op_old", "operator:op_old"});
     make_credentials(dir + "/other", domain, {"--ca-name", "someone else", "operator:op2"});
     armada::test::write_fleet_cell(dir, domain, "loopback");
-    const auto identity = [&](const std::string& who) { return std::vector<std::string>{"ARMADA_DDS_IDENTITY=" + who}; };
+    const auto identity = [&](const std::string& who) {
+        return std::vector<std::string>{"ARMADA_DDS_IDENTITY=" + who};
+    };
     const auto binary = armada::test::armada_binary();
     const std::string d = std::to_string(domain);
 
     // Expired: refused before Fast DDS sees it, saying why.
-    const auto expired = run_armada({"operator", "--headless", "--simulated", "--id", "op_old", "--domain", d, "--profile",
-                                     "loopback"},
-                                    30s, identity(dir + "/sec/op_old"));
+    const auto expired =
+        run_armada({"operator", "--headless", "--simulated", "--id", "op_old", "--domain", d, "--profile", "loopback"},
+                   30s, identity(dir + "/sec/op_old"));
     CHECK(expired.exit_code == 1);
     CHECK_THAT(expired.err, Catch::Contains("op_old.pem: the identity certificate expired on 2020-01-02 00:00:00 UTC"));
 
@@ -67,14 +71,16 @@ TEST_CASE("a secured fleet works, and participants without valid credentials can
     Process op(binary, {"operator", "--headless", "--simulated", "--id", "op1", "--domain", d, "--profile", "loopback"},
                identity(dir + "/sec/op1"));
     // Another CA's operator: valid to itself, a stranger to the fleet.
-    Process stranger(binary, {"operator", "--headless", "--simulated", "--id", "op2", "--domain", d, "--profile",
-                              "loopback", "--json"},
-                     identity(dir + "/other/op2"));
-    Process robot(binary,
-                  {"robot", "--id", "r1", "--task", "pick_place", "--demos", dir + "/demos", "--domain", d, "--profile",
-                   "loopback", "--seed", "100", "--force-failure", "knock_over", "--episodes", "1", "--rate", "20",
-                   "--max-steps", "160", "--data-dir", dir + "/store", "--json"},
-                  identity(dir + "/sec/r1"));
+    Process stranger(
+        binary,
+        {"operator", "--headless", "--simulated", "--id", "op2", "--domain", d, "--profile", "loopback", "--json"},
+        identity(dir + "/other/op2"));
+    Process robot(
+        binary,
+        {"robot", "--id",      "r1",       "--task",      "pick_place", "--demos",         dir + "/demos", "--domain",
+         d,       "--profile", "loopback", "--seed",      "100",        "--force-failure", "knock_over",   "--episodes",
+         "1",     "--rate",    "20",       "--max-steps", "160",        "--data-dir",      dir + "/store", "--json"},
+        identity(dir + "/sec/r1"));
     std::uint64_t seq = 0;
     while (robot.running()) {
         msg::TeleopCommand c;
@@ -101,9 +107,9 @@ TEST_CASE("a secured fleet works, and participants without valid credentials can
     CHECK(states.samples().empty());
 
     // The episode was served by op1 alone; the stranger never got an assignment.
-    const auto episodes = armada::robot::list_episodes(dir + "/store", "r1");
+    const auto episodes = armada::episode_store::list_episodes(dir + "/store", "r1");
     REQUIRE(episodes.size() == 1);
-    const auto log = armada::robot::read_episode(episodes[0]);
+    const auto log = armada::episode_store::read_episode(episodes[0]);
     REQUIRE(log.ok());
     for (const auto& event : log->events) {
         if (event.value("kind", "") == "assigned") CHECK(event.value("operator_id", "") == "op1");

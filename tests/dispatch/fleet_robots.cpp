@@ -43,8 +43,8 @@ std::vector<std::string> split(const std::string& text) {
 
 int main(int argc, char** argv) {
     armada::logging::init({"fleet_robots", "", spdlog::level::info});  // logs to stderr, JSON to stdout
-    std::map<std::string, std::string> args{{"--requests", "1"}, {"--gap-ms", "100"},
-                                            {"--seed", "1"}, {"--timeout", "120"}};
+    std::map<std::string, std::string> args{
+        {"--requests", "1"}, {"--gap-ms", "100"}, {"--seed", "1"}, {"--timeout", "120"}};
     for (int i = 1; i + 1 < argc; i += 2) {
         args[argv[i]] = argv[i + 1];
     }
@@ -64,8 +64,7 @@ int main(int argc, char** argv) {
     const auto starts = split(args["--start-ms"]);
     std::mt19937 rng(static_cast<unsigned>(std::stoi(args["--seed"])));
     for (std::size_t i = 0; i < robots.size(); ++i) {
-        start_ms[i] = i < starts.size() ? std::stoi(starts[i])
-                                        : std::uniform_int_distribution<int>(0, gap_ms)(rng);
+        start_ms[i] = i < starts.size() ? std::stoi(starts[i]) : std::uniform_int_distribution<int>(0, gap_ms)(rng);
     }
 
     auto participant = armada::dds::Participant::create({std::stoi(args["--domain"]), "loopback", "fleet_robots"});
@@ -75,8 +74,10 @@ int main(int argc, char** argv) {
     }
     std::mutex mutex;
     std::condition_variable changed;
-    nlohmann::json log{{"requests", nlohmann::json::array()}, {"active", nlohmann::json::array()},
-                       {"released", nlohmann::json::array()}, {"lost", nlohmann::json::array()},
+    nlohmann::json log{{"requests", nlohmann::json::array()},
+                       {"active", nlohmann::json::array()},
+                       {"released", nlohmann::json::array()},
+                       {"lost", nlohmann::json::array()},
                        {"requeued", nlohmann::json::array()}};
     std::map<std::string, int> released;
     std::map<std::string, std::int64_t> next_request_ns;
@@ -155,14 +156,14 @@ int main(int argc, char** argv) {
                     return 1;
                 }
                 ++asked[robot];
-                log["requests"].push_back({{"robot", robot}, {"request_id", id.value()},
-                                           {"t_ns", armada::now_ns()}});
+                log["requests"].push_back({{"robot", robot}, {"request_id", id.value()}, {"t_ns", armada::now_ns()}});
             } else {
                 wake = std::min(wake, next_request_ns[robot]);
             }
         }
         if (!done) {
-            changed.wait_for(lock, std::chrono::nanoseconds(std::max<std::int64_t>(wake - armada::now_ns(), 1'000'000)));
+            changed.wait_for(lock,
+                             std::chrono::nanoseconds(std::max<std::int64_t>(wake - armada::now_ns(), 1'000'000)));
         }
     }
     log["complete"] = done;

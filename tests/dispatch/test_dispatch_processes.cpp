@@ -24,7 +24,8 @@ namespace msg = armada::msg;
 using armada::test::Process;
 
 std::unique_ptr<Process> dispatcher(int domain, std::vector<std::string> extra = {}) {
-    std::vector<std::string> args{"dispatch", "--domain", std::to_string(domain), "--json", "--profile", "loopback-udp"};
+    std::vector<std::string> args{"dispatch", "--domain",  std::to_string(domain),
+                                  "--json",   "--profile", "loopback-udp"};
     args.insert(args.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(armada::test::armada_binary(), args);
 }
@@ -146,7 +147,11 @@ TEST_CASE("20 robots and 4 operators for a minute: every request served exactly 
         CHECK(offers[i].second >= offers[i - 1].second - 20'000'000);
     }
     REQUIRE(statuses.wait_until(
-        [](const auto& s) { auto l = latest(s, "dispatch"); return l && l->served() == 400; }, 30s));
+        [](const auto& s) {
+            auto l = latest(s, "dispatch");
+            return l && l->served() == 400;
+        },
+        30s));
     const auto status = *latest(statuses.samples(), "dispatch");
     CHECK(status.reassignments() == 0);
     CHECK(status.queue_length() == 0);
@@ -221,8 +226,7 @@ TEST_CASE("a hot standby takes over from a killed primary within the bound") {
             });
         },
         30s));
-    const double takeover_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
+    const double takeover_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
     WARN("standby took over " << takeover_s << " s after the primary was killed");
     CHECK(takeover_s < 8.0);  // participant lease 4 s + takeover_after 2.5 s + a republish
     INFO(fleet->stderr_text());
@@ -242,8 +246,7 @@ TEST_CASE("an operator lost mid-session: the robot asks again and goes to the fr
     armada::test::Collector<msg::Assignment> assignments(*participant.value());
     auto service = dispatcher(domain);
     auto slow = simulated_operator(domain, "slow", 600);
-    const auto active_for = [](const std::vector<msg::Assignment>& s, const std::string& robot,
-                               const std::string& op) {
+    const auto active_for = [](const std::vector<msg::Assignment>& s, const std::string& robot, const std::string& op) {
         return std::any_of(s.begin(), s.end(), [&](const msg::Assignment& a) {
             return a.robot_id() == robot && a.operator_id() == op && a.state() == msg::ASSIGNMENT_ACTIVE;
         });
@@ -286,7 +289,11 @@ TEST_CASE("duplicate, stale, malformed and unknown requests are refused and coun
     // 4 malformed, an unknown robot, an unknown task; the duplicate and the
     // stale replay are not errors, just not served again.
     REQUIRE(statuses.wait_until(
-        [](const auto& s) { auto l = latest(s, "dispatch"); return l && l->rejected_requests() == 6; }, 30s));
+        [](const auto& s) {
+            auto l = latest(s, "dispatch");
+            return l && l->rejected_requests() == 6;
+        },
+        30s));
     const auto status = *latest(statuses.samples(), "dispatch");
     CHECK(status.served() == 1);
     CHECK(status.queue_length() == 0);

@@ -19,9 +19,9 @@ using namespace std::chrono_literals;
 TEST_CASE("the adaptation study runs every arm's rounds and reports them") {
     const std::string out = armada::test::scratch_dir("adaptation-study");
     const auto run = armada::test::run_armada(
-        {"experiment", "adaptation", "--policy", "nearest_neighbour", "--tasks", "push", "--rounds", "2", "--episodes", "2", "--robots", "2",
-         "--evaluation-episodes", "10", "--domain", std::to_string(armada::test::domain::adaptation_study), "--output", out,
-         "--json"},
+        {"experiment", "adaptation", "--policy", "nearest_neighbour", "--tasks", "push", "--rounds", "2", "--episodes",
+         "2", "--robots", "2", "--evaluation-episodes", "10", "--domain",
+         std::to_string(armada::test::domain::adaptation_study), "--output", out, "--json"},
         540s);
     INFO(run.err);
     REQUIRE(run.exit_code == 0);
@@ -47,7 +47,8 @@ TEST_CASE("the adaptation study runs every arm's rounds and reports them") {
             CHECK(d[key].is_number());
         }
         // Post-training adds what round 1 collected successfully.
-        const int successes = static_cast<int>(std::lround(d["success_rate"].get<double>() * d["episodes"].get<double>()));
+        const int successes =
+            static_cast<int>(std::lround(d["success_rate"].get<double>() * d["episodes"].get<double>()));
         if (successes > 0) CHECK(second["training_samples"].get<int>() > first["training_samples"].get<int>());
     }
     // Sirius: a person watching full time, no rewinds.

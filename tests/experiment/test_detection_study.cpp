@@ -27,9 +27,10 @@ const nlohmann::json* detector(const nlohmann::json& task, const std::string& na
 
 TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest neighbour with intervals") {
     const std::string out = armada::test::scratch_dir("detection-study");
-    const auto run = armada::test::run_armada({"experiment", "detection", "--policy", "nearest_neighbour", "--tasks", "push", "--demos", "12", "--calibration",
-                                               "30", "--episodes", "40", "--output", out, "--json"},
-                                              240s);
+    const auto run = armada::test::run_armada(
+        {"experiment", "detection", "--policy", "nearest_neighbour", "--tasks", "push", "--demos", "12",
+         "--calibration", "30", "--episodes", "40", "--output", out, "--json"},
+        240s);
     REQUIRE(run.exit_code == 0);
     const auto study = nlohmann::json::parse(run.out);
     REQUIRE(study["tasks"].size() == 1);
@@ -88,9 +89,10 @@ TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest ne
 
 TEST_CASE("the detection study is deterministic under its seed, and --seed draws other scenes") {
     const auto study = [](const std::string& seed) {
-        const auto run = armada::test::run_armada({"experiment", "detection", "--policy", "nearest_neighbour", "--tasks", "pick_place", "--demos", "6",
-                                                   "--calibration", "10", "--episodes", "12", "--seed", seed, "--json"},
-                                                  180s);
+        const auto run = armada::test::run_armada(
+            {"experiment", "detection", "--policy", "nearest_neighbour", "--tasks", "pick_place", "--demos", "6",
+             "--calibration", "10", "--episodes", "12", "--seed", seed, "--json"},
+            180s);
         REQUIRE(run.exit_code == 0);
         auto json = nlohmann::json::parse(run.out);
         for (auto& task : json["tasks"]) task.erase("seconds");

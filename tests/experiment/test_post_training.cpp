@@ -13,22 +13,25 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "armada/episode_store/episode_store.hpp"
 #include "armada/experiment/post_training.hpp"
-#include "armada/export/dataset.hpp"
-#include "armada/export/writers.hpp"
+#include "armada/exporter/dataset.hpp"
+#include "armada/exporter/writers.hpp"
 #include "armada/policy/training.hpp"
-#include "armada/robot/episode_store.hpp"
 #include "armada/sim/episodes.hpp"
 #include "armada/zarr/replay_buffer.hpp"
 #include "process.hpp"
 
+namespace episode_store = armada::episode_store;
+
 namespace {
 
-namespace robot = armada::robot;
 namespace experiment = armada::experiment;
 
 // Scene features after step t: (t, t, ...), so pairs are easy to check.
-std::vector<double> features(int t) { return std::vector<double>(10, static_cast<double>(t)); }
+std::vector<double> features(int t) {
+    return std::vector<double>(10, static_cast<double>(t));
+}
 
 std::vector<std::uint8_t> jpeg(int shade) {
     std::vector<std::uint8_t> bytes;
@@ -40,12 +43,13 @@ std::vector<std::uint8_t> jpeg(int shade) {
 void store_episode(const std::string& root, const std::string& robot_id, std::uint32_t n, int steps, int human_from,
                    const std::string& verdict, bool with_features = true, const std::string& task = "push",
                    bool with_images = false) {
-    auto writer = robot::EpisodeWriter::create(root, robot_id, n, {{"robot_id", robot_id}, {"task", task}, {"episode", n}});
+    auto writer = episode_store::EpisodeWriter::create(root, robot_id, n,
+                                                       {{"robot_id", robot_id}, {"task", task}, {"episode", n}});
     REQUIRE(writer.ok());
     for (int t = 0; t <= steps; ++t) {
-        robot::StepRecord s;
+        episode_store::StepRecord s;
         s.step = t;
-        s.source = t >= human_from ? robot::ControlSource::intervention : robot::ControlSource::robot;
+        s.source = t >= human_from ? episode_store::ControlSource::intervention : episode_store::ControlSource::robot;
         s.action = {0.001 * t, 0.0, -0.001 * t, t % 2 == 0 ? 1.0 : 0.0};
         if (with_features) s.scene_features = features(t);
         if (t > 0) s.embedding = {1.0F};
@@ -72,11 +76,11 @@ TEST_CASE("post-training turns successful stored episodes into weighted demonstr
     std::filesystem::create_directories(dir + "/policy/episodes");
     REQUIRE(armada::sim::write_episode(demo, dir + "/policy/episodes/episode_0000.json").ok());
 
-    store_episode(dir + "/store", "r1", 0, 30, 20, "success");                  // robot 1..19, human 20..30
-    store_episode(dir + "/store", "r1", 1, 10, 99, "missed_failure");           // left out: not a success
-    store_episode(dir + "/store", "r2", 0, 10, 99, "success", false);           // left out: no scene features
+    store_episode(dir + "/store", "r1", 0, 30, 20, "success");                      // robot 1..19, human 20..30
+    store_episode(dir + "/store", "r1", 1, 10, 99, "missed_failure");               // left out: not a success
+    store_episode(dir + "/store", "r2", 0, 10, 99, "success", false);               // left out: no scene features
     store_episode(dir + "/store", "r2", 1, 10, 99, "success", true, "pick_place");  // left out: another task
-    store_episode(dir + "/store", "r3", 0, 12, 99, "success");                  // the policy alone
+    store_episode(dir + "/store", "r3", 0, 12, 99, "success");                      // the policy alone
 
     experiment::PostTrainingOptions options;
     options.task = "push";
@@ -128,7 +132,8 @@ TEST_CASE("post-training turns successful stored episodes into weighted demonstr
                Catch::Contains(dir + "/nowhere"));
 }
 
-TEST_CASE("fine-tuning a learned policy trains its weights on its data plus the round's kept rows, and records the lineage") {
+TEST_CASE(
+    "fine-tuning a learned policy trains its weights on its data plus the round's kept rows, and records the lineage") {
     namespace policy = armada::policy;
     const std::string dir = armada::test::scratch_dir("fine-tuning");
     // The parent: a tiny policy trained (one epoch) on a buffer of 24 x 24 images.
@@ -146,9 +151,9 @@ TEST_CASE("fine-tuning a learned policy trains its weights on its data plus the 
     parent->set_metadata({{"version", "v1"}});
     REQUIRE(parent->save(dir + "/v1.pt").ok());
 
-    store_episode(dir + "/store", "r1", 0, 30, 20, "success", true, "push", true);   // robot rows 0..18, human 19..29
-    store_episode(dir + "/store", "r1", 1, 10, 99, "failure", true, "push", true);   // left out: not a success
-    store_episode(dir + "/store", "r3", 0, 12, 99, "success", true, "push", true);   // the policy alone
+    store_episode(dir + "/store", "r1", 0, 30, 20, "success", true, "push", true);  // robot rows 0..18, human 19..29
+    store_episode(dir + "/store", "r1", 1, 10, 99, "failure", true, "push", true);  // left out: not a success
+    store_episode(dir + "/store", "r3", 0, 12, 99, "success", true, "push", true);  // the policy alone
     experiment::PostTrainingOptions options;
     options.task = "push";
     experiment::FineTuneOptions tuning;

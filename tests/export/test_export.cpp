@@ -18,15 +18,17 @@
 #include <filesystem>
 #include <fstream>
 
-#include "armada/robot/episode_store.hpp"
+#include "armada/episode_store/episode_store.hpp"
+#include "armada/recording/recording.hpp"
 #include "process.hpp"
 #include "recording_builder.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 
 using namespace std::chrono_literals;
 namespace msg = armada::msg;
-namespace robot = armada::robot;
 using armada::test::run_armada;
 
 struct ObservedStep {
@@ -121,21 +123,22 @@ void write_recording(const std::string& path) {
 
 // The same episode as the robot node stores it.
 void write_store(const std::string& root) {
-    auto writer = robot::EpisodeWriter::create(root, "r1", 0, {{"robot_id", "r1"}, {"task", "pick_place"},
-                                                               {"policy_version", "v1"}, {"episode", 0}});
+    auto writer = episode_store::EpisodeWriter::create(
+        root, "r1", 0, {{"robot_id", "r1"}, {"task", "pick_place"}, {"policy_version", "v1"}, {"episode", 0}});
     REQUIRE(writer.ok());
     for (std::size_t n = 1; n < observed.size(); ++n) {  // the store keeps step 0's last view only
         const auto& o = observed[n];
         if (o.segment == 1 && o.step == 2) {
-            REQUIRE(writer->append_event({{"kind", "alert"}, {"step", 4}, {"detector", "float"}, {"threshold", 0.25}}).ok());
+            REQUIRE(writer->append_event({{"kind", "alert"}, {"step", 4}, {"detector", "float"}, {"threshold", 0.25}})
+                        .ok());
             REQUIRE(writer->append_event({{"kind", "rewind"}, {"from", 4}, {"to", 2}}).ok());
             REQUIRE(writer->append_event({{"kind", "takeover_start"}, {"operator_id", "op1"}, {"step", 2}}).ok());
             continue;
         }
-        robot::StepRecord s;
+        episode_store::StepRecord s;
         s.step = static_cast<int>(o.step);
         s.segment = o.segment;
-        s.source = o.mode == 3 ? robot::ControlSource::intervention : robot::ControlSource::robot;
+        s.source = o.mode == 3 ? episode_store::ControlSource::intervention : episode_store::ControlSource::robot;
         s.pose = {o.x, 0.0, 0.1, 1, 0, 0, 0, 1, 0};
         s.action = {o.displacement, 0.0, 0.0, o.gripper_command};
         if (o.step > 0) s.embedding = {static_cast<float>(o.step), 1.0f, static_cast<float>(o.segment)};
@@ -156,10 +159,18 @@ nlohmann::json expected_values() {
             {"hdf5_action_modes", {0, 0, 1, 1, 1}},
             {"intv_labels", {0, -10, 1, 1, 1}},
             {"rewards", {0, 0, 0, 0, 1}},
-            {"side_rgb", {rgb(observed[1].bgr), rgb(observed[2].bgr), rgb(observed[6].bgr), rgb(observed[7].bgr),
-                          rgb(observed[8].bgr)}},
-            {"tags", {{"robot_id", "r1"}, {"task", "pick_place"}, {"policy_version", "v1"}, {"episode", 0},
-                      {"operators", {"op1"}}, {"detector", "float"}, {"verdict", "success"}, {"rewound_steps", 2}}},
+            {"side_rgb",
+             {rgb(observed[1].bgr), rgb(observed[2].bgr), rgb(observed[6].bgr), rgb(observed[7].bgr),
+              rgb(observed[8].bgr)}},
+            {"tags",
+             {{"robot_id", "r1"},
+              {"task", "pick_place"},
+              {"policy_version", "v1"},
+              {"episode", 0},
+              {"operators", {"op1"}},
+              {"detector", "float"},
+              {"verdict", "success"},
+              {"rewound_steps", 2}}},
             {"library_steps", {1, 2, 3, 4, 5}},
             {"library_segments", {0, 0, 1, 1, 1}}};
 }
@@ -189,9 +200,8 @@ TEST_CASE("a recorded episode exports to a zarr ReplayBuffer and robomimic HDF5 
     CHECK(summary["episodes"] == 1);
     CHECK(summary["rows"] == 5);
     CHECK(summary["rows_per_mode"]["intervention"] == 3);
-    const auto hdf5 = run_armada({"export", dir, "--format", "robomimic", "--output", dir + "/out.hdf5",
-                                  "--pre-intervention-steps", "1"},
-                                 60s);
+    const auto hdf5 = run_armada(
+        {"export", dir, "--format", "robomimic", "--output", dir + "/out.hdf5", "--pre-intervention-steps", "1"}, 60s);
     REQUIRE(hdf5.exit_code == 0);
     const auto library = run_armada({"float", "build-library", dir, "--task", "pick_place", "--policy-version", "v1",
                                      "--select", "success", "--output", dir + "/library", "--json"},
@@ -212,7 +222,8 @@ TEST_CASE("a recorded episode exports to a zarr ReplayBuffer and robomimic HDF5 
 TEST_CASE("the episode store exports the same rows, and a broken episode is left out by name, the rest exported") {
     const std::string dir = armada::test::scratch_dir("export-store");
     write_store(dir + "/store");
-    auto broken = robot::EpisodeWriter::create(dir + "/store", "r2", 0, {{"task", "pick_place"}, {"policy_version", "v1"}});
+    auto broken = episode_store::EpisodeWriter::create(dir + "/store", "r2", 0,
+                                                       {{"task", "pick_place"}, {"policy_version", "v1"}});
     REQUIRE(broken.ok());
     const std::string broken_lines = broken->directory() + "/steps.jsonl";
     std::ofstream(broken_lines, std::ios::app) << "{\"kind\": \"step\", \"step\": \"three\"}\n{}\n";
@@ -255,4 +266,23 @@ TEST_CASE("armada export refuses contradictory or missing inputs") {
     CHECK_THAT(no_store.err, Catch::Contains("/nonexistent/store: not an episode store folder"));
     const auto format = run_armada({"export", "a.mcap", "--format", "csv", "--output", "/tmp/x"}, 30s);
     CHECK(format.exit_code == 2);
+}
+
+TEST_CASE("a channel recorded with another IDL is skipped with a warning, the others still read") {
+    const std::string path = armada::test::scratch_dir("export-other-idl") + "/other.mcap";
+    armada::test::RecordingBuilder out(path);
+    out.add(event(msg::EVENT_EPISODE_START, msg::VERDICT_NONE, "r1"), 1);
+    out.use_schema("module armada { module msg { struct PolicyEmbedding { long step; }; }; };");
+    msg::PolicyEmbedding e;
+    e.robot_id("r1");
+    e.episode(episode());
+    e.step(1);
+    out.add(e, 2);
+    out.close();
+    auto read = armada::recording::load({path});
+    REQUIRE(read.ok());
+    CHECK(read->events.size() == 1);
+    CHECK(read->embeddings.empty());
+    REQUIRE(read->warnings.size() == 1);
+    CHECK_THAT(read->warnings[0], Catch::Contains("was recorded with another IDL of armada::msg::PolicyEmbedding"));
 }

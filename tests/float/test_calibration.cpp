@@ -7,8 +7,8 @@
 
 #include <fstream>
 
-#include "armada/float/calibration.hpp"
-#include "armada/float/rewind.hpp"
+#include "armada/float_core/calibration.hpp"
+#include "armada/float_core/rewind.hpp"
 #include "process.hpp"
 
 namespace {
@@ -109,8 +109,7 @@ TEST_CASE("a missing calibration file is an empty store and a malformed one name
 }
 
 TEST_CASE("rewind goes to the latest step with lambda <= ratio * lambda(t0)") {
-    const std::vector<fc::IndexPoint> history{{1, 0.01}, {2, 0.02}, {3, 0.05}, {4, 0.03}, {5, 0.2},
-                                              {6, 0.4}, {7, 0.6}};
+    const std::vector<fc::IndexPoint> history{{1, 0.01}, {2, 0.02}, {3, 0.05}, {4, 0.03}, {5, 0.2}, {6, 0.4}, {7, 0.6}};
     // 0.2 * 0.6 = 0.12: steps 1..4 qualify, the latest is 4.
     CHECK(fc::rewind_step(history, 7, 0.6, 0.2) == 4);
     // A tighter ratio: 0.05 * 0.6 = 0.03 -> step 4 (0.03 <= 0.03).

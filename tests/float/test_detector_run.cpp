@@ -6,7 +6,7 @@
 
 #include <vector>
 
-#include "armada/float/detector_run.hpp"
+#include "armada/float_core/detector_run.hpp"
 #include "process.hpp"
 #include "synthetic_float.hpp"
 

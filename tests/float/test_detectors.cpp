@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 
-#include "armada/float/detector.hpp"
+#include "armada/float_core/detector.hpp"
 
 namespace {
 
@@ -22,7 +22,9 @@ std::vector<float> batch(int first_step, int count, int horizon, float (*value)(
     return out;
 }
 
-float consistent(int step, int n) { return 0.1F * static_cast<float>(step) + 0.01F * static_cast<float>(n); }
+float consistent(int step, int n) {
+    return 0.1F * static_cast<float>(step) + 0.01F * static_cast<float>(n);
+}
 
 std::unique_ptr<fc::Detector> stac() {
     fc::DetectorSpec spec;
@@ -91,7 +93,8 @@ TEST_CASE("STAC refuses malformed action samples, naming what is wrong, and keep
           "action samples: 5 values do not make 3 chunks of 4 x 1 (at least 2 chunks)");
     auto bad = good;
     bad[2] = std::numeric_limits<float>::infinity();
-    CHECK(d->append({embedding, fc::ActionBatch{bad, 3, 4, 1}}).error().message == "action samples: a value is not finite");
+    CHECK(d->append({embedding, fc::ActionBatch{bad, 3, 4, 1}}).error().message ==
+          "action samples: a value is not finite");
     CHECK(d->steps() == 1);
     CHECK(index_of(*d) == 0.0);
 }

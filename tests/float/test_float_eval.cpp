@@ -40,8 +40,9 @@ TEST_CASE("float eval prints POT's lambda(t) and the first alert with its rewind
     const std::string dir = c["dir"].get<std::string>();
     const double threshold = 0.05;
     for (const bool reference : {false, true}) {
-        std::vector<std::string> args{"float", "eval", "--experts", dir + "/experts", "--rollout",
-                                      dir + "/rollout.npy", "--threshold", "0.05", "--json"};
+        std::vector<std::string> args{"float",          "eval",      "--experts",
+                                      dir + "/experts", "--rollout", dir + "/rollout.npy",
+                                      "--threshold",    "0.05",      "--json"};
         if (reference) {
             args.push_back("--reference");
         }
@@ -96,9 +97,8 @@ TEST_CASE("float eval takes the threshold from a calibration file") {
     const std::string calibration = armada::test::scratch_dir("eval-calibration") + "/calibration.yaml";
     std::ofstream(calibration) << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
                                   "  - {task: pick_place, policy_version: v1, delta: 0, successes: [0.5, 0.25]}\n";
-    const auto result = armada::test::run_armada({"float", "eval", "--experts", dir + "/experts",
-                                                  "--rollout", dir + "/rollout.npy", "--calibration",
-                                                  calibration, "--json"},
+    const auto result = armada::test::run_armada({"float", "eval", "--experts", dir + "/experts", "--rollout",
+                                                  dir + "/rollout.npy", "--calibration", calibration, "--json"},
                                                  60s);
     INFO(result.err);
     REQUIRE(result.exit_code == 0);
@@ -110,8 +110,7 @@ TEST_CASE("float eval refuses bad input with exit code 2 and the file named") {
     std::ofstream(dir + "/rollout.npy") << "not numpy";
     const auto c = reference_case("random_small_eps0.1");
     const auto bad_rollout = armada::test::run_armada(
-        {"float", "eval", "--experts", c["dir"].get<std::string>() + "/experts", "--rollout",
-         dir + "/rollout.npy"},
+        {"float", "eval", "--experts", c["dir"].get<std::string>() + "/experts", "--rollout", dir + "/rollout.npy"},
         60s);
     CHECK(bad_rollout.exit_code == 2);
     CHECK_THAT(bad_rollout.err, Catch::Contains(dir + "/rollout.npy: not a .npy file (bad magic)"));

@@ -12,8 +12,8 @@
 #include <fstream>
 #include <memory>
 
-#include "armada/float/expert_library.hpp"
-#include "armada/float/online_float.hpp"
+#include "armada/float_core/expert_library.hpp"
+#include "armada/float_core/online_float.hpp"
 
 namespace {
 
@@ -37,14 +37,16 @@ std::vector<ReferenceCase> load_cases() {
         auto rollout = fc::read_npy(data["dir"].get<std::string>() + "/rollout.npy");
         REQUIRE(rollout.ok());
         REQUIRE(library->max_length() == data["length"].get<int>());
-        cases.push_back({data, std::make_shared<fc::ExpertLibrary>(std::move(library).value()),
-                         rollout->cast<float>()});
+        cases.push_back(
+            {data, std::make_shared<fc::ExpertLibrary>(std::move(library).value()), rollout->cast<float>()});
     }
     REQUIRE(cases.size() >= 5);
     return cases;
 }
 
-std::span<const float> row(const fc::EmbeddingMatrix& m, int r) { return fc::embedding_row(m, r); }
+std::span<const float> row(const fc::EmbeddingMatrix& m, int r) {
+    return fc::embedding_row(m, r);
+}
 
 fc::FloatOptions options_for(const ReferenceCase& c, fc::Precision precision) {
     fc::FloatOptions options;
@@ -159,8 +161,9 @@ TEST_CASE("balanced-argmin selects POT's balanced minimiser and reports its part
                                         balanced[argmin].get<double>());
             INFO("t0 " << t);
             CHECK(gap < 1e-9);
-            const double pot = c.data["partial"][static_cast<std::size_t>(t - 1)]
-                                        [static_cast<std::size_t>(evaluation->expert)].get<double>();
+            const double pot =
+                c.data["partial"][static_cast<std::size_t>(t - 1)][static_cast<std::size_t>(evaluation->expert)]
+                    .get<double>();
             CHECK(std::abs(evaluation->index - pot) <= 1e-6 * std::abs(pot));
         }
     }

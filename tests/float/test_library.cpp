@@ -4,8 +4,8 @@
 
 #include <fstream>
 
-#include "armada/float/expert_library.hpp"
-#include "armada/float/npy.hpp"
+#include "armada/float_core/expert_library.hpp"
+#include "armada/float_core/npy.hpp"
 #include "process.hpp"
 
 namespace {
@@ -74,8 +74,7 @@ TEST_CASE("bad .npy files are refused with the file and the reason") {
          "dtype '<i4' is not supported: expected float32 ('<f4') or float64 ('<f8')"},
         {"three_d.npy", "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3, 4), }", 96,
          "array has 3 dimensions (2, 3, 4); expected 2 (steps, embedding dimension)"},
-        {"empty.npy", "{'descr': '<f4', 'fortran_order': False, 'shape': (0, 3), }", 0,
-         "array is empty (shape 0 x 3)"},
+        {"empty.npy", "{'descr': '<f4', 'fortran_order': False, 'shape': (0, 3), }", 0, "array is empty (shape 0 x 3)"},
         {"short.npy", "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", 10,
          "truncated: shape 2 x 3 needs 24 bytes of data, the file has 10"},
         {"big_endian.npy", "{'descr': '>f4', 'fortran_order': False, 'shape': (2, 3), }", 24,
@@ -129,6 +128,5 @@ TEST_CASE("an empty or missing library folder, or a zero vector, is named") {
     fc::EmbeddingMatrix zero = fc::EmbeddingMatrix::Zero(2, 3);
     zero(0, 0) = 1.0F;
     REQUIRE(fc::write_npy(dir + "/zero.npy", zero).ok());
-    CHECK(fc::ExpertLibrary::load(dir).error().message ==
-          dir + "/zero.npy: row 1 is a zero vector (cosine undefined)");
+    CHECK(fc::ExpertLibrary::load(dir).error().message == dir + "/zero.npy: row 1 is a zero vector (cosine undefined)");
 }

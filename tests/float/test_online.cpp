@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-#include "armada/float/online_float.hpp"
+#include "armada/float_core/online_float.hpp"
 
 namespace {
 
@@ -29,8 +29,7 @@ TEST_CASE("bad embeddings are refused, naming the step, and change nothing") {
     const std::vector<float> good{1.0F, 0.0F};
     REQUIRE(online.append(good).ok());
     const std::vector<float> wrong_size{1.0F, 0.0F, 0.0F};
-    CHECK(online.append(wrong_size).error().message ==
-          "step 2: embedding has dimension 3, the expert library 2");
+    CHECK(online.append(wrong_size).error().message == "step 2: embedding has dimension 3, the expert library 2");
     const std::vector<float> nan{std::numeric_limits<float>::quiet_NaN(), 1.0F};
     CHECK(online.append(nan).error().message == "step 2: embedding holds a non-finite value");
     const std::vector<float> zero{0.0F, 0.0F};
@@ -48,8 +47,7 @@ TEST_CASE("a rollout longer than the library's L is refused") {
     for (int t = 0; t < 4; ++t) {
         REQUIRE(online.append(e).ok());
     }
-    CHECK(online.append(e).error().message ==
-          "step 5: the rollout is longer than the expert library's L = 4");
+    CHECK(online.append(e).error().message == "step 5: the rollout is longer than the expert library's L = 4");
 }
 
 TEST_CASE("step() evaluates every stride-th step, and lambda grows with the prefix") {

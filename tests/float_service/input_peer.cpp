@@ -25,8 +25,8 @@ namespace msg = armada::msg;
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-msg::PolicyEmbedding step_sample(const std::string& robot, unsigned segment, unsigned step,
-                                 std::size_t dimension, unsigned episode = 1) {
+msg::PolicyEmbedding step_sample(const std::string& robot, unsigned segment, unsigned step, std::size_t dimension,
+                                 unsigned episode = 1) {
     msg::PolicyEmbedding s;
     s.robot_id(robot);
     msg::EpisodeRef ref;
@@ -70,13 +70,11 @@ int send_oversize(int domain, const std::string& robot) {
     }
     fdds::TypeSupport type(new msg::PolicyEmbeddingPubSubType());
     type.register_type(participant);
-    auto* topic = participant->create_topic("armada/policy_embedding", type.get_type_name(),
-                                            fdds::TOPIC_QOS_DEFAULT);
+    auto* topic = participant->create_topic("armada/policy_embedding", type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     auto* publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     fdds::DataWriterQos writer_qos;
     if (topic == nullptr || publisher == nullptr ||
-        publisher->get_datawriter_qos_from_profile("policy_embedding.writer", writer_qos) !=
-            ReturnCode_t::RETCODE_OK) {
+        publisher->get_datawriter_qos_from_profile("policy_embedding.writer", writer_qos) != ReturnCode_t::RETCODE_OK) {
         return fail("topic or publisher");
     }
     auto* writer = publisher->create_datawriter(topic, writer_qos);

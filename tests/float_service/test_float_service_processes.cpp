@@ -62,11 +62,14 @@ struct ServiceFiles {
         return path;
     }
 
-    std::unique_ptr<Process> feed(const std::string& robot, const std::string& rollout_path,
-                                  double rate_hz, std::vector<std::string> extra = {}) const {
-        std::vector<std::string> args{"float", "feed", "--robot", robot, "--task", "pick",
-                                      "--rollout", rollout_path, "--rate", fmt::format("{}", rate_hz),
-                                      "--domain", std::to_string(domain)};
+    std::unique_ptr<Process> feed(const std::string& robot, const std::string& rollout_path, double rate_hz,
+                                  std::vector<std::string> extra = {}) const {
+        std::vector<std::string> args{"float",     "feed",
+                                      "--robot",   robot,
+                                      "--task",    "pick",
+                                      "--rollout", rollout_path,
+                                      "--rate",    fmt::format("{}", rate_hz),
+                                      "--domain",  std::to_string(domain)};
         args.insert(args.end(), extra.begin(), extra.end());
         return std::make_unique<Process>(armada::test::armada_binary(), args);
     }
@@ -80,8 +83,7 @@ struct ServiceFiles {
 };
 
 // `armada float eval` on the same rollout: the reference numbers.
-nlohmann::json offline_eval(const ServiceFiles& files, const std::string& rollout,
-                            std::optional<double> threshold) {
+nlohmann::json offline_eval(const ServiceFiles& files, const std::string& rollout, std::optional<double> threshold) {
     std::vector<std::string> args{"float", "eval", "--experts", files.experts, "--rollout", rollout, "--json"};
     if (threshold) {
         args.insert(args.end(), {"--threshold", fmt::format("{:.17g}", *threshold)});
@@ -99,9 +101,8 @@ std::shared_ptr<armada::dds::Participant> observer(int domain) {
 }
 
 bool has_step(const std::vector<msg::FloatIndex>& indices, const std::string& robot, unsigned step) {
-    return std::any_of(indices.begin(), indices.end(), [&](const msg::FloatIndex& i) {
-        return i.robot_id() == robot && i.step() == step;
-    });
+    return std::any_of(indices.begin(), indices.end(),
+                       [&](const msg::FloatIndex& i) { return i.robot_id() == robot && i.step() == step; });
 }
 
 std::optional<msg::DetectorStatus> latest_status(const std::vector<msg::DetectorStatus>& all,
@@ -172,8 +173,7 @@ TEST_CASE("armada float serve publishes armada float eval's indices and alert, a
 
     // The operator says the robot was fine after all: the final index joins the
     // calibration set and the false alarm lowers delta (the threshold rises).
-    REQUIRE(thresholds.wait_until(
-        [](const auto& s) { return s.back().calibration_count() == 2; }, 30s));
+    REQUIRE(thresholds.wait_until([](const auto& s) { return s.back().calibration_count() == 2; }, 30s));
     CHECK(thresholds.samples().back().delta() == 0.0);  // clamped at 0
     stop_cleanly(*service);
     const auto summary = nlohmann::json::parse(service->stdout_text());
@@ -218,8 +218,7 @@ TEST_CASE("a FLOAT service killed mid-episode recovers the prefix and raises the
     CHECK(all_alerts.front().step() == alert_step);
     CHECK(all_alerts.front().rewind_step() == expected["alert"]["rewind_step"].get<unsigned>());
     for (const auto& index : indices.samples()) {
-        CHECK(index.index() ==
-              Approx(expected["evaluations"][index.step() - 1]["index"].get<double>()).margin(1e-4));
+        CHECK(index.index() == Approx(expected["evaluations"][index.step() - 1]["index"].get<double>()).margin(1e-4));
     }
     // Every step of the episode was evaluated by the restarted service: the
     // replayed prefix (history) and the live rest.
@@ -251,15 +250,15 @@ TEST_CASE("bad input from misbehaving robots is counted per cause and harms no o
     REQUIRE(indices.wait_for_matched(1, 30s));
     auto good = files.feed("good", rollout, 20);
 
-    const std::vector<std::string> cases{"wrong_dimension", "nan", "backwards", "repeat", "gap",
-                                         "too_long", "stale_segment", "ended_episode", "oversize", "intruder"};
+    const std::vector<std::string> cases{"wrong_dimension", "nan",           "backwards",     "repeat",   "gap",
+                                         "too_long",        "stale_segment", "ended_episode", "oversize", "intruder"};
     std::vector<std::unique_ptr<Process>> peers;
     for (const auto& c : cases) {
         const std::string kind = c == "intruder" ? "good" : c;
         peers.push_back(std::make_unique<Process>(
-            FLOAT_INPUT_PEER, std::vector<std::string>{std::to_string(files.domain), c, kind,
-                                                       std::to_string(files.shape.dimension),
-                                                       std::to_string(files.shape.length)}));
+            FLOAT_INPUT_PEER,
+            std::vector<std::string>{std::to_string(files.domain), c, kind, std::to_string(files.shape.dimension),
+                                     std::to_string(files.shape.length)}));
     }
     for (auto& peer : peers) {
         INFO(peer->stderr_text());
@@ -349,8 +348,8 @@ TEST_CASE("a task without an expert library is reported once and other robots ke
     REQUIRE(indices.wait_for_matched(1, 30s));
     auto lost = std::make_unique<Process>(
         armada::test::armada_binary(),
-        std::vector<std::string>{"float", "feed", "--robot", "lost", "--task", "unknown_task", "--rollout",
-                                 rollout, "--rate", "0", "--domain", std::to_string(files.domain)});
+        std::vector<std::string>{"float", "feed", "--robot", "lost", "--task", "unknown_task", "--rollout", rollout,
+                                 "--rate", "0", "--domain", std::to_string(files.domain)});
     auto good = files.feed("good", rollout, 50);
     REQUIRE(lost->wait(60s) == 0);
     REQUIRE(good->wait(60s) == 0);
@@ -367,7 +366,8 @@ TEST_CASE("a task without an expert library is reported once and other robots ke
     const auto first = log.find("no expert library for task 'unknown_task'");
     REQUIRE(first != std::string::npos);
     // Logged once for the service and once for the robot, never per sample.
-    CHECK(log.find("no expert library for task 'unknown_task'", log.find("no expert library for task 'unknown_task'", first + 1) + 1) == std::string::npos);
+    CHECK(log.find("no expert library for task 'unknown_task'",
+                   log.find("no expert library for task 'unknown_task'", first + 1) + 1) == std::string::npos);
 }
 
 TEST_CASE("armada float serve refuses a bad configuration with exit code 2, naming the key") {
@@ -380,10 +380,10 @@ TEST_CASE("armada float serve refuses a bad configuration with exit code 2, nami
 }
 
 TEST_CASE("armada float bench measures a small fleet end to end against its offline baseline") {
-    const auto result = run_armada({"float", "bench", "--robots", "2", "--rate", "100", "--experts", "3",
-                                    "--length", "20", "--dimension", "8", "--domain",
-                                    std::to_string(armada::test::domain::float_bench), "--json"},
-                                   120s);
+    const auto result =
+        run_armada({"float", "bench", "--robots", "2", "--rate", "100", "--experts", "3", "--length", "20",
+                    "--dimension", "8", "--domain", std::to_string(armada::test::domain::float_bench), "--json"},
+                   120s);
     INFO(result.err);
     REQUIRE(result.exit_code == 0);
     const auto report = nlohmann::json::parse(result.out);

@@ -11,7 +11,7 @@
 #include <limits>
 
 #include "armada/common/clock.hpp"
-#include "armada/float/detector_run.hpp"
+#include "armada/float_core/detector_run.hpp"
 #include "armada/float_service/robot_monitor.hpp"
 #include "process.hpp"
 #include "synthetic_float.hpp"
@@ -78,9 +78,8 @@ msg::EpisodeRef episode_ref(unsigned episode = 1, const std::string& task = "pic
     return ref;
 }
 
-fs::Work embedding(const fc::EmbeddingMatrix& rows, int step, unsigned segment = 0,
-                   bool historical = false, int row = -1, bool human = false,
-                   const msg::EpisodeRef& ref = episode_ref()) {
+fs::Work embedding(const fc::EmbeddingMatrix& rows, int step, unsigned segment = 0, bool historical = false,
+                   int row = -1, bool human = false, const msg::EpisodeRef& ref = episode_ref()) {
     msg::PolicyEmbedding s;
     s.robot_id("r1");
     s.episode(ref);
@@ -234,8 +233,8 @@ TEST_CASE("bad samples are counted by cause, logged, and change nothing") {
     std::get<fs::EmbeddingWork>(step_zero).sample.step(0);
     auto too_long = embedding(rows, 1);
     std::get<fs::EmbeddingWork>(too_long).sample.step(61);
-    for (const auto& bad : {wrong_dimension, nan, zeros, embedding(rows, 10), embedding(rows, 4),
-                            step_zero, too_long}) {
+    for (const auto& bad :
+         {wrong_dimension, nan, zeros, embedding(rows, 10), embedding(rows, 4), step_zero, too_long}) {
         works.push_back(bad);
     }
     const auto rest = steps(rows, 11, 30);
@@ -306,7 +305,9 @@ TEST_CASE("a rewind starts a segment that continues from the rewind target") {
     CHECK(monitor.status()[0].problems().stale_segment() == 1);
 }
 
-TEST_CASE("after a false alarm the episode alerts again only past that alert's step and index margin, rewinding no further back") {
+TEST_CASE(
+    "after a false alarm the episode alerts again only past that alert's step and index margin, rewinding no further "
+    "back") {
     Fixture f("false-alarm");
     f.settings.false_alarm_margin = 0.1;
     const auto rows = armada::test::synthetic_rollout(f.shape, 60, 20, 9);
@@ -384,17 +385,15 @@ TEST_CASE("verdicts move the calibration, once each, and it persists") {
     }
     const auto out = feed_one_by_one(restarted, second);
     REQUIRE(out.alerts.size() == 1);
-    const fs::Work false_alarm =
-        event(msg::EVENT_VERDICT, static_cast<int>(out.alerts[0].step()), msg::VERDICT_FALSE_ALARM,
-              "v-2", episode_ref(2));
+    const fs::Work false_alarm = event(msg::EVENT_VERDICT, static_cast<int>(out.alerts[0].step()),
+                                       msg::VERDICT_FALSE_ALARM, "v-2", episode_ref(2));
     feed_one_by_one(restarted, {false_alarm, false_alarm});
     CHECK(f.book->snapshot()[0].second.delta() == 7.5);  // a false alarm raises the threshold
 
     // A missed failure in a third episode lowers it.
     std::vector<fs::Work> third = {embedding(rows, 1, 0, false, -1, false, episode_ref(3)),
                                    event(msg::EVENT_EPISODE_END, 1, msg::VERDICT_NONE, "", episode_ref(3)),
-                                   event(msg::EVENT_VERDICT, 1, msg::VERDICT_MISSED_FAILURE, "v-3",
-                                         episode_ref(3))};
+                                   event(msg::EVENT_VERDICT, 1, msg::VERDICT_MISSED_FAILURE, "v-3", episode_ref(3))};
     feed_one_by_one(restarted, third);
     CHECK(f.book->snapshot()[0].second.delta() == 10.0);
 
@@ -406,10 +405,9 @@ TEST_CASE("verdicts move the calibration, once each, and it persists") {
     }
     const auto fourth_out = feed_one_by_one(restarted, fourth);
     REQUIRE(fourth_out.alerts.size() == 1);
-    feed_one_by_one(restarted,
-                    {event(msg::EVENT_TAKEOVER_START, 40, msg::VERDICT_NONE, "t-4", episode_ref(4)),
-                     event(msg::EVENT_VERDICT, 40, msg::VERDICT_SUCCESS, "v-4", episode_ref(4)),
-                     event(msg::EVENT_EPISODE_END, 40, msg::VERDICT_NONE, "", episode_ref(4))});
+    feed_one_by_one(restarted, {event(msg::EVENT_TAKEOVER_START, 40, msg::VERDICT_NONE, "t-4", episode_ref(4)),
+                                event(msg::EVENT_VERDICT, 40, msg::VERDICT_SUCCESS, "v-4", episode_ref(4)),
+                                event(msg::EVENT_EPISODE_END, 40, msg::VERDICT_NONE, "", episode_ref(4))});
     CHECK(f.book->snapshot()[0].second.delta() == 10.0);
     CHECK(f.book->snapshot()[0].second.successes().size() == 1);
     // Samples for an ended episode are refused.
@@ -476,8 +474,8 @@ TEST_CASE("a frozen calibration applies no verdict") {
     auto book = fs::CalibrationBook::open(path, 10.0, 2.5, true);
     REQUIRE(book.ok());
     const fc::CalibrationKey key{"pick", "v1", "float"};
-    CHECK_FALSE(book.value()->apply("e-1", {{key, fs::CalibrationChange::add_success, 0.5},
-                                            {key, fs::CalibrationChange::false_alarm, 0.0}}));
+    CHECK_FALSE(book.value()->apply(
+        "e-1", {{key, fs::CalibrationChange::add_success, 0.5}, {key, fs::CalibrationChange::false_alarm, 0.0}}));
     const auto snapshot = book.value()->snapshot();
     REQUIRE(snapshot.size() == 1);
     CHECK(snapshot[0].second.successes() == std::vector<double>{0.25});
@@ -499,7 +497,9 @@ TEST_CASE("a STAC detector reads the samples' action batches, also after a rewin
         if ((step - 1) % 2 == 0) {
             std::vector<float> values;
             for (int n = 0; n < 3; ++n) {
-                for (int k = 0; k < 4; ++k) values.push_back(0.1F * static_cast<float>(step + k) + (disagree ? 0.3F * static_cast<float>(n) : 0.01F * static_cast<float>(n)));
+                for (int k = 0; k < 4; ++k)
+                    values.push_back(0.1F * static_cast<float>(step + k) +
+                                     (disagree ? 0.3F * static_cast<float>(n) : 0.01F * static_cast<float>(n)));
             }
             work.sample.action_samples(values);
             work.sample.action_sample_count(3);
@@ -518,7 +518,7 @@ TEST_CASE("a STAC detector reads the samples' action batches, also after a rewin
     }
     REQUIRE(stac_index.size() == 8);
     CHECK(stac_index[5] == Approx(0.0).margin(1e-12));  // consistent batches agree where they overlap
-    CHECK(stac_index[6] > 0.05);                          // the batch of step 7 changed its mind
+    CHECK(stac_index[6] > 0.05);                        // the batch of step 7 changed its mind
 
     // A malformed batch is counted and ignored; the embedding still counts.
     auto bad = std::get<fs::EmbeddingWork>(with_batch(9, 0, false));

@@ -37,14 +37,30 @@ TEST_CASE("armada operator --headless needs --simulated, and the console needs a
 }
 
 TEST_CASE("every subcommand has --help") {
-    for (const auto& args : std::vector<std::vector<std::string>>{
-             {"doctor", "--help"}, {"config", "--help"}, {"config", "check", "--help"},
-             {"topics", "--help"}, {"float", "--help"}, {"float", "eval", "--help"}, {"sim", "--help"},
-             {"sim", "tasks", "--help"}, {"sim", "demos", "--help"}, {"sim", "rollouts", "--help"},
-             {"sim", "evaluate", "--help"}, {"sim", "render", "--help"}, {"float", "serve", "--help"},
-             {"float", "feed", "--help"}, {"float", "bench", "--help"}, {"dispatch", "--help"},
-             {"operator", "--help"}, {"robot", "--help"}, {"sim", "calibrate", "--help"}, {"record", "--help"},
-          {"analyze", "--help"}, {"export", "--help"}, {"float", "build-library", "--help"}, {"demo", "--help"}}) {
+    for (const auto& args : std::vector<std::vector<std::string>>{{"doctor", "--help"},
+                                                                  {"config", "--help"},
+                                                                  {"config", "check", "--help"},
+                                                                  {"topics", "--help"},
+                                                                  {"float", "--help"},
+                                                                  {"float", "eval", "--help"},
+                                                                  {"sim", "--help"},
+                                                                  {"sim", "tasks", "--help"},
+                                                                  {"sim", "demos", "--help"},
+                                                                  {"sim", "rollouts", "--help"},
+                                                                  {"sim", "evaluate", "--help"},
+                                                                  {"sim", "render", "--help"},
+                                                                  {"float", "serve", "--help"},
+                                                                  {"float", "feed", "--help"},
+                                                                  {"float", "bench", "--help"},
+                                                                  {"dispatch", "--help"},
+                                                                  {"operator", "--help"},
+                                                                  {"robot", "--help"},
+                                                                  {"sim", "calibrate", "--help"},
+                                                                  {"record", "--help"},
+                                                                  {"analyze", "--help"},
+                                                                  {"export", "--help"},
+                                                                  {"float", "build-library", "--help"},
+                                                                  {"demo", "--help"}}) {
         const auto result = run_armada(args, 20s);
         INFO(args[0]);
         CHECK(result.exit_code == 0);
@@ -76,15 +92,15 @@ TEST_CASE("armada robot refuses a bad configuration with exit 2, naming what is 
     std::ofstream(dir + "/robot.yaml") << "robot_id: r1\ntask: pick_place\nteleop: {command_deadline_ms: -5}\n";
     const auto bad_file = run_armada({"robot", "--config", dir + "/robot.yaml"}, 20s);
     CHECK(bad_file.exit_code == 2);
-    CHECK_THAT(bad_file.err, Catch::Contains("robot.yaml:3:31: teleop.command_deadline_ms: must be between 1 and 10000"));
+    CHECK_THAT(bad_file.err,
+               Catch::Contains("robot.yaml:3:31: teleop.command_deadline_ms: must be between 1 and 10000"));
 }
 
 TEST_CASE("a runtime failure exits with 1 and logs a timestamped error line") {
     const auto dir = armada::test::scratch_dir("cli-runtime");
     const std::string xml = dir + "/broken.xml";
     std::ofstream(xml) << "<dds><profiles><participant";
-    const auto result = run_armada({"doctor", "--profile", xml, "--role", "subscribe",
-                                    "--timeout", "1"}, 30s);
+    const auto result = run_armada({"doctor", "--profile", xml, "--role", "subscribe", "--timeout", "1"}, 30s);
     CHECK(result.exit_code == 1);
     const std::regex line(
         R"(\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}\.\d{3}Z error +\[armada\] Fast DDS rejected the profile file )");
@@ -104,9 +120,8 @@ TEST_CASE("armada topics lists every topic, as a table and as JSON") {
 }
 
 TEST_CASE("armada config check reports validity with exit codes and JSON") {
-    const auto ok = run_armada({"config", "check", "robot", std::string(ARMADA_SOURCE_DIR) +
-                                                               "/config/robot.yaml"},
-                               20s);
+    const auto ok =
+        run_armada({"config", "check", "robot", std::string(ARMADA_SOURCE_DIR) + "/config/robot.yaml"}, 20s);
     CHECK(ok.exit_code == 0);
     CHECK_THAT(ok.out, Catch::Contains("valid robot configuration"));
 

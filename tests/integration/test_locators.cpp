@@ -6,7 +6,6 @@
 
 #include <fastrtps/utils/IPLocator.h>
 
-
 #include "armada/dds/locators.hpp"
 #include "armada/dds/participant.hpp"
 #include "domains.hpp"

@@ -109,8 +109,7 @@ TEST_CASE("a reader callback sees every sample without blocking take()") {
 }
 
 TEST_CASE("a writer profile that does not exist is named in the error") {
-    auto participant = armada::dds::Participant::create(
-        {armada::test::domain::bad_profile, "loopback", "bad_profile"});
+    auto participant = armada::dds::Participant::create({armada::test::domain::bad_profile, "loopback", "bad_profile"});
     REQUIRE(participant.ok());
     armada::dds::WriterOptions options;
     options.profile = "no_such.writer";
@@ -121,8 +120,8 @@ TEST_CASE("a writer profile that does not exist is named in the error") {
 }
 
 TEST_CASE("inconsistent QoS is refused with the topic and profile named") {
-    auto participant = armada::dds::Participant::create(
-        {armada::test::domain::inconsistent_qos, "loopback", "inconsistent"});
+    auto participant =
+        armada::dds::Participant::create({armada::test::domain::inconsistent_qos, "loopback", "inconsistent"});
     REQUIRE(participant.ok());
     armada::dds::WriterOptions options;
     options.adjust_qos = [](fdds::DataWriterQos& qos) {
@@ -132,9 +131,8 @@ TEST_CASE("inconsistent QoS is refused with the topic and profile named") {
     };
     auto writer = participant.value()->create_writer<msg::RobotState>(options);
     REQUIRE_FALSE(writer.ok());
-    CHECK_THAT(writer.error().message,
-               Catch::StartsWith("cannot create the writer of topic armada/robot_state with "
-                                 "profile 'robot_state.writer'"));
+    CHECK_THAT(writer.error().message, Catch::StartsWith("cannot create the writer of topic armada/robot_state with "
+                                                         "profile 'robot_state.writer'"));
 }
 
 TEST_CASE("an unknown profile name fails participant creation with a clear error") {
@@ -171,8 +169,7 @@ TEST_CASE("a reader refuses a hostile sample from another participant and keeps 
     REQUIRE(attacker != nullptr);
     fdds::TypeSupport type(new msg::PolicyEmbeddingPubSubType());
     REQUIRE(type.register_type(attacker) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
-    auto* topic = attacker->create_topic("armada/policy_embedding", type.get_type_name(),
-                                         fdds::TOPIC_QOS_DEFAULT);
+    auto* topic = attacker->create_topic("armada/policy_embedding", type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     auto* publisher = attacker->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     REQUIRE(topic != nullptr);
     REQUIRE(publisher != nullptr);

@@ -33,8 +33,7 @@ void check_report(const nlohmann::json& report) {
 TEST_CASE("separate publisher and subscriber processes exchange every topic type") {
     const std::string domain = std::to_string(armada::test::domain::pubsub_processes);
     Process subscriber(armada::test::armada_binary(),
-                       {"doctor", "--role", "subscribe", "--domain", domain, "--timeout", "60",
-                        "--json"});
+                       {"doctor", "--role", "subscribe", "--domain", domain, "--timeout", "60", "--json"});
     Process publisher(armada::test::armada_binary(),
                       {"doctor", "--role", "publish", "--domain", domain, "--timeout", "90"});
     const auto code = subscriber.wait(90s);
@@ -45,16 +44,14 @@ TEST_CASE("separate publisher and subscriber processes exchange every topic type
     check_report(nlohmann::json::parse(subscriber.stdout_text()));
     // The publisher stops cleanly on SIGTERM.
     const auto stopped = publisher.wait(60s);
-    INFO("publisher exit " << (stopped ? std::to_string(*stopped) : std::string("still running"))
-                           << "; stderr:\n" << publisher.stderr_text());
+    INFO("publisher exit " << (stopped ? std::to_string(*stopped) : std::string("still running")) << "; stderr:\n"
+                           << publisher.stderr_text());
     CHECK(stopped == std::optional<int>(0));
 }
 
 TEST_CASE("armada doctor runs both roles and reports JSON") {
     const auto result = armada::test::run_armada(
-        {"doctor", "--domain", std::to_string(armada::test::domain::doctor_json), "--timeout", "60",
-         "--json"},
-        90s);
+        {"doctor", "--domain", std::to_string(armada::test::domain::doctor_json), "--timeout", "60", "--json"}, 90s);
     INFO(result.err);
     CHECK(result.exit_code == 0);
     const auto report = nlohmann::json::parse(result.out);
@@ -64,9 +61,9 @@ TEST_CASE("armada doctor runs both roles and reports JSON") {
 }
 
 TEST_CASE("armada doctor takes its domain from ARMADA_DOMAIN_ID") {
-    const auto result = armada::test::run_armada(
-        {"doctor", "--timeout", "60"}, 90s,
-        {"ARMADA_DOMAIN_ID=" + std::to_string(armada::test::domain::environment_domain)});
+    const auto result =
+        armada::test::run_armada({"doctor", "--timeout", "60"}, 90s,
+                                 {"ARMADA_DOMAIN_ID=" + std::to_string(armada::test::domain::environment_domain)});
     INFO(result.err);
     CHECK(result.exit_code == 0);
     CHECK_THAT(result.out, Catch::Contains("OK: 17/17 topics intact over profile loopback on domain " +

@@ -27,9 +27,8 @@ TEST_CASE("armada sim tasks prints one task a line") {
 
 TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their output") {
     const std::string dir = armada::test::scratch_dir("sim-cli");
-    const auto demos = run_armada({"sim", "demos", "--task", "push", "--count", "8", "--seed", "3", "--output",
-                                   dir + "/demos", "--json"},
-                                  120s);
+    const auto demos = run_armada(
+        {"sim", "demos", "--task", "push", "--count", "8", "--seed", "3", "--output", dir + "/demos", "--json"}, 120s);
     INFO(demos.err);
     REQUIRE(demos.exit_code == 0);
     CHECK(nlohmann::json::parse(demos.out)["count"] == 8);
@@ -61,8 +60,8 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
     REQUIRE(eval.exit_code == 0);
     CHECK_FALSE(nlohmann::json::parse(eval.out)["evaluations"].empty());
 
-    const auto evaluate = run_armada({"sim", "evaluate", "--demos", dir + "/demos", "--calibration",
-                                      dir + "/rollouts", "--rollouts", dir + "/rollouts", "--json"},
+    const auto evaluate = run_armada({"sim", "evaluate", "--demos", dir + "/demos", "--calibration", dir + "/rollouts",
+                                      "--rollouts", dir + "/rollouts", "--json"},
                                      120s);
     INFO(evaluate.err);
     if (summary["success_rate"].get<double>() > 0.0) {
@@ -80,9 +79,8 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
         CHECK(metrics["success_rate"] == summary["success_rate"]);
     }
 
-    const auto render = run_armada({"sim", "render", dir + "/rollouts/episode_0000.json", "--output",
-                                    dir + "/sheet.png"},
-                                   60s);
+    const auto render =
+        run_armada({"sim", "render", dir + "/rollouts/episode_0000.json", "--output", dir + "/sheet.png"}, 60s);
     REQUIRE(render.exit_code == 0);
     const cv::Mat sheet = cv::imread(dir + "/sheet.png");
     REQUIRE_FALSE(sheet.empty());
@@ -91,17 +89,41 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
 
 TEST_CASE("sim calibrate seeds a version's threshold, and a fine-tuned version inherits its parent's delta, flagged") {
     const std::string dir = armada::test::scratch_dir("sim-calibrate");
-    REQUIRE(run_armada({"sim", "demos", "--task", "push", "--count", "8", "--output", dir + "/demos"}, 120s).exit_code == 0);
+    REQUIRE(
+        run_armada({"sim", "demos", "--task", "push", "--count", "8", "--output", dir + "/demos"}, 120s).exit_code ==
+        0);
     // Calibration rollouts without injected failures.
-    REQUIRE(run_armada({"sim", "rollouts", "--task", "push", "--count", "6", "--seed", "40", "--demos", dir + "/demos", "--slip-rate",
-                        "0", "--knock-over-rate", "0", "--stall-rate", "0", "--wrong-target-rate", "0", "--lighting-change-rate",
-                        "0", "--distractors", "0", "--output", dir + "/calibration"},
+    REQUIRE(run_armada({"sim",
+                        "rollouts",
+                        "--task",
+                        "push",
+                        "--count",
+                        "6",
+                        "--seed",
+                        "40",
+                        "--demos",
+                        dir + "/demos",
+                        "--slip-rate",
+                        "0",
+                        "--knock-over-rate",
+                        "0",
+                        "--stall-rate",
+                        "0",
+                        "--wrong-target-rate",
+                        "0",
+                        "--lighting-change-rate",
+                        "0",
+                        "--distractors",
+                        "0",
+                        "--output",
+                        dir + "/calibration"},
                        120s)
                 .exit_code == 0);
     const std::string state = dir + "/calibration.yaml";
     const auto calibrate = [&](const std::vector<std::string>& extra) {
-        std::vector<std::string> args{"sim", "calibrate", "--demos", dir + "/demos", "--rollouts", dir + "/calibration",
-                                      "--state-file", state, "--json"};
+        std::vector<std::string> args{"sim",          "calibrate",  "--demos",
+                                      dir + "/demos", "--rollouts", dir + "/calibration",
+                                      "--state-file", state,        "--json"};
         args.insert(args.end(), extra.begin(), extra.end());
         return run_armada(args, 120s);
     };
@@ -132,7 +154,8 @@ TEST_CASE("sim calibrate seeds a version's threshold, and a fine-tuned version i
 TEST_CASE("sim commands refuse bad input with exit code 2") {
     const std::string dir = armada::test::scratch_dir("sim-cli-bad");
     CHECK(run_armada({"sim", "demos", "--task", "stack", "--output", dir}, 20s).exit_code == 2);
-    const auto no_demos = run_armada({"sim", "rollouts", "--task", "push", "--demos", dir + "/none", "--output", dir}, 20s);
+    const auto no_demos =
+        run_armada({"sim", "rollouts", "--task", "push", "--demos", dir + "/none", "--output", dir}, 20s);
     CHECK(no_demos.exit_code == 2);
     CHECK_THAT(no_demos.err, Catch::Contains("none has no episodes/ folder"));
     std::ofstream(dir + "/episode.json") << "not json";

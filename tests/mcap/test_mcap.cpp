@@ -31,7 +31,8 @@ Written write_sample(const std::string& name, mcap::Compression compression, std
     options.chunk_size = chunk_size;
     auto writer = mcap::Writer::open(w.path, options);
     REQUIRE(writer.ok());
-    const auto observation = writer->add_schema("armada::msg::Observation", "omgidl", "struct Observation { long step; };");
+    const auto observation =
+        writer->add_schema("armada::msg::Observation", "omgidl", "struct Observation { long step; };");
     const auto state = writer->add_schema("armada::msg::RobotState", "omgidl", "struct RobotState { long step; };");
     REQUIRE(observation.ok());
     REQUIRE(state.ok());
@@ -116,7 +117,7 @@ TEST_CASE("the file is laid out as the MCAP spec says: magic, footer, summary of
     REQUIRE(le(b, footer + 1, 8) == 20);
     const std::uint64_t summary_start = le(b, footer + 9, 8);
     const std::uint64_t offsets_start = le(b, footer + 17, 8);
-    CHECK(b[summary_start] == 0x03);  // schemas lead the summary
+    CHECK(b[summary_start] == 0x03);       // schemas lead the summary
     CHECK(b[summary_start - 13] == 0x0F);  // data end just before it (opcode, length 4, crc)
     // Every summary offset names a group that starts with records of its opcode.
     std::size_t at = offsets_start;
@@ -162,7 +163,8 @@ TEST_CASE("a file cut short is read up to its last complete chunk, and corruptio
         INFO(fraction);
         const std::string cut = dir + "/cut.mcap";
         const auto keep = static_cast<std::size_t>(static_cast<double>(whole.size()) * fraction);
-        std::ofstream(cut, std::ios::binary).write(reinterpret_cast<const char*>(whole.data()), static_cast<long>(keep));
+        std::ofstream(cut, std::ios::binary)
+            .write(reinterpret_cast<const char*>(whole.data()), static_cast<long>(keep));
         auto partial = mcap::read_file(cut);
         REQUIRE(partial.ok());
         CHECK_FALSE(partial->complete);
@@ -175,7 +177,8 @@ TEST_CASE("a file cut short is read up to its last complete chunk, and corruptio
     auto corrupted = whole;
     corrupted[200] ^= 0x55;
     const std::string bad = dir + "/corrupted.mcap";
-    std::ofstream(bad, std::ios::binary).write(reinterpret_cast<const char*>(corrupted.data()), static_cast<long>(corrupted.size()));
+    std::ofstream(bad, std::ios::binary)
+        .write(reinterpret_cast<const char*>(corrupted.data()), static_cast<long>(corrupted.size()));
     auto refused = mcap::read_file(bad);
     REQUIRE_FALSE(refused.ok());
     CHECK_THAT(refused.error().message, Catch::Contains(bad + ": chunk at offset"));

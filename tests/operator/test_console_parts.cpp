@@ -7,9 +7,9 @@
 
 #include <algorithm>
 
-#include "armada/operator/console_render.hpp"
-#include "armada/operator/fleet_model.hpp"
-#include "armada/operator/teleop_device.hpp"
+#include "armada/operator_app/console_render.hpp"
+#include "armada/operator_app/fleet_model.hpp"
+#include "armada/operator_app/teleop_device.hpp"
 
 namespace {
 

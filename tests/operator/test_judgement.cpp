@@ -12,7 +12,7 @@
 
 #include "armada/common/clock.hpp"
 #include "armada/dds/participant.hpp"
-#include "armada/operator/judgement.hpp"
+#include "armada/operator_app/judgement.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
 #include "process.hpp"
@@ -60,9 +60,9 @@ TEST_CASE("armada sim review judges the robots' episodes that ended without a ve
     auto alert_writer = participant.value()->create_writer<msg::FailureAlert>();
     REQUIRE(event_writer.ok());
     REQUIRE(alert_writer.ok());
-    armada::test::Process reviewer(armada::test::armada_binary(),
-                                   {"sim", "review", "--id", "rev", "--domain", std::to_string(domain), "--profile",
-                                    "loopback", "--json"});
+    armada::test::Process reviewer(
+        armada::test::armada_binary(),
+        {"sim", "review", "--id", "rev", "--domain", std::to_string(domain), "--profile", "loopback", "--json"});
     REQUIRE(event_writer->wait_for_matched(1, 30s));
     REQUIRE(alert_writer->wait_for_matched(1, 30s));
 
@@ -127,7 +127,6 @@ TEST_CASE("armada sim review judges the robots' episodes that ended without a ve
     CHECK_FALSE(verdict_for("r4"));
     CHECK_FALSE(verdict_for("r5"));
     const auto all = events.samples();
-    CHECK(std::count_if(all.begin(), all.end(), [](const auto& e) {
-              return e.kind() == msg::EVENT_VERDICT && e.robot_id() == "r1";
-          }) == 1);
+    CHECK(std::count_if(all.begin(), all.end(),
+                        [](const auto& e) { return e.kind() == msg::EVENT_VERDICT && e.robot_id() == "r1"; }) == 1);
 }

@@ -15,11 +15,13 @@
 #include <thread>
 
 #include "armada/dds/participant.hpp"
-#include "armada/operator/console_render.hpp"
-#include "armada/robot/episode_store.hpp"
+#include "armada/episode_store/episode_store.hpp"
+#include "armada/operator_app/console_render.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
 #include "process.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 
@@ -39,8 +41,8 @@ class VirtualScreen {
 public:
     explicit VirtualScreen(int display) : dir_(armada::test::scratch_dir(fmt::format("xvfb-{}", display))) {
         name_ = fmt::format(":{}", display);
-        server_ = std::make_unique<Process>(XVFB, std::vector<std::string>{name_, "-screen", "0", "1280x800x24",
-                                                                          "-fbdir", dir_, "-nolisten", "tcp"});
+        server_ = std::make_unique<Process>(
+            XVFB, std::vector<std::string>{name_, "-screen", "0", "1280x800x24", "-fbdir", dir_, "-nolisten", "tcp"});
         const auto until = std::chrono::steady_clock::now() + 20s;
         while (!std::filesystem::exists(dir_ + "/Xvfb_screen0") && std::chrono::steady_clock::now() < until) {
             std::this_thread::sleep_for(50ms);
@@ -71,7 +73,8 @@ public:
 
     // Keys through the X server (XTest), into the window under the pointer.
     void press(const std::string& key) const {
-        const auto result = std::system(fmt::format("DISPLAY={} {} mousemove 640 400 key {}", name_, XDOTOOL, key).c_str());
+        const auto result =
+            std::system(fmt::format("DISPLAY={} {} mousemove 640 400 key {}", name_, XDOTOOL, key).c_str());
         REQUIRE(result == 0);
     }
 
@@ -143,9 +146,8 @@ bool robot_in(const std::vector<msg::RobotState>& states, const std::string& rob
 TEST_CASE("the operator console shows the fleet, the scene reset and a takeover, driven by keys") {
     const int domain = armada::test::domain::operator_console;
     const std::string dir = armada::test::scratch_dir("operator-console");
-    const auto demos = run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output",
-                                   dir + "/demos"},
-                                  60s);
+    const auto demos = run_armada(
+        {"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output", dir + "/demos"}, 60s);
     REQUIRE(demos.exit_code == 0);
     // v1 alerts early (threshold 0.1), v2 never (5.0): the failing robot runs v1.
     std::ofstream(dir + "/calibration.yaml")
@@ -159,9 +161,12 @@ TEST_CASE("the operator console shows the fleet, the scene reset and a takeover,
         domain, dir, dir, dir);
     std::ofstream(dir + "/dispatch.yaml") << fmt::format("dds: {{domain_id: {}, profile: loopback-udp}}\n", domain);
     const auto robot = [&](const std::string& id, std::vector<std::string> extra) {
-        std::vector<std::string> args{"robot", "--id", id, "--task", "pick_place", "--demos", dir + "/demos",
-                                      "--domain", std::to_string(domain), "--profile", "loopback-udp",
-                                      "--rate", "10", "--max-steps", "160", "--data-dir", dir + "/store"};
+        std::vector<std::string> args{"robot",        "--id",         id,
+                                      "--task",       "pick_place",   "--demos",
+                                      dir + "/demos", "--domain",     std::to_string(domain),
+                                      "--profile",    "loopback-udp", "--rate",
+                                      "10",           "--max-steps",  "160",
+                                      "--data-dir",   dir + "/store"};
         args.insert(args.end(), extra.begin(), extra.end());
         return std::make_unique<Process>(armada::test::armada_binary(), args);
     };
@@ -172,10 +177,10 @@ TEST_CASE("the operator console shows the fleet, the scene reset and a takeover,
     Collector<msg::SimState> scenes(*participant.value());
     Collector<msg::ThresholdState> thresholds(*participant.value());
     VirtualScreen screen(100 + domain);
-    auto service = std::make_unique<Process>(armada::test::armada_binary(),
-                                             std::vector<std::string>{"float", "serve", "--config", dir + "/float.yaml"});
-    auto dispatcher = std::make_unique<Process>(armada::test::armada_binary(),
-                                                std::vector<std::string>{"dispatch", "--config", dir + "/dispatch.yaml"});
+    auto service = std::make_unique<Process>(
+        armada::test::armada_binary(), std::vector<std::string>{"float", "serve", "--config", dir + "/float.yaml"});
+    auto dispatcher = std::make_unique<Process>(
+        armada::test::armada_binary(), std::vector<std::string>{"dispatch", "--config", dir + "/dispatch.yaml"});
     auto console = std::make_unique<Process>(
         armada::test::armada_binary(),
         std::vector<std::string>{"operator", "--id", "op1", "--device", "simulated", "--domain", std::to_string(domain),
@@ -187,7 +192,8 @@ TEST_CASE("the operator console shows the fleet, the scene reset and a takeover,
 
     // The fleet view: both robots listed, drawn by the console.
     const auto fleet_shows = [](const cv::Mat& shot) {
-        return window_origin(shot) && find_label(shot, "r2", op::row_text_scale, op::row_text_color, op::console_background) &&
+        return window_origin(shot) &&
+               find_label(shot, "r2", op::row_text_scale, op::row_text_color, op::console_background) &&
                find_label(shot, "r3", op::row_text_scale, op::row_text_color, op::console_background);
     };
     const cv::Mat fleet = wait_for_screen(screen, fleet_shows, 30s);
@@ -226,7 +232,8 @@ TEST_CASE("the operator console shows the fleet, the scene reset and a takeover,
     // Done under teleoperation: Enter accepts, the robot ends the episode with op1's success.
     REQUIRE(scenes.wait_until(
         [](const auto& s) {
-            return std::any_of(s.begin(), s.end(), [](const msg::SimState& x) { return x.robot_id() == "r1" && x.task_done(); });
+            return std::any_of(s.begin(), s.end(),
+                               [](const msg::SimState& x) { return x.robot_id() == "r1" && x.task_done(); });
         },
         60s));
     screen.press("Return");
@@ -234,9 +241,9 @@ TEST_CASE("the operator console shows the fleet, the scene reset and a takeover,
     INFO(failing->stderr_text());
     REQUIRE(code.has_value());
     CHECK(*code == 0);
-    const auto episodes = armada::robot::list_episodes(dir + "/store", "r1");
+    const auto episodes = armada::episode_store::list_episodes(dir + "/store", "r1");
     REQUIRE(episodes.size() == 1);
-    const auto log = armada::robot::read_episode(episodes[0]);
+    const auto log = armada::episode_store::read_episode(episodes[0]);
     REQUIRE(log.ok());
     REQUIRE(log->summary.has_value());
     CHECK(log->summary->at("verdict") == "success");

@@ -134,7 +134,8 @@ TEST_CASE("a saved policy loads with the same outputs and its metadata, and fine
     REQUIRE(after_child.ok());
     CHECK((*after_parent)[0] == Approx((*b)[0]).margin(1e-6));
     double moved = 0.0;
-    for (std::size_t k = 0; k < after_child->size(); ++k) moved += static_cast<double>(std::abs((*after_child)[k] - (*b)[k]));
+    for (std::size_t k = 0; k < after_child->size(); ++k)
+        moved += static_cast<double>(std::abs((*after_child)[k] - (*b)[k]));
     CHECK(moved > 1e-4);
 }
 
@@ -156,7 +157,8 @@ TEST_CASE("python3-torch loads the TorchScript file and runs its contract") {
                              "assert tuple(m.forward(side, side, p).shape) == (2, m.horizon, 4)\n"
                              "assert tuple(m.sample(z, 5).shape) == (2, 5, m.horizon, 4)\n"
                              "print('ok')\n";
-    const auto checked = test::run_program(ARMADA_DEBIAN_PYTHON, {script, dir + "/policy.pt"}, std::chrono::seconds(120));
+    const auto checked =
+        test::run_program(ARMADA_DEBIAN_PYTHON, {script, dir + "/policy.pt"}, std::chrono::seconds(120));
     INFO(checked.out << checked.err);
     CHECK(checked.exit_code == 0);
     CHECK_THAT(checked.out, Catch::Contains("ok"));

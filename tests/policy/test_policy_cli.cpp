@@ -15,14 +15,23 @@ using armada::test::run_armada;
 
 TEST_CASE("armada policy trains from sim demos --zarr, describes and evaluates the file") {
     const std::string dir = armada::test::scratch_dir("policy-cli");
-    const auto demos = run_armada({"sim", "demos", "--task", "push", "--count", "3", "--output", dir + "/demos", "--zarr",
-                                   dir + "/demos.zarr", "--json"},
+    const auto demos = run_armada({"sim", "demos", "--task", "push", "--count", "3", "--output", dir + "/demos",
+                                   "--zarr", dir + "/demos.zarr", "--json"},
                                   120s);
     REQUIRE(demos.exit_code == 0);
     CHECK(nlohmann::json::parse(demos.out)["zarr"] == dir + "/demos.zarr");
-    const auto train = run_armada({"policy", "train", "--data", dir + "/demos.zarr", "--output", dir + "/push.pt",
-                                   "--task", "push", "--version", "v3", "--embedding-dim", "16", "--image-size", "16",
-                                   "--channels", "8", "--modes", "2", "--epochs", "2", "--threads", "1", "--json"},
+    const auto train = run_armada({"policy",          "train",
+                                   "--data",          dir + "/demos.zarr",
+                                   "--output",        dir + "/push.pt",
+                                   "--task",          "push",
+                                   "--version",       "v3",
+                                   "--embedding-dim", "16",
+                                   "--image-size",    "16",
+                                   "--channels",      "8",
+                                   "--modes",         "2",
+                                   "--epochs",        "2",
+                                   "--threads",       "1",
+                                   "--json"},
                                   300s);
     INFO(train.err);
     REQUIRE(train.exit_code == 0);
@@ -49,10 +58,10 @@ TEST_CASE("armada policy trains from sim demos --zarr, describes and evaluates t
 
     // Fine-tuning records its parent.
     // Fine-tuning on the aggregated data (here the same buffer twice) records its parent and its data.
-    const auto tune = run_armada({"policy", "train", "--data", dir + "/demos.zarr", dir + "/demos.zarr", "--output",
-                                  dir + "/push-v4.pt", "--init", dir + "/push.pt", "--version", "v4", "--epochs", "1",
-                                  "--threads", "1", "--json"},
-                                 300s);
+    const auto tune = run_armada(
+        {"policy", "train", "--data", dir + "/demos.zarr", dir + "/demos.zarr", "--output", dir + "/push-v4.pt",
+         "--init", dir + "/push.pt", "--version", "v4", "--epochs", "1", "--threads", "1", "--json"},
+        300s);
     REQUIRE(tune.exit_code == 0);
     CHECK(nlohmann::json::parse(tune.out)["training"]["episodes"] == 6);
     const auto child = run_armada({"policy", "info", dir + "/push-v4.pt", "--json"}, 60s);

@@ -50,7 +50,7 @@ TEST_CASE("a replay buffer reads back as written, raw and blosc-compressed") {
         CHECK(buffer->height == 4);
         CHECK(buffer->width == 5);
         CHECK(buffer->episode_ends == std::vector<std::int64_t>{3, 5});
-        CHECK(buffer->side[4 * 5 * 3 * 4] == 14);   // row 4's first byte
+        CHECK(buffer->side[4 * 5 * 3 * 4] == 14);  // row 4's first byte
         CHECK(buffer->wrist[4 * 5 * 3 * 2 + 7] == 102);
         CHECK(buffer->tcp_pose[9 * 3] == Approx(0.3));
         CHECK(buffer->action[10 * 4 + 9] == 1.0);
@@ -93,17 +93,18 @@ TEST_CASE("replay buffers join episode by episode, filling modes and weights a p
 TEST_CASE("arrays written by python3-zarr read back: nested chunk keys, blosc, missing chunks, fill values") {
     const std::string dir = test::scratch_dir("zarr-python");
     const std::string script = dir + "/write.py";
-    std::ofstream(script) << "import sys, numpy as np, zarr\n"
-                             "from numcodecs import Blosc\n"
-                             "root = sys.argv[1]\n"
-                             "a = zarr.open(root + '/nested', mode='w', shape=(5, 2, 3), chunks=(2, 2, 3), dtype='<f4',\n"
-                             "              compressor=Blosc(cname='lz4'), dimension_separator='/')\n"
-                             "a[:] = np.arange(30, dtype='<f4').reshape(5, 2, 3)\n"
-                             "b = zarr.open(root + '/sparse', mode='w', shape=(4,), chunks=(2,), dtype='<i8', fill_value=0)\n"
-                             "b[0:2] = [7, 8]\n"
-                             "c = zarr.open(root + '/filled', mode='w', shape=(4,), chunks=(2,), dtype='<i8', fill_value=-1)\n"
-                             "c[0:2] = [7, 8]\n"
-                             "print('ok')\n";
+    std::ofstream(script)
+        << "import sys, numpy as np, zarr\n"
+           "from numcodecs import Blosc\n"
+           "root = sys.argv[1]\n"
+           "a = zarr.open(root + '/nested', mode='w', shape=(5, 2, 3), chunks=(2, 2, 3), dtype='<f4',\n"
+           "              compressor=Blosc(cname='lz4'), dimension_separator='/')\n"
+           "a[:] = np.arange(30, dtype='<f4').reshape(5, 2, 3)\n"
+           "b = zarr.open(root + '/sparse', mode='w', shape=(4,), chunks=(2,), dtype='<i8', fill_value=0)\n"
+           "b[0:2] = [7, 8]\n"
+           "c = zarr.open(root + '/filled', mode='w', shape=(4,), chunks=(2,), dtype='<i8', fill_value=-1)\n"
+           "c[0:2] = [7, 8]\n"
+           "print('ok')\n";
     const auto written = test::run_program(ARMADA_DEBIAN_PYTHON, {script, dir}, std::chrono::seconds(120));
     INFO(written.out << written.err);
     REQUIRE(written.exit_code == 0);

@@ -27,23 +27,23 @@ using armada::test::run_armada;
 const std::string profile = "loopback-udp";
 
 std::string make_demos(const std::string& dir) {
-    const auto made = run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output",
-                                  dir + "/demos"},
-                                 60s);
+    const auto made = run_armada(
+        {"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output", dir + "/demos"}, 60s);
     REQUIRE(made.exit_code == 0);
     return dir + "/demos";
 }
 
 std::unique_ptr<Process> recorder(int domain, const std::string& output, std::vector<std::string> extra = {}) {
-    std::vector<std::string> args{"record", "--output", output, "--domain", std::to_string(domain), "--profile",
-                                  profile, "--json"};
+    std::vector<std::string> args{"record",    "--output", output,  "--domain", std::to_string(domain),
+                                  "--profile", profile,    "--json"};
     args.insert(args.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(armada::test::armada_binary(), args);
 }
 
 std::unique_ptr<Process> robot(int domain, const std::string& demos, std::vector<std::string> extra) {
-    std::vector<std::string> args{"robot", "--id", "r1", "--task", "pick_place", "--demos", demos, "--domain",
-                                  std::to_string(domain), "--profile", profile, "--seed", "1", "--rate", "50"};
+    std::vector<std::string> args{
+        "robot",     "--id",  "r1",     "--task", "pick_place", "--demos", demos, "--domain", std::to_string(domain),
+        "--profile", profile, "--seed", "1",      "--rate",     "50"};
     args.insert(args.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(armada::test::armada_binary(), args);
 }
@@ -142,7 +142,8 @@ TEST_CASE("a SIGKILLed recorder leaves a file readable up to its last complete c
     CHECK(node->wait(30s).has_value());
 }
 
-TEST_CASE("an unwritable output folder is reported while the recorder keeps running, and an unknown topic is a usage error") {
+TEST_CASE(
+    "an unwritable output folder is reported while the recorder keeps running, and an unknown topic is a usage error") {
     const int domain = armada::test::domain::record_unwritable;
     auto rec = recorder(domain, "/proc/armada-cannot-write-here");
     const auto until = std::chrono::steady_clock::now() + 20s;
@@ -157,7 +158,8 @@ TEST_CASE("an unwritable output folder is reported while the recorder keeps runn
     const auto summary = nlohmann::json::parse(rec->stdout_text());
     CHECK_THAT(summary["last_error"].get<std::string>(), Catch::Contains("cannot create"));
 
-    const auto unknown = run_armada({"record", "--topics", "armada/telepathy", "--domain", std::to_string(domain)}, 20s);
+    const auto unknown =
+        run_armada({"record", "--topics", "armada/telepathy", "--domain", std::to_string(domain)}, 20s);
     CHECK(unknown.exit_code == 2);
     CHECK_THAT(unknown.err, Catch::Contains("topics: 'armada/telepathy' is not an armada topic"));
 }

@@ -8,8 +8,8 @@
 #include <catch2/catch.hpp>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <zlib.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -17,12 +17,14 @@
 #include <sstream>
 
 #include "armada/dds/participant.hpp"
+#include "armada/episode_store/episode_store.hpp"
 #include "armada/mcap/mcap.hpp"
-#include "armada/robot/episode_store.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
 #include "fleet_cell.hpp"
 #include "process.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 
@@ -69,7 +71,9 @@ std::string file_bytes(const std::filesystem::path& path) {
 
 }  // namespace
 
-TEST_CASE("a recorded simulated session reads back through an independent MCAP reader, analyses and exports like the robots' stores") {
+TEST_CASE(
+    "a recorded simulated session reads back through an independent MCAP reader, analyses and exports like the robots' "
+    "stores") {
     const int domain = armada::test::domain::record_session;
     const std::string dir = armada::test::scratch_dir("record-session");
     armada::test::write_fleet_cell(dir, domain, profile);
@@ -93,8 +97,9 @@ TEST_CASE("a recorded simulated session reads back through an independent MCAP r
     REQUIRE(thresholds.wait_until([](const auto& t) { return !t.empty(); }, 30s));
     REQUIRE(operators.wait_until([](const auto& o) { return !o.empty(); }, 30s));
 
-    const std::vector<std::string> robot_common{"robot", "--task", "pick_place", "--demos", dir + "/demos", "--data-dir",
-                                                dir + "/store", "--max-steps", "160", "--rate", "20", "--wait-for-observers", "1", "--json"};
+    const std::vector<std::string> robot_common{
+        "robot",       "--task", "pick_place", "--demos", dir + "/demos",         "--data-dir", dir + "/store",
+        "--max-steps", "160",    "--rate",     "20",      "--wait-for-observers", "1",          "--json"};
     auto robot = [&](std::vector<std::string> extra) {
         auto args = with_dds(robot_common);
         args.insert(args.end(), extra.begin(), extra.end());
@@ -124,10 +129,10 @@ TEST_CASE("a recorded simulated session reads back through an independent MCAP r
     CHECK(independent["topics"]["armada/observation"]["count"].get<int>() > 100);
 
     // The analysis tells the episodes the robots stored.
-    std::map<std::pair<std::string, int>, armada::robot::EpisodeLog> stored;
+    std::map<std::pair<std::string, int>, armada::episode_store::EpisodeLog> stored;
     for (const std::string robot_id : {"r1", "r2"}) {
-        for (const auto& folder : armada::robot::list_episodes(dir + "/store", robot_id)) {
-            auto log = armada::robot::read_episode(folder);
+        for (const auto& folder : armada::episode_store::list_episodes(dir + "/store", robot_id)) {
+            auto log = armada::episode_store::read_episode(folder);
             REQUIRE(log.ok());
             REQUIRE(log->summary.has_value());
             stored.emplace(std::pair{robot_id, log->header["episode"].get<int>()}, std::move(log).value());
@@ -144,27 +149,31 @@ TEST_CASE("a recorded simulated session reads back through an independent MCAP r
         CHECK(e["steps"] == log.steps.size());
         CHECK(e["rewound_steps"] == log.rewound.size());
         CHECK(e["alerts"].size() == log.summary->at("alerts").size());
-        const auto human = std::count_if(log.steps.begin(), log.steps.end(),
-                                         [](const auto& s) { return s.source != armada::robot::ControlSource::robot; });
+        const auto human = std::count_if(log.steps.begin(), log.steps.end(), [](const auto& s) {
+            return s.source != armada::episode_store::ControlSource::robot;
+        });
         CHECK(e["human_steps"] == human);
         alerts += static_cast<int>(e["alerts"].size());
     }
     CHECK(alerts >= 1);  // the forced failure
-    CHECK(analysis["operator_labels"][0]["episodes"].get<int>() + analysis["operator_labels"][0]["unlabelled"].get<int>() == 3);
+    CHECK(analysis["operator_labels"][0]["episodes"].get<int>() +
+              analysis["operator_labels"][0]["unlabelled"].get<int>() ==
+          3);
     CHECK(analysis["ground_truth"][0]["episodes"] == 3);
     CHECK(analysis["fleet"]["served"].get<int>() >= 1);
 
     // The same rows from the recording as from the stores.
     const auto from_recording = run_json({"export", dir + "/out", "--output", dir + "/recorded.zarr", "--json"});
-    const auto from_store = run_json({"export", "--from-store", dir + "/store", "--output", dir + "/stored.zarr", "--json"});
+    const auto from_store =
+        run_json({"export", "--from-store", dir + "/store", "--output", dir + "/stored.zarr", "--json"});
     CHECK(from_recording["left_out"].empty());
     CHECK(from_recording["episodes"] == 3);
     CHECK(from_recording["rows"] == from_store["rows"]);
     CHECK(from_recording["rows_per_mode"] == from_store["rows_per_mode"]);
 
     // Expert libraries from either source hold the same embeddings, bit for bit.
-    const auto lib_recorded = run_json({"float", "build-library", dir + "/out", "--task", "pick_place", "--policy-version",
-                                        "v1", "--output", dir + "/lib-recorded", "--json"});
+    const auto lib_recorded = run_json({"float", "build-library", dir + "/out", "--task", "pick_place",
+                                        "--policy-version", "v1", "--output", dir + "/lib-recorded", "--json"});
     const auto lib_stored = run_json({"float", "build-library", "--from-store", dir + "/store", "--task", "pick_place",
                                       "--policy-version", "v1", "--output", dir + "/lib-stored", "--json"});
     CHECK(lib_recorded["demonstrations"] == lib_stored["demonstrations"]);

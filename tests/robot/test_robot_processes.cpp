@@ -7,10 +7,10 @@
 #include <catch2/catch.hpp>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <fstream>
@@ -18,12 +18,14 @@
 
 #include "armada/common/clock.hpp"
 #include "armada/dds/participant.hpp"
+#include "armada/episode_store/episode_store.hpp"
 #include "armada/fleet/operator_agent.hpp"
 #include "armada/robot/backend.hpp"
-#include "armada/robot/episode_store.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
 #include "process.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 
@@ -41,9 +43,8 @@ const std::string profile = "loopback-udp";  // processes are killed and restart
 struct Cell {
     Cell(const std::string& name, int domain_id, double threshold)
         : dir(armada::test::scratch_dir("robot-" + name)), domain(domain_id) {
-        const auto demos_made = run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1",
-                                            "--output", dir + "/demos"},
-                                           60s);
+        const auto demos_made = run_armada(
+            {"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output", dir + "/demos"}, 60s);
         REQUIRE(demos_made.exit_code == 0);
         state_file = dir + "/calibration.yaml";
         std::ofstream(state_file) << fmt::format(
@@ -72,18 +73,21 @@ struct Cell {
                                      std::to_string(domain), "--profile", profile, "--json"});
     }
     std::unique_ptr<Process> robot(std::vector<std::string> extra, std::vector<std::string> env = {}) const {
-        std::vector<std::string> args{"robot", "--id", "r1", "--task", "pick_place", "--demos", dir + "/demos",
-                                      "--domain", std::to_string(domain), "--profile", profile,
-                                      "--data-dir", dir + "/store", "--max-steps", "160", "--json"};
+        std::vector<std::string> args{"robot",        "--id",        "r1",
+                                      "--task",       "pick_place",  "--demos",
+                                      dir + "/demos", "--domain",    std::to_string(domain),
+                                      "--profile",    profile,       "--data-dir",
+                                      dir + "/store", "--max-steps", "160",
+                                      "--json"};
         args.insert(args.end(), extra.begin(), extra.end());
         return std::make_unique<Process>(armada::test::armada_binary(), args, env);
     }
-    std::optional<robot::EpisodeLog> episode(std::size_t n = 0) const {
-        const auto folders = robot::list_episodes(dir + "/store", "r1");
+    std::optional<episode_store::EpisodeLog> episode(std::size_t n = 0) const {
+        const auto folders = episode_store::list_episodes(dir + "/store", "r1");
         if (folders.size() <= n) {
             return std::nullopt;
         }
-        auto log = robot::read_episode(folders[n]);
+        auto log = episode_store::read_episode(folders[n]);
         REQUIRE(log.ok());
         return std::move(log).value();
     }
@@ -165,11 +169,10 @@ TEST_CASE("a clean episode runs under the policy, is stored step by step and add
     for (std::size_t i = 0; i < steps; ++i) {
         CHECK(received[i].step() == i + 1);
         CHECK(received[i].embedding() == log->steps[i].embedding);
-        CHECK(log->steps[i].source == robot::ControlSource::robot);
+        CHECK(log->steps[i].source == episode_store::ControlSource::robot);
     }
     // The robot's success verdict calibrates: a second success in the set.
-    CHECK(thresholds.wait_until(
-        [](const auto& t) { return !t.empty() && t.back().calibration_count() == 2; }, 20s));
+    CHECK(thresholds.wait_until([](const auto& t) { return !t.empty() && t.back().calibration_count() == 2; }, 20s));
     const auto all_events = events.samples();
     REQUIRE(all_events.size() >= 3);
     CHECK(all_events.front().kind() == msg::EVENT_EPISODE_START);
@@ -223,7 +226,7 @@ TEST_CASE("a forced failure is detected, rewound to exactly t*, taken over by th
     CHECK(log->steps[t_star - 1].step == static_cast<int>(t_star));
     CHECK(log->steps[t_star].step == static_cast<int>(t_star) + 1);
     CHECK(log->steps[t_star].segment == 1);
-    CHECK(log->steps[t_star].source == robot::ControlSource::intervention);
+    CHECK(log->steps[t_star].source == episode_store::ControlSource::intervention);
     // The rewind ended where the arm was after step t*.
     const auto rewind = std::find_if(log->events.begin(), log->events.end(),
                                      [](const nlohmann::json& e) { return e["kind"] == "rewind"; });
@@ -239,8 +242,8 @@ TEST_CASE("a forced failure is detected, rewound to exactly t*, taken over by th
     CHECK(references.samples().front().rewind_step() == t_star);
     CHECK(!references.samples().front().side_cam().data().empty());
     const auto received = embeddings.samples();
-    const auto first_of_segment = std::find_if(received.begin(), received.end(),
-                                               [](const msg::PolicyEmbedding& e) { return e.segment() == 1; });
+    const auto first_of_segment =
+        std::find_if(received.begin(), received.end(), [](const msg::PolicyEmbedding& e) { return e.segment() == 1; });
     REQUIRE(first_of_segment != received.end());
     CHECK(first_of_segment->step() == t_star + 1);
     CHECK(first_of_segment->human_control());
@@ -254,15 +257,18 @@ TEST_CASE("a forced failure is detected, rewound to exactly t*, taken over by th
     stop(*service);
 }
 
-TEST_CASE("an alert on a robot that was not failing is called a false alarm by the simulated operator, which raises Λ through the service") {
+TEST_CASE(
+    "an alert on a robot that was not failing is called a false alarm by the simulated operator, which raises Λ "
+    "through the service") {
     Cell cell("false-alarm", armada::test::domain::robot_false_alarm, 0.0);
     // 20 tiny and 20 huge successes: at δ 52.5 the threshold sits on the tiny ones
     // (every episode alerts at once), one false alarm (δ 50) puts it among the huge ones.
     std::string successes;
     for (int k = 0; k < 40; ++k) successes += fmt::format("{}{}", k == 0 ? "" : ", ", k < 20 ? 0.001 : 100.0);
-    std::ofstream(cell.state_file) << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
-                                      "  - {task: pick_place, policy_version: v1, detector: float, delta: 52.5, successes: ["
-                                   << successes << "]}\n";
+    std::ofstream(cell.state_file)
+        << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
+           "  - {task: pick_place, policy_version: v1, detector: float, delta: 52.5, successes: ["
+        << successes << "]}\n";
     auto participant = observer(cell.domain);
     Collector<msg::ThresholdState> thresholds(*participant);
     Collector<msg::EpisodeEvent> events(*participant);
@@ -279,9 +285,12 @@ TEST_CASE("an alert on a robot that was not failing is called a false alarm by t
     CHECK(summary["takeovers"] == 0);
 
     // The operator said false alarm, and only that.
-    REQUIRE(events.wait_until([](const auto& all) {
-        return std::any_of(all.begin(), all.end(), [](const auto& e) { return e.verdict() == msg::VERDICT_FALSE_ALARM; });
-    }, 10s));
+    REQUIRE(events.wait_until(
+        [](const auto& all) {
+            return std::any_of(all.begin(), all.end(),
+                               [](const auto& e) { return e.verdict() == msg::VERDICT_FALSE_ALARM; });
+        },
+        10s));
     for (const auto& e : events.samples()) {
         if (e.source_id() == "op1") {
             CHECK((e.kind() != msg::EVENT_VERDICT || e.verdict() == msg::VERDICT_FALSE_ALARM));
@@ -325,9 +334,10 @@ TEST_CASE("an operator lost mid-takeover leaves the robot holding still until an
         10s));
     REQUIRE(states.wait_until(
         [&](const auto& s) {
-            return std::any_of(s.begin() + static_cast<long>(killed_at), s.end(),
-                               [](const msg::RobotState& r) { return r.mode() == msg::MODE_WAITING_FOR_OPERATOR ||
-                                                                     (r.mode() == msg::MODE_HOLDING && r.operator_id().size() == 0); });
+            return std::any_of(s.begin() + static_cast<long>(killed_at), s.end(), [](const msg::RobotState& r) {
+                return r.mode() == msg::MODE_WAITING_FOR_OPERATOR ||
+                       (r.mode() == msg::MODE_HOLDING && r.operator_id().size() == 0);
+            });
         },
         20s));
     auto second = cell.simulated_operator("op2");
@@ -362,7 +372,9 @@ TEST_CASE("an operator lost mid-takeover leaves the robot holding still until an
     stop(*service);
 }
 
-TEST_CASE("stale, out-of-order and foreign teleop commands are ignored, targets outside the workspace are clamped, and a silent operator is replaced") {
+TEST_CASE(
+    "stale, out-of-order and foreign teleop commands are ignored, targets outside the workspace are clamped, and a "
+    "silent operator is replaced") {
     Cell cell("teleop-commands", armada::test::domain::robot_teleop_commands, 0.1);
     const std::string robot_config = cell.dir + "/robot.yaml";
     std::ofstream(robot_config) << "robot_id: r1\ntask: pick_place\n"
@@ -389,8 +401,8 @@ TEST_CASE("stale, out-of-order and foreign teleop commands are ignored, targets 
     auto commands = participant->create_writer<msg::TeleopCommand>();
     REQUIRE(commands.ok());
     REQUIRE(thresholds.wait_until([](const auto& t) { return !t.empty(); }, 30s));
-    auto node = cell.robot({"--config", robot_config, "--seed", "100", "--force-failure", "knock_over",
-                            "--episodes", "1", "--rate", "20"});
+    auto node = cell.robot({"--config", robot_config, "--seed", "100", "--force-failure", "knock_over", "--episodes",
+                            "1", "--rate", "20"});
     REQUIRE(states.wait_until([](const auto& s) { return saw_mode(s, msg::MODE_SCENE_RESET, "op1"); }, 90s));
     REQUIRE(agent.value()->take_over().ok());
     REQUIRE(states.wait_until([](const auto& s) { return saw_mode(s, msg::MODE_TELEOP); }, 10s));
@@ -427,8 +439,8 @@ TEST_CASE("stale, out-of-order and foreign teleop commands are ignored, targets 
         const auto until = std::chrono::steady_clock::now() + how_long;
         while (std::chrono::steady_clock::now() < until) {
             send({0.1, 0.0, 0.0}, seq + 100, armada::now_ns() - 2'000'000'000, assignment_id);  // stale
-            send({0.1, 0.0, 0.0}, 1, armada::now_ns(), assignment_id);                        // out of order
-            send({0.1, 0.0, 0.0}, seq + 200, armada::now_ns(), "someone-else");               // foreign
+            send({0.1, 0.0, 0.0}, 1, armada::now_ns(), assignment_id);                          // out of order
+            send({0.1, 0.0, 0.0}, seq + 200, armada::now_ns(), "someone-else");                 // foreign
             std::this_thread::sleep_for(20ms);
         }
     };
@@ -436,7 +448,7 @@ TEST_CASE("stale, out-of-order and foreign teleop commands are ignored, targets 
     CHECK((position(latest().ee_pose()) - start).norm() < 1e-6);
     CHECK(latest().mode() == msg::MODE_HOLDING);  // nothing valid for longer than the deadline
     // Far below the table and beyond the workspace's x: clamped to the workspace.
-    stream({0.0, 0.0, 0.0}, 300ms);   // back: re-anchored where the arm holds
+    stream({0.0, 0.0, 0.0}, 300ms);  // back: re-anchored where the arm holds
     stream({1.0, 0.0, -1.0}, 3000ms);
     const auto clamped = position(latest().ee_pose());
     CHECK(clamped.z() == Approx(0.06).margin(1e-6));
@@ -497,8 +509,7 @@ TEST_CASE("armada robot tells systemd when it is ready and feeds the watchdog fr
     timeval timeout{10, 0};
     REQUIRE(::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout)) == 0);
 
-    auto node = cell.robot({"--seed", "1", "--rate", "20"},
-                           {"NOTIFY_SOCKET=" + socket_path, "WATCHDOG_USEC=400000"});
+    auto node = cell.robot({"--seed", "1", "--rate", "20"}, {"NOTIFY_SOCKET=" + socket_path, "WATCHDOG_USEC=400000"});
     std::vector<std::string> messages;
     while (std::count(messages.begin(), messages.end(), "WATCHDOG=1") < 5) {
         char buffer[512];

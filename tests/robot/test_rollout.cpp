@@ -8,12 +8,14 @@
 #include <filesystem>
 #include <fstream>
 
+#include "armada/episode_store/episode_store.hpp"
 #include "armada/policy/visuomotor_policy.hpp"
-#include "armada/robot/episode_store.hpp"
 #include "armada/robot/rollout.hpp"
 #include "armada/robot/sim_backend.hpp"
 #include "armada/sim/episodes.hpp"
 #include "process.hpp"
+
+namespace episode_store = armada::episode_store;
 
 namespace {
 
@@ -188,7 +190,9 @@ std::vector<msg::EpisodeEventKind> kinds(const std::vector<msg::EpisodeEvent>& e
 
 }  // namespace
 
-TEST_CASE("a policy episode publishes one embedding per step and ends with its ground truth, never a verdict of its own on a failure") {
+TEST_CASE(
+    "a policy episode publishes one embedding per step and ends with its ground truth, never a verdict of its own on a "
+    "failure") {
     Bench bench("clean");
     bench.run_until([&] { return bench.rollout->mode() == Mode::finished; });
     const auto& e = bench.embeddings;
@@ -201,28 +205,30 @@ TEST_CASE("a policy episode publishes one embedding per step and ends with its g
     }
     const bool done = bench.backend->task_done().value();
     // Done: the simulation's own success check ends it with a success; at the step cap nobody has judged it yet.
-    CHECK(kinds(bench.events) == (done ? std::vector<msg::EpisodeEventKind>{msg::EVENT_EPISODE_START, msg::EVENT_EPISODE_END,
-                                                                            msg::EVENT_VERDICT}
-                                       : std::vector<msg::EpisodeEventKind>{msg::EVENT_EPISODE_START, msg::EVENT_EPISODE_END}));
+    CHECK(
+        kinds(bench.events) ==
+        (done ? std::vector<msg::EpisodeEventKind>{msg::EVENT_EPISODE_START, msg::EVENT_EPISODE_END, msg::EVENT_VERDICT}
+              : std::vector<msg::EpisodeEventKind>{msg::EVENT_EPISODE_START, msg::EVENT_EPISODE_END}));
     const auto& end = bench.events.at(1);
     CHECK(end.verdict() == (done ? msg::VERDICT_SUCCESS : msg::VERDICT_NONE));
     CHECK(end.truth().known());
     CHECK(end.truth().task_done() == done);
     CHECK(end.truth().policy_would_succeed() == done);  // no alert: the episode itself tells
 
-    auto log = robot::read_episode(robot::list_episodes(bench.dir + "/store", "r1").at(0));
+    auto log = episode_store::read_episode(episode_store::list_episodes(bench.dir + "/store", "r1").at(0));
     REQUIRE(log.ok());
     CHECK(log->steps.size() == e.size());
     CHECK(log->summary->at("verdict") == (done ? "success" : "none"));
     CHECK(log->summary->at("policy_only") == true);
     CHECK(log->summary->at("policy_would_succeed") == done);
-    auto jpeg = robot::read_image(log->directory, "side", log->steps.back().side);
+    auto jpeg = episode_store::read_image(log->directory, "side", log->steps.back().side);
     REQUIRE(jpeg.ok());
     CHECK((*jpeg)[0] == 0xFF);  // a JPEG's start-of-image marker
     CHECK((*jpeg)[1] == 0xD8);
 }
 
-TEST_CASE("an episode at the step cap waits for a reviewer's verdict, which the store keeps, and only the first counts") {
+TEST_CASE(
+    "an episode at the step cap waits for a reviewer's verdict, which the store keeps, and only the first counts") {
     Bench bench("step-cap", "stall");
     bench.run_until([&] { return bench.rollout->mode() == Mode::finished; });
     REQUIRE(bench.events.size() == 2);
@@ -233,11 +239,12 @@ TEST_CASE("an episode at the step cap waits for a reviewer's verdict, which the 
     CHECK(end.truth().known());
     CHECK_FALSE(end.truth().task_done());
     CHECK_FALSE(end.truth().policy_would_succeed());
-    const std::string folder = robot::list_episodes(bench.dir + "/store", "r1").at(0);
-    CHECK(robot::read_episode(folder)->summary->at("verdict") == "none");
+    const std::string folder = episode_store::list_episodes(bench.dir + "/store", "r1").at(0);
+    CHECK(episode_store::read_episode(folder)->summary->at("verdict") == "none");
 
     // Not a verdict that judges an episode, or another robot's: nothing changes.
-    bench.rollout->on_operator_event(bench.operator_event("reviewer", msg::EVENT_VERDICT, msg::VERDICT_FALSE_ALARM), bench.now);
+    bench.rollout->on_operator_event(bench.operator_event("reviewer", msg::EVENT_VERDICT, msg::VERDICT_FALSE_ALARM),
+                                     bench.now);
     auto other = bench.operator_event("reviewer", msg::EVENT_VERDICT, msg::VERDICT_SUCCESS);
     other.robot_id("r2");
     bench.rollout->on_operator_event(other, bench.now);
@@ -245,9 +252,10 @@ TEST_CASE("an episode at the step cap waits for a reviewer's verdict, which the 
 
     bench.rollout->on_operator_event(bench.operator_event("reviewer", msg::EVENT_VERDICT, msg::VERDICT_MISSED_FAILURE),
                                      bench.now);
-    bench.rollout->on_operator_event(bench.operator_event("someone", msg::EVENT_VERDICT, msg::VERDICT_SUCCESS), bench.now);
+    bench.rollout->on_operator_event(bench.operator_event("someone", msg::EVENT_VERDICT, msg::VERDICT_SUCCESS),
+                                     bench.now);
     CHECK(bench.rollout->counters().reviews == 1);
-    const auto reviewed = robot::read_episode(folder);
+    const auto reviewed = episode_store::read_episode(folder);
     REQUIRE(reviewed.ok());
     CHECK(reviewed->summary->at("verdict") == "missed_failure");
     CHECK(reviewed->summary->at("verdict_source") == "reviewer");
@@ -255,14 +263,16 @@ TEST_CASE("an episode at the step cap waits for a reviewer's verdict, which the 
     CHECK(reviewed->summary->at("steps") == 160);
 }
 
-TEST_CASE("an alert plays the policy on in the simulation, and the first alert's answer is the episode's ground truth") {
+TEST_CASE(
+    "an alert plays the policy on in the simulation, and the first alert's answer is the episode's ground truth") {
     Bench bench("counterfactual", "stall");
     CHECK_FALSE(bench.rollout->alert_counterfactual().has_value());
     bench.take_over_at(40, 30);
     // The stalled policy would never have finished.
     REQUIRE(bench.rollout->alert_counterfactual().has_value());
     CHECK_FALSE(*bench.rollout->alert_counterfactual());
-    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a1"), bench.now);
+    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a1"),
+                                     bench.now);
     REQUIRE(bench.rollout->mode() == Mode::finished);
     bench.tick();  // takes what the verdict produced
     const auto end = std::find_if(bench.events.begin(), bench.events.end(),
@@ -280,7 +290,7 @@ TEST_CASE("a rewind retraces the recorded trajectory to exactly t*, within the s
     Bench bench("rewind");
     bench.run_until([&] { return bench.rollout->step() >= 30; });
     const int t_star = 9;
-    auto store_dir = robot::list_episodes(bench.dir + "/store", "r1").at(0);
+    auto store_dir = episode_store::list_episodes(bench.dir + "/store", "r1").at(0);
     bench.rollout->on_alert(bench.alert(28, t_star), bench.now);
     REQUIRE(bench.rollout->mode() == Mode::rewinding);
     Vec3 last = bench.position();
@@ -302,7 +312,7 @@ TEST_CASE("a rewind retraces the recorded trajectory to exactly t*, within the s
     // recorded path shows as a little extra change.
     CHECK(max_speed_change <= 1.0 * 0.1 * 1.05);
 
-    auto log = robot::read_episode(store_dir);
+    auto log = episode_store::read_episode(store_dir);
     REQUIRE(log.ok());
     REQUIRE(log->steps.size() == static_cast<std::size_t>(t_star));  // steps after t* left the episode
     const auto& recorded = log->steps.back().pose;                   // the pose after step t*
@@ -334,7 +344,8 @@ TEST_CASE("alerts for another segment, another episode or a step not reached yet
     CHECK(bench.rollout->counters().ignored_alerts == 3);
 }
 
-TEST_CASE("teleoperation follows commands relative to the takeover pose, clamps to the workspace and ignores bad commands") {
+TEST_CASE(
+    "teleoperation follows commands relative to the takeover pose, clamps to the workspace and ignores bad commands") {
     Bench bench("teleop", "none", false);
     bench.take_over_at(20, 10);
     const Vec3 takeover = bench.position();
@@ -469,7 +480,8 @@ TEST_CASE("a lost operator holds the robot until another one is assigned, who ta
     CHECK_FALSE(bench.embeddings.back().human_control());
 }
 
-TEST_CASE("a session ends at the first message that carries its end, with its verdict, and later copies change nothing") {
+TEST_CASE(
+    "a session ends at the first message that carries its end, with its verdict, and later copies change nothing") {
     SECTION("the dispatcher's RELEASED first") {
         Bench bench("end-released", "none", false);
         bench.take_over_at(20, 10);
@@ -479,8 +491,8 @@ TEST_CASE("a session ends at the first message that carries its end, with its ve
         CHECK(bench.rollout->mode() == Mode::finished);  // at once: no grace period waiting for the event
         bench.rollout->on_operator_status(bench.status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_DISCARDED),
                                           bench.now);
-        bench.rollout->on_operator_event(
-            bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_DISCARDED, "a1"), bench.now);
+        bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_DISCARDED, "a1"),
+                                         bench.now);
         CHECK(bench.rollout->counters().episodes == 1);
     }
     SECTION("the operator's status first: a hand-back") {
@@ -512,50 +524,51 @@ TEST_CASE("a session ends at the first message that carries its end, with its ve
         bench.run_until([&] { return bench.rollout->mode() == Mode::waiting_for_operator; });
         bench.assign("op1", "a2");
         REQUIRE(bench.rollout->mode() == Mode::scene_reset);
-        bench.rollout->on_operator_event(
-            bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a1"), bench.now);
+        bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a1"),
+                                         bench.now);
         CHECK(bench.rollout->mode() == Mode::scene_reset);
-        bench.rollout->on_operator_event(
-            bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a2"), bench.now);
+        bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a2"),
+                                         bench.now);
         CHECK(bench.rollout->mode() == Mode::finished);
     }
 }
 
-TEST_CASE("the episode store reads a torn last line, refuses a corrupted one with its line number, and applies rewinds") {
+TEST_CASE(
+    "the episode store reads a torn last line, refuses a corrupted one with its line number, and applies rewinds") {
     const std::string root = armada::test::scratch_dir("robot-store");
-    auto writer = robot::EpisodeWriter::create(root, "r9", 3, {{"task", "push"}});
+    auto writer = episode_store::EpisodeWriter::create(root, "r9", 3, {{"task", "push"}});
     REQUIRE(writer.ok());
     for (int t = 1; t <= 5; ++t) {
-        robot::StepRecord s;
+        episode_store::StepRecord s;
         s.step = t;
         REQUIRE(writer->append_step(s, {0xFF, 0xD8, static_cast<std::uint8_t>(t)}, {0xFF, 0xD8}).ok());
     }
     REQUIRE(writer->append_event({{"kind", "rewind"}, {"from", 5}, {"to", 2}}).ok());
-    robot::StepRecord again;
+    episode_store::StepRecord again;
     again.step = 3;
     again.segment = 1;
-    again.source = robot::ControlSource::intervention;
+    again.source = episode_store::ControlSource::intervention;
     REQUIRE(writer->append_step(again, {0xFF, 0xD8, 0x42}, {0xFF, 0xD8}).ok());
     const std::string dir = writer->directory();
-    CHECK(robot::next_episode_number(root, "r9") == 4);
+    CHECK(episode_store::next_episode_number(root, "r9") == 4);
 
-    auto log = robot::read_episode(dir);
+    auto log = episode_store::read_episode(dir);
     REQUIRE(log.ok());
     REQUIRE(log->steps.size() == 3);
-    CHECK(log->steps[2].source == robot::ControlSource::intervention);
+    CHECK(log->steps[2].source == episode_store::ControlSource::intervention);
     CHECK(log->rewound.size() == 3);
-    CHECK((*robot::read_image(dir, "side", log->steps[2].side))[2] == 0x42);
+    CHECK((*episode_store::read_image(dir, "side", log->steps[2].side))[2] == 0x42);
     CHECK_FALSE(log->summary.has_value());
 
     const std::string steps = dir + "/steps.jsonl";
     std::ofstream(steps, std::ios::app) << R"({"kind":"step","step":4,"segm)";  // killed mid-write
-    auto torn = robot::read_episode(dir);
+    auto torn = episode_store::read_episode(dir);
     REQUIRE(torn.ok());
     CHECK(torn->torn_tail);
     CHECK(torn->steps.size() == 3);
 
     std::ofstream(steps, std::ios::app) << "\n{\"kind\":\"step\"}\n";
-    auto broken = robot::read_episode(dir);
+    auto broken = episode_store::read_episode(dir);
     REQUIRE_FALSE(broken.ok());
     CHECK_THAT(broken.error().message, Catch::StartsWith(steps + ":9: "));
 }
@@ -584,7 +597,8 @@ TEST_CASE("the robot runs the learned policy from a TorchScript file and publish
     for (const auto& e : bench.embeddings) {
         if (e.action_sample_count() > 0) {
             sampled = true;
-            CHECK(e.action_samples().size() == static_cast<std::size_t>(e.action_sample_count()) * e.action_horizon() * 4);
+            CHECK(e.action_samples().size() ==
+                  static_cast<std::size_t>(e.action_sample_count()) * e.action_horizon() * 4);
         }
     }
     CHECK(sampled);

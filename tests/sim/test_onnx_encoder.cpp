@@ -9,7 +9,7 @@
 #include <cmath>
 #include <fstream>
 
-#include "armada/float/npy.hpp"
+#include "armada/float_core/npy.hpp"
 #include "armada/sim/camera.hpp"
 
 namespace {

@@ -19,8 +19,8 @@ namespace sim = armada::sim;
 std::vector<sim::Demonstration> demonstrations(sim::Task task, int count, const sim::Encoder& encoder) {
     std::vector<sim::Demonstration> demos;
     for (int n = 0; n < count; ++n) {
-        const auto record = sim::run_expert_episode(task, 100 + static_cast<std::uint32_t>(n), encoder,
-                                                    sim::default_max_steps(task));
+        const auto record =
+            sim::run_expert_episode(task, 100 + static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(task));
         if (record.success) {
             demos.push_back(record.demonstration);
         }
@@ -54,7 +54,10 @@ TEST_CASE("the scripted expert solves both tasks most of the time") {
         int successes = 0;
         for (int n = 0; n < 20; ++n) {
             successes += sim::run_expert_episode(task, 300 + static_cast<std::uint32_t>(n), encoder,
-                                                 sim::default_max_steps(task)).success ? 1 : 0;
+                                                 sim::default_max_steps(task))
+                                 .success
+                             ? 1
+                             : 0;
         }
         INFO(sim::task_name(task));
         CHECK(successes >= 17);
@@ -181,7 +184,8 @@ TEST_CASE("every failure mode happens when forced, with its ground truth") {
         options.force = mode;
         int seen = 0;
         for (std::uint32_t seed = 0; seed < 5; ++seed) {
-            const auto record = sim::run_policy_episode(sim::Task::pick_place, 500 + seed, policy, options, encoder, 110);
+            const auto record =
+                sim::run_policy_episode(sim::Task::pick_place, 500 + seed, policy, options, encoder, 110);
             if (!record.success && record.failure == mode) {
                 ++seen;
                 CHECK(record.failure_step >= 0);
@@ -298,7 +302,8 @@ TEST_CASE("a demonstrations folder yields its successful expert episodes, and on
     const sim::Encoder encoder(16);
     int successes = 0, samples = 0, longest = 0;
     for (std::uint32_t n = 0; n < 3; ++n) {
-        const auto record = sim::run_expert_episode(sim::Task::push, 40 + n, encoder, sim::default_max_steps(sim::Task::push));
+        const auto record =
+            sim::run_expert_episode(sim::Task::push, 40 + n, encoder, sim::default_max_steps(sim::Task::push));
         if (record.success) {
             ++successes;
             samples += record.steps();

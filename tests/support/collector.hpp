@@ -37,8 +37,7 @@ public:
     }
 
     // True when `condition(samples)` held before the timeout.
-    bool wait_until(const std::function<bool(const std::vector<T>&)>& condition,
-                    std::chrono::milliseconds timeout) {
+    bool wait_until(const std::function<bool(const std::vector<T>&)>& condition, std::chrono::milliseconds timeout) {
         std::unique_lock lock(mutex_);
         return changed_.wait_for(lock, timeout, [&] { return condition(samples_); });
     }

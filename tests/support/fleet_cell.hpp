@@ -5,8 +5,8 @@
 // threshold is exactly 0.1 (a forced failure alerts), and float.yaml and
 // dispatch.yaml for the given domain and DDS profile.
 
-#include <catch2/catch.hpp>
 #include <fmt/format.h>
+#include <catch2/catch.hpp>
 
 #include <fstream>
 #include <string>
@@ -17,10 +17,10 @@ namespace armada::test {
 
 inline void write_fleet_cell(const std::string& dir, int domain, const std::string& profile) {
     using namespace std::chrono_literals;
-    REQUIRE(run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output",
-                        dir + "/demos"},
-                       60s)
-                .exit_code == 0);
+    REQUIRE(
+        run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output", dir + "/demos"},
+                   60s)
+            .exit_code == 0);
     std::ofstream(dir + "/calibration.yaml")
         << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
            "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.1]}\n";

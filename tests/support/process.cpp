@@ -2,16 +2,16 @@
 
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <csignal>
 #include <cstring>
-#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <thread>
-#include <unistd.h>
 
 extern char** environ;
 
@@ -33,7 +33,9 @@ int next_process_number() {
 
 }  // namespace
 
-std::string armada_binary() { return ARMADA_BINARY; }
+std::string armada_binary() {
+    return ARMADA_BINARY;
+}
 
 std::string scratch_dir(const std::string& name) {
     const auto dir = std::filesystem::path(ARMADA_TEST_OUTPUT_DIR) / name;
@@ -45,9 +47,7 @@ std::string scratch_dir(const std::string& name) {
 Process::Process(std::string program, std::vector<std::string> args, std::vector<std::string> env) {
     const auto logs = std::filesystem::path(ARMADA_TEST_OUTPUT_DIR) / "processes";
     std::filesystem::create_directories(logs);
-    const std::string stem = (logs / (std::to_string(getpid()) + "-" +
-                                      std::to_string(next_process_number())))
-                                 .string();
+    const std::string stem = (logs / (std::to_string(getpid()) + "-" + std::to_string(next_process_number()))).string();
     stdout_path_ = stem + ".out";
     stderr_path_ = stem + ".err";
 
@@ -73,10 +73,8 @@ Process::Process(std::string program, std::vector<std::string> args, std::vector
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, stdout_path_.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_path_.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, stdout_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int rc = posix_spawn(&pid_, program.c_str(), &actions, nullptr, argv.data(), envp.data());
     posix_spawn_file_actions_destroy(&actions);
     if (rc != 0) {
@@ -135,8 +133,12 @@ void Process::interrupt() {
     }
 }
 
-std::string Process::stdout_text() const { return read_file(stdout_path_); }
-std::string Process::stderr_text() const { return read_file(stderr_path_); }
+std::string Process::stdout_text() const {
+    return read_file(stdout_path_);
+}
+std::string Process::stderr_text() const {
+    return read_file(stderr_path_);
+}
 
 Completed run_program(const std::string& program, std::vector<std::string> args, std::chrono::milliseconds timeout,
                       std::vector<std::string> env) {
@@ -148,8 +150,7 @@ Completed run_program(const std::string& program, std::vector<std::string> args,
     return {*code, process.stdout_text(), process.stderr_text()};
 }
 
-Completed run_armada(std::vector<std::string> args, std::chrono::milliseconds timeout,
-                     std::vector<std::string> env) {
+Completed run_armada(std::vector<std::string> args, std::chrono::milliseconds timeout, std::vector<std::string> env) {
     return run_program(armada_binary(), std::move(args), timeout, std::move(env));
 }
 

@@ -10,6 +10,7 @@
 
 #include "armada/dds/topics.hpp"
 #include "armada/mcap/mcap.hpp"
+#include "armada/messages/schemas.hpp"
 
 namespace armada::test {
 
@@ -41,11 +42,15 @@ public:
         auto channel = channels_.find(topic);
         if (channel == channels_.end()) {
             typename dds::TopicTraits<T>::PubSubType type;
-            const auto schema = writer_.add_schema(type.getName(), "omgidl", "// test").value();
+            const std::string text = schema_.empty() ? armada::messages::schema_text(type.getName()) : schema_;
+            const auto schema = writer_.add_schema(type.getName(), "omgidl", text).value();
             channel = channels_.emplace(topic, writer_.add_channel(topic, schema, "cdr").value()).first;
         }
         (void)writer_.write(channel->second, sequence_++, log_time, log_time, bytes.data(), bytes.size());
     }
+
+    // The schema text of channels opened from now on (a recording of another IDL); empty: this build's.
+    void use_schema(std::string text) { schema_ = std::move(text); }
 
     void close() { (void)writer_.close(); }
 
@@ -53,6 +58,7 @@ private:
     mcap::Writer writer_;
     std::map<std::string, std::uint16_t> channels_;
     std::uint32_t sequence_ = 0;
+    std::string schema_;
 };
 
 }  // namespace armada::test

@@ -31,8 +31,7 @@ fc::EmbeddingMatrix base_trajectory(const SyntheticShape& shape) {
 
 }  // namespace
 
-std::string write_synthetic_library(const std::string& dir, const SyntheticShape& shape,
-                                    unsigned seed) {
+std::string write_synthetic_library(const std::string& dir, const SyntheticShape& shape, unsigned seed) {
     std::filesystem::create_directories(dir);
     const fc::EmbeddingMatrix base = base_trajectory(shape);
     std::mt19937 rng(seed);
@@ -51,8 +50,7 @@ std::string write_synthetic_library(const std::string& dir, const SyntheticShape
     return dir;
 }
 
-fc::EmbeddingMatrix synthetic_rollout(const SyntheticShape& shape, int steps, int diverge_at,
-                                      unsigned seed) {
+fc::EmbeddingMatrix synthetic_rollout(const SyntheticShape& shape, int steps, int diverge_at, unsigned seed) {
     const fc::EmbeddingMatrix base = base_trajectory(shape);
     std::mt19937 rng(seed);
     std::normal_distribution<float> noise(0.0F, 0.2F);
@@ -66,8 +64,7 @@ fc::EmbeddingMatrix synthetic_rollout(const SyntheticShape& shape, int steps, in
         const int away = diverge_at > 0 && r + 1 >= diverge_at ? r + 2 - diverge_at : 0;
         const int along = std::min(r, shape.length - 1);
         for (int c = 0; c < shape.dimension; ++c) {
-            rollout(r, c) = base(along, c) + noise(rng) +
-                            drift[static_cast<std::size_t>(c)] * static_cast<float>(away);
+            rollout(r, c) = base(along, c) + noise(rng) + drift[static_cast<std::size_t>(c)] * static_cast<float>(away);
         }
     }
     return rollout;

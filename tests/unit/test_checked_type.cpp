@@ -25,8 +25,7 @@ SerializedPayload_t serialize_unchecked(const T& sample, std::uint32_t capacity)
     // The generated serialize refuses to write past m_typeSize only through the
     // buffer size, so a larger buffer lets us build an over-long sample.
     eprosima::fastcdr::FastBuffer buffer(reinterpret_cast<char*>(payload.data), payload.max_size);
-    eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                               eprosima::fastcdr::Cdr::DDS_CDR);
+    eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
     payload.encapsulation = cdr.endianness() == eprosima::fastcdr::Cdr::BIG_ENDIANNESS ? CDR_BE : CDR_LE;
     cdr.serialize_encapsulation();
     sample.serialize(cdr);

@@ -47,8 +47,8 @@ TEST_CASE("the shipped example configurations are valid") {
 }
 
 TEST_CASE("a valid robot configuration loads with defaults and values") {
-    auto loaded = config::load_robot_config(write_yaml(
-        "robot_ok", valid_robot + "control_rate_hz: 20\ndds:\n  domain_id: 7\n  profile: lan\n"));
+    auto loaded = config::load_robot_config(
+        write_yaml("robot_ok", valid_robot + "control_rate_hz: 20\ndds:\n  domain_id: 7\n  profile: lan\n"));
     REQUIRE(loaded.ok());
     CHECK(loaded->robot_id == "robot_1");
     CHECK(loaded->control_rate_hz == 20.0);
@@ -60,15 +60,15 @@ TEST_CASE("a valid robot configuration loads with defaults and values") {
 TEST_CASE("a missing file is named") {
     auto loaded = config::load_robot_config("/nonexistent/robot.yaml");
     REQUIRE_FALSE(loaded.ok());
-    CHECK(loaded.error().message ==
-          "/nonexistent/robot.yaml: cannot read the file (missing or not readable)");
+    CHECK(loaded.error().message == "/nonexistent/robot.yaml: cannot read the file (missing or not readable)");
 }
 
 TEST_CASE("a YAML syntax error names the line and column") {
     const std::string path = write_yaml("syntax", "robot_id: [unclosed\ntask: x\n");
     auto loaded = config::load_robot_config(path);
     REQUIRE_FALSE(loaded.ok());
-    CHECK_THAT(loaded.error().message, Catch::StartsWith(path + ":2:5: YAML syntax error: end of sequence flow not found"));
+    CHECK_THAT(loaded.error().message,
+               Catch::StartsWith(path + ":2:5: YAML syntax error: end of sequence flow not found"));
 }
 
 TEST_CASE("a missing required key is named at its parent mapping") {
@@ -87,8 +87,7 @@ TEST_CASE("a value of the wrong type names key, line and what was found") {
 TEST_CASE("a number out of range gives the range") {
     const std::string text = valid_robot + "dds:\n  domain_id: 300\n";
     const std::string path = write_yaml("range", text);
-    CHECK(robot_error("range", text) ==
-          path + ":4:14: dds.domain_id: must be between 0 and 232, got 300");
+    CHECK(robot_error("range", text) == path + ":4:14: dds.domain_id: must be between 0 and 232, got 300");
 }
 
 TEST_CASE("a choice outside the allowed set lists the choices") {
@@ -102,8 +101,7 @@ TEST_CASE("a choice outside the allowed set lists the choices") {
 TEST_CASE("an unknown key, usually a typo, is reported") {
     const std::string text = valid_robot + "control_rate: 10\n";
     const std::string path = write_yaml("unknown", text);
-    CHECK(robot_error("unknown", text) ==
-          path + ":3:1: control_rate: unknown key (misspelt, or not valid here)");
+    CHECK(robot_error("unknown", text) == path + ":3:1: control_rate: unknown key (misspelt, or not valid here)");
 }
 
 TEST_CASE("an id that cannot travel in a DDS key is refused") {
@@ -116,36 +114,35 @@ TEST_CASE("an id that cannot travel in a DDS key is refused") {
 TEST_CASE("an id longer than 64 characters is refused") {
     const std::string text = "robot_id: " + std::string(70, 'r') + "\ntask: pick_place\n";
     const std::string path = write_yaml("long_id", text);
-    CHECK(robot_error("long_id", text) ==
-          path + ":1:11: robot_id: must be 1 to 64 characters long, got 70");
+    CHECK(robot_error("long_id", text) == path + ":1:11: robot_id: must be 1 to 64 characters long, got 70");
 }
 
 TEST_CASE("a section that is not a mapping is refused") {
     const std::string text = valid_robot + "camera: [96, 96]\n";
     const std::string path = write_yaml("not_map", text);
-    CHECK(robot_error("not_map", text) ==
-          path + ":3:9: camera: must be a mapping of keys to values, got a list");
+    CHECK(robot_error("not_map", text) == path + ":3:9: camera: must be a mapping of keys to values, got a list");
 }
 
 TEST_CASE("an unknown DDS profile is refused with the choices") {
     const std::string text = valid_robot + "dds:\n  profile: wifi\n";
     const std::string path = write_yaml("profile", text);
     CHECK(robot_error("profile", text) ==
-          path + ":4:12: dds.profile: must be loopback, loopback-udp, lan, discovery-client or a path to a "
-                 "Fast DDS XML file, got 'wifi'");
+          path +
+              ":4:12: dds.profile: must be loopback, loopback-udp, lan, discovery-client or a path to a "
+              "Fast DDS XML file, got 'wifi'");
 }
 
 TEST_CASE("an unknown log level lists the levels") {
     const std::string text = valid_robot + "log:\n  level: loud\n";
     const std::string path = write_yaml("level", text);
     CHECK(robot_error("level", text) ==
-          path + ":4:10: log.level: unknown log level 'loud' (expected trace, debug, info, warn, "
-                 "error, critical or off)");
+          path +
+              ":4:10: log.level: unknown log level 'loud' (expected trace, debug, info, warn, "
+              "error, critical or off)");
 }
 
 TEST_CASE("a workspace whose max is not above its min is refused") {
-    const std::string text = valid_robot +
-                             "teleop:\n  workspace:\n    min: {x: 0.5}\n    max: {x: 0.1}\n";
+    const std::string text = valid_robot + "teleop:\n  workspace:\n    min: {x: 0.5}\n    max: {x: 0.1}\n";
     const std::string path = write_yaml("workspace", text);
     CHECK(robot_error("workspace", text) ==
           path + ":6:10: teleop.workspace.max: every axis of max must be greater than min");
@@ -157,7 +154,8 @@ TEST_CASE("a torchscript policy without its file is refused, and an unknown poli
     const auto unknown = robot_error("policy-kind", valid_robot + "sim:\n  policy: diffusion\n");
     CHECK_THAT(unknown, Catch::Contains("sim.policy"));
     CHECK_THAT(unknown, Catch::Contains("torchscript"));
-    const std::string ok = write_yaml("policy-ok", valid_robot + "sim:\n  policy: torchscript\n  policy_file: /x/p.pt\n");
+    const std::string ok =
+        write_yaml("policy-ok", valid_robot + "sim:\n  policy: torchscript\n  policy_file: /x/p.pt\n");
     auto loaded = config::load_robot_config(ok);
     REQUIRE(loaded.ok());
     CHECK(loaded->sim.policy_file == "/x/p.pt");
@@ -235,8 +233,9 @@ TEST_CASE("choices are parsed into their enums at load, and an unknown one names
     CHECK(operator_config->device == config::Device::keyboard);
     CHECK(operator_config->simulated_behaviour == config::SimulatedBehaviour::hold);
     CHECK(operator_config->verdict == config::ReleaseVerdict::false_alarm);
-    auto float_config = config::load_float_config(write_yaml(
-        "float-choices", "detectors:\n  - {name: s, kind: stac, expert_selection: balanced_argmin, precision: reference}\n"));
+    auto float_config = config::load_float_config(
+        write_yaml("float-choices",
+                   "detectors:\n  - {name: s, kind: stac, expert_selection: balanced_argmin, precision: reference}\n"));
     REQUIRE(float_config.ok());
     CHECK(float_config->detectors.at(0).kind == config::DetectorKind::stac);
     CHECK(float_config->detectors.at(0).expert_selection == config::ExpertSelection::balanced_argmin);

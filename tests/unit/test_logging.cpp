@@ -4,11 +4,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
 #include <cstdio>
 #include <fstream>
 #include <regex>
 #include <sstream>
-#include <unistd.h>
 
 #include "armada/common/logging.hpp"
 #include "process.hpp"

@@ -3,14 +3,14 @@
 
 #include <catch2/catch.hpp>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
-#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
-#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
 #include <fstream>
 
@@ -43,10 +43,8 @@ TEST_CASE("profile names resolve to the shipped files") {
     CHECK(loopback->xml_file.filename() == "loopback.xml");
     CHECK(loopback->participant_profile == "armada_loopback");
     CHECK(armada::dds::resolve_profile("lan")->participant_profile == "armada_lan");
-    CHECK(armada::dds::resolve_profile("discovery-client")->participant_profile ==
-          "armada_discovery_client");
-    CHECK(armada::dds::resolve_profile("/etc/armada/site.xml")->participant_profile ==
-          "armada_participant");
+    CHECK(armada::dds::resolve_profile("discovery-client")->participant_profile == "armada_discovery_client");
+    CHECK(armada::dds::resolve_profile("/etc/armada/site.xml")->participant_profile == "armada_participant");
     auto unknown = armada::dds::resolve_profile("wifi");
     REQUIRE_FALSE(unknown.ok());
     CHECK(unknown.error().message ==
@@ -120,8 +118,7 @@ TEST_CASE("a profile file that does not exist, or lacks the participant profile,
     REQUIRE(other.ok());
     auto without = armada::dds::load_profiles(other.value());
     REQUIRE_FALSE(without.ok());
-    CHECK(without.error().message ==
-          "profile file " + path + " defines no participant profile 'armada_participant'");
+    CHECK(without.error().message == "profile file " + path + " defines no participant profile 'armada_participant'");
 }
 
 TEST_CASE("a malformed profile file is refused") {
@@ -163,8 +160,7 @@ TEST_CASE("qos.xml has a compatible writer and reader profile for every topic") 
 TEST_CASE("policy embeddings keep a durable history as long as the longest episode") {
     (void)participant_qos("loopback");
     eprosima::fastrtps::PublisherAttributes writer;
-    REQUIRE(XMLProfileManager::fillPublisherAttributes("policy_embedding.writer", writer, false) ==
-            XMLP_ret::XML_OK);
+    REQUIRE(XMLProfileManager::fillPublisherAttributes("policy_embedding.writer", writer, false) == XMLP_ret::XML_OK);
     CHECK(writer.qos.m_durability.kind == eprosima::fastrtps::TRANSIENT_LOCAL_DURABILITY_QOS);
     CHECK(writer.qos.m_reliability.kind == eprosima::fastrtps::RELIABLE_RELIABILITY_QOS);
     CHECK(writer.topic.historyQos.depth >= 1000);

@@ -8,7 +8,7 @@
 
 #include "armada/analysis/report.hpp"
 #include "armada/analysis/svg.hpp"
-#include "armada/dds/episodes.hpp"
+#include "armada/messages/episodes.hpp"
 
 namespace armada::analysis {
 
@@ -16,7 +16,9 @@ namespace {
 
 using namespace svg;
 
-std::string cell(const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : "&ndash;"; }
+std::string cell(const std::optional<double>& v) {
+    return v ? fmt::format("{:.3f}", *v) : "&ndash;";
+}
 
 std::string cell(const Estimate& e) {
     return e.value ? fmt::format("{:.3f} <small>[{:.2f}, {:.2f}]</small>", *e.value, e.low, e.high) : "&ndash;";
@@ -28,18 +30,20 @@ const std::vector<DetectionMetrics>& primary_groups(const Analysis& a) {
 }
 
 std::string detection_table(const std::vector<DetectionMetrics>& groups) {
-    std::string h = "<table><tr><th>task</th><th>round</th><th>detector</th>"
-                    "<th>episodes</th><th>failures</th><th>successes</th><th>TPR [95 % CI]</th><th>TNR [95 % CI]</th>"
-                    "<th>accuracy</th><th>weighted acc.</th><th>sample TNR</th><th>policy success rate [95 % CI]</th>"
-                    "<th>final success</th><th>human intervention</th><th>rewinds</th><th>no label</th></tr>\n";
+    std::string h =
+        "<table><tr><th>task</th><th>round</th><th>detector</th>"
+        "<th>episodes</th><th>failures</th><th>successes</th><th>TPR [95 % CI]</th><th>TNR [95 % CI]</th>"
+        "<th>accuracy</th><th>weighted acc.</th><th>sample TNR</th><th>policy success rate [95 % CI]</th>"
+        "<th>final success</th><th>human intervention</th><th>rewinds</th><th>no label</th></tr>\n";
     for (const auto& m : groups) {
-        h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-                         "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-                         "<td>{}</td></tr>\n",
-                         escape(m.task), escape(m.policy_version), escape(m.detector), m.episodes, m.failures, m.successes,
-                         cell(m.tpr_interval()), cell(m.tnr_interval()), cell(m.accuracy), cell(m.weighted_accuracy),
-                         cell(m.sample_tnr), cell(m.success_rate_interval()), cell(m.final_success_rate),
-                         cell(m.human_intervention_rate), m.rewinds, m.discarded + m.unfinished + m.unlabelled);
+        h += fmt::format(
+            "<tr><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+            "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+            "<td>{}</td></tr>\n",
+            escape(m.task), escape(m.policy_version), escape(m.detector), m.episodes, m.failures, m.successes,
+            cell(m.tpr_interval()), cell(m.tnr_interval()), cell(m.accuracy), cell(m.weighted_accuracy),
+            cell(m.sample_tnr), cell(m.success_rate_interval()), cell(m.final_success_rate),
+            cell(m.human_intervention_rate), m.rewinds, m.discarded + m.unfinished + m.unlabelled);
     }
     return h + "</table>\n";
 }
@@ -65,7 +69,8 @@ std::string threshold_plot(const Analysis& a) {
     const double scale = 100.0 / (highest * 1.1);
     for (int i = 0; i <= 4; ++i) {
         const double v = highest * 1.1 * i / 4;
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="10">{:.3g}</text>)", f.width - f.right + 4, f.y(v * scale) + 3, v);
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="10">{:.3g}</text>)", f.width - f.right + 4,
+                         f.y(v * scale) + 3, v);
     }
     int colour = 0;
     for (const auto& [name, points] : series) {
@@ -87,8 +92,9 @@ std::string threshold_plot(const Analysis& a) {
         const char* c = palette[colour % 7];
         s += polyline(delta, fmt::format(R"(stroke="{}" stroke-width="2")", c));
         s += polyline(threshold, fmt::format(R"(stroke="{}" stroke-width="1.5" stroke-dasharray="5,3")", c));
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{} (δ {:.1f} → {:.1f})</text>)", f.width - f.right + 44,
-                         f.top + 14 + 14 * colour, c, escape(name), points.front()->delta, points.back()->delta);
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{} (δ {:.1f} → {:.1f})</text>)",
+                         f.width - f.right + 44, f.top + 14 + 14 * colour, c, escape(name), points.front()->delta,
+                         points.back()->delta);
         ++colour;
     }
     for (int i = 0; i <= 5; ++i) {
@@ -118,7 +124,8 @@ std::string rounds_plot(const Analysis& a) {
     f.y0 = 0;
     f.y1 = 1;
     f.right = 150;
-    std::string s = f.open("Success rate (solid) and human intervention rate (dashed) across rounds") + f.y_ticks(4, "{:.2f}");
+    std::string s =
+        f.open("Success rate (solid) and human intervention rate (dashed) across rounds") + f.y_ticks(4, "{:.2f}");
     int colour = 0;
     for (const auto& [task, rounds] : by_task) {
         std::vector<std::pair<double, double>> sr, hir;
@@ -158,13 +165,15 @@ std::string occupancy_plot(const Analysis& a) {
         const auto& t = fleet.operators[i];
         const double y = f.y(static_cast<double>(i) + 1) + 3;
         s += fmt::format(R"(<text x="{}" y="{}" font-size="11" text-anchor="end">{} ({})</text>)", f.left - 4,
-                         y + row / 2, escape(t.operator_id), t.occupancy ? fmt::format("{:.0f}%", *t.occupancy * 100) : "-");
+                         y + row / 2, escape(t.operator_id),
+                         t.occupancy ? fmt::format("{:.0f}%", *t.occupancy * 100) : "-");
         for (const auto& b : t.busy) {
             const int c = robot_colour.try_emplace(b.robot_id, static_cast<int>(robot_colour.size())).first->second;
             const double x0 = f.x(static_cast<double>(b.start_ns - fleet.start_ns) / 1e9);
             const double x1 = f.x(static_cast<double>(b.end_ns - fleet.start_ns) / 1e9);
-            s += fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{}" fill="{}"><title>{}</title></rect>)",
-                             x0, y, std::max(1.0, x1 - x0), row - 6, robot_palette[c % 6], escape(b.robot_id));
+            s += fmt::format(
+                R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{}" fill="{}"><title>{}</title></rect>)", x0, y,
+                std::max(1.0, x1 - x0), row - 6, robot_palette[c % 6], escape(b.robot_id));
         }
     }
     for (int i = 0; i <= 5; ++i) {
@@ -197,7 +206,7 @@ std::string episode_plot(const recording::EpisodeTrace& e) {
     f.y1 *= 1.1;
     const std::string truth = !e.truth ? "" : e.truth->policy_would_succeed ? " · truth: fine" : " · truth: failing";
     const std::string title = fmt::format("{} #{} {} · {}{}", e.id.robot_id, e.id.episode, e.id.policy_version,
-                                          dds::verdict_name(e.verdict), truth);
+                                          messages::verdict_name(e.verdict), truth);
     std::string s = f.open(title) + f.y_ticks(2, "{:.2g}");
     std::map<std::uint32_t, std::vector<std::pair<double, double>>> curves, thresholds;  // per segment
     for (const auto& p : points) {
@@ -206,17 +215,20 @@ std::string episode_plot(const recording::EpisodeTrace& e) {
     }
     const std::uint32_t last = curves.empty() ? 0 : curves.rbegin()->first;
     for (const auto& [segment, curve] : curves) {
-        s += polyline(curve, fmt::format(R"(stroke="#1f77b4" stroke-width="1.5" opacity="{}")", segment == last ? 1.0 : 0.35));
+        s += polyline(curve,
+                      fmt::format(R"(stroke="#1f77b4" stroke-width="1.5" opacity="{}")", segment == last ? 1.0 : 0.35));
     }
     for (const auto& [segment, threshold] : thresholds) {
         s += polyline(threshold, R"(stroke="#555" stroke-width="1" stroke-dasharray="4,3")");
     }
     for (const auto& a : e.alerts) {
         const double xr = f.x(a.rewind_step());
-        s += fmt::format(R"(<line x1="{0:.1f}" x2="{0:.1f}" y1="{1}" y2="{2}" stroke="#2ca02c" stroke-dasharray="3,2"/>)", xr,
-                         f.top, f.height - f.bottom);
-        s += fmt::format(R"(<circle cx="{:.1f}" cy="{:.1f}" r="4" fill="#d62728"><title>alert at {} (rewind to {})</title></circle>)",
-                         f.x(a.step()), f.y(a.index()), a.step(), a.rewind_step());
+        s += fmt::format(
+            R"(<line x1="{0:.1f}" x2="{0:.1f}" y1="{1}" y2="{2}" stroke="#2ca02c" stroke-dasharray="3,2"/>)", xr, f.top,
+            f.height - f.bottom);
+        s += fmt::format(
+            R"(<circle cx="{:.1f}" cy="{:.1f}" r="4" fill="#d62728"><title>alert at {} (rewind to {})</title></circle>)",
+            f.x(a.step()), f.y(a.index()), a.step(), a.rewind_step());
     }
     s += f.x_label(fmt::format("step ({}, {} human)", detector, e.human_steps()));
     return s + "</svg>";
@@ -226,8 +238,8 @@ std::string episode_plot(const recording::EpisodeTrace& e) {
 
 std::string render_html(const Analysis& a, const HtmlOptions& options) {
     std::string h = page_start(options.title);
-    h += fmt::format("<p>{} recording file(s), {} episode(s), from {} robot(s).</p>\n", a.files.size(), a.episodes.size(),
-                     [&] {
+    h += fmt::format("<p>{} recording file(s), {} episode(s), from {} robot(s).</p>\n", a.files.size(),
+                     a.episodes.size(), [&] {
                          std::set<std::string> robots;
                          for (const auto& e : a.episodes) robots.insert(e.id.robot_id);
                          return robots.size();
@@ -239,7 +251,8 @@ std::string render_html(const Analysis& a, const HtmlOptions& options) {
         h += "<p class=\"warn\">No ground truth in these recordings (a real fleet): the figures are the operators' "
              "labels only.</p>\n";
     } else {
-        h += "<h3>Against the ground truth</h3>\n<p>The simulation's answer to \"would the policy alone have finished?\" "
+        h += "<h3>Against the ground truth</h3>\n<p>The simulation's answer to \"would the policy alone have "
+             "finished?\" "
              "(at the first alert, it played the policy on; without one, the episode itself). Final success: the task "
              "done in the end.</p>\n" +
              detection_table(a.truth_groups);
@@ -249,19 +262,22 @@ std::string render_html(const Analysis& a, const HtmlOptions& options) {
          detection_table(a.operator_groups);
     h += rounds_plot(a) + "\n<h2>Calibration</h2>\n" + threshold_plot(a);
 
-
     const auto& f = a.fleet;
-    h += "<h2>Fleet</h2>\n<table><tr><th>measure</th><th>count</th><th>p50</th><th>p90</th><th>p99</th><th>max</th></tr>\n";
-    for (const auto& [name, d] : {std::pair{"queue wait (ms)", f.queue_wait_ms}, std::pair{"alert latency (ms)", f.alert_latency_ms},
-                                  std::pair{"index latency (ms)", f.index_latency_ms}}) {
-        h += fmt::format("<tr><td class=l>{}</td><td>{}</td><td>{:.2f}</td><td>{:.2f}</td><td>{:.2f}</td><td>{:.2f}</td></tr>\n",
-                         name, d.count, d.p50, d.p90, d.p99, d.max);
+    h += "<h2>Fleet</h2>\n<table><tr><th>measure</th><th>count</th><th>p50</th><th>p90</th><th>p99</th><th>max</th></"
+         "tr>\n";
+    for (const auto& [name, d] :
+         {std::pair{"queue wait (ms)", f.queue_wait_ms}, std::pair{"alert latency (ms)", f.alert_latency_ms},
+          std::pair{"index latency (ms)", f.index_latency_ms}}) {
+        h += fmt::format(
+            "<tr><td class=l>{}</td><td>{}</td><td>{:.2f}</td><td>{:.2f}</td><td>{:.2f}</td><td>{:.2f}</td></tr>\n",
+            name, d.count, d.p50, d.p90, d.p99, d.max);
     }
-    h += fmt::format("</table><p>{} request(s), {} served, {} unserved; operator occupancy {}.</p>\n", f.requests, f.served,
-                     f.unserved, cell(f.occupancy));
+    h += fmt::format("</table><p>{} request(s), {} served, {} unserved; operator occupancy {}.</p>\n", f.requests,
+                     f.served, f.unserved, cell(f.occupancy));
     h += occupancy_plot(a) + "\n";
 
-    h += "<h2>FLOAT curves</h2>\n<p>λ per step (earlier segments faded), Λ dashed, alerts red, rewind targets green.</p>\n<div class=grid>\n";
+    h += "<h2>FLOAT curves</h2>\n<p>λ per step (earlier segments faded), Λ dashed, alerts red, rewind targets "
+         "green.</p>\n<div class=grid>\n";
     std::size_t drawn = 0, skipped = 0;
     for (const auto& e : a.episodes) {
         if (shown_detector(e).empty()) continue;

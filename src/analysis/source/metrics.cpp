@@ -27,7 +27,9 @@ Distribution distribution(const std::vector<double>& values) {
     return d;
 }
 
-const char* labels_name(Labels labels) { return labels == Labels::ground_truth ? "ground_truth" : "operators"; }
+const char* labels_name(Labels labels) {
+    return labels == Labels::ground_truth ? "ground_truth" : "operators";
+}
 
 namespace {
 
@@ -59,8 +61,8 @@ template <class Counts>
 void add_work(Counts& c, const EpisodeTrace& e) {
     c.steps += e.steps.size();
     c.human_steps += e.human_steps();
-    c.rewinds += static_cast<std::uint32_t>(
-        std::count_if(e.events.begin(), e.events.end(), [](const auto& ev) { return ev.kind() == msg::EVENT_REWIND_DONE; }));
+    c.rewinds += static_cast<std::uint32_t>(std::count_if(
+        e.events.begin(), e.events.end(), [](const auto& ev) { return ev.kind() == msg::EVENT_REWIND_DONE; }));
     c.rewound_steps += e.rewound_steps;
     c.takeovers += e.takeovers;
 }
@@ -69,7 +71,9 @@ void count(DetectionMetrics& m, const EpisodeTrace& e) {
     if (m.first_start_ns == 0 || e.start_ns < m.first_start_ns) m.first_start_ns = e.start_ns;
     const auto failed = policy_failed(e, m.labels);
     if (!failed) {
-        ++(e.outcome == Outcome::discarded ? m.discarded : e.outcome == Outcome::unfinished ? m.unfinished : m.unlabelled);
+        ++(e.outcome == Outcome::discarded    ? m.discarded
+           : e.outcome == Outcome::unfinished ? m.unfinished
+                                              : m.unlabelled);
         return;
     }
     ++m.episodes;
@@ -147,7 +151,8 @@ void queue_metrics(const recording::Recording& r, FleetMetrics& f) {
     }
     std::map<std::string, std::int64_t> activated;
     for (const auto& s : r.assignments) {
-        if (s.msg.state() == msg::ASSIGNMENT_ACTIVE) activated.try_emplace(s.msg.request_id().to_string(), s.msg.stamp_ns());
+        if (s.msg.state() == msg::ASSIGNMENT_ACTIVE)
+            activated.try_emplace(s.msg.request_id().to_string(), s.msg.stamp_ns());
     }
     std::vector<double> waits;
     for (const auto& [id, at] : enqueued) {
@@ -166,8 +171,12 @@ void queue_metrics(const recording::Recording& r, FleetMetrics& f) {
 void latency_metrics(const recording::Recording& r, FleetMetrics& f) {
     using StepKey = std::tuple<std::string, std::string, std::string, std::uint32_t, std::uint32_t, std::uint32_t>;
     auto key = [](const auto& m) {
-        return StepKey{m.robot_id().to_string(), m.episode().task().to_string(), m.episode().policy_version().to_string(), m.episode().episode(),
-                       m.segment(), m.step()};
+        return StepKey{m.robot_id().to_string(),
+                       m.episode().task().to_string(),
+                       m.episode().policy_version().to_string(),
+                       m.episode().episode(),
+                       m.segment(),
+                       m.step()};
     };
     std::map<StepKey, std::int64_t> stamped;
     for (const auto& e : r.embeddings) stamped.try_emplace(key(e.msg), e.msg.stamp_ns());
@@ -189,7 +198,8 @@ void operator_metrics(const recording::Recording& r, FleetMetrics& f) {
     for (const auto& s : r.operators) by_operator[s.msg.operator_id().to_string()].push_back(&s.msg);
     double busy_total = 0, observed_total = 0;
     for (auto& [id, statuses] : by_operator) {
-        std::stable_sort(statuses.begin(), statuses.end(), [](auto* a, auto* b) { return a->stamp_ns() < b->stamp_ns(); });
+        std::stable_sort(statuses.begin(), statuses.end(),
+                         [](auto* a, auto* b) { return a->stamp_ns() < b->stamp_ns(); });
         OperatorTimeline t;
         t.operator_id = id;
         t.first_seen_ns = statuses.front()->stamp_ns();
@@ -259,10 +269,11 @@ Analysis analyze(const recording::Recording& recording) {
     a.operator_groups = detection_metrics(a.episodes, Labels::operators);
     for (const auto& t : recording.thresholds) {
         const auto& s = t.msg;
-        a.thresholds.push_back({s.task().to_string(), s.policy_version().to_string(), s.detector().to_string(), s.stamp_ns(),
-                                s.delta(), s.has_threshold(), s.threshold(), s.calibration_count()});
+        a.thresholds.push_back({s.task().to_string(), s.policy_version().to_string(), s.detector().to_string(),
+                                s.stamp_ns(), s.delta(), s.has_threshold(), s.threshold(), s.calibration_count()});
     }
-    std::stable_sort(a.thresholds.begin(), a.thresholds.end(), [](const auto& x, const auto& y) { return x.stamp_ns < y.stamp_ns; });
+    std::stable_sort(a.thresholds.begin(), a.thresholds.end(),
+                     [](const auto& x, const auto& y) { return x.stamp_ns < y.stamp_ns; });
     a.fleet.start_ns = static_cast<std::int64_t>(recording.start_time);
     a.fleet.end_ns = static_cast<std::int64_t>(recording.end_time);
     for (const auto& e : a.episodes) {

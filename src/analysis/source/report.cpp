@@ -2,19 +2,23 @@
 
 #include <fmt/format.h>
 
-#include "armada/dds/episodes.hpp"
+#include "armada/messages/episodes.hpp"
 
 namespace armada::analysis {
 
 namespace {
 
-nlohmann::json optional(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+nlohmann::json optional(const std::optional<double>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
 
 nlohmann::json to_json(const Distribution& d) {
     return {{"count", d.count}, {"p50", d.p50}, {"p90", d.p90}, {"p99", d.p99}, {"max", d.max}, {"mean", d.mean}};
 }
 
-std::string rate(const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : "-"; }
+std::string rate(const std::optional<double>& v) {
+    return v ? fmt::format("{:.3f}", *v) : "-";
+}
 
 std::string with_interval(const Estimate& e) {
     return e.value ? fmt::format("{:.2f} [{:.2f},{:.2f}]", *e.value, e.low, e.high) : "-";
@@ -66,7 +70,8 @@ nlohmann::json to_json(const Analysis& a) {
     nlohmann::json operators = nlohmann::json::array();
     for (const auto& t : a.fleet.operators) {
         nlohmann::json busy = nlohmann::json::array();
-        for (const auto& b : t.busy) busy.push_back({{"start_ns", b.start_ns}, {"end_ns", b.end_ns}, {"robot_id", b.robot_id}});
+        for (const auto& b : t.busy)
+            busy.push_back({{"start_ns", b.start_ns}, {"end_ns", b.end_ns}, {"robot_id", b.robot_id}});
         operators.push_back({{"operator_id", t.operator_id},
                              {"busy_s", t.busy_s},
                              {"observed_s", t.observed_s},
@@ -75,8 +80,11 @@ nlohmann::json to_json(const Analysis& a) {
     }
     nlohmann::json thresholds = nlohmann::json::array();
     for (const auto& t : a.thresholds) {
-        thresholds.push_back({{"task", t.task}, {"policy_version", t.policy_version}, {"detector", t.detector},
-                              {"stamp_ns", t.stamp_ns}, {"delta", t.delta},
+        thresholds.push_back({{"task", t.task},
+                              {"policy_version", t.policy_version},
+                              {"detector", t.detector},
+                              {"stamp_ns", t.stamp_ns},
+                              {"delta", t.delta},
                               {"threshold", t.has_threshold ? nlohmann::json(t.threshold) : nlohmann::json(nullptr)},
                               {"calibration_count", t.calibration_count}});
     }
@@ -84,8 +92,12 @@ nlohmann::json to_json(const Analysis& a) {
     for (const auto& e : a.episodes) {
         nlohmann::json alerts = nlohmann::json::array();
         for (const auto& al : e.alerts) {
-            alerts.push_back({{"detector", al.detector()}, {"step", al.step()}, {"segment", al.segment()},
-                              {"index", al.index()}, {"threshold", al.threshold()}, {"rewind_step", al.rewind_step()}});
+            alerts.push_back({{"detector", al.detector()},
+                              {"step", al.step()},
+                              {"segment", al.segment()},
+                              {"index", al.index()},
+                              {"threshold", al.threshold()},
+                              {"rewind_step", al.rewind_step()}});
         }
         episodes.push_back({{"robot_id", e.id.robot_id},
                             {"task", e.id.task},
@@ -95,7 +107,7 @@ nlohmann::json to_json(const Analysis& a) {
                             {"truth", e.truth ? nlohmann::json{{"policy_would_succeed", e.truth->policy_would_succeed},
                                                                {"task_done", e.truth->task_done}}
                                               : nlohmann::json(nullptr)},
-                            {"verdict", dds::verdict_name(e.verdict)},
+                            {"verdict", messages::verdict_name(e.verdict)},
                             {"verdict_source", e.verdict_source},
                             {"steps", e.steps.size()},
                             {"human_steps", e.human_steps()},
@@ -136,14 +148,14 @@ std::string render_table(const Analysis& a) {
     const auto table = [&](const std::vector<DetectionMetrics>& groups, const char* title) {
         out += fmt::format("\n{}\n", title);
         out += fmt::format("{:<12} {:<10} {:<8} {:>4} {:>4} {:>4} {:>19} {:>19} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n",
-                           "task", "round", "detector", "eps", "fail", "ok", "TPR [95% CI]", "TNR [95% CI]", "acc", "w.acc",
-                           "s.TNR", "SR", "final", "HIR");
+                           "task", "round", "detector", "eps", "fail", "ok", "TPR [95% CI]", "TNR [95% CI]", "acc",
+                           "w.acc", "s.TNR", "SR", "final", "HIR");
         for (const auto& m : groups) {
-            out += fmt::format("{:<12} {:<10} {:<8} {:>4} {:>4} {:>4} {:>19} {:>19} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n",
-                               m.task, m.policy_version, m.detector, m.episodes, m.failures, m.successes,
-                               with_interval(m.tpr_interval()), with_interval(m.tnr_interval()), rate(m.accuracy),
-                               rate(m.weighted_accuracy), rate(m.sample_tnr), rate(m.success_rate),
-                               rate(m.final_success_rate), rate(m.human_intervention_rate));
+            out += fmt::format(
+                "{:<12} {:<10} {:<8} {:>4} {:>4} {:>4} {:>19} {:>19} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n", m.task,
+                m.policy_version, m.detector, m.episodes, m.failures, m.successes, with_interval(m.tpr_interval()),
+                with_interval(m.tnr_interval()), rate(m.accuracy), rate(m.weighted_accuracy), rate(m.sample_tnr),
+                rate(m.success_rate), rate(m.final_success_rate), rate(m.human_intervention_rate));
         }
     };
     if (a.truth_groups.empty()) {
@@ -153,8 +165,9 @@ std::string render_table(const Analysis& a) {
     }
     table(a.operator_groups, "against the operators' labels (their verdicts and takeovers)");
     const auto& f = a.fleet;
-    out += fmt::format("\nqueue: {} request(s), {} served, {} unserved; wait p50 {:.1f} ms, p99 {:.1f} ms, max {:.1f} ms\n",
-                       f.requests, f.served, f.unserved, f.queue_wait_ms.p50, f.queue_wait_ms.p99, f.queue_wait_ms.max);
+    out += fmt::format(
+        "\nqueue: {} request(s), {} served, {} unserved; wait p50 {:.1f} ms, p99 {:.1f} ms, max {:.1f} ms\n",
+        f.requests, f.served, f.unserved, f.queue_wait_ms.p50, f.queue_wait_ms.p99, f.queue_wait_ms.max);
     out += fmt::format("alert latency (embedding -> alert): {} alert(s), p50 {:.2f} ms, p99 {:.2f} ms\n",
                        f.alert_latency_ms.count, f.alert_latency_ms.p50, f.alert_latency_ms.p99);
     out += fmt::format("index latency: {} evaluation(s), p50 {:.2f} ms, p99 {:.2f} ms\n", f.index_latency_ms.count,

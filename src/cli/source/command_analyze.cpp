@@ -1,7 +1,7 @@
 // armada analyze: the paper's metrics and the fleet's from recordings alone.
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <fstream>
 #include <iostream>
@@ -30,9 +30,9 @@ int run_analyze(const AnalyzeArgs& args) {
         return exit_usage_error;
     }
     Progress progress("reading recordings", static_cast<int>(files->size()));
-    auto loaded = recording::load(files.value(), {.observations = false, .progress = [&](std::size_t done, std::size_t) {
-                                                      progress.update(static_cast<int>(done));
-                                                  }});
+    auto loaded = recording::load(
+        files.value(), {.observations = false,
+                        .progress = [&](std::size_t done, std::size_t) { progress.update(static_cast<int>(done)); }});
     if (!loaded) {
         spdlog::error("{}", loaded.error().message);
         return exit_runtime_failure;
@@ -62,7 +62,8 @@ int run_analyze(const AnalyzeArgs& args) {
 
 void add_analyze_command(CLI::App& app, Run& run) {
     auto* command = app.add_subcommand(
-        "analyze", "Failure-detection metrics (TPR, TNR, accuracy, ...) per task and round, and the fleet's, from recordings");
+        "analyze",
+        "Failure-detection metrics (TPR, TNR, accuracy, ...) per task and round, and the fleet's, from recordings");
     auto args = std::make_shared<AnalyzeArgs>();
     command->add_option("inputs", args->inputs, "MCAP files written by `armada record`, or folders of them")
         ->required();

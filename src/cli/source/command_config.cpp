@@ -1,8 +1,8 @@
 // armada config check <service> <file>: validates a service configuration.
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <iostream>
 #include <memory>
@@ -25,9 +25,9 @@ struct CheckArgs {
 void add_config_command(CLI::App& app, Run& run) {
     auto* command = app.add_subcommand("config", "Validate service configuration files");
     command->require_subcommand(1);
-    auto* check = command->add_subcommand(
-        "check", "Validate a YAML file as a service's configuration; lists every problem with "
-                 "file, line and key");
+    auto* check = command->add_subcommand("check",
+                                          "Validate a YAML file as a service's configuration; lists every problem with "
+                                          "file, line and key");
     auto args = std::make_shared<CheckArgs>();
     check->add_option("service", args->service, "float, dispatch, robot, operator or record")
         ->required()

@@ -2,8 +2,8 @@
 // queue (headless and simulated for now; the workstation GUI comes later).
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdlib>
 #include <iostream>
@@ -16,8 +16,8 @@
 #include "armada/config/dispatch_config.hpp"
 #include "armada/config/operator_config.hpp"
 #include "armada/dispatch/dispatch_service.hpp"
-#include "armada/operator/operator_console.hpp"
-#include "armada/operator/simulated_operator.hpp"
+#include "armada/operator_app/operator_console.hpp"
+#include "armada/operator_app/simulated_operator.hpp"
 #include "commands.hpp"
 #include "service_options.hpp"
 
@@ -36,8 +36,7 @@ struct DispatchArgs {
 };
 
 int run_dispatch(const DispatchArgs& args) {
-    auto loaded = load_service_config<config::DispatchConfig>(args.config_file,
-                                                              config::load_dispatch_config, args.dds);
+    auto loaded = load_service_config<config::DispatchConfig>(args.config_file, config::load_dispatch_config, args.dds);
     if (!loaded) {
         spdlog::error("{}", loaded.error().message);
         return exit_usage_error;
@@ -77,8 +76,8 @@ int run_dispatch(const DispatchArgs& args) {
                   << '\n';
     } else {
         spdlog::info("served {}, reassigned {}, rejected {}, {} still queued; wait p50 {:.1f} ms p99 {:.1f} ms",
-                     s.served(), s.reassignments(), s.rejected_requests(), s.queue_length(),
-                     s.wait_p50_ms(), s.wait_p99_ms());
+                     s.served(), s.reassignments(), s.rejected_requests(), s.queue_length(), s.wait_p50_ms(),
+                     s.wait_p99_ms());
     }
     return exit_success;
 }
@@ -104,8 +103,9 @@ struct OperatorArgs {
 int run_console(const config::OperatorConfig& config) {
     const char* display = std::getenv("DISPLAY");
     if (display == nullptr || *display == '\0') {
-        spdlog::error("no display (DISPLAY is not set): run the console in a desktop session, or "
-                      "--headless --simulated for the simulated operator");
+        spdlog::error(
+            "no display (DISPLAY is not set): run the console in a desktop session, or "
+            "--headless --simulated for the simulated operator");
         return exit_runtime_failure;
     }
     auto console = operator_app::OperatorConsole::start(config);
@@ -124,8 +124,7 @@ int run_operator(const OperatorArgs& args) {
         spdlog::error("--headless needs --simulated: without a window only the simulated operator can work");
         return exit_usage_error;
     }
-    auto loaded = load_service_config<config::OperatorConfig>(args.config_file,
-                                                              config::load_operator_config, args.dds);
+    auto loaded = load_service_config<config::OperatorConfig>(args.config_file, config::load_operator_config, args.dds);
     if (!loaded) {
         spdlog::error("{}", loaded.error().message);
         return exit_usage_error;
@@ -155,8 +154,8 @@ int run_operator(const OperatorArgs& args) {
         return exit_runtime_failure;
     }
     if (config.simulated_behaviour == config::SimulatedBehaviour::hold) {
-        spdlog::info("simulated operator '{}' on domain {}: holds each robot {} s, verdict {}",
-                     config.operator_id, config.common.dds.domain_id, config.hold_time_s,
+        spdlog::info("simulated operator '{}' on domain {}: holds each robot {} s, verdict {}", config.operator_id,
+                     config.common.dds.domain_id, config.hold_time_s,
                      config::name_of(config::release_verdicts, config.verdict));
     } else {
         spdlog::info("simulated operator '{}' on domain {}: teleoperates each robot it is assigned{}",
@@ -189,8 +188,8 @@ int run_operator(const OperatorArgs& args) {
 }  // namespace
 
 void add_dispatch_command(CLI::App& app, Run& run) {
-    auto* command = app.add_subcommand(
-        "dispatch", "Run the dispatcher: assign queued intervention requests to idle operators");
+    auto* command =
+        app.add_subcommand("dispatch", "Run the dispatcher: assign queued intervention requests to idle operators");
     auto args = std::make_shared<DispatchArgs>();
     command->add_option("--config", args->config_file, "Dispatcher configuration (config/dispatch.yaml)")
         ->check(CLI::ExistingFile);
@@ -220,15 +219,16 @@ void add_operator_command(CLI::App& app, Run& run) {
     add_choice(*command, "--behaviour", args->behaviour, config::simulated_behaviours,
                "teleop steers the arm until the task is done; hold holds the robot --hold seconds, then "
                "releases it with --verdict");
-    command->add_option("--hold", args->hold_s, "hold: seconds spent per intervention")
-        ->check(CLI::Range(0.0, 3600.0));
+    command->add_option("--hold", args->hold_s, "hold: seconds spent per intervention")->check(CLI::Range(0.0, 3600.0));
     add_choice(*command, "--verdict", args->verdict, config::release_verdicts, "hold: verdict given at release");
-    command->add_option("--hand-back-after", args->hand_back_after,
-                        "teleop: hand the robot back to its policy after this many steps")
+    command
+        ->add_option("--hand-back-after", args->hand_back_after,
+                     "teleop: hand the robot back to its policy after this many steps")
         ->check(CLI::Range(0, 100000));
-    command->add_option("--judgement-error", args->judgement_error,
-                        "teleop: chance of misjudging whether an alerted robot was really failing (overrides "
-                        "judgement_error)")
+    command
+        ->add_option("--judgement-error", args->judgement_error,
+                     "teleop: chance of misjudging whether an alerted robot was really failing (overrides "
+                     "judgement_error)")
         ->check(CLI::Range(0.0, 1.0));
     command->add_option("--judgement-seed", args->judgement_seed, "teleop: seed of the misjudgements")
         ->check(CLI::Range(0, 1000000000));

@@ -4,8 +4,8 @@
 // the host when the profile is loopback.
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <iostream>
 #include <memory>
@@ -32,13 +32,11 @@ struct DoctorArgs {
 
 // Starts `armada doctor --role publish` with the same DDS settings.
 Result<pid_t> spawn_publisher(const config::DdsSettings& dds, double duration_s) {
-    return spawn_process(self_executable(),
-                         {"doctor", "--role", "publish", "--domain", std::to_string(dds.domain_id),
-                          "--profile", dds.profile, "--timeout", fmt::format("{}", duration_s)});
+    return spawn_process(self_executable(), {"doctor", "--role", "publish", "--domain", std::to_string(dds.domain_id),
+                                             "--profile", dds.profile, "--timeout", fmt::format("{}", duration_s)});
 }
 
-int print_report(const dds::SelfCheckReport& report, const config::DdsSettings& dds,
-                 bool check_locators, bool json) {
+int print_report(const dds::SelfCheckReport& report, const config::DdsSettings& dds, bool check_locators, bool json) {
     std::size_t violations = 0;
     for (const auto& peer : report.peers) {
         violations += peer.violations.size();
@@ -55,20 +53,17 @@ int print_report(const dds::SelfCheckReport& report, const config::DdsSettings& 
         }
         out["peers"] = nlohmann::json::array();
         for (const auto& peer : report.peers) {
-            out["peers"].push_back(
-                {{"name", peer.name}, {"locators", peer.locators}, {"violations", peer.violations}});
+            out["peers"].push_back({{"name", peer.name}, {"locators", peer.locators}, {"violations", peer.violations}});
         }
         std::cout << out.dump(2) << '\n';
         return ok ? exit_success : exit_runtime_failure;
     }
-    std::cout << fmt::format("{:<30} {:<9} {:<7} {:>10}\n", "TOPIC", "RECEIVED", "INTACT",
-                             "AGE");
+    std::cout << fmt::format("{:<30} {:<9} {:<7} {:>10}\n", "TOPIC", "RECEIVED", "INTACT", "AGE");
     std::size_t received = 0;
     for (const auto& topic : report.topics) {
         received += topic.intact ? 1 : 0;
-        std::cout << fmt::format("{:<30} {:<9} {:<7} {:>7.2f} ms\n", topic.topic,
-                                 topic.received ? "yes" : "NO", topic.intact ? "yes" : "NO",
-                                 topic.age_ms);
+        std::cout << fmt::format("{:<30} {:<9} {:<7} {:>7.2f} ms\n", topic.topic, topic.received ? "yes" : "NO",
+                                 topic.intact ? "yes" : "NO", topic.age_ms);
     }
     for (const auto& peer : report.peers) {
         std::cout << fmt::format("peer {}: {}\n", peer.name, fmt::join(peer.locators, ", "));
@@ -76,24 +71,22 @@ int print_report(const dds::SelfCheckReport& report, const config::DdsSettings& 
             std::cout << fmt::format("  leaves the host: {}\n", violation);
         }
     }
-    std::cout << fmt::format("{}: {}/{} topics intact over profile {} on domain {}\n",
-                             ok ? "OK" : "FAILED", received, report.topics.size(), dds.profile,
-                             dds.domain_id);
+    std::cout << fmt::format("{}: {}/{} topics intact over profile {} on domain {}\n", ok ? "OK" : "FAILED", received,
+                             report.topics.size(), dds.profile, dds.domain_id);
     return ok ? exit_success : exit_runtime_failure;
 }
 
 }  // namespace
 
 void add_doctor_command(CLI::App& app, Run& run) {
-    auto* command = app.add_subcommand(
-        "doctor", "Check DDS on this host: exchange every topic type between two processes");
+    auto* command =
+        app.add_subcommand("doctor", "Check DDS on this host: exchange every topic type between two processes");
     auto args = std::make_shared<DoctorArgs>();
     args->dds.add_to(*command, environment_defaults);
     command->add_option("--timeout", args->timeout_s, "Seconds to wait for every topic")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
-    command->add_option("--role", args->role,
-                        "both (default), or one side: publish, subscribe")
+    command->add_option("--role", args->role, "both (default), or one side: publish, subscribe")
         ->check(CLI::IsMember({"both", "publish", "subscribe"}));
     command->add_flag("--json", args->json, "Print the report as JSON");
     command->callback([&run, args] {
@@ -109,8 +102,7 @@ void add_doctor_command(CLI::App& app, Run& run) {
             dds::ParticipantOptions options{dds.domain_id, dds.profile, "armada-doctor-" + args->role};
 
             if (args->role == "publish") {
-                auto published = dds::run_self_check_publisher(options, timeout,
-                                                               std::chrono::milliseconds(100));
+                auto published = dds::run_self_check_publisher(options, timeout, std::chrono::milliseconds(100));
                 if (!published) {
                     spdlog::error("{}", published.error().message);
                     return exit_runtime_failure;

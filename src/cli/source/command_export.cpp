@@ -1,11 +1,11 @@
 // armada export: recorded or stored episodes to training data.
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <iostream>
 
-#include "armada/export/writers.hpp"
+#include "armada/exporter/writers.hpp"
 #include "armada/recording/recording.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -46,9 +46,10 @@ int run_export(const ExportArgs& args) {
             return exit_usage_error;
         }
         Progress reading("reading recordings", static_cast<int>(files->size()));
-        auto loaded = recording::load(files.value(), {.observations = true, .progress = [&](std::size_t done, std::size_t) {
-                                                          reading.update(static_cast<int>(done));
-                                                      }});
+        auto loaded =
+            recording::load(files.value(), {.observations = true, .progress = [&](std::size_t done, std::size_t) {
+                                                reading.update(static_cast<int>(done));
+                                            }});
         if (!loaded) {
             spdlog::error("{}", loaded.error().message);
             return exit_runtime_failure;
@@ -97,10 +98,12 @@ int run_export(const ExportArgs& args) {
 
 void add_export_command(CLI::App& app, Run& run) {
     auto* command = app.add_subcommand(
-        "export", "Episodes from recordings or episode stores to a zarr ReplayBuffer or robomimic HDF5 (Sirius labels)");
+        "export",
+        "Episodes from recordings or episode stores to a zarr ReplayBuffer or robomimic HDF5 (Sirius labels)");
     auto args = std::make_shared<ExportArgs>();
     command->add_option("inputs", args->inputs, "MCAP files written by `armada record`, or folders of them");
-    command->add_option("--from-store", args->store, "A robots' episode store (robot.yaml data_dir) instead of recordings");
+    command->add_option("--from-store", args->store,
+                        "A robots' episode store (robot.yaml data_dir) instead of recordings");
     command->add_option("--format", args->format, "zarr (Diffusion Policy ReplayBuffer) or robomimic (HDF5)")
         ->check(CLI::IsMember({"zarr", "robomimic"}))
         ->capture_default_str();
@@ -109,12 +112,14 @@ void add_export_command(CLI::App& app, Run& run) {
     command->add_option("--policy-version", args->selection.policy_versions, "Only these policy versions (repeatable)");
     command->add_flag("--successful-only", args->selection.successful_only,
                       "Only episodes closed with a success verdict (with or without an intervention)");
-    command->add_option("--pre-intervention-steps", args->selection.pre_intervention_steps,
-                        "Robot rows before an intervention labelled PRE_INTV (intv_labels -10)")
+    command
+        ->add_option("--pre-intervention-steps", args->selection.pre_intervention_steps,
+                     "Robot rows before an intervention labelled PRE_INTV (intv_labels -10)")
         ->check(CLI::Range(0, 10000))
         ->capture_default_str();
-    command->add_flag("--sample-weights", args->sample_weights,
-                      "Add Sirius-style sample weights (pre-intervention 0, interventions weighed like the robot rows)");
+    command->add_flag(
+        "--sample-weights", args->sample_weights,
+        "Add Sirius-style sample weights (pre-intervention 0, interventions weighed like the robot rows)");
     command->add_option("--compression", args->compression, "blosc (zstd; gzip in HDF5) or none")
         ->check(CLI::IsMember({"blosc", "none"}))
         ->capture_default_str();

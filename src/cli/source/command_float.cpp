@@ -2,8 +2,8 @@
 // rollout, with the numbers the FLOAT service publishes.
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <filesystem>
@@ -11,8 +11,8 @@
 #include <memory>
 #include <optional>
 
-#include "armada/float/calibration.hpp"
-#include "armada/float/detector_run.hpp"
+#include "armada/float_core/calibration.hpp"
+#include "armada/float_core/detector_run.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
 
@@ -61,9 +61,10 @@ Result<std::optional<double>> resolve_threshold(const EvalArgs& args) {
         calibration = store->find({args.task, args.policy_version});
     }
     if (calibration == nullptr) {
-        return Error{fmt::format("--calibration: {} has no calibration for task '{}' version '{}' "
-                                 "(give --task and --policy-version)",
-                                 args.calibration, args.task, args.policy_version)};
+        return Error{
+            fmt::format("--calibration: {} has no calibration for task '{}' version '{}' "
+                        "(give --task and --policy-version)",
+                        args.calibration, args.task, args.policy_version)};
     }
     return calibration->threshold();
 }
@@ -89,8 +90,7 @@ int run_eval(const EvalArgs& args) {
     options.sinkhorn.epsilon = args.epsilon;
     options.sinkhorn.tolerance = args.tolerance;
     options.sinkhorn.max_iterations = args.max_iterations;
-    options.selection = args.selection == "min" ? fc::ExpertSelection::minimum
-                                                : fc::ExpertSelection::balanced_argmin;
+    options.selection = args.selection == "min" ? fc::ExpertSelection::minimum : fc::ExpertSelection::balanced_argmin;
     options.precision = args.reference ? fc::Precision::reference : fc::Precision::fast;
     options.stride = args.stride;
     fc::DetectorRun detector({"float", fc::DetectorKind::float_ot, options, args.rewind_ratio}, shared);
@@ -101,8 +101,8 @@ int run_eval(const EvalArgs& args) {
     Progress progress("evaluating step", static_cast<int>(steps.rows()));
     double total_seconds = 0.0;
     if (!args.json) {
-        std::cout << fmt::format("{:>6} {:>12} {:>8} {:>10} {:>10} {:>9}\n", "STEP", "LAMBDA",
-                                 "EXPERT", "ITERS", "MS", "");
+        std::cout << fmt::format("{:>6} {:>12} {:>8} {:>10} {:>10} {:>9}\n", "STEP", "LAMBDA", "EXPERT", "ITERS", "MS",
+                                 "");
     }
     for (Eigen::Index t = 0; t < steps.rows(); ++t) {
         progress.update(static_cast<int>(t + 1));
@@ -130,23 +130,23 @@ int run_eval(const EvalArgs& args) {
                                    {"seconds", e.seconds},
                                    {"alert", d.alert.has_value()}});
         } else {
-            std::cout << fmt::format("{:>6} {:>12.6f} {:>8} {:>10} {:>10.3f} {:>9}\n", e.step,
-                                     e.index, e.best_expert, e.iterations, e.seconds * 1e3,
+            std::cout << fmt::format("{:>6} {:>12.6f} {:>8} {:>10} {:>10.3f} {:>9}\n", e.step, e.index, e.best_expert,
+                                     e.iterations, e.seconds * 1e3,
                                      d.alert ? "ALERT" : (e.converged ? "" : "residual"));
         }
     }
     const auto& alert = detector.alert();
     if (args.json) {
-        nlohmann::json out{{"experts", shared->size()},
-                           {"max_length", shared->max_length()},
-                           {"dimension", shared->dimension()},
-                           {"epsilon", args.epsilon},
-                           {"selection", args.selection},
-                           {"precision", args.reference ? "reference" : "fast"},
-                           {"threshold", threshold.value() ? nlohmann::json(*threshold.value())
-                                                          : nlohmann::json(nullptr)},
-                           {"evaluations", evaluations},
-                           {"seconds", total_seconds}};
+        nlohmann::json out{
+            {"experts", shared->size()},
+            {"max_length", shared->max_length()},
+            {"dimension", shared->dimension()},
+            {"epsilon", args.epsilon},
+            {"selection", args.selection},
+            {"precision", args.reference ? "reference" : "fast"},
+            {"threshold", threshold.value() ? nlohmann::json(*threshold.value()) : nlohmann::json(nullptr)},
+            {"evaluations", evaluations},
+            {"seconds", total_seconds}};
         out["alert"] = alert ? nlohmann::json{{"step", alert->step},
                                               {"index", alert->index},
                                               {"threshold", alert->threshold},
@@ -158,11 +158,10 @@ int run_eval(const EvalArgs& args) {
     if (!threshold.value()) {
         std::cout << "no threshold (no --threshold, or no successful episode calibrated yet): no alert possible\n";
     } else if (alert) {
-        std::cout << fmt::format("ALERT at step {}: lambda {:.6f} > threshold {:.6f}; rewind to step {}\n",
-                                 alert->step, alert->index, alert->threshold, alert->rewind_step);
+        std::cout << fmt::format("ALERT at step {}: lambda {:.6f} > threshold {:.6f}; rewind to step {}\n", alert->step,
+                                 alert->index, alert->threshold, alert->rewind_step);
     } else {
-        std::cout << fmt::format("no alert: lambda stayed at or below threshold {:.6f}\n",
-                                 *threshold.value());
+        std::cout << fmt::format("no alert: lambda stayed at or below threshold {:.6f}\n", *threshold.value());
     }
     std::cout << fmt::format("{} evaluations in {:.1f} ms ({} experts, L = {}, d = {})\n",
                              detector.tracker().history().size(), total_seconds * 1e3, shared->size(),
@@ -171,33 +170,37 @@ int run_eval(const EvalArgs& args) {
 }
 
 void add_eval(CLI::App& parent, Run& run) {
-    auto* eval = parent.add_subcommand(
-        "eval", "Evaluate FLOAT offline on a rollout: lambda(t), the matched expert, the alert and "
-                "the rewind step");
+    auto* eval =
+        parent.add_subcommand("eval",
+                              "Evaluate FLOAT offline on a rollout: lambda(t), the matched expert, the alert and "
+                              "the rewind step");
     auto args = std::make_shared<EvalArgs>();
-    eval->add_option("--experts", args->experts, "Folder of .npy expert demonstrations (steps x d)")
-        ->required();
-    eval->add_option("--rollout", args->rollout, "The rollout's embeddings, a .npy (steps x d)")
-        ->required();
-    eval->add_option("--calibration", args->calibration,
-                     "Calibration file of the FLOAT service; gives the threshold");
+    eval->add_option("--experts", args->experts, "Folder of .npy expert demonstrations (steps x d)")->required();
+    eval->add_option("--rollout", args->rollout, "The rollout's embeddings, a .npy (steps x d)")->required();
+    eval->add_option("--calibration", args->calibration, "Calibration file of the FLOAT service; gives the threshold");
     eval->add_option("--task", args->task, "Task in the calibration file");
     eval->add_option("--policy-version", args->policy_version, "Policy version in the calibration file");
     eval->add_option("--threshold", args->threshold, "Threshold Lambda, instead of --calibration")
         ->excludes("--calibration");
     eval->add_option("--epsilon", args->epsilon, "Entropic regularisation")
-        ->check(CLI::PositiveNumber)->capture_default_str();
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     eval->add_option("--tolerance", args->tolerance, "Marginal error at which Sinkhorn stops")
-        ->check(CLI::PositiveNumber)->capture_default_str();
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     eval->add_option("--max-iterations", args->max_iterations, "Sinkhorn iteration cap per solve")
-        ->check(CLI::Range(1, 1000000))->capture_default_str();
+        ->check(CLI::Range(1, 1000000))
+        ->capture_default_str();
     eval->add_option("--selection", args->selection,
                      "min (lambda = min over experts, paper) or balanced_argmin (authors' release)")
-        ->check(CLI::IsMember({"min", "balanced_argmin"}))->capture_default_str();
+        ->check(CLI::IsMember({"min", "balanced_argmin"}))
+        ->capture_default_str();
     eval->add_option("--stride", args->stride, "Evaluate every stride-th step")
-        ->check(CLI::Range(1, 100000))->capture_default_str();
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
     eval->add_option("--rewind-ratio", args->rewind_ratio, "epsilon_r of the rewind rule")
-        ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
     eval->add_flag("--reference", args->reference,
                    "float64, cold-started at every step exactly as POT (slow; for checking)");
     eval->add_flag("--json", args->json, "Print the result as JSON");
@@ -207,9 +210,9 @@ void add_eval(CLI::App& parent, Run& run) {
 }  // namespace
 
 void add_float_command(CLI::App& app, Run& run) {
-    auto* command = app.add_subcommand(
-        "float", "FLOAT failure detection: the service, offline evaluation, a rollout feeder, a "
-                 "fleet benchmark");
+    auto* command = app.add_subcommand("float",
+                                       "FLOAT failure detection: the service, offline evaluation, a rollout feeder, a "
+                                       "fleet benchmark");
     command->require_subcommand(1);
     add_float_serve(*command, run);
     add_eval(*command, run);

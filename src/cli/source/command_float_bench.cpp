@@ -5,8 +5,8 @@
 // baseline measured in the same run: the same evaluations offline, compute only.
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <condition_variable>
 #include <filesystem>
@@ -22,9 +22,9 @@
 #include "armada/common/process.hpp"
 #include "armada/common/shutdown.hpp"
 #include "armada/dds/participant.hpp"
-#include "armada/float/calibration.hpp"
-#include "armada/float/detector_run.hpp"
-#include "armada/float/npy.hpp"
+#include "armada/float_core/calibration.hpp"
+#include "armada/float_core/detector_run.hpp"
+#include "armada/float_core/npy.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
 
@@ -62,8 +62,7 @@ struct Latencies {
 };
 
 int run_bench(const BenchArgs& args) {
-    const auto dir = std::filesystem::temp_directory_path() /
-                     fmt::format("armada-float-bench-{}", getpid());
+    const auto dir = std::filesystem::temp_directory_path() / fmt::format("armada-float-bench-{}", getpid());
     std::filesystem::create_directories(dir / "experts");
     std::mt19937 rng(7);
     std::normal_distribution<float> step(0.0F, 0.3F);
@@ -104,8 +103,7 @@ int run_bench(const BenchArgs& args) {
     std::ofstream(config) << fmt::format(
         "workers: {}\ndds: {{domain_id: {}, profile: {}}}\nlog: {{level: warn}}\n"
         "calibration: {{state_file: {}}}\nlibraries:\n  - {{task: bench, policy_version: v1, path: {}}}\n",
-        args.workers, args.domain_id, args.profile, (dir / "calibration.yaml").string(),
-        (dir / "experts").string());
+        args.workers, args.domain_id, args.profile, (dir / "calibration.yaml").string(), (dir / "experts").string());
     auto child = spawn_process(self_executable(), {"float", "serve", "--config", config.string()});
     if (!child) {
         spdlog::error("{}", child.error().message);
@@ -133,8 +131,8 @@ int run_bench(const BenchArgs& args) {
         if (!info.valid_data) {
             return;
         }
-        const double ms = static_cast<double>(now_ns() - index.stamp_ns()) / 1e6 +
-                          static_cast<double>(index.latency_us()) / 1e3;
+        const double ms =
+            static_cast<double>(now_ns() - index.stamp_ns()) / 1e6 + static_cast<double>(index.latency_us()) / 1e3;
         std::lock_guard lock(mutex);
         end_to_end.ms.push_back(ms);
         auto& last = last_step[index.robot_id().to_string()];
@@ -189,9 +187,8 @@ int run_bench(const BenchArgs& args) {
             if (last_step.size() < static_cast<std::size_t>(args.robots)) {
                 return false;
             }
-            return std::all_of(last_step.begin(), last_step.end(), [&](const auto& entry) {
-                return entry.second == static_cast<unsigned>(args.length);
-            });
+            return std::all_of(last_step.begin(), last_step.end(),
+                               [&](const auto& entry) { return entry.second == static_cast<unsigned>(args.length); });
         });
     }
     cleanup();
@@ -199,16 +196,23 @@ int run_bench(const BenchArgs& args) {
     const double budget_ms = 1e3 / args.rate_hz;
     const std::size_t offered = static_cast<std::size_t>(args.robots) * static_cast<std::size_t>(args.length);
     nlohmann::json out{
-        {"robots", args.robots}, {"rate_hz", args.rate_hz}, {"experts", args.experts},
-        {"length", args.length}, {"dimension", args.dimension}, {"workers", args.workers},
-        {"profile", args.profile}, {"complete", complete},
-        {"offline_compute_ms", {{"p50", compute.percentile(50)}, {"p99", compute.percentile(99)},
-                                {"max", compute.percentile(100)}}},
-        {"end_to_end_ms", {{"p50", end_to_end.percentile(50)}, {"p99", end_to_end.percentile(99)},
-                           {"max", end_to_end.percentile(100)}}},
-        {"indices_received", end_to_end.ms.size()}, {"steps_offered", offered},
+        {"robots", args.robots},
+        {"rate_hz", args.rate_hz},
+        {"experts", args.experts},
+        {"length", args.length},
+        {"dimension", args.dimension},
+        {"workers", args.workers},
+        {"profile", args.profile},
+        {"complete", complete},
+        {"offline_compute_ms",
+         {{"p50", compute.percentile(50)}, {"p99", compute.percentile(99)}, {"max", compute.percentile(100)}}},
+        {"end_to_end_ms",
+         {{"p50", end_to_end.percentile(50)}, {"p99", end_to_end.percentile(99)}, {"max", end_to_end.percentile(100)}}},
+        {"indices_received", end_to_end.ms.size()},
+        {"steps_offered", offered},
         {"max_skipped_in_an_episode", skipped},
-        {"p50_ratio_to_offline", compute.percentile(50) > 0 ? end_to_end.percentile(50) / compute.percentile(50) : 0.0}};
+        {"p50_ratio_to_offline",
+         compute.percentile(50) > 0 ? end_to_end.percentile(50) / compute.percentile(50) : 0.0}};
     if (args.json) {
         std::cout << out.dump(2) << '\n';
     } else {
@@ -217,11 +221,10 @@ int run_bench(const BenchArgs& args) {
             "offline compute per step:  p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms\n"
             "service end to end:        p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms  ({:.1f}x offline p50)\n"
             "indices received {} of {} steps offered; at most {} skipped in an episode{}\n",
-            args.robots, args.rate_hz, budget_ms, args.experts, args.length, args.dimension,
-            args.workers, args.profile, compute.percentile(50), compute.percentile(99),
-            compute.percentile(100), end_to_end.percentile(50), end_to_end.percentile(99),
-            end_to_end.percentile(100), out["p50_ratio_to_offline"].get<double>(), end_to_end.ms.size(),
-            offered, skipped, complete ? "" : " (INCOMPLETE: not every final step came back)");
+            args.robots, args.rate_hz, budget_ms, args.experts, args.length, args.dimension, args.workers, args.profile,
+            compute.percentile(50), compute.percentile(99), compute.percentile(100), end_to_end.percentile(50),
+            end_to_end.percentile(99), end_to_end.percentile(100), out["p50_ratio_to_offline"].get<double>(),
+            end_to_end.ms.size(), offered, skipped, complete ? "" : " (INCOMPLETE: not every final step came back)");
     }
     return complete ? exit_success : exit_runtime_failure;
 }
@@ -229,24 +232,29 @@ int run_bench(const BenchArgs& args) {
 }  // namespace
 
 void add_float_bench(CLI::App& parent, Run& run) {
-    auto* bench = parent.add_subcommand(
-        "bench", "Measure how a FLOAT service keeps up with a simulated fleet (a child process "
-                 "over DDS), against the same evaluations offline");
+    auto* bench = parent.add_subcommand("bench",
+                                        "Measure how a FLOAT service keeps up with a simulated fleet (a child process "
+                                        "over DDS), against the same evaluations offline");
     auto args = std::make_shared<BenchArgs>();
     bench->add_option("--robots", args->robots, "Robots feeding the service")
-        ->check(CLI::Range(1, 128))->capture_default_str();
+        ->check(CLI::Range(1, 128))
+        ->capture_default_str();
     bench->add_option("--rate", args->rate_hz, "Control rate per robot (Hz)")
-        ->check(CLI::Range(0.1, 1000.0))->capture_default_str();
+        ->check(CLI::Range(0.1, 1000.0))
+        ->capture_default_str();
     bench->add_option("--experts", args->experts, "Demonstrations in the library (N)")
-        ->check(CLI::Range(1, 10000))->capture_default_str();
+        ->check(CLI::Range(1, 10000))
+        ->capture_default_str();
     bench->add_option("--length", args->length, "Steps per episode and demonstration (L)")
-        ->check(CLI::Range(2, 1000))->capture_default_str();
+        ->check(CLI::Range(2, 1000))
+        ->capture_default_str();
     bench->add_option("--dimension", args->dimension, "Embedding dimension (d)")
-        ->check(CLI::Range(1, 4096))->capture_default_str();
+        ->check(CLI::Range(1, 4096))
+        ->capture_default_str();
     bench->add_option("--workers", args->workers, "The service's evaluation threads")
-        ->check(CLI::Range(1, 64))->capture_default_str();
-    bench->add_option("--domain", args->domain_id, "DDS domain id")
-        ->check(CLI::Range(0, 232))->capture_default_str();
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
+    bench->add_option("--domain", args->domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
     bench->add_option("--profile", args->profile, "DDS profile")->capture_default_str();
     bench->add_flag("--json", args->json, "Print the result as JSON");
     bench->callback([&run, args] { run = [args] { return run_bench(*args); }; });

@@ -1,13 +1,13 @@
 // armada float build-library: the expert library of a (task, policy version)
 // from recorded or stored episodes.
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <iostream>
 
-#include "armada/export/expert_library_builder.hpp"
-#include "armada/float/expert_library.hpp"
+#include "armada/exporter/expert_library_builder.hpp"
+#include "armada/float_core/expert_library.hpp"
 #include "armada/recording/recording.hpp"
 #include "commands.hpp"
 
@@ -98,12 +98,14 @@ void add_float_build_library(CLI::App& parent, Run& run) {
         "build-library", "The expert library of a (task, policy version) from recorded or stored episodes");
     auto args = std::make_shared<LibraryArgs>();
     command->add_option("inputs", args->inputs, "MCAP files written by `armada record`, or folders of them");
-    command->add_option("--from-store", args->store, "A robots' episode store (robot.yaml data_dir) instead of recordings");
+    command->add_option("--from-store", args->store,
+                        "A robots' episode store (robot.yaml data_dir) instead of recordings");
     command->add_option("--task", args->task, "Task of the library")->required();
     command->add_option("--policy-version", args->policy_version, "Policy version of the library")->required();
-    command->add_option("--select", args->select,
-                        "Which episodes are demonstrations: policy-success (the policy alone succeeded), success "
-                        "(closed with success, with help or not) or human (teleoperated throughout)")
+    command
+        ->add_option("--select", args->select,
+                     "Which episodes are demonstrations: policy-success (the policy alone succeeded), success "
+                     "(closed with success, with help or not) or human (teleoperated throughout)")
         ->check(CLI::IsMember({"policy-success", "success", "human"}))
         ->capture_default_str();
     command->add_option("--output", args->output, "The library folder (library_root/<task>/<version>/ for the service)")

@@ -3,8 +3,8 @@
 // service without robots (and in tests).
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <iostream>
 #include <memory>
@@ -16,10 +16,10 @@
 #include "armada/common/shutdown.hpp"
 #include "armada/common/systemd.hpp"
 #include "armada/config/float_config.hpp"
-#include "armada/dds/episodes.hpp"
 #include "armada/dds/participant.hpp"
-#include "armada/float/npy.hpp"
+#include "armada/float_core/npy.hpp"
 #include "armada/float_service/float_service.hpp"
+#include "armada/messages/episodes.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
 #include "service_options.hpp"
@@ -37,8 +37,8 @@ struct ServeArgs {
 };
 
 int run_serve(const ServeArgs& args) {
-    auto loaded = load_service_config<config::FloatServiceConfig>(args.config_file,
-                                                                  config::load_float_config, args.dds);
+    auto loaded =
+        load_service_config<config::FloatServiceConfig>(args.config_file, config::load_float_config, args.dds);
     if (!loaded) {
         spdlog::error("{}", loaded.error().message);
         return exit_usage_error;
@@ -73,10 +73,11 @@ int run_serve(const ServeArgs& args) {
                            {"calibrations", s.calibrations}};
         std::cout << out.dump(2) << '\n';
     } else {
-        spdlog::info("{} robot(s), {} evaluations, {} skipped, {} alert(s), {} input problem(s), "
-                     "{} refused sample(s), {} calibration(s)",
-                     s.robots, s.evaluations, s.skipped_evaluations, s.alerts, s.input_problems,
-                     s.refused_samples, s.calibrations);
+        spdlog::info(
+            "{} robot(s), {} evaluations, {} skipped, {} alert(s), {} input problem(s), "
+            "{} refused sample(s), {} calibration(s)",
+            s.robots, s.evaluations, s.skipped_evaluations, s.alerts, s.input_problems, s.refused_samples,
+            s.calibrations);
     }
     return exit_success;
 }
@@ -108,8 +109,8 @@ int run_feed(const FeedArgs& args) {
     }
     const config::DdsSettings& dds = settings.value();
     Shutdown::install();
-    auto participant = dds::Participant::create(
-        {dds.domain_id, dds.profile, "armada float feed " + args.robot_id, nullptr});
+    auto participant =
+        dds::Participant::create({dds.domain_id, dds.profile, "armada float feed " + args.robot_id, nullptr});
     if (!participant) {
         spdlog::error("{}", participant.error().message);
         return exit_runtime_failure;
@@ -122,16 +123,14 @@ int run_feed(const FeedArgs& args) {
     }
     const auto wait = std::chrono::milliseconds(static_cast<long>(args.wait_s * 1000));
     if (!embeddings->wait_for_matched(1, wait)) {
-        spdlog::error("no FLOAT service subscribed to {} within {} s", embeddings->topic(),
-                      args.wait_s);
+        spdlog::error("no FLOAT service subscribed to {} within {} s", embeddings->topic(), args.wait_s);
         return exit_runtime_failure;
     }
     msg::EpisodeRef ref;
     ref.task(args.task);
     ref.policy_version(args.policy_version);
     ref.episode(args.episode);
-    const auto event = [&](msg::EpisodeEventKind kind, msg::Verdict verdict, std::uint32_t step,
-                           const char* name) {
+    const auto event = [&](msg::EpisodeEventKind kind, msg::Verdict verdict, std::uint32_t step, const char* name) {
         msg::EpisodeEvent e;
         e.robot_id(args.robot_id);
         e.event_id(fmt::format("feed-{}-{}-{}", args.episode, name, now_ns()));
@@ -179,18 +178,17 @@ int run_feed(const FeedArgs& args) {
     if (published == steps) {
         (void)event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, last, "end");
         if (args.verdict != "none") {
-            // --verdict is one of the names dds::parse_verdict knows (checked by the option).
-            (void)event(msg::EVENT_VERDICT, dds::parse_verdict(args.verdict).value_or(msg::VERDICT_NONE), last, "verdict");
+            // --verdict is one of the names messages::parse_verdict knows (checked by the option).
+            (void)event(msg::EVENT_VERDICT, messages::parse_verdict(args.verdict).value_or(msg::VERDICT_NONE), last,
+                        "verdict");
         }
     }
     (void)embeddings->wait_for_acknowledgments(wait);
     (void)events->wait_for_acknowledgments(wait);
     if (args.json) {
-        std::cout << nlohmann::json{{"robot_id", args.robot_id}, {"published", published}}.dump()
-                  << std::endl;
+        std::cout << nlohmann::json{{"robot_id", args.robot_id}, {"published", published}}.dump() << std::endl;
     } else {
-        std::cout << fmt::format("published {} of {} steps as robot '{}'\n", published, steps,
-                                 args.robot_id)
+        std::cout << fmt::format("published {} of {} steps as robot '{}'\n", published, steps, args.robot_id)
                   << std::flush;
     }
     if (args.linger) {
@@ -204,14 +202,13 @@ int run_feed(const FeedArgs& args) {
 }  // namespace
 
 void add_float_serve(CLI::App& parent, Run& run) {
-    auto* serve = parent.add_subcommand(
-        "serve", "Run the FLOAT service: embeddings in; indices, alerts and calibration out");
+    auto* serve =
+        parent.add_subcommand("serve", "Run the FLOAT service: embeddings in; indices, alerts and calibration out");
     auto args = std::make_shared<ServeArgs>();
     serve->add_option("--config", args->config_file, "Service configuration (config/float.yaml)")
         ->check(CLI::ExistingFile);
     args->dds.add_to(*serve);
-    serve->add_option("--state-file", args->state_file,
-                      "Calibration state file (overrides calibration.state_file)");
+    serve->add_option("--state-file", args->state_file, "Calibration state file (overrides calibration.state_file)");
     serve->add_option("--library-root", args->library_root,
                       "Folder of <task>/<policy_version>/ expert libraries (overrides library_root)");
     serve->add_flag("--json", args->json, "Print the summary at exit as JSON");
@@ -219,13 +216,12 @@ void add_float_serve(CLI::App& parent, Run& run) {
 }
 
 void add_float_feed(CLI::App& parent, Run& run) {
-    auto* feed = parent.add_subcommand(
-        "feed", "Publish a rollout's embeddings (.npy) as a robot would, for trying the service");
+    auto* feed =
+        parent.add_subcommand("feed", "Publish a rollout's embeddings (.npy) as a robot would, for trying the service");
     auto args = std::make_shared<FeedArgs>();
     feed->add_option("--robot", args->robot_id, "Robot id")->required();
     feed->add_option("--task", args->task, "Task")->required();
-    feed->add_option("--policy-version", args->policy_version, "Policy version")
-        ->capture_default_str();
+    feed->add_option("--policy-version", args->policy_version, "Policy version")->capture_default_str();
     feed->add_option("--episode", args->episode, "Episode number")->capture_default_str();
     feed->add_option("--rollout", args->rollout, "Embeddings, a .npy (steps x d)")
         ->required()

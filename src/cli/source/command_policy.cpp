@@ -3,8 +3,8 @@
 // described (its TorchScript contract and lineage).
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -77,7 +77,8 @@ int run_train(const TrainArgs& args) {
         spdlog::error("{}", report.error().message);
         return exit_runtime_failure;
     }
-    const nlohmann::json trained_on = args.data.size() == 1 ? nlohmann::json(args.data.front()) : nlohmann::json(args.data);
+    const nlohmann::json trained_on =
+        args.data.size() == 1 ? nlohmann::json(args.data.front()) : nlohmann::json(args.data);
     model->set_metadata(policy::training_metadata(args.task, args.version, trained_on, *report, options, lineage));
     if (auto saved = model->save(args.output); !saved) {
         spdlog::error("--output: {}", saved.error().message);
@@ -118,10 +119,10 @@ int run_info(const InfoArgs& args) {
         return exit_success;
     }
     const auto& m = model->metadata();
-    std::cout << fmt::format("{}: task {}, version {}\n  latent {} -> {} modes x {} steps x 4; images pooled to {}x{}\n",
-                             args.policy, m.value("task", "?"), m.value("version", "?"), info["embedding_dim"].get<int>(),
-                             info["modes"].get<int>(), info["horizon"].get<int>(), info["image_size"].get<int>(),
-                             info["image_size"].get<int>());
+    std::cout << fmt::format(
+        "{}: task {}, version {}\n  latent {} -> {} modes x {} steps x 4; images pooled to {}x{}\n", args.policy,
+        m.value("task", "?"), m.value("version", "?"), info["embedding_dim"].get<int>(), info["modes"].get<int>(),
+        info["horizon"].get<int>(), info["image_size"].get<int>(), info["image_size"].get<int>());
     if (m.contains("training")) {
         const auto& t = m["training"];
         const auto& on = m.value("trained_on", nlohmann::json("?"));
@@ -130,7 +131,8 @@ int run_info(const InfoArgs& args) {
             data += (data.empty() ? "" : " + ") + (path.is_string() ? path.get<std::string>() : path.dump());
         }
         std::cout << fmt::format("  trained on {} ({} rows, {} episodes, {} epochs, {:.0f} s)\n", data,
-                                 t.value("rows", 0), t.value("episodes", 0), t.value("epochs", 0), t.value("seconds", 0.0));
+                                 t.value("rows", 0), t.value("episodes", 0), t.value("epochs", 0),
+                                 t.value("seconds", 0.0));
     }
     if (m.contains("lineage") && m["lineage"].is_object()) {
         std::cout << fmt::format("  fine-tuned from {}\n", m["lineage"].value("parent", "?"));
@@ -187,7 +189,8 @@ int run_eval(const EvalArgs& args) {
         const auto start = std::chrono::steady_clock::now();
         auto latent = learned.model().encode({images.side, images.wrist, policy::proprio_of(world.state())});
         if (latent) (void)learned.model().decode(*latent);
-        inference_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        inference_ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
         world.step(learned.act(world.state()));
     }
     const Estimate rate = wilson(successes, args.episodes);
@@ -209,8 +212,9 @@ int run_eval(const EvalArgs& args) {
         std::cout << fmt::format("{} on {}: success {}/{} = {:.2f} [{:.2f}, {:.2f}] (ground truth: the simulator)\n",
                                  args.policy, args.task, successes, args.episodes, *rate.value, rate.low, rate.high);
         for (const auto& [outcome, count] : outcomes) std::cout << fmt::format("  {:<16} {}\n", outcome, count);
-        std::cout << fmt::format("  inference {:.2f} ms median, {:.2f} ms p99 (one thread); {:.1f} ms per simulated step\n",
-                                 median, p99, 1000.0 * seconds / static_cast<double>(std::max(1L, steps)));
+        std::cout << fmt::format(
+            "  inference {:.2f} ms median, {:.2f} ms p99 (one thread); {:.1f} ms per simulated step\n", median, p99,
+            1000.0 * seconds / static_cast<double>(std::max(1L, steps)));
     }
     return exit_success;
 }
@@ -223,24 +227,34 @@ void add_policy_command(CLI::App& app, Run& run) {
 
     auto train = std::make_shared<TrainArgs>();
     auto* t = command->add_subcommand("train", "Behaviour cloning from a zarr ReplayBuffer to a TorchScript policy");
-    t->add_option("--data", train->data, "ReplayBuffers (`armada export --format zarr`, `armada sim demos --zarr`); several are "
-                                     "trained on together, in order")
+    t->add_option("--data", train->data,
+                  "ReplayBuffers (`armada export --format zarr`, `armada sim demos --zarr`); several are "
+                  "trained on together, in order")
         ->required();
     t->add_option("--output", train->output, "TorchScript file to write (.pt)")->required();
     t->add_option("--init", train->init, "Fine-tune from this policy's weights (its shape and normalisation)");
     t->add_option("--task", train->task, "Task name saved with the policy")->capture_default_str();
     t->add_option("--version", train->version, "Policy version saved with the policy")->capture_default_str();
     t->add_option("--embedding-dim", train->shape.embedding_dim, "Latent size (FLOAT's embedding)")
-        ->check(CLI::Range(8, 1024))->capture_default_str();
-    t->add_option("--horizon", train->shape.horizon, "Actions per predicted chunk")->check(CLI::Range(1, 64))->capture_default_str();
+        ->check(CLI::Range(8, 1024))
+        ->capture_default_str();
+    t->add_option("--horizon", train->shape.horizon, "Actions per predicted chunk")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
     t->add_option("--image-size", train->shape.image_size, "Images are pooled to this size")
-        ->check(CLI::Range(16, 256))->capture_default_str();
+        ->check(CLI::Range(16, 256))
+        ->capture_default_str();
     t->add_option("--channels", train->shape.channels, "CNN width")->check(CLI::Range(4, 256))->capture_default_str();
     t->add_option("--modes", train->shape.modes, "Mixture components")->check(CLI::Range(1, 32))->capture_default_str();
-    t->add_option("--epochs", train->training.epochs, "Passes over the data")->check(CLI::Range(1, 100000))->capture_default_str();
-    t->add_option("--batch-size", train->training.batch_size, "Rows per step")->check(CLI::Range(1, 4096))->capture_default_str();
+    t->add_option("--epochs", train->training.epochs, "Passes over the data")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    t->add_option("--batch-size", train->training.batch_size, "Rows per step")
+        ->check(CLI::Range(1, 4096))
+        ->capture_default_str();
     t->add_option("--learning-rate", train->training.learning_rate, "AdamW's (cosine decay)")
-        ->check(CLI::Range(1e-7, 1.0))->capture_default_str();
+        ->check(CLI::Range(1e-7, 1.0))
+        ->capture_default_str();
     t->add_option("--seed", train->training.seed, "Weights, shuffling and augmentation")->capture_default_str();
     t->add_option("--threads", train->training.threads, "LibTorch threads (0: every core)")->check(CLI::Range(0, 256));
     t->add_flag("--json", train->json, "Print the summary as JSON");

@@ -1,7 +1,7 @@
 // armada record: the fleet's topics to MCAP until SIGINT/SIGTERM.
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <iostream>
 #include <optional>
@@ -63,8 +63,8 @@ int run_record(const RecordArgs& args) {
                          .dump(2)
                   << '\n';
     } else {
-        spdlog::info("{} messages ({} bytes) in {} file(s); dropped {} (queue full), {} (write failed)", total,
-                     s.bytes, s.files.size(), s.dropped_queue_full, s.dropped_write_failed);
+        spdlog::info("{} messages ({} bytes) in {} file(s); dropped {} (queue full), {} (write failed)", total, s.bytes,
+                     s.files.size(), s.dropped_queue_full, s.dropped_write_failed);
     }
     return exit_success;
 }

@@ -2,8 +2,8 @@
 // simulation stands in for the arm).
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <iostream>
@@ -104,8 +104,8 @@ int run_robot(const RobotArgs& args) {
         return config_problem ? exit_usage_error : exit_runtime_failure;
     }
     spdlog::info("robot '{}' on domain {} ({}): {} at {} Hz, L = {}, episodes {}", config.robot_id,
-                 config.common.dds.domain_id, config.common.dds.profile, config.task,
-                 config.control_rate_hz, config.max_steps,
+                 config.common.dds.domain_id, config.common.dds.profile, config.task, config.control_rate_hz,
+                 config.max_steps,
                  config.episodes == 0 ? std::string("until stopped") : std::to_string(config.episodes));
     systemd::notify_ready(fmt::format("robot {} running", config.robot_id));
     // The watchdog is fed from the control loop: a stuck loop stops the pings.
@@ -128,10 +128,11 @@ int run_robot(const RobotArgs& args) {
         std::cout << summary_json(config, summary).dump(2) << '\n';
     } else {
         const auto& c = summary.counters;
-        spdlog::info("{} episode(s), {} success(es), {} alert(s), {} takeover(s); control cycle p50 "
-                     "{:.2f} ms p99 {:.2f} ms, {} overrun(s)",
-                     c.episodes, c.successes, c.alerts, c.takeovers, summary.cycle_p50_ms,
-                     summary.cycle_p99_ms, summary.overruns);
+        spdlog::info(
+            "{} episode(s), {} success(es), {} alert(s), {} takeover(s); control cycle p50 "
+            "{:.2f} ms p99 {:.2f} ms, {} overrun(s)",
+            c.episodes, c.successes, c.alerts, c.takeovers, summary.cycle_p50_ms, summary.cycle_p99_ms,
+            summary.overruns);
     }
     return exit_success;
 }
@@ -139,8 +140,8 @@ int run_robot(const RobotArgs& args) {
 }  // namespace
 
 void add_robot_command(CLI::App& app, Run& run) {
-    auto* command = app.add_subcommand(
-        "robot", "Run the robot node: policy rollouts, FLOAT alerts, rewind, operator takeover");
+    auto* command =
+        app.add_subcommand("robot", "Run the robot node: policy rollouts, FLOAT alerts, rewind, operator takeover");
     auto args = std::make_shared<RobotArgs>();
     command->add_option("--config", args->config_file, "Robot configuration (config/robot.yaml)")
         ->check(CLI::ExistingFile);
@@ -152,8 +153,9 @@ void add_robot_command(CLI::App& app, Run& run) {
                         "Simulation: drive with this learned policy (`armada policy train`; sets sim.policy: "
                         "torchscript and sim.policy_file)");
     command->add_option("--seed", args->seed, "Simulation: episode n runs seed + n (overrides sim.seed)");
-    command->add_option("--force-failure", args->force,
-                        "Simulation: this failure happens in every episode (overrides sim.failures.force)")
+    command
+        ->add_option("--force-failure", args->force,
+                     "Simulation: this failure happens in every episode (overrides sim.failures.force)")
         ->check(CLI::IsMember({"none", "slip", "knock_over", "stall", "wrong_target", "lighting_change"}));
     command->add_option("--episodes", args->episodes, "Episodes to run, then exit; 0: until stopped")
         ->check(CLI::Range(0, 100000000));
@@ -162,9 +164,10 @@ void add_robot_command(CLI::App& app, Run& run) {
     command->add_option("--rate", args->rate, "Control rate in Hz (overrides control_rate_hz)")
         ->check(CLI::Range(0.1, 1000.0));
     command->add_option("--data-dir", args->data_dir, "Episode store folder (overrides data_dir)");
-    command->add_option("--wait-for-observers", args->wait_for_observers,
-                        "Before the first episode, wait for this many observation subscribers, e.g. a recorder "
-                        "(overrides start.wait_for_observers)")
+    command
+        ->add_option("--wait-for-observers", args->wait_for_observers,
+                     "Before the first episode, wait for this many observation subscribers, e.g. a recorder "
+                     "(overrides start.wait_for_observers)")
         ->check(CLI::Range(0, 64));
     args->dds.add_to(*command);
     command->add_flag("--json", args->json, "Print the summary at exit as JSON");

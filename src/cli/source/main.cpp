@@ -23,8 +23,7 @@ int main(int argc, char** argv) {
     app.fallthrough();
 
     std::string log_level = "info";
-    app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
-        ->capture_default_str();
+    app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")->capture_default_str();
 
     cli::Run run;
     cli::add_analyze_command(app, run);

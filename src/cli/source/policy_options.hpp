@@ -18,13 +18,17 @@ struct PolicyOptionTargets {
 
 inline void add_policy_options(CLI::App& command, PolicyOptionTargets t, const std::string& learned_means,
                                const std::string& nearest_neighbour_means) {
-    command.add_option("--policy", t.policy, "learned (" + learned_means + ") or nearest_neighbour (" + nearest_neighbour_means + ")")
+    command
+        .add_option("--policy", t.policy,
+                    "learned (" + learned_means + ") or nearest_neighbour (" + nearest_neighbour_means + ")")
         ->check(CLI::IsMember({"learned", "nearest_neighbour"}))
         ->capture_default_str();
     command.add_option("--policy-demos", t.demonstrations, "learned: the scripted demonstrations it is trained on")
         ->check(CLI::Range(1, 100000))
         ->capture_default_str();
-    command.add_option("--policy-epochs", t.epochs, "learned: training epochs")->check(CLI::Range(1, 10000))->capture_default_str();
+    command.add_option("--policy-epochs", t.epochs, "learned: training epochs")
+        ->check(CLI::Range(1, 10000))
+        ->capture_default_str();
     command.add_option("--cache", t.cache_dir,
                        "learned: where trained policies are kept (default $ARMADA_CACHE_DIR, $XDG_CACHE_HOME/armada or "
                        "~/.cache/armada)");

@@ -6,10 +6,10 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
 #include <chrono>
 #include <iostream>
 #include <string>
-#include <unistd.h>
 
 namespace armada::cli {
 

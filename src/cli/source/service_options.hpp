@@ -4,8 +4,8 @@
 // the defaults and the environment when none is given), then --domain and
 // --profile from the command line over both.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <optional>
 #include <string>

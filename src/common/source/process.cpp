@@ -1,12 +1,12 @@
 #include "armada/common/process.hpp"
 
-#include <csignal>
 #include <fcntl.h>
-#include <unistd.h>
-#include <cstring>
-#include <filesystem>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
 
 extern char** environ;
 

@@ -1,10 +1,10 @@
 #include "armada/common/shutdown.hpp"
 
-#include <csignal>
-#include <condition_variable>
-#include <mutex>
-#include <cerrno>
 #include <unistd.h>
+#include <cerrno>
+#include <condition_variable>
+#include <csignal>
+#include <mutex>
 #include <thread>
 
 namespace armada {

@@ -9,7 +9,9 @@ namespace armada::systemd {
 
 namespace {
 
-void notify(const std::string& state) { (void)sd_notify(0, state.c_str()); }
+void notify(const std::string& state) {
+    (void)sd_notify(0, state.c_str());
+}
 
 }  // namespace
 
@@ -17,11 +19,17 @@ void notify_ready(std::string_view status) {
     notify(status.empty() ? "READY=1" : "READY=1\nSTATUS=" + std::string(status));
 }
 
-void notify_status(std::string_view status) { notify("STATUS=" + std::string(status)); }
+void notify_status(std::string_view status) {
+    notify("STATUS=" + std::string(status));
+}
 
-void notify_stopping() { notify("STOPPING=1"); }
+void notify_stopping() {
+    notify("STOPPING=1");
+}
 
-void notify_watchdog() { notify("WATCHDOG=1"); }
+void notify_watchdog() {
+    notify("WATCHDOG=1");
+}
 
 std::optional<std::chrono::microseconds> watchdog_interval() {
     std::uint64_t usec = 0;

@@ -26,15 +26,14 @@ Check<std::string> log_level() {
 
 Check<std::string> dds_profile() {
     return [](const std::string& value) -> std::optional<std::string> {
-        if (value == "loopback" || value == "loopback-udp" || value == "lan" ||
-            value == "discovery-client") {
+        if (value == "loopback" || value == "loopback-udp" || value == "lan" || value == "discovery-client") {
             return std::nullopt;
         }
         if (value.size() > 4 && value.ends_with(".xml")) {
             return std::nullopt;
         }
-        return "must be loopback, loopback-udp, lan, discovery-client or a path to a Fast DDS XML file, got '" +
-               value + "'";
+        return "must be loopback, loopback-udp, lan, discovery-client or a path to a Fast DDS XML file, got '" + value +
+               "'";
     };
 }
 
@@ -55,8 +54,7 @@ CommonSettings read_common(MapReader& root) {
     return common;
 }
 
-std::array<double, 3> read_vector3(MapReader& parent, std::string_view key,
-                                   std::array<double, 3> fallback) {
+std::array<double, 3> read_vector3(MapReader& parent, std::string_view key, std::array<double, 3> fallback) {
     MapReader vector = parent.map(key);
     std::array<double, 3> value{};
     constexpr std::array<std::string_view, 3> axes{"x", "y", "z"};
@@ -72,9 +70,10 @@ Result<void> apply_environment(DdsSettings& dds) {
         char* end = nullptr;
         const long value = std::strtol(domain, &end, 10);
         if (*end != '\0' || value < 0 || value > max_domain_id) {
-            return config_error(fmt::format("environment variable ARMADA_DOMAIN_ID: must be an integer "
-                                     "between 0 and {}, got '{}'",
-                                     max_domain_id, domain));
+            return config_error(
+                fmt::format("environment variable ARMADA_DOMAIN_ID: must be an integer "
+                            "between 0 and {}, got '{}'",
+                            max_domain_id, domain));
         }
         dds.domain_id = static_cast<int>(value);
     }

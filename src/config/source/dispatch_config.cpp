@@ -13,8 +13,7 @@ DispatchConfig read_dispatch(MapReader& root) {
     c.policy = root.choice("policy", c.policy, dispatch_policies);
     c.ageing_per_s = root.optional("ageing_per_s", c.ageing_per_s, in_range(0.0, 1000.0));
     c.ack_timeout_s = root.optional("ack_timeout_s", c.ack_timeout_s, positive());
-    c.ownership_strength = root.optional("ownership_strength", c.ownership_strength,
-                                         in_range(0, 1000000));
+    c.ownership_strength = root.optional("ownership_strength", c.ownership_strength, in_range(0, 1000000));
     c.standby_for = root.optional<std::string>("standby_for", "");
     if (!c.standby_for.empty()) {
         if (auto problem = identifier()(c.standby_for)) {
@@ -25,8 +24,7 @@ DispatchConfig read_dispatch(MapReader& root) {
     }
     c.takeover_after_s = root.optional("takeover_after_s", c.takeover_after_s, in_range(0.5, 600.0));
     c.recovery_window_s = root.optional("recovery_window_s", c.recovery_window_s, in_range(0.0, 60.0));
-    c.republish_period_s =
-        root.optional("republish_period_s", c.republish_period_s, in_range(0.1, 2.5));
+    c.republish_period_s = root.optional("republish_period_s", c.republish_period_s, in_range(0.1, 2.5));
     c.robots = root.string_list("robots", {}, identifier());
     c.tasks = root.string_list("tasks", {}, identifier());
     return c;

@@ -14,8 +14,7 @@ Check<std::string> detector_name() {
     return [](const std::string& value) -> std::optional<std::string> {
         constexpr std::size_t max_length = 32;  // FloatIndex.detector is a string<32>
         if (value.size() > max_length) {
-            return fmt::format("must be at most {} characters long, got {}", max_length,
-                               value.size());
+            return fmt::format("must be at most {} characters long, got {}", max_length, value.size());
         }
         return identifier()(value);
     };
@@ -60,12 +59,10 @@ FloatServiceConfig read_float(MapReader& root) {
         }
     }
     c.alert_when = root.optional<std::string>("alert_when", c.alert_when, not_empty());
-    const bool names_a_detector =
-        std::any_of(c.detectors.begin(), c.detectors.end(),
-                    [&](const DetectorSettings& d) { return d.name == c.alert_when; });
+    const bool names_a_detector = std::any_of(c.detectors.begin(), c.detectors.end(),
+                                              [&](const DetectorSettings& d) { return d.name == c.alert_when; });
     if (c.alert_when != "any" && !names_a_detector) {
-        root.report("alert_when", fmt::format("must be 'any' or the name of a detector, got '{}'",
-                                              c.alert_when));
+        root.report("alert_when", fmt::format("must be 'any' or the name of a detector, got '{}'", c.alert_when));
     }
 
     MapReader calibration = root.map("calibration");
@@ -89,9 +86,8 @@ FloatServiceConfig read_float(MapReader& root) {
         entry.finish();
         for (const auto& earlier : c.libraries) {
             if (earlier.task == library.task && earlier.policy_version == library.policy_version) {
-                entry.report("policy_version",
-                             fmt::format("duplicate library for task '{}' version '{}'",
-                                         library.task, library.policy_version));
+                entry.report("policy_version", fmt::format("duplicate library for task '{}' version '{}'", library.task,
+                                                           library.policy_version));
             }
         }
         c.libraries.push_back(std::move(library));

@@ -22,8 +22,7 @@ OperatorConfig read_operator(MapReader& root) {
     c.scaling = root.optional("scaling", c.scaling, in_range(0.01, 100.0));
     c.simulated_behaviour = root.choice("simulated_behaviour", c.simulated_behaviour, simulated_behaviours);
     c.hold_time_s = root.optional("hold_time_s", c.hold_time_s, in_range(0.0, 3600.0));
-    c.hand_back_after_steps = root.optional("hand_back_after_steps", c.hand_back_after_steps,
-                                            in_range(0, 100000));
+    c.hand_back_after_steps = root.optional("hand_back_after_steps", c.hand_back_after_steps, in_range(0, 100000));
     c.teleop_timeout_s = root.optional("teleop_timeout_s", c.teleop_timeout_s, in_range(1.0, 86400.0));
     c.judgement_error = root.optional("judgement_error", c.judgement_error, in_range(0.0, 1.0));
     c.judgement_seed = static_cast<std::uint32_t>(root.optional("judgement_seed", 1, in_range(0, 1000000000)));

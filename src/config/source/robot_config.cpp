@@ -29,19 +29,14 @@ RobotConfig read_robot(MapReader& root) {
     start.finish();
 
     MapReader rewind = root.map("rewind");
-    c.rewind_max_speed_mps = rewind.optional("max_speed_mps", c.rewind_max_speed_mps,
-                                             in_range(0.001, 2.0));
-    c.rewind_max_accel_mps2 = rewind.optional("max_accel_mps2", c.rewind_max_accel_mps2,
-                                              in_range(0.01, 100.0));
+    c.rewind_max_speed_mps = rewind.optional("max_speed_mps", c.rewind_max_speed_mps, in_range(0.001, 2.0));
+    c.rewind_max_accel_mps2 = rewind.optional("max_accel_mps2", c.rewind_max_accel_mps2, in_range(0.01, 100.0));
     rewind.finish();
 
     MapReader teleop = root.map("teleop");
-    c.teleop_max_speed_mps = teleop.optional("max_speed_mps", c.teleop_max_speed_mps,
-                                             in_range(0.001, 2.0));
-    c.teleop_deadline_ms = teleop.optional("command_deadline_ms", c.teleop_deadline_ms,
-                                           in_range(1.0, 10000.0));
-    c.teleop_reassign_after_s = teleop.optional("reassign_after_s", c.teleop_reassign_after_s,
-                                                in_range(0.5, 3600.0));
+    c.teleop_max_speed_mps = teleop.optional("max_speed_mps", c.teleop_max_speed_mps, in_range(0.001, 2.0));
+    c.teleop_deadline_ms = teleop.optional("command_deadline_ms", c.teleop_deadline_ms, in_range(1.0, 10000.0));
+    c.teleop_reassign_after_s = teleop.optional("reassign_after_s", c.teleop_reassign_after_s, in_range(0.5, 3600.0));
     MapReader workspace = teleop.map("workspace");
     c.workspace.min = read_vector3(workspace, "min", c.workspace.min);
     c.workspace.max = read_vector3(workspace, "max", c.workspace.max);
@@ -81,8 +76,7 @@ RobotConfig read_robot(MapReader& root) {
     c.sim.lighting_change_rate = rate("lighting_change_rate");
     c.sim.distractors = failures.optional("distractors", 0, in_range(0, 3));
     c.sim.force = failures.optional<std::string>(
-        "force", c.sim.force,
-        one_of({"none", "slip", "knock_over", "stall", "wrong_target", "lighting_change"}));
+        "force", c.sim.force, one_of({"none", "slip", "knock_over", "stall", "wrong_target", "lighting_change"}));
     failures.finish();
     sim.finish();
     return c;

@@ -34,8 +34,7 @@ Result<void> check_config(const std::string& kind, const std::string& path) {
     if (kind == "robot") return discard_value(load_robot_config(path));
     if (kind == "operator") return discard_value(load_operator_config(path));
     if (kind == "record") return discard_value(load_record_config(path));
-    return config_error(fmt::format("unknown service '{}' (expected {})", kind,
-                             fmt::join(service_kinds(), ", ")));
+    return config_error(fmt::format("unknown service '{}' (expected {})", kind, fmt::join(service_kinds(), ", ")));
 }
 
 }  // namespace armada::config

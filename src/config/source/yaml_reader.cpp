@@ -13,15 +13,25 @@ namespace {
 template <class T>
 std::string_view type_name();
 template <>
-std::string_view type_name<int>() { return "an integer"; }
+std::string_view type_name<int>() {
+    return "an integer";
+}
 template <>
-std::string_view type_name<std::int64_t>() { return "an integer"; }
+std::string_view type_name<std::int64_t>() {
+    return "an integer";
+}
 template <>
-std::string_view type_name<double>() { return "a number"; }
+std::string_view type_name<double>() {
+    return "a number";
+}
 template <>
-std::string_view type_name<bool>() { return "true or false"; }
+std::string_view type_name<bool>() {
+    return "true or false";
+}
 template <>
-std::string_view type_name<std::string>() { return "a string"; }
+std::string_view type_name<std::string>() {
+    return "a string";
+}
 
 std::string describe(const YAML::Node& node) {
     if (node.IsNull()) {
@@ -108,8 +118,8 @@ Check<std::string> identifier() {
             return fmt::format("must be 1 to {} characters long, got {}", max_length, value.size());
         }
         const bool valid = std::all_of(value.begin(), value.end(), [](char c) {
-            return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                   c == '_' || c == '-' || c == '.';
+            return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+                   c == '.';
         });
         if (!valid) {
             return fmt::format("may hold only letters, digits, '_', '-' and '.', got '{}'", value);
@@ -135,8 +145,7 @@ std::optional<MapReader> MapReader::open_file(const std::string& path, Issues& i
         issues.add({path, 0, 0, "", "cannot read the file (missing or not readable)"});
         return std::nullopt;
     } catch (const YAML::ParserException& error) {
-        issues.add({path, error.mark.line + 1, error.mark.column + 1, "",
-                    "YAML syntax error: " + error.msg});
+        issues.add({path, error.mark.line + 1, error.mark.column + 1, "", "YAML syntax error: " + error.msg});
         return std::nullopt;
     }
     if (root.IsNull()) {
@@ -146,14 +155,11 @@ std::optional<MapReader> MapReader::open_file(const std::string& path, Issues& i
     return MapReader(root, std::make_shared<const std::string>(path), issues, "");
 }
 
-MapReader MapReader::from_node(YAML::Node node, std::string file, Issues& issues,
-                               std::string path) {
-    return MapReader(std::move(node), std::make_shared<const std::string>(std::move(file)), issues,
-                     std::move(path));
+MapReader MapReader::from_node(YAML::Node node, std::string file, Issues& issues, std::string path) {
+    return MapReader(std::move(node), std::make_shared<const std::string>(std::move(file)), issues, std::move(path));
 }
 
-MapReader::MapReader(YAML::Node node, std::shared_ptr<const std::string> file, Issues& issues,
-                     std::string path)
+MapReader::MapReader(YAML::Node node, std::shared_ptr<const std::string> file, Issues& issues, std::string path)
     : node_(std::move(node)), file_(std::move(file)), issues_(&issues), path_(std::move(path)) {
     if (!node_.IsMap()) {
         report_at(node_, path_.empty() ? "(document)" : path_,
@@ -175,8 +181,7 @@ std::string MapReader::key_path(std::string_view key) const {
 void MapReader::report_at(const YAML::Node& node, const std::string& key, std::string message) {
     const YAML::Mark mark = node.Mark();
     const bool has_mark = !mark.is_null();
-    issues_->add({*file_, has_mark ? mark.line + 1 : 0, has_mark ? mark.column + 1 : 0, key,
-                  std::move(message)});
+    issues_->add({*file_, has_mark ? mark.line + 1 : 0, has_mark ? mark.column + 1 : 0, key, std::move(message)});
 }
 
 void MapReader::report(std::string_view key, std::string message) {
@@ -195,8 +200,7 @@ std::optional<T> MapReader::decode(std::string_view key, const Check<T>& check) 
     const YAML::Node child = lookup(key);
     T value{};
     if (!child.IsScalar() || !YAML::convert<T>::decode(child, value)) {
-        report_at(child, key_path(key),
-                  fmt::format("expected {}, got {}", type_name<T>(), describe(child)));
+        report_at(child, key_path(key), fmt::format("expected {}, got {}", type_name<T>(), describe(child)));
         return std::nullopt;
     }
     if (check) {
@@ -209,15 +213,12 @@ std::optional<T> MapReader::decode(std::string_view key, const Check<T>& check) 
 }
 
 template std::optional<int> MapReader::decode<int>(std::string_view, const Check<int>&);
-template std::optional<std::int64_t> MapReader::decode<std::int64_t>(
-    std::string_view, const Check<std::int64_t>&);
+template std::optional<std::int64_t> MapReader::decode<std::int64_t>(std::string_view, const Check<std::int64_t>&);
 template std::optional<double> MapReader::decode<double>(std::string_view, const Check<double>&);
 template std::optional<bool> MapReader::decode<bool>(std::string_view, const Check<bool>&);
-template std::optional<std::string> MapReader::decode<std::string>(std::string_view,
-                                                                   const Check<std::string>&);
+template std::optional<std::string> MapReader::decode<std::string>(std::string_view, const Check<std::string>&);
 
-std::vector<std::string> MapReader::string_list(std::string_view key,
-                                                std::vector<std::string> fallback,
+std::vector<std::string> MapReader::string_list(std::string_view key, std::vector<std::string> fallback,
                                                 const Check<std::string>& check) {
     known_keys_.emplace(key);
     const YAML::Node child = lookup(key);

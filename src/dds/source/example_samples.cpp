@@ -6,7 +6,9 @@ namespace armada::dds {
 
 namespace {
 
-std::string robot_name(std::uint32_t seed) { return fmt::format("robot_{}", seed); }
+std::string robot_name(std::uint32_t seed) {
+    return fmt::format("robot_{}", seed);
+}
 
 msg::EpisodeRef episode_ref(std::uint32_t seed) {
     msg::EpisodeRef ref;
@@ -40,7 +42,9 @@ msg::CompressedImage image(std::uint32_t seed, std::size_t bytes) {
     return img;
 }
 
-std::int64_t stamp(std::uint32_t seed) { return 1'700'000'000'000'000'000LL + seed; }
+std::int64_t stamp(std::uint32_t seed) {
+    return 1'700'000'000'000'000'000LL + seed;
+}
 
 }  // namespace
 

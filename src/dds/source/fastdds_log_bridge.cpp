@@ -1,7 +1,7 @@
 #include "fastdds_log_bridge.hpp"
 
-#include <fastdds/dds/log/Log.hpp>
 #include <spdlog/spdlog.h>
+#include <fastdds/dds/log/Log.hpp>
 
 #include <memory>
 #include <string>
@@ -15,8 +15,7 @@ using eprosima::fastdds::dds::Log;
 // Fast DDS 2.9 logs this warning whenever the SHM transport recycles a buffer,
 // also when nothing is lost (eProsima/Fast-DDS#6206): it is noise at warn level.
 bool is_spurious_warning(const Log::Entry& entry) {
-    return entry.message.find("Buffer is being invalidated, segment_size may be insufficient") !=
-           std::string::npos;
+    return entry.message.find("Buffer is being invalidated, segment_size may be insufficient") != std::string::npos;
 }
 
 class SpdlogConsumer : public eprosima::fastdds::dds::LogConsumer {
@@ -28,15 +27,9 @@ public:
             return;
         }
         switch (entry.kind) {
-            case Log::Kind::Error:
-                spdlog::error("fastdds [{}] {}", category, entry.message);
-                break;
-            case Log::Kind::Warning:
-                spdlog::warn("fastdds [{}] {}", category, entry.message);
-                break;
-            case Log::Kind::Info:
-                spdlog::debug("fastdds [{}] {}", category, entry.message);
-                break;
+            case Log::Kind::Error: spdlog::error("fastdds [{}] {}", category, entry.message); break;
+            case Log::Kind::Warning: spdlog::warn("fastdds [{}] {}", category, entry.message); break;
+            case Log::Kind::Info: spdlog::debug("fastdds [{}] {}", category, entry.message); break;
         }
     }
 };

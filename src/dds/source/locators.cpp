@@ -12,16 +12,11 @@ using eprosima::fastrtps::rtps::Locator_t;
 
 std::string locator_text(const Locator_t& locator) {
     switch (locator.kind) {
-        case LOCATOR_KIND_UDPv4:
-            return fmt::format("UDPv4:{}:{}", IPLocator::toIPv4string(locator), locator.port);
-        case LOCATOR_KIND_UDPv6:
-            return fmt::format("UDPv6:{}:{}", IPLocator::toIPv6string(locator), locator.port);
-        case LOCATOR_KIND_TCPv4:
-            return fmt::format("TCPv4:{}:{}", IPLocator::toIPv4string(locator), locator.port);
-        case LOCATOR_KIND_SHM:
-            return fmt::format("SHM:{}", locator.port);
-        default:
-            return fmt::format("kind {}:{}", locator.kind, locator.port);
+        case LOCATOR_KIND_UDPv4: return fmt::format("UDPv4:{}:{}", IPLocator::toIPv4string(locator), locator.port);
+        case LOCATOR_KIND_UDPv6: return fmt::format("UDPv6:{}:{}", IPLocator::toIPv6string(locator), locator.port);
+        case LOCATOR_KIND_TCPv4: return fmt::format("TCPv4:{}:{}", IPLocator::toIPv4string(locator), locator.port);
+        case LOCATOR_KIND_SHM: return fmt::format("SHM:{}", locator.port);
+        default: return fmt::format("kind {}:{}", locator.kind, locator.port);
     }
 }
 
@@ -32,8 +27,7 @@ bool stays_on_host(const Locator_t& locator) {
     return locator.kind == LOCATOR_KIND_UDPv4 && IPLocator::toIPv4string(locator) == "127.0.0.1";
 }
 
-void add_list(LocatorReport& report, const eprosima::fastrtps::rtps::RemoteLocatorList& list,
-              const char* what) {
+void add_list(LocatorReport& report, const eprosima::fastrtps::rtps::RemoteLocatorList& list, const char* what) {
     for (const auto& locator : list.unicast) {
         const std::string text = fmt::format("{} ({} unicast)", locator_text(locator), what);
         if (!stays_on_host(locator)) {
@@ -58,9 +52,8 @@ LocatorReport describe_locators(const eprosima::fastrtps::rtps::RemoteLocatorLis
     return report;
 }
 
-void LocatorObserver::on_participant_discovery(
-    eprosima::fastdds::dds::DomainParticipant*,
-    eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+void LocatorObserver::on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                               eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
     if (info.status != Status::DISCOVERED_PARTICIPANT) {
         return;
@@ -75,8 +68,7 @@ void LocatorObserver::on_publisher_discovery(eprosima::fastdds::dds::DomainParti
     if (info.status != Status::DISCOVERED_WRITER) {
         return;
     }
-    record({"writer " + info.info.topicName().to_string(),
-            describe_locators({}, info.info.remote_locators())});
+    record({"writer " + info.info.topicName().to_string(), describe_locators({}, info.info.remote_locators())});
 }
 
 void LocatorObserver::on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
@@ -85,8 +77,7 @@ void LocatorObserver::on_subscriber_discovery(eprosima::fastdds::dds::DomainPart
     if (info.status != Status::DISCOVERED_READER) {
         return;
     }
-    record({"reader " + info.info.topicName().to_string(),
-            describe_locators({}, info.info.remote_locators())});
+    record({"reader " + info.info.topicName().to_string(), describe_locators({}, info.info.remote_locators())});
 }
 
 void LocatorObserver::record(DiscoveredEntity entity) {

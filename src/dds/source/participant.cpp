@@ -1,9 +1,9 @@
 #include "armada/dds/participant.hpp"
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
 #include "armada/dds/profiles.hpp"
 #include "armada/dds/security.hpp"
@@ -33,8 +33,7 @@ const char* return_code_name(const ReturnCode_t& rc) {
     }
 }
 
-std::string profile_or_default(const std::string& profile, std::string_view default_stem,
-                               std::string_view role) {
+std::string profile_or_default(const std::string& profile, std::string_view default_stem, std::string_view role) {
     return profile.empty() ? fmt::format("{}.{}", default_stem, role) : profile;
 }
 
@@ -49,13 +48,11 @@ Result<void> check_return(ReturnCode_t rc, std::string_view what, std::string_vi
     return Error{fmt::format("{} on topic {} failed: {}", what, topic, return_code_name(rc))};
 }
 
-void WriterListener::on_publication_matched(fdds::DataWriter*,
-                                            const fdds::PublicationMatchedStatus& s) {
+void WriterListener::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) {
     status.update([&](EndpointCounters& c) { c.matched = s.current_count; });
 }
 
-void WriterListener::on_offered_deadline_missed(fdds::DataWriter*,
-                                                const fdds::OfferedDeadlineMissedStatus& s) {
+void WriterListener::on_offered_deadline_missed(fdds::DataWriter*, const fdds::OfferedDeadlineMissedStatus& s) {
     status.update([&](EndpointCounters& c) { c.deadline_missed = static_cast<std::uint64_t>(s.total_count); });
 }
 
@@ -63,21 +60,18 @@ void WriterListener::on_liveliness_lost(fdds::DataWriter*, const fdds::Livelines
     status.update([&](EndpointCounters& c) { c.liveliness_events = static_cast<std::uint64_t>(s.total_count); });
 }
 
-void ReaderListenerBase::on_subscription_matched(fdds::DataReader*,
-                                                 const fdds::SubscriptionMatchedStatus& s) {
+void ReaderListenerBase::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) {
     status.update([&](EndpointCounters& c) { c.matched = s.current_count; });
 }
 
-void ReaderListenerBase::on_requested_deadline_missed(
-    fdds::DataReader*, const fdds::RequestedDeadlineMissedStatus& s) {
+void ReaderListenerBase::on_requested_deadline_missed(fdds::DataReader*, const fdds::RequestedDeadlineMissedStatus& s) {
     status.update([&](EndpointCounters& c) { c.deadline_missed = static_cast<std::uint64_t>(s.total_count); });
     if (on_deadline) {
         on_deadline(s);
     }
 }
 
-void ReaderListenerBase::on_liveliness_changed(fdds::DataReader*,
-                                               const fdds::LivelinessChangedStatus& s) {
+void ReaderListenerBase::on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) {
     status.update([&](EndpointCounters& c) {
         ++c.liveliness_events;
         c.alive_writers = s.alive_count;
@@ -91,8 +85,7 @@ void ReaderListenerBase::on_sample_lost(fdds::DataReader*, const fdds::SampleLos
     status.update([&](EndpointCounters& c) { c.samples_lost = static_cast<std::uint64_t>(s.total_count); });
 }
 
-void ReaderListenerBase::on_sample_rejected(fdds::DataReader*,
-                                            const fdds::SampleRejectedStatus& s) {
+void ReaderListenerBase::on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& s) {
     status.update([&](EndpointCounters& c) { c.samples_rejected = static_cast<std::uint64_t>(s.total_count); });
 }
 
@@ -122,10 +115,9 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
     }
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     fdds::DomainParticipantQos qos;
-    if (factory->get_participant_qos_from_profile(choice->participant_profile, qos) !=
-        ReturnCode_t::RETCODE_OK) {
-        return Error{fmt::format("participant profile '{}' not found in {}",
-                                 choice->participant_profile, choice->xml_file.string())};
+    if (factory->get_participant_qos_from_profile(choice->participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
+        return Error{fmt::format("participant profile '{}' not found in {}", choice->participant_profile,
+                                 choice->xml_file.string())};
     }
     qos.name(options.name);
     const std::string identity = identity_from_environment();
@@ -138,15 +130,14 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
     std::shared_ptr<Participant> self(new Participant());
     self->domain_id_ = options.domain_id;
     self->name_ = options.name;
-    self->participant_ = factory->create_participant(
-        static_cast<fdds::DomainId_t>(options.domain_id), qos, options.listener,
-        options.listener ? fdds::StatusMask::none() : fdds::StatusMask::all());
+    self->participant_ =
+        factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos, options.listener,
+                                    options.listener ? fdds::StatusMask::none() : fdds::StatusMask::all());
     if (self->participant_ == nullptr) {
-        return Error{fmt::format(
-            "cannot create DDS participant '{}' on domain {} with profile '{}' ({}): Fast DDS "
-            "refused it (see its log above; often a transport that cannot bind)",
-            options.name, options.domain_id, choice->participant_profile,
-            choice->xml_file.string())};
+        return Error{
+            fmt::format("cannot create DDS participant '{}' on domain {} with profile '{}' ({}): Fast DDS "
+                        "refused it (see its log above; often a transport that cannot bind)",
+                        options.name, options.domain_id, choice->participant_profile, choice->xml_file.string())};
     }
     self->publisher_ = self->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     if (self->publisher_ == nullptr) {
@@ -156,8 +147,8 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
     if (self->subscriber_ == nullptr) {
         return Error{fmt::format("cannot create the subscriber of participant '{}'", options.name)};
     }
-    spdlog::debug("DDS participant '{}' on domain {} with profile {}", options.name,
-                  options.domain_id, choice->participant_profile);
+    spdlog::debug("DDS participant '{}' on domain {} with profile {}", options.name, options.domain_id,
+                  choice->participant_profile);
     return self;
 }
 
@@ -169,8 +160,8 @@ Participant::~Participant() {
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
-Result<fdds::Topic*> Participant::find_or_create_topic(
-    const std::string& name, const std::function<fdds::TopicDataType*()>& make_type) {
+Result<fdds::Topic*> Participant::find_or_create_topic(const std::string& name,
+                                                       const std::function<fdds::TopicDataType*()>& make_type) {
     std::lock_guard lock(mutex_);
     if (auto found = topics_.find(name); found != topics_.end()) {
         return found->second;
@@ -199,14 +190,15 @@ Result<fdds::DataWriterQos> Participant::writer_profile_qos(std::string_view top
     return qos;
 }
 
-Result<std::unique_ptr<detail::WriterHandle>> Participant::create_writer_handle(
-    fdds::Topic* topic, std::string_view default_profile, const WriterOptions& options) {
+Result<std::unique_ptr<detail::WriterHandle>> Participant::create_writer_handle(fdds::Topic* topic,
+                                                                                std::string_view default_profile,
+                                                                                const WriterOptions& options) {
     const std::string profile = profile_or_default(options.profile, default_profile, "writer");
     std::lock_guard lock(mutex_);
     fdds::DataWriterQos qos;
     if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
-        return Error{fmt::format("no data_writer profile '{}' for topic {} (config/qos.xml)",
-                                 profile, topic->get_name())};
+        return Error{
+            fmt::format("no data_writer profile '{}' for topic {} (config/qos.xml)", profile, topic->get_name())};
     }
     if (options.adjust_qos) {
         options.adjust_qos(qos);
@@ -215,27 +207,25 @@ Result<std::unique_ptr<detail::WriterHandle>> Participant::create_writer_handle(
     handle->participant = shared_from_this();
     handle->listener = std::make_unique<detail::WriterListener>();
     handle->topic = topic->get_name();
-    handle->writer = publisher_->create_datawriter(topic, qos, handle->listener.get(),
-                                                   fdds::StatusMask::all());
+    handle->writer = publisher_->create_datawriter(topic, qos, handle->listener.get(), fdds::StatusMask::all());
     if (handle->writer == nullptr) {
-        return Error{fmt::format(
-            "cannot create the writer of topic {} with profile '{}' (inconsistent QoS, or not "
-            "permitted by DDS Security)",
-            topic->get_name(), profile)};
+        return Error{
+            fmt::format("cannot create the writer of topic {} with profile '{}' (inconsistent QoS, or not "
+                        "permitted by DDS Security)",
+                        topic->get_name(), profile)};
     }
     return handle;
 }
 
 Result<std::unique_ptr<detail::ReaderHandle>> Participant::create_reader_handle(
     fdds::Topic* topic, std::string_view default_profile, const std::string& profile_name,
-    const std::function<void(fdds::DataReaderQos&)>& adjust_qos,
-    std::unique_ptr<detail::ReaderListenerBase> listener) {
+    const std::function<void(fdds::DataReaderQos&)>& adjust_qos, std::unique_ptr<detail::ReaderListenerBase> listener) {
     const std::string profile = profile_or_default(profile_name, default_profile, "reader");
     std::lock_guard lock(mutex_);
     fdds::DataReaderQos qos;
     if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
-        return Error{fmt::format("no data_reader profile '{}' for topic {} (config/qos.xml)",
-                                 profile, topic->get_name())};
+        return Error{
+            fmt::format("no data_reader profile '{}' for topic {} (config/qos.xml)", profile, topic->get_name())};
     }
     if (adjust_qos) {
         adjust_qos(qos);
@@ -244,13 +234,12 @@ Result<std::unique_ptr<detail::ReaderHandle>> Participant::create_reader_handle(
     handle->participant = shared_from_this();
     handle->listener = std::move(listener);
     handle->topic = topic->get_name();
-    handle->reader = subscriber_->create_datareader(topic, qos, handle->listener.get(),
-                                                    fdds::StatusMask::all());
+    handle->reader = subscriber_->create_datareader(topic, qos, handle->listener.get(), fdds::StatusMask::all());
     if (handle->reader == nullptr) {
-        return Error{fmt::format(
-            "cannot create the reader of topic {} with profile '{}' (inconsistent QoS, or not "
-            "permitted by DDS Security)",
-            topic->get_name(), profile)};
+        return Error{
+            fmt::format("cannot create the reader of topic {} with profile '{}' (inconsistent QoS, or not "
+                        "permitted by DDS Security)",
+                        topic->get_name(), profile)};
     }
     return handle;
 }

@@ -1,16 +1,16 @@
 #include "armada/dds/profiles.hpp"
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
+#include <unistd.h>
 #include <array>
 #include <cstdlib>
 #include <mutex>
 #include <set>
 #include <system_error>
-#include <unistd.h>
 
 #include "fastdds_log_bridge.hpp"
 
@@ -54,13 +54,12 @@ Result<void> load_file_once(const fs::path& file) {
     if (!fs::is_regular_file(file)) {
         return Error{fmt::format("Fast DDS profile file {} does not exist", file.string())};
     }
-    const ReturnCode_t rc = DomainParticipantFactory::get_instance()->load_XML_profiles_file(
-        file.string());
+    const ReturnCode_t rc = DomainParticipantFactory::get_instance()->load_XML_profiles_file(file.string());
     if (rc != ReturnCode_t::RETCODE_OK) {
-        return Error{fmt::format(
-            "Fast DDS rejected the profile file {} (XML syntax or an unknown element; "
-            "the Fast DDS log above names it)",
-            file.string())};
+        return Error{
+            fmt::format("Fast DDS rejected the profile file {} (XML syntax or an unknown element; "
+                        "the Fast DDS log above names it)",
+                        file.string())};
     }
     loaded_files.insert(file);
     return success();
@@ -89,10 +88,10 @@ Result<ProfileChoice> resolve_profile(const std::string& profile) {
     if (profile.ends_with(".xml")) {
         return ProfileChoice{fs::absolute(profile), custom_participant_profile};
     }
-    return Error{fmt::format(
-        "unknown DDS profile '{}' (expected loopback, loopback-udp, lan, discovery-client or a path to an "
-        "XML file)",
-        profile)};
+    return Error{
+        fmt::format("unknown DDS profile '{}' (expected loopback, loopback-udp, lan, discovery-client or a path to an "
+                    "XML file)",
+                    profile)};
 }
 
 Result<void> load_profiles(const ProfileChoice& choice) {
@@ -101,13 +100,11 @@ Result<void> load_profiles(const ProfileChoice& choice) {
         install_fastdds_log_bridge();
         // 0: keep a value the operator set on purpose.
         setenv("SKIP_DEFAULT_XML_FILE", "1", 0);
-        if (DomainParticipantFactory::get_instance()->load_profiles() !=
-            ReturnCode_t::RETCODE_OK) {
+        if (DomainParticipantFactory::get_instance()->load_profiles() != ReturnCode_t::RETCODE_OK) {
             const char* env_file = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
-            return Error{fmt::format("Fast DDS could not load its default profiles{}",
-                                     env_file ? fmt::format(" (FASTRTPS_DEFAULT_PROFILES_FILE={})",
-                                                            env_file)
-                                              : std::string())};
+            return Error{
+                fmt::format("Fast DDS could not load its default profiles{}",
+                            env_file ? fmt::format(" (FASTRTPS_DEFAULT_PROFILES_FILE={})", env_file) : std::string())};
         }
         fastdds_defaults_loaded = true;
     }
@@ -118,10 +115,10 @@ Result<void> load_profiles(const ProfileChoice& choice) {
         return transport;
     }
     eprosima::fastdds::dds::DomainParticipantQos qos;
-    if (DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(
-            choice.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
-        return Error{fmt::format("profile file {} defines no participant profile '{}'",
-                                 choice.xml_file.string(), choice.participant_profile)};
+    if (DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(choice.participant_profile, qos) !=
+        ReturnCode_t::RETCODE_OK) {
+        return Error{fmt::format("profile file {} defines no participant profile '{}'", choice.xml_file.string(),
+                                 choice.participant_profile)};
     }
     return success();
 }

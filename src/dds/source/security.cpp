@@ -57,8 +57,9 @@ Result<void> apply_security(const std::string& identity, eprosima::fastdds::dds:
     const fs::path permissions_file = dir / "permissions.p7s";
     for (const auto& file : {certificate_file, key_file, ca_file, governance_file, permissions_file}) {
         if (!fs::exists(file)) {
-            return Error{fmt::format("ARMADA_DDS_IDENTITY={}: {} is missing (deploy/security/make-credentials.sh makes it)",
-                                     identity, file.string())};
+            return Error{
+                fmt::format("ARMADA_DDS_IDENTITY={}: {} is missing (deploy/security/make-credentials.sh makes it)",
+                            identity, file.string())};
         }
     }
     auto certificate = read_certificate(certificate_file);

@@ -26,13 +26,11 @@ struct TopicProbe {
 }  // namespace
 
 bool SelfCheckReport::all_received() const {
-    return !topics.empty() && std::all_of(topics.begin(), topics.end(), [](const TopicCheck& t) {
-        return t.received && t.intact;
-    });
+    return !topics.empty() &&
+           std::all_of(topics.begin(), topics.end(), [](const TopicCheck& t) { return t.received && t.intact; });
 }
 
-Result<void> run_self_check_publisher(const ParticipantOptions& options,
-                                      std::chrono::milliseconds duration,
+Result<void> run_self_check_publisher(const ParticipantOptions& options, std::chrono::milliseconds duration,
                                       std::chrono::milliseconds period) {
     auto participant = Participant::create(options);
     if (!participant) {
@@ -95,8 +93,8 @@ Result<SelfCheckReport> run_self_check_subscriber(const ParticipantOptions& opti
         probes.push_back(probe);
         ++pending;
         ReaderOptions<T> reader_options;
-        reader_options.on_sample = [probe, &pending, &done, &done_mutex](
-                                       const T& sample, const fdds::SampleInfo& info) {
+        reader_options.on_sample = [probe, &pending, &done, &done_mutex](const T& sample,
+                                                                         const fdds::SampleInfo& info) {
             if (!info.valid_data) {
                 return;
             }
@@ -143,8 +141,8 @@ Result<SelfCheckReport> run_self_check_subscriber(const ParticipantOptions& opti
     }
     for (auto& entity : peers.entities()) {
         if (entity.name.rfind("participant ", 0) == 0) {
-            report.peers.push_back({entity.name.substr(12), std::move(entity.report.locators),
-                                    std::move(entity.report.violations)});
+            report.peers.push_back(
+                {entity.name.substr(12), std::move(entity.report.locators), std::move(entity.report.violations)});
         }
     }
     return report;

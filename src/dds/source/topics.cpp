@@ -12,8 +12,8 @@ const std::vector<TopicInfo>& topic_catalogue() {
         std::vector<TopicInfo> topics;
         for_each_topic_type([&topics]<class T>() {
             typename TopicTraits<T>::PubSubType type;
-            topics.push_back({std::string(TopicTraits<T>::name), type.getName(),
-                              std::string(TopicTraits<T>::profile), type.m_typeSize});
+            topics.push_back({std::string(TopicTraits<T>::name), type.getName(), std::string(TopicTraits<T>::profile),
+                              type.m_typeSize});
         });
         return topics;
     }();

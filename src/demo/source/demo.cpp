@@ -16,8 +16,8 @@
 #include "armada/common/clock.hpp"
 #include "armada/common/process.hpp"
 #include "armada/dds/participant.hpp"
-#include "armada/export/writers.hpp"
-#include "armada/float/expert_library.hpp"
+#include "armada/exporter/writers.hpp"
+#include "armada/float_core/expert_library.hpp"
 #include "armada/policy/policy_cache.hpp"
 #include "armada/recording/recording.hpp"
 #include "armada/sim/episodes.hpp"
@@ -123,17 +123,22 @@ public:
                            "operator");
         for (const auto& [id, r] : robots_) {
             const std::string index = r.index ? fmt::format("{:.4f}", r.index->index()) : "-";
-            const std::string threshold = r.index && r.index->has_threshold() ? fmt::format("{:.4f}", r.index->threshold()) : "-";
-            out += fmt::format("{:<14} {:<12} {:>7} {:>5}  {:>8} {:>8}  {}\n", id, r.state ? mode_name(r.state->mode()) : "-",
-                               r.state ? r.state->episode().episode() : 0, r.state ? r.state->step() : 0, index, threshold,
+            const std::string threshold =
+                r.index && r.index->has_threshold() ? fmt::format("{:.4f}", r.index->threshold()) : "-";
+            out += fmt::format("{:<14} {:<12} {:>7} {:>5}  {:>8} {:>8}  {}\n", id,
+                               r.state ? mode_name(r.state->mode()) : "-", r.state ? r.state->episode().episode() : 0,
+                               r.state ? r.state->step() : 0, index, threshold,
                                r.state ? r.state->operator_id().to_string() : "");
         }
         if (dispatch_) {
-            out += fmt::format("queue: {} waiting, {} active, {} served; wait p50 {:.0f} ms\n", dispatch_->queue_length(),
-                               dispatch_->active(), dispatch_->served(), dispatch_->wait_p50_ms());
+            out +=
+                fmt::format("queue: {} waiting, {} active, {} served; wait p50 {:.0f} ms\n", dispatch_->queue_length(),
+                            dispatch_->active(), dispatch_->served(), dispatch_->wait_p50_ms());
         }
         for (const auto& [id, o] : operators_) {
-            const char* state = o.state() == msg::OPERATOR_IDLE ? "idle" : o.state() == msg::OPERATOR_BUSY ? "busy" : "away";
+            const char* state = o.state() == msg::OPERATOR_IDLE   ? "idle"
+                                : o.state() == msg::OPERATOR_BUSY ? "busy"
+                                                                  : "away";
             out += fmt::format("operator {}: {}{}\n", id, state,
                                o.state() == msg::OPERATOR_BUSY ? " with " + o.robot_id().to_string() : "");
         }
@@ -156,7 +161,9 @@ private:
     std::map<std::string, msg::OperatorStatus> operators_;
 };
 
-nlohmann::json optional(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+nlohmann::json optional(const std::optional<double>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
 
 // One kind of label over every task and round: per (task, round) the group
 // of the detector that raised the alerts (FLOAT, else a supervisor's).
@@ -232,7 +239,8 @@ nlohmann::json fleet_summary(const analysis::Analysis& a) {
 
 }  // namespace
 
-Result<bool> seed_calibration(const std::vector<std::string>& calibrate, const std::string& rollouts, const std::string& log) {
+Result<bool> seed_calibration(const std::vector<std::string>& calibrate, const std::string& rollouts,
+                              const std::string& log) {
     auto records = sim::read_episodes(rollouts);
     if (!records) return records.error();
     if (std::none_of(records->begin(), records->end(), [](const auto& r) { return r.success; })) return false;
@@ -265,12 +273,13 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
                 request.demonstrations = o.policy_demonstrations;
                 request.training.epochs = o.policy_epochs;
                 request.training.progress = [&](int done, int total, double loss) {
-                    view << fmt::format("preparing {}: training the policy, epoch {}/{} (loss {:.3f})\n", task, done, total, loss)
+                    view << fmt::format("preparing {}: training the policy, epoch {}/{} (loss {:.3f})\n", task, done,
+                                        total, loss)
                          << std::flush;
                 };
                 request.cache_dir = o.cache_dir;
-                view << fmt::format("preparing {}: the learned policy ({} demonstrations; trained once, then cached)\n", task,
-                                    o.policy_demonstrations)
+                view << fmt::format("preparing {}: the learned policy ({} demonstrations; trained once, then cached)\n",
+                                    task, o.policy_demonstrations)
                      << std::flush;
                 auto cached = policy::scripted_task_policy(request);
                 if (!cached) return Error{fmt::format("{}: the learned policy: {}", task, cached.error().message)};
@@ -278,10 +287,12 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
             } else if (o.policy != "nearest_neighbour") {
                 return Error{fmt::format("policy: unknown policy '{}' (learned or nearest_neighbour)", o.policy)};
             }
-            std::vector<std::string> demos{"sim", "demos", "--task", task, "--count", "30", "--seed", "1", "--output", t + "/demos"};
+            std::vector<std::string> demos{"sim", "demos",  "--task", task,       "--count",
+                                           "30",  "--seed", "1",      "--output", t + "/demos"};
             // The demonstrations cap the rollouts at the library's length.
-            std::vector<std::string> rollouts{"sim",    "rollouts", "--task", task,          "--count",  "40",
-                                              "--seed", "5000",     "--demos", t + "/demos", "--output", t + "/calibration"};
+            std::vector<std::string> rollouts{"sim",     "rollouts",   "--task",   task,
+                                              "--count", "40",         "--seed",   "5000",
+                                              "--demos", t + "/demos", "--output", t + "/calibration"};
             if (!policy_file.empty()) {
                 // The library in the policy's latent; the policy runs the calibration rollouts.
                 demos.insert(demos.end(), {"--policy", policy_file});
@@ -291,14 +302,15 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
             for (const auto& step : {demos, rollouts}) {
                 if (auto done = run_self(step, setup_log); !done) return done.error();
             }
-            auto calibrated = seed_calibration({"sim", "calibrate", "--demos", t + "/demos", "--rollouts", t + "/calibration",
-                                                "--state-file", state_file},
+            auto calibrated = seed_calibration({"sim", "calibrate", "--demos", t + "/demos", "--rollouts",
+                                                t + "/calibration", "--state-file", state_file},
                                                t + "/calibration", setup_log);
             if (!calibrated) return calibrated.error();
             if (!*calibrated) {
-                view << fmt::format("preparing {}: no calibration rollout succeeded; FLOAT calibrates on the fleet's first "
-                                    "successes\n",
-                                    task)
+                view << fmt::format(
+                            "preparing {}: no calibration rollout succeeded; FLOAT calibrates on the fleet's first "
+                            "successes\n",
+                            task)
                      << std::flush;
             }
             tasks[task] = {t + "/demos", t + "/demos/experts", policy_file};
@@ -307,11 +319,13 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
         auto library = float_core::ExpertLibrary::load(tasks[task].experts);
         if (!library) return library.error();
         max_steps[task] = library->max_length();
-        libraries += fmt::format("  - {{task: {}, policy_version: {}, path: {}}}\n", task, o.policy_version, tasks[task].experts);
+        libraries += fmt::format("  - {{task: {}, policy_version: {}, path: {}}}\n", task, o.policy_version,
+                                 tasks[task].experts);
     }
     const bool detector = o.supervision == Supervision::detector;
     const std::string dds_yaml = fmt::format("dds: {{domain_id: {}, profile: {}}}\n", o.domain, o.profile);
-    std::ofstream(out / "float.yaml") << dds_yaml << "calibration: {state_file: " << state_file << "}\nlibraries:\n" << libraries;
+    std::ofstream(out / "float.yaml") << dds_yaml << "calibration: {state_file: " << state_file << "}\nlibraries:\n"
+                                      << libraries;
     std::ofstream(out / "dispatch.yaml") << dds_yaml;
 
     std::vector<Child> services, robots;
@@ -330,21 +344,23 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
     std::vector<std::pair<std::string, std::vector<std::string>>> service_commands{
         {"record", record}, {"dispatch", {"dispatch", "--config", (out / "dispatch.yaml").string()}}};
     if (detector) {
-        service_commands.emplace_back("float", std::vector<std::string>{"float", "serve", "--config", (out / "float.yaml").string()});
+        service_commands.emplace_back(
+            "float", std::vector<std::string>{"float", "serve", "--config", (out / "float.yaml").string()});
     } else {
         std::vector<std::string> supervise{"sim", "supervise"};
         supervise.insert(supervise.end(), dds.begin(), dds.end());
         service_commands.emplace_back("supervisor", supervise);
     }
     const std::string judgement_error = fmt::format("{}", o.judgement_error);
-    std::vector<std::string> review{"sim", "review", "--judgement-error", judgement_error, "--seed", std::to_string(o.seed)};
+    std::vector<std::string> review{"sim",           "review", "--judgement-error",
+                                    judgement_error, "--seed", std::to_string(o.seed)};
     review.insert(review.end(), dds.begin(), dds.end());
     service_commands.emplace_back("reviewer", review);
     for (int k = 1; k <= o.operators; ++k) {
         std::vector<std::string> args{"operator", "--id", fmt::format("op{}", k)};
         if (!(o.gui_operator && k == 1)) {
-            args.insert(args.end(), {"--headless", "--simulated", "--judgement-error", judgement_error, "--judgement-seed",
-                                     std::to_string(o.seed + static_cast<std::uint32_t>(k))});
+            args.insert(args.end(), {"--headless", "--simulated", "--judgement-error", judgement_error,
+                                     "--judgement-seed", std::to_string(o.seed + static_cast<std::uint32_t>(k))});
         }
         args.insert(args.end(), dds.begin(), dds.end());
         service_commands.emplace_back(fmt::format("op{}", k), args);
@@ -383,7 +399,9 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
         for (auto& r : robots) all_done = exited(r) && all_done;
         if (all_done || (o.duration_s > 0 && elapsed >= o.duration_s)) break;
         for (auto& s : services) {
-            if (exited(s)) return fail(Error{fmt::format("{} stopped unexpectedly; see {}/logs/{}.log", s.name, o.output, s.name)});
+            if (exited(s))
+                return fail(
+                    Error{fmt::format("{} stopped unexpectedly; see {}/logs/{}.log", s.name, o.output, s.name)});
         }
         if (o.live_view) {
             view << "\033[H\033[2J" << watch.render(elapsed) << std::flush;
@@ -417,7 +435,8 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
     if (stored && !stored->episodes.empty()) {
         exporter::ExportOptions options;
         options.overwrite = true;
-        if (auto written = exporter::write_replay_buffer((out / "dataset.zarr").string(), stored->episodes, options); written) {
+        if (auto written = exporter::write_replay_buffer((out / "dataset.zarr").string(), stored->episodes, options);
+            written) {
             dataset = (out / "dataset.zarr").string();
             summary["dataset_rows"] = written->rows;
         } else {

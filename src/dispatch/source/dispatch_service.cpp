@@ -27,7 +27,9 @@ namespace {
 constexpr auto loop_period = std::chrono::milliseconds(50);
 constexpr std::int64_t status_period_ns = 1'000'000'000;
 
-std::int64_t seconds_to_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
+std::int64_t seconds_to_ns(double s) {
+    return static_cast<std::int64_t>(s * 1e9);
+}
 
 }  // namespace
 
@@ -105,9 +107,8 @@ private:
 };
 
 Result<void> DispatchService::Impl::start() {
-    auto participant = dds::Participant::create(
-        {config_.common.dds.domain_id, config_.common.dds.profile,
-         fmt::format("armada dispatch {}", config_.dispatcher_id), nullptr});
+    auto participant = dds::Participant::create({config_.common.dds.domain_id, config_.common.dds.profile,
+                                                 fmt::format("armada dispatch {}", config_.dispatcher_id), nullptr});
     if (!participant) {
         return participant.error();
     }
@@ -141,8 +142,7 @@ Result<void> DispatchService::Impl::start() {
             std::lock_guard lock(keys_mutex_);
             if (info.valid_data) {
                 request_robots_[info.instance_handle] = r.robot_id().to_string();
-            } else if (auto found = request_robots_.find(info.instance_handle);
-                       found != request_robots_.end()) {
+            } else if (auto found = request_robots_.find(info.instance_handle); found != request_robots_.end()) {
                 robot = found->second;
             }
         }
@@ -179,8 +179,7 @@ Result<void> DispatchService::Impl::start() {
         std::set<std::string> lost;
         {
             std::lock_guard lock(keys_mutex_);
-            if (auto found = operator_writers_.find(s.last_publication_handle);
-                found != operator_writers_.end()) {
+            if (auto found = operator_writers_.find(s.last_publication_handle); found != operator_writers_.end()) {
                 lost = found->second;
             }
         }
@@ -232,15 +231,15 @@ Result<void> DispatchService::Impl::start() {
         heartbeat_reader_.emplace(std::move(heartbeat_reader).value());
     }
     thread_ = std::thread([this] { loop(); });
-    spdlog::info("dispatcher '{}' on domain {} ({}): policy {}, {}; collecting the durable state "
-                 "for {} s",
-                 config_.dispatcher_id, config_.common.dds.domain_id, config_.common.dds.profile,
-                 config::name_of(config::dispatch_policies, config_.policy),
-                 config_.standby_for.empty()
-                     ? fmt::format("primary (ownership strength {})", config_.ownership_strength)
-                     : fmt::format("hot standby for '{}' (ownership strength {})",
-                                   config_.standby_for, config_.ownership_strength),
-                 config_.recovery_window_s);
+    spdlog::info(
+        "dispatcher '{}' on domain {} ({}): policy {}, {}; collecting the durable state "
+        "for {} s",
+        config_.dispatcher_id, config_.common.dds.domain_id, config_.common.dds.profile,
+        config::name_of(config::dispatch_policies, config_.policy),
+        config_.standby_for.empty() ? fmt::format("primary (ownership strength {})", config_.ownership_strength)
+                                    : fmt::format("hot standby for '{}' (ownership strength {})", config_.standby_for,
+                                                  config_.ownership_strength),
+        config_.recovery_window_s);
     return success();
 }
 
@@ -254,8 +253,7 @@ void DispatchService::Impl::update_role(std::int64_t now) {
     }
     if (decide != dispatcher_.deciding()) {
         spdlog::info("dispatcher '{}' {}", config_.dispatcher_id,
-                     decide ? (config_.standby_for.empty() ? "deciding"
-                                                           : "taking over: the primary is gone")
+                     decide ? (config_.standby_for.empty() ? "deciding" : "taking over: the primary is gone")
                             : "standing by: the primary is back");
         dispatcher_.set_deciding(decide, now);
     }
@@ -298,14 +296,13 @@ void DispatchService::Impl::loop() {
             (void)status_writer_->write(status);
             publish_heartbeat(msg::SERVICE_RUNNING);
             if (++status_count_ % 10 == 0) {
-                spdlog::info("queue {}, offered {}, active {}; operators idle {} busy {} offline {} "
-                             "(occupancy {:.0f} %); served {}, reassigned {}, rejected {}; wait "
-                             "p50 {:.1f} ms p99 {:.1f} ms",
-                             status.queue_length(), status.offered(), status.active(),
-                             status.operators_idle(), status.operators_busy(),
-                             status.operators_offline(), status.occupancy() * 100.0F,
-                             status.served(), status.reassignments(), status.rejected_requests(),
-                             status.wait_p50_ms(), status.wait_p99_ms());
+                spdlog::info(
+                    "queue {}, offered {}, active {}; operators idle {} busy {} offline {} "
+                    "(occupancy {:.0f} %); served {}, reassigned {}, rejected {}; wait "
+                    "p50 {:.1f} ms p99 {:.1f} ms",
+                    status.queue_length(), status.offered(), status.active(), status.operators_idle(),
+                    status.operators_busy(), status.operators_offline(), status.occupancy() * 100.0F, status.served(),
+                    status.reassignments(), status.rejected_requests(), status.wait_p50_ms(), status.wait_p99_ms());
             }
         }
     }
@@ -351,8 +348,14 @@ Result<std::unique_ptr<DispatchService>> DispatchService::start(const config::Di
 }
 
 DispatchService::DispatchService(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-DispatchService::~DispatchService() { stop(); }
-void DispatchService::stop() { impl_->stop(); }
-msg::DispatchStatus DispatchService::status() const { return impl_->status(); }
+DispatchService::~DispatchService() {
+    stop();
+}
+void DispatchService::stop() {
+    impl_->stop();
+}
+msg::DispatchStatus DispatchService::status() const {
+    return impl_->status();
+}
 
 }  // namespace armada::dispatch

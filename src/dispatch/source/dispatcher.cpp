@@ -38,9 +38,10 @@ bool Dispatcher::admissible(const msg::InterventionRequest& r, std::string& why)
 void Dispatcher::reject(const std::string& robot_id, const std::string& why) {
     ++rejected_;
     if (rejected_logged_.insert(robot_id + "|" + why).second) {
-        spdlog::warn("rejected an intervention request from robot '{}': {}; further such requests "
-                     "are counted (DispatchStatus.rejected_requests), not logged",
-                     robot_id, why);
+        spdlog::warn(
+            "rejected an intervention request from robot '{}': {}; further such requests "
+            "are counted (DispatchStatus.rejected_requests), not logged",
+            robot_id, why);
     }
 }
 
@@ -76,13 +77,12 @@ void Dispatcher::on_request(const msg::InterventionRequest& r, std::int64_t now)
             return;  // the request being served or offered, again
         }
         if (cur->second.assignment.state() == msg::ASSIGNMENT_ACTIVE) {
-            spdlog::warn("robot '{}' asks again ({}) while assignment {} is active: revoking it",
-                         robot, id, cur->second.assignment.assignment_id().to_string());
+            spdlog::warn("robot '{}' asks again ({}) while assignment {} is active: revoking it", robot, id,
+                         cur->second.assignment.assignment_id().to_string());
         }
         revoke(robot, fmt::format("robot '{}' replaced its request with {}", robot, id), now);
     }
-    if (auto waiting = waiting_.find(robot);
-        waiting != waiting_.end() && waiting->second.request.request_id() == id) {
+    if (auto waiting = waiting_.find(robot); waiting != waiting_.end() && waiting->second.request.request_id() == id) {
         return;  // duplicate
     }
     Waiting entry;
@@ -142,8 +142,7 @@ void Dispatcher::on_operator_gone(const std::string& operator_id, std::int64_t n
     operator_unavailable(operator_id, "lost", now);
 }
 
-void Dispatcher::operator_unavailable(const std::string& operator_id, const std::string& why,
-                                      std::int64_t now) {
+void Dispatcher::operator_unavailable(const std::string& operator_id, const std::string& why, std::int64_t now) {
     std::vector<std::string> robots;
     for (const auto& [robot, cur] : current_) {
         if (cur.assignment.operator_id() == operator_id) {
@@ -188,15 +187,13 @@ void Dispatcher::activate(const std::string& robot, std::int64_t now) {
     publish(cur, msg::ASSIGNMENT_ACTIVE, now);
     ++served_count_;
     if (auto w = waiting_.find(robot); w != waiting_.end()) {
-        const auto wait_ms = static_cast<float>(
-            std::max<std::int64_t>(0, now - w->second.request.enqueued_ns()) / 1e6);
+        const auto wait_ms = static_cast<float>(std::max<std::int64_t>(0, now - w->second.request.enqueued_ns()) / 1e6);
         waits_ms_.add(wait_ms);
         waiting_.erase(w);
     }
     remember_served(robot, cur.assignment.request_id().to_string());
-    spdlog::info("assignment {} active: robot '{}' with operator '{}'",
-                 cur.assignment.assignment_id().to_string(), robot,
-                 cur.assignment.operator_id().to_string());
+    spdlog::info("assignment {} active: robot '{}' with operator '{}'", cur.assignment.assignment_id().to_string(),
+                 robot, cur.assignment.operator_id().to_string());
 }
 
 void Dispatcher::release(const std::string& robot, const msg::SessionOutcome& outcome, std::int64_t now) {
@@ -216,8 +213,8 @@ void Dispatcher::revoke(const std::string& robot, const std::string& why, std::i
     }
     publish(cur->second, msg::ASSIGNMENT_REVOKED, now);
     ++reassignments_;
-    spdlog::info("assignment {} for robot '{}' revoked: {}",
-                 cur->second.assignment.assignment_id().to_string(), robot, why);
+    spdlog::info("assignment {} for robot '{}' revoked: {}", cur->second.assignment.assignment_id().to_string(), robot,
+                 why);
     current_.erase(cur);
 }
 
@@ -249,13 +246,11 @@ bool Dispatcher::serves(const OperatorView& op, const std::string& task) const {
 
 bool Dispatcher::idle(const std::string& operator_id) const {
     const auto found = operators_.find(operator_id);
-    if (found == operators_.end() || !found->second.alive ||
-        found->second.status.state() != msg::OPERATOR_IDLE) {
+    if (found == operators_.end() || !found->second.alive || found->second.status.state() != msg::OPERATOR_IDLE) {
         return false;
     }
-    return std::none_of(current_.begin(), current_.end(), [&](const auto& entry) {
-        return entry.second.assignment.operator_id() == operator_id;
-    });
+    return std::none_of(current_.begin(), current_.end(),
+                        [&](const auto& entry) { return entry.second.assignment.operator_id() == operator_id; });
 }
 
 void Dispatcher::offer(Waiting& waiting, const std::string& operator_id, std::int64_t now) {
@@ -367,9 +362,8 @@ std::vector<msg::Assignment> Dispatcher::take_outputs() {
 }
 
 std::size_t Dispatcher::queue_length() const {
-    return static_cast<std::size_t>(std::count_if(waiting_.begin(), waiting_.end(), [&](const auto& e) {
-        return !current_.contains(e.first);
-    }));
+    return static_cast<std::size_t>(
+        std::count_if(waiting_.begin(), waiting_.end(), [&](const auto& e) { return !current_.contains(e.first); }));
 }
 
 msg::DispatchStatus Dispatcher::status(std::int64_t now) const {
@@ -389,8 +383,7 @@ msg::DispatchStatus Dispatcher::status(std::int64_t now) const {
     std::uint32_t busy = 0;
     std::uint32_t offline = 0;
     for (const auto& [id, view] : operators_) {
-        if (!view.alive || view.status.state() == msg::OPERATOR_OFFLINE ||
-            view.status.state() == msg::OPERATOR_AWAY) {
+        if (!view.alive || view.status.state() == msg::OPERATOR_OFFLINE || view.status.state() == msg::OPERATOR_AWAY) {
             ++offline;
         } else if (idle(id)) {
             ++idle_count;

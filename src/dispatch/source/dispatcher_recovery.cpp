@@ -16,8 +16,7 @@ namespace armada::dispatch {
 void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) {
     const std::string robot = s.last_ended().robot_id().to_string();
     const std::string assignment_id = s.last_ended().assignment_id().to_string();
-    if (robot.empty() || assignment_id.empty() || current_.contains(robot) ||
-        released_ids_.contains(assignment_id)) {
+    if (robot.empty() || assignment_id.empty() || current_.contains(robot) || released_ids_.contains(assignment_id)) {
         return;
     }
     const auto robot_ack = acks_.find({robot, robot_party});
@@ -32,8 +31,8 @@ void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) 
     cur.assignment.operator_id(s.operator_id());
     cur.assignment.outcome(s.last_ended().outcome());
     publish(cur, msg::ASSIGNMENT_RELEASED, now);
-    spdlog::info("assignment {} (robot '{}') released by operator '{}' while no dispatcher held it",
-                 assignment_id, robot, s.operator_id().to_string());
+    spdlog::info("assignment {} (robot '{}') released by operator '{}' while no dispatcher held it", assignment_id,
+                 robot, s.operator_id().to_string());
 }
 
 void Dispatcher::on_assignment(const msg::Assignment& a, std::int64_t now) {
@@ -51,8 +50,7 @@ void Dispatcher::on_assignment(const msg::Assignment& a, std::int64_t now) {
             adopted.published_ns = now;
             const auto robot_ack = acks_.find({robot, robot_party});
             const auto operator_ack = acks_.find({robot, operator_party});
-            adopted.robot_ack = robot_ack != acks_.end() &&
-                                robot_ack->second.assignment_id() == a.assignment_id() &&
+            adopted.robot_ack = robot_ack != acks_.end() && robot_ack->second.assignment_id() == a.assignment_id() &&
                                 robot_ack->second.accepted();
             adopted.operator_ack = operator_ack != acks_.end() &&
                                    operator_ack->second.assignment_id() == a.assignment_id() &&
@@ -64,9 +62,7 @@ void Dispatcher::on_assignment(const msg::Assignment& a, std::int64_t now) {
             }
             break;
         }
-        case msg::ASSIGNMENT_RELEASED:
-            remember_served(robot, a.request_id().to_string());
-            [[fallthrough]];
+        case msg::ASSIGNMENT_RELEASED: remember_served(robot, a.request_id().to_string()); [[fallthrough]];
         case msg::ASSIGNMENT_REVOKED:
             if (cur != current_.end() && cur->second.assignment.assignment_id() == a.assignment_id()) {
                 current_.erase(cur);
@@ -92,14 +88,12 @@ void Dispatcher::rebuild(std::int64_t now) {
         const msg::OperatorStatus& s = view.status;
         const std::string assignment_id = s.assignment_id().to_string();
         const std::string robot = s.robot_id().to_string();
-        if (!view.alive || s.state() != msg::OPERATOR_BUSY || assignment_id.empty() ||
-            current_.contains(robot)) {
+        if (!view.alive || s.state() != msg::OPERATOR_BUSY || assignment_id.empty() || current_.contains(robot)) {
             continue;
         }
         const auto accepted = [&](int party, const std::string& sender) {
             const auto found = acks_.find({robot, party});
-            return found != acks_.end() && found->second.accepted() &&
-                   found->second.assignment_id() == assignment_id &&
+            return found != acks_.end() && found->second.accepted() && found->second.assignment_id() == assignment_id &&
                    (sender.empty() || found->second.sender_id() == sender);
         };
         if (!accepted(operator_party, id)) {
@@ -118,8 +112,8 @@ void Dispatcher::rebuild(std::int64_t now) {
             cur.assignment.episode(w->second.request.episode());
         }
         current_[robot] = cur;
-        spdlog::info("recovered assignment {}: robot '{}' with operator '{}' ({})", assignment_id,
-                     robot, id, cur.robot_ack ? "both accepted" : "the robot's answer is due");
+        spdlog::info("recovered assignment {}: robot '{}' with operator '{}' ({})", assignment_id, robot, id,
+                     cur.robot_ack ? "both accepted" : "the robot's answer is due");
         if (!cur.robot_ack) {
             publish(current_.at(robot), msg::ASSIGNMENT_OFFERED, now);
         } else if (waiting_.contains(robot)) {

@@ -35,10 +35,8 @@ public:
     explicit Ageing(double per_s) : per_s_(per_s) {}
     std::string_view name() const override { return "ageing"; }
     Key key(const Waiting& w, std::int64_t now) const override {
-        const double waited_s =
-            std::max<double>(0.0, static_cast<double>(now - w.request.enqueued_ns()) / 1e9);
-        return {-(margin(w.request) + per_s_ * waited_s), 0.0,
-                static_cast<double>(w.request.enqueued_ns())};
+        const double waited_s = std::max<double>(0.0, static_cast<double>(now - w.request.enqueued_ns()) / 1e9);
+        return {-(margin(w.request) + per_s_ * waited_s), 0.0, static_cast<double>(w.request.enqueued_ns())};
     }
 
 private:
@@ -59,8 +57,7 @@ public:
             case msg::REASON_FLOAT_ALERT: rank = 1.0; break;
             case msg::REASON_MANUAL_HELP: rank = 2.0; break;
         }
-        return {rank, rank == 1.0 ? -margin(w.request) : 0.0,
-                static_cast<double>(w.request.enqueued_ns())};
+        return {rank, rank == 1.0 ? -margin(w.request) : 0.0, static_cast<double>(w.request.enqueued_ns())};
     }
 };
 

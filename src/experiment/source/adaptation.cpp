@@ -11,7 +11,7 @@
 #include "armada/common/process.hpp"
 #include "armada/demo/demo.hpp"
 #include "armada/experiment/post_training.hpp"
-#include "armada/float/calibration.hpp"
+#include "armada/float_core/calibration.hpp"
 #include "armada/policy/policy_cache.hpp"
 #include "armada/policy/sim_policy.hpp"
 #include "armada/sim/episodes.hpp"
@@ -40,9 +40,9 @@ Result<Arm> arm_of(const std::string& name, RobotSteps armada_steps) {
 // A round's policy: nearest-neighbour cloning over a `sim demos` folder, or a
 // TorchScript file with the ReplayBuffers it was trained on.
 struct RoundPolicy {
-    std::string folder;              // nearest neighbour: its data
-    std::string file;                // learned
-    std::vector<std::string> data;   // learned: its training data
+    std::string folder;             // nearest neighbour: its data
+    std::string file;               // learned
+    std::vector<std::string> data;  // learned: its training data
 };
 
 // The round's policy as the offline evaluation runs it, and how many samples it learned from.
@@ -58,8 +58,9 @@ Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> instantiate(const 
     auto model = policy::VisuomotorPolicy::load(p.file);
     if (!model) return model.error();
     const int samples = model->metadata().contains("training") ? model->metadata()["training"].value("rows", 0) : 0;
-    return std::pair{std::unique_ptr<sim::ImitationPolicy>(std::make_unique<policy::LearnedSimPolicy>(std::move(model).value(), 1)),
-                     samples};
+    return std::pair{
+        std::unique_ptr<sim::ImitationPolicy>(std::make_unique<policy::LearnedSimPolicy>(std::move(model).value(), 1)),
+        samples};
 }
 
 // `armada sim rollouts` flags for a failure mix.
@@ -70,7 +71,9 @@ Estimate evaluate_policy(sim::ImitationPolicy& policy, sim::Task task, int episo
     for (int n = 0; n < episodes; ++n) {
         const std::uint32_t seed = 90000 + static_cast<std::uint32_t>(n);
         policy.reseed(seed);
-        successes += sim::run_policy_episode(task, seed, policy, sim::standard_failure_mix(), encoder, max_steps).success ? 1 : 0;
+        successes +=
+            sim::run_policy_episode(task, seed, policy, sim::standard_failure_mix(), encoder, max_steps).success ? 1
+                                                                                                                 : 0;
     }
     return wilson(successes, episodes);
 }
@@ -86,7 +89,8 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
         arms.emplace_back(name, arm.value());
     }
     // The single-robot arm runs as long as the armada arm did: armada first.
-    std::stable_sort(arms.begin(), arms.end(), [](const auto& a, const auto& b) { return a.first == "armada" && b.first != "armada"; });
+    std::stable_sort(arms.begin(), arms.end(),
+                     [](const auto& a, const auto& b) { return a.first == "armada" && b.first != "armada"; });
     const bool has_armada = std::any_of(arms.begin(), arms.end(), [](const auto& a) { return a.first == "armada"; });
     const fs::path out = o.output;
     std::error_code ec;
@@ -110,8 +114,8 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
         if (!task) return Error{fmt::format("tasks: {}", task.error().message)};
         const fs::path base = out / task_name / "demos";
         say(fmt::format("{}: {} demonstrations", task_name, o.demonstrations));
-        if (auto made = run_self({"sim", "demos", "--task", task_name, "--count", std::to_string(o.demonstrations), "--seed", "1",
-                                  "--output", base.string()},
+        if (auto made = run_self({"sim", "demos", "--task", task_name, "--count", std::to_string(o.demonstrations),
+                                  "--seed", "1", "--output", base.string()},
                                  log);
             !made) {
             return made.error();
@@ -126,7 +130,8 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
             request.demonstrations = o.policy_demonstrations;
             request.training.epochs = o.policy_epochs;
             request.training.progress = [&](int done, int total, double loss) {
-                say(fmt::format("{}: training the initial policy, epoch {}/{} (loss {:.3f})", task_name, done, total, loss));
+                say(fmt::format("{}: training the initial policy, epoch {}/{} (loss {:.3f})", task_name, done, total,
+                                loss));
             };
             request.cache_dir = o.cache_dir;
             say(fmt::format("{}: the initial policy ({} demonstrations; trained once, then cached)", task_name,
@@ -154,16 +159,18 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                 result.training_samples = evaluated->second;
                 say(fmt::format("{} {} round {}: evaluating the policy on {} fixed scenes", arm_name, task_name, round,
                                 o.evaluation_episodes));
-                result.evaluation_success_rate = evaluate_policy(*evaluated->first, *task, o.evaluation_episodes, longest);
+                result.evaluation_success_rate =
+                    evaluate_policy(*evaluated->first, *task, o.evaluation_episodes, longest);
 
                 // FLOAT's library: the nearest-neighbour arms share the random-feature one; a
                 // learned version re-embeds the demonstrations with its own encoder.
                 std::string library = base.string();
                 if (learned) {
                     library = (round_dir / "library").string();
-                    if (auto made = run_self({"sim", "demos", "--task", task_name, "--count", std::to_string(o.demonstrations),
-                                              "--seed", "1", "--policy", current.file, "--output", library},
-                                             log);
+                    if (auto made =
+                            run_self({"sim", "demos", "--task", task_name, "--count", std::to_string(o.demonstrations),
+                                      "--seed", "1", "--policy", current.file, "--output", library},
+                                     log);
                         !made) {
                         return made.error();
                     }
@@ -179,7 +186,8 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                 d.rate_hz = o.rate_hz;
                 d.live_view = false;
                 d.export_dataset = false;
-                d.seed = 1000 + 10000 * static_cast<std::uint32_t>(round);  // new scenes each round, the same for every arm
+                d.seed =
+                    1000 + 10000 * static_cast<std::uint32_t>(round);  // new scenes each round, the same for every arm
                 d.supervision = arm.supervision;
                 d.robots = arm.single ? 1 : o.robots;
                 d.operators = arm.supervision == demo::Supervision::full_time ? d.robots : 1;
@@ -195,8 +203,8 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     const std::string rollouts = (round_dir / "calibration").string();
                     say(fmt::format("{} {} round {}: calibrating FLOAT for {}", arm_name, task_name, round, version));
                     // The library's demonstrations cap a learned policy's rollouts at its length.
-                    std::vector<std::string> rollout{"sim", "rollouts", "--task", task_name, "--count", "40", "--seed", "5000",
-                                                     "--output", rollouts};
+                    std::vector<std::string> rollout{"sim", "rollouts", "--task", task_name,  "--count",
+                                                     "40",  "--seed",   "5000",   "--output", rollouts};
                     if (learned) {
                         rollout.insert(rollout.end(), {"--policy", current.file, "--demos", library});
                     } else {
@@ -204,8 +212,9 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     }
                     const auto flags = sim::failure_flags(sim::standard_failure_mix());
                     rollout.insert(rollout.end(), flags.begin(), flags.end());
-                    std::vector<std::string> calibrate{"sim",    "calibrate", "--demos", library, "--rollouts", rollouts,
-                                                       "--policy-version", version, "--state-file", calibration};
+                    std::vector<std::string> calibrate{"sim",          "calibrate", "--demos",          library,
+                                                       "--rollouts",   rollouts,    "--policy-version", version,
+                                                       "--state-file", calibration};
                     const std::string parent = fmt::format("v{}", round - 1);
                     const auto state = float_core::CalibrationStore::load(calibration);
                     if (learned && round > 1 && state && state->find({task_name, parent, "float"}) != nullptr) {
@@ -214,17 +223,23 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     if (auto done = run_self(rollout, log); !done) return done.error();
                     auto calibrated = demo::seed_calibration(calibrate, rollouts, log);
                     if (!calibrated) return calibrated.error();
-                    if (!*calibrated) say(fmt::format("{} {} round {}: no calibration rollout succeeded", arm_name, task_name, round));
+                    if (!*calibrated)
+                        say(fmt::format("{} {} round {}: no calibration rollout succeeded", arm_name, task_name,
+                                        round));
                     d.calibration_file = calibration;
                 }
-                say(fmt::format("{} {} round {}: deploying {} robot(s), {} operator(s){}", arm_name, task_name, round, d.robots,
-                                d.operators, d.duration_s > 0 ? fmt::format(" for {:.0f} s", d.duration_s) : ""));
+                say(fmt::format("{} {} round {}: deploying {} robot(s), {} operator(s){}", arm_name, task_name, round,
+                                d.robots, d.operators,
+                                d.duration_s > 0 ? fmt::format(" for {:.0f} s", d.duration_s) : ""));
                 std::ostringstream view;
                 const auto began = std::chrono::steady_clock::now();
                 auto deployed = demo::run(d, stopped, view);
-                if (!deployed) return Error{fmt::format("{} {} round {}: {}", arm_name, task_name, round, deployed.error().message)};
+                if (!deployed)
+                    return Error{
+                        fmt::format("{} {} round {}: {}", arm_name, task_name, round, deployed.error().message)};
                 if (arm_name == "armada") {
-                    armada_seconds[{task_name, round}] = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+                    armada_seconds[{task_name, round}] =
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
                 }
                 result.deployment = deployed.value();
 
@@ -242,8 +257,8 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                         f.parent_data = current.data;
                         f.version = fmt::format("v{}", round + 1);
                         f.epochs = o.fine_tune_epochs;
-                        say(fmt::format("{} {} round {}: fine-tuning v{} ({} epochs)", arm_name, task_name, round, round + 1,
-                                        f.epochs));
+                        say(fmt::format("{} {} round {}: fine-tuning v{} ({} epochs)", arm_name, task_name, round,
+                                        round + 1, f.epochs));
                         auto tuned = fine_tune(current.file, store, next.string(), p, f);
                         if (!tuned) return tuned.error();
                         added = tuned->added;
@@ -255,8 +270,8 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                         current.folder = next.string();
                     }
                     result.human_samples_added = added.human_samples;
-                    say(fmt::format("{} {} round {}: post-trained v{} on {} more episodes ({} samples, {} by a human)", arm_name,
-                                    task_name, round, round + 1, added.episodes_added, added.samples_added,
+                    say(fmt::format("{} {} round {}: post-trained v{} on {} more episodes ({} samples, {} by a human)",
+                                    arm_name, task_name, round, round + 1, added.episodes_added, added.samples_added,
                                     added.human_samples));
                 }
                 study.rounds.push_back(std::move(result));
@@ -268,14 +283,21 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
 
 nlohmann::json to_json(const AdaptationStudy& study) {
     const auto& o = study.options;
-    nlohmann::json out{{"policy", o.policy},
-                       {"policy_demonstrations", o.policy == "learned" ? nlohmann::json(o.policy_demonstrations) : nlohmann::json(nullptr)},
-                       {"fine_tune_epochs", o.policy == "learned" ? nlohmann::json(o.fine_tune_epochs) : nlohmann::json(nullptr)},
-                       {"tasks", o.tasks},       {"arms", o.arms},       {"rounds", o.rounds},
-                       {"episodes", o.episodes}, {"robots", o.robots},   {"demonstrations", o.demonstrations},
-                       {"evaluation_episodes", o.evaluation_episodes}, {"rate_hz", o.rate_hz},
-                       {"armada_robot_steps", o.armada_robot_steps},
-                       {"results", nlohmann::json::array()}};
+    nlohmann::json out{
+        {"policy", o.policy},
+        {"policy_demonstrations",
+         o.policy == "learned" ? nlohmann::json(o.policy_demonstrations) : nlohmann::json(nullptr)},
+        {"fine_tune_epochs", o.policy == "learned" ? nlohmann::json(o.fine_tune_epochs) : nlohmann::json(nullptr)},
+        {"tasks", o.tasks},
+        {"arms", o.arms},
+        {"rounds", o.rounds},
+        {"episodes", o.episodes},
+        {"robots", o.robots},
+        {"demonstrations", o.demonstrations},
+        {"evaluation_episodes", o.evaluation_episodes},
+        {"rate_hz", o.rate_hz},
+        {"armada_robot_steps", o.armada_robot_steps},
+        {"results", nlohmann::json::array()}};
     for (const auto& r : study.rounds) {
         out["results"].push_back({{"arm", r.arm},
                                   {"task", r.task},

@@ -8,8 +8,8 @@
 
 #include "armada/common/detection_counts.hpp"
 #include "armada/common/statistics.hpp"
-#include "armada/float/detector.hpp"
-#include "armada/float/expert_library.hpp"
+#include "armada/float_core/detector.hpp"
+#include "armada/float_core/expert_library.hpp"
 #include "armada/policy/policy_cache.hpp"
 #include "armada/policy/sim_policy.hpp"
 #include "armada/sim/episodes.hpp"
@@ -48,14 +48,17 @@ Result<std::vector<double>> index_series(fc::DetectorKind kind, const Library& l
         fc::StepInput input{embeddings[t], std::nullopt};
         const std::size_t batch = t / static_cast<std::size_t>(every);
         if (with_actions && t % static_cast<std::size_t>(every) == 0 && batch < record.action_samples.size()) {
-            input.actions = fc::ActionBatch{record.action_samples[batch], record.sampling.count, record.sampling.horizon, 4};
+            input.actions =
+                fc::ActionBatch{record.action_samples[batch], record.sampling.count, record.sampling.horizon, 4};
         }
         if (auto appended = detector->append(input); !appended) {
-            return Error{fmt::format("{} at step {}: {}", fc::detector_kind_name(kind), t + 1, appended.error().message)};
+            return Error{
+                fmt::format("{} at step {}: {}", fc::detector_kind_name(kind), t + 1, appended.error().message)};
         }
         auto reading = detector->evaluate();
         if (!reading) {
-            return Error{fmt::format("{} at step {}: {}", fc::detector_kind_name(kind), t + 1, reading.error().message)};
+            return Error{
+                fmt::format("{} at step {}: {}", fc::detector_kind_name(kind), t + 1, reading.error().message)};
         }
         series.push_back(reading->index);
     }
@@ -75,11 +78,12 @@ Result<ScoredEpisode> score(const sim::EpisodeRecord& record, const Library& lib
         if (!series) return series.error();
         scored.index[fc::detector_kind_name(kind)] = std::move(series).value();
     }
-// The clock: how long the episode has run (its threshold: a calibration success's length).
+    // The clock: how long the episode has run (its threshold: a calibration success's length).
     auto& clock = scored.index["clock"];
     for (int t = 1; t <= record.steps(); ++t) clock.push_back(t);
     if (random_library && !record.encoder_embeddings.empty()) {
-        auto series = index_series(fc::DetectorKind::float_ot, random_library, record.encoder_embeddings, record, false);
+        auto series =
+            index_series(fc::DetectorKind::float_ot, random_library, record.encoder_embeddings, record, false);
         if (!series) return Error{fmt::format("float on random embeddings: {}", series.error().message)};
         scored.index["float_random_embedding"] = std::move(series).value();
     }
@@ -99,7 +103,8 @@ struct Counts {
     SafeSteps steps;
 };
 
-Counts count(const std::vector<ScoredEpisode>& episodes, const std::vector<int>& alerts, const std::vector<std::size_t>& which) {
+Counts count(const std::vector<ScoredEpisode>& episodes, const std::vector<int>& alerts,
+             const std::vector<std::size_t>& which) {
     Counts c;
     for (const std::size_t i : which) {
         const auto& e = episodes[i];
@@ -177,7 +182,8 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
         // Demonstrations: the policy's training data and FLOAT's expert library.
         std::vector<sim::EpisodeRecord> records, training;
         int longest = 0;
-        const int generated = o.policy == "learned" ? std::max(o.demonstrations, o.policy_demonstrations) : o.demonstrations;
+        const int generated =
+            o.policy == "learned" ? std::max(o.demonstrations, o.policy_demonstrations) : o.demonstrations;
         for (int n = 0; n < generated; ++n) {
             auto record = sim::run_expert_episode(*task, o.seed + 1 + static_cast<std::uint32_t>(n), encoder,
                                                   sim::default_max_steps(*task));
@@ -193,7 +199,8 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
             std::vector<fc::NpyMatrix> experts;
             std::vector<std::string> names;
             for (std::size_t d = 0; d < series.size(); ++d) {
-                fc::NpyMatrix m(static_cast<Eigen::Index>(series[d].size()), static_cast<Eigen::Index>(series[d].front().size()));
+                fc::NpyMatrix m(static_cast<Eigen::Index>(series[d].size()),
+                                static_cast<Eigen::Index>(series[d].front().size()));
                 for (Eigen::Index t = 0; t < m.rows(); ++t) {
                     for (Eigen::Index k = 0; k < m.cols(); ++k) {
                         m(t, k) = series[d][static_cast<std::size_t>(t)][static_cast<std::size_t>(k)];
@@ -228,7 +235,9 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
             std::vector<std::vector<std::vector<float>>> latent_series;
             for (const auto& r : records) {
                 auto latent = policy::embed_steps(cached->policy, r);
-                if (!latent) return Error{fmt::format("{}: the library in the policy's latent: {}", task_name, latent.error().message)};
+                if (!latent)
+                    return Error{
+                        fmt::format("{}: the library in the policy's latent: {}", task_name, latent.error().message)};
                 latent_series.push_back(std::move(latent).value());
             }
             auto latent_library = library_of(latent_series);
@@ -245,14 +254,16 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
 
         auto calibration = rollouts(*task, o.seed + 5000, o.calibration_episodes, *policy, o, encoder, longest,
                                     task_name + ": calibration");
-        auto test = rollouts(*task, o.seed + 20000, o.test_episodes, *policy, o, encoder, longest, task_name + ": test");
+        auto test =
+            rollouts(*task, o.seed + 20000, o.test_episodes, *policy, o, encoder, longest, task_name + ": test");
         if (!calibration) return calibration.error();
         if (!test) return test.error();
         std::vector<ScoredEpisode> calibrated, tested;
         for (const auto* set : {&calibration.value(), &test.value()}) {
             for (const auto& record : *set) {
                 auto scored = score(record, shared, baseline);
-                if (!scored) return Error{fmt::format("{} seed {}: {}", task_name, record.seed, scored.error().message)};
+                if (!scored)
+                    return Error{fmt::format("{} seed {}: {}", task_name, record.seed, scored.error().message)};
                 (set == &calibration.value() ? calibrated : tested).push_back(std::move(scored).value());
             }
         }
@@ -275,9 +286,10 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
         if (baseline) deltas["float_random_embedding"] = o.float_delta;
         std::map<std::string, std::vector<int>> alerts;
         std::map<std::string, double> thresholds;
-        result.calibration_successes =
-            static_cast<int>(std::count_if(calibrated.begin(), calibrated.end(), [](const auto& e) { return e.success; }));
-        if (result.calibration_successes == 0) return Error{fmt::format("{}: no calibration rollout succeeded", task_name)};
+        result.calibration_successes = static_cast<int>(
+            std::count_if(calibrated.begin(), calibrated.end(), [](const auto& e) { return e.success; }));
+        if (result.calibration_successes == 0)
+            return Error{fmt::format("{}: no calibration rollout succeeded", task_name)};
         for (const auto& [name, delta] : deltas) {
             std::vector<double> finals;
             for (const auto& e : calibrated) {
@@ -328,7 +340,8 @@ std::string cell(const Estimate& e) {
 nlohmann::json to_json(const DetectionStudy& study) {
     const auto& o = study.options;
     nlohmann::json out{{"policy", o.policy},
-                       {"policy_demonstrations", o.policy == "learned" ? nlohmann::json(o.policy_demonstrations) : nlohmann::json(nullptr)},
+                       {"policy_demonstrations",
+                        o.policy == "learned" ? nlohmann::json(o.policy_demonstrations) : nlohmann::json(nullptr)},
                        {"seed", o.seed},
                        {"onset_window", o.onset_window},
                        {"demonstrations", o.demonstrations},
@@ -339,15 +352,16 @@ nlohmann::json to_json(const DetectionStudy& study) {
                        {"failures", sim::failure_json(o.failures)},
                        {"tasks", nlohmann::json::array()}};
     for (const auto& t : study.tasks) {
-        nlohmann::json task{{"task", t.task},
-                            {"calibration_episodes", t.calibration_episodes},
-                            {"calibration_successes", t.calibration_successes},
-                            {"test_episodes", t.test_episodes},
-                            {"success_rate", to_json(t.success_rate)},
-                            {"outcomes", t.outcomes},
-                            {"seconds", t.seconds},
-                            {"policy_file", t.policy_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(t.policy_file)},
-                            {"detectors", nlohmann::json::array()}};
+        nlohmann::json task{
+            {"task", t.task},
+            {"calibration_episodes", t.calibration_episodes},
+            {"calibration_successes", t.calibration_successes},
+            {"test_episodes", t.test_episodes},
+            {"success_rate", to_json(t.success_rate)},
+            {"outcomes", t.outcomes},
+            {"seconds", t.seconds},
+            {"policy_file", t.policy_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(t.policy_file)},
+            {"detectors", nlohmann::json::array()}};
         for (const auto& d : t.detectors) {
             task["detectors"].push_back({{"detector", d.name},
                                          {"threshold", d.threshold},
@@ -359,11 +373,10 @@ nlohmann::json to_json(const DetectionStudy& study) {
                                          {"sample_tnr", to_json(d.sample_tnr)},
                                          {"float_accuracy_gain", to_json(d.accuracy_gain_of_float)},
                                          {"tpr_within_window", to_json(d.tpr_within_window)},
-                                         {"delay_steps",
-                                          d.delay_median ? nlohmann::json{{"median", *d.delay_median},
-                                                                          {"q25", *d.delay_q25},
-                                                                          {"q75", *d.delay_q75}}
-                                                         : nlohmann::json(nullptr)},
+                                         {"delay_steps", d.delay_median ? nlohmann::json{{"median", *d.delay_median},
+                                                                                         {"q25", *d.delay_q25},
+                                                                                         {"q75", *d.delay_q75}}
+                                                                        : nlohmann::json(nullptr)},
                                          {"alerted_by_outcome", [&] {
                                               nlohmann::json by = nlohmann::json::object();
                                               for (const auto& [outcome, n] : d.alerted_by_outcome) {
@@ -385,8 +398,9 @@ std::string markdown_table(const DetectionStudy& study) {
         study.options.onset_window);
     for (const auto& t : study.tasks) {
         for (const auto& d : t.detectors) {
-            const std::string delay = d.delay_median ? fmt::format("{:.0f} [{:.0f}, {:.0f}]", *d.delay_median, *d.delay_q25, *d.delay_q75)
-                                                     : std::string("–");
+            const std::string delay =
+                d.delay_median ? fmt::format("{:.0f} [{:.0f}, {:.0f}]", *d.delay_median, *d.delay_q25, *d.delay_q75)
+                               : std::string("–");
             out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", t.task, d.name, cell(d.tpr),
                                cell(d.tnr), cell(d.accuracy), cell(d.weighted_accuracy), cell(d.sample_tnr),
                                d.name == "float" ? std::string("–") : cell(d.accuracy_gain_of_float),

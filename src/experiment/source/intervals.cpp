@@ -9,7 +9,8 @@
 
 namespace armada::experiment {
 
-Estimate bootstrap(std::size_t episodes, const std::function<std::optional<double>(const std::vector<std::size_t>&)>& statistic,
+Estimate bootstrap(std::size_t episodes,
+                   const std::function<std::optional<double>(const std::vector<std::size_t>&)>& statistic,
                    int resamples, std::uint32_t seed) {
     std::vector<std::size_t> all(episodes);
     std::iota(all.begin(), all.end(), std::size_t{0});

@@ -6,10 +6,10 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "armada/export/dataset.hpp"
-#include "armada/export/writers.hpp"
+#include "armada/episode_store/episode_store.hpp"
+#include "armada/exporter/dataset.hpp"
+#include "armada/exporter/writers.hpp"
 #include "armada/policy/training.hpp"
-#include "armada/robot/episode_store.hpp"
 #include "armada/sim/episodes.hpp"
 
 namespace armada::experiment {
@@ -18,14 +18,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool human(robot::ControlSource s) {
-    return s == robot::ControlSource::human || s == robot::ControlSource::intervention;
+bool human(episode_store::ControlSource s) {
+    return s == episode_store::ControlSource::human || s == episode_store::ControlSource::intervention;
 }
 
 // The stored episode as demonstrations (one per contiguous run of kept
 // steps); none when it cannot give any.
-std::vector<sim::EpisodeRecord> as_demonstrations(const robot::EpisodeLog& log, const PostTrainingOptions& o, sim::Task task,
-                                                  int& human_samples) {
+std::vector<sim::EpisodeRecord> as_demonstrations(const episode_store::EpisodeLog& log, const PostTrainingOptions& o,
+                                                  sim::Task task, int& human_samples) {
     if (!log.summary || log.summary->value("verdict", "") != "success" || log.header.value("task", "") != o.task ||
         !log.start || log.start->scene_features.empty() || log.steps.empty()) {
         return {};
@@ -57,7 +57,8 @@ std::vector<sim::EpisodeRecord> as_demonstrations(const robot::EpisodeLog& log, 
                 weight = o.intervention_weight;
             } else {
                 // A robot step shortly before a human one led to the takeover.
-                for (std::size_t k = i + 1; k < log.steps.size() && k <= i + static_cast<std::size_t>(o.pre_intervention_steps); ++k) {
+                for (std::size_t k = i + 1;
+                     k < log.steps.size() && k <= i + static_cast<std::size_t>(o.pre_intervention_steps); ++k) {
                     if (human(log.steps[k].source)) {
                         weight = 0.0;
                         break;
@@ -83,7 +84,8 @@ bool human_row(const exporter::DatasetRow& row) {
 // human segment.
 std::vector<exporter::DatasetEpisode> kept_rows(exporter::DatasetEpisode episode, const PostTrainingOptions& o) {
     const bool helped = std::any_of(episode.rows.begin(), episode.rows.end(), human_row);
-    if (!helped || o.robot_steps == RobotSteps::all || o.reweighting == Reweighting::sirius) return {std::move(episode)};
+    if (!helped || o.robot_steps == RobotSteps::all || o.reweighting == Reweighting::sirius)
+        return {std::move(episode)};
     std::vector<exporter::DatasetEpisode> segments;
     std::vector<exporter::DatasetRow> rows = std::move(episode.rows);
     episode.rows.clear();
@@ -119,7 +121,8 @@ Result<FineTuneResult> fine_tune(const std::string& parent, const std::string& s
         result.added.episodes_added += segments.empty() ? 0 : 1;
         for (const auto& segment : segments) {
             result.added.samples_added += static_cast<int>(segment.rows.size());
-            result.added.human_samples += static_cast<int>(std::count_if(segment.rows.begin(), segment.rows.end(), human_row));
+            result.added.human_samples +=
+                static_cast<int>(std::count_if(segment.rows.begin(), segment.rows.end(), human_row));
             kept.push_back(segment);
         }
     }
@@ -175,14 +178,16 @@ Result<PostTrainingResult> post_train(const std::string& policy, const std::stri
     for (const auto& entry : fs::directory_iterator(fs::path(policy) / "episodes", ec)) {
         if (entry.path().extension() != ".json") continue;
         fs::copy_file(entry.path(), target / entry.path().filename(), fs::copy_options::overwrite_existing, ec);
-        if (ec) return Error{fmt::format("{}: cannot copy to {}: {}", entry.path().string(), target.string(), ec.message())};
+        if (ec)
+            return Error{
+                fmt::format("{}: cannot copy to {}: {}", entry.path().string(), target.string(), ec.message())};
     }
     if (ec) return Error{fmt::format("{}/episodes: {}", policy, ec.message())};
-    auto episodes = robot::list_store_episodes(store);
+    auto episodes = episode_store::list_store_episodes(store);
     if (!episodes) return episodes.error();
     PostTrainingResult result;
     for (const auto& directory : episodes.value()) {
-        auto log = robot::read_episode(directory);
+        auto log = episode_store::read_episode(directory);
         if (!log) {
             spdlog::warn("post-training leaves out {}", log.error().message);
             ++result.episodes_skipped;
@@ -195,9 +200,11 @@ Result<PostTrainingResult> post_train(const std::string& policy, const std::stri
             continue;
         }
         for (std::size_t k = 0; k < records.size(); ++k) {
-            const std::string name = fmt::format("episode_{}_{}_{}{}.json", o.label, fs::path(directory).parent_path().filename().string(),
-                                                 fs::path(directory).filename().string(), k == 0 ? "" : fmt::format("_{}", k));
-            if (auto written = sim::write_episode(records[k], (target / name).string()); !written) return written.error();
+            const std::string name =
+                fmt::format("episode_{}_{}_{}{}.json", o.label, fs::path(directory).parent_path().filename().string(),
+                            fs::path(directory).filename().string(), k == 0 ? "" : fmt::format("_{}", k));
+            if (auto written = sim::write_episode(records[k], (target / name).string()); !written)
+                return written.error();
             result.samples_added += records[k].steps();
         }
         ++result.episodes_added;

@@ -40,24 +40,27 @@ std::string line_plot(const std::string& title, const std::vector<Series>& serie
     f.right = 80;
     std::string s = f.open(title) + f.y_ticks(4, y_format);
     for (int r = 1; r <= rounds; ++r) {
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", f.x(r), f.height - 14, r);
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", f.x(r), f.height - 14,
+                         r);
     }
     for (std::size_t k = 0; k < series.size(); ++k) {
         const char* c = palette[k % 7];
         std::vector<std::pair<double, double>> points;
         for (std::size_t i = 0; i < series[k].points.size(); ++i) {
             const auto [round, value] = series[k].points[i];
-            const double x = f.x(round + (static_cast<double>(k) - 1.0) * 0.04);  // a little apart, so whiskers do not hide each other
+            const double x = f.x(round + (static_cast<double>(k) - 1.0) *
+                                             0.04);  // a little apart, so whiskers do not hide each other
             points.emplace_back(x, f.y(value));
             if (i < series[k].whiskers.size()) {
                 const auto [low, high] = series[k].whiskers[i];
-                s += fmt::format(R"(<line x1="{0}" x2="{0}" y1="{1}" y2="{2}" stroke="{3}" stroke-width="1"/>)", x, f.y(low), f.y(high), c);
+                s += fmt::format(R"(<line x1="{0}" x2="{0}" y1="{1}" y2="{2}" stroke="{3}" stroke-width="1"/>)", x,
+                                 f.y(low), f.y(high), c);
             }
             s += fmt::format(R"(<circle cx="{}" cy="{}" r="3" fill="{}"/>)", x, f.y(value), c);
         }
         s += polyline(points, fmt::format(R"(stroke="{}" stroke-width="2")", c));
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8, f.top + 14 + 14 * k, c,
-                         escape(series[k].label));
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8,
+                         f.top + 14 + 14 * k, c, escape(series[k].label));
     }
     return s + f.x_label("round") + "</svg>";
 }
@@ -76,17 +79,18 @@ std::string bar_plot(const std::string& title, const std::vector<Series>& series
     std::string s = f.open(title) + f.y_ticks(4, y_format);
     const double slot = (f.x(1.5) - f.x(0.5)) * 0.8 / std::max<std::size_t>(series.size(), 1);
     for (int r = 1; r <= rounds; ++r) {
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", f.x(r), f.height - 14, r);
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", f.x(r), f.height - 14,
+                         r);
     }
     for (std::size_t k = 0; k < series.size(); ++k) {
         const char* c = palette[k % 7];
         for (const auto& [round, value] : series[k].points) {
             const double x = f.x(round) - slot * static_cast<double>(series.size()) / 2 + slot * static_cast<double>(k);
-            s += fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="{}"/>)", x, f.y(value), slot * 0.9,
-                             f.y(0) - f.y(value), c);
+            s += fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="{}"/>)", x, f.y(value),
+                             slot * 0.9, f.y(0) - f.y(value), c);
         }
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8, f.top + 14 + 14 * k, c,
-                         escape(series[k].label));
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8,
+                         f.top + 14 + 14 * k, c, escape(series[k].label));
     }
     return s + f.x_label("deployment round") + "</svg>";
 }
@@ -94,8 +98,8 @@ std::string bar_plot(const std::string& title, const std::vector<Series>& series
 // A rate with its interval, as to_json(Estimate) wrote it; null: undefined.
 std::string estimate_cell(const nlohmann::json& estimate) {
     if (!estimate.is_object()) return "&ndash;";
-    return fmt::format("{:.3f} <small>[{:.3f}, {:.3f}]</small>", estimate["value"].get<double>(), estimate["low"].get<double>(),
-                       estimate["high"].get<double>());
+    return fmt::format("{:.3f} <small>[{:.3f}, {:.3f}]</small>", estimate["value"].get<double>(),
+                       estimate["low"].get<double>(), estimate["high"].get<double>());
 }
 
 // A deployment summary's rate `key` with its interval (`key`_interval).
@@ -105,11 +109,12 @@ std::string interval_cell(const nlohmann::json& summary, const std::string& key)
 
 // What the live detector did in each round, by both kinds of label, and where adaptive δ went.
 std::string live_detection_table(const AdaptationStudy& study) {
-    std::string h = "<h2>Live detection in the deployments</h2>\n<p>Against the ground truth (the simulation: would the "
-                    "policy alone have finished?) and against what the operators said (their takeovers and verdicts; "
-                    "all a real fleet has). 95 % Wilson intervals.</p>\n<table><tr><th>arm</th><th>task</th><th>round</th>"
-                    "<th>labelled</th><th>TPR (truth)</th><th>TNR (truth)</th><th>accuracy (truth)</th>"
-                    "<th>TPR (operators)</th><th>TNR (operators)</th><th>δ first → last</th></tr>\n";
+    std::string h =
+        "<h2>Live detection in the deployments</h2>\n<p>Against the ground truth (the simulation: would the "
+        "policy alone have finished?) and against what the operators said (their takeovers and verdicts; "
+        "all a real fleet has). 95 % Wilson intervals.</p>\n<table><tr><th>arm</th><th>task</th><th>round</th>"
+        "<th>labelled</th><th>TPR (truth)</th><th>TNR (truth)</th><th>accuracy (truth)</th>"
+        "<th>TPR (operators)</th><th>TNR (operators)</th><th>δ first → last</th></tr>\n";
     for (const auto& r : study.rounds) {
         const auto& d = r.deployment;
         const auto operators = d.value("operator_labels", nlohmann::json());
@@ -122,26 +127,29 @@ std::string live_detection_table(const AdaptationStudy& study) {
             deltas += fmt::format("{}{:.1f} → {:.1f}", deltas.empty() ? "" : ", ", c["delta_first"].get<double>(),
                                   c["delta_last"].get<double>());
         }
-        h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-                         "<td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                         escape(r.arm), escape(r.task), r.round, fixed(number(d, "episodes"), "{:.0f}"),
-                         interval_cell(d, "tpr"), interval_cell(d, "tnr"), fixed(number(d, "accuracy")),
-                         interval_cell(operators, "tpr"), interval_cell(operators, "tnr"),
-                         deltas.empty() ? "&ndash;" : deltas);
+        h += fmt::format(
+            "<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+            "<td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(r.arm), escape(r.task), r.round, fixed(number(d, "episodes"), "{:.0f}"), interval_cell(d, "tpr"),
+            interval_cell(d, "tnr"), fixed(number(d, "accuracy")), interval_cell(operators, "tpr"),
+            interval_cell(operators, "tnr"), deltas.empty() ? "&ndash;" : deltas);
     }
     return h + "</table>\n";
 }
 
 std::string detection_table(const nlohmann::json& detection) {
     if (!detection.is_object() || !detection.contains("tasks")) return "";
-    std::string h = "<h2>Failure detection (simulated rollouts, 95 % intervals)</h2>\n<table><tr><th>task</th><th>detector</th>"
-                    "<th>TPR</th><th>TNR</th><th>accuracy</th><th>weighted acc.</th><th>sample TNR</th></tr>\n";
+    std::string h =
+        "<h2>Failure detection (simulated rollouts, 95 % intervals)</h2>\n<table><tr><th>task</th><th>detector</th>"
+        "<th>TPR</th><th>TNR</th><th>accuracy</th><th>weighted acc.</th><th>sample TNR</th></tr>\n";
     for (const auto& t : detection["tasks"]) {
         for (const auto& d : t["detectors"]) {
-            h += fmt::format("<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                             escape(t["task"].get<std::string>()), escape(d["detector"].get<std::string>()), estimate_cell(d["tpr"]),
-                             estimate_cell(d["tnr"]), estimate_cell(d["accuracy"]), estimate_cell(d["weighted_accuracy"]),
-                             estimate_cell(d["sample_tnr"]));
+            h += fmt::format(
+                "<tr><td class=l>{}</td><td "
+                "class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                escape(t["task"].get<std::string>()), escape(d["detector"].get<std::string>()), estimate_cell(d["tpr"]),
+                estimate_cell(d["tnr"]), estimate_cell(d["accuracy"]), estimate_cell(d["weighted_accuracy"]),
+                estimate_cell(d["sample_tnr"]));
         }
     }
     return h + "</table>\n";
@@ -158,11 +166,13 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
         const auto& o = study.options;
         h += "<h2>Deployment and post-training over rounds</h2>\n<p>" +
              (o.policy == "learned"
-                  ? fmt::format("The learned visuomotor policy, fine-tuned from the previous version's weights every round "
-                                "({} epochs on its data plus the round's); FLOAT watches its latent.",
-                                o.fine_tune_epochs)
-                  : std::string("Nearest-neighbour cloning over object positions, post-trained by holding the new samples; "
-                                "FLOAT watches random-feature embeddings.")) +
+                  ? fmt::format(
+                        "The learned visuomotor policy, fine-tuned from the previous version's weights every round "
+                        "({} epochs on its data plus the round's); FLOAT watches its latent.",
+                        o.fine_tune_epochs)
+                  : std::string(
+                        "Nearest-neighbour cloning over object positions, post-trained by holding the new samples; "
+                        "FLOAT watches random-feature embeddings.")) +
              "</p>\n<div class=grid>\n";
         for (const auto& task : tasks) {
             std::map<std::string, Series> sr, hir, busy, human;
@@ -179,7 +189,8 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
                     hir[r.arm].points.emplace_back(r.round, *rate);
                 }
                 if (r.arm == "armada" || r.arm == "single") {
-                    const std::string label = r.arm == "armada" ? fmt::format("{} robots", study.options.robots) : "1 robot";
+                    const std::string label =
+                        r.arm == "armada" ? fmt::format("{} robots", study.options.robots) : "1 robot";
                     if (const auto b = number(r.deployment, "operator_busy_s")) {
                         busy[r.arm].label = label;
                         busy[r.arm].points.emplace_back(r.round, *b);
@@ -203,13 +214,15 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
             const auto& d = r.deployment;
             const auto& e = r.evaluation_success_rate;
             h += fmt::format(
-                "<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>[{:.3f}, {:.3f}]</td><td>{}</td><td>{}</td>"
+                "<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>[{:.3f}, "
+                "{:.3f}]</td><td>{}</td><td>{}</td>"
                 "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                escape(r.arm), escape(r.task), r.round, fixed(e.value), e.low, e.high, fixed(number(d, "episodes"), "{:.0f}"),
-                fixed(number(d, "success_rate")), fixed(number(d, "policy_success_rate")), fixed(number(d, "intervention_rate")),
+                escape(r.arm), escape(r.task), r.round, fixed(e.value), e.low, e.high,
+                fixed(number(d, "episodes"), "{:.0f}"), fixed(number(d, "success_rate")),
+                fixed(number(d, "policy_success_rate")), fixed(number(d, "intervention_rate")),
                 fixed(number(d, "operator_busy_s"), "{:.1f}"), fixed(number(d, "human_steps"), "{:.0f}"),
-                fixed(number(d, "takeovers"), "{:.0f}"), fixed(number(d, "rewinds"), "{:.0f}"), fixed(number(d, "duration_s"), "{:.0f}"),
-                r.training_samples);
+                fixed(number(d, "takeovers"), "{:.0f}"), fixed(number(d, "rewinds"), "{:.0f}"),
+                fixed(number(d, "duration_s"), "{:.0f}"), r.training_samples);
         }
         h += "</table>\n<p>Final and policy-alone success rates of the deployments are against the ground truth (the "
              "task done; would the policy alone have finished), as their summaries' <code>labels</code> say.</p>\n" +

@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "armada/float/detector_run.hpp"
-#include "armada/float/npy.hpp"
+#include "armada/float_core/detector_run.hpp"
+#include "armada/float_core/npy.hpp"
 
 namespace armada::experiment {
 

@@ -95,10 +95,18 @@ Result<std::unique_ptr<OperatorLink>> OperatorLink::start(OperatorLinkOptions op
 }
 
 OperatorLink::OperatorLink(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-OperatorLink::~OperatorLink() { impl_->stop(); }
-Result<void> OperatorLink::write(const OperatorOutputs& outputs) { return impl_->write(outputs); }
-Result<void> OperatorLink::write(const msg::OperatorStatus& status) { return impl_->write(status); }
-std::shared_ptr<dds::Participant> OperatorLink::participant() const { return impl_->participant(); }
+OperatorLink::~OperatorLink() {
+    impl_->stop();
+}
+Result<void> OperatorLink::write(const OperatorOutputs& outputs) {
+    return impl_->write(outputs);
+}
+Result<void> OperatorLink::write(const msg::OperatorStatus& status) {
+    return impl_->write(status);
+}
+std::shared_ptr<dds::Participant> OperatorLink::participant() const {
+    return impl_->participant();
+}
 
 // ---------------------------------------------------------------- the agent
 
@@ -133,10 +141,20 @@ Result<std::unique_ptr<OperatorAgent>> OperatorAgent::start(OperatorAgentOptions
     link.profile = self->options_.profile;
     link.participant = self->options_.participant;
     link.on_assignment = [self](const msg::Assignment& a) {
-        self->thread_.post([self, a] { self->apply([&](OperatorSession& s) { s.on_assignment(a, now_ns()); return 0; }); });
+        self->thread_.post([self, a] {
+            self->apply([&](OperatorSession& s) {
+                s.on_assignment(a, now_ns());
+                return 0;
+            });
+        });
     };
     link.on_request = [self](const msg::InterventionRequest& r) {
-        self->thread_.post([self, r] { self->apply([&](OperatorSession& s) { s.on_request(r); return 0; }); });
+        self->thread_.post([self, r] {
+            self->apply([&](OperatorSession& s) {
+                s.on_request(r);
+                return 0;
+            });
+        });
     };
     // Samples may arrive while the link starts (durable history): their tasks wait for it.
     std::unique_lock starting(agent->mutex_);
@@ -154,7 +172,12 @@ Result<std::unique_ptr<OperatorAgent>> OperatorAgent::start(OperatorAgentOptions
         while (!self->stopping_) {
             self->stop_ticker_.wait_for(lock, std::chrono::milliseconds(500));
             if (!self->stopping_) {
-                self->thread_.post([self] { self->apply([](OperatorSession& s) { s.tick(now_ns()); return 0; }); });
+                self->thread_.post([self] {
+                    self->apply([](OperatorSession& s) {
+                        s.tick(now_ns());
+                        return 0;
+                    });
+                });
             }
         }
     });
@@ -192,7 +215,10 @@ Result<void> OperatorAgent::hand_back() {
 }
 
 void OperatorAgent::set_away(bool away) {
-    apply([away](OperatorSession& s) { s.set_away(away, now_ns()); return 0; });
+    apply([away](OperatorSession& s) {
+        s.set_away(away, now_ns());
+        return 0;
+    });
 }
 
 std::optional<msg::Assignment> OperatorAgent::session() const {

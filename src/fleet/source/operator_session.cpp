@@ -168,8 +168,7 @@ Result<void> OperatorSession::take_over(std::int64_t now) {
     return success();
 }
 
-Result<void> OperatorSession::finish(msg::EpisodeEventKind kind, const msg::SessionOutcome& outcome,
-                                     std::int64_t now) {
+Result<void> OperatorSession::finish(msg::EpisodeEventKind kind, const msg::SessionOutcome& outcome, std::int64_t now) {
     if (!active_) {
         return Error{fmt::format("operator '{}' has no active session", operator_id_)};
     }
@@ -202,8 +201,12 @@ void OperatorSession::set_away(bool away, std::int64_t now) {
     }
 }
 
-std::vector<OperatorSessionEvent> OperatorSession::take_events() { return std::exchange(events_, {}); }
+std::vector<OperatorSessionEvent> OperatorSession::take_events() {
+    return std::exchange(events_, {});
+}
 
-OperatorOutputs OperatorSession::take_outputs() { return std::exchange(out_, {}); }
+OperatorOutputs OperatorSession::take_outputs() {
+    return std::exchange(out_, {});
+}
 
 }  // namespace armada::fleet

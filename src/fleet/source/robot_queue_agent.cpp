@@ -147,7 +147,7 @@ private:
 };
 
 Result<std::unique_ptr<RobotQueueLink>> RobotQueueLink::start(std::shared_ptr<dds::Participant> participant,
-                                                             RobotQueueLinkOptions options) {
+                                                              RobotQueueLinkOptions options) {
     auto impl = std::make_unique<Impl>(std::move(participant), std::move(options));
     if (auto started = impl->start(); !started) {
         impl->stop();
@@ -157,8 +157,12 @@ Result<std::unique_ptr<RobotQueueLink>> RobotQueueLink::start(std::shared_ptr<dd
 }
 
 RobotQueueLink::RobotQueueLink(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-RobotQueueLink::~RobotQueueLink() { impl_->stop(); }
-Result<void> RobotQueueLink::write(const QueueOutputs& outputs) { return impl_->write(outputs); }
+RobotQueueLink::~RobotQueueLink() {
+    impl_->stop();
+}
+Result<void> RobotQueueLink::write(const QueueOutputs& outputs) {
+    return impl_->write(outputs);
+}
 
 // ---------------------------------------------------------------- the agent
 
@@ -166,13 +170,16 @@ RobotQueueAgent::RobotQueueAgent(RobotQueueAgentOptions options, std::string req
     : options_(std::move(options)), session_(options_.robot_id, std::move(request_prefix)) {}
 
 template <class F>
-auto RobotQueueAgent::apply(F&& change) {
+auto RobotQueueAgent::apply(F&& change, Result<void>* written) {
     std::unique_lock lock(mutex_);
     auto result = change(session_);
     // Written under the lock: a withdrawal disposes the robot's request
     // instance, so it must not overtake the request that follows it.
-    if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
-        spdlog::error("robot '{}': {}", options_.robot_id, written.error().message);
+    auto write = link_ ? link_->write(session_.take_outputs()) : success();
+    if (written != nullptr) {
+        *written = std::move(write);
+    } else if (!write) {
+        spdlog::error("robot '{}': {}", options_.robot_id, write.error().message);
     }
     const std::vector<RobotSessionEvent> events = session_.take_events();
     lock.unlock();
@@ -204,17 +211,27 @@ auto RobotQueueAgent::apply(F&& change) {
 }
 
 Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(std::shared_ptr<dds::Participant> participant,
-                                                               RobotQueueAgentOptions options) {
+                                                                RobotQueueAgentOptions options) {
     const std::string prefix = fmt::format("{}-{:x}", options.robot_id, now_ns() / 1'000'000);
     std::unique_ptr<RobotQueueAgent> agent(new RobotQueueAgent(std::move(options), prefix));
     RobotQueueLinkOptions link;
     link.robot_id = agent->options_.robot_id;
     RobotQueueAgent* self = agent.get();
     link.on_assignment = [self](const msg::Assignment& a) {
-        self->thread_.post([self, a] { self->apply([&](RobotSession& s) { s.on_assignment(a, now_ns()); return 0; }); });
+        self->thread_.post([self, a] {
+            self->apply([&](RobotSession& s) {
+                s.on_assignment(a, now_ns());
+                return 0;
+            });
+        });
     };
     link.on_operator_status = [self](const msg::OperatorStatus& st) {
-        self->thread_.post([self, st] { self->apply([&](RobotSession& s) { s.on_operator_status(st); return 0; }); });
+        self->thread_.post([self, st] {
+            self->apply([&](RobotSession& s) {
+                s.on_operator_status(st);
+                return 0;
+            });
+        });
     };
     // Samples may arrive while the link starts (durable history): their tasks wait for it.
     std::unique_lock lock(agent->mutex_);
@@ -234,12 +251,23 @@ RobotQueueAgent::~RobotQueueAgent() {
 }
 
 Result<std::string> RobotQueueAgent::request(const RequestSpec& spec) {
-    return apply([&](RobotSession& s) { return s.request(spec, now_ns()); });
+    Result<void> written = success();
+    std::string id = apply([&](RobotSession& s) { return s.request(spec, now_ns()); }, &written);
+    if (!written) {
+        return written.error();
+    }
+    return id;
 }
 
 Result<void> RobotQueueAgent::cancel() {
-    apply([](RobotSession& s) { s.withdraw(); return 0; });
-    return success();
+    Result<void> written = success();
+    apply(
+        [](RobotSession& s) {
+            s.withdraw();
+            return 0;
+        },
+        &written);
+    return written;
 }
 
 Result<void> RobotQueueAgent::ask_again() {

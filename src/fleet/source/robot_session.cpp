@@ -21,7 +21,9 @@ bool says_how(const msg::SessionOutcome& outcome) {
 RobotSession::RobotSession(std::string robot_id, std::string request_prefix)
     : robot_id_(std::move(robot_id)), prefix_(std::move(request_prefix)) {}
 
-std::string RobotSession::next_request_id() { return fmt::format("{}-{}", prefix_, ++counter_); }
+std::string RobotSession::next_request_id() {
+    return fmt::format("{}-{}", prefix_, ++counter_);
+}
 
 std::string RobotSession::held_id() const {
     if (serving_) return serving_->assignment_id().to_string();
@@ -112,9 +114,9 @@ void RobotSession::end(const std::string& assignment_id, const std::optional<msg
         // other; without, nobody helped, so the robot asks again.
         if (!outcome || !says_how(*outcome)) {
             const msg::Assignment offer = *offered_;
-            ask_at_front(RobotSessionEvent::Kind::requeued, offer,
-                         fmt::format("assignment {} ended before its start reached this robot ({})", assignment_id,
-                                     why));
+            ask_at_front(
+                RobotSessionEvent::Kind::requeued, offer,
+                fmt::format("assignment {} ended before its start reached this robot ({})", assignment_id, why));
             return;
         }
         start(*offered_);
@@ -122,8 +124,12 @@ void RobotSession::end(const std::string& assignment_id, const std::optional<msg
     if (!serving_ || serving_->assignment_id() != assignment_id) {
         return;
     }
-    RobotSessionEvent ended{RobotSessionEvent::Kind::ended, *serving_, outcome.value_or(msg::SessionOutcome{}),
-                            outcome.has_value(), {}, std::move(why)};
+    RobotSessionEvent ended{RobotSessionEvent::Kind::ended,
+                            *serving_,
+                            outcome.value_or(msg::SessionOutcome{}),
+                            outcome.has_value(),
+                            {},
+                            std::move(why)};
     remember_over(assignment_id);
     serving_.reset();
     phase_ = Phase::idle;
@@ -132,8 +138,7 @@ void RobotSession::end(const std::string& assignment_id, const std::optional<msg
 }
 
 // A fresh copy of the live request under a new id, with the reason every policy serves first.
-void RobotSession::ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignment& assignment,
-                                std::string why) {
+void RobotSession::ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why) {
     remember_over(assignment.assignment_id().to_string());
     serving_.reset();
     offered_.reset();
@@ -229,7 +234,8 @@ void RobotSession::on_operator_event(const msg::EpisodeEvent& e) {
             if (!taken_over_) {
                 taken_over_ = true;
                 if (serving_) {
-                    events_.push_back({RobotSessionEvent::Kind::taken_over, *serving_, {}, false, {}, "operator event"});
+                    events_.push_back(
+                        {RobotSessionEvent::Kind::taken_over, *serving_, {}, false, {}, "operator event"});
                 }
             }
             return;
@@ -245,13 +251,16 @@ void RobotSession::on_operator_event(const msg::EpisodeEvent& e) {
             end(id, outcome, "operator hand-back");
             return;
         }
-        default:
-            return;
+        default: return;
     }
 }
 
-std::vector<RobotSessionEvent> RobotSession::take_events() { return std::exchange(events_, {}); }
+std::vector<RobotSessionEvent> RobotSession::take_events() {
+    return std::exchange(events_, {});
+}
 
-QueueOutputs RobotSession::take_outputs() { return std::exchange(out_, {}); }
+QueueOutputs RobotSession::take_outputs() {
+    return std::exchange(out_, {});
+}
 
 }  // namespace armada::fleet

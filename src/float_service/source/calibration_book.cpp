@@ -6,8 +6,7 @@ namespace armada::float_service {
 
 namespace fc = float_core;
 
-Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open(std::string path,
-                                                               double delta_initial,
+Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open(std::string path, double delta_initial,
                                                                double delta_step, bool frozen) {
     auto store = fc::CalibrationStore::load(path);
     if (!store) {
@@ -17,8 +16,8 @@ Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open(std::string path,
         new CalibrationBook(std::move(path), std::move(store).value(), delta_initial, delta_step, frozen));
 }
 
-CalibrationBook::CalibrationBook(std::string path, fc::CalibrationStore store,
-                                 double delta_initial, double delta_step, bool frozen)
+CalibrationBook::CalibrationBook(std::string path, fc::CalibrationStore store, double delta_initial, double delta_step,
+                                 bool frozen)
     : path_(std::move(path)),
       delta_initial_(delta_initial),
       delta_step_(delta_step),
@@ -30,24 +29,24 @@ void CalibrationBook::set_on_change(OnChange on_change) {
     on_change_ = std::move(on_change);
 }
 
-std::optional<double> CalibrationBook::threshold(const fc::CalibrationKey& key,
-                                                 const std::string& inherit_from) {
+std::optional<double> CalibrationBook::threshold(const fc::CalibrationKey& key, const std::string& inherit_from) {
     std::lock_guard lock(mutex_);
     if (const fc::Calibration* known = store_.find(key)) {
         return known->threshold();
     }
     const fc::Calibration& created = store_.get(key, delta_initial_, inherit_from);
     if (!created.inherited_from().empty()) {
-        spdlog::info("calibration of task '{}' version '{}' detector '{}' starts from version "
-                     "'{}' ({} successful episodes)",
-                     key.task, key.policy_version, key.detector, created.inherited_from(),
-                     created.successes().size());
+        spdlog::info(
+            "calibration of task '{}' version '{}' detector '{}' starts from version "
+            "'{}' ({} successful episodes)",
+            key.task, key.policy_version, key.detector, created.inherited_from(), created.successes().size());
         save_locked();
     }
     if (!created.threshold()) {
-        spdlog::warn("task '{}' version '{}' detector '{}': no successful episode calibrated yet, "
-                     "so no threshold and no alerts; indices are still published",
-                     key.task, key.policy_version, key.detector);
+        spdlog::warn(
+            "task '{}' version '{}' detector '{}': no successful episode calibrated yet, "
+            "so no threshold and no alerts; indices are still published",
+            key.task, key.policy_version, key.detector);
     }
     if (on_change_) {
         on_change_(key, created);
@@ -55,8 +54,7 @@ std::optional<double> CalibrationBook::threshold(const fc::CalibrationKey& key,
     return created.threshold();
 }
 
-bool CalibrationBook::apply(const std::string& event_key,
-                            const std::vector<CalibrationUpdate>& updates) {
+bool CalibrationBook::apply(const std::string& event_key, const std::vector<CalibrationUpdate>& updates) {
     std::lock_guard lock(mutex_);
     if (frozen_ || store_.applied(event_key)) {
         return false;
@@ -65,15 +63,9 @@ bool CalibrationBook::apply(const std::string& event_key,
     for (const auto& update : updates) {
         fc::Calibration& calibration = store_.get(update.key, delta_initial_);
         switch (update.change) {
-            case CalibrationChange::add_success:
-                calibration.add_success(update.final_index);
-                break;
-            case CalibrationChange::false_alarm:
-                calibration.false_alarm(delta_step_);
-                break;
-            case CalibrationChange::missed_failure:
-                calibration.missed_failure(delta_step_);
-                break;
+            case CalibrationChange::add_success: calibration.add_success(update.final_index); break;
+            case CalibrationChange::false_alarm: calibration.false_alarm(delta_step_); break;
+            case CalibrationChange::missed_failure: calibration.missed_failure(delta_step_); break;
         }
     }
     save_locked();
@@ -95,8 +87,7 @@ void CalibrationBook::save_locked() {
         return;
     }
     if (save_error_ != saved.error().message) {
-        spdlog::error("{}; the calibration stays in memory and is saved with the next change",
-                      saved.error().message);
+        spdlog::error("{}; the calibration stays in memory and is saved with the next change", saved.error().message);
     }
     save_error_ = saved.error().message;
 }

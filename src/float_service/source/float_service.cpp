@@ -121,7 +121,7 @@ private:
     // Service-level, under mutex_.
     std::uint64_t unknown_robot_samples_ = 0;
     std::uint64_t undecodable_samples_ = 0;
-    std::string library_problem_;     // the latest unusable library
+    std::string library_problem_;  // the latest unusable library
     std::string unknown_robots_note_;
     std::string undecodable_note_;
     bool degraded_ = false;
@@ -144,13 +144,10 @@ Result<void> FloatService::Impl::start() {
     calibrations_ = std::move(book).value();
     monitor_settings_.libraries = &libraries_;
     monitor_settings_.calibrations = calibrations_.get();
-    monitor_settings_.on_service_problem = [this](const std::string& message) {
-        service_problem(message);
-    };
+    monitor_settings_.on_service_problem = [this](const std::string& message) { service_problem(message); };
 
-    auto participant = dds::Participant::create(
-        {config_.common.dds.domain_id, config_.common.dds.profile,
-         fmt::format("armada float {}", config_.service_id), nullptr});
+    auto participant = dds::Participant::create({config_.common.dds.domain_id, config_.common.dds.profile,
+                                                 fmt::format("armada float {}", config_.service_id), nullptr});
     if (!participant) {
         return participant.error();
     }
@@ -171,10 +168,9 @@ Result<void> FloatService::Impl::start() {
     service_status_.emplace(std::move(heartbeat_writer).value(), config_.service_id, "float", started_ns_);
 
     // Late joiners see every known calibration, and every change after.
-    calibrations_->set_on_change(
-        [this](const fc::CalibrationKey& key, const fc::Calibration& calibration) {
-            publish_threshold(key, calibration);
-        });
+    calibrations_->set_on_change([this](const fc::CalibrationKey& key, const fc::Calibration& calibration) {
+        publish_threshold(key, calibration);
+    });
     for (const auto& [key, calibration] : calibrations_->snapshot()) {
         publish_threshold(key, calibration);
     }
@@ -194,9 +190,7 @@ Result<void> FloatService::Impl::start() {
     heartbeat_ = std::thread([this] { heartbeat_loop(); });
 
     dds::ReaderOptions<msg::EpisodeEvent> event_options;
-    event_options.on_sample = [this](const msg::EpisodeEvent& e, const fdds::SampleInfo& info) {
-        on_event(e, info);
-    };
+    event_options.on_sample = [this](const msg::EpisodeEvent& e, const fdds::SampleInfo& info) { on_event(e, info); };
     auto event_reader = participant_->create_reader<msg::EpisodeEvent>(std::move(event_options));
     if (!event_reader) {
         return event_reader.error();
@@ -207,18 +201,17 @@ Result<void> FloatService::Impl::start() {
         on_embedding(s, info);
     };
 
-    auto embedding_reader =
-        participant_->create_reader<msg::PolicyEmbedding>(std::move(embedding_options));
+    auto embedding_reader = participant_->create_reader<msg::PolicyEmbedding>(std::move(embedding_options));
     if (!embedding_reader) {
         return embedding_reader.error();
     }
     embedding_reader_.emplace(std::move(embedding_reader).value());
-    spdlog::info("FLOAT service '{}' running on domain {} ({}): {} detector(s), alerts from {}, "
-                 "{} configured libraries, {} workers, calibration in {}{}",
-                 config_.service_id, config_.common.dds.domain_id, config_.common.dds.profile,
-                 config_.detectors.size(), config_.alert_when, config_.libraries.size(),
-                 config_.workers, config_.state_file,
-                 config_.calibration_frozen ? " (frozen: verdicts change nothing)" : "");
+    spdlog::info(
+        "FLOAT service '{}' running on domain {} ({}): {} detector(s), alerts from {}, "
+        "{} configured libraries, {} workers, calibration in {}{}",
+        config_.service_id, config_.common.dds.domain_id, config_.common.dds.profile, config_.detectors.size(),
+        config_.alert_when, config_.libraries.size(), config_.workers, config_.state_file,
+        config_.calibration_frozen ? " (frozen: verdicts change nothing)" : "");
     publish_heartbeat(msg::SERVICE_RUNNING);
     return success();
 }
@@ -230,8 +223,7 @@ bool FloatService::Impl::admit(const std::string& robot_id) {
         refusal = "an empty robot_id";
     } else if (!allowed_robots_.empty() && !allowed_robots_.contains(robot_id)) {
         refusal = "a robot not in the configuration's 'robots' list";
-    } else if (!robots_.contains(robot_id) &&
-               robots_.size() >= static_cast<std::size_t>(config_.max_robots)) {
+    } else if (!robots_.contains(robot_id) && robots_.size() >= static_cast<std::size_t>(config_.max_robots)) {
         refusal = "a robot beyond max_robots";
     }
     if (refusal == nullptr) {
@@ -241,20 +233,18 @@ bool FloatService::Impl::admit(const std::string& robot_id) {
         spdlog::warn("ignored a sample from {} ('{}'); {} such samples so far", refusal, robot_id,
                      unknown_robot_samples_);
     }
-    unknown_robots_note_ = fmt::format("{} sample(s) from unknown robots, latest '{}' ({})",
-                                   unknown_robot_samples_, robot_id.substr(0, 64), refusal);
+    unknown_robots_note_ = fmt::format("{} sample(s) from unknown robots, latest '{}' ({})", unknown_robot_samples_,
+                                       robot_id.substr(0, 64), refusal);
     return false;
 }
 
-void FloatService::Impl::on_embedding(const msg::PolicyEmbedding& sample,
-                                      const fdds::SampleInfo& info) {
+void FloatService::Impl::on_embedding(const msg::PolicyEmbedding& sample, const fdds::SampleInfo& info) {
     if (!info.valid_data) {
         return;  // a robot's writer went away; its episode state stays for its verdicts
     }
     // Older than replay_age_ms on arrival: durable history being replayed (a
     // restart, a reconnect), not live. Compares the robot's clock with ours.
-    const bool historical =
-        info.reception_timestamp.to_ns() - info.source_timestamp.to_ns() > replay_age_ns_;
+    const bool historical = info.reception_timestamp.to_ns() - info.source_timestamp.to_ns() > replay_age_ns_;
     enqueue(sample.robot_id().to_string(), EmbeddingWork{sample, historical});
 }
 
@@ -306,8 +296,7 @@ void FloatService::Impl::work_loop() {
         if (overflow > 0) {
             slot.monitor->count_problem(
                 InputProblem::queue_overflow,
-                fmt::format("{} sample(s) dropped: more than {} were waiting for evaluation",
-                            overflow, inbox_limit));
+                fmt::format("{} sample(s) dropped: more than {} were waiting for evaluation", overflow, inbox_limit));
         }
         const MonitorOutputs outputs = slot.monitor->process(batch);
         publish(outputs);
@@ -338,8 +327,7 @@ void FloatService::Impl::publish(const MonitorOutputs& outputs) {
     }
 }
 
-void FloatService::Impl::publish_threshold(const fc::CalibrationKey& key,
-                                           const fc::Calibration& calibration) {
+void FloatService::Impl::publish_threshold(const fc::CalibrationKey& key, const fc::Calibration& calibration) {
     msg::ThresholdState state;
     state.task(key.task);
     state.policy_version(key.policy_version);
@@ -394,12 +382,10 @@ void FloatService::Impl::heartbeat_loop() {
         for (const auto& [robot_id, slot] : robots_) {
             statuses.insert(statuses.end(), slot.status.begin(), slot.status.end());
         }
-        const std::uint64_t refused =
-            embedding_reader_ ? embedding_reader_->refused_samples() : 0;
+        const std::uint64_t refused = embedding_reader_ ? embedding_reader_->refused_samples() : 0;
         if (refused > undecodable_samples_) {
             undecodable_samples_ = refused;
-            undecodable_note_ = fmt::format(
-                "{} undecodable or oversized embedding sample(s) refused", refused);
+            undecodable_note_ = fmt::format("{} undecodable or oversized embedding sample(s) refused", refused);
         }
         lock.unlock();
         for (const auto& status : statuses) {
@@ -474,10 +460,16 @@ Result<std::unique_ptr<FloatService>> FloatService::start(const config::FloatSer
 
 FloatService::FloatService(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
-FloatService::~FloatService() { stop(); }
+FloatService::~FloatService() {
+    stop();
+}
 
-void FloatService::stop() { impl_->stop(); }
+void FloatService::stop() {
+    impl_->stop();
+}
 
-ServiceSummary FloatService::summary() const { return impl_->summary(); }
+ServiceSummary FloatService::summary() const {
+    return impl_->summary();
+}
 
 }  // namespace armada::float_service

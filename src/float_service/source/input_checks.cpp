@@ -35,8 +35,8 @@ std::optional<Refusal> check_embedding(const msg::PolicyEmbedding& s, const Robo
     const auto dimension = static_cast<std::size_t>(e.library->dimension());
     if (s.embedding().size() != dimension) {
         return Refusal{InputProblem::wrong_dimension,
-                       fmt::format("{}: embedding has {} values, the expert library {}; sample ignored",
-                                   where(), s.embedding().size(), dimension)};
+                       fmt::format("{}: embedding has {} values, the expert library {}; sample ignored", where(),
+                                   s.embedding().size(), dimension)};
     }
     double norm = 0.0;
     for (float v : s.embedding()) {
@@ -79,9 +79,9 @@ Result<std::optional<float_core::ActionSamples>> action_samples(const msg::Polic
     if (auto usable = float_core::check_action_batch(batch); !usable) {
         return usable.error();
     }
-    return std::optional<float_core::ActionSamples>(float_core::ActionSamples{
-        std::vector<float>(s.action_samples().begin(), s.action_samples().end()), s.action_sample_count(),
-        s.action_horizon(), s.action_dim()});
+    return std::optional<float_core::ActionSamples>(
+        float_core::ActionSamples{std::vector<float>(s.action_samples().begin(), s.action_samples().end()),
+                                  s.action_sample_count(), s.action_horizon(), s.action_dim()});
 }
 
 }  // namespace armada::float_service

@@ -6,8 +6,7 @@
 
 namespace armada::float_service {
 
-LibraryCache::LibraryCache(std::vector<config::ExpertLibrarySettings> libraries,
-                           std::string library_root)
+LibraryCache::LibraryCache(std::vector<config::ExpertLibrarySettings> libraries, std::string library_root)
     : libraries_(std::move(libraries)), library_root_(std::move(library_root)) {}
 
 LibraryLookup LibraryCache::get(const std::string& task, const std::string& policy_version) {
@@ -32,19 +31,16 @@ LibraryLookup LibraryCache::get(const std::string& task, const std::string& poli
         }
     }
     if (path.empty()) {
-        entry.error = fmt::format("no expert library for task '{}' policy version '{}' (add it "
-                                  "under 'libraries' in the configuration{})",
-                                  task, policy_version,
-                                  library_root_.empty()
-                                      ? ""
-                                      : fmt::format(" or as {}/{}/{}/", library_root_, task,
-                                                    policy_version));
+        entry.error = fmt::format(
+            "no expert library for task '{}' policy version '{}' (add it "
+            "under 'libraries' in the configuration{})",
+            task, policy_version,
+            library_root_.empty() ? "" : fmt::format(" or as {}/{}/{}/", library_root_, task, policy_version));
     } else if (auto loaded = float_core::ExpertLibrary::load(path); !loaded) {
-        entry.error = fmt::format("expert library for task '{}' policy version '{}' is unusable: {}",
-                                  task, policy_version, loaded.error().message);
+        entry.error = fmt::format("expert library for task '{}' policy version '{}' is unusable: {}", task,
+                                  policy_version, loaded.error().message);
     } else {
-        entry.library =
-            std::make_shared<const float_core::ExpertLibrary>(std::move(loaded).value());
+        entry.library = std::make_shared<const float_core::ExpertLibrary>(std::move(loaded).value());
     }
     const auto& stored = entries_.emplace(key, std::move(entry)).first->second;
     return {stored.library, stored.inherit_from, stored.error, !stored.error.empty()};

@@ -11,8 +11,8 @@
 #include <armada/msg/episode.h>
 #include <armada/msg/perception.h>
 
-#include "armada/float/calibration.hpp"
-#include "armada/float/detector_run.hpp"
+#include "armada/float_core/calibration.hpp"
+#include "armada/float_core/detector_run.hpp"
 #include "armada/float_service/robot_monitor.hpp"
 
 namespace armada::float_service {
@@ -22,16 +22,16 @@ std::string describe(const msg::EpisodeRef& ref);
 // What verdicts need to know of an episode, kept after it ended.
 struct RobotMonitor::EndedEpisode {
     msg::EpisodeRef ref;
-    std::vector<float_core::CalibrationKey> keys;     // per detector
-    std::vector<std::optional<double>> final_index;   // per detector, set when it ended
-    std::vector<bool> alerted;                        // crossed its threshold in the episode
+    std::vector<float_core::CalibrationKey> keys;    // per detector
+    std::vector<std::optional<double>> final_index;  // per detector, set when it ended
+    std::vector<bool> alerted;                       // crossed its threshold in the episode
     std::vector<bool> false_alarm_counted;
     std::vector<bool> missed_failure_counted;
-    bool policy_only = true;                          // no human step, takeover or rewind
+    bool policy_only = true;  // no human step, takeover or rewind
     // Where the episode stood when it ended (for the status).
     std::uint32_t segment = 0;
     int last_step = 0;
-    std::vector<int> evaluated_step;                  // per detector
+    std::vector<int> evaluated_step;  // per detector
 };
 
 // A detector's run and how the service scheduled it.

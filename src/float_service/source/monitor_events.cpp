@@ -4,7 +4,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "armada/dds/episodes.hpp"
+#include "armada/messages/episodes.hpp"
 #include "monitor_episode.hpp"
 
 namespace armada::float_service {
@@ -15,7 +15,7 @@ constexpr std::size_t orphan_events_kept = 64;
 
 bool ends_episode(const msg::EpisodeEvent& event) {
     return event.kind() == msg::EVENT_EPISODE_END ||
-           (event.kind() == msg::EVENT_VERDICT && dds::verdict_ends_episode(event.verdict()));
+           (event.kind() == msg::EVENT_VERDICT && messages::verdict_ends_episode(event.verdict()));
 }
 
 }  // namespace
@@ -23,7 +23,7 @@ bool ends_episode(const msg::EpisodeEvent& event) {
 void RobotMonitor::adopt_orphan_events(Episode& episode) {
     // Events that came before the episode's samples (a restart replays both histories).
     for (auto it = orphan_events_.begin(); it != orphan_events_.end();) {
-        if (!dds::same_episode(it->episode(), episode.ref)) {
+        if (!messages::same_episode(it->episode(), episode.ref)) {
             ++it;
             continue;
         }
@@ -44,7 +44,7 @@ void RobotMonitor::adopt_orphan_events(Episode& episode) {
 void RobotMonitor::apply_reached_verdicts(Episode& e) {
     // Verdicts wait until the prefix reaches the step they judge.
     for (auto it = e.pending_verdicts.begin(); it != e.pending_verdicts.end();) {
-        if (!dds::verdict_ends_episode(it->verdict()) && static_cast<int>(it->step()) <= e.last_step()) {
+        if (!messages::verdict_ends_episode(it->verdict()) && static_cast<int>(it->step()) <= e.last_step()) {
             apply_verdict(*it, e.outcome);
             it = e.pending_verdicts.erase(it);
         } else {
@@ -55,10 +55,10 @@ void RobotMonitor::apply_reached_verdicts(Episode& e) {
 
 void RobotMonitor::on_event(const msg::EpisodeEvent& event, MonitorOutputs& out) {
     const auto& ref = event.episode();
-    const bool current = current_ && dds::same_episode(current_->ref, ref);
+    const bool current = current_ && messages::same_episode(current_->ref, ref);
     EndedEpisode* ended = nullptr;
     for (auto& candidate : ended_) {
-        if (dds::same_episode(candidate.ref, ref)) {
+        if (messages::same_episode(candidate.ref, ref)) {
             ended = &candidate;
         }
     }
@@ -70,12 +70,10 @@ void RobotMonitor::on_event(const msg::EpisodeEvent& event, MonitorOutputs& out)
             return;
         case msg::EVENT_EPISODE_END:
         case msg::EVENT_TAKEOVER_START:
-        case msg::EVENT_VERDICT:
-            break;
+        case msg::EVENT_VERDICT: break;
         case msg::EVENT_TAKEOVER_END:
         case msg::EVENT_HAND_BACK:
-        case msg::EVENT_REWIND_DONE:
-            return;  // the embeddings' segments and human_control flags carry these
+        case msg::EVENT_REWIND_DONE: return;  // the embeddings' segments and human_control flags carry these
     }
     if (!current && ended == nullptr) {
         orphan_events_.push_back(event);
@@ -103,7 +101,7 @@ void RobotMonitor::on_event(const msg::EpisodeEvent& event, MonitorOutputs& out)
             for (auto& monitored : e.runs) monitored.run.set_human_floor(e.vetted_floor());
         }
         e.pending_verdicts.push_back(event);
-        if (!dds::verdict_ends_episode(event.verdict())) {
+        if (!messages::verdict_ends_episode(event.verdict())) {
             apply_reached_verdicts(e);
             return;
         }
@@ -145,21 +143,19 @@ void RobotMonitor::apply_verdict(const msg::EpisodeEvent& event, EndedEpisode& o
                 }
                 break;
             case msg::VERDICT_NONE:
-            case msg::VERDICT_DISCARDED:
-                break;
+            case msg::VERDICT_DISCARDED: break;
         }
     }
     if (updates.empty()) {
         return;
     }
-    const std::string key =
-        event.event_id().size() == 0
-            ? fmt::format("{}/{}/{}/{}/{}", robot_id_, o.ref.task(), o.ref.policy_version(),
-                          o.ref.episode(), static_cast<int>(event.verdict()))
-            : fmt::format("{}/{}", robot_id_, event.event_id());
+    const std::string key = event.event_id().size() == 0
+                                ? fmt::format("{}/{}/{}/{}/{}", robot_id_, o.ref.task(), o.ref.policy_version(),
+                                              o.ref.episode(), static_cast<int>(event.verdict()))
+                                : fmt::format("{}/{}", robot_id_, event.event_id());
     if (settings_.calibrations->apply(key, updates)) {
         spdlog::info("robot '{}': verdict '{}' on {}: {} calibration change(s)", robot_id_,
-                     dds::verdict_name(event.verdict()), describe(o.ref), updates.size());
+                     messages::verdict_name(event.verdict()), describe(o.ref), updates.size());
     }
 }
 

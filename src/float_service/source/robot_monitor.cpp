@@ -10,7 +10,7 @@
 #include <set>
 
 #include "armada/common/clock.hpp"
-#include "armada/dds/episodes.hpp"
+#include "armada/messages/episodes.hpp"
 #include "monitor_episode.hpp"
 
 namespace armada::float_service {
@@ -79,23 +79,23 @@ void RobotMonitor::problem(InputProblem kind, const std::string& detail) {
     last_problem_ = detail;
     if (!logged_[k]) {
         logged_[k] = true;
-        spdlog::warn("robot '{}': {}; further '{}' problems from this robot are counted in "
-                     "armada/detector_status, not logged",
-                     robot_id_, detail, problem_name(kind));
+        spdlog::warn(
+            "robot '{}': {}; further '{}' problems from this robot are counted in "
+            "armada/detector_status, not logged",
+            robot_id_, detail, problem_name(kind));
     }
 }
 
 bool RobotMonitor::start_episode(const msg::PolicyEmbedding& sample, MonitorOutputs& out) {
     if (current_) {
-        spdlog::info("robot '{}': {} superseded by {} without an end event", robot_id_,
-                     describe(current_->ref), describe(sample.episode()));
+        spdlog::info("robot '{}': {} superseded by {} without an end event", robot_id_, describe(current_->ref),
+                     describe(sample.episode()));
         finalize(out);
     }
     const auto& ref = sample.episode();
     LibraryLookup lookup = settings_.libraries->get(ref.task().to_string(), ref.policy_version().to_string());
     if (!lookup.library) {
-        problem(InputProblem::no_library, fmt::format("{}: {}: samples ignored", describe(ref),
-                                                      lookup.error));
+        problem(InputProblem::no_library, fmt::format("{}: {}: samples ignored", describe(ref), lookup.error));
         if (lookup.first_failure && settings_.on_service_problem) {
             settings_.on_service_problem(lookup.error);
         }
@@ -109,8 +109,7 @@ bool RobotMonitor::start_episode(const msg::PolicyEmbedding& sample, MonitorOutp
     episode->outcome.ref = ref;
     for (const auto& spec : settings_.detectors) {
         episode->runs.push_back({fc::DetectorRun(spec, lookup.library)});
-        episode->outcome.keys.push_back(
-            {ref.task().to_string(), ref.policy_version().to_string(), spec.name});
+        episode->outcome.keys.push_back({ref.task().to_string(), ref.policy_version().to_string(), spec.name});
     }
     const std::size_t n = settings_.detectors.size();
     episode->outcome.final_index.assign(n, std::nullopt);
@@ -123,19 +122,17 @@ bool RobotMonitor::start_episode(const msg::PolicyEmbedding& sample, MonitorOutp
     return true;
 }
 
-void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<bool>& newer,
-                                MonitorOutputs& out) {
+void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<bool>& newer, MonitorOutputs& out) {
     const msg::PolicyEmbedding& s = work.sample;
     const auto& ref = s.episode();
     for (const auto& ended : ended_) {
-        if (dds::same_episode(ended.ref, ref)) {
+        if (messages::same_episode(ended.ref, ref)) {
             problem(InputProblem::ended_episode,
-                    fmt::format("{} step {}: the episode already ended; sample ignored",
-                                describe(ref), s.step()));
+                    fmt::format("{} step {}: the episode already ended; sample ignored", describe(ref), s.step()));
             return;
         }
     }
-    if (!current_ || !dds::same_episode(current_->ref, ref)) {
+    if (!current_ || !messages::same_episode(current_->ref, ref)) {
         if (!start_episode(s, out)) {
             return;
         }
@@ -152,9 +149,8 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
         e.segment = s.segment();
     }
     if (step > e.last_step() + 1) {
-        problem(InputProblem::step_gap,
-                fmt::format("{}: steps {}..{} missing, filled with the last embedding", where(),
-                            e.last_step() + 1, step - 1));
+        problem(InputProblem::step_gap, fmt::format("{}: steps {}..{} missing, filled with the last embedding", where(),
+                                                    e.last_step() + 1, step - 1));
     }
     auto actions = action_samples(s);
     if (!actions) {
@@ -276,10 +272,9 @@ void RobotMonitor::emit_index(std::size_t d, const fc::Decision& decision, Monit
     index.best_expert(reading.best_expert);
     index.skipped_evaluations(e.runs[d].skipped_in_episode);
     index.stamp_ns(now);
-    index.latency_us(e.last_stamp_ns > 0 && now >= e.last_stamp_ns
-                         ? static_cast<std::uint32_t>(std::min<std::int64_t>(
-                               (now - e.last_stamp_ns) / 1000, UINT32_MAX))
-                         : 0);
+    index.latency_us(e.last_stamp_ns > 0 && now >= e.last_stamp_ns ? static_cast<std::uint32_t>(std::min<std::int64_t>(
+                                                                         (now - e.last_stamp_ns) / 1000, UINT32_MAX))
+                                                                   : 0);
     out.indices.push_back(index);
 }
 
@@ -305,9 +300,8 @@ void RobotMonitor::raise_alert(std::size_t d, const fc::Alert& alert, MonitorOut
     e.last_alert = Episode::Vetted{alert.step, alert.index};
     message.stamp_ns(now_ns());
     out.alerts.push_back(message);
-    spdlog::info("robot '{}': ALERT {} step {}: {} {:.6f} > threshold {:.6f}; rewind to step {}",
-                 robot_id_, describe(e.ref), alert.step, name, alert.index, alert.threshold,
-                 alert.rewind_step);
+    spdlog::info("robot '{}': ALERT {} step {}: {} {:.6f} > threshold {:.6f}; rewind to step {}", robot_id_,
+                 describe(e.ref), alert.step, name, alert.index, alert.threshold, alert.rewind_step);
 }
 
 void RobotMonitor::rewind(int steps) {

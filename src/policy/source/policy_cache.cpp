@@ -19,8 +19,8 @@ std::uint64_t fingerprint(const PolicyRequest& r) {
     f.add(network_fingerprint());
     f.add(r.task);
     const PolicyShape& s = r.shape;
-    for (int v : {s.embedding_dim, s.horizon, s.image_size, s.channels, s.hidden, s.modes, r.camera_width, r.camera_height,
-                  r.training.epochs, r.training.batch_size, r.training.shift}) {
+    for (int v : {s.embedding_dim, s.horizon, s.image_size, s.channels, s.hidden, s.modes, r.camera_width,
+                  r.camera_height, r.training.epochs, r.training.batch_size, r.training.shift}) {
         f.add(v);
     }
     f.add(r.training.learning_rate);
@@ -47,14 +47,18 @@ std::uint64_t fingerprint(const PolicyRequest& r) {
 
 std::string default_cache_dir() {
     if (const char* dir = std::getenv("ARMADA_CACHE_DIR"); dir != nullptr && *dir != '\0') return dir;
-    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg != '\0') return std::string(xdg) + "/armada";
-    if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0') return std::string(home) + "/.cache/armada";
+    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg != '\0')
+        return std::string(xdg) + "/armada";
+    if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0')
+        return std::string(home) + "/.cache/armada";
     return "/tmp/armada-cache";
 }
 
 Result<CachedPolicy> cached_policy(const PolicyRequest& request) {
-    if (request.task.empty() || request.task.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") != std::string::npos) {
-        return Error{fmt::format("policy cache: task name '{}' must be lower-case letters, digits, _ or -", request.task)};
+    if (request.task.empty() ||
+        request.task.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") != std::string::npos) {
+        return Error{
+            fmt::format("policy cache: task name '{}' must be lower-case letters, digits, _ or -", request.task)};
     }
     const std::string dir = (request.cache_dir.empty() ? default_cache_dir() : request.cache_dir) + "/policies";
     std::error_code ec;
@@ -69,7 +73,8 @@ Result<CachedPolicy> cached_policy(const PolicyRequest& request) {
         fs::remove(path, ec);
     }
     const std::string data = stem + ".zarr";
-    auto written = sim::write_demonstrations_zarr(request.demonstrations, data, request.camera_width, request.camera_height);
+    auto written =
+        sim::write_demonstrations_zarr(request.demonstrations, data, request.camera_width, request.camera_height);
     if (!written) return written.error();
     if (*written == 0) return Error{fmt::format("{}: no successful demonstration to train on", request.task)};
     auto buffer = zarr::read_replay_buffer(data);
@@ -93,7 +98,8 @@ Result<CachedPolicy> scripted_task_policy(const ScriptedPolicyRequest& request) 
     r.cache_dir = request.cache_dir;
     const sim::Encoder encoder(64);  // unused by training; the records carry its embeddings
     for (int n = 1; n <= request.demonstrations; ++n) {
-        auto record = sim::run_expert_episode(*task, static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(*task));
+        auto record =
+            sim::run_expert_episode(*task, static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(*task));
         if (record.success) r.demonstrations.push_back(std::move(record));
     }
     return cached_policy(r);
@@ -106,7 +112,8 @@ Result<std::vector<std::vector<float>>> embed_steps(const VisuomotorPolicy& poli
     for (std::size_t t = 1; t < states.size(); ++t) {
         const auto images = sim::render(states[t], camera_width, camera_height);
         auto latent = policy.encode({images.side, images.wrist, proprio_of(states[t])});
-        if (!latent) return Error{fmt::format("episode of seed {}, step {}: {}", record.seed, t, latent.error().message)};
+        if (!latent)
+            return Error{fmt::format("episode of seed {}, step {}: {}", record.seed, t, latent.error().message)};
         out.push_back(std::move(latent).value());
     }
     return out;

@@ -107,7 +107,7 @@ std::vector<std::vector<sim::Action>> LearnedSimPolicy::sample_chunks(const sim:
         for (int t = 0; t < horizon; ++t) {
             // Past the model's horizon the arm holds still.
             chunk.push_back(t < static_cast<int>(drawn.size()) ? to_action(drawn[static_cast<std::size_t>(t)])
-                                                                : sim::Action{sim::Vec3::Zero(), chunk.back().gripper});
+                                                               : sim::Action{sim::Vec3::Zero(), chunk.back().gripper});
         }
         chunks.push_back(std::move(chunk));
     }

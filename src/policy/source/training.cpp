@@ -27,7 +27,8 @@ struct Prepared {
 torch::Tensor images(const std::vector<std::uint8_t>& bytes, const zarr::ReplayBuffer& data,
                      torch::jit::Module& script) {
     const auto rows = static_cast<std::int64_t>(data.rows);
-    auto all = torch::from_blob(const_cast<std::uint8_t*>(bytes.data()), {rows, data.height, data.width, 3}, torch::kUInt8);
+    auto all =
+        torch::from_blob(const_cast<std::uint8_t*>(bytes.data()), {rows, data.height, data.width, 3}, torch::kUInt8);
     std::vector<torch::Tensor> parts;
     constexpr std::int64_t block = 256;  // bounded peak memory of the float conversion
     for (std::int64_t first = 0; first < rows; first += block) {
@@ -51,14 +52,16 @@ Prepared prepare(const zarr::ReplayBuffer& data, const VisuomotorPolicy& policy)
     for (const std::int64_t end_row : data.episode_ends) {
         const auto end = static_cast<std::size_t>(end_row);
         for (std::size_t r = begin; r < end; ++r) {
-            for (std::size_t k = 0; k < 9; ++k) proprio[r * proprio_size + k] = static_cast<float>(data.tcp_pose[r * 9 + k]);
+            for (std::size_t k = 0; k < 9; ++k)
+                proprio[r * proprio_size + k] = static_cast<float>(data.tcp_pose[r * 9 + k]);
             proprio[r * proprio_size + 9] = static_cast<float>(data.gripper[r]);
             for (int t = 0; t < horizon; ++t) {
                 const std::size_t source = r + static_cast<std::size_t>(t);
                 // Past the episode's end the arm holds still with its last gripper command.
                 StepAction a = step_action(data, std::min(source, end - 1));
                 if (source >= end) a[0] = a[1] = a[2] = 0.0F;
-                std::copy(a.begin(), a.end(), chunks.begin() + static_cast<std::ptrdiff_t>((r * horizon + t) * action_size));
+                std::copy(a.begin(), a.end(),
+                          chunks.begin() + static_cast<std::ptrdiff_t>((r * horizon + t) * action_size));
             }
         }
         begin = end;
@@ -84,7 +87,8 @@ torch::Tensor shifted(const torch::Tensor& batch, int shift, std::mt19937& rng) 
 
 torch::Tensor batch_loss(torch::jit::Module& script, const Prepared& p, const torch::Tensor& index,
                          const torch::Tensor& side, const torch::Tensor& wrist) {
-    const auto latent = script.get_method("encode_preprocessed")({side, wrist, p.proprio.index_select(0, index)}).toTensor();
+    const auto latent =
+        script.get_method("encode_preprocessed")({side, wrist, p.proprio.index_select(0, index)}).toTensor();
     const auto loss = script.get_method("loss")({latent, p.chunks.index_select(0, index)}).toTensor();
     const auto weights = p.weights.index_select(0, index);
     return (loss * weights).sum() / weights.sum().clamp_min(1e-6);
@@ -105,12 +109,14 @@ nlohmann::json TrainingReport::to_json() const {
 }
 
 nlohmann::json training_metadata(const std::string& task, const std::string& version, const nlohmann::json& trained_on,
-                                 const TrainingReport& report, const TrainingOptions& options, const nlohmann::json& lineage) {
+                                 const TrainingReport& report, const TrainingOptions& options,
+                                 const nlohmann::json& lineage) {
     nlohmann::json training = report.to_json();
     training["seed"] = options.seed;
     training["learning_rate"] = options.learning_rate;
     training["batch_size"] = options.batch_size;
-    return {{"task", task}, {"version", version}, {"trained_on", trained_on}, {"training", training}, {"lineage", lineage}};
+    return {
+        {"task", task}, {"version", version}, {"trained_on", trained_on}, {"training", training}, {"lineage", lineage}};
 }
 
 StepAction step_action(const zarr::ReplayBuffer& data, std::size_t row) {
@@ -149,8 +155,7 @@ Normalisation normalisation_of(const zarr::ReplayBuffer& data) {
     return n;
 }
 
-Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer& data,
-                             const TrainingOptions& options) {
+Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer& data, const TrainingOptions& options) {
     if (data.rows == 0 || data.episode_ends.empty()) {
         return Error{"training data: the replay buffer holds no rows"};
     }
@@ -177,9 +182,9 @@ Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer&
         // At least one episode held out when there are two or more and a share is asked for.
         const std::size_t held =
             episodes.size() > 1 && options.validation_share > 0.0
-                ? std::clamp<std::size_t>(
-                      static_cast<std::size_t>(std::round(options.validation_share * static_cast<double>(episodes.size()))), 1,
-                      episodes.size() - 1)
+                ? std::clamp<std::size_t>(static_cast<std::size_t>(std::round(options.validation_share *
+                                                                              static_cast<double>(episodes.size()))),
+                                          1, episodes.size() - 1)
                 : 0;
         std::vector<std::int64_t> training, validation;
         for (std::size_t k = 0; k < episodes.size(); ++k) {
@@ -199,8 +204,8 @@ Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer&
             parameters.push_back(parameter);
         }
         script.train();
-        torch::optim::AdamW optimiser(parameters, torch::optim::AdamWOptions(options.learning_rate)
-                                                      .weight_decay(options.weight_decay));
+        torch::optim::AdamW optimiser(
+            parameters, torch::optim::AdamWOptions(options.learning_rate).weight_decay(options.weight_decay));
         const auto batches = static_cast<int>((training.size() + options.batch_size - 1) / options.batch_size);
         const int total_steps = std::max(1, batches * options.epochs);
         int step = 0;
@@ -214,11 +219,13 @@ Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer&
                     static_cast<torch::optim::AdamWOptions&>(group.options()).lr(rate);
                 }
                 const auto first = training.begin() + static_cast<std::ptrdiff_t>(b) * options.batch_size;
-                const auto last = training.begin() + std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(training.size()),
-                                                                              static_cast<std::ptrdiff_t>(b + 1) * options.batch_size);
+                const auto last = training.begin() +
+                                  std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(training.size()),
+                                                           static_cast<std::ptrdiff_t>(b + 1) * options.batch_size);
                 const auto index = torch::tensor(std::vector<std::int64_t>(first, last));
-                const auto loss = batch_loss(script, p, index, shifted(p.side.index_select(0, index), options.shift, rng),
-                                             shifted(p.wrist.index_select(0, index), options.shift, rng));
+                const auto loss =
+                    batch_loss(script, p, index, shifted(p.side.index_select(0, index), options.shift, rng),
+                               shifted(p.wrist.index_select(0, index), options.shift, rng));
                 optimiser.zero_grad();
                 loss.backward();
                 torch::nn::utils::clip_grad_norm_(parameters, 10.0);
@@ -241,7 +248,8 @@ Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer&
             torch::NoGradGuard no_grad;
             const auto index = torch::tensor(validation);
             report.validation_loss =
-                batch_loss(script, p, index, p.side.index_select(0, index), p.wrist.index_select(0, index)).item<double>();
+                batch_loss(script, p, index, p.side.index_select(0, index), p.wrist.index_select(0, index))
+                    .item<double>();
         }
     } catch (const std::exception& error) {
         for (auto parameter : script.parameters()) parameter.requires_grad_(false);

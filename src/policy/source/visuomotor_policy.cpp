@@ -1,9 +1,9 @@
 #include "armada/policy/visuomotor_policy.hpp"
 
-#include <fmt/format.h>
-#include <opencv2/imgproc.hpp>
 #include <ATen/Parallel.h>
+#include <fmt/format.h>
 #include <torch/script.h>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -24,9 +24,9 @@ constexpr const char* metadata_file = "armada.json";
 constexpr double regression_weight = 30.0;
 
 // The network, in TorchScript: compiled by LibTorch at create(), saved with
-// the weights. Log-spreads are floored at -2.3 (0.1 of the data's spread). Images enter as [B, H, W, 3] uint8 RGB (the ReplayBuffer's
-// rows), proprioception as [B, 10] (tcp xyz, rot6d, gripper); chunk values
-// are per-step (dx, dy, dz) in metres and the gripper command.
+// the weights. Log-spreads are floored at -2.3 (0.1 of the data's spread). Images enter as [B, H, W, 3] uint8 RGB (the
+// ReplayBuffer's rows), proprioception as [B, 10] (tcp xyz, rot6d, gripper); chunk values are per-step (dx, dy, dz) in
+// metres and the gripper command.
 constexpr const char* network_source = R"JIT(
 def preprocess(self, image: Tensor) -> Tensor:
     x = image.permute(0, 3, 1, 2).float() / 255.0
@@ -141,7 +141,8 @@ struct Inputs {
 
 Result<Inputs> to_inputs(const Observation& observation) {
     Inputs inputs;
-    for (auto [image, into] : {std::pair{&observation.side, &inputs.side}, std::pair{&observation.wrist, &inputs.wrist}}) {
+    for (auto [image, into] :
+         {std::pair{&observation.side, &inputs.side}, std::pair{&observation.wrist, &inputs.wrist}}) {
         if (image->empty() || image->type() != CV_8UC3) {
             return Error{"observation: both camera images must be non-empty 8-bit, 3-channel (BGR)"};
         }
@@ -330,7 +331,9 @@ Result<std::vector<float>> VisuomotorPolicy::encode(const Observation& observati
     try {
         torch::NoGradGuard no_grad;
         const torch::Tensor latent =
-            module_->script.get_method("encode")({inputs->side, inputs->wrist, inputs->proprio}).toTensor().contiguous();
+            module_->script.get_method("encode")({inputs->side, inputs->wrist, inputs->proprio})
+                .toTensor()
+                .contiguous();
         const float* data = latent.data_ptr<float>();
         return std::vector<float>(data, data + latent.numel());
     } catch (const std::exception& error) {
@@ -358,10 +361,10 @@ Result<ChunkMixture> VisuomotorPolicy::decode(const std::vector<float>& latent) 
         const auto horizon = static_cast<std::size_t>(shape_.horizon);
         const auto values = static_cast<std::int64_t>(modes * horizon * action_size);
         if (log_weights.numel() != shape_.modes || mean.numel() != values || std.numel() != values) {
-            return Error{fmt::format("policy decode: outputs of {}, {} and {} values; modes {} and horizon {} make {}, {} "
-                                     "and {}",
-                                     log_weights.numel(), mean.numel(), std.numel(), modes, horizon, modes, values,
-                                     values)};
+            return Error{
+                fmt::format("policy decode: outputs of {}, {} and {} values; modes {} and horizon {} make {}, {} "
+                            "and {}",
+                            log_weights.numel(), mean.numel(), std.numel(), modes, horizon, modes, values, values)};
         }
         const float* w = log_weights.data_ptr<float>();
         const float* m = mean.data_ptr<float>();

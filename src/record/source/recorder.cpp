@@ -9,69 +9,16 @@
 #include <deque>
 #include <filesystem>
 #include <mutex>
-#include <set>
 #include <thread>
 
 #include "armada/common/clock.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/mcap/mcap.hpp"
+#include "armada/messages/schemas.hpp"
 
 namespace armada::record {
 
-const std::vector<std::pair<std::string_view, std::string_view>>& idl_files();  // generated
-
 namespace fdds = eprosima::fastdds::dds;
-
-namespace {
-
-std::string_view idl_text(std::string_view stem) {
-    for (const auto& [name, text] : idl_files()) {
-        if (name == stem) {
-            return text;
-        }
-    }
-    return {};
-}
-
-// `stem`'s text with its #include "x.idl" lines replaced by x's text (each file once, included first).
-void append_expanded(std::string_view stem, std::set<std::string, std::less<>>& done, std::string& out) {
-    if (!done.insert(std::string(stem)).second) {
-        return;
-    }
-    const std::string_view text = idl_text(stem);
-    std::string body;
-    for (std::size_t at = 0; at < text.size();) {
-        const std::size_t end = std::min(text.find('\n', at), text.size());
-        const std::string_view line = text.substr(at, end - at);
-        if (line.rfind("#include", 0) == 0) {
-            const std::size_t open = line.find('"');
-            const std::size_t dot = line.find(".idl\"");
-            if (open != std::string_view::npos && dot != std::string_view::npos && dot > open) {
-                append_expanded(line.substr(open + 1, dot - open - 1), done, out);
-            }
-        } else {
-            body.append(line).push_back('\n');
-        }
-        at = end + 1;
-    }
-    out += body + '\n';
-}
-
-}  // namespace
-
-std::string schema_text(const std::string& type_name) {
-    const std::string short_name = type_name.substr(type_name.rfind(':') + 1);
-    // One document: the type's file with what it includes written out before it.
-    for (const auto& [stem, text] : idl_files()) {
-        if (text.find("struct " + short_name + " {") != std::string_view::npos) {
-            std::set<std::string, std::less<>> done;
-            std::string document;
-            append_expanded(stem, done, document);
-            return document;
-        }
-    }
-    return std::string(idl_text("common"));
-}
 
 namespace {
 
@@ -141,7 +88,8 @@ private:
 template <class T>
 Result<void> Recorder::Impl::subscribe() {
     const std::string name(dds::TopicTraits<T>::name);
-    if (!config_.topics.empty() && std::find(config_.topics.begin(), config_.topics.end(), name) == config_.topics.end()) {
+    if (!config_.topics.empty() &&
+        std::find(config_.topics.begin(), config_.topics.end(), name) == config_.topics.end()) {
         return success();
     }
     const std::size_t channel = topics_.size();
@@ -189,8 +137,8 @@ Result<void> Recorder::Impl::start() {
     }
     std::error_code error;
     std::filesystem::create_directories(config_.output_dir, error);
-    auto participant = dds::Participant::create(
-        {config_.common.dds.domain_id, config_.common.dds.profile, "armada record", nullptr});
+    auto participant =
+        dds::Participant::create({config_.common.dds.domain_id, config_.common.dds.profile, "armada record", nullptr});
     if (!participant) {
         return participant.error();
     }
@@ -224,9 +172,10 @@ void Recorder::Impl::on_sample(std::size_t channel, const dds::RawSample& sample
 }
 
 void Recorder::Impl::fail(const std::string& message) {
-    spdlog::error("{} (the recorder keeps running; what was written so far stays readable; trying a new file "
-                  "in 5 s)",
-                  message);
+    spdlog::error(
+        "{} (the recorder keeps running; what was written so far stays readable; trying a new file "
+        "in 5 s)",
+        message);
     {
         std::lock_guard lock(mutex_);
         summary_.last_error = message;
@@ -251,8 +200,9 @@ bool Recorder::Impl::open_file() {
     file_.emplace(std::move(opened).value());
     channel_ids_.clear();
     for (const auto& topic : topics_) {
-        auto schema = file_->add_schema(topic.type_name, "omgidl", schema_text(topic.type_name));
-        auto channel = schema ? file_->add_channel(topic.name, schema.value(), "cdr") : Result<std::uint16_t>(schema.error());
+        auto schema = file_->add_schema(topic.type_name, "omgidl", messages::schema_text(topic.type_name));
+        auto channel =
+            schema ? file_->add_channel(topic.name, schema.value(), "cdr") : Result<std::uint16_t>(schema.error());
         if (!channel) {
             fail(channel.error().message);
             return false;
@@ -345,8 +295,14 @@ Result<std::unique_ptr<Recorder>> Recorder::start(const config::RecordConfig& co
 }
 
 Recorder::Recorder(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-Recorder::~Recorder() { impl_->stop(); }
-RecorderSummary Recorder::stop() { return impl_->stop(); }
-RecorderSummary Recorder::summary() const { return impl_->summary(); }
+Recorder::~Recorder() {
+    impl_->stop();
+}
+RecorderSummary Recorder::stop() {
+    return impl_->stop();
+}
+RecorderSummary Recorder::summary() const {
+    return impl_->summary();
+}
 
 }  // namespace armada::record

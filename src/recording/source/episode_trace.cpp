@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "armada/dds/episodes.hpp"
+#include "armada/messages/episodes.hpp"
 
 namespace armada::recording {
 
@@ -64,7 +64,8 @@ struct Builder {
                 return;  // stale or repeated
             }
             if (e.segment() > last.segment) {
-                const auto from = std::find_if(steps.begin(), steps.end(), [&](const auto& s) { return s.step >= e.step(); });
+                const auto from =
+                    std::find_if(steps.begin(), steps.end(), [&](const auto& s) { return s.step >= e.step(); });
                 trace.rewound_steps += static_cast<std::uint32_t>(steps.end() - from);
                 steps.erase(from, steps.end());
             }
@@ -75,7 +76,8 @@ struct Builder {
     }
 
     void add(const msg::FloatIndex& f) {
-        IndexPoint p{f.step(), f.segment(), f.index(), f.has_threshold(), f.threshold(), f.latency_us(), f.stamp_ns(), false};
+        IndexPoint p{f.step(),      f.segment(),    f.index(),    f.has_threshold(),
+                     f.threshold(), f.latency_us(), f.stamp_ns(), false};
         const auto h = human.find({f.segment(), f.step()});
         p.human = h != human.end() && h->second;
         trace.indices[f.detector().to_string()].push_back(p);
@@ -109,10 +111,11 @@ struct Builder {
                     }
                     if (e.verdict() == msg::VERDICT_FALSE_ALARM) {
                         takeover_pending = false;
-                    } else if (dds::verdict_ends_episode(e.verdict()) && !closing) {
+                    } else if (messages::verdict_ends_episode(e.verdict()) && !closing) {
                         closing = e.verdict();
                         trace.verdict_source = e.source_id().to_string();
-                        failure_verdict = e.verdict() == msg::VERDICT_FAILURE || e.verdict() == msg::VERDICT_MISSED_FAILURE;
+                        failure_verdict =
+                            e.verdict() == msg::VERDICT_FAILURE || e.verdict() == msg::VERDICT_MISSED_FAILURE;
                         intervened = intervened || takeover_pending;
                     }
                     break;
@@ -120,8 +123,7 @@ struct Builder {
                     intervened = intervened || takeover_pending;
                     takeover_pending = false;
                     break;
-                default:
-                    break;
+                default: break;
             }
         }
         intervened = intervened || takeover_pending;
@@ -162,7 +164,8 @@ std::vector<EpisodeTrace> episode_traces(const Recording& recording) {
     }
     for (const auto& a : recording.assignments) {
         if (a.msg.state() == msg::ASSIGNMENT_ACTIVE) {
-            builder(a.msg.robot_id().to_string(), a.msg.episode()).trace.operators.insert(a.msg.operator_id().to_string());
+            builder(a.msg.robot_id().to_string(), a.msg.episode())
+                .trace.operators.insert(a.msg.operator_id().to_string());
         }
     }
     std::vector<EpisodeTrace> traces;

@@ -10,6 +10,7 @@
 
 #include "armada/dds/topics.hpp"
 #include "armada/mcap/mcap.hpp"
+#include "armada/messages/schemas.hpp"
 
 namespace armada::recording {
 
@@ -103,8 +104,8 @@ Result<Recording> load(const std::vector<std::string>& paths, const LoadOptions&
         r.files.push_back(path);
         if (options.progress) options.progress(r.files.size(), paths.size());
         if (!contents->complete) {
-            r.warnings.push_back(fmt::format("{}: {}; read its {} complete chunk(s)", path,
-                                             contents->truncation, contents->chunks));
+            r.warnings.push_back(
+                fmt::format("{}: {}; read its {} complete chunk(s)", path, contents->truncation, contents->chunks));
         }
         std::map<std::uint16_t, const Sink*> by_channel;
         for (const auto& [id, channel] : contents->channels) {
@@ -118,6 +119,14 @@ Result<Recording> load(const std::vector<std::string>& paths, const LoadOptions&
                 r.warnings.push_back(fmt::format("{}: channel '{}' holds '{}' in '{}', not {} in cdr: skipped", path,
                                                  channel.topic, schema_name, channel.message_encoding,
                                                  type_names[channel.topic]));
+                continue;
+            }
+            if (schema->second.data != messages::schema_text(schema_name)) {
+                // Final types: another IDL's layout does not decode here (docs/topics.md, "Compatibility").
+                r.warnings.push_back(
+                    fmt::format("{}: channel '{}' was recorded with another IDL of {} than this "
+                                "build's: skipped (read it with the armada that recorded it)",
+                                path, channel.topic, schema_name));
                 continue;
             }
             by_channel[id] = &sink->second;

@@ -2,7 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "armada/dds/episodes.hpp"
+#include "armada/messages/episodes.hpp"
 
 namespace armada::robot {
 
@@ -23,7 +23,7 @@ void EpisodeJournal::start(std::uint32_t episode, const nlohmann::json& header) 
     if (data_dir_.empty()) {
         return;
     }
-    auto writer = EpisodeWriter::create(data_dir_, robot_id_, episode, header);
+    auto writer = episode_store::EpisodeWriter::create(data_dir_, robot_id_, episode, header);
     if (!writer) {
         report(writer.error());
         return;
@@ -31,7 +31,7 @@ void EpisodeJournal::start(std::uint32_t episode, const nlohmann::json& header) 
     writer_.emplace(std::move(writer).value());
 }
 
-void EpisodeJournal::append_step(StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
+void EpisodeJournal::append_step(episode_store::StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
                                  const std::vector<std::uint8_t>& wrist_jpeg) {
     if (writer_) {
         report(writer_->append_step(std::move(step), side_jpeg, wrist_jpeg));
@@ -44,8 +44,7 @@ void EpisodeJournal::event(const nlohmann::json& event) {
     }
 }
 
-void EpisodeJournal::finish(const msg::EpisodeRef& ref, const nlohmann::json& summary, bool judged,
-                            bool truth_known) {
+void EpisodeJournal::finish(const msg::EpisodeRef& ref, const nlohmann::json& summary, bool judged, bool truth_known) {
     unjudged_.reset();
     if (!judged) {
         unjudged_ = Unjudged{ref, writer_ ? writer_->directory() : std::string(), summary, truth_known};
@@ -57,16 +56,16 @@ void EpisodeJournal::finish(const msg::EpisodeRef& ref, const nlohmann::json& su
 }
 
 bool EpisodeJournal::review(const msg::EpisodeEvent& verdict) {
-    if (!unjudged_ || !dds::same_episode(verdict.episode(), unjudged_->ref)) {
+    if (!unjudged_ || !messages::same_episode(verdict.episode(), unjudged_->ref)) {
         return false;
     }
     Unjudged ended = std::move(*unjudged_);
     unjudged_.reset();
     if (!ended.directory.empty()) {
-        ended.summary["verdict"] = dds::verdict_name(verdict.verdict());
+        ended.summary["verdict"] = messages::verdict_name(verdict.verdict());
         ended.summary["verdict_source"] = verdict.source_id().to_string();
         ended.summary["reviewed"] = true;
-        report(write_episode_summary(ended.directory, ended.summary));
+        report(episode_store::write_episode_summary(ended.directory, ended.summary));
     }
     return true;
 }

@@ -14,6 +14,7 @@
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/robot_queue_agent.hpp"
 #include "armada/robot/sim_backend.hpp"
+#include "armada/sim_bridge/sim_state.hpp"
 
 namespace armada::robot {
 
@@ -82,7 +83,7 @@ Result<void> RobotNode::Impl::start() {
     settings.backend = std::string(config::name_of(config::backends, config_.backend));
     settings.max_steps = config_.max_steps;
     settings.episodes = config_.episodes;
-    settings.first_episode = config_.data_dir.empty() ? 0 : next_episode_number(config_.data_dir, id);
+    settings.first_episode = config_.data_dir.empty() ? 0 : episode_store::next_episode_number(config_.data_dir, id);
     settings.control_period_s = 1.0 / config_.control_rate_hz;
     settings.pause_between_episodes_s = config_.pause_between_episodes_s;
     settings.rewind_max_speed_mps = config_.rewind_max_speed_mps;
@@ -199,7 +200,7 @@ void RobotNode::Impl::publish(RolloutOutputs outputs) {
     if (outputs.observation) write(observation_writer_, *outputs.observation);
     if (outputs.state) write(state_writer_, *outputs.state);
     if (sim_ && outputs.state) {
-        msg::SimState s = describe_scene(sim_->world().state());
+        msg::SimState s = sim_bridge::describe_scene(sim_->world().state());
         s.robot_id(config_.robot_id);
         s.episode(outputs.state->episode());
         s.task_done(sim_->world().success());
@@ -239,11 +240,10 @@ void RobotNode::Impl::wait_for_subscribers(const std::function<bool()>& stop) {
     }
 }
 
-RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop,
-                                      const std::function<void()>& after_cycle) {
+RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop, const std::function<void()>& after_cycle) {
     using clock = std::chrono::steady_clock;
-    const auto period = std::chrono::duration_cast<clock::duration>(
-        std::chrono::duration<double>(1.0 / config_.control_rate_hz));
+    const auto period =
+        std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / config_.control_rate_hz));
     RobotNodeSummary summary;
     wait_for_subscribers(stop);
     std::vector<double> cycle_ms;
@@ -307,7 +307,9 @@ Result<std::unique_ptr<RobotNode>> RobotNode::create(const config::RobotConfig& 
 }
 
 RobotNode::RobotNode(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-RobotNode::~RobotNode() { impl_->shutdown(); }
+RobotNode::~RobotNode() {
+    impl_->shutdown();
+}
 
 RobotNodeSummary RobotNode::run(const std::function<bool()>& stop, const std::function<void()>& after_cycle) {
     return impl_->run(stop, after_cycle);

@@ -5,7 +5,7 @@
 
 #include <algorithm>
 
-#include "armada/dds/episodes.hpp"
+#include "armada/messages/episodes.hpp"
 #include "rollout_messages.hpp"
 
 namespace armada::robot {
@@ -13,10 +13,12 @@ namespace armada::robot {
 Rollout::Rollout(RolloutSettings settings, RobotBackend& backend, Policy& policy)
     : settings_(std::move(settings)),
       motion_dt_(backend.step_duration_s().value_or(settings_.control_period_s)),
-      backend_(backend), policy_(policy),
+      backend_(backend),
+      policy_(policy),
       journal_(settings_.data_dir, settings_.robot_id, counters_.store_errors),
       rewind_(settings_.rewind_max_speed_mps, settings_.rewind_max_accel_mps2),
-      teleop_(settings_.teleop_deadline_ns, settings_.teleop_max_speed_mps), next_episode_(settings_.first_episode),
+      teleop_(settings_.teleop_deadline_ns, settings_.teleop_max_speed_mps),
+      next_episode_(settings_.first_episode),
       session_(settings_.robot_id, settings_.request_prefix.empty() ? settings_.robot_id : settings_.request_prefix) {
     const ArmLimits limits = backend_.limits();
     // The node's workspace within the arm's own.
@@ -40,15 +42,9 @@ void Rollout::tick(std::int64_t now) {
                 start_episode(now);
             }
             break;
-        case Mode::policy:
-            policy_step(now);
-            break;
-        case Mode::rewinding:
-            rewind_step(now);
-            break;
-        case Mode::teleop:
-            teleop_step(now);
-            break;
+        case Mode::policy: policy_step(now); break;
+        case Mode::rewinding: rewind_step(now); break;
+        case Mode::teleop: teleop_step(now); break;
         case Mode::holding:
             if (hold_ == HoldReason::command_deadline && now - holding_since_ns_ > settings_.reassign_after_ns) {
                 spdlog::warn("robot '{}': no commands from operator '{}' for {:.1f} s; asking for another operator",
@@ -60,11 +56,8 @@ void Rollout::tick(std::int64_t now) {
             hold_still();
             break;
         case Mode::waiting_for_operator:
-        case Mode::scene_reset:
-            hold_still();
-            break;
-        case Mode::finished:
-            break;
+        case Mode::scene_reset: hold_still(); break;
+        case Mode::finished: break;
     }
     if (mode_ != Mode::finished) {
         if (!out_.observation) {
@@ -77,8 +70,7 @@ void Rollout::tick(std::int64_t now) {
 void Rollout::start_episode(std::int64_t now) {
     const std::uint32_t number = next_episode_++;
     if (auto started = backend_.start_episode(number); !started) {
-        spdlog::error("robot '{}': cannot start episode {}: {}", settings_.robot_id, number,
-                      started.error().message);
+        spdlog::error("robot '{}': cannot start episode {}: {}", settings_.robot_id, number, started.error().message);
         next_start_ns_ = now + 1'000'000'000;
         return;
     }
@@ -114,7 +106,7 @@ void Rollout::start_episode(std::int64_t now) {
                             {"control_rate_hz", 1.0 / settings_.control_period_s},
                             {"started_ns", now}});
     if (!frames_.empty()) {
-        StepRecord start;
+        episode_store::StepRecord start;
         start.stamp_ns = now;
         start.pose = pose_array(poses_.front());
         start.gripper = poses_.front().gripper;
@@ -143,7 +135,7 @@ void Rollout::policy_step(std::int64_t now) {
     }
     ++step_;
     ++counters_.policy_steps;
-    record_step(now, ControlSource::robot, command.position - before.position, command.gripper);
+    record_step(now, episode_store::ControlSource::robot, command.position - before.position, command.gripper);
     if (backend_.task_done().value_or(false)) {
         end_episode(now, msg::END_TASK_DONE, msg::VERDICT_SUCCESS, settings_.robot_id);
     }
@@ -152,7 +144,7 @@ void Rollout::policy_step(std::int64_t now) {
 // ---------------------------------------------------------------- alerts and rewinds
 
 void Rollout::on_alert(const msg::FailureAlert& alert, std::int64_t now) {
-    if (mode_ != Mode::policy || !dds::same_episode(alert.episode(), ref_) || alert.segment() != segment_ ||
+    if (mode_ != Mode::policy || !messages::same_episode(alert.episode(), ref_) || alert.segment() != segment_ ||
         static_cast<int>(alert.step()) > step_) {
         ++counters_.ignored_alerts;
         return;
@@ -178,10 +170,11 @@ void Rollout::on_alert(const msg::FailureAlert& alert, std::int64_t now) {
                           {"received_ns", now}};
     alerts_.push_back(record);
     store_event(record);
-    spdlog::info("robot '{}': {} alert at step {} (index {:.4f} > {:.4f}); rewinding from step {} "
-                 "to {}",
-                 settings_.robot_id, alert.detector().to_string(), alert.step(), alert.index(), alert.threshold(), step_,
-                 rewind_target_);
+    spdlog::info(
+        "robot '{}': {} alert at step {} (index {:.4f} > {:.4f}); rewinding from step {} "
+        "to {}",
+        settings_.robot_id, alert.detector().to_string(), alert.step(), alert.index(), alert.threshold(), step_,
+        rewind_target_);
     // The recorded trajectory backwards: the pose after step t-1, t-2, ..., t*.
     std::vector<Vec3> path;
     std::vector<double> grippers;
@@ -267,7 +260,8 @@ msg::GroundTruth Rollout::ground_truth() const {
     msg::GroundTruth truth;
     const auto done = backend_.task_done();
     // From the first alert on, the simulation's counterfactual; before any, the episode itself.
-    const std::optional<bool> alone = policy_would_succeed_ ? policy_would_succeed_ : (policy_only_ ? done : std::nullopt);
+    const std::optional<bool> alone =
+        policy_would_succeed_ ? policy_would_succeed_ : (policy_only_ ? done : std::nullopt);
     if (done && alone) {
         truth.known(true);
         truth.policy_would_succeed(*alone);
@@ -295,7 +289,7 @@ void Rollout::end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict 
                            {"episode", ref_.episode()},
                            {"steps", step_},
                            {"segments", segment_ + 1},
-                           {"verdict", dds::verdict_name(verdict)},
+                           {"verdict", messages::verdict_name(verdict)},
                            {"verdict_source", verdict_source},
                            {"policy_only", policy_only_},
                            {"intervention_steps", intervention_steps_},
@@ -314,13 +308,13 @@ void Rollout::end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict 
     if (success) {
         ++counters_.successes;
     }
-    spdlog::info("robot '{}': episode {} ended at step {}: {} ({}); {} alert(s), {} human step(s)",
-                 settings_.robot_id, ref_.episode(), step_, dds::verdict_name(verdict), verdict_source,
-                 alerts_.size(), intervention_steps_);
+    spdlog::info("robot '{}': episode {} ended at step {}: {} ({}); {} alert(s), {} human step(s)", settings_.robot_id,
+                 ref_.episode(), step_, messages::verdict_name(verdict), verdict_source, alerts_.size(),
+                 intervention_steps_);
     hold_ = HoldReason::none;
     next_start_ns_ = now + static_cast<std::int64_t>(settings_.pause_between_episodes_s * 1e9);
-    const bool all_done = settings_.episodes > 0 &&
-                          counters_.episodes >= static_cast<std::uint64_t>(settings_.episodes);
+    const bool all_done =
+        settings_.episodes > 0 && counters_.episodes >= static_cast<std::uint64_t>(settings_.episodes);
     mode_ = all_done ? Mode::finished : Mode::idle;
 }
 

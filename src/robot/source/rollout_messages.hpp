@@ -20,6 +20,8 @@ msg::EePose to_message(const ArmState& arm);
 std::array<double, 9> pose_array(const ArmState& arm);
 msg::CompressedImage compressed(const cv::Mat& image, const std::vector<std::uint8_t>& jpeg);
 
-inline double seconds(std::int64_t ns) { return static_cast<double>(ns) / 1e9; }
+inline double seconds(std::int64_t ns) {
+    return static_cast<double>(ns) / 1e9;
+}
 
 }  // namespace armada::robot

@@ -6,7 +6,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "armada/dds/episodes.hpp"
+#include "armada/messages/episodes.hpp"
 #include "rollout_messages.hpp"
 
 namespace armada::robot {
@@ -29,13 +29,14 @@ void Rollout::on_operator_event(const msg::EpisodeEvent& event, std::int64_t now
     if (event.robot_id() != settings_.robot_id) {
         return;
     }
-    if (event.kind() == msg::EVENT_VERDICT && dds::verdict_ends_episode(event.verdict()) && journal_.review(event)) {
+    if (event.kind() == msg::EVENT_VERDICT && messages::verdict_ends_episode(event.verdict()) &&
+        journal_.review(event)) {
         ++counters_.reviews;
         if (event.verdict() == msg::VERDICT_SUCCESS) {
             ++counters_.successes;
         }
         spdlog::info("robot '{}': episode {} reviewed by '{}': {}", settings_.robot_id, event.episode().episode(),
-                     event.source_id().to_string(), dds::verdict_name(event.verdict()));
+                     event.source_id().to_string(), messages::verdict_name(event.verdict()));
         return;
     }
     if (event.kind() == msg::EVENT_TAKEOVER_END && session_.session() &&
@@ -50,17 +51,13 @@ void Rollout::apply_session_events(std::int64_t now) {
     using Kind = fleet::RobotSessionEvent::Kind;
     for (const auto& e : session_.take_events()) {
         switch (e.kind) {
-            case Kind::started:
-                session_started(e.assignment, now);
-                break;
+            case Kind::started: session_started(e.assignment, now); break;
             case Kind::taken_over:
                 if (mode_ == Mode::scene_reset) {
                     start_teleop(now);
                 }
                 break;
-            case Kind::ended:
-                session_ended(e, now);
-                break;
+            case Kind::ended: session_ended(e, now); break;
             case Kind::operator_lost:
                 spdlog::warn("robot '{}': {}; holding, asking again", settings_.robot_id, e.why);
                 if (with_operator()) {
@@ -76,8 +73,8 @@ void Rollout::apply_session_events(std::int64_t now) {
 }
 
 void Rollout::session_started(const msg::Assignment& assignment, std::int64_t now) {
-    const bool waiting = mode_ == Mode::waiting_for_operator ||
-                         (mode_ == Mode::holding && hold_ == HoldReason::operator_lost);
+    const bool waiting =
+        mode_ == Mode::waiting_for_operator || (mode_ == Mode::holding && hold_ == HoldReason::operator_lost);
     if (!waiting) {
         spdlog::warn("robot '{}': assignment {} became active while {}; ignored", settings_.robot_id,
                      assignment.assignment_id().to_string(), mode_name(mode_));
@@ -109,11 +106,11 @@ void Rollout::session_ended(const fleet::RobotSessionEvent& ended, std::int64_t 
     const msg::Verdict verdict = ended.outcome.verdict();
     const std::string operator_id = ended.assignment.operator_id().to_string();
     if (verdict != msg::VERDICT_NONE) {
-        store_event({{"kind", "verdict"}, {"verdict", dds::verdict_name(verdict)}, {"source", operator_id}});
+        store_event({{"kind", "verdict"}, {"verdict", messages::verdict_name(verdict)}, {"source", operator_id}});
     }
     if (verdict == msg::VERDICT_FALSE_ALARM) {
         continue_policy(now, "false alarm");
-    } else if (dds::verdict_ends_episode(verdict)) {
+    } else if (messages::verdict_ends_episode(verdict)) {
         end_episode(now, msg::END_VERDICT, verdict, operator_id);
     } else if (ended.outcome.handed_back()) {
         continue_policy(now, "handed back");
@@ -136,8 +133,7 @@ void Rollout::start_teleop(std::int64_t now) {
                  {"step", step_},
                  {"since_alert_s", alert_ ? seconds(now - alert_received_ns_) : 0.0},
                  {"pose", pose_array(takeover)}});
-    spdlog::info("robot '{}': operator '{}' took over at step {}", settings_.robot_id, session_.operator_id(),
-                 step_);
+    spdlog::info("robot '{}': operator '{}' took over at step {}", settings_.robot_id, session_.operator_id(), step_);
 }
 
 void Rollout::continue_policy(std::int64_t now, const char* why) {
@@ -163,8 +159,7 @@ void Rollout::hold(HoldReason reason, std::int64_t now) {
 
 void Rollout::on_teleop(const msg::TeleopCommand& command, std::int64_t now) {
     TeleopCounters& c = counters_.teleop;
-    const bool taking_over =
-        mode_ == Mode::teleop || (mode_ == Mode::holding && hold_ == HoldReason::command_deadline);
+    const bool taking_over = mode_ == Mode::teleop || (mode_ == Mode::holding && hold_ == HoldReason::command_deadline);
     if (!taking_over || !session_.session()) {
         ++c.no_takeover;
         return;
@@ -213,7 +208,7 @@ void Rollout::teleop_step(std::int64_t now) {
     ++intervention_steps_;
     ++counters_.intervention_steps;
     human_floor_ = step_;
-    record_step(now, ControlSource::intervention, target->displacement, target->gripper);
+    record_step(now, episode_store::ControlSource::intervention, target->displacement, target->gripper);
 }
 
 void Rollout::hold_still() {

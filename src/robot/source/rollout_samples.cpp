@@ -4,8 +4,8 @@
 #include "armada/robot/rollout.hpp"
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "rollout_messages.hpp"
 
@@ -43,7 +43,8 @@ std::optional<Rollout::Frames> Rollout::observe(std::int64_t now) {
     return frames;
 }
 
-void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& displacement, double gripper) {
+void Rollout::record_step(std::int64_t now, episode_store::ControlSource source, const Vec3& displacement,
+                          double gripper) {
     backend_.mark_step(step_);
     actions_.resize(static_cast<std::size_t>(step_));
     actions_.push_back({{displacement.x(), displacement.y(), displacement.z(), gripper}, source});
@@ -54,7 +55,7 @@ void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& di
     frames_.resize(static_cast<std::size_t>(step_));
     frames_.push_back(frames ? std::make_shared<const Frames>(*frames) : nullptr);
 
-    StepRecord record;
+    episode_store::StepRecord record;
     record.step = step_;
     record.segment = segment_;
     record.source = source;
@@ -70,10 +71,10 @@ void Rollout::record_step(std::int64_t now, ControlSource source, const Vec3& di
         e.episode(ref_);
         e.segment(segment_);
         e.step(static_cast<std::uint32_t>(step_));
-        e.human_control(source != ControlSource::robot);
+        e.human_control(source != episode_store::ControlSource::robot);
         e.stamp_ns(now);
         e.embedding(record.embedding);
-        if (source == ControlSource::robot && pending_samples_) {
+        if (source == episode_store::ControlSource::robot && pending_samples_) {
             e.action_samples(pending_samples_->values);
             e.action_sample_count(static_cast<std::uint16_t>(pending_samples_->count));
             e.action_horizon(static_cast<std::uint16_t>(pending_samples_->horizon));
@@ -100,7 +101,9 @@ msg::EpisodeEvent& Rollout::emit_event(msg::EpisodeEventKind kind, msg::Verdict 
     return out_.events.emplace_back(std::move(e));
 }
 
-void Rollout::store_event(const nlohmann::json& event) { journal_.event(event); }
+void Rollout::store_event(const nlohmann::json& event) {
+    journal_.event(event);
+}
 
 void Rollout::publish_state(std::int64_t now) {
     const ArmState arm = backend_.state();

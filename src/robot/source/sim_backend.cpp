@@ -17,8 +17,7 @@ constexpr double held_object_weight_n = 0.98;  // 0.1 kg: what the wrist feels w
 
 Result<sim::FailureMode> parse_failure_mode(const std::string& name) {
     for (auto mode : {sim::FailureMode::none, sim::FailureMode::slip, sim::FailureMode::knock_over,
-                      sim::FailureMode::stall, sim::FailureMode::wrong_target,
-                      sim::FailureMode::lighting_change}) {
+                      sim::FailureMode::stall, sim::FailureMode::wrong_target, sim::FailureMode::lighting_change}) {
         if (name == sim::failure_mode_name(mode)) {
             return mode;
         }
@@ -45,8 +44,8 @@ Result<sim::FailureOptions> failure_options(const config::SimBackendSettings& se
 }  // namespace
 
 Result<std::unique_ptr<SimBackend>> SimBackend::create(const std::string& task,
-                                                       const config::SimBackendSettings& settings,
-                                                       int camera_width, int camera_height) {
+                                                       const config::SimBackendSettings& settings, int camera_width,
+                                                       int camera_height) {
     auto parsed = sim::parse_task(task);
     if (!parsed) {
         return Error{fmt::format("task: {}", parsed.error().message)};
@@ -55,8 +54,8 @@ Result<std::unique_ptr<SimBackend>> SimBackend::create(const std::string& task,
     if (!failures) {
         return failures.error();
     }
-    return std::unique_ptr<SimBackend>(new SimBackend(parsed.value(), settings.seed, failures.value(),
-                                                      camera_width, camera_height));
+    return std::unique_ptr<SimBackend>(
+        new SimBackend(parsed.value(), settings.seed, failures.value(), camera_width, camera_height));
 }
 
 ArmState SimBackend::state() const {
@@ -153,7 +152,7 @@ Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSe
 Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const config::SimBackendSettings& settings,
                                                      int camera_width, int camera_height) {
     auto policy = settings.policy == config::SimPolicy::torchscript ? learned(settings, camera_width, camera_height)
-                                                   : nearest_neighbour(settings);
+                                                                    : nearest_neighbour(settings);
     if (!policy) {
         return policy.error();
     }
@@ -178,10 +177,12 @@ std::optional<ActionSamples> SimPolicy::sample_actions() {
     }
     constexpr int horizon = 8;
     ActionSamples samples{{}, action_samples_, horizon, 4};
-    for (const auto& chunk : policy_->sample_chunks(state, sim::policy_target(state), action_samples_, horizon, sampler_)) {
+    for (const auto& chunk :
+         policy_->sample_chunks(state, sim::policy_target(state), action_samples_, horizon, sampler_)) {
         for (const auto& a : chunk) {
-            samples.values.insert(samples.values.end(), {static_cast<float>(a.delta.x()), static_cast<float>(a.delta.y()),
-                                                         static_cast<float>(a.delta.z()), static_cast<float>(a.gripper)});
+            samples.values.insert(samples.values.end(),
+                                  {static_cast<float>(a.delta.x()), static_cast<float>(a.delta.y()),
+                                   static_cast<float>(a.delta.z()), static_cast<float>(a.gripper)});
         }
     }
     return samples;
@@ -200,65 +201,6 @@ std::vector<float> SimPolicy::embed(const CameraFrames& frames) {
 
 std::optional<bool> SimPolicy::would_succeed(int steps_left) {
     return sim::policy_would_succeed(backend_.world(), *policy_, steps_left);
-}
-
-msg::SimState describe_scene(const sim::SceneState& scene) {
-    msg::SimState s;
-    s.step(static_cast<std::uint32_t>(scene.step));
-    s.task(static_cast<std::uint16_t>(scene.task));
-    s.ee({scene.ee.x(), scene.ee.y(), scene.ee.z()});
-    s.ee_yaw(scene.ee_yaw);
-    s.gripper(scene.gripper);
-    s.held(scene.held);
-    const std::size_t count = std::min(scene.objects.size(), s.objects().size());
-    s.object_count(static_cast<std::uint16_t>(count));
-    for (std::size_t k = 0; k < count; ++k) {
-        const auto& from = scene.objects[k];
-        auto& to = s.objects()[k];
-        to.kind(static_cast<std::uint16_t>(from.kind));
-        to.position({from.position.x(), from.position.y(), from.position.z()});
-        to.yaw(from.yaw);
-        to.size({from.size.x(), from.size.y(), from.size.z()});
-        to.upright(from.upright);
-    }
-    s.failure_step(scene.failure_step);
-    s.failure(sim::failure_mode_name(scene.failure));
-    return s;
-}
-
-bool scene_is_complete(const msg::SimState& state) {
-    if (state.object_count() < 2 || state.object_count() > state.objects().size()) return false;
-    const auto finite = [](const auto& values) {
-        return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
-    };
-    if (!finite(state.ee()) || !std::isfinite(state.gripper())) return false;
-    for (std::size_t k = 0; k < state.object_count(); ++k) {
-        if (!finite(state.objects()[k].position()) || !finite(state.objects()[k].size())) return false;
-    }
-    return true;
-}
-
-sim::SceneState scene_from(const msg::SimState& state) {
-    sim::SceneState scene;
-    scene.task = state.task() == static_cast<std::uint16_t>(sim::Task::push) ? sim::Task::push
-                                                                            : sim::Task::pick_place;
-    scene.step = static_cast<int>(state.step());
-    scene.ee = Vec3(state.ee()[0], state.ee()[1], state.ee()[2]);
-    scene.ee_yaw = state.ee_yaw();
-    scene.gripper = state.gripper();
-    scene.held = state.held();
-    const std::size_t count = std::min<std::size_t>(state.object_count(), state.objects().size());
-    for (std::size_t k = 0; k < count; ++k) {
-        const auto& from = state.objects()[k];
-        sim::Object object;
-        object.kind = static_cast<sim::ObjectKind>(std::min<std::uint16_t>(from.kind(), 4));
-        object.position = Vec3(from.position()[0], from.position()[1], from.position()[2]);
-        object.yaw = from.yaw();
-        object.size = Vec3(from.size()[0], from.size()[1], from.size()[2]);
-        object.upright = from.upright();
-        scene.objects.push_back(object);
-    }
-    return scene;
 }
 
 }  // namespace armada::robot

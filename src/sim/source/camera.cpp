@@ -51,7 +51,8 @@ CameraImages draw(const SceneState& state, int width, int height) {
     for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
         // The flat goal mat first (everything stands on it), then far before near.
-        const bool goal_a = state.objects[a].kind == ObjectKind::goal, goal_b = state.objects[b].kind == ObjectKind::goal;
+        const bool goal_a = state.objects[a].kind == ObjectKind::goal,
+                   goal_b = state.objects[b].kind == ObjectKind::goal;
         if (goal_a != goal_b) return goal_a;
         return state.objects[a].position.y() > state.objects[b].position.y();
     });
@@ -76,8 +77,9 @@ CameraImages draw(const SceneState& state, int width, int height) {
             cv::rectangle(side, top, lit(object.color, light), 2);
             cv::rectangle(side, front, lit(object.color, light, 0.7), 2);
         } else if (object.kind == ObjectKind::goal) {
-            cv::ellipse(side, (top.tl() + top.br()) / 2, cv::Size(std::max(1, top.width / 2), std::max(1, top.height / 2)),
-                        0, 0, 360, lit(object.color, light), cv::FILLED);
+            cv::ellipse(side, (top.tl() + top.br()) / 2,
+                        cv::Size(std::max(1, top.width / 2), std::max(1, top.height / 2)), 0, 0, 360,
+                        lit(object.color, light), cv::FILLED);
         } else {
             cv::rectangle(side, front, lit(object.color, light, 0.7), cv::FILLED);
             cv::rectangle(side, top, lit(object.color, light), cv::FILLED);
@@ -85,7 +87,8 @@ CameraImages draw(const SceneState& state, int width, int height) {
     }
     const cv::Point wrist = to_side(state.ee.x(), state.ee.y(), state.ee.z());
     const int opening = static_cast<int>(2 + 5 * (1.0 - state.gripper));
-    cv::line(side, to_side(state.ee.x() - 0.1, state.ee.y() + 0.1, 0.6), {wrist.x, wrist.y - 6}, lit({0.3, 0.3, 0.3}, light), 2);
+    cv::line(side, to_side(state.ee.x() - 0.1, state.ee.y() + 0.1, 0.6), {wrist.x, wrist.y - 6},
+             lit({0.3, 0.3, 0.3}, light), 2);
     cv::line(side, {wrist.x - opening, wrist.y - 6}, {wrist.x - opening, wrist.y}, lit({0.1, 0.1, 0.1}, light), 2);
     cv::line(side, {wrist.x + opening, wrist.y - 6}, {wrist.x + opening, wrist.y}, lit({0.1, 0.1, 0.1}, light), 2);
     images.side = side;
@@ -136,7 +139,9 @@ CameraImages draw(const SceneState& state, int width, int height) {
 
 }  // namespace
 
-CameraImages render(const SceneState& state, int width, int height) { return draw(state, width, height); }
+CameraImages render(const SceneState& state, int width, int height) {
+    return draw(state, width, height);
+}
 
 struct Encoder::Onnx {
     cv::dnn::Net net;
@@ -188,7 +193,8 @@ std::vector<float> Encoder::encode(const CameraImages& images, const SceneState&
             for (int ch = 0; ch < 3; ++ch, ++channel) {
                 for (int r = 0; r < size; ++r) {
                     for (int c = 0; c < size; ++c) {
-                        blob.ptr<float>(0, channel, r)[c] = static_cast<float>(small.at<cv::Vec3b>(r, c)[ch]) / 255.0F - 0.5F;
+                        blob.ptr<float>(0, channel, r)[c] =
+                            static_cast<float>(small.at<cv::Vec3b>(r, c)[ch]) / 255.0F - 0.5F;
                     }
                 }
             }

@@ -8,7 +8,9 @@ namespace armada::sim {
 
 namespace {
 
-double horizontal(const Vec3& a, const Vec3& b) { return std::hypot(a.x() - b.x(), a.y() - b.y()); }
+double horizontal(const Vec3& a, const Vec3& b) {
+    return std::hypot(a.x() - b.x(), a.y() - b.y());
+}
 
 }  // namespace
 
@@ -168,9 +170,8 @@ std::vector<Action> NearestNeighbourPolicy::draw(const std::vector<double>& feat
             }
             if (best.size() < k || distance < best.back().distance) {
                 best.push_back({distance, d, s});
-                std::sort(best.begin(), best.end(), [](const Candidate& a, const Candidate& b) {
-                    return a.distance < b.distance;
-                });
+                std::sort(best.begin(), best.end(),
+                          [](const Candidate& a, const Candidate& b) { return a.distance < b.distance; });
                 if (best.size() > k) {
                     best.pop_back();
                 }

@@ -57,7 +57,8 @@ int policy_target(const SceneState& state) {
 double remaining_work(const SceneState& state) {
     const auto& item = state.objects[0];
     const auto& target = state.objects[1];
-    const double to_target = std::hypot(item.position.x() - target.position.x(), item.position.y() - target.position.y());
+    const double to_target =
+        std::hypot(item.position.x() - target.position.x(), item.position.y() - target.position.y());
     const double to_item = state.held == 0 ? 0.0 : (state.ee - item.position).norm();
     return to_target + 0.5 * to_item;
 }
@@ -88,7 +89,9 @@ bool policy_would_succeed(World world, const ImitationPolicy& policy, int steps_
     return world.success();
 }
 
-int default_max_steps(Task /*task*/) { return 160; }  // both tasks: ~2.5x the slowest demonstration
+int default_max_steps(Task /*task*/) {
+    return 160;
+}  // both tasks: ~2.5x the slowest demonstration
 
 EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps) {
     EpisodeRecord record;
@@ -119,9 +122,8 @@ EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& e
     return record;
 }
 
-EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy,
-                                 const FailureOptions& failures, const Encoder& encoder, int max_steps,
-                                 const ActionSampling& sampling) {
+EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy, const FailureOptions& failures,
+                                 const Encoder& encoder, int max_steps, const ActionSampling& sampling) {
     EpisodeRecord record;
     record.task = task;
     record.seed = seed;
@@ -134,8 +136,8 @@ EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy&
     std::vector<double> work;
     for (int t = 0; t < max_steps && !world.success(); ++t) {
         if (sampling.count > 0 && t % policy.chunk() == 0) {
-            record.action_samples.push_back(flatten(
-                policy.sample_chunks(world.state(), policy_target(world.state()), sampling.count, sampling.horizon, sampler)));
+            record.action_samples.push_back(flatten(policy.sample_chunks(world.state(), policy_target(world.state()),
+                                                                         sampling.count, sampling.horizon, sampler)));
         }
         const Action action = policy_action(world, policy);
         world.step(action);
@@ -205,9 +207,8 @@ Result<void> write_episode(const EpisodeRecord& record, const std::string& json_
     }
     out["actions"] = actions;
     if (record.sampling.count > 0) {
-        out["action_samples"] = {{"count", record.sampling.count},
-                                 {"horizon", record.sampling.horizon},
-                                 {"every", record.sampling.every}};
+        out["action_samples"] = {
+            {"count", record.sampling.count}, {"horizon", record.sampling.horizon}, {"every", record.sampling.every}};
     }
     if (record.expert) {
         nlohmann::json features = nlohmann::json::array();
@@ -313,8 +314,8 @@ Result<DemonstrationSet> read_demonstrations(const std::string& folder, std::opt
     const std::string episodes = folder + "/episodes";
     std::error_code error;
     if (!std::filesystem::is_directory(episodes, error)) {
-        return Error{fmt::format("{} has no episodes/ folder (make one with `armada sim demos --output {}`)",
-                                 folder, folder)};
+        return Error{
+            fmt::format("{} has no episodes/ folder (make one with `armada sim demos --output {}`)", folder, folder)};
     }
     auto records = read_episodes(episodes);
     if (!records) {
@@ -324,8 +325,8 @@ Result<DemonstrationSet> read_demonstrations(const std::string& folder, std::opt
     set.task = task.value_or(records->front().task);
     for (auto& record : records.value()) {
         if (record.task != set.task) {
-            return Error{fmt::format("{} holds {} episodes, not only {}", folder, task_name(record.task),
-                                     task_name(set.task))};
+            return Error{
+                fmt::format("{} holds {} episodes, not only {}", folder, task_name(record.task), task_name(set.task))};
         }
         if (record.expert && record.success) {
             set.samples += record.steps();
@@ -351,7 +352,8 @@ cv::Mat contact_sheet(const EpisodeRecord& record, int columns) {
     const int rows = (frames + columns - 1) / columns;
     cv::Mat sheet(rows * (2 * size + 14), columns * size, CV_8UC3, cv::Scalar(30, 30, 30));
     for (int k = 0; k < frames; ++k) {
-        const std::size_t index = frames == 1 ? 0 : static_cast<std::size_t>(k) * (states.size() - 1) / static_cast<std::size_t>(frames - 1);
+        const std::size_t index =
+            frames == 1 ? 0 : static_cast<std::size_t>(k) * (states.size() - 1) / static_cast<std::size_t>(frames - 1);
         const auto images = render(states[index], size, size);
         const int x = (k % columns) * size;
         const int y = (k / columns) * (2 * size + 14);
@@ -395,15 +397,18 @@ Result<int> write_demonstrations_zarr(const std::vector<EpisodeRecord>& records,
             row.gripper = s.gripper;
             const Action& intended = record.demonstration[t].action;
             const Vec3 target = s.ee + intended.delta;
-            row.action = {target.x(), target.y(), target.z(), rot6d[0], rot6d[1], rot6d[2], rot6d[3], rot6d[4], rot6d[5],
-                          intended.gripper};
+            row.action = {target.x(), target.y(), target.z(), rot6d[0], rot6d[1],
+                          rot6d[2],   rot6d[3],   rot6d[4],   rot6d[5], intended.gripper};
             row.action_mode = 0;  // HUMAN: a demonstration
             row.timestamp = static_cast<double>(t) * World::dt;
             row.step = static_cast<std::int64_t>(t);
             if (auto appended = writer->append(row, camera_height, camera_width); !appended) return appended.error();
         }
-        writer->end_episode({{"task", task_name(record.task)}, {"seed", record.seed}, {"verdict", "success"},
-                             {"rows", record.actions.size()}, {"source", record.source}});
+        writer->end_episode({{"task", task_name(record.task)},
+                             {"seed", record.seed},
+                             {"verdict", "success"},
+                             {"rows", record.actions.size()},
+                             {"source", record.source}});
         ++episodes;
     }
     if (auto finished = writer->finish(); !finished) return finished.error();

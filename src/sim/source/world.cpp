@@ -9,10 +9,10 @@ namespace armada::sim {
 
 namespace {
 
-constexpr double grasp_radius = 0.02;   // horizontal slack for a grasp
-constexpr double finger_radius = 0.015; // the fingertips' footprint when pushing
-constexpr double min_ee_height = 0.01;  // fingertips stay above the table
-constexpr double carry_offset = 0.01;   // grasped object's centre below the end effector
+constexpr double grasp_radius = 0.02;    // horizontal slack for a grasp
+constexpr double finger_radius = 0.015;  // the fingertips' footprint when pushing
+constexpr double min_ee_height = 0.01;   // fingertips stay above the table
+constexpr double carry_offset = 0.01;    // grasped object's centre below the end effector
 
 double rest_height(const Object& object) {
     return object.upright ? object.size.z() / 2.0 : object.size.x() / 2.0;
@@ -39,7 +39,9 @@ Result<Task> parse_task(const std::string& name) {
     return Error{fmt::format("unknown task '{}' (expected pick_place or push)", name)};
 }
 
-std::string task_name(Task task) { return task == Task::pick_place ? "pick_place" : "push"; }
+std::string task_name(Task task) {
+    return task == Task::pick_place ? "pick_place" : "push";
+}
 
 FailureOptions standard_failure_mix() {
     FailureOptions f;
@@ -53,12 +55,18 @@ FailureOptions standard_failure_mix() {
 }
 
 std::vector<std::string> failure_flags(const FailureOptions& f) {
-    return {"--slip-rate",          fmt::format("{}", f.slip_rate),
-            "--knock-over-rate",    fmt::format("{}", f.knock_over_rate),
-            "--stall-rate",         fmt::format("{}", f.stall_rate),
-            "--wrong-target-rate",  fmt::format("{}", f.wrong_target_rate),
-            "--lighting-change-rate", fmt::format("{}", f.lighting_change_rate),
-            "--distractors",        std::to_string(f.distractors)};
+    return {"--slip-rate",
+            fmt::format("{}", f.slip_rate),
+            "--knock-over-rate",
+            fmt::format("{}", f.knock_over_rate),
+            "--stall-rate",
+            fmt::format("{}", f.stall_rate),
+            "--wrong-target-rate",
+            fmt::format("{}", f.wrong_target_rate),
+            "--lighting-change-rate",
+            fmt::format("{}", f.lighting_change_rate),
+            "--distractors",
+            std::to_string(f.distractors)};
 }
 
 const char* failure_mode_name(FailureMode mode) {
@@ -198,8 +206,7 @@ void World::update_grasp(double command) {
         for (std::size_t k = 0; k < state_.objects.size(); ++k) {
             const auto& object = state_.objects[k];
             const double top = object.position.z() + object.size.z() / 2.0;
-            if (graspable(object) && object.upright &&
-                horizontal_distance(object.position, state_.ee) < grasp_radius &&
+            if (graspable(object) && object.upright && horizontal_distance(object.position, state_.ee) < grasp_radius &&
                 state_.ee.z() < top + 0.01 && state_.ee.z() > object.position.z() - 0.02) {
                 state_.held = static_cast<int>(k);
                 break;
@@ -226,8 +233,8 @@ void World::push_objects(const Vec3& from, const Vec3& to) {
     const double moved = std::hypot(motion.x(), motion.y());
     for (std::size_t k = 0; k < state_.objects.size(); ++k) {
         auto& object = state_.objects[k];
-        if (static_cast<int>(k) == state_.held || object.kind == ObjectKind::bin ||
-            object.kind == ObjectKind::goal || !object.upright) {
+        if (static_cast<int>(k) == state_.held || object.kind == ObjectKind::bin || object.kind == ObjectKind::goal ||
+            !object.upright) {
             continue;
         }
         const double top = object.position.z() + object.size.z() / 2.0;
@@ -236,8 +243,7 @@ void World::push_objects(const Vec3& from, const Vec3& to) {
             continue;
         }
         // An open gripper centred over a block straddles it: the fingers pass by.
-        if (graspable(object) && state_.gripper < 0.5 &&
-            horizontal_distance(object.position, to) < grasp_radius) {
+        if (graspable(object) && state_.gripper < 0.5 && horizontal_distance(object.position, to) < grasp_radius) {
             continue;
         }
         // Contact while moving sideways: a puck slides along, a tall block hit
@@ -253,8 +259,7 @@ void World::push_objects(const Vec3& from, const Vec3& to) {
         const double along = offset.x() * direction.x() + offset.y() * direction.y();
         object.position.x() += direction.x() * std::max(0.0, reach - along);
         object.position.y() += direction.y() * std::max(0.0, reach - along);
-        if (std::abs(object.position.x()) > table_half_extent ||
-            std::abs(object.position.y()) > table_half_extent) {
+        if (std::abs(object.position.x()) > table_half_extent || std::abs(object.position.y()) > table_half_extent) {
             object.upright = false;  // off the table: gone
             object.position.z() = -0.5;
         }
@@ -298,8 +303,7 @@ void World::maybe_inject() {
             break;
         case FailureMode::stall:
         case FailureMode::wrong_target:
-        case FailureMode::none:
-            break;  // the controller acts these out (see controllers.hpp)
+        case FailureMode::none: break;  // the controller acts these out (see controllers.hpp)
     }
 }
 

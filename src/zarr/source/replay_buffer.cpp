@@ -22,8 +22,8 @@ Result<ZarrData> array(const std::string& root, const std::string& name, std::si
     }
     const bool scalar_rows = data->shape.size() == 1 || (data->shape.size() == 2 && data->shape[1] == 1);
     if (width == 0 ? !scalar_rows : data->row_size() != width) {
-        return Error{fmt::format("{}/{}: rows of {} values, expected {}", root, name, data->row_size(),
-                                 width == 0 ? 1 : width)};
+        return Error{
+            fmt::format("{}/{}: rows of {} values, expected {}", root, name, data->row_size(), width == 0 ? 1 : width)};
     }
     return data;
 }
@@ -101,8 +101,9 @@ Result<ReplayBuffer> read_replay_buffer(const std::string& path) {
     for (std::size_t k = 0; k < values->size(); ++k) {
         const std::int64_t end = (*values)[k];
         if (end < previous || end > static_cast<std::int64_t>(buffer.rows)) {
-            return Error{fmt::format("{}/meta/episode_ends[{}] = {}: ends must not decrease, and stay within the {} rows",
-                                     path, k, end, buffer.rows)};
+            return Error{
+                fmt::format("{}/meta/episode_ends[{}] = {}: ends must not decrease, and stay within the {} rows", path,
+                            k, end, buffer.rows)};
         }
         previous = end;
     }
@@ -128,7 +129,8 @@ Result<void> append_buffer(ReplayBuffer& into, ReplayBuffer&& more) {
     }
     if (more.rows == 0) return success();
     if (more.height != into.height || more.width != into.width) {
-        return Error{fmt::format("images of {}x{} cannot join images of {}x{}", more.width, more.height, into.width, into.height)};
+        return Error{fmt::format("images of {}x{} cannot join images of {}x{}", more.width, more.height, into.width,
+                                 into.height)};
     }
     const auto join = [&](auto& mine, auto& theirs, auto fill) {
         using Value = typename std::decay_t<decltype(mine)>::value_type;
@@ -146,7 +148,8 @@ Result<void> append_buffer(ReplayBuffer& into, ReplayBuffer&& more) {
                                 std::pair{&into.action, &more.action}}) {
         mine->insert(mine->end(), theirs->begin(), theirs->end());
     }
-    for (const std::int64_t end : more.episode_ends) into.episode_ends.push_back(end + static_cast<std::int64_t>(into.rows));
+    for (const std::int64_t end : more.episode_ends)
+        into.episode_ends.push_back(end + static_cast<std::int64_t>(into.rows));
     if (into.episodes.is_array() && more.episodes.is_array()) {
         into.episodes.insert(into.episodes.end(), more.episodes.begin(), more.episodes.end());
     } else {
@@ -185,9 +188,11 @@ Result<ReplayBufferWriter> ReplayBufferWriter::create(const std::string& root, c
 Result<void> ReplayBufferWriter::append(const ReplayRow& row, int height, int width) {
     if (!side_) {
         const std::vector<std::size_t> image{static_cast<std::size_t>(height), static_cast<std::size_t>(width), 3};
-        auto s = ZarrArray::create(root_ + "/data/side_cam", "|u1", image, options_.image_chunk_rows, options_.compression);
+        auto s =
+            ZarrArray::create(root_ + "/data/side_cam", "|u1", image, options_.image_chunk_rows, options_.compression);
         if (!s) return s.error();
-        auto w = ZarrArray::create(root_ + "/data/wrist_cam", "|u1", image, options_.image_chunk_rows, options_.compression);
+        auto w =
+            ZarrArray::create(root_ + "/data/wrist_cam", "|u1", image, options_.image_chunk_rows, options_.compression);
         if (!w) return w.error();
         side_.emplace(std::move(s).value());
         wrist_.emplace(std::move(w).value());
@@ -196,10 +201,10 @@ Result<void> ReplayBufferWriter::append(const ReplayRow& row, int height, int wi
     } else if (height != height_ || width != width_) {
         return Error{fmt::format("{}: a {}x{} image among {}x{} ones", root_, width, height, width_, height_)};
     }
-    for (auto result : {side_->append(row.side, 1), wrist_->append(row.wrist, 1), tcp_->append(row.tcp_pose.data(), 1),
-                        gripper_->append(&row.gripper, 1), action_->append(row.action.data(), 1),
-                        mode_->append(&row.action_mode, 1), timestamp_->append(&row.timestamp, 1),
-                        step_->append(&row.step, 1)}) {
+    for (auto result :
+         {side_->append(row.side, 1), wrist_->append(row.wrist, 1), tcp_->append(row.tcp_pose.data(), 1),
+          gripper_->append(&row.gripper, 1), action_->append(row.action.data(), 1), mode_->append(&row.action_mode, 1),
+          timestamp_->append(&row.timestamp, 1), step_->append(&row.step, 1)}) {
         if (!result) return result.error();
     }
     ++rows_;
@@ -214,13 +219,14 @@ void ReplayBufferWriter::end_episode(nlohmann::json tags) {
 Result<void> ReplayBufferWriter::finish(const std::vector<float>* sample_weights) {
     if (auto g = create_group(root_ + "/meta", nlohmann::json{{"episodes", tags_}}.dump(2) + "\n"); !g) return g;
     if (sample_weights != nullptr) {
-        auto w = ZarrArray::create(root_ + "/data/sample_weight", "<f4", {}, options_.lowdim_chunk_rows, options_.compression);
+        auto w = ZarrArray::create(root_ + "/data/sample_weight", "<f4", {}, options_.lowdim_chunk_rows,
+                                   options_.compression);
         if (!w) return w.error();
         if (auto r = w->append(sample_weights->data(), sample_weights->size()); !r) return r;
         if (auto r = w->close(); !r) return r;
     }
-    auto episode_ends = ZarrArray::create(root_ + "/meta/episode_ends", "<i8", {}, std::max<std::size_t>(ends_.size(), 1),
-                                          options_.compression);
+    auto episode_ends = ZarrArray::create(root_ + "/meta/episode_ends", "<i8", {},
+                                          std::max<std::size_t>(ends_.size(), 1), options_.compression);
     if (!episode_ends) return episode_ends.error();
     if (auto r = episode_ends->append(ends_.data(), ends_.size()); !r) return r;
     for (auto* a : {&episode_ends.value(), &*tcp_, &*gripper_, &*action_, &*mode_, &*timestamp_, &*step_}) {

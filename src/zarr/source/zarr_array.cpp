@@ -4,10 +4,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include <filesystem>
-#include <fstream>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iterator>
 #include <numeric>
 
@@ -28,7 +28,9 @@ Result<void> write_file(const fs::path& path, const void* data, std::size_t size
     return success();
 }
 
-Result<void> write_text(const fs::path& path, const std::string& text) { return write_file(path, text.data(), text.size()); }
+Result<void> write_text(const fs::path& path, const std::string& text) {
+    return write_file(path, text.data(), text.size());
+}
 
 }  // namespace
 
@@ -117,7 +119,7 @@ Result<void> ZarrArray::close() {
     if (compression_ == Compression::blosc_zstd) {
         compressor = {{"id", "blosc"}, {"cname", "zstd"}, {"clevel", blosc_level}, {"shuffle", 2}, {"blocksize", 0}};
     }
-    const nlohmann::json zarray{{"zarr_format", 2}, {"shape", shape},      {"chunks", chunks},
+    const nlohmann::json zarray{{"zarr_format", 2}, {"shape", shape},           {"chunks", chunks},
                                 {"dtype", dtype_},  {"compressor", compressor}, {"fill_value", 0},
                                 {"order", "C"},     {"filters", nullptr}};
     return write_text(fs::path(directory_) / ".zarray", zarray.dump(2) + "\n");
@@ -152,17 +154,28 @@ template <class Out>
 Result<std::vector<Out>> convert(const ZarrData& data, const std::string& name) {
     std::vector<Out> out;
     const std::string& t = data.dtype;
-    if (t == "|u1") widen<std::uint8_t>(data, out);
-    else if (t == "|i1") widen<std::int8_t>(data, out);
-    else if (t == "<i2") widen<std::int16_t>(data, out);
-    else if (t == "<u2") widen<std::uint16_t>(data, out);
-    else if (t == "<i4") widen<std::int32_t>(data, out);
-    else if (t == "<u4") widen<std::uint32_t>(data, out);
-    else if (t == "<i8") widen<std::int64_t>(data, out);
-    else if (t == "<f4") widen<float>(data, out);
-    else if (t == "<f8") widen<double>(data, out);
-    else if (t == "|b1") widen<std::uint8_t>(data, out);
-    else return Error{fmt::format("{}: dtype {} is not a number type armada reads", name, t)};
+    if (t == "|u1")
+        widen<std::uint8_t>(data, out);
+    else if (t == "|i1")
+        widen<std::int8_t>(data, out);
+    else if (t == "<i2")
+        widen<std::int16_t>(data, out);
+    else if (t == "<u2")
+        widen<std::uint16_t>(data, out);
+    else if (t == "<i4")
+        widen<std::int32_t>(data, out);
+    else if (t == "<u4")
+        widen<std::uint32_t>(data, out);
+    else if (t == "<i8")
+        widen<std::int64_t>(data, out);
+    else if (t == "<f4")
+        widen<float>(data, out);
+    else if (t == "<f8")
+        widen<double>(data, out);
+    else if (t == "|b1")
+        widen<std::uint8_t>(data, out);
+    else
+        return Error{fmt::format("{}: dtype {} is not a number type armada reads", name, t)};
     return out;
 }
 
@@ -210,7 +223,8 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
             }
         }
         if (data.dtype.size() < 3 || data.dtype[0] == '>') {
-            return Error{fmt::format("{}/.zarray: dtype {} (only little-endian types are read)", directory, data.dtype)};
+            return Error{
+                fmt::format("{}/.zarray: dtype {} (only little-endian types are read)", directory, data.dtype)};
         }
         const std::size_t item = static_cast<std::size_t>(std::stoi(data.dtype.substr(2)));
         const std::string separator = meta.value("dimension_separator", std::string("."));
@@ -228,7 +242,8 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
         }
         constexpr std::size_t limit = std::size_t{1} << 40;  // 1 TiB: a shape beyond it is a broken header
         if (row_bytes > limit || __builtin_mul_overflow(chunks.front(), row_bytes, &chunk_bytes) ||
-            __builtin_mul_overflow(data.shape.front(), row_bytes, &total_bytes) || chunk_bytes > limit || total_bytes > limit) {
+            __builtin_mul_overflow(data.shape.front(), row_bytes, &total_bytes) || chunk_bytes > limit ||
+            total_bytes > limit) {
             return Error{fmt::format("{}/.zarray: shape {} is too large to read", directory, field("shape").dump())};
         }
         const std::size_t rows = data.shape.front();
@@ -240,8 +255,8 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
             std::error_code ec;
             if (!fs::exists(dir / key, ec)) {
                 if (!zero_fill) {
-                    return Error{fmt::format("{}/{}: missing, and its fill_value {} is not read (only 0)", directory, key,
-                                             fill.dump())};
+                    return Error{fmt::format("{}/{}: missing, and its fill_value {} is not read (only 0)", directory,
+                                             key, fill.dump())};
                 }
                 continue;
             }
@@ -260,7 +275,8 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
                 }
                 source = unpacked.data();
             } else if (packed->size() != chunk_bytes) {
-                return Error{fmt::format("{}/{}: {} bytes, a chunk holds {}", directory, key, packed->size(), chunk_bytes)};
+                return Error{
+                    fmt::format("{}/{}: {} bytes, a chunk holds {}", directory, key, packed->size(), chunk_bytes)};
             }
             const std::size_t first = c * chunk_bytes;
             std::memcpy(data.bytes.data() + first, source, std::min(chunk_bytes, data.bytes.size() - first));
@@ -271,7 +287,9 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
     return data;
 }
 
-Result<std::vector<double>> to_doubles(const ZarrData& data, const std::string& name) { return convert<double>(data, name); }
+Result<std::vector<double>> to_doubles(const ZarrData& data, const std::string& name) {
+    return convert<double>(data, name);
+}
 
 Result<std::vector<std::int64_t>> to_integers(const ZarrData& data, const std::string& name) {
     return convert<std::int64_t>(data, name);

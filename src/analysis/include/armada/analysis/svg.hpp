@@ -26,7 +26,6 @@ inline std::string escape(const std::string& text) {
     return out;
 }
 
-
 inline constexpr const char* palette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"};
 
 // Maps data ranges onto a plot area inside an SVG of width x height.
@@ -37,7 +36,9 @@ struct Frame {
     double y(double v) const { return height - bottom - (v - y0) / std::max(y1 - y0, 1e-12) * (height - top - bottom); }
 
     std::string open(const std::string& title) const {
-        std::string s = fmt::format(R"(<svg xmlns="http://www.w3.org/2000/svg" width="{0}" height="{1}" viewBox="0 0 {0} {1}">)", width, height);
+        std::string s =
+            fmt::format(R"(<svg xmlns="http://www.w3.org/2000/svg" width="{0}" height="{1}" viewBox="0 0 {0} {1}">)",
+                        width, height);
         s += fmt::format(R"(<rect x="{}" y="{}" width="{}" height="{}" fill="#fafafa" stroke="#bbb"/>)", left, top,
                          width - left - right, height - top - bottom);
         s += fmt::format(R"(<text x="{}" y="14" font-size="12" font-weight="bold">{}</text>)", left, escape(title));

@@ -18,13 +18,17 @@ struct Error {
     ErrorKind kind = ErrorKind::runtime;
 };
 
-inline Error usage_error(std::string message) { return {std::move(message), ErrorKind::usage}; }
-inline Error config_error(std::string message) { return {std::move(message), ErrorKind::config}; }
+inline Error usage_error(std::string message) {
+    return {std::move(message), ErrorKind::usage};
+}
+inline Error config_error(std::string message) {
+    return {std::move(message), ErrorKind::config};
+}
 
 template <class T>
 class [[nodiscard]] Result {
 public:
-    Result(T value) : state_(std::move(value)) {}  // NOLINT: implicit by design
+    Result(T value) : state_(std::move(value)) {}      // NOLINT: implicit by design
     Result(Error error) : state_(std::move(error)) {}  // NOLINT
 
     bool ok() const { return std::holds_alternative<T>(state_); }
@@ -59,6 +63,8 @@ private:
     bool ok_ = true;
 };
 
-inline Result<void> success() { return {}; }
+inline Result<void> success() {
+    return {};
+}
 
 }  // namespace armada

@@ -33,15 +33,15 @@ inline constexpr std::array<Choice<ReleaseVerdict>, 4> release_verdicts{{{"succe
 struct OperatorConfig {
     CommonSettings common;
     std::string operator_id;
-    std::vector<std::string> tasks;          // empty: serves every task
+    std::vector<std::string> tasks;  // empty: serves every task
     Device device = Device::simulated;
     double command_rate_hz = 50.0;
     double scaling = 1.0;
     SimulatedBehaviour simulated_behaviour = SimulatedBehaviour::teleop;
     double hold_time_s = 2.0;
     ReleaseVerdict verdict = ReleaseVerdict::success;  // hold: the verdict it gives
-    int hand_back_after_steps = 0;           // teleop: hand back to the policy after this many steps; 0: finish the task
-    double teleop_timeout_s = 60.0;          // teleop: give up (verdict failure) after this long
+    int hand_back_after_steps = 0;   // teleop: hand back to the policy after this many steps; 0: finish the task
+    double teleop_timeout_s = 60.0;  // teleop: give up (verdict failure) after this long
     // teleop: the chance of misjudging whether an alerted robot was really
     // failing (docs/operator.md, "Judgement"); 0 judges as the ground truth says.
     double judgement_error = 0.0;

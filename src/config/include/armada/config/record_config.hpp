@@ -18,11 +18,11 @@ inline constexpr std::array<Choice<Compression>, 2> compressions{
 struct RecordConfig {
     CommonSettings common;
     std::string output_dir = "recordings";
-    std::vector<std::string> topics;         // empty: every armada topic
+    std::vector<std::string> topics;  // empty: every armada topic
     Compression compression = Compression::zstd;
     int chunk_size_kb = 1024;
-    int rotate_size_mb = 0;                  // 0: no rotation by size
-    int rotate_minutes = 0;                  // 0: no rotation by time
+    int rotate_size_mb = 0;  // 0: no rotation by size
+    int rotate_minutes = 0;  // 0: no rotation by time
 };
 
 Result<RecordConfig> load_record_config(const std::string& path);

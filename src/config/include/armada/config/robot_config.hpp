@@ -27,18 +27,18 @@ inline constexpr std::array<Choice<SimPolicy>, 2> sim_policies{
 struct SimBackendSettings {
     SimPolicy policy = SimPolicy::nearest_neighbour;
     std::string policy_file;
-    std::string demos;                       // folder from `armada sim demos` (episodes/*.json)
-    std::uint32_t seed = 1;                  // episode n runs the scene of seed + n
-    int embedding_dim = 64;                  // the random-feature encoder's (as `armada sim demos --embedding-dim`)
-    std::string encoder;                     // an ONNX encoder instead (as `armada sim demos --encoder`)
+    std::string demos;       // folder from `armada sim demos` (episodes/*.json)
+    std::uint32_t seed = 1;  // episode n runs the scene of seed + n
+    int embedding_dim = 64;  // the random-feature encoder's (as `armada sim demos --embedding-dim`)
+    std::string encoder;     // an ONNX encoder instead (as `armada sim demos --encoder`)
     double slip_rate = 0.0;
     double knock_over_rate = 0.0;
     double stall_rate = 0.0;
     double wrong_target_rate = 0.0;
     double lighting_change_rate = 0.0;
     int distractors = 0;
-    std::string force = "none";              // none or a failure mode (sim::parse_failure_mode)
-    int action_samples = 16;                 // chunks of 8 actions published every 2 steps for STAC; 0: none
+    std::string force = "none";  // none or a failure mode (sim::parse_failure_mode)
+    int action_samples = 16;     // chunks of 8 actions published every 2 steps for STAC; 0: none
 };
 
 enum class Backend { sim };
@@ -57,8 +57,8 @@ struct RobotConfig {
     Backend backend = Backend::sim;
     EmbeddingSource embeddings = EmbeddingSource::node;
     double control_rate_hz = 10.0;
-    int max_steps = 300;                     // episode length cap L
-    int episodes = 0;                        // episodes to run, then exit; 0: until stopped
+    int max_steps = 300;  // episode length cap L
+    int episodes = 0;     // episodes to run, then exit; 0: until stopped
     double pause_between_episodes_s = 0.5;
     // After the last episode, how long the node waits for a reviewer's verdict
     // on an episode that ended without one (so the store keeps it).
@@ -69,12 +69,12 @@ struct RobotConfig {
     int start_wait_for_observers = 0;
     bool start_wait_for_detector = false;
     double start_timeout_s = 10.0;
-    std::string data_dir = "episodes";       // the episode store; empty: none
+    std::string data_dir = "episodes";  // the episode store; empty: none
     double rewind_max_speed_mps = 0.25;
     double rewind_max_accel_mps2 = 1.0;
     double teleop_max_speed_mps = 0.5;
-    double teleop_deadline_ms = 200.0;       // hold still when no command arrives for this long
-    double teleop_reassign_after_s = 10.0;   // held that long without commands: ask for another operator
+    double teleop_deadline_ms = 200.0;      // hold still when no command arrives for this long
+    double teleop_reassign_after_s = 10.0;  // held that long without commands: ask for another operator
     Workspace workspace;
     int camera_width = 96;
     int camera_height = 96;

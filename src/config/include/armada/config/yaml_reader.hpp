@@ -22,8 +22,8 @@ namespace armada::config {
 
 struct Issue {
     std::string file;
-    int line = 0;    // 1-based; 0 when the file could not be read at all
-    int column = 0;  // 1-based
+    int line = 0;     // 1-based; 0 when the file could not be read at all
+    int column = 0;   // 1-based
     std::string key;  // dotted path, e.g. "dds.domain_id" or "libraries[1].path"
     std::string message;
 
@@ -92,8 +92,7 @@ class MapReader {
 public:
     // Parses a file; syntax errors and unreadable files go to issues.
     static std::optional<MapReader> open_file(const std::string& path, Issues& issues);
-    static MapReader from_node(YAML::Node node, std::string file, Issues& issues,
-                               std::string path = "");
+    static MapReader from_node(YAML::Node node, std::string file, Issues& issues, std::string path = "");
 
     template <class T>
     T required(std::string_view key, const Check<T>& check = {});
@@ -117,8 +116,7 @@ public:
     const std::string& file() const { return *file_; }
 
 private:
-    MapReader(YAML::Node node, std::shared_ptr<const std::string> file, Issues& issues,
-              std::string path);
+    MapReader(YAML::Node node, std::shared_ptr<const std::string> file, Issues& issues, std::string path);
 
     YAML::Node lookup(std::string_view key) const;
     std::string key_path(std::string_view key) const;

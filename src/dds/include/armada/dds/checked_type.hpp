@@ -32,8 +32,7 @@ inline const char* bounds_violation(const msg::PolicyEmbedding& sample) {
     return sample.embedding().size() > msg::EMBEDDING_DIM_MAX ? "embedding too long" : nullptr;
 }
 inline const char* bounds_violation(const msg::OperatorStatus& sample) {
-    return sample.task_count() > msg::OPERATOR_TASKS_MAX ? "task_count above OPERATOR_TASKS_MAX"
-                                                         : nullptr;
+    return sample.task_count() > msg::OPERATOR_TASKS_MAX ? "task_count above OPERATOR_TASKS_MAX" : nullptr;
 }
 template <class T>
 const char* bounds_violation(const T&) {

@@ -15,7 +15,7 @@
 namespace armada::dds {
 
 struct LocatorReport {
-    std::vector<std::string> locators;  // e.g. "UDPv4:127.0.0.1:7412 (metatraffic unicast)"
+    std::vector<std::string> locators;    // e.g. "UDPv4:127.0.0.1:7412 (metatraffic unicast)"
     std::vector<std::string> violations;  // locators that leave the host, or multicast ones
 };
 

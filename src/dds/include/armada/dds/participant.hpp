@@ -44,7 +44,7 @@ struct ParticipantOptions {
 };
 
 struct WriterOptions {
-    std::string profile;  // empty: "<topic>.writer" from qos.xml
+    std::string profile;                                   // empty: "<topic>.writer" from qos.xml
     std::function<void(fdds::DataWriterQos&)> adjust_qos;  // e.g. ownership strength from config
 };
 
@@ -68,8 +68,7 @@ class WriterListener final : public fdds::DataWriterListener {
 public:
     void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override;
     // Fast DDS 2.9.1 crashes on a missed offered deadline without a writer listener.
-    void on_offered_deadline_missed(fdds::DataWriter*,
-                                    const fdds::OfferedDeadlineMissedStatus& s) override;
+    void on_offered_deadline_missed(fdds::DataWriter*, const fdds::OfferedDeadlineMissedStatus& s) override;
     void on_liveliness_lost(fdds::DataWriter*, const fdds::LivelinessLostStatus& s) override;
 
     EndpointStatus status;
@@ -77,10 +76,8 @@ public:
 
 class ReaderListenerBase : public fdds::DataReaderListener {
 public:
-    void on_subscription_matched(fdds::DataReader*,
-                                 const fdds::SubscriptionMatchedStatus& s) override;
-    void on_requested_deadline_missed(fdds::DataReader*,
-                                      const fdds::RequestedDeadlineMissedStatus& s) override;
+    void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) override;
+    void on_requested_deadline_missed(fdds::DataReader*, const fdds::RequestedDeadlineMissedStatus& s) override;
     void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override;
     void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& s) override;
     void on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& s) override;
@@ -130,8 +127,7 @@ struct ReaderHandle {
     ~ReaderHandle();
 };
 
-Result<void> check_return(eprosima::fastrtps::types::ReturnCode_t rc, std::string_view what,
-                          std::string_view topic);
+Result<void> check_return(eprosima::fastrtps::types::ReturnCode_t rc, std::string_view what, std::string_view topic);
 
 }  // namespace detail
 
@@ -142,28 +138,25 @@ public:
 
     Result<void> write(const T& sample) {
         // The two-argument write: the one-argument overload returns bool, not a ReturnCode_t.
-        return detail::check_return(
-            handle_->writer->write(const_cast<T*>(&sample), fdds::HANDLE_NIL), "write",
-            handle_->topic);
+        return detail::check_return(handle_->writer->write(const_cast<T*>(&sample), fdds::HANDLE_NIL), "write",
+                                    handle_->topic);
     }
 
     // Disposes the instance whose key fields `key` carries (other fields ignored).
     Result<void> dispose(const T& key) {
-        return detail::check_return(
-            handle_->writer->dispose(const_cast<T*>(&key), fdds::HANDLE_NIL), "dispose",
-            handle_->topic);
+        return detail::check_return(handle_->writer->dispose(const_cast<T*>(&key), fdds::HANDLE_NIL), "dispose",
+                                    handle_->topic);
     }
 
     bool wait_for_matched(int count, std::chrono::milliseconds timeout) const {
-        return handle_->listener->status.wait(
-            [count](const EndpointCounters& c) { return c.matched >= count; }, timeout);
+        return handle_->listener->status.wait([count](const EndpointCounters& c) { return c.matched >= count; },
+                                              timeout);
     }
 
     Result<void> wait_for_acknowledgments(std::chrono::milliseconds timeout) {
         const auto seconds = std::chrono::duration<double>(timeout).count();
-        return detail::check_return(
-            handle_->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(seconds)),
-            "wait_for_acknowledgments", handle_->topic);
+        return detail::check_return(handle_->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(seconds)),
+                                    "wait_for_acknowledgments", handle_->topic);
     }
 
     EndpointCounters counters() const { return handle_->listener->status.snapshot(); }
@@ -188,9 +181,8 @@ public:
     std::vector<Received> take(std::size_t max_samples = 256) {
         std::vector<Received> taken;
         Received next;
-        while (taken.size() < max_samples &&
-               handle_->reader->take_next_sample(&next.data, &next.info) ==
-                   eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        while (taken.size() < max_samples && handle_->reader->take_next_sample(&next.data, &next.info) ==
+                                                 eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
             taken.push_back(next);
         }
         return taken;
@@ -202,21 +194,19 @@ public:
         if (handle_->reader->get_unread_count() > 0) {
             return true;
         }
-        handle_->listener->status.wait(
-            [seen](const EndpointCounters& c) { return c.data_events > seen; }, timeout);
+        handle_->listener->status.wait([seen](const EndpointCounters& c) { return c.data_events > seen; }, timeout);
         return handle_->reader->get_unread_count() > 0;
     }
 
     bool wait_for_matched(int count, std::chrono::milliseconds timeout) const {
-        return handle_->listener->status.wait(
-            [count](const EndpointCounters& c) { return c.matched >= count; }, timeout);
+        return handle_->listener->status.wait([count](const EndpointCounters& c) { return c.matched >= count; },
+                                              timeout);
     }
 
     EndpointCounters counters() const { return handle_->listener->status.snapshot(); }
     // Samples the type support refused before the application saw them (see checked_type.hpp).
     std::uint64_t refused_samples() const {
-        const auto* checked =
-            dynamic_cast<const CheckedPubSubType<T>*>(handle_->reader->type().get());
+        const auto* checked = dynamic_cast<const CheckedPubSubType<T>*>(handle_->reader->type().get());
         return checked == nullptr ? 0 : checked->rejected();
     }
     const std::string& topic() const { return handle_->topic; }
@@ -235,8 +225,7 @@ public:
 
     template <class T>
     Result<Writer<T>> create_writer(const WriterOptions& options = {}) {
-        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name),
-                                          [] { return new CheckedPubSubType<T>(); });
+        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name), [] { return new CheckedPubSubType<T>(); });
         if (!topic) {
             return topic.error();
         }
@@ -249,16 +238,15 @@ public:
 
     template <class T>
     Result<Reader<T>> create_reader(ReaderOptions<T> options = {}) {
-        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name),
-                                          [] { return new CheckedPubSubType<T>(); });
+        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name), [] { return new CheckedPubSubType<T>(); });
         if (!topic) {
             return topic.error();
         }
         auto listener = std::make_unique<detail::ReaderListener<T>>(std::move(options.on_sample));
         listener->on_liveliness = std::move(options.on_liveliness_changed);
         listener->on_deadline = std::move(options.on_deadline_missed);
-        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile,
-                                           options.adjust_qos, std::move(listener));
+        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile, options.adjust_qos,
+                                           std::move(listener));
         if (!handle) {
             return handle.error();
         }
@@ -269,14 +257,13 @@ public:
     // A participant reads a topic either decoded or raw, not both.
     template <class T>
     Result<Reader<RawSample>> create_raw_reader(ReaderOptions<RawSample> options) {
-        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name),
-                                          [] { return new RawPubSubType<T>(); });
+        auto topic = find_or_create_topic(std::string(TopicTraits<T>::name), [] { return new RawPubSubType<T>(); });
         if (!topic) {
             return topic.error();
         }
         auto listener = std::make_unique<detail::ReaderListener<RawSample>>(std::move(options.on_sample));
-        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile,
-                                           options.adjust_qos, std::move(listener));
+        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile, options.adjust_qos,
+                                           std::move(listener));
         if (!handle) {
             return handle.error();
         }
@@ -299,8 +286,9 @@ private:
 
     Result<fdds::Topic*> find_or_create_topic(const std::string& name,
                                               const std::function<fdds::TopicDataType*()>& make_type);
-    Result<std::unique_ptr<detail::WriterHandle>> create_writer_handle(
-        fdds::Topic* topic, std::string_view default_profile, const WriterOptions& options);
+    Result<std::unique_ptr<detail::WriterHandle>> create_writer_handle(fdds::Topic* topic,
+                                                                       std::string_view default_profile,
+                                                                       const WriterOptions& options);
     Result<std::unique_ptr<detail::ReaderHandle>> create_reader_handle(
         fdds::Topic* topic, std::string_view default_profile, const std::string& profile,
         const std::function<void(fdds::DataReaderQos&)>& adjust_qos,

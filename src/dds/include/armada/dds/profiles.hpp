@@ -16,8 +16,8 @@
 namespace armada::dds {
 
 struct ProfileChoice {
-    std::filesystem::path xml_file;    // the transport and discovery file
-    std::string participant_profile;   // the participant profile it defines
+    std::filesystem::path xml_file;   // the transport and discovery file
+    std::string participant_profile;  // the participant profile it defines
 };
 
 // The folder holding loopback.xml, qos.xml and the service YAML files:

@@ -22,9 +22,9 @@ constexpr std::uint32_t self_check_seed = 7;
 struct TopicCheck {
     std::string topic;
     bool received = false;
-    bool intact = false;     // equal to example_sample<T>(self_check_seed)
-    double age_ms = -1;  // source timestamp to reception of the first sample (historical
-                         // samples of transient-local topics are older than the match)
+    bool intact = false;  // equal to example_sample<T>(self_check_seed)
+    double age_ms = -1;   // source timestamp to reception of the first sample (historical
+                          // samples of transient-local topics are older than the match)
 };
 
 struct PeerCheck {
@@ -40,12 +40,10 @@ struct SelfCheckReport {
 };
 
 // Publishes every example sample every `period` until Shutdown or `duration` passes.
-Result<void> run_self_check_publisher(const ParticipantOptions& options,
-                                      std::chrono::milliseconds duration,
+Result<void> run_self_check_publisher(const ParticipantOptions& options, std::chrono::milliseconds duration,
                                       std::chrono::milliseconds period);
 
 // Subscribes to every topic until each example arrived or the timeout passed.
-Result<SelfCheckReport> run_self_check_subscriber(const ParticipantOptions& options,
-                                                  std::chrono::milliseconds timeout);
+Result<SelfCheckReport> run_self_check_subscriber(const ParticipantOptions& options, std::chrono::milliseconds timeout);
 
 }  // namespace armada::dds

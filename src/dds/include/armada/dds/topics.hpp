@@ -21,12 +21,12 @@ namespace armada::dds {
 template <class T>
 struct TopicTraits;
 
-#define ARMADA_DDS_TOPIC(Type, short_name)                           \
-    template <>                                                      \
-    struct TopicTraits<msg::Type> {                                  \
-        using PubSubType = msg::Type##PubSubType;                    \
+#define ARMADA_DDS_TOPIC(Type, short_name)                             \
+    template <>                                                        \
+    struct TopicTraits<msg::Type> {                                    \
+        using PubSubType = msg::Type##PubSubType;                      \
         static constexpr std::string_view name = "armada/" short_name; \
-        static constexpr std::string_view profile = short_name;      \
+        static constexpr std::string_view profile = short_name;        \
     }
 
 ARMADA_DDS_TOPIC(Observation, "observation");
@@ -72,9 +72,9 @@ void for_each_topic_type(F&& f) {
 }
 
 struct TopicInfo {
-    std::string name;         // e.g. "armada/policy_embedding"
-    std::string type_name;    // DDS type name, e.g. "armada::msg::PolicyEmbedding"
-    std::string profile;      // QoS profile stem in qos.xml
+    std::string name;       // e.g. "armada/policy_embedding"
+    std::string type_name;  // DDS type name, e.g. "armada::msg::PolicyEmbedding"
+    std::string profile;    // QoS profile stem in qos.xml
     unsigned max_serialized_bytes = 0;
 };
 

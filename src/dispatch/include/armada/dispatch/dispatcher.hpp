@@ -114,12 +114,12 @@ private:
     DispatcherOptions options_;
     std::unique_ptr<PriorityPolicy> policy_;
     bool deciding_ = false;
-    std::map<std::string, Waiting> waiting_;   // robot -> its live request
-    std::map<std::string, Current> current_;   // robot -> its offered or active assignment
+    std::map<std::string, Waiting> waiting_;                 // robot -> its live request
+    std::map<std::string, Current> current_;                 // robot -> its offered or active assignment
     std::map<std::string, std::pair<Current, int>> ending_;  // robot -> its last ended one, repeats left
     std::map<std::string, OperatorView> operators_;
     std::map<std::pair<std::string, int>, msg::AssignmentAck> acks_;  // (robot, party) -> latest
-    std::map<std::string, std::deque<std::string>> served_;  // robot -> request ids served
+    std::map<std::string, std::deque<std::string>> served_;           // robot -> request ids served
     std::set<std::string> rejected_logged_;
     std::set<std::string> released_ids_;  // assignments whose release went out
     std::vector<msg::Assignment> outputs_;

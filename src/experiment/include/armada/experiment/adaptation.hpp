@@ -28,10 +28,10 @@ struct AdaptationOptions {
     std::vector<std::string> tasks{"pick_place", "push"};
     std::vector<std::string> arms{"armada", "sirius", "single"};
     int rounds = 3;
-    int episodes = 18;             // deployment episodes per task, round and arm (single: as long as armada took)
-    int robots = 3;                // per task in the armada and sirius arms
-    int demonstrations = 30;       // the initial training data per task
-    int evaluation_episodes = 200; // offline evaluation per task and round
+    int episodes = 18;              // deployment episodes per task, round and arm (single: as long as armada took)
+    int robots = 3;                 // per task in the armada and sirius arms
+    int demonstrations = 30;        // the initial training data per task
+    int evaluation_episodes = 200;  // offline evaluation per task and round
     // Post-training of the ARMADA arms: the policy's own steps of episodes a
     // human helped with are left out ("autonomous") or kept ("all").
     std::string armada_robot_steps = "autonomous";
@@ -42,7 +42,7 @@ struct AdaptationOptions {
     int policy_demonstrations = 200;  // learned: the initial version's training data
     int policy_epochs = 30;
     int fine_tune_epochs = 5;
-    std::string cache_dir;            // empty: policy::default_cache_dir()
+    std::string cache_dir;  // empty: policy::default_cache_dir()
     std::string output;
     int domain = 90;
     std::string profile = "loopback";

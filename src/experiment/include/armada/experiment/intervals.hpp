@@ -15,7 +15,8 @@ namespace armada::experiment {
 
 // statistic over `episodes` resampled with replacement `resamples` times
 // (indices into the caller's data); undefined resamples are skipped.
-Estimate bootstrap(std::size_t episodes, const std::function<std::optional<double>(const std::vector<std::size_t>&)>& statistic,
+Estimate bootstrap(std::size_t episodes,
+                   const std::function<std::optional<double>(const std::vector<std::size_t>&)>& statistic,
                    int resamples = 2000, std::uint32_t seed = 7);
 
 }  // namespace armada::experiment

@@ -64,9 +64,9 @@ struct FineTuneOptions {
 
 struct FineTuneResult {
     PostTrainingResult added;
-    std::string policy_file;               // <output>/policy.pt
-    std::vector<std::string> data;         // parent_data + the round's buffer: the new version's data
-    double seconds = 0.0;                  // training time
+    std::string policy_file;        // <output>/policy.pt
+    std::vector<std::string> data;  // parent_data + the round's buffer: the new version's data
+    double seconds = 0.0;           // training time
 };
 
 Result<FineTuneResult> fine_tune(const std::string& parent, const std::string& store, const std::string& output,

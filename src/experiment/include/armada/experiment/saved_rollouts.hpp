@@ -15,7 +15,7 @@
 
 #include "armada/common/detection_counts.hpp"
 #include "armada/common/result.hpp"
-#include "armada/float/expert_library.hpp"
+#include "armada/float_core/expert_library.hpp"
 #include "armada/sim/episodes.hpp"
 
 namespace armada::experiment {
@@ -24,8 +24,8 @@ namespace armada::experiment {
 Result<void> write_embeddings(const sim::EpisodeRecord& record, const std::string& path);
 
 struct ScoredRollout {
-    sim::EpisodeRecord record;  // without its embeddings
-    double final_index = 0.0;   // FLOAT's index after the last step
+    sim::EpisodeRecord record;      // without its embeddings
+    double final_index = 0.0;       // FLOAT's index after the last step
     std::optional<int> alert_step;  // the first step above the threshold
 };
 

@@ -70,7 +70,8 @@ struct OperatorAgentOptions {
     int domain_id = 0;
     std::string profile = "loopback";
     std::shared_ptr<dds::Participant> participant;  // as OperatorLinkOptions
-    // Called on the agent's thread.
+    // Called on the agent's thread for what arrives, on the caller's for what
+    // the agent's own calls (release, hand_back) end; never under its lock.
     std::function<void(const msg::Assignment&)> on_session_start;
     std::function<void(const msg::Assignment&, msg::AssignmentState how)> on_session_end;
 };

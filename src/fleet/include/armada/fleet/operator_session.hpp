@@ -79,7 +79,7 @@ private:
     std::vector<std::string> tasks_;
     std::optional<msg::Assignment> held_;  // the accepted offer, or the session when active_
     bool active_ = false;
-    bool taken_over_ = false;              // in this session
+    bool taken_over_ = false;  // in this session
     bool away_ = false;
     std::int64_t offer_seen_ns_ = 0;
     msg::SessionEnd last_ended_;

@@ -40,7 +40,7 @@ struct RobotQueueLinkOptions {
 class RobotQueueLink {
 public:
     static Result<std::unique_ptr<RobotQueueLink>> start(std::shared_ptr<dds::Participant> participant,
-                                                        RobotQueueLinkOptions options);
+                                                         RobotQueueLinkOptions options);
     // No delivery after it returns; waits (bounded) for what was written to be acknowledged.
     ~RobotQueueLink();
     RobotQueueLink(const RobotQueueLink&) = delete;
@@ -58,7 +58,8 @@ private:
 
 struct RobotQueueAgentOptions {
     std::string robot_id;
-    // Called on the agent's thread.
+    // Called on the agent's thread for what arrives, on the caller's for what
+    // the agent's own calls (ask_again) change; never under its lock.
     std::function<void(const msg::Assignment&)> on_active;
     std::function<void(const msg::Assignment&)> on_released;
     std::function<void(const msg::Assignment&)> on_operator_lost;  // re-requested at the front
@@ -72,14 +73,14 @@ public:
     using Phase = RobotSession::Phase;
 
     static Result<std::unique_ptr<RobotQueueAgent>> start(std::shared_ptr<dds::Participant> participant,
-                                                         RobotQueueAgentOptions options);
+                                                          RobotQueueAgentOptions options);
     ~RobotQueueAgent();
     RobotQueueAgent(const RobotQueueAgent&) = delete;
     RobotQueueAgent& operator=(const RobotQueueAgent&) = delete;
 
-    // Queues a request; returns its id.
+    // Queues a request; returns its id, or the error of writing it.
     Result<std::string> request(const RequestSpec& spec);
-    // Withdraws the waiting request (disposes it).
+    // Withdraws the waiting request (disposes it); the error of writing the disposal.
     Result<void> cancel();
     // Gives up the session being served; see RobotSession::give_up.
     Result<void> ask_again();
@@ -87,9 +88,10 @@ public:
 
 private:
     RobotQueueAgent(RobotQueueAgentOptions options, std::string request_prefix);
-    // Runs `change` on the session under the lock, then writes and reports what came of it.
+    // Runs `change` on the session under the lock, then writes and reports
+    // what came of it; a failed write goes to `written`, else to the log.
     template <class F>
-    auto apply(F&& change);
+    auto apply(F&& change, Result<void>* written = nullptr);
 
     RobotQueueAgentOptions options_;
     mutable std::mutex mutex_;

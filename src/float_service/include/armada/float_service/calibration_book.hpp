@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
-#include "armada/float/calibration.hpp"
+#include "armada/float_core/calibration.hpp"
 
 namespace armada::float_service {
 
@@ -31,20 +31,18 @@ struct CalibrationUpdate {
 
 class CalibrationBook {
 public:
-    using OnChange =
-        std::function<void(const float_core::CalibrationKey&, const float_core::Calibration&)>;
+    using OnChange = std::function<void(const float_core::CalibrationKey&, const float_core::Calibration&)>;
 
     // A missing state file starts empty; a malformed one is an error naming it.
     // A frozen book applies no verdict (evaluations against a fixed threshold).
-    static Result<std::unique_ptr<CalibrationBook>> open(std::string path, double delta_initial,
-                                                         double delta_step, bool frozen = false);
+    static Result<std::unique_ptr<CalibrationBook>> open(std::string path, double delta_initial, double delta_step,
+                                                         bool frozen = false);
 
     // Called (under the book's lock, so in order) for every created or changed calibration.
     void set_on_change(OnChange on_change);
     // The threshold of `key`, creating its calibration on first use (seeded
     // from `inherit_from` when given and known).
-    std::optional<double> threshold(const float_core::CalibrationKey& key,
-                                    const std::string& inherit_from);
+    std::optional<double> threshold(const float_core::CalibrationKey& key, const std::string& inherit_from);
     // Applies one verdict's updates unless `event_key` was applied before;
     // true when applied now.
     bool apply(const std::string& event_key, const std::vector<CalibrationUpdate>& updates);
@@ -54,8 +52,8 @@ public:
     std::string save_error() const;
 
 private:
-    CalibrationBook(std::string path, float_core::CalibrationStore store, double delta_initial,
-                    double delta_step, bool frozen);
+    CalibrationBook(std::string path, float_core::CalibrationStore store, double delta_initial, double delta_step,
+                    bool frozen);
     void save_locked();
 
     std::string path_;

@@ -13,15 +13,15 @@
 #include <vector>
 
 #include "armada/config/float_config.hpp"
-#include "armada/float/expert_library.hpp"
+#include "armada/float_core/expert_library.hpp"
 
 namespace armada::float_service {
 
 struct LibraryLookup {
     std::shared_ptr<const float_core::ExpertLibrary> library;  // null when unusable
-    std::string inherit_from;  // policy version whose calibration seeds this one
-    std::string error;         // why it is unusable
-    bool first_failure = false;  // this lookup is the first to see `error`
+    std::string inherit_from;                                  // policy version whose calibration seeds this one
+    std::string error;                                         // why it is unusable
+    bool first_failure = false;                                // this lookup is the first to see `error`
 };
 
 class LibraryCache {

@@ -23,8 +23,8 @@
 #include <armada/msg/perception.h>
 
 #include "armada/common/statistics.hpp"
-#include "armada/float/alert_tracker.hpp"
-#include "armada/float/detector_run.hpp"
+#include "armada/float_core/alert_tracker.hpp"
+#include "armada/float_core/detector_run.hpp"
 #include "armada/float_service/calibration_book.hpp"
 #include "armada/float_service/library_cache.hpp"
 
@@ -105,8 +105,7 @@ public:
 
 private:
     // newer[d]: a later sample of the batch is also detector d's candidate.
-    void on_embedding(const EmbeddingWork& work, const std::vector<bool>& newer,
-                      MonitorOutputs& out);
+    void on_embedding(const EmbeddingWork& work, const std::vector<bool>& newer, MonitorOutputs& out);
     void on_event(const msg::EpisodeEvent& event, MonitorOutputs& out);
     bool start_episode(const msg::PolicyEmbedding& sample, MonitorOutputs& out);
     void adopt_orphan_events(Episode& episode);

@@ -22,9 +22,9 @@ enum class Compression { zstd, none };
 
 struct WriterOptions {
     Compression compression = Compression::zstd;  // of the chunks
-    std::size_t chunk_size = 1024 * 1024;    // uncompressed bytes per chunk before it is written
+    std::size_t chunk_size = 1024 * 1024;         // uncompressed bytes per chunk before it is written
     int zstd_level = 3;
-    std::string profile;                     // Header.profile; empty: none
+    std::string profile;  // Header.profile; empty: none
     std::string library = "armada";
 };
 
@@ -122,11 +122,11 @@ struct SchemaInfo {
 struct FileContents {
     std::map<std::uint16_t, SchemaInfo> schemas;
     std::map<std::uint16_t, ChannelInfo> channels;
-    std::vector<Message> messages;            // in file order
-    std::optional<Statistics> statistics;     // from the summary; none when the file was cut short
+    std::vector<Message> messages;         // in file order
+    std::optional<Statistics> statistics;  // from the summary; none when the file was cut short
     std::uint32_t chunks = 0;
-    bool complete = false;                    // footer and trailing magic found, CRCs checked
-    std::string truncation;                   // why reading stopped early, empty when complete
+    bool complete = false;   // footer and trailing magic found, CRCs checked
+    std::string truncation;  // why reading stopped early, empty when complete
 };
 
 // Reads every record; a file cut short yields what its complete chunks hold

@@ -22,7 +22,7 @@ struct PolicyRequest {
     PolicyShape shape;
     TrainingOptions training;
     int camera_width = 96, camera_height = 96;
-    std::string cache_dir;                           // empty: default_cache_dir()
+    std::string cache_dir;  // empty: default_cache_dir()
 };
 
 struct CachedPolicy {
@@ -51,6 +51,6 @@ Result<CachedPolicy> scripted_task_policy(const ScriptedPolicyRequest& request);
 // The policy's latent after every step of a recorded episode (replayed and
 // re-rendered): how a new policy re-embeds its expert library.
 Result<std::vector<std::vector<float>>> embed_steps(const VisuomotorPolicy& policy, const sim::EpisodeRecord& record,
-                                            int camera_width = 96, int camera_height = 96);
+                                                    int camera_width = 96, int camera_height = 96);
 
 }  // namespace armada::policy

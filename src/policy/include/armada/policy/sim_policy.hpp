@@ -17,7 +17,7 @@ namespace armada::policy {
 struct SimPolicyOptions {
     int camera_width = 96;
     int camera_height = 96;
-    int execute_steps = 2;       // of each drawn chunk (Ta)
+    int execute_steps = 2;  // of each drawn chunk (Ta)
     // 0: execute the heaviest mode's mean; above: a mode drawn by weight, plus this x its spread.
     double temperature = 0.0;
 };
@@ -36,7 +36,8 @@ public:
     sim::Action act(const sim::SceneState& state, int target = 0) override;
     std::vector<std::vector<sim::Action>> sample_chunks(const sim::SceneState& state, int target, int count,
                                                         int horizon, std::mt19937& rng) const override;
-    std::optional<std::vector<float>> embed(const sim::CameraImages& images, const sim::SceneState& state) const override;
+    std::optional<std::vector<float>> embed(const sim::CameraImages& images,
+                                            const sim::SceneState& state) const override;
     std::unique_ptr<sim::ImitationPolicy> clone() const override { return std::make_unique<LearnedSimPolicy>(*this); }
 
     const VisuomotorPolicy& model() const { return model_; }

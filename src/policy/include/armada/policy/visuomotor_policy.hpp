@@ -8,8 +8,8 @@
 // normalisation, shape and metadata travel inside it, and Python loads it
 // with torch.jit.load. LibTorch stays behind this header.
 
-#include <opencv2/core.hpp>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include <array>
 #include <cstdint>
@@ -30,12 +30,12 @@ constexpr int proprio_size = 10;  // tcp xyz, rot6d, gripper: the ReplayBuffer's
 constexpr int action_size = 4;
 
 struct PolicyShape {
-    int embedding_dim = 64;   // the latent FLOAT watches (64-512)
-    int horizon = 8;          // actions per predicted chunk
-    int image_size = 64;      // both images are pooled to this square size inside the model
-    int channels = 32;        // CNN width
-    int hidden = 256;         // MLP width
-    int modes = 5;            // mixture components
+    int embedding_dim = 64;  // the latent FLOAT watches (64-512)
+    int horizon = 8;         // actions per predicted chunk
+    int image_size = 64;     // both images are pooled to this square size inside the model
+    int channels = 32;       // CNN width
+    int hidden = 256;        // MLP width
+    int modes = 5;           // mixture components
 
     Result<void> check() const;
 };

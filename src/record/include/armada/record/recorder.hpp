@@ -20,16 +20,13 @@
 namespace armada::record {
 
 struct RecorderSummary {
-    std::vector<std::string> files;                  // written (closed) and the open one
-    std::map<std::string, std::uint64_t> messages;   // per topic
-    std::uint64_t bytes = 0;                         // serialized message bytes
-    std::uint64_t dropped_queue_full = 0;            // arrived faster than the disk took them
-    std::uint64_t dropped_write_failed = 0;          // lost to a write error
+    std::vector<std::string> files;                 // written (closed) and the open one
+    std::map<std::string, std::uint64_t> messages;  // per topic
+    std::uint64_t bytes = 0;                        // serialized message bytes
+    std::uint64_t dropped_queue_full = 0;           // arrived faster than the disk took them
+    std::uint64_t dropped_write_failed = 0;         // lost to a write error
     std::string last_error;
 };
-
-// The IDL text of a type, self-contained (common.idl's definitions first): the omgidl schema.
-std::string schema_text(const std::string& type_name);
 
 class Recorder {
 public:

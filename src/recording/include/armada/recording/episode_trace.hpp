@@ -65,19 +65,19 @@ struct GroundTruth {
 
 struct EpisodeTrace {
     EpisodeId id;
-    std::vector<StepInfo> steps;                           // final: rewound steps removed
-    std::uint32_t rewound_steps = 0;                       // steps rewinds took out
+    std::vector<StepInfo> steps;                             // final: rewound steps removed
+    std::uint32_t rewound_steps = 0;                         // steps rewinds took out
     std::map<std::string, std::vector<IndexPoint>> indices;  // per detector, as evaluated
     std::vector<msg::FailureAlert> alerts;
     std::vector<msg::EpisodeEvent> events;
-    std::set<std::string> operators;                       // took over or gave a verdict
+    std::set<std::string> operators;  // took over or gave a verdict
     std::uint32_t takeovers = 0;
     bool ended = false;
-    msg::Verdict verdict = msg::VERDICT_NONE;              // the verdict that closed it
+    msg::Verdict verdict = msg::VERDICT_NONE;  // the verdict that closed it
     std::string verdict_source;
-    Outcome outcome = Outcome::unfinished;                 // the operators' label
-    std::optional<GroundTruth> truth;                      // none where the backend could not tell
-    std::int64_t start_ns = 0;                             // first and last sample stamp
+    Outcome outcome = Outcome::unfinished;  // the operators' label
+    std::optional<GroundTruth> truth;       // none where the backend could not tell
+    std::int64_t start_ns = 0;              // first and last sample stamp
     std::int64_t end_ns = 0;
 
     // The detector's first crossing on a policy step (its alert, also for a shadow detector).

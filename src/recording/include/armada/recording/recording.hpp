@@ -42,7 +42,7 @@ struct Recording {
     std::vector<Stamped<msg::OperatorStatus>> operators;
     std::vector<Stamped<msg::Assignment>> assignments;
     std::vector<Stamped<msg::EpisodeEvent>> events;
-    std::uint64_t start_time = 0;       // first and last log time of any message
+    std::uint64_t start_time = 0;  // first and last log time of any message
     std::uint64_t end_time = 0;
     std::uint64_t undecodable = 0;      // messages whose bytes are not their channel's type
     std::vector<std::string> warnings;  // cut-short files, undecodable messages (the first few), by file

@@ -15,23 +15,23 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
-#include "armada/float/detector.hpp"
+#include "armada/float_core/detector.hpp"
 
 namespace armada::robot {
 
 using Vec3 = Eigen::Vector3d;
 
 struct ArmState {
-    Vec3 position = Vec3::Zero();             // end effector, metres, robot base frame
+    Vec3 position = Vec3::Zero();  // end effector, metres, robot base frame
     std::array<double, 6> rot6d{1, 0, 0, 0, 1, 0};
-    double gripper = 0.0;                     // 0 open, 1 closed
-    std::array<double, 6> wrench{};           // force (N) and torque (Nm) at the end effector
+    double gripper = 0.0;            // 0 open, 1 closed
+    std::array<double, 6> wrench{};  // force (N) and torque (Nm) at the end effector
 };
 
 struct ArmLimits {
     Vec3 workspace_min = Vec3(-0.5, -0.5, 0.0);
     Vec3 workspace_max = Vec3(0.5, 0.5, 0.6);
-    double max_speed_mps = 0.25;              // the arm's own limit; the node's may be lower
+    double max_speed_mps = 0.25;  // the arm's own limit; the node's may be lower
 };
 
 struct CameraFrames {

@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "armada/robot/episode_store.hpp"
+#include "armada/episode_store/episode_store.hpp"
 
 namespace armada::robot {
 
@@ -26,7 +26,7 @@ public:
         : data_dir_(std::move(data_dir)), robot_id_(std::move(robot_id)), errors_(errors) {}
 
     void start(std::uint32_t episode, const nlohmann::json& header);
-    void append_step(StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
+    void append_step(episode_store::StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
                      const std::vector<std::uint8_t>& wrist_jpeg);
     void event(const nlohmann::json& event);
     // The episode's summary. One no verdict ended stays open for a reviewer's
@@ -55,7 +55,7 @@ private:
     std::string data_dir_;
     std::string robot_id_;
     std::uint64_t& errors_;
-    std::optional<EpisodeWriter> writer_;
+    std::optional<episode_store::EpisodeWriter> writer_;
     std::optional<Unjudged> unjudged_;
     std::string problem_;
 };

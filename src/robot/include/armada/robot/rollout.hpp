@@ -25,10 +25,10 @@
 #include <string>
 #include <vector>
 
+#include "armada/episode_store/episode_store.hpp"
 #include "armada/fleet/robot_session.hpp"
 #include "armada/robot/backend.hpp"
 #include "armada/robot/episode_journal.hpp"
-#include "armada/robot/episode_store.hpp"
 #include "armada/robot/rewind_player.hpp"
 #include "armada/robot/teleop_follower.hpp"
 
@@ -56,8 +56,8 @@ struct RolloutSettings {
     std::string task;
     std::string policy_version = "v1";
     std::string backend = "sim";
-    int max_steps = 300;                     // L
-    int episodes = 0;                        // 0: until stopped
+    int max_steps = 300;  // L
+    int episodes = 0;     // 0: until stopped
     std::uint32_t first_episode = 0;
     double control_period_s = 0.1;
     double pause_between_episodes_s = 0.5;
@@ -69,10 +69,10 @@ struct RolloutSettings {
     std::int64_t reassign_after_ns = 10'000'000'000;
     Vec3 workspace_min = Vec3(-0.5, -0.5, 0.0);
     Vec3 workspace_max = Vec3(0.5, 0.5, 0.6);
-    bool publish_embeddings = true;          // false: an external policy process publishes them
+    bool publish_embeddings = true;  // false: an external policy process publishes them
     int jpeg_quality = 90;
-    std::string data_dir;                    // the episode store; empty: none
-    std::string request_prefix;              // request ids: unique across restarts of the robot
+    std::string data_dir;        // the episode store; empty: none
+    std::string request_prefix;  // request ids: unique across restarts of the robot
 };
 
 struct RolloutOutputs {
@@ -93,7 +93,7 @@ struct RolloutCounters {
     std::uint64_t policy_steps = 0;
     std::uint64_t intervention_steps = 0;
     std::uint64_t store_errors = 0;
-    std::uint64_t reviews = 0;         // verdicts a reviewer gave an episode after it ended
+    std::uint64_t reviews = 0;  // verdicts a reviewer gave an episode after it ended
     TeleopCounters teleop;
 };
 
@@ -152,7 +152,7 @@ private:
     msg::GroundTruth ground_truth() const;
 
     std::optional<Frames> observe(std::int64_t now);
-    void record_step(std::int64_t now, ControlSource source, const Vec3& displacement, double gripper);
+    void record_step(std::int64_t now, episode_store::ControlSource source, const Vec3& displacement, double gripper);
     msg::EpisodeEvent& emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now);
     void store_event(const nlohmann::json& event);
     void publish_state(std::int64_t now);
@@ -179,19 +179,19 @@ private:
     std::uint32_t segment_ = 0;
     int step_ = 0;
     std::int64_t episode_started_ns_ = 0;
-    std::vector<ArmState> poses_;                     // [t]: after step t; [0]: the start
+    std::vector<ArmState> poses_;                        // [t]: after step t; [0]: the start
     std::vector<std::shared_ptr<const Frames>> frames_;  // [t]: the views after step t (rewind references)
-    int human_floor_ = 0;                             // the last human step: never rewound through
+    int human_floor_ = 0;                                // the last human step: never rewound through
     bool policy_only_ = true;
     int intervention_steps_ = 0;
     struct StepAction {
-        std::array<double, 4> action{};                   // displacement xyz, gripper command
-        ControlSource source = ControlSource::robot;
+        std::array<double, 4> action{};  // displacement xyz, gripper command
+        episode_store::ControlSource source = episode_store::ControlSource::robot;
     };
-    std::vector<StepAction> actions_;                     // [t]: what produced step t, on its Observations
+    std::vector<StepAction> actions_;  // [t]: what produced step t, on its Observations
     nlohmann::json alerts_ = nlohmann::json::array();
-    std::optional<bool> policy_would_succeed_;        // ground truth at the first alert
-    std::optional<bool> alert_counterfactual_;        // the same at the latest alert
+    std::optional<bool> policy_would_succeed_;      // ground truth at the first alert
+    std::optional<bool> alert_counterfactual_;      // the same at the latest alert
     std::optional<ActionSamples> pending_samples_;  // sampled before this step's action, sent with its embedding
 
     // The alert being handled and its rewind.
@@ -204,7 +204,6 @@ private:
     fleet::RobotSession session_;
     bool scene_reset_done_ = false;
     std::int64_t holding_since_ns_ = 0;
-
 };
 
 }  // namespace armada::robot

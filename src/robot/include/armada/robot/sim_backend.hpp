@@ -23,8 +23,8 @@ class SimBackend final : public RobotBackend {
 public:
     // Checks the task name and the failure settings.
     static Result<std::unique_ptr<SimBackend>> create(const std::string& task,
-                                                      const config::SimBackendSettings& settings,
-                                                      int camera_width, int camera_height);
+                                                      const config::SimBackendSettings& settings, int camera_width,
+                                                      int camera_height);
 
     std::string name() const override { return "sim"; }
     ArmState state() const override;
@@ -44,10 +44,13 @@ public:
     std::uint32_t episode_seed() const { return episode_seed_; }
 
 private:
-    SimBackend(sim::Task task, std::uint32_t seed, sim::FailureOptions failures, int camera_width,
-               int camera_height)
-        : task_(task), base_seed_(seed), failures_(failures), width_(camera_width),
-          height_(camera_height), world_(task, seed, failures) {}
+    SimBackend(sim::Task task, std::uint32_t seed, sim::FailureOptions failures, int camera_width, int camera_height)
+        : task_(task),
+          base_seed_(seed),
+          failures_(failures),
+          width_(camera_width),
+          height_(camera_height),
+          world_(task, seed, failures) {}
 
     sim::Task task_;
     std::uint32_t base_seed_;
@@ -63,8 +66,7 @@ class SimPolicy final : public Policy {
 public:
     // sim.policy torchscript: loads policy_file; nearest_neighbour: reads the
     // demonstrations of `demos` (from `armada sim demos`).
-    static Result<std::unique_ptr<SimPolicy>> create(SimBackend& backend,
-                                                     const config::SimBackendSettings& settings,
+    static Result<std::unique_ptr<SimPolicy>> create(SimBackend& backend, const config::SimBackendSettings& settings,
                                                      int camera_width, int camera_height);
 
     // The sampling noise follows the episode's seed: an episode depends on its own seed only.
@@ -80,21 +82,16 @@ public:
 private:
     SimPolicy(SimBackend& backend, std::unique_ptr<sim::ImitationPolicy> policy, sim::Encoder encoder,
               int action_samples)
-        : backend_(backend), policy_(std::move(policy)), encoder_(std::move(encoder)), action_samples_(action_samples) {}
+        : backend_(backend),
+          policy_(std::move(policy)),
+          encoder_(std::move(encoder)),
+          action_samples_(action_samples) {}
 
     SimBackend& backend_;
     std::unique_ptr<sim::ImitationPolicy> policy_;
-    sim::Encoder encoder_;    // stands in where the policy has no latent of its own
-    int action_samples_;      // chunks per published batch; 0: none
-    std::mt19937 sampler_;    // the batches' own draws: the executed rollout does not change
+    sim::Encoder encoder_;  // stands in where the policy has no latent of its own
+    int action_samples_;    // chunks per published batch; 0: none
+    std::mt19937 sampler_;  // the batches' own draws: the executed rollout does not change
 };
-
-// The scene as the simulator knows it, for the sim_state debug topic.
-msg::SimState describe_scene(const sim::SceneState& scene);
-// And back: the simulated operator's recovery controller plans on it.
-sim::SceneState scene_from(const msg::SimState& state);
-// Whether a received scene can be planned on: the manipulated object and its
-// target present, every number finite. Anything else is a malformed sample.
-bool scene_is_complete(const msg::SimState& state);
 
 }  // namespace armada::robot

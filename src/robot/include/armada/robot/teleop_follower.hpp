@@ -15,17 +15,18 @@ namespace armada::robot {
 
 struct TeleopCounters {
     std::uint64_t accepted = 0;
-    std::uint64_t stale = 0;          // older than the command deadline on arrival
-    std::uint64_t out_of_order = 0;   // sequence number not above the last accepted
-    std::uint64_t wrong_sender = 0;   // not the assigned operator or assignment
-    std::uint64_t no_takeover = 0;    // arrived while no takeover was running
-    std::uint64_t invalid = 0;        // NaN or Inf
-    std::uint64_t clamped = 0;        // targets outside the workspace, clamped to it
+    std::uint64_t stale = 0;         // older than the command deadline on arrival
+    std::uint64_t out_of_order = 0;  // sequence number not above the last accepted
+    std::uint64_t wrong_sender = 0;  // not the assigned operator or assignment
+    std::uint64_t no_takeover = 0;   // arrived while no takeover was running
+    std::uint64_t invalid = 0;       // NaN or Inf
+    std::uint64_t clamped = 0;       // targets outside the workspace, clamped to it
 };
 
 class TeleopFollower {
 public:
-    TeleopFollower(std::int64_t deadline_ns, double max_speed_mps) : deadline_ns_(deadline_ns), max_speed_(max_speed_mps) {}
+    TeleopFollower(std::int64_t deadline_ns, double max_speed_mps)
+        : deadline_ns_(deadline_ns), max_speed_(max_speed_mps) {}
 
     // The takeover: commands are displacements from `pose` from now on; one deadline to send the first.
     void start(const Vec3& pose, std::int64_t now);

@@ -19,7 +19,7 @@
 namespace armada::sim {
 
 struct ExpertStyle {
-    double speed = 1.0;          // fraction of the speed limit
+    double speed = 1.0;  // fraction of the speed limit
     double approach_height = 0.12;
     double pause_probability = 0.0;  // per step: hold still (demonstrations)
     Vec3 via_offset = Vec3::Zero();  // bends the path, fading as the goal nears

@@ -20,8 +20,8 @@ namespace armada::sim {
 // them every chunk() steps of the policy (before that step's action):
 // what STAC compares.
 struct ActionSampling {
-    int count = 0;    // chunks per batch; 0: none
-    int horizon = 8;  // actions per chunk (the prediction horizon)
+    int count = 0;                                    // chunks per batch; 0: none
+    int horizon = 8;                                  // actions per chunk (the prediction horizon)
     int every = NearestNeighbourPolicy::chunk_steps;  // steps between batches: the policy's chunk()
 };
 
@@ -35,11 +35,11 @@ struct EpisodeRecord {
     // The random-feature encoder's embeddings too, when `embeddings` are the
     // policy's own latent (the random-embedding baseline); else empty.
     std::vector<std::vector<float>> encoder_embeddings;
-    Demonstration demonstration;                 // features before each action, and the action
+    Demonstration demonstration;  // features before each action, and the action
     bool success = false;
-    int failure_step = -1;                       // ground truth: when it became a failure
+    int failure_step = -1;  // ground truth: when it became a failure
     FailureMode failure = FailureMode::none;
-    std::string source;                          // the file it was read from, if any
+    std::string source;  // the file it was read from, if any
     ActionSampling sampling;
     // One row per sampling time: count x horizon x (dx, dy, dz, gripper), flattened.
     std::vector<std::vector<float>> action_samples;
@@ -66,9 +66,8 @@ bool policy_would_succeed(World world, const ImitationPolicy& policy, int steps_
 
 EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps);
 // Embeddings: the policy's own latent where it has one, else the encoder's.
-EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy,
-                                 const FailureOptions& failures, const Encoder& encoder, int max_steps,
-                                 const ActionSampling& sampling = {});
+EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy, const FailureOptions& failures,
+                                 const Encoder& encoder, int max_steps, const ActionSampling& sampling = {});
 
 // The scene after every step (index 0: the start), replaying seed and actions.
 std::vector<SceneState> replay(const EpisodeRecord& record);

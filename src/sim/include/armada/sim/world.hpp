@@ -49,7 +49,7 @@ struct FailureOptions {
     double stall_rate = 0.0;         // the policy freezes or oscillates
     double wrong_target_rate = 0.0;  // the policy heads for a distractor
     double lighting_change_rate = 0.0;
-    int distractors = 0;             // extra objects on the table
+    int distractors = 0;                    // extra objects on the table
     FailureMode force = FailureMode::none;  // tests: this mode happens for sure
 };
 
@@ -77,23 +77,23 @@ struct SceneState {
     int step = 0;
     Vec3 ee = Vec3(0.0, -0.2, 0.3);
     double ee_yaw = 0.0;
-    double gripper = 0.0;              // actual opening state, follows the command
-    int held = -1;                     // index of the grasped object
-    std::vector<Object> objects;       // [0] the manipulated object, [1] the target (bin/goal)
+    double gripper = 0.0;         // actual opening state, follows the command
+    int held = -1;                // index of the grasped object
+    std::vector<Object> objects;  // [0] the manipulated object, [1] the target (bin/goal)
     Lighting lighting;
     std::uint32_t texture_seed = 0;
     // Injected failure of this episode and when it strikes (steps).
     FailureMode planned_failure = FailureMode::none;
     int failure_trigger_step = -1;
-    int failure_step = -1;             // ground truth: when the episode became a failure
+    int failure_step = -1;  // ground truth: when the episode became a failure
     FailureMode failure = FailureMode::none;
     std::mt19937 rng;
 };
 
 class World {
 public:
-    static constexpr double dt = 0.1;               // seconds per step
-    static constexpr double max_speed = 0.25;       // m/s of the end effector
+    static constexpr double dt = 0.1;          // seconds per step
+    static constexpr double max_speed = 0.25;  // m/s of the end effector
     static constexpr double table_half_extent = 0.5;
 
     World(Task task, std::uint32_t seed, const FailureOptions& failures = {});

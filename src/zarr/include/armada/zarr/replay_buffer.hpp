@@ -21,15 +21,15 @@ namespace armada::zarr {
 
 struct ReplayBuffer {
     std::size_t rows = 0;
-    int height = 0, width = 0;             // of both cameras
-    std::vector<std::uint8_t> side, wrist;  // rows x height x width x 3, RGB
-    std::vector<double> tcp_pose;           // rows x 9: xyz, rot6d
-    std::vector<double> gripper;            // rows
-    std::vector<double> action;             // rows x 10: target xyz, rot6d, gripper command
-    std::vector<std::int64_t> action_mode;  // rows (ActionMode); empty when the buffer has none
-    std::vector<float> sample_weight;       // rows; empty when the buffer has none
-    std::vector<std::int64_t> episode_ends; // exclusive end row of each episode
-    nlohmann::json episodes;                // meta/.zattrs "episodes" (armada's tags), null if absent
+    int height = 0, width = 0;               // of both cameras
+    std::vector<std::uint8_t> side, wrist;   // rows x height x width x 3, RGB
+    std::vector<double> tcp_pose;            // rows x 9: xyz, rot6d
+    std::vector<double> gripper;             // rows
+    std::vector<double> action;              // rows x 10: target xyz, rot6d, gripper command
+    std::vector<std::int64_t> action_mode;   // rows (ActionMode); empty when the buffer has none
+    std::vector<float> sample_weight;        // rows; empty when the buffer has none
+    std::vector<std::int64_t> episode_ends;  // exclusive end row of each episode
+    nlohmann::json episodes;                 // meta/.zattrs "episodes" (armada's tags), null if absent
 
     std::size_t episode_count() const { return episode_ends.size(); }
 };
@@ -43,19 +43,19 @@ Result<void> append_buffer(ReplayBuffer& into, ReplayBuffer&& more);
 
 // One row as the writer takes it.
 struct ReplayRow {
-    const std::uint8_t* side = nullptr;   // height x width x 3, RGB
+    const std::uint8_t* side = nullptr;  // height x width x 3, RGB
     const std::uint8_t* wrist = nullptr;
     std::array<double, 9> tcp_pose{};
     double gripper = 0.0;
     std::array<double, 10> action{};
-    std::int64_t action_mode = 1;         // ROBOT
-    double timestamp = 0.0;               // seconds
+    std::int64_t action_mode = 1;  // ROBOT
+    double timestamp = 0.0;        // seconds
     std::int64_t step = 0;
 };
 
 struct WriterOptions {
     Compression compression = Compression::blosc_zstd;
-    std::size_t image_chunk_rows = 1;     // Diffusion Policy reads images a row at a time
+    std::size_t image_chunk_rows = 1;  // Diffusion Policy reads images a row at a time
     std::size_t lowdim_chunk_rows = 1000;
 };
 

@@ -52,7 +52,7 @@ struct ZarrData {
     std::vector<std::size_t> shape;   // [rows, ...]
     std::vector<std::uint8_t> bytes;  // C order, rows x row size
     std::size_t rows() const { return shape.empty() ? 0 : shape.front(); }
-    std::size_t row_size() const;     // elements per row
+    std::size_t row_size() const;  // elements per row
 };
 
 Result<ZarrData> read_zarr_array(const std::string& directory);
