@@ -118,11 +118,9 @@ TEST_CASE("the nearest-neighbour baseline adds each step's distance to the close
     CHECK(d->steps() == 2);
 }
 
-TEST_CASE("detector kinds parse by name, and an unknown one is named") {
-    CHECK(fc::parse_detector_kind("stac").value() == fc::DetectorKind::stac);
-    CHECK(fc::parse_detector_kind("nearest_neighbour").value() == fc::DetectorKind::nearest_neighbour);
-    CHECK(fc::parse_detector_kind("logpzo").error().message ==
-          "unknown detector kind 'logpzo' (float, stac or nearest_neighbour)");
+TEST_CASE("detector kinds have their configuration names, and only STAC reads action samples") {
+    CHECK(std::string(fc::detector_kind_name(fc::DetectorKind::stac)) == "stac");
+    CHECK(std::string(fc::detector_kind_name(fc::DetectorKind::nearest_neighbour)) == "nearest_neighbour");
     CHECK(fc::needs_action_samples(fc::DetectorKind::stac));
     CHECK_FALSE(fc::needs_action_samples(fc::DetectorKind::float_ot));
 }

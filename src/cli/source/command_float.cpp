@@ -13,7 +13,9 @@
 
 #include "armada/float_core/calibration.hpp"
 #include "armada/float_core/detector_run.hpp"
+#include "armada/config/float_config.hpp"
 #include "commands.hpp"
+#include "service_options.hpp"
 #include "progress.hpp"
 
 namespace armada::cli {
@@ -32,7 +34,7 @@ struct EvalArgs {
     double epsilon = 0.1;
     double tolerance = 1e-9;
     int max_iterations = 1000;
-    std::string selection = "min";
+    std::optional<config::ExpertSelection> selection;  // none: min
     int stride = 1;
     double rewind_ratio = 0.2;
     bool reference = false;
@@ -90,7 +92,9 @@ int run_eval(const EvalArgs& args) {
     options.sinkhorn.epsilon = args.epsilon;
     options.sinkhorn.tolerance = args.tolerance;
     options.sinkhorn.max_iterations = args.max_iterations;
-    options.selection = args.selection == "min" ? fc::ExpertSelection::minimum : fc::ExpertSelection::balanced_argmin;
+    const auto selection = args.selection.value_or(config::ExpertSelection::minimum);
+    options.selection = selection == config::ExpertSelection::minimum ? fc::ExpertSelection::minimum
+                                                                      : fc::ExpertSelection::balanced_argmin;
     options.precision = args.reference ? fc::Precision::reference : fc::Precision::fast;
     options.stride = args.stride;
     fc::DetectorRun detector({"float", fc::DetectorKind::float_ot, options, args.rewind_ratio}, shared);
@@ -142,7 +146,7 @@ int run_eval(const EvalArgs& args) {
             {"max_length", shared->max_length()},
             {"dimension", shared->dimension()},
             {"epsilon", args.epsilon},
-            {"selection", args.selection},
+            {"selection", config::name_of(config::expert_selections, selection)},
             {"precision", args.reference ? "reference" : "fast"},
             {"threshold", threshold.value() ? nlohmann::json(*threshold.value()) : nlohmann::json(nullptr)},
             {"evaluations", evaluations},
@@ -191,10 +195,8 @@ void add_eval(CLI::App& parent, Run& run) {
     eval->add_option("--max-iterations", args->max_iterations, "Sinkhorn iteration cap per solve")
         ->check(CLI::Range(1, 1000000))
         ->capture_default_str();
-    eval->add_option("--selection", args->selection,
-                     "min (lambda = min over experts, paper) or balanced_argmin (authors' release)")
-        ->check(CLI::IsMember({"min", "balanced_argmin"}))
-        ->capture_default_str();
+    add_choice(*eval, "--selection", args->selection, config::expert_selections,
+               "min (lambda = min over experts, paper; the default) or balanced_argmin (authors' release)");
     eval->add_option("--stride", args->stride, "Evaluate every stride-th step")
         ->check(CLI::Range(1, 100000))
         ->capture_default_str();

@@ -30,7 +30,7 @@ struct RobotArgs {
     std::optional<std::string> demos;
     std::optional<std::string> policy_file;
     std::optional<std::uint32_t> seed;
-    std::optional<std::string> force;
+    std::optional<config::ForcedFailure> force;
     std::optional<int> episodes;
     std::optional<int> max_steps;
     std::optional<double> rate;
@@ -153,10 +153,8 @@ void add_robot_command(CLI::App& app, Run& run) {
                         "Simulation: drive with this learned policy (`armada policy train`; sets sim.policy: "
                         "torchscript and sim.policy_file)");
     command->add_option("--seed", args->seed, "Simulation: episode n runs seed + n (overrides sim.seed)");
-    command
-        ->add_option("--force-failure", args->force,
-                     "Simulation: this failure happens in every episode (overrides sim.failures.force)")
-        ->check(CLI::IsMember({"none", "slip", "knock_over", "stall", "wrong_target", "lighting_change"}));
+    add_choice(*command, "--force-failure", args->force, config::forced_failures,
+               "Simulation: this failure happens in every episode (overrides sim.failures.force)");
     command->add_option("--episodes", args->episodes, "Episodes to run, then exit; 0: until stopped")
         ->check(CLI::Range(0, 100000000));
     command->add_option("--max-steps", args->max_steps, "Episode length cap L (overrides max_steps)")

@@ -25,7 +25,7 @@ struct DdsOverrides {
     std::optional<std::string> profile;
 
     // `defaults`: what applies without the flag (the configuration, or the environment).
-    void add_to(CLI::App& command, const std::string& defaults = "the configuration") {
+    void add_to(CLI::App& command, const std::string& defaults = "the configuration, else the environment") {
         command.add_option("--domain", domain_id, fmt::format("DDS domain id (default: {})", defaults))
             ->check(CLI::Range(0, 232));
         command.add_option("--profile", profile,

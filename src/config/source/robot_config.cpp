@@ -75,8 +75,7 @@ RobotConfig read_robot(MapReader& root) {
     c.sim.wrong_target_rate = rate("wrong_target_rate");
     c.sim.lighting_change_rate = rate("lighting_change_rate");
     c.sim.distractors = failures.optional("distractors", 0, in_range(0, 3));
-    c.sim.force = failures.optional<std::string>(
-        "force", c.sim.force, one_of({"none", "slip", "knock_over", "stall", "wrong_target", "lighting_change"}));
+    c.sim.force = failures.choice("force", c.sim.force, forced_failures);
     failures.finish();
     sim.finish();
     return c;

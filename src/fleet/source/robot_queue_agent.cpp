@@ -170,16 +170,14 @@ RobotQueueAgent::RobotQueueAgent(RobotQueueAgentOptions options, std::string req
     : options_(std::move(options)), session_(options_.robot_id, std::move(request_prefix)) {}
 
 template <class F>
-auto RobotQueueAgent::apply(F&& change, Result<void>* written) {
+auto RobotQueueAgent::apply(F&& change) {
     std::unique_lock lock(mutex_);
     auto result = change(session_);
     // Written under the lock: a withdrawal disposes the robot's request
-    // instance, so it must not overtake the request that follows it.
-    auto write = link_ ? link_->write(session_.take_outputs()) : success();
-    if (written != nullptr) {
-        *written = std::move(write);
-    } else if (!write) {
-        spdlog::error("robot '{}': {}", options_.robot_id, write.error().message);
+    // instance, so it must not overtake the request that follows it. A failed
+    // write is logged, not returned: the session has changed all the same.
+    if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
+        spdlog::error("robot '{}': {}", options_.robot_id, written.error().message);
     }
     const std::vector<RobotSessionEvent> events = session_.take_events();
     lock.unlock();
@@ -251,23 +249,15 @@ RobotQueueAgent::~RobotQueueAgent() {
 }
 
 Result<std::string> RobotQueueAgent::request(const RequestSpec& spec) {
-    Result<void> written = success();
-    std::string id = apply([&](RobotSession& s) { return s.request(spec, now_ns()); }, &written);
-    if (!written) {
-        return written.error();
-    }
-    return id;
+    return apply([&](RobotSession& s) { return s.request(spec, now_ns()); });
 }
 
 Result<void> RobotQueueAgent::cancel() {
-    Result<void> written = success();
-    apply(
-        [](RobotSession& s) {
-            s.withdraw();
-            return 0;
-        },
-        &written);
-    return written;
+    apply([](RobotSession& s) {
+        s.withdraw();
+        return 0;
+    });
+    return success();
 }
 
 Result<void> RobotQueueAgent::ask_again() {

@@ -139,13 +139,6 @@ const char* detector_kind_name(DetectorKind kind) {
     return "?";
 }
 
-Result<DetectorKind> parse_detector_kind(const std::string& name) {
-    for (auto kind : {DetectorKind::float_ot, DetectorKind::stac, DetectorKind::nearest_neighbour}) {
-        if (name == detector_kind_name(kind)) return kind;
-    }
-    return Error{fmt::format("unknown detector kind '{}' (float, stac or nearest_neighbour)", name)};
-}
-
 bool needs_action_samples(DetectorKind kind) {
     return kind == DetectorKind::stac;
 }

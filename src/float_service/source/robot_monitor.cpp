@@ -216,13 +216,14 @@ void RobotMonitor::evaluate(std::size_t d, bool may_alert, MonitorOutputs& out) 
     }
     if (decision->alert && monitored.skipped_in_segment) {
         // A skipped step may have crossed first: find the exact first crossing.
-        replay(d, step_published, out);
+        replay(d, decision.value(), step_published, out);
         return;
     }
     publish(d, decision.value(), out);
 }
 
-void RobotMonitor::replay(std::size_t d, bool last_step_published, MonitorOutputs& out) {
+void RobotMonitor::replay(std::size_t d, const fc::Decision& crossing, bool last_step_published,
+                          MonitorOutputs& out) {
     Episode& e = *current_;
     MonitoredRun& monitored = e.runs[d];
     std::set<int> published;
@@ -244,6 +245,7 @@ void RobotMonitor::replay(std::size_t d, bool last_step_published, MonitorOutput
     if (!replayed) {
         problem(InputProblem::invalid_values,
                 fmt::format("{}: evaluation failed: {}", describe(e.ref), replayed.error().message));
+        publish(d, crossing, out);  // the run is as it was: the crossing it observed still alerts
         return;
     }
     monitored.skipped_in_segment = false;

@@ -15,17 +15,19 @@ namespace {
 
 constexpr double held_object_weight_n = 0.98;  // 0.1 kg: what the wrist feels while carrying
 
-Result<sim::FailureMode> parse_failure_mode(const std::string& name) {
-    for (auto mode : {sim::FailureMode::none, sim::FailureMode::slip, sim::FailureMode::knock_over,
-                      sim::FailureMode::stall, sim::FailureMode::wrong_target, sim::FailureMode::lighting_change}) {
-        if (name == sim::failure_mode_name(mode)) {
-            return mode;
-        }
+sim::FailureMode failure_mode(config::ForcedFailure forced) {
+    switch (forced) {
+        case config::ForcedFailure::none: return sim::FailureMode::none;
+        case config::ForcedFailure::slip: return sim::FailureMode::slip;
+        case config::ForcedFailure::knock_over: return sim::FailureMode::knock_over;
+        case config::ForcedFailure::stall: return sim::FailureMode::stall;
+        case config::ForcedFailure::wrong_target: return sim::FailureMode::wrong_target;
+        case config::ForcedFailure::lighting_change: return sim::FailureMode::lighting_change;
     }
-    return Error{fmt::format("sim.failures.force: unknown failure mode '{}'", name)};
+    return sim::FailureMode::none;
 }
 
-Result<sim::FailureOptions> failure_options(const config::SimBackendSettings& settings) {
+sim::FailureOptions failure_options(const config::SimBackendSettings& settings) {
     sim::FailureOptions f;
     f.slip_rate = settings.slip_rate;
     f.knock_over_rate = settings.knock_over_rate;
@@ -33,11 +35,7 @@ Result<sim::FailureOptions> failure_options(const config::SimBackendSettings& se
     f.wrong_target_rate = settings.wrong_target_rate;
     f.lighting_change_rate = settings.lighting_change_rate;
     f.distractors = settings.distractors;
-    auto force = parse_failure_mode(settings.force);
-    if (!force) {
-        return force.error();
-    }
-    f.force = force.value();
+    f.force = failure_mode(settings.force);
     return f;
 }
 
@@ -50,12 +48,8 @@ Result<std::unique_ptr<SimBackend>> SimBackend::create(const std::string& task,
     if (!parsed) {
         return Error{fmt::format("task: {}", parsed.error().message)};
     }
-    auto failures = failure_options(settings);
-    if (!failures) {
-        return failures.error();
-    }
     return std::unique_ptr<SimBackend>(
-        new SimBackend(parsed.value(), settings.seed, failures.value(), camera_width, camera_height));
+        new SimBackend(parsed.value(), settings.seed, failure_options(settings), camera_width, camera_height));
 }
 
 ArmState SimBackend::state() const {
@@ -124,8 +118,9 @@ void SimBackend::scene_reset(int step) {
 
 namespace {
 
-Result<std::unique_ptr<sim::ImitationPolicy>> nearest_neighbour(const config::SimBackendSettings& settings) {
-    auto demos = sim::read_demonstrations(settings.demos);
+Result<std::unique_ptr<sim::ImitationPolicy>> nearest_neighbour(const config::SimBackendSettings& settings,
+                                                                sim::Task task) {
+    auto demos = sim::read_demonstrations(settings.demos, task);
     if (!demos) {
         return Error{fmt::format("sim.demos: {}", demos.error().message)};
     }
@@ -152,7 +147,7 @@ Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSe
 Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const config::SimBackendSettings& settings,
                                                      int camera_width, int camera_height) {
     auto policy = settings.policy == config::SimPolicy::torchscript ? learned(settings, camera_width, camera_height)
-                                                                    : nearest_neighbour(settings);
+                                                                    : nearest_neighbour(settings, backend.task());
     if (!policy) {
         return policy.error();
     }

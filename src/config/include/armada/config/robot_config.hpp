@@ -22,6 +22,15 @@ enum class SimPolicy { nearest_neighbour, torchscript };
 inline constexpr std::array<Choice<SimPolicy>, 2> sim_policies{
     {{"nearest_neighbour", SimPolicy::nearest_neighbour}, {"torchscript", SimPolicy::torchscript}}};
 
+// A failure the simulation injects in every episode (tests, demonstrations of one mode).
+enum class ForcedFailure { none, slip, knock_over, stall, wrong_target, lighting_change };
+inline constexpr std::array<Choice<ForcedFailure>, 6> forced_failures{{{"none", ForcedFailure::none},
+                                                                      {"slip", ForcedFailure::slip},
+                                                                      {"knock_over", ForcedFailure::knock_over},
+                                                                      {"stall", ForcedFailure::stall},
+                                                                      {"wrong_target", ForcedFailure::wrong_target},
+                                                                      {"lighting_change", ForcedFailure::lighting_change}}};
+
 // The simulation backend's world: where its policy's demonstrations are and
 // which failures it injects (docs/sim.md).
 struct SimBackendSettings {
@@ -37,7 +46,7 @@ struct SimBackendSettings {
     double wrong_target_rate = 0.0;
     double lighting_change_rate = 0.0;
     int distractors = 0;
-    std::string force = "none";  // none or a failure mode (sim::parse_failure_mode)
+    ForcedFailure force = ForcedFailure::none;
     int action_samples = 16;     // chunks of 8 actions published every 2 steps for STAC; 0: none
 };
 

@@ -78,9 +78,9 @@ public:
     RobotQueueAgent(const RobotQueueAgent&) = delete;
     RobotQueueAgent& operator=(const RobotQueueAgent&) = delete;
 
-    // Queues a request; returns its id, or the error of writing it.
+    // Queues a request; returns its id. (A failed write is logged: the session holds the request.)
     Result<std::string> request(const RequestSpec& spec);
-    // Withdraws the waiting request (disposes it); the error of writing the disposal.
+    // Withdraws the waiting request (disposes it).
     Result<void> cancel();
     // Gives up the session being served; see RobotSession::give_up.
     Result<void> ask_again();
@@ -88,10 +88,9 @@ public:
 
 private:
     RobotQueueAgent(RobotQueueAgentOptions options, std::string request_prefix);
-    // Runs `change` on the session under the lock, then writes and reports
-    // what came of it; a failed write goes to `written`, else to the log.
+    // Runs `change` on the session under the lock, then writes and reports what came of it.
     template <class F>
-    auto apply(F&& change, Result<void>* written = nullptr);
+    auto apply(F&& change);
 
     RobotQueueAgentOptions options_;
     mutable std::mutex mutex_;

@@ -83,7 +83,6 @@ public:
 enum class DetectorKind { float_ot, stac, nearest_neighbour };
 
 const char* detector_kind_name(DetectorKind kind);
-Result<DetectorKind> parse_detector_kind(const std::string& name);
 // Whether the detector reads action samples (the robot must send them).
 bool needs_action_samples(DetectorKind kind);
 

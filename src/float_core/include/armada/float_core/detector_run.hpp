@@ -2,8 +2,8 @@
 
 // One rollout's failure detection with one detector: its score, the alert
 // tracker on it, and the rebuilds that a rewind or a skipped evaluation needs.
-// `armada float eval`, `armada sim evaluate`, the benchmarks and the FLOAT
-// service all run this.
+// The FLOAT service, `armada float eval`, `armada sim evaluate`/`calibrate`
+// and `armada float bench`'s offline baseline run this.
 
 #include <functional>
 #include <memory>

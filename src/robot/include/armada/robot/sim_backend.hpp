@@ -21,7 +21,7 @@ namespace armada::robot {
 
 class SimBackend final : public RobotBackend {
 public:
-    // Checks the task name and the failure settings.
+    // Checks the task name.
     static Result<std::unique_ptr<SimBackend>> create(const std::string& task,
                                                       const config::SimBackendSettings& settings, int camera_width,
                                                       int camera_height);
@@ -36,6 +36,7 @@ public:
     void mark_step(int step) override;
     void scene_reset(int step) override;
     std::optional<bool> task_done() const override { return world_.success(); }
+    sim::Task task() const { return task_; }
     nlohmann::json ground_truth() const override;
     std::vector<double> scene_features() const override { return sim::policy_features(world_.state()); }
 
