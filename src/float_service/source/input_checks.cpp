@@ -12,6 +12,10 @@ std::string describe(const msg::EpisodeRef& ref) {
     return fmt::format("episode {} ({} {})", ref.episode(), ref.task(), ref.policy_version());
 }
 
+std::string describe(const msg::PolicyEmbedding& sample) {
+    return fmt::format("{} segment {} step {}", describe(sample.episode()), sample.segment(), sample.step());
+}
+
 std::string_view problem_name(InputProblem problem) {
     switch (problem) {
         case InputProblem::wrong_dimension: return "wrong_dimension";
@@ -29,9 +33,7 @@ std::string_view problem_name(InputProblem problem) {
 }
 
 std::optional<Refusal> check_embedding(const msg::PolicyEmbedding& s, const RobotMonitor::Episode& e) {
-    const auto where = [&] {
-        return fmt::format("{} segment {} step {}", describe(s.episode()), s.segment(), s.step());
-    };
+    const auto where = [&] { return describe(s); };
     const auto dimension = static_cast<std::size_t>(e.library->dimension());
     if (s.embedding().size() != dimension) {
         return Refusal{InputProblem::wrong_dimension,

@@ -18,6 +18,7 @@
 namespace armada::float_service {
 
 std::string describe(const msg::EpisodeRef& ref);
+std::string describe(const msg::PolicyEmbedding& sample);  // its episode, segment and step
 
 // What verdicts need to know of an episode, kept after it ended.
 struct RobotMonitor::EndedEpisode {

@@ -142,7 +142,7 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
         problem(refusal->problem, refusal->detail);
         return;
     }
-    const auto where = [&] { return fmt::format("{} segment {} step {}", describe(ref), s.segment(), s.step()); };
+    const auto where = [&] { return describe(s); };
     const int step = static_cast<int>(s.step());
     if (s.segment() > e.segment) {
         rewind(std::min(step - 1, e.last_step()));  // the steps after t* leave the prefix
