@@ -222,8 +222,7 @@ void RobotMonitor::evaluate(std::size_t d, bool may_alert, MonitorOutputs& out) 
     publish(d, decision.value(), out);
 }
 
-void RobotMonitor::replay(std::size_t d, const fc::Decision& crossing, bool last_step_published,
-                          MonitorOutputs& out) {
+void RobotMonitor::replay(std::size_t d, const fc::Decision& crossing, bool last_step_published, MonitorOutputs& out) {
     Episode& e = *current_;
     MonitoredRun& monitored = e.runs[d];
     std::set<int> published;
