@@ -164,7 +164,7 @@ armada_add_test(mcap_tests
 find_package(ZLIB REQUIRED)
 armada_add_test(record_process_tests
   SOURCES record/test_record_processes.cpp record/test_recorded_session.cpp
-  LIBS armada::mcap armada::dds armada::robot nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB
+  LIBS armada::mcap armada::dds armada::episode_store nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB
   TIMEOUT 300)
 
 armada_add_test(operator_tests
@@ -197,7 +197,7 @@ if(XVFB_EXECUTABLE AND XDOTOOL_EXECUTABLE)
   armada_add_test(operator_console_tests
     TIMEOUT 300
     SOURCES operator/test_operator_console.cpp
-    LIBS armada::operator_app armada::robot armada::dds fmt::fmt)
+    LIBS armada::operator_app armada::episode_store armada::dds fmt::fmt)
   target_compile_definitions(operator_console_tests PRIVATE XVFB="${XVFB_EXECUTABLE}" XDOTOOL="${XDOTOOL_EXECUTABLE}")
 endif()
 
@@ -222,20 +222,20 @@ endif()
 
 armada_add_test(export_tests
   SOURCES export/test_export.cpp
-  LIBS armada::robot armada::recording armada::mcap armada::dds ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+  LIBS armada::episode_store armada::recording armada::mcap armada::dds ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 target_include_directories(export_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 find_program(ARMADA_SYSTEMD_ANALYZE systemd-analyze REQUIRED)
 armada_add_test(deploy_tests
   SOURCES deploy/test_deploy.cpp deploy/test_security.cpp deploy/test_multi_host.cpp
-  LIBS armada::dds armada::robot nlohmann_json::nlohmann_json fmt::fmt
+  LIBS armada::dds armada::episode_store nlohmann_json::nlohmann_json fmt::fmt
   TIMEOUT 300)
 target_compile_definitions(deploy_tests PRIVATE
   ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_SYSTEMD_ANALYZE="${ARMADA_SYSTEMD_ANALYZE}")
 
 armada_add_test(demo_tests
   SOURCES demo/test_demo.cpp
-  LIBS armada::robot armada::common nlohmann_json::nlohmann_json
+  LIBS armada::episode_store armada::common nlohmann_json::nlohmann_json
   TIMEOUT 400)
 
 armada_add_test(experiment_tests
@@ -244,7 +244,7 @@ armada_add_test(experiment_tests
     experiment/test_post_training.cpp
     experiment/test_supervised_fleet.cpp
     experiment/test_adaptation_study.cpp
-  LIBS armada::experiment armada::policy armada::exporter armada::zarr armada::robot armada::sim armada::dds ${OpenCV_LIBS} fmt::fmt
+  LIBS armada::experiment armada::policy armada::exporter armada::zarr armada::episode_store armada::sim armada::dds ${OpenCV_LIBS} fmt::fmt
     nlohmann_json::nlohmann_json
   TIMEOUT 600)
 target_include_directories(experiment_tests PRIVATE ${OpenCV_INCLUDE_DIRS})

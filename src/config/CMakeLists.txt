@@ -10,4 +10,4 @@ armada_add_library(config
     source/robot_config.cpp
     source/service_config.cpp
     source/yaml_reader.cpp
-  PUBLIC armada::common yaml-cpp spdlog::spdlog)
+  PUBLIC armada::common armada::sim_failure_mix yaml-cpp spdlog::spdlog)

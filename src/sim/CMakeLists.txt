@@ -5,3 +5,10 @@ armada_add_library(sim
   PUBLIC armada::common Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE armada::zarr nlohmann_json::nlohmann_json fmt::fmt)
 target_include_directories(armada_sim PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+# The failure mix alone, header only (armada/sim/failure_mix.hpp): what the
+# robot's configuration holds of the simulator without linking it.
+add_library(armada_sim_failure_mix INTERFACE)
+add_library(armada::sim_failure_mix ALIAS armada_sim_failure_mix)
+target_include_directories(armada_sim_failure_mix INTERFACE include)
+target_link_libraries(armada_sim_failure_mix INTERFACE armada::common)

@@ -105,8 +105,9 @@ std::optional<msg::DispatchStatus> latest(const std::vector<msg::DispatchStatus>
 
 void stop(Process& p) {
     p.interrupt();
+    const auto p_exit = p.wait(30s);
     INFO(p.stderr_text());
-    CHECK(p.wait(30s) == 0);
+    CHECK(p_exit == 0);
 }
 
 }  // namespace
@@ -125,8 +126,9 @@ TEST_CASE("20 robots and 4 operators for a minute: every request served exactly 
     // 400 requests at 0.6 s each on 4 operators: a minute of saturated queue.
     auto fleet = robots(domain, dir + "/fleet.json",
                         {"--count", "20", "--requests", "20", "--gap-ms", "300", "--seed", "3", "--timeout", "240"});
+    const auto fleet_exit = fleet->wait(280s);
     INFO(fleet->stderr_text());
-    REQUIRE(fleet->wait(280s) == 0);
+    REQUIRE(fleet_exit == 0);
     const auto log = read_json(dir + "/fleet.json");
     REQUIRE(log["requests"].size() == 400);
     check_exactly_once(log);
@@ -183,8 +185,9 @@ TEST_CASE("a dispatcher killed with SIGKILL again and again loses, doubles and s
         service->kill();
         service = dispatcher(domain);
     }
+    const auto fleet_exit = fleet->wait(200s);
     INFO(fleet->stderr_text());
-    REQUIRE(fleet->wait(200s) == 0);
+    REQUIRE(fleet_exit == 0);
     const auto log = read_json(dir + "/fleet.json");
     CHECK(log["requests"].size() >= 40);
     check_exactly_once(log);
@@ -229,8 +232,9 @@ TEST_CASE("a hot standby takes over from a killed primary within the bound") {
     const double takeover_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
     WARN("standby took over " << takeover_s << " s after the primary was killed");
     CHECK(takeover_s < 8.0);  // participant lease 4 s + takeover_after 2.5 s + a republish
+    const auto fleet_exit = fleet->wait(200s);
     INFO(fleet->stderr_text());
-    REQUIRE(fleet->wait(200s) == 0);
+    REQUIRE(fleet_exit == 0);
     check_exactly_once(read_json(dir + "/fleet.json"));
     stop(*standby);
     for (auto& op : operators) {
@@ -258,8 +262,9 @@ TEST_CASE("an operator lost mid-session: the robot asks again and goes to the fr
     REQUIRE(assignments.wait_until([&](const auto& s) { return active_for(s, "r2", "quick"); }, 30s));
     // r3 now waits; the slow operator vanishes without a word.
     slow->kill();
+    const auto fleet_exit = fleet->wait(150s);
     INFO(fleet->stderr_text());
-    REQUIRE(fleet->wait(150s) == 0);
+    REQUIRE(fleet_exit == 0);
     const auto log = read_json(dir + "/fleet.json");
     REQUIRE(log["lost"].size() == 1);
     CHECK(log["lost"][0]["robot"] == "r1");
@@ -283,8 +288,9 @@ TEST_CASE("duplicate, stale, malformed and unknown requests are refused and coun
     auto service = dispatcher(domain, {"--config", dir + "/dispatch.yaml"});
     auto op = simulated_operator(domain, "op0", 0.2);
     Process peer(REQUEST_PEER, {std::to_string(domain)});
+    const auto peer_exit = peer.wait(120s);
     INFO(peer.stderr_text());
-    REQUIRE(peer.wait(120s) == 0);
+    REQUIRE(peer_exit == 0);
     CHECK(nlohmann::json::parse(peer.stdout_text())["activations"] == 1);
     // 4 malformed, an unknown robot, an unknown task; the duplicate and the
     // stale replay are not errors, just not served again.

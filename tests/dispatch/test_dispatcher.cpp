@@ -113,3 +113,69 @@ TEST_CASE("an operator is offered only tasks it serves, and a refusal goes to an
     CHECK(out[0].operator_id() == "other");  // not the one who refused
     CHECK(d.status(now).reassignments() == 1);
 }
+
+namespace {
+
+msg::AssignmentAck accepted(const std::string& robot, msg::AckParty party, const std::string& sender,
+                            const std::string& assignment_id) {
+    msg::AssignmentAck a;
+    a.robot_id(robot);
+    a.party(party);
+    a.assignment_id(assignment_id);
+    a.sender_id(sender);
+    a.accepted(true);
+    return a;
+}
+
+msg::OperatorStatus busy(const std::string& id, const std::string& robot, const std::string& assignment_id) {
+    msg::OperatorStatus s = idle(id);
+    s.state(msg::OPERATOR_BUSY);
+    s.robot_id(robot);
+    s.assignment_id(assignment_id);
+    return s;
+}
+
+}  // namespace
+
+// A session made active by a dispatcher that died before the operator heard
+// of it: the robot is served, the operator still holds the offer. The
+// restarted dispatcher must recover it even when the operator's durable
+// status arrives after it has started deciding (slow discovery on a loaded
+// host), or the robot waits for ever.
+TEST_CASE(
+    "a restarted dispatcher recovers a session from a late operator status, and revokes it once the operator dropped "
+    "it") {
+    ad::DispatcherOptions options;
+    options.instance = "restarted";
+    ad::Dispatcher d(options);
+    const std::int64_t now = 10 * second;
+    d.on_ack(accepted("r1", msg::ACK_FROM_ROBOT, "r1", "dead-3"), now);
+    d.on_ack(accepted("r1", msg::ACK_FROM_OPERATOR, "op", "dead-3"), now);
+    d.set_deciding(true, now);
+    d.tick(now);
+    CHECK(d.take_outputs().empty());  // nobody has said yet that the session exists
+
+    d.on_operator_status(busy("op", "r1", "dead-3"), now + second);
+    d.tick(now + second);
+    auto out = d.take_outputs();
+    REQUIRE(out.size() == 1);
+    CHECK(out[0].assignment_id() == "dead-3");
+    CHECK(out[0].state() == msg::ASSIGNMENT_ACTIVE);  // the robot is not waiting: its session goes on
+    CHECK(out[0].operator_id() == "op");
+
+    // The operator's offer lapsed before this activation reached it (the dead
+    // dispatcher still owned the instance): it says so, and the session is revoked.
+    msg::OperatorStatus dropped = idle("op");
+    dropped.last_dropped().robot_id("r1");
+    dropped.last_dropped().assignment_id("dead-3");
+    d.on_operator_status(dropped, now + 2 * second);
+    out = d.take_outputs();
+    REQUIRE(out.size() == 1);
+    CHECK(out[0].state() == msg::ASSIGNMENT_REVOKED);
+    // Revoked here once, it is never recovered again from a late status.
+    d.on_operator_status(busy("op", "r1", "dead-3"), now + 3 * second);
+    d.tick(now + 3 * second);
+    for (const auto& a : d.take_outputs()) {
+        CHECK_FALSE((a.assignment_id() == "dead-3" && a.state() != msg::ASSIGNMENT_REVOKED));
+    }
+}

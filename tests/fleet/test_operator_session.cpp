@@ -137,6 +137,18 @@ TEST_CASE("a session is taken away when the queue revokes it, the robot's assign
         const auto out = s.take_outputs();
         REQUIRE(out.status.has_value());
         CHECK(out.status->state() == msg::OPERATOR_IDLE);
+        // It says which offer it dropped, not as ended by it: the robot may
+        // have been told the session started, and must ask again.
+        CHECK(out.status->last_dropped().assignment_id() == "a1");
+        CHECK(out.status->last_dropped().robot_id() == "r1");
+        CHECK(out.status->last_ended().assignment_id() == "");
+        // Its activation arriving late does not start what the robot was told was dropped.
+        s.on_assignment(assignment("a1", msg::ASSIGNMENT_ACTIVE), t0 + 2 * OperatorSession::offer_lapse_ns);
+        CHECK_FALSE(s.session().has_value());
+        // The drop stays in every later status, whatever the operator does next.
+        serve(s, "a2");
+        CHECK(s.take_outputs().status->last_dropped().assignment_id() == "a1");
+        CHECK(s.offline(t0).last_dropped().assignment_id() == "a1");
     }
 }
 

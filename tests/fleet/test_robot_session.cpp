@@ -197,6 +197,31 @@ TEST_CASE("a lost operator or a revoked session asks again at the front under a 
     }
 }
 
+// A dispatcher activated the session and died before its operator heard of
+// it; the operator's offer lapsed. The robot, told the session is active,
+// learns from the operator's status that nobody serves it, whatever the
+// operator is doing now.
+TEST_CASE("a session its operator dropped before it started is asked for again at the front") {
+    Robot robot;
+    robot.serve("a1");
+    (void)robot.session.take_outputs();
+    msg::OperatorStatus busy_elsewhere = status("op1", msg::OPERATOR_BUSY);
+    busy_elsewhere.robot_id("r2");
+    busy_elsewhere.assignment_id("a9");
+    robot.session.on_operator_status(busy_elsewhere);
+    CHECK(robot.session.phase() == Phase::served);  // could be an ended session's outcome on its way: hold
+    busy_elsewhere.last_dropped().robot_id("r1");
+    busy_elsewhere.last_dropped().assignment_id("a1");
+    robot.session.on_operator_status(busy_elsewhere);
+    CHECK(robot.kinds() == std::vector<Kind>{Kind::started, Kind::operator_lost});
+    const auto out = robot.session.take_outputs();
+    REQUIRE(out.requests.size() == 1);
+    CHECK(out.requests[0].reason() == msg::REASON_OPERATOR_LOST);
+    CHECK(robot.session.phase() == Phase::waiting);
+    robot.session.on_operator_status(busy_elsewhere);  // repeated in every status: asked once
+    CHECK(robot.session.take_outputs().requests.empty());
+}
+
 TEST_CASE("an offer that ends before its start reached the robot is asked for again, unless it ended with a verdict") {
     SECTION("without a verdict: not served") {
         Robot robot;

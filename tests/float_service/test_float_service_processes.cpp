@@ -261,8 +261,9 @@ TEST_CASE("bad input from misbehaving robots is counted per cause and harms no o
                                      std::to_string(files.shape.length)}));
     }
     for (auto& peer : peers) {
+        const auto peer_exit = peer->wait(60s);
         INFO(peer->stderr_text());
-        CHECK(peer->wait(60s) == 0);
+        CHECK(peer_exit == 0);
     }
     REQUIRE(good->wait(60s) == 0);
 

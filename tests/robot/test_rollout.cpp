@@ -51,7 +51,7 @@ struct Bench {
             settings.policy_file = policy_file;
         }
         settings.seed = 7;
-        settings.force = armada::config::parse_choice(armada::config::forced_failures, force).value();
+        settings.failures.force = armada::parse_choice(armada::sim::failure_modes, force).value();
         auto created = robot::SimBackend::create("pick_place", settings, 64, 64);
         REQUIRE(created.ok());
         backend = std::move(created).value();

@@ -55,13 +55,9 @@ int run_dispatch(const DispatchArgs& args) {
     auto service = dispatch::DispatchService::start(config);
     if (!service) {
         spdlog::error("{}", service.error().message);
-        return exit_runtime_failure;
+        return exit_code(service.error());
     }
-    systemd::notify_ready(config.standby_for.empty() ? "dispatching" : "standing by");
-    while (!Shutdown::wait_for(std::chrono::seconds(1))) {
-        systemd::notify_watchdog();
-    }
-    systemd::notify_stopping();
+    systemd::serve_until_shutdown(config.standby_for.empty() ? "dispatching" : "standing by");
     service.value()->stop();
     const auto s = service.value()->status();
     if (args.json) {

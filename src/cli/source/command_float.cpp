@@ -11,12 +11,12 @@
 #include <memory>
 #include <optional>
 
+#include "armada/config/float_config.hpp"
 #include "armada/float_core/calibration.hpp"
 #include "armada/float_core/detector_run.hpp"
-#include "armada/config/float_config.hpp"
 #include "commands.hpp"
-#include "service_options.hpp"
 #include "progress.hpp"
+#include "service_options.hpp"
 
 namespace armada::cli {
 

@@ -54,11 +54,7 @@ int run_serve(const ServeArgs& args) {
         spdlog::error("{}", service.error().message);
         return exit_code(service.error());
     }
-    systemd::notify_ready("serving");
-    while (!Shutdown::wait_for(std::chrono::seconds(1))) {
-        systemd::notify_watchdog();
-    }
-    systemd::notify_stopping();
+    systemd::serve_until_shutdown("serving");
     spdlog::info("stopping");
     service.value()->stop();
     const auto s = service.value()->summary();

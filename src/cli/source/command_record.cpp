@@ -44,11 +44,7 @@ int run_record(const RecordArgs& args) {
         spdlog::error("{}", recorder.error().message);
         return exit_code(recorder.error());
     }
-    systemd::notify_ready("recording");
-    while (!Shutdown::wait_for(std::chrono::seconds(1))) {
-        systemd::notify_watchdog();
-    }
-    systemd::notify_stopping();
+    systemd::serve_until_shutdown("recording");
     const auto s = recorder.value()->stop();
     std::uint64_t total = 0;
     for (const auto& [topic, count] : s.messages) total += count;

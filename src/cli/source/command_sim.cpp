@@ -298,19 +298,12 @@ void add_sim_command(CLI::App& app, Run& run) {
     rollouts->add_option("--policy", args->policy,
                          "A TorchScript policy (`armada policy train`) instead; it embeds "
                          "with its own latent");
-    rollouts->add_option("--slip-rate", args->failures.slip_rate, "Probability of a grasp slip per episode")
-        ->check(CLI::Range(0.0, 1.0));
-    rollouts->add_option("--knock-over-rate", args->failures.knock_over_rate, "... of knocking the object over")
-        ->check(CLI::Range(0.0, 1.0));
-    rollouts->add_option("--stall-rate", args->failures.stall_rate, "... of the policy stalling")
-        ->check(CLI::Range(0.0, 1.0));
-    rollouts->add_option("--wrong-target-rate", args->failures.wrong_target_rate, "... of heading for a distractor")
-        ->check(CLI::Range(0.0, 1.0));
-    rollouts
-        ->add_option("--lighting-change-rate", args->failures.lighting_change_rate, "... of a sudden lighting change")
-        ->check(CLI::Range(0.0, 1.0));
+    for (const auto& r : sim::failure_rates) {
+        rollouts->add_option(std::string(r.flag), args->failures.*r.rate, std::string(r.help))
+            ->check(CLI::Range(0.0, 1.0));
+    }
     rollouts->add_option("--distractors", args->failures.distractors, "Distractor objects on the table")
-        ->check(CLI::Range(0, 5));
+        ->check(CLI::Range(0, sim::max_distractors));
     rollouts->callback([&run, args] { run = [args] { return run_rollouts(*args); }; });
 
     add_sim_float_commands(*command, run);

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "armada/common/shutdown.hpp"
+
 namespace armada::systemd {
 
 namespace {
@@ -37,6 +39,14 @@ std::optional<std::chrono::microseconds> watchdog_interval() {
         return std::chrono::microseconds(usec);
     }
     return std::nullopt;
+}
+
+void serve_until_shutdown(std::string_view status) {
+    notify_ready(status);
+    while (!Shutdown::wait_for(std::chrono::seconds(1))) {
+        notify_watchdog();
+    }
+    notify_stopping();
 }
 
 }  // namespace armada::systemd

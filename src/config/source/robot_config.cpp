@@ -68,14 +68,11 @@ RobotConfig read_robot(MapReader& root) {
     // 128 chunks of 8 actions of 4 values fill PolicyEmbedding's ACTION_SAMPLES_MAX.
     c.sim.action_samples = sim.optional("action_samples", c.sim.action_samples, in_range(0, 128));
     MapReader failures = sim.map("failures");
-    const auto rate = [&](std::string_view key) { return failures.optional(key, 0.0, in_range(0.0, 1.0)); };
-    c.sim.slip_rate = rate("slip_rate");
-    c.sim.knock_over_rate = rate("knock_over_rate");
-    c.sim.stall_rate = rate("stall_rate");
-    c.sim.wrong_target_rate = rate("wrong_target_rate");
-    c.sim.lighting_change_rate = rate("lighting_change_rate");
-    c.sim.distractors = failures.optional("distractors", 0, in_range(0, 3));
-    c.sim.force = failures.choice("force", c.sim.force, forced_failures);
+    for (const auto& r : sim::failure_rates) {
+        c.sim.failures.*r.rate = failures.optional(r.key, 0.0, in_range(0.0, 1.0));
+    }
+    c.sim.failures.distractors = failures.optional("distractors", 0, in_range(0, sim::max_distractors));
+    c.sim.failures.force = failures.choice("force", c.sim.failures.force, sim::failure_modes);
     failures.finish();
     sim.finish();
     return c;

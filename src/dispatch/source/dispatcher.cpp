@@ -125,6 +125,8 @@ void Dispatcher::on_operator_status(const msg::OperatorStatus& s, std::int64_t n
         // The operator names the session it ended in any state (it may be away or busy again already).
         if (a.state() == msg::ASSIGNMENT_ACTIVE && s.last_ended().assignment_id() == a.assignment_id()) {
             release(robot, s.last_ended().outcome(), now);
+        } else if (s.last_dropped().assignment_id() == a.assignment_id()) {
+            revoke(robot, fmt::format("operator '{}' dropped it before it started", id), now);
         } else if (s.state() == msg::OPERATOR_AWAY || s.state() == msg::OPERATOR_OFFLINE) {
             operator_unavailable(id, "went away", now);
             break;
@@ -199,7 +201,7 @@ void Dispatcher::activate(const std::string& robot, std::int64_t now) {
 void Dispatcher::release(const std::string& robot, const msg::SessionOutcome& outcome, std::int64_t now) {
     Current& cur = current_.at(robot);
     cur.assignment.outcome(outcome);
-    released_ids_.insert(cur.assignment.assignment_id().to_string());
+    ended_ids_.insert(cur.assignment.assignment_id().to_string());
     publish(cur, msg::ASSIGNMENT_RELEASED, now);
     spdlog::info("assignment {} released by operator '{}'", cur.assignment.assignment_id().to_string(),
                  cur.assignment.operator_id().to_string());
@@ -212,6 +214,7 @@ void Dispatcher::revoke(const std::string& robot, const std::string& why, std::i
         return;
     }
     publish(cur->second, msg::ASSIGNMENT_REVOKED, now);
+    ended_ids_.insert(cur->second.assignment.assignment_id().to_string());
     ++reassignments_;
     spdlog::info("assignment {} for robot '{}' revoked: {}", cur->second.assignment.assignment_id().to_string(), robot,
                  why);
@@ -313,6 +316,7 @@ void Dispatcher::tick(std::int64_t now) {
     if (!deciding_) {
         return;
     }
+    recover(now);
     std::vector<Waiting*> queue;
     for (auto& [robot, w] : waiting_) {
         if (!current_.contains(robot)) {

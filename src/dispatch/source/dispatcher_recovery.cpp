@@ -16,7 +16,7 @@ namespace armada::dispatch {
 void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) {
     const std::string robot = s.last_ended().robot_id().to_string();
     const std::string assignment_id = s.last_ended().assignment_id().to_string();
-    if (robot.empty() || assignment_id.empty() || current_.contains(robot) || released_ids_.contains(assignment_id)) {
+    if (robot.empty() || assignment_id.empty() || current_.contains(robot) || ended_ids_.contains(assignment_id)) {
         return;
     }
     const auto robot_ack = acks_.find({robot, robot_party});
@@ -24,7 +24,7 @@ void Dispatcher::release_orphan(const msg::OperatorStatus& s, std::int64_t now) 
         robot_ack->second.assignment_id() != assignment_id) {
         return;
     }
-    released_ids_.insert(assignment_id);
+    ended_ids_.insert(assignment_id);
     Current cur;
     cur.assignment.robot_id(robot);
     cur.assignment.assignment_id(assignment_id);
@@ -72,23 +72,27 @@ void Dispatcher::on_assignment(const msg::Assignment& a, std::int64_t now) {
 }
 
 void Dispatcher::set_deciding(bool deciding, std::int64_t now) {
-    if (deciding && !deciding_) {
-        rebuild(now);
-    }
     deciding_ = deciding;
+    if (deciding_) {
+        recover(now);
+    }
 }
 
 // After a restart (or a takeover): what the durable acknowledgements and
-// operator statuses say about assignments this dispatcher no longer holds.
+// operator statuses say about assignments this dispatcher does not hold.
 // Both sides accepted: active (activated now if the robot still waits).
 // Only the operator accepted: offered again. Anything else an operator is
-// busy with lapses on the operator's side.
-void Dispatcher::rebuild(std::int64_t now) {
+// busy with lapses on the operator's side. Durable samples arrive in any
+// order and discovery may take longer than the collection time, so this runs
+// on every tick while deciding, not once: an operator's status that arrives
+// late still recovers its session before the operator's offer lapses.
+void Dispatcher::recover(std::int64_t now) {
     for (const auto& [id, view] : operators_) {
         const msg::OperatorStatus& s = view.status;
         const std::string assignment_id = s.assignment_id().to_string();
         const std::string robot = s.robot_id().to_string();
-        if (!view.alive || s.state() != msg::OPERATOR_BUSY || assignment_id.empty() || current_.contains(robot)) {
+        if (!view.alive || s.state() != msg::OPERATOR_BUSY || assignment_id.empty() || current_.contains(robot) ||
+            ended_ids_.contains(assignment_id)) {
             continue;
         }
         const auto accepted = [&](int party, const std::string& sender) {

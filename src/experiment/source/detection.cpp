@@ -8,6 +8,7 @@
 
 #include "armada/common/detection_counts.hpp"
 #include "armada/common/statistics.hpp"
+#include "armada/float_core/alert_tracker.hpp"
 #include "armada/float_core/detector.hpp"
 #include "armada/float_core/expert_library.hpp"
 #include "armada/policy/policy_cache.hpp"
@@ -90,10 +91,13 @@ Result<ScoredEpisode> score(const sim::EpisodeRecord& record, const Library& lib
     return scored;
 }
 
-// The first step whose index exceeds the threshold; -1 when none does.
+// The step at which the service would alert on this series (AlertTracker's
+// rule: the first index above the threshold); -1 when none does.
 int alert_step(const std::vector<double>& index, double threshold) {
+    fc::AlertTracker tracker(0.5);  // the rewind target is not scored here
+    tracker.set_threshold(threshold);
     for (std::size_t t = 0; t < index.size(); ++t) {
-        if (index[t] > threshold) return static_cast<int>(t) + 1;
+        if (auto alert = tracker.observe(static_cast<int>(t) + 1, index[t])) return alert->step;
     }
     return -1;
 }

@@ -1,6 +1,6 @@
 #include "armada/fleet/operator_agent.hpp"
 
-#include <spdlog/spdlog.h>
+#include <fmt/format.h>
 
 #include "armada/common/clock.hpp"
 #include "armada/common/first_error.hpp"
@@ -111,73 +111,44 @@ std::shared_ptr<dds::Participant> OperatorLink::participant() const {
 // ---------------------------------------------------------------- the agent
 
 OperatorAgent::OperatorAgent(OperatorAgentOptions options)
-    : options_(std::move(options)), session_(options_.operator_id, options_.tasks, now_ns()) {}
+    : options_(std::move(options)),
+      driver_(OperatorSession(options_.operator_id, options_.tasks, now_ns()),
+              fmt::format("operator '{}'", options_.operator_id),
+              [this](const OperatorSessionEvent& e) { report(e); }) {}
 
-template <class F>
-auto OperatorAgent::apply(F&& change) {
-    std::unique_lock lock(mutex_);
-    auto result = change(session_);
-    if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
-        spdlog::error("operator '{}': {}", options_.operator_id, written.error().message);
+void OperatorAgent::report(const OperatorSessionEvent& e) const {
+    if (e.kind == OperatorSessionEvent::Kind::started && options_.on_session_start) {
+        options_.on_session_start(e.assignment);
+    } else if (e.kind == OperatorSessionEvent::Kind::ended && options_.on_session_end) {
+        options_.on_session_end(e.assignment, e.how);
     }
-    const auto events = session_.take_events();
-    lock.unlock();
-    for (const auto& e : events) {
-        if (e.kind == OperatorSessionEvent::Kind::started && options_.on_session_start) {
-            options_.on_session_start(e.assignment);
-        } else if (e.kind == OperatorSessionEvent::Kind::ended && options_.on_session_end) {
-            options_.on_session_end(e.assignment, e.how);
-        }
-    }
-    return result;
 }
 
 Result<std::unique_ptr<OperatorAgent>> OperatorAgent::start(OperatorAgentOptions options) {
     std::unique_ptr<OperatorAgent> agent(new OperatorAgent(std::move(options)));
-    OperatorAgent* self = agent.get();
     OperatorLinkOptions link;
-    link.operator_id = self->options_.operator_id;
-    link.domain_id = self->options_.domain_id;
-    link.profile = self->options_.profile;
-    link.participant = self->options_.participant;
-    link.on_assignment = [self](const msg::Assignment& a) {
-        self->thread_.post([self, a] {
-            self->apply([&](OperatorSession& s) {
-                s.on_assignment(a, now_ns());
-                return 0;
-            });
-        });
+    link.operator_id = agent->options_.operator_id;
+    link.domain_id = agent->options_.domain_id;
+    link.profile = agent->options_.profile;
+    link.participant = agent->options_.participant;
+    Driver& driver = agent->driver_;
+    link.on_assignment = [&driver](const msg::Assignment& a) {
+        driver.post([a](OperatorSession& s) { s.on_assignment(a, now_ns()); });
     };
-    link.on_request = [self](const msg::InterventionRequest& r) {
-        self->thread_.post([self, r] {
-            self->apply([&](OperatorSession& s) {
-                s.on_request(r);
-                return 0;
-            });
-        });
+    link.on_request = [&driver](const msg::InterventionRequest& r) {
+        driver.post([r](OperatorSession& s) { s.on_request(r); });
     };
-    // Samples may arrive while the link starts (durable history): their tasks wait for it.
-    std::unique_lock starting(agent->mutex_);
-    auto started = OperatorLink::start(std::move(link));
-    if (!started) {
-        starting.unlock();
-        agent->thread_.stop();
-        return started.error();
+    if (auto attached = driver.attach([&] { return OperatorLink::start(std::move(link)); }); !attached) {
+        return attached.error();
     }
-    agent->link_ = std::move(started).value();
-    starting.unlock();
-    agent->apply([](OperatorSession&) { return 0; });  // the first status: idle
+    driver.apply([](OperatorSession&) { return 0; });  // the first status: idle
+    OperatorAgent* self = agent.get();
     agent->ticker_ = std::thread([self] {
-        std::unique_lock lock(self->mutex_);
+        std::unique_lock lock(self->ticker_mutex_);
         while (!self->stopping_) {
             self->stop_ticker_.wait_for(lock, std::chrono::milliseconds(500));
             if (!self->stopping_) {
-                self->thread_.post([self] {
-                    self->apply([](OperatorSession& s) {
-                        s.tick(now_ns());
-                        return 0;
-                    });
-                });
+                self->driver_.post([](OperatorSession& s) { s.tick(now_ns()); });
             }
         }
     });
@@ -186,59 +157,50 @@ Result<std::unique_ptr<OperatorAgent>> OperatorAgent::start(OperatorAgentOptions
 
 OperatorAgent::~OperatorAgent() {
     {
-        std::lock_guard lock(mutex_);
+        std::lock_guard lock(ticker_mutex_);
         stopping_ = true;
     }
     stop_ticker_.notify_all();
     if (ticker_.joinable()) {
         ticker_.join();
     }
-    thread_.stop();
-    if (link_) {
-        std::unique_lock lock(mutex_);
-        (void)link_->write(session_.offline(now_ns()));  // leaving on purpose: offline at once
-        lock.unlock();
-        link_.reset();
-    }
+    // Leaving on purpose: offline at once.
+    driver_.stop([](OperatorSession& s, OperatorLink& link) { (void)link.write(s.offline(now_ns())); });
 }
 
 Result<void> OperatorAgent::take_over() {
-    return apply([](OperatorSession& s) { return s.take_over(now_ns()); });
+    return driver_.apply([](OperatorSession& s) { return s.take_over(now_ns()); });
 }
 
 Result<void> OperatorAgent::release(msg::Verdict verdict) {
-    return apply([verdict](OperatorSession& s) { return s.release(verdict, now_ns()); });
+    return driver_.apply([verdict](OperatorSession& s) { return s.release(verdict, now_ns()); });
 }
 
 Result<void> OperatorAgent::hand_back() {
-    return apply([](OperatorSession& s) { return s.hand_back(now_ns()); });
+    return driver_.apply([](OperatorSession& s) { return s.hand_back(now_ns()); });
 }
 
 void OperatorAgent::set_away(bool away) {
-    apply([away](OperatorSession& s) {
+    driver_.apply([away](OperatorSession& s) {
         s.set_away(away, now_ns());
         return 0;
     });
 }
 
 std::optional<msg::Assignment> OperatorAgent::session() const {
-    std::lock_guard lock(mutex_);
-    return session_.session();
+    return driver_.read([](const OperatorSession& s) { return s.session(); });
 }
 
 bool OperatorAgent::taken_over() const {
-    std::lock_guard lock(mutex_);
-    return session_.taken_over();
+    return driver_.read([](const OperatorSession& s) { return s.taken_over(); });
 }
 
 bool OperatorAgent::away() const {
-    std::lock_guard lock(mutex_);
-    return session_.away();
+    return driver_.read([](const OperatorSession& s) { return s.away(); });
 }
 
 std::uint64_t OperatorAgent::sessions_served() const {
-    std::lock_guard lock(mutex_);
-    return session_.sessions_served();
+    return driver_.read([](const OperatorSession& s) { return s.sessions_served(); });
 }
 
 }  // namespace armada::fleet

@@ -30,6 +30,7 @@ void OperatorSession::publish_status(std::int64_t now) {
         s.assignment_id(last_ended_.assignment_id());
     }
     s.last_ended(last_ended_);
+    s.last_dropped(last_dropped_);
     const auto count = std::min<std::size_t>(tasks_.size(), msg::OPERATOR_TASKS_MAX);
     s.task_count(static_cast<std::uint16_t>(count));
     for (std::size_t i = 0; i < count; ++i) {
@@ -44,6 +45,7 @@ msg::OperatorStatus OperatorSession::offline(std::int64_t now) const {
     s.operator_id(operator_id_);
     s.state(msg::OPERATOR_OFFLINE);
     s.last_ended(last_ended_);
+    s.last_dropped(last_dropped_);
     s.stamp_ns(now);
     return s;
 }
@@ -90,8 +92,9 @@ void OperatorSession::on_assignment(const msg::Assignment& a, std::int64_t now) 
             }
             return;
         case msg::ASSIGNMENT_ACTIVE:
-            if (a.assignment_id() == last_ended_.assignment_id()) {
-                return;  // a republished copy of a session this operator ended
+            if (a.assignment_id() == last_ended_.assignment_id() ||
+                a.assignment_id() == last_dropped_.assignment_id()) {
+                return;  // a republished copy of a session this operator ended, or one it dropped unstarted
             }
             if ((same || !held_) && !active_) {
                 held_ = a;  // also a session recovered by a restarted dispatcher
@@ -117,6 +120,8 @@ void OperatorSession::tick(std::int64_t now) {
     if (held_ && !active_ && now - offer_seen_ns_ > offer_lapse_ns) {
         spdlog::warn("operator '{}': offer {} lapsed (its dispatcher is gone); idle again", operator_id_,
                      held_->assignment_id().to_string());
+        last_dropped_.robot_id(held_->robot_id());
+        last_dropped_.assignment_id(held_->assignment_id());
         end(*held_, msg::ASSIGNMENT_REVOKED, {}, now);
     }
 }

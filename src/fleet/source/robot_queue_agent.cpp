@@ -167,45 +167,33 @@ Result<void> RobotQueueLink::write(const QueueOutputs& outputs) {
 // ---------------------------------------------------------------- the agent
 
 RobotQueueAgent::RobotQueueAgent(RobotQueueAgentOptions options, std::string request_prefix)
-    : options_(std::move(options)), session_(options_.robot_id, std::move(request_prefix)) {}
+    : options_(std::move(options)),
+      driver_(RobotSession(options_.robot_id, std::move(request_prefix)), fmt::format("robot '{}'", options_.robot_id),
+              [this](const RobotSessionEvent& e) { report(e); }) {}
 
-template <class F>
-auto RobotQueueAgent::apply(F&& change) {
-    std::unique_lock lock(mutex_);
-    auto result = change(session_);
-    // Written under the lock: a withdrawal disposes the robot's request
-    // instance, so it must not overtake the request that follows it. A failed
-    // write is logged, not returned: the session has changed all the same.
-    if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
-        spdlog::error("robot '{}': {}", options_.robot_id, written.error().message);
-    }
-    const std::vector<RobotSessionEvent> events = session_.take_events();
-    lock.unlock();
-    for (const auto& e : events) {
-        const auto& call = [&](const auto& callback, const auto&... args) {
-            if (callback) callback(args...);
-        };
-        switch (e.kind) {
-            case RobotSessionEvent::Kind::started: call(options_.on_active, e.assignment); break;
-            case RobotSessionEvent::Kind::ended: {
-                msg::Assignment ended = e.assignment;
-                ended.state(msg::ASSIGNMENT_RELEASED);
-                ended.outcome(e.outcome);
-                call(options_.on_released, ended);
-                break;
-            }
-            case RobotSessionEvent::Kind::operator_lost:
-                spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);
-                call(options_.on_operator_lost, e.assignment);
-                break;
-            case RobotSessionEvent::Kind::requeued:
-                spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);
-                call(options_.on_requeued, e.assignment.request_id().to_string(), e.request_id);
-                break;
-            case RobotSessionEvent::Kind::taken_over: break;
+void RobotQueueAgent::report(const RobotSessionEvent& e) const {
+    const auto& call = [&](const auto& callback, const auto&... args) {
+        if (callback) callback(args...);
+    };
+    switch (e.kind) {
+        case RobotSessionEvent::Kind::started: call(options_.on_active, e.assignment); break;
+        case RobotSessionEvent::Kind::ended: {
+            msg::Assignment ended = e.assignment;
+            ended.state(msg::ASSIGNMENT_RELEASED);
+            ended.outcome(e.outcome);
+            call(options_.on_released, ended);
+            break;
         }
+        case RobotSessionEvent::Kind::operator_lost:
+            spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);
+            call(options_.on_operator_lost, e.assignment);
+            break;
+        case RobotSessionEvent::Kind::requeued:
+            spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);
+            call(options_.on_requeued, e.assignment.request_id().to_string(), e.request_id);
+            break;
+        case RobotSessionEvent::Kind::taken_over: break;
     }
-    return result;
 }
 
 Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(std::shared_ptr<dds::Participant> participant,
@@ -214,46 +202,30 @@ Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(std::shared_ptr<
     std::unique_ptr<RobotQueueAgent> agent(new RobotQueueAgent(std::move(options), prefix));
     RobotQueueLinkOptions link;
     link.robot_id = agent->options_.robot_id;
-    RobotQueueAgent* self = agent.get();
-    link.on_assignment = [self](const msg::Assignment& a) {
-        self->thread_.post([self, a] {
-            self->apply([&](RobotSession& s) {
-                s.on_assignment(a, now_ns());
-                return 0;
-            });
-        });
+    Driver& driver = agent->driver_;
+    link.on_assignment = [&driver](const msg::Assignment& a) {
+        driver.post([a](RobotSession& s) { s.on_assignment(a, now_ns()); });
     };
-    link.on_operator_status = [self](const msg::OperatorStatus& st) {
-        self->thread_.post([self, st] {
-            self->apply([&](RobotSession& s) {
-                s.on_operator_status(st);
-                return 0;
-            });
-        });
+    link.on_operator_status = [&driver](const msg::OperatorStatus& st) {
+        driver.post([st](RobotSession& s) { s.on_operator_status(st); });
     };
-    // Samples may arrive while the link starts (durable history): their tasks wait for it.
-    std::unique_lock lock(agent->mutex_);
-    auto started = RobotQueueLink::start(std::move(participant), std::move(link));
-    if (!started) {
-        lock.unlock();
-        agent->thread_.stop();  // tasks posted meanwhile find no link: dropped with the agent
-        return started.error();
+    if (auto attached = driver.attach([&] { return RobotQueueLink::start(std::move(participant), std::move(link)); });
+        !attached) {
+        return attached.error();
     }
-    agent->link_ = std::move(started).value();
     return agent;
 }
 
 RobotQueueAgent::~RobotQueueAgent() {
-    thread_.stop();  // runs what was delivered; later deliveries are dropped
-    link_.reset();
+    driver_.stop();  // runs what was delivered; later deliveries are dropped
 }
 
 Result<std::string> RobotQueueAgent::request(const RequestSpec& spec) {
-    return apply([&](RobotSession& s) { return s.request(spec, now_ns()); });
+    return driver_.apply([&](RobotSession& s) { return s.request(spec, now_ns()); });
 }
 
 Result<void> RobotQueueAgent::cancel() {
-    apply([](RobotSession& s) {
+    driver_.apply([](RobotSession& s) {
         s.withdraw();
         return 0;
     });
@@ -261,15 +233,14 @@ Result<void> RobotQueueAgent::cancel() {
 }
 
 Result<void> RobotQueueAgent::ask_again() {
-    if (!apply([](RobotSession& s) { return s.give_up(); })) {
+    if (!driver_.apply([](RobotSession& s) { return s.give_up(); })) {
         return Error{fmt::format("robot '{}' has no session to give up", options_.robot_id)};
     }
     return success();
 }
 
 RobotQueueAgent::Phase RobotQueueAgent::phase() const {
-    std::lock_guard lock(mutex_);
-    return session_.phase();
+    return driver_.read([](const RobotSession& s) { return s.phase(); });
 }
 
 }  // namespace armada::fleet

@@ -213,6 +213,13 @@ void RobotSession::on_operator_status(const msg::OperatorStatus& s) {
     if (!serving_) {
         return;  // an offer: the dispatcher revokes it when the operator does not take it
     }
+    if (s.last_dropped().assignment_id() == id) {
+        // Active here, never started there: nobody serves this robot.
+        ask_at_front(RobotSessionEvent::Kind::operator_lost, *serving_,
+                     fmt::format("operator '{}' dropped assignment {} before its start reached it",
+                                 s.operator_id().to_string(), id));
+        return;
+    }
     // Busy with another session without naming this one as ended: the
     // operator ended another since, and this one's outcome is on its way
     // (RELEASED, the closing event); until then the robot holds.

@@ -15,30 +15,6 @@ namespace {
 
 constexpr double held_object_weight_n = 0.98;  // 0.1 kg: what the wrist feels while carrying
 
-sim::FailureMode failure_mode(config::ForcedFailure forced) {
-    switch (forced) {
-        case config::ForcedFailure::none: return sim::FailureMode::none;
-        case config::ForcedFailure::slip: return sim::FailureMode::slip;
-        case config::ForcedFailure::knock_over: return sim::FailureMode::knock_over;
-        case config::ForcedFailure::stall: return sim::FailureMode::stall;
-        case config::ForcedFailure::wrong_target: return sim::FailureMode::wrong_target;
-        case config::ForcedFailure::lighting_change: return sim::FailureMode::lighting_change;
-    }
-    return sim::FailureMode::none;
-}
-
-sim::FailureOptions failure_options(const config::SimBackendSettings& settings) {
-    sim::FailureOptions f;
-    f.slip_rate = settings.slip_rate;
-    f.knock_over_rate = settings.knock_over_rate;
-    f.stall_rate = settings.stall_rate;
-    f.wrong_target_rate = settings.wrong_target_rate;
-    f.lighting_change_rate = settings.lighting_change_rate;
-    f.distractors = settings.distractors;
-    f.force = failure_mode(settings.force);
-    return f;
-}
-
 }  // namespace
 
 Result<std::unique_ptr<SimBackend>> SimBackend::create(const std::string& task,
@@ -49,7 +25,7 @@ Result<std::unique_ptr<SimBackend>> SimBackend::create(const std::string& task,
         return Error{fmt::format("task: {}", parsed.error().message)};
     }
     return std::unique_ptr<SimBackend>(
-        new SimBackend(parsed.value(), settings.seed, failure_options(settings), camera_width, camera_height));
+        new SimBackend(parsed.value(), settings.seed, settings.failures, camera_width, camera_height));
 }
 
 ArmState SimBackend::state() const {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 
 #include "armada/zarr/replay_buffer.hpp"
 
@@ -27,12 +28,12 @@ int last_progress_step(const std::vector<double>& work) {
     return step;
 }
 
-FailureMode mode_from_name(const std::string& name) {
-    for (auto mode : {FailureMode::slip, FailureMode::knock_over, FailureMode::stall, FailureMode::wrong_target,
-                      FailureMode::lighting_change}) {
-        if (name == failure_mode_name(mode)) return mode;
+FailureMode mode_named(const nlohmann::json& name) {
+    const auto mode = parse_choice(failure_modes, name.get<std::string>());
+    if (!mode) {
+        throw std::invalid_argument(fmt::format("unknown failure mode {}", name.dump()));
     }
-    return FailureMode::none;
+    return *mode;
 }
 
 std::vector<float> flatten(const std::vector<std::vector<Action>>& chunks) {
@@ -171,24 +172,20 @@ std::vector<SceneState> replay(const EpisodeRecord& record) {
 }
 
 nlohmann::json failure_json(const FailureOptions& f) {
-    return {{"slip_rate", f.slip_rate},
-            {"knock_over_rate", f.knock_over_rate},
-            {"stall_rate", f.stall_rate},
-            {"wrong_target_rate", f.wrong_target_rate},
-            {"lighting_change_rate", f.lighting_change_rate},
-            {"distractors", f.distractors},
-            {"force", failure_mode_name(f.force)}};
+    nlohmann::json out{{"distractors", f.distractors}, {"force", failure_mode_name(f.force)}};
+    for (const auto& r : failure_rates) {
+        out[std::string(r.key)] = f.*r.rate;
+    }
+    return out;
 }
 
 FailureOptions failure_options(const nlohmann::json& in) {
     FailureOptions f;
-    f.slip_rate = in.at("slip_rate").get<double>();
-    f.knock_over_rate = in.at("knock_over_rate").get<double>();
-    f.stall_rate = in.at("stall_rate").get<double>();
-    f.wrong_target_rate = in.at("wrong_target_rate").get<double>();
-    f.lighting_change_rate = in.at("lighting_change_rate").get<double>();
+    for (const auto& r : failure_rates) {
+        f.*r.rate = in.at(std::string(r.key)).get<double>();
+    }
     f.distractors = in.at("distractors").get<int>();
-    f.force = mode_from_name(in.at("force").get<std::string>());
+    f.force = mode_named(in.at("force"));
     return f;
 }
 
@@ -256,7 +253,7 @@ Result<EpisodeRecord> read_episode(const std::string& json_path) {
         record.expert = in.at("expert").get<bool>();
         record.success = in.at("success").get<bool>();
         record.failure_step = in.at("failure_step").is_null() ? -1 : in.at("failure_step").get<int>();
-        record.failure = mode_from_name(in.at("failure_mode").get<std::string>());
+        record.failure = mode_named(in.at("failure_mode"));
         record.failures = failure_options(in.at("failures"));
         const auto to_action = [](const nlohmann::json& a) {
             return Action{Vec3(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()),
@@ -279,6 +276,8 @@ Result<EpisodeRecord> read_episode(const std::string& json_path) {
         }
         return record;
     } catch (const nlohmann::json::exception& error) {
+        return Error{fmt::format("{}: malformed episode: {}", json_path, error.what())};
+    } catch (const std::invalid_argument& error) {
         return Error{fmt::format("{}: malformed episode: {}", json_path, error.what())};
     }
 }

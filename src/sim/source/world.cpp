@@ -55,30 +55,13 @@ FailureOptions standard_failure_mix() {
 }
 
 std::vector<std::string> failure_flags(const FailureOptions& f) {
-    return {"--slip-rate",
-            fmt::format("{}", f.slip_rate),
-            "--knock-over-rate",
-            fmt::format("{}", f.knock_over_rate),
-            "--stall-rate",
-            fmt::format("{}", f.stall_rate),
-            "--wrong-target-rate",
-            fmt::format("{}", f.wrong_target_rate),
-            "--lighting-change-rate",
-            fmt::format("{}", f.lighting_change_rate),
-            "--distractors",
-            std::to_string(f.distractors)};
-}
-
-const char* failure_mode_name(FailureMode mode) {
-    switch (mode) {
-        case FailureMode::none: return "none";
-        case FailureMode::slip: return "slip";
-        case FailureMode::knock_over: return "knock_over";
-        case FailureMode::stall: return "stall";
-        case FailureMode::wrong_target: return "wrong_target";
-        case FailureMode::lighting_change: return "lighting_change";
+    std::vector<std::string> flags;
+    for (const auto& r : failure_rates) {
+        flags.emplace_back(r.flag);
+        flags.push_back(fmt::format("{}", f.*r.rate));
     }
-    return "none";
+    flags.insert(flags.end(), {"--distractors", std::to_string(f.distractors)});
+    return flags;
 }
 
 std::array<double, 6> rot6d_from_yaw(double yaw) {

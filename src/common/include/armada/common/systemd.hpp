@@ -16,4 +16,8 @@ void notify_watchdog();
 // The interval systemd expects watchdog pings within (WatchdogSec=), if enabled for this process.
 std::optional<std::chrono::microseconds> watchdog_interval();
 
+// A service's life once it has started: ready with `status`, a watchdog ping
+// every second until SIGINT or SIGTERM (Shutdown::install() first), stopping.
+void serve_until_shutdown(std::string_view status);
+
 }  // namespace armada::systemd

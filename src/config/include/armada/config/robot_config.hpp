@@ -8,6 +8,7 @@
 
 #include "armada/config/common_settings.hpp"
 #include "armada/config/yaml_reader.hpp"
+#include "armada/sim/failure_mix.hpp"
 
 namespace armada::config {
 
@@ -22,32 +23,15 @@ enum class SimPolicy { nearest_neighbour, torchscript };
 inline constexpr std::array<Choice<SimPolicy>, 2> sim_policies{
     {{"nearest_neighbour", SimPolicy::nearest_neighbour}, {"torchscript", SimPolicy::torchscript}}};
 
-// A failure the simulation injects in every episode (tests, demonstrations of one mode).
-enum class ForcedFailure { none, slip, knock_over, stall, wrong_target, lighting_change };
-inline constexpr std::array<Choice<ForcedFailure>, 6> forced_failures{{{"none", ForcedFailure::none},
-                                                                      {"slip", ForcedFailure::slip},
-                                                                      {"knock_over", ForcedFailure::knock_over},
-                                                                      {"stall", ForcedFailure::stall},
-                                                                      {"wrong_target", ForcedFailure::wrong_target},
-                                                                      {"lighting_change", ForcedFailure::lighting_change}}};
-
-// The simulation backend's world: where its policy's demonstrations are and
-// which failures it injects (docs/sim.md).
 struct SimBackendSettings {
     SimPolicy policy = SimPolicy::nearest_neighbour;
     std::string policy_file;
-    std::string demos;       // folder from `armada sim demos` (episodes/*.json)
-    std::uint32_t seed = 1;  // episode n runs the scene of seed + n
-    int embedding_dim = 64;  // the random-feature encoder's (as `armada sim demos --embedding-dim`)
-    std::string encoder;     // an ONNX encoder instead (as `armada sim demos --encoder`)
-    double slip_rate = 0.0;
-    double knock_over_rate = 0.0;
-    double stall_rate = 0.0;
-    double wrong_target_rate = 0.0;
-    double lighting_change_rate = 0.0;
-    int distractors = 0;
-    ForcedFailure force = ForcedFailure::none;
-    int action_samples = 16;     // chunks of 8 actions published every 2 steps for STAC; 0: none
+    std::string demos;             // folder from `armada sim demos` (episodes/*.json)
+    std::uint32_t seed = 1;        // episode n runs the scene of seed + n
+    int embedding_dim = 64;        // the random-feature encoder's (as `armada sim demos --embedding-dim`)
+    std::string encoder;           // an ONNX encoder instead (as `armada sim demos --encoder`)
+    sim::FailureOptions failures;  // sim.failures: the injected failure mix
+    int action_samples = 16;       // chunks of 8 actions published every 2 steps for STAC; 0: none
 };
 
 enum class Backend { sim };

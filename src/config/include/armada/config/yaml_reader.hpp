@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "armada/common/choice.hpp"
 #include "armada/common/result.hpp"
 
 namespace armada::config {
@@ -55,36 +56,12 @@ Check<std::string> one_of(const std::vector<std::string_view>& choices);
 Check<std::string> identifier();
 Check<std::string> not_empty();
 
-// An enumeration's YAML spelling: configurations hold the enum, parsed at
-// load, never the string.
-template <class E>
-struct Choice {
-    std::string_view name;
-    E value;
-};
-
-template <class E, std::size_t N>
-constexpr std::string_view name_of(const std::array<Choice<E>, N>& choices, E value) {
-    for (const auto& choice : choices) {
-        if (choice.value == value) return choice.name;
-    }
-    return "unknown";
-}
-
-template <class E, std::size_t N>
-constexpr std::optional<E> parse_choice(const std::array<Choice<E>, N>& choices, std::string_view name) {
-    for (const auto& choice : choices) {
-        if (choice.name == name) return choice.value;
-    }
-    return std::nullopt;
-}
-
-template <class E, std::size_t N>
-std::vector<std::string> choice_names(const std::array<Choice<E>, N>& choices) {
-    std::vector<std::string> names;
-    for (const auto& choice : choices) names.emplace_back(choice.name);
-    return names;
-}
+// An enumeration's YAML spelling (armada/common/choice.hpp): configurations
+// hold the enum, parsed at load, never the string.
+using armada::Choice;
+using armada::choice_names;
+using armada::name_of;
+using armada::parse_choice;
 
 // A view on one YAML mapping at a key path. Reading a key marks it as known;
 // finish() reports every key that nothing read (usually a typo).

@@ -105,7 +105,7 @@ private:
     void release(const std::string& robot_id, const msg::SessionOutcome& outcome, std::int64_t now);
     void activate(const std::string& robot_id, std::int64_t now);
     void operator_unavailable(const std::string& operator_id, const std::string& why, std::int64_t now);
-    void rebuild(std::int64_t now);
+    void recover(std::int64_t now);
     void release_orphan(const msg::OperatorStatus& status, std::int64_t now);
     void reject(const std::string& robot_id, const std::string& why);
     void remember_served(const std::string& robot_id, const std::string& request_id);
@@ -121,7 +121,7 @@ private:
     std::map<std::pair<std::string, int>, msg::AssignmentAck> acks_;  // (robot, party) -> latest
     std::map<std::string, std::deque<std::string>> served_;           // robot -> request ids served
     std::set<std::string> rejected_logged_;
-    std::set<std::string> released_ids_;  // assignments whose release went out
+    std::set<std::string> ended_ids_;  // assignments whose release or revocation went out: never recovered
     std::vector<msg::Assignment> outputs_;
     std::uint64_t counter_ = 0;
     std::uint64_t served_count_ = 0;

@@ -24,8 +24,8 @@
 #include <armada/msg/fleet.h>
 
 #include "armada/common/result.hpp"
-#include "armada/common/task_thread.hpp"
 #include "armada/fleet/operator_session.hpp"
+#include "armada/fleet/session_driver.hpp"
 
 namespace armada::dds {
 class Participant;
@@ -94,17 +94,14 @@ public:
     std::uint64_t sessions_served() const;
 
 private:
+    using Driver = SessionDriver<OperatorSession, OperatorLink>;
     explicit OperatorAgent(OperatorAgentOptions options);
-    // Runs `change` on the session under the lock, writes what it produced, then reports its events.
-    template <class F>
-    auto apply(F&& change);
+    void report(const OperatorSessionEvent& event) const;
 
     OperatorAgentOptions options_;
-    mutable std::mutex mutex_;
-    OperatorSession session_;
-    std::unique_ptr<OperatorLink> link_;
-    TaskThread thread_;
+    Driver driver_;
     std::thread ticker_;  // offers lapse without any sample arriving
+    std::mutex ticker_mutex_;
     std::condition_variable stop_ticker_;
     bool stopping_ = false;
 };

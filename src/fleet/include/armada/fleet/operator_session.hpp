@@ -38,7 +38,8 @@ struct OperatorOutputs {
 class OperatorSession {
 public:
     // An accepted offer neither republished nor activated for this long was
-    // lost with its dispatcher: the operator is free again.
+    // lost with its dispatcher: the operator is free again, and says which
+    // offer it dropped (its robot may have been told the session started).
     static constexpr std::int64_t offer_lapse_ns = 5'000'000'000;
 
     OperatorSession(std::string operator_id, std::vector<std::string> tasks, std::int64_t now);
@@ -83,6 +84,7 @@ private:
     bool away_ = false;
     std::int64_t offer_seen_ns_ = 0;
     msg::SessionEnd last_ended_;
+    msg::SessionDropped last_dropped_;                  // never started, even if its activation arrives late
     std::map<std::string, msg::EpisodeRef> requested_;  // robot -> the episode of its latest request
     std::uint64_t served_ = 0;
     std::uint64_t event_counter_ = 0;

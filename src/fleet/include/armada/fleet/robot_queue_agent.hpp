@@ -15,14 +15,13 @@
 
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include <armada/msg/fleet.h>
 
 #include "armada/common/result.hpp"
-#include "armada/common/task_thread.hpp"
 #include "armada/fleet/robot_session.hpp"
+#include "armada/fleet/session_driver.hpp"
 
 namespace armada::dds {
 class Participant;
@@ -87,16 +86,12 @@ public:
     Phase phase() const;
 
 private:
+    using Driver = SessionDriver<RobotSession, RobotQueueLink>;
     RobotQueueAgent(RobotQueueAgentOptions options, std::string request_prefix);
-    // Runs `change` on the session under the lock, then writes and reports what came of it.
-    template <class F>
-    auto apply(F&& change);
+    void report(const RobotSessionEvent& event) const;
 
     RobotQueueAgentOptions options_;
-    mutable std::mutex mutex_;
-    RobotSession session_;
-    std::unique_ptr<RobotQueueLink> link_;
-    TaskThread thread_;
+    Driver driver_;
 };
 
 }  // namespace armada::fleet

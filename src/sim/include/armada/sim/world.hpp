@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
+#include "armada/sim/failure_mix.hpp"
 
 namespace armada::sim {
 
@@ -37,20 +38,6 @@ struct Object {
     Vec3 size = Vec3(0.04, 0.04, 0.04);
     std::array<double, 3> color{0.8, 0.2, 0.2};  // BGR in [0, 1]
     bool upright = true;                         // false: knocked over (unrecoverable)
-};
-
-enum class FailureMode { none, slip, knock_over, stall, wrong_target, lighting_change };
-
-const char* failure_mode_name(FailureMode mode);
-
-struct FailureOptions {
-    double slip_rate = 0.0;          // per episode, while carrying
-    double knock_over_rate = 0.0;    // per episode, when approaching the object
-    double stall_rate = 0.0;         // the policy freezes or oscillates
-    double wrong_target_rate = 0.0;  // the policy heads for a distractor
-    double lighting_change_rate = 0.0;
-    int distractors = 0;                    // extra objects on the table
-    FailureMode force = FailureMode::none;  // tests: this mode happens for sure
 };
 
 // The failure mix of the demo and the experiments (docs/sim.md): slip 0.1,

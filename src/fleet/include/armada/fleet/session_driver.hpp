@@ -1,0 +1,107 @@
+#pragma once
+
+// A session core (RobotSession, OperatorSession) on a thread of its own
+// behind its DDS link: the one way both agents change their session.
+//
+// A change runs under one lock, and what it produced is written under it
+// too: a withdrawal disposes the request's instance, so it must not overtake
+// the request written after it. A failed write is logged, not returned: the
+// session has changed all the same. The session's events are reported once
+// the lock is released, so a callback may call the agent again.
+
+#include <spdlog/spdlog.h>
+
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+
+#include "armada/common/result.hpp"
+#include "armada/common/task_thread.hpp"
+
+namespace armada::fleet {
+
+template <class Session, class Link>
+class SessionDriver {
+public:
+    using Event = typename decltype(std::declval<Session&>().take_events())::value_type;
+
+    // `who` names the session in the log ("robot 'r1'").
+    SessionDriver(Session session, std::string who, std::function<void(const Event&)> report)
+        : session_(std::move(session)), who_(std::move(who)), report_(std::move(report)) {}
+    ~SessionDriver() { stop(); }
+    SessionDriver(const SessionDriver&) = delete;
+    SessionDriver& operator=(const SessionDriver&) = delete;
+
+    // Starts the link (`start_link()` returns Result<unique_ptr<Link>>) under
+    // the lock: samples that arrive while it starts (durable history) wait for
+    // it. On failure nothing posted meanwhile runs.
+    template <class Start>
+    Result<void> attach(Start&& start_link) {
+        std::unique_lock lock(mutex_);
+        auto started = start_link();
+        if (!started) {
+            lock.unlock();
+            thread_.stop();
+            return started.error();
+        }
+        link_ = std::move(started).value();
+        return success();
+    }
+
+    // Runs `change(session)` under the lock, writes what it produced, reports its events; returns what it returned.
+    template <class F>
+    auto apply(F&& change) {
+        std::unique_lock lock(mutex_);
+        auto result = change(session_);
+        if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
+            spdlog::error("{}: {}", who_, written.error().message);
+        }
+        const auto events = session_.take_events();
+        lock.unlock();
+        for (const auto& e : events) {
+            report_(e);
+        }
+        return result;
+    }
+
+    // `change` on the driver's thread, for what a DDS thread received.
+    void post(std::function<void(Session&)> change) {
+        thread_.post([this, change = std::move(change)] {
+            apply([&](Session& s) {
+                change(s);
+                return 0;
+            });
+        });
+    }
+
+    template <class F>
+    auto read(F&& f) const {
+        std::lock_guard lock(mutex_);
+        return f(session_);
+    }
+
+    // Runs what was posted and takes no more; then `last_words` (under the
+    // lock) may write once more before the link goes. Idempotent.
+    void stop(const std::function<void(Session&, Link&)>& last_words = {}) {
+        thread_.stop();
+        std::unique_lock lock(mutex_);
+        if (link_ && last_words) {
+            last_words(session_, *link_);
+        }
+        auto link = std::move(link_);
+        lock.unlock();
+        link.reset();  // its destructor waits for acknowledgements: not under the lock
+    }
+
+private:
+    mutable std::mutex mutex_;
+    Session session_;
+    std::unique_ptr<Link> link_;
+    std::string who_;
+    std::function<void(const Event&)> report_;
+    TaskThread thread_;
+};
+
+}  // namespace armada::fleet

@@ -1,0 +1,59 @@
+#pragma once
+
+// The failures the simulated world injects, and the one table of their
+// rates that every reader and writer of a mix iterates: a robot's YAML
+// (sim.failures), `armada sim rollouts` flags, episode JSON. Header only and
+// free of the world's dependencies, so the configuration library can hold a
+// mix without linking the simulator.
+
+#include <array>
+#include <string>
+#include <string_view>
+
+#include "armada/common/choice.hpp"
+
+namespace armada::sim {
+
+enum class FailureMode { none, slip, knock_over, stall, wrong_target, lighting_change };
+
+inline constexpr std::array<Choice<FailureMode>, 6> failure_modes{{{"none", FailureMode::none},
+                                                                   {"slip", FailureMode::slip},
+                                                                   {"knock_over", FailureMode::knock_over},
+                                                                   {"stall", FailureMode::stall},
+                                                                   {"wrong_target", FailureMode::wrong_target},
+                                                                   {"lighting_change", FailureMode::lighting_change}}};
+
+inline std::string failure_mode_name(FailureMode mode) {
+    return std::string(name_of(failure_modes, mode));
+}
+
+struct FailureOptions {
+    double slip_rate = 0.0;          // per episode, while carrying
+    double knock_over_rate = 0.0;    // per episode, when approaching the object
+    double stall_rate = 0.0;         // the policy freezes or oscillates
+    double wrong_target_rate = 0.0;  // the policy heads for a distractor
+    double lighting_change_rate = 0.0;
+    int distractors = 0;                    // extra objects on the table
+    FailureMode force = FailureMode::none;  // tests: this mode happens for sure
+};
+
+inline constexpr int max_distractors = 3;
+
+// A per-episode probability of the mix: its key (YAML, JSON), its flag, what it is.
+struct FailureRate {
+    std::string_view key;
+    std::string_view flag;
+    std::string_view help;
+    double FailureOptions::*rate;
+};
+
+inline constexpr std::array<FailureRate, 5> failure_rates{{
+    {"slip_rate", "--slip-rate", "Probability of a grasp slip per episode", &FailureOptions::slip_rate},
+    {"knock_over_rate", "--knock-over-rate", "... of knocking the object over", &FailureOptions::knock_over_rate},
+    {"stall_rate", "--stall-rate", "... of the policy stalling", &FailureOptions::stall_rate},
+    {"wrong_target_rate", "--wrong-target-rate", "... of heading for a distractor", &FailureOptions::wrong_target_rate},
+    {"lighting_change_rate", "--lighting-change-rate", "... of a sudden lighting change",
+     &FailureOptions::lighting_change_rate},
+}};
+
+}  // namespace armada::sim
