@@ -2,13 +2,14 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 armada_add_library(sim
   SOURCES source/camera.cpp source/controllers.cpp source/episodes.cpp source/world.cpp
-  PUBLIC armada::common Eigen3::Eigen ${OpenCV_LIBS}
+  PUBLIC armada::common armada::sim_failure_mix Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE armada::zarr nlohmann_json::nlohmann_json fmt::fmt)
 target_include_directories(armada_sim PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-# The failure mix alone, header only (armada/sim/failure_mix.hpp): what the
-# robot's configuration holds of the simulator without linking it.
+# The failure mix alone, header only, in an include folder of its own
+# (failure_mix/include/armada/sim/failure_mix.hpp): what the robot's
+# configuration holds of the simulator, without seeing or linking the rest.
 add_library(armada_sim_failure_mix INTERFACE)
 add_library(armada::sim_failure_mix ALIAS armada_sim_failure_mix)
-target_include_directories(armada_sim_failure_mix INTERFACE include)
+target_include_directories(armada_sim_failure_mix INTERFACE failure_mix/include)
 target_link_libraries(armada_sim_failure_mix INTERFACE armada::common)

@@ -168,11 +168,11 @@ int main(int argc, char** argv) {
     }
     log["complete"] = done;
     if (!done) {
-        static constexpr const char* phases[] = {"idle", "waiting", "offered", "served"};
         for (std::size_t i = 0; i < robots.size(); ++i) {
             if (released[robots[i]] < requests) {
                 std::fprintf(stderr, "timed out: %s asked %d, released %d, phase %s\n", robots[i].c_str(),
-                             asked[robots[i]], released[robots[i]], phases[static_cast<int>(agents[i]->phase())]);
+                             asked[robots[i]], released[robots[i]],
+                             armada::fleet::RobotSession::phase_name(agents[i]->phase()));
             }
         }
     }

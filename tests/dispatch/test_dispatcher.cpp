@@ -179,3 +179,30 @@ TEST_CASE(
         CHECK_FALSE((a.assignment_id() == "dead-3" && a.state() != msg::ASSIGNMENT_REVOKED));
     }
 }
+
+// A standby (or a dispatcher beside another) mirrors the other's
+// assignments: one the other ended is never brought back from an operator
+// status still naming it as busy.
+TEST_CASE("an assignment another dispatcher released is never recovered from a stale busy status") {
+    ad::DispatcherOptions options;
+    options.instance = "standby";
+    options.dispatcher_id = "standby";
+    ad::Dispatcher d(options);
+    const std::int64_t now = 10 * second;
+    d.on_ack(accepted("r1", msg::ACK_FROM_ROBOT, "r1", "primary-7"), now);
+    d.on_ack(accepted("r1", msg::ACK_FROM_OPERATOR, "op", "primary-7"), now);
+    msg::Assignment released;
+    released.robot_id("r1");
+    released.assignment_id("primary-7");
+    released.operator_id("op");
+    released.dispatcher_id("primary");
+    released.state(msg::ASSIGNMENT_RELEASED);
+    d.on_assignment(released, now);
+    d.on_operator_status(busy("op", "r1", "primary-7"), now);  // sent before the operator ended it
+    d.set_deciding(true, now + second);                        // the primary is gone
+    d.tick(now + second);
+    for (const auto& a : d.take_outputs()) {
+        CHECK(a.assignment_id() != "primary-7");
+    }
+    CHECK(d.status(now + second).queue_length() == 0);
+}

@@ -142,9 +142,15 @@ TEST_CASE("a session is taken away when the queue revokes it, the robot's assign
         CHECK(out.status->last_dropped().assignment_id() == "a1");
         CHECK(out.status->last_dropped().robot_id() == "r1");
         CHECK(out.status->last_ended().assignment_id() == "");
-        // Its activation arriving late does not start what the robot was told was dropped.
+        // Its activation arriving late does not start what the robot was told
+        // was dropped, and an offer of it again is refused.
         s.on_assignment(assignment("a1", msg::ASSIGNMENT_ACTIVE), t0 + 2 * OperatorSession::offer_lapse_ns);
         CHECK_FALSE(s.session().has_value());
+        s.on_assignment(assignment("a1", msg::ASSIGNMENT_OFFERED), t0 + 2 * OperatorSession::offer_lapse_ns);
+        const auto again = s.take_outputs();
+        REQUIRE(again.acks.size() == 1);
+        CHECK_FALSE(again.acks[0].accepted());
+        CHECK_FALSE(again.status.has_value());  // still idle: nothing changed
         // The drop stays in every later status, whatever the operator does next.
         serve(s, "a2");
         CHECK(s.take_outputs().status->last_dropped().assignment_id() == "a1");

@@ -124,30 +124,30 @@ TEST_CASE("a session ends once, at whichever of the three messages carrying its 
         Robot robot;
         robot.serve("a1");
         robot.session.on_assignment(released(robot, msg::VERDICT_FAILURE), t0);
-        robot.session.on_operator_status(status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_FAILURE));
-        robot.session.on_operator_event(event("op1", "a1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE));
+        robot.session.on_operator_status(status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_FAILURE), t0);
+        robot.session.on_operator_event(event("op1", "a1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE), t0);
         ended_once(robot, msg::VERDICT_FAILURE);
     }
     SECTION("the event, then RELEASED, then the status") {
         Robot robot;
         robot.serve("a1");
-        robot.session.on_operator_event(event("op1", "a1", msg::EVENT_VERDICT, msg::VERDICT_SUCCESS));
+        robot.session.on_operator_event(event("op1", "a1", msg::EVENT_VERDICT, msg::VERDICT_SUCCESS), t0);
         robot.session.on_assignment(released(robot, msg::VERDICT_SUCCESS), t0);
-        robot.session.on_operator_status(status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_SUCCESS));
+        robot.session.on_operator_status(status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_SUCCESS), t0);
         ended_once(robot, msg::VERDICT_SUCCESS);
     }
     SECTION("the status first, even when the operator is already away") {
         Robot robot;
         robot.serve("a1");
-        robot.session.on_operator_status(status("op1", msg::OPERATOR_AWAY, "a1", msg::VERDICT_FALSE_ALARM));
-        robot.session.on_operator_event(event("op1", "a1", msg::EVENT_VERDICT, msg::VERDICT_FALSE_ALARM));
+        robot.session.on_operator_status(status("op1", msg::OPERATOR_AWAY, "a1", msg::VERDICT_FALSE_ALARM), t0);
+        robot.session.on_operator_event(event("op1", "a1", msg::EVENT_VERDICT, msg::VERDICT_FALSE_ALARM), t0);
         ended_once(robot, msg::VERDICT_FALSE_ALARM);
         CHECK(robot.session.take_outputs().requests.size() == 1);  // the first request only: not lost, ended
     }
     SECTION("a hand-back event") {
         Robot robot;
         robot.serve("a1");
-        robot.session.on_operator_event(event("op1", "a1", msg::EVENT_HAND_BACK));
+        robot.session.on_operator_event(event("op1", "a1", msg::EVENT_HAND_BACK), t0);
         const auto events = robot.session.take_events();
         REQUIRE(events.size() == 2);
         CHECK(events[1].outcome.handed_back());
@@ -157,11 +157,13 @@ TEST_CASE("a session ends once, at whichever of the three messages carrying its 
 TEST_CASE("messages about another session, another operator or another robot do not end this one") {
     Robot robot;
     robot.serve("a2");
-    robot.session.on_operator_event(event("op1", "a1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE));  // an older session
-    robot.session.on_operator_event(event("op2", "a2", msg::EVENT_VERDICT, msg::VERDICT_FAILURE));  // not its operator
-    robot.session.on_operator_event(event("op1", "", msg::EVENT_VERDICT, msg::VERDICT_FAILURE));    // a reviewer's
-    robot.session.on_operator_status(status("op2", msg::OPERATOR_OFFLINE));
-    robot.session.on_operator_status(status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_FAILURE));
+    robot.session.on_operator_event(event("op1", "a1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE),
+                                    t0);  // an older session
+    robot.session.on_operator_event(event("op2", "a2", msg::EVENT_VERDICT, msg::VERDICT_FAILURE),
+                                    t0);  // not its operator
+    robot.session.on_operator_event(event("op1", "", msg::EVENT_VERDICT, msg::VERDICT_FAILURE), t0);  // a reviewer's
+    robot.session.on_operator_status(status("op2", msg::OPERATOR_OFFLINE), t0);
+    robot.session.on_operator_status(status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_FAILURE), t0);
     auto other = robot.assignment("a2", msg::ASSIGNMENT_RELEASED);
     other.robot_id("r2");
     robot.session.on_assignment(other, t0);
@@ -174,7 +176,7 @@ TEST_CASE("a lost operator or a revoked session asks again at the front under a 
         Robot robot;
         robot.serve("a1");
         (void)robot.session.take_outputs();
-        robot.session.on_operator_status(status("op1", msg::OPERATOR_OFFLINE));
+        robot.session.on_operator_status(status("op1", msg::OPERATOR_OFFLINE), t0);
         robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_REVOKED), t0);  // the dispatcher agrees
         CHECK(robot.kinds() == std::vector<Kind>{Kind::started, Kind::operator_lost});
         const auto out = robot.session.take_outputs();
@@ -189,9 +191,9 @@ TEST_CASE("a lost operator or a revoked session asks again at the front under a 
     }
     SECTION("the robot gives up a silent operator") {
         Robot robot;
-        CHECK_FALSE(robot.session.give_up());
+        CHECK_FALSE(robot.session.give_up(t0));
         robot.serve("a1");
-        CHECK(robot.session.give_up());
+        CHECK(robot.session.give_up(t0));
         CHECK(robot.kinds() == std::vector<Kind>{Kind::started, Kind::operator_lost});
         CHECK(robot.session.phase() == Phase::waiting);
     }
@@ -208,18 +210,44 @@ TEST_CASE("a session its operator dropped before it started is asked for again a
     msg::OperatorStatus busy_elsewhere = status("op1", msg::OPERATOR_BUSY);
     busy_elsewhere.robot_id("r2");
     busy_elsewhere.assignment_id("a9");
-    robot.session.on_operator_status(busy_elsewhere);
+    robot.session.on_operator_status(busy_elsewhere, t0);
     CHECK(robot.session.phase() == Phase::served);  // could be an ended session's outcome on its way: hold
     busy_elsewhere.last_dropped().robot_id("r1");
     busy_elsewhere.last_dropped().assignment_id("a1");
-    robot.session.on_operator_status(busy_elsewhere);
+    robot.session.on_operator_status(busy_elsewhere, t0);
     CHECK(robot.kinds() == std::vector<Kind>{Kind::started, Kind::operator_lost});
     const auto out = robot.session.take_outputs();
     REQUIRE(out.requests.size() == 1);
     CHECK(out.requests[0].reason() == msg::REASON_OPERATOR_LOST);
     CHECK(robot.session.phase() == Phase::waiting);
-    robot.session.on_operator_status(busy_elsewhere);  // repeated in every status: asked once
+    robot.session.on_operator_status(busy_elsewhere, t0);  // repeated in every status: asked once
     CHECK(robot.session.take_outputs().requests.empty());
+}
+
+// What the robot's durable acknowledgement says is what a restarted
+// dispatcher recovers from: the session it is served in is accepted again,
+// one it gave up is refused, so the new request is not spent on it.
+TEST_CASE("a restarted dispatcher's offer of the session being served is accepted, of one given up refused") {
+    Robot robot;
+    robot.serve("a1");
+    (void)robot.session.take_outputs();
+    robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_OFFERED), t0);
+    auto out = robot.session.take_outputs();
+    REQUIRE(out.acks.size() == 1);
+    CHECK(out.acks[0].accepted());
+    CHECK(robot.session.phase() == Phase::served);
+
+    REQUIRE(robot.session.give_up(t0));
+    out = robot.session.take_outputs();
+    REQUIRE(out.acks.size() == 1);
+    CHECK(out.acks[0].assignment_id() == "a1");
+    CHECK_FALSE(out.acks[0].accepted());
+    REQUIRE(out.requests.size() == 1);
+    robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_OFFERED), t0);
+    out = robot.session.take_outputs();
+    REQUIRE(out.acks.size() == 1);
+    CHECK_FALSE(out.acks[0].accepted());
+    CHECK(robot.session.phase() == Phase::waiting);
 }
 
 TEST_CASE("an offer that ends before its start reached the robot is asked for again, unless it ended with a verdict") {
@@ -236,7 +264,7 @@ TEST_CASE("an offer that ends before its start reached the robot is asked for ag
     SECTION("with a verdict: served and ended") {
         Robot robot;
         robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_OFFERED), t0);
-        robot.session.on_operator_status(status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_SUCCESS));
+        robot.session.on_operator_status(status("op1", msg::OPERATOR_IDLE, "a1", msg::VERDICT_SUCCESS), t0);
         robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_ACTIVE), t0);  // late
         const auto events = robot.session.take_events();
         REQUIRE(events.size() == 2);  // it was served: started and ended
@@ -260,11 +288,11 @@ TEST_CASE("an offer that ends before its start reached the robot is asked for ag
 TEST_CASE("a takeover that arrives before the session's start is kept for it") {
     Robot robot;
     robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_OFFERED), t0);
-    robot.session.on_operator_event(event("op1", "a1", msg::EVENT_TAKEOVER_START));
+    robot.session.on_operator_event(event("op1", "a1", msg::EVENT_TAKEOVER_START), t0);
     robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_ACTIVE), t0);
     CHECK(robot.session.taken_over());
     CHECK(robot.kinds() == std::vector<Kind>{Kind::started});
-    robot.session.on_operator_event(event("op1", "a1", msg::EVENT_TAKEOVER_START));  // a copy
+    robot.session.on_operator_event(event("op1", "a1", msg::EVENT_TAKEOVER_START), t0);  // a copy
     CHECK(robot.kinds().empty());
 }
 
@@ -274,7 +302,7 @@ TEST_CASE("an operator busy with another session ends this one only with its out
         robot.serve("a1");
         auto busy = status("op1", msg::OPERATOR_BUSY, "a1", msg::VERDICT_FAILURE);
         busy.assignment_id("a9");
-        robot.session.on_operator_status(busy);
+        robot.session.on_operator_status(busy, t0);
         const auto events = robot.session.take_events();
         REQUIRE(events.size() == 2);
         CHECK(events[1].kind == Kind::ended);
@@ -285,7 +313,7 @@ TEST_CASE("an operator busy with another session ends this one only with its out
         robot.serve("a1");
         auto busy = status("op1", msg::OPERATOR_BUSY, "a5");
         busy.assignment_id("a9");
-        robot.session.on_operator_status(busy);
+        robot.session.on_operator_status(busy, t0);
         CHECK(robot.session.phase() == Phase::served);
         auto released = robot.assignment("a1", msg::ASSIGNMENT_RELEASED);
         released.outcome().verdict(msg::VERDICT_DISCARDED);

@@ -1,9 +1,12 @@
-// The detector run the service and the offline tools share: a rewind and a
-// replay give exactly the state of an uninterrupted run, and the rewind
-// target never reaches back past a human-driven or vetted step.
+// The detector run the service and the offline tools share: a rewind gives
+// exactly the state of an uninterrupted run, a solve cut short never alerts
+// by itself, and the rewind target never reaches back past a human-driven or
+// vetted step.
 
 #include <catch2/catch.hpp>
 
+#include <chrono>
+#include <optional>
 #include <vector>
 
 #include "armada/float_core/detector_run.hpp"
@@ -63,35 +66,41 @@ TEST_CASE("a run rewound onto its prefix continues exactly as a fresh run over t
     }
 }
 
-TEST_CASE("a replay finds the first crossing an uninterrupted run finds, and continues from its state") {
-    const auto lib = library("replay");
+// Every solve cut short by a 1 µs budget: a cut-short index never alerts by
+// itself; one that crosses is finished first, and the finished index (the
+// converged one) decides, so the alert comes no earlier than an unbudgeted
+// run's and carries its index.
+TEST_CASE("an index the time budget cut short never alerts by itself: the finished solve decides") {
+    const auto lib = library("budget");
     const auto rows = armada::test::synthetic_rollout(SyntheticShape{}, 40, 15, 5);
-    fc::DetectorRun uninterrupted({}, lib);
-    uninterrupted.set_threshold(0.12);
-    indices(uninterrupted, rows, 1, 40);
-    REQUIRE(uninterrupted.alert());
+    const double threshold = 0.12;
+    fc::DetectorRun unbudgeted({}, lib);
+    unbudgeted.set_threshold(threshold);
+    const auto expected = indices(unbudgeted, rows, 1, 40);
+    REQUIRE(unbudgeted.alert());
 
-    // Appended without evaluating (the service fell behind), then replayed.
-    fc::DetectorRun behind({}, lib);
-    behind.set_threshold(0.12);
+    fc::DetectorSpec spec;
+    spec.float_options.budget = std::chrono::microseconds(1);
+    fc::DetectorRun budgeted(spec, lib);
+    budgeted.set_threshold(threshold);
+    int cut_short = 0;
+    std::optional<fc::Decision> alerted;
     for (int t = 1; t <= 40; ++t) {
-        REQUIRE(behind.append({fc::embedding_row(rows, t - 1), std::nullopt}).ok());
+        auto decision = budgeted.step({fc::embedding_row(rows, t - 1), std::nullopt});
+        REQUIRE(decision.ok());
+        REQUIRE(decision->has_value());
+        const fc::Decision& d = **decision;
+        cut_short += d.reading.out_of_time ? 1 : 0;
+        if (d.alert) {
+            CHECK_FALSE(d.reading.out_of_time);
+            alerted = d;
+        }
     }
-    std::vector<int> evaluated;
-    std::optional<fc::Alert> alert;
-    auto replayed = behind.replay(
-        prefix_of(rows, 40), 0, [](int) { return true; },
-        [&](const fc::Decision& d) {
-            evaluated.push_back(d.reading.step);
-            if (d.alert) alert = d.alert;
-        });
-    REQUIRE(replayed.ok());
-    CHECK(evaluated.size() == 40);
-    REQUIRE(alert);
-    CHECK(alert->step == uninterrupted.alert()->step);
-    CHECK(alert->rewind_step == uninterrupted.alert()->rewind_step);
-    CHECK(behind.last()->index == Approx(uninterrupted.last()->index).margin(1e-4));
-    CHECK(behind.tracker().history().size() == uninterrupted.tracker().history().size());
+    CHECK(cut_short > 0);  // the budget did cut solves short
+    REQUIRE(alerted);
+    const int step = alerted->alert->step;
+    CHECK(step >= unbudgeted.alert()->step);
+    CHECK(alerted->reading.index == Approx(expected[static_cast<std::size_t>(step - 1)]).margin(1e-4));
 }
 
 TEST_CASE("rewinds stop at the last human step and at a vetted step, even past the prefix") {

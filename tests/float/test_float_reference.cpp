@@ -8,8 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <memory>
 
 #include "armada/float_core/expert_library.hpp"
@@ -195,4 +197,58 @@ TEST_CASE("entropic lambda is within epsilon * H of exact OT (ot.emd2)") {
         }
     }
     CHECK(compared > 50);
+}
+
+// The decision FLOAT exists for: the first step above a threshold. The fast
+// path's stop rule is not a proven bound on lambda's error (docs/float.md),
+// so the alert step is checked against the converged (POT, 1e-13) series for
+// every threshold that no converged value lies within the 1e-4 tolerance of.
+TEST_CASE("the fast path alerts at the converged solve's step") {
+    int thresholds_checked = 0;
+    for (const auto& c : load_cases()) {
+        const int steps = c.data["steps"].get<int>();
+        std::vector<double> converged(static_cast<std::size_t>(steps), std::numeric_limits<double>::quiet_NaN());
+        bool complete = true;
+        for (int t = 1; t <= steps; ++t) {
+            double minimum = std::numeric_limits<double>::infinity();
+            for (const auto& value : c.data["partial_converged"][static_cast<std::size_t>(t - 1)]) {
+                if (value.is_null()) {
+                    complete = false;
+                } else {
+                    minimum = std::min(minimum, value.get<double>());
+                }
+            }
+            converged[static_cast<std::size_t>(t - 1)] = minimum;
+        }
+        if (!complete) {
+            continue;  // POT did not converge everywhere: no reference decision
+        }
+        auto options = options_for(c, fc::Precision::fast);
+        options.prune = true;  // as the service runs
+        fc::OnlineFloat online(c.library, options);
+        std::vector<double> fast;
+        for (int t = 1; t <= steps; ++t) {
+            auto evaluation = online.step(row(c.rollout, t - 1));
+            REQUIRE(evaluation.ok());
+            fast.push_back((*evaluation)->index);
+        }
+        const auto first_above = [](const std::vector<double>& series, double threshold) {
+            for (std::size_t t = 0; t < series.size(); ++t) {
+                if (series[t] > threshold) return static_cast<int>(t) + 1;
+            }
+            return -1;
+        };
+        for (int t = 1; t < steps; ++t) {
+            const double threshold =
+                0.5 * (converged[static_cast<std::size_t>(t - 1)] + converged[static_cast<std::size_t>(t)]);
+            const bool clear = std::none_of(converged.begin(), converged.end(),
+                                            [&](double v) { return std::abs(v - threshold) < 1e-4; });
+            if (!clear) continue;
+            INFO("case " << c.data["name"].get<std::string>() << " threshold " << threshold);
+            CHECK(first_above(fast, threshold) == first_above(converged, threshold));
+            ++thresholds_checked;
+        }
+    }
+    WARN(thresholds_checked << " thresholds checked");
+    CHECK(thresholds_checked >= 20);
 }

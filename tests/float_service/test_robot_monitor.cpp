@@ -184,21 +184,29 @@ TEST_CASE("a robot the service falls behind on gets its newest step evaluated, t
     CHECK(out.indices[0].index() == Approx(expected.index[11]).margin(1e-4));
 }
 
-TEST_CASE("an alert after skipped steps is still raised at the exact first crossing") {
-    Fixture f("backfill");
+// Overload: nothing on the alert path recomputes the prefix. The crossing is
+// raised at once at the step that saw it, with a rewind target from the
+// evaluated steps only (never later than an uninterrupted run's).
+TEST_CASE("an alert after skipped steps is raised at once where it was seen, without re-evaluating the prefix") {
+    Fixture f("burst");
     const auto rows = armada::test::synthetic_rollout(f.shape, 50, 20, 7);
     const Offline expected = offline(f, rows, calibrated_threshold);
     REQUIRE(expected.alert.has_value());
+    REQUIRE(expected.alert->step < 45);
+    REQUIRE(expected.index[44] > calibrated_threshold);
     fs::RobotMonitor monitor("r1", f.settings);
-    const auto out = monitor.process(steps(rows, 1, 50));  // one burst: everything but 50 skipped
+    auto out = monitor.process(steps(rows, 1, 45));  // one burst: everything but step 45 skipped
+    REQUIRE(out.indices.size() == 1);                // no backfill of the skipped steps
+    CHECK(out.indices[0].step() == 45);
+    CHECK(out.indices[0].skipped_evaluations() == 44);
+    CHECK(out.indices[0].index() == Approx(expected.index[44]).margin(1e-4));
     REQUIRE(out.alerts.size() == 1);
-    CHECK(static_cast<int>(out.alerts[0].step()) == expected.alert->step);
-    CHECK(static_cast<int>(out.alerts[0].rewind_step()) == expected.alert->rewind_step);
-    // The skipped steps' indices were computed on the way, as an uninterrupted run's.
-    REQUIRE(out.indices.size() == 50);
-    CHECK(out.indices[static_cast<std::size_t>(expected.alert->step - 1)].index() ==
-          expected.index[static_cast<std::size_t>(expected.alert->step - 1)]);
-    CHECK(out.indices.back().index() == expected.index.back());
+    CHECK(out.alerts[0].step() == 45);
+    CHECK(out.alerts[0].index() == out.indices[0].index());
+    // No step before 45 was evaluated: t* falls back to the floor, the episode start.
+    CHECK(out.alerts[0].rewind_step() == 0);
+    CHECK(static_cast<int>(out.alerts[0].rewind_step()) <= expected.alert->rewind_step);
+    CHECK(monitor.status()[0].evaluations() == 1);
 }
 
 TEST_CASE("history replayed after a restart is evaluated step by step") {

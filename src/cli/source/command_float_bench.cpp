@@ -1,13 +1,20 @@
 // armada float bench: how a FLOAT service keeps up with a fleet. Starts
-// `armada float serve` as a child process, feeds it K simulated robots at a
-// control rate over the chosen profile, and reports end-to-end latency
-// (embedding stamped by the robot to index received back) against the
-// baseline measured in the same run: the same evaluations offline, compute only.
+// `armada float serve` as a child process (optionally pinned to a number of
+// CPUs: robots per core), feeds it K simulated robots at a control rate over
+// the chosen profile, episodes in step or staggered over the episode length,
+// and reports end-to-end latency (embedding stamped by the robot to index
+// received back), evaluations skipped and, calibrated so that every episode
+// crosses the threshold, alert latency (the crossing step's embedding sent to
+// its FailureAlert received), against the baseline measured in the same run:
+// the same evaluations offline, compute only.
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include <sched.h>
+
+#include <algorithm>
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +22,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -43,8 +51,28 @@ struct BenchArgs {
     int workers = 2;
     int domain_id = 42;
     std::string profile = "loopback";
+    bool stagger = false;   // robot r starts at step r L / K; episodes back to back for 2 L steps
+    double alert_at = 0.0;  // calibrate so episodes cross at this fraction of L; 0: uncalibrated
+    int service_cpus = 0;   // pin the service to CPUs 0..n-1 (and the feeder off them); 0: no pinning
     bool json = false;
 };
+
+// The service inherits its CPUs at spawn: pin this process to the service's
+// set for the spawn, then move it to the others.
+cpu_set_t first_cpus(int count, bool complement) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    const int total = static_cast<int>(std::thread::hardware_concurrency());
+    for (int c = 0; c < total; ++c) {
+        if ((c < count) != complement) {
+            CPU_SET(c, &set);
+        }
+    }
+    if (CPU_COUNT(&set) == 0) {
+        CPU_SET(0, &set);
+    }
+    return set;
+}
 
 // Demonstrations: noisy copies of one smooth random walk; rollouts follow it.
 fc::EmbeddingMatrix noisy_walk(const fc::EmbeddingMatrix& base, std::mt19937& rng, float noise) {
@@ -90,6 +118,7 @@ int run_bench(const BenchArgs& args) {
     }
     fc::DetectorRun offline({}, std::make_shared<const fc::ExpertLibrary>(std::move(library).value()));
     Latencies compute;
+    std::vector<double> offline_index;
     for (Eigen::Index t = 0; t < rollout.rows(); ++t) {
         auto decision = offline.step({fc::embedding_row(rollout, t), std::nullopt});
         if (!decision) {
@@ -97,6 +126,27 @@ int run_bench(const BenchArgs& args) {
             return exit_runtime_failure;
         }
         compute.ms.push_back((*decision)->reading.seconds * 1e3);
+        offline_index.push_back((*decision)->reading.index);
+    }
+    // Calibrated: one successful episode whose final index sits between the
+    // offline run's indices just before and at the chosen step, delta 0, so
+    // the threshold is that value and the offline run crosses there.
+    std::optional<double> threshold;
+    int expected_alert_step = 0;
+    if (args.alert_at > 0.0) {
+        const int s = std::clamp(static_cast<int>(args.alert_at * args.length), 2, args.length);
+        threshold =
+            0.5 * (offline_index[static_cast<std::size_t>(s - 2)] + offline_index[static_cast<std::size_t>(s - 1)]);
+        for (std::size_t t = 0; t < offline_index.size() && expected_alert_step == 0; ++t) {
+            if (offline_index[t] > *threshold) expected_alert_step = static_cast<int>(t) + 1;
+        }
+        fc::CalibrationStore store;
+        fc::Calibration& calibration = store.get({"bench", "v1", "float"}, 0.0);
+        calibration.set_successes({*threshold});
+        if (auto saved = store.save((dir / "calibration.yaml").string()); !saved) {
+            spdlog::error("{}", saved.error().message);
+            return exit_runtime_failure;
+        }
     }
 
     const auto config = dir / "float.yaml";
@@ -104,7 +154,15 @@ int run_bench(const BenchArgs& args) {
         "workers: {}\ndds: {{domain_id: {}, profile: {}}}\nlog: {{level: warn}}\n"
         "calibration: {{state_file: {}}}\nlibraries:\n  - {{task: bench, policy_version: v1, path: {}}}\n",
         args.workers, args.domain_id, args.profile, (dir / "calibration.yaml").string(), (dir / "experts").string());
+    if (args.service_cpus > 0) {
+        const cpu_set_t service = first_cpus(args.service_cpus, false);
+        (void)sched_setaffinity(0, sizeof(service), &service);
+    }
     auto child = spawn_process(self_executable(), {"float", "serve", "--config", config.string()});
+    if (args.service_cpus > 0) {
+        const cpu_set_t feeder = first_cpus(args.service_cpus, true);
+        (void)sched_setaffinity(0, sizeof(feeder), &feeder);
+    }
     if (!child) {
         spdlog::error("{}", child.error().message);
         return exit_runtime_failure;
@@ -124,8 +182,16 @@ int run_bench(const BenchArgs& args) {
     std::mutex mutex;
     std::condition_variable changed;
     Latencies end_to_end;
-    std::map<std::string, unsigned> last_step;
+    Latencies alert_latency;
+    std::map<std::string, std::int64_t> sent_ns;  // "robot/episode/step" -> when its embedding went out
+    std::map<std::string, unsigned> last_step;    // "robot/episode" -> the newest step indexed
+    std::map<std::string, unsigned> last_sent;    // "robot/episode" -> the newest step sent
     std::uint64_t skipped = 0;
+    std::uint64_t cut_short = 0;
+    int alerts_on_expected_step = 0;
+    const auto episode_key = [](const std::string& robot, std::uint32_t episode) {
+        return fmt::format("{}/{}", robot, episode);
+    };
     dds::ReaderOptions<msg::FloatIndex> options;
     options.on_sample = [&](const msg::FloatIndex& index, const eprosima::fastdds::dds::SampleInfo& info) {
         if (!info.valid_data) {
@@ -135,15 +201,31 @@ int run_bench(const BenchArgs& args) {
             static_cast<double>(now_ns() - index.stamp_ns()) / 1e6 + static_cast<double>(index.latency_us()) / 1e3;
         std::lock_guard lock(mutex);
         end_to_end.ms.push_back(ms);
-        auto& last = last_step[index.robot_id().to_string()];
+        auto& last = last_step[episode_key(index.robot_id().to_string(), index.episode().episode())];
         last = std::max(last, index.step());
         skipped = std::max<std::uint64_t>(skipped, index.skipped_evaluations());
+        cut_short += index.out_of_time() ? 1 : 0;
         changed.notify_all();
     };
+    dds::ReaderOptions<msg::FailureAlert> alert_options;
+    alert_options.on_sample = [&](const msg::FailureAlert& alert, const eprosima::fastdds::dds::SampleInfo& info) {
+        if (!info.valid_data) {
+            return;
+        }
+        const std::int64_t received = now_ns();
+        std::lock_guard lock(mutex);
+        const auto sent = sent_ns.find(
+            fmt::format("{}/{}", episode_key(alert.robot_id().to_string(), alert.episode().episode()), alert.step()));
+        if (sent != sent_ns.end()) {
+            alert_latency.ms.push_back(static_cast<double>(received - sent->second) / 1e6);
+        }
+        alerts_on_expected_step += static_cast<int>(alert.step()) == expected_alert_step ? 1 : 0;
+    };
     auto indices = participant.value()->create_reader<msg::FloatIndex>(std::move(options));
+    auto alerts = participant.value()->create_reader<msg::FailureAlert>(std::move(alert_options));
     auto embeddings = participant.value()->create_writer<msg::PolicyEmbedding>();
-    if (!indices || !embeddings) {
-        spdlog::error("{}", (indices ? embeddings.error() : indices.error()).message);
+    if (!indices || !alerts || !embeddings) {
+        spdlog::error("{}", (!indices ? indices.error() : !alerts ? alerts.error() : embeddings.error()).message);
         cleanup();
         return exit_runtime_failure;
     }
@@ -157,25 +239,46 @@ int run_bench(const BenchArgs& args) {
     Shutdown::install();
     const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(1.0 / args.rate_hz));
+    // Robot r's episodes run back to back from tick start[r]; in step, every
+    // robot starts at 0 and runs one episode; staggered, robot r starts at
+    // r L / K and the run lasts 2 L ticks, so every t0 is under way at once.
+    const int ticks = args.stagger ? 2 * args.length : args.length;
+    std::vector<int> start(static_cast<std::size_t>(args.robots), 0);
+    if (args.stagger) {
+        for (int r = 0; r < args.robots; ++r) start[static_cast<std::size_t>(r)] = r * args.length / args.robots;
+    }
+    std::size_t offered = 0;
     auto next = std::chrono::steady_clock::now();
     {
-        Progress progress("step", args.length);
-        for (int t = 0; t < args.length && !Shutdown::requested(); ++t) {
+        Progress progress("tick", ticks);
+        for (int k = 0; k < ticks && !Shutdown::requested(); ++k) {
             for (int r = 0; r < args.robots; ++r) {
+                const int since = k - start[static_cast<std::size_t>(r)];
+                if (since < 0) continue;
+                const auto episode = static_cast<std::uint32_t>(since / args.length + 1);
+                const int t = since % args.length;
                 msg::PolicyEmbedding sample;
-                sample.robot_id(fmt::format("bench_{}", r));
+                const std::string robot = fmt::format("bench_{}", r);
+                sample.robot_id(robot);
                 msg::EpisodeRef ref;
                 ref.task("bench");
                 ref.policy_version("v1");
-                ref.episode(1);
+                ref.episode(episode);
                 sample.episode(ref);
                 sample.step(static_cast<std::uint32_t>(t + 1));
-                sample.stamp_ns(now_ns());
+                const std::int64_t stamp = now_ns();
+                sample.stamp_ns(stamp);
                 const auto row = fc::embedding_row(rollout, t);
                 sample.embedding(std::vector<float>(row.begin(), row.end()));
+                {
+                    std::lock_guard lock(mutex);
+                    sent_ns[fmt::format("{}/{}", episode_key(robot, episode), t + 1)] = stamp;
+                    last_sent[episode_key(robot, episode)] = static_cast<unsigned>(t + 1);
+                }
                 (void)embeddings->write(sample);
+                ++offered;
             }
-            progress.update(t + 1);
+            progress.update(k + 1);
             next += period;
             std::this_thread::sleep_until(next);
         }
@@ -184,20 +287,26 @@ int run_bench(const BenchArgs& args) {
     {
         std::unique_lock lock(mutex);
         complete = changed.wait_for(lock, std::chrono::seconds(60), [&] {
-            if (last_step.size() < static_cast<std::size_t>(args.robots)) {
-                return false;
-            }
-            return std::all_of(last_step.begin(), last_step.end(),
-                               [&](const auto& entry) { return entry.second == static_cast<unsigned>(args.length); });
+            return std::all_of(last_sent.begin(), last_sent.end(), [&](const auto& entry) {
+                const auto got = last_step.find(entry.first);
+                return got != last_step.end() && got->second == entry.second;
+            });
         });
     }
     cleanup();
     std::lock_guard lock(mutex);
     const double budget_ms = 1e3 / args.rate_hz;
-    const std::size_t offered = static_cast<std::size_t>(args.robots) * static_cast<std::size_t>(args.length);
+    std::size_t crossing_episodes = 0;  // episodes that reached the crossing step
+    for (const auto& [episode, newest] : last_sent) {
+        crossing_episodes += threshold && static_cast<int>(newest) >= expected_alert_step ? 1 : 0;
+    }
+    // The bar: every index within one control period at p99, none skipped.
+    const bool keeps_up = complete && skipped == 0 && end_to_end.percentile(99) <= budget_ms;
     nlohmann::json out{
         {"robots", args.robots},
         {"rate_hz", args.rate_hz},
+        {"staggered", args.stagger},
+        {"service_cpus", args.service_cpus},
         {"experts", args.experts},
         {"length", args.length},
         {"dimension", args.dimension},
@@ -211,20 +320,46 @@ int run_bench(const BenchArgs& args) {
         {"indices_received", end_to_end.ms.size()},
         {"steps_offered", offered},
         {"max_skipped_in_an_episode", skipped},
+        {"indices_cut_short", cut_short},
+        {"keeps_up", keeps_up},
         {"p50_ratio_to_offline",
          compute.percentile(50) > 0 ? end_to_end.percentile(50) / compute.percentile(50) : 0.0}};
+    if (threshold) {
+        out["alerts"] = {{"threshold", *threshold},
+                         {"expected_step", expected_alert_step},
+                         {"episodes_reaching_it", crossing_episodes},
+                         {"received", alert_latency.ms.size()},
+                         {"on_expected_step", alerts_on_expected_step},
+                         {"latency_ms",
+                          {{"p50", alert_latency.percentile(50)},
+                           {"p99", alert_latency.percentile(99)},
+                           {"max", alert_latency.percentile(100)}}}};
+    }
     if (args.json) {
         std::cout << out.dump(2) << '\n';
     } else {
         std::cout << fmt::format(
-            "{} robots at {} Hz (budget {:.1f} ms/step), N={} L={} d={}, {} workers, profile {}\n"
+            "{} robots at {} Hz (budget {:.1f} ms/step){}, N={} L={} d={}, {} workers{}, profile {}\n"
             "offline compute per step:  p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms\n"
             "service end to end:        p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms  ({:.1f}x offline p50)\n"
             "indices received {} of {} steps offered; at most {} skipped in an episode{}\n",
-            args.robots, args.rate_hz, budget_ms, args.experts, args.length, args.dimension, args.workers, args.profile,
+            args.robots, args.rate_hz, budget_ms, args.stagger ? ", staggered" : "", args.experts, args.length,
+            args.dimension, args.workers,
+            args.service_cpus > 0 ? fmt::format(" on {} CPU(s)", args.service_cpus) : std::string(), args.profile,
             compute.percentile(50), compute.percentile(99), compute.percentile(100), end_to_end.percentile(50),
             end_to_end.percentile(99), end_to_end.percentile(100), out["p50_ratio_to_offline"].get<double>(),
             end_to_end.ms.size(), offered, skipped, complete ? "" : " (INCOMPLETE: not every final step came back)");
+        std::cout << fmt::format("{}; {} indices cut short by the time budget\n",
+                                 keeps_up ? "keeps up (p99 within one control period, nothing skipped)"
+                                          : "does NOT keep up (p99 over one control period, or skips)",
+                                 cut_short);
+        if (threshold) {
+            std::cout << fmt::format(
+                "alerts: {} of {} episodes that reached step {} ({} on that step); latency p50 {:.2f} ms  p99 {:.2f} "
+                "ms  max {:.2f} ms\n",
+                alert_latency.ms.size(), crossing_episodes, expected_alert_step, alerts_on_expected_step,
+                alert_latency.percentile(50), alert_latency.percentile(99), alert_latency.percentile(100));
+        }
     }
     return complete ? exit_success : exit_runtime_failure;
 }
@@ -256,6 +391,19 @@ void add_float_bench(CLI::App& parent, Run& run) {
         ->capture_default_str();
     bench->add_option("--domain", args->domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
     bench->add_option("--profile", args->profile, "DDS profile")->capture_default_str();
+    bench->add_flag("--stagger", args->stagger,
+                    "Stagger the robots' episodes over L (robot r starts at step r L / K) for 2 L steps");
+    bench
+        ->add_option("--alert-at", args->alert_at,
+                     "Calibrate the service so every episode crosses the threshold at this fraction of L, and "
+                     "measure alert latency (0: uncalibrated, no alerts)")
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
+    bench
+        ->add_option("--service-cpus", args->service_cpus,
+                     "Pin the service to this many CPUs (robots per core), the feeder to the others; 0: no pinning")
+        ->check(CLI::Range(0, 1024))
+        ->capture_default_str();
     bench->add_flag("--json", args->json, "Print the result as JSON");
     bench->callback([&run, args] { run = [args] { return run_bench(*args); }; });
 }

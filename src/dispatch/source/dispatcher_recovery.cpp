@@ -55,6 +55,9 @@ void Dispatcher::on_assignment(const msg::Assignment& a, std::int64_t now) {
             adopted.operator_ack = operator_ack != acks_.end() &&
                                    operator_ack->second.assignment_id() == a.assignment_id() &&
                                    operator_ack->second.accepted();
+            if (cur != current_.end() && cur->second.assignment.assignment_id() != a.assignment_id()) {
+                ended_ids_.insert(cur->second.assignment.assignment_id().to_string());  // superseded
+            }
             current_[robot] = adopted;
             if (a.state() == msg::ASSIGNMENT_ACTIVE) {
                 waiting_.erase(robot);
@@ -64,6 +67,7 @@ void Dispatcher::on_assignment(const msg::Assignment& a, std::int64_t now) {
         }
         case msg::ASSIGNMENT_RELEASED: remember_served(robot, a.request_id().to_string()); [[fallthrough]];
         case msg::ASSIGNMENT_REVOKED:
+            ended_ids_.insert(a.assignment_id().to_string());  // another dispatcher ended it: never recovered
             if (cur != current_.end() && cur->second.assignment.assignment_id() == a.assignment_id()) {
                 current_.erase(cur);
             }

@@ -77,7 +77,10 @@ void OperatorSession::on_assignment(const msg::Assignment& a, std::int64_t now) 
     const bool same = held_ && held_->assignment_id() == a.assignment_id();
     switch (a.state()) {
         case msg::ASSIGNMENT_OFFERED:
-            if (same) {
+            if (a.assignment_id() == last_ended_.assignment_id() ||
+                a.assignment_id() == last_dropped_.assignment_id()) {
+                ack(a, false, now);  // over here: a restarted dispatcher offers it again
+            } else if (same) {
                 offer_seen_ns_ = now;
                 ack(a, true, now);  // republished: answer again, the last answer may be lost
             } else if (!held_ && !away_) {

@@ -207,7 +207,7 @@ Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(std::shared_ptr<
         driver.post([a](RobotSession& s) { s.on_assignment(a, now_ns()); });
     };
     link.on_operator_status = [&driver](const msg::OperatorStatus& st) {
-        driver.post([st](RobotSession& s) { s.on_operator_status(st); });
+        driver.post([st](RobotSession& s) { s.on_operator_status(st, now_ns()); });
     };
     if (auto attached = driver.attach([&] { return RobotQueueLink::start(std::move(participant), std::move(link)); });
         !attached) {
@@ -233,7 +233,7 @@ Result<void> RobotQueueAgent::cancel() {
 }
 
 Result<void> RobotQueueAgent::ask_again() {
-    if (!driver_.apply([](RobotSession& s) { return s.give_up(); })) {
+    if (!driver_.apply([](RobotSession& s) { return s.give_up(now_ns()); })) {
         return Error{fmt::format("robot '{}' has no session to give up", options_.robot_id)};
     }
     return success();

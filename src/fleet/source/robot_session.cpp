@@ -21,6 +21,16 @@ bool says_how(const msg::SessionOutcome& outcome) {
 RobotSession::RobotSession(std::string robot_id, std::string request_prefix)
     : robot_id_(std::move(robot_id)), prefix_(std::move(request_prefix)) {}
 
+const char* RobotSession::phase_name(Phase phase) {
+    switch (phase) {
+        case Phase::idle: return "idle";
+        case Phase::waiting: return "waiting";
+        case Phase::offered: return "offered";
+        case Phase::served: return "served";
+    }
+    return "unknown";
+}
+
 std::string RobotSession::next_request_id() {
     return fmt::format("{}-{}", prefix_, ++counter_);
 }
@@ -70,13 +80,13 @@ void RobotSession::withdraw() {
     offered_.reset();
 }
 
-bool RobotSession::give_up() {
+bool RobotSession::give_up(std::int64_t now) {
     if (!serving_) {
         return false;
     }
     const msg::Assignment session = *serving_;
     ask_at_front(RobotSessionEvent::Kind::operator_lost, session,
-                 fmt::format("no commands from operator '{}'", session.operator_id().to_string()));
+                 fmt::format("no commands from operator '{}'", session.operator_id().to_string()), now);
     return true;
 }
 
@@ -107,7 +117,7 @@ void RobotSession::start(const msg::Assignment& assignment) {
 }
 
 void RobotSession::end(const std::string& assignment_id, const std::optional<msg::SessionOutcome>& outcome,
-                       std::string why) {
+                       std::string why, std::int64_t now) {
     if (offered_ && offered_->assignment_id() == assignment_id) {
         // The accepted offer was served and ended before its start reached
         // this robot: with a verdict or a hand-back it was a session like any
@@ -116,7 +126,7 @@ void RobotSession::end(const std::string& assignment_id, const std::optional<msg
             const msg::Assignment offer = *offered_;
             ask_at_front(
                 RobotSessionEvent::Kind::requeued, offer,
-                fmt::format("assignment {} ended before its start reached this robot ({})", assignment_id, why));
+                fmt::format("assignment {} ended before its start reached this robot ({})", assignment_id, why), now);
             return;
         }
         start(*offered_);
@@ -137,9 +147,14 @@ void RobotSession::end(const std::string& assignment_id, const std::optional<msg
     events_.push_back(std::move(ended));
 }
 
-// A fresh copy of the live request under a new id, with the reason every policy serves first.
-void RobotSession::ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why) {
+// A fresh copy of the live request under a new id, with the reason every
+// policy serves first. The robot's durable acknowledgement now refuses the
+// old assignment, so no restarted dispatcher recovers it as accepted and
+// spends the new request on it.
+void RobotSession::ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why,
+                                std::int64_t now) {
     remember_over(assignment.assignment_id().to_string());
+    ack(assignment, false, now);
     serving_.reset();
     offered_.reset();
     taken_over_ = false;
@@ -160,6 +175,10 @@ void RobotSession::on_assignment(const msg::Assignment& a, std::int64_t now) {
     const bool for_request = request_ && a.request_id() == request_->request_id();
     switch (a.state()) {
         case msg::ASSIGNMENT_OFFERED: {
+            if (serving_ && serving_->assignment_id() == a.assignment_id()) {
+                ack(a, true, now);  // a restarted dispatcher recovering this session asks again
+                return;
+            }
             const bool accept = for_request && !is_over(id) && (phase_ == Phase::waiting || phase_ == Phase::offered);
             if (accept) {
                 phase_ = Phase::offered;
@@ -184,7 +203,7 @@ void RobotSession::on_assignment(const msg::Assignment& a, std::int64_t now) {
         }
         case msg::ASSIGNMENT_RELEASED:
             if (!is_over(id) && held_id() == id) {
-                end(id, a.outcome(), "released by the dispatcher");
+                end(id, a.outcome(), "released by the dispatcher", now);
             }
             return;
         case msg::ASSIGNMENT_REVOKED:
@@ -194,20 +213,20 @@ void RobotSession::on_assignment(const msg::Assignment& a, std::int64_t now) {
                 taken_over_ = false;
             } else if (serving_ && serving_->assignment_id() == a.assignment_id()) {
                 ask_at_front(RobotSessionEvent::Kind::operator_lost, *serving_,
-                             fmt::format("assignment {} revoked mid-session", id));
+                             fmt::format("assignment {} revoked mid-session", id), now);
             }
             return;
     }
 }
 
-void RobotSession::on_operator_status(const msg::OperatorStatus& s) {
+void RobotSession::on_operator_status(const msg::OperatorStatus& s, std::int64_t now) {
     const std::optional<msg::Assignment>& held = serving_ ? serving_ : offered_;
     if (!held || s.operator_id() != held->operator_id()) {
         return;
     }
     const std::string id = held->assignment_id().to_string();
     if (s.last_ended().assignment_id() == id) {
-        end(id, s.last_ended().outcome(), "operator status");
+        end(id, s.last_ended().outcome(), "operator status", now);
         return;
     }
     if (!serving_) {
@@ -217,7 +236,8 @@ void RobotSession::on_operator_status(const msg::OperatorStatus& s) {
         // Active here, never started there: nobody serves this robot.
         ask_at_front(RobotSessionEvent::Kind::operator_lost, *serving_,
                      fmt::format("operator '{}' dropped assignment {} before its start reached it",
-                                 s.operator_id().to_string(), id));
+                                 s.operator_id().to_string(), id),
+                     now);
         return;
     }
     // Busy with another session without naming this one as ended: the
@@ -225,11 +245,11 @@ void RobotSession::on_operator_status(const msg::OperatorStatus& s) {
     // (RELEASED, the closing event); until then the robot holds.
     if (s.state() == msg::OPERATOR_OFFLINE || s.state() == msg::OPERATOR_AWAY) {
         ask_at_front(RobotSessionEvent::Kind::operator_lost, *serving_,
-                     fmt::format("operator '{}' lost mid-session", s.operator_id().to_string()));
+                     fmt::format("operator '{}' lost mid-session", s.operator_id().to_string()), now);
     }
 }
 
-void RobotSession::on_operator_event(const msg::EpisodeEvent& e) {
+void RobotSession::on_operator_event(const msg::EpisodeEvent& e, std::int64_t now) {
     const std::optional<msg::Assignment>& held = serving_ ? serving_ : offered_;
     if (!held || e.assignment_id().size() == 0 || e.assignment_id() != held->assignment_id() ||
         e.source_id() != held->operator_id()) {
@@ -249,13 +269,13 @@ void RobotSession::on_operator_event(const msg::EpisodeEvent& e) {
         case msg::EVENT_VERDICT: {
             msg::SessionOutcome outcome;
             outcome.verdict(e.verdict());
-            end(id, outcome, "operator verdict");
+            end(id, outcome, "operator verdict", now);
             return;
         }
         case msg::EVENT_HAND_BACK: {
             msg::SessionOutcome outcome;
             outcome.handed_back(true);
-            end(id, outcome, "operator hand-back");
+            end(id, outcome, "operator hand-back", now);
             return;
         }
         default: return;

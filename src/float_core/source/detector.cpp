@@ -19,8 +19,13 @@ public:
 
     Result<void> append(const StepInput& input) override { return online_.append(input.embedding); }
 
-    Result<Reading> evaluate() override {
-        auto evaluation = online_.evaluate();
+    Result<Reading> evaluate() override { return reading(online_.evaluate()); }
+    Result<Reading> finish() override { return reading(online_.evaluate(Budget::unlimited)); }
+
+    int steps() const override { return online_.steps(); }
+
+private:
+    static Result<Reading> reading(const Result<Evaluation>& evaluation) {
         if (!evaluation) {
             return evaluation.error();
         }
@@ -29,9 +34,6 @@ public:
                        e.seconds, e.iterations, e.marginal_error, e.experts_pruned};
     }
 
-    int steps() const override { return online_.steps(); }
-
-private:
     OnlineFloat online_;
 };
 

@@ -51,8 +51,20 @@ Result<Decision> DetectorRun::evaluate(bool may_alert) {
     if (!reading) {
         return reading.error();
     }
+    const auto& threshold = tracker_.threshold();
+    if (reading->out_of_time && may_alert && threshold && reading->index > *threshold && !tracker_.alert()) {
+        // A solve the budget cut short may sit above its converged value: it
+        // never alerts by itself. Finishing it resumes where it stopped.
+        auto finished = detector_->finish();
+        if (!finished) {
+            return finished.error();
+        }
+        finished->seconds += reading->seconds;
+        finished->iterations += reading->iterations;
+        reading = std::move(finished);
+    }
     last_ = reading.value();
-    auto alert = tracker_.observe(reading->step, reading->index, may_alert);
+    auto alert = tracker_.observe(reading->step, reading->index, may_alert && !reading->out_of_time);
     return Decision{std::move(reading).value(), tracker_.threshold(), alert};
 }
 
@@ -86,31 +98,6 @@ void DetectorRun::rewind(const RolloutPrefix& prefix, int floor) {
     if (last_ && last_->step > prefix.steps()) {
         last_.reset();
     }
-}
-
-Result<void> DetectorRun::replay(const RolloutPrefix& prefix, int floor, const std::function<bool(int)>& may_alert,
-                                 const std::function<void(const Decision&)>& on_decision) {
-    DetectorRun fresh(spec_, library_);
-    fresh.set_threshold(tracker_.threshold());
-    fresh.set_human_floor(floor);
-    std::vector<Decision> decisions;
-    for (int t = 1; t <= prefix.steps(); ++t) {
-        const bool human = prefix.human(t);
-        (void)fresh.append(prefix.input(t), human);  // every step was accepted before
-        if (!fresh.on_stride(t) && t != prefix.steps()) {
-            continue;
-        }
-        auto decision = fresh.evaluate(!human && may_alert(t));
-        if (!decision) {
-            return decision.error();
-        }
-        decisions.push_back(std::move(decision).value());
-    }
-    *this = std::move(fresh);
-    for (const auto& decision : decisions) {
-        on_decision(decision);
-    }
-    return {};
 }
 
 }  // namespace armada::float_core

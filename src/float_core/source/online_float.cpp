@@ -38,7 +38,7 @@ class OnlineFloat::Impl {
 public:
     virtual ~Impl() = default;
     virtual Result<void> append(std::span<const float> embedding) = 0;
-    virtual Result<Evaluation> evaluate() = 0;
+    virtual Result<Evaluation> evaluate(Budget budget) = 0;
     virtual int steps() const = 0;
     virtual const FloatOptions& options() const = 0;
     virtual const ExpertLibrary& library() const = 0;
@@ -112,7 +112,7 @@ public:
         return success();
     }
 
-    Result<Evaluation> evaluate() override {
+    Result<Evaluation> evaluate(Budget budget) override {
         if (steps_ == 0) {
             return Error{"no step to evaluate: append an embedding first"};
         }
@@ -127,7 +127,7 @@ public:
             control.norm = ErrorNorm::l1;
             control.omega = options_.over_relaxation;
         }
-        if (options_.budget.count() > 0) {
+        if (budget == Budget::configured && options_.budget.count() > 0) {
             control.deadline = start + options_.budget;
         }
 
@@ -287,8 +287,8 @@ OnlineFloat& OnlineFloat::operator=(OnlineFloat&&) noexcept = default;
 Result<void> OnlineFloat::append(std::span<const float> embedding) {
     return impl_->append(embedding);
 }
-Result<Evaluation> OnlineFloat::evaluate() {
-    return impl_->evaluate();
+Result<Evaluation> OnlineFloat::evaluate(Budget budget) {
+    return impl_->evaluate(budget);
 }
 
 Result<std::optional<Evaluation>> OnlineFloat::step(std::span<const float> embedding) {
@@ -298,7 +298,7 @@ Result<std::optional<Evaluation>> OnlineFloat::step(std::span<const float> embed
     if (impl_->steps() % std::max(1, impl_->options().stride) != 0) {
         return std::optional<Evaluation>();
     }
-    auto evaluation = impl_->evaluate();
+    auto evaluation = impl_->evaluate(Budget::configured);
     if (!evaluation) {
         return evaluation.error();
     }

@@ -39,7 +39,6 @@ struct RobotMonitor::EndedEpisode {
 struct MonitoredRun {
     float_core::DetectorRun run;
     bool unevaluated = false;         // a candidate step was skipped and nothing newer evaluated yet
-    bool skipped_in_segment = false;  // a crossing then needs the skipped steps (replay)
     std::uint64_t skipped_in_episode = 0;
 };
 

@@ -7,7 +7,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <set>
 
 #include "armada/common/clock.hpp"
 #include "armada/messages/episodes.hpp"
@@ -184,7 +183,6 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
             ++monitored.skipped_in_episode;
             ++skipped_[d];
             monitored.unevaluated = true;
-            monitored.skipped_in_segment = true;
             continue;
         }
         evaluate(d, !s.human_control() && !e.known_ended, out);
@@ -200,8 +198,6 @@ void RobotMonitor::evaluate(std::size_t d, bool may_alert, MonitorOutputs& out) 
     MonitoredRun& monitored = e.runs[d];
     monitored.run.set_threshold(e.threshold(settings_.calibrations->threshold(e.outcome.keys[d], e.inherit_from),
                                             settings_.false_alarm_margin));
-    const auto& history = monitored.run.tracker().history();
-    const bool step_published = !history.empty() && history.back().step == e.last_step();
     auto decision = monitored.run.evaluate(may_alert && !e.vetted_step(e.last_step()));
     if (!decision) {
         problem(InputProblem::invalid_values,
@@ -214,40 +210,7 @@ void RobotMonitor::evaluate(std::size_t d, bool may_alert, MonitorOutputs& out) 
     if (!e.last_historical && e.last_stamp_ns > 0 && now >= e.last_stamp_ns) {
         latencies_ms_.add(static_cast<double>(now - e.last_stamp_ns) / 1e6);
     }
-    if (decision->alert && monitored.skipped_in_segment) {
-        // A skipped step may have crossed first: find the exact first crossing.
-        replay(d, decision.value(), step_published, out);
-        return;
-    }
     publish(d, decision.value(), out);
-}
-
-void RobotMonitor::replay(std::size_t d, const fc::Decision& crossing, bool last_step_published, MonitorOutputs& out) {
-    Episode& e = *current_;
-    MonitoredRun& monitored = e.runs[d];
-    std::set<int> published;
-    for (const auto& point : monitored.run.tracker().history()) {
-        published.insert(point.step);
-    }
-    if (!last_step_published) {
-        published.erase(e.last_step());  // the crossing just observed
-    }
-    auto replayed = monitored.run.replay(
-        e.prefix, e.vetted_floor(), [&](int step) { return !e.known_ended && !e.vetted_step(step); },
-        [&](const fc::Decision& decision) {
-            if (published.contains(decision.reading.step)) {
-                if (decision.alert) raise_alert(d, *decision.alert, out);
-                return;
-            }
-            publish(d, decision, out);
-        });
-    if (!replayed) {
-        problem(InputProblem::invalid_values,
-                fmt::format("{}: evaluation failed: {}", describe(e.ref), replayed.error().message));
-        publish(d, crossing, out);  // the run is as it was: the crossing it observed still alerts
-        return;
-    }
-    monitored.skipped_in_segment = false;
 }
 
 void RobotMonitor::publish(std::size_t d, const fc::Decision& decision, MonitorOutputs& out) {
@@ -271,6 +234,8 @@ void RobotMonitor::emit_index(std::size_t d, const fc::Decision& decision, Monit
     index.has_threshold(decision.threshold.has_value());
     index.threshold(decision.threshold.value_or(0.0));
     index.best_expert(reading.best_expert);
+    index.converged(reading.converged);
+    index.out_of_time(reading.out_of_time);
     index.skipped_evaluations(e.runs[d].skipped_in_episode);
     index.stamp_ns(now);
     index.latency_us(e.last_stamp_ns > 0 && now >= e.last_stamp_ns ? static_cast<std::uint32_t>(std::min<std::int64_t>(
@@ -311,7 +276,6 @@ void RobotMonitor::rewind(int steps) {
     for (auto& monitored : e.runs) {
         monitored.run.rewind(e.prefix, e.vetted_floor());
         monitored.unevaluated = false;
-        monitored.skipped_in_segment = false;
     }
     e.alert_raised = false;
     e.outcome.policy_only = false;

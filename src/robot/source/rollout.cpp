@@ -50,7 +50,7 @@ void Rollout::tick(std::int64_t now) {
                 spdlog::warn("robot '{}': no commands from operator '{}' for {:.1f} s; asking for another operator",
                              settings_.robot_id, session_.operator_id(), seconds(now - holding_since_ns_));
                 store_event({{"kind", "gave_up"}, {"operator_id", session_.operator_id()}, {"step", step_}});
-                session_.give_up();
+                session_.give_up(now);
                 apply_session_events(now);  // holds for the next operator
             }
             hold_still();

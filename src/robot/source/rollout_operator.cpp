@@ -21,7 +21,7 @@ void Rollout::on_assignment(const msg::Assignment& assignment, std::int64_t now)
 }
 
 void Rollout::on_operator_status(const msg::OperatorStatus& status, std::int64_t now) {
-    session_.on_operator_status(status);
+    session_.on_operator_status(status, now);
     apply_session_events(now);
 }
 
@@ -43,7 +43,7 @@ void Rollout::on_operator_event(const msg::EpisodeEvent& event, std::int64_t now
         event.assignment_id() == session_.session()->assignment_id()) {
         store_event({{"kind", "takeover_end"}, {"operator_id", event.source_id().to_string()}});
     }
-    session_.on_operator_event(event);
+    session_.on_operator_event(event, now);
     apply_session_events(now);
 }
 

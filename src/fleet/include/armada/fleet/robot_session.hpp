@@ -60,6 +60,7 @@ struct QueueOutputs {
 class RobotSession {
 public:
     enum class Phase { idle, waiting, offered, served };
+    static const char* phase_name(Phase phase);
 
     // `request_prefix` makes request ids unique across restarts of the robot.
     RobotSession(std::string robot_id, std::string request_prefix);
@@ -71,12 +72,12 @@ public:
     // Gives up the session being served (its operator is alive but silent):
     // asks again at the front; the dispatcher revokes the old assignment.
     // False when no session is being served.
-    bool give_up();
+    bool give_up(std::int64_t now);
 
     void on_assignment(const msg::Assignment& assignment, std::int64_t now);
-    void on_operator_status(const msg::OperatorStatus& status);
+    void on_operator_status(const msg::OperatorStatus& status, std::int64_t now);
     // An operator's event: the ones naming this robot's session matter.
-    void on_operator_event(const msg::EpisodeEvent& event);
+    void on_operator_event(const msg::EpisodeEvent& event, std::int64_t now);
 
     Phase phase() const { return phase_; }
     // The session being served.
@@ -93,8 +94,10 @@ public:
 private:
     void ack(const msg::Assignment& assignment, bool accepted, std::int64_t now);
     void start(const msg::Assignment& assignment);
-    void end(const std::string& assignment_id, const std::optional<msg::SessionOutcome>& outcome, std::string why);
-    void ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why);
+    void end(const std::string& assignment_id, const std::optional<msg::SessionOutcome>& outcome, std::string why,
+             std::int64_t now);
+    void ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why,
+                      std::int64_t now);
     std::string next_request_id();
     // The assignment id this robot holds (served or accepted), empty when none.
     std::string held_id() const;

@@ -36,14 +36,14 @@ public:
 
     // Starts the link (`start_link()` returns Result<unique_ptr<Link>>) under
     // the lock: samples that arrive while it starts (durable history) wait for
-    // it. On failure nothing posted meanwhile runs.
+    // it. On failure nothing they posted changes the session.
     template <class Start>
     Result<void> attach(Start&& start_link) {
         std::unique_lock lock(mutex_);
         auto started = start_link();
         if (!started) {
             lock.unlock();
-            thread_.stop();
+            thread_.stop();  // the tasks it runs find no link
             return started.error();
         }
         link_ = std::move(started).value();
@@ -54,22 +54,18 @@ public:
     template <class F>
     auto apply(F&& change) {
         std::unique_lock lock(mutex_);
-        auto result = change(session_);
-        if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
-            spdlog::error("{}: {}", who_, written.error().message);
-        }
-        const auto events = session_.take_events();
-        lock.unlock();
-        for (const auto& e : events) {
-            report_(e);
-        }
-        return result;
+        return apply_locked(lock, change);
     }
 
-    // `change` on the driver's thread, for what a DDS thread received.
+    // `change` on the driver's thread, for what the link received (nothing
+    // once the link is gone).
     void post(std::function<void(Session&)> change) {
         thread_.post([this, change = std::move(change)] {
-            apply([&](Session& s) {
+            std::unique_lock lock(mutex_);
+            if (!link_) {
+                return;
+            }
+            apply_locked(lock, [&](Session& s) {
                 change(s);
                 return 0;
             });
@@ -96,6 +92,20 @@ public:
     }
 
 private:
+    template <class F>
+    auto apply_locked(std::unique_lock<std::mutex>& lock, F&& change) {
+        auto result = change(session_);
+        if (auto written = link_ ? link_->write(session_.take_outputs()) : success(); !written) {
+            spdlog::error("{}: {}", who_, written.error().message);
+        }
+        const auto events = session_.take_events();
+        lock.unlock();
+        for (const auto& e : events) {
+            report_(e);
+        }
+        return result;
+    }
+
     mutable std::mutex mutex_;
     Session session_;
     std::unique_ptr<Link> link_;

@@ -31,9 +31,9 @@ namespace armada::float_core {
 struct Reading {
     int step = 0;  // the last step of the evaluated prefix
     double index = 0.0;
-    int best_expert = -1;  // the matched demonstration, -1 when not applicable
-    bool converged = true;
-    bool out_of_time = false;
+    int best_expert = -1;      // the matched demonstration, -1 when not applicable
+    bool converged = true;     // every solve reached its tolerance
+    bool out_of_time = false;  // the time budget cut a solve short
     double seconds = 0.0;
     // FLOAT's solver: Sinkhorn iterations over all experts, the worst
     // marginal error, experts pruned by their bound (zero for the others).
@@ -77,6 +77,9 @@ public:
     virtual Result<void> append(const StepInput& input) = 0;
     // The index of the steps appended so far (at least one).
     virtual Result<Reading> evaluate() = 0;
+    // The same evaluation carried on to convergence without the time budget,
+    // for a reading that was cut short (warm: it resumes where that one stopped).
+    virtual Result<Reading> finish() { return evaluate(); }
     virtual int steps() const = 0;
 };
 

@@ -1,11 +1,10 @@
 #pragma once
 
 // One rollout's failure detection with one detector: its score, the alert
-// tracker on it, and the rebuilds that a rewind or a skipped evaluation needs.
+// tracker on it, and the rebuild that a rewind needs.
 // The FLOAT service, `armada float eval`, `armada sim evaluate`/`calibrate`
 // and `armada float bench`'s offline baseline run this.
 
-#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -61,7 +60,10 @@ public:
 
     // The next step; a human-driven step raises the floor. Fails, changing nothing, on bad input.
     Result<void> append(const StepInput& input, bool human = false);
-    // The index of the steps so far; `may_alert` false records it without alerting.
+    // The index of the steps so far; `may_alert` false records it without
+    // alerting. A reading the time budget cut short never alerts: when it
+    // crosses the threshold it is finished first (Detector::finish), and the
+    // finished value decides.
     Result<Decision> evaluate(bool may_alert = true);
     // append(), then evaluate() when the step is on the stride.
     Result<std::optional<Decision>> step(const StepInput& input);
@@ -71,13 +73,6 @@ public:
     // re-arms, and rewinds reach back no further than the prefix's last human
     // step or `floor`.
     void rewind(const RolloutPrefix& prefix, int floor);
-    // Evaluates `prefix` afresh, on the stride and at its last step, exactly
-    // as an uninterrupted run would have (after skipped evaluations), and
-    // continues from that state. `may_alert(step)` applies on top of the
-    // prefix's human flags; `floor` as in rewind(). Each decision goes to
-    // `on_decision`; on an evaluation error the run is left as it was.
-    Result<void> replay(const RolloutPrefix& prefix, int floor, const std::function<bool(int)>& may_alert,
-                        const std::function<void(const Decision&)>& on_decision);
 
     const AlertTracker& tracker() const { return tracker_; }
     const std::optional<Alert>& alert() const { return tracker_.alert(); }

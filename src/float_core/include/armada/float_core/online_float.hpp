@@ -32,11 +32,14 @@ enum class Precision {
     reference,  // float64, every evaluation cold-started exactly as POT's ot.sinkhorn
 };
 
+enum class Budget { configured, unlimited };
+
 struct FloatOptions {
     SinkhornOptions sinkhorn;  // the reference path uses these exactly as POT
-    // The fast path stops on the L1 norm of the column-marginal error: every
-    // Sinkhorn iterate is the exact entropic plan of its own marginals, so this
-    // bounds how far lambda is from the converged value (tested: within 1e-4).
+    // The fast path stops on the L1 norm of the column-marginal error. Not a
+    // proven bound on lambda's error (over-relaxation leaves the rows inexact
+    // too): measured within 1e-4 of the converged value, and the alert step
+    // equal to the converged solve's, in the tests (docs/float.md).
     double fast_tolerance = 5e-5;
     double over_relaxation = 1.5;  // fast path; dropped to 1 when it stops helping
     ExpertSelection selection = ExpertSelection::minimum;
@@ -71,8 +74,10 @@ public:
     // Fails, changing nothing, on a wrong dimension, a non-finite or zero
     // vector, or a rollout longer than the library's L.
     Result<void> append(std::span<const float> embedding);
-    // Evaluates lambda(t0) for the steps appended so far (t0 >= 1).
-    Result<Evaluation> evaluate();
+    // Evaluates lambda(t0) for the steps appended so far (t0 >= 1), within
+    // the options' budget or, `unlimited`, to convergence (a second call
+    // after a cut-short one resumes from its scalings).
+    Result<Evaluation> evaluate(Budget budget = Budget::configured);
     // append(), then evaluate() when the step count is a multiple of the stride.
     Result<std::optional<Evaluation>> step(std::span<const float> embedding);
 

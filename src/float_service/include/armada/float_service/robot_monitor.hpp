@@ -110,10 +110,6 @@ private:
     bool start_episode(const msg::PolicyEmbedding& sample, MonitorOutputs& out);
     void adopt_orphan_events(Episode& episode);
     void evaluate(std::size_t detector, bool may_alert, MonitorOutputs& out);
-    // Re-evaluates every step of the prefix afresh, in order (after skips),
-    // for the first crossing; on failure, publishes `crossing` as it was.
-    void replay(std::size_t detector, const float_core::Decision& crossing, bool last_step_published,
-                MonitorOutputs& out);
     void publish(std::size_t detector, const float_core::Decision& decision, MonitorOutputs& out);
     void emit_index(std::size_t detector, const float_core::Decision& decision, MonitorOutputs& out);
     void raise_alert(std::size_t detector, const float_core::Alert& alert, MonitorOutputs& out);

@@ -75,7 +75,7 @@ std::vector<SceneState> replay(const EpisodeRecord& record);
 // The failure options as episode files, study summaries and robot
 // configurations (sim.failures) write them; read back with every key required.
 nlohmann::json failure_json(const FailureOptions& failures);
-FailureOptions failure_options(const nlohmann::json& json);  // throws nlohmann::json::exception
+FailureOptions failure_options(const nlohmann::json& json);  // throws nlohmann::json::exception, or std::invalid_argument on an unknown mode
 
 Result<void> write_episode(const EpisodeRecord& record, const std::string& json_path);
 Result<EpisodeRecord> read_episode(const std::string& json_path);
