@@ -3,7 +3,8 @@
 // median and p99 over the episode, and the episode total. In the same run:
 // the machine's memory bandwidth, giving the traffic bound for the Sinkhorn
 // iterations actually run, and (with --pot) POT's ot.sinkhorn on identical
-// inputs through bench/pot_reference.py.
+// inputs through bench/pot_reference.py, once on netlib's reference BLAS and
+// once on OpenBLAS.
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
@@ -17,6 +18,9 @@
 #include <iostream>
 #include <numeric>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "armada/float_core/online_float.hpp"
 
@@ -100,6 +104,15 @@ double quantile(std::vector<double> values, double q) {
     return values[std::min(values.size() - 1, static_cast<std::size_t>(q * static_cast<double>(values.size())))];
 }
 
+// Debian's BLAS implementations for libblas.so.3, by the folders holding
+// each (its LAPACK too, or OpenBLAS's LAPACK would pull OpenBLAS back in).
+std::vector<std::pair<std::string, std::string>> blas_choices() {
+    const std::string lib = "/usr/lib/x86_64-linux-gnu";
+    const std::string openblas =
+        std::filesystem::exists(lib + "/openblas-pthread/libblas.so.3") ? "/openblas-pthread" : "/openblas-openmp";
+    return {{"reference", lib + "/blas:" + lib + "/lapack"}, {"openblas", lib + openblas}};
+}
+
 nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double bandwidth, const std::string& pot_script,
                         const std::string& work_dir) {
     const Inputs inputs = make_inputs(c, 20261213);
@@ -174,26 +187,43 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
         }
         (void)fc::write_npy(dir + "/rollout.npy", inputs.rollout);
         const std::string form = selection == fc::ExpertSelection::minimum ? "partial" : "balanced";
-        const std::string command =
-            fmt::format("OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /usr/bin/python3 {} {} {} {} {} {}", pot_script, dir,
-                        c.epsilon, form, c.length / 4, c.length / 2);
-        std::string output;
-        if (FILE* pipe = popen((command + " " + std::to_string(c.length)).c_str(), "r")) {
-            char buffer[4096];
-            while (fgets(buffer, sizeof(buffer), pipe) != nullptr) {
-                output += buffer;
+        // POT on each BLAS Debian ships, chosen for its process alone by the
+        // library path (the system's alternative is left as it is): netlib's
+        // reference BLAS and OpenBLAS. The speedup is against the faster.
+        for (const auto& [blas, libraries] : blas_choices()) {
+            const std::string blas_folder = libraries.substr(0, libraries.find(':'));
+            if (!std::filesystem::exists(blas_folder + "/libblas.so.3")) {
+                out["pot"][blas] = {{"missing", blas_folder + "/libblas.so.3"}};
+                continue;
             }
-            pclose(pipe);
-        }
-        const auto pot = nlohmann::json::parse(output, nullptr, false);
-        if (!pot.is_discarded()) {
+            const std::string command = fmt::format(
+                "LD_LIBRARY_PATH={} OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /usr/bin/python3 {} {} {} {} {} {} {}",
+                libraries, pot_script, dir, c.epsilon, form, c.length / 4, c.length / 2, c.length);
+            std::string output;
+            if (FILE* pipe = popen(command.c_str(), "r")) {
+                char buffer[4096];
+                while (fgets(buffer, sizeof(buffer), pipe) != nullptr) {
+                    output += buffer;
+                }
+                pclose(pipe);
+            }
+            const auto pot = nlohmann::json::parse(output, nullptr, false);
+            if (pot.is_discarded()) {
+                out["pot"][blas] = {{"failed", command}};
+                continue;
+            }
+            out["pot"][blas] = pot;
             for (std::size_t i = 0; i < out["at"].size(); ++i) {
+                auto& a = out["at"][i];
                 const double pot_ms = pot["update_ms"][i].get<double>();
-                out["at"][i]["pot_ms"] = pot_ms;
-                out["at"][i]["pot_index"] = pot["index"][i];
-                out["at"][i]["speedup"] = pot_ms / out["at"][i]["ms"].get<double>();
-                out["at"][i]["index_difference"] =
-                    std::abs(pot["index"][i].get<double>() - out["at"][i]["index"].get<double>());
+                a["pot_ms_" + blas] = pot_ms;
+                if (!a.contains("pot_ms") || pot_ms < a["pot_ms"].get<double>()) {
+                    a["pot_ms"] = pot_ms;
+                    a["pot_blas"] = blas;
+                    a["speedup"] = pot_ms / a["ms"].get<double>();
+                }
+                a["pot_index"] = pot["index"][i];
+                a["index_difference"] = std::abs(pot["index"][i].get<double>() - a["index"].get<double>());
             }
         }
     }
@@ -245,10 +275,16 @@ int main(int argc, char** argv) {
                                 "    t0={:<5} {:8.3f} ms  iters {:6}  solved {:4}  bound {:8.3f} ms",
                                 a["t0"].get<int>(), a["ms"].get<double>(), a["iterations"].get<int>(),
                                 a["experts_solved"].get<int>(), a["traffic_bound_ms"].get<double>());
+                            for (const char* blas : {"reference", "openblas"}) {
+                                const std::string key = std::string("pot_ms_") + blas;
+                                if (a.contains(key)) {
+                                    std::cout
+                                        << fmt::format("  POT/{} {:9.1f} ms ({:6.1f}x)", blas, a[key].get<double>(),
+                                                       a[key].get<double>() / a["ms"].get<double>());
+                                }
+                            }
                             if (a.contains("pot_ms")) {
-                                std::cout << fmt::format("  POT {:9.1f} ms  speedup {:7.1f}x  |dlambda| {:.2e}",
-                                                         a["pot_ms"].get<double>(), a["speedup"].get<double>(),
-                                                         a["index_difference"].get<double>());
+                                std::cout << fmt::format("  |dlambda| {:.2e}", a["index_difference"].get<double>());
                             }
                             std::cout << '\n';
                         }

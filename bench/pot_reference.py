@@ -63,7 +63,14 @@ def main():
             index.append(float(np.sum(plan[:, :t0] * cost[:, :t0])))
         else:
             index.append(min(partial))
-    print(json.dumps(dict(update_ms=update_ms, index=index)))
+    print(json.dumps(dict(update_ms=update_ms, index=index, blas=loaded_blas())))
+
+
+def loaded_blas():
+    """The BLAS library numpy actually mapped (the bench selects it per run)."""
+    with open("/proc/self/maps") as maps:
+        paths = {line.split()[-1] for line in maps if "blas" in line and line.split()[-1].startswith("/")}
+    return sorted(paths)
 
 
 if __name__ == "__main__":

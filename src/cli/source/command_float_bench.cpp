@@ -9,6 +9,7 @@
 // the same evaluations offline, compute only.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
@@ -25,6 +26,7 @@
 #include <optional>
 #include <random>
 #include <thread>
+#include <vector>
 
 #include "armada/common/clock.hpp"
 #include "armada/common/process.hpp"
@@ -51,9 +53,10 @@ struct BenchArgs {
     int workers = 2;
     int domain_id = 42;
     std::string profile = "loopback";
-    bool stagger = false;   // robot r starts at step r L / K; episodes back to back for 2 L steps
-    double alert_at = 0.0;  // calibrate so episodes cross at this fraction of L; 0: uncalibrated
-    int service_cpus = 0;   // pin the service to CPUs 0..n-1 (and the feeder off them); 0: no pinning
+    bool stagger = false;    // robot r starts at step r L / K; episodes back to back for 2 L steps
+    double alert_at = 0.0;   // calibrate so episodes cross at this fraction of L; 0: uncalibrated
+    int service_cpus = 0;    // pin the service to CPUs 0..n-1 (and the feeder off them); 0: no pinning
+    std::vector<int> sweep;  // run once per fleet size; report the largest that keeps up
     bool json = false;
 };
 
@@ -89,7 +92,8 @@ struct Latencies {
     double percentile(double q) const { return ms.empty() ? 0.0 : fc::percentile(ms, q); }
 };
 
-int run_bench(const BenchArgs& args) {
+// One run at args.robots: fills `out`, returns the exit code.
+int measure(const BenchArgs& args, nlohmann::json& out) {
     const auto dir = std::filesystem::temp_directory_path() / fmt::format("armada-float-bench-{}", getpid());
     std::filesystem::create_directories(dir / "experts");
     std::mt19937 rng(7);
@@ -188,6 +192,10 @@ int run_bench(const BenchArgs& args) {
     std::map<std::string, unsigned> last_sent;    // "robot/episode" -> the newest step sent
     std::uint64_t skipped = 0;
     std::uint64_t cut_short = 0;
+    // One step of another robot first: the library loads on first use, and
+    // the samples queued meanwhile would count as skips of a cold start.
+    const std::string warmup_robot = "bench_warmup";
+    bool warmed_up = false;
     int alerts_on_expected_step = 0;
     const auto episode_key = [](const std::string& robot, std::uint32_t episode) {
         return fmt::format("{}/{}", robot, episode);
@@ -200,6 +208,11 @@ int run_bench(const BenchArgs& args) {
         const double ms =
             static_cast<double>(now_ns() - index.stamp_ns()) / 1e6 + static_cast<double>(index.latency_us()) / 1e3;
         std::lock_guard lock(mutex);
+        if (index.robot_id() == warmup_robot) {
+            warmed_up = true;
+            changed.notify_all();
+            return;
+        }
         end_to_end.ms.push_back(ms);
         auto& last = last_step[episode_key(index.robot_id().to_string(), index.episode().episode())];
         last = std::max(last, index.step());
@@ -236,6 +249,27 @@ int run_bench(const BenchArgs& args) {
         return exit_runtime_failure;
     }
 
+    {
+        msg::PolicyEmbedding sample;
+        sample.robot_id(warmup_robot);
+        msg::EpisodeRef ref;
+        ref.task("bench");
+        ref.policy_version("v1");
+        ref.episode(1);
+        sample.episode(ref);
+        sample.step(1);
+        sample.stamp_ns(now_ns());
+        const auto row = fc::embedding_row(rollout, 0);
+        sample.embedding(std::vector<float>(row.begin(), row.end()));
+        (void)embeddings->write(sample);
+        std::unique_lock lock(mutex);
+        if (!changed.wait_for(lock, std::chrono::seconds(30), [&] { return warmed_up; })) {
+            lock.unlock();
+            spdlog::error("the FLOAT service did not evaluate a first step within 30 s");
+            cleanup();
+            return exit_runtime_failure;
+        }
+    }
     Shutdown::install();
     const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(1.0 / args.rate_hz));
@@ -302,7 +336,7 @@ int run_bench(const BenchArgs& args) {
     }
     // The bar: every index within one control period at p99, none skipped.
     const bool keeps_up = complete && skipped == 0 && end_to_end.percentile(99) <= budget_ms;
-    nlohmann::json out{
+    out = {
         {"robots", args.robots},
         {"rate_hz", args.rate_hz},
         {"staggered", args.stagger},
@@ -335,33 +369,76 @@ int run_bench(const BenchArgs& args) {
                            {"p99", alert_latency.percentile(99)},
                            {"max", alert_latency.percentile(100)}}}};
     }
-    if (args.json) {
-        std::cout << out.dump(2) << '\n';
-    } else {
+    return complete ? exit_success : exit_runtime_failure;
+}
+
+void print_run(const nlohmann::json& r) {
+    const auto ms = [&](const char* what, const char* q) { return r[what][q].get<double>(); };
+    const int cpus = r["service_cpus"].get<int>();
+    std::cout << fmt::format(
+        "{} robots at {} Hz (budget {:.1f} ms/step){}, N={} L={} d={}, {} workers{}, profile {}\n"
+        "offline compute per step:  p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms\n"
+        "service end to end:        p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms  ({:.1f}x offline p50)\n"
+        "indices received {} of {} steps offered; at most {} skipped in an episode{}\n"
+        "{}; {} indices cut short by the time budget\n",
+        r["robots"].get<int>(), r["rate_hz"].get<double>(), 1e3 / r["rate_hz"].get<double>(),
+        r["staggered"].get<bool>() ? ", staggered" : "", r["experts"].get<int>(), r["length"].get<int>(),
+        r["dimension"].get<int>(), r["workers"].get<int>(), cpus > 0 ? fmt::format(" on {} CPU(s)", cpus) : "",
+        r["profile"].get<std::string>(), ms("offline_compute_ms", "p50"), ms("offline_compute_ms", "p99"),
+        ms("offline_compute_ms", "max"), ms("end_to_end_ms", "p50"), ms("end_to_end_ms", "p99"),
+        ms("end_to_end_ms", "max"), r["p50_ratio_to_offline"].get<double>(), r["indices_received"].get<std::size_t>(),
+        r["steps_offered"].get<std::size_t>(), r["max_skipped_in_an_episode"].get<std::uint64_t>(),
+        r["complete"].get<bool>() ? "" : " (INCOMPLETE: not every final step came back)",
+        r["keeps_up"].get<bool>() ? "keeps up (p99 within one control period, nothing skipped)"
+                                  : "does NOT keep up (p99 over one control period, or skips)",
+        r["indices_cut_short"].get<std::uint64_t>());
+    if (r.contains("alerts")) {
+        const auto& a = r["alerts"];
         std::cout << fmt::format(
-            "{} robots at {} Hz (budget {:.1f} ms/step){}, N={} L={} d={}, {} workers{}, profile {}\n"
-            "offline compute per step:  p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms\n"
-            "service end to end:        p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms  ({:.1f}x offline p50)\n"
-            "indices received {} of {} steps offered; at most {} skipped in an episode{}\n",
-            args.robots, args.rate_hz, budget_ms, args.stagger ? ", staggered" : "", args.experts, args.length,
-            args.dimension, args.workers,
-            args.service_cpus > 0 ? fmt::format(" on {} CPU(s)", args.service_cpus) : std::string(), args.profile,
-            compute.percentile(50), compute.percentile(99), compute.percentile(100), end_to_end.percentile(50),
-            end_to_end.percentile(99), end_to_end.percentile(100), out["p50_ratio_to_offline"].get<double>(),
-            end_to_end.ms.size(), offered, skipped, complete ? "" : " (INCOMPLETE: not every final step came back)");
-        std::cout << fmt::format("{}; {} indices cut short by the time budget\n",
-                                 keeps_up ? "keeps up (p99 within one control period, nothing skipped)"
-                                          : "does NOT keep up (p99 over one control period, or skips)",
-                                 cut_short);
-        if (threshold) {
-            std::cout << fmt::format(
-                "alerts: {} of {} episodes that reached step {} ({} on that step); latency p50 {:.2f} ms  p99 {:.2f} "
-                "ms  max {:.2f} ms\n",
-                alert_latency.ms.size(), crossing_episodes, expected_alert_step, alerts_on_expected_step,
-                alert_latency.percentile(50), alert_latency.percentile(99), alert_latency.percentile(100));
+            "alerts: {} of {} episodes that reached step {} ({} on that step); latency p50 {:.2f} ms  p99 {:.2f} ms  "
+            "max {:.2f} ms\n",
+            a["received"].get<std::size_t>(), a["episodes_reaching_it"].get<std::size_t>(),
+            a["expected_step"].get<int>(), a["on_expected_step"].get<int>(), a["latency_ms"]["p50"].get<double>(),
+            a["latency_ms"]["p99"].get<double>(), a["latency_ms"]["max"].get<double>());
+    }
+}
+
+// One run, or (--sweep) one per fleet size with the largest that keeps up.
+int run_bench(const BenchArgs& args) {
+    std::vector<int> sizes = args.sweep.empty() ? std::vector<int>{args.robots} : args.sweep;
+    nlohmann::json runs = nlohmann::json::array();
+    int largest_keeping_up = 0;
+    for (int robots : sizes) {
+        BenchArgs one = args;
+        one.robots = robots;
+        nlohmann::json out;
+        const int code = measure(one, out);
+        if (code != exit_success && out.empty()) {
+            return code;
+        }
+        if (!args.json) {
+            print_run(out);
+        }
+        if (out["keeps_up"].get<bool>()) {
+            largest_keeping_up = std::max(largest_keeping_up, robots);
+        }
+        runs.push_back(std::move(out));
+        if (Shutdown::requested()) {
+            break;
         }
     }
-    return complete ? exit_success : exit_runtime_failure;
+    if (args.sweep.empty()) {
+        if (args.json) std::cout << runs[0].dump(2) << '\n';
+        return runs[0]["complete"].get<bool>() ? exit_success : exit_runtime_failure;
+    }
+    const std::string per = args.service_cpus > 0 ? fmt::format("on {} CPU(s)", args.service_cpus) : "on this host";
+    if (args.json) {
+        std::cout << nlohmann::json{{"runs", runs}, {"largest_fleet_keeping_up", largest_keeping_up}}.dump(2) << '\n';
+    } else {
+        std::cout << fmt::format("largest fleet the service kept up with {} at {} Hz: {} robots (of {})\n", per,
+                                 args.rate_hz, largest_keeping_up, fmt::join(sizes, ", "));
+    }
+    return exit_success;
 }
 
 }  // namespace
@@ -404,6 +481,12 @@ void add_float_bench(CLI::App& parent, Run& run) {
                      "Pin the service to this many CPUs (robots per core), the feeder to the others; 0: no pinning")
         ->check(CLI::Range(0, 1024))
         ->capture_default_str();
+    bench
+        ->add_option("--sweep", args->sweep,
+                     "Run once per fleet size (e.g. --sweep 2,4,6,8) and report the largest that keeps up: p99 "
+                     "within one control period, nothing skipped")
+        ->delimiter(',')
+        ->check(CLI::Range(1, 128));
     bench->add_flag("--json", args->json, "Print the result as JSON");
     bench->callback([&run, args] { run = [args] { return run_bench(*args); }; });
 }
