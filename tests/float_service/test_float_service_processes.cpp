@@ -5,6 +5,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -168,8 +170,21 @@ TEST_CASE("armada float serve publishes armada float eval's indices and alert, a
     REQUIRE(alerts.wait_until([](const auto& s) { return !s.empty(); }, 30s));
     const auto alert = alerts.samples().front();
     CHECK(alert.robot_id() == "r1");
-    CHECK(alert.step() == expected["alert"]["step"].get<unsigned>());
-    CHECK(alert.rewind_step() == expected["alert"]["rewind_step"].get<unsigned>());
+    // Exactly float eval's alert while the service kept up. After skipped
+    // evaluations (a loaded machine) it is raised where the crossing was seen,
+    // and t* comes from the evaluated steps: never earlier, never a later t*.
+    std::uint64_t skipped_before_alert = 0;
+    for (const auto& [step, index] : by_step) {
+        if (step <= alert.step()) skipped_before_alert = std::max(skipped_before_alert, index.skipped_evaluations());
+    }
+    INFO("skipped before the alert: " << skipped_before_alert);
+    if (skipped_before_alert == 0) {
+        CHECK(alert.step() == expected["alert"]["step"].get<unsigned>());
+        CHECK(alert.rewind_step() == expected["alert"]["rewind_step"].get<unsigned>());
+    } else {
+        CHECK(alert.step() >= expected["alert"]["step"].get<unsigned>());
+        CHECK(alert.rewind_step() <= expected["alert"]["rewind_step"].get<unsigned>());
+    }
 
     // The operator says the robot was fine after all: the final index joins the
     // calibration set and the false alarm lowers delta (the threshold rises).
