@@ -90,6 +90,9 @@ fc::EmbeddingMatrix noisy_walk(const fc::EmbeddingMatrix& base, std::mt19937& rn
 struct Latencies {
     std::vector<double> ms;
     double percentile(double q) const { return ms.empty() ? 0.0 : fc::percentile(ms, q); }
+    nlohmann::json summary() const {
+        return {{"p50", percentile(50)}, {"p99", percentile(99)}, {"max", percentile(100)}};
+    }
 };
 
 // One run at args.robots: fills `out`, returns the exit code.
@@ -195,6 +198,21 @@ int measure(const BenchArgs& args, nlohmann::json& out) {
     // One step of another robot first: the library loads on first use, and
     // the samples queued meanwhile would count as skips of a cold start.
     const std::string warmup_robot = "bench_warmup";
+    // Step `number` (from 1) of the rollout, as robot `robot` publishes it.
+    const auto sample_of = [&](const std::string& robot, std::uint32_t episode, int number, std::int64_t stamp) {
+        msg::PolicyEmbedding sample;
+        sample.robot_id(robot);
+        msg::EpisodeRef ref;
+        ref.task("bench");
+        ref.policy_version("v1");
+        ref.episode(episode);
+        sample.episode(ref);
+        sample.step(static_cast<std::uint32_t>(number));
+        sample.stamp_ns(stamp);
+        const auto row = fc::embedding_row(rollout, number - 1);
+        sample.embedding(std::vector<float>(row.begin(), row.end()));
+        return sample;
+    };
     bool warmed_up = false;
     int alerts_on_expected_step = 0;
     const auto episode_key = [](const std::string& robot, std::uint32_t episode) {
@@ -250,18 +268,7 @@ int measure(const BenchArgs& args, nlohmann::json& out) {
     }
 
     {
-        msg::PolicyEmbedding sample;
-        sample.robot_id(warmup_robot);
-        msg::EpisodeRef ref;
-        ref.task("bench");
-        ref.policy_version("v1");
-        ref.episode(1);
-        sample.episode(ref);
-        sample.step(1);
-        sample.stamp_ns(now_ns());
-        const auto row = fc::embedding_row(rollout, 0);
-        sample.embedding(std::vector<float>(row.begin(), row.end()));
-        (void)embeddings->write(sample);
+        (void)embeddings->write(sample_of(warmup_robot, 1, 1, now_ns()));
         std::unique_lock lock(mutex);
         if (!changed.wait_for(lock, std::chrono::seconds(30), [&] { return warmed_up; })) {
             lock.unlock();
@@ -291,19 +298,9 @@ int measure(const BenchArgs& args, nlohmann::json& out) {
                 if (since < 0) continue;
                 const auto episode = static_cast<std::uint32_t>(since / args.length + 1);
                 const int t = since % args.length;
-                msg::PolicyEmbedding sample;
                 const std::string robot = fmt::format("bench_{}", r);
-                sample.robot_id(robot);
-                msg::EpisodeRef ref;
-                ref.task("bench");
-                ref.policy_version("v1");
-                ref.episode(episode);
-                sample.episode(ref);
-                sample.step(static_cast<std::uint32_t>(t + 1));
                 const std::int64_t stamp = now_ns();
-                sample.stamp_ns(stamp);
-                const auto row = fc::embedding_row(rollout, t);
-                sample.embedding(std::vector<float>(row.begin(), row.end()));
+                const msg::PolicyEmbedding sample = sample_of(robot, episode, t + 1, stamp);
                 {
                     std::lock_guard lock(mutex);
                     sent_ns[fmt::format("{}/{}", episode_key(robot, episode), t + 1)] = stamp;
@@ -336,38 +333,32 @@ int measure(const BenchArgs& args, nlohmann::json& out) {
     }
     // The bar: every index within one control period at p99, none skipped.
     const bool keeps_up = complete && skipped == 0 && end_to_end.percentile(99) <= budget_ms;
-    out = {
-        {"robots", args.robots},
-        {"rate_hz", args.rate_hz},
-        {"staggered", args.stagger},
-        {"service_cpus", args.service_cpus},
-        {"experts", args.experts},
-        {"length", args.length},
-        {"dimension", args.dimension},
-        {"workers", args.workers},
-        {"profile", args.profile},
-        {"complete", complete},
-        {"offline_compute_ms",
-         {{"p50", compute.percentile(50)}, {"p99", compute.percentile(99)}, {"max", compute.percentile(100)}}},
-        {"end_to_end_ms",
-         {{"p50", end_to_end.percentile(50)}, {"p99", end_to_end.percentile(99)}, {"max", end_to_end.percentile(100)}}},
-        {"indices_received", end_to_end.ms.size()},
-        {"steps_offered", offered},
-        {"max_skipped_in_an_episode", skipped},
-        {"indices_cut_short", cut_short},
-        {"keeps_up", keeps_up},
-        {"p50_ratio_to_offline",
-         compute.percentile(50) > 0 ? end_to_end.percentile(50) / compute.percentile(50) : 0.0}};
+    out = {{"robots", args.robots},
+           {"rate_hz", args.rate_hz},
+           {"staggered", args.stagger},
+           {"service_cpus", args.service_cpus},
+           {"experts", args.experts},
+           {"length", args.length},
+           {"dimension", args.dimension},
+           {"workers", args.workers},
+           {"profile", args.profile},
+           {"complete", complete},
+           {"offline_compute_ms", compute.summary()},
+           {"end_to_end_ms", end_to_end.summary()},
+           {"indices_received", end_to_end.ms.size()},
+           {"steps_offered", offered},
+           {"max_skipped_in_an_episode", skipped},
+           {"indices_cut_short", cut_short},
+           {"keeps_up", keeps_up},
+           {"p50_ratio_to_offline",
+            compute.percentile(50) > 0 ? end_to_end.percentile(50) / compute.percentile(50) : 0.0}};
     if (threshold) {
         out["alerts"] = {{"threshold", *threshold},
                          {"expected_step", expected_alert_step},
                          {"episodes_reaching_it", crossing_episodes},
                          {"received", alert_latency.ms.size()},
                          {"on_expected_step", alerts_on_expected_step},
-                         {"latency_ms",
-                          {{"p50", alert_latency.percentile(50)},
-                           {"p99", alert_latency.percentile(99)},
-                           {"max", alert_latency.percentile(100)}}}};
+                         {"latency_ms", alert_latency.summary()}};
     }
     return complete ? exit_success : exit_runtime_failure;
 }

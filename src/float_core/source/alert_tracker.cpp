@@ -10,7 +10,7 @@ std::optional<Alert> AlertTracker::observe(int step, double index, bool may_aler
     } else {
         history_.push_back({step, index});
     }
-    if (alert_ || !may_alert || !threshold_ || !(index > *threshold_)) {  // a NaN never alerts
+    if (!would_alert(index, may_alert)) {
         return std::nullopt;
     }
     alert_ = Alert{step, index, *threshold_, rewind_step(history_, step, index, rewind_ratio_, human_floor_)};

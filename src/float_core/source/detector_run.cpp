@@ -51,8 +51,7 @@ Result<Decision> DetectorRun::evaluate(bool may_alert) {
     if (!reading) {
         return reading.error();
     }
-    const auto& threshold = tracker_.threshold();
-    if (reading->out_of_time && may_alert && threshold && reading->index > *threshold && !tracker_.alert()) {
+    if (reading->out_of_time && tracker_.would_alert(reading->index, may_alert)) {
         // A solve the budget cut short may sit above its converged value: it
         // never alerts by itself. Finishing it resumes where it stopped.
         auto finished = detector_->finish();

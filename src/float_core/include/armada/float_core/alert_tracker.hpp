@@ -34,6 +34,10 @@ public:
     // the first step above the threshold; `may_alert` false (a human drove
     // this step) records the index without alerting.
     std::optional<Alert> observe(int step, double index, bool may_alert = true);
+    // Whether observing `index` now would raise the alert (the rule observe() applies).
+    bool would_alert(double index, bool may_alert = true) const {
+        return !alert_ && may_alert && threshold_ && index > *threshold_;  // a NaN never alerts
+    }
     // Forgets every evaluation after `steps` and re-arms the alert (a rewind);
     // `human_floor` is the floor from now on (it may lie past `steps`: an
     // alert an operator vetted is never rewound through).
