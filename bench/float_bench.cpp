@@ -34,6 +34,7 @@ struct Case {
     int length;
     int dim;
     double epsilon;
+    double tolerance;  // the fast path's stop rule
 };
 
 // Smooth demonstrations around one random walk; the rollout follows it and drifts.
@@ -113,6 +114,55 @@ std::vector<std::pair<std::string, std::string>> blas_choices() {
     return {{"reference", lib + "/blas:" + lib + "/lapack"}, {"openblas", lib + openblas}};
 }
 
+// The first step whose index is above the threshold (0: none).
+int first_crossing(const std::vector<double>& indices, double threshold) {
+    for (std::size_t t = 0; t < indices.size(); ++t) {
+        if (indices[t] > threshold) {
+            return static_cast<int>(t) + 1;
+        }
+    }
+    return 0;
+}
+
+// The stop rule's error against the same solver run to a tolerance 100 times
+// finer than the default (as fine as its float sums reliably reach): the largest
+// |lambda - lambda_converged| over the episode, and for 199 thresholds evenly
+// spread over the converged index's range, how many first crossings (alert
+// steps) differ.
+nlohmann::json stop_rule_error(const std::vector<double>& indices, const std::vector<double>& converged) {
+    double worst = 0.0;
+    for (std::size_t t = 0; t < indices.size(); ++t) {
+        worst = std::max(worst, std::abs(indices[t] - converged[t]));
+    }
+    const auto [low, high] = std::minmax_element(converged.begin(), converged.end());
+    constexpr int thresholds = 199;
+    int differing = 0;
+    for (int k = 1; k <= thresholds; ++k) {
+        const double threshold = *low + (*high - *low) * k / (thresholds + 1.0);
+        differing += first_crossing(indices, threshold) != first_crossing(converged, threshold) ? 1 : 0;
+    }
+    return {{"max_index_error", worst}, {"thresholds", thresholds}, {"alert_steps_differing", differing}};
+}
+
+std::vector<double> converged_indices(const std::shared_ptr<const fc::ExpertLibrary>& library,
+                                      const fc::EmbeddingMatrix& rollout, fc::FloatOptions options) {
+    options.fast_tolerance = 1e-6;
+    options.sinkhorn.max_iterations = 20000;
+    fc::OnlineFloat online(library, options);
+    std::vector<double> indices;
+    for (int t = 0; t < rollout.rows(); ++t) {
+        auto evaluation = online.step(fc::embedding_row(rollout, t));
+        if (!evaluation || !evaluation->has_value()) {
+            throw std::runtime_error(evaluation ? "no evaluation" : evaluation.error().message);
+        }
+        if (!(**evaluation).converged) {
+            throw std::runtime_error(fmt::format("the converged run did not converge at step {}", t + 1));
+        }
+        indices.push_back((**evaluation).index);
+    }
+    return indices;
+}
+
 nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double bandwidth, const std::string& pot_script,
                         const std::string& work_dir) {
     const Inputs inputs = make_inputs(c, 20261213);
@@ -128,6 +178,7 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
     fc::FloatOptions options;
     options.sinkhorn.epsilon = c.epsilon;
     options.selection = selection;
+    options.fast_tolerance = c.tolerance;
     fc::OnlineFloat online(shared, options);
 
     std::vector<double> step_ms;
@@ -155,6 +206,8 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
                        {"length", c.length},
                        {"dim", c.dim},
                        {"epsilon", c.epsilon},
+                       {"tolerance", c.tolerance},
+                       {"stop_rule", stop_rule_error(indices, converged_indices(shared, inputs.rollout, options))},
                        {"selection", selection == fc::ExpertSelection::minimum ? "min" : "balanced_argmin"},
                        {"median_ms", quantile(step_ms, 0.5)},
                        {"p99_ms", quantile(step_ms, 0.99)},
@@ -163,18 +216,21 @@ nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double ban
     nlohmann::json at = nlohmann::json::array();
     for (int t0 : {c.length / 4, c.length / 2, c.length}) {
         const auto k = static_cast<std::size_t>(t0 - 1);
-        // Bytes the iterations touched: each iteration reads every solved expert's
-        // float kernel once (rows x columns); a lower bound on the traffic.
-        double bytes = 0.0;
-        const double columns = t0 + 1;
-        const double rows = c.length;
-        bytes = static_cast<double>(iterations[k]) * rows * columns * sizeof(float);
+        // Two bounds from the machine's streaming bandwidth: the iterations'
+        // traffic (each reads every solved expert's 2-byte kernel once) and
+        // one pass over the data a step must read (every expert's kernel and
+        // cost, 2 bytes each), which is all a step would cost if no
+        // iteration had to go back to memory.
+        const double entries = static_cast<double>(c.length) * (t0 + 1);
+        const double iteration_bytes = static_cast<double>(iterations[k]) * entries * 2.0;
+        const double one_pass_bytes = static_cast<double>(solved[k]) * entries * 4.0;
         at.push_back({{"t0", t0},
                       {"ms", step_ms[k]},
                       {"iterations", iterations[k]},
                       {"experts_solved", solved[k]},
                       {"index", indices[k]},
-                      {"traffic_bound_ms", bytes / bandwidth * 1e3}});
+                      {"traffic_bound_ms", iteration_bytes / bandwidth * 1e3},
+                      {"one_pass_ms", one_pass_bytes / bandwidth * 1e3}});
     }
     out["at"] = at;
 
@@ -238,6 +294,7 @@ int main(int argc, char** argv) {
     std::vector<int> lengths{500};
     std::vector<int> dims{64};
     std::vector<double> epsilons{0.05};
+    std::vector<double> tolerances{fc::FloatOptions{}.fast_tolerance};
     std::string selection = "min";
     bool pot = false;
     bool json = false;
@@ -245,6 +302,7 @@ int main(int argc, char** argv) {
     app.add_option("--lengths", lengths, "L values")->expected(1, 10);
     app.add_option("--dims", dims, "d values")->expected(1, 10);
     app.add_option("--epsilons", epsilons, "epsilon values")->expected(1, 10);
+    app.add_option("--tolerances", tolerances, "Fast-path stop tolerances (L1 column-marginal error)")->expected(1, 10);
     app.add_option("--selection", selection, "min or balanced_argmin")
         ->check(CLI::IsMember({"min", "balanced_argmin"}));
     app.add_flag("--pot", pot, "Also time POT's ot.sinkhorn on identical inputs");
@@ -262,34 +320,42 @@ int main(int argc, char** argv) {
         for (int l : lengths) {
             for (int d : dims) {
                 for (double e : epsilons) {
-                    std::cerr << fmt::format("N={} L={} d={} eps={}...\n", n, l, d, e);
-                    auto r = run_case({n, l, d, e}, mode, bandwidth, pot_script, work_dir);
-                    if (!json) {
-                        std::cout << fmt::format(
-                            "N={:<4} L={:<5} d={:<4} eps={:<5} median {:8.3f} ms  p99 {:8.3f} ms  episode {:9.1f} ms  "
-                            "unconverged {}\n",
-                            n, l, d, e, r["median_ms"].get<double>(), r["p99_ms"].get<double>(),
-                            r["episode_ms"].get<double>(), r["unconverged_steps"].get<int>());
-                        for (const auto& a : r["at"]) {
+                    for (double tolerance : tolerances) {
+                        std::cerr << fmt::format("N={} L={} d={} eps={} tolerance={}...\n", n, l, d, e, tolerance);
+                        auto r = run_case({n, l, d, e, tolerance}, mode, bandwidth, pot_script, work_dir);
+                        if (!json) {
+                            const auto& stop = r["stop_rule"];
                             std::cout << fmt::format(
-                                "    t0={:<5} {:8.3f} ms  iters {:6}  solved {:4}  bound {:8.3f} ms",
-                                a["t0"].get<int>(), a["ms"].get<double>(), a["iterations"].get<int>(),
-                                a["experts_solved"].get<int>(), a["traffic_bound_ms"].get<double>());
-                            for (const char* blas : {"reference", "openblas"}) {
-                                const std::string key = std::string("pot_ms_") + blas;
-                                if (a.contains(key)) {
-                                    std::cout
-                                        << fmt::format("  POT/{} {:9.1f} ms ({:6.1f}x)", blas, a[key].get<double>(),
-                                                       a[key].get<double>() / a["ms"].get<double>());
+                                "N={:<4} L={:<5} d={:<4} eps={:<5} tol={:<7} median {:8.3f} ms  p99 {:8.3f} ms  "
+                                "episode {:9.1f} ms  unconverged {}  |dlambda| vs converged {:.1e}, alert steps "
+                                "differing {}/{}\n",
+                                n, l, d, e, tolerance, r["median_ms"].get<double>(), r["p99_ms"].get<double>(),
+                                r["episode_ms"].get<double>(), r["unconverged_steps"].get<int>(),
+                                stop["max_index_error"].get<double>(), stop["alert_steps_differing"].get<int>(),
+                                stop["thresholds"].get<int>());
+                            for (const auto& a : r["at"]) {
+                                std::cout << fmt::format(
+                                    "    t0={:<5} {:8.3f} ms  iters {:6}  solved {:4}  bound {:8.3f} ms  one pass "
+                                    "{:7.3f} ms",
+                                    a["t0"].get<int>(), a["ms"].get<double>(), a["iterations"].get<int>(),
+                                    a["experts_solved"].get<int>(), a["traffic_bound_ms"].get<double>(),
+                                    a["one_pass_ms"].get<double>());
+                                for (const char* blas : {"reference", "openblas"}) {
+                                    const std::string key = std::string("pot_ms_") + blas;
+                                    if (a.contains(key)) {
+                                        std::cout
+                                            << fmt::format("  POT/{} {:9.1f} ms ({:6.1f}x)", blas, a[key].get<double>(),
+                                                           a[key].get<double>() / a["ms"].get<double>());
+                                    }
                                 }
+                                if (a.contains("pot_ms")) {
+                                    std::cout << fmt::format("  |dlambda| {:.2e}", a["index_difference"].get<double>());
+                                }
+                                std::cout << '\n';
                             }
-                            if (a.contains("pot_ms")) {
-                                std::cout << fmt::format("  |dlambda| {:.2e}", a["index_difference"].get<double>());
-                            }
-                            std::cout << '\n';
                         }
+                        results.push_back(std::move(r));
                     }
-                    results.push_back(std::move(r));
                 }
             }
         }

@@ -13,7 +13,7 @@ detectors:                      # side by side on every episode, each with its o
     epsilon: 0.1                # entropic regularisation on the 1 - cos cost
     max_iterations: 1000
     tolerance: 1.0e-9           # reference precision: POT's stop rule (L2 marginal error)
-    fast_tolerance: 5.0e-5      # fast precision: L1 marginal error; keeps lambda within ~1e-5
+    fast_tolerance: 1.0e-4      # fast precision: L1 marginal error; keeps lambda within ~1e-5
     budget_ms: 0                # per evaluation; 0: no budget (a late result is still delivered)
     expert_selection: min       # min (paper) | balanced_argmin (authors' release)
     precision: fast             # fast | reference

@@ -90,7 +90,6 @@ int main(int argc, char** argv) {
                              {"t_ns", armada::now_ns()}});
     };
     std::vector<std::unique_ptr<armada::fleet::RobotQueueAgent>> agents;
-    const std::int64_t t0 = armada::now_ns();
     for (std::size_t i = 0; i < robots.size(); ++i) {
         armada::fleet::RobotQueueAgentOptions options;
         options.robot_id = robots[i];
@@ -122,7 +121,15 @@ int main(int argc, char** argv) {
             return 1;
         }
         agents.push_back(std::move(agent).value());
-        next_request_ns[robots[i]] = t0 + start_ms[i] * 1'000'000LL;
+    }
+    // The start offsets count from when every robot is up: creating the agents
+    // can take seconds on a loaded machine, which would run them together.
+    const std::int64_t t0 = armada::now_ns();
+    {
+        std::lock_guard lock(mutex);
+        for (std::size_t i = 0; i < robots.size(); ++i) {
+            next_request_ns[robots[i]] = t0 + start_ms[i] * 1'000'000LL;
+        }
     }
 
     const std::int64_t deadline = t0 + std::stoll(args["--timeout"]) * 1'000'000'000LL;

@@ -81,7 +81,7 @@ TEST_CASE("each priority policy serves the request it should first") {
     }
 }
 
-TEST_CASE("an operator is offered only tasks it serves, and a refusal goes to another operator") {
+TEST_CASE("an operator is offered only tasks it serves, and a refusal goes to another operator, also when the robot asks again") {
     ad::DispatcherOptions options;
     options.instance = "test";
     ad::Dispatcher d(options);
@@ -106,6 +106,13 @@ TEST_CASE("an operator is offered only tasks it serves, and a refusal goes to an
     out = d.take_outputs();
     REQUIRE(out.size() == 1);
     CHECK(out[0].state() == msg::ASSIGNMENT_REVOKED);
+    // The robot asks again under a new id (it cannot know whether the offer
+    // was spent); the refusal still counts for the new request.
+    auto again = request("r1", now, 1.5, msg::REASON_OPERATOR_LOST, "push");
+    again.request_id("r1-2");
+    d.on_request(again, now);
+    d.tick(now);
+    CHECK(d.take_outputs().empty());
     d.on_operator_status(idle("other"), now);
     d.tick(now);
     out = d.take_outputs();

@@ -274,12 +274,20 @@ TEST_CASE("an offer that ends before its start reached the robot is asked for ag
         CHECK(robot.session.phase() == Phase::idle);
         CHECK(robot.session.take_outputs().withdrawals.size() == 1);  // out of the queue
     }
-    SECTION("a revoked offer leaves the request queued") {
+    SECTION("revoked: the dispatcher may have spent the request on it, so asked for again") {
         Robot robot;
         robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_OFFERED), t0);
+        robot.session.take_outputs();
         robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_REVOKED), t0);
         CHECK(robot.session.phase() == Phase::waiting);
-        CHECK(robot.kinds().empty());
+        const auto events = robot.session.take_events();
+        REQUIRE(events.size() == 1);
+        CHECK(events[0].kind == Kind::requeued);
+        CHECK(events[0].request_id != robot.request_id);
+        const auto outputs = robot.session.take_outputs();
+        REQUIRE(outputs.requests.size() == 1);
+        CHECK(outputs.requests[0].reason() == msg::REASON_FLOAT_ALERT);  // its place, not the front
+        robot.request_id = events[0].request_id;
         robot.serve("a2", "op2");
         CHECK(robot.session.operator_id() == "op2");
     }

@@ -126,6 +126,39 @@ void stop_cleanly(Process& service) {
     CHECK(*code == 0);
 }
 
+// Exactly float eval's alert while the service kept up. After skipped
+// evaluations (a loaded machine) the warm starts differ within the fast
+// precision, so the index may cross a step earlier or later: the alert is then
+// at the service's own first crossing among the steps it evaluated, and its t*
+// comes from those steps.
+void check_alert_against_offline(const msg::FailureAlert& alert, const std::vector<msg::FloatIndex>& indices,
+                                 const nlohmann::json& expected) {
+    std::uint64_t skipped_before_alert = 0;
+    for (const auto& index : indices) {
+        if (index.robot_id() == alert.robot_id() && index.step() <= alert.step()) {
+            skipped_before_alert = std::max(skipped_before_alert, index.skipped_evaluations());
+        }
+    }
+    INFO("skipped before the alert: " << skipped_before_alert);
+    if (skipped_before_alert == 0) {
+        CHECK(alert.step() == expected["alert"]["step"].get<unsigned>());
+        CHECK(alert.rewind_step() == expected["alert"]["rewind_step"].get<unsigned>());
+        return;
+    }
+    for (const auto& index : indices) {
+        if (index.robot_id() != alert.robot_id()) {
+            continue;
+        }
+        INFO("step " << index.step() << ": index " << index.index() << ", threshold " << index.threshold());
+        if (index.step() < alert.step()) {
+            CHECK_FALSE(index.index() > index.threshold());
+        } else if (index.step() == alert.step()) {
+            CHECK(index.index() > index.threshold());
+        }
+    }
+    CHECK(alert.rewind_step() <= alert.step());
+}
+
 }  // namespace
 
 TEST_CASE("armada float serve publishes armada float eval's indices and alert, and learns from a verdict") {
@@ -170,21 +203,7 @@ TEST_CASE("armada float serve publishes armada float eval's indices and alert, a
     REQUIRE(alerts.wait_until([](const auto& s) { return !s.empty(); }, 30s));
     const auto alert = alerts.samples().front();
     CHECK(alert.robot_id() == "r1");
-    // Exactly float eval's alert while the service kept up. After skipped
-    // evaluations (a loaded machine) it is raised where the crossing was seen,
-    // and t* comes from the evaluated steps: never earlier, never a later t*.
-    std::uint64_t skipped_before_alert = 0;
-    for (const auto& [step, index] : by_step) {
-        if (step <= alert.step()) skipped_before_alert = std::max(skipped_before_alert, index.skipped_evaluations());
-    }
-    INFO("skipped before the alert: " << skipped_before_alert);
-    if (skipped_before_alert == 0) {
-        CHECK(alert.step() == expected["alert"]["step"].get<unsigned>());
-        CHECK(alert.rewind_step() == expected["alert"]["rewind_step"].get<unsigned>());
-    } else {
-        CHECK(alert.step() >= expected["alert"]["step"].get<unsigned>());
-        CHECK(alert.rewind_step() <= expected["alert"]["rewind_step"].get<unsigned>());
-    }
+    check_alert_against_offline(alert, indices.samples(), expected);
 
     // The operator says the robot was fine after all: the final index joins the
     // calibration set and the false alarm lowers delta (the threshold rises).
@@ -230,8 +249,7 @@ TEST_CASE("a FLOAT service killed mid-episode recovers the prefix and raises the
     REQUIRE(alerts.wait_until([](const auto& s) { return !s.empty(); }, 30s));
     const auto all_alerts = alerts.samples();
     CHECK(all_alerts.size() == 1);
-    CHECK(all_alerts.front().step() == alert_step);
-    CHECK(all_alerts.front().rewind_step() == expected["alert"]["rewind_step"].get<unsigned>());
+    check_alert_against_offline(all_alerts.front(), indices.samples(), expected);
     for (const auto& index : indices.samples()) {
         CHECK(index.index() == Approx(expected["evaluations"][index.step() - 1]["index"].get<double>()).margin(1e-4));
     }

@@ -86,6 +86,9 @@ void Dispatcher::on_request(const msg::InterventionRequest& r, std::int64_t now)
         return;  // duplicate
     }
     Waiting entry;
+    if (auto replaced = waiting_.find(robot); replaced != waiting_.end()) {
+        entry.refused_by = std::move(replaced->second.refused_by);  // a refusal still counts for the new request
+    }
     entry.request = r;
     entry.seen_ns = now;
     entry.front = r.reason() == msg::REASON_OPERATOR_LOST;

@@ -85,7 +85,7 @@ bool RobotSession::give_up(std::int64_t now) {
         return false;
     }
     const msg::Assignment session = *serving_;
-    ask_at_front(RobotSessionEvent::Kind::operator_lost, session,
+    ask_again(RobotSessionEvent::Kind::operator_lost, session,
                  fmt::format("no commands from operator '{}'", session.operator_id().to_string()), now);
     return true;
 }
@@ -124,7 +124,7 @@ void RobotSession::end(const std::string& assignment_id, const std::optional<msg
         // other; without, nobody helped, so the robot asks again.
         if (!outcome || !says_how(*outcome)) {
             const msg::Assignment offer = *offered_;
-            ask_at_front(
+            ask_again(
                 RobotSessionEvent::Kind::requeued, offer,
                 fmt::format("assignment {} ended before its start reached this robot ({})", assignment_id, why), now);
             return;
@@ -147,12 +147,12 @@ void RobotSession::end(const std::string& assignment_id, const std::optional<msg
     events_.push_back(std::move(ended));
 }
 
-// A fresh copy of the live request under a new id, with the reason every
-// policy serves first. The robot's durable acknowledgement now refuses the
+// A fresh copy of the live request under a new id, at the front (the reason
+// every policy serves first) or in its own place. The robot's durable acknowledgement now refuses the
 // old assignment, so no restarted dispatcher recovers it as accepted and
 // spends the new request on it.
-void RobotSession::ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why,
-                                std::int64_t now) {
+void RobotSession::ask_again(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why,
+                             std::int64_t now, Place place) {
     remember_over(assignment.assignment_id().to_string());
     ack(assignment, false, now);
     serving_.reset();
@@ -160,7 +160,9 @@ void RobotSession::ask_at_front(RobotSessionEvent::Kind kind, const msg::Assignm
     taken_over_ = false;
     msg::InterventionRequest again = *request_;
     again.request_id(next_request_id());
-    again.reason(msg::REASON_OPERATOR_LOST);
+    if (place == Place::front) {
+        again.reason(msg::REASON_OPERATOR_LOST);
+    }
     request_ = again;
     phase_ = Phase::waiting;
     out_.requests.push_back(again);
@@ -208,11 +210,15 @@ void RobotSession::on_assignment(const msg::Assignment& a, std::int64_t now) {
             return;
         case msg::ASSIGNMENT_REVOKED:
             if (offered_ && offered_->assignment_id() == a.assignment_id()) {
-                phase_ = Phase::waiting;  // the request is still queued
-                offered_.reset();
-                taken_over_ = false;
+                // The dispatcher may have made it active first, in a copy that
+                // never reached this robot (a dead dispatcher still owned the
+                // instance here), and so spent the request: ask again, in the
+                // place the request had (a refusal does not move it up).
+                ask_again(RobotSessionEvent::Kind::requeued, *offered_,
+                          fmt::format("accepted offer {} revoked before its start reached this robot", id), now,
+                          Place::kept);
             } else if (serving_ && serving_->assignment_id() == a.assignment_id()) {
-                ask_at_front(RobotSessionEvent::Kind::operator_lost, *serving_,
+                ask_again(RobotSessionEvent::Kind::operator_lost, *serving_,
                              fmt::format("assignment {} revoked mid-session", id), now);
             }
             return;
@@ -234,7 +240,7 @@ void RobotSession::on_operator_status(const msg::OperatorStatus& s, std::int64_t
     }
     if (s.last_dropped().assignment_id() == id) {
         // Active here, never started there: nobody serves this robot.
-        ask_at_front(RobotSessionEvent::Kind::operator_lost, *serving_,
+        ask_again(RobotSessionEvent::Kind::operator_lost, *serving_,
                      fmt::format("operator '{}' dropped assignment {} before its start reached it",
                                  s.operator_id().to_string(), id),
                      now);
@@ -244,7 +250,7 @@ void RobotSession::on_operator_status(const msg::OperatorStatus& s, std::int64_t
     // operator ended another since, and this one's outcome is on its way
     // (RELEASED, the closing event); until then the robot holds.
     if (s.state() == msg::OPERATOR_OFFLINE || s.state() == msg::OPERATOR_AWAY) {
-        ask_at_front(RobotSessionEvent::Kind::operator_lost, *serving_,
+        ask_again(RobotSessionEvent::Kind::operator_lost, *serving_,
                      fmt::format("operator '{}' lost mid-session", s.operator_id().to_string()), now);
     }
 }

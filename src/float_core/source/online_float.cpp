@@ -16,20 +16,37 @@ namespace {
 
 constexpr double not_solved = std::numeric_limits<double>::quiet_NaN();
 
+// The number types of each path: the similarities' arithmetic and the
+// stored kernel and cost entries.
+struct FastNumbers {
+    using Compute = float;
+    using Kernel = kernels::bfloat16;
+    using Cost = kernels::cost16;
+};
+
+struct ReferenceNumbers {
+    using Compute = double;
+    using Kernel = double;
+    using Cost = double;
+};
+
 // One expert's share of a rollout: its cost columns and transport states.
-template <class Scalar>
+template <class Numbers>
 struct ExpertTrack {
+    using Cost = typename Numbers::Cost;
+    using State = TransportState<typename Numbers::Kernel, Cost>;
+
     int rows = 0;
     int ld = 0;
     std::vector<double> row_weights;  // 1/L, the last row (L - length + 1)/L
-    std::vector<Scalar> cost;         // column-major, ld x steps, padding rows 0
+    std::vector<Cost> cost;           // column-major, ld x steps, padding rows 0
     double min_cost_sum = 0.0;        // sum_j min_i C_ij: the pruning bound
-    std::optional<TransportState<Scalar>> partial;
-    std::optional<TransportState<Scalar>> balanced;
+    std::optional<State> partial;
+    std::optional<State> balanced;
     double last_index = 0.0;  // order of evaluation: likely minima first
     double last_balanced = 0.0;
 
-    const Scalar* cost_data() const { return cost.data(); }
+    const Cost* cost_data() const { return cost.data(); }
 };
 
 }  // namespace
@@ -46,14 +63,19 @@ public:
 
 namespace {
 
-template <class Scalar>
+template <class Numbers>
 class OnlineFloatImpl final : public OnlineFloat::Impl {
+    using Scalar = typename Numbers::Compute;
+    using Cost = typename Numbers::Cost;
+    using Track = ExpertTrack<Numbers>;
+    using State = typename Track::State;
+
 public:
     OnlineFloatImpl(std::shared_ptr<const ExpertLibrary> library, FloatOptions options)
         : library_(std::move(library)), options_(options), length_(library_->max_length()) {
         const double row_mass = 1.0 / length_;
         for (std::size_t n = 0; n < library_->size(); ++n) {
-            ExpertTrack<Scalar> track;
+            Track track;
             const int length = library_->expert(n).length;
             track.rows = length;
             track.ld = kernels::padded_rows(length);
@@ -93,13 +115,13 @@ public:
             auto& track = tracks_[n];
             const int first = library_->expert(n).first_row;
             const std::size_t offset = track.cost.size();
-            track.cost.resize(offset + static_cast<std::size_t>(track.ld), Scalar(0));
+            track.cost.resize(offset + static_cast<std::size_t>(track.ld), Cost{});
             double min_cost = std::numeric_limits<double>::infinity();
             for (int i = 0; i < track.rows; ++i) {
                 // 1 - cos, clamped: rounding can leave the unit sphere by an ulp.
-                const double c = std::clamp(1.0 - static_cast<double>(similarities_(first + i)), 0.0, 2.0);
-                track.cost[offset + static_cast<std::size_t>(i)] = static_cast<Scalar>(c);
-                min_cost = std::min(min_cost, c);
+                const Cost c = kernels::store<Cost>(std::clamp(1.0 - static_cast<double>(similarities_(first + i)), 0.0, 2.0));
+                track.cost[offset + static_cast<std::size_t>(kernels::position<Cost>(i))] = c;
+                min_cost = std::min(min_cost, kernels::to_double(c));
             }
             track.min_cost_sum += min_cost;
         }
@@ -193,7 +215,7 @@ public:
     const ExpertLibrary& library() const override { return *library_; }
 
 private:
-    double solve(ExpertTrack<Scalar>& track, TransportState<Scalar>& state, const SolveControl& control,
+    double solve(Track& track, State& state, const SolveControl& control,
                  Evaluation& evaluation) {
         if (options_.precision == Precision::reference) {
             state.cold_start(track.cost_data(), steps_);
@@ -208,7 +230,7 @@ private:
     }
 
     // The partial problem: columns of mass 1/L, the rest of the mass in the dummy.
-    TransportState<Scalar>& partial_state(ExpertTrack<Scalar>& track) {
+    State& partial_state(Track& track) {
         if (!track.partial) {
             track.partial.emplace(track.row_weights, length_, options_.sinkhorn.epsilon);
             track.partial->set_column_mass(1.0 / length_);
@@ -221,7 +243,7 @@ private:
     }
 
     // The balanced problem: columns of mass 1/t0, no dummy.
-    TransportState<Scalar>& balanced_state(ExpertTrack<Scalar>& track) {
+    State& balanced_state(Track& track) {
         if (!track.balanced) {
             track.balanced.emplace(track.row_weights, length_, options_.sinkhorn.epsilon);
             catch_up(track, *track.balanced, true);
@@ -233,7 +255,7 @@ private:
     }
 
     // Brings a state created late up to the current step, column by column.
-    void catch_up(ExpertTrack<Scalar>& track, TransportState<Scalar>& state, bool balanced) {
+    void catch_up(Track& track, State& state, bool balanced) {
         if (options_.precision == Precision::reference) {
             return;  // rebuilt from scratch at every evaluation
         }
@@ -242,7 +264,7 @@ private:
         }
     }
 
-    void add_column(ExpertTrack<Scalar>& track, TransportState<Scalar>& state, bool balanced, int t) {
+    void add_column(Track& track, State& state, bool balanced, int t) {
         if (balanced) {
             state.set_column_mass(1.0 / t);
         } else {
@@ -252,7 +274,7 @@ private:
     }
 
     // Fast path: every existing state takes the new column at once.
-    void extend(ExpertTrack<Scalar>& track) {
+    void extend(Track& track) {
         if (track.partial) {
             add_column(track, *track.partial, false, steps_);
         }
@@ -265,7 +287,7 @@ private:
     FloatOptions options_;
     int length_;
     int steps_ = 0;
-    std::vector<ExpertTrack<Scalar>> tracks_;
+    std::vector<Track> tracks_;
     Eigen::Matrix<Scalar, Eigen::Dynamic, 1> unit_;
     Eigen::Matrix<Scalar, Eigen::Dynamic, 1> similarities_;
 };
@@ -274,9 +296,9 @@ private:
 
 OnlineFloat::OnlineFloat(std::shared_ptr<const ExpertLibrary> library, FloatOptions options) {
     if (options.precision == Precision::reference) {
-        impl_ = std::make_unique<OnlineFloatImpl<double>>(std::move(library), options);
+        impl_ = std::make_unique<OnlineFloatImpl<ReferenceNumbers>>(std::move(library), options);
     } else {
-        impl_ = std::make_unique<OnlineFloatImpl<float>>(std::move(library), options);
+        impl_ = std::make_unique<OnlineFloatImpl<FastNumbers>>(std::move(library), options);
     }
 }
 

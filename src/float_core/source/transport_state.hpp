@@ -6,7 +6,7 @@
 //
 // Stabilised form: K_ij = exp((f_i + g_j - C_ij) / eps) with scalings u, v;
 // the plan is P_ij = u_i K_ij v_j. When the scalings drift far from 1 they are
-// absorbed into the potentials f, g and K is recomputed, so a float32 kernel
+// absorbed into the potentials f, g and K is recomputed, so a bfloat16 kernel
 // stays well inside its range for any epsilon.
 //
 // The zero-cost dummy columns of the partial problem are identical, and so
@@ -17,6 +17,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "armada/float_core/sinkhorn.hpp"
@@ -37,7 +38,9 @@ struct SolveControl {
     std::optional<SteadyClock::time_point> deadline;
 };
 
-template <class Scalar>
+// Kernel and Cost: the stored entry types (bfloat16 and cost16 on the fast
+// path, double on the reference path).
+template <class Kernel, class Cost>
 class TransportState {
 public:
     // row_weights: the row marginal a (collapsed rows), summing to 1.
@@ -87,9 +90,9 @@ public:
     // Appends a column of cost C (ld entries, padding zero). Its potential is
     // the exact c-transform of the current row duals, so the new column's
     // marginal holds at once and nothing under- or overflows.
-    void append_column(const Scalar* cost) {
-        kernel_.resize(kernel_.size() + static_cast<std::size_t>(ld_), Scalar(0));
-        Scalar* column = kernel_.data() + static_cast<std::size_t>(cols_) * static_cast<std::size_t>(ld_);
+    void append_column(const Cost* cost) {
+        kernel_.resize(kernel_.size() + static_cast<std::size_t>(ld_), Kernel{});
+        Kernel* column = kernel_.data() + static_cast<std::size_t>(cols_) * static_cast<std::size_t>(ld_);
         g_.push_back(
             kernels::new_column(f_.data(), u_.data(), cost, rows_, epsilon_, column_mass_, kv_.data(), column));
         v_.push_back(1.0);
@@ -98,9 +101,9 @@ public:
 
     // POT's starting point for the problem with `cols` columns of `cost`:
     // K = exp(-C / eps), u = a, potentials zero.
-    void cold_start(const Scalar* cost, int cols) {
+    void cold_start(const Cost* cost, int cols) {
         cols_ = cols;
-        kernel_.assign(static_cast<std::size_t>(ld_) * static_cast<std::size_t>(cols), Scalar(0));
+        kernel_.assign(static_cast<std::size_t>(ld_) * static_cast<std::size_t>(cols), Kernel{});
         g_.assign(static_cast<std::size_t>(cols), 0.0);
         v_.assign(static_cast<std::size_t>(cols), column_mass_);
         std::fill(f_.begin(), f_.end(), 0.0);
@@ -111,10 +114,12 @@ public:
         recompute_kernel(cost);
     }
 
-    SolveStats solve(const Scalar* cost, const SolveControl& control) {
+    SolveStats solve(const Cost* cost, const SolveControl& control) {
         SolveStats stats;
-        std::vector<double> u_prev(u_.size());
-        std::vector<double> v_prev(v_.size());
+        std::vector<double>& u_prev = u_previous_;
+        std::vector<double>& v_prev = v_previous_;
+        u_prev.resize(u_.size());
+        v_prev.resize(v_.size());
         double dummy_prev = 0.0;
         int failures = 0;
         // Over-relaxation learnt across steps: each state keeps the factor that
@@ -126,8 +131,8 @@ public:
         double omega = control.omega == 1.0 ? 1.0 : omega_;
         bool tripped = false;
         double best_error = std::numeric_limits<double>::infinity();
-        std::vector<double> errors_seen;  // for the rate estimate in adapt_omega
-        errors_seen.reserve(64);
+        std::vector<double>& errors_seen = errors_seen_;  // for the rate estimate in adapt_omega
+        errors_seen.clear();
         for (int p = 0; p < control.max_iterations; ++p) {
             const bool check_previous = p >= 1 && (p - 1) % control.check_every == 0;
             std::copy(u_.begin(), u_.end(), u_prev.begin());
@@ -192,7 +197,7 @@ public:
     }
 
     // sum over the real columns of P_ij C_ij.
-    double transport_cost(const Scalar* cost) const {
+    double transport_cost(const Cost* cost) const {
         return kernels::transport_cost(kernel_.data(), cost, ld_, cols_, u_.data(), v_.data());
     }
 
@@ -275,10 +280,10 @@ private:
         double squared_error = 0.0;
         double absolute_error = 0.0;
         for (int j = 0; j < cols_; ++j) {
-            const Scalar* column = kernel_.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(ld_);
+            const Kernel* column = kernel_.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(ld_);
             double dot = 0.0;
             for (int i = 0; i < rows_; ++i) {
-                dot += static_cast<double>(column[i]) * u_[static_cast<std::size_t>(i)];
+                dot += kernels::to_double(column[kernels::position<Kernel>(i)]) * u_[static_cast<std::size_t>(i)];
             }
             const double residual = v_[static_cast<std::size_t>(j)] * dot - column_mass_;
             squared_error += residual * residual;
@@ -302,8 +307,8 @@ private:
         return std::isfinite(dummy_v_);
     }
 
-    // float kernels absorb early, to stay far from float's range limits.
-    static constexpr double absorb_log_threshold = sizeof(Scalar) == 4 ? 20.0 : 200.0;
+    // 16-bit kernels (float's exponent) absorb early, to stay far from float's range limits.
+    static constexpr double absorb_log_threshold = std::is_same_v<Kernel, double> ? 200.0 : 20.0;
 
     bool needs_absorption() const {
         static const double high = std::exp(absorb_log_threshold);
@@ -315,7 +320,7 @@ private:
         return std::any_of(v_.begin(), v_.end(), far);
     }
 
-    void absorb(const Scalar* cost) {
+    void absorb(const Cost* cost) {
         for (int i = 0; i < rows_; ++i) {
             f_[static_cast<std::size_t>(i)] += epsilon_ * std::log(u_[static_cast<std::size_t>(i)]);
             u_[static_cast<std::size_t>(i)] = 1.0;
@@ -332,16 +337,8 @@ private:
         recompute_kernel(cost);
     }
 
-    void recompute_kernel(const Scalar* cost) {
-        for (int j = 0; j < cols_; ++j) {
-            const std::size_t offset = static_cast<std::size_t>(j) * static_cast<std::size_t>(ld_);
-            for (int i = 0; i < rows_; ++i) {
-                kernel_[offset + static_cast<std::size_t>(i)] =
-                    static_cast<Scalar>(std::exp((f_[static_cast<std::size_t>(i)] + g_[static_cast<std::size_t>(j)] -
-                                                  static_cast<double>(cost[offset + static_cast<std::size_t>(i)])) /
-                                                 epsilon_));
-            }
-        }
+    void recompute_kernel(const Cost* cost) {
+        kernels::recompute_kernel(f_.data(), g_.data(), cost, ld_, rows_, cols_, epsilon_, kernel_.data());
     }
 
     // The dummy column's kernel, exp((f_i + g_d) / eps), with its mass kept in v.
@@ -376,7 +373,11 @@ private:
     std::vector<double> dummy_kernel_;
     std::vector<double> g_;
     std::vector<double> v_;
-    std::vector<Scalar> kernel_;
+    std::vector<Kernel> kernel_;
+    // solve()'s scratch, kept to spare an allocation per solve
+    std::vector<double> u_previous_;
+    std::vector<double> v_previous_;
+    std::vector<double> errors_seen_;
 };
 
 }  // namespace armada::float_core

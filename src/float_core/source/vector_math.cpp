@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "kernels.hpp"
 
@@ -13,57 +14,81 @@ namespace armada::float_core::kernels {
 
 namespace {
 
-template <class Scalar>
-struct Bodies {
-    static void update_rows(const double* a, const double* kv, double* u, int rows, double omega) {
-        if (omega == 1.0) {
-#pragma omp simd
-            for (int i = 0; i < rows; ++i) {
-                u[i] = a[i] / kv[i];
-            }
-            return;
-        }
+[[gnu::always_inline]] inline void update_rows_body(const double* a, const double* kv, double* u, int rows, double omega) {
+    if (omega == 1.0) {
 #pragma omp simd
         for (int i = 0; i < rows; ++i) {
-            u[i] = u[i] * std::exp(omega * std::log(a[i] / (kv[i] * u[i])));
+            u[i] = a[i] / kv[i];
         }
+        return;
     }
-
-    static void update_columns(double* v, const double* dots, int n, double b, double omega) {
-        if (omega == 1.0) {
 #pragma omp simd
-            for (int j = 0; j < n; ++j) {
-                v[j] = b / dots[j];
-            }
-            return;
-        }
+    for (int i = 0; i < rows; ++i) {
+        u[i] = u[i] * std::exp(omega * std::log(a[i] / (kv[i] * u[i])));
+    }
+}
+
+[[gnu::always_inline]] inline void update_columns_body(double* v, const double* dots, int n, double b, double omega) {
+    if (omega == 1.0) {
 #pragma omp simd
         for (int j = 0; j < n; ++j) {
-            v[j] = v[j] * std::exp(omega * std::log(b / (v[j] * dots[j])));
+            v[j] = b / dots[j];
         }
+        return;
     }
+#pragma omp simd
+    for (int j = 0; j < n; ++j) {
+        v[j] = v[j] * std::exp(omega * std::log(b / (v[j] * dots[j])));
+    }
+}
 
-    static double new_column(const double* f, const double* u, const Scalar* cost, int rows, double epsilon,
-                             double mass, double* scratch, Scalar* column) {
-        double highest = -std::numeric_limits<double>::infinity();
+template <class Cost, class Kernel>
+[[gnu::always_inline]] inline double new_column_body(const double* f, const double* u, const Cost* cost, int rows, double epsilon, double mass,
+                       double* scratch, Kernel* column) {
+    double* values = scratch;  // f - C, then the kernel, in row order
+    for (int i = 0; i < rows; ++i) {
+        values[i] = f[i] - to_double(cost[position<Cost>(i)]);
+    }
+    double highest = -std::numeric_limits<double>::infinity();
 #pragma omp simd reduction(max : highest)
-        for (int i = 0; i < rows; ++i) {
-            scratch[i] = f[i] + epsilon * std::log(u[i]) - static_cast<double>(cost[i]);
-            highest = std::max(highest, scratch[i]);
-        }
-        double sum = 0.0;
+    for (int i = 0; i < rows; ++i) {
+        highest = std::max(highest, values[i] + epsilon * std::log(u[i]));
+    }
+    double sum = 0.0;
 #pragma omp simd reduction(+ : sum)
+    for (int i = 0; i < rows; ++i) {
+        sum += std::exp((values[i] + epsilon * std::log(u[i]) - highest) / epsilon);
+    }
+    const double g = epsilon * std::log(mass) - highest - epsilon * std::log(sum);
+#pragma omp simd
+    for (int i = 0; i < rows; ++i) {
+        values[i] = std::exp((values[i] + g) / epsilon);
+    }
+    for (int i = 0; i < rows; ++i) {
+        column[position<Kernel>(i)] = store<Kernel>(values[i]);
+    }
+    return g;
+}
+
+template <class Cost, class Kernel>
+[[gnu::always_inline]] inline void recompute_kernel_body(const double* f, const double* g, const Cost* cost, int ld, int rows, int cols,
+                           double epsilon, Kernel* kernel) {
+    thread_local std::vector<double> values;
+    values.resize(static_cast<std::size_t>(rows));
+    for (int j = 0; j < cols; ++j) {
+        const std::ptrdiff_t offset = static_cast<std::ptrdiff_t>(j) * ld;
         for (int i = 0; i < rows; ++i) {
-            sum += std::exp((scratch[i] - highest) / epsilon);
+            values[static_cast<std::size_t>(i)] = f[i] + g[j] - to_double(cost[offset + position<Cost>(i)]);
         }
-        const double g = epsilon * std::log(mass) - highest - epsilon * std::log(sum);
 #pragma omp simd
         for (int i = 0; i < rows; ++i) {
-            column[i] = static_cast<Scalar>(std::exp((f[i] + g - static_cast<double>(cost[i])) / epsilon));
+            values[static_cast<std::size_t>(i)] = std::exp(values[static_cast<std::size_t>(i)] / epsilon);
         }
-        return g;
+        for (int i = 0; i < rows; ++i) {
+            kernel[offset + position<Kernel>(i)] = store<Kernel>(values[static_cast<std::size_t>(i)]);
+        }
     }
-};
+}
 
 enum class Isa { avx512, avx2, baseline };
 
@@ -80,7 +105,8 @@ Isa detect() {
 
 const Isa isa = detect();
 
-// One function per instruction set, each compiling the same body.
+// One function per instruction set, each compiling the same body (the bodies
+// are always inlined, or each set would call one baseline copy).
 #define ARMADA_DISPATCH(name, signature, call)                \
     [[gnu::target("avx512f")]] auto name##_avx512 signature { \
         return call;                                          \
@@ -92,20 +118,30 @@ const Isa isa = detect();
         return call;                                          \
     }
 
-ARMADA_DISPATCH(rows_f, (const double* a, const double* kv, double* u, int rows, double omega)->void,
-                Bodies<float>::update_rows(a, kv, u, rows, omega))
-ARMADA_DISPATCH(columns_f, (double* v, const double* dots, int n, double b, double omega)->void,
-                Bodies<float>::update_columns(v, dots, n, b, omega))
-ARMADA_DISPATCH(new_column_f,
-                (const double* f, const double* u, const float* cost, int rows, double epsilon, double mass,
-                 double* scratch, float* column)
+ARMADA_DISPATCH(rows, (const double* a, const double* kv, double* u, int rows, double omega)->void,
+                update_rows_body(a, kv, u, rows, omega))
+ARMADA_DISPATCH(columns, (double* v, const double* dots, int n, double b, double omega)->void,
+                update_columns_body(v, dots, n, b, omega))
+ARMADA_DISPATCH(new_column_16,
+                (const double* f, const double* u, const cost16* cost, int rows, double epsilon, double mass,
+                 double* scratch, bfloat16* column)
                     ->double,
-                Bodies<float>::new_column(f, u, cost, rows, epsilon, mass, scratch, column))
+                new_column_body(f, u, cost, rows, epsilon, mass, scratch, column))
 ARMADA_DISPATCH(new_column_d,
                 (const double* f, const double* u, const double* cost, int rows, double epsilon, double mass,
                  double* scratch, double* column)
                     ->double,
-                Bodies<double>::new_column(f, u, cost, rows, epsilon, mass, scratch, column))
+                new_column_body(f, u, cost, rows, epsilon, mass, scratch, column))
+ARMADA_DISPATCH(kernel_16,
+                (const double* f, const double* g, const cost16* cost, int ld, int rows, int cols, double epsilon,
+                 bfloat16* kernel)
+                    ->void,
+                recompute_kernel_body(f, g, cost, ld, rows, cols, epsilon, kernel))
+ARMADA_DISPATCH(kernel_d,
+                (const double* f, const double* g, const double* cost, int ld, int rows, int cols, double epsilon,
+                 double* kernel)
+                    ->void,
+                recompute_kernel_body(f, g, cost, ld, rows, cols, epsilon, kernel))
 
 #undef ARMADA_DISPATCH
 
@@ -119,21 +155,31 @@ ARMADA_DISPATCH(new_column_d,
 }  // namespace
 
 void update_rows(const double* a, const double* kv, double* u, int rows, double omega) {
-    ARMADA_CALL(rows_f, a, kv, u, rows, omega)
+    ARMADA_CALL(rows, a, kv, u, rows, omega)
 }
 
 void update_columns(double* v, const double* dots, int n, double b, double omega) {
-    ARMADA_CALL(columns_f, v, dots, n, b, omega)
+    ARMADA_CALL(columns, v, dots, n, b, omega)
 }
 
-double new_column(const double* f, const double* u, const float* cost, int rows, double epsilon, double mass,
-                  double* scratch, float* column) {
-    ARMADA_CALL(new_column_f, f, u, cost, rows, epsilon, mass, scratch, column)
+double new_column(const double* f, const double* u, const cost16* cost, int rows, double epsilon, double mass,
+                  double* scratch, bfloat16* column) {
+    ARMADA_CALL(new_column_16, f, u, cost, rows, epsilon, mass, scratch, column)
 }
 
 double new_column(const double* f, const double* u, const double* cost, int rows, double epsilon, double mass,
                   double* scratch, double* column) {
     ARMADA_CALL(new_column_d, f, u, cost, rows, epsilon, mass, scratch, column)
+}
+
+void recompute_kernel(const double* f, const double* g, const cost16* cost, int ld, int rows, int cols, double epsilon,
+                      bfloat16* kernel) {
+    ARMADA_CALL(kernel_16, f, g, cost, ld, rows, cols, epsilon, kernel)
+}
+
+void recompute_kernel(const double* f, const double* g, const double* cost, int ld, int rows, int cols, double epsilon,
+                      double* kernel) {
+    ARMADA_CALL(kernel_d, f, g, cost, ld, rows, cols, epsilon, kernel)
 }
 
 #undef ARMADA_CALL

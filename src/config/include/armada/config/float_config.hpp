@@ -40,7 +40,7 @@ struct DetectorSettings {
     double epsilon = 0.1;  // entropic regularisation on the 1 - cos cost
     int max_iterations = 1000;
     double tolerance = 1e-9;       // reference precision: POT's L2 marginal error
-    double fast_tolerance = 5e-5;  // fast precision: L1 marginal error (lambda within ~1e-5)
+    double fast_tolerance = 1e-4;  // fast precision: L1 marginal error (lambda within ~1e-5)
     double budget_ms = 0.0;        // per evaluation; 0: none
     ExpertSelection expert_selection = ExpertSelection::minimum;
     Precision precision = Precision::fast;

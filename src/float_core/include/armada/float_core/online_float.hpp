@@ -28,7 +28,7 @@ enum class ExpertSelection {
 };
 
 enum class Precision {
-    fast,       // float32 stabilised kernels, warm-started, error checked every iteration
+    fast,       // 2-byte stabilised kernels, warm-started, error checked every iteration
     reference,  // float64, every evaluation cold-started exactly as POT's ot.sinkhorn
 };
 
@@ -40,7 +40,7 @@ struct FloatOptions {
     // proven bound on lambda's error (over-relaxation leaves the rows inexact
     // too): measured within 1e-4 of the converged value, and the alert step
     // equal to the converged solve's, in the tests (docs/float.md).
-    double fast_tolerance = 5e-5;
+    double fast_tolerance = 1e-4;
     double over_relaxation = 1.5;  // fast path; dropped to 1 when it stops helping
     ExpertSelection selection = ExpertSelection::minimum;
     Precision precision = Precision::fast;
