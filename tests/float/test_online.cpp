@@ -1,10 +1,11 @@
-// The online state refuses bad embeddings without losing what it holds, and
-// evaluates on its stride.
+// The online state refuses bad embeddings without losing what it holds,
+// evaluates on its stride, and prunes without changing what it reports.
 
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "armada/float_core/online_float.hpp"
 
@@ -103,4 +104,65 @@ TEST_CASE("a time budget cuts an evaluation short and says so, never stalls") {
         }
     }
     CHECK(cut_short);
+}
+
+// Pruning skips only experts a bound proves cannot be the minimum, so it
+// never changes what is reported: here two demonstrations near the rollout
+// are solved at every step either way (bit for bit the same states), two far
+// from it are pruned, and lambda and the matched expert are exactly those of
+// solving all four.
+TEST_CASE("pruning skips experts that cannot be the minimum and reports exactly the full computation's lambda") {
+    constexpr int length = 40;
+    constexpr int dimension = 8;
+    std::mt19937 rng(7);
+    std::normal_distribution<double> normal;
+    fc::NpyMatrix base(length, dimension);
+    for (int t = 0; t < length; ++t) {
+        for (int k = 0; k < dimension; ++k) {
+            base(t, k) = (t == 0 ? 0.0 : base(t - 1, k)) + (t == 0 ? 1.0 : 0.3) * normal(rng);
+        }
+    }
+    const auto noisy = [&](double sign) {
+        fc::NpyMatrix demo(length, dimension);
+        for (int t = 0; t < length; ++t) {
+            for (int k = 0; k < dimension; ++k) {
+                demo(t, k) = sign * base(t, k) + 0.1 * normal(rng);
+            }
+        }
+        return demo;
+    };
+    auto library = fc::ExpertLibrary::from_matrices({noisy(1), noisy(-1), noisy(1), noisy(-1)},
+                                                    {"near_a", "far_a", "near_b", "far_b"});
+    REQUIRE(library.ok());
+    const auto shared = std::make_shared<fc::ExpertLibrary>(std::move(library).value());
+    const fc::NpyMatrix rollout = noisy(1);
+
+    fc::FloatOptions pruning;
+    pruning.prune = true;
+    fc::FloatOptions full = pruning;
+    full.prune = false;
+    fc::OnlineFloat pruned_run(shared, pruning);
+    fc::OnlineFloat full_run(shared, full);
+    int pruned_total = 0;
+    for (int t = 0; t < length; ++t) {
+        std::vector<float> embedding(dimension);
+        for (int k = 0; k < dimension; ++k) {
+            embedding[static_cast<std::size_t>(k)] = static_cast<float>(rollout(t, k));
+        }
+        auto pruned = pruned_run.step(embedding);
+        auto all = full_run.step(embedding);
+        REQUIRE(pruned.ok());
+        REQUIRE(all.ok());
+        INFO("step " << t + 1);
+        CHECK((**pruned).index == (**all).index);
+        CHECK((**pruned).expert == (**all).expert);
+        CHECK((**all).experts_pruned == 0);
+        pruned_total += (**pruned).experts_pruned;
+        for (std::size_t n = 0; n < 4; ++n) {
+            if (std::isnan((**pruned).expert_indices[n])) {
+                CHECK((**all).expert_indices[n] > (**all).index);  // a pruned expert was not the minimum
+            }
+        }
+    }
+    CHECK(pruned_total >= 2 * (length - 5));  // the far pair, from the first steps on
 }
