@@ -81,7 +81,7 @@ TEST_CASE("each priority policy serves the request it should first") {
     }
 }
 
-TEST_CASE("an operator is offered only tasks it serves, and a refusal goes to another operator, also when the robot asks again") {
+TEST_CASE("an operator is offered only tasks it serves, and a refusal holds when the robot asks again") {
     ad::DispatcherOptions options;
     options.instance = "test";
     ad::Dispatcher d(options);

@@ -86,7 +86,7 @@ bool RobotSession::give_up(std::int64_t now) {
     }
     const msg::Assignment session = *serving_;
     ask_again(RobotSessionEvent::Kind::operator_lost, session,
-                 fmt::format("no commands from operator '{}'", session.operator_id().to_string()), now);
+              fmt::format("no commands from operator '{}'", session.operator_id().to_string()), now);
     return true;
 }
 
@@ -124,9 +124,9 @@ void RobotSession::end(const std::string& assignment_id, const std::optional<msg
         // other; without, nobody helped, so the robot asks again.
         if (!outcome || !says_how(*outcome)) {
             const msg::Assignment offer = *offered_;
-            ask_again(
-                RobotSessionEvent::Kind::requeued, offer,
-                fmt::format("assignment {} ended before its start reached this robot ({})", assignment_id, why), now);
+            ask_again(RobotSessionEvent::Kind::requeued, offer,
+                      fmt::format("assignment {} ended before its start reached this robot ({})", assignment_id, why),
+                      now);
             return;
         }
         start(*offered_);
@@ -219,7 +219,7 @@ void RobotSession::on_assignment(const msg::Assignment& a, std::int64_t now) {
                           Place::kept);
             } else if (serving_ && serving_->assignment_id() == a.assignment_id()) {
                 ask_again(RobotSessionEvent::Kind::operator_lost, *serving_,
-                             fmt::format("assignment {} revoked mid-session", id), now);
+                          fmt::format("assignment {} revoked mid-session", id), now);
             }
             return;
     }
@@ -241,9 +241,9 @@ void RobotSession::on_operator_status(const msg::OperatorStatus& s, std::int64_t
     if (s.last_dropped().assignment_id() == id) {
         // Active here, never started there: nobody serves this robot.
         ask_again(RobotSessionEvent::Kind::operator_lost, *serving_,
-                     fmt::format("operator '{}' dropped assignment {} before its start reached it",
-                                 s.operator_id().to_string(), id),
-                     now);
+                  fmt::format("operator '{}' dropped assignment {} before its start reached it",
+                              s.operator_id().to_string(), id),
+                  now);
         return;
     }
     // Busy with another session without naming this one as ended: the
@@ -251,7 +251,7 @@ void RobotSession::on_operator_status(const msg::OperatorStatus& s, std::int64_t
     // (RELEASED, the closing event); until then the robot holds.
     if (s.state() == msg::OPERATOR_OFFLINE || s.state() == msg::OPERATOR_AWAY) {
         ask_again(RobotSessionEvent::Kind::operator_lost, *serving_,
-                     fmt::format("operator '{}' lost mid-session", s.operator_id().to_string()), now);
+                  fmt::format("operator '{}' lost mid-session", s.operator_id().to_string()), now);
     }
 }
 

@@ -63,8 +63,8 @@ using Float4 = float __attribute__((vector_size(16)));
 [[gnu::always_inline]] inline float sum_lanes(Float16 s) {
     const Float8 eight = __builtin_shufflevector(s, s, 0, 1, 2, 3, 4, 5, 6, 7) +
                          __builtin_shufflevector(s, s, 8, 9, 10, 11, 12, 13, 14, 15);
-    const Float4 four = __builtin_shufflevector(eight, eight, 0, 1, 2, 3) +
-                        __builtin_shufflevector(eight, eight, 4, 5, 6, 7);
+    const Float4 four =
+        __builtin_shufflevector(eight, eight, 0, 1, 2, 3) + __builtin_shufflevector(eight, eight, 4, 5, 6, 7);
     return (four[0] + four[1]) + (four[2] + four[3]);
 }
 

@@ -119,7 +119,8 @@ public:
             double min_cost = std::numeric_limits<double>::infinity();
             for (int i = 0; i < track.rows; ++i) {
                 // 1 - cos, clamped: rounding can leave the unit sphere by an ulp.
-                const Cost c = kernels::store<Cost>(std::clamp(1.0 - static_cast<double>(similarities_(first + i)), 0.0, 2.0));
+                const Cost c =
+                    kernels::store<Cost>(std::clamp(1.0 - static_cast<double>(similarities_(first + i)), 0.0, 2.0));
                 track.cost[offset + static_cast<std::size_t>(kernels::position<Cost>(i))] = c;
                 min_cost = std::min(min_cost, kernels::to_double(c));
             }
@@ -215,8 +216,7 @@ public:
     const ExpertLibrary& library() const override { return *library_; }
 
 private:
-    double solve(Track& track, State& state, const SolveControl& control,
-                 Evaluation& evaluation) {
+    double solve(Track& track, State& state, const SolveControl& control, Evaluation& evaluation) {
         if (options_.precision == Precision::reference) {
             state.cold_start(track.cost_data(), steps_);
         }

@@ -14,7 +14,8 @@ namespace armada::float_core::kernels {
 
 namespace {
 
-[[gnu::always_inline]] inline void update_rows_body(const double* a, const double* kv, double* u, int rows, double omega) {
+[[gnu::always_inline]] inline void update_rows_body(const double* a, const double* kv, double* u, int rows,
+                                                    double omega) {
     if (omega == 1.0) {
 #pragma omp simd
         for (int i = 0; i < rows; ++i) {
@@ -43,8 +44,8 @@ namespace {
 }
 
 template <class Cost, class Kernel>
-[[gnu::always_inline]] inline double new_column_body(const double* f, const double* u, const Cost* cost, int rows, double epsilon, double mass,
-                       double* scratch, Kernel* column) {
+[[gnu::always_inline]] inline double new_column_body(const double* f, const double* u, const Cost* cost, int rows,
+                                                     double epsilon, double mass, double* scratch, Kernel* column) {
     double* values = scratch;  // f - C, then the kernel, in row order
     for (int i = 0; i < rows; ++i) {
         values[i] = f[i] - to_double(cost[position<Cost>(i)]);
@@ -71,8 +72,8 @@ template <class Cost, class Kernel>
 }
 
 template <class Cost, class Kernel>
-[[gnu::always_inline]] inline void recompute_kernel_body(const double* f, const double* g, const Cost* cost, int ld, int rows, int cols,
-                           double epsilon, Kernel* kernel) {
+[[gnu::always_inline]] inline void recompute_kernel_body(const double* f, const double* g, const Cost* cost, int ld,
+                                                         int rows, int cols, double epsilon, Kernel* kernel) {
     thread_local std::vector<double> values;
     values.resize(static_cast<std::size_t>(rows));
     for (int j = 0; j < cols; ++j) {

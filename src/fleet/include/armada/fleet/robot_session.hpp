@@ -97,8 +97,8 @@ private:
     void end(const std::string& assignment_id, const std::optional<msg::SessionOutcome>& outcome, std::string why,
              std::int64_t now);
     enum class Place { front, kept };  // ask again at the front, or with the request's own reason
-    void ask_again(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why,
-                   std::int64_t now, Place place = Place::front);
+    void ask_again(RobotSessionEvent::Kind kind, const msg::Assignment& assignment, std::string why, std::int64_t now,
+                   Place place = Place::front);
     std::string next_request_id();
     // The assignment id this robot holds (served or accepted), empty when none.
     std::string held_id() const;
