@@ -55,10 +55,11 @@ template <class Cost, class Kernel>
     for (int i = 0; i < rows; ++i) {
         highest = std::max(highest, values[i] + epsilon * std::log(u[i]));
     }
+    // exp((f - C + eps log u - highest) / eps), without a second log per row.
     double sum = 0.0;
 #pragma omp simd reduction(+ : sum)
     for (int i = 0; i < rows; ++i) {
-        sum += std::exp((values[i] + epsilon * std::log(u[i]) - highest) / epsilon);
+        sum += u[i] * std::exp((values[i] - highest) / epsilon);
     }
     const double g = epsilon * std::log(mass) - highest - epsilon * std::log(sum);
 #pragma omp simd
