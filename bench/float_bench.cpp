@@ -302,7 +302,9 @@ int main(int argc, char** argv) {
     app.add_option("--lengths", lengths, "L values")->expected(1, 10);
     app.add_option("--dims", dims, "d values")->expected(1, 10);
     app.add_option("--epsilons", epsilons, "epsilon values")->expected(1, 10);
-    app.add_option("--tolerances", tolerances, "Fast-path stop tolerances (L1 column-marginal error)")->expected(1, 10);
+    app.add_option("--tolerances", tolerances, "Fast-path stop tolerances (L1 column-marginal error)")
+        ->expected(1, 10)
+        ->check(CLI::PositiveNumber);
     app.add_option("--selection", selection, "min or balanced_argmin")
         ->check(CLI::IsMember({"min", "balanced_argmin"}));
     app.add_flag("--pot", pot, "Also time POT's ot.sinkhorn on identical inputs");
