@@ -31,6 +31,11 @@ target_compile_definitions(fleet_eval PRIVATE ARMADA_BINARY="$<TARGET_FILE:armad
 add_dependencies(fleet_eval armada)
 armada_set_warnings(fleet_eval)
 
+add_executable(sim_bench sim_bench.cpp)
+target_link_libraries(sim_bench PRIVATE armada::sim armada::common CLI11::CLI11 nlohmann_json::nlohmann_json
+  fmt::fmt)
+armada_set_warnings(sim_bench)
+
 add_executable(record_bench record_bench.cpp)
 target_link_libraries(record_bench PRIVATE armada::mcap armada::dds armada::common CLI11::CLI11
   nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt)

@@ -125,11 +125,18 @@ int first_crossing(const std::vector<double>& indices, double threshold) {
 }
 
 // The stop rule's error against the same solver run to a tolerance 100 times
-// finer than the default (as fine as its float sums reliably reach): the largest
+// finer than the default (as fine as its float sums reliably reach; where they
+// do not, within 20000 iterations, the count is reported): the largest
 // |lambda - lambda_converged| over the episode, and for 199 thresholds evenly
 // spread over the converged index's range, how many first crossings (alert
 // steps) differ.
-nlohmann::json stop_rule_error(const std::vector<double>& indices, const std::vector<double>& converged) {
+struct ConvergedRun {
+    std::vector<double> indices;
+    int unconverged_steps = 0;  // where even the fine tolerance was out of reach
+};
+
+nlohmann::json stop_rule_error(const std::vector<double>& indices, const ConvergedRun& reference) {
+    const std::vector<double>& converged = reference.indices;
     double worst = 0.0;
     for (std::size_t t = 0; t < indices.size(); ++t) {
         worst = std::max(worst, std::abs(indices[t] - converged[t]));
@@ -141,26 +148,27 @@ nlohmann::json stop_rule_error(const std::vector<double>& indices, const std::ve
         const double threshold = *low + (*high - *low) * k / (thresholds + 1.0);
         differing += first_crossing(indices, threshold) != first_crossing(converged, threshold) ? 1 : 0;
     }
-    return {{"max_index_error", worst}, {"thresholds", thresholds}, {"alert_steps_differing", differing}};
+    return {{"max_index_error", worst},
+            {"thresholds", thresholds},
+            {"alert_steps_differing", differing},
+            {"reference_unconverged_steps", reference.unconverged_steps}};
 }
 
-std::vector<double> converged_indices(const std::shared_ptr<const fc::ExpertLibrary>& library,
-                                      const fc::EmbeddingMatrix& rollout, fc::FloatOptions options) {
+ConvergedRun converged_indices(const std::shared_ptr<const fc::ExpertLibrary>& library,
+                               const fc::EmbeddingMatrix& rollout, fc::FloatOptions options) {
     options.fast_tolerance = 1e-6;
     options.sinkhorn.max_iterations = 20000;
     fc::OnlineFloat online(library, options);
-    std::vector<double> indices;
+    ConvergedRun run;
     for (int t = 0; t < rollout.rows(); ++t) {
         auto evaluation = online.step(fc::embedding_row(rollout, t));
         if (!evaluation || !evaluation->has_value()) {
             throw std::runtime_error(evaluation ? "no evaluation" : evaluation.error().message);
         }
-        if (!(**evaluation).converged) {
-            throw std::runtime_error(fmt::format("the converged run did not converge at step {}", t + 1));
-        }
-        indices.push_back((**evaluation).index);
+        run.unconverged_steps += (**evaluation).converged ? 0 : 1;
+        run.indices.push_back((**evaluation).index);
     }
-    return indices;
+    return run;
 }
 
 nlohmann::json run_case(const Case& c, fc::ExpertSelection selection, double bandwidth, const std::string& pot_script,
@@ -330,11 +338,15 @@ int main(int argc, char** argv) {
                             std::cout << fmt::format(
                                 "N={:<4} L={:<5} d={:<4} eps={:<5} tol={:<7} median {:8.3f} ms  p99 {:8.3f} ms  "
                                 "episode {:9.1f} ms  unconverged {}  |dlambda| vs converged {:.1e}, alert steps "
-                                "differing {}/{}\n",
+                                "differing {}/{}{}\n",
                                 n, l, d, e, tolerance, r["median_ms"].get<double>(), r["p99_ms"].get<double>(),
                                 r["episode_ms"].get<double>(), r["unconverged_steps"].get<int>(),
                                 stop["max_index_error"].get<double>(), stop["alert_steps_differing"].get<int>(),
-                                stop["thresholds"].get<int>());
+                                stop["thresholds"].get<int>(),
+                                stop["reference_unconverged_steps"].get<int>() == 0
+                                    ? std::string()
+                                    : fmt::format(" (the 1e-6 reference missed its tolerance at {} steps)",
+                                                  stop["reference_unconverged_steps"].get<int>()));
                             for (const auto& a : r["at"]) {
                                 std::cout << fmt::format(
                                     "    t0={:<5} {:8.3f} ms  iters {:6}  solved {:4}  bound {:8.3f} ms  one pass "

@@ -15,6 +15,9 @@ PACKAGES=(
   # file from Python); OpenBLAS replaces the reference BLAS that LibTorch's
   # and numpy's matrix products would otherwise run on (5x faster inference).
   libtorch-dev python3-torch libopenblas0-openmp
+  # The simulated world: MuJoCo, rendered offscreen through EGL on Mesa's
+  # software rasteriser (no GPU, no display needed).
+  libmujoco-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
 )
 
 missing=()

@@ -67,7 +67,8 @@ if [ "$uninstall" = 1 ]; then
     rm -f "$file"
   done < "$manifest"
   rm -f "$manifest"
-  rmdir "$prefix/share/armada/config" "$prefix/share/armada" "$prefix/share/doc/armada" 2>/dev/null || true
+  rmdir "$prefix/share/armada/config/scenes" "$prefix/share/armada/config" "$prefix/share/armada" \
+    "$prefix/share/doc/armada" 2>/dev/null || true
   if [ "$purge" = 1 ]; then
     rm -rf "$etc" "$state"
     log "removed $etc and $state"
@@ -94,7 +95,10 @@ put() {  # put MODE SOURCE TARGET: copy when different, remember it
 
 put 0755 "$binary" "$prefix/bin/armada"
 for file in "$source_dir"/config/*; do
-  put 0644 "$file" "$prefix/share/armada/config/$(basename "$file")"
+  if [ -f "$file" ]; then put 0644 "$file" "$prefix/share/armada/config/$(basename "$file")"; fi
+done
+for scene in "$source_dir"/config/scenes/*.xml; do
+  put 0644 "$scene" "$prefix/share/armada/config/scenes/$(basename "$scene")"
 done
 for doc in "$source_dir"/README.md "$source_dir"/docs/*.md; do
   put 0644 "$doc" "$prefix/share/doc/armada/$(basename "$doc")"

@@ -71,7 +71,7 @@ catch_discover_tests(float_tests
   PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED float_reference)
 
 armada_add_test(sim_tests
-  SOURCES sim/test_sim.cpp
+  SOURCES sim/test_sim.cpp sim/test_mujoco.cpp
   LIBS armada::sim)
 
 # The ONNX encoder against a tiny model made by python3-onnx, built first as a fixture.

@@ -2,6 +2,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 armada_add_library(common
   SOURCES
+    source/config_dir.cpp
     source/estimate.cpp
     source/logging.cpp
     source/process.cpp
@@ -9,3 +10,4 @@ armada_add_library(common
     source/systemd.cpp
   PUBLIC spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE PkgConfig::SYSTEMD)
+target_compile_definitions(armada_common PRIVATE ARMADA_SOURCE_CONFIG_DIR="${ARMADA_SOURCE_CONFIG_DIR}")

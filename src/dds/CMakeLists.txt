@@ -12,4 +12,3 @@ armada_add_library(dds
     source/security.cpp
   PUBLIC armada::common armada::msgs fastrtps fastcdr
   PRIVATE spdlog::spdlog OpenSSL::Crypto)
-target_compile_definitions(armada_dds PRIVATE ARMADA_SOURCE_CONFIG_DIR="${ARMADA_SOURCE_CONFIG_DIR}")

@@ -76,8 +76,9 @@ TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps
     const std::string etc = s.root + "/etc/armada";
     const std::string units = s.root + "/usr/lib/systemd/system";
     for (const char* file :
-         {"/usr/bin/armada", "/usr/share/armada/config/qos.xml", "/etc/armada/float.yaml", "/etc/armada/robot.yaml",
-          "/etc/armada/loopback.xml", "/usr/lib/sysusers.d/armada.conf", "/usr/share/doc/armada/deploy.md",
+         {"/usr/bin/armada", "/usr/share/armada/config/qos.xml", "/usr/share/armada/config/scenes/tabletop.xml",
+          "/etc/armada/float.yaml", "/etc/armada/robot.yaml", "/etc/armada/loopback.xml",
+          "/usr/lib/sysusers.d/armada.conf", "/usr/share/doc/armada/deploy.md",
           "/usr/lib/systemd/system/armada-robot@.service", "/usr/lib/systemd/system/armada-site-server.target"}) {
         CHECK(fs::exists(s.root + file));
     }
@@ -97,6 +98,16 @@ TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps
     // The installed executable runs with the installed configuration.
     const auto check = run_armada({"config", "check", "float", etc + "/float.yaml"}, 30s, {"ARMADA_CONFIG_DIR=" + etc});
     CHECK(check.exit_code == 0);
+    // The installed binary finds the MuJoCo scene it ships (the site folder does not copy it).
+    Process demos(
+        s.root + "/usr/bin/armada",
+        {"sim", "demos", "--engine", "mujoco", "--task", "push", "--count", "1", "--output", s.root + "/demos"},
+        {"ARMADA_CONFIG_DIR=" + etc});
+    const auto demos_exit = demos.wait(120s);
+    REQUIRE(demos_exit.has_value());
+    INFO(demos.stderr_text());
+    CHECK(*demos_exit == 0);
+    CHECK(fs::exists(s.root + "/demos/episodes/episode_0000.json"));
 
     REQUIRE(s.run({"--uninstall"}) == 0);
     CHECK_FALSE(fs::exists(s.root + "/usr/bin/armada"));

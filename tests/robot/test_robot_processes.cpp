@@ -41,10 +41,11 @@ const std::string profile = "loopback-udp";  // processes are killed and restart
 // The files of one simulated cell: demonstrations and expert library, a FLOAT
 // calibration whose threshold is exactly `threshold`, service configurations.
 struct Cell {
-    Cell(const std::string& name, int domain_id, double threshold)
+    Cell(const std::string& name, int domain_id, double threshold, const std::string& engine = "planar")
         : dir(armada::test::scratch_dir("robot-" + name)), domain(domain_id) {
-        const auto demos_made = run_armada(
-            {"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output", dir + "/demos"}, 60s);
+        const auto demos_made = run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1",
+                                            "--engine", engine, "--output", dir + "/demos"},
+                                           60s);
         REQUIRE(demos_made.exit_code == 0);
         state_file = dir + "/calibration.yaml";
         std::ofstream(state_file) << fmt::format(
@@ -161,6 +162,7 @@ TEST_CASE("a clean episode runs under the policy, is stored step by step and add
     REQUIRE(log.has_value());
     REQUIRE(log->summary.has_value());
     CHECK(log->summary->at("verdict") == "success");
+    CHECK(log->summary->at("ground_truth").at("engine") == "planar");
     const std::size_t steps = log->steps.size();
     CHECK(steps == log->summary->at("steps").get<std::size_t>());
     // Every step reached the FLOAT service's topic, in order, with the stored embedding.
@@ -179,6 +181,27 @@ TEST_CASE("a clean episode runs under the policy, is stored step by step and add
     CHECK(all_events.back().kind() == msg::EVENT_VERDICT);
     CHECK(all_events.back().verdict() == msg::VERDICT_SUCCESS);
     CHECK(alerts.samples().empty());
+    stop(*service);
+}
+
+TEST_CASE(
+    "on the MuJoCo engine a clean episode runs under the policy and is stored, its ground truth naming the engine") {
+    Cell cell("mujoco", armada::test::domain::robot_mujoco_episode, 5.0, "mujoco");
+    auto participant = observer(cell.domain);
+    Collector<msg::ThresholdState> thresholds(*participant);
+    auto service = cell.float_service();
+    REQUIRE(thresholds.wait_until([](const auto& t) { return !t.empty(); }, 30s));
+    auto node = cell.robot({"--engine", "mujoco", "--seed", "3", "--episodes", "1", "--rate", "50"});
+    const auto summary = finished(*node, 120s);
+    CHECK(summary["episodes"] == 1);
+    CHECK(summary["successes"] == 1);
+
+    const auto log = cell.episode();
+    REQUIRE(log.has_value());
+    REQUIRE(log->summary.has_value());
+    CHECK(log->summary->at("verdict") == "success");
+    CHECK(log->summary->at("ground_truth").at("engine") == "mujoco");
+    CHECK(log->steps.size() == log->summary->at("steps").get<std::size_t>());
     stop(*service);
 }
 

@@ -49,5 +49,6 @@ constexpr int adaptation_study = 150;
 constexpr int live_stac = 151;
 constexpr int robot_false_alarm = 152;
 constexpr int reviewer_process = 153;
+constexpr int robot_mujoco_episode = 154;
 
 }  // namespace armada::test::domain

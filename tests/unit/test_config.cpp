@@ -161,6 +161,17 @@ TEST_CASE("a torchscript policy without its file is refused, and an unknown poli
     CHECK(loaded->sim.policy_file == "/x/p.pt");
 }
 
+TEST_CASE("sim.engine picks the simulator's engine, planar unless set, and an unknown one lists the choices") {
+    auto planar = config::load_robot_config(write_yaml("engine-default", valid_robot));
+    REQUIRE(planar.ok());
+    CHECK(planar->sim.engine == armada::sim::Engine::planar);
+    auto mujoco = config::load_robot_config(write_yaml("engine-mujoco", valid_robot + "sim:\n  engine: mujoco\n"));
+    REQUIRE(mujoco.ok());
+    CHECK(mujoco->sim.engine == armada::sim::Engine::mujoco);
+    const auto unknown = robot_error("engine-bullet", valid_robot + "sim:\n  engine: bullet\n");
+    CHECK_THAT(unknown, Catch::Contains("sim.engine") && Catch::Contains("mujoco") && Catch::Contains("bullet"));
+}
+
 TEST_CASE("every problem of a file is reported, not only the first") {
     const std::string text = "task: pick_place\nmax_steps: -1\ncamera:\n  width: 5\n";
     const std::string path = write_yaml("several", text);

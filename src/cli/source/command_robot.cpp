@@ -31,6 +31,7 @@ struct RobotArgs {
     std::optional<std::string> policy_file;
     std::optional<std::uint32_t> seed;
     std::optional<sim::FailureMode> force;
+    std::optional<sim::Engine> engine;
     std::optional<int> episodes;
     std::optional<int> max_steps;
     std::optional<double> rate;
@@ -84,6 +85,7 @@ int run_robot(const RobotArgs& args) {
     }
     config.sim.seed = args.seed.value_or(config.sim.seed);
     config.sim.failures.force = args.force.value_or(config.sim.failures.force);
+    config.sim.engine = args.engine.value_or(config.sim.engine);
     config.episodes = args.episodes.value_or(config.episodes);
     config.max_steps = args.max_steps.value_or(config.max_steps);
     config.control_rate_hz = args.rate.value_or(config.control_rate_hz);
@@ -153,6 +155,7 @@ void add_robot_command(CLI::App& app, Run& run) {
                         "Simulation: drive with this learned policy (`armada policy train`; sets sim.policy: "
                         "torchscript and sim.policy_file)");
     command->add_option("--seed", args->seed, "Simulation: episode n runs seed + n (overrides sim.seed)");
+    add_choice(*command, "--engine", args->engine, sim::engines, "Simulation: planar or mujoco (overrides sim.engine)");
     add_choice(*command, "--force-failure", args->force, sim::failure_modes,
                "Simulation: this failure happens in every episode (overrides sim.failures.force)");
     command->add_option("--episodes", args->episodes, "Episodes to run, then exit; 0: until stopped")

@@ -28,6 +28,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct SimArgs {
+    std::string engine = "planar";
     std::string task;
     int count = 10;
     std::uint32_t seed = 1;
@@ -66,6 +67,7 @@ int run_demos(const SimArgs& args) {
         spdlog::error("--task: {}", task.error().message);
         return exit_usage_error;
     }
+    const sim::Engine engine = sim::parse_engine(args.engine).value();  // CLI11 checked the name
     for (const auto& dir : {args.output + "/experts", args.output + "/episodes"}) {
         if (auto made = prepare_output(dir); !made) {
             spdlog::error("{}", made.error().message);
@@ -92,7 +94,8 @@ int run_demos(const SimArgs& args) {
     std::vector<sim::EpisodeRecord> records;
     Progress progress("demonstrations", args.count);
     for (int n = 0; n < args.count; ++n) {
-        auto record = sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), *encoder, max_steps);
+        auto record =
+            sim::run_expert_episode(*task, args.seed + static_cast<std::uint32_t>(n), *encoder, max_steps, engine);
         if (latent_of) {
             auto latent = policy::embed_steps(*latent_of, record);
             if (!latent) {
@@ -125,7 +128,8 @@ int run_demos(const SimArgs& args) {
         }
     }
     if (args.json) {
-        std::cout << nlohmann::json{{"task", args.task},
+        std::cout << nlohmann::json{{"engine", args.engine},
+                                    {"task", args.task},
                                     {"count", args.count},
                                     {"successes", successes},
                                     {"experts", args.output + "/experts"},
@@ -173,6 +177,7 @@ int run_rollouts(const SimArgs& args) {
         spdlog::error("--task: {}", task.error().message);
         return exit_usage_error;
     }
+    const sim::Engine engine = sim::parse_engine(args.engine).value();  // CLI11 checked the name
     auto chosen = rollout_policy(args, *task);
     if (!chosen) {
         spdlog::error("{}", chosen.error().message);
@@ -193,7 +198,7 @@ int run_rollouts(const SimArgs& args) {
     Progress progress("rollouts", args.count);
     for (int n = 0; n < args.count; ++n) {
         const auto record = sim::run_policy_episode(*task, args.seed + static_cast<std::uint32_t>(n), *policy,
-                                                    args.failures, *encoder, max_steps);
+                                                    args.failures, *encoder, max_steps, {}, engine);
         successes += record.success ? 1 : 0;
         if (!record.success) {
             ++modes[sim::outcome_name(record)];
@@ -211,7 +216,8 @@ int run_rollouts(const SimArgs& args) {
     }
     const double rate = args.count > 0 ? static_cast<double>(successes) / args.count : 0.0;
     if (args.json) {
-        std::cout << nlohmann::json{{"task", args.task},
+        std::cout << nlohmann::json{{"engine", args.engine},
+                                    {"task", args.task},
                                     {"count", args.count},
                                     {"success_rate", rate},
                                     {"failures", modes}}
@@ -253,6 +259,10 @@ void add_sim_command(CLI::App& app, Run& run) {
         sub->add_option("--task", args->task, "pick_place or push")
             ->required()
             ->check(CLI::IsMember(sim::task_names()));
+        sub->add_option("--engine", args->engine,
+                        "mujoco (a 6-joint arm in MuJoCo, rendered offscreen) or planar (the rule-based world)")
+            ->check(CLI::IsMember(armada::choice_names(sim::engines)))
+            ->capture_default_str();
         sub->add_option("--count", args->count, "Episodes")->check(CLI::Range(1, 100000))->capture_default_str();
         sub->add_option("--seed", args->seed, "First episode's seed; episode n uses seed + n")->capture_default_str();
         sub->add_option("--output", args->output, "Output folder")->required();

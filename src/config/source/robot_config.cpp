@@ -56,6 +56,7 @@ RobotConfig read_robot(MapReader& root) {
     camera.finish();
 
     MapReader sim = root.map("sim");
+    c.sim.engine = sim.choice("engine", c.sim.engine, sim::engines);
     c.sim.policy = sim.choice("policy", c.sim.policy, sim_policies);
     c.sim.policy_file = sim.optional<std::string>("policy_file", "");
     if (c.sim.policy == SimPolicy::torchscript && c.sim.policy_file.empty()) {

@@ -12,6 +12,7 @@
 #include <set>
 #include <system_error>
 
+#include "armada/common/config_dir.hpp"
 #include "fastdds_log_bridge.hpp"
 
 namespace armada::dds {
@@ -37,12 +38,6 @@ constexpr std::array<BuiltinProfile, 4> builtin_profiles{{
 
 constexpr const char* custom_participant_profile = "armada_participant";
 
-fs::path executable_dir() {
-    std::error_code error;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-    return error ? fs::path{} : exe.parent_path();
-}
-
 std::mutex load_mutex;
 std::set<fs::path> loaded_files;
 bool fastdds_defaults_loaded = false;
@@ -66,18 +61,6 @@ Result<void> load_file_once(const fs::path& file) {
 }
 
 }  // namespace
-
-fs::path config_dir() {
-    if (const char* dir = std::getenv("ARMADA_CONFIG_DIR"); dir && *dir) {
-        return fs::path(dir);
-    }
-    const fs::path installed = executable_dir() / ".." / "share" / "armada" / "config";
-    std::error_code error;
-    if (fs::is_regular_file(installed / "qos.xml", error)) {
-        return fs::weakly_canonical(installed, error);
-    }
-    return fs::path(ARMADA_SOURCE_CONFIG_DIR);
-}
 
 Result<ProfileChoice> resolve_profile(const std::string& profile) {
     for (const auto& builtin : builtin_profiles) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <stdexcept>
 
 #include "armada/policy/sim_policy.hpp"
 #include "armada/sim/episodes.hpp"
@@ -24,8 +25,12 @@ Result<std::unique_ptr<SimBackend>> SimBackend::create(const std::string& task,
     if (!parsed) {
         return Error{fmt::format("task: {}", parsed.error().message)};
     }
-    return std::unique_ptr<SimBackend>(
-        new SimBackend(parsed.value(), settings.seed, settings.failures, camera_width, camera_height));
+    try {
+        return std::unique_ptr<SimBackend>(new SimBackend(parsed.value(), settings.engine, settings.seed,
+                                                          settings.failures, camera_width, camera_height));
+    } catch (const std::runtime_error& error) {  // the MuJoCo scene could not be built
+        return Error{fmt::format("sim.engine {}: {}", sim::engine_name(settings.engine), error.what())};
+    }
 }
 
 ArmState SimBackend::state() const {
@@ -64,14 +69,19 @@ Result<CameraFrames> SimBackend::capture() {
 
 Result<void> SimBackend::start_episode(std::uint32_t episode) {
     episode_seed_ = base_seed_ + episode;
-    world_ = sim::World(task_, episode_seed_, failures_);
+    try {
+        world_ = sim::World(task_, episode_seed_, failures_, engine_);
+    } catch (const std::runtime_error& error) {
+        return Error{fmt::format("episode {} (seed {}): {}", episode, episode_seed_, error.what())};
+    }
     snapshots_.assign(1, world_.snapshot());
     return success();
 }
 
 nlohmann::json SimBackend::ground_truth() const {
     const auto& s = world_.state();
-    return {{"seed", episode_seed_},
+    return {{"engine", sim::engine_name(engine_)},
+            {"seed", episode_seed_},
             {"planned_failure", sim::failure_mode_name(s.planned_failure)},
             {"failure", sim::failure_mode_name(s.failure)},
             {"failure_step", s.failure_step >= 0 ? nlohmann::json(s.failure_step) : nlohmann::json(nullptr)}};

@@ -7,6 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <stdexcept>
+
+#include "mujoco/renderer.hpp"
 
 namespace armada::sim {
 
@@ -140,7 +143,24 @@ CameraImages draw(const SceneState& state, int width, int height) {
 }  // namespace
 
 CameraImages render(const SceneState& state, int width, int height) {
-    return draw(state, width, height);
+    if (state.engine == Engine::planar) {
+        return draw(state, width, height);
+    }
+    auto renderer = mujoco::Renderer::for_this_thread();
+    if (!renderer) {
+        throw std::runtime_error(renderer.error().message);
+    }
+    const auto& model = state.physics.model;
+    CameraImages images;
+    for (auto [camera, image] :
+         {std::pair{model->side_camera(), &images.side}, std::pair{model->wrist_camera(), &images.wrist}}) {
+        auto frame = renderer.value()->render(model, state.physics.state, camera, state.lighting, width, height);
+        if (!frame) {
+            throw std::runtime_error(frame.error().message);
+        }
+        *image = std::move(frame).value();
+    }
+    return images;
 }
 
 struct Encoder::Onnx {

@@ -94,12 +94,13 @@ int default_max_steps(Task /*task*/) {
     return 160;
 }  // both tasks: ~2.5x the slowest demonstration
 
-EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps) {
+EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps, Engine engine) {
     EpisodeRecord record;
+    record.engine = engine;
     record.task = task;
     record.seed = seed;
     record.expert = true;
-    World world(task, seed);
+    World world(task, seed, {}, engine);
     std::mt19937 style_rng(seed ^ 0x51ed270bU);
     ScriptedExpert expert(random_style(style_rng), seed);
     // DART-style noise: the executed action is perturbed, the recorded one is the
@@ -124,14 +125,15 @@ EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& e
 }
 
 EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy, const FailureOptions& failures,
-                                 const Encoder& encoder, int max_steps, const ActionSampling& sampling) {
+                                 const Encoder& encoder, int max_steps, const ActionSampling& sampling, Engine engine) {
     EpisodeRecord record;
+    record.engine = engine;
     record.task = task;
     record.seed = seed;
     record.failures = failures;
     record.sampling = sampling;
     record.sampling.every = policy.chunk();
-    World world(task, seed, failures);
+    World world(task, seed, failures, engine);
     policy.reset();
     std::mt19937 sampler(seed ^ 0x5bac5bacU);
     std::vector<double> work;
@@ -162,7 +164,7 @@ EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy&
 }
 
 std::vector<SceneState> replay(const EpisodeRecord& record) {
-    World world(record.task, record.seed, record.expert ? FailureOptions{} : record.failures);
+    World world(record.task, record.seed, record.expert ? FailureOptions{} : record.failures, record.engine);
     std::vector<SceneState> states{world.snapshot()};
     for (const auto& action : record.actions) {
         world.step(action);
@@ -190,7 +192,8 @@ FailureOptions failure_options(const nlohmann::json& in) {
 }
 
 Result<void> write_episode(const EpisodeRecord& record, const std::string& json_path) {
-    nlohmann::json out{{"task", task_name(record.task)},
+    nlohmann::json out{{"engine", engine_name(record.engine)},
+                       {"task", task_name(record.task)},
                        {"seed", record.seed},
                        {"expert", record.expert},
                        {"steps", record.steps()},
@@ -249,6 +252,14 @@ Result<EpisodeRecord> read_episode(const std::string& json_path) {
             return Error{fmt::format("{}: {}", json_path, task.error().message)};
         }
         record.task = task.value();
+        // Episodes written before the MuJoCo engine carry no "engine": planar.
+        if (in.contains("engine")) {
+            auto engine = parse_engine(in.at("engine").get<std::string>());
+            if (!engine) {
+                return Error{fmt::format("{}: \"engine\": {}", json_path, engine.error().message)};
+            }
+            record.engine = engine.value();
+        }
         record.seed = in.at("seed").get<std::uint32_t>();
         record.expert = in.at("expert").get<bool>();
         record.success = in.at("success").get<bool>();

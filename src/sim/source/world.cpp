@@ -43,6 +43,17 @@ std::string task_name(Task task) {
     return task == Task::pick_place ? "pick_place" : "push";
 }
 
+Result<Engine> parse_engine(const std::string& name) {
+    if (const auto engine = parse_choice(engines, name)) {
+        return *engine;
+    }
+    return Error{fmt::format("unknown simulation engine '{}' (expected mujoco or planar)", name)};
+}
+
+std::string engine_name(Engine engine) {
+    return std::string(name_of(engines, engine));
+}
+
 FailureOptions standard_failure_mix() {
     FailureOptions f;
     f.slip_rate = 0.1;
@@ -71,7 +82,8 @@ std::array<double, 6> rot6d_from_yaw(double yaw) {
     return {c, s, 0.0, s, -c, 0.0};
 }
 
-World::World(Task task, std::uint32_t seed, const FailureOptions& failures) : failures_(failures) {
+World::World(Task task, std::uint32_t seed, const FailureOptions& failures, Engine engine) : failures_(failures) {
+    state_.engine = engine;
     state_.task = task;
     state_.rng.seed(seed);
     auto& rng = state_.rng;
@@ -125,6 +137,9 @@ World::World(Task task, std::uint32_t seed, const FailureOptions& failures) : fa
         }
         state_.objects.push_back(distractor);
     }
+    if (engine == Engine::mujoco) {
+        build_physics(seed);
+    }
 }
 
 void World::place_objects(std::mt19937& rng) {
@@ -167,6 +182,10 @@ void World::step(const Action& action) {
     to.x() = std::clamp(to.x(), -table_half_extent, table_half_extent);
     to.y() = std::clamp(to.y(), -table_half_extent, table_half_extent);
     to.z() = std::clamp(to.z(), min_ee_height, 0.5);
+    if (state_.engine == Engine::mujoco) {
+        step_physics(to, std::clamp(action.gripper, 0.0, 1.0));
+        return;
+    }
     state_.ee = to;
     push_objects(from, to);
     update_grasp(std::clamp(action.gripper, 0.0, 1.0));
@@ -278,15 +297,17 @@ void World::maybe_inject() {
                 mark_failure(FailureMode::knock_over);
             }
             break;
-        case FailureMode::lighting_change:
-            if (state_.step == state_.failure_trigger_step) {
-                state_.lighting.brightness *= 0.45;
-                state_.lighting.tint = {1.3, 0.9, 0.7};
-            }
-            break;
+        case FailureMode::lighting_change: change_lighting_when_due(); break;
         case FailureMode::stall:
         case FailureMode::wrong_target:
         case FailureMode::none: break;  // the controller acts these out (see controllers.hpp)
+    }
+}
+
+void World::change_lighting_when_due() {
+    if (state_.step == state_.failure_trigger_step) {
+        state_.lighting.brightness *= 0.45;
+        state_.lighting.tint = {1.3, 0.9, 0.7};
     }
 }
 

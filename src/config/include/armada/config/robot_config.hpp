@@ -8,6 +8,7 @@
 
 #include "armada/config/common_settings.hpp"
 #include "armada/config/yaml_reader.hpp"
+#include "armada/sim/engine.hpp"
 #include "armada/sim/failure_mix.hpp"
 
 namespace armada::config {
@@ -24,6 +25,7 @@ inline constexpr std::array<Choice<SimPolicy>, 2> sim_policies{
     {{"nearest_neighbour", SimPolicy::nearest_neighbour}, {"torchscript", SimPolicy::torchscript}}};
 
 struct SimBackendSettings {
+    sim::Engine engine = sim::Engine::planar;
     SimPolicy policy = SimPolicy::nearest_neighbour;
     std::string policy_file;
     std::string demos;             // folder from `armada sim demos` (episodes/*.json)

@@ -20,11 +20,6 @@ struct ProfileChoice {
     std::string participant_profile;  // the participant profile it defines
 };
 
-// The folder holding loopback.xml, qos.xml and the service YAML files:
-// $ARMADA_CONFIG_DIR, else the installed share/armada/config next to the
-// executable, else the source tree's config/ (a build-tree run).
-std::filesystem::path config_dir();
-
 // Maps a profile name or XML path to the file and participant profile.
 Result<ProfileChoice> resolve_profile(const std::string& profile);
 

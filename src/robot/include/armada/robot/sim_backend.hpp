@@ -45,15 +45,18 @@ public:
     std::uint32_t episode_seed() const { return episode_seed_; }
 
 private:
-    SimBackend(sim::Task task, std::uint32_t seed, sim::FailureOptions failures, int camera_width, int camera_height)
+    SimBackend(sim::Task task, sim::Engine engine, std::uint32_t seed, sim::FailureOptions failures, int camera_width,
+               int camera_height)
         : task_(task),
+          engine_(engine),
           base_seed_(seed),
           failures_(failures),
           width_(camera_width),
           height_(camera_height),
-          world_(task, seed, failures) {}
+          world_(task, seed, failures, engine) {}
 
     sim::Task task_;
+    sim::Engine engine_;
     std::uint32_t base_seed_;
     std::uint32_t episode_seed_ = 0;
     sim::FailureOptions failures_;

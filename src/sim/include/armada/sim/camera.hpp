@@ -21,6 +21,8 @@ struct CameraImages {
     cv::Mat wrist;  // CV_8UC3, BGR
 };
 
+// The mujoco engine's frames come from MuJoCo's renderer (offscreen EGL);
+// a machine that cannot render throws std::runtime_error saying why.
 CameraImages render(const SceneState& state, int width = 96, int height = 96);
 
 // The policy encoder. By default a fixed random projection; from_onnx() runs a

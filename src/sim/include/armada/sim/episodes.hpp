@@ -26,6 +26,7 @@ struct ActionSampling {
 };
 
 struct EpisodeRecord {
+    Engine engine = Engine::planar;
     Task task = Task::pick_place;
     std::uint32_t seed = 0;
     bool expert = false;
@@ -64,10 +65,12 @@ double remaining_work(const SceneState& state);
 // within steps_left.
 bool policy_would_succeed(World world, const ImitationPolicy& policy, int steps_left);
 
-EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps);
+EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps,
+                                 Engine engine = Engine::planar);
 // Embeddings: the policy's own latent where it has one, else the encoder's.
 EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy, const FailureOptions& failures,
-                                 const Encoder& encoder, int max_steps, const ActionSampling& sampling = {});
+                                 const Encoder& encoder, int max_steps, const ActionSampling& sampling = {},
+                                 Engine engine = Engine::planar);
 
 // The scene after every step (index 0: the start), replaying seed and actions.
 std::vector<SceneState> replay(const EpisodeRecord& record);
@@ -75,7 +78,8 @@ std::vector<SceneState> replay(const EpisodeRecord& record);
 // The failure options as episode files, study summaries and robot
 // configurations (sim.failures) write them; read back with every key required.
 nlohmann::json failure_json(const FailureOptions& failures);
-FailureOptions failure_options(const nlohmann::json& json);  // throws nlohmann::json::exception, or std::invalid_argument on an unknown mode
+FailureOptions failure_options(
+    const nlohmann::json& json);  // throws nlohmann::json::exception, or std::invalid_argument on an unknown mode
 
 Result<void> write_episode(const EpisodeRecord& record, const std::string& json_path);
 Result<EpisodeRecord> read_episode(const std::string& json_path);

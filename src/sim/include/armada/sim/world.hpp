@@ -1,22 +1,29 @@
 #pragma once
 
 // A tabletop world for FLOAT to watch: an end effector pointing down (position
-// and yaw; rot6d in the samples), a parallel gripper, and rigid objects with
-// simple physics: resting on the table (never below it), grasped objects
-// moving with the gripper, slip and fall, pushing, toppling. One step is one
-// control period (0.1 s). Deterministic under its seed; snapshot() and
-// restore() put the scene back exactly as it was (the scene reset a human
-// does after a rewind).
+// and yaw; rot6d in the samples), a parallel gripper, and rigid objects. Two
+// engines behind one interface:
+// - mujoco: a 6-joint arm in MuJoCo (config/scenes/tabletop.xml) driven by
+//   end-effector targets through IK; contact, grasping, slipping and
+//   toppling are the physics engine's; cameras rendered by MuJoCo.
+// - planar: the original rule-based world (a grasped object moves with the
+//   gripper, a tall block hit low and fast topples), drawn with OpenCV;
+//   cheap, for tests of what does not depend on physics.
+// One step is one control period (0.1 s). Deterministic under its seed;
+// snapshot() and restore() put the scene back exactly as it was (the scene
+// reset a human does after a rewind).
 
 #include <Eigen/Core>
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "armada/common/result.hpp"
+#include "armada/sim/engine.hpp"
 #include "armada/sim/failure_mix.hpp"
 
 namespace armada::sim {
@@ -28,6 +35,13 @@ enum class Task { pick_place, push };
 const std::vector<std::string>& task_names();
 Result<Task> parse_task(const std::string& name);
 std::string task_name(Task task);
+
+Result<Engine> parse_engine(const std::string& name);
+std::string engine_name(Engine engine);
+
+namespace mujoco {
+class PhysicsModel;
+}
 
 enum class ObjectKind { cube, puck, bin, goal, distractor };
 
@@ -58,8 +72,16 @@ struct Lighting {
     std::array<double, 3> tint{1.0, 1.0, 1.0};
 };
 
+// The MuJoCo engine's part of a scene (empty on the planar world).
+struct PhysicsState {
+    std::shared_ptr<const mujoco::PhysicsModel> model;  // this episode's compiled scene
+    std::vector<double> state;                          // time, qpos, qvel, act, ctrl, solver warm start
+    std::array<double, 6> joint_targets{};              // the arm servos' last targets
+};
+
 // Everything that makes the scene what it is; copyable, so a snapshot is a copy.
 struct SceneState {
+    Engine engine = Engine::planar;
     Task task = Task::pick_place;
     int step = 0;
     Vec3 ee = Vec3(0.0, -0.2, 0.3);
@@ -75,6 +97,7 @@ struct SceneState {
     int failure_step = -1;  // ground truth: when the episode became a failure
     FailureMode failure = FailureMode::none;
     std::mt19937 rng;
+    PhysicsState physics;
 };
 
 class World {
@@ -83,7 +106,9 @@ public:
     static constexpr double max_speed = 0.25;  // m/s of the end effector
     static constexpr double table_half_extent = 0.5;
 
-    World(Task task, std::uint32_t seed, const FailureOptions& failures = {});
+    // The mujoco engine compiles the episode's scene here: a missing or
+    // broken scene file throws std::runtime_error naming it.
+    World(Task task, std::uint32_t seed, const FailureOptions& failures = {}, Engine engine = Engine::planar);
 
     void step(const Action& action);
     bool success() const;
@@ -102,6 +127,9 @@ private:
     void update_grasp(double command);
     void push_objects(const Vec3& from, const Vec3& to);
     void maybe_inject();
+    void change_lighting_when_due();
+    void build_physics(std::uint32_t seed);
+    void step_physics(const Vec3& to, double gripper_command);
 
     SceneState state_;
     FailureOptions failures_;

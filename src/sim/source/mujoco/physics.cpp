@@ -1,0 +1,381 @@
+#include "physics.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace armada::sim::mujoco {
+
+namespace {
+
+constexpr const char* objects_marker = "<!-- armada:objects -->";
+constexpr double wall_thickness = 0.006;
+
+std::string rgba(const std::array<double, 3>& bgr) {
+    return fmt::format("{:.3f} {:.3f} {:.3f} 1", bgr[2], bgr[1], bgr[0]);
+}
+
+std::string body_name(std::size_t k) {
+    return fmt::format("object_{}", k);
+}
+
+Result<std::string> read_text(const std::filesystem::path& file) {
+    std::ifstream in(file);
+    if (!in) {
+        return Error{fmt::format("cannot read the MuJoCo scene {}", file.string())};
+    }
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+// MuJoCo compiles from files: the episode's scene goes through a virtual
+// file system, so nothing is written to disk.
+Result<mjModel*> compile(const std::string& xml, const std::string& origin) {
+    auto vfs = std::make_unique<mjVFS>();  // ~2 MB of name tables: not on the stack
+    mj_defaultVFS(vfs.get());
+    const char* name = "armada_episode.xml";
+    if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
+        return Error{"MuJoCo's virtual file system refused the episode scene"};
+    }
+    const int index = mj_findFileVFS(vfs.get(), name);
+    std::memcpy(vfs->filedata[index], xml.data(), xml.size());
+    char error[1024] = "";
+    mjModel* model = mj_loadXML(name, vfs.get(), error, sizeof(error));
+    mj_deleteVFS(vfs.get());
+    if (model == nullptr) {
+        return Error{
+            fmt::format("MuJoCo could not compile the scene {} with this episode's objects: {}", origin, error)};
+    }
+    return model;
+}
+
+Result<int> find(const mjModel* model, mjtObj type, const char* name, const std::string& origin) {
+    const int id = mj_name2id(model, type, name);
+    if (id < 0) {
+        return Error{fmt::format("the MuJoCo scene {} has no {} named '{}'", origin,
+                                 mju_type2Str(static_cast<int>(type)), name)};
+    }
+    return id;
+}
+
+}  // namespace
+
+std::string objects_mjcf(const EpisodeScene& scene) {
+    std::string xml;
+    for (std::size_t k = 0; k < scene.bodies.size(); ++k) {
+        const BodySpec& spec = scene.bodies[k];
+        const Object& o = spec.object;
+        const std::string name = body_name(k);
+        const std::string friction = fmt::format("{:.3f} 0.005 0.0001", spec.friction);
+        switch (o.kind) {
+            case ObjectKind::cube:
+            case ObjectKind::distractor:
+                xml += fmt::format(
+                    "<body name=\"{}\" pos=\"{:.4f} {:.4f} {:.4f}\" euler=\"0 0 {:.4f}\"><freejoint/>"
+                    "<geom type=\"box\" size=\"{:.4f} {:.4f} {:.4f}\" mass=\"{:.4f}\" friction=\"{}\" "
+                    "condim=\"4\" rgba=\"{}\"/></body>\n",
+                    name, o.position.x(), o.position.y(), o.position.z(), o.yaw, o.size.x() / 2, o.size.y() / 2,
+                    o.size.z() / 2, spec.mass, friction, rgba(o.color));
+                break;
+            case ObjectKind::puck:
+                xml += fmt::format(
+                    "<body name=\"{}\" pos=\"{:.4f} {:.4f} {:.4f}\"><freejoint/>"
+                    "<geom type=\"cylinder\" size=\"{:.4f} {:.4f}\" mass=\"{:.4f}\" friction=\"{}\" condim=\"4\" "
+                    "rgba=\"{}\"/></body>\n",
+                    name, o.position.x(), o.position.y(), o.position.z(), o.size.x() / 2, o.size.z() / 2, spec.mass,
+                    friction, rgba(o.color));
+                break;
+            case ObjectKind::bin: {
+                const double hx = o.size.x() / 2;
+                const double hy = o.size.y() / 2;
+                const double hz = o.size.z() / 2;
+                const double t = wall_thickness / 2;
+                xml += fmt::format("<body name=\"{}\" pos=\"{:.4f} {:.4f} 0\" euler=\"0 0 {:.4f}\">", name,
+                                   o.position.x(), o.position.y(), o.yaw);
+                xml += fmt::format("<geom type=\"box\" size=\"{:.4f} {:.4f} {:.4f}\" pos=\"0 0 {:.4f}\" rgba=\"{}\"/>",
+                                   hx, hy, t, t, rgba(o.color));
+                for (int side : {-1, 1}) {
+                    xml += fmt::format(
+                        "<geom type=\"box\" size=\"{:.4f} {:.4f} {:.4f}\" pos=\"{:.4f} 0 {:.4f}\" rgba=\"{}\"/>", t, hy,
+                        hz, side * (hx - t), hz, rgba(o.color));
+                    xml += fmt::format(
+                        "<geom type=\"box\" size=\"{:.4f} {:.4f} {:.4f}\" pos=\"0 {:.4f} {:.4f}\" rgba=\"{}\"/>", hx, t,
+                        hz, side * (hy - t), hz, rgba(o.color));
+                }
+                xml += "</body>\n";
+                break;
+            }
+            case ObjectKind::goal:
+                // A painted region: seen, never touched.
+                xml += fmt::format(
+                    "<body name=\"{}\" pos=\"{:.4f} {:.4f} 0\"><geom type=\"box\" size=\"{:.4f} {:.4f} 0.0008\" "
+                    "pos=\"0 0 0.0008\" contype=\"0\" conaffinity=\"0\" rgba=\"{}\"/></body>\n",
+                    name, o.position.x(), o.position.y(), o.size.x() / 2, o.size.y() / 2, rgba(o.color));
+                break;
+        }
+    }
+    return xml;
+}
+
+Result<std::shared_ptr<const PhysicsModel>> PhysicsModel::build(const EpisodeScene& scene,
+                                                                const std::filesystem::path& scene_file) {
+    auto text = read_text(scene_file);
+    if (!text) {
+        return text.error();
+    }
+    std::string xml = std::move(text).value();
+    const std::size_t marker = xml.find(objects_marker);
+    if (marker == std::string::npos) {
+        return Error{
+            fmt::format("the MuJoCo scene {} has no '{}' inside its worldbody", scene_file.string(), objects_marker)};
+    }
+    xml.replace(marker, std::strlen(objects_marker), objects_mjcf(scene));
+    const std::string table = fmt::format("rgb1=\"{:.3f} {:.3f} {:.3f}\" rgb2=\"{:.3f} {:.3f} {:.3f}\"",
+                                          scene.table_color[2], scene.table_color[1], scene.table_color[0],
+                                          scene.table_color2[2], scene.table_color2[1], scene.table_color2[0]);
+    if (const std::size_t at = xml.find("rgb1=\"0.55 0.42 0.3\" rgb2=\"0.5 0.38 0.27\""); at != std::string::npos) {
+        xml.replace(at, std::strlen("rgb1=\"0.55 0.42 0.3\" rgb2=\"0.5 0.38 0.27\""), table);
+    }
+    const std::string origin = scene_file.string();
+    auto compiled = compile(xml, origin);
+    if (!compiled) {
+        return compiled.error();
+    }
+    auto physics = std::shared_ptr<PhysicsModel>(new PhysicsModel());
+    physics->model_.reset(compiled.value());
+    const mjModel* m = physics->model_.get();
+
+    auto tcp = find(m, mjOBJ_SITE, "tcp", origin);
+    auto gripper = find(m, mjOBJ_ACTUATOR, "gripper", origin);
+    auto left = find(m, mjOBJ_GEOM, "left_pad", origin);
+    auto right = find(m, mjOBJ_GEOM, "right_pad", origin);
+    auto side = find(m, mjOBJ_CAMERA, "side", origin);
+    auto wrist = find(m, mjOBJ_CAMERA, "wrist", origin);
+    for (const auto* found : {&tcp, &gripper, &left, &right, &side, &wrist}) {
+        if (!*found) {
+            return found->error();
+        }
+    }
+    physics->tcp_site_ = tcp.value();
+    physics->gripper_actuator_ = gripper.value();
+    physics->gripper_open_ = m->actuator_ctrlrange[2 * gripper.value() + 1];
+    physics->left_pad_ = left.value();
+    physics->right_pad_ = right.value();
+    physics->side_camera_ = side.value();
+    physics->wrist_camera_ = wrist.value();
+    for (int k = 0; k < arm_joints; ++k) {
+        const std::string name = fmt::format("j{}", k + 1);
+        auto joint = find(m, mjOBJ_JOINT, name.c_str(), origin);
+        auto actuator = find(m, mjOBJ_ACTUATOR, name.c_str(), origin);
+        auto rate = find(m, mjOBJ_ACTUATOR, (name + "_rate").c_str(), origin);
+        for (const auto* found : {&joint, &actuator, &rate}) {
+            if (!*found) {
+                return found->error();
+            }
+        }
+        const auto index = static_cast<std::size_t>(k);
+        physics->arm_qpos_[index] = m->jnt_qposadr[joint.value()];
+        physics->arm_dof_[index] = m->jnt_dofadr[joint.value()];
+        physics->arm_lower_[index] = m->jnt_range[2 * joint.value()];
+        physics->arm_upper_[index] = m->jnt_range[2 * joint.value() + 1];
+        physics->arm_actuator_[index] = actuator.value();
+        physics->arm_rate_actuator_[index] = rate.value();
+    }
+    for (std::size_t k = 0; k < scene.bodies.size(); ++k) {
+        auto body = find(m, mjOBJ_BODY, body_name(k).c_str(), origin);
+        if (!body) {
+            return body.error();
+        }
+        physics->object_body_.push_back(body.value());
+        const int joint = m->body_jntadr[body.value()];
+        physics->object_qpos_.push_back(joint >= 0 ? m->jnt_qposadr[joint] : -1);
+    }
+    return std::shared_ptr<const PhysicsModel>(std::move(physics));
+}
+
+int PhysicsModel::state_size() const {
+    const mjModel* m = model();
+    return 1 + m->nq + 2 * m->nv + m->na + m->nu;
+}
+
+PhysicsData::PhysicsData(std::shared_ptr<const PhysicsModel> model)
+    : model_(std::move(model)), data_(mj_makeData(model_->model())) {
+    mj_forward(model_->model(), data_.get());
+}
+
+PhysicsData::PhysicsData(const PhysicsData& other)
+    : model_(other.model_), data_(mj_copyData(nullptr, other.model(), other.data())) {}
+
+PhysicsData& PhysicsData::operator=(const PhysicsData& other) {
+    if (this != &other) {
+        if (model_ == other.model_) {
+            mj_copyData(data_.get(), model(), other.data());
+        } else {
+            model_ = other.model_;
+            data_.reset(mj_copyData(nullptr, other.model(), other.data()));
+        }
+    }
+    return *this;
+}
+
+std::vector<double> PhysicsData::state() const {
+    const mjModel* m = model();
+    const mjData* d = data();
+    std::vector<double> state;
+    state.reserve(static_cast<std::size_t>(model_->state_size()));
+    state.push_back(d->time);
+    state.insert(state.end(), d->qpos, d->qpos + m->nq);
+    state.insert(state.end(), d->qvel, d->qvel + m->nv);
+    state.insert(state.end(), d->act, d->act + m->na);
+    state.insert(state.end(), d->ctrl, d->ctrl + m->nu);
+    // The constraint solver starts from the last accelerations: part of the state.
+    state.insert(state.end(), d->qacc_warmstart, d->qacc_warmstart + m->nv);
+    return state;
+}
+
+void PhysicsData::restore(const std::vector<double>& state) {
+    const mjModel* m = model();
+    mjData* d = data();
+    // Nothing of the previous contents may leak into the next step.
+    mj_resetData(m, d);
+    const double* p = state.data();
+    d->time = *p++;
+    const auto take = [&p](double* into, int count) {
+        std::copy(p, p + count, into);
+        p += count;
+    };
+    take(d->qpos, m->nq);
+    take(d->qvel, m->nv);
+    take(d->act, m->na);
+    take(d->ctrl, m->nu);
+    take(d->qacc_warmstart, m->nv);
+    mj_forward(m, d);
+}
+
+Eigen::Matrix3d tool_orientation(double yaw) {
+    const auto r = rot6d_from_yaw(yaw);
+    Eigen::Matrix3d rotation;
+    rotation.col(0) = Eigen::Vector3d(r[0], r[1], r[2]);
+    rotation.col(1) = Eigen::Vector3d(r[3], r[4], r[5]);
+    rotation.col(2) = rotation.col(0).cross(rotation.col(1));
+    return rotation;
+}
+
+IkResult solve_ik(PhysicsData& scratch, const ArmVector& seed, const Vec3& target, double yaw) {
+    constexpr int max_iterations = 60;
+    constexpr double damping = 0.03;
+    constexpr double orientation_weight = 0.3;  // metres per radian in the error
+    constexpr double max_joint_step = 0.25;
+    const PhysicsModel& physics = scratch.physics();
+    const mjModel* m = scratch.model();
+    mjData* d = scratch.data();
+    const Eigen::Matrix3d goal = tool_orientation(yaw);
+    const int site = physics.tcp_site();
+    std::vector<double> jacp(static_cast<std::size_t>(3 * m->nv));
+    std::vector<double> jacr(static_cast<std::size_t>(3 * m->nv));
+    IkResult result;
+    result.joints = seed;
+    for (int iteration = 0;; ++iteration) {
+        for (int k = 0; k < arm_joints; ++k) {
+            d->qpos[physics.arm_qpos(k)] = result.joints(k);
+        }
+        mj_kinematics(m, d);
+        mj_comPos(m, d);
+        const Eigen::Vector3d position(d->site_xpos + 3 * site);
+        const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> rotation(d->site_xmat + 9 * site);
+        Eigen::Matrix<double, 6, 1> error;
+        error.head<3>() = target - position;
+        Eigen::Vector3d turn = Eigen::Vector3d::Zero();
+        for (int c = 0; c < 3; ++c) {
+            turn += 0.5 * Eigen::Vector3d(rotation.col(c)).cross(goal.col(c));
+        }
+        error.tail<3>() = orientation_weight * turn;
+        result.position_error = error.head<3>().norm();
+        result.orientation_error = turn.norm();
+        if ((result.position_error < 2e-4 && result.orientation_error < 2e-3) || iteration == max_iterations) {
+            return result;
+        }
+        mj_jacSite(m, d, jacp.data(), jacr.data(), site);
+        Eigen::Matrix<double, 6, arm_joints> jacobian;
+        for (int k = 0; k < arm_joints; ++k) {
+            const int dof = physics.arm_dof(k);
+            for (int r = 0; r < 3; ++r) {
+                jacobian(r, k) = jacp[static_cast<std::size_t>(r * m->nv + dof)];
+                jacobian(r + 3, k) = orientation_weight * jacr[static_cast<std::size_t>(r * m->nv + dof)];
+            }
+        }
+        const Eigen::Matrix<double, 6, 6> normal =
+            jacobian * jacobian.transpose() + damping * damping * Eigen::Matrix<double, 6, 6>::Identity();
+        ArmVector step = jacobian.transpose() * normal.ldlt().solve(error);
+        const double largest = step.cwiseAbs().maxCoeff();
+        if (largest > max_joint_step) {
+            step *= max_joint_step / largest;
+        }
+        for (int k = 0; k < arm_joints; ++k) {
+            result.joints(k) = std::clamp(result.joints(k) + step(k), physics.arm_lower(k), physics.arm_upper(k));
+        }
+    }
+}
+
+void advance(PhysicsData& physics, const ArmVector& from, const ArmVector& to, double gripper_target, double seconds) {
+    const PhysicsModel& scene = physics.physics();
+    const mjModel* m = physics.model();
+    mjData* d = physics.data();
+    const int steps = std::max(1, static_cast<int>(std::lround(seconds / m->opt.timestep)));
+    d->ctrl[scene.gripper_actuator()] = gripper_target;
+    for (int k = 0; k < arm_joints; ++k) {
+        d->ctrl[scene.arm_rate_actuator(k)] = (to(k) - from(k)) / seconds;
+    }
+    for (int s = 1; s <= steps; ++s) {
+        const double along = static_cast<double>(s) / steps;
+        for (int k = 0; k < arm_joints; ++k) {
+            d->ctrl[scene.arm_actuator(k)] = from(k) + along * (to(k) - from(k));
+        }
+        // Gravity compensation as a real arm's controller does it: the bias
+        // forces of this state, applied to the arm's joints.
+        mj_step1(m, d);
+        std::fill(d->qfrc_applied, d->qfrc_applied + m->nv, 0.0);
+        for (int k = 0; k < arm_joints; ++k) {
+            d->qfrc_applied[scene.arm_dof(k)] = d->qfrc_bias[scene.arm_dof(k)];
+        }
+        mj_step2(m, d);
+    }
+}
+
+Vec3 tcp_position(const PhysicsData& physics) {
+    return Vec3(physics.data()->site_xpos + 3 * physics.physics().tcp_site());
+}
+
+ArmVector arm_joints_now(const PhysicsData& physics) {
+    ArmVector q;
+    for (int k = 0; k < arm_joints; ++k) {
+        q(k) = physics.data()->qpos[physics.physics().arm_qpos(k)];
+    }
+    return q;
+}
+
+bool pinched(const PhysicsData& physics, std::size_t object) {
+    const PhysicsModel& scene = physics.physics();
+    const mjModel* m = physics.model();
+    const mjData* d = physics.data();
+    const int body = scene.object_body(object);
+    bool left = false;
+    bool right = false;
+    for (int c = 0; c < d->ncon; ++c) {
+        const int g1 = d->contact[c].geom1;
+        const int g2 = d->contact[c].geom2;
+        const int other1 = m->geom_bodyid[g2] == body ? g1 : (m->geom_bodyid[g1] == body ? g2 : -1);
+        left = left || other1 == scene.left_pad();
+        right = right || other1 == scene.right_pad();
+    }
+    return left && right;
+}
+
+}  // namespace armada::sim::mujoco

@@ -1,0 +1,248 @@
+// The world on MuJoCo: the arm does the tasks under the scripted expert,
+// restore() continues bit for bit, copies are independent, the cameras
+// render without a display, injected failures play out in the physics, and
+// a broken scene file is an error that names it.
+
+#include <catch2/catch.hpp>
+
+#include <opencv2/core.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+
+#include "armada/sim/camera.hpp"
+#include "armada/sim/controllers.hpp"
+#include "armada/sim/episodes.hpp"
+#include "process.hpp"
+
+namespace {
+
+namespace sim = armada::sim;
+
+sim::ScriptedExpert expert_for(std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    return sim::ScriptedExpert(sim::random_style(rng), seed);
+}
+
+// Runs the expert until success or the task's step limit; returns the steps taken.
+int run_expert(sim::World& world, std::uint32_t seed) {
+    auto expert = expert_for(seed);
+    int steps = 0;
+    while (steps < sim::default_max_steps(world.state().task) && !world.success()) {
+        world.step(expert.act(world.state()));
+        ++steps;
+    }
+    return steps;
+}
+
+double mean_brightness(const cv::Mat& image) {
+    const cv::Scalar mean = cv::mean(image);
+    return (mean[0] + mean[1] + mean[2]) / 3.0;
+}
+
+// Points ARMADA_CONFIG_DIR elsewhere for one test, and back afterwards.
+class ConfigDirOverride {
+public:
+    explicit ConfigDirOverride(const std::filesystem::path& dir) {
+        if (const char* old = std::getenv("ARMADA_CONFIG_DIR")) {
+            previous_ = old;
+        }
+        setenv("ARMADA_CONFIG_DIR", dir.c_str(), 1);
+    }
+    ~ConfigDirOverride() {
+        if (previous_) {
+            setenv("ARMADA_CONFIG_DIR", previous_->c_str(), 1);
+        } else {
+            unsetenv("ARMADA_CONFIG_DIR");
+        }
+    }
+    ConfigDirOverride(const ConfigDirOverride&) = delete;
+    ConfigDirOverride& operator=(const ConfigDirOverride&) = delete;
+
+private:
+    std::optional<std::string> previous_;
+};
+
+}  // namespace
+
+TEST_CASE("MuJoCo world: the scripted expert picks and places the block and pushes the puck") {
+    const auto task = GENERATE(sim::Task::pick_place, sim::Task::push);
+    const auto seed = GENERATE(as<std::uint32_t>{}, 11U, 12U, 13U);
+    sim::World world(task, seed, {}, sim::Engine::mujoco);
+    CAPTURE(sim::task_name(task), seed);
+    const int steps = run_expert(world, seed);
+    REQUIRE(world.success());
+    CHECK(steps < sim::default_max_steps(task));
+    CHECK(world.state().objects[0].upright);
+    CHECK(world.state().failure_step == -1);
+}
+
+TEST_CASE("MuJoCo world: restore() continues bit for bit") {
+    sim::World world(sim::Task::pick_place, 21, {}, sim::Engine::mujoco);
+    auto expert = expert_for(21);
+    for (int s = 0; s < 25; ++s) {
+        world.step(expert.act(world.state()));
+    }
+    const sim::SceneState snapshot = world.snapshot();
+    std::vector<sim::Action> actions;
+    std::vector<std::vector<double>> states;
+    for (int s = 0; s < 20; ++s) {
+        actions.push_back(expert.act(world.state()));
+        world.step(actions.back());
+        states.push_back(world.state().physics.state);
+    }
+    REQUIRE(states.back() != snapshot.physics.state);  // the scene moved on
+
+    world.restore(snapshot);
+    REQUIRE(world.state().physics.state == snapshot.physics.state);
+    for (std::size_t s = 0; s < actions.size(); ++s) {
+        world.step(actions[s]);
+        REQUIRE(world.state().physics.state == states[s]);
+    }
+}
+
+TEST_CASE("MuJoCo world: a copy steps on its own, and equal inputs give equal scenes") {
+    sim::World world(sim::Task::push, 22, {}, sim::Engine::mujoco);
+    sim::World copy = world;
+    const auto before = world.state().physics.state;
+    const sim::Action action{sim::Vec3(0.02, 0.01, -0.02), 0.0};
+    for (int s = 0; s < 5; ++s) {
+        copy.step(action);
+    }
+    REQUIRE(world.state().physics.state == before);
+    for (int s = 0; s < 5; ++s) {
+        world.step(action);
+    }
+    REQUIRE(world.state().physics.state == copy.state().physics.state);
+
+    sim::World same_seed(sim::Task::push, 22, {}, sim::Engine::mujoco);
+    REQUIRE(same_seed.state().physics.state == before);
+    sim::World other_seed(sim::Task::push, 23, {}, sim::Engine::mujoco);
+    REQUIRE(other_seed.state().physics.state != before);
+}
+
+TEST_CASE("MuJoCo world: both cameras render headless and see the scene change") {
+    sim::World world(sim::Task::pick_place, 24, {}, sim::Engine::mujoco);
+    const auto start = sim::render(world.state(), 96, 96);
+    REQUIRE(start.side.size() == cv::Size(96, 96));
+    REQUIRE(start.wrist.size() == cv::Size(96, 96));
+    REQUIRE(start.side.type() == CV_8UC3);
+    cv::Scalar mean;
+    cv::Scalar spread;
+    cv::meanStdDev(start.side, mean, spread);
+    CHECK(spread[0] + spread[1] + spread[2] > 30.0);  // a scene, not a blank frame
+    CHECK(cv::norm(start.side, start.wrist, cv::NORM_L1) > 96.0 * 96.0 * 3.0 * 10.0);
+
+    // Equal scenes give equal pixels.
+    const auto again = sim::render(world.state(), 96, 96);
+    CHECK(cv::norm(start.side, again.side, cv::NORM_INF) == 0.0);
+
+    auto expert = expert_for(24);
+    for (int s = 0; s < 20; ++s) {
+        world.step(expert.act(world.state()));
+    }
+    const auto later = sim::render(world.state(), 96, 96);
+    CHECK(cv::norm(start.wrist, later.wrist, cv::NORM_L1) > 96.0 * 96.0 * 3.0 * 5.0);
+
+    sim::SceneState dim = world.snapshot();
+    dim.lighting.brightness *= 0.45;
+    world.restore(dim);
+    const auto darker = sim::render(world.state(), 96, 96);
+    CHECK(mean_brightness(darker.side) < 0.8 * mean_brightness(later.side));
+
+    sim::World other(sim::Task::pick_place, 25, {}, sim::Engine::mujoco);
+    CHECK(cv::norm(start.side, sim::render(other.state(), 96, 96).side, cv::NORM_L1) > 0.0);
+}
+
+TEST_CASE("MuJoCo world: an injected slip drops the block, an injected knock-over topples it") {
+    SECTION("slip") {
+        sim::FailureOptions failures;
+        failures.force = sim::FailureMode::slip;
+        sim::World world(sim::Task::pick_place, 26, failures, sim::Engine::mujoco);
+        auto expert = expert_for(26);
+        int held_steps = 0;
+        for (int s = 0; s < sim::default_max_steps(sim::Task::pick_place) && world.state().failure_step < 0; ++s) {
+            world.step(expert.act(world.state()));
+            held_steps += world.state().held == 0 ? 1 : 0;
+        }
+        REQUIRE(world.state().failure == sim::FailureMode::slip);
+        CHECK(held_steps > 0);
+        for (int s = 0; s < 5; ++s) {
+            world.step({sim::Vec3::Zero(), 1.0});
+        }
+        CHECK(world.state().held == -1);
+        CHECK(world.state().objects[0].position.z() < 0.1);  // it fell to the table
+        CHECK_FALSE(world.success());
+    }
+    SECTION("knock-over") {
+        sim::FailureOptions failures;
+        failures.force = sim::FailureMode::knock_over;
+        sim::World world(sim::Task::pick_place, 27, failures, sim::Engine::mujoco);
+        auto expert = expert_for(27);
+        for (int s = 0; s < sim::default_max_steps(sim::Task::pick_place) && world.state().failure_step < 0; ++s) {
+            world.step(expert.act(world.state()));
+        }
+        REQUIRE(world.state().failure == sim::FailureMode::knock_over);
+        for (int s = 0; s < 10; ++s) {
+            world.step({sim::Vec3(0.0, 0.0, 0.02), 0.0});
+        }
+        CHECK_FALSE(world.state().objects[0].upright);
+        CHECK(world.unrecoverable());
+    }
+}
+
+TEST_CASE(
+    "MuJoCo world: a site config folder without scenes uses the shipped scene, and a broken scene is an error naming "
+    "it") {
+    const std::filesystem::path dir = armada::test::scratch_dir("mujoco_scene_errors");
+    std::filesystem::create_directories(dir / "scenes");
+    const ConfigDirOverride override_config(dir);
+    const sim::World shipped(sim::Task::push, 1, {}, sim::Engine::mujoco);
+    CHECK(shipped.state().physics.model != nullptr);
+
+    std::ofstream(dir / "scenes" / "tabletop.xml") << "<mujoco><worldbody/></mujoco>\n";
+    REQUIRE_THROWS_WITH(sim::World(sim::Task::push, 1, {}, sim::Engine::mujoco),
+                        Catch::Contains("armada:objects") && Catch::Contains((dir / "scenes").string()));
+
+    std::ofstream(dir / "scenes" / "tabletop.xml") << "<mujoco><worldbody><!-- armada:objects --><geom type=\"bogus\"/>"
+                                                      "</worldbody></mujoco>\n";
+    REQUIRE_THROWS_WITH(sim::World(sim::Task::push, 1, {}, sim::Engine::mujoco),
+                        Catch::Contains("could not compile") && Catch::Contains("bogus"));
+
+    CHECK(sim::parse_engine("mujoco").value() == sim::Engine::mujoco);
+    CHECK_FALSE(sim::parse_engine("bullet"));
+    CHECK(sim::parse_engine("bullet").error().message.find("bullet") != std::string::npos);
+}
+
+TEST_CASE("MuJoCo world: an episode file records its engine and replays on it") {
+    const sim::Encoder encoder;
+    const auto record = sim::run_expert_episode(sim::Task::pick_place, 28, encoder, 12, sim::Engine::mujoco);
+    const std::filesystem::path dir = armada::test::scratch_dir("mujoco_episode");
+    const std::string path = (dir / "episode_0000.json").string();
+    REQUIRE(sim::write_episode(record, path));
+    const auto read = sim::read_episode(path);
+    REQUIRE(read);
+    CHECK(read->engine == sim::Engine::mujoco);
+    const auto states = sim::replay(read.value());
+    REQUIRE(states.size() == record.actions.size() + 1);
+    CHECK(states.back().engine == sim::Engine::mujoco);
+    // The replayed scene is the recorded one: the last embedding comes back exactly.
+    CHECK(encoder.encode(sim::render(states.back()), states.back()) == record.embeddings.back());
+
+    std::string text;
+    {
+        std::ifstream in(path);
+        std::getline(in, text);
+    }
+    const std::string key = "\"engine\":\"mujoco\"";
+    REQUIRE(text.find(key) != std::string::npos);
+    text.replace(text.find(key), key.size(), "\"engine\":\"bullet\"");
+    std::ofstream(path) << text << "\n";
+    const auto refused = sim::read_episode(path);
+    REQUIRE_FALSE(refused);
+    CHECK_THAT(refused.error().message,
+               Catch::Contains(path) && Catch::Contains("engine") && Catch::Contains("bullet"));
+}
