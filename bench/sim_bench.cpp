@@ -1,6 +1,7 @@
 // The simulator's budget: R robots at 10 Hz, each step the scripted expert's
 // action, 0.1 s of physics and both cameras rendered, episodes restarting as
-// they end (scene compile and render-context creation included). Measured
+// they end (scene compile and render-context creation included); robot r
+// runs task r: pick_place, push, drawer (the planar world has the first two). Measured
 // as process CPU time (every thread, Mesa's rasteriser threads too) per
 // second of robot time: the share of one core the fleet's simulation needs.
 // The planar world runs the same loop in the same run as the baseline.
@@ -57,8 +58,12 @@ nlohmann::json run_engine(sim::Engine engine, int robots, double seconds, int si
     const auto wall_start = Clock::now();
     std::vector<Robot> fleet;
     std::uint32_t next_seed = 5000;
+    // Robot r runs task r (mod the engine's tasks): the drawer is MuJoCo's only.
+    const std::vector<sim::Task> tasks = engine == sim::Engine::mujoco
+                                             ? std::vector{sim::Task::pick_place, sim::Task::push, sim::Task::drawer}
+                                             : std::vector{sim::Task::pick_place, sim::Task::push};
     for (int r = 0; r < robots; ++r) {
-        fleet.push_back(start_robot(r % 2 == 0 ? sim::Task::pick_place : sim::Task::push, next_seed++, engine));
+        fleet.push_back(start_robot(tasks[static_cast<std::size_t>(r) % tasks.size()], next_seed++, engine));
     }
     std::vector<double> tick_ms;
     std::vector<double> step_ms;

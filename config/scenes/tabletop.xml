@@ -36,7 +36,7 @@
     <light name="fill" pos="-0.6 0.4 1.2" dir="0.4 -0.3 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
     <geom name="floor" type="plane" pos="0 0 -0.75" size="2 2 0.1" material="floor"/>
     <geom name="table" type="box" pos="0 0 -0.025" size="0.5 0.5 0.025" material="table"/>
-    <camera name="side" pos="0 0.55 0.42" xyaxes="-1 0 0 0 -0.57 0.822" fovy="60"/>
+    <camera name="side" pos="0.6 -0.1 0.3" xyaxes="0.164 0.986 0 -0.375 0.062 0.924" fovy="60"/>
 
     <body name="base" pos="0 -0.6 0">
       <geom type="cylinder" size="0.08 0.05" pos="0 0 0.05" rgba="0.3 0.3 0.32 1" contype="0" conaffinity="0"/>
@@ -86,9 +86,6 @@
     </body>
     <!-- armada:objects -->
   </worldbody>
-  <equality>
-    <joint joint1="left_finger" joint2="right_finger" polycoef="0 1 0 0 0"/>
-  </equality>
   <actuator>
     <!-- PD servos with velocity feed-forward: armada sets each joint's target
          and its rate of change, so the arm tracks moving targets without lag. -->
@@ -104,6 +101,9 @@
     <velocity name="j4_rate" joint="j4" kv="4"/>
     <velocity name="j5_rate" joint="j5" kv="4"/>
     <velocity name="j6_rate" joint="j6" kv="1"/>
-    <position name="gripper" joint="left_finger" kp="300" ctrlrange="0 0.045" forcerange="-25 25"/>
+    <!-- Each finger has its own servo, so off-centre the fingers still both
+         close on what is between them (a rigid arm cannot centre itself). -->
+    <position name="left_finger" joint="left_finger" kp="300" ctrlrange="0 0.045" forcerange="-25 25"/>
+    <position name="right_finger" joint="right_finger" kp="300" ctrlrange="0 0.045" forcerange="-25 25"/>
   </actuator>
 </mujoco>

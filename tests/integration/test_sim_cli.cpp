@@ -22,7 +22,7 @@ using armada::test::run_armada;
 TEST_CASE("armada sim tasks prints one task a line") {
     const auto result = run_armada({"sim", "tasks"}, 20s);
     CHECK(result.exit_code == 0);
-    CHECK(result.out == "pick_place\npush\n");
+    CHECK(result.out == "pick_place\npush\ndrawer\n");
 }
 
 TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their output") {
@@ -162,4 +162,8 @@ TEST_CASE("sim commands refuse bad input with exit code 2") {
     const auto bad = run_armada({"sim", "render", dir + "/episode.json", "--output", dir + "/x.png"}, 20s);
     CHECK(bad.exit_code == 2);
     CHECK_THAT(bad.err, Catch::Contains("not an episode (invalid JSON)"));
+    const auto planar_drawer = run_armada({"sim", "demos", "--task", "drawer", "--output", dir + "/drawer"}, 20s);
+    CHECK(planar_drawer.exit_code == 2);
+    CHECK_THAT(planar_drawer.err, Catch::Contains("--engine mujoco"));
+    CHECK(run_armada({"sim", "demos", "--task", "push", "--engine", "bullet", "--output", dir}, 20s).exit_code == 2);
 }

@@ -68,8 +68,8 @@ private:
 
 }  // namespace
 
-TEST_CASE("MuJoCo world: the scripted expert picks and places the block and pushes the puck") {
-    const auto task = GENERATE(sim::Task::pick_place, sim::Task::push);
+TEST_CASE("MuJoCo world: the scripted expert places the block, pushes the puck and opens the drawer") {
+    const auto task = GENERATE(sim::Task::pick_place, sim::Task::push, sim::Task::drawer);
     const auto seed = GENERATE(as<std::uint32_t>{}, 11U, 12U, 13U);
     sim::World world(task, seed, {}, sim::Engine::mujoco);
     CAPTURE(sim::task_name(task), seed);
@@ -155,6 +155,29 @@ TEST_CASE("MuJoCo world: both cameras render headless and see the scene change")
 
     sim::World other(sim::Task::pick_place, 25, {}, sim::Engine::mujoco);
     CHECK(cv::norm(start.side, sim::render(other.state(), 96, 96).side, cv::NORM_L1) > 0.0);
+}
+
+TEST_CASE("MuJoCo world: the drawer opens by its handle only, on the mujoco engine only") {
+    REQUIRE_THROWS_WITH(sim::World(sim::Task::drawer, 1), Catch::Contains("mujoco engine only"));
+
+    sim::World world(sim::Task::drawer, 31, {}, sim::Engine::mujoco);
+    REQUIRE(world.drawer_opening() == Approx(0.0).margin(1e-3));
+    // Pushing the closed drawer's front, fingers open, does not open it.
+    const auto handle = world.state().objects[0].position;
+    for (int s = 0; s < 30; ++s) {
+        const sim::Vec3 goal(handle.x() + 0.06, handle.y() - 0.05, 0.09);
+        sim::Vec3 delta = goal - world.state().ee;
+        if (delta.norm() > 0.02) delta *= 0.02 / delta.norm();
+        world.step({delta, 0.0});
+    }
+    CHECK(world.drawer_opening() < 0.01);
+    CHECK_FALSE(world.success());
+
+    // The expert grasps the handle and pulls: the drawer opens, by the physics.
+    const int steps = run_expert(world, 31);
+    REQUIRE(world.success());
+    CHECK(world.drawer_opening() >= sim::World::drawer_open);
+    CHECK(steps < sim::default_max_steps(sim::Task::drawer));
 }
 
 TEST_CASE("MuJoCo world: an injected slip drops the block, an injected knock-over topples it") {

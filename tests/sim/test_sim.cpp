@@ -43,9 +43,9 @@ double norm(const std::vector<float>& a) {
 
 }  // namespace
 
-TEST_CASE("the task list names both tasks") {
-    CHECK(sim::task_names() == std::vector<std::string>{"pick_place", "push"});
-    CHECK(sim::parse_task("stack").error().message == "unknown task 'stack' (expected pick_place or push)");
+TEST_CASE("the task list names every task") {
+    CHECK(sim::task_names() == std::vector<std::string>{"pick_place", "push", "drawer"});
+    CHECK(sim::parse_task("stack").error().message == "unknown task 'stack' (expected pick_place, push or drawer)");
 }
 
 TEST_CASE("the scripted expert solves both tasks most of the time") {

@@ -170,6 +170,10 @@ TEST_CASE("sim.engine picks the simulator's engine, planar unless set, and an un
     CHECK(mujoco->sim.engine == armada::sim::Engine::mujoco);
     const auto unknown = robot_error("engine-bullet", valid_robot + "sim:\n  engine: bullet\n");
     CHECK_THAT(unknown, Catch::Contains("sim.engine") && Catch::Contains("mujoco") && Catch::Contains("bullet"));
+    std::string drawer = valid_robot;
+    drawer.replace(drawer.find("task: pick_place"), std::string("task: pick_place").size(), "task: drawer");
+    CHECK_THAT(robot_error("engine-drawer", drawer), Catch::Contains("sim.engine") && Catch::Contains("drawer"));
+    CHECK(config::load_robot_config(write_yaml("engine-drawer-ok", drawer + "sim:\n  engine: mujoco\n")).ok());
 }
 
 TEST_CASE("every problem of a file is reported, not only the first") {

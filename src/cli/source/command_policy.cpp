@@ -269,7 +269,9 @@ void add_policy_command(CLI::App& app, Run& run) {
     auto eval = std::make_shared<EvalArgs>();
     auto* e = command->add_subcommand("eval", "Closed-loop success rate in the simulation, and inference time");
     e->add_option("--policy", eval->policy, "TorchScript policy file")->required();
-    e->add_option("--task", eval->task, "pick_place or push")->required()->check(CLI::IsMember(sim::task_names()));
+    e->add_option("--task", eval->task, "pick_place or push (the planar world)")
+        ->required()
+        ->check(CLI::IsMember({"pick_place", "push"}));
     e->add_option("--episodes", eval->episodes, "Rollouts")->check(CLI::Range(1, 100000))->capture_default_str();
     e->add_option("--seed", eval->seed, "First rollout's scene seed")->capture_default_str();
     e->add_option("--max-steps", eval->max_steps, "Episode cap (default: the task's 160)")->check(CLI::Range(1, 10000));

@@ -44,6 +44,15 @@ struct SimArgs {
     std::string policy;   // rollouts: a TorchScript policy instead of nearest-neighbour cloning
 };
 
+// The engine of --engine, refusing a task it cannot run.
+Result<sim::Engine> engine_for(const SimArgs& args, sim::Task task) {
+    const sim::Engine engine = sim::parse_engine(args.engine).value();  // CLI11 checked the name
+    if (task == sim::Task::drawer && engine != sim::Engine::mujoco) {
+        return Error{"--task drawer runs on the mujoco engine only: add --engine mujoco"};
+    }
+    return engine;
+}
+
 // The encoder of --encoder, or the random-feature one of --embedding-dim.
 Result<sim::Encoder> make_encoder(const SimArgs& args) {
     if (args.encoder.empty()) {
@@ -67,7 +76,12 @@ int run_demos(const SimArgs& args) {
         spdlog::error("--task: {}", task.error().message);
         return exit_usage_error;
     }
-    const sim::Engine engine = sim::parse_engine(args.engine).value();  // CLI11 checked the name
+    const auto engine_choice = engine_for(args, *task);
+    if (!engine_choice) {
+        spdlog::error("{}", engine_choice.error().message);
+        return exit_usage_error;
+    }
+    const sim::Engine engine = engine_choice.value();
     for (const auto& dir : {args.output + "/experts", args.output + "/episodes"}) {
         if (auto made = prepare_output(dir); !made) {
             spdlog::error("{}", made.error().message);
@@ -177,7 +191,12 @@ int run_rollouts(const SimArgs& args) {
         spdlog::error("--task: {}", task.error().message);
         return exit_usage_error;
     }
-    const sim::Engine engine = sim::parse_engine(args.engine).value();  // CLI11 checked the name
+    const auto engine_choice = engine_for(args, *task);
+    if (!engine_choice) {
+        spdlog::error("{}", engine_choice.error().message);
+        return exit_usage_error;
+    }
+    const sim::Engine engine = engine_choice.value();
     auto chosen = rollout_policy(args, *task);
     if (!chosen) {
         spdlog::error("{}", chosen.error().message);
@@ -256,7 +275,7 @@ void add_sim_command(CLI::App& app, Run& run) {
     command->require_subcommand(1);
     auto args = std::make_shared<SimArgs>();
     const auto task_option = [&](CLI::App* sub) {
-        sub->add_option("--task", args->task, "pick_place or push")
+        sub->add_option("--task", args->task, "pick_place, push or drawer (drawer: --engine mujoco)")
             ->required()
             ->check(CLI::IsMember(sim::task_names()));
         sub->add_option("--engine", args->engine,

@@ -57,6 +57,9 @@ RobotConfig read_robot(MapReader& root) {
 
     MapReader sim = root.map("sim");
     c.sim.engine = sim.choice("engine", c.sim.engine, sim::engines);
+    if (c.task == "drawer" && c.sim.engine != sim::Engine::mujoco) {
+        sim.report("engine", "the drawer task runs on the mujoco engine only (set sim.engine: mujoco)");
+    }
     c.sim.policy = sim.choice("policy", c.sim.policy, sim_policies);
     c.sim.policy_file = sim.optional<std::string>("policy_file", "");
     if (c.sim.policy == SimPolicy::torchscript && c.sim.policy_file.empty()) {

@@ -48,7 +48,45 @@ Action ScriptedExpert::act(const SceneState& state, int target) {
     if (std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < style_.pause_probability) {
         pause_left_ = 1 + static_cast<int>(rng_() % 3);
     }
-    return state.task == Task::pick_place ? pick_place(state, target) : push(state);
+    switch (state.task) {
+        case Task::pick_place: return pick_place(state, target);
+        case Task::push: return push(state);
+        case Task::drawer: return drawer(state);
+    }
+    return {};
+}
+
+Action ScriptedExpert::drawer(const SceneState& state) {
+    const auto& handle = state.objects[0];
+    const double opening = state.objects[1].position.y() - handle.position.y();
+    if (opening >= World::drawer_open + 0.015) {
+        if (state.gripper >= 0.5) {
+            return {Vec3::Zero(), 0.0};  // let go of the handle
+        }
+        return move_towards(state, Vec3(state.ee.x(), state.ee.y() - 0.02, 0.25), 0.0);
+    }
+    if (state.held == 0) {
+        // Pull straight out along the drawer's slide.
+        Action pull = move_towards(
+            state, Vec3(handle.position.x(), state.objects[1].position.y() - 0.2, handle.position.z()), 1.0);
+        pull.delta *= 0.6;
+        return pull;
+    }
+    // Over the handle high enough to clear the cabinet, then down on it and close.
+    const double clear = std::max(style_.approach_height, 0.24);
+    const double above_limit = state.ee.z() < clear - 0.01 ? 0.015 : 0.008;
+    if (horizontal(state.ee, handle.position) > above_limit) {
+        if (state.ee.z() < clear - 0.02 && horizontal(state.ee, handle.position) > 0.03) {
+            return move_towards(state, Vec3(state.ee.x(), state.ee.y(), clear), 0.0);
+        }
+        return move_towards(state, Vec3(handle.position.x(), handle.position.y(), clear), 0.0);
+    }
+    if (state.ee.z() > handle.position.z() + 0.004) {
+        Action down = move_towards(state, handle.position, 0.0);
+        down.delta *= 0.5;
+        return down;
+    }
+    return {Vec3::Zero(), 1.0};
 }
 
 Action ScriptedExpert::pick_place(const SceneState& state, int target) {

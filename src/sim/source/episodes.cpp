@@ -58,6 +58,11 @@ int policy_target(const SceneState& state) {
 double remaining_work(const SceneState& state) {
     const auto& item = state.objects[0];
     const auto& target = state.objects[1];
+    if (state.task == Task::drawer) {
+        const double opening = target.position.y() - item.position.y();
+        const double to_handle = state.held == 0 ? 0.0 : (state.ee - item.position).norm();
+        return std::max(0.0, World::drawer_open - opening) + 0.5 * to_handle;
+    }
     const double to_target =
         std::hypot(item.position.x() - target.position.x(), item.position.y() - target.position.y());
     const double to_item = state.held == 0 ? 0.0 : (state.ee - item.position).norm();

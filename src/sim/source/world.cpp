@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+
+#include "armada/common/choice.hpp"
 
 namespace armada::sim {
 
@@ -28,19 +31,27 @@ double horizontal_distance(const Vec3& a, const Vec3& b) {
 
 }  // namespace
 
+namespace {
+
+constexpr std::array<Choice<Task>, 3> tasks{
+    {{"pick_place", Task::pick_place}, {"push", Task::push}, {"drawer", Task::drawer}}};
+
+}  // namespace
+
 const std::vector<std::string>& task_names() {
-    static const std::vector<std::string> names{"pick_place", "push"};
+    static const std::vector<std::string> names = choice_names(tasks);
     return names;
 }
 
 Result<Task> parse_task(const std::string& name) {
-    if (name == "pick_place") return Task::pick_place;
-    if (name == "push") return Task::push;
-    return Error{fmt::format("unknown task '{}' (expected pick_place or push)", name)};
+    if (const auto task = parse_choice(tasks, name)) {
+        return *task;
+    }
+    return Error{fmt::format("unknown task '{}' (expected pick_place, push or drawer)", name)};
 }
 
 std::string task_name(Task task) {
-    return task == Task::pick_place ? "pick_place" : "push";
+    return std::string(name_of(tasks, task));
 }
 
 Result<Engine> parse_engine(const std::string& name) {
@@ -83,6 +94,9 @@ std::array<double, 6> rot6d_from_yaw(double yaw) {
 }
 
 World::World(Task task, std::uint32_t seed, const FailureOptions& failures, Engine engine) : failures_(failures) {
+    if (task == Task::drawer && engine != Engine::mujoco) {
+        throw std::runtime_error("the drawer task runs on the mujoco engine only (--engine mujoco)");
+    }
     state_.engine = engine;
     state_.task = task;
     state_.rng.seed(seed);
@@ -113,6 +127,13 @@ World::World(Task task, std::uint32_t seed, const FailureOptions& failures, Engi
                 break;
             }
             draw -= rate;
+        }
+    }
+    if (task == Task::drawer) {
+        // Nothing on the table to knock over or mistake for the handle.
+        failures_.distractors = 0;
+        if (planned == FailureMode::knock_over || planned == FailureMode::wrong_target) {
+            planned = FailureMode::none;
         }
     }
     state_.planned_failure = planned;
@@ -146,6 +167,20 @@ void World::place_objects(std::mt19937& rng) {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     Object item;
     Object target;
+    if (state_.task == Task::drawer) {
+        // A cabinet across the table, its drawer facing the arm: the handle
+        // is a vertical bar the fingers close on from either side.
+        item.kind = ObjectKind::drawer;
+        item.size = Vec3(0.016, 0.016, 0.06);
+        item.color = {0.2, 0.2, 0.22};
+        item.position = Vec3(-0.2 + 0.4 * unit(rng), 0.08 * unit(rng), 0.09);
+        target.kind = ObjectKind::cabinet;
+        target.size = Vec3(0.26, 0.24, 0.16);
+        target.color = {0.35 + 0.2 * unit(rng), 0.5 + 0.2 * unit(rng), 0.6 + 0.2 * unit(rng)};
+        target.position = item.position;
+        state_.objects = {item, target};
+        return;
+    }
     if (state_.task == Task::pick_place) {
         item.kind = ObjectKind::cube;
         item.size = Vec3(0.04, 0.04, 0.08);  // a tall block: it can be knocked over
@@ -318,6 +353,13 @@ void World::mark_failure(FailureMode mode) {
     }
 }
 
+double World::drawer_opening() const {
+    if (state_.task != Task::drawer) {
+        return 0.0;
+    }
+    return state_.objects[1].position.y() - state_.objects[0].position.y();
+}
+
 bool World::unrecoverable() const {
     return !state_.objects[0].upright;
 }
@@ -327,6 +369,9 @@ bool World::success() const {
     const auto& target = state_.objects[1];
     if (!item.upright || state_.held == 0) {
         return false;
+    }
+    if (state_.task == Task::drawer) {
+        return drawer_opening() >= drawer_open;
     }
     if (state_.task == Task::pick_place) {
         return std::abs(item.position.x() - target.position.x()) < target.size.x() / 2.0 - 0.01 &&

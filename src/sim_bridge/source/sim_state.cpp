@@ -43,7 +43,8 @@ bool scene_is_complete(const msg::SimState& state) {
 
 sim::SceneState scene_from(const msg::SimState& state) {
     sim::SceneState scene;
-    scene.task = state.task() == static_cast<std::uint16_t>(sim::Task::push) ? sim::Task::push : sim::Task::pick_place;
+    scene.task = state.task() <= static_cast<std::uint16_t>(sim::Task::drawer) ? static_cast<sim::Task>(state.task())
+                                                                               : sim::Task::pick_place;
     scene.step = static_cast<int>(state.step());
     scene.ee = sim::Vec3(state.ee()[0], state.ee()[1], state.ee()[2]);
     scene.ee_yaw = state.ee_yaw();
@@ -53,7 +54,8 @@ sim::SceneState scene_from(const msg::SimState& state) {
     for (std::size_t k = 0; k < count; ++k) {
         const auto& from = state.objects()[k];
         sim::Object object;
-        object.kind = static_cast<sim::ObjectKind>(std::min<std::uint16_t>(from.kind(), 4));
+        object.kind =
+            static_cast<sim::ObjectKind>(std::min(from.kind(), static_cast<std::uint16_t>(sim::ObjectKind::cabinet)));
         object.position = sim::Vec3(from.position()[0], from.position()[1], from.position()[2]);
         object.yaw = from.yaw();
         object.size = sim::Vec3(from.size()[0], from.size()[1], from.size()[2]);

@@ -112,6 +112,62 @@ std::string objects_mjcf(const EpisodeScene& scene) {
                 xml += "</body>\n";
                 break;
             }
+            case ObjectKind::drawer: {
+                // The drawer slides out along -y; its frame is the handle's
+                // centre. Drawer and cabinet collide with the gripper, never
+                // with each other (contype 2, conaffinity 1).
+                const std::size_t cabinet = k + 1 < scene.bodies.size() ? k + 1 : k;
+                const Vec3 box = scene.bodies[cabinet].object.size;
+                const double front = 0.03;  // handle to drawer front
+                const double hx = box.x() / 2 - 0.015;
+                const double depth = box.y() - 0.03;
+                const double z0 = -o.position.z();  // the table, in the handle's frame
+                const std::string panel = rgba(scene.bodies[cabinet].object.color);
+                xml += fmt::format(
+                    "<body name=\"{}\" pos=\"{:.4f} {:.4f} {:.4f}\">"
+                    "<joint name=\"drawer_slide\" type=\"slide\" axis=\"0 1 0\" range=\"-0.2 0\" damping=\"3\" "
+                    "frictionloss=\"0.3\" armature=\"0.05\"/>"
+                    "<inertial pos=\"0 {:.4f} {:.4f}\" mass=\"0.6\" diaginertia=\"0.004 0.004 0.004\"/>",
+                    name, o.position.x(), o.position.y(), o.position.z(), front + depth / 2, z0 + 0.07);
+                const auto part = [&](double sx, double sy, double sz, double px, double py, double pz,
+                                      const std::string& colour) {
+                    xml += fmt::format(
+                        "<geom type=\"box\" size=\"{:.4f} {:.4f} {:.4f}\" pos=\"{:.4f} {:.4f} {:.4f}\" "
+                        "contype=\"2\" conaffinity=\"1\" friction=\"{}\" rgba=\"{}\"/>",
+                        sx, sy, sz, px, py, pz, friction, colour);
+                };
+                part(hx, 0.008, 0.055, 0, front, z0 + 0.085, panel);                              // front
+                part(hx, depth / 2, 0.004, 0, front + depth / 2, z0 + 0.036, panel);              // bottom
+                part(0.004, depth / 2, 0.03, -hx + 0.004, front + depth / 2, z0 + 0.066, panel);  // sides
+                part(0.004, depth / 2, 0.03, hx - 0.004, front + depth / 2, z0 + 0.066, panel);
+                part(o.size.x() / 2, o.size.y() / 2, o.size.z() / 2, 0, 0, 0, rgba(o.color));  // the handle
+                part(0.006, front / 2, 0.006, 0, front / 2, 0.022, rgba(o.color));             // its posts
+                part(0.006, front / 2, 0.006, 0, front / 2, -0.022, rgba(o.color));
+                xml += "</body>\n";
+                break;
+            }
+            case ObjectKind::cabinet: {
+                // Fixed to the table; its open front is where the closed drawer's front sits.
+                const double hx = o.size.x() / 2;
+                const double hy = o.size.y() / 2;
+                const double height = o.size.z();
+                const double t = 0.01;
+                const Vec3 centre(o.position.x(), o.position.y() + 0.03 + hy, 0.0);
+                xml += fmt::format("<body name=\"{}\" pos=\"{:.4f} {:.4f} 0\">", name, centre.x(), centre.y());
+                const auto wall = [&](double sx, double sy, double sz, double px, double py, double pz) {
+                    xml += fmt::format(
+                        "<geom type=\"box\" size=\"{:.4f} {:.4f} {:.4f}\" pos=\"{:.4f} {:.4f} {:.4f}\" "
+                        "contype=\"2\" conaffinity=\"1\" rgba=\"{}\"/>",
+                        sx, sy, sz, px, py, pz, rgba(o.color));
+                };
+                wall(hx, hy, t, 0, 0, height - t);                // top
+                wall(hx, hy, t, 0, 0, t);                         // floor
+                wall(t, hy, height / 2, -hx + t, 0, height / 2);  // sides
+                wall(t, hy, height / 2, hx - t, 0, height / 2);
+                wall(hx, t, height / 2, 0, hy - t, height / 2);  // back
+                xml += "</body>\n";
+                break;
+            }
             case ObjectKind::goal:
                 // A painted region: seen, never touched.
                 xml += fmt::format(
@@ -153,19 +209,20 @@ Result<std::shared_ptr<const PhysicsModel>> PhysicsModel::build(const EpisodeSce
     const mjModel* m = physics->model_.get();
 
     auto tcp = find(m, mjOBJ_SITE, "tcp", origin);
-    auto gripper = find(m, mjOBJ_ACTUATOR, "gripper", origin);
+    auto left_finger = find(m, mjOBJ_ACTUATOR, "left_finger", origin);
+    auto right_finger = find(m, mjOBJ_ACTUATOR, "right_finger", origin);
     auto left = find(m, mjOBJ_GEOM, "left_pad", origin);
     auto right = find(m, mjOBJ_GEOM, "right_pad", origin);
     auto side = find(m, mjOBJ_CAMERA, "side", origin);
     auto wrist = find(m, mjOBJ_CAMERA, "wrist", origin);
-    for (const auto* found : {&tcp, &gripper, &left, &right, &side, &wrist}) {
+    for (const auto* found : {&tcp, &left_finger, &right_finger, &left, &right, &side, &wrist}) {
         if (!*found) {
             return found->error();
         }
     }
     physics->tcp_site_ = tcp.value();
-    physics->gripper_actuator_ = gripper.value();
-    physics->gripper_open_ = m->actuator_ctrlrange[2 * gripper.value() + 1];
+    physics->finger_actuators_ = {left_finger.value(), right_finger.value()};
+    physics->gripper_open_ = m->actuator_ctrlrange[2 * left_finger.value() + 1];
     physics->left_pad_ = left.value();
     physics->right_pad_ = right.value();
     physics->side_camera_ = side.value();
@@ -329,7 +386,9 @@ void advance(PhysicsData& physics, const ArmVector& from, const ArmVector& to, d
     const mjModel* m = physics.model();
     mjData* d = physics.data();
     const int steps = std::max(1, static_cast<int>(std::lround(seconds / m->opt.timestep)));
-    d->ctrl[scene.gripper_actuator()] = gripper_target;
+    for (const int finger : scene.finger_actuators()) {
+        d->ctrl[finger] = gripper_target;
+    }
     for (int k = 0; k < arm_joints; ++k) {
         d->ctrl[scene.arm_rate_actuator(k)] = (to(k) - from(k)) / seconds;
     }

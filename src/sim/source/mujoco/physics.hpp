@@ -52,7 +52,8 @@ public:
     double arm_upper(int k) const { return arm_upper_[static_cast<std::size_t>(k)]; }
     int arm_actuator(int k) const { return arm_actuator_[static_cast<std::size_t>(k)]; }
     int arm_rate_actuator(int k) const { return arm_rate_actuator_[static_cast<std::size_t>(k)]; }
-    int gripper_actuator() const { return gripper_actuator_; }
+    // The two fingers' servos (a target opening each, metres).
+    const std::array<int, 2>& finger_actuators() const { return finger_actuators_; }
     double gripper_open() const { return gripper_open_; }
     int left_pad() const { return left_pad_; }
     int right_pad() const { return right_pad_; }
@@ -78,7 +79,7 @@ private:
     std::array<double, arm_joints> arm_upper_{};
     std::array<int, arm_joints> arm_actuator_{};
     std::array<int, arm_joints> arm_rate_actuator_{};
-    int gripper_actuator_ = -1;
+    std::array<int, 2> finger_actuators_{-1, -1};
     double gripper_open_ = 0.0;
     int left_pad_ = -1;
     int right_pad_ = -1;

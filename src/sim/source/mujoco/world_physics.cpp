@@ -86,7 +86,8 @@ void read_back(const PhysicsData& physics, SceneState& state) {
     if (state.gripper >= held_gripper) {
         for (std::size_t k = 0; k < state.objects.size() && k < model.objects(); ++k) {
             const ObjectKind kind = state.objects[k].kind;
-            if ((kind == ObjectKind::cube || kind == ObjectKind::distractor || kind == ObjectKind::puck) &&
+            if ((kind == ObjectKind::cube || kind == ObjectKind::distractor || kind == ObjectKind::puck ||
+                 kind == ObjectKind::drawer) &&
                 mujoco::pinched(physics, k)) {
                 state.held = static_cast<int>(k);
                 break;
@@ -111,7 +112,8 @@ void World::build_physics(std::uint32_t seed) {
     mujoco::EpisodeScene scene;
     for (Object& object : state_.objects) {
         mujoco::BodySpec body;
-        if (object.kind != ObjectKind::bin && object.kind != ObjectKind::goal) {
+        if (object.kind == ObjectKind::cube || object.kind == ObjectKind::puck ||
+            object.kind == ObjectKind::distractor) {
             const double scale = 0.9 + 0.2 * unit(rng);
             object.size *= scale;
             object.position.z() = object.size.z() / 2.0;

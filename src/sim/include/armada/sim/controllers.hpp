@@ -36,6 +36,7 @@ public:
 private:
     Action pick_place(const SceneState& state, int target);
     Action push(const SceneState& state);
+    Action drawer(const SceneState& state);
     Action move_towards(const SceneState& state, const Vec3& goal, double gripper);
 
     ExpertStyle style_;

@@ -30,7 +30,8 @@ namespace armada::sim {
 
 using Vec3 = Eigen::Vector3d;
 
-enum class Task { pick_place, push };
+// drawer: pull a drawer open by its handle (the articulated task; mujoco engine only).
+enum class Task { pick_place, push, drawer };
 
 const std::vector<std::string>& task_names();
 Result<Task> parse_task(const std::string& name);
@@ -43,7 +44,9 @@ namespace mujoco {
 class PhysicsModel;
 }
 
-enum class ObjectKind { cube, puck, bin, goal, distractor };
+// drawer: the drawer's handle (where it is as the drawer slides); cabinet:
+// where that handle rests when the drawer is closed.
+enum class ObjectKind { cube, puck, bin, goal, distractor, drawer, cabinet };
 
 struct Object {
     ObjectKind kind = ObjectKind::cube;
@@ -88,7 +91,7 @@ struct SceneState {
     double ee_yaw = 0.0;
     double gripper = 0.0;         // actual opening state, follows the command
     int held = -1;                // index of the grasped object
-    std::vector<Object> objects;  // [0] the manipulated object, [1] the target (bin/goal)
+    std::vector<Object> objects;  // [0] the manipulated object, [1] the target (bin, goal, cabinet)
     Lighting lighting;
     std::uint32_t texture_seed = 0;
     // Injected failure of this episode and when it strikes (steps).
@@ -107,7 +110,8 @@ public:
     static constexpr double table_half_extent = 0.5;
 
     // The mujoco engine compiles the episode's scene here: a missing or
-    // broken scene file throws std::runtime_error naming it.
+    // broken scene file throws std::runtime_error naming it, as does the
+    // drawer task on the planar engine.
     World(Task task, std::uint32_t seed, const FailureOptions& failures = {}, Engine engine = Engine::planar);
 
     void step(const Action& action);
@@ -118,6 +122,11 @@ public:
     const SceneState& state() const { return state_; }
     SceneState snapshot() const { return state_; }
     void restore(const SceneState& snapshot) { state_ = snapshot; }
+
+    // How far the drawer is open (m); 0 for the other tasks.
+    double drawer_opening() const;
+    // The drawer counts as open from here.
+    static constexpr double drawer_open = 0.12;
 
     // Marks the episode failed at the current step with the given mode (first call wins).
     void mark_failure(FailureMode mode);
