@@ -1,6 +1,7 @@
 #include "physics.hpp"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <Eigen/Dense>
 
@@ -35,9 +36,17 @@ Result<std::string> read_text(const std::filesystem::path& file) {
     return text.str();
 }
 
+// MuJoCo's own handler prints warnings to stdout (where `--json` output goes)
+// and appends them to MUJOCO_LOG.TXT in the working directory: armada's log
+// takes them instead.
+void log_mujoco_warning(const char* message) {
+    spdlog::warn("MuJoCo: {}", message);
+}
+
 // MuJoCo compiles from files: the episode's scene goes through a virtual
 // file system, so nothing is written to disk.
 Result<mjModel*> compile(const std::string& xml, const std::string& origin) {
+    mju_user_warning = log_mujoco_warning;
     auto vfs = std::make_unique<mjVFS>();  // ~2 MB of name tables: not on the stack
     mj_defaultVFS(vfs.get());
     const char* name = "armada_episode.xml";
