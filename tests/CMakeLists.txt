@@ -73,6 +73,7 @@ catch_discover_tests(float_tests
 armada_add_test(sim_tests
   SOURCES sim/test_sim.cpp sim/test_mujoco.cpp
   LIBS armada::sim)
+target_include_directories(sim_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/sim/source)
 
 # The ONNX encoder against a tiny model made by python3-onnx, built first as a fixture.
 set(ARMADA_ONNX_ENCODER_DIR ${ARMADA_TEST_OUTPUT_DIR}/onnx-encoder)

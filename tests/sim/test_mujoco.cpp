@@ -16,6 +16,7 @@
 #include "armada/sim/camera.hpp"
 #include "armada/sim/controllers.hpp"
 #include "armada/sim/episodes.hpp"
+#include "mujoco/physics.hpp"  // the engine's internals, for the state round trip
 #include "process.hpp"
 
 namespace {
@@ -104,6 +105,29 @@ TEST_CASE("MuJoCo world: restore() continues bit for bit") {
     }
 }
 
+TEST_CASE("MuJoCo physics: a state saved mid-way and restored into fresh data continues bit for bit") {
+    namespace mj = armada::sim::mujoco;
+    const sim::World world(sim::Task::pick_place, 29, {}, sim::Engine::mujoco);
+    const auto& model = world.state().physics.model;
+    const mj::ArmVector home = Eigen::Map<const mj::ArmVector>(world.state().physics.joint_targets.data());
+    mj::ArmVector reach = home;
+    reach(1) += 0.2;  // the shoulder swings: the arm moves, the objects rest in contact
+    mj::PhysicsData straight(model);
+    straight.restore(world.state().physics.state);
+    for (int s = 0; s < 10; ++s) {
+        mj::advance(straight, s % 2 == 0 ? home : reach, s % 2 == 0 ? reach : home, 0.03, 0.1);
+    }
+    mj::PhysicsData resumed(model);
+    resumed.restore(straight.state());
+    for (int s = 10; s < 20; ++s) {
+        const mj::ArmVector& from = s % 2 == 0 ? home : reach;
+        const mj::ArmVector& to = s % 2 == 0 ? reach : home;
+        mj::advance(straight, from, to, 0.03, 0.1);
+        mj::advance(resumed, from, to, 0.03, 0.1);
+        REQUIRE(resumed.state() == straight.state());
+    }
+}
+
 TEST_CASE("MuJoCo world: a copy steps on its own, and equal inputs give equal scenes") {
     sim::World world(sim::Task::push, 22, {}, sim::Engine::mujoco);
     sim::World copy = world;
@@ -153,8 +177,14 @@ TEST_CASE("MuJoCo world: both cameras render headless and see the scene change")
     const auto darker = sim::render(world.state(), 96, 96);
     CHECK(mean_brightness(darker.side) < 0.8 * mean_brightness(later.side));
 
+    // Worlds rendered in turn on one thread (robots in one process) each get their own pictures.
     sim::World other(sim::Task::pick_place, 25, {}, sim::Engine::mujoco);
-    CHECK(cv::norm(start.side, sim::render(other.state(), 96, 96).side, cv::NORM_L1) > 0.0);
+    const auto first = sim::render(world.state(), 96, 96);
+    const auto of_other = sim::render(other.state(), 96, 96);
+    const auto first_again = sim::render(world.state(), 96, 96);
+    CHECK(cv::norm(first.side, of_other.side, cv::NORM_L1) > 0.0);
+    CHECK(cv::norm(first.side, first_again.side, cv::NORM_INF) == 0.0);
+    CHECK(cv::norm(first.wrist, first_again.wrist, cv::NORM_INF) == 0.0);
 }
 
 TEST_CASE("MuJoCo world: the drawer opens by its handle only, on the mujoco engine only") {
@@ -162,16 +192,24 @@ TEST_CASE("MuJoCo world: the drawer opens by its handle only, on the mujoco engi
 
     sim::World world(sim::Task::drawer, 31, {}, sim::Engine::mujoco);
     REQUIRE(world.drawer_opening() == Approx(0.0).margin(1e-3));
-    // Pushing the closed drawer's front, fingers open, does not open it.
+    // Closing beside the handle and pulling catches nothing: the drawer stays shut.
     const auto handle = world.state().objects[0].position;
-    for (int s = 0; s < 30; ++s) {
-        const sim::Vec3 goal(handle.x() + 0.06, handle.y() - 0.05, 0.09);
-        sim::Vec3 delta = goal - world.state().ee;
-        if (delta.norm() > 0.02) delta *= 0.02 / delta.norm();
-        world.step({delta, 0.0});
-    }
+    const double side = handle.x() > 0.0 ? -0.12 : 0.12;  // the open fingers clear the handle
+    const auto move_to = [&](const sim::Vec3& goal, double gripper, int steps) {
+        for (int s = 0; s < steps; ++s) {
+            sim::Vec3 delta = goal - world.state().ee;
+            if (delta.norm() > 0.02) delta *= 0.02 / delta.norm();
+            world.step({delta, gripper});
+        }
+    };
+    move_to(sim::Vec3(handle.x() + side, handle.y(), 0.25), 0.0, 30);
+    move_to(sim::Vec3(handle.x() + side, handle.y(), handle.z()), 0.0, 15);
+    move_to(sim::Vec3(handle.x() + side, handle.y(), handle.z()), 1.0, 3);
+    move_to(sim::Vec3(handle.x() + side, handle.y() - 0.15, handle.z()), 1.0, 12);
+    CHECK(world.state().ee.y() < handle.y() - 0.1);  // the arm did pull back
     CHECK(world.drawer_opening() < 0.01);
     CHECK_FALSE(world.success());
+    move_to(sim::Vec3(world.state().ee.x(), world.state().ee.y(), 0.25), 0.0, 10);
 
     // The expert grasps the handle and pulls: the drawer opens, by the physics.
     const int steps = run_expert(world, 31);
@@ -193,11 +231,13 @@ TEST_CASE("MuJoCo world: an injected slip drops the block, an injected knock-ove
         }
         REQUIRE(world.state().failure == sim::FailureMode::slip);
         CHECK(held_steps > 0);
+        const double slipped_at = world.state().objects[0].position.z();
         for (int s = 0; s < 5; ++s) {
-            world.step({sim::Vec3::Zero(), 1.0});
+            world.step({sim::Vec3(0.0, 0.0, 0.02), 0.0});  // away from it, so nothing grasps it again
         }
         CHECK(world.state().held == -1);
-        CHECK(world.state().objects[0].position.z() < 0.1);  // it fell to the table
+        CHECK(world.state().objects[0].position.z() <= slipped_at + 1e-3);  // not carried up
+        CHECK(world.state().objects[0].position.z() < 0.1);                 // it fell to the table
         CHECK_FALSE(world.success());
     }
     SECTION("knock-over") {

@@ -63,8 +63,12 @@ Result<void> SimBackend::move(const MotionCommand& command) {
 }
 
 Result<CameraFrames> SimBackend::capture() {
-    const auto images = sim::render(world_.state(), width_, height_);
-    return CameraFrames{images.side, images.wrist};
+    try {
+        const auto images = sim::render(world_.state(), width_, height_);
+        return CameraFrames{images.side, images.wrist};
+    } catch (const std::runtime_error& error) {  // MuJoCo's renderer could not start
+        return Error{fmt::format("cameras: {}", error.what())};
+    }
 }
 
 Result<void> SimBackend::start_episode(std::uint32_t episode) {

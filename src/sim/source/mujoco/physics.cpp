@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 
 namespace armada::sim::mujoco {
@@ -46,7 +47,8 @@ void log_mujoco_warning(const char* message) {
 // MuJoCo compiles from files: the episode's scene goes through a virtual
 // file system, so nothing is written to disk.
 Result<mjModel*> compile(const std::string& xml, const std::string& origin) {
-    mju_user_warning = log_mujoco_warning;
+    static std::once_flag warnings;
+    std::call_once(warnings, [] { mju_user_warning = log_mujoco_warning; });
     auto vfs = std::make_unique<mjVFS>();  // ~2 MB of name tables: not on the stack
     mj_defaultVFS(vfs.get());
     const char* name = "armada_episode.xml";
@@ -125,13 +127,19 @@ std::string objects_mjcf(const EpisodeScene& scene) {
                 // The drawer slides out along -y; its frame is the handle's
                 // centre. Drawer and cabinet collide with the gripper, never
                 // with each other (contype 2, conaffinity 1).
-                const std::size_t cabinet = k + 1 < scene.bodies.size() ? k + 1 : k;
-                const Vec3 box = scene.bodies[cabinet].object.size;
+                const auto cabinet_spec = std::find_if(scene.bodies.begin(), scene.bodies.end(), [](const BodySpec& b) {
+                    return b.object.kind == ObjectKind::cabinet;
+                });
+                const Object cabinet =
+                    cabinet_spec != scene.bodies.end()
+                        ? cabinet_spec->object
+                        : Object{ObjectKind::cabinet, o.position, 0.0, Vec3(0.26, 0.24, 0.16), {0.45, 0.6, 0.7}, true};
+                const Vec3 box = cabinet.size;
                 const double front = 0.03;  // handle to drawer front
                 const double hx = box.x() / 2 - 0.015;
                 const double depth = box.y() - 0.03;
                 const double z0 = -o.position.z();  // the table, in the handle's frame
-                const std::string panel = rgba(scene.bodies[cabinet].object.color);
+                const std::string panel = rgba(cabinet.color);
                 xml += fmt::format(
                     "<body name=\"{}\" pos=\"{:.4f} {:.4f} {:.4f}\">"
                     "<joint name=\"drawer_slide\" type=\"slide\" axis=\"0 1 0\" range=\"-0.2 0\" damping=\"3\" "
@@ -321,8 +329,10 @@ void PhysicsData::restore(const std::vector<double>& state) {
     take(d->qvel, m->nv);
     take(d->act, m->na);
     take(d->ctrl, m->nu);
-    take(d->qacc_warmstart, m->nv);
     mj_forward(m, d);
+    // mj_forward's constraint solve overwrote the warm start (and solved
+    // without the gravity compensation a step applies): put back the saved one.
+    take(d->qacc_warmstart, m->nv);
 }
 
 Eigen::Matrix3d tool_orientation(double yaw) {
@@ -415,6 +425,8 @@ void advance(PhysicsData& physics, const ArmVector& from, const ArmVector& to, d
         }
         mj_step2(m, d);
     }
+    // Poses of the state just reached (mj_step2 leaves those of the step before).
+    mj_kinematics(m, d);
 }
 
 Vec3 tcp_position(const PhysicsData& physics) {

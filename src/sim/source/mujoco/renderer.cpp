@@ -120,9 +120,7 @@ Renderer::~Renderer() {
         eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(display_, egl_context_);
     }
-    if (display_ != nullptr) {
-        eglTerminate(display_);
-    }
+    // The display stays initialised: it is the process's, other threads render on it.
 }
 
 Renderer::Context* Renderer::context_for(const std::shared_ptr<const PhysicsModel>& model) {
@@ -148,7 +146,6 @@ Renderer::Context* Renderer::context_for(const std::shared_ptr<const PhysicsMode
     mjr_defaultContext(&context->render);
     mjv_makeScene(context->model, &context->scene, 500);
     mjr_makeContext(context->model, &context->render, mjFONTSCALE_50);
-    mjr_setBuffer(mjFB_OFFSCREEN, &context->render);
     contexts_.push_back(std::move(context));
     return contexts_.back().get();
 }
@@ -184,6 +181,8 @@ Result<cv::Mat> Renderer::render(const std::shared_ptr<const PhysicsModel>& mode
         }
     }
     const mjrRect viewport{0, 0, width, height};
+    // mjr_render draws into whichever framebuffer is bound: bind this model's.
+    mjr_setBuffer(mjFB_OFFSCREEN, &context->render);
     mjr_render(viewport, &context->scene, &context->render);
     // GL packs rows to 4 bytes.
     const std::size_t stride = (static_cast<std::size_t>(width) * 3 + 3) / 4 * 4;

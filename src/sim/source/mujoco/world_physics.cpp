@@ -34,18 +34,20 @@ struct Workspace {
 };
 
 Workspace& workspace_for(const std::shared_ptr<const PhysicsModel>& model) {
-    thread_local std::vector<std::pair<std::weak_ptr<const PhysicsModel>, std::unique_ptr<Workspace>>> cache;
-    std::erase_if(cache, [](const auto& entry) { return entry.first.expired(); });
-    for (auto& [owner, workspace] : cache) {
-        if (owner.lock() == model) {
-            return *workspace;
-        }
+    thread_local std::vector<std::unique_ptr<Workspace>> cache;  // most recently used last
+    // A model only the cache still holds (its two mjData) has no world left.
+    std::erase_if(cache, [](const auto& w) { return w->physics.shared_model().use_count() <= 2; });
+    const auto found =
+        std::find_if(cache.begin(), cache.end(), [&](const auto& w) { return w->physics.shared_model() == model; });
+    if (found != cache.end()) {
+        std::rotate(found, found + 1, cache.end());
+        return *cache.back();
     }
     if (cache.size() >= 8) {
         cache.erase(cache.begin());
     }
-    cache.emplace_back(model, std::make_unique<Workspace>(Workspace{PhysicsData(model), PhysicsData(model)}));
-    return *cache.back().second;
+    cache.push_back(std::make_unique<Workspace>(Workspace{PhysicsData(model), PhysicsData(model)}));
+    return *cache.back();
 }
 
 ArmVector to_vector(const std::array<double, 6>& values) {
@@ -180,8 +182,13 @@ void World::step_physics(const Vec3& to, double gripper_command) {
         const double speed = state_.task == Task::pick_place ? 0.8 : 2.5;  // a puck is shoved off the table
         d->qvel[dof] = speed * away.x();
         d->qvel[dof + 1] = speed * away.y();
-        d->qvel[dof + 3] = -12.0 * away.y();  // tips it about the horizontal axis across the shove
-        d->qvel[dof + 4] = 12.0 * away.x();
+        // It tips about the horizontal axis across the shove; a free joint's
+        // angular velocity is in the body's frame: R^T (row-major xmat) times it.
+        const Vec3 spin = 12.0 * Vec3(-away.y(), away.x(), 0.0);
+        const double* r = d->xmat + 9 * model.object_body(0);
+        for (int i = 0; i < 3; ++i) {
+            d->qvel[dof + 3 + i] = r[i] * spin.x() + r[3 + i] * spin.y() + r[6 + i] * spin.z();
+        }
         mark_failure(FailureMode::knock_over);
     }
     if (state_.planned_failure == FailureMode::lighting_change) {
