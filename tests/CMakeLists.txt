@@ -150,7 +150,7 @@ target_compile_definitions(dispatch_process_tests PRIVATE FLEET_ROBOTS="$<TARGET
 add_dependencies(dispatch_process_tests fleet_robots request_peer)
 
 armada_add_test(robot_tests
-  SOURCES robot/test_rollout.cpp
+  SOURCES robot/test_rollout.cpp robot/test_rewind_player.cpp
   LIBS armada::robot armada::policy armada::sim fmt::fmt)
 
 armada_add_test(robot_process_tests
@@ -200,6 +200,10 @@ if(XVFB_EXECUTABLE AND XDOTOOL_EXECUTABLE)
     SOURCES operator/test_operator_console.cpp
     LIBS armada::operator_app armada::episode_store armada::dds fmt::fmt)
   target_compile_definitions(operator_console_tests PRIVATE XVFB="${XVFB_EXECUTABLE}" XDOTOOL="${XDOTOOL_EXECUTABLE}")
+  armada_add_test(sim_view_tests
+    SOURCES sim/test_sim_view.cpp
+    LIBS armada::sim)
+  target_compile_definitions(sim_view_tests PRIVATE XVFB="${XVFB_EXECUTABLE}" XDOTOOL="${XDOTOOL_EXECUTABLE}")
 endif()
 
 armada_add_test(analysis_tests

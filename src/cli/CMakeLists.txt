@@ -17,7 +17,8 @@ add_executable(armada
   source/command_robot.cpp
   source/command_sim.cpp
   source/command_sim_float.cpp
-  source/command_sim_people.cpp)
+  source/command_sim_people.cpp
+  source/command_sim_view.cpp)
 target_include_directories(armada PRIVATE source)
 target_link_libraries(armada PRIVATE armada::dds armada::messages armada::sim_bridge armada::float_core armada::float_service armada::dispatch armada::fleet armada::operator_app armada::record armada::recording armada::analysis armada::demo armada::experiment armada::exporter armada::robot armada::policy armada::zarr armada::sim armada::config armada::common
   CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads)

@@ -2,6 +2,6 @@
 # live, then analysed, reported and exported from its own recording.
 armada_add_library(demo
   SOURCES source/demo.cpp
-  PUBLIC armada::common nlohmann_json::nlohmann_json
+  PUBLIC armada::common armada::sim_failure_mix nlohmann_json::nlohmann_json
   PRIVATE armada::sim armada::policy armada::analysis armada::exporter armada::recording armada::float_core
     armada::dds fmt::fmt spdlog::spdlog)

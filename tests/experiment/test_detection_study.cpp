@@ -88,10 +88,12 @@ TEST_CASE("the detection study scores FLOAT, STAC, FLOAT + action and nearest ne
 }
 
 TEST_CASE("the detection study is deterministic under its seed, and --seed draws other scenes") {
+    // Three studies: on the planar world, to stay cheap (the study on MuJoCo is
+    // above; MuJoCo's own determinism is test_mujoco's).
     const auto study = [](const std::string& seed) {
         const auto run = armada::test::run_armada(
-            {"experiment", "detection", "--policy", "nearest_neighbour", "--tasks", "pick_place", "--demos", "6",
-             "--calibration", "10", "--episodes", "12", "--seed", seed, "--json"},
+            {"experiment", "detection", "--engine", "planar", "--policy", "nearest_neighbour", "--tasks", "pick_place",
+             "--demos", "6", "--calibration", "10", "--episodes", "12", "--seed", seed, "--json"},
             180s);
         REQUIRE(run.exit_code == 0);
         auto json = nlohmann::json::parse(run.out);

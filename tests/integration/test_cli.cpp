@@ -49,6 +49,7 @@ TEST_CASE("every subcommand has --help") {
                                                                   {"sim", "rollouts", "--help"},
                                                                   {"sim", "evaluate", "--help"},
                                                                   {"sim", "render", "--help"},
+                                                                  {"sim", "view", "--help"},
                                                                   {"float", "serve", "--help"},
                                                                   {"float", "feed", "--help"},
                                                                   {"float", "bench", "--help"},

@@ -32,6 +32,7 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
     INFO(demos.err);
     REQUIRE(demos.exit_code == 0);
     CHECK(nlohmann::json::parse(demos.out)["count"] == 8);
+    CHECK(nlohmann::json::parse(demos.out)["engine"] == "mujoco");  // the default
     CHECK(std::filesystem::exists(dir + "/demos/experts/demo_0007.npy"));
     CHECK(std::filesystem::exists(dir + "/demos/episodes/episode_0007.json"));
 
@@ -42,6 +43,7 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
     REQUIRE(rollouts.exit_code == 0);
     const auto summary = nlohmann::json::parse(rollouts.out);
     CHECK(summary["count"] == 6);
+    CHECK(summary["engine"] == "mujoco");
     for (int n = 0; n < 6; ++n) {
         const std::string stem = dir + "/rollouts/episode_000" + std::to_string(n);
         std::ifstream in(stem + ".json");
@@ -89,8 +91,9 @@ TEST_CASE("sim demos, rollouts and render work together, and FLOAT reads their o
 
 TEST_CASE("sim calibrate seeds a version's threshold, and a fine-tuned version inherits its parent's delta, flagged") {
     const std::string dir = armada::test::scratch_dir("sim-calibrate");
+    // Cloning pushes on MuJoCo well from 30 demonstrations (3 of these 6 rollouts succeed; 0 of 10 from 8).
     REQUIRE(
-        run_armada({"sim", "demos", "--task", "push", "--count", "8", "--output", dir + "/demos"}, 120s).exit_code ==
+        run_armada({"sim", "demos", "--task", "push", "--count", "30", "--output", dir + "/demos"}, 120s).exit_code ==
         0);
     // Calibration rollouts without injected failures.
     REQUIRE(run_armada({"sim",
@@ -151,6 +154,25 @@ TEST_CASE("sim calibrate seeds a version's threshold, and a fine-tuned version i
     CHECK_THAT(orphan.err, Catch::Contains("--inherit-from") && Catch::Contains("v9"));
 }
 
+TEST_CASE("sim rollouts run in the world their demonstrations were recorded in unless told otherwise") {
+    const std::string dir = armada::test::scratch_dir("sim-cli-engine");
+    REQUIRE(
+        run_armada({"sim", "demos", "--task", "push", "--engine", "planar", "--count", "3", "--output", dir + "/demos"},
+                   60s)
+            .exit_code == 0);
+    const auto inherited = run_armada({"sim", "rollouts", "--task", "push", "--count", "1", "--demos", dir + "/demos",
+                                       "--output", dir + "/a", "--json"},
+                                      60s);
+    REQUIRE(inherited.exit_code == 0);
+    CHECK(nlohmann::json::parse(inherited.out)["engine"] == "planar");
+    const auto told = run_armada({"sim", "rollouts", "--task", "push", "--count", "1", "--engine", "mujoco", "--demos",
+                                  dir + "/demos", "--output", dir + "/b", "--json"},
+                                 60s);
+    REQUIRE(told.exit_code == 0);
+    CHECK(nlohmann::json::parse(told.out)["engine"] == "mujoco");
+    CHECK_THAT(told.err, Catch::Contains("recorded on the planar engine"));
+}
+
 TEST_CASE("sim commands refuse bad input with exit code 2") {
     const std::string dir = armada::test::scratch_dir("sim-cli-bad");
     CHECK(run_armada({"sim", "demos", "--task", "stack", "--output", dir}, 20s).exit_code == 2);
@@ -162,7 +184,8 @@ TEST_CASE("sim commands refuse bad input with exit code 2") {
     const auto bad = run_armada({"sim", "render", dir + "/episode.json", "--output", dir + "/x.png"}, 20s);
     CHECK(bad.exit_code == 2);
     CHECK_THAT(bad.err, Catch::Contains("not an episode (invalid JSON)"));
-    const auto planar_drawer = run_armada({"sim", "demos", "--task", "drawer", "--output", dir + "/drawer"}, 20s);
+    const auto planar_drawer =
+        run_armada({"sim", "demos", "--task", "drawer", "--engine", "planar", "--output", dir + "/drawer"}, 20s);
     CHECK(planar_drawer.exit_code == 2);
     CHECK_THAT(planar_drawer.err, Catch::Contains("--engine mujoco"));
     CHECK(run_armada({"sim", "demos", "--task", "push", "--engine", "bullet", "--output", dir}, 20s).exit_code == 2);

@@ -20,6 +20,7 @@
 #include "collector.hpp"
 #include "domains.hpp"
 #include "process.hpp"
+#include "virtual_screen.hpp"
 
 namespace episode_store = armada::episode_store;
 
@@ -31,58 +32,8 @@ namespace op = armada::operator_app;
 using armada::test::Collector;
 using armada::test::Process;
 using armada::test::run_armada;
-
-std::uint32_t big_endian(const unsigned char* p) {
-    return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
-}
-
-// Xvfb's screen, written as an XWD file (-fbdir).
-class VirtualScreen {
-public:
-    explicit VirtualScreen(int display) : dir_(armada::test::scratch_dir(fmt::format("xvfb-{}", display))) {
-        name_ = fmt::format(":{}", display);
-        server_ = std::make_unique<Process>(
-            XVFB, std::vector<std::string>{name_, "-screen", "0", "1280x800x24", "-fbdir", dir_, "-nolisten", "tcp"});
-        const auto until = std::chrono::steady_clock::now() + 20s;
-        while (!std::filesystem::exists(dir_ + "/Xvfb_screen0") && std::chrono::steady_clock::now() < until) {
-            std::this_thread::sleep_for(50ms);
-        }
-        REQUIRE(std::filesystem::exists(dir_ + "/Xvfb_screen0"));
-    }
-
-    const std::string& name() const { return name_; }
-
-    cv::Mat capture() const {
-        std::ifstream in(dir_ + "/Xvfb_screen0", std::ios::binary);
-        std::vector<unsigned char> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-        REQUIRE(data.size() > 100);
-        const std::uint32_t header = big_endian(&data[0]);
-        const int width = static_cast<int>(big_endian(&data[16]));
-        const int height = static_cast<int>(big_endian(&data[20]));
-        const std::uint32_t bits_per_pixel = big_endian(&data[44]);
-        const std::uint32_t bytes_per_line = big_endian(&data[48]);
-        const std::uint32_t colours = big_endian(&data[76]);
-        REQUIRE(bits_per_pixel == 32);
-        const std::size_t offset = header + colours * 12;
-        REQUIRE(data.size() >= offset + bytes_per_line * static_cast<std::size_t>(height));
-        cv::Mat bgrx(height, width, CV_8UC4, data.data() + offset, bytes_per_line);
-        cv::Mat bgr;
-        cv::cvtColor(bgrx, bgr, cv::COLOR_BGRA2BGR);
-        return bgr;
-    }
-
-    // Keys through the X server (XTest), into the window under the pointer.
-    void press(const std::string& key) const {
-        const auto result =
-            std::system(fmt::format("DISPLAY={} {} mousemove 640 400 key {}", name_, XDOTOOL, key).c_str());
-        REQUIRE(result == 0);
-    }
-
-private:
-    std::string dir_;
-    std::string name_;
-    std::unique_ptr<Process> server_;
-};
+using armada::test::VirtualScreen;
+using armada::test::wait_for_screen;
 
 // Where `label`, drawn the console's way, appears on the screen; nullopt if nowhere.
 std::optional<cv::Point> find_label(const cv::Mat& screen, const std::string& text, double scale,
@@ -125,17 +76,6 @@ int curve_pixels(const cv::Mat& region) {
     return cv::countNonZero(mask);
 }
 
-cv::Mat wait_for_screen(const VirtualScreen& screen, const std::function<bool(const cv::Mat&)>& shows,
-                        std::chrono::seconds timeout) {
-    const auto until = std::chrono::steady_clock::now() + timeout;
-    cv::Mat shot = screen.capture();
-    while (!shows(shot) && std::chrono::steady_clock::now() < until) {
-        std::this_thread::sleep_for(200ms);
-        shot = screen.capture();
-    }
-    return shot;
-}
-
 bool robot_in(const std::vector<msg::RobotState>& states, const std::string& robot, msg::RobotMode mode) {
     return std::any_of(states.begin(), states.end(),
                        [&](const msg::RobotState& s) { return s.robot_id() == robot && s.mode() == mode; });
@@ -149,10 +89,10 @@ TEST_CASE("the operator console shows the fleet, the scene reset and a takeover,
     const auto demos = run_armada(
         {"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1", "--output", dir + "/demos"}, 60s);
     REQUIRE(demos.exit_code == 0);
-    // v1 alerts early (threshold 0.1), v2 never (5.0): the failing robot runs v1.
+    // v1 alerts on a forced failure (threshold 0.05), v2 never (5.0): the failing robot runs v1.
     std::ofstream(dir + "/calibration.yaml")
         << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
-           "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.1]}\n"
+           "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.05]}\n"
            "  - {task: pick_place, policy_version: v2, detector: float, delta: 0, successes: [5.0]}\n";
     std::ofstream(dir + "/float.yaml") << fmt::format(
         "dds: {{domain_id: {}, profile: loopback-udp}}\ncalibration: {{state_file: {}/calibration.yaml}}\n"

@@ -37,11 +37,14 @@ using armada::test::Process;
 using armada::test::run_armada;
 
 const std::string profile = "loopback-udp";  // processes are killed and restarted (loopback.xml)
+// FLOAT's index of a forced failure on MuJoCo passes this within its episode
+// (measured: clean successes up to 0.045, knock-overs 0.08-0.11 by step 82).
+constexpr double alerting_threshold = 0.05;
 
 // The files of one simulated cell: demonstrations and expert library, a FLOAT
 // calibration whose threshold is exactly `threshold`, service configurations.
 struct Cell {
-    Cell(const std::string& name, int domain_id, double threshold, const std::string& engine = "planar")
+    Cell(const std::string& name, int domain_id, double threshold, const std::string& engine = "mujoco")
         : dir(armada::test::scratch_dir("robot-" + name)), domain(domain_id) {
         const auto demos_made = run_armada({"sim", "demos", "--task", "pick_place", "--count", "12", "--seed", "1",
                                             "--engine", engine, "--output", dir + "/demos"},
@@ -162,7 +165,7 @@ TEST_CASE("a clean episode runs under the policy, is stored step by step and add
     REQUIRE(log.has_value());
     REQUIRE(log->summary.has_value());
     CHECK(log->summary->at("verdict") == "success");
-    CHECK(log->summary->at("ground_truth").at("engine") == "planar");
+    CHECK(log->summary->at("ground_truth").at("engine") == "mujoco");
     const std::size_t steps = log->steps.size();
     CHECK(steps == log->summary->at("steps").get<std::size_t>());
     // Every step reached the FLOAT service's topic, in order, with the stored embedding.
@@ -185,13 +188,13 @@ TEST_CASE("a clean episode runs under the policy, is stored step by step and add
 }
 
 TEST_CASE(
-    "on the MuJoCo engine a clean episode runs under the policy and is stored, its ground truth naming the engine") {
-    Cell cell("mujoco", armada::test::domain::robot_mujoco_episode, 5.0, "mujoco");
+    "on the planar engine a clean episode runs under the policy and is stored, its ground truth naming the engine") {
+    Cell cell("planar", armada::test::domain::robot_planar_episode, 5.0, "planar");
     auto participant = observer(cell.domain);
     Collector<msg::ThresholdState> thresholds(*participant);
     auto service = cell.float_service();
     REQUIRE(thresholds.wait_until([](const auto& t) { return !t.empty(); }, 30s));
-    auto node = cell.robot({"--engine", "mujoco", "--seed", "3", "--episodes", "1", "--rate", "50"});
+    auto node = cell.robot({"--engine", "planar", "--seed", "3", "--episodes", "1", "--rate", "50"});
     const auto summary = finished(*node, 120s);
     CHECK(summary["episodes"] == 1);
     CHECK(summary["successes"] == 1);
@@ -200,13 +203,13 @@ TEST_CASE(
     REQUIRE(log.has_value());
     REQUIRE(log->summary.has_value());
     CHECK(log->summary->at("verdict") == "success");
-    CHECK(log->summary->at("ground_truth").at("engine") == "mujoco");
+    CHECK(log->summary->at("ground_truth").at("engine") == "planar");
     CHECK(log->steps.size() == log->summary->at("steps").get<std::size_t>());
     stop(*service);
 }
 
 TEST_CASE("a forced failure is detected, rewound to exactly t*, taken over by the simulated operator and finished") {
-    Cell cell("takeover", armada::test::domain::robot_alert_takeover, 0.1);
+    Cell cell("takeover", armada::test::domain::robot_alert_takeover, alerting_threshold);
     auto participant = observer(cell.domain);
     Collector<msg::FailureAlert> alerts(*participant);
     Collector<msg::RobotState> states(*participant);
@@ -336,7 +339,7 @@ TEST_CASE(
 }
 
 TEST_CASE("an operator lost mid-takeover leaves the robot holding still until another operator takes over") {
-    Cell cell("operator-lost", armada::test::domain::robot_operator_lost, 0.1);
+    Cell cell("operator-lost", armada::test::domain::robot_operator_lost, alerting_threshold);
     auto participant = observer(cell.domain);
     Collector<msg::RobotState> states(*participant);
     Collector<msg::ThresholdState> thresholds(*participant);
@@ -398,7 +401,7 @@ TEST_CASE("an operator lost mid-takeover leaves the robot holding still until an
 TEST_CASE(
     "stale, out-of-order and foreign teleop commands are ignored, targets outside the workspace are clamped, and a "
     "silent operator is replaced") {
-    Cell cell("teleop-commands", armada::test::domain::robot_teleop_commands, 0.1);
+    Cell cell("teleop-commands", armada::test::domain::robot_teleop_commands, alerting_threshold);
     const std::string robot_config = cell.dir + "/robot.yaml";
     std::ofstream(robot_config) << "robot_id: r1\ntask: pick_place\n"
                                    "teleop:\n  command_deadline_ms: 300\n  reassign_after_s: 2\n"

@@ -27,13 +27,18 @@ using robot::Vec3;
 
 constexpr std::int64_t period_ns = 100'000'000;
 
+// The state machine's positions are checked to 1e-9 against what it
+// commanded: the planar world, whose arm is where it is told to be. (A
+// physical arm tracks within a millimetre; the process tests run on MuJoCo.)
+constexpr auto engine = sim::Engine::planar;
+
 // Demonstrations as `armada sim demos` writes them.
 std::string write_demos(const std::string& name) {
     const std::string dir = armada::test::scratch_dir("robot-" + name);
     std::filesystem::create_directories(dir + "/episodes");
     const sim::Encoder encoder;
     for (std::uint32_t n = 0; n < 12; ++n) {
-        const auto record = sim::run_expert_episode(sim::Task::pick_place, 1 + n, encoder, 160);
+        const auto record = sim::run_expert_episode(sim::Task::pick_place, 1 + n, encoder, 160, engine);
         REQUIRE(sim::write_episode(record, fmt::format("{}/episodes/episode_{:04}.json", dir, n)).ok());
     }
     return dir;
@@ -51,6 +56,7 @@ struct Bench {
             settings.policy_file = policy_file;
         }
         settings.seed = 7;
+        settings.engine = engine;
         settings.failures.force = armada::parse_choice(armada::sim::failure_modes, force).value();
         auto created = robot::SimBackend::create("pick_place", settings, 64, 64);
         REQUIRE(created.ok());

@@ -188,7 +188,8 @@ TEST_CASE("MuJoCo world: both cameras render headless and see the scene change")
 }
 
 TEST_CASE("MuJoCo world: the drawer opens by its handle only, on the mujoco engine only") {
-    REQUIRE_THROWS_WITH(sim::World(sim::Task::drawer, 1), Catch::Contains("mujoco engine only"));
+    REQUIRE_THROWS_WITH(sim::World(sim::Task::drawer, 1, {}, sim::Engine::planar),
+                        Catch::Contains("mujoco engine only"));
 
     sim::World world(sim::Task::drawer, 31, {}, sim::Engine::mujoco);
     REQUIRE(world.drawer_opening() == Approx(0.0).margin(1e-3));
@@ -257,6 +258,58 @@ TEST_CASE("MuJoCo world: an injected slip drops the block, an injected knock-ove
     }
 }
 
+TEST_CASE("MuJoCo world: failures the physics shows are labelled when they happen, whatever caused them") {
+    SECTION("a block let go of in the air, away from the bin, is a drop") {
+        sim::World world(sim::Task::pick_place, 26, {}, sim::Engine::mujoco);
+        auto expert = expert_for(26);
+        for (int s = 0; s < 160 && !(world.state().held == 0 && world.state().ee.z() > 0.15); ++s) {
+            world.step(expert.act(world.state()));
+        }
+        REQUIRE(world.state().held == 0);
+        CHECK(world.state().failure == sim::FailureMode::none);  // a clean grasp and lift
+        const int let_go = world.state().step;
+        world.step({sim::Vec3::Zero(), 0.0});
+        CHECK(world.state().failure == sim::FailureMode::drop);
+        CHECK(world.state().failure_step == let_go);
+    }
+    SECTION("driving the arm into the bin's wall is a collision") {
+        sim::World world(sim::Task::pick_place, 3, {}, sim::Engine::mujoco);
+        const sim::Vec3 bin = world.state().objects[1].position;
+        // Down beside the bin, then straight through its wall at full speed.
+        const sim::Vec3 beside = bin - sim::Vec3(0.0, 0.14, 0.0);
+        for (int s = 0; s < 60 && (world.state().ee - sim::Vec3(beside.x(), beside.y(), 0.03)).norm() > 0.005; ++s) {
+            world.step({sim::Vec3(beside.x(), beside.y(), 0.03) - world.state().ee, 1.0});
+        }
+        REQUIRE(world.state().failure == sim::FailureMode::none);
+        for (int s = 0; s < 10 && world.state().failure == sim::FailureMode::none; ++s) {
+            world.step({sim::Vec3(0.0, 0.025, 0.0), 1.0});
+        }
+        CHECK(world.state().failure == sim::FailureMode::collision);
+    }
+    SECTION("a jammed drawer holds against the pull: a stuck drawer; a free one opens with nothing labelled") {
+        for (const std::uint32_t seed : {4U, 9U}) {
+            INFO("seed " << seed);
+            sim::FailureOptions jammed;
+            jammed.force = sim::FailureMode::stuck_drawer;
+            for (const bool jam : {true, false}) {
+                sim::World world(sim::Task::drawer, seed, jam ? jammed : sim::FailureOptions{}, sim::Engine::mujoco);
+                auto expert = expert_for(seed);
+                for (int s = 0; s < 160 && !world.success(); ++s) {
+                    world.step(expert.act(world.state()));
+                }
+                CHECK(world.success() == !jam);
+                CHECK(world.state().failure == (jam ? sim::FailureMode::stuck_drawer : sim::FailureMode::none));
+                CHECK((world.drawer_opening() < sim::World::drawer_open) == jam);
+            }
+        }
+        // Only the drawer task has a drawer to jam.
+        sim::FailureOptions jammed;
+        jammed.force = sim::FailureMode::stuck_drawer;
+        CHECK(sim::World(sim::Task::push, 4, jammed, sim::Engine::mujoco).state().planned_failure ==
+              sim::FailureMode::none);
+    }
+}
+
 TEST_CASE(
     "MuJoCo world: a site config folder without scenes uses the shipped scene, and a broken scene is an error naming "
     "it") {
@@ -270,8 +323,19 @@ TEST_CASE(
     REQUIRE_THROWS_WITH(sim::World(sim::Task::push, 1, {}, sim::Engine::mujoco),
                         Catch::Contains("armada:objects") && Catch::Contains((dir / "scenes").string()));
 
-    std::ofstream(dir / "scenes" / "tabletop.xml") << "<mujoco><worldbody><!-- armada:objects --><geom type=\"bogus\"/>"
-                                                      "</worldbody></mujoco>\n";
+    std::ofstream(dir / "scenes" / "tabletop.xml")
+        << "<mujoco><worldbody><!-- armada:objects --></worldbody></mujoco>\n";
+    REQUIRE_THROWS_WITH(sim::World(sim::Task::push, 1, {}, sim::Engine::mujoco),
+                        Catch::Contains("has no <texture name=\"table_texture\">"));
+
+    // The textures the episode redraws are there; the scene still does not compile.
+    const std::string assets =
+        "<asset><texture name=\"table_texture\" type=\"2d\" builtin=\"flat\" width=\"8\" height=\"8\"/>"
+        "<material name=\"table\" texture=\"table_texture\"/>"
+        "<texture name=\"floor_texture\" type=\"2d\" builtin=\"flat\" width=\"8\" height=\"8\"/>"
+        "<material name=\"floor\" texture=\"floor_texture\"/></asset>";
+    std::ofstream(dir / "scenes" / "tabletop.xml")
+        << "<mujoco>" << assets << "<worldbody><!-- armada:objects --><geom type=\"bogus\"/></worldbody></mujoco>\n";
     REQUIRE_THROWS_WITH(sim::World(sim::Task::push, 1, {}, sim::Engine::mujoco),
                         Catch::Contains("could not compile") && Catch::Contains("bogus"));
 

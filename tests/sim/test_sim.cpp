@@ -1,5 +1,8 @@
-// The simulated world: determinism under a seed, physics invariants,
-// snapshot/restore, encoder stability, and every failure mode when forced.
+// The simulated world on both engines: determinism under a seed,
+// snapshot/restore, the cameras, every failure mode when forced, imitation and
+// recovery; the planar world's own rules (a grasped object moves with the
+// gripper, the encoder's stability under small changes). MuJoCo's own
+// physics is in test_mujoco.cpp.
 
 #include <catch2/catch.hpp>
 
@@ -16,11 +19,12 @@ namespace {
 
 namespace sim = armada::sim;
 
-std::vector<sim::Demonstration> demonstrations(sim::Task task, int count, const sim::Encoder& encoder) {
+std::vector<sim::Demonstration> demonstrations(sim::Task task, int count, const sim::Encoder& encoder,
+                                               sim::Engine engine) {
     std::vector<sim::Demonstration> demos;
     for (int n = 0; n < count; ++n) {
-        const auto record =
-            sim::run_expert_episode(task, 100 + static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(task));
+        const auto record = sim::run_expert_episode(task, 100 + static_cast<std::uint32_t>(n), encoder,
+                                                    sim::default_max_steps(task), engine);
         if (record.success) {
             demos.push_back(record.demonstration);
         }
@@ -48,13 +52,21 @@ TEST_CASE("the task list names every task") {
     CHECK(sim::parse_task("stack").error().message == "unknown task 'stack' (expected pick_place, push or drawer)");
 }
 
-TEST_CASE("the scripted expert solves both tasks most of the time") {
+const auto planar = sim::Engine::planar;
+
+sim::Engine either_engine() {
+    const auto engine = GENERATE(sim::Engine::planar, sim::Engine::mujoco);
+    UNSCOPED_INFO("engine " << sim::engine_name(engine));
+    return engine;
+}
+
+TEST_CASE("the scripted expert solves both tasks most of the time on the planar world") {
     const sim::Encoder encoder;
     for (const auto task : {sim::Task::pick_place, sim::Task::push}) {
         int successes = 0;
         for (int n = 0; n < 20; ++n) {
             successes += sim::run_expert_episode(task, 300 + static_cast<std::uint32_t>(n), encoder,
-                                                 sim::default_max_steps(task))
+                                                 sim::default_max_steps(task), planar)
                                  .success
                              ? 1
                              : 0;
@@ -65,28 +77,29 @@ TEST_CASE("the scripted expert solves both tasks most of the time") {
 }
 
 TEST_CASE("episodes are deterministic under a seed, and differ between seeds") {
+    const auto engine = either_engine();
     const sim::Encoder encoder;
-    const auto a = sim::run_expert_episode(sim::Task::pick_place, 7, encoder, 160);
-    const auto b = sim::run_expert_episode(sim::Task::pick_place, 7, encoder, 160);
-    const auto c = sim::run_expert_episode(sim::Task::pick_place, 8, encoder, 160);
+    const auto a = sim::run_expert_episode(sim::Task::pick_place, 7, encoder, 160, engine);
+    const auto b = sim::run_expert_episode(sim::Task::pick_place, 7, encoder, 160, engine);
+    const auto c = sim::run_expert_episode(sim::Task::pick_place, 8, encoder, 160, engine);
     REQUIRE(a.steps() == b.steps());
     for (int t = 0; t < a.steps(); ++t) {
         REQUIRE(a.embeddings[static_cast<std::size_t>(t)] == b.embeddings[static_cast<std::size_t>(t)]);
     }
     CHECK(a.embeddings.front() != c.embeddings.front());
     // Replaying seed and actions reproduces the run.
-    sim::World world(sim::Task::pick_place, 7);
+    sim::World world(sim::Task::pick_place, 7, {}, engine);
     for (const auto& action : a.actions) {
         world.step(action);
     }
     CHECK(world.success() == a.success);
 }
 
-TEST_CASE("objects never pass through the table, and a grasped object moves with the gripper") {
+TEST_CASE("on the planar world objects never pass through the table, and a grasped object moves with the gripper") {
     const sim::Encoder encoder;
     for (const auto task : {sim::Task::pick_place, sim::Task::push}) {
         for (std::uint32_t seed = 0; seed < 10; ++seed) {
-            const auto record = sim::run_expert_episode(task, seed, encoder, 160);
+            const auto record = sim::run_expert_episode(task, seed, encoder, 160, planar);
             const auto states = sim::replay(record);
             for (const auto& state : states) {
                 CHECK(state.ee.z() >= 0.01 - 1e-12);
@@ -108,8 +121,9 @@ TEST_CASE("objects never pass through the table, and a grasped object moves with
 }
 
 TEST_CASE("a pick-and-place demonstration grasps, carries and releases the block into the bin") {
+    const auto engine = either_engine();
     const sim::Encoder encoder;
-    const auto record = sim::run_expert_episode(sim::Task::pick_place, 11, encoder, 160);
+    const auto record = sim::run_expert_episode(sim::Task::pick_place, 11, encoder, 160, engine);
     REQUIRE(record.success);
     const auto states = sim::replay(record);
     bool held = false;
@@ -121,7 +135,7 @@ TEST_CASE("a pick-and-place demonstration grasps, carries and releases the block
 }
 
 TEST_CASE("restore puts the scene back exactly, and the same actions then give the same future") {
-    sim::World world(sim::Task::push, 5);
+    sim::World world(sim::Task::push, 5, {}, either_engine());
     sim::ScriptedExpert expert({}, 5);
     for (int t = 0; t < 15; ++t) {
         world.step(expert.act(world.state()));
@@ -144,8 +158,9 @@ TEST_CASE("restore puts the scene back exactly, and the same actions then give t
 }
 
 TEST_CASE("the encoder is deterministic and stable: small scene changes move the embedding little") {
+    // The planar world draws what the state says; MuJoCo draws its physics state.
     const sim::Encoder encoder(64);
-    sim::World world(sim::Task::pick_place, 3);
+    sim::World world(sim::Task::pick_place, 3, {}, planar);
     const auto base = world.state();
     const auto e1 = encoder.encode(sim::render(base), base);
     const auto e2 = encoder.encode(sim::render(base), base);
@@ -164,7 +179,7 @@ TEST_CASE("the encoder is deterministic and stable: small scene changes move the
 }
 
 TEST_CASE("the cameras render both views at the requested size, lighting changing the pixels") {
-    sim::World world(sim::Task::push, 4);
+    sim::World world(sim::Task::push, 4, {}, either_engine());
     auto state = world.state();
     const auto images = sim::render(state, 128, 128);
     CHECK(images.side.size() == cv::Size(128, 128));
@@ -175,8 +190,9 @@ TEST_CASE("the cameras render both views at the requested size, lighting changin
 }
 
 TEST_CASE("every failure mode happens when forced, with its ground truth") {
+    const auto engine = either_engine();
     const sim::Encoder encoder;
-    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::pick_place, 20, encoder), 9);
+    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::pick_place, 20, encoder, engine), 9);
     for (const auto mode : {sim::FailureMode::slip, sim::FailureMode::knock_over, sim::FailureMode::stall,
                             sim::FailureMode::wrong_target}) {
         INFO(sim::failure_mode_name(mode));
@@ -185,7 +201,7 @@ TEST_CASE("every failure mode happens when forced, with its ground truth") {
         int seen = 0;
         for (std::uint32_t seed = 0; seed < 5; ++seed) {
             const auto record =
-                sim::run_policy_episode(sim::Task::pick_place, 500 + seed, policy, options, encoder, 110);
+                sim::run_policy_episode(sim::Task::pick_place, 500 + seed, policy, options, encoder, 110, {}, engine);
             if (!record.success && record.failure == mode) {
                 ++seen;
                 CHECK(record.failure_step >= 0);
@@ -207,7 +223,7 @@ TEST_CASE("every failure mode happens when forced, with its ground truth") {
     // A lighting change is not a task failure; it changes what the cameras see.
     sim::FailureOptions lighting;
     lighting.force = sim::FailureMode::lighting_change;
-    sim::World world(sim::Task::pick_place, 1, lighting);
+    sim::World world(sim::Task::pick_place, 1, lighting, engine);
     const double before = world.state().lighting.brightness;
     for (int t = 0; t < 60; ++t) {
         world.step({});
@@ -216,15 +232,18 @@ TEST_CASE("every failure mode happens when forced, with its ground truth") {
 }
 
 TEST_CASE("the imitation policy succeeds on a fair share of rollouts, and chunks are stochastic") {
+    const auto engine = either_engine();
     const sim::Encoder encoder;
-    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::push, 20, encoder), 4);
+    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::push, 20, encoder, engine), 4);
     int successes = 0;
     for (std::uint32_t seed = 0; seed < 20; ++seed) {
-        successes += sim::run_policy_episode(sim::Task::push, 900 + seed, policy, {}, encoder, 120).success ? 1 : 0;
+        successes +=
+            sim::run_policy_episode(sim::Task::push, 900 + seed, policy, {}, encoder, 120, {}, engine).success ? 1 : 0;
     }
-    CHECK(successes >= 8);
+    // MuJoCo's puck slides and spins under contact: 6 of these 20 on it.
+    CHECK(successes >= (engine == sim::Engine::mujoco ? 4 : 8));
     CHECK(successes <= 19);  // imitation is imperfect: FLOAT has failures to find
-    sim::World world(sim::Task::push, 2);
+    sim::World world(sim::Task::push, 2, {}, engine);
     const auto a = policy.sample_chunk(world.state());
     const auto b = policy.sample_chunk(world.state());
     CHECK(a.size() == sim::NearestNeighbourPolicy::chunk_steps);
@@ -232,11 +251,12 @@ TEST_CASE("the imitation policy succeeds on a fair share of rollouts, and chunks
 }
 
 TEST_CASE("sampling action batches for STAC leaves the executed rollout unchanged") {
+    const auto engine = either_engine();
     const sim::Encoder encoder;
-    auto demos = demonstrations(sim::Task::pick_place, 10, encoder);
+    auto demos = demonstrations(sim::Task::pick_place, 10, encoder, engine);
     sim::NearestNeighbourPolicy plain(demos, 4), sampled(demos, 4);
-    const auto a = sim::run_policy_episode(sim::Task::pick_place, 77, plain, {}, encoder, 120);
-    const auto b = sim::run_policy_episode(sim::Task::pick_place, 77, sampled, {}, encoder, 120, {8, 6});
+    const auto a = sim::run_policy_episode(sim::Task::pick_place, 77, plain, {}, encoder, 120, {}, engine);
+    const auto b = sim::run_policy_episode(sim::Task::pick_place, 77, sampled, {}, encoder, 120, {8, 6}, engine);
     REQUIRE(a.actions.size() == b.actions.size());
     for (std::size_t t = 0; t < a.actions.size(); ++t) {
         CHECK(a.actions[t].delta == b.actions[t].delta);
@@ -250,8 +270,9 @@ TEST_CASE("sampling action batches for STAC leaves the executed rollout unchange
 }
 
 TEST_CASE("episodes survive a write and a read, and bad episode files are named") {
+    const auto engine = either_engine();
     const sim::Encoder encoder;
-    const auto record = sim::run_expert_episode(sim::Task::push, 21, encoder, 160);
+    const auto record = sim::run_expert_episode(sim::Task::push, 21, encoder, 160, engine);
     const std::string dir = ARMADA_TEST_OUTPUT_DIR "/sim-episode";
     std::filesystem::create_directories(dir);
     REQUIRE(sim::write_episode(record, dir + "/episode_0000.json").ok());
@@ -260,18 +281,19 @@ TEST_CASE("episodes survive a write and a read, and bad episode files are named"
     CHECK(back->actions.size() == record.actions.size());
     CHECK(back->demonstration.size() == record.demonstration.size());
     CHECK(back->success == record.success);
+    CHECK(back->engine == engine);
     CHECK(sim::replay(back.value()).back().ee == sim::replay(record).back().ee);
     std::ofstream(dir + "/broken.json") << "{\"task\": \"push\"}";
     CHECK_THAT(sim::read_episode(dir + "/broken.json").error().message,
                Catch::StartsWith(dir + "/broken.json: malformed episode"));
 }
 
-TEST_CASE("the scripted recovery controller finishes the task from a disturbed scene") {
+TEST_CASE("the scripted recovery controller finishes the task from a scene a person disturbed, on the planar world") {
     for (const auto task : {sim::Task::pick_place, sim::Task::push}) {
         INFO(sim::task_name(task));
         int recovered = 0;
         for (std::uint32_t seed = 0; seed < 6; ++seed) {
-            sim::World world(task, 700 + seed);
+            sim::World world(task, 700 + seed, {}, planar);
             sim::ScriptedExpert expert({}, seed);
             for (int t = 0; t < 25; ++t) {
                 world.step(expert.act(world.state()));
@@ -296,6 +318,41 @@ TEST_CASE("the scripted recovery controller finishes the task from a disturbed s
     }
 }
 
+TEST_CASE(
+    "on MuJoCo the scripted recovery controller finishes the task after the object was dropped and the arm thrown "
+    "aside") {
+    for (const auto task : {sim::Task::pick_place, sim::Task::push}) {
+        INFO(sim::task_name(task));
+        int recovered = 0, disturbed = 0, standing = 0;
+        for (std::uint32_t seed = 0; seed < 6; ++seed) {
+            sim::World world(task, 700 + seed);
+            sim::ScriptedExpert expert({}, seed);
+            for (int t = 0; t < 25; ++t) {
+                world.step(expert.act(world.state()));
+            }
+            // The physics disturbs it: the grip opens, whatever is held drops,
+            // and the arm is pulled up and aside.
+            const sim::Vec3 before = world.state().objects[0].position;
+            for (int t = 0; t < 5; ++t) {
+                world.step({sim::Vec3(-0.02, 0.02, 0.02), 0.0});
+            }
+            disturbed +=
+                (world.state().objects[0].position - before).norm() > 0.005 || (world.state().ee - before).norm() > 0.1
+                    ? 1
+                    : 0;
+            // A tall block dropped from the carry height may topple: only a scene reset undoes that.
+            standing += world.unrecoverable() ? 0 : 1;
+            for (int t = 0; t < 200 && !world.success() && !world.unrecoverable(); ++t) {
+                world.step(expert.act(world.state()));
+            }
+            recovered += world.success() ? 1 : 0;
+        }
+        CHECK(disturbed == 6);
+        CHECK(standing >= 3);
+        CHECK(recovered == standing);
+    }
+}
+
 TEST_CASE("a demonstrations folder yields its successful expert episodes, and only of one task") {
     const std::string dir = armada::test::scratch_dir("sim-demonstrations");
     std::filesystem::create_directories(dir + "/episodes");
@@ -313,13 +370,14 @@ TEST_CASE("a demonstrations folder yields its successful expert episodes, and on
     }
     REQUIRE(successes > 0);
     // A policy rollout beside them is no demonstration.
-    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::push, 2, encoder), 1);
+    sim::NearestNeighbourPolicy policy(demonstrations(sim::Task::push, 2, encoder, sim::Engine::mujoco), 1);
     const auto rollout = sim::run_policy_episode(sim::Task::push, 9, policy, {}, encoder, 20);
     REQUIRE(sim::write_episode(rollout, dir + "/episodes/episode_0009.json").ok());
 
     auto set = sim::read_demonstrations(dir);
     REQUIRE(set.ok());
     CHECK(set->task == sim::Task::push);
+    CHECK(set->engine == sim::Engine::mujoco);
     CHECK(static_cast<int>(set->demonstrations.size()) == successes);
     CHECK(set->samples == samples);
     CHECK(set->longest == longest);
@@ -330,4 +388,12 @@ TEST_CASE("a demonstrations folder yields its successful expert episodes, and on
     auto none = sim::read_demonstrations(dir + "/missing");
     REQUIRE(!none.ok());
     CHECK_THAT(none.error().message, Catch::Contains("has no episodes/ folder"));
+
+    // Demonstrations of the other world beside them are refused, not mixed in.
+    REQUIRE(sim::write_episode(sim::run_expert_episode(sim::Task::push, 40, encoder, 160, planar),
+                               dir + "/episodes/episode_0010.json")
+                .ok());
+    auto mixed = sim::read_demonstrations(dir);
+    REQUIRE(!mixed.ok());
+    CHECK_THAT(mixed.error().message, Catch::Contains("holds episodes of both engines (mujoco and planar)"));
 }

@@ -49,6 +49,7 @@ constexpr int adaptation_study = 150;
 constexpr int live_stac = 151;
 constexpr int robot_false_alarm = 152;
 constexpr int reviewer_process = 153;
-constexpr int robot_mujoco_episode = 154;
+constexpr int robot_planar_episode = 154;
+constexpr int sim_view = 155;  // no DDS: its X display number is 100 + this
 
 }  // namespace armada::test::domain

@@ -2,7 +2,7 @@
 
 // The files of a simulated pick_place cell for fleet tests: 12 scripted
 // demonstrations and their expert library, a FLOAT calibration whose
-// threshold is exactly 0.1 (a forced failure alerts), and float.yaml and
+// threshold is exactly 0.05 (a forced failure on MuJoCo alerts), and float.yaml and
 // dispatch.yaml for the given domain and DDS profile.
 
 #include <fmt/format.h>
@@ -23,7 +23,7 @@ inline void write_fleet_cell(const std::string& dir, int domain, const std::stri
             .exit_code == 0);
     std::ofstream(dir + "/calibration.yaml")
         << "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
-           "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.1]}\n";
+           "  - {task: pick_place, policy_version: v1, detector: float, delta: 0, successes: [0.05]}\n";
     std::ofstream(dir + "/float.yaml") << fmt::format(
         "dds: {{domain_id: {}, profile: {}}}\ncalibration: {{state_file: {}/calibration.yaml}}\n"
         "libraries:\n  - {{task: pick_place, policy_version: v1, path: {}/demos/experts}}\n",

@@ -161,19 +161,37 @@ TEST_CASE("a torchscript policy without its file is refused, and an unknown poli
     CHECK(loaded->sim.policy_file == "/x/p.pt");
 }
 
-TEST_CASE("sim.engine picks the simulator's engine, planar unless set, and an unknown one lists the choices") {
-    auto planar = config::load_robot_config(write_yaml("engine-default", valid_robot));
-    REQUIRE(planar.ok());
-    CHECK(planar->sim.engine == armada::sim::Engine::planar);
-    auto mujoco = config::load_robot_config(write_yaml("engine-mujoco", valid_robot + "sim:\n  engine: mujoco\n"));
+TEST_CASE("sim.engine picks the simulator's engine, mujoco unless set, and an unknown one lists the choices") {
+    auto mujoco = config::load_robot_config(write_yaml("engine-default", valid_robot));
     REQUIRE(mujoco.ok());
     CHECK(mujoco->sim.engine == armada::sim::Engine::mujoco);
+    auto planar = config::load_robot_config(write_yaml("engine-planar", valid_robot + "sim:\n  engine: planar\n"));
+    REQUIRE(planar.ok());
+    CHECK(planar->sim.engine == armada::sim::Engine::planar);
     const auto unknown = robot_error("engine-bullet", valid_robot + "sim:\n  engine: bullet\n");
     CHECK_THAT(unknown, Catch::Contains("sim.engine") && Catch::Contains("mujoco") && Catch::Contains("bullet"));
     std::string drawer = valid_robot;
     drawer.replace(drawer.find("task: pick_place"), std::string("task: pick_place").size(), "task: drawer");
-    CHECK_THAT(robot_error("engine-drawer", drawer), Catch::Contains("sim.engine") && Catch::Contains("drawer"));
-    CHECK(config::load_robot_config(write_yaml("engine-drawer-ok", drawer + "sim:\n  engine: mujoco\n")).ok());
+    CHECK(config::load_robot_config(write_yaml("engine-drawer-ok", drawer)).ok());
+    CHECK_THAT(robot_error("engine-drawer", drawer + "sim:\n  engine: planar\n"),
+               Catch::Contains("sim.engine") && Catch::Contains("drawer"));
+}
+
+TEST_CASE("sim.failures takes a stuck drawer's rate and force, and refuses to force what only the physics does") {
+    auto jammed = config::load_robot_config(
+        write_yaml("failures-stuck", valid_robot + "sim:\n  failures:\n    stuck_drawer_rate: 0.2\n"));
+    REQUIRE(jammed.ok());
+    CHECK(jammed->sim.failures.stuck_drawer_rate == 0.2);
+    auto forced = config::load_robot_config(
+        write_yaml("failures-force-stuck", valid_robot + "sim:\n  failures:\n    force: stuck_drawer\n"));
+    REQUIRE(forced.ok());
+    CHECK(forced->sim.failures.force == armada::sim::FailureMode::stuck_drawer);
+    for (const std::string observed : {"drop", "collision"}) {
+        INFO(observed);
+        CHECK_THAT(
+            robot_error("failures-force-" + observed, valid_robot + "sim:\n  failures:\n    force: " + observed + "\n"),
+            Catch::Contains("sim.failures.force") && Catch::Contains(observed));
+    }
 }
 
 TEST_CASE("every problem of a file is reported, not only the first") {

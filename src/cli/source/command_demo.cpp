@@ -96,10 +96,11 @@ void add_demo_command(CLI::App& app, Run& run) {
                      "Chance that a simulated operator or the reviewer misjudges an episode")
         ->check(CLI::Range(0.0, 1.0))
         ->capture_default_str();
-    add_policy_options(*command,
-                       {options->policy, options->policy_demonstrations, options->policy_epochs, options->cache_dir},
-                       "the visuomotor policy; trained on first use, about 7 minutes per task on 2 cores, then cached",
-                       "cloning over object positions");
+    add_policy_options(
+        *command,
+        {options->engine, options->policy, options->policy_demonstrations, options->policy_epochs, options->cache_dir},
+        "the visuomotor policy; trained on first use, about 7 minutes per task on 2 cores, then cached",
+        "cloning over object positions");
     command->add_flag("--gui-operator", options->gui_operator,
                       "The first operator opens the console window (needs a display)");
     command->add_flag("--json", *json, "Print the summary as JSON (no live view)");

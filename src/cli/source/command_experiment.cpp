@@ -131,7 +131,7 @@ void add_detection(CLI::App& parent, Run& run) {
     command->add_option("--clock-delta", o.clock_delta, "The clock baseline's delta (on calibration success lengths)")
         ->check(CLI::Range(0.0, 100.0))
         ->capture_default_str();
-    add_policy_options(*command, {o.policy, o.policy_demonstrations, o.policy_epochs, o.cache_dir},
+    add_policy_options(*command, {o.engine, o.policy, o.policy_demonstrations, o.policy_epochs, o.cache_dir},
                        "the visuomotor policy, trained on first use and cached; FLOAT watches its latent",
                        "cloning over object positions, random-feature embeddings");
     command->add_option("--seed", o.seed, "Added to every scene seed (demonstrations, calibration, test)")
@@ -242,7 +242,7 @@ void add_adaptation_options(CLI::App& command, AdaptationArgs& args) {
             "ARMADA's post-training: the policy's own steps of helped episodes left out (autonomous) or kept (all)")
         ->check(CLI::IsMember({"autonomous", "all"}))
         ->capture_default_str();
-    add_policy_options(command, {o.policy, o.policy_demonstrations, o.policy_epochs, o.cache_dir},
+    add_policy_options(command, {o.engine, o.policy, o.policy_demonstrations, o.policy_epochs, o.cache_dir},
                        "the visuomotor policy, trained on first use and cached, fine-tuned every round",
                        "cloning over object positions; post-training holds the new samples");
     command.add_option("--fine-tune-epochs", o.fine_tune_epochs, "learned: epochs of each round's fine-tuning")
@@ -286,6 +286,7 @@ void add_experiment_command(CLI::App& app, Run& run) {
     all->callback([&run, all_args, detection] {
         const auto& o = all_args->options;
         detection->tasks = o.tasks;
+        detection->engine = o.engine;
         detection->policy = o.policy;
         detection->policy_demonstrations = o.policy_demonstrations;
         detection->policy_epochs = o.policy_epochs;

@@ -79,7 +79,8 @@ int run_train(const TrainArgs& args) {
     }
     const nlohmann::json trained_on =
         args.data.size() == 1 ? nlohmann::json(args.data.front()) : nlohmann::json(args.data);
-    model->set_metadata(policy::training_metadata(args.task, args.version, trained_on, *report, options, lineage));
+    model->set_metadata(
+        policy::training_metadata(args.task, args.version, trained_on, data, *report, options, lineage));
     if (auto saved = model->save(args.output); !saved) {
         spdlog::error("--output: {}", saved.error().message);
         return exit_runtime_failure;
@@ -143,6 +144,7 @@ int run_info(const InfoArgs& args) {
 struct EvalArgs {
     std::string policy;
     std::string task;
+    std::string engine;  // empty: the one the policy was trained in (its metadata), else mujoco
     int episodes = 50;
     std::uint32_t seed = 20000;
     int max_steps = 0;
@@ -161,6 +163,17 @@ int run_eval(const EvalArgs& args) {
         spdlog::error("--policy: {}", model.error().message);
         return exit_usage_error;
     }
+    const std::string engine_name =
+        !args.engine.empty() ? args.engine : model->metadata().value("engine", std::string("mujoco"));
+    const auto engine = sim::parse_engine(engine_name);
+    if (!engine) {
+        spdlog::error("{}: \"engine\" in its metadata: {}", args.policy, engine.error().message);
+        return exit_usage_error;
+    }
+    if (*task == sim::Task::drawer && *engine != sim::Engine::mujoco) {
+        spdlog::error("--task drawer runs on the mujoco engine only: add --engine mujoco");
+        return exit_usage_error;
+    }
     policy::set_threads(1);
     policy::LearnedSimPolicy learned(std::move(model).value(), args.seed);
     const sim::Encoder unused(8);  // the learned policy embeds with its own latent
@@ -174,7 +187,7 @@ int run_eval(const EvalArgs& args) {
     for (int n = 0; n < args.episodes; ++n) {
         const std::uint32_t seed = args.seed + static_cast<std::uint32_t>(n);
         learned.reseed(seed);
-        const auto record = sim::run_policy_episode(*task, seed, learned, failures, unused, max_steps);
+        const auto record = sim::run_policy_episode(*task, seed, learned, failures, unused, max_steps, {}, *engine);
         successes += record.success ? 1 : 0;
         steps += record.steps();
         ++outcomes[sim::outcome_name(record)];
@@ -183,7 +196,7 @@ int run_eval(const EvalArgs& args) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
     // Inference alone: encode and decode of observations along a fresh rollout's scenes.
     std::vector<double> inference_ms;
-    sim::World world(*task, args.seed);
+    sim::World world(*task, args.seed, {}, *engine);
     for (int t = 0; t < 100; ++t) {
         const auto images = sim::render(world.state());
         const auto start = std::chrono::steady_clock::now();
@@ -198,6 +211,7 @@ int run_eval(const EvalArgs& args) {
     if (args.json) {
         std::cout << nlohmann::json{{"policy", args.policy},
                                     {"task", args.task},
+                                    {"engine", sim::engine_name(*engine)},
                                     {"episodes", args.episodes},
                                     {"first_seed", args.seed},
                                     {"failure_mix", args.failures ? "standard" : "none"},
@@ -209,8 +223,9 @@ int run_eval(const EvalArgs& args) {
                          .dump(2)
                   << '\n';
     } else {
-        std::cout << fmt::format("{} on {}: success {}/{} = {:.2f} [{:.2f}, {:.2f}] (ground truth: the simulator)\n",
-                                 args.policy, args.task, successes, args.episodes, *rate.value, rate.low, rate.high);
+        std::cout << fmt::format(
+            "{} on {} ({}): success {}/{} = {:.2f} [{:.2f}, {:.2f}] (ground truth: the simulator)\n", args.policy,
+            args.task, sim::engine_name(*engine), successes, args.episodes, *rate.value, rate.low, rate.high);
         for (const auto& [outcome, count] : outcomes) std::cout << fmt::format("  {:<16} {}\n", outcome, count);
         std::cout << fmt::format(
             "  inference {:.2f} ms median, {:.2f} ms p99 (one thread); {:.1f} ms per simulated step\n", median, p99,
@@ -269,9 +284,11 @@ void add_policy_command(CLI::App& app, Run& run) {
     auto eval = std::make_shared<EvalArgs>();
     auto* e = command->add_subcommand("eval", "Closed-loop success rate in the simulation, and inference time");
     e->add_option("--policy", eval->policy, "TorchScript policy file")->required();
-    e->add_option("--task", eval->task, "pick_place or push (the planar world)")
+    e->add_option("--task", eval->task, "pick_place, push or drawer (drawer: the mujoco engine)")
         ->required()
-        ->check(CLI::IsMember({"pick_place", "push"}));
+        ->check(CLI::IsMember(sim::task_names()));
+    e->add_option("--engine", eval->engine, "mujoco or planar (default: the engine the policy was trained in)")
+        ->check(CLI::IsMember(armada::choice_names(sim::engines)));
     e->add_option("--episodes", eval->episodes, "Rollouts")->check(CLI::Range(1, 100000))->capture_default_str();
     e->add_option("--seed", eval->seed, "First rollout's scene seed")->capture_default_str();
     e->add_option("--max-steps", eval->max_steps, "Episode cap (default: the task's 160)")->check(CLI::Range(1, 10000));

@@ -156,7 +156,7 @@ void add_robot_command(CLI::App& app, Run& run) {
                         "torchscript and sim.policy_file)");
     command->add_option("--seed", args->seed, "Simulation: episode n runs seed + n (overrides sim.seed)");
     add_choice(*command, "--engine", args->engine, sim::engines, "Simulation: planar or mujoco (overrides sim.engine)");
-    add_choice(*command, "--force-failure", args->force, sim::failure_modes,
+    add_choice(*command, "--force-failure", args->force, sim::forceable_failure_modes,
                "Simulation: this failure happens in every episode (overrides sim.failures.force)");
     command->add_option("--episodes", args->episodes, "Episodes to run, then exit; 0: until stopped")
         ->check(CLI::Range(0, 100000000));

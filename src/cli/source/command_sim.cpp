@@ -28,7 +28,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct SimArgs {
-    std::string engine = "planar";
+    std::string engine;  // empty: rollouts take their demonstrations' engine, else mujoco
     std::string task;
     int count = 10;
     std::uint32_t seed = 1;
@@ -44,9 +44,10 @@ struct SimArgs {
     std::string policy;   // rollouts: a TorchScript policy instead of nearest-neighbour cloning
 };
 
-// The engine of --engine, refusing a task it cannot run.
-Result<sim::Engine> engine_for(const SimArgs& args, sim::Task task) {
-    const sim::Engine engine = sim::parse_engine(args.engine).value();  // CLI11 checked the name
+// The engine of --engine (else `otherwise`), refusing a task it cannot run.
+Result<sim::Engine> engine_for(const SimArgs& args, sim::Task task, sim::Engine otherwise = sim::Engine::mujoco) {
+    const sim::Engine engine =
+        args.engine.empty() ? otherwise : sim::parse_engine(args.engine).value();  // CLI11 checked the name
     if (task == sim::Task::drawer && engine != sim::Engine::mujoco) {
         return Error{"--task drawer runs on the mujoco engine only: add --engine mujoco"};
     }
@@ -142,7 +143,7 @@ int run_demos(const SimArgs& args) {
         }
     }
     if (args.json) {
-        std::cout << nlohmann::json{{"engine", args.engine},
+        std::cout << nlohmann::json{{"engine", sim::engine_name(engine)},
                                     {"task", args.task},
                                     {"count", args.count},
                                     {"successes", successes},
@@ -157,32 +158,38 @@ int run_demos(const SimArgs& args) {
     return exit_success;
 }
 
+struct RolloutPolicy {
+    std::unique_ptr<sim::ImitationPolicy> policy;
+    int max_steps = 0;
+    std::optional<sim::Engine> demos_engine;  // the world --demos were recorded in
+};
+
 // The policy of --policy (TorchScript) or nearest-neighbour cloning over --demos,
 // and the episode cap: --max-steps, else L (the longest demonstration), else the task's.
-Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> rollout_policy(const SimArgs& args, sim::Task task) {
+Result<RolloutPolicy> rollout_policy(const SimArgs& args, sim::Task task) {
+    RolloutPolicy chosen;
     int longest = 0;
     std::vector<sim::Demonstration> demonstrations;
     if (!args.demos.empty()) {
         auto demos = sim::read_demonstrations(args.demos, task);
         if (!demos) return Error{fmt::format("--demos: {}", demos.error().message)};
         longest = demos->longest;
+        chosen.demos_engine = demos->engine;
         demonstrations = std::move(demos->demonstrations);
     }
-    const int max_steps = args.max_steps > 0 ? args.max_steps : (longest > 0 ? longest : sim::default_max_steps(task));
+    chosen.max_steps = args.max_steps > 0 ? args.max_steps : (longest > 0 ? longest : sim::default_max_steps(task));
     if (!args.policy.empty()) {
         auto model = policy::VisuomotorPolicy::load(args.policy);
         if (!model) return Error{fmt::format("--policy: {}", model.error().message)};
         policy::set_threads(1);
-        return std::pair{std::unique_ptr<sim::ImitationPolicy>(
-                             std::make_unique<policy::LearnedSimPolicy>(std::move(model).value(), args.seed)),
-                         max_steps};
+        chosen.policy = std::make_unique<policy::LearnedSimPolicy>(std::move(model).value(), args.seed);
+        return chosen;
     }
     if (demonstrations.empty()) {
         return Error{"--demos: a `armada sim demos` folder to imitate is needed (or give --policy)"};
     }
-    return std::pair{std::unique_ptr<sim::ImitationPolicy>(
-                         std::make_unique<sim::NearestNeighbourPolicy>(std::move(demonstrations), args.seed)),
-                     max_steps};
+    chosen.policy = std::make_unique<sim::NearestNeighbourPolicy>(std::move(demonstrations), args.seed);
+    return chosen;
 }
 
 int run_rollouts(const SimArgs& args) {
@@ -191,18 +198,23 @@ int run_rollouts(const SimArgs& args) {
         spdlog::error("--task: {}", task.error().message);
         return exit_usage_error;
     }
-    const auto engine_choice = engine_for(args, *task);
-    if (!engine_choice) {
-        spdlog::error("{}", engine_choice.error().message);
-        return exit_usage_error;
-    }
-    const sim::Engine engine = engine_choice.value();
     auto chosen = rollout_policy(args, *task);
     if (!chosen) {
         spdlog::error("{}", chosen.error().message);
         return exit_usage_error;
     }
-    auto& [policy, max_steps] = chosen.value();
+    const auto engine_choice = engine_for(args, *task, chosen->demos_engine.value_or(sim::Engine::mujoco));
+    if (!engine_choice) {
+        spdlog::error("{}", engine_choice.error().message);
+        return exit_usage_error;
+    }
+    const sim::Engine engine = engine_choice.value();
+    if (chosen->demos_engine && *chosen->demos_engine != engine) {
+        spdlog::warn("--demos were recorded on the {} engine; these rollouts run on {}",
+                     sim::engine_name(*chosen->demos_engine), sim::engine_name(engine));
+    }
+    auto& policy = chosen->policy;
+    const int max_steps = chosen->max_steps;
     if (auto made = prepare_output(args.output); !made) {
         spdlog::error("{}", made.error().message);
         return exit_usage_error;
@@ -235,7 +247,7 @@ int run_rollouts(const SimArgs& args) {
     }
     const double rate = args.count > 0 ? static_cast<double>(successes) / args.count : 0.0;
     if (args.json) {
-        std::cout << nlohmann::json{{"engine", args.engine},
+        std::cout << nlohmann::json{{"engine", sim::engine_name(engine)},
                                     {"task", args.task},
                                     {"count", args.count},
                                     {"success_rate", rate},
@@ -279,9 +291,9 @@ void add_sim_command(CLI::App& app, Run& run) {
             ->required()
             ->check(CLI::IsMember(sim::task_names()));
         sub->add_option("--engine", args->engine,
-                        "mujoco (a 6-joint arm in MuJoCo, rendered offscreen) or planar (the rule-based world)")
-            ->check(CLI::IsMember(armada::choice_names(sim::engines)))
-            ->capture_default_str();
+                        "mujoco (a 6-joint arm in MuJoCo, rendered offscreen; the default) or planar (the "
+                        "rule-based world, ~100x cheaper); rollouts default to their --demos' engine")
+            ->check(CLI::IsMember(armada::choice_names(sim::engines)));
         sub->add_option("--count", args->count, "Episodes")->check(CLI::Range(1, 100000))->capture_default_str();
         sub->add_option("--seed", args->seed, "First episode's seed; episode n uses seed + n")->capture_default_str();
         sub->add_option("--output", args->output, "Output folder")->required();
@@ -337,6 +349,7 @@ void add_sim_command(CLI::App& app, Run& run) {
 
     add_sim_float_commands(*command, run);
     add_sim_people_commands(*command, run);
+    add_sim_view_command(*command, run);
 
     auto* render = command->add_subcommand("render", "A contact sheet (side and wrist frames) of an episode");
     render->add_option("episode", args->episode, "An episode_XXXX.json")->required();

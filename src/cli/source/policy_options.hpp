@@ -1,15 +1,19 @@
 #pragma once
 
-// --policy, --policy-demos, --policy-epochs and --cache: which simulated
-// policy a command runs, and how the learned one is trained on first use.
+// --engine, --policy, --policy-demos, --policy-epochs and --cache: which
+// simulated world and policy a command runs, and how the learned one is
+// trained on first use.
 
 #include <CLI/CLI.hpp>
 
 #include <string>
 
+#include "armada/sim/engine.hpp"
+
 namespace armada::cli {
 
 struct PolicyOptionTargets {
+    sim::Engine& engine;
     std::string& policy;
     int& demonstrations;
     int& epochs;
@@ -18,6 +22,14 @@ struct PolicyOptionTargets {
 
 inline void add_policy_options(CLI::App& command, PolicyOptionTargets t, const std::string& learned_means,
                                const std::string& nearest_neighbour_means) {
+    command
+        .add_option_function<std::string>(
+            "--engine",
+            [&engine = t.engine](const std::string& name) { engine = parse_choice(sim::engines, name).value(); },
+            "The simulated world: mujoco (a 6-joint arm in MuJoCo, rendered offscreen) or planar (the rule-based "
+            "world, ~100x cheaper)")
+        ->check(CLI::IsMember(choice_names(sim::engines)))
+        ->default_str(std::string(name_of(sim::engines, t.engine)));
     command
         .add_option("--policy", t.policy,
                     "learned (" + learned_means + ") or nearest_neighbour (" + nearest_neighbour_means + ")")

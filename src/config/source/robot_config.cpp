@@ -76,7 +76,7 @@ RobotConfig read_robot(MapReader& root) {
         c.sim.failures.*r.rate = failures.optional(r.key, 0.0, in_range(0.0, 1.0));
     }
     c.sim.failures.distractors = failures.optional("distractors", 0, in_range(0, sim::max_distractors));
-    c.sim.failures.force = failures.choice("force", c.sim.failures.force, sim::failure_modes);
+    c.sim.failures.force = failures.choice("force", c.sim.failures.force, sim::forceable_failure_modes);
     failures.finish();
     sim.finish();
     return c;

@@ -270,7 +270,14 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
             if (o.policy == "learned") {
                 policy::ScriptedPolicyRequest request;
                 request.task = task;
+                request.engine = o.engine;
                 request.demonstrations = o.policy_demonstrations;
+                request.recording_progress = [&](int done, int total) {
+                    if (done % 20 == 0 || done == total) {
+                        view << fmt::format("preparing {}: recording the demonstrations, {}/{}\n", task, done, total)
+                             << std::flush;
+                    }
+                };
                 request.training.epochs = o.policy_epochs;
                 request.training.progress = [&](int done, int total, double loss) {
                     view << fmt::format("preparing {}: training the policy, epoch {}/{} (loss {:.3f})\n", task, done,
@@ -287,8 +294,9 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
             } else if (o.policy != "nearest_neighbour") {
                 return Error{fmt::format("policy: unknown policy '{}' (learned or nearest_neighbour)", o.policy)};
             }
-            std::vector<std::string> demos{"sim", "demos",  "--task", task,       "--count",
-                                           "30",  "--seed", "1",      "--output", t + "/demos"};
+            const std::string engine(sim::engine_name(o.engine));
+            std::vector<std::string> demos{"sim",     "demos", "--task", task, "--engine", engine,
+                                           "--count", "30",    "--seed", "1",  "--output", t + "/demos"};
             // The demonstrations cap the rollouts at the library's length.
             std::vector<std::string> rollouts{"sim",     "rollouts",   "--task",   task,
                                               "--count", "40",         "--seed",   "5000",
@@ -379,8 +387,9 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
             "robot_id: {}\ntask: {}\npolicy_version: {}\ncontrol_rate_hz: {}\nmax_steps: {}\nepisodes: {}\n"
             "pause_between_episodes_s: 0.3\ndata_dir: {}/store\n"
             "start: {{wait_for_observers: 1, wait_for_detector: {}, timeout_s: 20}}\n"
-            "sim:\n  {}\n  seed: {}\n  failures: {}\n{}",  // JSON is YAML
+            "sim:\n  engine: {}\n  {}\n  seed: {}\n  failures: {}\n{}",  // JSON is YAML
             id, task, o.policy_version, o.rate_hz, max_steps[task], o.episodes_per_robot, out.string(), detector,
+            sim::engine_name(o.engine),
             tasks[task].policy_file.empty() ? "demos: " + tasks[task].demos
                                             : "policy: torchscript\n  policy_file: " + tasks[task].policy_file,
             o.seed + 100 * static_cast<std::uint32_t>(r), sim::failure_json(failures).dump(), dds_yaml);

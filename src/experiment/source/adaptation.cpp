@@ -65,15 +65,18 @@ Result<std::pair<std::unique_ptr<sim::ImitationPolicy>, int>> instantiate(const 
 
 // `armada sim rollouts` flags for a failure mix.
 // The policy alone on fixed scenes (the same for every arm and round).
-Estimate evaluate_policy(sim::ImitationPolicy& policy, sim::Task task, int episodes, int max_steps) {
+Estimate evaluate_policy(sim::ImitationPolicy& policy, sim::Task task, sim::Engine engine, int episodes,
+                         int max_steps) {
     const sim::Encoder encoder(64);
     int successes = 0;
     for (int n = 0; n < episodes; ++n) {
         const std::uint32_t seed = 90000 + static_cast<std::uint32_t>(n);
         policy.reseed(seed);
         successes +=
-            sim::run_policy_episode(task, seed, policy, sim::standard_failure_mix(), encoder, max_steps).success ? 1
-                                                                                                                 : 0;
+            sim::run_policy_episode(task, seed, policy, sim::standard_failure_mix(), encoder, max_steps, {}, engine)
+                    .success
+                ? 1
+                : 0;
     }
     return wilson(successes, episodes);
 }
@@ -114,8 +117,9 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
         if (!task) return Error{fmt::format("tasks: {}", task.error().message)};
         const fs::path base = out / task_name / "demos";
         say(fmt::format("{}: {} demonstrations", task_name, o.demonstrations));
-        if (auto made = run_self({"sim", "demos", "--task", task_name, "--count", std::to_string(o.demonstrations),
-                                  "--seed", "1", "--output", base.string()},
+        const std::string engine(sim::engine_name(o.engine));
+        if (auto made = run_self({"sim", "demos", "--task", task_name, "--engine", engine, "--count",
+                                  std::to_string(o.demonstrations), "--seed", "1", "--output", base.string()},
                                  log);
             !made) {
             return made.error();
@@ -127,6 +131,7 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
         if (learned) {
             policy::ScriptedPolicyRequest request;
             request.task = task_name;
+            request.engine = o.engine;
             request.demonstrations = o.policy_demonstrations;
             request.training.epochs = o.policy_epochs;
             request.training.progress = [&](int done, int total, double loss) {
@@ -160,17 +165,17 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                 say(fmt::format("{} {} round {}: evaluating the policy on {} fixed scenes", arm_name, task_name, round,
                                 o.evaluation_episodes));
                 result.evaluation_success_rate =
-                    evaluate_policy(*evaluated->first, *task, o.evaluation_episodes, longest);
+                    evaluate_policy(*evaluated->first, *task, o.engine, o.evaluation_episodes, longest);
 
                 // FLOAT's library: the nearest-neighbour arms share the random-feature one; a
                 // learned version re-embeds the demonstrations with its own encoder.
                 std::string library = base.string();
                 if (learned) {
                     library = (round_dir / "library").string();
-                    if (auto made =
-                            run_self({"sim", "demos", "--task", task_name, "--count", std::to_string(o.demonstrations),
-                                      "--seed", "1", "--policy", current.file, "--output", library},
-                                     log);
+                    if (auto made = run_self({"sim", "demos", "--task", task_name, "--engine", engine, "--count",
+                                              std::to_string(o.demonstrations), "--seed", "1", "--policy", current.file,
+                                              "--output", library},
+                                             log);
                         !made) {
                         return made.error();
                     }
@@ -178,6 +183,7 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                 const demo::PreparedTask prepared{current.folder, library + "/experts", current.file};
                 demo::DemoOptions d;
                 d.tasks = {task_name};
+                d.engine = o.engine;
                 d.prepared = {{task_name, prepared}};
                 d.policy_version = version;
                 d.output = round_dir.string();
@@ -203,8 +209,8 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
                     const std::string rollouts = (round_dir / "calibration").string();
                     say(fmt::format("{} {} round {}: calibrating FLOAT for {}", arm_name, task_name, round, version));
                     // The library's demonstrations cap a learned policy's rollouts at its length.
-                    std::vector<std::string> rollout{"sim", "rollouts", "--task", task_name,  "--count",
-                                                     "40",  "--seed",   "5000",   "--output", rollouts};
+                    std::vector<std::string> rollout{"sim",     "rollouts", "--task", task_name, "--engine", engine,
+                                                     "--count", "40",       "--seed", "5000",    "--output", rollouts};
                     if (learned) {
                         rollout.insert(rollout.end(), {"--policy", current.file, "--demos", library});
                     } else {
@@ -284,6 +290,7 @@ Result<AdaptationStudy> run_adaptation(const AdaptationOptions& o) {
 nlohmann::json to_json(const AdaptationStudy& study) {
     const auto& o = study.options;
     nlohmann::json out{
+        {"engine", sim::engine_name(o.engine)},
         {"policy", o.policy},
         {"policy_demonstrations",
          o.policy == "learned" ? nlohmann::json(o.policy_demonstrations) : nlohmann::json(nullptr)},

@@ -162,7 +162,7 @@ Result<std::vector<sim::EpisodeRecord>> rollouts(sim::Task task, std::uint32_t f
     for (int n = 0; n < count; ++n) {
         policy.reseed(first_seed + static_cast<std::uint32_t>(n));
         records.push_back(sim::run_policy_episode(task, first_seed + static_cast<std::uint32_t>(n), policy, o.failures,
-                                                  encoder, max_steps, {o.action_samples, o.horizon}));
+                                                  encoder, max_steps, {o.action_samples, o.horizon}, o.engine));
         if (o.progress) o.progress(stage, n + 1, count);
     }
     return records;
@@ -190,7 +190,7 @@ Result<DetectionStudy> run_detection(const DetectionOptions& o) {
             o.policy == "learned" ? std::max(o.demonstrations, o.policy_demonstrations) : o.demonstrations;
         for (int n = 0; n < generated; ++n) {
             auto record = sim::run_expert_episode(*task, o.seed + 1 + static_cast<std::uint32_t>(n), encoder,
-                                                  sim::default_max_steps(*task));
+                                                  sim::default_max_steps(*task), o.engine);
             if (!record.success) continue;
             if (n < o.demonstrations) {
                 longest = std::max(longest, record.steps());
@@ -343,7 +343,8 @@ std::string cell(const Estimate& e) {
 
 nlohmann::json to_json(const DetectionStudy& study) {
     const auto& o = study.options;
-    nlohmann::json out{{"policy", o.policy},
+    nlohmann::json out{{"engine", sim::engine_name(o.engine)},
+                       {"policy", o.policy},
                        {"policy_demonstrations",
                         o.policy == "learned" ? nlohmann::json(o.policy_demonstrations) : nlohmann::json(nullptr)},
                        {"seed", o.seed},

@@ -161,7 +161,7 @@ Result<FineTuneResult> fine_tune(const std::string& parent, const std::string& s
         auto report = policy::train(child, data, training);
         if (!report) return report.error();
         result.seconds = report->seconds;
-        child.set_metadata(policy::training_metadata(o.task, f.version, result.data, *report, training, lineage));
+        child.set_metadata(policy::training_metadata(o.task, f.version, result.data, data, *report, training, lineage));
     }
     if (auto saved = child.save(result.policy_file); !saved) return saved.error();
     return result;
@@ -171,6 +171,9 @@ Result<PostTrainingResult> post_train(const std::string& policy, const std::stri
                                       const PostTrainingOptions& o) {
     auto task = sim::parse_task(o.task);
     if (!task) return task.error();
+    // The fleet's episodes join demonstrations of the world they ran in.
+    auto parent = sim::read_demonstrations(policy, *task);
+    if (!parent) return parent.error();
     std::error_code ec;
     const fs::path target = fs::path(output) / "episodes";
     fs::create_directories(target, ec);
@@ -194,7 +197,8 @@ Result<PostTrainingResult> post_train(const std::string& policy, const std::stri
             continue;
         }
         int human_samples = 0;
-        const auto records = as_demonstrations(log.value(), o, *task, human_samples);
+        auto records = as_demonstrations(log.value(), o, *task, human_samples);
+        for (auto& record : records) record.engine = parent->engine;
         if (records.empty()) {
             ++result.episodes_skipped;
             continue;

@@ -173,6 +173,8 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
                   : std::string(
                         "Nearest-neighbour cloning over object positions, post-trained by holding the new samples; "
                         "FLOAT watches random-feature embeddings.")) +
+             (o.engine == sim::Engine::mujoco ? " The world: MuJoCo (a 6-joint arm, physics contact, rendered cameras)."
+                                              : " The world: the planar rule-based simulation.") +
              "</p>\n<div class=grid>\n";
         for (const auto& task : tasks) {
             std::map<std::string, Series> sr, hir, busy, human;

@@ -83,7 +83,7 @@ Result<CachedPolicy> cached_policy(const PolicyRequest& request) {
     if (!model) return model.error();
     auto report = train(*model, *buffer, request.training);
     if (!report) return report.error();
-    model->set_metadata(training_metadata(request.task, "v1", data, *report, request.training, nullptr));
+    model->set_metadata(training_metadata(request.task, "v1", data, *buffer, *report, request.training, nullptr));
     if (auto saved = model->save(path); !saved) return saved.error();
     return CachedPolicy{std::move(model).value(), path, true};
 }
@@ -98,9 +98,10 @@ Result<CachedPolicy> scripted_task_policy(const ScriptedPolicyRequest& request) 
     r.cache_dir = request.cache_dir;
     const sim::Encoder encoder(64);  // unused by training; the records carry its embeddings
     for (int n = 1; n <= request.demonstrations; ++n) {
-        auto record =
-            sim::run_expert_episode(*task, static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(*task));
+        auto record = sim::run_expert_episode(*task, static_cast<std::uint32_t>(n), encoder,
+                                              sim::default_max_steps(*task), request.engine);
         if (record.success) r.demonstrations.push_back(std::move(record));
+        if (request.recording_progress) request.recording_progress(n, request.demonstrations);
     }
     return cached_policy(r);
 }

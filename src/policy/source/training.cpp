@@ -11,6 +11,7 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "module.hpp"
@@ -109,14 +110,24 @@ nlohmann::json TrainingReport::to_json() const {
 }
 
 nlohmann::json training_metadata(const std::string& task, const std::string& version, const nlohmann::json& trained_on,
-                                 const TrainingReport& report, const TrainingOptions& options,
-                                 const nlohmann::json& lineage) {
+                                 const zarr::ReplayBuffer& data, const TrainingReport& report,
+                                 const TrainingOptions& options, const nlohmann::json& lineage) {
     nlohmann::json training = report.to_json();
     training["seed"] = options.seed;
     training["learning_rate"] = options.learning_rate;
     training["batch_size"] = options.batch_size;
-    return {
+    nlohmann::json metadata{
         {"task", task}, {"version", version}, {"trained_on", trained_on}, {"training", training}, {"lineage", lineage}};
+    std::set<std::string> engines;
+    if (data.episodes.is_array()) {
+        for (const auto& tags : data.episodes) {
+            if (tags.is_object() && tags.contains("engine") && tags["engine"].is_string()) {
+                engines.insert(tags["engine"].get<std::string>());
+            }
+        }
+    }
+    if (engines.size() == 1) metadata["engine"] = *engines.begin();
+    return metadata;
 }
 
 StepAction step_action(const zarr::ReplayBuffer& data, std::size_t row) {

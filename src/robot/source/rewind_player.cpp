@@ -14,6 +14,19 @@ void RewindPlayer::start(std::vector<Vec3> path, std::vector<double> grippers, c
     distance_ = 0.0;
 }
 
+// The fastest speed from which the arm still stops within `remaining`, its
+// speed dropping at most accel dt a period and the last period's at most
+// accel dt: from v in (K u, (K + 1) u], u = accel dt, the stop takes K + 1
+// periods covering dt ((K + 1) v - u K (K + 1) / 2).
+double RewindPlayer::braking_speed(double remaining, double dt) const {
+    const double u = accel_ * dt;
+    if (u <= 0.0) return 0.0;
+    for (int k = 0;; ++k) {
+        const double v = remaining / (dt * (k + 1)) + u * k / 2.0;
+        if (v <= (k + 1) * u) return v;
+    }
+}
+
 MotionCommand RewindPlayer::next(double dt, double current_gripper) {
     double remaining = 0.0;
     Vec3 from = point_;
@@ -21,21 +34,21 @@ MotionCommand RewindPlayer::next(double dt, double current_gripper) {
         remaining += (path_[k] - from).norm();
         from = path_[k];
     }
-    speed_ = std::min({max_speed_, speed_ + accel_ * dt, std::max(std::sqrt(2.0 * accel_ * remaining), accel_ * dt)});
+    speed_ = std::min({max_speed_, speed_ + accel_ * dt, braking_speed(remaining, dt)});
     double budget = speed_ * dt;
     double gripper = grippers_.empty() ? current_gripper : grippers_[0];
-    while (budget > 0.0 && next_ < path_.size()) {
+    // Points the budget reaches are passed (those where the arm already is, too).
+    while (next_ < path_.size()) {
         const Vec3 to_next = path_[next_] - point_;
         const double length = to_next.norm();
         gripper = grippers_[next_];
-        if (length <= budget) {
-            point_ = path_[next_];
-            budget -= length;
-            ++next_;
-        } else {
+        if (length > budget) {
             point_ += to_next * (budget / length);
-            budget = 0.0;
+            break;
         }
+        point_ = path_[next_];
+        budget -= length;
+        ++next_;
     }
     return {point_, gripper};
 }

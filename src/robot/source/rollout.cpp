@@ -184,6 +184,7 @@ void Rollout::on_alert(const msg::FailureAlert& alert, std::int64_t now) {
     }
     rewind_.start(std::move(path), std::move(grippers), backend_.state().position);
     rewind_started_ns_ = now;
+    rewind_path_done_ns_ = 0;
     mode_ = Mode::rewinding;
 }
 
@@ -194,9 +195,19 @@ void Rollout::rewind_step(std::int64_t now) {
         return;
     }
     rewind_.add_distance((backend_.state().position - before).norm());
-    constexpr double arrived_m = 1e-4;
+    if (!rewind_.path_done()) return;
+    // A physical arm settles near its last command, not on it: within a
+    // millimetre it has arrived; still off after a second, it is as close as it gets.
+    constexpr double arrived_m = 1e-3;
+    constexpr double settle_s = 1.0;
+    if (rewind_path_done_ns_ == 0) rewind_path_done_ns_ = now;
     const Vec3 target = poses_[static_cast<std::size_t>(rewind_target_)].position;
-    if (rewind_.path_done() && (backend_.state().position - target).norm() < arrived_m) {
+    const double off = (backend_.state().position - target).norm();
+    if (off < arrived_m) {
+        finish_rewind(now);
+    } else if (seconds(now - rewind_path_done_ns_) >= settle_s) {
+        spdlog::warn("robot '{}': rewound to {:.1f} mm from step {}'s pose (the arm settled there)", settings_.robot_id,
+                     1000.0 * off, rewind_target_);
         finish_rewind(now);
     }
 }

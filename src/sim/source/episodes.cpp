@@ -189,7 +189,8 @@ nlohmann::json failure_json(const FailureOptions& f) {
 FailureOptions failure_options(const nlohmann::json& in) {
     FailureOptions f;
     for (const auto& r : failure_rates) {
-        f.*r.rate = in.at(std::string(r.key)).get<double>();
+        const std::string key(r.key);
+        f.*r.rate = r.may_be_absent && !in.contains(key) ? 0.0 : in.at(key).get<double>();
     }
     f.distractors = in.at("distractors").get<int>();
     f.force = mode_named(in.at("force"));
@@ -258,6 +259,7 @@ Result<EpisodeRecord> read_episode(const std::string& json_path) {
         }
         record.task = task.value();
         // Episodes written before the MuJoCo engine carry no "engine": planar.
+        record.engine = Engine::planar;
         if (in.contains("engine")) {
             auto engine = parse_engine(in.at("engine").get<std::string>());
             if (!engine) {
@@ -338,10 +340,15 @@ Result<DemonstrationSet> read_demonstrations(const std::string& folder, std::opt
     }
     DemonstrationSet set;
     set.task = task.value_or(records->front().task);
+    set.engine = records->front().engine;
     for (auto& record : records.value()) {
         if (record.task != set.task) {
             return Error{
                 fmt::format("{} holds {} episodes, not only {}", folder, task_name(record.task), task_name(set.task))};
+        }
+        if (record.engine != set.engine) {
+            return Error{fmt::format("{} holds episodes of both engines ({} and {})", folder, engine_name(set.engine),
+                                     engine_name(record.engine))};
         }
         if (record.expert && record.success) {
             set.samples += record.steps();
@@ -420,6 +427,7 @@ Result<int> write_demonstrations_zarr(const std::vector<EpisodeRecord>& records,
             if (auto appended = writer->append(row, camera_height, camera_width); !appended) return appended.error();
         }
         writer->end_episode({{"task", task_name(record.task)},
+                             {"engine", engine_name(record.engine)},
                              {"seed", record.seed},
                              {"verdict", "success"},
                              {"rows", record.actions.size()},

@@ -72,6 +72,7 @@ FailureOptions standard_failure_mix() {
     f.stall_rate = 0.05;
     f.wrong_target_rate = 0.05;
     f.lighting_change_rate = 0.05;
+    f.stuck_drawer_rate = 0.05;
     f.distractors = 1;
     return f;
 }
@@ -113,12 +114,13 @@ World::World(Task task, std::uint32_t seed, const FailureOptions& failures, Engi
     // Plan at most one injected failure: the forced one, else one drawn by rate.
     FailureMode planned = failures.force;
     if (planned == FailureMode::none) {
-        const std::array<std::pair<FailureMode, double>, 5> rates{{
+        const std::array<std::pair<FailureMode, double>, 6> rates{{
             {FailureMode::slip, failures.slip_rate},
             {FailureMode::knock_over, failures.knock_over_rate},
             {FailureMode::stall, failures.stall_rate},
             {FailureMode::wrong_target, failures.wrong_target_rate},
             {FailureMode::lighting_change, failures.lighting_change_rate},
+            {FailureMode::stuck_drawer, failures.stuck_drawer_rate},
         }};
         double draw = unit(rng);
         for (const auto& [mode, rate] : rates) {
@@ -135,6 +137,8 @@ World::World(Task task, std::uint32_t seed, const FailureOptions& failures, Engi
         if (planned == FailureMode::knock_over || planned == FailureMode::wrong_target) {
             planned = FailureMode::none;
         }
+    } else if (planned == FailureMode::stuck_drawer) {
+        planned = FailureMode::none;  // no drawer to jam
     }
     state_.planned_failure = planned;
     if (planned != FailureMode::none) {

@@ -6,10 +6,12 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 namespace armada::sim::mujoco {
@@ -35,6 +37,50 @@ Result<std::string> read_text(const std::filesystem::path& file) {
     std::stringstream text;
     text << in.rdbuf();
     return text.str();
+}
+
+std::string rgb(const std::array<double, 3>& bgr) {
+    return fmt::format("{:.3f} {:.3f} {:.3f}", bgr[2], bgr[1], bgr[0]);
+}
+
+// The start and end (past "/>" or ">") of the scene's <element name="name" ...> tag.
+std::optional<std::pair<std::size_t, std::size_t>> find_tag(const std::string& xml, const std::string& element,
+                                                            const std::string& name) {
+    const std::string opening = "<" + element;
+    const std::string named = "name=\"" + name + "\"";
+    for (std::size_t at = xml.find(opening); at != std::string::npos; at = xml.find(opening, at + 1)) {
+        const std::size_t end = xml.find('>', at);
+        if (end == std::string::npos) return std::nullopt;
+        const bool this_element = std::isspace(static_cast<unsigned char>(xml[at + opening.size()])) != 0;
+        if (this_element && xml.substr(at, end - at).find(named) != std::string::npos) {
+            return std::pair{at, end + 1};
+        }
+    }
+    return std::nullopt;
+}
+
+// Rewrites the scene's texture and material `name` as the episode draws them.
+Result<void> apply_look(std::string& xml, const std::string& texture, const std::string& material,
+                        const SurfaceLook& look, const std::string& origin) {
+    const auto texture_tag = find_tag(xml, "texture", texture);
+    if (!texture_tag) {
+        return Error{fmt::format("the MuJoCo scene {} has no <texture name=\"{}\">", origin, texture)};
+    }
+    std::string tag = fmt::format(
+        "<texture name=\"{}\" type=\"2d\" builtin=\"{}\" width=\"64\" height=\"64\" rgb1=\"{}\" rgb2=\"{}\"", texture,
+        look.pattern, rgb(look.color1), rgb(look.color2));
+    if (look.speckle > 0.0) {
+        tag += fmt::format(" mark=\"random\" random=\"{:.3f}\" markrgb=\"{}\"", look.speckle, rgb(look.speckle_color));
+    }
+    xml.replace(texture_tag->first, texture_tag->second - texture_tag->first, tag + "/>");
+    const auto material_tag = find_tag(xml, "material", material);
+    if (!material_tag) {
+        return Error{fmt::format("the MuJoCo scene {} has no <material name=\"{}\">", origin, material)};
+    }
+    xml.replace(material_tag->first, material_tag->second - material_tag->first,
+                fmt::format("<material name=\"{}\" texture=\"{}\" texrepeat=\"{} {}\"/>", material, texture,
+                            look.repeat, look.repeat));
+    return success();
 }
 
 // MuJoCo's own handler prints warnings to stdout (where `--json` output goes)
@@ -143,9 +189,10 @@ std::string objects_mjcf(const EpisodeScene& scene) {
                 xml += fmt::format(
                     "<body name=\"{}\" pos=\"{:.4f} {:.4f} {:.4f}\">"
                     "<joint name=\"drawer_slide\" type=\"slide\" axis=\"0 1 0\" range=\"-0.2 0\" damping=\"3\" "
-                    "frictionloss=\"0.3\" armature=\"0.05\"/>"
+                    "frictionloss=\"{:.3f}\" armature=\"0.05\"/>"
                     "<inertial pos=\"0 {:.4f} {:.4f}\" mass=\"0.6\" diaginertia=\"0.004 0.004 0.004\"/>",
-                    name, o.position.x(), o.position.y(), o.position.z(), front + depth / 2, z0 + 0.07);
+                    name, o.position.x(), o.position.y(), o.position.z(), spec.slide_friction, front + depth / 2,
+                    z0 + 0.07);
                 const auto part = [&](double sx, double sy, double sz, double px, double py, double pz,
                                       const std::string& colour) {
                     xml += fmt::format(
@@ -210,13 +257,12 @@ Result<std::shared_ptr<const PhysicsModel>> PhysicsModel::build(const EpisodeSce
             fmt::format("the MuJoCo scene {} has no '{}' inside its worldbody", scene_file.string(), objects_marker)};
     }
     xml.replace(marker, std::strlen(objects_marker), objects_mjcf(scene));
-    const std::string table = fmt::format("rgb1=\"{:.3f} {:.3f} {:.3f}\" rgb2=\"{:.3f} {:.3f} {:.3f}\"",
-                                          scene.table_color[2], scene.table_color[1], scene.table_color[0],
-                                          scene.table_color2[2], scene.table_color2[1], scene.table_color2[0]);
-    if (const std::size_t at = xml.find("rgb1=\"0.55 0.42 0.3\" rgb2=\"0.5 0.38 0.27\""); at != std::string::npos) {
-        xml.replace(at, std::strlen("rgb1=\"0.55 0.42 0.3\" rgb2=\"0.5 0.38 0.27\""), table);
-    }
     const std::string origin = scene_file.string();
+    for (const auto& [name, look] : {std::pair{"table", &scene.table}, std::pair{"floor", &scene.floor}}) {
+        if (auto applied = apply_look(xml, std::string(name) + "_texture", name, *look, origin); !applied) {
+            return applied.error();
+        }
+    }
     auto compiled = compile(xml, origin);
     if (!compiled) {
         return compiled.error();
@@ -232,7 +278,12 @@ Result<std::shared_ptr<const PhysicsModel>> PhysicsModel::build(const EpisodeSce
     auto right = find(m, mjOBJ_GEOM, "right_pad", origin);
     auto side = find(m, mjOBJ_CAMERA, "side", origin);
     auto wrist = find(m, mjOBJ_CAMERA, "wrist", origin);
-    for (const auto* found : {&tcp, &left_finger, &right_finger, &left, &right, &side, &wrist}) {
+    auto base = find(m, mjOBJ_BODY, "base", origin);
+    auto left_body = find(m, mjOBJ_BODY, "left_finger", origin);
+    auto right_body = find(m, mjOBJ_BODY, "right_finger", origin);
+    auto table = find(m, mjOBJ_GEOM, "table", origin);
+    for (const auto* found :
+         {&tcp, &left_finger, &right_finger, &left, &right, &side, &wrist, &base, &left_body, &right_body, &table}) {
         if (!*found) {
             return found->error();
         }
@@ -244,6 +295,15 @@ Result<std::shared_ptr<const PhysicsModel>> PhysicsModel::build(const EpisodeSce
     physics->right_pad_ = right.value();
     physics->side_camera_ = side.value();
     physics->wrist_camera_ = wrist.value();
+    physics->left_finger_body_ = left_body.value();
+    physics->right_finger_body_ = right_body.value();
+    physics->table_geom_ = table.value();
+    // Bodies come after their parents: one pass marks the arm's subtree.
+    physics->arm_body_.assign(static_cast<std::size_t>(m->nbody), 0);
+    for (int b = 0; b < m->nbody; ++b) {
+        physics->arm_body_[static_cast<std::size_t>(b)] =
+            b == base.value() || (b > 0 && physics->arm_body_[static_cast<std::size_t>(m->body_parentid[b])] != 0);
+    }
     for (int k = 0; k < arm_joints; ++k) {
         const std::string name = fmt::format("j{}", k + 1);
         auto joint = find(m, mjOBJ_JOINT, name.c_str(), origin);
@@ -456,6 +516,35 @@ bool pinched(const PhysicsData& physics, std::size_t object) {
         right = right || other1 == scene.right_pad();
     }
     return left && right;
+}
+
+double collision_force(const PhysicsData& physics, const std::vector<std::size_t>& obstacles, int held) {
+    const PhysicsModel& scene = physics.physics();
+    const mjModel* m = physics.model();
+    // mj_contactForce reads mjData without changing it; its signature is not const.
+    mjData* d = const_cast<mjData*>(physics.data());
+    const int held_body = held >= 0 ? scene.object_body(static_cast<std::size_t>(held)) : -1;
+    const auto obstacle = [&](int geom) {
+        const int body = m->geom_bodyid[geom];
+        return std::any_of(obstacles.begin(), obstacles.end(),
+                           [&](std::size_t k) { return scene.object_body(k) == body; });
+    };
+    double hardest = 0.0;
+    for (int c = 0; c < d->ncon; ++c) {
+        const mjContact& contact = d->contact[c];
+        for (const auto& [mover, other] : {std::pair{contact.geom1, contact.geom2}, {contact.geom2, contact.geom1}}) {
+            const int body = m->geom_bodyid[mover];
+            const bool arm = scene.arm_body(body);
+            const bool hit = (obstacle(other) && (arm || body == held_body)) ||
+                             (other == scene.table_geom() && arm && !scene.finger_body(body));
+            if (hit) {
+                mjtNum force[6];
+                mj_contactForce(m, d, c, force);
+                hardest = std::max(hardest, static_cast<double>(force[0]));
+            }
+        }
+    }
+    return hardest;
 }
 
 }  // namespace armada::sim::mujoco

@@ -28,14 +28,26 @@ using ArmVector = Eigen::Matrix<double, arm_joints, 1>;
 // full size), with the physical properties drawn for this episode.
 struct BodySpec {
     Object object;
-    double mass = 0.1;      // kg
-    double friction = 1.0;  // sliding
+    double mass = 0.1;            // kg
+    double friction = 1.0;        // sliding
+    double slide_friction = 0.3;  // drawer: its slide's dry friction (N); a jammed one holds against the arm
+};
+
+// One of the scene's textures as this episode draws it: MuJoCo's builtin
+// pattern, its two colours, scattered specks, and how often it repeats.
+struct SurfaceLook {
+    std::string pattern = "checker";                // checker, gradient or flat
+    std::array<double, 3> color1{0.3, 0.42, 0.55};  // BGR, as Object::color
+    std::array<double, 3> color2{0.27, 0.38, 0.5};
+    double speckle = 0.0;  // share of texels marked with a third colour
+    std::array<double, 3> speckle_color{0.2, 0.2, 0.2};
+    int repeat = 6;  // tiles across the surface
 };
 
 struct EpisodeScene {
-    std::vector<BodySpec> bodies;                        // [0] the manipulated object, [1] the target, then distractors
-    std::array<double, 3> table_color{0.3, 0.42, 0.55};  // BGR, as Object::color
-    std::array<double, 3> table_color2{0.27, 0.38, 0.5};
+    std::vector<BodySpec> bodies;  // [0] the manipulated object, [1] the target, then distractors
+    SurfaceLook table;             // the scene's table_texture and table material
+    SurfaceLook floor{"flat", {0.32, 0.3, 0.3}, {0.32, 0.3, 0.3}, 0.0, {0.2, 0.2, 0.2}, 1};
 };
 
 // The compiled model and the indices armada needs into it.
@@ -58,6 +70,10 @@ public:
     int left_pad() const { return left_pad_; }
     int right_pad() const { return right_pad_; }
     int side_camera() const { return side_camera_; }
+    // Whether a body is part of the arm (its base down to the fingers), and whether one of its fingers.
+    bool arm_body(int body) const { return arm_body_[static_cast<std::size_t>(body)] != 0; }
+    bool finger_body(int body) const { return body == left_finger_body_ || body == right_finger_body_; }
+    int table_geom() const { return table_geom_; }
     int wrist_camera() const { return wrist_camera_; }
     // The body and its first geom for each EpisodeScene body, in order.
     int object_body(std::size_t k) const { return object_body_[k]; }
@@ -87,6 +103,10 @@ private:
     int wrist_camera_ = -1;
     std::vector<int> object_body_;
     std::vector<int> object_qpos_;
+    std::vector<char> arm_body_;  // per body
+    int left_finger_body_ = -1;
+    int right_finger_body_ = -1;
+    int table_geom_ = -1;
 };
 
 // The MJCF of one episode's objects (what replaces the scene's marker).
@@ -145,5 +165,10 @@ ArmVector arm_joints_now(const PhysicsData& physics);
 
 // True when both finger pads touch the object's geoms.
 bool pinched(const PhysicsData& physics, std::size_t object);
+
+// The hardest normal force (N) with which the arm, or what it holds
+// (`held`, -1: nothing), presses on `obstacles` (EpisodeScene indices) or,
+// for the arm above its fingers, on the table.
+double collision_force(const PhysicsData& physics, const std::vector<std::size_t>& obstacles, int held);
 
 }  // namespace armada::sim::mujoco

@@ -25,6 +25,15 @@ using mujoco::PhysicsModel;
 // An object tilted further than this from upright has been knocked over.
 constexpr double knocked_over_cos = 0.7071;  // 45 degrees
 constexpr double held_gripper = 0.5;
+// A gripped object this far from the TCP has left the grip.
+constexpr double lost_grip_distance = 0.03;
+// Pressing harder than this on what the arm must not touch is a collision
+// (the expert's hardest contact, placing or brushing, stays below it: docs/sim.md).
+constexpr double collision_newtons = 25.0;
+// A jammed drawer's slide holds against the arm's pull.
+constexpr double jammed_slide_friction = 60.0;
+// The handle this far behind the arm's pull: the drawer does not follow.
+constexpr double drawer_strain = 0.02;
 
 // The mjData a thread steps a model in (and the IK's scratch copy): a World
 // holds only its state vector, so copies of a World stay independent.
@@ -98,6 +107,32 @@ void read_back(const PhysicsData& physics, SceneState& state) {
     }
 }
 
+// The table's surface this episode: wood-like checkers, a gradient or a
+// plain top, speckled or not, in a range of browns, greys and blues.
+mujoco::SurfaceLook table_look(std::mt19937& rng) {
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    static constexpr std::array<std::array<double, 3>, 4> bases{{
+        {0.3, 0.42, 0.55},   // wood (BGR)
+        {0.42, 0.42, 0.42},  // grey laminate
+        {0.5, 0.4, 0.3},     // blue-grey
+        {0.25, 0.35, 0.4},   // dark oak
+    }};
+    static constexpr std::array<const char*, 3> patterns{"checker", "gradient", "flat"};
+    mujoco::SurfaceLook look;
+    const auto& base = bases[static_cast<std::size_t>(unit(rng) * bases.size()) % bases.size()];
+    const double shade = 0.85 + 0.3 * unit(rng);
+    const double contrast = 0.8 + 0.15 * unit(rng);
+    for (std::size_t c = 0; c < 3; ++c) {
+        look.color1[c] = std::min(1.0, base[c] * shade);
+        look.color2[c] = look.color1[c] * contrast;
+        look.speckle_color[c] = look.color1[c] * 0.6;
+    }
+    look.pattern = patterns[static_cast<std::size_t>(unit(rng) * patterns.size()) % patterns.size()];
+    look.repeat = 3 + static_cast<int>(unit(rng) * 6.0);
+    look.speckle = unit(rng) < 0.5 ? 0.02 + 0.08 * unit(rng) : 0.0;
+    return look;
+}
+
 // Pushing is done with the fingers closed, as a pusher: open fingers would
 // straddle the puck from behind.
 double finger_opening(const PhysicsModel& model, const SceneState& state) {
@@ -122,12 +157,15 @@ void World::build_physics(std::uint32_t seed) {
             body.mass = object.kind == ObjectKind::puck ? 0.1 + 0.15 * unit(rng) : 0.05 + 0.2 * unit(rng);
             body.friction = 0.7 + 0.5 * unit(rng);
         }
+        if (object.kind == ObjectKind::drawer && state_.planned_failure == FailureMode::stuck_drawer) {
+            body.slide_friction = jammed_slide_friction;
+        }
         body.object = object;
         scene.bodies.push_back(body);
     }
-    const double wood = 0.85 + 0.3 * unit(rng);
-    scene.table_color = {0.3 * wood, 0.42 * wood, 0.55 * wood};
-    scene.table_color2 = {0.27 * wood, 0.38 * wood, 0.5 * wood};
+    scene.table = table_look(rng);
+    const double grey = 0.2 + 0.2 * unit(rng);
+    scene.floor.color1 = scene.floor.color2 = {grey, grey * (0.95 + 0.1 * unit(rng)), grey};
     const auto scene_file = config_file("scenes/tabletop.xml");
     auto model = PhysicsModel::build(scene, scene_file);
     if (!model) {
@@ -162,12 +200,14 @@ void World::step_physics(const Vec3& to, double gripper_command) {
     if (slip_now) {
         state_.gripper = 0.0;
     }
+    const Vec3 item_before = state_.objects[0].position;
     mujoco::advance(work.physics, from, ik.joints, finger_opening(*state_.physics.model, state_), dt);
     state_.physics.joint_targets = to_array(ik.joints);
     read_back(work.physics, state_);
     if (slip_now) {
         mark_failure(FailureMode::slip);
     }
+    observe_failures(work.physics, to, gripper_command, item_before);
 
     // An injected knock-over: a shove the arm gives the object as it passes
     // (the next step's physics carries it out).
@@ -198,6 +238,49 @@ void World::step_physics(const Vec3& to, double gripper_command) {
     ++state_.step;
     if (unrecoverable()) {
         mark_failure(FailureMode::knock_over);
+    }
+}
+
+// Failures read from the physics, whatever caused them: the grip lost, an
+// object let go of away from the target, a hard collision, a drawer that
+// does not follow the pull.
+void World::observe_failures(const mujoco::PhysicsData& physics, const Vec3& target, double gripper_command,
+                             const Vec3& item_before) {
+    const bool holding_on = gripper_command >= held_gripper;
+    if (state_.gripped >= 0) {
+        const Object& gripped = state_.objects[static_cast<std::size_t>(state_.gripped)];
+        if (!holding_on) {
+            // Let go: over the bin (or anywhere low, set down) is placing; else it falls.
+            const Object& target_object = state_.objects[1];
+            const bool over_target =
+                state_.task == Task::pick_place &&
+                std::abs(gripped.position.x() - target_object.position.x()) < target_object.size.x() / 2.0 &&
+                std::abs(gripped.position.y() - target_object.position.y()) < target_object.size.y() / 2.0;
+            const bool in_the_air = gripped.position.z() > gripped.size.z() / 2.0 + 0.03;
+            if (gripped.kind != ObjectKind::drawer && !over_target && in_the_air) {
+                mark_failure(FailureMode::drop);
+            }
+            state_.gripped = -1;
+        } else if (state_.held != state_.gripped && (gripped.position - state_.ee).norm() > lost_grip_distance) {
+            mark_failure(FailureMode::slip);
+            state_.gripped = -1;
+        }
+    }
+    if (holding_on && state_.held >= 0) {
+        state_.gripped = state_.held;
+    }
+    // Pulled on, the handle left behind and hardly moving: the drawer will not come.
+    const Object& handle = state_.objects[0];
+    if (state_.task == Task::drawer && state_.gripped == 0 && drawer_opening() < drawer_open &&
+        target.y() < handle.position.y() - drawer_strain && item_before.y() - handle.position.y() < 0.002) {
+        mark_failure(FailureMode::stuck_drawer);
+    }
+    std::vector<std::size_t> obstacles;
+    for (std::size_t k = 1; k < state_.objects.size(); ++k) {
+        if (state_.objects[k].kind != ObjectKind::goal) obstacles.push_back(k);
+    }
+    if (mujoco::collision_force(physics, obstacles, state_.gripped) > collision_newtons) {
+        mark_failure(FailureMode::collision);
     }
 }
 

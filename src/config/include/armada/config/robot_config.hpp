@@ -25,7 +25,7 @@ inline constexpr std::array<Choice<SimPolicy>, 2> sim_policies{
     {{"nearest_neighbour", SimPolicy::nearest_neighbour}, {"torchscript", SimPolicy::torchscript}}};
 
 struct SimBackendSettings {
-    sim::Engine engine = sim::Engine::planar;
+    sim::Engine engine = sim::Engine::mujoco;
     SimPolicy policy = SimPolicy::nearest_neighbour;
     std::string policy_file;
     std::string demos;             // folder from `armada sim demos` (episodes/*.json)

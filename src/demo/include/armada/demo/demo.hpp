@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
+#include "armada/sim/engine.hpp"
 
 namespace armada::demo {
 
@@ -51,6 +52,7 @@ struct DemoOptions {
     std::string policy_version = "v1";
     Supervision supervision = Supervision::detector;
     std::uint32_t seed = 1000;  // robot r's episodes run the scenes of seed + 100 r + n
+    sim::Engine engine = sim::Engine::mujoco;
     // The robots' policy when the demo prepares the tasks: learned (the
     // visuomotor policy, trained on first use and cached) or nearest_neighbour.
     std::string policy = "learned";

@@ -21,11 +21,13 @@
 
 #include "armada/common/result.hpp"
 #include "armada/experiment/intervals.hpp"
+#include "armada/sim/engine.hpp"
 
 namespace armada::experiment {
 
 struct AdaptationOptions {
     std::vector<std::string> tasks{"pick_place", "push"};
+    sim::Engine engine = sim::Engine::mujoco;
     std::vector<std::string> arms{"armada", "sirius", "single"};
     int rounds = 3;
     int episodes = 18;              // deployment episodes per task, round and arm (single: as long as armada took)

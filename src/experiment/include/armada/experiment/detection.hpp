@@ -26,6 +26,7 @@ namespace armada::experiment {
 
 struct DetectionOptions {
     std::vector<std::string> tasks{"pick_place", "push"};
+    sim::Engine engine = sim::Engine::mujoco;
     // nearest_neighbour: cloning over object positions, embedded by the
     // random-feature encoder; learned: the visuomotor policy trained on the
     // demonstrations (cached), embedded by its own latent.

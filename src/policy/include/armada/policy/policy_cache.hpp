@@ -42,9 +42,11 @@ Result<CachedPolicy> cached_policy(const PolicyRequest& request);
 // training serves all three.
 struct ScriptedPolicyRequest {
     std::string task;
+    sim::Engine engine = sim::Engine::mujoco;  // the world the demonstrations are recorded and rendered in
     int demonstrations = 200;
     TrainingOptions training;
-    std::string cache_dir;  // empty: default_cache_dir()
+    std::string cache_dir;                                        // empty: default_cache_dir()
+    std::function<void(int done, int total)> recording_progress;  // demonstrations run so far
 };
 Result<CachedPolicy> scripted_task_policy(const ScriptedPolicyRequest& request);
 

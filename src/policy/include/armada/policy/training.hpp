@@ -49,10 +49,11 @@ StepAction step_action(const zarr::ReplayBuffer& data, std::size_t row);
 Result<TrainingReport> train(VisuomotorPolicy& policy, const zarr::ReplayBuffer& data, const TrainingOptions& options);
 
 // armada.json after training: the task and version, what it was trained on
-// (a path or a list of them) and how; `lineage` names a fine-tuned file's
-// parent (null for fresh weights).
+// (a path or a list of them) and how, and the simulation engine the data's
+// episodes name (`armada policy eval` runs there; absent when they name none
+// or several); `lineage` names a fine-tuned file's parent (null for fresh weights).
 nlohmann::json training_metadata(const std::string& task, const std::string& version, const nlohmann::json& trained_on,
-                                 const TrainingReport& report, const TrainingOptions& options,
-                                 const nlohmann::json& lineage);
+                                 const zarr::ReplayBuffer& data, const TrainingReport& report,
+                                 const TrainingOptions& options, const nlohmann::json& lineage);
 
 }  // namespace armada::policy

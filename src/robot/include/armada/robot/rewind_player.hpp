@@ -24,6 +24,8 @@ public:
     double distance() const { return distance_; }
 
 private:
+    double braking_speed(double remaining, double dt) const;
+
     double max_speed_;
     double accel_;
     std::vector<Vec3> path_;

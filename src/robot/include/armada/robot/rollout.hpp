@@ -199,6 +199,7 @@ private:
     std::int64_t alert_received_ns_ = 0;
     int rewind_target_ = 0;
     std::int64_t rewind_started_ns_ = 0;
+    std::int64_t rewind_path_done_ns_ = 0;  // when the last command of the rewind went out; 0: not yet
 
     // The operator session.
     fleet::RobotSession session_;

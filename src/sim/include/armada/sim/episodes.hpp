@@ -26,7 +26,7 @@ struct ActionSampling {
 };
 
 struct EpisodeRecord {
-    Engine engine = Engine::planar;
+    Engine engine = Engine::mujoco;
     Task task = Task::pick_place;
     std::uint32_t seed = 0;
     bool expert = false;
@@ -66,11 +66,11 @@ double remaining_work(const SceneState& state);
 bool policy_would_succeed(World world, const ImitationPolicy& policy, int steps_left);
 
 EpisodeRecord run_expert_episode(Task task, std::uint32_t seed, const Encoder& encoder, int max_steps,
-                                 Engine engine = Engine::planar);
+                                 Engine engine = Engine::mujoco);
 // Embeddings: the policy's own latent where it has one, else the encoder's.
 EpisodeRecord run_policy_episode(Task task, std::uint32_t seed, ImitationPolicy& policy, const FailureOptions& failures,
                                  const Encoder& encoder, int max_steps, const ActionSampling& sampling = {},
-                                 Engine engine = Engine::planar);
+                                 Engine engine = Engine::mujoco);
 
 // The scene after every step (index 0: the start), replaying seed and actions.
 std::vector<SceneState> replay(const EpisodeRecord& record);
@@ -91,11 +91,13 @@ Result<std::vector<EpisodeRecord>> read_episodes(const std::string& folder);
 // of a `armada sim demos` folder (<folder>/episodes).
 struct DemonstrationSet {
     Task task = Task::pick_place;
+    Engine engine = Engine::mujoco;  // the world they were recorded in
     std::vector<Demonstration> demonstrations;
     int samples = 0;  // their steps, summed
     int longest = 0;  // L: the longest one's steps
 };
-// Fails when the folder holds none, or (given `task`) episodes of another task.
+// Fails when the folder holds none, episodes of both engines, or (given
+// `task`) episodes of another task.
 Result<DemonstrationSet> read_demonstrations(const std::string& folder, std::optional<Task> task = std::nullopt);
 
 // How an episode ended, as summaries count it: "success", "policy" (a

@@ -3,7 +3,7 @@
 // A tabletop world for FLOAT to watch: an end effector pointing down (position
 // and yaw; rot6d in the samples), a parallel gripper, and rigid objects. Two
 // engines behind one interface:
-// - mujoco: a 6-joint arm in MuJoCo (config/scenes/tabletop.xml) driven by
+// - mujoco (the default): a 6-joint arm in MuJoCo (config/scenes/tabletop.xml) driven by
 //   end-effector targets through IK; contact, grasping, slipping and
 //   toppling are the physics engine's; cameras rendered by MuJoCo.
 // - planar: the original rule-based world (a grasped object moves with the
@@ -42,7 +42,8 @@ std::string engine_name(Engine engine);
 
 namespace mujoco {
 class PhysicsModel;
-}
+class PhysicsData;
+}  // namespace mujoco
 
 // drawer: the drawer's handle (where it is as the drawer slides); cabinet:
 // where that handle rests when the drawer is closed.
@@ -58,7 +59,8 @@ struct Object {
 };
 
 // The failure mix of the demo and the experiments (docs/sim.md): slip 0.1,
-// knock-over, stall, wrong target and lighting change 0.05 each, one distractor.
+// knock-over, stall, wrong target, lighting change and (the drawer task) a
+// stuck drawer 0.05 each, one distractor.
 FailureOptions standard_failure_mix();
 
 // The options as `armada sim rollouts` takes them (--slip-rate 0.1 ...), for child processes.
@@ -84,13 +86,16 @@ struct PhysicsState {
 
 // Everything that makes the scene what it is; copyable, so a snapshot is a copy.
 struct SceneState {
-    Engine engine = Engine::planar;
+    Engine engine = Engine::mujoco;
     Task task = Task::pick_place;
     int step = 0;
     Vec3 ee = Vec3(0.0, -0.2, 0.3);
     double ee_yaw = 0.0;
-    double gripper = 0.0;         // actual opening state, follows the command
-    int held = -1;                // index of the grasped object
+    double gripper = 0.0;  // actual opening state, follows the command
+    int held = -1;         // index of the grasped object
+    // mujoco: the object the gripper closed on and was told to keep holding
+    // (losing it is a slip, opening away from the target a drop).
+    int gripped = -1;
     std::vector<Object> objects;  // [0] the manipulated object, [1] the target (bin, goal, cabinet)
     Lighting lighting;
     std::uint32_t texture_seed = 0;
@@ -112,7 +117,7 @@ public:
     // The mujoco engine compiles the episode's scene here: a missing or
     // broken scene file throws std::runtime_error naming it, as does the
     // drawer task on the planar engine.
-    World(Task task, std::uint32_t seed, const FailureOptions& failures = {}, Engine engine = Engine::planar);
+    World(Task task, std::uint32_t seed, const FailureOptions& failures = {}, Engine engine = Engine::mujoco);
 
     void step(const Action& action);
     bool success() const;
@@ -139,6 +144,8 @@ private:
     void change_lighting_when_due();
     void build_physics(std::uint32_t seed);
     void step_physics(const Vec3& to, double gripper_command);
+    void observe_failures(const mujoco::PhysicsData& physics, const Vec3& target, double gripper_command,
+                          const Vec3& item_before);
 
     SceneState state_;
     FailureOptions failures_;

@@ -14,14 +14,30 @@
 
 namespace armada::sim {
 
-enum class FailureMode { none, slip, knock_over, stall, wrong_target, lighting_change };
+// slip .. lighting_change can be injected (a rate each, or forced); drop,
+// collision and stuck_drawer are what the MuJoCo physics is seen to do (a
+// stuck drawer's jam is injected, its failure is the physics').
+enum class FailureMode { none, slip, knock_over, stall, wrong_target, lighting_change, drop, collision, stuck_drawer };
 
-inline constexpr std::array<Choice<FailureMode>, 6> failure_modes{{{"none", FailureMode::none},
+inline constexpr std::array<Choice<FailureMode>, 9> failure_modes{{{"none", FailureMode::none},
                                                                    {"slip", FailureMode::slip},
                                                                    {"knock_over", FailureMode::knock_over},
                                                                    {"stall", FailureMode::stall},
                                                                    {"wrong_target", FailureMode::wrong_target},
-                                                                   {"lighting_change", FailureMode::lighting_change}}};
+                                                                   {"lighting_change", FailureMode::lighting_change},
+                                                                   {"drop", FailureMode::drop},
+                                                                   {"collision", FailureMode::collision},
+                                                                   {"stuck_drawer", FailureMode::stuck_drawer}}};
+
+// What `force` may name: the modes a world can be made to have.
+inline constexpr std::array<Choice<FailureMode>, 7> forceable_failure_modes{
+    {{"none", FailureMode::none},
+     {"slip", FailureMode::slip},
+     {"knock_over", FailureMode::knock_over},
+     {"stall", FailureMode::stall},
+     {"wrong_target", FailureMode::wrong_target},
+     {"lighting_change", FailureMode::lighting_change},
+     {"stuck_drawer", FailureMode::stuck_drawer}}};
 
 inline std::string failure_mode_name(FailureMode mode) {
     return std::string(name_of(failure_modes, mode));
@@ -33,27 +49,32 @@ struct FailureOptions {
     double stall_rate = 0.0;         // the policy freezes or oscillates
     double wrong_target_rate = 0.0;  // the policy heads for a distractor
     double lighting_change_rate = 0.0;
+    double stuck_drawer_rate = 0.0;         // drawer task: the slide jams
     int distractors = 0;                    // extra objects on the table
     FailureMode force = FailureMode::none;  // tests: this mode happens for sure
 };
 
 inline constexpr int max_distractors = 3;
 
-// A per-episode probability of the mix: its key (YAML, JSON), its flag, what it is.
+// A per-episode probability of the mix: its key (YAML, JSON), its flag, what
+// it is, and whether files written before it existed may lack it (read as 0).
 struct FailureRate {
     std::string_view key;
     std::string_view flag;
     std::string_view help;
     double FailureOptions::*rate;
+    bool may_be_absent = false;
 };
 
-inline constexpr std::array<FailureRate, 5> failure_rates{{
+inline constexpr std::array<FailureRate, 6> failure_rates{{
     {"slip_rate", "--slip-rate", "Probability of a grasp slip per episode", &FailureOptions::slip_rate},
     {"knock_over_rate", "--knock-over-rate", "... of knocking the object over", &FailureOptions::knock_over_rate},
     {"stall_rate", "--stall-rate", "... of the policy stalling", &FailureOptions::stall_rate},
     {"wrong_target_rate", "--wrong-target-rate", "... of heading for a distractor", &FailureOptions::wrong_target_rate},
     {"lighting_change_rate", "--lighting-change-rate", "... of a sudden lighting change",
      &FailureOptions::lighting_change_rate},
+    {"stuck_drawer_rate", "--stuck-drawer-rate", "... of the drawer jamming (drawer task)",
+     &FailureOptions::stuck_drawer_rate, true},
 }};
 
 }  // namespace armada::sim
