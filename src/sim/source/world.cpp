@@ -340,6 +340,9 @@ void World::maybe_inject() {
         case FailureMode::stall:
         case FailureMode::wrong_target:
         case FailureMode::none: break;  // the controller acts these out (see controllers.hpp)
+        case FailureMode::drop:
+        case FailureMode::collision:
+        case FailureMode::stuck_drawer: break;  // MuJoCo's physics only; never planned here
     }
 }
 
