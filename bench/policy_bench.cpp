@@ -25,6 +25,9 @@ namespace {
 using namespace armada;
 using Clock = std::chrono::steady_clock;
 
+// The figures in docs/benchmarks.md are the planar world's (the policy's cost, not the simulator's).
+constexpr auto engine = sim::Engine::planar;
+
 double since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -36,14 +39,14 @@ struct Latency {
 template <class F>
 Latency time_steps(const sim::Task task, std::uint32_t seed, int steps, F&& step) {
     std::vector<double> ms;
-    sim::World world(task, seed);
+    sim::World world(task, seed, {}, engine);
     sim::ScriptedExpert expert({}, seed);
     for (int t = 0; t < steps; ++t) {
         const auto start = Clock::now();
         step(world.state());
         ms.push_back(1000.0 * since(start));
         world.step(expert.act(world.state()));
-        if (world.success()) world = sim::World(task, seed + static_cast<std::uint32_t>(t));
+        if (world.success()) world = sim::World(task, seed + static_cast<std::uint32_t>(t), {}, engine);
     }
     return {percentile(ms, 50.0), percentile(ms, 99.0)};
 }
@@ -54,7 +57,9 @@ nlohmann::json success_of(sim::ImitationPolicy& policy, sim::Task task, int epis
         const std::uint32_t seed = 20000 + static_cast<std::uint32_t>(n);
         policy.reseed(seed);
         successes +=
-            sim::run_policy_episode(task, seed, policy, {}, encoder, sim::default_max_steps(task)).success ? 1 : 0;
+            sim::run_policy_episode(task, seed, policy, {}, encoder, sim::default_max_steps(task), {}, engine).success
+                ? 1
+                : 0;
     }
     return to_json(wilson(successes, episodes));
 }
@@ -85,8 +90,8 @@ int main(int argc, char** argv) {
     std::vector<sim::EpisodeRecord> records;
     std::vector<sim::Demonstration> demonstrations;
     for (int n = 0; n < demos; ++n) {
-        auto record =
-            sim::run_expert_episode(*task, 1 + static_cast<std::uint32_t>(n), encoder, sim::default_max_steps(*task));
+        auto record = sim::run_expert_episode(*task, 1 + static_cast<std::uint32_t>(n), encoder,
+                                              sim::default_max_steps(*task), engine);
         if (record.success) demonstrations.push_back(record.demonstration);
         records.push_back(std::move(record));
     }

@@ -28,7 +28,7 @@ camera:
   height: 96
   jpeg_quality: 90
 sim:
-  engine: planar                # or mujoco: the arm in MuJoCo, cameras rendered offscreen (docs/sim.md)
+  engine: mujoco                # or planar: the rule-based world, ~100x cheaper (docs/sim.md)
   policy: nearest_neighbour     # or torchscript: the learned visuomotor policy of policy_file (docs/policy.md)
   # policy_file: /var/lib/armada/policies/pick_place.pt   # from `armada policy train`; required for torchscript
   demos: /var/lib/armada/demos/pick_place   # from `armada sim demos`: the policy's demonstrations

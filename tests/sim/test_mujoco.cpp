@@ -302,6 +302,19 @@ TEST_CASE("MuJoCo world: failures the physics shows are labelled when they happe
                 CHECK((world.drawer_opening() < sim::World::drawer_open) == jam);
             }
         }
+        // A person's scene reset frees the jam: the expert then opens the drawer from the start.
+        sim::FailureOptions jammed_once;
+        jammed_once.force = sim::FailureMode::stuck_drawer;
+        sim::World world(sim::Task::drawer, 4, jammed_once, sim::Engine::mujoco);
+        const sim::SceneState start = world.snapshot();
+        auto expert = expert_for(4);
+        for (int s = 0; s < 60; ++s) world.step(expert.act(world.state()));
+        REQUIRE(world.state().failure == sim::FailureMode::stuck_drawer);
+        world.reset_scene(start);
+        CHECK(world.state().planned_failure == sim::FailureMode::none);
+        auto again = expert_for(4);
+        for (int s = 0; s < 160 && !world.success(); ++s) world.step(again.act(world.state()));
+        CHECK(world.success());
         // Only the drawer task has a drawer to jam.
         sim::FailureOptions jammed;
         jammed.force = sim::FailureMode::stuck_drawer;

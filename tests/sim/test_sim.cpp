@@ -135,7 +135,10 @@ TEST_CASE("a pick-and-place demonstration grasps, carries and releases the block
 }
 
 TEST_CASE("restore puts the scene back exactly, and the same actions then give the same future") {
-    sim::World world(sim::Task::push, 5, {}, either_engine());
+    const auto engine = either_engine();
+    const auto task = GENERATE(sim::Task::push, sim::Task::pick_place);  // pick_place: restored mid-carry
+    INFO(sim::task_name(task));
+    sim::World world(task, 5, {}, engine);
     sim::ScriptedExpert expert({}, 5);
     for (int t = 0; t < 15; ++t) {
         world.step(expert.act(world.state()));
@@ -155,6 +158,9 @@ TEST_CASE("restore puts the scene back exactly, and the same actions then give t
     }
     CHECK(world.state().ee == after.ee);
     CHECK(world.state().objects[0].position == after.objects[0].position);
+    CHECK(world.state().held == after.held);
+    CHECK(world.state().gripped == after.gripped);
+    CHECK(world.state().failure == after.failure);
 }
 
 TEST_CASE("the encoder is deterministic and stable: small scene changes move the embedding little") {

@@ -144,7 +144,7 @@ int run_info(const InfoArgs& args) {
 struct EvalArgs {
     std::string policy;
     std::string task;
-    std::string engine;  // empty: the one the policy was trained in (its metadata), else mujoco
+    std::string engine;  // empty: the one the policy was trained in (its metadata)
     int episodes = 50;
     std::uint32_t seed = 20000;
     int max_steps = 0;
@@ -163,11 +163,13 @@ int run_eval(const EvalArgs& args) {
         spdlog::error("--policy: {}", model.error().message);
         return exit_usage_error;
     }
-    const std::string engine_name =
-        !args.engine.empty() ? args.engine : model->metadata().value("engine", std::string("mujoco"));
-    const auto engine = sim::parse_engine(engine_name);
+    const auto engine =
+        !args.engine.empty() ? std::optional(sim::parse_engine(args.engine).value()) : policy::trained_engine(*model);
     if (!engine) {
-        spdlog::error("{}: \"engine\" in its metadata: {}", args.policy, engine.error().message);
+        spdlog::error(
+            "{} names no simulation engine it was trained in (older files and exported robot data do not): give "
+            "--engine mujoco or --engine planar",
+            args.policy);
         return exit_usage_error;
     }
     if (*task == sim::Task::drawer && *engine != sim::Engine::mujoco) {

@@ -28,7 +28,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct SimArgs {
-    std::string engine;  // empty: rollouts take their demonstrations' engine, else mujoco
+    std::string engine;  // empty: rollouts take their demonstrations' (or policy's) engine, else mujoco
     std::string task;
     int count = 10;
     std::uint32_t seed = 1;
@@ -161,7 +161,8 @@ int run_demos(const SimArgs& args) {
 struct RolloutPolicy {
     std::unique_ptr<sim::ImitationPolicy> policy;
     int max_steps = 0;
-    std::optional<sim::Engine> demos_engine;  // the world --demos were recorded in
+    std::optional<sim::Engine> demos_engine;   // the world --demos were recorded in
+    std::optional<sim::Engine> policy_engine;  // the world --policy was trained in
 };
 
 // The policy of --policy (TorchScript) or nearest-neighbour cloning over --demos,
@@ -182,6 +183,7 @@ Result<RolloutPolicy> rollout_policy(const SimArgs& args, sim::Task task) {
         auto model = policy::VisuomotorPolicy::load(args.policy);
         if (!model) return Error{fmt::format("--policy: {}", model.error().message)};
         policy::set_threads(1);
+        chosen.policy_engine = policy::trained_engine(*model);
         chosen.policy = std::make_unique<policy::LearnedSimPolicy>(std::move(model).value(), args.seed);
         return chosen;
     }
@@ -203,15 +205,19 @@ int run_rollouts(const SimArgs& args) {
         spdlog::error("{}", chosen.error().message);
         return exit_usage_error;
     }
-    const auto engine_choice = engine_for(args, *task, chosen->demos_engine.value_or(sim::Engine::mujoco));
+    const auto engine_choice =
+        engine_for(args, *task, chosen->demos_engine.value_or(chosen->policy_engine.value_or(sim::Engine::mujoco)));
     if (!engine_choice) {
         spdlog::error("{}", engine_choice.error().message);
         return exit_usage_error;
     }
     const sim::Engine engine = engine_choice.value();
-    if (chosen->demos_engine && *chosen->demos_engine != engine) {
-        spdlog::warn("--demos were recorded on the {} engine; these rollouts run on {}",
-                     sim::engine_name(*chosen->demos_engine), sim::engine_name(engine));
+    for (const auto& [what, other] : {std::pair{"--demos were recorded", chosen->demos_engine},
+                                      std::pair{"--policy was trained", chosen->policy_engine}}) {
+        if (other && *other != engine) {
+            spdlog::warn("{} on the {} engine; these rollouts run on {}", what, sim::engine_name(*other),
+                         sim::engine_name(engine));
+        }
     }
     auto& policy = chosen->policy;
     const int max_steps = chosen->max_steps;
@@ -292,7 +298,7 @@ void add_sim_command(CLI::App& app, Run& run) {
             ->check(CLI::IsMember(sim::task_names()));
         sub->add_option("--engine", args->engine,
                         "mujoco (a 6-joint arm in MuJoCo, rendered offscreen; the default) or planar (the "
-                        "rule-based world, ~100x cheaper); rollouts default to their --demos' engine")
+                        "rule-based world, ~100x cheaper); rollouts default to their --demos' (or --policy's) engine")
             ->check(CLI::IsMember(armada::choice_names(sim::engines)));
         sub->add_option("--count", args->count, "Episodes")->check(CLI::Range(1, 100000))->capture_default_str();
         sub->add_option("--seed", args->seed, "First episode's seed; episode n uses seed + n")->capture_default_str();

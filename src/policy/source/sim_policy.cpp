@@ -119,4 +119,10 @@ std::optional<std::vector<float>> LearnedSimPolicy::embed(const sim::CameraImage
     return latent({images.side, images.wrist, proprio_of(state)});
 }
 
+std::optional<sim::Engine> trained_engine(const VisuomotorPolicy& model) {
+    const auto& metadata = model.metadata();
+    if (!metadata.is_object() || !metadata.contains("engine") || !metadata["engine"].is_string()) return std::nullopt;
+    return parse_choice(sim::engines, metadata["engine"].get<std::string>());
+}
+
 }  // namespace armada::policy

@@ -20,11 +20,10 @@ void RewindPlayer::start(std::vector<Vec3> path, std::vector<double> grippers, c
 // periods covering dt ((K + 1) v - u K (K + 1) / 2).
 double RewindPlayer::braking_speed(double remaining, double dt) const {
     const double u = accel_ * dt;
-    if (u <= 0.0) return 0.0;
-    for (int k = 0;; ++k) {
-        const double v = remaining / (dt * (k + 1)) + u * k / 2.0;
-        if (v <= (k + 1) * u) return v;
-    }
+    if (!(u > 0.0) || !std::isfinite(remaining) || remaining <= 0.0) return 0.0;
+    // The fewest stopping periods K + 1 with (K + 1)(K + 2) >= 2 remaining / (u dt); rounding up errs slower.
+    const double k = std::max(0.0, std::ceil((std::sqrt(1.0 + 8.0 * remaining / (u * dt)) - 3.0) / 2.0));
+    return remaining / (dt * (k + 1.0)) + u * k / 2.0;
 }
 
 MotionCommand RewindPlayer::next(double dt, double current_gripper) {

@@ -1,6 +1,7 @@
 #include "armada/robot/sim_backend.hpp"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -98,10 +99,13 @@ void SimBackend::mark_step(int step) {
 
 void SimBackend::scene_reset(int step) {
     if (step >= 0 && static_cast<std::size_t>(step) < snapshots_.size()) {
-        sim::SceneState scene = snapshots_[static_cast<std::size_t>(step)];
-        // The injected failure was the policy's mistake; it struck once and the human's reset undid it.
-        scene.planned_failure = sim::FailureMode::none;
-        world_.restore(scene);
+        // The injected failure struck once and the human's reset undid it (a jammed drawer freed).
+        try {
+            world_.reset_scene(snapshots_[static_cast<std::size_t>(step)]);
+        } catch (const std::runtime_error& e) {
+            spdlog::error("scene reset to step {}: {}", step, e.what());
+            world_.restore(snapshots_[static_cast<std::size_t>(step)]);
+        }
         snapshots_.resize(static_cast<std::size_t>(step) + 1);
     }
 }
@@ -114,6 +118,10 @@ Result<std::unique_ptr<sim::ImitationPolicy>> nearest_neighbour(const config::Si
     if (!demos) {
         return Error{fmt::format("sim.demos: {}", demos.error().message)};
     }
+    if (demos->engine != settings.engine) {
+        spdlog::warn("sim.demos were recorded on the {} engine; the robot runs {} (sim.engine)",
+                     sim::engine_name(demos->engine), sim::engine_name(settings.engine));
+    }
     return std::unique_ptr<sim::ImitationPolicy>(
         std::make_unique<sim::NearestNeighbourPolicy>(std::move(demos->demonstrations), settings.seed));
 }
@@ -123,6 +131,11 @@ Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSe
     auto model = policy::VisuomotorPolicy::load(settings.policy_file);
     if (!model) {
         return Error{fmt::format("sim.policy_file: {}", model.error().message)};
+    }
+    if (const std::string trained_in = model->metadata().value("engine", std::string());
+        !trained_in.empty() && trained_in != sim::engine_name(settings.engine)) {
+        spdlog::warn("sim.policy_file was trained on the {} engine; the robot runs {} (sim.engine)", trained_in,
+                     sim::engine_name(settings.engine));
     }
     policy::set_threads(1);  // one core for the policy; the node's other threads keep theirs
     policy::SimPolicyOptions options;

@@ -353,6 +353,13 @@ void World::change_lighting_when_due() {
     }
 }
 
+void World::reset_scene(const SceneState& snapshot) {
+    const bool jammed = snapshot.planned_failure == FailureMode::stuck_drawer;
+    state_ = snapshot;
+    state_.planned_failure = FailureMode::none;
+    if (jammed) free_jammed_drawer();
+}
+
 void World::mark_failure(FailureMode mode) {
     if (state_.failure_step < 0 && mode != FailureMode::none) {
         state_.failure = mode;

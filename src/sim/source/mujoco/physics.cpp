@@ -269,6 +269,8 @@ Result<std::shared_ptr<const PhysicsModel>> PhysicsModel::build(const EpisodeSce
     }
     auto physics = std::shared_ptr<PhysicsModel>(new PhysicsModel());
     physics->model_.reset(compiled.value());
+    physics->scene_ = scene;
+    physics->scene_file_ = scene_file;
     const mjModel* m = physics->model_.get();
 
     auto tcp = find(m, mjOBJ_SITE, "tcp", origin);

@@ -55,6 +55,9 @@ class PhysicsModel {
 public:
     static Result<std::shared_ptr<const PhysicsModel>> build(const EpisodeScene& scene,
                                                              const std::filesystem::path& scene_file);
+    // What it was built from (a scene reset rebuilds it with the drawer freed).
+    const EpisodeScene& scene() const { return scene_; }
+    const std::filesystem::path& scene_file() const { return scene_file_; }
 
     const mjModel* model() const { return model_.get(); }
     int tcp_site() const { return tcp_site_; }
@@ -88,6 +91,8 @@ private:
         void operator()(mjModel* m) const { mj_deleteModel(m); }
     };
     std::unique_ptr<mjModel, Deleter> model_;
+    EpisodeScene scene_;
+    std::filesystem::path scene_file_;
     int tcp_site_ = -1;
     std::array<int, arm_joints> arm_qpos_{};
     std::array<int, arm_joints> arm_dof_{};

@@ -30,8 +30,9 @@ constexpr double lost_grip_distance = 0.03;
 // Pressing harder than this on what the arm must not touch is a collision
 // (the expert's hardest contact, placing or brushing, stays below it: docs/sim.md).
 constexpr double collision_newtons = 25.0;
-// A jammed drawer's slide holds against the arm's pull.
+// A jammed drawer's slide holds against the arm's pull; a free one runs at this.
 constexpr double jammed_slide_friction = 60.0;
+constexpr double free_slide_friction = 0.3;
 // The handle this far behind the arm's pull: the drawer does not follow.
 constexpr double drawer_strain = 0.02;
 
@@ -157,9 +158,9 @@ void World::build_physics(std::uint32_t seed) {
             body.mass = object.kind == ObjectKind::puck ? 0.1 + 0.15 * unit(rng) : 0.05 + 0.2 * unit(rng);
             body.friction = 0.7 + 0.5 * unit(rng);
         }
-        if (object.kind == ObjectKind::drawer && state_.planned_failure == FailureMode::stuck_drawer) {
-            body.slide_friction = jammed_slide_friction;
-        }
+        body.slide_friction = object.kind == ObjectKind::drawer && state_.planned_failure == FailureMode::stuck_drawer
+                                  ? jammed_slide_friction
+                                  : free_slide_friction;
         body.object = object;
         scene.bodies.push_back(body);
     }
@@ -247,10 +248,10 @@ void World::step_physics(const Vec3& to, double gripper_command) {
 void World::observe_failures(const mujoco::PhysicsData& physics, const Vec3& target, double gripper_command,
                              const Vec3& item_before) {
     const bool holding_on = gripper_command >= held_gripper;
-    if (state_.gripped >= 0) {
+    if (state_.gripped >= 0 && state_.held != state_.gripped) {
         const Object& gripped = state_.objects[static_cast<std::size_t>(state_.gripped)];
         if (!holding_on) {
-            // Let go: over the bin (or anywhere low, set down) is placing; else it falls.
+            // Let go: over the bin (or low, set down) it is placed; else it falls.
             const Object& target_object = state_.objects[1];
             const bool over_target =
                 state_.task == Task::pick_place &&
@@ -261,10 +262,12 @@ void World::observe_failures(const mujoco::PhysicsData& physics, const Vec3& tar
                 mark_failure(FailureMode::drop);
             }
             state_.gripped = -1;
-        } else if (state_.held != state_.gripped && (gripped.position - state_.ee).norm() > lost_grip_distance) {
-            mark_failure(FailureMode::slip);
+        } else if ((gripped.position - state_.ee).norm() > lost_grip_distance) {
+            mark_failure(FailureMode::slip);  // still told to hold it, and it is gone
             state_.gripped = -1;
         }
+    } else if (!holding_on && state_.held < 0) {
+        state_.gripped = -1;
     }
     if (holding_on && state_.held >= 0) {
         state_.gripped = state_.held;
@@ -282,6 +285,21 @@ void World::observe_failures(const mujoco::PhysicsData& physics, const Vec3& tar
     if (mujoco::collision_force(physics, obstacles, state_.gripped) > collision_newtons) {
         mark_failure(FailureMode::collision);
     }
+}
+
+void World::free_jammed_drawer() {
+    if (state_.engine != Engine::mujoco || !state_.physics.model) return;
+    mujoco::EpisodeScene scene = state_.physics.model->scene();
+    bool jammed = false;
+    for (auto& body : scene.bodies) {
+        jammed = jammed || body.slide_friction != free_slide_friction;
+        body.slide_friction = free_slide_friction;
+    }
+    if (!jammed) return;
+    // The same bodies and joints: the state vector carries over unchanged.
+    auto model = mujoco::PhysicsModel::build(scene, state_.physics.model->scene_file());
+    if (!model) throw std::runtime_error(model.error().message);
+    state_.physics.model = model.value();
 }
 
 }  // namespace armada::sim

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 
 #include "armada/policy/visuomotor_policy.hpp"
 #include "armada/sim/controllers.hpp"
@@ -58,5 +59,9 @@ private:
 
 // Proprioception as the model reads it: tcp xyz, rot6d, gripper.
 std::array<float, proprio_size> proprio_of(const sim::SceneState& state);
+
+// The simulation engine the policy's training data came from (its metadata's
+// "engine"); nullopt when it names none or one this build does not know.
+std::optional<sim::Engine> trained_engine(const VisuomotorPolicy& model);
 
 }  // namespace armada::policy

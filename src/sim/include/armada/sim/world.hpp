@@ -86,7 +86,7 @@ struct PhysicsState {
 
 // Everything that makes the scene what it is; copyable, so a snapshot is a copy.
 struct SceneState {
-    Engine engine = Engine::mujoco;
+    Engine engine = Engine::planar;  // a scene without MuJoCo's state can only be drawn by the planar world
     Task task = Task::pick_place;
     int step = 0;
     Vec3 ee = Vec3(0.0, -0.2, 0.3);
@@ -136,6 +136,11 @@ public:
     // Marks the episode failed at the current step with the given mode (first call wins).
     void mark_failure(FailureMode mode);
 
+    // A person's scene reset: the scene as `snapshot` holds it, with the
+    // injected failure undone (a jammed drawer freed). MuJoCo's rebuild of
+    // the scene can throw std::runtime_error naming the scene file.
+    void reset_scene(const SceneState& snapshot);
+
 private:
     void place_objects(std::mt19937& rng);
     void update_grasp(double command);
@@ -144,6 +149,7 @@ private:
     void change_lighting_when_due();
     void build_physics(std::uint32_t seed);
     void step_physics(const Vec3& to, double gripper_command);
+    void free_jammed_drawer();
     void observe_failures(const mujoco::PhysicsData& physics, const Vec3& target, double gripper_command,
                           const Vec3& item_before);
 
