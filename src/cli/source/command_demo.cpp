@@ -99,7 +99,7 @@ void add_demo_command(CLI::App& app, Run& run) {
     add_policy_options(
         *command,
         {options->engine, options->policy, options->policy_demonstrations, options->policy_epochs, options->cache_dir},
-        "the visuomotor policy; trained on first use, about 7 minutes per task on 2 cores, then cached",
+        "the visuomotor policy; trained on first use, about 10 minutes per task on 2 cores, then cached",
         "cloning over object positions");
     command->add_flag("--gui-operator", options->gui_operator,
                       "The first operator opens the console window (needs a display)");
