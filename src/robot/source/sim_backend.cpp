@@ -132,10 +132,9 @@ Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSe
     if (!model) {
         return Error{fmt::format("sim.policy_file: {}", model.error().message)};
     }
-    if (const std::string trained_in = model->metadata().value("engine", std::string());
-        !trained_in.empty() && trained_in != sim::engine_name(settings.engine)) {
-        spdlog::warn("sim.policy_file was trained on the {} engine; the robot runs {} (sim.engine)", trained_in,
-                     sim::engine_name(settings.engine));
+    if (const auto trained_in = policy::trained_engine(*model); trained_in && *trained_in != settings.engine) {
+        spdlog::warn("sim.policy_file was trained on the {} engine; the robot runs {} (sim.engine)",
+                     sim::engine_name(*trained_in), sim::engine_name(settings.engine));
     }
     policy::set_threads(1);  // one core for the policy; the node's other threads keep theirs
     policy::SimPolicyOptions options;

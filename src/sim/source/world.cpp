@@ -114,21 +114,13 @@ World::World(Task task, std::uint32_t seed, const FailureOptions& failures, Engi
     // Plan at most one injected failure: the forced one, else one drawn by rate.
     FailureMode planned = failures.force;
     if (planned == FailureMode::none) {
-        const std::array<std::pair<FailureMode, double>, 6> rates{{
-            {FailureMode::slip, failures.slip_rate},
-            {FailureMode::knock_over, failures.knock_over_rate},
-            {FailureMode::stall, failures.stall_rate},
-            {FailureMode::wrong_target, failures.wrong_target_rate},
-            {FailureMode::lighting_change, failures.lighting_change_rate},
-            {FailureMode::stuck_drawer, failures.stuck_drawer_rate},
-        }};
         double draw = unit(rng);
-        for (const auto& [mode, rate] : rates) {
-            if (draw < rate) {
-                planned = mode;
+        for (const auto& r : failure_rates) {
+            if (draw < failures.*r.rate) {
+                planned = r.mode;
                 break;
             }
-            draw -= rate;
+            draw -= failures.*r.rate;
         }
     }
     if (task == Task::drawer) {

@@ -29,15 +29,20 @@ inline constexpr std::array<Choice<FailureMode>, 9> failure_modes{{{"none", Fail
                                                                    {"collision", FailureMode::collision},
                                                                    {"stuck_drawer", FailureMode::stuck_drawer}}};
 
+// Observed in the physics, never injected.
+inline constexpr bool observed_only(FailureMode mode) {
+    return mode == FailureMode::drop || mode == FailureMode::collision;
+}
+
 // What `force` may name: the modes a world can be made to have.
-inline constexpr std::array<Choice<FailureMode>, 7> forceable_failure_modes{
-    {{"none", FailureMode::none},
-     {"slip", FailureMode::slip},
-     {"knock_over", FailureMode::knock_over},
-     {"stall", FailureMode::stall},
-     {"wrong_target", FailureMode::wrong_target},
-     {"lighting_change", FailureMode::lighting_change},
-     {"stuck_drawer", FailureMode::stuck_drawer}}};
+inline constexpr auto forceable_failure_modes = [] {
+    std::array<Choice<FailureMode>, failure_modes.size() - 2> forceable{};
+    std::size_t n = 0;
+    for (const auto& choice : failure_modes) {
+        if (!observed_only(choice.value)) forceable[n++] = choice;
+    }
+    return forceable;
+}();
 
 inline std::string failure_mode_name(FailureMode mode) {
     return std::string(name_of(failure_modes, mode));
@@ -57,24 +62,29 @@ struct FailureOptions {
 inline constexpr int max_distractors = 3;
 
 // A per-episode probability of the mix: its key (YAML, JSON), its flag, what
-// it is, and whether files written before it existed may lack it (read as 0).
+// it is, the mode it plans, and whether files written before it existed may
+// lack it (read as 0). A world draws its planned failure in this order.
 struct FailureRate {
     std::string_view key;
     std::string_view flag;
     std::string_view help;
     double FailureOptions::*rate;
+    FailureMode mode;
     bool may_be_absent = false;
 };
 
 inline constexpr std::array<FailureRate, 6> failure_rates{{
-    {"slip_rate", "--slip-rate", "Probability of a grasp slip per episode", &FailureOptions::slip_rate},
-    {"knock_over_rate", "--knock-over-rate", "... of knocking the object over", &FailureOptions::knock_over_rate},
-    {"stall_rate", "--stall-rate", "... of the policy stalling", &FailureOptions::stall_rate},
-    {"wrong_target_rate", "--wrong-target-rate", "... of heading for a distractor", &FailureOptions::wrong_target_rate},
+    {"slip_rate", "--slip-rate", "Probability of a grasp slip per episode", &FailureOptions::slip_rate,
+     FailureMode::slip},
+    {"knock_over_rate", "--knock-over-rate", "... of knocking the object over", &FailureOptions::knock_over_rate,
+     FailureMode::knock_over},
+    {"stall_rate", "--stall-rate", "... of the policy stalling", &FailureOptions::stall_rate, FailureMode::stall},
+    {"wrong_target_rate", "--wrong-target-rate", "... of heading for a distractor", &FailureOptions::wrong_target_rate,
+     FailureMode::wrong_target},
     {"lighting_change_rate", "--lighting-change-rate", "... of a sudden lighting change",
-     &FailureOptions::lighting_change_rate},
+     &FailureOptions::lighting_change_rate, FailureMode::lighting_change},
     {"stuck_drawer_rate", "--stuck-drawer-rate", "... of the drawer jamming (drawer task)",
-     &FailureOptions::stuck_drawer_rate, true},
+     &FailureOptions::stuck_drawer_rate, FailureMode::stuck_drawer, true},
 }};
 
 }  // namespace armada::sim
