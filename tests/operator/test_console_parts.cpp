@@ -10,6 +10,7 @@
 #include "armada/operator_app/console_render.hpp"
 #include "armada/operator_app/fleet_model.hpp"
 #include "armada/operator_app/teleop_device.hpp"
+#include "image_match.hpp"
 
 namespace {
 
@@ -39,12 +40,7 @@ msg::FloatIndex index(const std::string& robot, std::uint32_t episode, std::uint
 
 bool shows(const cv::Mat& image, const std::string& text, double scale, const cv::Scalar& color,
            const cv::Scalar& background) {
-    const cv::Mat label = op::label_image(text, scale, color, background);
-    cv::Mat score;
-    cv::matchTemplate(image, label, score, cv::TM_SQDIFF_NORMED);
-    double best = 1.0;
-    cv::minMaxLoc(score, &best);
-    return best < 0.01;
+    return armada::test::find_image(image, op::label_image(text, scale, color, background)).has_value();
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "armada/operator_app/console_render.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
+#include "image_match.hpp"
 #include "process.hpp"
 #include "virtual_screen.hpp"
 
@@ -38,16 +39,7 @@ using armada::test::wait_for_screen;
 // Where `label`, drawn the console's way, appears on the screen; nullopt if nowhere.
 std::optional<cv::Point> find_label(const cv::Mat& screen, const std::string& text, double scale,
                                     const cv::Scalar& color, const cv::Scalar& background) {
-    const cv::Mat label = op::label_image(text, scale, color, background);
-    cv::Mat score;
-    cv::matchTemplate(screen, label, score, cv::TM_SQDIFF_NORMED);
-    double best = 1.0;
-    cv::Point where;
-    cv::minMaxLoc(score, &best, nullptr, &where, nullptr);
-    if (best > 0.01) {
-        return std::nullopt;
-    }
-    return where;
+    return armada::test::find_image(screen, op::label_image(text, scale, color, background));
 }
 
 // The console window's top-left corner on the screen, from its title text (drawn at (20, 36)).

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "process.hpp"
 
@@ -90,4 +92,43 @@ TEST_CASE("armada policy refuses bad files and arguments with exit code 2, namin
     const auto help = run_armada({"policy", "--help"}, 30s);
     CHECK(help.exit_code == 0);
     CHECK_THAT(help.out, Catch::Contains("train"));
+}
+
+TEST_CASE("armada policy eval runs in the engine its policy was trained in, and asks for --engine when it names none") {
+    const std::string dir = armada::test::scratch_dir("policy-cli-engine");
+    const auto demos = run_armada({"sim", "demos", "--task", "push", "--engine", "planar", "--count", "2", "--output",
+                                   dir + "/demos", "--zarr", dir + "/demos.zarr"},
+                                  120s);
+    REQUIRE(demos.exit_code == 0);
+    const auto train = [&](const std::string& policy) {
+        return run_armada({"policy",          "train", "--data",       dir + "/demos.zarr",
+                           "--output",        policy,  "--task",       "push",
+                           "--embedding-dim", "16",    "--image-size", "16",
+                           "--channels",      "8",     "--modes",      "2",
+                           "--epochs",        "1",     "--threads",    "1"},
+                          300s);
+    };
+    const auto eval = [&](const std::string& policy, std::vector<std::string> more = {}) {
+        std::vector<std::string> args{"policy",     "eval", "--policy",    policy, "--task", "push",
+                                      "--episodes", "1",    "--max-steps", "5",    "--json"};
+        args.insert(args.end(), more.begin(), more.end());
+        return run_armada(args, 120s);
+    };
+    REQUIRE(train(dir + "/planar.pt").exit_code == 0);
+    const auto trained_planar = eval(dir + "/planar.pt");
+    REQUIRE(trained_planar.exit_code == 0);
+    CHECK(nlohmann::json::parse(trained_planar.out)["engine"] == "planar");
+
+    // Data without engine tags (exported robot data, older files) trains a policy that names no engine.
+    const std::string tags_file = dir + "/demos.zarr/meta/.zattrs";
+    nlohmann::json tags = nlohmann::json::parse(std::ifstream(tags_file));
+    for (auto& episode : tags["episodes"]) episode.erase("engine");
+    std::ofstream(tags_file) << tags.dump();
+    REQUIRE(train(dir + "/unknown.pt").exit_code == 0);
+    const auto refused = eval(dir + "/unknown.pt");
+    CHECK(refused.exit_code == 2);
+    CHECK_THAT(refused.err, Catch::Contains("unknown.pt") && Catch::Contains("--engine"));
+    const auto told = eval(dir + "/unknown.pt", {"--engine", "planar"});
+    REQUIRE(told.exit_code == 0);
+    CHECK(nlohmann::json::parse(told.out)["engine"] == "planar");
 }

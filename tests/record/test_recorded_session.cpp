@@ -106,7 +106,7 @@ TEST_CASE(
         return armada_process(args);
     };
     auto r1 = robot({"--id", "r1", "--seed", "100", "--force-failure", "knock_over", "--episodes", "1"});
-    auto r2 = robot({"--id", "r2", "--seed", "300", "--episodes", "2"});
+    auto r2 = robot({"--id", "r2", "--seed", "300", "--episodes", "2", "--policy-version", "v2"});  // never alerted
     REQUIRE(r1->wait(150s) == 0);
     REQUIRE(r2->wait(150s) == 0);
     recorder->interrupt();
@@ -156,10 +156,16 @@ TEST_CASE(
         alerts += static_cast<int>(e["alerts"].size());
     }
     CHECK(alerts >= 1);  // the forced failure
-    CHECK(analysis["operator_labels"][0]["episodes"].get<int>() +
-              analysis["operator_labels"][0]["unlabelled"].get<int>() ==
-          3);
-    CHECK(analysis["ground_truth"][0]["episodes"] == 3);
+    // One group per policy version: r1's v1 episode, r2's two on v2.
+    int labelled_or_not = 0;
+    int with_truth = 0;
+    for (const auto& group : analysis["operator_labels"]) {
+        labelled_or_not += group["episodes"].get<int>() + group["unlabelled"].get<int>();
+    }
+    for (const auto& group : analysis["ground_truth"]) with_truth += group["episodes"].get<int>();
+    CHECK(analysis["ground_truth"].size() == 2);
+    CHECK(labelled_or_not == 3);
+    CHECK(with_truth == 3);
     CHECK(analysis["fleet"]["served"].get<int>() >= 1);
 
     // The same rows from the recording as from the stores.
@@ -171,11 +177,11 @@ TEST_CASE(
     CHECK(from_recording["rows"] == from_store["rows"]);
     CHECK(from_recording["rows_per_mode"] == from_store["rows_per_mode"]);
 
-    // Expert libraries from either source hold the same embeddings, bit for bit.
+    // Expert libraries from either source (r2's undisturbed episodes) hold the same embeddings, bit for bit.
     const auto lib_recorded = run_json({"float", "build-library", dir + "/out", "--task", "pick_place",
-                                        "--policy-version", "v1", "--output", dir + "/lib-recorded", "--json"});
+                                        "--policy-version", "v2", "--output", dir + "/lib-recorded", "--json"});
     const auto lib_stored = run_json({"float", "build-library", "--from-store", dir + "/store", "--task", "pick_place",
-                                      "--policy-version", "v1", "--output", dir + "/lib-stored", "--json"});
+                                      "--policy-version", "v2", "--output", dir + "/lib-stored", "--json"});
     CHECK(lib_recorded["demonstrations"] == lib_stored["demonstrations"]);
     CHECK(lib_recorded["demonstrations"].get<int>() >= 1);
     for (const auto& entry : std::filesystem::directory_iterator(dir + "/lib-stored")) {

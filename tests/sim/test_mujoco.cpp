@@ -1,7 +1,7 @@
 // The world on MuJoCo: the arm does the tasks under the scripted expert,
 // restore() continues bit for bit, copies are independent, the cameras
 // render without a display, injected failures play out in the physics, and
-// a broken scene file is an error that names it.
+// a broken scene file or a MuJoCo error is an error that names it.
 
 #include <catch2/catch.hpp>
 
@@ -354,7 +354,17 @@ TEST_CASE(
 
     CHECK(sim::parse_engine("mujoco").value() == sim::Engine::mujoco);
     CHECK_FALSE(sim::parse_engine("bullet"));
-    CHECK(sim::parse_engine("bullet").error().message.find("bullet") != std::string::npos);
+    CHECK(sim::parse_engine("bullet").error().message ==
+          "unknown simulation engine 'bullet' (expected planar or mujoco)");
+}
+
+TEST_CASE("MuJoCo's fatal errors are exceptions the caller reports, not an exit of the process") {
+    sim::World world(sim::Task::pick_place, 1, {}, sim::Engine::mujoco);
+    REQUIRE_THROWS_WITH(mju_error("a probe of the handler"), Catch::Equals("MuJoCo: a probe of the handler"));
+    REQUIRE_THROWS_WITH(mju_error_i("stack of %d bytes exhausted", 64), Catch::Contains("MuJoCo: stack of 64 bytes"));
+    // MuJoCo is still usable after an error has unwound through it.
+    REQUIRE(run_expert(world, 1) < sim::default_max_steps(sim::Task::pick_place));
+    CHECK(world.success());
 }
 
 TEST_CASE("MuJoCo world: an episode file records its engine and replays on it") {

@@ -9,6 +9,7 @@
 
 #include "armada/sim/episodes.hpp"
 #include "domains.hpp"
+#include "image_match.hpp"
 #include "process.hpp"
 #include "virtual_screen.hpp"
 
@@ -18,11 +19,7 @@ using namespace std::chrono_literals;
 namespace sim = armada::sim;
 
 bool shows(const cv::Mat& screen, const cv::Mat& image) {
-    cv::Mat score;
-    cv::matchTemplate(screen, image, score, cv::TM_SQDIFF_NORMED);
-    double best = 1.0;
-    cv::minMaxLoc(score, &best);
-    return best < 0.01;
+    return armada::test::find_image(screen, image).has_value();
 }
 
 }  // namespace

@@ -59,7 +59,11 @@ Result<void> SimBackend::move(const MotionCommand& command) {
     if (!command.position.allFinite() || !std::isfinite(command.gripper)) {
         return Error{"sim backend: motion command with a non-finite value"};
     }
-    world_.step({command.position - world_.state().ee, std::clamp(command.gripper, 0.0, 1.0)});
+    try {
+        world_.step({command.position - world_.state().ee, std::clamp(command.gripper, 0.0, 1.0)});
+    } catch (const std::runtime_error& error) {  // MuJoCo failed inside the step
+        return Error{fmt::format("sim backend: step {}: {}", world_.state().step, error.what())};
+    }
     return success();
 }
 
@@ -67,7 +71,7 @@ Result<CameraFrames> SimBackend::capture() {
     try {
         const auto images = sim::render(world_.state(), width_, height_);
         return CameraFrames{images.side, images.wrist};
-    } catch (const std::runtime_error& error) {  // MuJoCo's renderer could not start
+    } catch (const std::runtime_error& error) {  // MuJoCo's renderer could not start or failed
         return Error{fmt::format("cameras: {}", error.what())};
     }
 }

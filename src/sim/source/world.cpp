@@ -47,7 +47,7 @@ Result<Task> parse_task(const std::string& name) {
     if (const auto task = parse_choice(tasks, name)) {
         return *task;
     }
-    return Error{fmt::format("unknown task '{}' (expected pick_place, push or drawer)", name)};
+    return Error{fmt::format("unknown task '{}' (expected {})", name, choice_list(tasks))};
 }
 
 std::string task_name(Task task) {
@@ -58,7 +58,7 @@ Result<Engine> parse_engine(const std::string& name) {
     if (const auto engine = parse_choice(engines, name)) {
         return *engine;
     }
-    return Error{fmt::format("unknown simulation engine '{}' (expected mujoco or planar)", name)};
+    return Error{fmt::format("unknown simulation engine '{}' (expected {})", name, choice_list(engines))};
 }
 
 std::string engine_name(Engine engine) {
@@ -214,7 +214,13 @@ void World::step(const Action& action) {
     to.y() = std::clamp(to.y(), -table_half_extent, table_half_extent);
     to.z() = std::clamp(to.z(), min_ee_height, 0.5);
     if (state_.engine == Engine::mujoco) {
-        step_physics(to, std::clamp(action.gripper, 0.0, 1.0));
+        const SceneState before = state_;  // a step MuJoCo fails leaves the world as it was
+        try {
+            step_physics(to, std::clamp(action.gripper, 0.0, 1.0));
+        } catch (...) {
+            state_ = before;
+            throw;
+        }
         return;
     }
     state_.ee = to;

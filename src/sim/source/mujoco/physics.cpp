@@ -13,6 +13,7 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 namespace armada::sim::mujoco {
 
@@ -90,11 +91,22 @@ void log_mujoco_warning(const char* message) {
     spdlog::warn("MuJoCo: {}", message);
 }
 
+// MuJoCo's own error handler exits the process: a robot node would vanish
+// mid-episode. Thrown instead, it unwinds through MuJoCo's C frames (they
+// carry unwind tables) to the caller, which reports it (SimBackend returns
+// it as an error).
+[[noreturn]] void throw_mujoco_error(const char* message) {
+    throw std::runtime_error(fmt::format("MuJoCo: {}", message));
+}
+
 // MuJoCo compiles from files: the episode's scene goes through a virtual
 // file system, so nothing is written to disk.
 Result<mjModel*> compile(const std::string& xml, const std::string& origin) {
-    static std::once_flag warnings;
-    std::call_once(warnings, [] { mju_user_warning = log_mujoco_warning; });
+    static std::once_flag handlers;  // every MuJoCo call follows a compile
+    std::call_once(handlers, [] {
+        mju_user_warning = log_mujoco_warning;
+        mju_user_error = throw_mujoco_error;
+    });
     auto vfs = std::make_unique<mjVFS>();  // ~2 MB of name tables: not on the stack
     mj_defaultVFS(vfs.get());
     const char* name = "armada_episode.xml";

@@ -41,4 +41,15 @@ std::vector<std::string> choice_names(const std::array<Choice<E>, N>& choices) {
     return names;
 }
 
+// "a, b or c", for messages that say what was expected.
+template <class E, std::size_t N>
+std::string choice_list(const std::array<Choice<E>, N>& choices) {
+    std::string list;
+    for (std::size_t i = 0; i < N; ++i) {
+        if (i > 0) list += i + 1 == N ? " or " : ", ";
+        list += choices[i].name;
+    }
+    return list;
+}
+
 }  // namespace armada

@@ -119,6 +119,8 @@ public:
     // drawer task on the planar engine.
     World(Task task, std::uint32_t seed, const FailureOptions& failures = {}, Engine engine = Engine::mujoco);
 
+    // An error inside MuJoCo throws std::runtime_error ("MuJoCo: ..."), the
+    // world left as it was before the step.
     void step(const Action& action);
     bool success() const;
     // A failure that no controller can undo without a scene reset (an object knocked over).
