@@ -128,7 +128,7 @@ TEST_CASE("a fleet across four namespaced hosts survives a robot's link cut mid-
         return on(host, args);
     };
     auto r1 = robot("r1", {"--seed", "100", "--force-failure", "knock_over", "--episodes", "1"});
-    auto r2 = robot("r2", {"--seed", "300", "--episodes", "2"});
+    auto r2 = robot("r2", {"--seed", "300", "--episodes", "2", "--policy-version", "v2"});  // never alerted
 
     // Cut r1 off once the operator drives it; it must hold; then restore the link.
     const std::string steps = dir + "/store/r1/episode_000000/steps.jsonl";

@@ -149,6 +149,7 @@ TEST_CASE(
         CHECK(e["steps"] == log.steps.size());
         CHECK(e["rewound_steps"] == log.rewound.size());
         CHECK(e["alerts"].size() == log.summary->at("alerts").size());
+        if (e["robot_id"] == "r2") CHECK(e["alerts"].empty());  // v2 never alerts
         const auto human = std::count_if(log.steps.begin(), log.steps.end(), [](const auto& s) {
             return s.source != armada::episode_store::ControlSource::robot;
         });

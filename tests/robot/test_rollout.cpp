@@ -13,6 +13,7 @@
 #include "armada/robot/rollout.hpp"
 #include "armada/robot/sim_backend.hpp"
 #include "armada/sim/episodes.hpp"
+#include "mujoco_faults.hpp"
 #include "process.hpp"
 
 namespace episode_store = armada::episode_store;
@@ -65,7 +66,7 @@ struct Bench {
         INFO((created_policy.ok() ? std::string() : created_policy.error().message));
         REQUIRE(created_policy.ok());
         policy = std::move(created_policy).value();
-        robot::RolloutSettings s;
+        robot::RolloutSettings& s = settings_used;
         s.robot_id = "r1";
         s.task = "pick_place";
         s.max_steps = 160;
@@ -178,6 +179,7 @@ struct Bench {
     Vec3 position() const { return backend->state().position; }
 
     std::string dir;
+    robot::RolloutSettings settings_used;
     std::unique_ptr<robot::SimBackend> backend;
     std::unique_ptr<robot::SimPolicy> policy;
     std::unique_ptr<robot::Rollout> rollout;
@@ -186,6 +188,33 @@ struct Bench {
     std::vector<msg::PolicyEmbedding> embeddings;
     std::vector<msg::InterventionRequest> requests;
     std::vector<msg::RewindReference> references;
+};
+
+// The simulation, whose moves fail while `failing` is set: an arm driver's fault.
+class FaultyArm final : public robot::RobotBackend {
+public:
+    explicit FaultyArm(robot::RobotBackend& arm) : arm_(arm) {}
+
+    std::string name() const override { return "faulty " + arm_.name(); }
+    robot::ArmState state() const override { return arm_.state(); }
+    robot::ArmLimits limits() const override { return arm_.limits(); }
+    std::optional<double> step_duration_s() const override { return arm_.step_duration_s(); }
+    armada::Result<void> move(const robot::MotionCommand& command) override {
+        if (failing) return armada::Error{"driver fault"};
+        return arm_.move(command);
+    }
+    armada::Result<robot::CameraFrames> capture() override { return arm_.capture(); }
+    armada::Result<void> start_episode(std::uint32_t episode) override { return arm_.start_episode(episode); }
+    void mark_step(int step) override { arm_.mark_step(step); }
+    void scene_reset(int step) override { arm_.scene_reset(step); }
+    std::optional<bool> task_done() const override { return arm_.task_done(); }
+    nlohmann::json ground_truth() const override { return arm_.ground_truth(); }
+    std::vector<double> scene_features() const override { return arm_.scene_features(); }
+
+    bool failing = false;
+
+private:
+    robot::RobotBackend& arm_;
 };
 
 std::vector<msg::EpisodeEventKind> kinds(const std::vector<msg::EpisodeEvent>& events) {
@@ -621,4 +650,56 @@ TEST_CASE("a robot whose policy file is not a policy is refused at start, naming
     auto policy = robot::SimPolicy::create(**backend, settings, 64, 64);
     REQUIRE_FALSE(policy.ok());
     CHECK_THAT(policy.error().message, Catch::Contains("sim.policy_file"));
+}
+
+TEST_CASE("a backend that fails move after move ends the episode as interrupted, and the next one starts afresh") {
+    Bench bench("faulty");
+    FaultyArm arm(*bench.backend);
+    robot::RolloutSettings settings = bench.settings_used;
+    settings.episodes = 2;
+    bench.rollout = std::make_unique<robot::Rollout>(settings, arm, *bench.policy);
+    bench.run_until([&] { return bench.rollout->step() >= 5; });
+    arm.failing = true;
+    const int stuck_at = bench.rollout->step();
+    for (int n = 0; n < 9; ++n) bench.tick();  // a second of faults at 10 Hz is tolerated: the arm holds
+    CHECK(bench.rollout->step() == stuck_at);
+    CHECK(bench.rollout->mode() == Mode::policy);
+    CHECK(bench.rollout->counters().failed_moves == 9);
+    bench.tick();
+    CHECK(bench.rollout->mode() == Mode::idle);
+    CHECK(bench.rollout->counters().interrupted_episodes == 1);
+    CHECK(bench.rollout->counters().episodes == 1);
+    REQUIRE(bench.events.size() == 2);
+    CHECK(bench.events[1].kind() == msg::EVENT_EPISODE_END);
+    CHECK(bench.events[1].end_reason() == msg::END_STOPPED);
+    // What it collected stays on disk: the steps before the fault, as an interrupted episode (no summary).
+    auto log = episode_store::read_episode(episode_store::list_episodes(bench.dir + "/store", "r1").at(0));
+    REQUIRE(log.ok());
+    CHECK(log->steps.size() == static_cast<std::size_t>(stuck_at));
+    CHECK_FALSE(log->summary.has_value());
+
+    arm.failing = false;
+    bench.run_until([&] { return bench.rollout->episode().episode() == 1 && bench.rollout->step() >= 3; });
+    CHECK(bench.rollout->counters().failed_moves == 10);
+}
+
+TEST_CASE("the simulated arm returns MuJoCo's fatal error from move as an error, and moves on after it") {
+    armada::config::SimBackendSettings settings;
+    settings.engine = armada::sim::Engine::mujoco;
+    settings.seed = 7;
+    auto created = robot::SimBackend::create("pick_place", settings, 64, 64);
+    REQUIRE(created.ok());
+    robot::SimBackend& arm = *created.value();
+    REQUIRE(arm.start_episode(0).ok());
+    const robot::ArmState start = arm.state();
+    const robot::MotionCommand down{start.position - Vec3(0.0, 0.0, 0.02), 0.0};
+    {
+        const armada::test::OverflowMujocoStack overflow;
+        const auto moved = arm.move(down);
+        REQUIRE_FALSE(moved.ok());
+        CHECK_THAT(moved.error().message, Catch::Contains("step 0") && Catch::Contains("MuJoCo: "));
+    }
+    CHECK(arm.state().position == start.position);
+    REQUIRE(arm.move(down).ok());
+    CHECK(arm.state().position.z() < start.position.z() - 0.01);
 }

@@ -7,6 +7,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include "armada/sim/controllers.hpp"
 #include "armada/sim/episodes.hpp"
 #include "mujoco/physics.hpp"  // the engine's internals, for the state round trip
+#include "mujoco_faults.hpp"
 #include "process.hpp"
 
 namespace {
@@ -358,11 +360,30 @@ TEST_CASE(
           "unknown simulation engine 'bullet' (expected planar or mujoco)");
 }
 
-TEST_CASE("MuJoCo's fatal errors are exceptions the caller reports, not an exit of the process") {
+TEST_CASE("MuJoCo's fatal errors are exceptions the caller reports, and a step that fails leaves the world as it was") {
     sim::World world(sim::Task::pick_place, 1, {}, sim::Engine::mujoco);
-    REQUIRE_THROWS_WITH(mju_error("a probe of the handler"), Catch::Equals("MuJoCo: a probe of the handler"));
-    REQUIRE_THROWS_WITH(mju_error_i("stack of %d bytes exhausted", 64), Catch::Contains("MuJoCo: stack of 64 bytes"));
-    // MuJoCo is still usable after an error has unwound through it.
+    auto expert = expert_for(1);
+    // Up to the step where the expert closes the gripper: a step that changes more than the arm's pose.
+    sim::Action action = expert.act(world.state());
+    while (std::abs(action.gripper - world.state().gripper) < 0.5 && world.state().step < 60) {
+        world.step(action);
+        action = expert.act(world.state());
+    }
+    REQUIRE(std::abs(action.gripper - world.state().gripper) >= 0.5);
+    const sim::SceneState before = world.snapshot();
+    sim::World untouched = world;
+    {
+        const armada::test::OverflowMujocoStack overflow;  // inside the step, MuJoCo runs out of stack: its fatal error
+        REQUIRE_THROWS_WITH(world.step(action), Catch::StartsWith("MuJoCo: "));
+    }
+    CHECK(world.state().step == before.step);
+    CHECK(world.state().ee == before.ee);
+    CHECK(world.state().gripper == before.gripper);
+    CHECK(world.state().physics.state == before.physics.state);
+    // The same step again, now that MuJoCo lets it through, is the step a world that never failed takes.
+    world.step(action);
+    untouched.step(action);
+    CHECK(world.state().physics.state == untouched.state().physics.state);
     REQUIRE(run_expert(world, 1) < sim::default_max_steps(sim::Task::pick_place));
     CHECK(world.success());
 }

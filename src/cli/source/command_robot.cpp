@@ -52,6 +52,8 @@ nlohmann::json summary_json(const config::RobotConfig& config, const robot::Robo
             {"policy_steps", c.policy_steps},
             {"intervention_steps", c.intervention_steps},
             {"store_errors", c.store_errors},
+            {"failed_moves", c.failed_moves},
+            {"interrupted_episodes", c.interrupted_episodes},
             {"overruns", s.overruns},
             {"cycle_p50_ms", s.cycle_p50_ms},
             {"cycle_p99_ms", s.cycle_p99_ms},

@@ -10,6 +10,12 @@
 
 namespace armada::robot {
 
+namespace {
+
+constexpr int max_failed_moves = 10;  // one second at 10 Hz
+
+}  // namespace
+
 Rollout::Rollout(RolloutSettings settings, RobotBackend& backend, Policy& policy)
     : settings_(std::move(settings)),
       motion_dt_(backend.step_duration_s().value_or(settings_.control_period_s)),
@@ -53,10 +59,10 @@ void Rollout::tick(std::int64_t now) {
                 session_.give_up(now);
                 apply_session_events(now);  // holds for the next operator
             }
-            hold_still();
+            hold_still(now);
             break;
         case Mode::waiting_for_operator:
-        case Mode::scene_reset: hold_still(); break;
+        case Mode::scene_reset: hold_still(now); break;
         case Mode::finished: break;
     }
     if (mode_ != Mode::finished) {
@@ -129,10 +135,9 @@ void Rollout::policy_step(std::int64_t now) {
     MotionCommand command = policy_.act();
     const ArmState before = backend_.state();
     command.position = clamp_to_workspace(command.position);
-    if (auto moved = backend_.move(command); !moved) {
-        spdlog::error("robot '{}': {}", settings_.robot_id, moved.error().message);
-        return;
-    }
+    const auto moved = backend_.move(command);
+    on_move(now, moved, "policy step");
+    if (!moved) return;
     ++step_;
     ++counters_.policy_steps;
     record_step(now, episode_store::ControlSource::robot, command.position - before.position, command.gripper);
@@ -190,10 +195,9 @@ void Rollout::on_alert(const msg::FailureAlert& alert, std::int64_t now) {
 
 void Rollout::rewind_step(std::int64_t now) {
     const Vec3 before = backend_.state().position;
-    if (auto moved = backend_.move(rewind_.next(motion_dt_, backend_.state().gripper)); !moved) {
-        spdlog::error("robot '{}': rewind: {}", settings_.robot_id, moved.error().message);
-        return;
-    }
+    const auto moved = backend_.move(rewind_.next(motion_dt_, backend_.state().gripper));
+    on_move(now, moved, "rewind");
+    if (!moved) return;
     rewind_.add_distance((backend_.state().position - before).norm());
     if (!rewind_.path_done()) return;
     // A physical arm settles near its last command, not on it: within a
@@ -333,11 +337,36 @@ void Rollout::stop(std::int64_t now) {
     if (mode_ == Mode::idle || mode_ == Mode::finished) {
         return;
     }
-    store_event({{"kind", "stopped"}, {"step", step_}});
+    abandon_episode(now, "stopped");
+    mode_ = Mode::finished;
+}
+
+void Rollout::abandon_episode(std::int64_t now, const std::string& why) {
+    store_event({{"kind", why}, {"step", step_}});
     emit_event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, now).end_reason(msg::END_STOPPED);
     session_.withdraw();
-    journal_.interrupt();  // no summary: the episode was interrupted
-    mode_ = Mode::finished;
+    journal_.interrupt();  // no summary: the episode was interrupted; its steps stay on disk
+}
+
+void Rollout::on_move(std::int64_t now, const Result<void>& moved, const char* what) {
+    if (moved) {
+        failed_moves_in_a_row_ = 0;
+        return;
+    }
+    ++counters_.failed_moves;
+    spdlog::error("robot '{}': {}: {}", settings_.robot_id, what, moved.error().message);
+    if (++failed_moves_in_a_row_ < max_failed_moves) return;
+    spdlog::error("robot '{}': {} control periods failed in a row: episode {} ends, interrupted", settings_.robot_id,
+                  failed_moves_in_a_row_, ref_.episode());
+    failed_moves_in_a_row_ = 0;
+    abandon_episode(now, "backend_failed");
+    ++counters_.episodes;
+    ++counters_.interrupted_episodes;
+    hold_ = HoldReason::none;
+    next_start_ns_ = now + static_cast<std::int64_t>(settings_.pause_between_episodes_s * 1e9);
+    const bool all_done =
+        settings_.episodes > 0 && counters_.episodes >= static_cast<std::uint64_t>(settings_.episodes);
+    mode_ = all_done ? Mode::finished : Mode::idle;
 }
 
 }  // namespace armada::robot

@@ -179,31 +179,30 @@ void Rollout::on_teleop(const msg::TeleopCommand& command, std::int64_t now) {
 void Rollout::teleop_step(std::int64_t now) {
     if (teleop_.deadline_missed(now)) {
         hold(HoldReason::command_deadline, now);
-        hold_still();
+        hold_still(now);
         return;
     }
     if (!teleop_.has_command()) {
-        hold_still();  // the first command is on its way
+        hold_still(now);  // the first command is on its way
         return;
     }
     if (step_ >= settings_.max_steps) {
         hold(HoldReason::step_cap, now);
-        hold_still();
+        hold_still(now);
         return;
     }
     const ArmState before = backend_.state();
     const auto target = teleop_.target(before, settings_.workspace_min, settings_.workspace_max, motion_dt_);
     if (!target) {
-        hold_still();  // the clutch is open
+        hold_still(now);  // the clutch is open
         return;
     }
     if (target->clamped) {
         ++counters_.teleop.clamped;
     }
-    if (auto moved = backend_.move({before.position + target->displacement, target->gripper}); !moved) {
-        spdlog::error("robot '{}': teleop: {}", settings_.robot_id, moved.error().message);
-        return;
-    }
+    const auto moved = backend_.move({before.position + target->displacement, target->gripper});
+    on_move(now, moved, "teleop");
+    if (!moved) return;
     ++step_;
     ++intervention_steps_;
     ++counters_.intervention_steps;
@@ -211,9 +210,9 @@ void Rollout::teleop_step(std::int64_t now) {
     record_step(now, episode_store::ControlSource::intervention, target->displacement, target->gripper);
 }
 
-void Rollout::hold_still() {
+void Rollout::hold_still(std::int64_t now) {
     const ArmState arm = backend_.state();
-    (void)backend_.move({arm.position, arm.gripper >= 0.5 ? 1.0 : 0.0});
+    on_move(now, backend_.move({arm.position, arm.gripper >= 0.5 ? 1.0 : 0.0}), "holding still");
 }
 
 }  // namespace armada::robot

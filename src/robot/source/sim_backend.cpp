@@ -171,6 +171,8 @@ Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const 
         new SimPolicy(backend, std::move(policy).value(), std::move(*encoder), settings.action_samples));
 }
 
+// The learned policy renders the scene to act; MuJoCo failing there must not
+// take the node down: the arm holds (no samples, no counterfactual) instead.
 std::optional<ActionSamples> SimPolicy::sample_actions() {
     const sim::SceneState& state = backend_.world().state();
     if (action_samples_ < 2 || state.step % policy_->chunk() != 0) {
@@ -178,20 +180,31 @@ std::optional<ActionSamples> SimPolicy::sample_actions() {
     }
     constexpr int horizon = 8;
     ActionSamples samples{{}, action_samples_, horizon, 4};
-    for (const auto& chunk :
-         policy_->sample_chunks(state, sim::policy_target(state), action_samples_, horizon, sampler_)) {
-        for (const auto& a : chunk) {
-            samples.values.insert(samples.values.end(),
-                                  {static_cast<float>(a.delta.x()), static_cast<float>(a.delta.y()),
-                                   static_cast<float>(a.delta.z()), static_cast<float>(a.gripper)});
+    try {
+        for (const auto& chunk :
+             policy_->sample_chunks(state, sim::policy_target(state), action_samples_, horizon, sampler_)) {
+            for (const auto& a : chunk) {
+                samples.values.insert(samples.values.end(),
+                                      {static_cast<float>(a.delta.x()), static_cast<float>(a.delta.y()),
+                                       static_cast<float>(a.delta.z()), static_cast<float>(a.gripper)});
+            }
         }
+    } catch (const std::runtime_error& error) {
+        spdlog::error("sim policy: sampling chunks at step {}: {}", state.step, error.what());
+        return std::nullopt;
     }
     return samples;
 }
 
 MotionCommand SimPolicy::act() {
-    const sim::Action action = sim::policy_action(backend_.world(), *policy_);
-    return {backend_.world().state().ee + action.delta, action.gripper};
+    const sim::SceneState& state = backend_.world().state();
+    try {
+        const sim::Action action = sim::policy_action(backend_.world(), *policy_);
+        return {state.ee + action.delta, action.gripper};
+    } catch (const std::runtime_error& error) {
+        spdlog::error("sim policy: step {}: {}; holding", state.step, error.what());
+        return {state.ee, state.gripper >= 0.5 ? 1.0 : 0.0};
+    }
 }
 
 std::vector<float> SimPolicy::embed(const CameraFrames& frames) {
@@ -201,7 +214,12 @@ std::vector<float> SimPolicy::embed(const CameraFrames& frames) {
 }
 
 std::optional<bool> SimPolicy::would_succeed(int steps_left) {
-    return sim::policy_would_succeed(backend_.world(), *policy_, steps_left);
+    try {
+        return sim::policy_would_succeed(backend_.world(), *policy_, steps_left);
+    } catch (const std::runtime_error& error) {
+        spdlog::error("sim policy: playing the episode out: {}", error.what());
+        return std::nullopt;
+    }
 }
 
 }  // namespace armada::robot

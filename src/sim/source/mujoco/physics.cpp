@@ -107,7 +107,12 @@ Result<mjModel*> compile(const std::string& xml, const std::string& origin) {
         mju_user_warning = log_mujoco_warning;
         mju_user_error = throw_mujoco_error;
     });
-    auto vfs = std::make_unique<mjVFS>();  // ~2 MB of name tables: not on the stack
+    // ~2 MB of name tables: not on the stack; its files are freed however the compile ends.
+    const auto delete_vfs = [](mjVFS* v) {
+        mj_deleteVFS(v);
+        delete v;
+    };
+    std::unique_ptr<mjVFS, decltype(delete_vfs)> vfs(new mjVFS, delete_vfs);
     mj_defaultVFS(vfs.get());
     const char* name = "armada_episode.xml";
     if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
@@ -117,7 +122,6 @@ Result<mjModel*> compile(const std::string& xml, const std::string& origin) {
     std::memcpy(vfs->filedata[index], xml.data(), xml.size());
     char error[1024] = "";
     mjModel* model = mj_loadXML(name, vfs.get(), error, sizeof(error));
-    mj_deleteVFS(vfs.get());
     if (model == nullptr) {
         return Error{
             fmt::format("MuJoCo could not compile the scene {} with this episode's objects: {}", origin, error)};

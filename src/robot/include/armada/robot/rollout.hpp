@@ -93,7 +93,9 @@ struct RolloutCounters {
     std::uint64_t policy_steps = 0;
     std::uint64_t intervention_steps = 0;
     std::uint64_t store_errors = 0;
-    std::uint64_t reviews = 0;  // verdicts a reviewer gave an episode after it ended
+    std::uint64_t reviews = 0;               // verdicts a reviewer gave an episode after it ended
+    std::uint64_t failed_moves = 0;          // control periods the backend could not execute
+    std::uint64_t interrupted_episodes = 0;  // ended by a backend failing move after move
     TeleopCounters teleop;
 };
 
@@ -139,7 +141,7 @@ private:
     void policy_step(std::int64_t now);
     void rewind_step(std::int64_t now);
     void teleop_step(std::int64_t now);
-    void hold_still();
+    void hold_still(std::int64_t now);
     void finish_rewind(std::int64_t now);
     void start_teleop(std::int64_t now);
     void continue_policy(std::int64_t now, const char* why);
@@ -149,6 +151,11 @@ private:
     void session_ended(const fleet::RobotSessionEvent& ended, std::int64_t now);
     bool with_operator() const;
     void end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict verdict, const std::string& verdict_source);
+    void abandon_episode(std::int64_t now, const std::string& why);
+    // A backend that fails move after move (a driver fault, a physics error)
+    // must not hold an episode forever: after max_failed_moves in a row it
+    // ends, interrupted, and the next one starts afresh.
+    void on_move(std::int64_t now, const Result<void>& moved, const char* what);
     msg::GroundTruth ground_truth() const;
 
     std::optional<Frames> observe(std::int64_t now);
@@ -173,6 +180,7 @@ private:
     std::uint32_t next_episode_;
     std::int64_t next_start_ns_ = 0;
     std::uint64_t event_counter_ = 0;
+    int failed_moves_in_a_row_ = 0;
 
     // The running episode.
     msg::EpisodeRef ref_;
