@@ -6,6 +6,8 @@
 #include <filesystem>
 
 #include "armada/policy/sim_policy.hpp"
+#include "armada/sim/camera.hpp"
+#include "armada/sim/world.hpp"
 #include "fingerprint.hpp"
 
 namespace armada::policy {
@@ -36,7 +38,9 @@ std::uint64_t fingerprint(const PolicyRequest& r) {
             f.add(step.action.delta.z());
             f.add(step.action.gripper);
         }
-        const auto first = sim::render(sim::replay(d).front(), r.camera_width, r.camera_height);
+        // The scene before the first action: a new world, no replay of the episode.
+        const sim::World start(d.task, d.seed, sim::FailureOptions{}, d.engine);
+        const auto first = sim::render(start.state(), r.camera_width, r.camera_height);
         f.add(first.side);
         f.add(first.wrist);
     }
