@@ -681,6 +681,37 @@ TEST_CASE("a backend that fails move after move ends the episode as interrupted,
     arm.failing = false;
     bench.run_until([&] { return bench.rollout->episode().episode() == 1 && bench.rollout->step() >= 3; });
     CHECK(bench.rollout->counters().failed_moves == 10);
+    CHECK(bench.events.at(2).kind() == msg::EVENT_EPISODE_START);
+    CHECK(bench.events.at(2).episode().episode() == 1);
+}
+
+TEST_CASE("a backend that fails while an operator serves the robot holds the episode for them") {
+    Bench bench("faulty-served", "none", false);
+    FaultyArm arm(*bench.backend);
+    bench.rollout = std::make_unique<robot::Rollout>(bench.settings_used, arm, *bench.policy);
+    bench.take_over_at(6, 2);
+    arm.failing = true;
+    for (int n = 0; n < 30; ++n) bench.tick();
+    // Still theirs (holding: no command came within the deadline), not ended.
+    CHECK(bench.rollout->mode() == Mode::holding);
+    CHECK(bench.rollout->session().phase() == armada::fleet::RobotSession::Phase::served);
+    CHECK(bench.rollout->counters().interrupted_episodes == 0);
+    CHECK(bench.rollout->counters().failed_moves == 30);
+}
+
+TEST_CASE("a backend that fails while the robot waits for an operator ends the episode and withdraws its request") {
+    Bench bench("faulty-waiting", "none", false);
+    FaultyArm arm(*bench.backend);
+    bench.rollout = std::make_unique<robot::Rollout>(bench.settings_used, arm, *bench.policy);
+    bench.run_until([&] { return bench.rollout->step() >= 6; });
+    bench.rollout->on_alert(bench.alert(6, 2), bench.now);
+    bench.run_until([&] { return bench.rollout->mode() == Mode::waiting_for_operator; });
+    REQUIRE(bench.rollout->session().phase() == armada::fleet::RobotSession::Phase::waiting);
+    arm.failing = true;
+    bench.run_until([&] { return bench.rollout->mode() != Mode::waiting_for_operator; }, 10);
+    CHECK(bench.rollout->mode() == Mode::finished);  // its one episode
+    CHECK(bench.rollout->counters().interrupted_episodes == 1);
+    CHECK(bench.rollout->session().phase() == armada::fleet::RobotSession::Phase::idle);
 }
 
 TEST_CASE("the simulated arm returns MuJoCo's fatal error from move as an error, and moves on after it") {

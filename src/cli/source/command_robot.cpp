@@ -138,6 +138,11 @@ int run_robot(const RobotArgs& args) {
             c.episodes, c.successes, c.alerts, c.takeovers, summary.cycle_p50_ms, summary.cycle_p99_ms,
             summary.overruns);
     }
+    const auto& c = summary.counters;
+    if (c.interrupted_episodes > 0 && c.interrupted_episodes == c.episodes) {
+        spdlog::error("every episode ({}) ended because the arm could not move", c.episodes);
+        return exit_runtime_failure;
+    }
     return exit_success;
 }
 

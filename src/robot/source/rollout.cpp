@@ -86,6 +86,7 @@ void Rollout::start_episode(std::int64_t now) {
     ref_.episode(number);
     segment_ = 0;
     step_ = 0;
+    failed_moves_in_a_row_ = 0;
     episode_started_ns_ = now;
     poses_.assign(1, backend_.state());
     frames_.clear();
@@ -132,7 +133,12 @@ void Rollout::policy_step(std::int64_t now) {
         return;
     }
     pending_samples_ = settings_.publish_embeddings ? policy_.sample_actions() : std::nullopt;
-    MotionCommand command = policy_.act();
+    auto acted = policy_.act();
+    if (!acted) {  // no command this period: the arm stays where it is
+        on_move(now, acted.error(), "policy");
+        return;
+    }
+    MotionCommand command = acted.value();
     const ArmState before = backend_.state();
     command.position = clamp_to_workspace(command.position);
     const auto moved = backend_.move(command);
@@ -354,8 +360,12 @@ void Rollout::on_move(std::int64_t now, const Result<void>& moved, const char* w
         return;
     }
     ++counters_.failed_moves;
-    spdlog::error("robot '{}': {}: {}", settings_.robot_id, what, moved.error().message);
-    if (++failed_moves_in_a_row_ < max_failed_moves) return;
+    if (failed_moves_in_a_row_++ == 0) {  // once per run of failures; the counter has the rest
+        spdlog::error("robot '{}': {}: {}", settings_.robot_id, what, moved.error().message);
+    }
+    if (failed_moves_in_a_row_ < max_failed_moves) return;
+    // An operator serving the robot decides what becomes of the episode: it holds for them.
+    if (session_.phase() == fleet::RobotSession::Phase::served) return;
     spdlog::error("robot '{}': {} control periods failed in a row: episode {} ends, interrupted", settings_.robot_id,
                   failed_moves_in_a_row_, ref_.episode());
     failed_moves_in_a_row_ = 0;

@@ -172,7 +172,7 @@ Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const 
 }
 
 // The learned policy renders the scene to act; MuJoCo failing there must not
-// take the node down: the arm holds (no samples, no counterfactual) instead.
+// take the node down: the step is a failed one (no samples, no counterfactual).
 std::optional<ActionSamples> SimPolicy::sample_actions() {
     const sim::SceneState& state = backend_.world().state();
     if (action_samples_ < 2 || state.step % policy_->chunk() != 0) {
@@ -196,14 +196,13 @@ std::optional<ActionSamples> SimPolicy::sample_actions() {
     return samples;
 }
 
-MotionCommand SimPolicy::act() {
+Result<MotionCommand> SimPolicy::act() {
     const sim::SceneState& state = backend_.world().state();
     try {
         const sim::Action action = sim::policy_action(backend_.world(), *policy_);
-        return {state.ee + action.delta, action.gripper};
+        return MotionCommand{state.ee + action.delta, action.gripper};
     } catch (const std::runtime_error& error) {
-        spdlog::error("sim policy: step {}: {}; holding", state.step, error.what());
-        return {state.ee, state.gripper >= 0.5 ? 1.0 : 0.0};
+        return Error{fmt::format("sim policy: step {}: {}", state.step, error.what())};
     }
 }
 

@@ -91,8 +91,9 @@ public:
 
     // After the backend's start_episode(episode).
     virtual void start_episode(std::uint32_t episode) = 0;
-    // The command for the next control step.
-    virtual MotionCommand act() = 0;
+    // The command for the next control step; an error when the policy cannot
+    // act now (the node holds and counts it as a failed control period).
+    virtual Result<MotionCommand> act() = 0;
     // Before act(): the chunks a sampling policy predicts now, when it
     // samples at this step and is asked to publish them; none otherwise.
     virtual std::optional<ActionSamples> sample_actions() { return std::nullopt; }

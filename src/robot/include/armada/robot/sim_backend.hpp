@@ -78,7 +78,7 @@ public:
         policy_->reseed(backend_.episode_seed());
         sampler_.seed(backend_.episode_seed() ^ 0x5bac5bacU);
     }
-    MotionCommand act() override;
+    Result<MotionCommand> act() override;
     std::optional<ActionSamples> sample_actions() override;
     std::vector<float> embed(const CameraFrames& frames) override;
     std::optional<bool> would_succeed(int steps_left) override;
