@@ -332,6 +332,10 @@ void Rollout::end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict 
     spdlog::info("robot '{}': episode {} ended at step {}: {} ({}); {} alert(s), {} human step(s)", settings_.robot_id,
                  ref_.episode(), step_, messages::verdict_name(verdict), verdict_source, alerts_.size(),
                  intervention_steps_);
+    after_episode(now);
+}
+
+void Rollout::after_episode(std::int64_t now) {
     hold_ = HoldReason::none;
     next_start_ns_ = now + static_cast<std::int64_t>(settings_.pause_between_episodes_s * 1e9);
     const bool all_done =
@@ -368,15 +372,10 @@ void Rollout::on_move(std::int64_t now, const Result<void>& moved, const char* w
     if (session_.phase() == fleet::RobotSession::Phase::served) return;
     spdlog::error("robot '{}': {} control periods failed in a row: episode {} ends, interrupted", settings_.robot_id,
                   failed_moves_in_a_row_, ref_.episode());
-    failed_moves_in_a_row_ = 0;
     abandon_episode(now, "backend_failed");
     ++counters_.episodes;
     ++counters_.interrupted_episodes;
-    hold_ = HoldReason::none;
-    next_start_ns_ = now + static_cast<std::int64_t>(settings_.pause_between_episodes_s * 1e9);
-    const bool all_done =
-        settings_.episodes > 0 && counters_.episodes >= static_cast<std::uint64_t>(settings_.episodes);
-    mode_ = all_done ? Mode::finished : Mode::idle;
+    after_episode(now);
 }
 
 }  // namespace armada::robot

@@ -152,6 +152,8 @@ private:
     bool with_operator() const;
     void end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict verdict, const std::string& verdict_source);
     void abandon_episode(std::int64_t now, const std::string& why);
+    // An episode has ended (counted): idle until the next one, or finished after the last.
+    void after_episode(std::int64_t now);
     // A backend that fails move after move (a driver fault, a physics error)
     // must not hold an episode forever: after max_failed_moves in a row it
     // ends, interrupted, and the next one starts afresh.
