@@ -10,6 +10,8 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# The libraries also go into the Python module and backend plugins.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(ARMADA_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(ARMADA_BUILD_BENCHMARKS "Build the benchmarks" ON)
@@ -37,7 +39,7 @@ set(ARMADA_INSTALL_CONFIG_DIR ${CMAKE_INSTALL_FULL_DATADIR}/armada/config)
 
 armada_add_idl_library(armada_msgs
   IDL_DIR ${CMAKE_SOURCE_DIR}/idl
-  FILES common perception detection fleet control episode health sim)
+  FILES common perception detection fleet control episode health sim driver)
 
 add_subdirectory(src)
 

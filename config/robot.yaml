@@ -2,8 +2,20 @@
 robot_id: robot_1               # required
 task: pick_place                # required
 policy_version: v1
-backend: sim                    # the simulation (real arms plug in behind RobotBackend)
+backend: sim                    # sim; external: an arm driver process; plugin: a RobotBackend library (docs/connect-your-robot.md)
 embeddings: node                # node: the node's policy publishes them; external: a separate policy process does
+policy:
+  kind: nearest_neighbour       # (sim only) or torchscript: the learned policy of file; external: a policy process
+  # file: /var/lib/armada/policies/pick_place.pt   # from `armada policy train`; required for torchscript
+  action_samples: 16            # chunks of 8 actions sampled every 2 steps for STAC; 0: none
+  deadline_ms: 100              # external: no action this long after an observation: the arm holds
+external:                       # backend external: the arm driver
+  timeout_ms: 200               #   no arm_state this long: the driver is silent, the arm holds
+  camera_timeout_ms: 500
+  max_speed_mps: 0.25
+# plugin:                       # backend plugin
+#   path: /usr/lib/x86_64-linux-gnu/armada/libmy_arm.so
+#   config: {port: /dev/ttyUSB0}  # handed to the plugin as YAML text
 control_rate_hz: 10.0
 max_steps: 160                  # episode length cap L (<= 1000, the policy_embedding history)
 episodes: 0                     # 0: run episodes until stopped
@@ -29,9 +41,7 @@ camera:
   jpeg_quality: 90
 sim:
   engine: mujoco                # or planar: the rule-based world, ~100x cheaper (docs/sim.md)
-  policy: nearest_neighbour     # or torchscript: the learned visuomotor policy of policy_file (docs/policy.md)
-  # policy_file: /var/lib/armada/policies/pick_place.pt   # from `armada policy train`; required for torchscript
-  demos: /var/lib/armada/demos/pick_place   # from `armada sim demos`: the policy's demonstrations
+  demos: /var/lib/armada/demos/pick_place   # from `armada sim demos`: nearest_neighbour's demonstrations
   seed: 1                       # episode n runs the scene of seed + n
   embedding_dim: 64             # the encoder of the demonstrations (armada sim demos --embedding-dim)
   failures:

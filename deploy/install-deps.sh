@@ -11,6 +11,8 @@ PACKAGES=(
   libzstd-dev zlib1g-dev libsystemd-dev libspnav-dev libblosc-dev libhdf5-dev
   xvfb xdotool chromium fonts-dejavu-core systemd iproute2
   python3 python3-numpy python3-pot python3-onnx python3-zarr python3-h5py python3-zstandard
+  # `import armada` for Python policy processes and arm drivers.
+  python3-dev pybind11-dev
   # The learned policy (LibTorch, and python3-torch to load its TorchScript
   # file from Python); OpenBLAS replaces the reference BLAS that LibTorch's
   # and numpy's matrix products would otherwise run on (5x faster inference).

@@ -68,7 +68,8 @@ if [ "$uninstall" = 1 ]; then
   done < "$manifest"
   rm -f "$manifest"
   rmdir "$prefix/share/armada/config/scenes" "$prefix/share/armada/config" "$prefix/share/armada" \
-    "$prefix/share/doc/armada" 2>/dev/null || true
+    "$prefix/share/doc/armada/examples/python" "$prefix/share/doc/armada/examples/backend_plugin" \
+    "$prefix/share/doc/armada/examples" "$prefix/share/doc/armada" 2>/dev/null || true
   if [ "$purge" = 1 ]; then
     rm -rf "$etc" "$state"
     log "removed $etc and $state"
@@ -100,8 +101,15 @@ done
 for scene in "$source_dir"/config/scenes/*.xml; do
   put 0644 "$scene" "$prefix/share/armada/config/scenes/$(basename "$scene")"
 done
-for doc in "$source_dir"/README.md "$source_dir"/docs/*.md; do
+for doc in "$source_dir"/README.md "$source_dir"/LICENSE "$source_dir"/docs/*.md; do
   put 0644 "$doc" "$prefix/share/doc/armada/$(basename "$doc")"
+done
+# `import armada` for Python policy processes and arm drivers, and the examples (docs/connect-your-robot.md).
+for module in "$build_dir"/python/armada*.so; do
+  if [ -f "$module" ]; then put 0644 "$module" "$prefix/lib/python3/dist-packages/$(basename "$module")"; fi
+done
+for example in "$source_dir"/examples/python/*.py "$source_dir"/examples/backend_plugin/*; do
+  put 0644 "$example" "$prefix/share/doc/armada/examples/$(basename "$(dirname "$example")")/$(basename "$example")"
 done
 
 # /etc/armada: the product's QoS and loopback profile are replaced; a site's own files are kept.

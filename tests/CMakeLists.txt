@@ -153,6 +153,18 @@ armada_add_test(robot_tests
   SOURCES robot/test_rollout.cpp robot/test_rewind_player.cpp
   LIBS armada::robot armada::policy armada::sim fmt::fmt)
 
+# The example backend plugin, built as a user would, loaded by the robot node in the tests.
+add_subdirectory(${CMAKE_SOURCE_DIR}/examples/backend_plugin ${CMAKE_BINARY_DIR}/examples/backend_plugin)
+
+armada_add_test(connect_tests
+  TIMEOUT 300
+  SOURCES robot/test_connect_robot.cpp
+  LIBS armada::dds armada::episode_store armada::policy nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_definitions(connect_tests PRIVATE
+  ARMADA_PYTHON="${ARMADA_PYTHON_EXECUTABLE}" ARMADA_PYTHON_MODULE_DIR="${ARMADA_PYTHON_MODULE_DIR}"
+  ARMADA_BACKEND_PLUGIN="$<TARGET_FILE:point_arm_backend>")
+add_dependencies(connect_tests armada_python point_arm_backend)
+
 armada_add_test(robot_process_tests
   TIMEOUT 300
   SOURCES robot/test_robot_processes.cpp

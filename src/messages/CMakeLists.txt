@@ -1,7 +1,7 @@
 # The message vocabulary: what every process says about the IDL types the
 # same way (which episode a sample is of, the verdicts' names and rules) and
 # the IDL text itself, embedded at build time (the recordings' schemas).
-# Below DDS: the types only, no participant.
+# Camera frames coded and decoded. Below DDS: the types only, no participant.
 file(GLOB ARMADA_IDL_FILES ${CMAKE_SOURCE_DIR}/idl/*.idl)
 set(idl_text ${CMAKE_CURRENT_BINARY_DIR}/idl_text.cpp)
 add_custom_command(
@@ -10,6 +10,9 @@ add_custom_command(
   DEPENDS ${ARMADA_IDL_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_idl.cmake
   COMMENT "embedding idl/*.idl for MCAP schemas"
   VERBATIM)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 armada_add_library(messages
-  SOURCES source/episodes.cpp source/schemas.cpp ${idl_text}
-  PUBLIC armada::msgs)
+  SOURCES source/episodes.cpp source/images.cpp source/schemas.cpp ${idl_text}
+  PUBLIC armada::msgs armada::common ${OpenCV_LIBS}
+  PRIVATE fmt::fmt)
+target_include_directories(armada_messages SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -1,6 +1,8 @@
-# The robot node: RobotBackend (the simulation today), the rollout state
-# machine without DDS (rollout*.cpp, with its rewind player, teleop follower
-# and episode journal), the episode store, and the node that puts it on DDS.
+# The robot node: the backends (the simulation, an external arm driver, a
+# plugin) and policies (the simulation's, TorchScript, an external policy
+# process) the factory picks, the rollout state machine without DDS
+# (rollout*.cpp, with its rewind player, teleop follower and episode
+# journal), and the node that puts it on DDS.
 armada_add_library(robot
   SOURCES
     source/robot_node.cpp
@@ -12,6 +14,23 @@ armada_add_library(robot
     source/rollout_samples.cpp
     source/teleop_follower.cpp
     source/sim_backend.cpp
+    source/external_backend.cpp
+    source/external_policy.cpp
+    source/factory.cpp
+    source/plugin_backend.cpp
+    source/torchscript_policy.cpp
   PUBLIC armada::episode_store armada::common armada::msgs armada::config armada::fleet armada::float_core armada::sim
     nlohmann_json::nlohmann_json
-  PRIVATE armada::messages armada::sim_bridge armada::policy armada::dds spdlog::spdlog fmt::fmt Threads::Threads)
+  PRIVATE armada::messages armada::sim_bridge armada::policy armada::dds spdlog::spdlog fmt::fmt Threads::Threads
+    ${CMAKE_DL_LIBS})
+
+# What a backend plugin compiles against (armada/robot/backend_plugin.hpp):
+# headers only, nothing of armada is linked into a plugin.
+find_package(OpenCV REQUIRED COMPONENTS core)
+add_library(armada_backend_api INTERFACE)
+add_library(armada::backend_api ALIAS armada_backend_api)
+target_include_directories(armada_backend_api INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/src/common/include>)
+target_link_libraries(armada_backend_api INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json opencv_core)
+target_include_directories(armada_backend_api SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})

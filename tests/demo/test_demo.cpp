@@ -61,7 +61,7 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
     std::stringstream config;
     config << robot_config.rdbuf();
     CHECK_THAT(config.str(),
-               Catch::Contains("policy: torchscript") && Catch::Contains(dir + "/cache/policies/pick_place-"));
+               Catch::Contains("kind: torchscript") && Catch::Contains(dir + "/cache/policies/pick_place-"));
 
     // The ground truth as the robots stored it, counted here.
     int failures = 0, successes = 0, true_positives = 0, false_positives = 0, done = 0;

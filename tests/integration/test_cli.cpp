@@ -115,7 +115,7 @@ TEST_CASE("armada topics lists every topic, as a table and as JSON") {
     const auto json = run_armada({"topics", "--json"}, 20s);
     REQUIRE(json.exit_code == 0);
     const auto topics = nlohmann::json::parse(json.out);
-    REQUIRE(topics.size() == 17);
+    REQUIRE(topics.size() == 21);
     CHECK(topics[0]["name"] == "armada/observation");
     CHECK(topics[0]["writer_profile"] == "observation.writer");
 }

@@ -14,7 +14,7 @@ using namespace std::chrono_literals;
 using armada::test::Process;
 
 void check_report(const nlohmann::json& report) {
-    REQUIRE(report["topics"].size() == 17);
+    REQUIRE(report["topics"].size() == 21);
     for (const auto& topic : report["topics"]) {
         INFO(topic["topic"].get<std::string>());
         CHECK(topic["received"].get<bool>());
@@ -66,6 +66,6 @@ TEST_CASE("armada doctor takes its domain from ARMADA_DOMAIN_ID") {
                                  {"ARMADA_DOMAIN_ID=" + std::to_string(armada::test::domain::environment_domain)});
     INFO(result.err);
     CHECK(result.exit_code == 0);
-    CHECK_THAT(result.out, Catch::Contains("OK: 17/17 topics intact over profile loopback on domain " +
+    CHECK_THAT(result.out, Catch::Contains("OK: 21/21 topics intact over profile loopback on domain " +
                                            std::to_string(armada::test::domain::environment_domain)));
 }

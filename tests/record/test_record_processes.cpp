@@ -99,7 +99,7 @@ TEST_CASE("a recorded episode round-trips: every embedding and event the robot p
     auto contents = armada::mcap::read_file(files[0]);
     REQUIRE(contents.ok());
     CHECK(contents->complete);
-    CHECK(contents->channels.size() == 17);
+    CHECK(contents->channels.size() == 21);
     CHECK(contents->chunks > 1);
     for (const auto& [id, channel] : contents->channels) {
         CHECK(channel.message_encoding == "cdr");

@@ -52,9 +52,10 @@ struct Bench {
         dir = write_demos(name);
         armada::config::SimBackendSettings settings;
         settings.demos = dir;
+        armada::config::PolicySettings policy_settings;
         if (!policy_file.empty()) {
-            settings.policy = armada::config::SimPolicy::torchscript;
-            settings.policy_file = policy_file;
+            policy_settings.kind = armada::config::PolicyKind::torchscript;
+            policy_settings.file = policy_file;
         }
         settings.seed = 7;
         settings.engine = engine;
@@ -62,7 +63,7 @@ struct Bench {
         auto created = robot::SimBackend::create("pick_place", settings, 64, 64);
         REQUIRE(created.ok());
         backend = std::move(created).value();
-        auto created_policy = robot::SimPolicy::create(*backend, settings, 64, 64);
+        auto created_policy = robot::SimPolicy::create(*backend, policy_settings, settings, 64, 64);
         INFO((created_policy.ok() ? std::string() : created_policy.error().message));
         REQUIRE(created_policy.ok());
         policy = std::move(created_policy).value();
@@ -643,13 +644,14 @@ TEST_CASE("a robot whose policy file is not a policy is refused at start, naming
     const std::string dir = armada::test::scratch_dir("robot-bad-policy");
     std::ofstream(dir + "/policy.pt") << "not a policy";
     armada::config::SimBackendSettings settings;
-    settings.policy = armada::config::SimPolicy::torchscript;
-    settings.policy_file = dir + "/policy.pt";
+    armada::config::PolicySettings policy_settings;
+    policy_settings.kind = armada::config::PolicyKind::torchscript;
+    policy_settings.file = dir + "/policy.pt";
     auto backend = robot::SimBackend::create("pick_place", settings, 64, 64);
     REQUIRE(backend.ok());
-    auto policy = robot::SimPolicy::create(**backend, settings, 64, 64);
+    auto policy = robot::SimPolicy::create(**backend, policy_settings, settings, 64, 64);
     REQUIRE_FALSE(policy.ok());
-    CHECK_THAT(policy.error().message, Catch::Contains("sim.policy_file"));
+    CHECK_THAT(policy.error().message, Catch::Contains("policy.file"));
 }
 
 TEST_CASE("a backend that fails move after move ends the episode as interrupted, and the next one starts afresh") {

@@ -51,5 +51,11 @@ constexpr int robot_false_alarm = 152;
 constexpr int reviewer_process = 153;
 constexpr int robot_planar_episode = 154;
 constexpr int sim_view = 155;  // no DDS: its X display number is 100 + this
+constexpr int python_fleet = 156;
+constexpr int driver_silent = 157;
+constexpr int policy_silent = 158;
+constexpr int torchscript_external = 159;
+constexpr int backend_plugin = 160;
+constexpr int driver_bad_samples = 161;
 
 }  // namespace armada::test::domain

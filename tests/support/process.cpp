@@ -127,6 +127,18 @@ void Process::kill() {
     }
 }
 
+void Process::pause() {
+    if (running()) {
+        ::kill(pid_, SIGSTOP);
+    }
+}
+
+void Process::resume() {
+    if (running()) {
+        ::kill(pid_, SIGCONT);
+    }
+}
+
 void Process::interrupt() {
     if (running()) {
         ::kill(pid_, SIGINT);

@@ -24,6 +24,8 @@ public:
     void terminate();  // SIGTERM
     void interrupt();  // SIGINT
     void kill();       // SIGKILL, then reaps it
+    void pause();      // SIGSTOP: a process that stalls (overloaded, swapped out)
+    void resume();     // SIGCONT
     bool running();
 
     std::string stdout_text() const;

@@ -55,7 +55,7 @@ TEST_CASE("every topic type is keyed") {
 
 TEST_CASE("the topic catalogue lists every type once with its QoS profile") {
     const auto& topics = armada::dds::topic_catalogue();
-    REQUIRE(topics.size() == 17);
+    REQUIRE(topics.size() == 21);
     for (const auto& topic : topics) {
         CHECK(topic.name == "armada/" + topic.profile);
         CHECK(topic.type_name.rfind("armada::msg::", 0) == 0);

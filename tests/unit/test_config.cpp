@@ -149,16 +149,37 @@ TEST_CASE("a workspace whose max is not above its min is refused") {
 }
 
 TEST_CASE("a torchscript policy without its file is refused, and an unknown policy lists the choices") {
-    const auto missing = robot_error("policy-file", valid_robot + "sim:\n  policy: torchscript\n");
-    CHECK_THAT(missing, Catch::Contains("sim.policy_file: required when sim.policy is torchscript"));
-    const auto unknown = robot_error("policy-kind", valid_robot + "sim:\n  policy: diffusion\n");
-    CHECK_THAT(unknown, Catch::Contains("sim.policy"));
-    CHECK_THAT(unknown, Catch::Contains("torchscript"));
-    const std::string ok =
-        write_yaml("policy-ok", valid_robot + "sim:\n  policy: torchscript\n  policy_file: /x/p.pt\n");
+    const auto missing = robot_error("policy-file", valid_robot + "policy:\n  kind: torchscript\n");
+    CHECK_THAT(missing, Catch::Contains("policy.file: required when policy.kind is torchscript"));
+    const auto unknown = robot_error("policy-kind", valid_robot + "policy:\n  kind: diffusion\n");
+    CHECK_THAT(unknown, Catch::Contains("policy.kind"));
+    CHECK_THAT(unknown, Catch::Contains("torchscript") && Catch::Contains("external"));
+    const std::string ok = write_yaml("policy-ok", valid_robot + "policy:\n  kind: torchscript\n  file: /x/p.pt\n");
     auto loaded = config::load_robot_config(ok);
     REQUIRE(loaded.ok());
-    CHECK(loaded->sim.policy_file == "/x/p.pt");
+    CHECK(loaded->policy.file == "/x/p.pt");
+}
+
+TEST_CASE("backend and policy are checked together: plugin needs its path, nearest_neighbour the simulation") {
+    const auto no_path = robot_error("plugin-no-path", valid_robot + "backend: plugin\npolicy:\n  kind: external\n");
+    CHECK_THAT(no_path, Catch::Contains("plugin.path: required when backend is plugin"));
+    const auto cloning = robot_error("external-cloning", valid_robot + "backend: external\n");
+    CHECK_THAT(cloning, Catch::Contains("policy.kind: nearest_neighbour clones the simulation's demonstrations"));
+    const auto not_a_map = robot_error("plugin-config", valid_robot +
+                                                            "backend: plugin\nplugin:\n  path: /x.so\n  config: 3\n"
+                                                            "policy:\n  kind: external\n");
+    CHECK_THAT(not_a_map, Catch::Contains("plugin.config: expected a mapping"));
+    const std::string ok =
+        write_yaml("plugin-ok", valid_robot +
+                                    "backend: plugin\nplugin:\n  path: /x.so\n  config: {port: /dev/ttyUSB0, "
+                                    "gains: [1, 2]}\npolicy:\n  kind: external\n  deadline_ms: 250\n");
+    auto loaded = config::load_robot_config(ok);
+    REQUIRE(loaded.ok());
+    CHECK(loaded->backend == config::Backend::plugin);
+    CHECK_THAT(loaded->plugin.config_yaml, Catch::Contains("port: /dev/ttyUSB0"));
+    CHECK(loaded->policy.deadline_ms == 250.0);
+    // The policy process publishes the embeddings with its actions.
+    CHECK(loaded->embeddings == config::EmbeddingSource::external);
 }
 
 TEST_CASE("sim.engine picks the simulator's engine, mujoco unless set, and an unknown one lists the choices") {

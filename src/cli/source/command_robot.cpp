@@ -43,6 +43,8 @@ struct RobotArgs {
 nlohmann::json summary_json(const config::RobotConfig& config, const robot::RobotNodeSummary& s) {
     const auto& c = s.counters;
     return {{"robot_id", config.robot_id},
+            {"backend", s.backend},
+            {"policy", s.policy},
             {"episodes", c.episodes},
             {"successes", c.successes},
             {"alerts", c.alerts},
@@ -82,8 +84,8 @@ int run_robot(const RobotArgs& args) {
     config.policy_version = args.policy_version.value_or(config.policy_version);
     config.sim.demos = args.demos.value_or(config.sim.demos);
     if (args.policy_file) {
-        config.sim.policy = config::SimPolicy::torchscript;
-        config.sim.policy_file = *args.policy_file;
+        config.policy.kind = config::PolicyKind::torchscript;
+        config.policy.file = *args.policy_file;
     }
     config.sim.seed = args.seed.value_or(config.sim.seed);
     config.sim.failures.force = args.force.value_or(config.sim.failures.force);
@@ -104,7 +106,8 @@ int run_robot(const RobotArgs& args) {
         spdlog::error("{}", node.error().message);
         // Configuration values that name their key are usage errors; the rest failed at runtime.
         const auto& message = node.error().message;
-        const bool config_problem = message.starts_with("sim.") || message.starts_with("task:");
+        const bool config_problem = message.starts_with("sim.") || message.starts_with("task:") ||
+                                    message.starts_with("policy.") || message.starts_with("plugin.");
         return config_problem ? exit_usage_error : exit_runtime_failure;
     }
     spdlog::info("robot '{}' on domain {} ({}): {} at {} Hz, L = {}, episodes {}", config.robot_id,
@@ -159,8 +162,8 @@ void add_robot_command(CLI::App& app, Run& run) {
     command->add_option("--policy-version", args->policy_version, "Policy version (overrides policy_version)");
     command->add_option("--demos", args->demos, "Simulation: the policy's demonstrations (overrides sim.demos)");
     command->add_option("--policy-file", args->policy_file,
-                        "Simulation: drive with this learned policy (`armada policy train`; sets sim.policy: "
-                        "torchscript and sim.policy_file)");
+                        "Drive with this learned policy (`armada policy train`; sets policy.kind: torchscript "
+                        "and policy.file)");
     command->add_option("--seed", args->seed, "Simulation: episode n runs seed + n (overrides sim.seed)");
     add_choice(*command, "--engine", args->engine, sim::engines, "Simulation: planar or mujoco (overrides sim.engine)");
     add_choice(*command, "--force-failure", args->force, sim::forceable_failure_modes,

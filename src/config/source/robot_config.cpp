@@ -60,17 +60,10 @@ RobotConfig read_robot(MapReader& root) {
     if (c.task == "drawer" && c.sim.engine != sim::Engine::mujoco) {
         sim.report("engine", "the drawer task runs on the mujoco engine only (set sim.engine: mujoco)");
     }
-    c.sim.policy = sim.choice("policy", c.sim.policy, sim_policies);
-    c.sim.policy_file = sim.optional<std::string>("policy_file", "");
-    if (c.sim.policy == SimPolicy::torchscript && c.sim.policy_file.empty()) {
-        sim.report("policy_file", "required when sim.policy is torchscript (a file from `armada policy train`)");
-    }
     c.sim.demos = sim.optional<std::string>("demos", "");
     c.sim.seed = static_cast<std::uint32_t>(sim.optional("seed", 1, in_range(0, 1000000000)));
     c.sim.embedding_dim = sim.optional("embedding_dim", c.sim.embedding_dim, in_range(1, 4096));
     c.sim.encoder = sim.optional<std::string>("encoder", "");
-    // 128 chunks of 8 actions of 4 values fill PolicyEmbedding's ACTION_SAMPLES_MAX.
-    c.sim.action_samples = sim.optional("action_samples", c.sim.action_samples, in_range(0, 128));
     MapReader failures = sim.map("failures");
     for (const auto& r : sim::failure_rates) {
         c.sim.failures.*r.rate = failures.optional(r.key, 0.0, in_range(0.0, 1.0));
@@ -79,6 +72,40 @@ RobotConfig read_robot(MapReader& root) {
     c.sim.failures.force = failures.choice("force", c.sim.failures.force, sim::forceable_failure_modes);
     failures.finish();
     sim.finish();
+
+    MapReader policy = root.map("policy");
+    c.policy.kind = policy.choice("kind", c.policy.kind, policy_kinds);
+    c.policy.file = policy.optional<std::string>("file", "");
+    if (c.policy.kind == PolicyKind::torchscript && c.policy.file.empty()) {
+        policy.report("file", "required when policy.kind is torchscript (a file from `armada policy train`)");
+    }
+    if (c.policy.kind == PolicyKind::nearest_neighbour && c.backend != Backend::sim) {
+        policy.report("kind",
+                      "nearest_neighbour clones the simulation's demonstrations: backend sim only "
+                      "(torchscript or external drive any backend)");
+    }
+    // 128 chunks of 8 actions of 4 values fill PolicyEmbedding's ACTION_SAMPLES_MAX.
+    c.policy.action_samples = policy.optional("action_samples", c.policy.action_samples, in_range(0, 128));
+    c.policy.deadline_ms = policy.optional("deadline_ms", c.policy.deadline_ms, in_range(1.0, 60000.0));
+    policy.finish();
+    if (c.policy.kind == PolicyKind::external) {
+        c.embeddings = EmbeddingSource::external;  // the policy process publishes them with its actions
+    }
+
+    MapReader external = root.map("external");
+    c.external.timeout_ms = external.optional("timeout_ms", c.external.timeout_ms, in_range(1.0, 60000.0));
+    c.external.camera_timeout_ms =
+        external.optional("camera_timeout_ms", c.external.camera_timeout_ms, in_range(1.0, 60000.0));
+    c.external.max_speed_mps = external.optional("max_speed_mps", c.external.max_speed_mps, in_range(0.001, 10.0));
+    external.finish();
+
+    MapReader plugin = root.map("plugin");
+    c.plugin.path = plugin.optional<std::string>("path", "");
+    c.plugin.config_yaml = plugin.raw_map("config");
+    if (c.backend == Backend::plugin && c.plugin.path.empty()) {
+        plugin.report("path", "required when backend is plugin (the backend's shared library)");
+    }
+    plugin.finish();
     return c;
 }
 

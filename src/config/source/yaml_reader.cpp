@@ -257,6 +257,19 @@ MapReader MapReader::map(std::string_view key) {
     return MapReader(child, file_, *issues_, key_path(key));
 }
 
+std::string MapReader::raw_map(std::string_view key) {
+    known_keys_.emplace(key);
+    const YAML::Node child = lookup(key);
+    if (!child.IsDefined() || child.IsNull()) {
+        return {};
+    }
+    if (!child.IsMap()) {
+        report_at(child, key_path(key), "expected a mapping, got " + describe(child));
+        return {};
+    }
+    return YAML::Dump(child);
+}
+
 std::vector<MapReader> MapReader::map_list(std::string_view key) {
     known_keys_.emplace(key);
     const YAML::Node child = lookup(key);

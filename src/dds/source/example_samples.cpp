@@ -355,4 +355,54 @@ msg::SimState example_sample<msg::SimState>(std::uint32_t seed) {
     return s;
 }
 
+template <>
+msg::PolicyAction example_sample<msg::PolicyAction>(std::uint32_t seed) {
+    msg::PolicyAction s;
+    s.robot_id(robot_name(seed));
+    s.episode(episode_ref(seed));
+    s.segment(seed % 2);
+    s.step(seed + 5);
+    s.displacement({0.001 * seed, -0.002, 0.003});
+    s.gripper(seed % 2 == 0 ? 1.0F : 0.0F);
+    s.stamp_ns(stamp(seed));
+    return s;
+}
+
+template <>
+msg::ArmState example_sample<msg::ArmState>(std::uint32_t seed) {
+    msg::ArmState s;
+    s.robot_id(robot_name(seed));
+    s.seq(seed * 11);
+    s.stamp_ns(stamp(seed));
+    s.ee_pose(pose(seed));
+    s.gripper(0.25F);
+    s.wrench({1.0, -2.0, 3.0, 0.1, -0.2, 0.3 * seed});
+    s.fault(seed % 4 == 3);
+    s.fault_reason(seed % 4 == 3 ? "protective stop" : "");
+    return s;
+}
+
+template <>
+msg::CameraFrames example_sample<msg::CameraFrames>(std::uint32_t seed) {
+    msg::CameraFrames s;
+    s.robot_id(robot_name(seed));
+    s.seq(seed * 13);
+    s.stamp_ns(stamp(seed));
+    s.side_cam(image(seed, 2500));
+    s.wrist_cam(image(seed + 1, 1500));
+    return s;
+}
+
+template <>
+msg::ArmCommand example_sample<msg::ArmCommand>(std::uint32_t seed) {
+    msg::ArmCommand s;
+    s.robot_id(robot_name(seed));
+    s.seq(seed * 17);
+    s.stamp_ns(stamp(seed));
+    s.position({0.1, 0.02 * seed, 0.3});
+    s.gripper(0.75F);
+    s.period_s(0.1);
+    return s;
+}
+
 }  // namespace armada::dds

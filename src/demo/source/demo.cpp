@@ -387,12 +387,12 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
             "robot_id: {}\ntask: {}\npolicy_version: {}\ncontrol_rate_hz: {}\nmax_steps: {}\nepisodes: {}\n"
             "pause_between_episodes_s: 0.3\ndata_dir: {}/store\n"
             "start: {{wait_for_observers: 1, wait_for_detector: {}, timeout_s: 20}}\n"
-            "sim:\n  engine: {}\n  {}\n  seed: {}\n  failures: {}\n{}",  // JSON is YAML
+            "{}sim:\n  engine: {}\n  demos: {}\n  seed: {}\n  failures: {}\n{}",  // JSON is YAML
             id, task, o.policy_version, o.rate_hz, max_steps[task], o.episodes_per_robot, out.string(), detector,
-            sim::engine_name(o.engine),
-            tasks[task].policy_file.empty() ? "demos: " + tasks[task].demos
-                                            : "policy: torchscript\n  policy_file: " + tasks[task].policy_file,
-            o.seed + 100 * static_cast<std::uint32_t>(r), sim::failure_json(failures).dump(), dds_yaml);
+            tasks[task].policy_file.empty() ? ""
+                                            : "policy:\n  kind: torchscript\n  file: " + tasks[task].policy_file + "\n",
+            sim::engine_name(o.engine), tasks[task].demos, o.seed + 100 * static_cast<std::uint32_t>(r),
+            sim::failure_json(failures).dump(), dds_yaml);
         auto child = start(id, {"robot", "--config", config.string(), "--json"});
         if (!child) return fail(child.error());
         robots.push_back(child.value());

@@ -1,11 +1,12 @@
 #include "armada/operator_app/console_render.hpp"
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
+
+#include "armada/messages/images.hpp"
 
 namespace armada::operator_app {
 
@@ -32,16 +33,10 @@ cv::Scalar mode_color(msg::RobotMode mode) {
     }
 }
 
+// An empty or broken frame draws as "no image", never as an error.
 std::optional<cv::Mat> decode(const msg::CompressedImage& image) {
-    if (image.data().empty()) {
-        return std::nullopt;
-    }
-    cv::Mat bytes(1, static_cast<int>(image.data().size()), CV_8UC1, const_cast<std::uint8_t*>(image.data().data()));
-    cv::Mat decoded = cv::imdecode(bytes, cv::IMREAD_COLOR);
-    if (decoded.empty()) {
-        return std::nullopt;
-    }
-    return decoded;
+    auto decoded = messages::decode_image(image, "frame");
+    return decoded ? std::optional<cv::Mat>(std::move(decoded).value()) : std::nullopt;
 }
 
 void draw_header(cv::Mat& canvas, const ConsoleStatus& status, const std::string& keys) {

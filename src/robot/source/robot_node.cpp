@@ -13,6 +13,9 @@
 #include "armada/common/statistics.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/robot_queue_agent.hpp"
+#include "armada/robot/external_backend.hpp"
+#include "armada/robot/external_policy.hpp"
+#include "armada/robot/factory.hpp"
 #include "armada/robot/sim_backend.hpp"
 #include "armada/sim_bridge/sim_state.hpp"
 
@@ -42,11 +45,13 @@ private:
     void write(std::optional<dds::Writer<T>>& writer, const T& sample);
 
     config::RobotConfig config_;
-    std::unique_ptr<SimBackend> sim_;
+    // The participant first: the backend and policy may hold readers and writers on it.
+    std::shared_ptr<dds::Participant> participant_;
+    std::unique_ptr<RobotBackend> backend_;
     std::unique_ptr<Policy> policy_;
+    SimBackend* sim_ = nullptr;  // backend_, when it is the simulation
     std::unique_ptr<Rollout> rollout_;
 
-    std::shared_ptr<dds::Participant> participant_;
     std::optional<dds::Writer<msg::Observation>> observation_writer_;
     std::optional<dds::Writer<msg::PolicyEmbedding>> embedding_writer_;
     std::optional<dds::Writer<msg::RobotState>> state_writer_;
@@ -65,16 +70,19 @@ private:
 
 Result<void> RobotNode::Impl::start() {
     const std::string& id = config_.robot_id;
-    auto backend = SimBackend::create(config_.task, config_.sim, config_.camera_width, config_.camera_height);
-    if (!backend) {
-        return backend.error();
+    auto participant = dds::Participant::create(
+        {config_.common.dds.domain_id, config_.common.dds.profile, "armada robot " + id, nullptr});
+    if (!participant) {
+        return participant.error();
     }
-    sim_ = std::move(backend).value();
-    auto policy = SimPolicy::create(*sim_, config_.sim, config_.camera_width, config_.camera_height);
-    if (!policy) {
-        return policy.error();
+    participant_ = std::move(participant).value();
+    auto parts = make_robot_parts(config_, participant_);
+    if (!parts) {
+        return parts.error();
     }
-    policy_ = std::move(policy).value();
+    backend_ = std::move(parts->backend);
+    policy_ = std::move(parts->policy);
+    sim_ = parts->sim;
 
     RolloutSettings settings;
     settings.robot_id = id;
@@ -97,14 +105,8 @@ Result<void> RobotNode::Impl::start() {
     settings.jpeg_quality = config_.jpeg_quality;
     settings.data_dir = config_.data_dir;
     settings.request_prefix = fmt::format("{}-{:x}", id, now_ns() / 1'000'000);
-    rollout_ = std::make_unique<Rollout>(settings, *sim_, *policy_);
+    rollout_ = std::make_unique<Rollout>(settings, *backend_, *policy_);
 
-    auto participant = dds::Participant::create(
-        {config_.common.dds.domain_id, config_.common.dds.profile, "armada robot " + id, nullptr});
-    if (!participant) {
-        return participant.error();
-    }
-    participant_ = std::move(participant).value();
     auto observations = participant_->create_writer<msg::Observation>();
     auto embeddings = participant_->create_writer<msg::PolicyEmbedding>();
     auto states = participant_->create_writer<msg::RobotState>();
@@ -121,7 +123,9 @@ Result<void> RobotNode::Impl::start() {
     state_writer_.emplace(std::move(states).value());
     event_writer_.emplace(std::move(events).value());
     reference_writer_.emplace(std::move(references).value());
-    sim_state_writer_.emplace(std::move(sim_states).value());
+    if (sim_) {
+        sim_state_writer_.emplace(std::move(sim_states).value());
+    }
 
     dds::ReaderOptions<msg::FailureAlert> alert_options;
     alert_options.on_sample = [this, id](const msg::FailureAlert& a, const fdds::SampleInfo& info) {
@@ -276,6 +280,23 @@ RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop, const s
     rollout_->stop(now);
     publish(rollout_->take_outputs());
     summary.counters = rollout_->counters();
+    summary.backend = {{"kind", config::name_of(config::backends, config_.backend)}, {"name", backend_->name()}};
+    if (const auto* external = dynamic_cast<const ExternalBackend*>(backend_.get())) {
+        const auto c = external->counters();
+        summary.backend.update({{"states", c.states},
+                                {"frames", c.frames},
+                                {"rejected", c.rejected},
+                                {"commands", c.commands},
+                                {"silent_periods", c.silent_periods}});
+    }
+    summary.policy = {{"kind", config::name_of(config::policy_kinds, config_.policy.kind)}};
+    if (const auto* external = dynamic_cast<const ExternalPolicy*>(policy_.get())) {
+        const auto c = external->counters();
+        summary.policy.update({{"actions", c.actions},
+                               {"executed", c.executed},
+                               {"rejected", c.rejected},
+                               {"missed_deadlines", c.missed_deadlines}});
+    }
     if (!cycle_ms.empty()) {
         summary.cycle_p50_ms = percentile(cycle_ms, 50);
         summary.cycle_p99_ms = percentile(cycle_ms, 99);

@@ -75,12 +75,21 @@ void Rollout::tick(std::int64_t now) {
 
 void Rollout::start_episode(std::int64_t now) {
     const std::uint32_t number = next_episode_++;
-    if (auto started = backend_.start_episode(number); !started) {
-        spdlog::error("robot '{}': cannot start episode {}: {}", settings_.robot_id, number, started.error().message);
+    auto started = backend_.start_episode(number);
+    if (started) {
+        started = policy_.start_episode(number);
+    }
+    if (!started) {
+        // Once per cause: a driver or policy process that is not up yet is retried every second.
+        if (started.error().message != start_error_) {
+            start_error_ = started.error().message;
+            spdlog::error("robot '{}': cannot start episode {}: {}", settings_.robot_id, number, start_error_);
+        }
+        --next_episode_;
         next_start_ns_ = now + 1'000'000'000;
         return;
     }
-    policy_.start_episode(number);
+    start_error_.clear();
     ref_.task(settings_.task);
     ref_.policy_version(settings_.policy_version);
     ref_.episode(number);
@@ -102,7 +111,7 @@ void Rollout::start_episode(std::int64_t now) {
     actions_.assign(1, StepAction{});
     backend_.mark_step(0);
     if (auto frames = observe(now)) {
-        frames_.push_back(std::make_shared<const Frames>(*frames));
+        frames_.push_back(std::move(frames));
     }
     journal_.start(number, {{"robot_id", settings_.robot_id},
                             {"task", settings_.task},
@@ -132,8 +141,15 @@ void Rollout::policy_step(std::int64_t now) {
         end_episode(now, msg::END_STEP_CAP, msg::VERDICT_NONE, settings_.robot_id);
         return;
     }
-    pending_samples_ = settings_.publish_embeddings ? policy_.sample_actions() : std::nullopt;
-    auto acted = policy_.act();
+    PolicyInput input;
+    input.episode = ref_.episode();
+    input.segment = segment_;
+    input.step = step_;
+    input.arm = backend_.state();
+    input.observed_ns = first_seen_ns_;
+    input.frames = last_seen_ ? &last_seen_->images : nullptr;
+    pending_samples_ = settings_.publish_embeddings ? policy_.sample_actions(input) : std::nullopt;
+    auto acted = policy_.act(input);
     if (!acted) {  // no command this period: the arm stays where it is
         on_move(now, acted.error(), "policy");
         return;

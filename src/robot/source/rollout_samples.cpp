@@ -11,11 +11,19 @@
 
 namespace armada::robot {
 
-std::optional<Rollout::Frames> Rollout::observe(std::int64_t now) {
+std::shared_ptr<const Rollout::Frames> Rollout::observe(std::int64_t now) {
     auto captured = backend_.capture();
     if (!captured) {
-        spdlog::error("robot '{}': camera: {}", settings_.robot_id, captured.error().message);
-        return std::nullopt;
+        if (captured.error().message != camera_error_) {  // once per cause, not every period
+            camera_error_ = captured.error().message;
+            spdlog::error("robot '{}': camera: {}", settings_.robot_id, camera_error_);
+        }
+        last_seen_.reset();  // the policy must not act on an older step's views
+        return nullptr;
+    }
+    if (!camera_error_.empty()) {
+        spdlog::info("robot '{}': camera back", settings_.robot_id);
+        camera_error_.clear();
     }
     Frames frames;
     frames.images = std::move(captured).value();
@@ -39,8 +47,15 @@ std::optional<Rollout::Frames> Rollout::observe(std::int64_t now) {
         o.side_cam(compressed(frames.images.side, frames.side_jpeg));
         o.wrist_cam(compressed(frames.images.wrist, frames.wrist_jpeg));
     }
+    // An external policy's deadline runs from the first Observation of a step.
+    if (const std::array<std::uint32_t, 3> key{ref_.episode(), segment_, static_cast<std::uint32_t>(step_)};
+        key != seen_key_ || first_seen_ns_ == 0) {
+        seen_key_ = key;
+        first_seen_ns_ = now;
+    }
     out_.observation = std::move(o);
-    return frames;
+    last_seen_ = std::make_shared<const Frames>(std::move(frames));
+    return last_seen_;
 }
 
 void Rollout::record_step(std::int64_t now, episode_store::ControlSource source, const Vec3& displacement,
@@ -53,7 +68,7 @@ void Rollout::record_step(std::int64_t now, episode_store::ControlSource source,
     poses_.push_back(arm);
     auto frames = observe(now);
     frames_.resize(static_cast<std::size_t>(step_));
-    frames_.push_back(frames ? std::make_shared<const Frames>(*frames) : nullptr);
+    frames_.push_back(frames);
 
     episode_store::StepRecord record;
     record.step = step_;
@@ -65,7 +80,7 @@ void Rollout::record_step(std::int64_t now, episode_store::ControlSource source,
     record.action = actions_.back().action;
     record.scene_features = backend_.scene_features();
     if (settings_.publish_embeddings && frames) {
-        record.embedding = policy_.embed(frames->images);
+        record.embedding = policy_.embed(frames->images, arm);
         msg::PolicyEmbedding e;
         e.robot_id(settings_.robot_id);
         e.episode(ref_);

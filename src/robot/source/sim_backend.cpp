@@ -130,14 +130,15 @@ Result<std::unique_ptr<sim::ImitationPolicy>> nearest_neighbour(const config::Si
         std::make_unique<sim::NearestNeighbourPolicy>(std::move(demos->demonstrations), settings.seed));
 }
 
-Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSettings& settings, int camera_width,
+Result<std::unique_ptr<sim::ImitationPolicy>> learned(const std::string& file,
+                                                      const config::SimBackendSettings& settings, int camera_width,
                                                       int camera_height) {
-    auto model = policy::VisuomotorPolicy::load(settings.policy_file);
+    auto model = policy::VisuomotorPolicy::load(file);
     if (!model) {
-        return Error{fmt::format("sim.policy_file: {}", model.error().message)};
+        return Error{fmt::format("policy.file: {}", model.error().message)};
     }
     if (const auto trained_in = policy::trained_engine(*model); trained_in && *trained_in != settings.engine) {
-        spdlog::warn("sim.policy_file was trained on the {} engine; the robot runs {} (sim.engine)",
+        spdlog::warn("policy.file was trained on the {} engine; the robot runs {} (sim.engine)",
                      sim::engine_name(*trained_in), sim::engine_name(settings.engine));
     }
     policy::set_threads(1);  // one core for the policy; the node's other threads keep theirs
@@ -150,10 +151,12 @@ Result<std::unique_ptr<sim::ImitationPolicy>> learned(const config::SimBackendSe
 
 }  // namespace
 
-Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const config::SimBackendSettings& settings,
-                                                     int camera_width, int camera_height) {
-    auto policy = settings.policy == config::SimPolicy::torchscript ? learned(settings, camera_width, camera_height)
-                                                                    : nearest_neighbour(settings, backend.task());
+Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const config::PolicySettings& policy_settings,
+                                                     const config::SimBackendSettings& settings, int camera_width,
+                                                     int camera_height) {
+    auto policy = policy_settings.kind == config::PolicyKind::torchscript
+                      ? learned(policy_settings.file, settings, camera_width, camera_height)
+                      : nearest_neighbour(settings, backend.task());
     if (!policy) {
         return policy.error();
     }
@@ -168,12 +171,12 @@ Result<std::unique_ptr<SimPolicy>> SimPolicy::create(SimBackend& backend, const 
         encoder.emplace(std::move(onnx).value());
     }
     return std::unique_ptr<SimPolicy>(
-        new SimPolicy(backend, std::move(policy).value(), std::move(*encoder), settings.action_samples));
+        new SimPolicy(backend, std::move(policy).value(), std::move(*encoder), policy_settings.action_samples));
 }
 
 // The learned policy renders the scene to act; MuJoCo failing there must not
 // take the node down: the step is a failed one (no samples, no counterfactual).
-std::optional<ActionSamples> SimPolicy::sample_actions() {
+std::optional<ActionSamples> SimPolicy::sample_actions(const PolicyInput& /*input*/) {
     const sim::SceneState& state = backend_.world().state();
     if (action_samples_ < 2 || state.step % policy_->chunk() != 0) {
         return std::nullopt;
@@ -196,7 +199,7 @@ std::optional<ActionSamples> SimPolicy::sample_actions() {
     return samples;
 }
 
-Result<MotionCommand> SimPolicy::act() {
+Result<MotionCommand> SimPolicy::act(const PolicyInput& /*input*/) {
     const sim::SceneState& state = backend_.world().state();
     try {
         const sim::Action action = sim::policy_action(backend_.world(), *policy_);
@@ -206,7 +209,7 @@ Result<MotionCommand> SimPolicy::act() {
     }
 }
 
-std::vector<float> SimPolicy::embed(const CameraFrames& frames) {
+std::vector<float> SimPolicy::embed(const CameraFrames& frames, const ArmState& /*arm*/) {
     const sim::CameraImages images{frames.side, frames.wrist};
     auto latent = policy_->embed(images, backend_.world().state());
     return latent ? std::move(*latent) : encoder_.encode(images, backend_.world().state());

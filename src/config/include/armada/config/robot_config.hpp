@@ -18,26 +18,53 @@ struct Workspace {
     std::array<double, 3> max{0.5, 0.5, 0.6};
 };
 
-// nearest_neighbour: cloning over the demonstrations of `demos`;
-// torchscript: the learned visuomotor policy of `policy_file` (armada policy train).
-enum class SimPolicy { nearest_neighbour, torchscript };
-inline constexpr std::array<Choice<SimPolicy>, 2> sim_policies{
-    {{"nearest_neighbour", SimPolicy::nearest_neighbour}, {"torchscript", SimPolicy::torchscript}}};
+// Who commands the arm (docs/robot.md, "Policies"). nearest_neighbour:
+// cloning over the simulation's demonstrations (`sim.demos`; backend sim
+// only); torchscript: the learned visuomotor policy of `policy.file` (armada
+// policy train); external: a policy process answers each Observation with a
+// PolicyAction and publishes the embeddings itself.
+enum class PolicyKind { nearest_neighbour, torchscript, external };
+inline constexpr std::array<Choice<PolicyKind>, 3> policy_kinds{{{"nearest_neighbour", PolicyKind::nearest_neighbour},
+                                                                 {"torchscript", PolicyKind::torchscript},
+                                                                 {"external", PolicyKind::external}}};
+
+struct PolicySettings {
+    PolicyKind kind = PolicyKind::nearest_neighbour;
+    std::string file;         // torchscript
+    int action_samples = 16;  // chunks of 8 actions published every 2 steps for STAC; 0: none
+    // external: how long after an Observation its PolicyAction may come; later, the arm holds.
+    double deadline_ms = 100.0;
+};
 
 struct SimBackendSettings {
     sim::Engine engine = sim::Engine::mujoco;
-    SimPolicy policy = SimPolicy::nearest_neighbour;
-    std::string policy_file;
     std::string demos;             // folder from `armada sim demos` (episodes/*.json)
     std::uint32_t seed = 1;        // episode n runs the scene of seed + n
     int embedding_dim = 64;        // the random-feature encoder's (as `armada sim demos --embedding-dim`)
     std::string encoder;           // an ONNX encoder instead (as `armada sim demos --encoder`)
     sim::FailureOptions failures;  // sim.failures: the injected failure mix
-    int action_samples = 16;       // chunks of 8 actions published every 2 steps for STAC; 0: none
 };
 
-enum class Backend { sim };
-inline constexpr std::array<Choice<Backend>, 1> backends{{{"sim", Backend::sim}}};
+// What the node drives (docs/robot.md, "Backends"). sim: the simulated
+// world in this process; external: an arm driver process on the arm_state,
+// camera_frames and arm_command topics; plugin: a shared library
+// implementing RobotBackend (armada/robot/backend_plugin.hpp).
+enum class Backend { sim, external, plugin };
+inline constexpr std::array<Choice<Backend>, 3> backends{
+    {{"sim", Backend::sim}, {"external", Backend::external}, {"plugin", Backend::plugin}}};
+
+struct ExternalBackendSettings {
+    // No arm_state for this long (or its writer's liveliness lost): the driver
+    // is silent and the arm holds; the same for camera_frames.
+    double timeout_ms = 200.0;
+    double camera_timeout_ms = 500.0;
+    double max_speed_mps = 0.25;  // the arm's speed limit as the node plans with it
+};
+
+struct PluginBackendSettings {
+    std::string path;         // the shared library
+    std::string config_yaml;  // plugin.config, handed to the plugin as YAML text
+};
 // node: the node's policy publishes the embeddings; external: another
 // process (a Python policy) publishes them for this robot (docs/robot.md).
 enum class EmbeddingSource { node, external };
@@ -74,7 +101,10 @@ struct RobotConfig {
     int camera_width = 96;
     int camera_height = 96;
     int jpeg_quality = 90;
+    PolicySettings policy;
     SimBackendSettings sim;
+    ExternalBackendSettings external;
+    PluginBackendSettings plugin;
 };
 
 Result<RobotConfig> load_robot_config(const std::string& path);

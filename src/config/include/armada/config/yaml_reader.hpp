@@ -82,6 +82,9 @@ public:
                                          const Check<std::string>& check = {});
     // A nested mapping; a missing key gives an empty mapping (all defaults).
     MapReader map(std::string_view key);
+    // A mapping left unchecked, as YAML text, for its consumer to read (a
+    // plugin's own settings); empty when missing.
+    std::string raw_map(std::string_view key);
     // A sequence of mappings, e.g. "libraries".
     std::vector<MapReader> map_list(std::string_view key);
     bool has(std::string_view key) const;

@@ -25,6 +25,11 @@ inline const char* bounds_violation(const msg::RewindReference& sample) {
     if (sample.wrist_cam().data().size() > msg::IMAGE_BYTES_MAX) return "wrist_cam.data too long";
     return nullptr;
 }
+inline const char* bounds_violation(const msg::CameraFrames& sample) {
+    if (sample.side_cam().data().size() > msg::IMAGE_BYTES_MAX) return "side_cam.data too long";
+    if (sample.wrist_cam().data().size() > msg::IMAGE_BYTES_MAX) return "wrist_cam.data too long";
+    return nullptr;
+}
 inline const char* bounds_violation(const msg::SimState& sample) {
     return sample.object_count() > sample.objects().size() ? "object_count above 8" : nullptr;
 }

@@ -10,6 +10,7 @@
 
 #include <armada/msg/controlPubSubTypes.h>
 #include <armada/msg/detectionPubSubTypes.h>
+#include <armada/msg/driverPubSubTypes.h>
 #include <armada/msg/episodePubSubTypes.h>
 #include <armada/msg/fleetPubSubTypes.h>
 #include <armada/msg/healthPubSubTypes.h>
@@ -46,6 +47,10 @@ ARMADA_DDS_TOPIC(RobotState, "robot_state");
 ARMADA_DDS_TOPIC(EpisodeEvent, "episode_event");
 ARMADA_DDS_TOPIC(ServiceStatus, "service_status");
 ARMADA_DDS_TOPIC(SimState, "sim_state");
+ARMADA_DDS_TOPIC(PolicyAction, "policy_action");
+ARMADA_DDS_TOPIC(ArmState, "arm_state");
+ARMADA_DDS_TOPIC(CameraFrames, "camera_frames");
+ARMADA_DDS_TOPIC(ArmCommand, "arm_command");
 
 #undef ARMADA_DDS_TOPIC
 
@@ -69,6 +74,10 @@ void for_each_topic_type(F&& f) {
     f.template operator()<msg::EpisodeEvent>();
     f.template operator()<msg::ServiceStatus>();
     f.template operator()<msg::SimState>();
+    f.template operator()<msg::PolicyAction>();
+    f.template operator()<msg::ArmState>();
+    f.template operator()<msg::CameraFrames>();
+    f.template operator()<msg::ArmCommand>();
 }
 
 struct TopicInfo {

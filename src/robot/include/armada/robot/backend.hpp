@@ -1,8 +1,10 @@
 #pragma once
 
-// What the robot node drives: an arm with cameras (RobotBackend) and the
-// policy that commands it (Policy). Real arms plug in behind RobotBackend;
-// today's backend is the simulation (sim_backend.hpp).
+// What the robot node drives: an arm with cameras. Backends: the simulation
+// (sim_backend.hpp), an arm driver in another process (external_backend.hpp)
+// and a shared library loaded by path (backend_plugin.hpp, whose ABI this
+// header is: it needs Eigen, nlohmann/json, OpenCV's core and armada/common
+// only). The policy that commands the arm is policy.hpp's.
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -15,7 +17,6 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
-#include "armada/float_core/detector.hpp"
 
 namespace armada::robot {
 
@@ -79,29 +80,6 @@ public:
     // The scene as a state-based policy reads it, stored with every step for
     // post-training (StepRecord::scene_features); empty when the backend has none.
     virtual std::vector<double> scene_features() const { return {}; }
-};
-
-// Action chunks a policy sampled for the present state without executing
-// them: count x horizon x dim values, row-major (STAC's input).
-using float_core::ActionSamples;  // sampled action chunks: STAC's input
-
-class Policy {
-public:
-    virtual ~Policy() = default;
-
-    // After the backend's start_episode(episode).
-    virtual void start_episode(std::uint32_t episode) = 0;
-    // The command for the next control step; an error when the policy cannot
-    // act now (the node holds and counts it as a failed control period).
-    virtual Result<MotionCommand> act() = 0;
-    // Before act(): the chunks a sampling policy predicts now, when it
-    // samples at this step and is asked to publish them; none otherwise.
-    virtual std::optional<ActionSamples> sample_actions() { return std::nullopt; }
-    // The policy encoder's latent of what the robot sees now (FLOAT's input).
-    virtual std::vector<float> embed(const CameraFrames& frames) = 0;
-    // Ground truth for evaluation: whether this policy, left alone from here,
-    // would finish within steps_left. Only a simulation knows.
-    virtual std::optional<bool> would_succeed(int /*steps_left*/) { return std::nullopt; }
 };
 
 }  // namespace armada::robot

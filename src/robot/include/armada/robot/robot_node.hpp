@@ -11,6 +11,8 @@
 #include <functional>
 #include <memory>
 
+#include <nlohmann/json.hpp>
+
 #include "armada/common/result.hpp"
 #include "armada/config/robot_config.hpp"
 #include "armada/robot/rollout.hpp"
@@ -19,6 +21,10 @@ namespace armada::robot {
 
 struct RobotNodeSummary {
     RolloutCounters counters;
+    // What drove the arm and what commanded it: {"kind": ...} and, for the
+    // external ones, their counters (samples taken and refused, deadlines missed).
+    nlohmann::json backend = nlohmann::json::object();
+    nlohmann::json policy = nlohmann::json::object();
     std::uint64_t overruns = 0;  // control periods that took longer than the period
     double cycle_p50_ms = 0.0;
     double cycle_p99_ms = 0.0;

@@ -27,8 +27,8 @@
 
 #include "armada/episode_store/episode_store.hpp"
 #include "armada/fleet/robot_session.hpp"
-#include "armada/robot/backend.hpp"
 #include "armada/robot/episode_journal.hpp"
+#include "armada/robot/policy.hpp"
 #include "armada/robot/rewind_player.hpp"
 #include "armada/robot/teleop_follower.hpp"
 
@@ -160,7 +160,8 @@ private:
     void on_move(std::int64_t now, const Result<void>& moved, const char* what);
     msg::GroundTruth ground_truth() const;
 
-    std::optional<Frames> observe(std::int64_t now);
+    // Captures and publishes the views; null when the cameras failed.
+    std::shared_ptr<const Frames> observe(std::int64_t now);
     void record_step(std::int64_t now, episode_store::ControlSource source, const Vec3& displacement, double gripper);
     msg::EpisodeEvent& emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now);
     void store_event(const nlohmann::json& event);
@@ -180,6 +181,8 @@ private:
     Mode mode_ = Mode::idle;
     HoldReason hold_ = HoldReason::none;
     std::uint32_t next_episode_;
+    std::string start_error_;   // why the last episode could not start, logged once
+    std::string camera_error_;  // the same for the cameras
     std::int64_t next_start_ns_ = 0;
     std::uint64_t event_counter_ = 0;
     int failed_moves_in_a_row_ = 0;
@@ -191,6 +194,9 @@ private:
     std::int64_t episode_started_ns_ = 0;
     std::vector<ArmState> poses_;                        // [t]: after step t; [0]: the start
     std::vector<std::shared_ptr<const Frames>> frames_;  // [t]: the views after step t (rewind references)
+    std::shared_ptr<const Frames> last_seen_;            // the newest views, what the policy acts on
+    std::array<std::uint32_t, 3> seen_key_{};            // episode, segment and step of the newest views
+    std::int64_t first_seen_ns_ = 0;                     // when they were first observed
     int human_floor_ = 0;                                // the last human step: never rewound through
     bool policy_only_ = true;
     int intervention_steps_ = 0;

@@ -12,7 +12,7 @@
 #include <armada/msg/sim.h>
 
 #include "armada/config/robot_config.hpp"
-#include "armada/robot/backend.hpp"
+#include "armada/robot/policy.hpp"
 #include "armada/sim/camera.hpp"
 #include "armada/sim/controllers.hpp"
 #include "armada/sim/world.hpp"
@@ -68,19 +68,21 @@ private:
 
 class SimPolicy final : public Policy {
 public:
-    // sim.policy torchscript: loads policy_file; nearest_neighbour: reads the
-    // demonstrations of `demos` (from `armada sim demos`).
-    static Result<std::unique_ptr<SimPolicy>> create(SimBackend& backend, const config::SimBackendSettings& settings,
-                                                     int camera_width, int camera_height);
+    // policy.kind torchscript: loads policy.file; nearest_neighbour: reads the
+    // demonstrations of sim.demos (from `armada sim demos`).
+    static Result<std::unique_ptr<SimPolicy>> create(SimBackend& backend, const config::PolicySettings& policy,
+                                                     const config::SimBackendSettings& settings, int camera_width,
+                                                     int camera_height);
 
     // The sampling noise follows the episode's seed: an episode depends on its own seed only.
-    void start_episode(std::uint32_t /*episode*/) override {
+    Result<void> start_episode(std::uint32_t /*episode*/) override {
         policy_->reseed(backend_.episode_seed());
         sampler_.seed(backend_.episode_seed() ^ 0x5bac5bacU);
+        return success();
     }
-    Result<MotionCommand> act() override;
-    std::optional<ActionSamples> sample_actions() override;
-    std::vector<float> embed(const CameraFrames& frames) override;
+    Result<MotionCommand> act(const PolicyInput& input) override;
+    std::optional<ActionSamples> sample_actions(const PolicyInput& input) override;
+    std::vector<float> embed(const CameraFrames& frames, const ArmState& arm) override;
     std::optional<bool> would_succeed(int steps_left) override;
 
 private:
