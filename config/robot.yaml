@@ -12,7 +12,6 @@ policy:
 external:                       # backend external: the arm driver
   timeout_ms: 200               #   no arm_state this long: the driver is silent, the arm holds
   camera_timeout_ms: 500
-  max_speed_mps: 0.25
 # plugin:                       # backend plugin
 #   path: /usr/lib/x86_64-linux-gnu/armada/libmy_arm.so
 #   config: {port: /dev/ttyUSB0}  # handed to the plugin as YAML text

@@ -1,8 +1,6 @@
-# An example robot backend plugin, built against an installed armada:
-#
-#   cmake -S /usr/share/doc/armada/examples/backend_plugin -B build && cmake --build build
-#
-# and in armada's own tree, for its tests.
+# An example robot backend plugin. armada's own tree builds it for its tests;
+# outside it, find_package(armada) needs the CMake package files an install
+# does not write yet (docs/connect-your-robot.md).
 cmake_minimum_required(VERSION 3.22)
 project(armada_example_backend_plugin LANGUAGES CXX)
 

@@ -63,7 +63,7 @@ class Learned:
         self.model = torch.jit.load(path)
         self.model.eval()
         self.rng = rng
-        self.queue = []  # (step it is for, displacement, gripper)
+        self.queue = []  # ((segment, step) it is for, displacement, gripper)
 
     def _tensors(self, observation):
         torch = self.torch
@@ -73,10 +73,11 @@ class Learned:
         return rgb(observation.side), rgb(observation.wrist), proprio
 
     def act(self, observation):
-        if not self.queue or self.queue[0][0] != observation.step:
+        here = (observation.segment, observation.step)
+        if not self.queue or self.queue[0][0] != here:
             with self.torch.no_grad():
                 chunk = self.model.forward(*self._tensors(observation))[0].numpy()
-            self.queue = [(observation.step + t, chunk[t, :3], float(chunk[t, 3]))
+            self.queue = [((observation.segment, observation.step + t), chunk[t, :3], float(chunk[t, 3]))
                           for t in range(min(EXECUTE_STEPS, len(chunk)))]
         _, step, gripper = self.queue.pop(0)
         return step, min(max(gripper, 0.0), 1.0)
@@ -119,7 +120,9 @@ def main():
         if observation is None:
             continue
         if observation.side is None or observation.wrist is None:
-            continue  # a frame that did not decode: no answer, the node holds for the period
+            # A frame that did not decode: hold still this step rather than guess.
+            link.publish_action(observation, [0.0, 0.0, 0.0], observation.gripper)
+            continue
         action = policy.act(observation)
         link.publish_action(observation, action[0].tolist(), action[1])
         if observation.step > 0:

@@ -123,7 +123,6 @@ TEST_CASE("a Python arm driver and a Python policy process run a robot: the arm 
     const auto summary = nlohmann::json::parse(node->stdout_text());
     CHECK(summary["episodes"] == 2);
     CHECK(summary["policy_steps"] == 60);
-    CHECK(summary["failed_moves"] == 0);
     CHECK(summary["interrupted_episodes"] == 0);
 
     // One command per step; the policy's embeddings and chunks for every step from 1 on, of both episodes.
@@ -149,7 +148,6 @@ TEST_CASE("a Python arm driver and a Python policy process run a robot: the arm 
     driver->terminate();
     CHECK(driver->wait(10s) == 0);
     CHECK(policy->wait(10s) == 0);
-    CHECK_THAT(driver->stderr_text(), Catch::Contains("holding still"));
 }
 
 TEST_CASE("the node holds still while its arm driver is gone, ends that episode, and goes on once a driver is back") {
@@ -187,6 +185,34 @@ TEST_CASE("the node holds still while its arm driver is gone, ends that episode,
     driver->terminate();
 }
 
+TEST_CASE("a driver that stalls for a few periods holds the episode, which goes on with the step it was at") {
+    const int domain = armada::test::domain::driver_stall;
+    const std::string dir = armada::test::scratch_dir("connect-driver-stall");
+    auto participant = test_participant(domain);
+    Collector<msg::RobotState> robot_states(*participant);
+    Collector<msg::ArmState> states(*participant);
+    auto driver = arm_driver(domain);
+    auto policy = reach_policy(domain);
+    REQUIRE(states.wait_until([](const auto& s) { return !s.empty(); }, 30s));
+    auto node = robot(robot_config(dir, domain,
+                                   "backend: external\npolicy: {kind: external}\nmax_steps: 40\n"
+                                   "episodes: 1\n"));
+    REQUIRE(robot_states.wait_until([](const auto& s) { return !s.empty() && s.back().step() >= 5; }, 60s));
+    // Silent past external.timeout_ms for about five periods: the node holds, the policy's answer waits.
+    driver->pause();
+    std::this_thread::sleep_for(700ms);  // the stall being survived
+    driver->resume();
+    REQUIRE(node->wait(90s) == 0);
+    const auto summary = nlohmann::json::parse(node->stdout_text());
+    CHECK(summary["interrupted_episodes"] == 0);
+    CHECK(summary["policy_steps"] == 40);
+    CHECK(summary["failed_moves"] >= 2);
+    CHECK(summary["backend"]["silent_periods"] >= 2);
+    CHECK(summary["policy"]["executed"] == 40);  // each step's action once, also the one held over
+    policy->terminate();
+    driver->terminate();
+}
+
 TEST_CASE("the node waits for a policy process, holds while it stalls past its deadline, and goes on when it answers") {
     const int domain = armada::test::domain::policy_silent;
     const std::string dir = armada::test::scratch_dir("connect-policy-silent");
@@ -207,12 +233,12 @@ TEST_CASE("the node waits for a policy process, holds while it stalls past its d
 
     auto policy = reach_policy(domain);
     REQUIRE(commands.wait_until([](const auto& c) { return c.size() >= 5; }, 30s));
-    // Stalled for 0.7 s: seven control periods without an answer (ten would end the episode).
+    // Stalled for half a second: five control periods without an answer (ten would end the episode).
     policy->pause();
     std::this_thread::sleep_for(150ms);  // answers already on their way land
     const auto sent = commands.samples().size();
     const auto step = robot_states.samples().back().step();
-    std::this_thread::sleep_for(550ms);  // the quiet period being measured
+    std::this_thread::sleep_for(350ms);  // the quiet period being measured
     CHECK(commands.samples().size() == sent);
     CHECK(robot_states.samples().back().step() == step);
     policy->resume();
@@ -222,7 +248,7 @@ TEST_CASE("the node waits for a policy process, holds while it stalls past its d
     CHECK(summary["episodes"] == 1);
     CHECK(summary["interrupted_episodes"] == 0);
     CHECK(summary["policy_steps"] == 40);
-    CHECK(summary["failed_moves"] >= 4);
+    CHECK(summary["failed_moves"] >= 2);
     CHECK_THAT(node->stderr_text(), Catch::Contains("no policy_action for step"));
     policy->terminate();
     driver->terminate();

@@ -57,5 +57,7 @@ constexpr int policy_silent = 158;
 constexpr int torchscript_external = 159;
 constexpr int backend_plugin = 160;
 constexpr int driver_bad_samples = 161;
+constexpr int cyclone_interop = 162;
+constexpr int driver_stall = 163;
 
 }  // namespace armada::test::domain

@@ -151,6 +151,8 @@ TEST_CASE("a workspace whose max is not above its min is refused") {
 TEST_CASE("a torchscript policy without its file is refused, and an unknown policy lists the choices") {
     const auto missing = robot_error("policy-file", valid_robot + "policy:\n  kind: torchscript\n");
     CHECK_THAT(missing, Catch::Contains("policy.file: required when policy.kind is torchscript"));
+    const auto moved = robot_error("policy-moved", valid_robot + "sim:\n  policy: torchscript\n");
+    CHECK_THAT(moved, Catch::Contains("sim.policy: moved to policy.kind, policy.file and policy.action_samples"));
     const auto unknown = robot_error("policy-kind", valid_robot + "policy:\n  kind: diffusion\n");
     CHECK_THAT(unknown, Catch::Contains("policy.kind"));
     CHECK_THAT(unknown, Catch::Contains("torchscript") && Catch::Contains("external"));

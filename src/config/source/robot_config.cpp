@@ -56,6 +56,11 @@ RobotConfig read_robot(MapReader& root) {
     camera.finish();
 
     MapReader sim = root.map("sim");
+    for (const char* moved : {"policy", "policy_file", "action_samples"}) {
+        if (sim.has(moved)) {
+            sim.report(moved, "moved to policy.kind, policy.file and policy.action_samples");
+        }
+    }
     c.sim.engine = sim.choice("engine", c.sim.engine, sim::engines);
     if (c.task == "drawer" && c.sim.engine != sim::Engine::mujoco) {
         sim.report("engine", "the drawer task runs on the mujoco engine only (set sim.engine: mujoco)");
@@ -96,7 +101,6 @@ RobotConfig read_robot(MapReader& root) {
     c.external.timeout_ms = external.optional("timeout_ms", c.external.timeout_ms, in_range(1.0, 60000.0));
     c.external.camera_timeout_ms =
         external.optional("camera_timeout_ms", c.external.camera_timeout_ms, in_range(1.0, 60000.0));
-    c.external.max_speed_mps = external.optional("max_speed_mps", c.external.max_speed_mps, in_range(0.001, 10.0));
     external.finish();
 
     MapReader plugin = root.map("plugin");

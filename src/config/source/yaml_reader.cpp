@@ -185,6 +185,7 @@ void MapReader::report_at(const YAML::Node& node, const std::string& key, std::s
 }
 
 void MapReader::report(std::string_view key, std::string message) {
+    known_keys_.emplace(key);  // one issue per key: not also "unknown key" at finish()
     const YAML::Node child = lookup(key);
     report_at(child.IsDefined() ? child : node_, key_path(key), std::move(message));
 }

@@ -139,11 +139,17 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
                         "refused it (see its log above; often a transport that cannot bind)",
                         options.name, options.domain_id, choice->participant_profile, choice->xml_file.string())};
     }
-    self->publisher_ = self->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    fdds::PublisherQos publisher_qos = self->participant_->get_default_publisher_qos();
+    fdds::SubscriberQos subscriber_qos = self->participant_->get_default_subscriber_qos();
+    if (!options.partition.empty()) {
+        publisher_qos.partition().push_back(options.partition.c_str());
+        subscriber_qos.partition().push_back(options.partition.c_str());
+    }
+    self->publisher_ = self->participant_->create_publisher(publisher_qos);
     if (self->publisher_ == nullptr) {
         return Error{fmt::format("cannot create the publisher of participant '{}'", options.name)};
     }
-    self->subscriber_ = self->participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    self->subscriber_ = self->participant_->create_subscriber(subscriber_qos);
     if (self->subscriber_ == nullptr) {
         return Error{fmt::format("cannot create the subscriber of participant '{}'", options.name)};
     }

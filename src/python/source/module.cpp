@@ -14,6 +14,7 @@
 #include <deque>
 #include <mutex>
 #include <optional>
+#include <tuple>
 
 #include "armada/common/clock.hpp"
 #include "armada/common/first_error.hpp"
@@ -97,9 +98,11 @@ private:
     std::optional<Key> given_;
 };
 
-using StepKey = std::array<std::uint32_t, 3>;
+// The episode (task, policy version, number), segment and step.
+using StepKey = std::tuple<std::string, std::string, std::uint32_t, std::uint32_t, std::uint32_t>;
 StepKey observation_key(const msg::Observation& o) {
-    return {o.episode().episode(), o.segment(), o.step()};
+    return {o.episode().task().to_string(), o.episode().policy_version().to_string(), o.episode().episode(),
+            o.segment(), o.step()};
 }
 std::uint64_t command_key(const msg::ArmCommand& c) {
     return c.seq();
@@ -138,6 +141,11 @@ struct Observation {
     msg::Observation message;
     py::object side, wrist;  // H x W x 3 uint8 BGR, or None when a camera's frame did not decode
 };
+
+// An operator drove the step that led here (ARMADA's action mode 3): FLOAT never rewinds through it.
+bool human_step(const Observation& o) {
+    return o.message.action_mode() == 3;
+}
 
 class PolicyLink {
 public:
@@ -213,7 +221,7 @@ public:
     }
 
     void publish_embedding(const Observation& o, const Floats& embedding, const std::optional<Floats>& samples,
-                           bool human_control) {
+                           std::optional<bool> human_control) {
         if (o.message.step() == 0) {
             throw py::value_error(
                 "step 0 has no embedding: FLOAT's steps start at 1 (the view after the first action)");
@@ -227,7 +235,7 @@ public:
         e.episode(o.message.episode());
         e.segment(o.message.segment());
         e.step(o.message.step());
-        e.human_control(human_control);
+        e.human_control(human_control.value_or(human_step(o)));
         e.stamp_ns(now_ns());
         e.embedding(std::vector<float>(embedding.data(), embedding.data() + embedding.size()));
         if (samples) {
@@ -414,6 +422,7 @@ PYBIND11_MODULE(armada, m) {
                                    return std::vector<double>(r.begin(), r.end());
                                })
         .def_property_readonly("gripper", [](const Observation& o) { return o.message.gripper(); })
+        .def_property_readonly("human_control", &human_step)
         .def_readonly("side", &Observation::side)
         .def_readonly("wrist", &Observation::wrist);
 
@@ -425,8 +434,9 @@ PYBIND11_MODULE(armada, m) {
         .def("publish_action", &PolicyLink::publish_action, py::arg("observation"), py::arg("displacement"),
              py::arg("gripper"), "The action for this Observation: end-effector displacement (m) and gripper (0-1)")
         .def("publish_embedding", &PolicyLink::publish_embedding, py::arg("observation"), py::arg("embedding"),
-             py::arg("action_samples") = py::none(), py::arg("human_control") = false,
-             "FLOAT's input for this Observation's step (1 and later); action_samples: count x horizon x dim")
+             py::arg("action_samples") = py::none(), py::arg("human_control") = py::none(),
+             "FLOAT's input for this Observation's step (1 and later); action_samples: count x horizon x dim; "
+             "human_control: the observation's own unless given")
         .def("state", &PolicyLink::state, "The robot's newest RobotState as a dict, or None")
         .def("alerts", &PolicyLink::alerts, "The FailureAlerts for this robot since the last call")
         .def("wait_for_robot", &PolicyLink::wait_for_robot, py::arg("timeout_s") = 10.0,

@@ -82,8 +82,8 @@ public:
     ExternalBackendCounters counters_;
     std::string last_rejection_;
 
-    std::optional<CameraFrames> decoded_;  // of frames_seq_, decoded once
-    std::uint64_t decoded_seq_ = 0;
+    std::optional<CameraFrames> decoded_;  // frames_ decoded once
+    std::uint64_t decoded_arrival_ = 0;    // which arrival (counters_.frames) decoded_ is
     std::uint64_t command_seq_ = 0;
 
     std::optional<dds::Reader<msg::ArmState>> state_reader_;
@@ -216,11 +216,12 @@ Result<CameraFrames> ExternalBackend::capture() {
     if (!d.frames_) {
         return Error{fmt::format("no camera_frames from a driver for robot '{}' yet", d.robot_id_)};
     }
-    if (const double ms = ms_since(d.frames_arrived_); ms > d.settings_.camera_timeout_ms) {
-        return Error{fmt::format("no camera_frames for {:.0f} ms (external.camera_timeout_ms {})", ms,
-                                 d.settings_.camera_timeout_ms)};
+    if (ms_since(d.frames_arrived_) > d.settings_.camera_timeout_ms) {
+        return Error{
+            fmt::format("no camera_frames for over external.camera_timeout_ms ({} ms)", d.settings_.camera_timeout_ms)};
     }
-    if (!d.decoded_ || d.decoded_seq_ != d.frames_->seq()) {
+    // Keyed by arrival, not by seq: a driver that never counts still gets its new frames shown.
+    if (!d.decoded_ || d.decoded_arrival_ != d.counters_.frames) {
         const std::string where = fmt::format("camera_frames seq {}", d.frames_->seq());
         auto side = messages::decode_image(d.frames_->side_cam(), where + ": side_cam");
         auto wrist = messages::decode_image(d.frames_->wrist_cam(), where + ": wrist_cam");
@@ -231,7 +232,7 @@ Result<CameraFrames> ExternalBackend::capture() {
             return decoded.error();
         }
         d.decoded_ = CameraFrames{std::move(side).value(), std::move(wrist).value()};
-        d.decoded_seq_ = d.frames_->seq();
+        d.decoded_arrival_ = d.counters_.frames;
     }
     return *d.decoded_;
 }

@@ -9,6 +9,9 @@
 #include <condition_variable>
 #include <deque>
 #include <mutex>
+#include <optional>
+#include <set>
+#include <tuple>
 
 #include "armada/common/clock.hpp"
 #include "armada/dds/participant.hpp"
@@ -19,12 +22,14 @@ namespace fdds = eprosima::fastdds::dds;
 
 namespace {
 
-using StepKey = std::array<std::uint32_t, 3>;  // episode, segment, step
+// The episode (task, policy version, number), segment and step an action answers.
+using StepKey = std::tuple<std::string, std::string, std::uint32_t, std::uint32_t, std::uint32_t>;
 
 constexpr std::size_t kept_actions = 8;  // answers to steps not reached yet, or already passed
 
 StepKey key_of(const msg::PolicyAction& a) {
-    return {a.episode().episode(), a.segment(), a.step()};
+    return {a.episode().task().to_string(), a.episode().policy_version().to_string(), a.episode().episode(),
+            a.segment(), a.step()};
 }
 
 }  // namespace
@@ -40,18 +45,22 @@ public:
     mutable std::mutex mutex_;
     std::condition_variable arrived_;
     std::deque<msg::PolicyAction> actions_;  // newest last
-    int alive_writers_ = 0;
+    // The policy_action writers that answered this robot and whose liveliness
+    // holds: another robot's policy process does not count.
+    std::set<fdds::InstanceHandle_t> writers_;
+    std::optional<StepKey> last_executed_;
     ExternalPolicyCounters counters_;
     std::string last_rejection_;
 
     std::optional<dds::Reader<msg::PolicyAction>> reader_;
 
-    void take(const msg::PolicyAction& a);
+    void take(const msg::PolicyAction& a, const fdds::InstanceHandle_t& writer);
 };
 
-void ExternalPolicy::Impl::take(const msg::PolicyAction& a) {
+void ExternalPolicy::Impl::take(const msg::PolicyAction& a, const fdds::InstanceHandle_t& writer) {
     std::lock_guard lock(mutex_);
     ++counters_.actions;
+    writers_.insert(writer);
     const auto& d = a.displacement();
     if (!std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2]) || !std::isfinite(a.gripper())) {
         ++counters_.rejected;
@@ -83,11 +92,13 @@ Result<std::unique_ptr<ExternalPolicy>> ExternalPolicy::create(std::shared_ptr<d
     Impl* d = impl.get();
     dds::ReaderOptions<msg::PolicyAction> options;
     options.on_sample = [d](const msg::PolicyAction& a, const fdds::SampleInfo& info) {
-        if (info.valid_data && a.robot_id() == d->robot_id_) d->take(a);
+        if (info.valid_data && a.robot_id() == d->robot_id_) d->take(a, info.publication_handle);
     };
     options.on_liveliness_changed = [d](const fdds::LivelinessChangedStatus& status) {
-        std::lock_guard lock(d->mutex_);
-        d->alive_writers_ = status.alive_count;
+        if (status.alive_count_change < 0 || status.not_alive_count_change > 0) {
+            std::lock_guard lock(d->mutex_);
+            d->writers_.erase(status.last_publication_handle);
+        }
     };
     auto reader = participant->create_reader<msg::PolicyAction>(std::move(options));
     if (!reader) {
@@ -105,17 +116,22 @@ ExternalPolicy::~ExternalPolicy() {
 
 Result<void> ExternalPolicy::start_episode(std::uint32_t /*episode*/) {
     std::lock_guard lock(impl_->mutex_);
-    if (impl_->alive_writers_ == 0) {
+    // The policy process answers the observations the node publishes while idle: that is how it shows up.
+    if (impl_->writers_.empty()) {
         return Error{
-            fmt::format("no policy process for robot '{}': nothing live publishes policy_action", impl_->robot_id_)};
+            fmt::format("no policy process for robot '{}': no live policy_action writer answers its "
+                        "observations",
+                        impl_->robot_id_)};
     }
     return success();
 }
 
 Result<MotionCommand> ExternalPolicy::act(const PolicyInput& input) {
-    const StepKey wanted{input.episode, input.segment, static_cast<std::uint32_t>(input.step)};
-    const auto due =
-        std::chrono::system_clock::time_point(std::chrono::nanoseconds(input.observed_ns + impl_->deadline_ns_));
+    const StepKey wanted{input.task, input.policy_version, input.episode, input.segment,
+                         static_cast<std::uint32_t>(input.step)};
+    // The deadline as time left, on the steady clock: a wall-clock step must not stall the control loop.
+    const std::int64_t left_ns =
+        std::clamp<std::int64_t>(input.observed_ns + impl_->deadline_ns_ - now_ns(), 0, impl_->deadline_ns_);
     std::unique_lock lock(impl_->mutex_);
     auto found = impl_->actions_.end();
     const auto find = [&] {
@@ -123,20 +139,21 @@ Result<MotionCommand> ExternalPolicy::act(const PolicyInput& input) {
                              [&](const msg::PolicyAction& a) { return key_of(a) == wanted; });
         return found != impl_->actions_.end();
     };
-    // now_ns() is CLOCK_REALTIME, as the Observation's stamp.
-    if (!impl_->arrived_.wait_until(lock, due, find)) {
+    if (!impl_->arrived_.wait_for(lock, std::chrono::nanoseconds(left_ns), find)) {
         ++impl_->counters_.missed_deadlines;
         return Error{
             fmt::format("no policy_action for step {} (segment {}) within policy.deadline_ms {} of its "
                         "Observation: holding still",
                         input.step, input.segment, static_cast<double>(impl_->deadline_ns_) / 1e6)};
     }
-    const msg::PolicyAction action = *found;
-    impl_->actions_.erase(found);  // executed once
-    ++impl_->counters_.executed;
-    const auto& d = action.displacement();
+    // Kept: when the arm could not move, the node asks for the same step again.
+    if (impl_->last_executed_ != wanted) {
+        impl_->last_executed_ = wanted;
+        ++impl_->counters_.executed;
+    }
+    const auto& d = found->displacement();
     return MotionCommand{input.arm.position + Vec3(d[0], d[1], d[2]),
-                         std::clamp(static_cast<double>(action.gripper()), 0.0, 1.0)};
+                         std::clamp(static_cast<double>(found->gripper()), 0.0, 1.0)};
 }
 
 ExternalPolicyCounters ExternalPolicy::counters() const {

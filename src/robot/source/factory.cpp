@@ -14,7 +14,6 @@ ArmLimits node_limits(const config::RobotConfig& config) {
     ArmLimits limits;
     limits.workspace_min = Vec3(config.workspace.min[0], config.workspace.min[1], config.workspace.min[2]);
     limits.workspace_max = Vec3(config.workspace.max[0], config.workspace.max[1], config.workspace.max[2]);
-    limits.max_speed_mps = config.external.max_speed_mps;
     return limits;
 }
 

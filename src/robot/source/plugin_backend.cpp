@@ -29,11 +29,14 @@ public:
     std::string name() const override {
         return guarded("name", std::string("plugin"), [&] { return backend_->name(); });
     }
+    // A call that throws gives the last good answer: a made-up pose would send the arm there.
     ArmState state() const override {
-        return guarded("state", ArmState{}, [&] { return backend_->state(); });
+        last_state_ = guarded("state", last_state_, [&] { return backend_->state(); });
+        return last_state_;
     }
     ArmLimits limits() const override {
-        return guarded("limits", ArmLimits{}, [&] { return backend_->limits(); });
+        last_limits_ = guarded("limits", last_limits_, [&] { return backend_->limits(); });
+        return last_limits_;
     }
     std::optional<double> step_duration_s() const override {
         return guarded("step_duration_s", std::optional<double>{}, [&] { return backend_->step_duration_s(); });
@@ -96,6 +99,8 @@ private:
 
     void* library_;
     std::string path_;
+    mutable ArmState last_state_;
+    mutable ArmLimits last_limits_;
     RobotBackend* backend_;
     DestroyFunction destroy_;
 };

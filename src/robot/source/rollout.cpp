@@ -99,6 +99,7 @@ void Rollout::start_episode(std::int64_t now) {
     episode_started_ns_ = now;
     poses_.assign(1, backend_.state());
     frames_.clear();
+    first_seen_ns_ = 0;  // step 0's deadline runs from this episode's first Observation
     human_floor_ = 0;
     policy_only_ = true;
     intervention_steps_ = 0;
@@ -142,6 +143,8 @@ void Rollout::policy_step(std::int64_t now) {
         return;
     }
     PolicyInput input;
+    input.task = ref_.task().to_string();
+    input.policy_version = ref_.policy_version().to_string();
     input.episode = ref_.episode();
     input.segment = segment_;
     input.step = step_;

@@ -41,13 +41,13 @@ TorchscriptPolicy::~TorchscriptPolicy() = default;
 
 Result<void> TorchscriptPolicy::start_episode(std::uint32_t episode) {
     queued_displacements_.clear();
-    queued_for_step_ = -1;
+    queued_for_ = {0, -1};
     sampler_.seed(seed_ ^ (episode * 0x9e3779b9U));
     return success();
 }
 
 Result<MotionCommand> TorchscriptPolicy::act(const PolicyInput& input) {
-    if (queued_displacements_.empty() || queued_for_step_ != input.step) {
+    if (queued_displacements_.empty() || queued_for_ != std::pair(input.segment, input.step)) {
         // A new chunk every execute_steps, and after anything but the last step it planned (a rewind, a takeover).
         queued_displacements_.clear();
         if (input.frames == nullptr) {
@@ -66,7 +66,7 @@ Result<MotionCommand> TorchscriptPolicy::act(const PolicyInput& input) {
     }
     const MotionCommand next = queued_displacements_.back();
     queued_displacements_.pop_back();
-    queued_for_step_ = input.step + 1;
+    queued_for_ = {input.segment, input.step + 1};
     return MotionCommand{input.arm.position + next.position, next.gripper};
 }
 
@@ -99,8 +99,8 @@ std::vector<float> TorchscriptPolicy::embed(const CameraFrames& frames, const Ar
 
 Result<std::vector<float>> TorchscriptPolicy::latent_of(const CameraFrames& frames, const ArmState& arm) {
     // The node embeds a step's views, then samples and acts on the same ones: one encoding for the three.
-    const CacheKey key{frames.side.data, frames.wrist.data, arm.position, arm.gripper};
-    if (cached_ && cached_->first == key) {
+    const CacheKey key{frames.side, frames.wrist, arm.position, arm.gripper};
+    if (cached_ && cached_->first.same(key)) {
         return cached_->second;
     }
     auto latent = model_->encode(observation_of(frames, arm));

@@ -58,7 +58,6 @@ struct ExternalBackendSettings {
     // is silent and the arm holds; the same for camera_frames.
     double timeout_ms = 200.0;
     double camera_timeout_ms = 500.0;
-    double max_speed_mps = 0.25;  // the arm's speed limit as the node plans with it
 };
 
 struct PluginBackendSettings {

@@ -41,6 +41,9 @@ struct ParticipantOptions {
     std::string name = "armada";       // participant name seen by discovery tools
     // Set at creation so that no discovery event is missed; must outlive the participant.
     fdds::DomainParticipantListener* listener = nullptr;
+    // The partition of every reader and writer; empty: the default one, where
+    // armada's processes meet (an interoperability test reads its echoes in another).
+    std::string partition{};
 };
 
 struct WriterOptions {

@@ -34,7 +34,8 @@ public:
                                                           const config::PolicySettings& settings);
     ~ExternalPolicy() override;
 
-    // A policy process must be up (a live policy_action writer).
+    // A policy process must be up: a live policy_action writer that has
+    // answered this robot's observations (the node publishes them while idle too).
     Result<void> start_episode(std::uint32_t episode) override;
     Result<MotionCommand> act(const PolicyInput& input) override;
     // The policy process publishes the embeddings; the node has none.

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "armada/common/result.hpp"
@@ -20,6 +21,8 @@ using float_core::ActionSamples;  // sampled action chunks: STAC's input
 
 // What the policy acts on: the step's Observation as the node published it.
 struct PolicyInput {
+    std::string task;
+    std::string policy_version;
     std::uint32_t episode = 0;
     std::uint32_t segment = 0;
     int step = 0;

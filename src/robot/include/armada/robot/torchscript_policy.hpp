@@ -38,11 +38,13 @@ private:
     Result<std::vector<float>> latent_of(const CameraFrames& frames, const ArmState& arm);
 
     struct CacheKey {
-        const void* side = nullptr;  // the frames' pixels: the node keeps a step's views while it uses them
-        const void* wrist = nullptr;
+        cv::Mat side, wrist;  // held: their pixels cannot be freed and reused while cached
         Vec3 position = Vec3::Zero();
         double gripper = 0.0;
-        bool operator==(const CacheKey&) const = default;
+        bool same(const CacheKey& o) const {
+            return side.data == o.side.data && wrist.data == o.wrist.data && position == o.position &&
+                   gripper == o.gripper;
+        }
     };
     std::optional<std::pair<CacheKey, std::vector<float>>> cached_;
 
@@ -51,7 +53,7 @@ private:
     std::uint32_t seed_;
     std::mt19937 sampler_;
     std::vector<MotionCommand> queued_displacements_;  // reversed: the next one last; position is a displacement
-    int queued_for_step_ = -1;                         // the step the queue's next action is for
+    std::pair<std::uint32_t, int> queued_for_{0, -1};  // segment and step the queue's next action is for
 };
 
 }  // namespace armada::robot
