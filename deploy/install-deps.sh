@@ -13,6 +13,8 @@ PACKAGES=(
   python3 python3-numpy python3-pot python3-onnx python3-zarr python3-h5py python3-zstandard
   # `import armada` for Python policy processes and arm drivers.
   python3-dev pybind11-dev
+  # Another vendor's DDS for the interoperability tests: Cyclone DDS and its idlc.
+  cyclonedds-dev cyclonedds-tools
   # The learned policy (LibTorch, and python3-torch to load its TorchScript
   # file from Python); OpenBLAS replaces the reference BLAS that LibTorch's
   # and numpy's matrix products would otherwise run on (5x faster inference).

@@ -340,7 +340,7 @@ TEST_CASE("a request withdrawn in the same batch it was made in is never written
     CHECK(out.withdrawals.size() == 1);
 }
 
-TEST_CASE("withdrawing disposes a waiting or offered request and nothing else") {
+TEST_CASE("withdrawing takes a waiting or offered request out of the queue and nothing else") {
     Robot robot;
     (void)robot.session.take_outputs();
     robot.session.withdraw();

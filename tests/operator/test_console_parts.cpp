@@ -70,7 +70,7 @@ TEST_CASE("the fleet model keeps each robot's curve per episode, replaces rewoun
     snapshot = model.snapshot();
     REQUIRE(snapshot.queue.size() == 2);
     CHECK(snapshot.queue[0].robot_id == "r3");  // oldest first
-    model.on_request(earlier, false);           // served: disposed
+    model.on_request(earlier, false);           // served: withdrawn
     CHECK(model.snapshot().queue.size() == 1);
 
     msg::Observation frame;

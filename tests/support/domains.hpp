@@ -59,5 +59,6 @@ constexpr int backend_plugin = 160;
 constexpr int driver_bad_samples = 161;
 constexpr int cyclone_interop = 162;
 constexpr int driver_stall = 163;
+constexpr int cyclone_queue = 164;
 
 }  // namespace armada::test::domain

@@ -200,6 +200,7 @@ msg::InterventionRequest example_sample<msg::InterventionRequest>(std::uint32_t 
     s.rewind_step(seed + 12);
     s.enqueued_ns(stamp(seed));
     s.priority(1.5);
+    s.withdrawn(seed % 2 == 1);
     return s;
 }
 

@@ -146,9 +146,12 @@ Result<void> DispatchService::Impl::start() {
                 robot = found->second;
             }
         }
-        if (info.valid_data) {
+        if (info.valid_data && !r.withdrawn()) {
             post([r](Dispatcher& d, std::int64_t now) { d.on_request(r, now); });
-        } else if (!robot.empty()) {
+        } else if (info.valid_data) {
+            post(
+                [robot = r.robot_id().to_string()](Dispatcher& d, std::int64_t now) { d.on_request_gone(robot, now); });
+        } else if (!robot.empty()) {  // its writer is gone
             post([robot](Dispatcher& d, std::int64_t now) { d.on_request_gone(robot, now); });
         }
     };

@@ -37,7 +37,7 @@ public:
 
         dds::ReaderOptions<msg::InterventionRequest> request_options;
         request_options.on_sample = [this](const msg::InterventionRequest& r, const fdds::SampleInfo& info) {
-            if (info.valid_data && options_.on_request) options_.on_request(r);
+            if (info.valid_data && !r.withdrawn() && options_.on_request) options_.on_request(r);
         };
         auto requests = participant_->create_reader<msg::InterventionRequest>(std::move(request_options));
         if (!requests) return requests.error();

@@ -132,7 +132,10 @@ public:
 
     Result<void> write(const QueueOutputs& out) {
         FirstError first;
-        for (const auto& r : out.withdrawals) first.keep(requests_->dispose(r));
+        for (auto r : out.withdrawals) {
+            r.withdrawn(true);
+            first.keep(requests_->write(r));
+        }
         for (const auto& r : out.requests) first.keep(requests_->write(r));
         for (const auto& a : out.acks) first.keep(acks_->write(a));
         return first.result();

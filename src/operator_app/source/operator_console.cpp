@@ -106,7 +106,8 @@ Result<void> OperatorConsole::Impl::start() {
                                        }),
           subscribe<msg::InterventionRequest>(p, requests_,
                                               [this](const auto&s, const auto&i) {
-                                                  model_.on_request(s, i.valid_data);  // disposed: served or withdrawn
+                                                  // Withdrawn (served, cancelled) or its robot gone.
+                                                  model_.on_request(s, i.valid_data && !s.withdrawn());
                                               }),
           subscribe<msg::DispatchStatus>(p, dispatchers_,
                                          [this, valid](const auto&s, const auto&i) {

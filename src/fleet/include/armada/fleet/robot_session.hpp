@@ -51,7 +51,7 @@ struct RobotSessionEvent {
 // What the driver writes on the queue topics.
 struct QueueOutputs {
     std::vector<msg::InterventionRequest> requests;
-    std::vector<msg::InterventionRequest> withdrawals;  // disposed
+    std::vector<msg::InterventionRequest> withdrawals;  // written again with `withdrawn` set
     std::vector<msg::AssignmentAck> acks;
 
     bool empty() const { return requests.empty() && withdrawals.empty() && acks.empty(); }
