@@ -53,3 +53,4 @@ if(ARMADA_BUILD_BENCHMARKS)
 endif()
 
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/armada/config)
+include(ArmadaInstall)

@@ -8,7 +8,10 @@ function(armada_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   add_library(armada_${name} STATIC ${ARG_SOURCES})
   add_library(armada::${name} ALIAS armada_${name})
-  target_include_directories(armada_${name} PUBLIC include PRIVATE source)
+  target_include_directories(armada_${name}
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE source)
+  set_target_properties(armada_${name} PROPERTIES EXPORT_NAME ${name})  # armada::<name> when installed too
   target_link_libraries(armada_${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
   armada_set_warnings(armada_${name})
 endfunction()

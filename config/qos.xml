@@ -171,7 +171,7 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
-    <!-- intervention_request: The queue: one live request per robot, disposed when served; a restarted dispatcher rebuilds the queue. -->
+    <!-- intervention_request: The queue: one live request per robot, written again withdrawn when served; a restarted dispatcher rebuilds the queue. -->
     <data_writer profile_name="intervention_request.writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>

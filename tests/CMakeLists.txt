@@ -162,23 +162,27 @@ armada_add_test(connect_tests
   LIBS armada::dds armada::episode_store armada::policy nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(connect_tests PRIVATE
   ARMADA_PYTHON="${ARMADA_PYTHON_EXECUTABLE}" ARMADA_PYTHON_MODULE_DIR="${ARMADA_PYTHON_MODULE_DIR}"
-  ARMADA_BACKEND_PLUGIN="$<TARGET_FILE:point_arm_backend>")
+  ARMADA_BACKEND_PLUGIN="$<TARGET_FILE:point_arm_backend>" ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_CMAKE="${CMAKE_COMMAND}")
 add_dependencies(connect_tests armada_python point_arm_backend)
 
 # Another vendor's DDS: Cyclone DDS with its own types from idl/ (idlc), in a process of its own.
-enable_language(C)  # idlc writes C
-find_package(CycloneDDS 0.10 CONFIG REQUIRED)
-idlc_generate(TARGET armada_cyclone_types DEFAULT_EXTENSIBILITY final INCLUDES ${CMAKE_SOURCE_DIR}/idl
-  FILES ${CMAKE_SOURCE_DIR}/idl/common.idl ${CMAKE_SOURCE_DIR}/idl/perception.idl ${CMAKE_SOURCE_DIR}/idl/detection.idl
-        ${CMAKE_SOURCE_DIR}/idl/fleet.idl ${CMAKE_SOURCE_DIR}/idl/control.idl ${CMAKE_SOURCE_DIR}/idl/episode.idl
-        ${CMAKE_SOURCE_DIR}/idl/health.idl ${CMAKE_SOURCE_DIR}/idl/sim.idl ${CMAKE_SOURCE_DIR}/idl/driver.idl)
-add_executable(cyclone_echo interop/cyclone_echo.cpp)
-target_link_libraries(cyclone_echo PRIVATE armada_cyclone_types CycloneDDS::ddsc)
-armada_add_test(interop_tests
-  SOURCES interop/test_cyclone.cpp
-  LIBS armada::dds armada::fleet nlohmann_json::nlohmann_json fmt::fmt)
-target_compile_definitions(interop_tests PRIVATE ARMADA_CYCLONE_ECHO="$<TARGET_FILE:cyclone_echo>")
-add_dependencies(interop_tests cyclone_echo)
+find_package(CycloneDDS 0.10 CONFIG QUIET)
+if(CycloneDDS_FOUND)
+  enable_language(C)  # idlc writes C
+  idlc_generate(TARGET armada_cyclone_types DEFAULT_EXTENSIBILITY final INCLUDES ${CMAKE_SOURCE_DIR}/idl
+    FILES ${CMAKE_SOURCE_DIR}/idl/common.idl ${CMAKE_SOURCE_DIR}/idl/perception.idl ${CMAKE_SOURCE_DIR}/idl/detection.idl
+          ${CMAKE_SOURCE_DIR}/idl/fleet.idl ${CMAKE_SOURCE_DIR}/idl/control.idl ${CMAKE_SOURCE_DIR}/idl/episode.idl
+          ${CMAKE_SOURCE_DIR}/idl/health.idl ${CMAKE_SOURCE_DIR}/idl/sim.idl ${CMAKE_SOURCE_DIR}/idl/driver.idl)
+  add_executable(cyclone_echo interop/cyclone_echo.cpp)
+  target_link_libraries(cyclone_echo PRIVATE armada_cyclone_types CycloneDDS::ddsc)
+  armada_add_test(interop_tests
+    SOURCES interop/test_cyclone.cpp
+    LIBS armada::dds armada::fleet nlohmann_json::nlohmann_json fmt::fmt)
+  target_compile_definitions(interop_tests PRIVATE ARMADA_CYCLONE_ECHO="$<TARGET_FILE:cyclone_echo>")
+  add_dependencies(interop_tests cyclone_echo)
+else()
+  message(WARNING "Cyclone DDS (cyclonedds-dev, cyclonedds-tools) not found: the interoperability tests are left out")
+endif()
 
 armada_add_test(robot_process_tests
   TIMEOUT 300

@@ -1,6 +1,9 @@
-# An example robot backend plugin. armada's own tree builds it for its tests;
-# outside it, find_package(armada) needs the CMake package files an install
-# does not write yet (docs/connect-your-robot.md).
+# An example robot backend plugin, built against an installed armada
+# (cmake --install, docs/connect-your-robot.md):
+#
+#   cmake -S examples/backend_plugin -B build-plugin -DCMAKE_PREFIX_PATH=/usr && cmake --build build-plugin
+#
+# and in armada's own tree, for its tests.
 cmake_minimum_required(VERSION 3.22)
 project(armada_example_backend_plugin LANGUAGES CXX)
 

@@ -10,4 +10,5 @@ armada_add_library(common
     source/systemd.cpp
   PUBLIC spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE PkgConfig::SYSTEMD)
-target_compile_definitions(armada_common PRIVATE ARMADA_SOURCE_CONFIG_DIR="${ARMADA_SOURCE_CONFIG_DIR}")
+target_compile_definitions(armada_common PRIVATE ARMADA_SOURCE_CONFIG_DIR="${ARMADA_SOURCE_CONFIG_DIR}"
+  ARMADA_INSTALL_CONFIG_DIR="${ARMADA_INSTALL_CONFIG_DIR}")

@@ -31,6 +31,8 @@ add_library(armada_backend_api INTERFACE)
 add_library(armada::backend_api ALIAS armada_backend_api)
 target_include_directories(armada_backend_api INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/src/common/include>)
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/src/common/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(armada_backend_api PROPERTIES EXPORT_NAME backend_api)
 target_link_libraries(armada_backend_api INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json opencv_core)
 target_include_directories(armada_backend_api SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})

@@ -332,7 +332,7 @@ TEST_CASE("an operator busy with another session ends this one only with its out
     }
 }
 
-TEST_CASE("a request withdrawn in the same batch it was made in is never written") {
+TEST_CASE("a request withdrawn in the same batch it was made in is only ever written withdrawn") {
     Robot robot;  // its request is not taken yet
     robot.session.withdraw();
     const auto out = robot.session.take_outputs();

@@ -160,6 +160,8 @@ TEST_CASE("the queue works across vendors: a request and its withdrawal reach a 
     armada::fleet::QueueOutputs asked;
     asked.requests.push_back(request);
     REQUIRE(link.value()->write(asked).ok());
+    // Keep-last 1: the withdrawal would replace a request the peer's reader had not matched yet.
+    REQUIRE(echoes.wait([&] { return !echoes.samples.empty(); }));
     armada::fleet::QueueOutputs served;
     served.withdrawals.push_back(request);
     REQUIRE(link.value()->write(served).ok());

@@ -60,5 +60,6 @@ constexpr int driver_bad_samples = 161;
 constexpr int cyclone_interop = 162;
 constexpr int driver_stall = 163;
 constexpr int cyclone_queue = 164;
+constexpr int installed_plugin = 165;
 
 }  // namespace armada::test::domain

@@ -147,7 +147,8 @@ std::vector<DetectionMetrics> detection_metrics(const std::vector<EpisodeTrace>&
 void queue_metrics(const recording::Recording& r, FleetMetrics& f) {
     std::map<std::string, std::int64_t> enqueued;
     for (const auto& s : r.requests) {
-        enqueued.try_emplace(s.msg.request_id().to_string(), s.msg.enqueued_ns());
+        // A withdrawal is the same request leaving the queue (or, first in a file, one served before it began).
+        if (!s.msg.withdrawn()) enqueued.try_emplace(s.msg.request_id().to_string(), s.msg.enqueued_ns());
     }
     std::map<std::string, std::int64_t> activated;
     for (const auto& s : r.assignments) {

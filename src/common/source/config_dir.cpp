@@ -26,13 +26,18 @@ fs::path config_dir() {
     if (!installed.empty() && fs::is_regular_file(installed / "qos.xml", error)) {
         return fs::weakly_canonical(installed, error);
     }
+    // A program built against an installed armada runs from anywhere: the install's own folder.
+    if (fs::is_regular_file(fs::path(ARMADA_INSTALL_CONFIG_DIR) / "qos.xml", error)) {
+        return fs::path(ARMADA_INSTALL_CONFIG_DIR);
+    }
     return fs::path(ARMADA_SOURCE_CONFIG_DIR);
 }
 
 fs::path config_file(const fs::path& relative) {
     const fs::path first = config_dir() / relative;
     std::error_code error;
-    for (const fs::path& dir : {config_dir(), installed_config_dir(), fs::path(ARMADA_SOURCE_CONFIG_DIR)}) {
+    for (const fs::path& dir : {config_dir(), installed_config_dir(), fs::path(ARMADA_INSTALL_CONFIG_DIR),
+                                fs::path(ARMADA_SOURCE_CONFIG_DIR)}) {
         if (!dir.empty() && fs::is_regular_file(dir / relative, error)) {
             return dir / relative;
         }

@@ -74,7 +74,7 @@ void RobotSession::withdraw() {
     if (phase_ != Phase::waiting && phase_ != Phase::offered) {
         return;
     }
-    out_.requests.clear();  // not written yet: withdrawn before it went out (the link disposes first)
+    out_.requests.clear();  // not written yet: withdrawn before it went out (the link writes withdrawals first)
     out_.withdrawals.push_back(*request_);
     phase_ = Phase::idle;
     offered_.reset();

@@ -45,7 +45,7 @@ public:
     RobotQueueLink(const RobotQueueLink&) = delete;
     RobotQueueLink& operator=(const RobotQueueLink&) = delete;
 
-    // Writes requests and acknowledgements, disposes withdrawn requests; the first failure.
+    // Writes requests, withdrawals (the request again, `withdrawn` set) and acknowledgements; the first failure.
     Result<void> write(const QueueOutputs& outputs);
 
     class Impl;
