@@ -156,14 +156,20 @@ armada_add_test(robot_tests
 # The example backend plugin, built as a user would, loaded by the robot node in the tests.
 add_subdirectory(${CMAKE_SOURCE_DIR}/examples/backend_plugin ${CMAKE_BINARY_DIR}/examples/backend_plugin)
 
+# A plugin whose state() always throws: the node must not move it.
+add_library(throwing_backend MODULE robot/throwing_backend.cpp)
+target_link_libraries(throwing_backend PRIVATE armada::backend_api yaml-cpp)
+set_target_properties(throwing_backend PROPERTIES CXX_VISIBILITY_PRESET hidden)
+
 armada_add_test(connect_tests
   TIMEOUT 300
   SOURCES robot/test_connect_robot.cpp
   LIBS armada::dds armada::episode_store armada::policy nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(connect_tests PRIVATE
   ARMADA_PYTHON="${ARMADA_PYTHON_EXECUTABLE}" ARMADA_PYTHON_MODULE_DIR="${ARMADA_PYTHON_MODULE_DIR}"
-  ARMADA_BACKEND_PLUGIN="$<TARGET_FILE:point_arm_backend>" ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_CMAKE="${CMAKE_COMMAND}")
-add_dependencies(connect_tests armada_python point_arm_backend)
+  ARMADA_BACKEND_PLUGIN="$<TARGET_FILE:point_arm_backend>" ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_CMAKE="${CMAKE_COMMAND}"
+  ARMADA_THROWING_PLUGIN="$<TARGET_FILE:throwing_backend>")
+add_dependencies(connect_tests armada_python point_arm_backend throwing_backend)
 
 # Another vendor's DDS: Cyclone DDS with its own types from idl/ (idlc), in a process of its own.
 find_package(CycloneDDS 0.10 CONFIG QUIET)

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -424,4 +425,25 @@ TEST_CASE("an installed armada builds the example backend plugin out of tree, an
     CHECK(summary["successes"] == 1);
     CHECK(summary["backend"]["name"] == "point_arm");
     policy.terminate();
+}
+
+TEST_CASE("a plugin whose state() throws is never moved: every period fails and the episode ends interrupted") {
+    const int domain = armada::test::domain::throwing_plugin;
+    const std::string dir = armada::test::scratch_dir("connect-throwing-plugin");
+    auto participant = test_participant(domain);
+    Collector<msg::PolicyEmbedding> embeddings(*participant);
+    auto policy = reach_policy(domain);
+    REQUIRE(embeddings.wait_for_matched(1, 30s));
+    auto node =
+        robot(robot_config(dir, domain,
+                           fmt::format("backend: plugin\nplugin: {{path: {}, config: {{moves: {}/moves.txt}}}}\n"
+                                       "policy: {{kind: external}}\nmax_steps: 20\nepisodes: 1\n",
+                                       ARMADA_THROWING_PLUGIN, dir)));
+    REQUIRE(node->wait(90s) == 1);  // its only episode was interrupted
+    const auto summary = nlohmann::json::parse(node->stdout_text());
+    CHECK(summary["interrupted_episodes"] == 1);
+    CHECK(summary["failed_moves"] >= 10);
+    CHECK_FALSE(std::filesystem::exists(dir + "/moves.txt"));  // not one command reached the arm
+    CHECK_THAT(node->stderr_text(), Catch::Contains("state() threw: the arm's connection is gone"));
+    policy->terminate();
 }

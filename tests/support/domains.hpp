@@ -61,5 +61,6 @@ constexpr int cyclone_interop = 162;
 constexpr int driver_stall = 163;
 constexpr int cyclone_queue = 164;
 constexpr int installed_plugin = 165;
+constexpr int throwing_plugin = 166;
 
 }  // namespace armada::test::domain

@@ -29,9 +29,13 @@ public:
     std::string name() const override {
         return guarded("name", std::string("plugin"), [&] { return backend_->name(); });
     }
-    // A call that throws gives the last good answer: a made-up pose would send the arm there.
+    // A call that throws gives the last good answer, and no move goes out
+    // until state() answers again: the node must not steer from a pose it
+    // does not have (the first one may be a made-up origin).
     ArmState state() const override {
-        last_state_ = guarded("state", last_state_, [&] { return backend_->state(); });
+        const auto why = threw([&] { last_state_ = backend_->state(); });
+        log_if_threw("state", why);
+        state_unknown_ = why.has_value();
         return last_state_;
     }
     ArmLimits limits() const override {
@@ -42,6 +46,9 @@ public:
         return guarded("step_duration_s", std::optional<double>{}, [&] { return backend_->step_duration_s(); });
     }
     Result<void> move(const MotionCommand& command) override {
+        if (state_unknown_) {
+            return Error{fmt::format("backend plugin {}: not moving while state() fails", path_)};
+        }
         return guarded_result("move", [&] { return backend_->move(command); });
     }
     Result<CameraFrames> capture() override {
@@ -100,6 +107,7 @@ private:
     void* library_;
     std::string path_;
     mutable ArmState last_state_;
+    mutable bool state_unknown_ = false;  // the last state() threw
     mutable ArmLimits last_limits_;
     RobotBackend* backend_;
     DestroyFunction destroy_;

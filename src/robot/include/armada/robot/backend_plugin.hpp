@@ -15,7 +15,8 @@
 //
 // examples/backend_plugin is a complete one, built against an installed armada.
 // A plugin's calls run on the node's control thread; an exception escaping
-// one is caught and counted as a failed call (the arm holds), never fatal.
+// one is caught and counted as a failed call (the arm holds), never fatal;
+// while state() throws, move() is not called.
 
 #include <cstddef>
 #include <memory>
