@@ -1,28 +1,65 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package armada needs to build, test and run.
+# Installs the Debian 12 packages armada needs, by what the machine is for:
+#
+#   install-deps.sh            everything: build, test and run (CI, a developer's machine)
+#   install-deps.sh runtime    run an installed armada (a robot PC, an operator workstation)
+#   install-deps.sh build      build it (cmake --build) and run what was built
+#   install-deps.sh --list SET print the set's packages, install nothing
+#
 # Idempotent and non-interactive: packages already present are left alone.
 set -euo pipefail
 
-PACKAGES=(
+# What the armada executable and `import armada` load (readelf -d build/bin/armada), with
+# MuJoCo's offscreen rendering through EGL on Mesa's software rasteriser, OpenBLAS under
+# LibTorch (5x faster inference than the reference BLAS), and the tools the services use.
+RUNTIME=(
+  libfastrtps2.9 libfastcdr1 fastdds-tools libssl3
+  libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-highgui406 libopencv-dnn406
+  libyaml-cpp0.7 libspdlog1.10 libfmt9 libzstd1 zlib1g libsystemd0 libspnav0 libblosc1 libhdf5-103-1
+  libtorch1.13 libopenblas0-openmp
+  libmujoco2.2.2 libegl1 libegl-mesa0 libgl1-mesa-dri
+  systemd iproute2 python3 python3-numpy
+)
+# What compiling armada needs on top.
+BUILD=(
   build-essential cmake pkg-config
-  libfastrtps-dev fastddsgen fastdds-tools
+  libfastrtps-dev fastddsgen
   libeigen3-dev libopencv-dev libyaml-cpp-dev
-  catch2 libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libzstd-dev zlib1g-dev libsystemd-dev libspnav-dev libblosc-dev libhdf5-dev
-  xvfb xdotool chromium fonts-dejavu-core systemd iproute2
-  python3 python3-numpy python3-pot python3-onnx python3-zarr python3-h5py python3-zstandard
+  libtorch-dev libmujoco-dev libegl-dev libgl-dev
   # `import armada` for Python policy processes and arm drivers.
   python3-dev pybind11-dev
-  # Another vendor's DDS for the interoperability tests: Cyclone DDS and its idlc.
-  cyclonedds-dev cyclonedds-tools
-  # The learned policy (LibTorch, and python3-torch to load its TorchScript
-  # file from Python); OpenBLAS replaces the reference BLAS that LibTorch's
-  # and numpy's matrix products would otherwise run on (5x faster inference).
-  libtorch-dev python3-torch libopenblas0-openmp
-  # The simulated world: MuJoCo, rendered offscreen through EGL on Mesa's
-  # software rasteriser (no GPU, no display needed).
-  libmujoco-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
 )
+# What the test suite needs on top: Catch2, the desktop tools the console's and the
+# report's tests drive, the Python references (POT, ONNX, zarr, h5py, torch), and another
+# vendor's DDS for the interoperability tests (Cyclone DDS and its idlc).
+TEST=(
+  catch2
+  xvfb xdotool chromium fonts-dejavu-core
+  python3-pot python3-onnx python3-zarr python3-h5py python3-zstandard python3-torch
+  cyclonedds-dev cyclonedds-tools
+)
+
+usage() { sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; }
+
+list=0
+if [ "${1:-}" = "--list" ]; then
+  list=1
+  shift
+fi
+case "${1:-all}" in
+  runtime) PACKAGES=("${RUNTIME[@]}") ;;
+  build) PACKAGES=("${RUNTIME[@]}" "${BUILD[@]}") ;;
+  all) PACKAGES=("${RUNTIME[@]}" "${BUILD[@]}" "${TEST[@]}") ;;
+  -h|--help) usage; exit 0 ;;
+  *) echo "install-deps.sh: unknown set '$1' (runtime, build or all)" >&2; usage >&2; exit 2 ;;
+esac
+
+if [ "$list" = 1 ]; then
+  printf '%s\n' "${PACKAGES[@]}"
+  exit 0
+fi
 
 missing=()
 for pkg in "${PACKAGES[@]}"; do

@@ -273,7 +273,9 @@ armada_add_test(deploy_tests
   LIBS armada::dds armada::episode_store nlohmann_json::nlohmann_json fmt::fmt
   TIMEOUT 300)
 target_compile_definitions(deploy_tests PRIVATE
-  ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_SYSTEMD_ANALYZE="${ARMADA_SYSTEMD_ANALYZE}")
+  ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_SYSTEMD_ANALYZE="${ARMADA_SYSTEMD_ANALYZE}"
+  ARMADA_PYTHON_MODULE="$<TARGET_FILE:armada_python>")
+add_dependencies(deploy_tests armada_python)
 
 armada_add_test(demo_tests
   SOURCES demo/test_demo.cpp

@@ -119,6 +119,21 @@ TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps
     CHECK(s.run({"--uninstall"}) == 1);  // nothing left to remove, and it says so
 }
 
+TEST_CASE(
+    "install-deps.sh's runtime set holds every package the executable and the Python module load, and no build tool") {
+    const auto checked = armada::test::run_program(
+        "/bin/bash",
+        {ARMADA_SOURCE_DIR "/tests/deploy/check_runtime_deps.sh", ARMADA_SOURCE_DIR "/deploy/install-deps.sh",
+         armada::test::armada_binary(), ARMADA_PYTHON_MODULE},
+        60s);
+    INFO(checked.out << checked.err);
+    CHECK(checked.exit_code == 0);
+    const auto unknown =
+        armada::test::run_program("/bin/bash", {ARMADA_SOURCE_DIR "/deploy/install-deps.sh", "robots"}, 10s);
+    CHECK(unknown.exit_code == 2);
+    CHECK_THAT(unknown.err, Catch::Contains("unknown set 'robots' (runtime, build or all)"));
+}
+
 TEST_CASE("systemd-analyze verify passes on every installed unit") {
     Staging s("deploy-verify");
     REQUIRE(s.run() == 0);
