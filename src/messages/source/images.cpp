@@ -41,11 +41,16 @@ msg::CompressedImage encode_image(const cv::Mat& bgr, int jpeg_quality) {
     } else {
         cv::imencode(".png", bgr, bytes);
     }
+    return image_message(bgr, bytes, jpeg_quality > 0 ? "jpeg" : "png");
+}
+
+msg::CompressedImage image_message(const cv::Mat& image, const std::vector<std::uint8_t>& bytes,
+                                   std::string_view format) {
     msg::CompressedImage out;
-    out.width(static_cast<std::uint16_t>(bgr.cols));
-    out.height(static_cast<std::uint16_t>(bgr.rows));
-    out.format(jpeg_quality > 0 ? "jpeg" : "png");
-    out.data(std::move(bytes));
+    out.width(static_cast<std::uint16_t>(image.cols));
+    out.height(static_cast<std::uint16_t>(image.rows));
+    out.format(std::string(format));
+    out.data(bytes);
     return out;
 }
 

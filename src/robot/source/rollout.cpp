@@ -6,6 +6,7 @@
 #include <algorithm>
 
 #include "armada/messages/episodes.hpp"
+#include "armada/messages/images.hpp"
 #include "rollout_messages.hpp"
 
 namespace armada::robot {
@@ -274,8 +275,8 @@ void Rollout::finish_rewind(std::int64_t now) {
     reference.gripper(static_cast<float>(poses_.back().gripper));
     if (static_cast<std::size_t>(rewind_target_) < frames_.size() && frames_[rewind_target_]) {
         const Frames& f = *frames_[static_cast<std::size_t>(rewind_target_)];
-        reference.side_cam(compressed(f.images.side, f.side_jpeg));
-        reference.wrist_cam(compressed(f.images.wrist, f.wrist_jpeg));
+        reference.side_cam(messages::image_message(f.images.side, f.side_jpeg, "jpeg"));
+        reference.wrist_cam(messages::image_message(f.images.wrist, f.wrist_jpeg, "jpeg"));
     }
     reference.stamp_ns(now);
     out_.reference = std::move(reference);

@@ -20,15 +20,6 @@ std::array<double, 9> pose_array(const ArmState& arm) {
             arm.rot6d[2],     arm.rot6d[3],     arm.rot6d[4],     arm.rot6d[5]};
 }
 
-msg::CompressedImage compressed(const cv::Mat& image, const std::vector<std::uint8_t>& jpeg) {
-    msg::CompressedImage out;
-    out.width(static_cast<std::uint16_t>(image.cols));
-    out.height(static_cast<std::uint16_t>(image.rows));
-    out.format("jpeg");
-    out.data(jpeg);
-    return out;
-}
-
 const char* mode_name(Mode mode) {
     switch (mode) {
         case Mode::idle: return "idle";

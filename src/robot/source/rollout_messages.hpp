@@ -3,13 +3,9 @@
 // The robot's state as message fields and store arrays, for the Rollout's parts.
 
 #include <armada/msg/common.h>
-#include <armada/msg/perception.h>
 
 #include <array>
 #include <cstdint>
-#include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "armada/robot/backend.hpp"
 
@@ -18,7 +14,6 @@ namespace armada::robot {
 msg::EePose to_message(const ArmState& arm);
 // xyz and rot6d, as the episode store keeps a pose.
 std::array<double, 9> pose_array(const ArmState& arm);
-msg::CompressedImage compressed(const cv::Mat& image, const std::vector<std::uint8_t>& jpeg);
 
 inline double seconds(std::int64_t ns) {
     return static_cast<double>(ns) / 1e9;

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "armada/messages/images.hpp"
 #include "rollout_messages.hpp"
 
 namespace armada::robot {
@@ -44,8 +45,8 @@ std::shared_ptr<const Rollout::Frames> Rollout::observe(std::int64_t now) {
         o.action_mode(static_cast<std::uint8_t>(actions_[static_cast<std::size_t>(step_)].source));
     }
     if (frames.side_jpeg.size() <= msg::IMAGE_BYTES_MAX && frames.wrist_jpeg.size() <= msg::IMAGE_BYTES_MAX) {
-        o.side_cam(compressed(frames.images.side, frames.side_jpeg));
-        o.wrist_cam(compressed(frames.images.wrist, frames.wrist_jpeg));
+        o.side_cam(messages::image_message(frames.images.side, frames.side_jpeg, "jpeg"));
+        o.wrist_cam(messages::image_message(frames.images.wrist, frames.wrist_jpeg, "jpeg"));
     }
     // An external policy's deadline runs from the first Observation of a step.
     if (const std::array<std::uint32_t, 3> key{ref_.episode(), segment_, static_cast<std::uint32_t>(step_)};

@@ -53,11 +53,9 @@ Result<MotionCommand> TorchscriptPolicy::act(const PolicyInput& input) {
         if (input.frames == nullptr) {
             return Error{fmt::format("torchscript policy: no camera views at step {}", input.step)};
         }
-        auto latent = latent_of(*input.frames, input.arm);
-        if (!latent) return latent.error();
-        auto mixture = model_->decode(*latent);
+        auto mixture = mixture_of(*input.frames, input.arm);
         if (!mixture) return mixture.error();
-        const policy::ActionChunk& chunk = mixture->most_likely();
+        const policy::ActionChunk& chunk = (*mixture)->most_likely();
         const int steps = std::min<int>(execute_steps, static_cast<int>(chunk.size()));
         for (int t = steps - 1; t >= 0; --t) {
             const auto& a = chunk[static_cast<std::size_t>(t)];
@@ -74,13 +72,11 @@ std::optional<ActionSamples> TorchscriptPolicy::sample_actions(const PolicyInput
     if (action_samples_ < 2 || input.frames == nullptr || input.step % execute_steps != 0) {
         return std::nullopt;
     }
-    auto latent = latent_of(*input.frames, input.arm);
-    if (!latent) return std::nullopt;
-    auto mixture = model_->decode(*latent);
+    auto mixture = mixture_of(*input.frames, input.arm);
     if (!mixture) return std::nullopt;
     ActionSamples samples{{}, action_samples_, sample_horizon, policy::action_size};
     for (int n = 0; n < action_samples_; ++n) {
-        const policy::ActionChunk drawn = mixture->sample(sampler_, 1.0);
+        const policy::ActionChunk drawn = (*mixture)->sample(sampler_, 1.0);
         for (int t = 0; t < sample_horizon; ++t) {
             // Past the model's horizon the arm holds still.
             const bool inside = t < static_cast<int>(drawn.size());
@@ -98,15 +94,25 @@ std::vector<float> TorchscriptPolicy::embed(const CameraFrames& frames, const Ar
 }
 
 Result<std::vector<float>> TorchscriptPolicy::latent_of(const CameraFrames& frames, const ArmState& arm) {
-    // The node embeds a step's views, then samples and acts on the same ones: one encoding for the three.
     const CacheKey key{frames.side, frames.wrist, arm.position, arm.gripper};
-    if (cached_ && cached_->first.same(key)) {
-        return cached_->second;
+    if (cached_ && cached_->key.same(key)) {
+        return cached_->latent;
     }
     auto latent = model_->encode(observation_of(frames, arm));
     if (!latent) return latent.error();
-    cached_.emplace(key, *latent);
+    cached_ = Cached{key, *latent, nullptr};
     return std::move(latent).value();
+}
+
+Result<const policy::ChunkMixture*> TorchscriptPolicy::mixture_of(const CameraFrames& frames, const ArmState& arm) {
+    auto latent = latent_of(frames, arm);
+    if (!latent) return latent.error();
+    if (!cached_->mixture) {
+        auto mixture = model_->decode(*latent);
+        if (!mixture) return mixture.error();
+        cached_->mixture = std::make_shared<const policy::ChunkMixture>(std::move(mixture).value());
+    }
+    return cached_->mixture.get();
 }
 
 }  // namespace armada::robot

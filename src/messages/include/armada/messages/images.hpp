@@ -7,7 +7,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstdint>
 #include <string_view>
+#include <vector>
 
 #include "armada/common/result.hpp"
 
@@ -20,5 +22,9 @@ Result<cv::Mat> decode_image(const msg::CompressedImage& image, std::string_view
 
 // `jpeg_quality` 1-100; 0: lossless PNG.
 msg::CompressedImage encode_image(const cv::Mat& bgr, int jpeg_quality);
+
+// The message of a frame already coded: `bytes` in `format` ("jpeg" or "png"), of `image`'s size.
+msg::CompressedImage image_message(const cv::Mat& image, const std::vector<std::uint8_t>& bytes,
+                                   std::string_view format);
 
 }  // namespace armada::messages

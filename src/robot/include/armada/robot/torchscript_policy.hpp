@@ -15,7 +15,8 @@
 
 namespace armada::policy {
 class VisuomotorPolicy;
-}
+struct ChunkMixture;
+}  // namespace armada::policy
 
 namespace armada::robot {
 
@@ -35,7 +36,10 @@ public:
 
 private:
     TorchscriptPolicy(std::unique_ptr<policy::VisuomotorPolicy> model, int action_samples, std::uint32_t seed);
+    // The step's latent and the head's mixture for it, each computed once per
+    // step's views: the node embeds, samples and acts on the same ones.
     Result<std::vector<float>> latent_of(const CameraFrames& frames, const ArmState& arm);
+    Result<const policy::ChunkMixture*> mixture_of(const CameraFrames& frames, const ArmState& arm);
 
     struct CacheKey {
         cv::Mat side, wrist;  // held: their pixels cannot be freed and reused while cached
@@ -46,7 +50,12 @@ private:
                    gripper == o.gripper;
         }
     };
-    std::optional<std::pair<CacheKey, std::vector<float>>> cached_;
+    struct Cached {
+        CacheKey key;
+        std::vector<float> latent;
+        std::shared_ptr<const policy::ChunkMixture> mixture;  // decoded when first asked for
+    };
+    std::optional<Cached> cached_;
 
     std::unique_ptr<policy::VisuomotorPolicy> model_;
     int action_samples_;
