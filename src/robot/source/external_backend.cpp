@@ -102,10 +102,10 @@ std::optional<std::string> ExternalBackend::Impl::silence() const {
     if (alive_writers_ == 0) {
         return fmt::format("the arm driver of robot '{}' lost its liveliness", robot_id_);
     }
-    if (const double ms = ms_since(state_arrived_); ms > settings_.timeout_ms) {
-        return fmt::format(
-            "the arm driver of robot '{}' is silent: no arm_state for {:.0f} ms (external.timeout_ms {})", robot_id_,
-            ms, settings_.timeout_ms);
+    // No changing figure in the text: the node logs each cause once, by its message.
+    if (ms_since(state_arrived_) > settings_.timeout_ms) {
+        return fmt::format("the arm driver of robot '{}' is silent: no arm_state for over external.timeout_ms ({} ms)",
+                           robot_id_, settings_.timeout_ms);
     }
     if (state_->fault()) {
         return fmt::format(
