@@ -14,11 +14,11 @@
 #include <deque>
 #include <mutex>
 #include <optional>
-#include <tuple>
 
 #include "armada/common/clock.hpp"
 #include "armada/common/first_error.hpp"
 #include "armada/dds/participant.hpp"
+#include "armada/messages/episodes.hpp"
 #include "armada/messages/images.hpp"
 
 namespace py = pybind11;
@@ -98,11 +98,9 @@ private:
     std::optional<Key> given_;
 };
 
-// The episode (task, policy version, number), segment and step.
-using StepKey = std::tuple<std::string, std::string, std::uint32_t, std::uint32_t, std::uint32_t>;
+using messages::StepKey;
 StepKey observation_key(const msg::Observation& o) {
-    return {o.episode().task().to_string(), o.episode().policy_version().to_string(), o.episode().episode(),
-            o.segment(), o.step()};
+    return messages::step_key(o.episode(), o.segment(), o.step());
 }
 std::uint64_t command_key(const msg::ArmCommand& c) {
     return c.seq();

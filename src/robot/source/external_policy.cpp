@@ -11,10 +11,10 @@
 #include <mutex>
 #include <optional>
 #include <set>
-#include <tuple>
 
 #include "armada/common/clock.hpp"
 #include "armada/dds/participant.hpp"
+#include "armada/messages/episodes.hpp"
 
 namespace armada::robot {
 
@@ -22,14 +22,12 @@ namespace fdds = eprosima::fastdds::dds;
 
 namespace {
 
-// The episode (task, policy version, number), segment and step an action answers.
-using StepKey = std::tuple<std::string, std::string, std::uint32_t, std::uint32_t, std::uint32_t>;
+using messages::StepKey;
 
 constexpr std::size_t kept_actions = 8;  // answers to steps not reached yet, or already passed
 
 StepKey key_of(const msg::PolicyAction& a) {
-    return {a.episode().task().to_string(), a.episode().policy_version().to_string(), a.episode().episode(),
-            a.segment(), a.step()};
+    return messages::step_key(a.episode(), a.segment(), a.step());
 }
 
 }  // namespace
