@@ -19,9 +19,9 @@ armada_add_library(robot
     source/factory.cpp
     source/plugin_backend.cpp
     source/torchscript_policy.cpp
-  PUBLIC armada::episode_store armada::common armada::msgs armada::config armada::fleet armada::float_core armada::sim
-    nlohmann_json::nlohmann_json
-  PRIVATE armada::messages armada::sim_bridge armada::policy armada::dds spdlog::spdlog fmt::fmt Threads::Threads
+  PUBLIC armada::episode_store armada::common armada::msgs armada::messages armada::config armada::fleet
+    armada::float_core armada::sim nlohmann_json::nlohmann_json
+  PRIVATE armada::sim_bridge armada::policy armada::dds spdlog::spdlog fmt::fmt Threads::Threads
     ${CMAKE_DL_LIBS})
 
 # What a backend plugin compiles against (armada/robot/backend_plugin.hpp):

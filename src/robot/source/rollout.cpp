@@ -100,7 +100,6 @@ void Rollout::start_episode(std::int64_t now) {
     episode_started_ns_ = now;
     poses_.assign(1, backend_.state());
     frames_.clear();
-    first_seen_ns_ = 0;  // step 0's deadline runs from this episode's first Observation
     human_floor_ = 0;
     policy_only_ = true;
     intervention_steps_ = 0;

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "armada/messages/episodes.hpp"
 #include "armada/messages/images.hpp"
 #include "rollout_messages.hpp"
 
@@ -48,10 +49,10 @@ std::shared_ptr<const Rollout::Frames> Rollout::observe(std::int64_t now) {
         o.side_cam(messages::image_message(frames.images.side, frames.side_jpeg, "jpeg"));
         o.wrist_cam(messages::image_message(frames.images.wrist, frames.wrist_jpeg, "jpeg"));
     }
-    // An external policy's deadline runs from the first Observation of a step.
-    if (const std::array<std::uint32_t, 3> key{ref_.episode(), segment_, static_cast<std::uint32_t>(step_)};
-        key != seen_key_ || first_seen_ns_ == 0) {
-        seen_key_ = key;
+    // An external policy's deadline runs from the first Observation of a step (the key names the
+    // episode: the idle views before it never count for its step 0).
+    if (auto key = messages::step_key(ref_, segment_, static_cast<std::uint32_t>(step_)); key != seen_key_) {
+        seen_key_ = std::move(key);
         first_seen_ns_ = now;
     }
     out_.observation = std::move(o);

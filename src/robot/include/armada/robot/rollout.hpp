@@ -27,6 +27,7 @@
 
 #include "armada/episode_store/episode_store.hpp"
 #include "armada/fleet/robot_session.hpp"
+#include "armada/messages/episodes.hpp"
 #include "armada/robot/episode_journal.hpp"
 #include "armada/robot/policy.hpp"
 #include "armada/robot/rewind_player.hpp"
@@ -195,7 +196,7 @@ private:
     std::vector<ArmState> poses_;                        // [t]: after step t; [0]: the start
     std::vector<std::shared_ptr<const Frames>> frames_;  // [t]: the views after step t (rewind references)
     std::shared_ptr<const Frames> last_seen_;            // the newest views, what the policy acts on
-    std::array<std::uint32_t, 3> seen_key_{};            // episode, segment and step of the newest views
+    messages::StepKey seen_key_;                         // the step of the newest views
     std::int64_t first_seen_ns_ = 0;                     // when they were first observed
     int human_floor_ = 0;                                // the last human step: never rewound through
     bool policy_only_ = true;
