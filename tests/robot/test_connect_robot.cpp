@@ -347,7 +347,9 @@ TEST_CASE("a plugin that cannot be loaded, is not a plugin or refuses its config
     CHECK_THAT(bad_config.err, Catch::Contains("the plugin refused to start: plugin.config.start: expected [x, y, z]"));
 }
 
-TEST_CASE("a driver's non-finite pose and undecodable frames are refused and counted, and the robot runs on") {
+TEST_CASE(
+    "a driver's non-finite pose, undecodable frames and a non-finite action are refused and counted, and the robot "
+    "runs on") {
     const int domain = armada::test::domain::driver_bad_samples;
     const std::string dir = armada::test::scratch_dir("connect-bad-samples");
     auto participant = test_participant(domain);
@@ -356,6 +358,8 @@ TEST_CASE("a driver's non-finite pose and undecodable frames are refused and cou
     auto bad_frames = participant->create_writer<msg::CameraFrames>();
     REQUIRE(bad_states.ok());
     REQUIRE(bad_frames.ok());
+    auto bad_actions = participant->create_writer<msg::PolicyAction>();
+    REQUIRE(bad_actions.ok());
     auto driver = arm_driver(domain);
     auto policy = reach_policy(domain);
     REQUIRE(states.wait_until([](const auto& s) { return !s.empty(); }, 30s));
@@ -379,10 +383,18 @@ TEST_CASE("a driver's non-finite pose and undecodable frames are refused and cou
         REQUIRE(bad_frames->write(garbage).ok());
         std::this_thread::sleep_for(100ms);  // among the driver's own samples, one period apart
     }
+    REQUIRE(bad_actions->wait_for_matched(1, 30s));  // the node's reader: reliable, so it arrives
+    msg::PolicyAction nan_action;
+    nan_action.robot_id("r1");
+    nan_action.step(3);
+    nan_action.displacement({0.0, std::numeric_limits<double>::infinity(), 0.0});
+    REQUIRE(bad_actions->write(nan_action).ok());
     REQUIRE(node->wait(90s) == 0);
     const auto summary = nlohmann::json::parse(node->stdout_text());
     CHECK(summary["episodes"] == 1);
     CHECK(summary["policy_steps"] == 30);
+    CHECK(summary["policy"]["rejected"] == 1);
+    CHECK_THAT(node->stderr_text(), Catch::Contains("the displacement or gripper is not finite"));
     CHECK(summary["backend"]["rejected"] >= 1);  // best effort: most of the five, not all, need arrive
     CHECK_THAT(node->stderr_text(), Catch::Contains("the pose, gripper or wrench is not finite"));
     policy->terminate();
