@@ -36,6 +36,18 @@ find_package(fmt REQUIRED)
 # Where the executable finds config/ when run from the build tree.
 set(ARMADA_SOURCE_CONFIG_DIR ${CMAKE_SOURCE_DIR}/config)
 set(ARMADA_INSTALL_CONFIG_DIR ${CMAKE_INSTALL_FULL_DATADIR}/armada/config)
+# The modules beside the executable (armada/common/companion.hpp), found from
+# its own folder: the build tree keeps the installed layout.
+set(ARMADA_MODULE_DIR ${CMAKE_INSTALL_LIBDIR}/armada)
+file(RELATIVE_PATH ARMADA_MODULE_DIR_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/armada)
+cmake_path(SET ARMADA_MODULE_BUILD_DIR NORMALIZE ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/${ARMADA_MODULE_DIR_FROM_BIN})
+# A module is loaded only by the build that made it: the stamp names this build tree.
+if(NOT ARMADA_BUILD_ID)
+  string(RANDOM LENGTH 12 build_id)
+  set(ARMADA_BUILD_ID ${build_id} CACHE INTERNAL "This build tree's id, in the modules' stamp")
+endif()
+set(ARMADA_MODULE_ABI
+  "${PROJECT_VERSION}/${CMAKE_BUILD_TYPE}/${CMAKE_CXX_COMPILER_ID}-${CMAKE_CXX_COMPILER_VERSION}/${ARMADA_BUILD_ID}")
 
 armada_add_idl_library(armada_msgs
   IDL_DIR ${CMAKE_SOURCE_DIR}/idl
@@ -52,5 +64,5 @@ if(ARMADA_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
-install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/armada/config)
 include(ArmadaInstall)
+include(ArmadaPackage)

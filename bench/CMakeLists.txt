@@ -46,4 +46,5 @@ armada_set_warnings(record_bench)
 add_executable(policy_bench policy_bench.cpp)
 target_link_libraries(policy_bench PRIVATE armada::policy armada::zarr armada::sim armada::common CLI11::CLI11
   nlohmann_json::nlohmann_json fmt::fmt)
+add_dependencies(policy_bench armada_torch_module)  # LibTorch's side, loaded at run time
 armada_set_warnings(policy_bench)

@@ -67,6 +67,7 @@ if [ "$uninstall" = 1 ]; then
     rm -f "$file"
   done < "$manifest"
   rm -f "$manifest"
+  rmdir "$prefix"/lib*/armada "$prefix"/lib/*/armada 2>/dev/null || true
   rmdir "$prefix/share/armada/config/scenes" "$prefix/share/armada/config" "$prefix/share/armada" \
     "$prefix/share/doc/armada/examples/python" "$prefix/share/doc/armada/examples/backend_plugin" \
     "$prefix/share/doc/armada/examples" "$prefix/share/doc/armada" 2>/dev/null || true
@@ -95,6 +96,11 @@ put() {  # put MODE SOURCE TARGET: copy when different, remember it
 }
 
 put 0755 "$binary" "$prefix/bin/armada"
+# The modules (the window apps, LibTorch's policy engine), where the executable looks for them: the same
+# place relative to bin/ as in the build.
+for module in "$build_dir"/lib*/armada/*.so "$build_dir"/lib/*/armada/*.so; do
+  if [ -f "$module" ]; then put 0644 "$module" "$prefix/${module#"$build_dir"/}"; fi
+done
 for file in "$source_dir"/config/*; do
   if [ -f "$file" ]; then put 0644 "$file" "$prefix/share/armada/config/$(basename "$file")"; fi
 done

@@ -207,7 +207,7 @@ armada_add_test(record_process_tests
 
 armada_add_test(operator_tests
   SOURCES operator/test_console_parts.cpp operator/test_judgement.cpp
-  LIBS armada::operator_app armada::dds nlohmann_json::nlohmann_json)
+  LIBS armada::operator_app armada::console armada::dds nlohmann_json::nlohmann_json)
 
 # Tests that drive desktop tools: the console's window (Xvfb, xdotool for key
 # presses) and the HTML report (chromium). AUTO builds them where the tools
@@ -274,7 +274,9 @@ armada_add_test(deploy_tests
   TIMEOUT 300)
 target_compile_definitions(deploy_tests PRIVATE
   ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_SYSTEMD_ANALYZE="${ARMADA_SYSTEMD_ANALYZE}"
-  ARMADA_PYTHON_MODULE="$<TARGET_FILE:armada_python>")
+  ARMADA_PYTHON_MODULE="$<TARGET_FILE:armada_python>" ARMADA_CONSOLE_MODULE="$<TARGET_FILE:armada_console_module>" ARMADA_TORCH_MODULE="$<TARGET_FILE:armada_torch_module>"
+  ARMADA_CPACK="${CMAKE_CPACK_COMMAND}" ARMADA_VERSION="${PROJECT_VERSION}"
+  ARMADA_INSTALL_PREFIX="${CMAKE_INSTALL_PREFIX}" ARMADA_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}")
 add_dependencies(deploy_tests armada_python)
 
 armada_add_test(demo_tests

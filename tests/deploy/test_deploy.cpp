@@ -79,7 +79,9 @@ TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps
          {"/usr/bin/armada", "/usr/share/armada/config/qos.xml", "/usr/share/armada/config/scenes/tabletop.xml",
           "/etc/armada/float.yaml", "/etc/armada/robot.yaml", "/etc/armada/loopback.xml",
           "/usr/lib/sysusers.d/armada.conf", "/usr/share/doc/armada/deploy.md",
-          "/usr/lib/systemd/system/armada-robot@.service", "/usr/lib/systemd/system/armada-site-server.target"}) {
+          "/usr/" ARMADA_INSTALL_LIBDIR "/armada/armada-console.so",
+          "/usr/" ARMADA_INSTALL_LIBDIR "/armada/armada-torch.so", "/usr/lib/systemd/system/armada-robot@.service",
+          "/usr/lib/systemd/system/armada-site-server.target"}) {
         CHECK(fs::exists(s.root + file));
     }
     // The units name this installation's paths.
@@ -120,18 +122,172 @@ TEST_CASE("install.sh installs into a staging tree, twice without changes, keeps
 }
 
 TEST_CASE(
-    "install-deps.sh's runtime set holds every package the executable and the Python module load, and no build tool") {
+    "install-deps.sh's runtime set holds what the executable and the Python module load and no build tool, LibTorch or "
+    "window toolkit, the torch and operator sets what their modules load") {
     const auto checked = armada::test::run_program(
         "/bin/bash",
         {ARMADA_SOURCE_DIR "/tests/deploy/check_runtime_deps.sh", ARMADA_SOURCE_DIR "/deploy/install-deps.sh",
-         armada::test::armada_binary(), ARMADA_PYTHON_MODULE},
+         "runtime", armada::test::armada_binary(), ARMADA_PYTHON_MODULE, "--set", "operator", ARMADA_CONSOLE_MODULE,
+         "--set", "torch", ARMADA_TORCH_MODULE},
         60s);
     INFO(checked.out << checked.err);
     CHECK(checked.exit_code == 0);
     const auto unknown =
         armada::test::run_program("/bin/bash", {ARMADA_SOURCE_DIR "/deploy/install-deps.sh", "robots"}, 10s);
     CHECK(unknown.exit_code == 2);
-    CHECK_THAT(unknown.err, Catch::Contains("unknown set 'robots' (runtime, build or all)"));
+    CHECK_THAT(unknown.err, Catch::Contains("unknown set 'robots' (runtime, torch, operator, build or all)"));
+}
+
+namespace {
+
+// A package's control field and its file list.
+std::string deb_field(const std::string& deb, const std::string& field) {
+    const auto shown = armada::test::run_program("/usr/bin/dpkg-deb", {"--field", deb, field}, 30s);
+    REQUIRE(shown.exit_code == 0);
+    return shown.out;
+}
+std::string deb_contents(const std::string& deb) {
+    const auto listed = armada::test::run_program("/usr/bin/dpkg-deb", {"--contents", deb}, 30s);
+    REQUIRE(listed.exit_code == 0);
+    return listed.out;
+}
+// The package of that name in a folder (its version and architecture are the build's).
+std::string deb_named(const std::string& dir, const std::string& name) {
+    for (const auto& entry : fs::directory_iterator(dir)) {
+        const std::string file = entry.path().filename().string();
+        if (file.rfind(name + "_", 0) == 0 && entry.path().extension() == ".deb") return entry.path().string();
+    }
+    FAIL("no package " << name << " in " << dir);
+    return {};
+}
+void deb_extract(const std::string& deb, const std::string& root) {
+    REQUIRE(armada::test::run_program("/usr/bin/dpkg-deb", {"--extract", deb, root}, 60s).exit_code == 0);
+    REQUIRE(armada::test::run_program("/usr/bin/dpkg-deb", {"--control", deb, root + "/DEBIAN"}, 30s).exit_code == 0);
+}
+
+}  // namespace
+
+TEST_CASE("the Debian packages split by role: a robot PC's armada pulls in no LibTorch or window toolkit") {
+    const std::string dir = armada::test::scratch_dir("deploy-packages");
+    const auto made =
+        armada::test::run_program(ARMADA_CPACK, {"--config", ARMADA_BUILD_DIR "/CPackConfig.cmake", "-B", dir}, 280s);
+    INFO(made.out << made.err);
+    REQUIRE(made.exit_code == 0);
+    const std::string version = ARMADA_VERSION;
+    const std::string runtime = deb_named(dir, "armada");
+    const std::string torch_deb = deb_named(dir, "armada-torch");
+    const std::string operator_deb = deb_named(dir, "armada-operator");
+    const std::string dev = deb_named(dir, "armada-dev");
+    // The packages install under the build's prefix (/usr/local here, /usr for distribution packages).
+    const std::string prefix = ARMADA_INSTALL_PREFIX;
+    const std::string modules = prefix + "/" ARMADA_INSTALL_LIBDIR "/armada";
+
+    // What each role installs, by its Depends and all they depend on in turn: the robot's none of LibTorch,
+    // highgui, Qt, spacenavd's client or a -dev package.
+    const std::string robot_depends = deb_field(runtime, "Depends");
+    CHECK_THAT(robot_depends, Catch::Contains("libfastrtps2.9") && Catch::Contains("libmujoco2.2.2"));
+    std::vector<std::string> closure_args{"depends",        "--recurse",   "--no-recommends", "--no-suggests",
+                                          "--no-conflicts", "--no-breaks", "--no-replaces",   "--no-enhances"};
+    std::istringstream listed(robot_depends);
+    for (std::string package; std::getline(listed, package, ',');) {
+        package.erase(0, package.find_first_not_of(" \n"));
+        package.erase(package.find_last_not_of(" \n") + 1);
+        closure_args.push_back(package);
+    }
+    const auto closure = armada::test::run_program("/usr/bin/apt-cache", closure_args, 60s);
+    REQUIRE(closure.exit_code == 0);
+    CHECK_THAT(closure.out, Catch::Contains("libfastrtps2.9"));
+    for (const char* left_out : {"libtorch", "highgui", "libqt5", "libspnav", "-dev\n", "xvfb", "catch2", "chromium"}) {
+        CHECK_THAT(closure.out, !Catch::Contains(left_out));
+    }
+    CHECK_THAT(deb_field(torch_deb, "Description"), Catch::StartsWith("ARMADA learned policy engine"));
+    CHECK_THAT(deb_field(runtime, "Description"), Catch::StartsWith("ARMADA fleet services"));
+    CHECK_THAT(deb_field(torch_deb, "Depends"),
+               Catch::Contains("armada (= " + version + ")") && Catch::Contains("libtorch1.13"));
+    CHECK_THAT(deb_field(operator_deb, "Depends"),
+               Catch::Contains("armada (= " + version + ")") && Catch::Contains("libopencv-highgui406"));
+    CHECK_THAT(deb_field(dev, "Depends"),
+               Catch::Contains("armada (= " + version + ")") && Catch::Contains("libfastrtps-dev"));
+
+    const std::string robot_files = deb_contents(runtime);
+    for (const char* file : {"/bin/armada", "/share/armada/config/qos.xml", "/lib/sysusers.d/armada.conf",
+                             "/lib/systemd/system/armada-robot@.service", "/share/doc/armada/LICENSE",
+                             "/lib/python3/dist-packages/armada"}) {
+        CHECK_THAT(robot_files, Catch::Contains("." + prefix + file));
+    }
+    CHECK_THAT(robot_files, !Catch::Contains("armada-console.so") && !Catch::Contains("armada-torch.so") &&
+                                !Catch::Contains(".a\n") && !Catch::Contains("/include/"));
+    CHECK_THAT(deb_contents(torch_deb), Catch::Contains("." + modules + "/armada-torch.so"));
+    CHECK_THAT(deb_contents(operator_deb),
+               Catch::Contains("." + modules + "/armada-console.so") &&
+                   Catch::Contains("." + prefix + "/share/applications/armada-operator.desktop"));
+    CHECK_THAT(deb_contents(dev),
+               Catch::Contains("." + prefix + "/" ARMADA_INSTALL_LIBDIR "/cmake/armada/armadaConfig.cmake") &&
+                   Catch::Contains("." + prefix + "/include/armada/dds/participant.hpp") &&
+                   Catch::Contains("." + prefix + "/share/armada/idl/fleet.idl"));
+
+    // A robot PC: the package unpacked, its postinst run (dpkg --root's way), the executable working.
+    const std::string root = dir + "/root";
+    deb_extract(runtime, root);
+    const std::vector<std::string> in_root{"DPKG_ROOT=" + root};
+    const auto configured =
+        armada::test::run_program("/bin/sh", {root + "/DEBIAN/postinst", "configure"}, 60s, in_root);
+    INFO(configured.out << configured.err);
+    REQUIRE(configured.exit_code == 0);
+    CHECK(fs::exists(root + "/etc/armada/robot.yaml"));
+    CHECK(fs::exists(root + "/var/lib/armada"));
+    CHECK_THAT(text_of(root + "/etc/passwd"), Catch::Contains("armada:x:"));
+    std::ofstream(root + "/etc/armada/robot.yaml", std::ios::app) << "# site edit\n";
+    REQUIRE(armada::test::run_program("/bin/sh", {root + "/DEBIAN/postinst", "configure"}, 60s, in_root).exit_code ==
+            0);
+    CHECK_THAT(text_of(root + "/etc/armada/robot.yaml"), Catch::EndsWith("# site edit\n"));  // an upgrade keeps it
+
+    const std::string armada = root + prefix + "/bin/armada";
+    // The units name the package's executable.
+    CHECK_THAT(text_of(root + prefix + "/lib/systemd/system/armada-robot@.service"),
+               Catch::Contains("ExecStart=" + prefix + "/bin/armada robot --config /etc/armada/robot-%i.yaml"));
+    const std::vector<std::string> site{"ARMADA_CONFIG_DIR=" + root + "/etc/armada"};
+    const auto check =
+        armada::test::run_program(armada, {"config", "check", "robot", root + "/etc/armada/robot.yaml"}, 30s, site);
+    INFO(check.err);
+    CHECK(check.exit_code == 0);
+    auto with_display = site;
+    with_display.push_back("DISPLAY=:1");
+    const auto no_console = armada::test::run_program(armada, {"operator", "--id", "op"}, 30s, with_display);
+    CHECK(no_console.exit_code == 1);
+    CHECK_THAT(no_console.err, Catch::Contains("the window apps: not installed here") &&
+                                   Catch::Contains("install the armada-operator package"));
+    const auto no_torch = armada::test::run_program(armada, {"policy", "info", root + "/policy.pt"}, 30s, site);
+    CHECK(no_torch.exit_code != 0);
+    CHECK_THAT(no_torch.err, Catch::Contains("LibTorch's policy engine: not installed here") &&
+                                 Catch::Contains("install the armada-torch package"));
+
+    // The modules' packages beside it: LibTorch's engine loads (and finds no such file), the console loads (and,
+    // with no display here, says so).
+    deb_extract(torch_deb, root);
+    const auto with_torch = armada::test::run_program(armada, {"policy", "info", root + "/policy.pt"}, 30s, site);
+    CHECK(with_torch.exit_code == 2);
+    CHECK_THAT(with_torch.err, Catch::Contains("policy.pt: no such policy file"));
+    // Another library in the module's place is refused, named.
+    deb_extract(operator_deb, root);
+    fs::copy_file(root + modules + "/armada-console.so", root + modules + "/armada-torch.so",
+                  fs::copy_options::overwrite_existing);
+    const auto impostor = armada::test::run_program(armada, {"policy", "info", root + "/policy.pt"}, 30s, site);
+    CHECK(impostor.exit_code != 0);
+    CHECK_THAT(impostor.err,
+               Catch::Contains("is not armada's module for LibTorch's policy engine (no armada_torch_module)"));
+    auto no_display = site;
+    no_display.push_back("DISPLAY=");
+    const auto console = armada::test::run_program(armada, {"operator", "--id", "op"}, 30s, no_display);
+    CHECK(console.exit_code == 1);
+    CHECK_THAT(console.err, Catch::Contains("no display (DISPLAY is not set)"));
+
+    // purge takes the site's files and data; remove keeps them.
+    REQUIRE(armada::test::run_program("/bin/sh", {root + "/DEBIAN/postrm", "remove"}, 30s, in_root).exit_code == 0);
+    CHECK(fs::exists(root + "/etc/armada/robot.yaml"));
+    REQUIRE(armada::test::run_program("/bin/sh", {root + "/DEBIAN/postrm", "purge"}, 30s, in_root).exit_code == 0);
+    CHECK_FALSE(fs::exists(root + "/etc/armada"));
+    CHECK_FALSE(fs::exists(root + "/var/lib/armada"));
 }
 
 TEST_CASE("systemd-analyze verify passes on every installed unit") {

@@ -7,9 +7,9 @@
 
 #include <algorithm>
 
+#include "armada/console/teleop_device.hpp"
 #include "armada/operator_app/console_render.hpp"
 #include "armada/operator_app/fleet_model.hpp"
-#include "armada/operator_app/teleop_device.hpp"
 #include "image_match.hpp"
 
 namespace {
@@ -129,7 +129,7 @@ TEST_CASE("the session view blends only the reference of the rewind its robot st
 }
 
 TEST_CASE("devices: the keyboard moves 1 cm a key and toggles clutch and gripper, an absent device is an error") {
-    auto keyboard = op::make_device(armada::config::Device::keyboard);
+    auto keyboard = armada::console::make_device(armada::config::Device::keyboard);
     REQUIRE(keyboard.ok());
     auto& device = *keyboard.value();
     for (int key : {'d', 'd', 'w', 'f', 'g', 'c'}) {
@@ -143,14 +143,14 @@ TEST_CASE("devices: the keyboard moves 1 cm a key and toggles clutch and gripper
     device.recentre();
     CHECK(device.poll({})->position.isZero());
 
-    auto simulated = op::make_device(armada::config::Device::simulated);
+    auto simulated = armada::console::make_device(armada::config::Device::simulated);
     REQUIRE(simulated.ok());
     const auto no_scene = simulated.value()->poll({});
     REQUIRE_FALSE(no_scene.ok());
     CHECK_THAT(no_scene.error().message, Catch::Contains("no sim_state"));
 
-    if (!op::device_available(armada::config::Device::force_dimension)) {
-        const auto haptic = op::make_device(armada::config::Device::force_dimension);
+    if (!armada::console::device_available(armada::config::Device::force_dimension)) {
+        const auto haptic = armada::console::make_device(armada::config::Device::force_dimension);
         REQUIRE_FALSE(haptic.ok());
         CHECK_THAT(haptic.error().message, Catch::Contains("no Force Dimension SDK"));
     }

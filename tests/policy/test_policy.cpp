@@ -3,6 +3,8 @@
 // saves and loads as TorchScript with its metadata, loads in Python, and
 // drives the simulation.
 
+#include <fmt/format.h>
+#include <unistd.h>
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -40,7 +42,8 @@ const zarr::ReplayBuffer& demonstrations() {
         for (std::uint32_t seed = 1; seed <= 4; ++seed) {
             records.push_back(sim::run_expert_episode(sim::Task::pick_place, seed, encoder, 160));
         }
-        const std::string path = test::scratch_dir("policy-demos") + "/demos.zarr";
+        // One folder per test process: ctest runs this file's cases side by side.
+        const std::string path = test::scratch_dir(fmt::format("policy-demos-{}", ::getpid())) + "/demos.zarr";
         auto written = sim::write_demonstrations_zarr(records, path, 32, 32);
         REQUIRE(written.ok());
         REQUIRE(*written == 4);

@@ -6,6 +6,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -59,9 +60,14 @@ Process::Process(std::string program, std::vector<std::string> args, std::vector
     }
     argv.push_back(nullptr);
 
+    // An override replaces the inherited variable: getenv returns the first of two with one name.
+    const auto overridden = [&env](const std::string& entry) {
+        const std::string name = entry.substr(0, entry.find('=') + 1);
+        return std::any_of(env.begin(), env.end(), [&name](const std::string& e) { return e.rfind(name, 0) == 0; });
+    };
     std::vector<std::string> env_storage;
     for (char** entry = environ; *entry != nullptr; ++entry) {
-        env_storage.emplace_back(*entry);
+        if (!overridden(*entry)) env_storage.emplace_back(*entry);
     }
     env_storage.insert(env_storage.end(), env.begin(), env.end());
     std::vector<char*> envp;

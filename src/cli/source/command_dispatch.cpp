@@ -5,7 +5,6 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
-#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -16,9 +15,9 @@
 #include "armada/config/dispatch_config.hpp"
 #include "armada/config/operator_config.hpp"
 #include "armada/dispatch/dispatch_service.hpp"
-#include "armada/operator_app/operator_console.hpp"
 #include "armada/operator_app/simulated_operator.hpp"
 #include "commands.hpp"
+#include "console_module.hpp"
 #include "service_options.hpp"
 
 namespace armada::cli {
@@ -95,23 +94,23 @@ struct OperatorArgs {
     bool json = false;
 };
 
-// The workstation console; Qt aborts without a display, so that is checked first.
+// The workstation console, from the window apps' module; Qt aborts without a display, so that is checked first.
 int run_console(const config::OperatorConfig& config) {
-    const char* display = std::getenv("DISPLAY");
-    if (display == nullptr || *display == '\0') {
-        spdlog::error(
-            "no display (DISPLAY is not set): run the console in a desktop session, or "
-            "--headless --simulated for the simulated operator");
+    auto module = load_console_module();
+    if (!module) {
+        spdlog::error("{}", module.error().message);
         return exit_runtime_failure;
     }
-    auto console = operator_app::OperatorConsole::start(config);
-    if (!console) {
-        spdlog::error("{}", console.error().message);
+    if (auto display = require_display("run the console in a desktop session, or --headless --simulated for the "
+                                       "simulated operator");
+        !display) {
+        spdlog::error("{}", display.error().message);
         return exit_runtime_failure;
     }
-    spdlog::info("operator console '{}' on domain {} (display {}), device {}", config.operator_id,
-                 config.common.dds.domain_id, display, config::name_of(config::devices, config.device));
-    console.value()->run([] { return Shutdown::requested(); });
+    if (auto shown = module.value()->run_operator_console(config, [] { return Shutdown::requested(); }); !shown) {
+        spdlog::error("{}", shown.error().message);
+        return exit_runtime_failure;
+    }
     return exit_success;
 }
 

@@ -16,7 +16,7 @@
 #include "armada/messages/episodes.hpp"
 #include "armada/operator_app/judgement.hpp"
 #include "armada/operator_app/recovery.hpp"
-#include "armada/operator_app/teleop_device.hpp"
+#include "armada/operator_app/teleop_command.hpp"
 #include "armada/sim_bridge/sim_state.hpp"
 
 namespace armada::operator_app {

@@ -6,7 +6,8 @@
 // chunks can be sampled (STAC's input). A TorchScript module defined and
 // trained from C++; the saved file is its whole contract (docs/policy.md):
 // normalisation, shape and metadata travel inside it, and Python loads it
-// with torch.jit.load. LibTorch stays behind this header.
+// with torch.jit.load. LibTorch stays behind this header, in a module of its
+// own (armada-torch): create() and load() say so when it is not installed.
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -86,10 +87,10 @@ public:
     // A deep copy with its own weights (fine-tuning starts from one).
     VisuomotorPolicy clone() const;
 
-    struct Module;  // the TorchScript module (source/module.hpp)
-    Module& module() const { return *module_; }
+    struct Module;  // the TorchScript module (source/torch/module.hpp)
 
 private:
+    friend struct PolicyInternals;  // LibTorch's side, in its module (source/torch_engine.hpp)
     VisuomotorPolicy() = default;
     PolicyShape shape_;
     nlohmann::json metadata_ = nlohmann::json::object();
@@ -101,7 +102,8 @@ private:
 std::string network_fingerprint();
 
 // Sets the number of threads LibTorch uses in this process (training: every
-// core; a robot's inference: one, beside the rest of the node).
+// core; a robot's inference: one, beside the rest of the node), now or when
+// LibTorch's module loads.
 void set_threads(int threads);
 
 }  // namespace armada::policy

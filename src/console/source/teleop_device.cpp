@@ -1,18 +1,17 @@
-#include "armada/operator_app/teleop_device.hpp"
+#include "armada/console/teleop_device.hpp"
 
 #include <fmt/format.h>
 #include <spnav.h>
 
 #include <chrono>
 
-#include "armada/common/clock.hpp"
 #include "armada/operator_app/recovery.hpp"
 
 #ifdef ARMADA_HAVE_DHD
 #include <dhdc.h>
 #endif
 
-namespace armada::operator_app {
+namespace armada::console {
 
 namespace {
 
@@ -95,7 +94,7 @@ public:
         if (!context.scene) {
             return Error{"device simulated: no sim_state from the robot (only simulated robots have one)"};
         }
-        const RecoveryTarget target = recovery_target(controller_, *context.scene, context.takeover_pose);
+        const auto target = operator_app::recovery_target(controller_, *context.scene, context.takeover_pose);
         return DeviceSample{target.displacement, target.gripper, true};
     }
 
@@ -166,19 +165,4 @@ bool device_available(config::Device kind) {
 #endif
 }
 
-msg::TeleopCommand teleop_command(const msg::Assignment& session, const std::string& operator_id, std::uint64_t seq,
-                                  const Eigen::Vector3d& displacement, double gripper, bool clutch) {
-    msg::TeleopCommand c;
-    c.robot_id(session.robot_id());
-    c.operator_id(operator_id);
-    c.assignment_id(session.assignment_id());
-    c.seq(seq);
-    c.stamp_ns(now_ns());
-    c.target().position({displacement.x(), displacement.y(), displacement.z()});
-    c.target().rot6d({1.0, 0.0, 0.0, 0.0, 1.0, 0.0});  // no rotation from the takeover pose
-    c.gripper(static_cast<float>(gripper));
-    c.clutch(clutch);
-    return c;
-}
-
-}  // namespace armada::operator_app
+}  // namespace armada::console

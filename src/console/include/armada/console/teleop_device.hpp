@@ -9,7 +9,6 @@
 #include <Eigen/Core>
 
 #include <armada/msg/control.h>
-#include <armada/msg/fleet.h>
 #include <armada/msg/sim.h>
 
 #include <functional>
@@ -20,7 +19,7 @@
 #include "armada/common/result.hpp"
 #include "armada/config/operator_config.hpp"
 
-namespace armada::operator_app {
+namespace armada::console {
 
 // The device's handle, integrated: a position offset in metres (device frame
 // = robot base frame), the gripper command and whether the clutch is engaged.
@@ -58,9 +57,4 @@ Result<std::unique_ptr<TeleopDevice>> make_device(config::Device kind);
 // Whether this build has the device's driver (force_dimension needs its SDK).
 bool device_available(config::Device kind);
 
-// A command for the session's robot as every operator sends it: a
-// displacement from the takeover pose, no rotation, stamped now.
-msg::TeleopCommand teleop_command(const msg::Assignment& session, const std::string& operator_id, std::uint64_t seq,
-                                  const Eigen::Vector3d& displacement, double gripper, bool clutch);
-
-}  // namespace armada::operator_app
+}  // namespace armada::console

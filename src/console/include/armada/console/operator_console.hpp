@@ -12,7 +12,7 @@
 #include "armada/common/result.hpp"
 #include "armada/config/operator_config.hpp"
 
-namespace armada::operator_app {
+namespace armada::console {
 
 class OperatorConsole {
 public:
@@ -31,4 +31,4 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace armada::operator_app
+}  // namespace armada::console

@@ -1,4 +1,4 @@
-#include "armada/operator_app/operator_console.hpp"
+#include "armada/console/operator_console.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -9,13 +9,14 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/console/teleop_device.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/fleet/operator_agent.hpp"
 #include "armada/operator_app/console_render.hpp"
 #include "armada/operator_app/fleet_model.hpp"
-#include "armada/operator_app/teleop_device.hpp"
+#include "armada/operator_app/teleop_command.hpp"
 
-namespace armada::operator_app {
+namespace armada::console {
 
 namespace fdds = eprosima::fastdds::dds;
 using Vec3 = Eigen::Vector3d;
@@ -54,10 +55,10 @@ private:
     void stream_commands();
     bool handle_key(int key);
     void act(Result<void> result, const std::string& what);
-    ConsoleStatus status() const;
+    operator_app::ConsoleStatus status() const;
 
     config::OperatorConfig config_;
-    FleetModel model_;
+    operator_app::FleetModel model_;
     std::shared_ptr<dds::Participant> participant_;
     std::unique_ptr<fleet::OperatorAgent> agent_;
     std::optional<dds::Writer<msg::TeleopCommand>> command_writer_;
@@ -209,7 +210,7 @@ void OperatorConsole::Impl::stream_commands() {
             device_problem_.clear();
         }
         const msg::TeleopCommand c =
-            teleop_command(*session, config_.operator_id, seq, target, sample->gripper, sample->clutch);
+            operator_app::teleop_command(*session, config_.operator_id, seq, target, sample->gripper, sample->clutch);
         if (auto written = command_writer_->write(c); !written) {
             spdlog::error("{}", written.error().message);
         }
@@ -270,7 +271,7 @@ bool OperatorConsole::Impl::handle_key(int key) {
             const std::optional<msg::RobotState> state = model_.robot_state(robot);
             if (!state || state->mode() != msg::MODE_SCENE_RESET) {
                 act(Error{fmt::format("robot {} is not ready for a takeover ({})", robot,
-                                      state ? mode_label(state->mode()) : "no state yet")},
+                                      state ? operator_app::mode_label(state->mode()) : "no state yet")},
                     "");
                 return true;
             }
@@ -295,8 +296,8 @@ bool OperatorConsole::Impl::handle_key(int key) {
     }
 }
 
-ConsoleStatus OperatorConsole::Impl::status() const {
-    ConsoleStatus s;
+operator_app::ConsoleStatus OperatorConsole::Impl::status() const {
+    operator_app::ConsoleStatus s;
     s.operator_id = config_.operator_id;
     s.device = device_ ? device_->name() : std::string(config::name_of(config::devices, config_.device));
     s.session = agent_->session();
@@ -318,12 +319,12 @@ void OperatorConsole::Impl::run(const std::function<bool()>& stop) {
     cv::namedWindow(window_title, cv::WINDOW_AUTOSIZE | cv::WINDOW_GUI_NORMAL);
     cv::moveWindow(window_title, 0, 0);
     while (!stop()) {
-        const FleetSnapshot fleet = model_.snapshot();
+        const operator_app::FleetSnapshot fleet = model_.snapshot();
         if (fleet.robots.size() != robots_shown_) {
             robots_shown_ = fleet.robots.size();
             spdlog::info("fleet view: {} robot(s)", robots_shown_);
         }
-        cv::imshow(window_title, render_console(fleet, status()));
+        cv::imshow(window_title, operator_app::render_console(fleet, status()));
         const int key = cv::waitKey(33);
         if (key >= 0 && !handle_key(key & 0xFF)) {
             break;
@@ -360,4 +361,4 @@ void OperatorConsole::run(const std::function<bool()>& stop) {
     impl_->run(stop);
 }
 
-}  // namespace armada::operator_app
+}  // namespace armada::console
