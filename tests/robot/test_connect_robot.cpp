@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -142,9 +143,20 @@ TEST_CASE("a Python arm driver and a Python policy process run a robot: the arm 
     // The reach is 0.3 m at 2 cm a step: the arm is at the goal long before step 30.
     CHECK(distance_to_goal(states.samples().back()) < 0.005);
 
+    // The store keeps the policy process's embedding with every step (what FLOAT's library is built from).
     auto stored = armada::episode_store::list_store_episodes(dir + "/store");
     REQUIRE(stored.ok());
-    CHECK(stored->size() == 2);
+    REQUIRE(stored->size() == 2);
+    CHECK(summary["stored_embeddings"].get<int>() >= 58);  // best effort, as the commands
+    CHECK(summary["refused_embeddings"] == 0);
+    for (const auto& episode : *stored) {
+        auto log = armada::episode_store::read_episode(episode);
+        REQUIRE(log.ok());
+        REQUIRE(log->steps.size() == 30);
+        const auto embedded = std::count_if(log->steps.begin(), log->steps.end(),
+                                            [](const auto& step) { return step.embedding.size() == 64; });
+        CHECK(embedded >= 29);  // the last one may come after the node stopped listening
+    }
     policy->terminate();
     driver->terminate();
     CHECK(driver->wait(10s) == 0);

@@ -5,8 +5,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "armada/episode_store/episode_store.hpp"
 #include "armada/policy/visuomotor_policy.hpp"
@@ -570,7 +572,8 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "the episode store reads a torn last line, refuses a corrupted one with its line number, and applies rewinds") {
+    "the episode store reads a torn last line, refuses a corrupted one with its line number, and applies rewinds and "
+    "late embeddings") {
     const std::string root = armada::test::scratch_dir("robot-store");
     auto writer = episode_store::EpisodeWriter::create(root, "r9", 3, {{"task", "push"}});
     REQUIRE(writer.ok());
@@ -585,6 +588,15 @@ TEST_CASE(
     again.segment = 1;
     again.source = episode_store::ControlSource::intervention;
     REQUIRE(writer->append_step(again, {0xFF, 0xD8, 0x42}, {0xFF, 0xD8}).ok());
+    // A policy process's embeddings, after their steps: one kept, one rewound, one of no step stored.
+    for (const auto& [step, segment] : {std::pair{2, 0}, std::pair{4, 0}, std::pair{9, 1}}) {
+        REQUIRE(writer
+                    ->append_event({{"kind", "embedding"},
+                                    {"step", step},
+                                    {"segment", segment},
+                                    {"embedding", std::vector<float>{0.5F, static_cast<float>(step)}}})
+                    .ok());
+    }
     const std::string dir = writer->directory();
     CHECK(episode_store::next_episode_number(root, "r9") == 4);
 
@@ -594,6 +606,10 @@ TEST_CASE(
     CHECK(log->steps[2].source == episode_store::ControlSource::intervention);
     CHECK(log->rewound.size() == 3);
     CHECK((*episode_store::read_image(dir, "side", log->steps[2].side))[2] == 0x42);
+    CHECK(log->steps[1].embedding == std::vector<float>{0.5F, 2.0F});
+    CHECK(log->steps[0].embedding.empty());
+    CHECK(log->rewound[1].embedding == std::vector<float>{0.5F, 4.0F});
+    CHECK(log->events.size() == 1);  // the rewind; embeddings are the steps'
     CHECK_FALSE(log->summary.has_value());
 
     const std::string steps = dir + "/steps.jsonl";
@@ -606,7 +622,47 @@ TEST_CASE(
     std::ofstream(steps, std::ios::app) << "\n{\"kind\":\"step\"}\n";
     auto broken = episode_store::read_episode(dir);
     REQUIRE_FALSE(broken.ok());
-    CHECK_THAT(broken.error().message, Catch::StartsWith(steps + ":9: "));
+    CHECK_THAT(broken.error().message, Catch::StartsWith(steps + ":12: "));
+}
+
+TEST_CASE(
+    "a policy process's embedding is stored with its step, also after the episode ended, and one for a step not "
+    "taken, another episode or not finite is refused") {
+    Bench bench("late-embeddings");
+    bench.run_until([&] { return bench.embeddings.size() >= 3; });
+    auto late = bench.embeddings[1];
+    late.embedding(std::vector<float>{1.0F, 2.0F, 3.0F});
+    bench.rollout->on_embedding(late);
+    auto future = late;
+    future.step(late.step() + 500);
+    bench.rollout->on_embedding(future);
+    auto other = late;
+    other.episode().episode(late.episode().episode() + 1);
+    bench.rollout->on_embedding(other);
+    auto broken = late;
+    broken.embedding(std::vector<float>{1.0F, std::numeric_limits<float>::quiet_NaN()});
+    bench.rollout->on_embedding(broken);
+    CHECK(bench.rollout->counters().stored_embeddings == 1);
+    CHECK(bench.rollout->counters().refused_embeddings == 3);
+
+    bench.run_until([&] { return bench.rollout->mode() == Mode::finished; });
+    auto last = bench.embeddings.back();  // the last step's, arriving once the episode is over
+    last.embedding(std::vector<float>{4.0F});
+    bench.rollout->on_embedding(last);
+    CHECK(bench.rollout->counters().stored_embeddings == 2);
+
+    const auto episodes = episode_store::list_episodes(bench.dir + "/store", "r1");
+    REQUIRE(episodes.size() == 1);
+    auto log = episode_store::read_episode(episodes.front());
+    REQUIRE(log.ok());
+    const auto step_of = [&](std::uint32_t step) {
+        const auto found = std::find_if(log->steps.begin(), log->steps.end(),
+                                        [&](const auto& s) { return s.step == static_cast<int>(step); });
+        REQUIRE(found != log->steps.end());
+        return *found;
+    };
+    CHECK(step_of(late.step()).embedding == std::vector<float>{1.0F, 2.0F, 3.0F});
+    CHECK(step_of(last.step()).embedding == std::vector<float>{4.0F});
 }
 
 TEST_CASE("the robot runs the learned policy from a TorchScript file and publishes its latent") {

@@ -56,6 +56,8 @@ nlohmann::json summary_json(const config::RobotConfig& config, const robot::Robo
             {"store_errors", c.store_errors},
             {"failed_moves", c.failed_moves},
             {"interrupted_episodes", c.interrupted_episodes},
+            {"stored_embeddings", c.stored_embeddings},
+            {"refused_embeddings", c.refused_embeddings},
             {"overruns", s.overruns},
             {"cycle_p50_ms", s.cycle_p50_ms},
             {"cycle_p99_ms", s.cycle_p99_ms},

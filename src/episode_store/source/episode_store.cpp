@@ -223,6 +223,25 @@ Result<void> write_episode_summary(const std::string& directory, const nlohmann:
     return success();
 }
 
+namespace {
+
+// A step's embedding written after it (a policy process's): onto that step, kept or rewound.
+void apply_embedding(EpisodeLog& log, const nlohmann::json& line) {
+    const int step = line.at("step").get<int>();
+    const auto segment = line.at("segment").get<std::uint32_t>();
+    auto embedding = line.at("embedding").get<std::vector<float>>();
+    for (auto* steps : {&log.steps, &log.rewound}) {
+        for (auto& s : *steps) {
+            if (s.step == step && s.segment == segment) {
+                s.embedding = std::move(embedding);
+                return;
+            }
+        }
+    }
+}
+
+}  // namespace
+
 Result<EpisodeLog> read_episode(const std::string& directory) {
     EpisodeLog log;
     log.directory = directory;
@@ -260,6 +279,8 @@ Result<EpisodeLog> read_episode(const std::string& directory) {
                 log.steps.push_back(step_from_json(line));
             } else if (kind == "start") {
                 log.start = step_from_json(line);
+            } else if (kind == "embedding") {
+                apply_embedding(log, line);
             } else {
                 if (kind == "rewind") {
                     const int to = line.at("to").get<int>();

@@ -20,6 +20,7 @@ void EpisodeJournal::report(const Result<void>& result) {
 
 void EpisodeJournal::start(std::uint32_t episode, const nlohmann::json& header) {
     writer_.reset();
+    ended_writer_.reset();
     if (data_dir_.empty()) {
         return;
     }
@@ -44,6 +45,14 @@ void EpisodeJournal::event(const nlohmann::json& event) {
     }
 }
 
+void EpisodeJournal::step_embedding(std::uint32_t segment, int step, const std::vector<float>& embedding) {
+    auto& writer = writer_ ? writer_ : ended_writer_;
+    if (writer) {
+        report(writer->append_event(
+            {{"kind", "embedding"}, {"step", step}, {"segment", segment}, {"embedding", embedding}}));
+    }
+}
+
 void EpisodeJournal::finish(const msg::EpisodeRef& ref, const nlohmann::json& summary, bool judged, bool truth_known) {
     unjudged_.reset();
     if (!judged) {
@@ -51,6 +60,7 @@ void EpisodeJournal::finish(const msg::EpisodeRef& ref, const nlohmann::json& su
     }
     if (writer_) {
         report(writer_->finish(summary));
+        ended_writer_ = std::move(writer_);
         writer_.reset();
     }
 }

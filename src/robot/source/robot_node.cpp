@@ -59,6 +59,7 @@ private:
     std::optional<dds::Writer<msg::RewindReference>> reference_writer_;
     std::optional<dds::Writer<msg::SimState>> sim_state_writer_;
     std::optional<dds::Reader<msg::FailureAlert>> alert_reader_;
+    std::optional<dds::Reader<msg::PolicyEmbedding>> embedding_reader_;  // embeddings: external
     std::optional<dds::Reader<msg::TeleopCommand>> teleop_reader_;
     std::optional<dds::Reader<msg::EpisodeEvent>> event_reader_;
     std::unique_ptr<fleet::RobotQueueLink> queue_;
@@ -147,6 +148,20 @@ Result<void> RobotNode::Impl::start() {
             post([e](Rollout& r, std::int64_t now) { r.on_operator_event(e, now); });
         }
     };
+    // A policy process embeds this robot's steps: the store keeps what it published.
+    if (!settings.publish_embeddings) {
+        dds::ReaderOptions<msg::PolicyEmbedding> embedding_options;
+        embedding_options.on_sample = [this, id](const msg::PolicyEmbedding& e, const fdds::SampleInfo& info) {
+            if (info.valid_data && e.robot_id() == id) {
+                post([e](Rollout& r, std::int64_t) { r.on_embedding(e); });
+            }
+        };
+        auto embeddings_in = participant_->create_reader<msg::PolicyEmbedding>(std::move(embedding_options));
+        if (!embeddings_in) {
+            return embeddings_in.error();
+        }
+        embedding_reader_.emplace(std::move(embeddings_in).value());
+    }
     auto alerts = participant_->create_reader<msg::FailureAlert>(std::move(alert_options));
     auto teleop = participant_->create_reader<msg::TeleopCommand>(std::move(teleop_options));
     auto operator_events = participant_->create_reader<msg::EpisodeEvent>(std::move(event_options));
@@ -306,6 +321,7 @@ RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop, const s
 
 void RobotNode::Impl::shutdown() {
     alert_reader_.reset();
+    embedding_reader_.reset();
     teleop_reader_.reset();
     event_reader_.reset();
     queue_.reset();

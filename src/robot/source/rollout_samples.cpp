@@ -7,6 +7,9 @@
 #include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <cmath>
+
 #include "armada/messages/episodes.hpp"
 #include "armada/messages/images.hpp"
 #include "rollout_messages.hpp"
@@ -103,6 +106,36 @@ void Rollout::record_step(std::int64_t now, episode_store::ControlSource source,
     if (frames) {
         journal_.append_step(std::move(record), frames->side_jpeg, frames->wrist_jpeg);
     }
+}
+
+void Rollout::on_embedding(const msg::PolicyEmbedding& e) {
+    if (e.step() == 0) return;  // the scene before the first action: the store's start line holds no embedding
+    const auto& values = e.embedding();
+    // The cause decides whether it is logged (once per cause); the detail says which sample.
+    const char* cause = nullptr;
+    std::string detail;
+    if (!messages::same_episode(e.episode(), ref_)) {
+        cause = "not this robot's running or last episode";
+        detail =
+            fmt::format("episode {} of {} {}", e.episode().episode(), e.episode().task(), e.episode().policy_version());
+    } else if (e.segment() > segment_ || (e.segment() == segment_ && e.step() > static_cast<std::uint32_t>(step_))) {
+        cause = "a step this robot has not taken";
+        detail = fmt::format("step {} of segment {}", e.step(), e.segment());
+    } else if (values.empty() || !std::all_of(values.begin(), values.end(), [](float v) { return std::isfinite(v); })) {
+        cause = "empty or not finite";
+        detail = fmt::format("step {}", e.step());
+    }
+    if (cause != nullptr) {
+        ++counters_.refused_embeddings;
+        if (cause != embedding_error_) {
+            embedding_error_ = cause;
+            spdlog::warn("robot '{}': a policy process's embedding not stored ({}): {}", settings_.robot_id, detail,
+                         cause);
+        }
+        return;
+    }
+    journal_.step_embedding(e.segment(), static_cast<int>(e.step()), values);
+    ++counters_.stored_embeddings;
 }
 
 msg::EpisodeEvent& Rollout::emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now) {

@@ -29,11 +29,18 @@ public:
     void append_step(episode_store::StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
                      const std::vector<std::uint8_t>& wrist_jpeg);
     void event(const nlohmann::json& event);
+    // A step's embedding that arrived after the step (a policy process's):
+    // an "embedding" line in the running episode or, arriving after it
+    // ended, in the last one (its writer stays open until the next start).
+    void step_embedding(std::uint32_t segment, int step, const std::vector<float>& embedding);
     // The episode's summary. One no verdict ended stays open for a reviewer's
     // (`truth_known`: a simulated reviewer can judge it).
     void finish(const msg::EpisodeRef& ref, const nlohmann::json& summary, bool judged, bool truth_known);
     // The running episode ends without a summary (the node stopped).
-    void interrupt() { writer_.reset(); }
+    void interrupt() {
+        writer_.reset();
+        ended_writer_.reset();
+    }
 
     // A reviewer's verdict on the last ended episode, when it judges it: the
     // store's summary records it; the first verdict judges it.
@@ -56,6 +63,7 @@ private:
     std::string robot_id_;
     std::uint64_t& errors_;
     std::optional<episode_store::EpisodeWriter> writer_;
+    std::optional<episode_store::EpisodeWriter> ended_writer_;  // the last ended episode's, for late embeddings
     std::optional<Unjudged> unjudged_;
     std::string problem_;
 };

@@ -97,6 +97,8 @@ struct RolloutCounters {
     std::uint64_t reviews = 0;               // verdicts a reviewer gave an episode after it ended
     std::uint64_t failed_moves = 0;          // control periods the backend could not execute
     std::uint64_t interrupted_episodes = 0;  // ended by a backend failing move after move
+    std::uint64_t stored_embeddings = 0;     // a policy process's, stored with their steps
+    std::uint64_t refused_embeddings = 0;    // for a step not taken, or not finite
     TeleopCounters teleop;
 };
 
@@ -110,6 +112,9 @@ public:
     void on_operator_status(const msg::OperatorStatus& status, std::int64_t now);
     void on_operator_event(const msg::EpisodeEvent& event, std::int64_t now);
     void on_teleop(const msg::TeleopCommand& command, std::int64_t now);
+    // A policy process's embedding of one of this robot's steps (embeddings:
+    // external): stored with the step, so that the store holds what FLOAT saw.
+    void on_embedding(const msg::PolicyEmbedding& embedding);
     // Ends a running episode as interrupted (the node is stopping).
     void stop(std::int64_t now);
 
@@ -182,8 +187,9 @@ private:
     Mode mode_ = Mode::idle;
     HoldReason hold_ = HoldReason::none;
     std::uint32_t next_episode_;
-    std::string start_error_;   // why the last episode could not start, logged once
-    std::string camera_error_;  // the same for the cameras
+    std::string start_error_;      // why the last episode could not start, logged once
+    std::string camera_error_;     // the same for the cameras
+    std::string embedding_error_;  // why the last policy process embedding was refused, logged once
     std::int64_t next_start_ns_ = 0;
     std::uint64_t event_counter_ = 0;
     int failed_moves_in_a_row_ = 0;
