@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <set>
 
 #include "armada/common/clock.hpp"
@@ -41,24 +42,24 @@ std::unique_ptr<Process> python(const std::string& script, std::vector<std::stri
                                      std::vector<std::string>{"PYTHONPATH=" ARMADA_PYTHON_MODULE_DIR});
 }
 
-std::unique_ptr<Process> arm_driver(int domain, std::vector<std::string> extra = {}) {
-    std::vector<std::string> args{"--robot-id", "r1", "--domain-id", std::to_string(domain), "--profile", profile};
+std::unique_ptr<Process> arm_driver(int domain, std::vector<std::string> extra = {}, const std::string& id = "r1") {
+    std::vector<std::string> args{"--robot-id", id, "--domain-id", std::to_string(domain), "--profile", profile};
     args.insert(args.end(), extra.begin(), extra.end());
     return python("arm_driver.py", std::move(args));
 }
 
-std::unique_ptr<Process> reach_policy(int domain) {
-    return python("policy.py", {"--robot-id", "r1", "--domain-id", std::to_string(domain), "--profile", profile,
-                                "--goal", "0.2", "0.1", "0.1"});
+std::unique_ptr<Process> reach_policy(int domain, const std::string& id = "r1") {
+    return python("policy.py", {"--robot-id", id, "--domain-id", std::to_string(domain), "--profile", profile, "--goal",
+                                "0.2", "0.1", "0.1"});
 }
 
-// robot.yaml for r1 on `backend`, with `more` appended.
-std::string robot_config(const std::string& dir, int domain, const std::string& more) {
-    const std::string path = dir + "/robot.yaml";
+// robot-<id>.yaml, with `more` appended.
+std::string robot_config(const std::string& dir, int domain, const std::string& more, const std::string& id = "r1") {
+    const std::string path = dir + "/robot-" + id + ".yaml";
     std::ofstream(path) << fmt::format(
-        "robot_id: r1\ntask: reach\npause_between_episodes_s: 0.2\ndata_dir: {}/store\n"
+        "robot_id: {}\ntask: reach\npause_between_episodes_s: 0.2\ndata_dir: {}/store\n"
         "dds: {{domain_id: {}, profile: {}}}\n{}",
-        dir, domain, profile, more);
+        id, dir, domain, profile, more);
     return path;
 }
 
@@ -161,6 +162,107 @@ TEST_CASE("a Python arm driver and a Python policy process run a robot: the arm 
     driver->terminate();
     CHECK(driver->wait(10s) == 0);
     CHECK(policy->wait(10s) == 0);
+}
+
+TEST_CASE(
+    "two robots, each with its own Python driver and policy process, beside a dispatcher and an operator: an alert "
+    "rewinds one through its driver and the operator serves it, the other runs on") {
+    const int domain = armada::test::domain::python_fleet_served;
+    const std::string dir = armada::test::scratch_dir("connect-python-served");
+    const std::string d = std::to_string(domain);
+    auto participant = test_participant(domain);
+    Collector<msg::Observation> observations(*participant);
+    Collector<msg::RobotState> states(*participant);
+    auto alert_writer = participant->create_writer<msg::FailureAlert>();
+    REQUIRE(alert_writer.ok());
+
+    Process dispatcher(armada::test::armada_binary(), {"dispatch", "--domain", d, "--profile", profile});
+    Process op(armada::test::armada_binary(),
+               {"operator", "--headless", "--simulated", "--id", "op1", "--behaviour", "hold", "--hold", "0.5",
+                "--verdict", "success", "--domain", d, "--profile", profile, "--json"});
+    std::map<std::string, std::unique_ptr<Process>> drivers, policies, nodes;
+    for (const std::string id : {"r1", "r2"}) {
+        drivers[id] = arm_driver(domain, {}, id);
+        policies[id] = reach_policy(domain, id);
+        nodes[id] = robot(
+            robot_config(dir, domain, "backend: external\npolicy: {kind: external}\nmax_steps: 60\nepisodes: 1\n", id));
+    }
+    // FLOAT's alert for r2 at the step it has reached, rewinding it to step 5 (the test stands in for the service,
+    // whose detection the simulated fleet's tests cover).
+    const auto r2_at = [](std::uint32_t step) {
+        return [step](const std::vector<msg::Observation>& all) {
+            return std::any_of(all.begin(), all.end(),
+                               [step](const auto& o) { return o.robot_id() == "r2" && o.step() >= step; });
+        };
+    };
+    REQUIRE(observations.wait_until(r2_at(10), 60s));
+    REQUIRE(alert_writer->wait_for_matched(2, 30s));
+    const auto seen = observations.samples();
+    const auto last = std::find_if(seen.rbegin(), seen.rend(), [](const auto& o) { return o.robot_id() == "r2"; });
+    msg::FailureAlert alert;
+    alert.robot_id("r2");
+    alert.episode(last->episode());
+    alert.segment(last->segment());
+    alert.step(last->step());
+    alert.detector("float");
+    alert.index(1.0);
+    alert.threshold(0.5);
+    alert.rewind_step(5);
+    alert.stamp_ns(armada::now_ns());
+    REQUIRE(alert_writer->write(alert).ok());
+
+    std::map<std::string, nlohmann::json> summaries;
+    for (auto& [id, node] : nodes) {
+        REQUIRE(node->wait(120s) == 0);
+        INFO(node->stderr_text());
+        summaries[id] = nlohmann::json::parse(node->stdout_text());
+    }
+    CHECK(summaries["r2"]["alerts"] == 1);
+    CHECK(summaries["r2"]["episodes"] == 1);
+    CHECK(summaries["r1"]["alerts"] == 0);
+    CHECK(summaries["r1"]["policy_steps"] == 60);  // r2's alert and service never held it
+
+    // r2 went back through its driver to where it was after step 5, waited, and op1's verdict ended its episode.
+    const auto modes_of = [&](const std::string& id) {
+        std::set<msg::RobotMode> modes;
+        for (const auto& s : states.samples()) {
+            if (s.robot_id() == id) modes.insert(s.mode());
+        }
+        return modes;
+    };
+    CHECK(modes_of("r2").count(msg::MODE_REWINDING) == 1);
+    CHECK(modes_of("r2").count(msg::MODE_WAITING_FOR_OPERATOR) == 1);
+    CHECK(modes_of("r1").count(msg::MODE_REWINDING) == 0);
+    auto stored = armada::episode_store::list_store_episodes(dir + "/store");
+    REQUIRE(stored.ok());
+    REQUIRE(stored->size() == 2);
+    std::optional<armada::episode_store::EpisodeLog> r2_log;
+    for (const auto& episode : *stored) {
+        if (episode.find("/r2/") != std::string::npos) r2_log = armada::episode_store::read_episode(episode).value();
+    }
+    REQUIRE(r2_log.has_value());
+    REQUIRE(r2_log->summary.has_value());
+    CHECK(r2_log->summary->at("verdict") == "success");
+    CHECK(r2_log->summary->at("verdict_source") == "op1");
+    const auto rewind = std::find_if(r2_log->events.begin(), r2_log->events.end(),
+                                     [](const nlohmann::json& e) { return e["kind"] == "rewind"; });
+    REQUIRE(rewind != r2_log->events.end());
+    CHECK((*rewind)["to"] == 5);
+    REQUIRE(r2_log->steps.size() >= 5);
+    for (int i = 0; i < 3; ++i) {
+        CHECK((*rewind)["pose"][i].get<double>() == Approx(r2_log->steps[4].pose[i]).margin(5e-3));
+    }
+    CHECK_FALSE(r2_log->rewound.empty());
+
+    op.interrupt();
+    REQUIRE(op.wait(30s).has_value());
+    CHECK(nlohmann::json::parse(op.stdout_text())["accepted"] == 1);
+    dispatcher.interrupt();
+    CHECK(dispatcher.wait(30s) == 0);
+    for (auto* processes : {&policies, &drivers}) {
+        for (auto& [id, process] : *processes) process->terminate();
+        for (auto& [id, process] : *processes) CHECK(process->wait(10s) == 0);
+    }
 }
 
 TEST_CASE("the node holds still while its arm driver is gone, ends that episode, and goes on once a driver is back") {

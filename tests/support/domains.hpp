@@ -62,5 +62,6 @@ constexpr int driver_stall = 163;
 constexpr int cyclone_queue = 164;
 constexpr int installed_plugin = 165;
 constexpr int throwing_plugin = 166;
+constexpr int python_fleet_served = 167;
 
 }  // namespace armada::test::domain
