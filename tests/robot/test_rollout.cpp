@@ -626,11 +626,11 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "a policy process's embedding is stored with its step, also after the episode ended, and one for a step not "
-    "taken, another episode or not finite is refused") {
+    "a policy process's embedding is stored with its step, rewound or not, also after the episode ended, and one for a "
+    "step not taken, another episode or not finite is refused") {
     Bench bench("late-embeddings");
-    bench.run_until([&] { return bench.embeddings.size() >= 3; });
-    auto late = bench.embeddings[1];
+    bench.run_until([&] { return bench.rollout->step() >= 12; });
+    auto late = bench.embeddings[1];  // step 2's
     late.embedding(std::vector<float>{1.0F, 2.0F, 3.0F});
     bench.rollout->on_embedding(late);
     auto future = late;
@@ -645,24 +645,46 @@ TEST_CASE(
     CHECK(bench.rollout->counters().stored_embeddings == 1);
     CHECK(bench.rollout->counters().refused_embeddings == 3);
 
-    bench.run_until([&] { return bench.rollout->mode() == Mode::finished; });
-    auto last = bench.embeddings.back();  // the last step's, arriving once the episode is over
+    // Rewound to step 6: step 10's embedding still lands on step 10, now rewound; the view segment 1 starts from
+    // (step 6) is no step's; step 4 of segment 1 was never taken.
+    bench.rollout->on_alert(bench.alert(bench.rollout->step(), 6), bench.now);
+    bench.run_until([&] { return bench.rollout->mode() == Mode::waiting_for_operator; });
+    REQUIRE(bench.rollout->segment() == 1);
+    auto rewound = bench.embeddings[9];  // step 10's
+    rewound.embedding(std::vector<float>{10.0F});
+    bench.rollout->on_embedding(rewound);
+    auto segment_start = rewound;
+    segment_start.segment(1);
+    segment_start.step(6);
+    bench.rollout->on_embedding(segment_start);
+    auto before_start = segment_start;
+    before_start.step(4);
+    bench.rollout->on_embedding(before_start);
+    CHECK(bench.rollout->counters().stored_embeddings == 2);
+    CHECK(bench.rollout->counters().refused_embeddings == 4);
+
+    bench.assign("op1", "a1");
+    bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_SUCCESS, "a1"),
+                                     bench.now);
+    REQUIRE(bench.rollout->mode() == Mode::finished);
+    auto last = bench.embeddings[5];  // step 6's, the last one kept, arriving once the episode is over
     last.embedding(std::vector<float>{4.0F});
     bench.rollout->on_embedding(last);
-    CHECK(bench.rollout->counters().stored_embeddings == 2);
+    CHECK(bench.rollout->counters().stored_embeddings == 3);
 
     const auto episodes = episode_store::list_episodes(bench.dir + "/store", "r1");
     REQUIRE(episodes.size() == 1);
     auto log = episode_store::read_episode(episodes.front());
     REQUIRE(log.ok());
-    const auto step_of = [&](std::uint32_t step) {
-        const auto found = std::find_if(log->steps.begin(), log->steps.end(),
-                                        [&](const auto& s) { return s.step == static_cast<int>(step); });
-        REQUIRE(found != log->steps.end());
-        return *found;
+    const auto find = [](const std::vector<episode_store::StepRecord>& steps, int step) {
+        const auto found =
+            std::find_if(steps.begin(), steps.end(), [&](const auto& s) { return s.step == step && s.segment == 0; });
+        REQUIRE(found != steps.end());
+        return found->embedding;
     };
-    CHECK(step_of(late.step()).embedding == std::vector<float>{1.0F, 2.0F, 3.0F});
-    CHECK(step_of(last.step()).embedding == std::vector<float>{4.0F});
+    CHECK(find(log->steps, 2) == std::vector<float>{1.0F, 2.0F, 3.0F});
+    CHECK(find(log->steps, 6) == std::vector<float>{4.0F});
+    CHECK(find(log->rewound, 10) == std::vector<float>{10.0F});
 }
 
 TEST_CASE("the robot runs the learned policy from a TorchScript file and publishes its latent") {

@@ -231,9 +231,10 @@ void apply_embedding(EpisodeLog& log, const nlohmann::json& line) {
     const auto segment = line.at("segment").get<std::uint32_t>();
     auto embedding = line.at("embedding").get<std::vector<float>>();
     for (auto* steps : {&log.steps, &log.rewound}) {
-        for (auto& s : *steps) {
-            if (s.step == step && s.segment == segment) {
-                s.embedding = std::move(embedding);
+        // From the back: an embedding comes a step or two after its step.
+        for (auto s = steps->rbegin(); s != steps->rend(); ++s) {
+            if (s->step == step && s->segment == segment) {
+                s->embedding = std::move(embedding);
                 return;
             }
         }

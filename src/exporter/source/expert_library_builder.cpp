@@ -92,7 +92,14 @@ Result<CollectedDemos> demos_from_store(const std::string& root, const std::stri
         if (!wanted(selection, success, helped, human, log->steps.size())) continue;
         const std::string robot_id = fs::path(folder).parent_path().filename().string();
         DemoEpisode demo{demo_name(robot_id, log->header.value("episode", 0U)), folder, {}};
-        for (const auto& s : log->steps) demo.embeddings.push_back(s.embedding);
+        // As from a recording: a step whose embedding never came (a policy process's last) is left out.
+        for (const auto& s : log->steps) {
+            if (!s.embedding.empty()) demo.embeddings.push_back(s.embedding);
+        }
+        if (demo.embeddings.empty()) {
+            out.skipped.push_back(fmt::format("{}: no step has an embedding", folder));
+            continue;
+        }
         out.demos.push_back(std::move(demo));
     }
     return out;

@@ -45,12 +45,13 @@ void EpisodeJournal::event(const nlohmann::json& event) {
     }
 }
 
-void EpisodeJournal::step_embedding(std::uint32_t segment, int step, const std::vector<float>& embedding) {
+bool EpisodeJournal::step_embedding(std::uint32_t segment, int step, const std::vector<float>& embedding) {
     auto& writer = writer_ ? writer_ : ended_writer_;
-    if (writer) {
-        report(writer->append_event(
-            {{"kind", "embedding"}, {"step", step}, {"segment", segment}, {"embedding", embedding}}));
-    }
+    if (!writer) return false;
+    const auto written =
+        writer->append_event({{"kind", "embedding"}, {"step", step}, {"segment", segment}, {"embedding", embedding}});
+    report(written);
+    return written.ok();
 }
 
 void EpisodeJournal::finish(const msg::EpisodeRef& ref, const nlohmann::json& summary, bool judged, bool truth_known) {

@@ -151,6 +151,10 @@ Result<void> RobotNode::Impl::start() {
     // A policy process embeds this robot's steps: the store keeps what it published.
     if (!settings.publish_embeddings) {
         dds::ReaderOptions<msg::PolicyEmbedding> embedding_options;
+        // Live samples only: a restarted node has no use for the history the policy process keeps.
+        embedding_options.adjust_qos = [](fdds::DataReaderQos& qos) {
+            qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+        };
         embedding_options.on_sample = [this, id](const msg::PolicyEmbedding& e, const fdds::SampleInfo& info) {
             if (info.valid_data && e.robot_id() == id) {
                 post([e](Rollout& r, std::int64_t) { r.on_embedding(e); });

@@ -95,6 +95,7 @@ void Rollout::start_episode(std::int64_t now) {
     ref_.policy_version(settings_.policy_version);
     ref_.episode(number);
     segment_ = 0;
+    segment_start_ = 0;
     step_ = 0;
     failed_moves_in_a_row_ = 0;
     episode_started_ns_ = now;
@@ -260,6 +261,7 @@ void Rollout::finish_rewind(std::int64_t now) {
         frames_.resize(static_cast<std::size_t>(rewind_target_) + 1);
     }
     step_ = rewind_target_;
+    segment_start_ = rewind_target_;
     ++segment_;
     policy_only_ = false;
     if (rewound) emit_event(msg::EVENT_REWIND_DONE, msg::VERDICT_NONE, now);

@@ -109,16 +109,23 @@ void Rollout::record_step(std::int64_t now, episode_store::ControlSource source,
 }
 
 void Rollout::on_embedding(const msg::PolicyEmbedding& e) {
-    if (e.step() == 0) return;  // the scene before the first action: the store's start line holds no embedding
+    // The views a segment starts from (step 0, or t* after a rewind) precede its first action: no step holds them.
+    if (e.segment() == segment_ && e.step() == static_cast<std::uint32_t>(segment_start_)) return;
     const auto& values = e.embedding();
+    const auto& ref = e.episode();
+    // An earlier episode's, arriving once the next has started (or replayed to a restarted node): too late, not wrong.
+    if (ref.task() == ref_.task() && ref.policy_version() == ref_.policy_version() && ref.episode() < ref_.episode()) {
+        return;
+    }
     // The cause decides whether it is logged (once per cause); the detail says which sample.
     const char* cause = nullptr;
     std::string detail;
-    if (!messages::same_episode(e.episode(), ref_)) {
+    if (!messages::same_episode(ref, ref_)) {
         cause = "not this robot's running or last episode";
-        detail =
-            fmt::format("episode {} of {} {}", e.episode().episode(), e.episode().task(), e.episode().policy_version());
-    } else if (e.segment() > segment_ || (e.segment() == segment_ && e.step() > static_cast<std::uint32_t>(step_))) {
+        detail = fmt::format("episode {} of {} {}", ref.episode(), ref.task(), ref.policy_version());
+    } else if (e.segment() > segment_ ||
+               (e.segment() == segment_ && (e.step() > static_cast<std::uint32_t>(step_) ||
+                                            e.step() < static_cast<std::uint32_t>(segment_start_)))) {
         cause = "a step this robot has not taken";
         detail = fmt::format("step {} of segment {}", e.step(), e.segment());
     } else if (values.empty() || !std::all_of(values.begin(), values.end(), [](float v) { return std::isfinite(v); })) {
@@ -134,8 +141,9 @@ void Rollout::on_embedding(const msg::PolicyEmbedding& e) {
         }
         return;
     }
-    journal_.step_embedding(e.segment(), static_cast<int>(e.step()), values);
-    ++counters_.stored_embeddings;
+    if (journal_.step_embedding(e.segment(), static_cast<int>(e.step()), values)) {
+        ++counters_.stored_embeddings;
+    }
 }
 
 msg::EpisodeEvent& Rollout::emit_event(msg::EpisodeEventKind kind, msg::Verdict verdict, std::int64_t now) {

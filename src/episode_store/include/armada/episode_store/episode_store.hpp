@@ -11,7 +11,10 @@
 //                                               (and rewritten when a reviewer judges it)
 //
 // A rewind is a line {"kind":"rewind","to":t}: the steps after t leave the
-// episode; read_episode() applies it. docs/robot.md describes every field.
+// episode; read_episode() applies it. An embedding that came after its step
+// (a policy process's) is a line {"kind":"embedding","step":t,"segment":g,
+// "embedding":[...]}, which read_episode() puts on that step. docs/robot.md
+// describes every field.
 
 #include <nlohmann/json.hpp>
 
@@ -94,7 +97,7 @@ struct EpisodeLog {
     std::optional<StepRecord> start;        // step 0: the scene before the first action
     std::vector<StepRecord> steps;          // the episode as it stands: rewound steps removed
     std::vector<StepRecord> rewound;        // steps a rewind took out, in the order they were taken
-    std::vector<nlohmann::json> events;     // every non-step line after the header, in order
+    std::vector<nlohmann::json> events;     // every line after the header but steps and embeddings, in order
     std::optional<nlohmann::json> summary;  // episode.json; none when the node stopped mid-episode
     bool torn_tail = false;                 // the last line was cut off (the node was killed writing it)
 };

@@ -31,8 +31,9 @@ public:
     void event(const nlohmann::json& event);
     // A step's embedding that arrived after the step (a policy process's):
     // an "embedding" line in the running episode or, arriving after it
-    // ended, in the last one (its writer stays open until the next start).
-    void step_embedding(std::uint32_t segment, int step, const std::vector<float>& embedding);
+    // ended, in the last one (its writer stays open until the next start);
+    // whether a line was written.
+    bool step_embedding(std::uint32_t segment, int step, const std::vector<float>& embedding);
     // The episode's summary. One no verdict ended stays open for a reviewer's
     // (`truth_known`: a simulated reviewer can judge it).
     void finish(const msg::EpisodeRef& ref, const nlohmann::json& summary, bool judged, bool truth_known);

@@ -97,8 +97,9 @@ struct RolloutCounters {
     std::uint64_t reviews = 0;               // verdicts a reviewer gave an episode after it ended
     std::uint64_t failed_moves = 0;          // control periods the backend could not execute
     std::uint64_t interrupted_episodes = 0;  // ended by a backend failing move after move
-    std::uint64_t stored_embeddings = 0;     // a policy process's, stored with their steps
-    std::uint64_t refused_embeddings = 0;    // for a step not taken, or not finite
+    std::uint64_t stored_embeddings = 0;     // a policy process's, written to the store with their steps
+    std::uint64_t refused_embeddings = 0;    // for another task, version or a later episode, a step not taken,
+                                             // empty or not finite
     TeleopCounters teleop;
 };
 
@@ -221,6 +222,7 @@ private:
     std::optional<msg::FailureAlert> alert_;
     std::int64_t alert_received_ns_ = 0;
     int rewind_target_ = 0;
+    int segment_start_ = 0;  // the step the current segment continues from (t* of the rewind that began it)
     std::int64_t rewind_started_ns_ = 0;
     std::int64_t rewind_path_done_ns_ = 0;  // when the last command of the rewind went out; 0: not yet
 
