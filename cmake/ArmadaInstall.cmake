@@ -50,8 +50,7 @@ install(DIRECTORY ${CMAKE_BINARY_DIR}/generated/armada/msg/ DESTINATION ${CMAKE_
   COMPONENT dev FILES_MATCHING PATTERN "*.h")
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/idl/ DESTINATION ${CMAKE_INSTALL_DATADIR}/armada/idl COMPONENT dev)
 if(TARGET armada_python)
-  # Debian's python3 path, whatever the library directory is.
-  install(TARGETS armada_python LIBRARY DESTINATION lib/python3/dist-packages COMPONENT runtime)
+  install(TARGETS armada_python LIBRARY DESTINATION ${ARMADA_PYTHON_INSTALL_DIR} COMPONENT runtime)
 endif()
 
 install(EXPORT armadaTargets NAMESPACE armada:: FILE armadaTargets.cmake DESTINATION ${ARMADA_CMAKE_DIR} COMPONENT dev)

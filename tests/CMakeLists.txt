@@ -168,7 +168,7 @@ armada_add_test(connect_tests
 target_compile_definitions(connect_tests PRIVATE
   ARMADA_PYTHON="${ARMADA_PYTHON_EXECUTABLE}" ARMADA_PYTHON_MODULE_DIR="${ARMADA_PYTHON_MODULE_DIR}"
   ARMADA_BACKEND_PLUGIN="$<TARGET_FILE:point_arm_backend>" ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_CMAKE="${CMAKE_COMMAND}"
-  ARMADA_THROWING_PLUGIN="$<TARGET_FILE:throwing_backend>")
+  ARMADA_THROWING_PLUGIN="$<TARGET_FILE:throwing_backend>" ARMADA_PYTHON_INSTALL_DIR="${ARMADA_PYTHON_INSTALL_DIR}")
 add_dependencies(connect_tests armada_python point_arm_backend throwing_backend)
 
 # Another vendor's DDS: Cyclone DDS with its own types from idl/ (idlc), in a process of its own.
@@ -276,7 +276,8 @@ target_compile_definitions(deploy_tests PRIVATE
   ARMADA_BUILD_DIR="${CMAKE_BINARY_DIR}" ARMADA_SYSTEMD_ANALYZE="${ARMADA_SYSTEMD_ANALYZE}"
   ARMADA_PYTHON_MODULE="$<TARGET_FILE:armada_python>" ARMADA_CONSOLE_MODULE="$<TARGET_FILE:armada_console_module>" ARMADA_TORCH_MODULE="$<TARGET_FILE:armada_torch_module>"
   ARMADA_CPACK="${CMAKE_CPACK_COMMAND}" ARMADA_VERSION="${PROJECT_VERSION}"
-  ARMADA_INSTALL_PREFIX="${CMAKE_INSTALL_PREFIX}" ARMADA_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}")
+  ARMADA_INSTALL_PREFIX="${CMAKE_INSTALL_PREFIX}" ARMADA_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}"
+  ARMADA_PYTHON_INSTALL_DIR="${ARMADA_PYTHON_INSTALL_DIR}")
 add_dependencies(deploy_tests armada_python)
 
 armada_add_test(demo_tests

@@ -20,3 +20,10 @@ armada_set_warnings(armada_python)
 # Where tests find the module and the interpreter it was built for.
 set(ARMADA_PYTHON_EXECUTABLE ${Python_EXECUTABLE} CACHE INTERNAL "")
 set(ARMADA_PYTHON_MODULE_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "")
+# Where an install puts it: Debian's python3 reads packages' modules from /usr/lib/python3/dist-packages and
+# a local install's from <prefix>/lib/python3.X/dist-packages.
+if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  set(ARMADA_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE INTERNAL "")
+else()
+  set(ARMADA_PYTHON_INSTALL_DIR lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages CACHE INTERNAL "")
+endif()

@@ -212,7 +212,7 @@ TEST_CASE("the Debian packages split by role: a robot PC's armada pulls in no Li
     const std::string robot_files = deb_contents(runtime);
     for (const char* file : {"/bin/armada", "/share/armada/config/qos.xml", "/lib/sysusers.d/armada.conf",
                              "/lib/systemd/system/armada-robot@.service", "/share/doc/armada/LICENSE",
-                             "/lib/python3/dist-packages/armada"}) {
+                             "/" ARMADA_PYTHON_INSTALL_DIR "/armada"}) {
         CHECK_THAT(robot_files, Catch::Contains("." + prefix + file));
     }
     CHECK_THAT(robot_files, !Catch::Contains("armada-console.so") && !Catch::Contains("armada-torch.so") &&
@@ -251,6 +251,13 @@ TEST_CASE("the Debian packages split by role: a robot PC's armada pulls in no Li
         armada::test::run_program(armada, {"config", "check", "robot", root + "/etc/armada/robot.yaml"}, 30s, site);
     INFO(check.err);
     CHECK(check.exit_code == 0);
+    // `import armada` from the package, by the interpreter it was built for.
+    const auto imported =
+        armada::test::run_program("/usr/bin/python3", {"-c", "import armada; print(armada.__file__)"}, 30s,
+                                  {"PYTHONPATH=" + root + prefix + "/" ARMADA_PYTHON_INSTALL_DIR});
+    INFO(imported.err);
+    CHECK(imported.exit_code == 0);
+    CHECK_THAT(imported.out, Catch::StartsWith(root + prefix));
     auto with_display = site;
     with_display.push_back("DISPLAY=:1");
     const auto no_console = armada::test::run_program(armada, {"operator", "--id", "op"}, 30s, with_display);

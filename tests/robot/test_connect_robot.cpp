@@ -538,7 +538,7 @@ TEST_CASE("an installed armada builds the example backend plugin out of tree, an
     Process policy(ARMADA_PYTHON,
                    {examples + "policy.py", "--robot-id", "r1", "--domain-id", std::to_string(domain), "--profile",
                     profile, "--goal", "0.2", "0.1", "0.1"},
-                   {"PYTHONPATH=" + prefix + "/lib/python3/dist-packages"});
+                   {"PYTHONPATH=" + prefix + "/" ARMADA_PYTHON_INSTALL_DIR});
     REQUIRE(embeddings.wait_for_matched(1, 30s));
     const std::string config = robot_config(
         dir, domain,
