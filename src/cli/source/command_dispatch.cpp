@@ -94,7 +94,7 @@ struct OperatorArgs {
     bool json = false;
 };
 
-// The workstation console, from the window apps' module; Qt aborts without a display, so that is checked first.
+// The workstation console, from the window apps' module; Qt aborts without a display, so that is checked before.
 int run_console(const config::OperatorConfig& config) {
     auto module = load_console_module();
     if (!module) {
