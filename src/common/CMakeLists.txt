@@ -5,6 +5,7 @@ armada_add_library(common
     source/companion.cpp
     source/config_dir.cpp
     source/estimate.cpp
+    source/input_file.cpp
     source/logging.cpp
     source/process.cpp
     source/shutdown.cpp

@@ -79,6 +79,13 @@ TEST_CASE("bad .npy files are refused with the file and the reason") {
          "truncated: shape 2 x 3 needs 24 bytes of data, the file has 10"},
         {"big_endian.npy", "{'descr': '>f4', 'fortran_order': False, 'shape': (2, 3), }", 24,
          "dtype '>f4' is not supported: expected float32 ('<f4') or float64 ('<f8')"},
+        // Crafted shapes: bounded before anything is allocated.
+        {"negative.npy", "{'descr': '<f4', 'fortran_order': False, 'shape': (-5, 3), }", 60,
+         "shape (-5, 3) has a negative or oversized dimension"},
+        {"overflow.npy", "{'descr': '<f4', 'fortran_order': False, 'shape': (99999999999999999999, 3), }", 24,
+         "shape (99999999999999999999, 3) has a negative or oversized dimension"},
+        {"huge.npy", "{'descr': '<f8', 'fortran_order': False, 'shape': (2147483648, 2147483648), }", 24,
+         "truncated: shape 2147483648 x 2147483648 needs 36893488147419103232 bytes of data, the file has 24"},
     };
     for (const auto& bad : cases) {
         const std::string path = dir + "/" + bad.name;
@@ -89,6 +96,7 @@ TEST_CASE("bad .npy files are refused with the file and the reason") {
     }
     std::ofstream(dir + "/text.npy") << "hello";
     CHECK(fc::read_npy(dir + "/text.npy").error().message == dir + "/text.npy: not a .npy file (bad magic)");
+    CHECK(fc::read_npy("/dev/zero").error().message == "/dev/zero: not a regular file");
 }
 
 TEST_CASE("a NaN in a demonstration is refused with its position") {

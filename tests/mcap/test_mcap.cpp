@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <cstring>
+
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -187,6 +189,25 @@ TEST_CASE("a file cut short is read up to its last complete chunk, and corruptio
     auto no = mcap::read_file(not_mcap);
     REQUIRE_FALSE(no.ok());
     CHECK(no.error().message == not_mcap + ": not an MCAP file (the magic bytes are missing)");
+    CHECK(mcap::read_file("/dev/zero").error().message == "/dev/zero: not a regular file");
+
+    // A chunk that claims a terabyte uncompressed is refused before anything is allocated.
+    auto crafted = whole;
+    std::size_t at = 8;  // past the magic: opcode (1), length (8), content
+    while (crafted[at] != 0x06) {
+        std::uint64_t length = 0;
+        std::memcpy(&length, &crafted[at + 1], 8);
+        at += 9 + length;
+        REQUIRE(at < crafted.size());
+    }
+    const std::uint64_t terabyte = std::uint64_t{1} << 40;
+    std::memcpy(&crafted[at + 9 + 16], &terabyte, 8);  // after the message start and end times
+    const std::string claims = dir + "/claims.mcap";
+    std::ofstream(claims, std::ios::binary)
+        .write(reinterpret_cast<const char*>(crafted.data()), static_cast<long>(crafted.size()));
+    auto oversized = mcap::read_file(claims);
+    REQUIRE_FALSE(oversized.ok());
+    CHECK_THAT(oversized.error().message, Catch::Contains("claims 1099511627776 bytes uncompressed, more than the"));
 }
 
 TEST_CASE("a writer refuses an unwritable path and unknown channels with errors naming them") {

@@ -57,10 +57,13 @@ TEST_CASE("a valid robot configuration loads with defaults and values") {
     CHECK(loaded->common.dds.profile == "lan");
 }
 
-TEST_CASE("a missing file is named") {
+TEST_CASE("a missing file is named, and so is one that is not a regular file") {
     auto loaded = config::load_robot_config("/nonexistent/robot.yaml");
     REQUIRE_FALSE(loaded.ok());
     CHECK(loaded.error().message == "/nonexistent/robot.yaml: cannot read the file (missing or not readable)");
+    auto endless = config::load_robot_config("/dev/zero");  // read whole, it would never end
+    REQUIRE_FALSE(endless.ok());
+    CHECK(endless.error().message == "/dev/zero: not a regular file");
 }
 
 TEST_CASE("a YAML syntax error names the line and column") {

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "armada/common/input_file.hpp"
+
 namespace armada::config {
 
 namespace {
@@ -138,6 +140,11 @@ Check<std::string> not_empty() {
 }
 
 std::optional<MapReader> MapReader::open_file(const std::string& path, Issues& issues) {
+    constexpr std::uintmax_t max_config_bytes = 16 << 20;
+    if (auto size = input_file_size(path, max_config_bytes); !size) {
+        issues.add({path, 0, 0, "", size.error().message});
+        return std::nullopt;
+    }
     YAML::Node root;
     try {
         root = YAML::LoadFile(path);

@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "armada/common/input_file.hpp"
+
 namespace armada::episode_store {
 
 namespace fs = std::filesystem;
@@ -247,6 +249,10 @@ Result<EpisodeLog> read_episode(const std::string& directory) {
     EpisodeLog log;
     log.directory = directory;
     const std::string path = (fs::path(directory) / steps_file).string();
+    constexpr std::uintmax_t max_steps_bytes = std::uintmax_t{4} << 30;
+    if (auto size = input_file_size(path, max_steps_bytes); !size) {
+        return Error{fmt::format("{}: {}", path, size.error().message)};
+    }
     std::ifstream in(path);
     if (!in) {
         return Error{fmt::format("{}: cannot read the episode (missing or not readable)", path)};

@@ -8,6 +8,8 @@
 #include <regex>
 #include <vector>
 
+#include "armada/common/input_file.hpp"
+
 namespace armada::float_core {
 
 namespace {
@@ -53,9 +55,15 @@ Result<Header> parse_header(const std::string& path, const std::string& text) {
     }
     std::vector<std::int64_t> dims;
     const std::string shape = match[1];
-    const std::regex number(R"(\d+)");
+    // Signed, and bounded before any allocation: a crafted header must not overflow or ask for the impossible.
+    constexpr std::int64_t max_dim = std::int64_t{1} << 31;
+    const std::regex number(R"(-?\d+)");
     for (auto it = std::sregex_iterator(shape.begin(), shape.end(), number); it != std::sregex_iterator(); ++it) {
-        dims.push_back(std::stoll(it->str()));
+        const std::string digits = it->str();
+        if (digits.front() == '-' || digits.size() > 10 || std::stoll(digits) > max_dim) {
+            return npy_error(path, fmt::format("shape ({}) has a negative or oversized dimension", shape));
+        }
+        dims.push_back(std::stoll(digits));
     }
     if (dims.size() != 2) {
         return npy_error(path, fmt::format("array has {} dimensions ({}); expected 2 (steps, "
@@ -73,6 +81,10 @@ Result<Header> parse_header(const std::string& path, const std::string& text) {
 }  // namespace
 
 Result<NpyMatrix> read_npy(const std::string& path) {
+    constexpr std::uintmax_t max_file_bytes = std::uintmax_t{8} << 30;
+    if (auto size = input_file_size(path, max_file_bytes); !size) {
+        return npy_error(path, size.error().message);
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         return npy_error(path, "cannot open the file");
@@ -110,17 +122,19 @@ Result<NpyMatrix> read_npy(const std::string& path) {
     }
     const auto rows = header->rows;
     const auto cols = header->cols;
-    const std::uint64_t count = static_cast<std::uint64_t>(rows) * static_cast<std::uint64_t>(cols);
-    // Check the size against the file before allocating what the header claims.
+    // Check the size against the file before allocating what the header claims (in 128 bits: no overflow).
+    const auto needed = static_cast<unsigned __int128>(rows) * static_cast<std::uint64_t>(cols) *
+                        static_cast<std::uint64_t>(header->item_bytes);
     const auto data_start = in.tellg();
     in.seekg(0, std::ios::end);
     const auto available = static_cast<std::uint64_t>(in.tellg() - data_start);
     in.seekg(data_start);
-    if (available < count * static_cast<std::uint64_t>(header->item_bytes)) {
+    if (available < needed) {
         return npy_error(path, fmt::format("truncated: shape {} x {} needs {} bytes of data, the "
                                            "file has {}",
-                                           rows, cols, count * header->item_bytes, available));
+                                           rows, cols, needed, available));
     }
+    const std::uint64_t count = static_cast<std::uint64_t>(rows) * static_cast<std::uint64_t>(cols);
     NpyMatrix matrix(rows, cols);
     std::vector<char> raw(count * static_cast<std::uint64_t>(header->item_bytes));
     in.read(raw.data(), static_cast<std::streamsize>(raw.size()));

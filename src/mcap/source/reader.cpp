@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "armada/common/input_file.hpp"
 #include "records.hpp"
 
 namespace armada::mcap {
@@ -57,6 +58,11 @@ bool read_data_record(std::uint8_t opcode, In& in, FileContents& out) {
 }  // namespace
 
 Result<FileContents> read_file(const std::string& path) {
+    // Read whole: bounded first (a recording is rotated far below this, see docs/record.md).
+    constexpr std::uintmax_t max_file_bytes = std::uintmax_t{8} << 30;
+    if (auto size = input_file_size(path, max_file_bytes); !size) {
+        return Error{fmt::format("{}: {}", path, size.error().message)};
+    }
     std::ifstream file(path, std::ios::binary);
     if (!file) {
         return Error{fmt::format("{}: cannot read (missing or not readable)", path)};
@@ -106,6 +112,14 @@ Result<FileContents> read_file(const std::string& path) {
             if (compression.empty()) {
                 records.assign(payload, payload_size);
             } else if (compression == "zstd") {
+                // Bounded before allocating what the record claims (armada writes chunks of a few MB).
+                constexpr std::uint64_t max_chunk_bytes = std::uint64_t{1} << 30;
+                if (uncompressed_size > max_chunk_bytes) {
+                    return Error{
+                        fmt::format("{}: chunk at offset {} claims {} bytes uncompressed, more than the {} "
+                                    "a chunk may hold",
+                                    path, at, uncompressed_size, max_chunk_bytes)};
+                }
                 records.resize(uncompressed_size);
                 const std::size_t n = ZSTD_decompress(records.data(), records.size(), payload, payload_size);
                 if (ZSTD_isError(n) || n != uncompressed_size) {

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "armada/common/input_file.hpp"
 #include "armada/zarr/replay_buffer.hpp"
 
 namespace armada::sim {
@@ -242,6 +243,10 @@ Result<void> write_episode(const EpisodeRecord& record, const std::string& json_
 }
 
 Result<EpisodeRecord> read_episode(const std::string& json_path) {
+    constexpr std::uintmax_t max_episode_bytes = std::uintmax_t{1} << 30;
+    if (auto size = input_file_size(json_path, max_episode_bytes); !size) {
+        return Error{fmt::format("{}: {}", json_path, size.error().message)};
+    }
     std::ifstream file(json_path);
     if (!file) {
         return Error{fmt::format("{}: cannot read the episode", json_path)};
