@@ -96,15 +96,10 @@ struct OperatorArgs {
 
 // The workstation console, from the window apps' module; Qt aborts without a display, so that is checked before.
 int run_console(const config::OperatorConfig& config) {
-    auto module = load_console_module();
+    auto module =
+        window_module("run the console in a desktop session, or --headless --simulated for the simulated operator");
     if (!module) {
         spdlog::error("{}", module.error().message);
-        return exit_runtime_failure;
-    }
-    if (auto display = require_display("run the console in a desktop session, or --headless --simulated for the "
-                                       "simulated operator");
-        !display) {
-        spdlog::error("{}", display.error().message);
         return exit_runtime_failure;
     }
     if (auto shown = module.value()->run_operator_console(config, [] { return Shutdown::requested(); }); !shown) {

@@ -24,11 +24,7 @@ int run_view(const ViewArgs& args) {
         spdlog::error("{}", record.error().message);
         return exit_usage_error;
     }
-    if (auto display = require_display("`armada sim render` draws a contact sheet instead"); !display) {
-        spdlog::error("{}", display.error().message);
-        return exit_runtime_failure;
-    }
-    auto module = load_console_module();
+    auto module = window_module("`armada sim render` draws a contact sheet instead");
     if (!module) {
         spdlog::error("{}", module.error().message);
         return exit_runtime_failure;

@@ -6,15 +6,11 @@
 
 namespace armada::cli {
 
-Result<const console::ModuleEntry*> load_console_module() {
+Result<const console::ModuleEntry*> window_module(const char* instead) {
     static const Result<const void*> table = load_companion(console::companion);
     if (!table) {
         return table.error();
     }
-    return static_cast<const console::ModuleEntry*>(table.value());
-}
-
-Result<void> require_display(const char* instead) {
     const auto set = [](const char* name) {
         const char* value = std::getenv(name);
         return value != nullptr && *value != '\0';
@@ -22,7 +18,7 @@ Result<void> require_display(const char* instead) {
     if (!set("DISPLAY") && !set("WAYLAND_DISPLAY")) {
         return Error{fmt::format("no display (DISPLAY is not set): {}", instead)};
     }
-    return success();
+    return static_cast<const console::ModuleEntry*>(table.value());
 }
 
 }  // namespace armada::cli

@@ -4,10 +4,9 @@
 
 namespace armada::cli {
 
-// The window apps' module (armada/console/module.hpp), loaded once.
-Result<const console::ModuleEntry*> load_console_module();
-
-// Whether a window can open here: an Error naming the missing display.
-Result<void> require_display(const char* instead);
+// The window apps' module (armada/console/module.hpp), loaded once, when a
+// window can open here: an Error saying what to install, or naming the
+// missing display and what to do `instead`.
+Result<const console::ModuleEntry*> window_module(const char* instead);
 
 }  // namespace armada::cli

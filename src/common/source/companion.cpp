@@ -4,6 +4,9 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <string>
+
+#include "executable_dir.hpp"
 
 namespace armada {
 
@@ -16,19 +19,20 @@ struct Stamped {
     const char* abi;
 };
 
+// Where the modules are looked for: ARMADA_MODULE_DIR_FROM_BIN from the executable's folder.
+Result<fs::path> companion_dir() {
+    std::error_code error;
+    const fs::path bin = executable_dir(error);
+    if (error) {
+        return Error{fmt::format("cannot tell where this executable is (/proc/self/exe: {})", error.message())};
+    }
+    return (bin / ARMADA_MODULE_DIR_FROM_BIN).lexically_normal();
+}
+
 }  // namespace
 
 const char* module_abi() {
     return ARMADA_MODULE_ABI;
-}
-
-Result<std::string> companion_dir() {
-    std::error_code error;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-    if (error) {
-        return Error{fmt::format("cannot tell where this executable is (/proc/self/exe: {})", error.message())};
-    }
-    return (exe.parent_path() / ARMADA_MODULE_DIR_FROM_BIN).lexically_normal().string();
 }
 
 Result<const void*> load_companion(const Companion& companion) {
@@ -36,7 +40,7 @@ Result<const void*> load_companion(const Companion& companion) {
     if (!dir) {
         return Error{fmt::format("cannot find {}: {}", companion.what, dir.error().message)};
     }
-    const fs::path path = fs::path(dir.value()) / companion.file;
+    const fs::path path = dir.value() / companion.file;
     std::error_code error;
     if (!fs::exists(path, error)) {
         return Error{

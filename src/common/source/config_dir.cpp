@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <system_error>
 
+#include "executable_dir.hpp"
+
 namespace armada {
 
 namespace fs = std::filesystem;
@@ -11,8 +13,8 @@ namespace {
 
 fs::path installed_config_dir() {
     std::error_code error;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-    return error ? fs::path{} : exe.parent_path() / ".." / "share" / "armada" / "config";
+    const fs::path bin = executable_dir(error);
+    return error ? fs::path{} : bin / ".." / "share" / "armada" / "config";
 }
 
 }  // namespace

@@ -7,8 +7,6 @@
 // kept loaded. A module's entry returns a table whose first member is the ABI
 // stamp, module_abi() of the build that made it.
 
-#include <string>
-
 #include "armada/common/result.hpp"
 
 namespace armada {
@@ -27,8 +25,5 @@ const char* module_abi();
 // The table, or an Error that says what to install when the module is
 // missing, cannot load (a library it needs is absent) or is from another build.
 Result<const void*> load_companion(const Companion& companion);
-
-// Where the modules are looked for: ARMADA_MODULE_DIR_FROM_BIN from the executable's folder.
-Result<std::string> companion_dir();
 
 }  // namespace armada
