@@ -32,10 +32,10 @@ Result<const TorchEngine*> torch_engine() {
         if (!table) {
             return table.error();
         }
-        const auto* engine = static_cast<const TorchEngine*>(table.value());
-        loaded = engine;
-        if (const int threads = wanted_threads.load(); threads > 0) engine->set_threads(threads);
-        return engine;
+        const auto* opened = static_cast<const TorchEngine*>(table.value());
+        loaded = opened;
+        if (const int threads = wanted_threads.load(); threads > 0) opened->set_threads(threads);
+        return opened;
     }();
     return engine;
 }
