@@ -145,12 +145,12 @@ int main(int argc, char** argv) {
     std::uint64_t recorded = 0;
     std::uint64_t bytes = 0;
     for (const auto& entry : std::filesystem::directory_iterator(output)) {
-        auto contents = armada::mcap::read_file(entry.path().string());
-        if (!contents) {
-            spdlog::error("{}", contents.error().message);
+        armada::mcap::Visitor count;
+        count.on_message = [&](const armada::mcap::MessageView&) { ++recorded; };
+        if (auto read = armada::mcap::read_stream(entry.path().string(), count); !read) {
+            spdlog::error("{}", read.error().message);
             return 1;
         }
-        recorded += contents->messages.size();
         bytes += std::filesystem::file_size(entry.path());
     }
     const double payload_mb_s = static_cast<double>(published) * 2 * image_kb / 1024.0 / seconds;

@@ -3,9 +3,13 @@ output_dir: recordings
 topics: []                      # empty: every armada topic; else names like armada/observation
 compression: zstd               # zstd | none
 chunk_size_kb: 1024
-rotate:
-  size_mb: 0                    # 0: no rotation by size
-  minutes: 0                    # 0: no rotation by time
+rotate:                         # a new file when either is reached; 0 turns one off
+  size_mb: 1024
+  minutes: 60
+retention:                      # closed recordings here, oldest first, removed while a limit is passed; 0: off
+  max_total_mb: 102400          # all recordings together
+  min_free_mb: 2048             # free space left on the filesystem
+  max_age_days: 0
 dds:
   domain_id: 0
   profile: loopback

@@ -153,6 +153,12 @@ armada_add_test(robot_tests
   SOURCES robot/test_rollout.cpp robot/test_rewind_player.cpp
   LIBS armada::robot armada::policy armada::sim fmt::fmt)
 
+# Durable data: crash-safe writes, torn files, retention, and a full disk in a
+# small filesystem each test mounts in its own mount namespace.
+armada_add_test(durability_tests
+  SOURCES durability/test_durable_files.cpp durability/test_disk_full.cpp
+  LIBS armada::episode_store armada::float_core armada::float_service armada::mcap armada::record fmt::fmt)
+
 # The example backend plugin, built as a user would, loaded by the robot node in the tests.
 add_subdirectory(${CMAKE_SOURCE_DIR}/examples/backend_plugin ${CMAKE_BINARY_DIR}/examples/backend_plugin)
 

@@ -4,6 +4,7 @@ armada_add_library(common
   SOURCES
     source/companion.cpp
     source/config_dir.cpp
+    source/durable_file.cpp
     source/estimate.cpp
     source/input_file.cpp
     source/logging.cpp

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "armada/zarr/replay_buffer.hpp"
 #include "process.hpp"
 
@@ -158,6 +160,25 @@ TEST_CASE("a broken replay buffer is refused with the array named") {
         auto buffer = zarr::read_replay_buffer(dir);
         REQUIRE_FALSE(buffer.ok());
         CHECK_THAT(buffer.error().message, Catch::Contains("episode_ends"));
+    }
+    SECTION("a shape claiming far more than memory holds, and a chunk file larger than its chunk") {
+        const std::string meta = dir + "/data/tcp_pose/.zarray";
+        std::stringstream read;
+        read << std::ifstream(meta).rdbuf();
+        const std::string text = read.str();
+        auto huge = nlohmann::json::parse(text);
+        huge["shape"][0] = std::uint64_t{1} << 40;
+        std::ofstream(meta, std::ios::trunc) << huge.dump();
+        auto array = zarr::read_zarr_array(dir + "/data/tcp_pose");
+        REQUIRE_FALSE(array.ok());
+        CHECK_THAT(array.error().message, Catch::Contains("too large to read"));
+        std::ofstream(meta, std::ios::trunc) << text;
+        std::ofstream(dir + "/data/tcp_pose/0.0", std::ios::trunc) << std::string(1 << 20, 'x');
+        array = zarr::read_zarr_array(dir + "/data/tcp_pose");
+        REQUIRE_FALSE(array.ok());
+        CHECK_THAT(array.error().message, Catch::Contains("data/tcp_pose/0.0") && Catch::Contains("more than the"));
+        fs::create_directories(dir + "/odd/.zarray");
+        CHECK_THAT(zarr::read_zarr_array(dir + "/odd").error().message, Catch::Contains("not a regular file"));
     }
     SECTION("not a folder") {
         auto buffer = zarr::read_replay_buffer(dir + "/nothing-here");

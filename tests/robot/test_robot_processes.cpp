@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <thread>
 
@@ -504,7 +505,9 @@ TEST_CASE("a SIGKILLed robot's episode store keeps every step it published") {
     Cell cell("killed", armada::test::domain::robot_killed, 5.0);
     auto participant = observer(cell.domain);
     Collector<msg::PolicyEmbedding> embeddings(*participant);
-    auto node = cell.robot({"--seed", "1", "--rate", "50"});
+    // As under systemd, whose StateDirectory= sets this.
+    const std::vector<std::string> state{"STATE_DIRECTORY=" + cell.dir + "/state"};
+    auto node = cell.robot({"--seed", "1", "--rate", "50"}, state);
     REQUIRE(embeddings.wait_until([](const auto& e) { return e.size() >= 30; }, 60s));
     node->kill();
     const auto received = embeddings.samples();
@@ -516,10 +519,17 @@ TEST_CASE("a SIGKILLed robot's episode store keeps every step it published") {
         CHECK(log->steps[i].embedding == received[i].embedding());
     }
     // A restarted node continues with the next episode number.
-    auto again = cell.robot({"--seed", "1", "--rate", "200", "--episodes", "1"});
+    auto again = cell.robot({"--seed", "1", "--rate", "200", "--episodes", "1"}, state);
     finished(*again, 60s);
     REQUIRE(cell.episode(1).has_value());
     CHECK(cell.episode(1)->header["episode"] == 1);
+    // And so does one whose store is gone: its counter is kept apart.
+    std::filesystem::remove_all(cell.dir + "/store");
+    auto without_store = cell.robot({"--seed", "1", "--rate", "200", "--episodes", "1"}, state);
+    finished(*without_store, 60s);
+    REQUIRE(cell.episode(0).has_value());
+    CHECK(cell.episode(0)->header["episode"] == 2);
+    CHECK(armada::episode_store::read_episode_counter(cell.dir + "/state/robot-r1.next_episode").value() == 3);
 }
 
 TEST_CASE("armada robot tells systemd when it is ready and feeds the watchdog from its control loop") {

@@ -63,5 +63,6 @@ constexpr int cyclone_queue = 164;
 constexpr int installed_plugin = 165;
 constexpr int throwing_plugin = 166;
 constexpr int python_fleet_served = 167;
+constexpr int disk_full = 168;
 
 }  // namespace armada::test::domain

@@ -50,6 +50,7 @@ int run_record(const RecordArgs& args) {
     for (const auto& [topic, count] : s.messages) total += count;
     if (args.json) {
         std::cout << nlohmann::json{{"files", s.files},
+                                    {"removed_by_retention", s.removed},
                                     {"messages", s.messages},
                                     {"message_count", total},
                                     {"bytes", s.bytes},

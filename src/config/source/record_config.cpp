@@ -17,6 +17,11 @@ RecordConfig read_record(MapReader& root) {
     c.rotate_size_mb = rotate.optional("size_mb", c.rotate_size_mb, in_range(0, 1048576));
     c.rotate_minutes = rotate.optional("minutes", c.rotate_minutes, in_range(0, 10080));
     rotate.finish();
+    MapReader retention = root.map("retention");
+    c.retention_max_total_mb = retention.optional("max_total_mb", c.retention_max_total_mb, in_range(0, 1 << 30));
+    c.retention_min_free_mb = retention.optional("min_free_mb", c.retention_min_free_mb, in_range(0, 1 << 30));
+    c.retention_max_age_days = retention.optional("max_age_days", c.retention_max_age_days, in_range(0, 36500));
+    retention.finish();
     return c;
 }
 

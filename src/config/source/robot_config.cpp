@@ -22,6 +22,7 @@ RobotConfig read_robot(MapReader& root) {
         root.optional("pause_between_episodes_s", c.pause_between_episodes_s, in_range(0.0, 3600.0));
     c.review_wait_s = root.optional("review_wait_s", c.review_wait_s, in_range(0.0, 3600.0));
     c.data_dir = root.optional<std::string>("data_dir", c.data_dir);
+    c.state_dir = root.optional<std::string>("state_dir", c.state_dir);
     MapReader start = root.map("start");
     c.start_wait_for_observers = start.optional("wait_for_observers", c.start_wait_for_observers, in_range(0, 64));
     c.start_wait_for_detector = start.optional("wait_for_detector", c.start_wait_for_detector);

@@ -7,10 +7,13 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
+#include "armada/common/durable_file.hpp"
 #include "armada/common/input_file.hpp"
 
 namespace armada::episode_store {
@@ -138,6 +141,15 @@ Result<EpisodeWriter> EpisodeWriter::create(const std::string& root, const std::
     if (auto written = writer.append_line(line); !written) {
         return written.error();
     }
+    // The new folder and its files are named on disk before the first step.
+    for (const auto& folder : {writer.directory_, fs::path(writer.directory_).parent_path().string()}) {
+        if (auto synced = sync_directory(folder); !synced) {
+            return synced.error();
+        }
+    }
+    if (auto synced = writer.sync(); !synced) {
+        return synced.error();
+    }
     return writer;
 }
 
@@ -152,8 +164,10 @@ EpisodeWriter& EpisodeWriter::operator=(EpisodeWriter&& other) noexcept {
         steps_fd_ = std::exchange(other.steps_fd_, -1);
         side_fd_ = std::exchange(other.side_fd_, -1);
         wrist_fd_ = std::exchange(other.wrist_fd_, -1);
+        steps_size_ = other.steps_size_;
         side_size_ = other.side_size_;
         wrist_size_ = other.wrist_size_;
+        last_sync_ = other.last_sync_;
     }
     return *this;
 }
@@ -173,7 +187,12 @@ void EpisodeWriter::close_all() {
 
 Result<void> EpisodeWriter::append_line(const nlohmann::json& line) {
     const std::string text = line.dump() + '\n';
-    return write_all(steps_fd_, text.data(), text.size(), (fs::path(directory_) / steps_file).string());
+    if (auto written = write_all(steps_fd_, text.data(), text.size(), (fs::path(directory_) / steps_file).string());
+        !written) {
+        return written;
+    }
+    steps_size_ += text.size();
+    return success();
 }
 
 Result<void> EpisodeWriter::append_step(StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
@@ -184,43 +203,81 @@ Result<void> EpisodeWriter::append_step(StepRecord step, const std::vector<std::
         if (auto written =
                 write_all(fd, jpeg.data(), jpeg.size(), (fs::path(directory_) / camera_file(camera)).string());
             !written) {
-            // Where the next frame starts is unknown now: later frames go nowhere valid.
             return written.error();
         }
         size += jpeg.size();
         return success();
     };
-    if (auto side = append_image(side_fd_, side_size_, side_jpeg, "side", step.side); !side) {
-        return side.error();
+    const std::uint64_t side_before = side_size_;
+    const std::uint64_t wrist_before = wrist_size_;
+    const std::uint64_t steps_before = steps_size_;
+    auto appended = append_image(side_fd_, side_size_, side_jpeg, "side", step.side);
+    if (appended) {
+        appended = append_image(wrist_fd_, wrist_size_, wrist_jpeg, "wrist", step.wrist);
     }
-    if (auto wrist = append_image(wrist_fd_, wrist_size_, wrist_jpeg, "wrist", step.wrist); !wrist) {
-        return wrist.error();
+    if (appended) {
+        appended = append_line(step_to_json(step));
     }
-    return append_line(step_to_json(step));
+    if (!appended) {
+        // Cut every file back to where this step began (a full disk may have
+        // taken part of it): the episode ends at the last whole step and later
+        // frames land at the offsets their lines name.
+        side_size_ = side_before;
+        wrist_size_ = wrist_before;
+        steps_size_ = steps_before;
+        for (const auto& [fd, size] :
+             {std::pair{side_fd_, side_before}, {wrist_fd_, wrist_before}, {steps_fd_, steps_before}}) {
+            if (::ftruncate(fd, static_cast<off_t>(size)) != 0) {
+                return Error{fmt::format("{}; and cutting the partial step off failed: {}", appended.error().message,
+                                         std::strerror(errno))};
+            }
+        }
+        return appended;
+    }
+    // At most a second of steps is lost to a power cut; a killed process loses none.
+    if (std::chrono::steady_clock::now() - last_sync_ >= std::chrono::seconds(1)) {
+        return sync();
+    }
+    return success();
 }
 
 Result<void> EpisodeWriter::append_event(const nlohmann::json& event) {
-    return append_line(event);
+    const std::uint64_t before = steps_size_;
+    if (auto written = append_line(event); !written) {
+        steps_size_ = before;
+        if (::ftruncate(steps_fd_, static_cast<off_t>(before)) != 0) {
+            return Error{fmt::format("{}; and cutting the partial line off failed: {}", written.error().message,
+                                     std::strerror(errno))};
+        }
+        return written;
+    }
+    // Events (verdicts, rewinds, takeovers) are few and decide what the episode means.
+    return sync();
+}
+
+Result<void> EpisodeWriter::sync() {
+    for (const auto& [fd, name] : {std::pair{steps_fd_, std::string(steps_file)},
+                                   {side_fd_, camera_file("side")},
+                                   {wrist_fd_, camera_file("wrist")}}) {
+        if (auto synced = sync_file(fd, (fs::path(directory_) / name).string()); !synced) {
+            return synced;
+        }
+    }
+    last_sync_ = std::chrono::steady_clock::now();
+    return success();
 }
 
 Result<void> EpisodeWriter::finish(const nlohmann::json& summary) {
+    if (auto synced = sync(); !synced) {
+        return synced;
+    }
     return write_episode_summary(directory_, summary);
 }
 
 Result<void> write_episode_summary(const std::string& directory, const nlohmann::json& summary) {
     const fs::path path = fs::path(directory) / summary_file;
-    const fs::path temporary = fs::path(directory) / (std::string(summary_file) + ".tmp");
-    {
-        std::ofstream out(temporary, std::ios::trunc);
-        out << summary.dump(2) << '\n';
-        if (!out.flush()) {
-            return Error{fmt::format("{}: cannot write the episode summary", temporary.string())};
-        }
-    }
-    std::error_code error;
-    fs::rename(temporary, path, error);
-    if (error) {
-        return Error{fmt::format("{}: cannot write the episode summary: {}", path.string(), error.message())};
+    if (auto written = write_file_durably(path.string(), summary.dump(2) + '\n'); !written) {
+        return Error{fmt::format("cannot write the episode summary: {}", written.error().message)};
     }
     return success();
 }
@@ -324,6 +381,13 @@ Result<std::vector<std::uint8_t>> read_image(const std::string& directory, const
     if (!in) {
         return Error{fmt::format("{}: cannot read", path)};
     }
+    // Checked before allocating what the line claims.
+    std::error_code error;
+    const auto size = fs::file_size(path, error);
+    if (error || ref.offset > size || ref.length > size - ref.offset) {
+        return Error{
+            fmt::format("{}: frame at offset {} ({} bytes) is past the end of the file", path, ref.offset, ref.length)};
+    }
     std::vector<std::uint8_t> bytes(ref.length);
     in.seekg(static_cast<std::streamoff>(ref.offset));
     in.read(reinterpret_cast<char*>(bytes.data()), ref.length);
@@ -375,6 +439,33 @@ std::uint32_t next_episode_number(const std::string& root, const std::string& ro
         }
     }
     return next;
+}
+
+Result<std::uint32_t> read_episode_counter(const std::string& path) {
+    std::error_code error;
+    if (!fs::exists(path, error)) {
+        return std::uint32_t{0};
+    }
+    if (auto size = input_file_size(path, 64); !size) {
+        return Error{fmt::format("{}: {}", path, size.error().message)};
+    }
+    std::ifstream in(path);
+    char bytes[64];
+    in.read(bytes, sizeof(bytes));
+    std::string text(bytes, static_cast<std::size_t>(in.gcount()));
+    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) {
+        text.pop_back();
+    }
+    std::uint32_t next = 0;
+    const auto [end, parsed] = std::from_chars(text.data(), text.data() + text.size(), next);
+    if (text.empty() || parsed != std::errc() || end != text.data() + text.size()) {
+        return Error{fmt::format("{}: '{}' is not an episode number", path, text)};
+    }
+    return next;
+}
+
+Result<void> write_episode_counter(const std::string& path, std::uint32_t next) {
+    return write_file_durably(path, fmt::format("{}\n", next));
 }
 
 }  // namespace armada::episode_store

@@ -5,10 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 
+#include "armada/common/durable_file.hpp"
 #include "armada/config/yaml_reader.hpp"
 
 namespace armada::float_core {
@@ -91,8 +90,21 @@ Result<CalibrationStore> CalibrationStore::load(const std::string& path) {
         entry.finish();
         store.calibrations_.emplace(std::move(key), std::move(calibration));
     }
-    for (auto& event : root->string_list("applied_events", {})) {
-        store.mark_applied(std::move(event));
+    const auto events = root->string_list("applied_events", {});
+    for (const auto& event : events) {
+        store.mark_applied(event);
+    }
+    if (root->has("counts")) {
+        auto counts = root->map("counts");
+        const auto calibrations = counts.required<int>("calibrations", config::in_range(0, 1 << 30));
+        const auto applied = counts.required<int>("applied_events", config::in_range(0, 1 << 30));
+        counts.finish();
+        if (issues.empty() && (static_cast<std::size_t>(calibrations) != store.calibrations_.size() ||
+                               static_cast<std::size_t>(applied) != events.size())) {
+            root->report("counts", fmt::format("the file holds {} calibration(s) and {} applied event(s) of the {} "
+                                               "and {} it was saved with: it is cut short",
+                                               store.calibrations_.size(), events.size(), calibrations, applied));
+        }
     }
     root->finish();
     if (!issues.empty()) {
@@ -103,8 +115,12 @@ Result<CalibrationStore> CalibrationStore::load(const std::string& path) {
 
 Result<void> CalibrationStore::save(const std::string& path) const {
     YAML::Emitter out;
+    // The counts let a reader tell a file cut at a line end from a whole one.
     out << YAML::BeginMap << YAML::Key << "format" << YAML::Value << "armada-float-calibration" << YAML::Key
-        << "version" << YAML::Value << format_version << YAML::Key << "calibrations" << YAML::Value << YAML::BeginSeq;
+        << "version" << YAML::Value << format_version << YAML::Key << "counts" << YAML::Value << YAML::Flow
+        << YAML::BeginMap << YAML::Key << "calibrations" << YAML::Value << calibrations_.size() << YAML::Key
+        << "applied_events" << YAML::Value << applied_events_.size() << YAML::EndMap << YAML::Key << "calibrations"
+        << YAML::Value << YAML::BeginSeq;
     out.SetDoublePrecision(17);
     for (const auto& [key, calibration] : calibrations_) {
         out << YAML::BeginMap << YAML::Key << "task" << YAML::Value << key.task << YAML::Key << "policy_version"
@@ -118,22 +134,30 @@ Result<void> CalibrationStore::save(const std::string& path) const {
         out << event;
     }
     out << YAML::EndSeq << YAML::EndMap;
-    const std::string temporary = path + ".tmp";
-    {
-        std::ofstream file(temporary, std::ios::trunc);
-        file << out.c_str() << '\n';
-        file.flush();
-        if (!file) {
-            std::remove(temporary.c_str());
-            return Error{fmt::format("{}: cannot write the calibration (disk full or not writable)", temporary)};
+    // The generation being replaced stays as <path>.previous (a hard link, so
+    // <path> itself never goes missing): a service whose newest file is
+    // unreadable starts from it.
+    std::error_code error;
+    if (std::filesystem::is_regular_file(path, error)) {
+        const std::string previous = previous_path(path);
+        const std::string link = previous + ".tmp";
+        std::filesystem::remove(link, error);
+        std::filesystem::create_hard_link(path, link, error);
+        if (!error) {
+            std::filesystem::rename(link, previous, error);
+        }
+        if (error) {
+            std::filesystem::remove(link, error);
         }
     }
-    std::error_code error;
-    std::filesystem::rename(temporary, path, error);
-    if (error) {
-        return Error{fmt::format("{}: cannot replace the calibration file: {}", path, error.message())};
+    if (auto written = write_file_durably(path, std::string(out.c_str()) + '\n'); !written) {
+        return Error{fmt::format("cannot save the calibration: {}", written.error().message)};
     }
     return success();
+}
+
+std::string CalibrationStore::previous_path(const std::string& path) {
+    return path + ".previous";
 }
 
 }  // namespace armada::float_core

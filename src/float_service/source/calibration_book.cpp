@@ -1,6 +1,9 @@
 #include "armada/float_service/calibration_book.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
+
+#include <filesystem>
 
 namespace armada::float_service {
 
@@ -10,7 +13,26 @@ Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open(std::string path,
                                                                double delta_step, bool frozen) {
     auto store = fc::CalibrationStore::load(path);
     if (!store) {
-        return store.error();
+        const std::string previous = fc::CalibrationStore::previous_path(path);
+        std::error_code error;
+        if (!std::filesystem::exists(previous, error)) {
+            return store.error();
+        }
+        auto older = fc::CalibrationStore::load(previous);
+        if (!older) {
+            return Error{fmt::format("{}\nand the previous generation is unreadable too: {}", store.error().message,
+                                     older.error().message)};
+        }
+        // Aside, so that the next save does not make it the previous generation.
+        const std::string torn = path + ".torn";
+        std::filesystem::rename(path, torn, error);
+        if (error) {
+            return Error{
+                fmt::format("{}\n(cannot move it aside to {}: {})", store.error().message, torn, error.message())};
+        }
+        spdlog::error("{}\nstarting from the previous calibration {}; the unreadable file is kept as {}",
+                      store.error().message, previous, torn);
+        store = std::move(older);
     }
     return std::unique_ptr<CalibrationBook>(
         new CalibrationBook(std::move(path), std::move(store).value(), delta_initial, delta_step, frozen));

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <string_view>
 
 #include "armada/mcap/mcap.hpp"
 
@@ -29,7 +30,7 @@ enum Opcode : std::uint8_t {
     op_data_end = 0x0F,
 };
 
-inline std::uint32_t crc32_of(const std::string& bytes, std::uint32_t crc = 0) {
+inline std::uint32_t crc32_of(std::string_view bytes, std::uint32_t crc = 0) {
     return static_cast<std::uint32_t>(
         ::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
 }

@@ -3,11 +3,14 @@
 #include <fmt/format.h>
 #include <zstd.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <iterator>
+#include <filesystem>
 
+#include "armada/common/durable_file.hpp"
 #include "records.hpp"
 
 namespace armada::mcap {
@@ -18,9 +21,13 @@ Result<Writer> Writer::open(const std::string& path, WriterOptions options) {
     Writer w;
     w.path_ = path;
     w.options_ = std::move(options);
-    w.file_ = std::fopen(path.c_str(), "wb");
-    if (w.file_ == nullptr) {
+    w.fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (w.fd_ < 0) {
         return Error{fmt::format("{}: cannot create: {}", path, std::strerror(errno))};
+    }
+    // Named on disk before anything is written into it.
+    if (auto synced = sync_directory(std::filesystem::path(path).parent_path().string()); !synced) {
+        return synced.error();
     }
     Out header;
     header.string(w.options_.profile);
@@ -37,7 +44,11 @@ Writer::Writer(Writer&& other) noexcept {
 
 Writer& Writer::operator=(Writer&& other) noexcept {
     if (this != &other) {
-        file_ = std::exchange(other.file_, nullptr);
+        if (fd_ >= 0) {
+            ::close(fd_);
+        }
+        fd_ = std::exchange(other.fd_, -1);
+        failed_ = other.failed_;
         path_ = std::move(other.path_);
         options_ = std::move(other.options_);
         offset_ = other.offset_;
@@ -56,14 +67,34 @@ Writer& Writer::operator=(Writer&& other) noexcept {
 }
 
 Writer::~Writer() {
-    if (file_ != nullptr && !closed_) {
+    if (fd_ >= 0 && !closed_) {
         (void)close();
+    }
+    if (fd_ >= 0) {
+        ::close(fd_);
     }
 }
 
 Result<void> Writer::put(const std::string& bytes) {
-    if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size()) {
-        return Error{fmt::format("{}: write failed at offset {}: {}", path_, offset_, std::strerror(errno))};
+    if (failed_) {
+        return Error{fmt::format("{}: an earlier write failed; the file ends at offset {}", path_, offset_)};
+    }
+    for (std::size_t done = 0; done < bytes.size();) {
+        const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) {
+            continue;
+        }
+        if (n < 0) {
+            // Cut back to the last whole record: readers then stop cleanly
+            // after the last complete chunk, and nothing later lands at an
+            // offset the summary would not know.
+            const std::string cause = std::strerror(errno);
+            failed_ = true;
+            const bool cut = ::ftruncate(fd_, static_cast<off_t>(offset_)) == 0;
+            return Error{fmt::format("{}: write failed at offset {}: {}{}", path_, offset_, cause,
+                                     cut ? "" : " (and the partial record could not be cut off)")};
+        }
+        done += static_cast<std::size_t>(n);
     }
     offset_ += bytes.size();
     return success();
@@ -182,10 +213,7 @@ Result<void> Writer::write_chunk() {
 }
 
 Result<void> Writer::flush() {
-    if (std::fflush(file_) != 0) {
-        return Error{fmt::format("{}: flush failed: {}", path_, std::strerror(errno))};
-    }
-    return success();
+    return sync_file(fd_, path_);
 }
 
 Result<Statistics> Writer::close() {
@@ -194,10 +222,16 @@ Result<Statistics> Writer::close() {
     }
     closed_ = true;
     const auto fail = [&](const Error& e) -> Result<Statistics> {
-        std::fclose(file_);
-        file_ = nullptr;
+        ::close(fd_);
+        fd_ = -1;
         return e;
     };
+    if (failed_) {
+        return fail(
+            Error{fmt::format("{}: not closed with a summary: an earlier write failed; it reads up to "
+                              "offset {}",
+                              path_, offset_)});
+    }
     if (auto last = write_chunk(); !last) {
         return fail(last.error());
     }
@@ -281,11 +315,14 @@ Result<Statistics> Writer::close() {
         !put_summary) {
         return fail(put_summary.error());
     }
-    if (std::fclose(file_) != 0) {
-        file_ = nullptr;
+    if (auto synced = sync_file(fd_, path_); !synced) {
+        return fail(synced.error());
+    }
+    if (::close(fd_) != 0) {
+        fd_ = -1;
         return Error{fmt::format("{}: close failed: {}", path_, std::strerror(errno))};
     }
-    file_ = nullptr;
+    fd_ = -1;
     return stats_;
 }
 

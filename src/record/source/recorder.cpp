@@ -15,6 +15,7 @@
 #include "armada/dds/participant.hpp"
 #include "armada/mcap/mcap.hpp"
 #include "armada/messages/schemas.hpp"
+#include "armada/record/retention.hpp"
 
 namespace armada::record {
 
@@ -24,6 +25,7 @@ namespace {
 
 constexpr std::size_t queue_bytes_max = 512u << 20;  // beyond this, arriving samples are dropped and counted
 constexpr auto retry_after = std::chrono::seconds(5);
+constexpr auto retention_period = std::chrono::seconds(30);
 
 struct Entry {
     std::size_t channel;
@@ -62,6 +64,7 @@ private:
     void write_loop();
     bool open_file();
     void close_file();
+    void enforce_retention();
     void fail(const std::string& message);
 
     config::RecordConfig config_;
@@ -82,6 +85,8 @@ private:
     std::vector<std::uint16_t> channel_ids_;
     std::chrono::steady_clock::time_point file_opened_;
     std::optional<std::chrono::steady_clock::time_point> failed_at_;
+    std::chrono::steady_clock::time_point retention_checked_;
+    std::string open_path_;
     int file_number_ = 0;
 };
 
@@ -198,6 +203,7 @@ bool Recorder::Impl::open_file() {
         return false;
     }
     file_.emplace(std::move(opened).value());
+    open_path_ = path;
     channel_ids_.clear();
     for (const auto& topic : topics_) {
         auto schema = file_->add_schema(topic.type_name, "omgidl", messages::schema_text(topic.type_name));
@@ -215,6 +221,27 @@ bool Recorder::Impl::open_file() {
     summary_.files.push_back(path);
     spdlog::info("recording {} topic(s) to {}", topics_.size(), path);
     return true;
+}
+
+void Recorder::Impl::enforce_retention() {
+    retention_checked_ = std::chrono::steady_clock::now();
+    const RetentionLimits limits{static_cast<std::uint64_t>(config_.retention_max_total_mb) << 20,
+                                 static_cast<std::uint64_t>(config_.retention_min_free_mb) << 20,
+                                 config_.retention_max_age_days};
+    auto pass = apply_retention(config_.output_dir, limits, file_ ? open_path_ : std::string());
+    for (const auto& removed : pass.removed) {
+        spdlog::info("retention: removed {} ({} MiB): {}", removed.path, removed.bytes >> 20, removed.reason);
+    }
+    for (const auto& problem : pass.errors) {
+        spdlog::error("retention: {}", problem);
+    }
+    std::lock_guard lock(mutex_);
+    for (auto& removed : pass.removed) {
+        summary_.removed.push_back(std::move(removed.path));
+    }
+    if (!pass.errors.empty()) {
+        summary_.last_error = pass.errors.back();
+    }
 }
 
 void Recorder::Impl::close_file() {
@@ -247,7 +274,10 @@ void Recorder::Impl::write_loop() {
             close_file();
         }
         if (!file_ && (!failed_at_ || now - *failed_at_ >= retry_after) && !topics_.empty()) {
+            enforce_retention();  // room first: a full disk may be why the last file failed
             open_file();
+        } else if (now - retention_checked_ >= retention_period) {
+            enforce_retention();
         }
         for (auto& entry : batch) {
             if (!file_) {

@@ -19,11 +19,11 @@ namespace {
 constexpr std::size_t max_warnings_per_file = 5;
 
 template <class T>
-bool decode(const std::vector<std::uint8_t>& bytes, T& out) {
+bool decode(const mcap::MessageView& m, T& out) {
     typename dds::TopicTraits<T>::PubSubType type;
-    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
-    std::memcpy(payload.data, bytes.data(), bytes.size());
-    payload.length = static_cast<std::uint32_t>(bytes.size());
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.size));
+    std::memcpy(payload.data, m.data, m.size);
+    payload.length = static_cast<std::uint32_t>(m.size);
     try {
         return type.deserialize(&payload, &out);
     } catch (...) {
@@ -31,14 +31,14 @@ bool decode(const std::vector<std::uint8_t>& bytes, T& out) {
     }
 }
 
-using Sink = std::function<bool(const mcap::Message&)>;
+using Sink = std::function<bool(const mcap::MessageView&)>;
 
 template <class T>
 void add_sink(std::map<std::string, Sink>& sinks, std::vector<Stamped<T>>& into) {
-    sinks[std::string(dds::TopicTraits<T>::name)] = [&into](const mcap::Message& m) {
+    sinks[std::string(dds::TopicTraits<T>::name)] = [&into](const mcap::MessageView& m) {
         Stamped<T> s;
         s.log_time = m.log_time;
-        if (!decode(m.data, s.msg)) {
+        if (!decode(m, s.msg)) {
             return false;
         }
         into.push_back(std::move(s));
@@ -97,29 +97,29 @@ Result<Recording> load(const std::vector<std::string>& paths, const LoadOptions&
     }
     bool any = false;
     for (const auto& path : paths) {
-        auto contents = mcap::read_file(path);
-        if (!contents) {
-            return contents.error();
-        }
-        r.files.push_back(path);
-        if (options.progress) options.progress(r.files.size(), paths.size());
-        if (!contents->complete) {
-            r.warnings.push_back(
-                fmt::format("{}: {}; read its {} complete chunk(s)", path, contents->truncation, contents->chunks));
-        }
+        // Streamed: a channel is known before its first message, so each
+        // message is decoded as it is read and only one chunk is in memory.
+        std::map<std::uint16_t, mcap::SchemaInfo> schemas;
+        std::map<std::uint16_t, std::string> topics;
         std::map<std::uint16_t, const Sink*> by_channel;
-        for (const auto& [id, channel] : contents->channels) {
+        std::size_t file_warnings = 0;
+        mcap::Visitor visitor;
+        visitor.on_schema = [&](const mcap::SchemaInfo& schema) { schemas[schema.id] = schema; };
+        visitor.on_channel = [&](const mcap::ChannelInfo& channel) {
+            if (!topics.emplace(channel.id, channel.topic).second) {
+                return;  // again, in the summary
+            }
             const auto sink = sinks.find(channel.topic);
             if (sink == sinks.end()) {
-                continue;
+                return;
             }
-            const auto schema = contents->schemas.find(channel.schema_id);
-            const std::string schema_name = schema == contents->schemas.end() ? "" : schema->second.name;
+            const auto schema = schemas.find(channel.schema_id);
+            const std::string schema_name = schema == schemas.end() ? "" : schema->second.name;
             if (channel.message_encoding != "cdr" || schema_name != type_names[channel.topic]) {
                 r.warnings.push_back(fmt::format("{}: channel '{}' holds '{}' in '{}', not {} in cdr: skipped", path,
                                                  channel.topic, schema_name, channel.message_encoding,
                                                  type_names[channel.topic]));
-                continue;
+                return;
             }
             if (schema->second.data != messages::schema_text(schema_name)) {
                 // Final types: another IDL's layout does not decode here (docs/topics.md, "Compatibility").
@@ -127,27 +127,35 @@ Result<Recording> load(const std::vector<std::string>& paths, const LoadOptions&
                     fmt::format("{}: channel '{}' was recorded with another IDL of {} than this "
                                 "build's: skipped (read it with the armada that recorded it)",
                                 path, channel.topic, schema_name));
-                continue;
+                return;
             }
-            by_channel[id] = &sink->second;
-        }
-        std::size_t file_warnings = 0;
-        for (const auto& m : contents->messages) {
+            by_channel[channel.id] = &sink->second;
+        };
+        visitor.on_message = [&](const mcap::MessageView& m) {
             if (!any || m.log_time < r.start_time) r.start_time = m.log_time;
             r.end_time = std::max(r.end_time, m.log_time);
             any = true;
             const auto sink = by_channel.find(m.channel_id);
             if (sink == by_channel.end()) {
-                continue;
+                return;
             }
             if (!(*sink->second)(m)) {
                 ++r.undecodable;
                 if (file_warnings++ < max_warnings_per_file) {
                     r.warnings.push_back(fmt::format("{}: message {} on '{}' (log time {}) does not decode: skipped",
-                                                     path, m.sequence, contents->channels[m.channel_id].topic,
-                                                     m.log_time));
+                                                     path, m.sequence, topics[m.channel_id], m.log_time));
                 }
             }
+        };
+        auto status = mcap::read_stream(path, visitor);
+        if (!status) {
+            return status.error();
+        }
+        r.files.push_back(path);
+        if (options.progress) options.progress(r.files.size(), paths.size());
+        if (!status->complete) {
+            r.warnings.push_back(
+                fmt::format("{}: {}; read its {} complete chunk(s)", path, status->truncation, status->chunks));
         }
     }
     sort_by_log_time(r.observations);

@@ -35,14 +35,28 @@ void EpisodeJournal::start(std::uint32_t episode, const nlohmann::json& header) 
 void EpisodeJournal::append_step(episode_store::StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
                                  const std::vector<std::uint8_t>& wrist_jpeg) {
     if (writer_) {
-        report(writer_->append_step(std::move(step), side_jpeg, wrist_jpeg));
+        stop_on_failure(writer_->append_step(std::move(step), side_jpeg, wrist_jpeg));
     }
 }
 
 void EpisodeJournal::event(const nlohmann::json& event) {
     if (writer_) {
-        report(writer_->append_event(event));
+        stop_on_failure(writer_->append_event(event));
     }
+}
+
+void EpisodeJournal::stop_on_failure(const Result<void>& written) {
+    if (written) {
+        return;
+    }
+    // The writer cut the files back to the last whole line: stored, the
+    // episode ends there, like one whose node stopped, rather than going on
+    // with a hole. The next episode tries again.
+    spdlog::warn(
+        "robot '{}': the store of episode folder {} stops here; the next episode is stored again when it can be",
+        robot_id_, writer_->directory());
+    report(written);
+    writer_.reset();
 }
 
 bool EpisodeJournal::step_embedding(std::uint32_t segment, int step, const std::vector<float>& embedding) {

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <mutex>
 #include <thread>
 
@@ -22,6 +24,24 @@
 namespace armada::robot {
 
 namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+// state_dir, else systemd's StateDirectory (its first folder); empty: none.
+std::string episode_counter_file(const config::RobotConfig& config) {
+    std::string folder = config.state_dir;
+    if (folder.empty()) {
+        const char* state_directory = std::getenv("STATE_DIRECTORY");
+        folder = state_directory == nullptr
+                     ? ""
+                     : std::string(state_directory).substr(0, std::string(state_directory).find(':'));
+    }
+    return folder.empty()
+               ? ""
+               : (std::filesystem::path(folder) / fmt::format("robot-{}.next_episode", config.robot_id)).string();
+}
+
+}  // namespace
 
 class RobotNode::Impl {
 public:
@@ -93,6 +113,29 @@ Result<void> RobotNode::Impl::start() {
     settings.max_steps = config_.max_steps;
     settings.episodes = config_.episodes;
     settings.first_episode = config_.data_dir.empty() ? 0 : episode_store::next_episode_number(config_.data_dir, id);
+    settings.counter_file = episode_counter_file(config_);
+    if (!settings.counter_file.empty()) {
+        std::error_code error;
+        std::filesystem::create_directories(std::filesystem::path(settings.counter_file).parent_path(), error);
+        if (error) {
+            return config_error(fmt::format("state_dir: cannot create {}: {}",
+                                            std::filesystem::path(settings.counter_file).parent_path().string(),
+                                            error.message()));
+        }
+
+        auto counted = episode_store::read_episode_counter(settings.counter_file);
+        if (counted) {
+            settings.first_episode = std::max(settings.first_episode, counted.value());
+        } else {
+            spdlog::error("robot '{}': {}; numbering from the store ({}), the file is rewritten", id,
+                          counted.error().message, settings.first_episode);
+        }
+    } else if (config_.data_dir.empty()) {
+        spdlog::warn(
+            "robot '{}': neither an episode store (data_dir) nor a state folder (state_dir, $STATE_DIRECTORY): "
+            "episodes are numbered from 0 at every start",
+            id);
+    }
     settings.control_period_s = 1.0 / config_.control_rate_hz;
     settings.pause_between_episodes_s = config_.pause_between_episodes_s;
     settings.rewind_max_speed_mps = config_.rewind_max_speed_mps;

@@ -91,6 +91,18 @@ void Rollout::start_episode(std::int64_t now) {
         return;
     }
     start_error_.clear();
+    if (!settings_.counter_file.empty()) {
+        if (auto counted = episode_store::write_episode_counter(settings_.counter_file, next_episode_); !counted) {
+            ++counters_.store_errors;
+            if (counted.error().message != counter_error_) {
+                spdlog::error("robot '{}': the episode counter: {} (a restart without the store may reuse episode {})",
+                              settings_.robot_id, counted.error().message, number);
+            }
+            counter_error_ = counted.error().message;
+        } else {
+            counter_error_.clear();
+        }
+    }
     ref_.task(settings_.task);
     ref_.policy_version(settings_.policy_version);
     ref_.episode(number);

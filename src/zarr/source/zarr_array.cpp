@@ -11,6 +11,8 @@
 #include <iterator>
 #include <numeric>
 
+#include "armada/common/input_file.hpp"
+
 namespace armada::zarr {
 
 namespace fs = std::filesystem;
@@ -131,7 +133,11 @@ namespace armada::zarr {
 
 namespace {
 
-Result<std::vector<std::uint8_t>> read_bytes(const fs::path& path) {
+// Bounded before reading: a chunk file cannot hold more than its chunk (and blosc's header).
+Result<std::vector<std::uint8_t>> read_bytes(const fs::path& path, std::uintmax_t max_bytes) {
+    if (auto size = input_file_size(path.string(), max_bytes); !size) {
+        return Error{fmt::format("{}: {}", path.string(), size.error().message)};
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         return Error{fmt::format("{}: cannot open", path.string())};
@@ -187,9 +193,9 @@ std::size_t ZarrData::row_size() const {
 
 Result<ZarrData> read_zarr_array(const std::string& directory) {
     const fs::path dir(directory);
-    auto text = read_bytes(dir / ".zarray");
+    auto text = read_bytes(dir / ".zarray", std::uintmax_t{1} << 20);
     if (!text) {
-        return Error{fmt::format("{}: not a zarr array (no readable .zarray)", directory)};
+        return Error{fmt::format("{}: not a zarr array (no readable .zarray: {})", directory, text.error().message)};
     }
     nlohmann::json meta = nlohmann::json::parse(text->begin(), text->end(), nullptr, false);
     if (meta.is_discarded() || !meta.is_object()) {
@@ -240,7 +246,8 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
         for (std::size_t d = 1; d < data.shape.size(); ++d) {
             if (__builtin_mul_overflow(row_bytes, data.shape[d], &row_bytes)) row_bytes = SIZE_MAX;
         }
-        constexpr std::size_t limit = std::size_t{1} << 40;  // 1 TiB: a shape beyond it is a broken header
+        // Read whole into memory, as the .npy reader: a shape beyond 8 GiB is a broken header.
+        constexpr std::size_t limit = std::size_t{8} << 30;
         if (row_bytes > limit || __builtin_mul_overflow(chunks.front(), row_bytes, &chunk_bytes) ||
             __builtin_mul_overflow(data.shape.front(), row_bytes, &total_bytes) || chunk_bytes > limit ||
             total_bytes > limit) {
@@ -260,7 +267,7 @@ Result<ZarrData> read_zarr_array(const std::string& directory) {
                 }
                 continue;
             }
-            auto packed = read_bytes(dir / key);
+            auto packed = read_bytes(dir / key, chunk_bytes + BLOSC_MAX_OVERHEAD);
             if (!packed) return packed.error();
             const std::uint8_t* source = packed->data();
             if (!compressor.is_null()) {

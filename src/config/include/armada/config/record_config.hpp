@@ -21,8 +21,13 @@ struct RecordConfig {
     std::vector<std::string> topics;  // empty: every armada topic
     Compression compression = Compression::zstd;
     int chunk_size_kb = 1024;
-    int rotate_size_mb = 0;  // 0: no rotation by size
-    int rotate_minutes = 0;  // 0: no rotation by time
+    int rotate_size_mb = 1024;  // 0: no rotation by size
+    int rotate_minutes = 60;    // 0: no rotation by time
+    // Closed recordings in output_dir, oldest first, are removed while any
+    // limit is passed; 0 turns a limit off.
+    int retention_max_total_mb = 102400;  // all recordings together, the open one included
+    int retention_min_free_mb = 2048;     // free space left on output_dir's filesystem
+    int retention_max_age_days = 0;
 };
 
 Result<RecordConfig> load_record_config(const std::string& path);

@@ -91,6 +91,9 @@ struct RobotConfig {
     bool start_wait_for_detector = false;
     double start_timeout_s = 10.0;
     std::string data_dir = "episodes";  // the episode store; empty: none
+    // Where the episode counter lives (episode_store::read_episode_counter);
+    // empty: $STATE_DIRECTORY (systemd's StateDirectory), else none.
+    std::string state_dir;
     double rewind_max_speed_mps = 0.25;
     double rewind_max_accel_mps2 = 1.0;
     double teleop_max_speed_mps = 0.5;

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -68,12 +69,16 @@ public:
     ~EpisodeWriter();
 
     // Images first, then the line that refers to them. Step 0 (before the
-    // first action, no embedding) is the episode's "start" line.
+    // first action, no embedding) is the episode's "start" line. A failed
+    // write (a full disk) cuts all three files back to the step before, so
+    // the store stays whole and a later step may still be appended; the
+    // files are synced to disk at least once a second.
     Result<void> append_step(StepRecord step, const std::vector<std::uint8_t>& side_jpeg,
                              const std::vector<std::uint8_t>& wrist_jpeg);
     // {"kind": ..., ...}: alert, rewind, takeover_start, takeover_end, hand_back, verdict, ...
+    // Synced to disk before it returns.
     Result<void> append_event(const nlohmann::json& event);
-    // episode.json, atomically (temporary file, then rename).
+    // The files synced, then episode.json written durably.
     Result<void> finish(const nlohmann::json& summary);
 
     const std::string& directory() const { return directory_; }
@@ -81,14 +86,17 @@ public:
 private:
     EpisodeWriter() = default;
     Result<void> append_line(const nlohmann::json& line);
+    Result<void> sync();
     void close_all();
 
     std::string directory_;
     int steps_fd_ = -1;
     int side_fd_ = -1;
     int wrist_fd_ = -1;
+    std::uint64_t steps_size_ = 0;
     std::uint64_t side_size_ = 0;
     std::uint64_t wrist_size_ = 0;
+    std::chrono::steady_clock::time_point last_sync_;
 };
 
 struct EpisodeLog {
@@ -102,7 +110,7 @@ struct EpisodeLog {
     bool torn_tail = false;                 // the last line was cut off (the node was killed writing it)
 };
 
-// Writes episode.json atomically (temporary file, then rename): at the end
+// Writes episode.json durably (temporary file synced, then renamed): at the end
 // of an episode, and again when a reviewer's verdict comes for it later.
 Result<void> write_episode_summary(const std::string& directory, const nlohmann::json& summary);
 
@@ -118,5 +126,13 @@ std::vector<std::string> list_episodes(const std::string& root, const std::strin
 Result<std::vector<std::string>> list_store_episodes(const std::string& root);
 // The number after the highest stored episode (0 when none): a restarted node never reuses one.
 std::uint32_t next_episode_number(const std::string& root, const std::string& robot_id);
+
+// A robot's episode counter, kept apart from the store (systemd's state
+// folder) so that a robot restarted without its store, wiped or never
+// configured, does not number from 0 again: the file holds the next number.
+// A missing file reads as 0; anything but a number is an Error naming it.
+Result<std::uint32_t> read_episode_counter(const std::string& path);
+// Written durably before the episode it counts starts.
+Result<void> write_episode_counter(const std::string& path, std::uint32_t next);
 
 }  // namespace armada::episode_store

@@ -51,7 +51,8 @@ private:
 };
 
 // Every (task, policy version)'s calibration, persisted as a small versioned
-// YAML file written atomically (temporary file, then rename).
+// YAML file written durably (temporary file synced, then renamed), the
+// generation it replaced kept beside it (previous_path).
 class CalibrationStore {
 public:
     static constexpr int format_version = 1;
@@ -59,6 +60,8 @@ public:
     // A missing file is an empty store; a malformed one an error naming file, line and key.
     static Result<CalibrationStore> load(const std::string& path);
     Result<void> save(const std::string& path) const;
+    // Where save() keeps the generation it replaced.
+    static std::string previous_path(const std::string& path);
 
     // The calibration of `key`; created on first use, seeded from
     // `inherit_from`'s (same task and detector) when that exists, flagged as inherited.

@@ -1,7 +1,7 @@
 #pragma once
 
 // The service's calibrations: one per (task, policy version, detector),
-// changed only by operator verdicts, saved atomically after every change and
+// changed only by operator verdicts, saved durably after every change and
 // announced through a callback (the service publishes ThresholdState).
 // Each verdict event is applied once, also across restarts.
 
@@ -33,7 +33,10 @@ class CalibrationBook {
 public:
     using OnChange = std::function<void(const float_core::CalibrationKey&, const float_core::Calibration&)>;
 
-    // A missing state file starts empty; a malformed one is an error naming it.
+    // A missing state file starts empty. An unreadable one (torn by a disk
+    // fault, edited badly) is moved aside to <path>.torn and the book starts
+    // from the previous generation, logged; an error naming both when that
+    // is unreadable too.
     // A frozen book applies no verdict (evaluations against a fixed threshold).
     static Result<std::unique_ptr<CalibrationBook>> open(std::string path, double delta_initial, double delta_step,
                                                          bool frozen = false);

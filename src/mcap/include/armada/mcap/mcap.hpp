@@ -8,7 +8,7 @@
 // up to its last complete chunk.
 
 #include <cstdint>
-#include <cstdio>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -53,7 +53,8 @@ public:
                                       const std::map<std::string, std::string>& metadata = {});
     Result<void> write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
                        std::uint64_t publish_time, const std::uint8_t* data, std::size_t size);
-    // The open chunk to disk (a killed writer keeps everything flushed).
+    // The file synced to disk (each chunk is, when written: a killed writer
+    // or a power cut keeps every complete chunk).
     Result<void> flush();
     // The last chunk, the summary section and the footer.
     Result<Statistics> close();
@@ -80,7 +81,8 @@ private:
     Result<void> put(const std::string& bytes);
     Result<void> write_chunk();
 
-    std::FILE* file_ = nullptr;
+    int fd_ = -1;
+    bool failed_ = false;  // a write failed: the file was cut back to offset_ and takes nothing more
     std::string path_;
     WriterOptions options_;
     std::uint64_t offset_ = 0;
@@ -129,9 +131,39 @@ struct FileContents {
     std::string truncation;  // why reading stopped early, empty when complete
 };
 
-// Reads every record; a file cut short yields what its complete chunks hold
-// (complete = false, truncation says where); a file that is not MCAP, or
-// whose chunk fails its CRC, is an Error naming the file and offset.
+// A message as the streaming reader hands it over: data points into the
+// chunk being read, valid during the call only.
+struct MessageView {
+    std::uint16_t channel_id = 0;
+    std::uint32_t sequence = 0;
+    std::uint64_t log_time = 0;
+    std::uint64_t publish_time = 0;
+    const std::uint8_t* data = nullptr;
+    std::size_t size = 0;
+};
+
+struct Visitor {
+    std::function<void(const SchemaInfo&)> on_schema;    // each time one is read (again in the summary)
+    std::function<void(const ChannelInfo&)> on_channel;  // likewise; before the channel's first message
+    std::function<void(const MessageView&)> on_message;  // in file order
+};
+
+struct ReadStatus {
+    std::optional<Statistics> statistics;  // from the summary; none when the file was cut short
+    std::uint32_t chunks = 0;
+    bool complete = false;   // footer and trailing magic found, CRCs checked
+    std::string truncation;  // why reading stopped early, empty when complete
+};
+
+// Reads the file record by record, holding one chunk at a time (so a
+// recording of any size reads in bounded memory), and hands each schema,
+// channel and message to the visitor. A file cut short yields what its
+// complete chunks hold (complete = false, truncation says where); a file
+// that is not MCAP, or whose chunk fails its CRC, is an Error naming the
+// file and offset, after the records before it were handed over.
+Result<ReadStatus> read_stream(const std::string& path, const Visitor& visitor);
+
+// read_stream() into memory, for small files and tests.
 Result<FileContents> read_file(const std::string& path);
 
 }  // namespace armada::mcap

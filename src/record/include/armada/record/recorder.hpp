@@ -7,6 +7,7 @@
 // when it is written, so a killed recorder leaves a file readable up to its
 // last chunk; SIGINT closes the file with its summary. A file that cannot be
 // written is reported, the recorder keeps running and tries a new file.
+// Files rotate by size and age; retention removes the oldest closed ones.
 
 #include <cstdint>
 #include <map>
@@ -21,6 +22,7 @@ namespace armada::record {
 
 struct RecorderSummary {
     std::vector<std::string> files;                 // written (closed) and the open one
+    std::vector<std::string> removed;               // by retention (record/retention.hpp)
     std::map<std::string, std::uint64_t> messages;  // per topic
     std::uint64_t bytes = 0;                        // serialized message bytes
     std::uint64_t dropped_queue_full = 0;           // arrived faster than the disk took them

@@ -52,6 +52,7 @@ public:
 
 private:
     void report(const Result<void>& result);
+    void stop_on_failure(const Result<void>& written);
 
     struct Unjudged {
         msg::EpisodeRef ref;

@@ -73,6 +73,7 @@ struct RolloutSettings {
     bool publish_embeddings = true;  // false: an external policy process publishes them
     int jpeg_quality = 90;
     std::string data_dir;        // the episode store; empty: none
+    std::string counter_file;    // the episode counter (episode_store::write_episode_counter); empty: none
     std::string request_prefix;  // request ids: unique across restarts of the robot
 };
 
@@ -188,6 +189,7 @@ private:
     Mode mode_ = Mode::idle;
     HoldReason hold_ = HoldReason::none;
     std::uint32_t next_episode_;
+    std::string counter_error_;    // the last one logged
     std::string start_error_;      // why the last episode could not start, logged once
     std::string camera_error_;     // the same for the cameras
     std::string embedding_error_;  // why the last policy process embedding was refused, logged once

@@ -1,0 +1,22 @@
+#pragma once
+
+// Writes that survive a crash or a power cut: what armada keeps (calibration,
+// episode stores, recordings) is fsynced, and so is the folder that names it,
+// so after a reboot a file is either the old one or the new one, never empty.
+
+#include <string>
+#include <string_view>
+
+#include "armada/common/result.hpp"
+
+namespace armada {
+
+// The file's data and size to the disk; path only names it in the error.
+Result<void> sync_file(int fd, const std::string& path);
+// A folder's entries (a created, renamed or removed file) to the disk.
+Result<void> sync_directory(const std::string& directory);
+// path replaced by bytes: written to path + ".tmp", synced, renamed over path,
+// the folder synced. On failure the temporary is removed and path is untouched.
+Result<void> write_file_durably(const std::string& path, std::string_view bytes);
+
+}  // namespace armada
