@@ -76,5 +76,26 @@
         </builtin>
       </rtps>
     </participant>
+    <participant profile_name="armada_loopback_long_lease">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>armada_loopback_udp</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <!-- lan.xml's lease: fault timings tested as they are on a LAN. -->
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>3</sec></leaseAnnouncement>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
   </profiles>
 </dds>

@@ -8,7 +8,7 @@ rotate:                         # a new file when either is reached; 0 turns one
   minutes: 60
 retention:                      # closed recordings here, oldest first, removed while a limit is passed; 0: off
   max_total_mb: 102400          # all recordings together
-  min_free_mb: 2048             # free space left on the filesystem
+  min_free_mb: 0                # free space left on the filesystem (it counts other programs' files too)
   max_age_days: 0
 dds:
   domain_id: 0

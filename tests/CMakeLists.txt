@@ -43,6 +43,7 @@ armada_add_test(unit_tests
     unit/test_config.cpp
     unit/test_logging.cpp
     unit/test_profiles.cpp
+    unit/test_watchdog.cpp
   LIBS armada::dds armada::config armada::common yaml-cpp)
 
 # FLOAT against POT: the reference script runs first, as a CTest fixture.

@@ -8,6 +8,7 @@ armada_add_library(common
     source/estimate.cpp
     source/input_file.cpp
     source/logging.cpp
+    source/loop_watch.cpp
     source/process.cpp
     source/shutdown.cpp
     source/systemd.cpp

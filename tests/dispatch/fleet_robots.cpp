@@ -3,7 +3,7 @@
 // --requests times. Writes what happened as JSON.
 //
 //   fleet_robots --domain D --robots r1,r2,... | --count N  [--requests M]
-//                [--start-ms a,b,...] [--gap-ms G] [--seed S] [--timeout S] --output FILE
+//                [--start-ms a,b,...] [--gap-ms G] [--seed S] [--timeout S] [--profile P] --output FILE
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -44,7 +44,7 @@ std::vector<std::string> split(const std::string& text) {
 int main(int argc, char** argv) {
     armada::logging::init({"fleet_robots", "", spdlog::level::info});  // logs to stderr, JSON to stdout
     std::map<std::string, std::string> args{
-        {"--requests", "1"}, {"--gap-ms", "100"}, {"--seed", "1"}, {"--timeout", "120"}};
+        {"--requests", "1"}, {"--gap-ms", "100"}, {"--seed", "1"}, {"--timeout", "120"}, {"--profile", "loopback"}};
     for (int i = 1; i + 1 < argc; i += 2) {
         args[argv[i]] = argv[i + 1];
     }
@@ -67,7 +67,8 @@ int main(int argc, char** argv) {
         start_ms[i] = i < starts.size() ? std::stoi(starts[i]) : std::uniform_int_distribution<int>(0, gap_ms)(rng);
     }
 
-    auto participant = armada::dds::Participant::create({std::stoi(args["--domain"]), "loopback", "fleet_robots"});
+    auto participant =
+        armada::dds::Participant::create({std::stoi(args["--domain"]), args["--profile"], "fleet_robots"});
     if (!participant) {
         std::fprintf(stderr, "%s\n", participant.error().message.c_str());
         return 1;

@@ -13,8 +13,10 @@
 #include <set>
 
 #include "armada/dds/participant.hpp"
+#include "armada/dds/profiles.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
+#include "notify_socket.hpp"
 #include "process.hpp"
 
 namespace {
@@ -23,22 +25,29 @@ using namespace std::chrono_literals;
 namespace msg = armada::msg;
 using armada::test::Process;
 
-std::unique_ptr<Process> dispatcher(int domain, std::vector<std::string> extra = {}) {
-    std::vector<std::string> args{"dispatch", "--domain",  std::to_string(domain),
-                                  "--json",   "--profile", "loopback-udp"};
+// Killed processes need UDP (loopback.xml); "loopback-long-lease" has the LAN profiles' 10 s lease.
+const std::string short_lease = "loopback-udp";
+const std::string long_lease = "loopback-long-lease";
+
+std::unique_ptr<Process> dispatcher(int domain, std::vector<std::string> extra = {},
+                                    const std::string& profile = short_lease) {
+    std::vector<std::string> args{"dispatch", "--domain", std::to_string(domain), "--json", "--profile", profile};
     args.insert(args.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(armada::test::armada_binary(), args);
 }
 
-std::unique_ptr<Process> simulated_operator(int domain, const std::string& id, double hold_s) {
+std::unique_ptr<Process> simulated_operator(int domain, const std::string& id, double hold_s,
+                                            const std::string& profile = "loopback") {
     return std::make_unique<Process>(
         armada::test::armada_binary(),
         std::vector<std::string>{"operator", "--headless", "--simulated", "--behaviour", "hold", "--id", id, "--hold",
-                                 fmt::format("{}", hold_s), "--domain", std::to_string(domain), "--json"});
+                                 fmt::format("{}", hold_s), "--domain", std::to_string(domain), "--profile", profile,
+                                 "--json"});
 }
 
-std::unique_ptr<Process> robots(int domain, const std::string& output, std::vector<std::string> extra) {
-    std::vector<std::string> args{"--domain", std::to_string(domain), "--output", output};
+std::unique_ptr<Process> robots(int domain, const std::string& output, std::vector<std::string> extra,
+                                const std::string& profile = "loopback") {
+    std::vector<std::string> args{"--domain", std::to_string(domain), "--output", output, "--profile", profile};
     args.insert(args.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(FLEET_ROBOTS, args);
 }
@@ -164,26 +173,29 @@ TEST_CASE("20 robots and 4 operators for a minute: every request served exactly 
     }
 }
 
-TEST_CASE("a dispatcher killed with SIGKILL again and again loses, doubles and strands nothing") {
-    const int domain = armada::test::domain::dispatch_kill;
-    const std::string dir = armada::test::scratch_dir("dispatch-kill");
-    auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
+namespace {
+
+// SIGKILLs whenever the dispatcher has made progress, wherever it is; then
+// every request served exactly once (fleet_robots' log).
+void kill_again_and_again(int domain, const std::string& profile, const std::string& dir) {
+    auto participant = armada::dds::Participant::create({domain, profile, "test observer"});
     REQUIRE(participant.ok());
     armada::test::Collector<msg::Assignment> assignments(*participant.value());
-    auto service = dispatcher(domain);
+    auto service = dispatcher(domain, {}, profile);
     std::vector<std::unique_ptr<Process>> operators;
     for (int i = 0; i < 3; ++i) {
-        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.3));
+        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.3, profile));
     }
-    auto fleet = robots(domain, dir + "/fleet.json",
-                        {"--count", "8", "--requests", "5", "--gap-ms", "200", "--seed", "5", "--timeout", "170"});
+    auto fleet =
+        robots(domain, dir + "/fleet.json",
+               {"--count", "8", "--requests", "5", "--gap-ms", "200", "--seed", "5", "--timeout", "170"}, profile);
     // Kill it whenever it has made progress, wherever it is.
     std::size_t seen = 0;
     for (int kill = 0; kill < 4; ++kill) {
         REQUIRE(assignments.wait_until([&](const auto& s) { return s.size() >= seen + 6; }, 60s));
         seen = assignments.samples().size();
         service->kill();
-        service = dispatcher(domain);
+        service = dispatcher(domain, {}, profile);
     }
     const auto fleet_exit = fleet->wait(200s);
     INFO(fleet->stderr_text());
@@ -197,18 +209,33 @@ TEST_CASE("a dispatcher killed with SIGKILL again and again loses, doubles and s
     }
 }
 
-TEST_CASE("a hot standby takes over from a killed primary within the bound") {
-    const int domain = armada::test::domain::dispatch_standby;
-    const std::string dir = armada::test::scratch_dir("dispatch-standby");
-    auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
+}  // namespace
+
+TEST_CASE("a dispatcher killed with SIGKILL again and again loses, doubles and strands nothing") {
+    kill_again_and_again(armada::test::domain::dispatch_kill, short_lease, armada::test::scratch_dir("dispatch-kill"));
+}
+
+TEST_CASE(
+    "killed again and again on a 10 s participant lease, the dispatcher still loses, doubles and strands nothing") {
+    kill_again_and_again(armada::test::domain::dispatch_kill_long_lease, long_lease,
+                         armada::test::scratch_dir("dispatch-kill-long-lease"));
+}
+
+namespace {
+
+// The standby's first offer after the primary's SIGKILL, within the bound
+// the profile's lease sets; every request served exactly once throughout.
+void standby_takes_over(int domain, const std::string& profile, const std::string& dir) {
+    const auto lease = armada::dds::participant_lease(profile).value();
+    auto participant = armada::dds::Participant::create({domain, profile, "test observer"});
     REQUIRE(participant.ok());
     armada::test::Collector<msg::Assignment> assignments(*participant.value());
     armada::test::Collector<msg::DispatchStatus> statuses(*participant.value());
-    auto primary = dispatcher(domain, {"--id", "primary"});
-    auto standby = dispatcher(domain, {"--id", "standby", "--standby-for", "primary", "--strength", "5"});
+    auto primary = dispatcher(domain, {"--id", "primary"}, profile);
+    auto standby = dispatcher(domain, {"--id", "standby", "--standby-for", "primary", "--strength", "5"}, profile);
     std::vector<std::unique_ptr<Process>> operators;
     for (int i = 0; i < 2; ++i) {
-        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.3));
+        operators.push_back(simulated_operator(domain, fmt::format("op{}", i), 0.3, profile));
     }
     REQUIRE(statuses.wait_until(
         [](const auto& s) {
@@ -217,8 +244,9 @@ TEST_CASE("a hot standby takes over from a killed primary within the bound") {
             return p && b && p->role() == msg::DISPATCHER_ACTIVE && b->role() == msg::DISPATCHER_STANDBY;
         },
         30s));
-    auto fleet = robots(domain, dir + "/fleet.json",
-                        {"--count", "6", "--requests", "6", "--gap-ms", "200", "--seed", "9", "--timeout", "150"});
+    auto fleet =
+        robots(domain, dir + "/fleet.json",
+               {"--count", "6", "--requests", "6", "--gap-ms", "200", "--seed", "9", "--timeout", "150"}, profile);
     REQUIRE(assignments.wait_until([](const auto& s) { return s.size() >= 10; }, 60s));
     const auto killed_at = std::chrono::steady_clock::now();
     primary->kill();
@@ -228,10 +256,11 @@ TEST_CASE("a hot standby takes over from a killed primary within the bound") {
                 return a.dispatcher_id() == "standby" && a.state() == msg::ASSIGNMENT_OFFERED;
             });
         },
-        30s));
+        std::chrono::duration_cast<std::chrono::milliseconds>(lease) + 30s));
     const double takeover_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
-    WARN("standby took over " << takeover_s << " s after the primary was killed");
-    CHECK(takeover_s < 8.0);  // participant lease 4 s + takeover_after 2.5 s + a republish
+    WARN("standby took over " << takeover_s << " s after the primary was killed (" << profile << ")");
+    // The participant lease, takeover_after_s (2.5 s), a republish (1 s) and a margin for a loaded host.
+    CHECK(takeover_s < std::chrono::duration<double>(lease).count() + 4.0);
     const auto fleet_exit = fleet->wait(200s);
     INFO(fleet->stderr_text());
     REQUIRE(fleet_exit == 0);
@@ -240,6 +269,18 @@ TEST_CASE("a hot standby takes over from a killed primary within the bound") {
     for (auto& op : operators) {
         stop(*op);
     }
+}
+
+}  // namespace
+
+TEST_CASE("a hot standby takes over from a killed primary within the bound") {
+    standby_takes_over(armada::test::domain::dispatch_standby, short_lease,
+                       armada::test::scratch_dir("dispatch-standby"));
+}
+
+TEST_CASE("on a 10 s participant lease a hot standby takes over from a killed primary within the lease's bound") {
+    standby_takes_over(armada::test::domain::dispatch_standby_long_lease, long_lease,
+                       armada::test::scratch_dir("dispatch-standby-long-lease"));
 }
 
 TEST_CASE("an operator lost mid-session: the robot asks again and goes to the front of the queue") {
@@ -310,4 +351,19 @@ TEST_CASE("duplicate, stale, malformed and unknown requests are refused and coun
     CHECK_THAT(log, Catch::Contains("task 'juggling' not served"));
     CHECK_THAT(log, Catch::Contains("robot not served by this dispatcher"));
     stop(*op);
+}
+
+TEST_CASE("armada dispatch tells systemd when it is ready and feeds the watchdog while its loop runs") {
+    const std::string dir = armada::test::scratch_dir("dispatch-systemd");
+    armada::test::NotifySocket notify(dir + "/notify.sock");
+    REQUIRE(notify.bound());
+    Process service(
+        armada::test::armada_binary(),
+        {"dispatch", "--domain", std::to_string(armada::test::domain::dispatch_systemd), "--profile", "loopback-udp"},
+        {"NOTIFY_SOCKET=" + notify.path(), "WATCHDOG_USEC=2000000"});
+    const auto messages = notify.receive_until_pings(3);
+    REQUIRE_FALSE(messages.empty());
+    CHECK_THAT(messages.front(), Catch::StartsWith("READY=1"));
+    CHECK(std::count(messages.begin(), messages.end(), "WATCHDOG=1") >= 3);
+    stop(service);
 }

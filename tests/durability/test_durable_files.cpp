@@ -7,7 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
+#include <sstream>
 
 #include "armada/common/durable_file.hpp"
 #include "armada/episode_store/episode_store.hpp"
@@ -22,8 +22,9 @@ namespace fs = std::filesystem;
 namespace fc = armada::float_core;
 
 std::string text_of(const std::string& path) {
-    std::ifstream in(path);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    std::stringstream text;
+    text << std::ifstream(path).rdbuf();
+    return text.str();
 }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -98,7 +99,25 @@ TEST_CASE("the calibration keeps its previous generation, and a torn newest one 
     REQUIRE(book.ok());
     CHECK(successes_in(*book.value()) >= 3);  // the previous generation's
     CHECK(text_of(path + ".torn") == torn_text);
-    CHECK_FALSE(fs::exists(path));
+    // Saved as the newest again: a restart before any verdict starts from it too.
+    REQUIRE(fs::exists(path));
+    const auto successes = successes_in(*book.value());
+    book.value().reset();
+    auto reopened = armada::float_service::CalibrationBook::open(path, 5.0, 1.0);
+    REQUIRE(reopened.ok());
+    CHECK(successes_in(*reopened.value()) == successes);
+}
+
+TEST_CASE("a frozen calibration book refuses a torn file and changes no file") {
+    const std::string dir = armada::test::scratch_dir("calibration-frozen");
+    const std::string path = dir + "/calibration.yaml";
+    REQUIRE(store_with(3).save(path).ok());
+    REQUIRE(store_with(4).save(path).ok());
+    write_text(path, "format: armada-float-calibration\nversion: 1\ncalibrations: [\n");
+    auto book = armada::float_service::CalibrationBook::open(path, 5.0, 1.0, true);
+    REQUIRE_FALSE(book.ok());
+    CHECK_THAT(book.error().message, Catch::Contains(path));
+    CHECK_FALSE(fs::exists(path + ".torn"));
 }
 
 TEST_CASE("a calibration whose previous generation is unreadable too is refused, naming both files") {

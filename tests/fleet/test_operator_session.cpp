@@ -126,14 +126,16 @@ TEST_CASE("a session is taken away when the queue revokes it, the robot's assign
         REQUIRE_FALSE(events.empty());
         CHECK(events.back().how == msg::ASSIGNMENT_REVOKED);
     }
-    SECTION("an offer neither republished nor activated lapses") {
-        OperatorSession s("op1", {}, t0);
+    SECTION("an offer neither republished nor activated lapses, a second after the participant lease") {
+        const std::int64_t lapse = OperatorSession::offer_lapse_for(std::chrono::seconds(10));
+        CHECK(lapse == 11'000'000'000);
+        OperatorSession s("op1", {}, t0, lapse);
         s.on_assignment(assignment("a1", msg::ASSIGNMENT_OFFERED), t0);
-        s.tick(t0 + OperatorSession::offer_lapse_ns / 2);
-        s.on_assignment(assignment("a1", msg::ASSIGNMENT_OFFERED), t0 + OperatorSession::offer_lapse_ns / 2);
-        s.tick(t0 + OperatorSession::offer_lapse_ns);
+        s.tick(t0 + lapse / 2);
+        s.on_assignment(assignment("a1", msg::ASSIGNMENT_OFFERED), t0 + lapse / 2);
+        s.tick(t0 + lapse);
         CHECK(s.take_outputs().status->state() == msg::OPERATOR_BUSY);  // republished: still held
-        s.tick(t0 + 2 * OperatorSession::offer_lapse_ns);
+        s.tick(t0 + 2 * lapse);
         const auto out = s.take_outputs();
         REQUIRE(out.status.has_value());
         CHECK(out.status->state() == msg::OPERATOR_IDLE);
@@ -144,9 +146,9 @@ TEST_CASE("a session is taken away when the queue revokes it, the robot's assign
         CHECK(out.status->last_ended().assignment_id() == "");
         // Its activation arriving late does not start what the robot was told
         // was dropped, and an offer of it again is refused.
-        s.on_assignment(assignment("a1", msg::ASSIGNMENT_ACTIVE), t0 + 2 * OperatorSession::offer_lapse_ns);
+        s.on_assignment(assignment("a1", msg::ASSIGNMENT_ACTIVE), t0 + 2 * lapse);
         CHECK_FALSE(s.session().has_value());
-        s.on_assignment(assignment("a1", msg::ASSIGNMENT_OFFERED), t0 + 2 * OperatorSession::offer_lapse_ns);
+        s.on_assignment(assignment("a1", msg::ASSIGNMENT_OFFERED), t0 + 2 * lapse);
         const auto again = s.take_outputs();
         REQUIRE(again.acks.size() == 1);
         CHECK_FALSE(again.acks[0].accepted());

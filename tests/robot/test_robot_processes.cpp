@@ -7,9 +7,6 @@
 #include <catch2/catch.hpp>
 
 #include <fmt/format.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -24,6 +21,7 @@
 #include "armada/robot/backend.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
+#include "notify_socket.hpp"
 #include "process.hpp"
 
 namespace episode_store = armada::episode_store;
@@ -534,28 +532,10 @@ TEST_CASE("a SIGKILLed robot's episode store keeps every step it published") {
 
 TEST_CASE("armada robot tells systemd when it is ready and feeds the watchdog from its control loop") {
     Cell cell("systemd", armada::test::domain::robot_systemd, 5.0);
-    const std::string socket_path = cell.dir + "/notify.sock";
-    const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    REQUIRE(fd >= 0);
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    REQUIRE(socket_path.size() < sizeof(address.sun_path));
-    std::copy(socket_path.begin(), socket_path.end(), address.sun_path);
-    REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0);
-    timeval timeout{10, 0};
-    REQUIRE(::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout)) == 0);
-
-    auto node = cell.robot({"--seed", "1", "--rate", "20"}, {"NOTIFY_SOCKET=" + socket_path, "WATCHDOG_USEC=400000"});
-    std::vector<std::string> messages;
-    while (std::count(messages.begin(), messages.end(), "WATCHDOG=1") < 5) {
-        char buffer[512];
-        const ssize_t n = ::recv(fd, buffer, sizeof(buffer), 0);
-        if (n <= 0) {
-            break;  // timed out
-        }
-        messages.emplace_back(buffer, static_cast<std::size_t>(n));
-    }
-    ::close(fd);
+    armada::test::NotifySocket notify(cell.dir + "/notify.sock");
+    REQUIRE(notify.bound());
+    auto node = cell.robot({"--seed", "1", "--rate", "20"}, {"NOTIFY_SOCKET=" + notify.path(), "WATCHDOG_USEC=400000"});
+    const auto messages = notify.receive_until_pings(5);
     REQUIRE(!messages.empty());
     CHECK_THAT(messages.front(), Catch::StartsWith("READY=1"));
     CHECK(std::count(messages.begin(), messages.end(), "WATCHDOG=1") >= 5);

@@ -64,5 +64,8 @@ constexpr int installed_plugin = 165;
 constexpr int throwing_plugin = 166;
 constexpr int python_fleet_served = 167;
 constexpr int disk_full = 168;
+constexpr int dispatch_systemd = 169;
+constexpr int dispatch_kill_long_lease = 170;
+constexpr int dispatch_standby_long_lease = 171;
 
 }  // namespace armada::test::domain

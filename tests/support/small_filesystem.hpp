@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -24,9 +25,18 @@ public:
     SmallFilesystem(const std::string& parent, std::size_t bytes) : path_(parent + "/small") {
         std::filesystem::create_directories(path_);
         if (::unshare(CLONE_NEWNS) != 0) {
-            // Unprivileged: a user namespace of its own, where this process is root.
+            // Unprivileged: a user namespace of its own, where this process is
+            // root, its own user mapped so the files it makes have an owner.
+            const auto uid = ::getuid();
+            const auto gid = ::getgid();
             if (::unshare(CLONE_NEWUSER | CLONE_NEWNS) != 0) {
                 why_ = std::string("unshare: ") + std::strerror(errno);
+                return;
+            }
+            if (!write_file("/proc/self/setgroups", "deny") ||
+                !write_file("/proc/self/uid_map", "0 " + std::to_string(uid) + " 1") ||
+                !write_file("/proc/self/gid_map", "0 " + std::to_string(gid) + " 1")) {
+                why_ = std::string("mapping the user into its namespace: ") + std::strerror(errno);
                 return;
             }
         }
@@ -47,6 +57,13 @@ public:
     const std::string& path() const { return path_; }
 
 private:
+    static bool write_file(const std::string& path, const std::string& text) {
+        std::FILE* file = std::fopen(path.c_str(), "w");
+        if (file == nullptr) return false;
+        const bool written = std::fputs(text.c_str(), file) >= 0;
+        return std::fclose(file) == 0 && written;
+    }
+
     std::string path_;
     std::string why_;
     bool usable_ = false;

@@ -129,10 +129,10 @@ TEST_CASE("a section that is not a mapping is refused") {
 TEST_CASE("an unknown DDS profile is refused with the choices") {
     const std::string text = valid_robot + "dds:\n  profile: wifi\n";
     const std::string path = write_yaml("profile", text);
-    CHECK(robot_error("profile", text) ==
-          path +
-              ":4:12: dds.profile: must be loopback, loopback-udp, lan, discovery-client or a path to a "
-              "Fast DDS XML file, got 'wifi'");
+    CHECK(robot_error("profile", text) == path +
+                                              ":4:12: dds.profile: must be loopback, loopback-udp, "
+                                              "loopback-long-lease, lan, discovery-client or a path to a "
+                                              "Fast DDS XML file, got 'wifi'");
 }
 
 TEST_CASE("an unknown log level lists the levels") {

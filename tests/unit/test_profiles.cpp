@@ -48,8 +48,27 @@ TEST_CASE("profile names resolve to the shipped files") {
     auto unknown = armada::dds::resolve_profile("wifi");
     REQUIRE_FALSE(unknown.ok());
     CHECK(unknown.error().message ==
-          "unknown DDS profile 'wifi' (expected loopback, loopback-udp, lan, discovery-client or a path to an "
+          "unknown DDS profile 'wifi' (expected loopback, loopback-udp, loopback-long-lease, lan, discovery-client or "
+          "a path to an "
           "XML file)");
+}
+
+TEST_CASE("fault timings read each profile's participant lease: 4 s on loopback, 10 s on a LAN and its loopback twin") {
+    using std::chrono::seconds;
+    CHECK(armada::dds::participant_lease("loopback").value() == seconds(4));
+    CHECK(armada::dds::participant_lease("loopback-udp").value() == seconds(4));
+    CHECK(armada::dds::participant_lease("lan").value() == seconds(10));
+    CHECK(armada::dds::participant_lease("discovery-client").value() == seconds(10));
+    CHECK(armada::dds::participant_lease("loopback-long-lease").value() == seconds(10));
+    CHECK_FALSE(armada::dds::participant_lease("wifi").ok());
+    CHECK(armada::dds::participant_lease_or_default("wifi") == seconds(4));
+    // Only on this host, like the others of its file.
+    const auto qos = participant_qos("loopback-long-lease");
+    REQUIRE(qos.transport().user_transports.size() == 1);
+    auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(
+        qos.transport().user_transports.front());
+    REQUIRE(udp);
+    CHECK(udp->interfaceWhiteList == std::vector<std::string>{"127.0.0.1"});
 }
 
 TEST_CASE("the loopback profile keeps every transport on this host") {

@@ -56,7 +56,8 @@ int run_dispatch(const DispatchArgs& args) {
         spdlog::error("{}", service.error().message);
         return exit_code(service.error());
     }
-    systemd::serve_until_shutdown(config.standby_for.empty() ? "dispatching" : "standing by");
+    systemd::serve_until_shutdown(config.standby_for.empty() ? "dispatching" : "standing by",
+                                  &service.value()->loops());
     service.value()->stop();
     const auto s = service.value()->status();
     if (args.json) {

@@ -54,7 +54,7 @@ int run_serve(const ServeArgs& args) {
         spdlog::error("{}", service.error().message);
         return exit_code(service.error());
     }
-    systemd::serve_until_shutdown("serving");
+    systemd::serve_until_shutdown("serving", &service.value()->loops());
     spdlog::info("stopping");
     service.value()->stop();
     const auto s = service.value()->summary();

@@ -44,7 +44,7 @@ int run_record(const RecordArgs& args) {
         spdlog::error("{}", recorder.error().message);
         return exit_code(recorder.error());
     }
-    systemd::serve_until_shutdown("recording");
+    systemd::serve_until_shutdown("recording", &recorder.value()->loops());
     const auto s = recorder.value()->stop();
     std::uint64_t total = 0;
     for (const auto& [topic, count] : s.messages) total += count;
@@ -76,7 +76,7 @@ void add_record_command(CLI::App& app, Run& run) {
     command->add_option("--output", args->output_dir, "Folder for the .mcap files (overrides output_dir)");
     command->add_option("--topics", args->topics, "Topics to record, e.g. armada/observation (overrides topics)");
     command->add_option("--chunk-size-kb", args->chunk_size_kb, "Uncompressed chunk size (overrides chunk_size_kb)")
-        ->check(CLI::Range(1, 1048576));
+        ->check(CLI::Range(1, 65536));
     args->dds.add_to(*command);
     command->add_flag("--json", args->json, "Print the summary at exit as JSON");
     command->callback([&run, args] { run = [args] { return run_record(*args); }; });

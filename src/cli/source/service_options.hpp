@@ -28,10 +28,11 @@ struct DdsOverrides {
     void add_to(CLI::App& command, const std::string& defaults = "the configuration, else the environment") {
         command.add_option("--domain", domain_id, fmt::format("DDS domain id (default: {})", defaults))
             ->check(CLI::Range(0, 232));
-        command.add_option("--profile", profile,
-                           fmt::format("loopback, loopback-udp, lan, discovery-client or an XML file "
-                                       "(default: {})",
-                                       defaults));
+        command.add_option(
+            "--profile", profile,
+            fmt::format("loopback, loopback-udp, loopback-long-lease, lan, discovery-client or an XML file "
+                        "(default: {})",
+                        defaults));
     }
 
     // Command line over environment over file.

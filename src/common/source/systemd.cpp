@@ -1,5 +1,7 @@
 #include "armada/common/systemd.hpp"
 
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 
 #include <cstdint>
@@ -41,10 +43,28 @@ std::optional<std::chrono::microseconds> watchdog_interval() {
     return std::nullopt;
 }
 
-void serve_until_shutdown(std::string_view status) {
+bool watchdog_round(const LoopWatch& loops, std::optional<std::string>& stalled, LoopWatch::Clock::time_point now) {
+    const auto stall = loops.stalled(stall_bound, now);
+    if (stall && stalled != stall->loop) {
+        spdlog::error(
+            "the {} loop has not run for {:.1f} s: the watchdog is no longer fed (under systemd the "
+            "service is restarted)",
+            stall->loop, static_cast<double>(stall->silent.count()) / 1000.0);
+        notify_status(fmt::format("stalled: {} loop", stall->loop));
+    } else if (!stall && stalled) {
+        spdlog::info("the {} loop runs again", *stalled);
+    }
+    stalled = stall ? std::optional<std::string>(stall->loop) : std::nullopt;
+    return !stall;
+}
+
+void serve_until_shutdown(std::string_view status, const LoopWatch* loops) {
     notify_ready(status);
+    std::optional<std::string> stalled;
     while (!Shutdown::wait_for(std::chrono::seconds(1))) {
-        notify_watchdog();
+        if (loops == nullptr || watchdog_round(*loops, stalled)) {
+            notify_watchdog();
+        }
     }
     notify_stopping();
 }

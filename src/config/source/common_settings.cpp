@@ -26,14 +26,16 @@ Check<std::string> log_level() {
 
 Check<std::string> dds_profile() {
     return [](const std::string& value) -> std::optional<std::string> {
-        if (value == "loopback" || value == "loopback-udp" || value == "lan" || value == "discovery-client") {
+        if (value == "loopback" || value == "loopback-udp" || value == "loopback-long-lease" || value == "lan" ||
+            value == "discovery-client") {
             return std::nullopt;
         }
         if (value.size() > 4 && value.ends_with(".xml")) {
             return std::nullopt;
         }
-        return "must be loopback, loopback-udp, lan, discovery-client or a path to a Fast DDS XML file, got '" + value +
-               "'";
+        return "must be loopback, loopback-udp, loopback-long-lease, lan, discovery-client or a path to a Fast DDS XML "
+               "file, got '" +
+               value + "'";
     };
 }
 

@@ -12,7 +12,8 @@ RecordConfig read_record(MapReader& root) {
     c.output_dir = root.optional<std::string>("output_dir", c.output_dir, not_empty());
     c.topics = root.string_list("topics", {}, not_empty());
     c.compression = root.choice("compression", c.compression, compressions);
-    c.chunk_size_kb = root.optional("chunk_size_kb", c.chunk_size_kb, in_range(1, 1048576));
+    // Far below the 1 GiB a reader takes per chunk.
+    c.chunk_size_kb = root.optional("chunk_size_kb", c.chunk_size_kb, in_range(1, 65536));
     MapReader rotate = root.map("rotate");
     c.rotate_size_mb = rotate.optional("size_mb", c.rotate_size_mb, in_range(0, 1048576));
     c.rotate_minutes = rotate.optional("minutes", c.rotate_minutes, in_range(0, 10080));
@@ -21,6 +22,9 @@ RecordConfig read_record(MapReader& root) {
     c.retention_max_total_mb = retention.optional("max_total_mb", c.retention_max_total_mb, in_range(0, 1 << 30));
     c.retention_min_free_mb = retention.optional("min_free_mb", c.retention_min_free_mb, in_range(0, 1 << 30));
     c.retention_max_age_days = retention.optional("max_age_days", c.retention_max_age_days, in_range(0, 36500));
+    if (c.retention_max_total_mb > 0 && c.rotate_size_mb > 0 && c.retention_max_total_mb <= c.rotate_size_mb) {
+        retention.report("max_total_mb", "must be larger than rotate.size_mb (the open file counts too), or 0");
+    }
     retention.finish();
     return c;
 }

@@ -105,6 +105,11 @@ ReaderHandle::~ReaderHandle() {
 
 }  // namespace detail
 
+std::chrono::nanoseconds Participant::lease() const {
+    const auto& lease = participant_->get_qos().wire_protocol().builtin.discovery_config.leaseDuration;
+    return std::chrono::seconds(lease.seconds) + std::chrono::nanoseconds(lease.nanosec);
+}
+
 Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOptions& options) {
     auto choice = resolve_profile(options.profile);
     if (!choice) {

@@ -29,9 +29,10 @@ struct BuiltinProfile {
     const char* participant_profile;
 };
 
-constexpr std::array<BuiltinProfile, 4> builtin_profiles{{
+constexpr std::array<BuiltinProfile, 5> builtin_profiles{{
     {"loopback", "loopback.xml", "armada_loopback"},
     {"loopback-udp", "loopback.xml", "armada_loopback_udp"},
+    {"loopback-long-lease", "loopback.xml", "armada_loopback_long_lease"},
     {"lan", "lan.xml", "armada_lan"},
     {"discovery-client", "discovery-client.xml", "armada_discovery_client"},
 }};
@@ -72,7 +73,8 @@ Result<ProfileChoice> resolve_profile(const std::string& profile) {
         return ProfileChoice{fs::absolute(profile), custom_participant_profile};
     }
     return Error{
-        fmt::format("unknown DDS profile '{}' (expected loopback, loopback-udp, lan, discovery-client or a path to an "
+        fmt::format("unknown DDS profile '{}' (expected loopback, loopback-udp, loopback-long-lease, lan, "
+                    "discovery-client or a path to an "
                     "XML file)",
                     profile)};
 }
@@ -104,6 +106,25 @@ Result<void> load_profiles(const ProfileChoice& choice) {
                                  choice.participant_profile)};
     }
     return success();
+}
+
+Result<std::chrono::nanoseconds> participant_lease(const std::string& profile) {
+    auto choice = resolve_profile(profile);
+    if (!choice) {
+        return choice.error();
+    }
+    if (auto loaded = load_profiles(choice.value()); !loaded) {
+        return loaded.error();
+    }
+    eprosima::fastdds::dds::DomainParticipantQos qos;
+    (void)DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(choice->participant_profile, qos);
+    const auto& lease = qos.wire_protocol().builtin.discovery_config.leaseDuration;
+    return std::chrono::seconds(lease.seconds) + std::chrono::nanoseconds(lease.nanosec);
+}
+
+std::chrono::nanoseconds participant_lease_or_default(const std::string& profile) {
+    auto lease = participant_lease(profile);
+    return lease ? lease.value() : std::chrono::seconds(4);
 }
 
 }  // namespace armada::dds

@@ -16,6 +16,7 @@
 #include "armada/common/first_error.hpp"
 #include "armada/dds/heartbeat.hpp"
 #include "armada/dds/participant.hpp"
+#include "armada/dds/profiles.hpp"
 #include "armada/dispatch/dispatcher.hpp"
 
 namespace armada::dispatch {
@@ -40,6 +41,7 @@ public:
 
     Result<void> start();
     void stop();
+    const LoopWatch& loops() const { return loops_; }
     msg::DispatchStatus status() const {
         std::lock_guard lock(status_mutex_);
         return last_status_;
@@ -56,6 +58,7 @@ private:
         o.ageing_per_s = c.ageing_per_s;
         o.ack_timeout_ns = seconds_to_ns(c.ack_timeout_s);
         o.republish_ns = seconds_to_ns(c.republish_period_s);
+        o.ending_for_ns = dds::participant_lease_or_default(c.common.dds.profile).count() + 2'000'000'000;
         o.robots = {c.robots.begin(), c.robots.end()};
         o.tasks = {c.tasks.begin(), c.tasks.end()};
         return o;
@@ -90,6 +93,8 @@ private:
     std::condition_variable wakeup_;
     std::deque<Event> events_;
     bool stopping_ = false;
+    LoopWatch loops_;
+    std::size_t watched_ = loops_.add("dispatch");
     std::thread thread_;
 
     // Listener-thread bookkeeping: which key an instance or writer stands for.
@@ -266,6 +271,7 @@ void DispatchService::Impl::loop() {
     std::int64_t last_status = 0;
     std::deque<Event> batch;
     while (true) {
+        loops_.beat(watched_);
         {
             std::unique_lock lock(mutex_);
             wakeup_.wait_for(lock, loop_period, [this] { return stopping_ || !events_.empty(); });
@@ -357,6 +363,10 @@ DispatchService::~DispatchService() {
 void DispatchService::stop() {
     impl_->stop();
 }
+const LoopWatch& DispatchService::loops() const {
+    return impl_->loops();
+}
+
 msg::DispatchStatus DispatchService::status() const {
     return impl_->status();
 }

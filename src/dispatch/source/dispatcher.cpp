@@ -233,7 +233,9 @@ void Dispatcher::publish(Current& current, msg::AssignmentState state, std::int6
     if (state == msg::ASSIGNMENT_RELEASED || state == msg::ASSIGNMENT_REVOKED) {
         // Repeated for a while: a reader still counting a dead dispatcher as
         // the owner (until its participant lease ends) drops the first copy.
-        ending_[current.assignment.robot_id().to_string()] = {current, ending_repeats};
+        const auto repeats = (options_.ending_for_ns + options_.republish_ns - 1) / options_.republish_ns;
+        ending_[current.assignment.robot_id().to_string()] = {current,
+                                                              static_cast<int>(std::max<std::int64_t>(repeats, 1))};
     }
 }
 

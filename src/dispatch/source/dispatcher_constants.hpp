@@ -9,7 +9,6 @@
 namespace armada::dispatch {
 
 inline constexpr std::size_t served_ids_kept = 64;
-inline constexpr int ending_repeats = 6;  // x republish period: beyond the 4 s participant lease
 inline constexpr int robot_party = static_cast<int>(msg::ACK_FROM_ROBOT);
 inline constexpr int operator_party = static_cast<int>(msg::ACK_FROM_OPERATOR);
 

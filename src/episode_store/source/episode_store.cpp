@@ -241,9 +241,9 @@ Result<void> EpisodeWriter::append_step(StepRecord step, const std::vector<std::
     return success();
 }
 
-Result<void> EpisodeWriter::append_event(const nlohmann::json& event) {
+Result<void> EpisodeWriter::append_whole_line(const nlohmann::json& line) {
     const std::uint64_t before = steps_size_;
-    if (auto written = append_line(event); !written) {
+    if (auto written = append_line(line); !written) {
         steps_size_ = before;
         if (::ftruncate(steps_fd_, static_cast<off_t>(before)) != 0) {
             return Error{fmt::format("{}; and cutting the partial line off failed: {}", written.error().message,
@@ -251,8 +251,25 @@ Result<void> EpisodeWriter::append_event(const nlohmann::json& event) {
         }
         return written;
     }
+    return success();
+}
+
+Result<void> EpisodeWriter::append_event(const nlohmann::json& event) {
+    if (auto written = append_whole_line(event); !written) {
+        return written;
+    }
     // Events (verdicts, rewinds, takeovers) are few and decide what the episode means.
     return sync();
+}
+
+Result<void> EpisodeWriter::append_step_line(const nlohmann::json& line) {
+    if (auto written = append_whole_line(line); !written) {
+        return written;
+    }
+    if (std::chrono::steady_clock::now() - last_sync_ >= std::chrono::seconds(1)) {
+        return sync();
+    }
+    return success();
 }
 
 Result<void> EpisodeWriter::sync() {

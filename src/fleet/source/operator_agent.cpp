@@ -5,6 +5,7 @@
 #include "armada/common/clock.hpp"
 #include "armada/common/first_error.hpp"
 #include "armada/dds/participant.hpp"
+#include "armada/dds/profiles.hpp"
 
 namespace armada::fleet {
 
@@ -112,9 +113,12 @@ std::shared_ptr<dds::Participant> OperatorLink::participant() const {
 
 OperatorAgent::OperatorAgent(OperatorAgentOptions options)
     : options_(std::move(options)),
-      driver_(OperatorSession(options_.operator_id, options_.tasks, now_ns()),
-              fmt::format("operator '{}'", options_.operator_id),
-              [this](const OperatorSessionEvent& e) { report(e); }) {}
+      driver_(
+          OperatorSession(options_.operator_id, options_.tasks, now_ns(),
+                          OperatorSession::offer_lapse_for(options_.participant
+                                                               ? options_.participant->lease()
+                                                               : dds::participant_lease_or_default(options_.profile))),
+          fmt::format("operator '{}'", options_.operator_id), [this](const OperatorSessionEvent& e) { report(e); }) {}
 
 void OperatorAgent::report(const OperatorSessionEvent& e) const {
     if (e.kind == OperatorSessionEvent::Kind::started && options_.on_session_start) {

@@ -8,8 +8,9 @@
 
 namespace armada::fleet {
 
-OperatorSession::OperatorSession(std::string operator_id, std::vector<std::string> tasks, std::int64_t now)
-    : operator_id_(std::move(operator_id)), tasks_(std::move(tasks)) {
+OperatorSession::OperatorSession(std::string operator_id, std::vector<std::string> tasks, std::int64_t now,
+                                 std::int64_t offer_lapse_ns)
+    : operator_id_(std::move(operator_id)), tasks_(std::move(tasks)), offer_lapse_ns_(offer_lapse_ns) {
     publish_status(now);
 }
 
@@ -120,7 +121,7 @@ void OperatorSession::on_assignment(const msg::Assignment& a, std::int64_t now) 
 }
 
 void OperatorSession::tick(std::int64_t now) {
-    if (held_ && !active_ && now - offer_seen_ns_ > offer_lapse_ns) {
+    if (held_ && !active_ && now - offer_seen_ns_ > offer_lapse_ns_) {
         spdlog::warn("operator '{}': offer {} lapsed (its dispatcher is gone); idle again", operator_id_,
                      held_->assignment_id().to_string());
         last_dropped_.robot_id(held_->robot_id());

@@ -5,16 +5,23 @@
 
 #include <filesystem>
 
+#include "armada/common/durable_file.hpp"
+
 namespace armada::float_service {
 
 namespace fc = float_core;
 
 Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open(std::string path, double delta_initial,
                                                                double delta_step, bool frozen) {
+    const std::string previous = fc::CalibrationStore::previous_path(path);
+    std::error_code error;
+    if (!std::filesystem::exists(path, error) && std::filesystem::exists(previous, error)) {
+        // A torn file set aside before the recovered calibration was saved again.
+        spdlog::warn("{} is missing: starting from the previous calibration {}", path, previous);
+        return open_previous(std::move(path), previous, delta_initial, delta_step, frozen);
+    }
     auto store = fc::CalibrationStore::load(path);
-    if (!store) {
-        const std::string previous = fc::CalibrationStore::previous_path(path);
-        std::error_code error;
+    if (!store && !frozen) {
         if (!std::filesystem::exists(previous, error)) {
             return store.error();
         }
@@ -26,16 +33,37 @@ Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open(std::string path,
         // Aside, so that the next save does not make it the previous generation.
         const std::string torn = path + ".torn";
         std::filesystem::rename(path, torn, error);
+        (void)sync_directory(std::filesystem::path(path).parent_path().string());
         if (error) {
             return Error{
                 fmt::format("{}\n(cannot move it aside to {}: {})", store.error().message, torn, error.message())};
         }
         spdlog::error("{}\nstarting from the previous calibration {}; the unreadable file is kept as {}",
                       store.error().message, previous, torn);
-        store = std::move(older);
+        return open_previous(std::move(path), previous, delta_initial, delta_step, frozen);
+    }
+    if (!store) {
+        return store.error();
     }
     return std::unique_ptr<CalibrationBook>(
         new CalibrationBook(std::move(path), std::move(store).value(), delta_initial, delta_step, frozen));
+}
+
+Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open_previous(std::string path, const std::string& previous,
+                                                                        double delta_initial, double delta_step,
+                                                                        bool frozen) {
+    auto older = fc::CalibrationStore::load(previous);
+    if (!older) {
+        return older.error();
+    }
+    // Saved as the newest again at once: a restart before the next verdict starts from it too.
+    if (!frozen) {
+        if (auto saved = older->save(path); !saved) {
+            return saved.error();
+        }
+    }
+    return std::unique_ptr<CalibrationBook>(
+        new CalibrationBook(std::move(path), std::move(older).value(), delta_initial, delta_step, frozen));
 }
 
 CalibrationBook::CalibrationBook(std::string path, fc::CalibrationStore store, double delta_initial, double delta_step,

@@ -70,6 +70,7 @@ public:
     Result<void> start();
     void stop();
     ServiceSummary summary() const;
+    const LoopWatch& loops() const { return loops_; }
 
 private:
     struct Slot {
@@ -85,8 +86,8 @@ private:
     void on_event(const msg::EpisodeEvent& event, const fdds::SampleInfo& info);
     void enqueue(const std::string& robot_id, Work work);
     bool admit(const std::string& robot_id);
-    void work_loop();
-    void heartbeat_loop();
+    void work_loop(std::size_t watched);
+    void heartbeat_loop(std::size_t watched);
     void publish(const MonitorOutputs& outputs);
     void publish_threshold(const fc::CalibrationKey& key, const fc::Calibration& calibration);
     void publish_heartbeat(msg::ServiceState state);
@@ -115,6 +116,7 @@ private:
     std::map<std::string, Slot> robots_;
     std::deque<std::string> ready_;
     bool stopping_ = false;
+    LoopWatch loops_;
     std::vector<std::thread> workers_;
     std::thread heartbeat_;
 
@@ -185,9 +187,11 @@ Result<void> FloatService::Impl::start() {
     }
 
     for (int i = 0; i < config_.workers; ++i) {
-        workers_.emplace_back([this] { work_loop(); });
+        const std::size_t watched = loops_.add(fmt::format("evaluation worker {}", i + 1));
+        workers_.emplace_back([this, watched] { work_loop(watched); });
     }
-    heartbeat_ = std::thread([this] { heartbeat_loop(); });
+    const std::size_t watched = loops_.add("status");
+    heartbeat_ = std::thread([this, watched] { heartbeat_loop(watched); });
 
     dds::ReaderOptions<msg::EpisodeEvent> event_options;
     event_options.on_sample = [this](const msg::EpisodeEvent& e, const fdds::SampleInfo& info) { on_event(e, info); };
@@ -277,11 +281,14 @@ void FloatService::Impl::enqueue(const std::string& robot_id, Work work) {
     }
 }
 
-void FloatService::Impl::work_loop() {
+void FloatService::Impl::work_loop(std::size_t watched) {
     std::vector<Work> batch;
     std::unique_lock lock(mutex_);
     while (true) {
-        work_ready_.wait(lock, [this] { return stopping_ || !ready_.empty(); });
+        loops_.beat(watched);
+        if (!work_ready_.wait_for(lock, std::chrono::seconds(1), [this] { return stopping_ || !ready_.empty(); })) {
+            continue;  // idle
+        }
         if (ready_.empty()) {
             return;  // stopping, and everything received is done
         }
@@ -374,9 +381,10 @@ void FloatService::Impl::publish_heartbeat(msg::ServiceState state) {
     }
 }
 
-void FloatService::Impl::heartbeat_loop() {
+void FloatService::Impl::heartbeat_loop(std::size_t watched) {
     std::unique_lock lock(mutex_);
     while (!stopping_) {
+        loops_.beat(watched);
         heartbeat_wakeup_.wait_for(lock, heartbeat_period, [this] { return stopping_; });
         std::vector<msg::DetectorStatus> statuses;
         for (const auto& [robot_id, slot] : robots_) {
@@ -470,6 +478,9 @@ void FloatService::stop() {
 
 ServiceSummary FloatService::summary() const {
     return impl_->summary();
+}
+const LoopWatch& FloatService::loops() const {
+    return impl_->loops();
 }
 
 }  // namespace armada::float_service

@@ -174,7 +174,9 @@ Result<ReadStatus> read_stream(const std::string& path, const Visitor& visitor) 
         }
         body.resize(length);
         if (!file.read(body.data(), body.size())) {
-            return Error{fmt::format("{}: cannot read the record at offset {}", path, at)};
+            // Shorter now than when it was opened (a writer cutting a failed write back).
+            status.truncation = fmt::format("cut short at offset {}: record 0x{:02x} ends early", at, opcode);
+            return status;
         }
         In in{body.data(), body.size()};
         if (opcode == op_footer) {

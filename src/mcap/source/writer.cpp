@@ -27,6 +27,7 @@ Result<Writer> Writer::open(const std::string& path, WriterOptions options) {
     }
     // Named on disk before anything is written into it.
     if (auto synced = sync_directory(std::filesystem::path(path).parent_path().string()); !synced) {
+        w.closed_ = true;  // no summary into a file without a header
         return synced.error();
     }
     Out header;

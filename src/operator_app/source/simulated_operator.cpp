@@ -11,6 +11,7 @@
 #include "armada/common/clock.hpp"
 #include "armada/common/first_error.hpp"
 #include "armada/dds/participant.hpp"
+#include "armada/dds/profiles.hpp"
 #include "armada/fleet/operator_agent.hpp"
 #include "armada/fleet/operator_session.hpp"
 #include "armada/messages/episodes.hpp"
@@ -34,7 +35,9 @@ public:
     explicit Impl(const config::OperatorConfig& config)
         : config_(config),
           judgement_(config.judgement_error, config.judgement_seed),
-          session_(config.operator_id, config.tasks, now_ns()) {}
+          session_(
+              config.operator_id, config.tasks, now_ns(),
+              fleet::OperatorSession::offer_lapse_for(dds::participant_lease_or_default(config.common.dds.profile))) {}
 
     Result<void> start();
     void run(const std::function<bool()>& stop);

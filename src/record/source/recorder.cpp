@@ -56,6 +56,7 @@ public:
         std::lock_guard lock(mutex_);
         return summary_;
     }
+    const LoopWatch& loops() const { return loops_; }
 
 private:
     template <class T>
@@ -79,6 +80,8 @@ private:
     bool stopping_ = false;
     RecorderSummary summary_;
 
+    LoopWatch loops_;
+    std::size_t watched_ = loops_.add("writer");
     // The writer thread's.
     std::thread writer_thread_;
     std::optional<mcap::Writer> file_;
@@ -258,6 +261,7 @@ void Recorder::Impl::write_loop() {
     const auto rotate_bytes = static_cast<std::uint64_t>(config_.rotate_size_mb) << 20;
     const auto rotate_after = std::chrono::minutes(config_.rotate_minutes);
     while (true) {
+        loops_.beat(watched_);
         std::deque<Entry> batch;
         {
             std::unique_lock lock(mutex_);
@@ -280,6 +284,7 @@ void Recorder::Impl::write_loop() {
             enforce_retention();
         }
         for (auto& entry : batch) {
+            loops_.beat(watched_);  // a long backlog is progress, not a stall
             if (!file_) {
                 std::lock_guard lock(mutex_);
                 ++summary_.dropped_write_failed;
@@ -333,6 +338,9 @@ RecorderSummary Recorder::stop() {
 }
 RecorderSummary Recorder::summary() const {
     return impl_->summary();
+}
+const LoopWatch& Recorder::loops() const {
+    return impl_->loops();
 }
 
 }  // namespace armada::record

@@ -34,7 +34,7 @@ RetentionPass apply_retention(const std::string& folder, const RetentionLimits& 
     std::uint64_t total = 0;
     for (const auto& entry : fs::directory_iterator(folder, error)) {
         std::error_code entry_error;
-        if (!recorder_named(entry.path()) || !entry.is_regular_file(entry_error)) {
+        if (!recorder_named(entry.path()) || !fs::is_regular_file(entry.symlink_status(entry_error))) {
             continue;
         }
         const std::uint64_t bytes = entry.file_size(entry_error);

@@ -62,8 +62,8 @@ void EpisodeJournal::stop_on_failure(const Result<void>& written) {
 bool EpisodeJournal::step_embedding(std::uint32_t segment, int step, const std::vector<float>& embedding) {
     auto& writer = writer_ ? writer_ : ended_writer_;
     if (!writer) return false;
-    const auto written =
-        writer->append_event({{"kind", "embedding"}, {"step", step}, {"segment", segment}, {"embedding", embedding}});
+    const auto written = writer->append_step_line(
+        {{"kind", "embedding"}, {"step", step}, {"segment", segment}, {"embedding", embedding}});
     report(written);
     return written.ok();
 }

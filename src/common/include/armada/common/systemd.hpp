@@ -5,7 +5,10 @@
 
 #include <chrono>
 #include <optional>
+#include <string>
 #include <string_view>
+
+#include "armada/common/loop_watch.hpp"
 
 namespace armada::systemd {
 
@@ -18,6 +21,14 @@ std::optional<std::chrono::microseconds> watchdog_interval();
 
 // A service's life once it has started: ready with `status`, a watchdog ping
 // every second until SIGINT or SIGTERM (Shutdown::install() first), stopping.
-void serve_until_shutdown(std::string_view status);
+// With `loops`, a ping only while every worker loop beat within
+// stall_bound: a stalled loop is logged (once, and again when it runs) and
+// the watchdog goes unfed, so systemd restarts the service.
+inline constexpr std::chrono::milliseconds stall_bound{5000};
+void serve_until_shutdown(std::string_view status, const LoopWatch* loops = nullptr);
+
+// One round of the above: whether to ping now; `stalled` remembers what was logged.
+bool watchdog_round(const LoopWatch& loops, std::optional<std::string>& stalled,
+                    LoopWatch::Clock::time_point now = LoopWatch::Clock::now());
 
 }  // namespace armada::systemd

@@ -26,7 +26,7 @@ struct RecordConfig {
     // Closed recordings in output_dir, oldest first, are removed while any
     // limit is passed; 0 turns a limit off.
     int retention_max_total_mb = 102400;  // all recordings together, the open one included
-    int retention_min_free_mb = 2048;     // free space left on output_dir's filesystem
+    int retention_min_free_mb = 0;        // free space left on output_dir's filesystem (shared: off by default)
     int retention_max_age_days = 0;
 };
 

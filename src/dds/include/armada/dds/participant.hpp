@@ -283,6 +283,8 @@ public:
     fdds::DomainParticipant* native() const { return participant_; }
     int domain_id() const { return domain_id_; }
     const std::string& name() const { return name_; }
+    // Its participant lease (dds::participant_lease of its profile).
+    std::chrono::nanoseconds lease() const;
 
 private:
     Participant() = default;

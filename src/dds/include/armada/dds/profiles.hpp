@@ -8,6 +8,7 @@
 // participant profile named "armada_participant". config/qos.xml (the QoS of
 // every topic) is loaded with each of them.
 
+#include <chrono>
 #include <filesystem>
 #include <string>
 
@@ -29,5 +30,12 @@ Result<ProfileChoice> resolve_profile(const std::string& profile);
 // (SKIP_DEFAULT_XML_FILE) unless the environment asks otherwise.
 // Idempotent; each file is parsed once per process.
 Result<void> load_profiles(const ProfileChoice& choice);
+
+// The participant lease of a profile (how long a killed process's entities
+// outlive it in its peers): fault timings that must outlast it derive from it.
+Result<std::chrono::nanoseconds> participant_lease(const std::string& profile);
+// As above, or 4 s (the loopback profile's) when the profile does not load;
+// creating the participant then fails with the reason.
+std::chrono::nanoseconds participant_lease_or_default(const std::string& profile);
 
 }  // namespace armada::dds

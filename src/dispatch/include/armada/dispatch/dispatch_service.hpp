@@ -9,6 +9,7 @@
 
 #include <armada/msg/fleet.h>
 
+#include "armada/common/loop_watch.hpp"
 #include "armada/common/result.hpp"
 #include "armada/config/dispatch_config.hpp"
 
@@ -23,6 +24,9 @@ public:
 
     void stop();
     msg::DispatchStatus status() const;
+
+    // Its worker loops' beats, for the watchdog (systemd::serve_until_shutdown).
+    const LoopWatch& loops() const;
 
     class Impl;
 

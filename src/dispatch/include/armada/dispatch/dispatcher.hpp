@@ -52,6 +52,10 @@ struct DispatcherOptions {
     double ageing_per_s = 0.01;
     std::int64_t ack_timeout_ns = 5'000'000'000;
     std::int64_t republish_ns = 1'000'000'000;
+    // How long a RELEASED or REVOKED is repeated: beyond the participant lease
+    // (dds::participant_lease), for which readers still count a killed
+    // predecessor as the owner and drop what this dispatcher writes.
+    std::int64_t ending_for_ns = 6'000'000'000;
     std::set<std::string> robots;  // empty: any
     std::set<std::string> tasks;   // empty: any
 };

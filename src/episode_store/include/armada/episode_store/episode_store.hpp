@@ -78,6 +78,9 @@ public:
     // {"kind": ..., ...}: alert, rewind, takeover_start, takeover_end, hand_back, verdict, ...
     // Synced to disk before it returns.
     Result<void> append_event(const nlohmann::json& event);
+    // A line that comes with every step (a policy process's embedding):
+    // synced with the steps, at least once a second, not on its own.
+    Result<void> append_step_line(const nlohmann::json& line);
     // The files synced, then episode.json written durably.
     Result<void> finish(const nlohmann::json& summary);
 
@@ -86,6 +89,7 @@ public:
 private:
     EpisodeWriter() = default;
     Result<void> append_line(const nlohmann::json& line);
+    Result<void> append_whole_line(const nlohmann::json& line);  // cut back when it fails
     Result<void> sync();
     void close_all();
 

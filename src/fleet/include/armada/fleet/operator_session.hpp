@@ -8,6 +8,7 @@
 // writes what it produced (take_outputs()); sessions starting and ending come
 // out as events (take_events()).
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -40,9 +41,14 @@ public:
     // An accepted offer neither republished nor activated for this long was
     // lost with its dispatcher: the operator is free again, and says which
     // offer it dropped (its robot may have been told the session started).
-    static constexpr std::int64_t offer_lapse_ns = 5'000'000'000;
+    // Beyond the participant lease, until which a successor's re-offer of it
+    // is dropped by readers still counting the dead dispatcher as the owner.
+    static std::int64_t offer_lapse_for(std::chrono::nanoseconds participant_lease) {
+        return participant_lease.count() + 1'000'000'000;
+    }
 
-    OperatorSession(std::string operator_id, std::vector<std::string> tasks, std::int64_t now);
+    OperatorSession(std::string operator_id, std::vector<std::string> tasks, std::int64_t now,
+                    std::int64_t offer_lapse_ns = offer_lapse_for(std::chrono::seconds(4)));
 
     void on_assignment(const msg::Assignment& assignment, std::int64_t now);
     void on_request(const msg::InterventionRequest& request);
@@ -83,6 +89,7 @@ private:
     bool taken_over_ = false;  // in this session
     bool away_ = false;
     std::int64_t offer_seen_ns_ = 0;
+    std::int64_t offer_lapse_ns_;
     msg::SessionEnd last_ended_;
     msg::SessionDropped last_dropped_;                  // never started, even if its activation arrives late
     std::map<std::string, msg::EpisodeRef> requested_;  // robot -> the episode of its latest request

@@ -35,8 +35,9 @@ public:
 
     // A missing state file starts empty. An unreadable one (torn by a disk
     // fault, edited badly) is moved aside to <path>.torn and the book starts
-    // from the previous generation, logged; an error naming both when that
-    // is unreadable too.
+    // from the previous generation, saved as the newest again, logged; an
+    // error when there is none or it is unreadable too, or when the book is
+    // frozen (an evaluation changes no file).
     // A frozen book applies no verdict (evaluations against a fixed threshold).
     static Result<std::unique_ptr<CalibrationBook>> open(std::string path, double delta_initial, double delta_step,
                                                          bool frozen = false);
@@ -55,6 +56,8 @@ public:
     std::string save_error() const;
 
 private:
+    static Result<std::unique_ptr<CalibrationBook>> open_previous(std::string path, const std::string& previous,
+                                                                  double delta_initial, double delta_step, bool frozen);
     CalibrationBook(std::string path, float_core::CalibrationStore store, double delta_initial, double delta_step,
                     bool frozen);
     void save_locked();

@@ -13,6 +13,7 @@
 #include <memory>
 #include <string>
 
+#include "armada/common/loop_watch.hpp"
 #include "armada/common/result.hpp"
 #include "armada/config/float_config.hpp"
 
@@ -38,6 +39,9 @@ public:
     // Finishes the work already received, publishes a last status, stops.
     void stop();
     ServiceSummary summary() const;
+
+    // Its worker loops' beats, for the watchdog (systemd::serve_until_shutdown).
+    const LoopWatch& loops() const;
 
     class Impl;
 

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "armada/common/loop_watch.hpp"
 #include "armada/common/result.hpp"
 #include "armada/config/record_config.hpp"
 
@@ -40,6 +41,9 @@ public:
     // Stops the readers, writes what is queued and closes the file.
     RecorderSummary stop();
     RecorderSummary summary() const;
+
+    // Its worker loops' beats, for the watchdog (systemd::serve_until_shutdown).
+    const LoopWatch& loops() const;
 
     class Impl;
 
