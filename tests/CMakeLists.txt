@@ -21,9 +21,9 @@ foreach(source ${ARMADA_TEST_SOURCES})
   endif()
 endforeach()
 
-# armada_add_test(<name> SOURCES ... LIBS ...): one executable, each TEST_CASE a CTest test.
+# armada_add_test(<name> SOURCES ... LIBS ... [TIMEOUT s] [LABELS ...]): one executable, each TEST_CASE a CTest test.
 function(armada_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()
@@ -33,7 +33,7 @@ function(armada_add_test name)
   add_dependencies(${name} armada)
   catch_discover_tests(${name}
     TEST_PREFIX "${name}: "
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "ARMADA_CONFIG_DIR=${CMAKE_SOURCE_DIR}/config")
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "ARMADA_CONFIG_DIR=${CMAKE_SOURCE_DIR}/config" LABELS "${ARG_LABELS}")
 endfunction()
 
 armada_add_test(unit_tests
@@ -149,6 +149,22 @@ armada_add_test(dispatch_process_tests
 target_compile_definitions(dispatch_process_tests PRIVATE FLEET_ROBOTS="$<TARGET_FILE:fleet_robots>"
   REQUEST_PEER="$<TARGET_FILE:request_peer>")
 add_dependencies(dispatch_process_tests fleet_robots request_peer)
+
+# Chaos on the queue (label "chaos"): a short round in the suite; the long
+# one, 10,000 requests, is `cmake --build build --target chaos_bench`.
+armada_add_test(chaos_tests
+  TIMEOUT 600
+  SOURCES chaos/test_chaos.cpp
+  LIBS armada::dds nlohmann_json::nlohmann_json fmt::fmt
+  LABELS chaos)
+target_compile_definitions(chaos_tests PRIVATE FLEET_ROBOTS="$<TARGET_FILE:fleet_robots>")
+add_dependencies(chaos_tests fleet_robots)
+add_custom_target(chaos_bench
+  COMMAND ${CMAKE_COMMAND} -E env ARMADA_CHAOS_REQUESTS=10000 ARMADA_CONFIG_DIR=${CMAKE_SOURCE_DIR}/config
+    $<TARGET_FILE:chaos_tests>
+  DEPENDS chaos_tests
+  USES_TERMINAL
+  COMMENT "Chaos: 10,000 requests while dispatchers and operators are SIGKILLed in turn")
 
 armada_add_test(robot_tests
   SOURCES robot/test_rollout.cpp robot/test_rewind_player.cpp

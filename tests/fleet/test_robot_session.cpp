@@ -354,3 +354,27 @@ TEST_CASE("withdrawing takes a waiting or offered request out of the queue and n
     REQUIRE(out.acks.size() == 1);
     CHECK_FALSE(out.acks[0].accepted());
 }
+
+TEST_CASE("a request that waits without an offer is written again every stuck_after, the same request, until offered") {
+    Robot robot;
+    (void)robot.session.take_outputs();
+    const auto stuck = RobotSession::default_stuck_after_ns;
+    robot.session.tick(t0 + stuck - 1);
+    CHECK(robot.session.take_outputs().requests.empty());
+    robot.session.tick(t0 + stuck);
+    auto out = robot.session.take_outputs();
+    REQUIRE(out.requests.size() == 1);
+    CHECK(out.requests[0].request_id() == robot.request_id);  // a duplicate of the live request, not a new one
+    CHECK(out.requests[0].enqueued_ns() == t0);               // its place in the queue kept
+    CHECK(robot.kinds() == std::vector<Kind>{Kind::re_asked});
+    CHECK(robot.session.re_asked() == 1);
+    robot.session.tick(t0 + 2 * stuck - 1);
+    CHECK(robot.session.take_outputs().requests.empty());
+    // An offer is progress; once served nothing is asked again.
+    robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_OFFERED), t0 + 2 * stuck);
+    robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_ACTIVE), t0 + 2 * stuck);
+    (void)robot.session.take_outputs();
+    robot.session.tick(t0 + 10 * stuck);
+    CHECK(robot.session.take_outputs().requests.empty());
+    CHECK(robot.session.re_asked() == 1);
+}

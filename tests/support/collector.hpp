@@ -16,11 +16,22 @@
 
 namespace armada::test {
 
+// A keep-all history, so that no sample is overwritten before the listener
+// takes it (keep-last topics under a burst).
+inline void every_sample(eprosima::fastdds::dds::DataReaderQos& qos) {
+    qos.history().kind = eprosima::fastdds::dds::KEEP_ALL_HISTORY_QOS;
+    qos.resource_limits().max_samples_per_instance = eprosima::fastdds::dds::LENGTH_UNLIMITED;
+    qos.resource_limits().max_samples = eprosima::fastdds::dds::LENGTH_UNLIMITED;
+}
+
 template <class T>
 class Collector {
 public:
-    explicit Collector(dds::Participant& participant) {
+    // `adjust_qos` changes the topic's reader QoS (every_sample(), say).
+    explicit Collector(dds::Participant& participant,
+                       std::function<void(eprosima::fastdds::dds::DataReaderQos&)> adjust_qos = {}) {
         dds::ReaderOptions<T> options;
+        options.adjust_qos = std::move(adjust_qos);
         options.on_sample = [this](const T& sample, const eprosima::fastdds::dds::SampleInfo& info) {
             if (!info.valid_data) {
                 return;

@@ -67,5 +67,6 @@ constexpr int disk_full = 168;
 constexpr int dispatch_systemd = 169;
 constexpr int dispatch_kill_long_lease = 170;
 constexpr int dispatch_standby_long_lease = 171;
+constexpr int chaos = 172;
 
 }  // namespace armada::test::domain

@@ -145,29 +145,12 @@ Result<std::unique_ptr<OperatorAgent>> OperatorAgent::start(OperatorAgentOptions
     if (auto attached = driver.attach([&] { return OperatorLink::start(std::move(link)); }); !attached) {
         return attached.error();
     }
-    driver.apply([](OperatorSession&) { return 0; });  // the first status: idle
-    OperatorAgent* self = agent.get();
-    agent->ticker_ = std::thread([self] {
-        std::unique_lock lock(self->ticker_mutex_);
-        while (!self->stopping_) {
-            self->stop_ticker_.wait_for(lock, std::chrono::milliseconds(500));
-            if (!self->stopping_) {
-                self->driver_.post([](OperatorSession& s) { s.tick(now_ns()); });
-            }
-        }
-    });
+    driver.apply([](OperatorSession&) { return 0; });      // the first status: idle
+    driver.start_ticking(std::chrono::milliseconds(500));  // offers lapse without any sample arriving
     return agent;
 }
 
 OperatorAgent::~OperatorAgent() {
-    {
-        std::lock_guard lock(ticker_mutex_);
-        stopping_ = true;
-    }
-    stop_ticker_.notify_all();
-    if (ticker_.joinable()) {
-        ticker_.join();
-    }
     // Leaving on purpose: offline at once.
     driver_.stop([](OperatorSession& s, OperatorLink& link) { (void)link.write(s.offline(now_ns())); });
 }

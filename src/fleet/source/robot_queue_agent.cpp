@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <map>
+#include <set>
 
 #include "armada/common/clock.hpp"
 #include "armada/common/first_error.hpp"
@@ -32,9 +33,14 @@ public:
 
 private:
     Result<void> start(const std::shared_ptr<dds::Participant>& participant);
+    // An operator whose writer died (liveliness lost, its participant's lease
+    // ended): told to every robot as OFFLINE, as a clean exit would have.
+    void operator_gone(const std::set<std::string>& operator_ids);
 
     std::mutex mutex_;  // held while a callback hands a sample to a robot
     std::map<std::string, const RobotQueueLinkOptions*> robots_;
+    std::map<fdds::InstanceHandle_t, std::string> operator_instances_;
+    std::map<fdds::InstanceHandle_t, std::set<std::string>> operator_writers_;
     std::optional<dds::Reader<msg::Assignment>> assignments_;
     std::optional<dds::Reader<msg::OperatorStatus>> operators_;
 };
@@ -76,12 +82,35 @@ Result<void> QueueHub::start(const std::shared_ptr<dds::Participant>& participan
     dds::ReaderOptions<msg::OperatorStatus> operator_options;
     operator_options.on_sample = [this](const msg::OperatorStatus& s, const fdds::SampleInfo& info) {
         if (!info.valid_data) {
+            std::set<std::string> gone;
+            {
+                std::lock_guard lock(mutex_);
+                if (auto found = operator_instances_.find(info.instance_handle); found != operator_instances_.end()) {
+                    gone.insert(found->second);
+                }
+            }
+            operator_gone(gone);
             return;
         }
         std::lock_guard lock(mutex_);
+        operator_instances_[info.instance_handle] = s.operator_id().to_string();
+        operator_writers_[info.publication_handle].insert(s.operator_id().to_string());
         for (const auto& [id, robot] : robots_) {
             robot->on_operator_status(s);
         }
+    };
+    operator_options.on_liveliness_changed = [this](const fdds::LivelinessChangedStatus& s) {
+        if (s.alive_count_change >= 0) {
+            return;
+        }
+        std::set<std::string> gone;
+        {
+            std::lock_guard lock(mutex_);
+            if (auto found = operator_writers_.find(s.last_publication_handle); found != operator_writers_.end()) {
+                gone = found->second;
+            }
+        }
+        operator_gone(gone);
     };
     auto operators = participant->create_reader<msg::OperatorStatus>(std::move(operator_options));
     if (!operators) {
@@ -89,6 +118,19 @@ Result<void> QueueHub::start(const std::shared_ptr<dds::Participant>& participan
     }
     operators_.emplace(std::move(operators).value());
     return success();
+}
+
+void QueueHub::operator_gone(const std::set<std::string>& operator_ids) {
+    std::lock_guard lock(mutex_);
+    for (const auto& operator_id : operator_ids) {
+        msg::OperatorStatus offline;
+        offline.operator_id(operator_id);
+        offline.state(msg::OPERATOR_OFFLINE);
+        offline.stamp_ns(now_ns());
+        for (const auto& [id, robot] : robots_) {
+            robot->on_operator_status(offline);
+        }
+    }
 }
 
 }  // namespace
@@ -195,6 +237,7 @@ void RobotQueueAgent::report(const RobotSessionEvent& e) const {
             spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);
             call(options_.on_requeued, e.assignment.request_id().to_string(), e.request_id);
             break;
+        case RobotSessionEvent::Kind::re_asked: spdlog::warn("robot '{}': {}", options_.robot_id, e.why); break;
         case RobotSessionEvent::Kind::taken_over: break;
     }
 }
@@ -216,6 +259,7 @@ Result<std::unique_ptr<RobotQueueAgent>> RobotQueueAgent::start(std::shared_ptr<
         !attached) {
         return attached.error();
     }
+    driver.start_ticking(std::chrono::seconds(1));  // a stuck request is asked again with no sample arriving
     return agent;
 }
 

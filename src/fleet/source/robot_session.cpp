@@ -18,8 +18,24 @@ bool says_how(const msg::SessionOutcome& outcome) {
 
 }  // namespace
 
-RobotSession::RobotSession(std::string robot_id, std::string request_prefix)
-    : robot_id_(std::move(robot_id)), prefix_(std::move(request_prefix)) {}
+RobotSession::RobotSession(std::string robot_id, std::string request_prefix, std::int64_t stuck_after_ns)
+    : robot_id_(std::move(robot_id)), prefix_(std::move(request_prefix)), stuck_after_ns_(stuck_after_ns) {}
+
+void RobotSession::tick(std::int64_t now) {
+    if (phase_ != Phase::waiting || !request_ || now - asked_ns_ < stuck_after_ns_) {
+        return;
+    }
+    asked_ns_ = now;
+    ++re_asked_;
+    out_.requests.push_back(*request_);
+    events_.push_back({RobotSessionEvent::Kind::re_asked,
+                       {},
+                       {},
+                       false,
+                       request_->request_id().to_string(),
+                       fmt::format("request {} waited {:.0f} s without an offer: asked again",
+                                   request_->request_id().to_string(), static_cast<double>(stuck_after_ns_) / 1e9)});
+}
 
 const char* RobotSession::phase_name(Phase phase) {
     switch (phase) {
@@ -64,6 +80,7 @@ std::string RobotSession::request(const RequestSpec& spec, std::int64_t now) {
     r.rewind_step(spec.rewind_step);
     r.enqueued_ns(now);
     request_ = r;
+    asked_ns_ = now;
     phase_ = Phase::waiting;
     offered_.reset();
     out_.requests.push_back(r);
@@ -183,6 +200,7 @@ void RobotSession::on_assignment(const msg::Assignment& a, std::int64_t now) {
             }
             const bool accept = for_request && !is_over(id) && (phase_ == Phase::waiting || phase_ == Phase::offered);
             if (accept) {
+                asked_ns_ = now;
                 phase_ = Phase::offered;
                 if (!offered_ || offered_->assignment_id() != a.assignment_id()) {
                     taken_over_ = false;

@@ -66,6 +66,8 @@ void Rollout::tick(std::int64_t now) {
         case Mode::scene_reset: hold_still(now); break;
         case Mode::finished: break;
     }
+    session_.tick(now);
+    apply_session_events(now);
     if (mode_ != Mode::finished) {
         if (!out_.observation) {
             (void)observe(now);  // the live view for the operator, also while not stepping

@@ -68,6 +68,7 @@ void Rollout::apply_session_events(std::int64_t now) {
                 spdlog::warn("robot '{}': {}; asking again", settings_.robot_id, e.why);
                 store_event({{"kind", "requeued"}, {"assignment_id", e.assignment.assignment_id().to_string()}});
                 break;
+            case Kind::re_asked: spdlog::warn("robot '{}': {}", settings_.robot_id, e.why); break;
         }
     }
 }

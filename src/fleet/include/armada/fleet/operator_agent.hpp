@@ -11,7 +11,6 @@
 // OperatorAgent is an OperatorSession on a thread of its own behind a link,
 // for the operator console (and the queue benchmark).
 
-#include <condition_variable>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -100,10 +99,6 @@ private:
 
     OperatorAgentOptions options_;
     Driver driver_;
-    std::thread ticker_;  // offers lapse without any sample arriving
-    std::mutex ticker_mutex_;
-    std::condition_variable stop_ticker_;
-    bool stopping_ = false;
 };
 
 }  // namespace armada::fleet

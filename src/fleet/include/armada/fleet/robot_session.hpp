@@ -39,6 +39,7 @@ struct RobotSessionEvent {
         ended,          // with `outcome` (unknown when `outcome_known` is false)
         operator_lost,  // mid-session; the request is queued again, at the front
         requeued,       // the accepted offer ended before it started: queued again under `request_id`
+        re_asked,       // waited stuck_after without an offer: the request was written again
     };
     Kind kind;
     msg::Assignment assignment;
@@ -62,8 +63,18 @@ public:
     enum class Phase { idle, waiting, offered, served };
     static const char* phase_name(Phase phase);
 
+    // A request that waited this long without an offer is written again: a
+    // dispatcher that lost it (or never got it) queues it, one that has it
+    // changes nothing (a duplicate of the live request).
+    static constexpr std::int64_t default_stuck_after_ns = 30'000'000'000;
+
     // `request_prefix` makes request ids unique across restarts of the robot.
-    RobotSession(std::string robot_id, std::string request_prefix);
+    RobotSession(std::string robot_id, std::string request_prefix,
+                 std::int64_t stuck_after_ns = default_stuck_after_ns);
+
+    // Time passing with no sample: a waiting request is asked again once stuck.
+    void tick(std::int64_t now);
+    std::uint64_t re_asked() const { return re_asked_; }
 
     // Queues a request (replacing a waiting one); returns its id.
     std::string request(const RequestSpec& spec, std::int64_t now);
@@ -107,6 +118,9 @@ private:
 
     std::string robot_id_;
     std::string prefix_;
+    std::int64_t stuck_after_ns_;
+    std::int64_t asked_ns_ = 0;  // the request written, or an offer of it seen, last
+    std::uint64_t re_asked_ = 0;
     std::uint64_t counter_ = 0;
     Phase phase_ = Phase::idle;
     std::optional<msg::InterventionRequest> request_;  // the live (or last served) request

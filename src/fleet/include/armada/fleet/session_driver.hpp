@@ -11,12 +11,16 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
+#include <condition_variable>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <utility>
 
+#include "armada/common/clock.hpp"
 #include "armada/common/result.hpp"
 #include "armada/common/task_thread.hpp"
 
@@ -78,9 +82,31 @@ public:
         return f(session_);
     }
 
+    // session.tick(now) every `period` from now on: what time alone changes
+    // (an offer lapsing, a request stuck) happens with no sample arriving.
+    void start_ticking(std::chrono::milliseconds period) {
+        ticker_ = std::thread([this, period] {
+            std::unique_lock lock(ticker_mutex_);
+            while (!ticker_stopping_) {
+                ticker_wakeup_.wait_for(lock, period);
+                if (!ticker_stopping_) {
+                    post([](Session& s) { s.tick(now_ns()); });
+                }
+            }
+        });
+    }
+
     // Runs what was posted and takes no more; then `last_words` (under the
     // lock) may write once more before the link goes. Idempotent.
     void stop(const std::function<void(Session&, Link&)>& last_words = {}) {
+        {
+            std::lock_guard lock(ticker_mutex_);
+            ticker_stopping_ = true;
+        }
+        ticker_wakeup_.notify_all();
+        if (ticker_.joinable()) {
+            ticker_.join();
+        }
         thread_.stop();
         std::unique_lock lock(mutex_);
         if (link_ && last_words) {
@@ -112,6 +138,10 @@ private:
     std::string who_;
     std::function<void(const Event&)> report_;
     TaskThread thread_;
+    std::thread ticker_;
+    std::mutex ticker_mutex_;
+    std::condition_variable ticker_wakeup_;
+    bool ticker_stopping_ = false;
 };
 
 }  // namespace armada::fleet

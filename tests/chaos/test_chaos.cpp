@@ -1,0 +1,245 @@
+// Chaos on the intervention queue: simulated robots (fleet_robots) ask for
+// help again and again while the primary dispatcher, its hot standby and the
+// operators are SIGKILLed in turn and restarted. Counted from all three
+// sides — the robots' log, the assignments the dispatchers published, the
+// operators' own statuses and closing events — no request is lost, none doubled, none waits
+// longer than the bound.
+//
+// The suite runs a short round; `cmake --build build --target chaos_bench`
+// runs the long one (ARMADA_CHAOS_REQUESTS=10000), docs/benchmarks.md.
+
+#include <catch2/catch.hpp>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "armada/dds/participant.hpp"
+#include "collector.hpp"
+#include "domains.hpp"
+#include "process.hpp"
+
+using namespace std::chrono_literals;
+
+namespace {
+
+namespace msg = armada::msg;
+using armada::test::Process;
+
+// Every process here is SIGKILLed or beside ones that are: UDP (loopback.xml).
+const std::string profile = "loopback-udp";
+// Longest a request may wait for its session, kills included: a dispatcher's
+// lease (4 s) and takeover (2.5 s), an operator's liveliness (2 s), the
+// queue ahead of it on a loaded 2-core host.
+constexpr double wait_bound_s = 60.0;
+
+int from_environment(const char* name, int fallback) {
+    const char* value = std::getenv(name);
+    return value == nullptr ? fallback : std::atoi(value);
+}
+
+struct Fleet {
+    int domain;
+    std::string dir;
+    std::unique_ptr<Process> primary, standby;
+    std::vector<std::unique_ptr<Process>> operators;
+
+    std::unique_ptr<Process> dispatcher(const std::string& id) const {
+        std::vector<std::string> args{"dispatch", "--domain", std::to_string(domain), "--profile", profile, "--id", id};
+        if (id == "standby") {
+            args.insert(args.end(), {"--standby-for", "primary", "--strength", "5"});
+        }
+        return std::make_unique<Process>(armada::test::armada_binary(), args);
+    }
+    // A killed operator's seat is taken by a new one (another id): its
+    // session is lost, not resumed by the same identity coming back.
+    std::unique_ptr<Process> simulated_operator(const std::string& id) const {
+        return std::make_unique<Process>(
+            armada::test::armada_binary(),
+            std::vector<std::string>{"operator", "--headless", "--simulated", "--behaviour", "hold", "--id", id,
+                                     "--hold", "0.3", "--domain", std::to_string(domain), "--profile", profile});
+    }
+};
+
+struct Counts {
+    std::size_t requests = 0, released = 0;
+    std::size_t lost = 0;                // asked, never served to the end
+    std::size_t doubled_robots = 0;      // a request activated under two assignments, as the robots saw it
+    std::size_t doubled_dispatch = 0;    // ... as the dispatchers published it
+    std::size_t doubled_operators = 0;   // an assignment ended by two operators
+    std::size_t unseen_by_operator = 0;  // a released session its operator never reported ending
+    // A request served with no activation or release this test's reader got.
+    // Reported, not required: the topic's exclusive ownership makes this
+    // reader, like any, drop a successor's samples while it still counts a
+    // just-killed dispatcher as the owner, and that moment differs between
+    // readers (the robot's may already have moved on).
+    std::size_t not_seen_published = 0;
+    double longest_wait_s = 0.0;
+    std::size_t over_bound = 0;
+    std::size_t sessions_lost = 0;  // an operator killed mid-session: asked again (not a loss)
+};
+
+Counts count(const nlohmann::json& log, const std::vector<msg::Assignment>& assignments,
+             const std::vector<msg::OperatorStatus>& statuses, const std::vector<msg::EpisodeEvent>& events) {
+    Counts c;
+    std::map<std::string, std::set<std::string>> robots_saw, dispatch_published;  // request -> assignment ids
+    std::map<std::string, std::int64_t> first_active_ns;
+    for (const auto& a : log["active"]) {
+        robots_saw[a["request_id"]].insert(a["assignment_id"].get<std::string>());
+        first_active_ns.emplace(a["request_id"], a["t_ns"].get<std::int64_t>());
+    }
+    for (const auto& a : assignments) {
+        if (a.state() == msg::ASSIGNMENT_ACTIVE || a.state() == msg::ASSIGNMENT_RELEASED) {
+            dispatch_published[a.request_id().to_string()].insert(a.assignment_id().to_string());
+        }
+    }
+    // assignment -> operators that ended it: their statuses name it, or their
+    // closing event does (written first: an operator killed between the two
+    // ended the session all the same).
+    std::map<std::string, std::set<std::string>> ended_by;
+    for (const auto& s : statuses) {
+        const std::string ended = s.last_ended().assignment_id().to_string();
+        if (!ended.empty()) ended_by[ended].insert(s.operator_id().to_string());
+    }
+    for (const auto& e : events) {
+        if ((e.kind() == msg::EVENT_VERDICT || e.kind() == msg::EVENT_HAND_BACK) && e.assignment_id().size() > 0) {
+            ended_by[e.assignment_id().to_string()].insert(e.source_id().to_string());
+        }
+    }
+    std::map<std::string, std::string> requeued;
+    for (const auto& q : log["requeued"]) requeued[q["from"]] = q["to"];
+    c.sessions_lost = log["lost"].size();
+    c.requests = log["requests"].size();
+    c.released = log["released"].size();
+    for (const auto& r : log["requests"]) {
+        std::string id = r["request_id"];
+        while (requeued.contains(id) && robots_saw[id].empty()) id = requeued[id];
+        if (robots_saw[id].empty()) {
+            ++c.lost;
+            continue;
+        }
+        if (robots_saw[id].size() > 1) ++c.doubled_robots;
+        if (dispatch_published[id].empty()) ++c.not_seen_published;
+        if (dispatch_published[id].size() > 1) ++c.doubled_dispatch;
+        const double wait_s = static_cast<double>(first_active_ns[id] - r["t_ns"].get<std::int64_t>()) / 1e9;
+        c.longest_wait_s = std::max(c.longest_wait_s, wait_s);
+        if (wait_s > wait_bound_s) ++c.over_bound;
+    }
+    for (const auto& r : log["released"]) {
+        const auto found = ended_by.find(r["assignment_id"].get<std::string>());
+        if (found == ended_by.end() || !found->second.contains(r["operator"].get<std::string>())) {
+            ++c.unseen_by_operator;
+        }
+    }
+    for (const auto& [assignment, operators] : ended_by) {
+        if (operators.size() > 1) ++c.doubled_operators;
+    }
+    return c;
+}
+
+nlohmann::json to_json(const Counts& c, int kills) {
+    return {{"requests", c.requests},
+            {"released", c.released},
+            {"lost", c.lost},
+            {"doubled",
+             {{"robots", c.doubled_robots}, {"dispatch", c.doubled_dispatch}, {"operators", c.doubled_operators}}},
+            {"unseen_by_operator", c.unseen_by_operator},
+            {"served_without_a_publication_seen", c.not_seen_published},
+            {"sessions_lost_to_killed_operators", c.sessions_lost},
+            {"longest_wait_s", c.longest_wait_s},
+            {"over_wait_bound", c.over_bound},
+            {"wait_bound_s", wait_bound_s},
+            {"kills", kills}};
+}
+
+}  // namespace
+
+TEST_CASE("primary, standby and operators SIGKILLed in turn: no request lost, doubled or waiting past the bound") {
+    const int total = from_environment("ARMADA_CHAOS_REQUESTS", 240);
+    const int robot_count = 12;
+    const int operator_count = 4;
+    const int per_robot = std::max(1, total / robot_count);
+    Fleet fleet{armada::test::domain::chaos, armada::test::scratch_dir("chaos"), {}, {}, {}};
+    auto observer = armada::dds::Participant::create({fleet.domain, profile, "chaos observer"});
+    REQUIRE(observer.ok());
+    armada::test::Collector<msg::Assignment> assignments(*observer.value(),
+                                                         [](auto& qos) { armada::test::every_sample(qos); });
+    armada::test::Collector<msg::OperatorStatus> statuses(*observer.value(),
+                                                          [](auto& qos) { armada::test::every_sample(qos); });
+    armada::test::Collector<msg::EpisodeEvent> events(*observer.value(),
+                                                      [](auto& qos) { armada::test::every_sample(qos); });
+    fleet.primary = fleet.dispatcher("primary");
+    fleet.standby = fleet.dispatcher("standby");
+    std::vector<std::string> seats;
+    for (int n = 0; n < operator_count; ++n) {
+        seats.push_back(fmt::format("op{}", n));
+        fleet.operators.push_back(fleet.simulated_operator(seats.back()));
+    }
+    const int timeout_s = 120 + per_robot * robot_count / 4;
+    Process robots(FLEET_ROBOTS,
+                   {"--domain", std::to_string(fleet.domain), "--profile", profile, "--count",
+                    std::to_string(robot_count), "--requests", std::to_string(per_robot), "--gap-ms", "300", "--seed",
+                    "11", "--timeout", std::to_string(timeout_s), "--output", fleet.dir + "/fleet.json"});
+
+    // In turn, whenever the fleet has made progress since the last kill:
+    // the primary, an operator, the standby, another operator, ...
+    int kills = 0;
+    int busy_operator_kills = 0;
+    std::size_t seen = 0;
+    while (robots.running()) {
+        const bool progressed = assignments.wait_until([&](const auto& s) { return s.size() >= seen + 30; }, 20s);
+        if (!robots.running()) break;
+        REQUIRE(progressed);
+        seen = assignments.samples().size();
+        switch (kills % 4) {
+            case 0:
+                fleet.primary->kill();
+                fleet.primary = fleet.dispatcher("primary");
+                break;
+            case 2:
+                fleet.standby->kill();
+                fleet.standby = fleet.dispatcher("standby");
+                break;
+            default: {
+                // Mid-session where it can: an operator whose latest status is BUSY.
+                int n = (kills / 2) % operator_count;
+                std::map<std::string, msg::OperatorState> latest;
+                for (const auto& s : statuses.samples()) latest[s.operator_id().to_string()] = s.state();
+                for (int k = 0; k < operator_count; ++k) {
+                    if (latest[seats[static_cast<std::size_t>((n + k) % operator_count)]] == msg::OPERATOR_BUSY) {
+                        n = (n + k) % operator_count;
+                        ++busy_operator_kills;
+                        break;
+                    }
+                }
+                const auto seat = static_cast<std::size_t>(n);
+                fleet.operators[seat]->kill();
+                seats[seat] = fmt::format("op{}-{}", n, kills);
+                fleet.operators[seat] = fleet.simulated_operator(seats[seat]);
+            }
+        }
+        ++kills;
+    }
+    const auto robots_exit = robots.wait(10s);
+    INFO(robots.stderr_text());
+    REQUIRE(robots_exit == 0);
+    std::ifstream in(fleet.dir + "/fleet.json");
+    const auto log = nlohmann::json::parse(in);
+    const Counts c = count(log, assignments.samples(), statuses.samples(), events.samples());
+    auto summary = to_json(c, kills);
+    summary["operators_killed_busy"] = busy_operator_kills;
+    std::ofstream(fleet.dir + "/chaos.json") << summary.dump(2) << '\n';
+    WARN("chaos: " << summary.dump());
+    CHECK(c.requests == static_cast<std::size_t>(per_robot * robot_count));
+    CHECK(kills >= 4);
+    CHECK(c.lost == 0);
+    CHECK(c.doubled_robots == 0);
+    CHECK(c.doubled_dispatch == 0);
+    CHECK(c.doubled_operators == 0);
+    CHECK(c.unseen_by_operator == 0);
+    CHECK(c.over_bound == 0);
+}
