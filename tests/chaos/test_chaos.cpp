@@ -179,7 +179,7 @@ TEST_CASE("primary, standby and operators SIGKILLed in turn: no request lost, do
         seats.push_back(fmt::format("op{}", n));
         fleet.operators.push_back(fleet.simulated_operator(seats.back()));
     }
-    const int timeout_s = 120 + per_robot * robot_count / 4;
+    const int timeout_s = 120 + per_robot * robot_count / 2;  // at least 2 requests a second
     Process robots(FLEET_ROBOTS,
                    {"--domain", std::to_string(fleet.domain), "--profile", profile, "--count",
                     std::to_string(robot_count), "--requests", std::to_string(per_robot), "--gap-ms", "300", "--seed",

@@ -64,8 +64,9 @@ Result<void> write_file_durably(const std::string& path, std::string_view bytes)
         return fail(synced.error().message);
     }
     if (::close(fd) != 0) {
+        const std::string cause = errno_text();
         ::unlink(temporary.c_str());
-        return Error{fmt::format("{}: cannot close: {}", temporary, errno_text())};
+        return Error{fmt::format("{}: cannot close: {}", temporary, cause)};
     }
     if (::rename(temporary.c_str(), path.c_str()) != 0) {
         const std::string message = fmt::format("{}: cannot replace: {}", path, errno_text());

@@ -1,6 +1,7 @@
 #include "armada/episode_store/episode_store.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -136,6 +137,16 @@ Result<EpisodeWriter> EpisodeWriter::create(const std::string& root, const std::
     writer.steps_fd_ = steps.value();
     writer.side_fd_ = side.value();
     writer.wrist_fd_ = wrist.value();
+    // A folder written before (a reused number) is appended to: offsets and
+    // cut-backs count from what is there.
+    for (const auto& [fd, size] : {std::pair{writer.steps_fd_, &writer.steps_size_},
+                                   {writer.side_fd_, &writer.side_size_},
+                                   {writer.wrist_fd_, &writer.wrist_size_}}) {
+        struct stat st {};
+        if (::fstat(fd, &st) == 0) {
+            *size = static_cast<std::uint64_t>(st.st_size);
+        }
+    }
     nlohmann::json line = header;
     line["kind"] = "header";
     if (auto written = writer.append_line(line); !written) {

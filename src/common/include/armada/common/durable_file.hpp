@@ -16,7 +16,8 @@ Result<void> sync_file(int fd, const std::string& path);
 // A folder's entries (a created, renamed or removed file) to the disk.
 Result<void> sync_directory(const std::string& directory);
 // path replaced by bytes: written to path + ".tmp", synced, renamed over path,
-// the folder synced. On failure the temporary is removed and path is untouched.
+// the folder synced. When writing fails the temporary is removed and path is
+// untouched; when only the folder's sync fails, path is already replaced.
 Result<void> write_file_durably(const std::string& path, std::string_view bytes);
 
 }  // namespace armada
