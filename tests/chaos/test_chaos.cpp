@@ -129,6 +129,20 @@ Counts count(const nlohmann::json& log, const std::vector<msg::Assignment>& assi
         c.longest_wait_s = std::max(c.longest_wait_s, wait_s);
         if (wait_s > wait_bound_s) ++c.over_bound;
     }
+    // A session lost with its operator: the robot's new request, served once too.
+    for (const auto& l : log["lost"]) {
+        std::string id = l["new_request_id"];
+        while (requeued.contains(id) && robots_saw[id].empty()) id = requeued[id];
+        if (robots_saw[id].empty()) {
+            ++c.lost;
+            continue;
+        }
+        if (robots_saw[id].size() > 1) ++c.doubled_robots;
+        if (dispatch_published[id].size() > 1) ++c.doubled_dispatch;
+        const double wait_s = static_cast<double>(first_active_ns[id] - l["t_ns"].get<std::int64_t>()) / 1e9;
+        c.longest_wait_s = std::max(c.longest_wait_s, wait_s);
+        if (wait_s > wait_bound_s) ++c.over_bound;
+    }
     for (const auto& r : log["released"]) {
         const auto found = ended_by.find(r["assignment_id"].get<std::string>());
         if (found == ended_by.end() || !found->second.contains(r["operator"].get<std::string>())) {
@@ -162,7 +176,7 @@ TEST_CASE("primary, standby and operators SIGKILLed in turn: no request lost, do
     const int total = from_environment("ARMADA_CHAOS_REQUESTS", 240);
     const int robot_count = 12;
     const int operator_count = 4;
-    const int per_robot = std::max(1, total / robot_count);
+    const int per_robot = std::max(1, (total + robot_count - 1) / robot_count);
     Fleet fleet{armada::test::domain::chaos, armada::test::scratch_dir("chaos"), {}, {}, {}};
     auto observer = armada::dds::Participant::create({fleet.domain, profile, "chaos observer"});
     REQUIRE(observer.ok());

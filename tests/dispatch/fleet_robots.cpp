@@ -108,9 +108,10 @@ int main(int argc, char** argv) {
             }
             changed.notify_all();
         };
-        options.on_operator_lost = [&](const msg::Assignment& a) {
+        options.on_operator_lost = [&](const msg::Assignment& a, const std::string& request_id) {
             std::lock_guard lock(mutex);
             record("lost", a);
+            log["lost"].back()["new_request_id"] = request_id;
         };
         options.on_requeued = [&, robot = robots[i]](const std::string& from, const std::string& to) {
             std::lock_guard lock(mutex);

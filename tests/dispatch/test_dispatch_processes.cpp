@@ -367,3 +367,31 @@ TEST_CASE("armada dispatch tells systemd when it is ready and feeds the watchdog
     CHECK(std::count(messages.begin(), messages.end(), "WATCHDOG=1") >= 3);
     stop(service);
 }
+
+TEST_CASE("a robot whose operator dies while no dispatcher lives leaves the session by itself and asks again") {
+    const int domain = armada::test::domain::operator_dies_alone;
+    const std::string dir = armada::test::scratch_dir("dispatch-operator-dies-alone");
+    auto participant = armada::dds::Participant::create({domain, short_lease, "test observer"});
+    REQUIRE(participant.ok());
+    armada::test::Collector<msg::Assignment> assignments(*participant.value());
+    auto service = dispatcher(domain);
+    auto slow = simulated_operator(domain, "slow", 600, short_lease);
+    auto fleet =
+        robots(domain, dir + "/fleet.json", {"--robots", "r1", "--requests", "1", "--timeout", "25"}, short_lease);
+    REQUIRE(assignments.wait_until(
+        [](const auto& s) {
+            return std::any_of(s.begin(), s.end(),
+                               [](const msg::Assignment& a) { return a.state() == msg::ASSIGNMENT_ACTIVE; });
+        },
+        30s));
+    // Nobody is left to revoke the session: the robot must see for itself.
+    service->kill();
+    slow->kill();
+    const auto fleet_exit = fleet->wait(60s);
+    REQUIRE(fleet_exit.has_value());
+    CHECK(*fleet_exit == 1);  // never served again: no dispatcher
+    const auto log = read_json(dir + "/fleet.json");
+    REQUIRE(log["lost"].size() == 1);
+    CHECK(log["lost"][0]["operator"] == "slow");
+    CHECK_THAT(fleet->stderr_text(), Catch::Contains("operator 'slow' lost mid-session"));
+}

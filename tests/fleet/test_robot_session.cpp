@@ -377,4 +377,11 @@ TEST_CASE("a request that waits without an offer is written again every stuck_af
     robot.session.tick(t0 + 10 * stuck);
     CHECK(robot.session.take_outputs().requests.empty());
     CHECK(robot.session.re_asked() == 1);
+    // Asked again under a new id after a long session: its wait starts then.
+    robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_REVOKED), t0 + 10 * stuck);
+    REQUIRE(robot.session.phase() == Phase::waiting);
+    (void)robot.session.take_outputs();
+    robot.session.tick(t0 + 10 * stuck + 1);
+    CHECK(robot.session.take_outputs().requests.empty());
+    CHECK(robot.session.re_asked() == 1);
 }

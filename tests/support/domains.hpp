@@ -68,5 +68,6 @@ constexpr int dispatch_systemd = 169;
 constexpr int dispatch_kill_long_lease = 170;
 constexpr int dispatch_standby_long_lease = 171;
 constexpr int chaos = 172;
+constexpr int operator_dies_alone = 173;
 
 }  // namespace armada::test::domain

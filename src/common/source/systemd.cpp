@@ -62,7 +62,11 @@ void serve_until_shutdown(std::string_view status, const LoopWatch* loops) {
     notify_ready(status);
     std::optional<std::string> stalled;
     while (!Shutdown::wait_for(std::chrono::seconds(1))) {
+        const bool was_stalled = stalled.has_value();
         if (loops == nullptr || watchdog_round(*loops, stalled)) {
+            if (was_stalled) {
+                notify_status(status);
+            }
             notify_watchdog();
         }
     }

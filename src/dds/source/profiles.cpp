@@ -117,8 +117,15 @@ Result<std::chrono::nanoseconds> participant_lease(const std::string& profile) {
         return loaded.error();
     }
     eprosima::fastdds::dds::DomainParticipantQos qos;
-    (void)DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(choice->participant_profile, qos);
+    if (DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(choice->participant_profile, qos) !=
+        ReturnCode_t::RETCODE_OK) {
+        return Error{fmt::format("profile file {} defines no participant profile '{}'", choice->xml_file.string(),
+                                 choice->participant_profile)};
+    }
     const auto& lease = qos.wire_protocol().builtin.discovery_config.leaseDuration;
+    if (lease == eprosima::fastrtps::c_TimeInfinite) {
+        return std::chrono::nanoseconds(std::chrono::hours(1));  // timings past it would never fire: an hour is ample
+    }
     return std::chrono::seconds(lease.seconds) + std::chrono::nanoseconds(lease.nanosec);
 }
 

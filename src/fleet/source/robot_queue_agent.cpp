@@ -103,11 +103,19 @@ Result<void> QueueHub::start(const std::shared_ptr<dds::Participant>& participan
         if (s.alive_count_change >= 0) {
             return;
         }
+        // That writer is forgotten (its next status, if it comes back, names it
+        // again); an operator another live writer speaks for is not gone.
         std::set<std::string> gone;
         {
             std::lock_guard lock(mutex_);
-            if (auto found = operator_writers_.find(s.last_publication_handle); found != operator_writers_.end()) {
-                gone = found->second;
+            auto found = operator_writers_.find(s.last_publication_handle);
+            if (found == operator_writers_.end()) {
+                return;
+            }
+            gone = std::move(found->second);
+            operator_writers_.erase(found);
+            for (const auto& [writer, ids] : operator_writers_) {
+                for (const auto& id : ids) gone.erase(id);
             }
         }
         operator_gone(gone);
@@ -231,7 +239,7 @@ void RobotQueueAgent::report(const RobotSessionEvent& e) const {
         }
         case RobotSessionEvent::Kind::operator_lost:
             spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);
-            call(options_.on_operator_lost, e.assignment);
+            call(options_.on_operator_lost, e.assignment, e.request_id);
             break;
         case RobotSessionEvent::Kind::requeued:
             spdlog::warn("robot '{}': {}; asking again", options_.robot_id, e.why);

@@ -182,6 +182,7 @@ void RobotSession::ask_again(RobotSessionEvent::Kind kind, const msg::Assignment
     }
     request_ = again;
     phase_ = Phase::waiting;
+    asked_ns_ = now;
     out_.requests.push_back(again);
     events_.push_back({kind, assignment, {}, false, again.request_id().to_string(), std::move(why)});
 }

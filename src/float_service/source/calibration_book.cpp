@@ -57,13 +57,14 @@ Result<std::unique_ptr<CalibrationBook>> CalibrationBook::open_previous(std::str
         return older.error();
     }
     // Saved as the newest again at once: a restart before the next verdict starts from it too.
-    if (!frozen) {
-        if (auto saved = older->save(path); !saved) {
-            return saved.error();
-        }
-    }
-    return std::unique_ptr<CalibrationBook>(
+    auto book = std::unique_ptr<CalibrationBook>(
         new CalibrationBook(std::move(path), std::move(older).value(), delta_initial, delta_step, frozen));
+    if (!frozen) {
+        // As after any change: a failed save (a full disk) is logged and retried with the next.
+        std::lock_guard lock(book->mutex_);
+        book->save_locked();
+    }
+    return book;
 }
 
 CalibrationBook::CalibrationBook(std::string path, fc::CalibrationStore store, double delta_initial, double delta_step,

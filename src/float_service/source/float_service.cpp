@@ -186,12 +186,16 @@ Result<void> FloatService::Impl::start() {
         }
     }
 
+    // Every slot before any loop beats (LoopWatch::add is not thread-safe).
+    std::vector<std::size_t> watched;
     for (int i = 0; i < config_.workers; ++i) {
-        const std::size_t watched = loops_.add(fmt::format("evaluation worker {}", i + 1));
-        workers_.emplace_back([this, watched] { work_loop(watched); });
+        watched.push_back(loops_.add(fmt::format("evaluation worker {}", i + 1)));
     }
-    const std::size_t watched = loops_.add("status");
-    heartbeat_ = std::thread([this, watched] { heartbeat_loop(watched); });
+    const std::size_t status_watched = loops_.add("status");
+    for (const std::size_t slot : watched) {
+        workers_.emplace_back([this, slot] { work_loop(slot); });
+    }
+    heartbeat_ = std::thread([this, status_watched] { heartbeat_loop(status_watched); });
 
     dds::ReaderOptions<msg::EpisodeEvent> event_options;
     event_options.on_sample = [this](const msg::EpisodeEvent& e, const fdds::SampleInfo& info) { on_event(e, info); };

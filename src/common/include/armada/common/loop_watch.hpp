@@ -18,7 +18,8 @@ class LoopWatch {
 public:
     using Clock = std::chrono::steady_clock;
 
-    // A slot per loop, added before the loops start; the index is the loop's to beat.
+    // A slot per loop, every one added before any loop starts (add is not
+    // thread-safe against beat); the index is the loop's to beat.
     std::size_t add(std::string name);
     void beat(std::size_t loop);
 
@@ -34,7 +35,7 @@ private:
         std::string name;
         std::atomic<Clock::rep> last_beat;
     };
-    std::deque<Slot> slots_;  // stable addresses: loops hold indices while others are added
+    std::deque<Slot> slots_;  // a deque: its atomics never move
 };
 
 }  // namespace armada

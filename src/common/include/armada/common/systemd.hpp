@@ -23,8 +23,10 @@ std::optional<std::chrono::microseconds> watchdog_interval();
 // every second until SIGINT or SIGTERM (Shutdown::install() first), stopping.
 // With `loops`, a ping only while every worker loop beat within
 // stall_bound: a stalled loop is logged (once, and again when it runs) and
-// the watchdog goes unfed, so systemd restarts the service.
-inline constexpr std::chrono::milliseconds stall_bound{5000};
+// the watchdog goes unfed, so systemd restarts the service (WatchdogSec=
+// later). Loops beat at least once a second idle and once per batch busy;
+// the bound leaves room for a long batch, a slow disk or a library loading.
+inline constexpr std::chrono::milliseconds stall_bound{30000};
 void serve_until_shutdown(std::string_view status, const LoopWatch* loops = nullptr);
 
 // One round of the above: whether to ping now; `stalled` remembers what was logged.

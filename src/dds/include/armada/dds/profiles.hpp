@@ -33,6 +33,7 @@ Result<void> load_profiles(const ProfileChoice& choice);
 
 // The participant lease of a profile (how long a killed process's entities
 // outlive it in its peers): fault timings that must outlast it derive from it.
+// An infinite lease counts as an hour.
 Result<std::chrono::nanoseconds> participant_lease(const std::string& profile);
 // As above, or 4 s (the loopback profile's) when the profile does not load;
 // creating the participant then fails with the reason.

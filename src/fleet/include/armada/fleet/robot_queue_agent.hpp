@@ -61,7 +61,8 @@ struct RobotQueueAgentOptions {
     // the agent's own calls (ask_again) change; never under its lock.
     std::function<void(const msg::Assignment&)> on_active;
     std::function<void(const msg::Assignment&)> on_released;
-    std::function<void(const msg::Assignment&)> on_operator_lost;  // re-requested at the front
+    // Re-requested at the front, under the new request id.
+    std::function<void(const msg::Assignment&, const std::string& request_id)> on_operator_lost;
     // The accepted offer ended before its start reached this robot: not
     // served, so re-requested at the front under a new id.
     std::function<void(const std::string& old_request_id, const std::string& new_request_id)> on_requeued;
