@@ -115,34 +115,24 @@ Counts count(const nlohmann::json& log, const std::vector<msg::Assignment>& assi
     c.sessions_lost = log["lost"].size();
     c.requests = log["requests"].size();
     c.released = log["released"].size();
-    for (const auto& r : log["requests"]) {
-        std::string id = r["request_id"];
+    // A request (following the ids it was asked again under before any
+    // activation) served by exactly one assignment, its wait from `asked_ns`.
+    const auto check_served = [&](std::string id, std::int64_t asked_ns) {
         while (requeued.contains(id) && robots_saw[id].empty()) id = requeued[id];
         if (robots_saw[id].empty()) {
             ++c.lost;
-            continue;
+            return;
         }
         if (robots_saw[id].size() > 1) ++c.doubled_robots;
         if (dispatch_published[id].empty()) ++c.not_seen_published;
         if (dispatch_published[id].size() > 1) ++c.doubled_dispatch;
-        const double wait_s = static_cast<double>(first_active_ns[id] - r["t_ns"].get<std::int64_t>()) / 1e9;
+        const double wait_s = static_cast<double>(first_active_ns[id] - asked_ns) / 1e9;
         c.longest_wait_s = std::max(c.longest_wait_s, wait_s);
         if (wait_s > wait_bound_s) ++c.over_bound;
-    }
+    };
+    for (const auto& r : log["requests"]) check_served(r["request_id"], r["t_ns"]);
     // A session lost with its operator: the robot's new request, served once too.
-    for (const auto& l : log["lost"]) {
-        std::string id = l["new_request_id"];
-        while (requeued.contains(id) && robots_saw[id].empty()) id = requeued[id];
-        if (robots_saw[id].empty()) {
-            ++c.lost;
-            continue;
-        }
-        if (robots_saw[id].size() > 1) ++c.doubled_robots;
-        if (dispatch_published[id].size() > 1) ++c.doubled_dispatch;
-        const double wait_s = static_cast<double>(first_active_ns[id] - l["t_ns"].get<std::int64_t>()) / 1e9;
-        c.longest_wait_s = std::max(c.longest_wait_s, wait_s);
-        if (wait_s > wait_bound_s) ++c.over_bound;
-    }
+    for (const auto& l : log["lost"]) check_served(l["new_request_id"], l["t_ns"]);
     for (const auto& r : log["released"]) {
         const auto found = ended_by.find(r["assignment_id"].get<std::string>());
         if (found == ended_by.end() || !found->second.contains(r["operator"].get<std::string>())) {
