@@ -19,6 +19,22 @@ std::string errno_text() {
 
 }  // namespace
 
+int write_fully(int fd, const void* data, std::size_t size) {
+    const auto* bytes = static_cast<const char*>(data);
+    while (size > 0) {
+        const ssize_t written = ::write(fd, bytes, size);
+        if (written < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            return errno;
+        }
+        bytes += written;
+        size -= static_cast<std::size_t>(written);
+    }
+    return 0;
+}
+
 Result<void> sync_file(int fd, const std::string& path) {
     while (::fsync(fd) != 0) {
         if (errno != EINTR) {
@@ -50,15 +66,8 @@ Result<void> write_file_durably(const std::string& path, std::string_view bytes)
         ::unlink(temporary.c_str());
         return Error{std::move(message)};
     };
-    for (std::size_t done = 0; done < bytes.size();) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) {
-            continue;
-        }
-        if (n < 0) {
-            return fail(fmt::format("{}: cannot write: {}", temporary, errno_text()));
-        }
-        done += static_cast<std::size_t>(n);
+    if (const int error = write_fully(fd, bytes.data(), bytes.size()); error != 0) {
+        return fail(fmt::format("{}: cannot write: {}", temporary, std::strerror(error)));
     }
     if (auto synced = sync_file(fd, temporary); !synced) {
         return fail(synced.error().message);

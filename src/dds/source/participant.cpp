@@ -106,8 +106,7 @@ ReaderHandle::~ReaderHandle() {
 }  // namespace detail
 
 std::chrono::nanoseconds Participant::lease() const {
-    const auto& lease = participant_->get_qos().wire_protocol().builtin.discovery_config.leaseDuration;
-    return std::chrono::seconds(lease.seconds) + std::chrono::nanoseconds(lease.nanosec);
+    return lease_of(participant_->get_qos());
 }
 
 Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOptions& options) {

@@ -122,9 +122,13 @@ Result<std::chrono::nanoseconds> participant_lease(const std::string& profile) {
         return Error{fmt::format("profile file {} defines no participant profile '{}'", choice->xml_file.string(),
                                  choice->participant_profile)};
     }
+    return lease_of(qos);
+}
+
+std::chrono::nanoseconds lease_of(const eprosima::fastdds::dds::DomainParticipantQos& qos) {
     const auto& lease = qos.wire_protocol().builtin.discovery_config.leaseDuration;
     if (lease == eprosima::fastrtps::c_TimeInfinite) {
-        return std::chrono::nanoseconds(std::chrono::hours(1));  // timings past it would never fire: an hour is ample
+        return std::chrono::hours(1);  // timings past it would never fire: an hour is ample
     }
     return std::chrono::seconds(lease.seconds) + std::chrono::nanoseconds(lease.nanosec);
 }

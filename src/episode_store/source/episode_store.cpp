@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 
 #include "armada/common/durable_file.hpp"
 #include "armada/common/input_file.hpp"
@@ -41,19 +42,23 @@ Result<int> open_append(const std::string& path) {
 
 // One write() per record: a reader sees whole lines, or a torn last one.
 Result<void> write_all(int fd, const void* data, std::size_t size, const std::string& what) {
-    const auto* bytes = static_cast<const char*>(data);
-    while (size > 0) {
-        const ssize_t written = ::write(fd, bytes, size);
-        if (written < 0) {
-            if (errno == EINTR) {
-                continue;
-            }
-            return Error{fmt::format("{}: write failed: {}", what, std::strerror(errno))};
-        }
-        bytes += written;
-        size -= static_cast<std::size_t>(written);
+    if (const int error = write_fully(fd, data, size); error != 0) {
+        return Error{fmt::format("{}: write failed: {}", what, std::strerror(error))};
     }
     return success();
+}
+
+// After a failed write: each file cut back to its size before it (a full
+// disk may have taken part of it), so what follows lands where it is named.
+// The write's error, with the cutting's if that failed too.
+Error cut_back(const Error& failed, std::initializer_list<std::pair<int, std::uint64_t>> files) {
+    for (const auto& [fd, size] : files) {
+        if (::ftruncate(fd, static_cast<off_t>(size)) != 0) {
+            return Error{
+                fmt::format("{}; and cutting the partial write off failed: {}", failed.message, std::strerror(errno))};
+        }
+    }
+    return failed;
 }
 
 nlohmann::json step_to_json(const StepRecord& s) {
@@ -230,37 +235,21 @@ Result<void> EpisodeWriter::append_step(StepRecord step, const std::vector<std::
         appended = append_line(step_to_json(step));
     }
     if (!appended) {
-        // Cut every file back to where this step began (a full disk may have
-        // taken part of it): the episode ends at the last whole step and later
-        // frames land at the offsets their lines name.
+        // The episode ends at the last whole step.
         side_size_ = side_before;
         wrist_size_ = wrist_before;
         steps_size_ = steps_before;
-        for (const auto& [fd, size] :
-             {std::pair{side_fd_, side_before}, {wrist_fd_, wrist_before}, {steps_fd_, steps_before}}) {
-            if (::ftruncate(fd, static_cast<off_t>(size)) != 0) {
-                return Error{fmt::format("{}; and cutting the partial step off failed: {}", appended.error().message,
-                                         std::strerror(errno))};
-            }
-        }
-        return appended;
+        return cut_back(appended.error(),
+                        {{side_fd_, side_before}, {wrist_fd_, wrist_before}, {steps_fd_, steps_before}});
     }
-    // At most a second of steps is lost to a power cut; a killed process loses none.
-    if (std::chrono::steady_clock::now() - last_sync_ >= std::chrono::seconds(1)) {
-        return sync();
-    }
-    return success();
+    return sync_if_due();
 }
 
 Result<void> EpisodeWriter::append_whole_line(const nlohmann::json& line) {
     const std::uint64_t before = steps_size_;
     if (auto written = append_line(line); !written) {
         steps_size_ = before;
-        if (::ftruncate(steps_fd_, static_cast<off_t>(before)) != 0) {
-            return Error{fmt::format("{}; and cutting the partial line off failed: {}", written.error().message,
-                                     std::strerror(errno))};
-        }
-        return written;
+        return cut_back(written.error(), {{steps_fd_, before}});
     }
     return success();
 }
@@ -277,6 +266,11 @@ Result<void> EpisodeWriter::append_step_line(const nlohmann::json& line) {
     if (auto written = append_whole_line(line); !written) {
         return written;
     }
+    return sync_if_due();
+}
+
+// At most a second of steps is lost to a power cut; a killed process loses none.
+Result<void> EpisodeWriter::sync_if_due() {
     if (std::chrono::steady_clock::now() - last_sync_ >= std::chrono::seconds(1)) {
         return sync();
     }

@@ -80,22 +80,14 @@ Result<void> Writer::put(const std::string& bytes) {
     if (failed_) {
         return Error{fmt::format("{}: an earlier write failed; the file ends at offset {}", path_, offset_)};
     }
-    for (std::size_t done = 0; done < bytes.size();) {
-        const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) {
-            continue;
-        }
-        if (n < 0) {
-            // Cut back to the last whole record: readers then stop cleanly
-            // after the last complete chunk, and nothing later lands at an
-            // offset the summary would not know.
-            const std::string cause = std::strerror(errno);
-            failed_ = true;
-            const bool cut = ::ftruncate(fd_, static_cast<off_t>(offset_)) == 0;
-            return Error{fmt::format("{}: write failed at offset {}: {}{}", path_, offset_, cause,
-                                     cut ? "" : " (and the partial record could not be cut off)")};
-        }
-        done += static_cast<std::size_t>(n);
+    if (const int error = write_fully(fd_, bytes.data(), bytes.size()); error != 0) {
+        // Cut back to the last whole record: readers then stop cleanly
+        // after the last complete chunk, and nothing later lands at an
+        // offset the summary would not know.
+        failed_ = true;
+        const bool cut = ::ftruncate(fd_, static_cast<off_t>(offset_)) == 0;
+        return Error{fmt::format("{}: write failed at offset {}: {}{}", path_, offset_, std::strerror(error),
+                                 cut ? "" : " (and the partial record could not be cut off)")};
     }
     offset_ += bytes.size();
     return success();

@@ -4,6 +4,7 @@
 // episode stores, recordings) is fsynced, and so is the folder that names it,
 // so after a reboot a file is either the old one or the new one, never empty.
 
+#include <cstddef>
 #include <string>
 #include <string_view>
 
@@ -11,6 +12,9 @@
 
 namespace armada {
 
+// All of `size` bytes written, retrying short and interrupted writes: 0, or
+// the errno that stopped it (the caller names the file).
+int write_fully(int fd, const void* data, std::size_t size);
 // The file's data and size to the disk; path only names it in the error.
 Result<void> sync_file(int fd, const std::string& path);
 // A folder's entries (a created, renamed or removed file) to the disk.

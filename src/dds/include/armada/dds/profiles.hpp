@@ -8,6 +8,8 @@
 // participant profile named "armada_participant". config/qos.xml (the QoS of
 // every topic) is loaded with each of them.
 
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
 #include <chrono>
 #include <filesystem>
 #include <string>
@@ -35,6 +37,8 @@ Result<void> load_profiles(const ProfileChoice& choice);
 // outlive it in its peers): fault timings that must outlast it derive from it.
 // An infinite lease counts as an hour.
 Result<std::chrono::nanoseconds> participant_lease(const std::string& profile);
+// The lease a participant QoS sets, infinite counting as an hour.
+std::chrono::nanoseconds lease_of(const eprosima::fastdds::dds::DomainParticipantQos& qos);
 // As above, or 4 s (the loopback profile's) when the profile does not load;
 // creating the participant then fails with the reason.
 std::chrono::nanoseconds participant_lease_or_default(const std::string& profile);

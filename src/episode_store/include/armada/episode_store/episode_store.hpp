@@ -91,6 +91,7 @@ private:
     Result<void> append_line(const nlohmann::json& line);
     Result<void> append_whole_line(const nlohmann::json& line);  // cut back when it fails
     Result<void> sync();
+    Result<void> sync_if_due();  // once a second at most
     void close_all();
 
     std::string directory_;
