@@ -9,6 +9,7 @@
 #include "armada/config/dispatch_config.hpp"
 #include "armada/config/float_config.hpp"
 #include "armada/config/operator_config.hpp"
+#include "armada/config/record_config.hpp"
 #include "armada/config/robot_config.hpp"
 #include "armada/config/service_config.hpp"
 #include "process.hpp"
@@ -306,4 +307,23 @@ TEST_CASE("choices are parsed into their enums at load, and an unknown one names
     CHECK(unknown.error().message ==
           path + ":1:9: policy: must be one of fifo, margin, ageing, fleet_dagger, got 'lifo'");
     CHECK(unknown.error().kind == armada::ErrorKind::config);
+}
+
+TEST_CASE("the recorder rotates and keeps 100 GiB by default, and a retention smaller than one file is refused") {
+    auto defaults = config::load_record_config(write_yaml("record_ok", "output_dir: rec\n"));
+    REQUIRE(defaults.ok());
+    CHECK(defaults->rotate_size_mb == 1024);
+    CHECK(defaults->rotate_minutes == 60);
+    CHECK(defaults->retention_max_total_mb == 102400);
+    CHECK(defaults->retention_min_free_mb == 0);
+    const std::string small = write_yaml("record_small", "rotate: {size_mb: 512}\nretention: {max_total_mb: 256}\n");
+    auto refused = config::load_record_config(small);
+    REQUIRE_FALSE(refused.ok());
+    CHECK_THAT(refused.error().message,
+               Catch::Contains("retention.max_total_mb: must be larger than rotate.size_mb (the open file counts too), "
+                               "or 0"));
+    const std::string chunk = write_yaml("record_chunk", "chunk_size_kb: 1048576\n");
+    auto oversized = config::load_record_config(chunk);
+    REQUIRE_FALSE(oversized.ok());
+    CHECK_THAT(oversized.error().message, Catch::Contains("chunk_size_kb"));
 }
