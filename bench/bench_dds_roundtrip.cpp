@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -169,6 +170,7 @@ int main(int argc, char** argv) {
         return run_echo(domain, profile);
     }
 
+    ::setenv("ARMADA_DDS_INSECURE", "1", 1);  // its UDP baseline profile is an XML file, which counts as networked
     const std::string self = armada::self_executable();
     const std::string baseline_profile = std::string(ARMADA_BENCH_DIR) + "/udp-loopback.xml";
     const std::vector<int> dims{64, 1024, 4096};

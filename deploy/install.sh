@@ -131,7 +131,12 @@ for file in "${site_files[@]}"; do
 done
 if [ ! -e "$etc/environment" ]; then
   printf '%s\n' "# Environment of every armada service, e.g. the Discovery Server:" \
-    "# ROS_DISCOVERY_SERVER=192.168.1.10:11811" > "$etc/environment"
+    "# ROS_DISCOVERY_SERVER=192.168.1.10:11811" \
+    "# This host's DDS Security identity (deploy/security/make-credentials.sh, docs/deploy.md);" \
+    "# the lan and discovery-client profiles refuse to start without one:" \
+    "# ARMADA_DDS_IDENTITY=/etc/armada/security/<id>" \
+    "# or, with no DDS Security (anyone on the network can read and steer the fleet):" \
+    "# ARMADA_DDS_INSECURE=1" > "$etc/environment"
 fi
 
 # Units, with this installation's paths.

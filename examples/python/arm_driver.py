@@ -64,8 +64,8 @@ def main():
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(True))
     signal.signal(signal.SIGINT, lambda *_: stopping.append(True))
 
-    link = armada.DriverLink(armada.Participant(args.domain_id, args.profile, "arm driver " + args.robot_id),
-                             args.robot_id)
+    participant = armada.Participant(args.domain_id, args.profile, "arm driver " + args.robot_id, args.robot_id)
+    link = armada.DriverLink(participant, args.robot_id)
     position = np.array(args.start, dtype=float)
     target = position.copy()
     gripper = 0.0

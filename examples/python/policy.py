@@ -111,8 +111,8 @@ def main():
 
     rng = np.random.default_rng(args.seed)
     policy = Learned(args.policy_file, rng) if args.policy_file else Reach(args.goal, args.max_step, rng)
-    link = armada.PolicyLink(armada.Participant(args.domain_id, args.profile, "policy " + args.robot_id),
-                             args.robot_id)
+    participant = armada.Participant(args.domain_id, args.profile, "policy " + args.robot_id, args.robot_id)
+    link = armada.PolicyLink(participant, args.robot_id)
     print(f"policy {args.robot_id}: up ({type(policy).__name__})", file=sys.stderr, flush=True)
     answered = 0
     while not stopping:

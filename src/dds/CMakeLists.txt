@@ -10,5 +10,6 @@ armada_add_library(dds
     source/locators.cpp
     source/self_check.cpp
     source/security.cpp
+    source/sources.cpp
   PUBLIC armada::common armada::msgs fastrtps fastcdr
   PRIVATE spdlog::spdlog OpenSSL::Crypto)

@@ -111,7 +111,8 @@ TEST_CASE("a fleet across four namespaced hosts survives a robot's link cut mid-
         std::vector<std::string> full{"netns", "exec", fmt::format("armada{}-{}", n, host),
                                       armada::test::armada_binary()};
         full.insert(full.end(), args.begin(), args.end());
-        return std::make_unique<Process>("/usr/sbin/ip", full);
+        // A site's XML counts as networked: these hosts run without DDS Security.
+        return std::make_unique<Process>("/usr/sbin/ip", full, std::vector<std::string>{"ARMADA_DDS_INSECURE=1"});
     };
     const std::string d = std::to_string(n);
     auto service = on("site", {"float", "serve", "--config", dir + "/float.yaml"});

@@ -1,13 +1,17 @@
 // Participants, writers and readers made through src/dds talk to each other
-// with the QoS of qos.xml, and creation errors name the entity.
+// with the QoS of qos.xml, and creation errors name the entity; readers refuse
+// samples from a writer outside the sender's partition, and a second process
+// with an exclusive identity finds out.
 
 #include <catch2/catch.hpp>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
+#include <atomic>
 #include <condition_variable>
 #include <mutex>
+#include <thread>
 
 #include "armada/dds/example_samples.hpp"
 #include "armada/dds/participant.hpp"
@@ -195,4 +199,147 @@ TEST_CASE("a reader refuses a hostile sample from another participant and keeps 
     }
     attacker->delete_contained_entities();
     factory->delete_participant(attacker);
+}
+
+TEST_CASE("a reader refuses samples whose ids claim another sender than their writer's partition") {
+    const int domain = armada::test::domain::forged_sources;
+    const auto as = [domain](const std::string& partition) {
+        auto participant = armada::dds::Participant::create(
+            {.domain_id = domain, .profile = "loopback", .name = "writes in " + partition, .writes_in = partition});
+        REQUIRE(participant.ok());
+        return participant.value();
+    };
+    auto r1 = as(armada::dds::robot_partition("r1"));
+    auto r2 = as(armada::dds::robot_partition("r2"));
+    auto bridge = as("");  // a tool in the default partition: accepted, it cannot exist under DDS Security
+    auto dispatcher = as("dispatch");
+
+    std::mutex mutex;
+    std::condition_variable changed;
+    std::vector<std::string> alive;  // "<robot>:<request>" of valid samples, "ended" of the others
+    armada::dds::ReaderOptions<msg::InterventionRequest> options;
+    options.on_sample = [&](const msg::InterventionRequest& r, const fdds::SampleInfo& info) {
+        std::lock_guard lock(mutex);
+        // An ended instance carries no data: its handle says which it is.
+        alive.push_back(info.valid_data ? r.robot_id().to_string() + ":" + r.request_id().to_string() : "ended");
+        changed.notify_all();
+    };
+    auto reader = dispatcher->create_reader<msg::InterventionRequest>(std::move(options));
+    REQUIRE(reader.ok());
+    auto from_r1 = r1->create_writer<msg::InterventionRequest>();
+    auto from_r2 = r2->create_writer<msg::InterventionRequest>();
+    auto from_bridge = bridge->create_writer<msg::InterventionRequest>();
+    REQUIRE(from_r1.ok());
+    REQUIRE(from_r2.ok());
+    REQUIRE(from_bridge.ok());
+    REQUIRE(reader->wait_for_matched(3, 20s));
+    const auto request = [](const std::string& robot, const std::string& id) {
+        msg::InterventionRequest r;
+        r.robot_id(robot);
+        r.request_id(id);
+        return r;
+    };
+    REQUIRE(from_r2->write(request("r1", "forged")).ok());  // r2 in r1's name
+    REQUIRE(from_r2->dispose(request("r1", "")).ok());      // and ending r1's request
+    REQUIRE(from_r1->write(request("r1", "real")).ok());
+    REQUIRE(from_r2->write(request("r2", "own")).ok());
+    REQUIRE(from_bridge->write(request("r3", "bridged")).ok());
+    {
+        std::unique_lock lock(mutex);
+        REQUIRE(changed.wait_for(lock, 10s, [&] { return alive.size() >= 3; }));
+    }
+    // r1's instance is known now: r2's dispose is refused (Fast DDS still marks the instance
+    // disposed, so r1 writes again before it ends the instance itself).
+    REQUIRE(from_r2->dispose(request("r1", "")).ok());
+    REQUIRE(from_r1->write(request("r1", "again")).ok());
+    REQUIRE(from_r1->dispose(request("r1", "")).ok());
+    {
+        std::unique_lock lock(mutex);
+        REQUIRE(changed.wait_for(lock, 10s, [&] { return alive.size() >= 5; }));
+        CHECK(alive == std::vector<std::string>{"r1:real", "r2:own", "r3:bridged", "r1:again", "ended"});
+    }
+    CHECK(reader->counters().forged == 2);  // the forged request and the second dispose (the first had nothing to end)
+}
+
+TEST_CASE("a reader with its own partitions follows them when they change") {
+    const int domain = armada::test::domain::reader_partitions;
+    auto op1 = armada::dds::Participant::create({.domain_id = domain,
+                                                 .profile = "loopback",
+                                                 .name = "op1",
+                                                 .writes_in = armada::dds::operator_partition("op1")});
+    auto robot = armada::dds::Participant::create({.domain_id = domain, .profile = "loopback", .name = "robot"});
+    REQUIRE(op1.ok());
+    REQUIRE(robot.ok());
+    std::atomic<int> received{0};
+    armada::dds::ReaderOptions<msg::TeleopCommand> options;
+    options.partitions = {"operator/"};
+    options.on_sample = [&](const msg::TeleopCommand&, const fdds::SampleInfo& info) {
+        if (info.valid_data) ++received;
+    };
+    auto reader = robot.value()->create_reader<msg::TeleopCommand>(std::move(options));
+    auto writer = op1.value()->create_writer<msg::TeleopCommand>();
+    REQUIRE(reader.ok());
+    REQUIRE(writer.ok());
+    msg::TeleopCommand command;
+    command.robot_id("r1");
+    command.operator_id("op1");
+    // Matched only while the reader reads op1's partition, again after it left it.
+    for (int round = 0; round < 2; ++round) {
+        REQUIRE(reader->set_partitions({armada::dds::operator_partition("op1")}).ok());
+        REQUIRE(writer->wait_for_matched(1, 20s));
+        const int before = received;
+        const auto deadline = std::chrono::steady_clock::now() + 10s;
+        while (received == before && std::chrono::steady_clock::now() < deadline) {
+            REQUIRE(writer->write(command).ok());
+            std::this_thread::sleep_for(10ms);
+        }
+        CHECK(received > before);
+        REQUIRE(reader->set_partitions({"operator/"}).ok());
+        const bool unmatched = [&] {
+            const auto until = std::chrono::steady_clock::now() + 10s;
+            while (std::chrono::steady_clock::now() < until) {
+                if (writer->counters().matched == 0) return true;
+                std::this_thread::sleep_for(10ms);
+            }
+            return false;
+        }();
+        CHECK(unmatched);
+    }
+}
+
+TEST_CASE("the second participant with one exclusive identity learns it is the duplicate, the first that it has one") {
+    const int domain = armada::test::domain::exclusive_identity;
+    const auto console = [domain](const std::string& name) {
+        auto participant = armada::dds::Participant::create({.domain_id = domain,
+                                                             .profile = "loopback",
+                                                             .name = name,
+                                                             .writes_in = armada::dds::operator_partition("op1"),
+                                                             .exclusive = true});
+        REQUIRE(participant.ok());
+        return participant.value();
+    };
+    auto first = console("first console");
+    auto other_operator = armada::dds::Participant::create({.domain_id = domain,
+                                                            .profile = "loopback",
+                                                            .name = "op2",
+                                                            .writes_in = armada::dds::operator_partition("op2"),
+                                                            .exclusive = true});
+    REQUIRE(other_operator.ok());
+    auto second = console("second console");
+    const auto wait_conflict = [](const armada::dds::Participant& p) {
+        const auto until = std::chrono::steady_clock::now() + 20s;
+        while (!p.identity_conflict() && std::chrono::steady_clock::now() < until) {
+            std::this_thread::sleep_for(10ms);
+        }
+        return p.identity_conflict();
+    };
+    const auto seen_by_second = wait_conflict(*second);
+    const auto seen_by_first = wait_conflict(*first);
+    REQUIRE(seen_by_second.has_value());
+    REQUIRE(seen_by_first.has_value());
+    CHECK(seen_by_second->other_name == "first console");
+    CHECK(seen_by_second->other_is_older);
+    CHECK(seen_by_first->other_name == "second console");
+    CHECK_FALSE(seen_by_first->other_is_older);
+    CHECK_FALSE(other_operator.value()->identity_conflict().has_value());
 }

@@ -72,7 +72,12 @@ TEST_CASE("a Cyclone DDS participant decodes and re-encodes every sample of ever
     const int domain = armada::test::domain::cyclone_interop;
     Process echo(ARMADA_CYCLONE_ECHO, {std::to_string(domain)}, {"CYCLONEDDS_URI=" + cyclone_config});
     auto sender = armada::dds::Participant::create({domain, "loopback", "interop sender", nullptr});
-    auto receiver = armada::dds::Participant::create({domain, "loopback", "interop receiver", nullptr, "echo"});
+    auto receiver = armada::dds::Participant::create(
+        {.domain_id = domain,
+         .profile = "loopback",
+         .name = "interop receiver",
+         .reads_from = {"echo"},
+         .check_sources = false});  // Cyclone relays every sample from its own partition
     REQUIRE(sender.ok());
     REQUIRE(receiver.ok());
 
@@ -135,7 +140,12 @@ TEST_CASE("the queue works across vendors: a request and its withdrawal reach a 
     const int domain = armada::test::domain::cyclone_queue;
     Process echo(ARMADA_CYCLONE_ECHO, {std::to_string(domain)}, {"CYCLONEDDS_URI=" + cyclone_config});
     auto sender = armada::dds::Participant::create({domain, "loopback", "interop robot", nullptr});
-    auto receiver = armada::dds::Participant::create({domain, "loopback", "interop receiver", nullptr, "echo"});
+    auto receiver = armada::dds::Participant::create(
+        {.domain_id = domain,
+         .profile = "loopback",
+         .name = "interop receiver",
+         .reads_from = {"echo"},
+         .check_sources = false});  // Cyclone relays every sample from its own partition
     REQUIRE(sender.ok());
     REQUIRE(receiver.ok());
     Echoes<msg::InterventionRequest> echoes;

@@ -411,19 +411,25 @@ TEST_CASE(
     auto service = cell.float_service();
     auto dispatcher = cell.dispatcher();
 
-    // This test is the operator: a real participant on the queue, sending commands by hand.
+    // This test is the operator: a real participant on the queue, sending commands by hand
+    // in op1's partition (the robot reads teleop from its session's operator only).
+    auto as_op1 = armada::dds::Participant::create({.domain_id = cell.domain,
+                                                    .profile = profile,
+                                                    .name = "test operator op1",
+                                                    .writes_in = armada::dds::operator_partition("op1")});
+    REQUIRE(as_op1.ok());
     std::mutex mutex;
     std::optional<msg::Assignment> session;
     armada::fleet::OperatorAgentOptions options;
     options.operator_id = "op1";
-    options.participant = participant;
+    options.participant = as_op1.value();
     options.on_session_start = [&](const msg::Assignment& a) {
         std::lock_guard lock(mutex);
         session = a;
     };
     auto agent = armada::fleet::OperatorAgent::start(options);
     REQUIRE(agent.ok());
-    auto commands = participant->create_writer<msg::TeleopCommand>();
+    auto commands = as_op1.value()->create_writer<msg::TeleopCommand>();
     REQUIRE(commands.ok());
     REQUIRE(thresholds.wait_until([](const auto& t) { return !t.empty(); }, 30s));
     auto node = cell.robot({"--config", robot_config, "--seed", "100", "--force-failure", "knock_over", "--episodes",

@@ -69,5 +69,11 @@ constexpr int dispatch_kill_long_lease = 170;
 constexpr int dispatch_standby_long_lease = 171;
 constexpr int chaos = 172;
 constexpr int operator_dies_alone = 173;
+constexpr int insiders = 174;
+constexpr int forged_sources = 175;
+constexpr int duplicate_operator = 176;
+constexpr int insecure_profile = 177;
+constexpr int reader_partitions = 178;
+constexpr int exclusive_identity = 179;
 
 }  // namespace armada::test::domain

@@ -65,6 +65,7 @@ int run_dispatch(const DispatchArgs& args) {
                                     {"served", s.served()},
                                     {"reassignments", s.reassignments()},
                                     {"rejected_requests", s.rejected_requests()},
+                                    {"forged_samples", service.value()->forged_samples()},
                                     {"queue_length", s.queue_length()},
                                     {"wait_p50_ms", s.wait_p50_ms()},
                                     {"wait_p99_ms", s.wait_p99_ms()}}
@@ -105,10 +106,14 @@ int run_console(const config::OperatorConfig& config) {
     }
     if (auto shown = module.value()->run_operator_console(config, [] { return Shutdown::requested(); }); !shown) {
         spdlog::error("{}", shown.error().message);
-        return exit_runtime_failure;
+        return shown.error().kind == ErrorKind::config ? exit_usage_error : exit_runtime_failure;
     }
     return exit_success;
 }
+
+constexpr const char* duplicate_operator_message =
+    "operator '{}' already runs in '{}', which started first: this process stopped (two consoles with one id would "
+    "both accept one offer)";
 
 int run_operator(const OperatorArgs& args) {
     if (args.headless && !args.simulated) {
@@ -142,7 +147,7 @@ int run_operator(const OperatorArgs& args) {
     auto simulated = operator_app::SimulatedOperator::start(config);
     if (!simulated) {
         spdlog::error("{}", simulated.error().message);
-        return exit_runtime_failure;
+        return exit_code(simulated.error());
     }
     if (config.simulated_behaviour == config::SimulatedBehaviour::hold) {
         spdlog::info("simulated operator '{}' on domain {}: holds each robot {} s, verdict {}", config.operator_id,
@@ -157,7 +162,12 @@ int run_operator(const OperatorArgs& args) {
     }
     simulated.value()->run([] { return Shutdown::requested(); });
     const auto c = simulated.value()->counters();
+    const std::string duplicate_of = simulated.value()->duplicate_of();
     simulated.value().reset();
+    if (!duplicate_of.empty()) {
+        spdlog::error(duplicate_operator_message, config.operator_id, duplicate_of);
+        return exit_usage_error;
+    }
     if (args.json) {
         std::cout << nlohmann::json{{"operator_id", config.operator_id},
                                     {"sessions", c.sessions},

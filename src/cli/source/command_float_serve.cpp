@@ -105,8 +105,10 @@ int run_feed(const FeedArgs& args) {
     }
     const config::DdsSettings& dds = settings.value();
     Shutdown::install();
-    auto participant =
-        dds::Participant::create({dds.domain_id, dds.profile, "armada float feed " + args.robot_id, nullptr});
+    auto participant = dds::Participant::create({.domain_id = dds.domain_id,
+                                                 .profile = dds.profile,
+                                                 .name = "armada float feed " + args.robot_id,
+                                                 .writes_in = dds::robot_partition(args.robot_id)});
     if (!participant) {
         spdlog::error("{}", participant.error().message);
         return exit_runtime_failure;

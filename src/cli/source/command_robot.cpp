@@ -108,8 +108,9 @@ int run_robot(const RobotArgs& args) {
         spdlog::error("{}", node.error().message);
         // Configuration values that name their key are usage errors; the rest failed at runtime.
         const auto& message = node.error().message;
-        const bool config_problem = message.starts_with("sim.") || message.starts_with("task:") ||
-                                    message.starts_with("policy.") || message.starts_with("plugin.");
+        const bool config_problem = node.error().kind != ErrorKind::runtime || message.starts_with("sim.") ||
+                                    message.starts_with("task:") || message.starts_with("policy.") ||
+                                    message.starts_with("plugin.");
         return config_problem ? exit_usage_error : exit_runtime_failure;
     }
     spdlog::info("robot '{}' on domain {} ({}): {} at {} Hz, L = {}, episodes {}", config.robot_id,
@@ -133,6 +134,13 @@ int run_robot(const RobotArgs& args) {
                                            });
     systemd::notify_stopping();
     node.value().reset();
+    if (!summary.duplicate_of.empty()) {
+        spdlog::error(
+            "robot '{}' already runs in '{}', which started first: this process stopped (two processes "
+            "with one robot id would both answer for it)",
+            config.robot_id, summary.duplicate_of);
+        return exit_usage_error;
+    }
     if (args.json) {
         std::cout << summary_json(config, summary).dump(2) << '\n';
     } else {

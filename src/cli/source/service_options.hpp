@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <cstdlib>
 #include <optional>
 #include <string>
 
@@ -23,6 +24,7 @@ inline constexpr const char* environment_defaults = "ARMADA_DOMAIN_ID / ARMADA_D
 struct DdsOverrides {
     std::optional<int> domain_id;
     std::optional<std::string> profile;
+    bool insecure = false;
 
     // `defaults`: what applies without the flag (the configuration, or the environment).
     void add_to(CLI::App& command, const std::string& defaults = "the configuration, else the environment") {
@@ -33,10 +35,16 @@ struct DdsOverrides {
             fmt::format("loopback, loopback-udp, loopback-long-lease, lan, discovery-client or an XML file "
                         "(default: {})",
                         defaults));
+        command.add_flag("--insecure", insecure,
+                         "run a networked profile (lan, discovery-client, a site's XML) without DDS Security: anyone "
+                         "on the network can read and steer the fleet (ARMADA_DDS_INSECURE=1)");
     }
 
     // Command line over environment over file.
     Result<void> apply(config::DdsSettings& dds) const {
+        if (insecure) {
+            ::setenv("ARMADA_DDS_INSECURE", "1", 1);  // what every participant checks; child processes inherit it
+        }
         dds.domain_id = domain_id.value_or(dds.domain_id);
         dds.profile = profile.value_or(dds.profile);
         if (auto resolved = dds::resolve_profile(dds.profile); !resolved) {

@@ -1,5 +1,6 @@
 // The module's one exported symbol (module.hpp); everything else it links is hidden.
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "armada/console/module.hpp"
@@ -18,6 +19,12 @@ Result<void> run_operator_console(const config::OperatorConfig& config, StopFunc
     spdlog::info("operator console '{}' on domain {}, device {}", config.operator_id, config.common.dds.domain_id,
                  config::name_of(config::devices, config.device));
     console.value()->run([stop] { return stop(); });
+    if (const std::string duplicate_of = console.value()->duplicate_of(); !duplicate_of.empty()) {
+        return config_error(fmt::format(
+            "operator '{}' already runs in '{}', which started first: this console stopped (two consoles with one "
+            "id would both accept one offer)",
+            config.operator_id, duplicate_of));
+    }
     return success();
 }
 

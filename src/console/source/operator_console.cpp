@@ -49,6 +49,7 @@ public:
 
     Result<void> start();
     void run(const std::function<bool()>& stop);
+    std::string duplicate_of_;  // set by run() when it stops for a duplicate id
     void shutdown();
 
 private:
@@ -84,8 +85,11 @@ private:
 };
 
 Result<void> OperatorConsole::Impl::start() {
-    auto participant = dds::Participant::create(
-        {config_.common.dds.domain_id, config_.common.dds.profile, "armada operator " + config_.operator_id, nullptr});
+    auto participant = dds::Participant::create({.domain_id = config_.common.dds.domain_id,
+                                                 .profile = config_.common.dds.profile,
+                                                 .name = "armada operator " + config_.operator_id,
+                                                 .writes_in = dds::operator_partition(config_.operator_id),
+                                                 .exclusive = true});
     if (!participant) {
         return participant.error();
     }
@@ -319,6 +323,10 @@ void OperatorConsole::Impl::run(const std::function<bool()>& stop) {
     cv::namedWindow(window_title, cv::WINDOW_AUTOSIZE | cv::WINDOW_GUI_NORMAL);
     cv::moveWindow(window_title, 0, 0);
     while (!stop()) {
+        if (const auto conflict = participant_->identity_conflict(); conflict && conflict->other_is_older) {
+            duplicate_of_ = conflict->other_name;
+            break;
+        }
         const operator_app::FleetSnapshot fleet = model_.snapshot();
         if (fleet.robots.size() != robots_shown_) {
             robots_shown_ = fleet.robots.size();
@@ -359,6 +367,10 @@ OperatorConsole::~OperatorConsole() {
 }
 void OperatorConsole::run(const std::function<bool()>& stop) {
     impl_->run(stop);
+}
+
+std::string OperatorConsole::duplicate_of() const {
+    return impl_->duplicate_of_;
 }
 
 }  // namespace armada::console

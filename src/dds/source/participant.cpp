@@ -1,6 +1,7 @@
 #include "armada/dds/participant.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -37,9 +38,194 @@ std::string profile_or_default(const std::string& profile, std::string_view defa
     return profile.empty() ? fmt::format("{}.{}", default_stem, role) : profile;
 }
 
+constexpr auto removed_writer_kept = std::chrono::minutes(1);
+
+// "armada exclusive=<partition> started_ns=<ns>" in the user data of a
+// participant that holds a robot's or an operator's id.
+std::string user_data_text(const std::string& exclusive, std::int64_t started_ns) {
+    return fmt::format("armada exclusive={} started_ns={}", exclusive, started_ns);
+}
+
+struct AnnouncedIdentity {
+    std::string exclusive;
+    std::int64_t started_ns = 0;
+};
+
+std::optional<AnnouncedIdentity> parse_user_data(const std::vector<unsigned char>& data) {
+    const std::string text(data.begin(), data.end());
+    const std::string prefix = "armada exclusive=";
+    const std::string started_key = " started_ns=";
+    const auto started = text.find(started_key);
+    if (!text.starts_with(prefix) || started == std::string::npos) {
+        return std::nullopt;
+    }
+    AnnouncedIdentity identity;
+    identity.exclusive = text.substr(prefix.size(), started - prefix.size());
+    try {
+        identity.started_ns = std::stoll(text.substr(started + started_key.size()));
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+    return identity;
+}
+
+// A reliable reader that takes on arrival keeps every sample until taken: with
+// KEEP_LAST, a burst of samples another writer sends for the same instance
+// (refused once read, sources.hpp) could push a rightful one out first.
+// A full instance refuses a sample until one is taken (reliable: it is sent again).
+void keep_until_taken(fdds::DataReaderQos& qos) {
+    constexpr int per_instance = 4;
+    qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    auto& limits = qos.resource_limits();
+    if (limits.max_samples_per_instance > 0 && limits.max_samples_per_instance < per_instance) {
+        limits.max_samples_per_instance = per_instance;
+    }
+    if (limits.max_samples > 0 && limits.max_samples_per_instance > 0) {
+        const int instances = std::max(limits.max_instances, 1);
+        limits.max_samples = std::max(limits.max_samples, instances * limits.max_samples_per_instance);
+    }
+}
+
 }  // namespace
 
+// Records writers' partitions before Fast DDS pairs them, notices a second
+// participant with this one's exclusive identity, and hands every discovery
+// event on to the application's listener.
+class Participant::DiscoveryListener final : public fdds::DomainParticipantListener {
+public:
+    DiscoveryListener(detail::WriterDirectory& writers, fdds::DomainParticipantListener* next, std::string writes_in,
+                      bool exclusive, std::int64_t started_ns)
+        : writers_(writers),
+          next_(next),
+          writes_in_(std::move(writes_in)),
+          exclusive_(exclusive),
+          started_ns_(started_ns) {}
+
+    void set_own_prefix(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+        std::lock_guard lock(mutex_);
+        own_prefix_ = prefix;
+    }
+
+    void on_participant_discovery(fdds::DomainParticipant* participant,
+                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+        using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+        if (exclusive_ &&
+            (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT)) {
+            const auto announced = parse_user_data(info.info.m_userData.data_vec());
+            if (announced && announced->exclusive == writes_in_) {
+                note_conflict(info.info.m_participantName.to_string(), announced->started_ns,
+                              info.info.m_guid.guidPrefix);
+            }
+        }
+        if (next_ != nullptr) {
+            next_->on_participant_discovery(participant, std::move(info));
+        }
+    }
+
+    void on_publisher_discovery(fdds::DomainParticipant* participant,
+                                eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+        using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo;
+        const fdds::InstanceHandle_t handle(info.info.guid());
+        if (info.status == Status::REMOVED_WRITER) {
+            writers_.remove(handle);
+        } else {
+            writers_.add(handle, info.info.m_qos.m_partition.names());
+        }
+        if (next_ != nullptr) {
+            next_->on_publisher_discovery(participant, std::move(info));
+        }
+    }
+
+    void on_subscriber_discovery(fdds::DomainParticipant* participant,
+                                 eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+        if (next_ != nullptr) {
+            next_->on_subscriber_discovery(participant, std::move(info));
+        }
+    }
+
+    std::optional<IdentityConflict> conflict() const {
+        std::lock_guard lock(mutex_);
+        return conflict_;
+    }
+
+private:
+    void note_conflict(const std::string& name, std::int64_t other_started_ns,
+                       const eprosima::fastrtps::rtps::GuidPrefix_t& other_prefix) {
+        std::lock_guard lock(mutex_);
+        if (conflict_) {
+            return;
+        }
+        // Both sides must agree on who is the duplicate: the later start, ties by GUID.
+        const bool other_is_older =
+            other_started_ns < started_ns_ || (other_started_ns == started_ns_ && other_prefix < own_prefix_);
+        conflict_ = IdentityConflict{writes_in_, name, other_is_older};
+        if (other_is_older) {
+            spdlog::error("'{}' already writes as {} (started first): this process is a duplicate of it", name,
+                          writes_in_);
+        } else {
+            spdlog::warn("'{}' started later with this process's identity {}: it should stop", name, writes_in_);
+        }
+    }
+
+    detail::WriterDirectory& writers_;
+    fdds::DomainParticipantListener* next_;
+    const std::string writes_in_;
+    const bool exclusive_;
+    const std::int64_t started_ns_;
+    mutable std::mutex mutex_;
+    eprosima::fastrtps::rtps::GuidPrefix_t own_prefix_;
+    std::optional<IdentityConflict> conflict_;
+};
+
 namespace detail {
+
+void WriterDirectory::add(const fdds::InstanceHandle_t& writer, std::vector<std::string> partitions) {
+    std::lock_guard lock(mutex_);
+    writers_[writer] = Entry{std::move(partitions), std::nullopt};
+}
+
+void WriterDirectory::remove(const fdds::InstanceHandle_t& writer) {
+    const auto now = std::chrono::steady_clock::now();
+    std::lock_guard lock(mutex_);
+    if (auto found = writers_.find(writer); found != writers_.end()) {
+        found->second.removed_at = now;
+    }
+    std::erase_if(writers_, [now](const auto& entry) {
+        return entry.second.removed_at && now - *entry.second.removed_at > removed_writer_kept;
+    });
+}
+
+std::optional<std::vector<std::string>> WriterDirectory::partitions_of(const fdds::InstanceHandle_t& writer) const {
+    std::lock_guard lock(mutex_);
+    if (auto found = writers_.find(writer); found != writers_.end()) {
+        return found->second.partitions;
+    }
+    return std::nullopt;
+}
+
+void ReaderListenerBase::report_forged(const fdds::SampleInfo& info, const std::vector<std::string>& partitions,
+                                       const std::string& rightful) {
+    status.update([](EndpointCounters& c) { ++c.forged; });
+    std::lock_guard lock(reported_mutex_);
+    if (reported_.insert(info.publication_handle).second) {
+        spdlog::warn(
+            "{}: refused samples that claim to come from {} but come from a writer in {}", topic, rightful,
+            partitions.empty() ? std::string("no known partition") : fmt::format("{}", fmt::join(partitions, ",")));
+    }
+}
+
+Result<void> set_subscriber_partitions(ReaderHandle& handle, const std::vector<std::string>& partitions) {
+    if (handle.own_subscriber == nullptr) {
+        return Error{fmt::format("the reader of {} has no partitions of its own", handle.topic)};
+    }
+    std::lock_guard lock(handle.participant->mutex_);
+    fdds::SubscriberQos qos = handle.own_subscriber->get_qos();
+    qos.partition().clear();
+    for (const auto& partition : partitions) {
+        qos.partition().push_back(partition.c_str());
+    }
+    return check_return(handle.own_subscriber->set_qos(qos), "setting the partitions of the reader", handle.topic);
+}
 
 Result<void> check_return(ReturnCode_t rc, std::string_view what, std::string_view topic) {
     if (rc == ReturnCode_t::RETCODE_OK) {
@@ -91,6 +277,7 @@ void ReaderListenerBase::on_sample_rejected(fdds::DataReader*, const fdds::Sampl
 
 WriterHandle::~WriterHandle() {
     if (writer != nullptr) {
+        participant->writers_.remove(fdds::InstanceHandle_t(writer->guid()));
         std::lock_guard lock(participant->mutex_);
         participant->publisher_->delete_datawriter(writer);
     }
@@ -99,7 +286,12 @@ WriterHandle::~WriterHandle() {
 ReaderHandle::~ReaderHandle() {
     if (reader != nullptr) {
         std::lock_guard lock(participant->mutex_);
-        participant->subscriber_->delete_datareader(reader);
+        fdds::Subscriber* subscriber = own_subscriber != nullptr ? own_subscriber : participant->subscriber_;
+        subscriber->delete_datareader(reader);
+    }
+    if (own_subscriber != nullptr) {
+        std::lock_guard lock(participant->mutex_);
+        participant->participant_->delete_subscriber(own_subscriber);
     }
 }
 
@@ -126,28 +318,47 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
     qos.name(options.name);
     const std::string identity = identity_from_environment();
     if (!identity.empty()) {
-        if (auto secured = apply_security(identity, qos); !secured) {
+        if (auto secured = apply_security(identity, options.writes_in, qos); !secured) {
             return secured.error();
         }
+    } else if (choice->networked && !insecure_allowed()) {
+        return config_error(fmt::format(
+            "profile '{}' reaches the network, and no DDS identity is set: set ARMADA_DDS_IDENTITY=<dir>/<id> "
+            "(deploy/security/make-credentials.sh makes one), or run without DDS Security with --insecure "
+            "(ARMADA_DDS_INSECURE=1)",
+            options.profile));
+    }
+    const std::int64_t started_ns =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+            .count();
+    if (options.exclusive) {
+        const std::string announced = user_data_text(options.writes_in, started_ns);
+        qos.user_data().data_vec(std::vector<unsigned char>(announced.begin(), announced.end()));
     }
 
     std::shared_ptr<Participant> self(new Participant());
     self->domain_id_ = options.domain_id;
     self->name_ = options.name;
-    self->participant_ =
-        factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos, options.listener,
-                                    options.listener ? fdds::StatusMask::none() : fdds::StatusMask::all());
+    self->writes_in_ = options.writes_in;
+    self->check_sources_ = options.check_sources;
+    self->discovery_ = std::make_unique<DiscoveryListener>(self->writers_, options.listener, options.writes_in,
+                                                           options.exclusive, started_ns);
+    self->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos,
+                                                     self->discovery_.get(), fdds::StatusMask::none());
     if (self->participant_ == nullptr) {
         return Error{
             fmt::format("cannot create DDS participant '{}' on domain {} with profile '{}' ({}): Fast DDS "
                         "refused it (see its log above; often a transport that cannot bind)",
                         options.name, options.domain_id, choice->participant_profile, choice->xml_file.string())};
     }
+    self->discovery_->set_own_prefix(self->participant_->guid().guidPrefix);
     fdds::PublisherQos publisher_qos = self->participant_->get_default_publisher_qos();
     fdds::SubscriberQos subscriber_qos = self->participant_->get_default_subscriber_qos();
-    if (!options.partition.empty()) {
-        publisher_qos.partition().push_back(options.partition.c_str());
-        subscriber_qos.partition().push_back(options.partition.c_str());
+    if (!options.writes_in.empty()) {
+        publisher_qos.partition().push_back(options.writes_in.c_str());
+    }
+    for (const auto& partition : options.reads_from) {
+        subscriber_qos.partition().push_back(partition.c_str());
     }
     self->publisher_ = self->participant_->create_publisher(publisher_qos);
     if (self->publisher_ == nullptr) {
@@ -162,12 +373,18 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
     return self;
 }
 
+Participant::Participant() = default;
+
 Participant::~Participant() {
     if (participant_ == nullptr) {
         return;
     }
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+std::optional<IdentityConflict> Participant::identity_conflict() const {
+    return discovery_->conflict();
 }
 
 Result<fdds::Topic*> Participant::find_or_create_topic(const std::string& name,
@@ -220,16 +437,20 @@ Result<std::unique_ptr<detail::WriterHandle>> Participant::create_writer_handle(
     handle->writer = publisher_->create_datawriter(topic, qos, handle->listener.get(), fdds::StatusMask::all());
     if (handle->writer == nullptr) {
         return Error{
-            fmt::format("cannot create the writer of topic {} with profile '{}' (inconsistent QoS, or not "
+            fmt::format("cannot create the writer of topic {} with profile '{}'{} (inconsistent QoS, or not "
                         "permitted by DDS Security)",
-                        topic->get_name(), profile)};
+                        topic->get_name(), profile,
+                        writes_in_.empty() ? std::string() : fmt::format(" in partition '{}'", writes_in_))};
     }
+    writers_.add(fdds::InstanceHandle_t(handle->writer->guid()),
+                 writes_in_.empty() ? std::vector<std::string>{} : std::vector<std::string>{writes_in_});
     return handle;
 }
 
 Result<std::unique_ptr<detail::ReaderHandle>> Participant::create_reader_handle(
     fdds::Topic* topic, std::string_view default_profile, const std::string& profile_name,
-    const std::function<void(fdds::DataReaderQos&)>& adjust_qos, std::unique_ptr<detail::ReaderListenerBase> listener) {
+    const std::vector<std::string>& partitions, const std::function<void(fdds::DataReaderQos&)>& adjust_qos,
+    std::unique_ptr<detail::ReaderListenerBase> listener) {
     const std::string profile = profile_or_default(profile_name, default_profile, "reader");
     std::lock_guard lock(mutex_);
     fdds::DataReaderQos qos;
@@ -240,11 +461,29 @@ Result<std::unique_ptr<detail::ReaderHandle>> Participant::create_reader_handle(
     if (adjust_qos) {
         adjust_qos(qos);
     }
+    if (listener->takes_on_arrival && qos.reliability().kind == fdds::RELIABLE_RELIABILITY_QOS) {
+        keep_until_taken(qos);
+    }
     auto handle = std::make_unique<detail::ReaderHandle>();
     handle->participant = shared_from_this();
     handle->listener = std::move(listener);
+    handle->listener->writers = check_sources_ ? &writers_ : nullptr;
+    handle->listener->topic = topic->get_name();
     handle->topic = topic->get_name();
-    handle->reader = subscriber_->create_datareader(topic, qos, handle->listener.get(), fdds::StatusMask::all());
+    fdds::Subscriber* subscriber = subscriber_;
+    if (!partitions.empty()) {
+        fdds::SubscriberQos subscriber_qos = participant_->get_default_subscriber_qos();
+        for (const auto& partition : partitions) {
+            subscriber_qos.partition().push_back(partition.c_str());
+        }
+        handle->own_subscriber = participant_->create_subscriber(subscriber_qos);
+        if (handle->own_subscriber == nullptr) {
+            return Error{fmt::format("cannot create the subscriber of the reader of topic {} (partitions {})",
+                                     topic->get_name(), fmt::join(partitions, ","))};
+        }
+        subscriber = handle->own_subscriber;
+    }
+    handle->reader = subscriber->create_datareader(topic, qos, handle->listener.get(), fdds::StatusMask::all());
     if (handle->reader == nullptr) {
         return Error{
             fmt::format("cannot create the reader of topic {} with profile '{}' (inconsistent QoS, or not "

@@ -27,14 +27,15 @@ struct BuiltinProfile {
     const char* name;
     const char* file;
     const char* participant_profile;
+    bool networked;
 };
 
 constexpr std::array<BuiltinProfile, 5> builtin_profiles{{
-    {"loopback", "loopback.xml", "armada_loopback"},
-    {"loopback-udp", "loopback.xml", "armada_loopback_udp"},
-    {"loopback-long-lease", "loopback.xml", "armada_loopback_long_lease"},
-    {"lan", "lan.xml", "armada_lan"},
-    {"discovery-client", "discovery-client.xml", "armada_discovery_client"},
+    {"loopback", "loopback.xml", "armada_loopback", false},
+    {"loopback-udp", "loopback.xml", "armada_loopback_udp", false},
+    {"loopback-long-lease", "loopback.xml", "armada_loopback_long_lease", false},
+    {"lan", "lan.xml", "armada_lan", true},
+    {"discovery-client", "discovery-client.xml", "armada_discovery_client", true},
 }};
 
 constexpr const char* custom_participant_profile = "armada_participant";
@@ -66,11 +67,11 @@ Result<void> load_file_once(const fs::path& file) {
 Result<ProfileChoice> resolve_profile(const std::string& profile) {
     for (const auto& builtin : builtin_profiles) {
         if (profile == builtin.name) {
-            return ProfileChoice{config_dir() / builtin.file, builtin.participant_profile};
+            return ProfileChoice{config_dir() / builtin.file, builtin.participant_profile, builtin.networked};
         }
     }
     if (profile.ends_with(".xml")) {
-        return ProfileChoice{fs::absolute(profile), custom_participant_profile};
+        return ProfileChoice{fs::absolute(profile), custom_participant_profile, true};  // a site's own: assume so
     }
     return Error{
         fmt::format("unknown DDS profile '{}' (expected loopback, loopback-udp, loopback-long-lease, lan, "

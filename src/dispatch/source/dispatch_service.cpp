@@ -41,6 +41,7 @@ public:
 
     Result<void> start();
     void stop();
+    std::uint64_t forged_samples() const;
     const LoopWatch& loops() const { return loops_; }
     msg::DispatchStatus status() const {
         std::lock_guard lock(status_mutex_);
@@ -107,13 +108,16 @@ private:
     bool primary_gone_ = false;
 
     mutable std::mutex status_mutex_;
+    std::uint64_t forged_before_stop_ = 0;  // the readers' forged counts, kept when they go
     msg::DispatchStatus last_status_;
     std::uint64_t status_count_ = 0;  // loop thread: a metrics line every 10 statuses
 };
 
 Result<void> DispatchService::Impl::start() {
-    auto participant = dds::Participant::create({config_.common.dds.domain_id, config_.common.dds.profile,
-                                                 fmt::format("armada dispatch {}", config_.dispatcher_id), nullptr});
+    auto participant = dds::Participant::create({.domain_id = config_.common.dds.domain_id,
+                                                 .profile = config_.common.dds.profile,
+                                                 .name = fmt::format("armada dispatch {}", config_.dispatcher_id),
+                                                 .writes_in = std::string(dds::dispatch_partition)});
     if (!participant) {
         return participant.error();
     }
@@ -321,7 +325,26 @@ void DispatchService::Impl::publish_heartbeat(msg::ServiceState state) {
     (void)service_status_->publish(state);
 }
 
+std::uint64_t DispatchService::Impl::forged_samples() const {
+    std::lock_guard lock(status_mutex_);
+    std::uint64_t forged = forged_before_stop_;
+    const auto add = [&](const auto& reader) {
+        if (reader) forged += reader->counters().forged;
+    };
+    add(request_reader_);
+    add(operator_reader_);
+    add(ack_reader_);
+    add(assignment_reader_);
+    add(heartbeat_reader_);
+    return forged;
+}
+
 void DispatchService::Impl::stop() {
+    {
+        const std::uint64_t forged = forged_samples();
+        std::lock_guard lock(status_mutex_);
+        forged_before_stop_ = forged;
+    }
     request_reader_.reset();
     operator_reader_.reset();
     ack_reader_.reset();
@@ -365,6 +388,9 @@ void DispatchService::stop() {
 }
 const LoopWatch& DispatchService::loops() const {
     return impl_->loops();
+}
+std::uint64_t DispatchService::forged_samples() const {
+    return impl_->forged_samples();
 }
 
 msg::DispatchStatus DispatchService::status() const {

@@ -19,8 +19,11 @@ public:
         if (options_.participant) {
             participant_ = options_.participant;
         } else {
-            auto participant = dds::Participant::create(
-                {options_.domain_id, options_.profile, "armada operator " + options_.operator_id, nullptr});
+            auto participant = dds::Participant::create({.domain_id = options_.domain_id,
+                                                         .profile = options_.profile,
+                                                         .name = "armada operator " + options_.operator_id,
+                                                         .writes_in = dds::operator_partition(options_.operator_id),
+                                                         .exclusive = true});
             if (!participant) {
                 return participant.error();
             }

@@ -107,6 +107,13 @@ bool RobotSession::give_up(std::int64_t now) {
     return true;
 }
 
+std::string RobotSession::commanding_operator() const {
+    if (serving_) {
+        return serving_->operator_id().to_string();
+    }
+    return offered_ ? offered_->operator_id().to_string() : std::string();
+}
+
 bool RobotSession::commands_from(const std::string& operator_id, const std::string& assignment_id) const {
     return serving_ && serving_->operator_id() == operator_id && serving_->assignment_id() == assignment_id;
 }

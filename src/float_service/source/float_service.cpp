@@ -148,8 +148,10 @@ Result<void> FloatService::Impl::start() {
     monitor_settings_.calibrations = calibrations_.get();
     monitor_settings_.on_service_problem = [this](const std::string& message) { service_problem(message); };
 
-    auto participant = dds::Participant::create({config_.common.dds.domain_id, config_.common.dds.profile,
-                                                 fmt::format("armada float {}", config_.service_id), nullptr});
+    auto participant = dds::Participant::create({.domain_id = config_.common.dds.domain_id,
+                                                 .profile = config_.common.dds.profile,
+                                                 .name = fmt::format("armada float {}", config_.service_id),
+                                                 .writes_in = std::string(dds::float_partition)});
     if (!participant) {
         return participant.error();
     }

@@ -55,8 +55,10 @@ public:
         : options_(std::move(options)), judgement_(options_.judgement_error, options_.seed) {}
 
     Result<void> start() {
-        auto participant = dds::Participant::create(
-            {options_.dds.domain_id, options_.dds.profile, "armada reviewer " + options_.reviewer_id, nullptr});
+        auto participant = dds::Participant::create({.domain_id = options_.dds.domain_id,
+                                                     .profile = options_.dds.profile,
+                                                     .name = "armada reviewer " + options_.reviewer_id,
+                                                     .writes_in = dds::operator_partition(options_.reviewer_id)});
         if (!participant) return participant.error();
         participant_ = std::move(participant).value();
         auto verdicts = participant_->create_writer<msg::EpisodeEvent>();

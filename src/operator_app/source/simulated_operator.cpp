@@ -45,6 +45,10 @@ public:
         std::lock_guard lock(mutex_);
         return counters_;
     }
+    std::string duplicate_of() const {
+        std::lock_guard lock(mutex_);
+        return duplicate_of_;
+    }
     void shutdown() {
         state_reader_.reset();
         sim_reader_.reset();
@@ -84,6 +88,7 @@ private:
 
     config::OperatorConfig config_;
     std::unique_ptr<fleet::OperatorLink> link_;
+    std::string duplicate_of_;
     std::optional<dds::Writer<msg::TeleopCommand>> command_writer_;
     std::optional<dds::Reader<msg::RobotState>> state_reader_;
     std::optional<dds::Reader<msg::SimState>> sim_reader_;
@@ -189,6 +194,11 @@ void SimulatedOperator::Impl::run(const std::function<bool()>& stop) {
         std::chrono::duration<double>(1.0 / config_.command_rate_hz));
     auto next = std::chrono::steady_clock::now();
     while (!stop()) {
+        if (const auto conflict = link_->participant()->identity_conflict(); conflict && conflict->other_is_older) {
+            std::lock_guard lock(mutex_);
+            duplicate_of_ = conflict->other_name;
+            return;
+        }
         next += period;
         std::this_thread::sleep_until(next);
         next = std::max(next, std::chrono::steady_clock::now());
@@ -373,6 +383,10 @@ void SimulatedOperator::run(const std::function<bool()>& stop) {
 }
 SimulatedOperatorCounters SimulatedOperator::counters() const {
     return impl_->counters();
+}
+
+std::string SimulatedOperator::duplicate_of() const {
+    return impl_->duplicate_of();
 }
 
 }  // namespace armada::operator_app

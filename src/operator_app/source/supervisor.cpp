@@ -22,8 +22,10 @@ public:
     explicit Impl(SupervisorOptions options) : options_(std::move(options)) {}
 
     Result<void> start() {
-        auto participant = dds::Participant::create(
-            {options_.dds.domain_id, options_.dds.profile, "armada supervisor " + options_.supervisor_id, nullptr});
+        auto participant = dds::Participant::create({.domain_id = options_.dds.domain_id,
+                                                     .profile = options_.dds.profile,
+                                                     .name = "armada supervisor " + options_.supervisor_id,
+                                                     .writes_in = dds::operator_partition(options_.supervisor_id)});
         if (!participant) return participant.error();
         participant_ = std::move(participant).value();
         auto alerts = participant_->create_writer<msg::FailureAlert>();

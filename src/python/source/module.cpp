@@ -125,8 +125,13 @@ const char* mode_name(msg::RobotMode mode) {
 
 class Participant {
 public:
-    Participant(int domain_id, const std::string& profile, const std::string& name)
-        : participant_(value_or_raise(dds::Participant::create({domain_id, profile, name, nullptr}))) {}
+    // robot_id: the robot this process acts for, whose partition it writes in (docs/deploy.md).
+    Participant(int domain_id, const std::string& profile, const std::string& name, const std::string& robot_id)
+        : participant_(value_or_raise(dds::Participant::create(
+              {.domain_id = domain_id,
+               .profile = profile,
+               .name = name,
+               .writes_in = robot_id.empty() ? std::string() : dds::robot_partition(robot_id)}))) {}
     const std::shared_ptr<dds::Participant>& get() const { return participant_; }
     int domain_id() const { return participant_->domain_id(); }
 
@@ -396,8 +401,9 @@ PYBIND11_MODULE(armada, m) {
     m.attr("__version__") = ARMADA_VERSION;
 
     py::class_<Participant>(m, "Participant", "A DDS participant with armada's profiles and QoS")
-        .def(py::init<int, const std::string&, const std::string&>(), py::arg("domain_id") = 0,
-             py::arg("profile") = "loopback", py::arg("name") = "armada python")
+        .def(py::init<int, const std::string&, const std::string&, const std::string&>(), py::arg("domain_id") = 0,
+             py::arg("profile") = "loopback", py::arg("name") = "armada python", py::arg("robot_id") = "",
+             "robot_id: the robot this process acts for (its DDS partition; required with DDS Security)")
         .def_property_readonly("domain_id", &Participant::domain_id);
 
     py::class_<Observation>(m, "Observation", "One step's Observation of a robot")

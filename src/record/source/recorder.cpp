@@ -145,8 +145,10 @@ Result<void> Recorder::Impl::start() {
     }
     std::error_code error;
     std::filesystem::create_directories(config_.output_dir, error);
-    auto participant =
-        dds::Participant::create({config_.common.dds.domain_id, config_.common.dds.profile, "armada record", nullptr});
+    auto participant = dds::Participant::create({.domain_id = config_.common.dds.domain_id,
+                                                 .profile = config_.common.dds.profile,
+                                                 .name = "armada record",
+                                                 .writes_in = std::string(dds::record_partition)});
     if (!participant) {
         return participant.error();
     }

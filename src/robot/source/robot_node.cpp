@@ -27,6 +27,9 @@ namespace fdds = eprosima::fastdds::dds;
 
 namespace {
 
+// No operator's identity may publish here: the teleop reader's partition between sessions.
+const std::string no_operator_partition = dds::operator_partition("");
+
 // state_dir, else systemd's StateDirectory (its first folder); empty: none.
 std::string episode_counter_file(const config::RobotConfig& config) {
     std::string folder = config.state_dir;
@@ -60,6 +63,8 @@ private:
         inbox_.push_back(std::move(input));
     }
     void drain_inbox(std::int64_t now);
+    // Teleop is read from the partition of the operator of this robot's session only.
+    void follow_commanding_operator();
     void publish(RolloutOutputs outputs);
     template <class T>
     void write(std::optional<dds::Writer<T>>& writer, const T& sample);
@@ -81,6 +86,7 @@ private:
     std::optional<dds::Reader<msg::FailureAlert>> alert_reader_;
     std::optional<dds::Reader<msg::PolicyEmbedding>> embedding_reader_;  // embeddings: external
     std::optional<dds::Reader<msg::TeleopCommand>> teleop_reader_;
+    std::string teleop_from_;  // the operator teleop_reader_ reads from, empty: none
     std::optional<dds::Reader<msg::EpisodeEvent>> event_reader_;
     std::unique_ptr<fleet::RobotQueueLink> queue_;
 
@@ -91,8 +97,11 @@ private:
 
 Result<void> RobotNode::Impl::start() {
     const std::string& id = config_.robot_id;
-    auto participant = dds::Participant::create(
-        {config_.common.dds.domain_id, config_.common.dds.profile, "armada robot " + id, nullptr});
+    auto participant = dds::Participant::create({.domain_id = config_.common.dds.domain_id,
+                                                 .profile = config_.common.dds.profile,
+                                                 .name = "armada robot " + id,
+                                                 .writes_in = dds::robot_partition(id),
+                                                 .exclusive = true});
     if (!participant) {
         return participant.error();
     }
@@ -179,6 +188,7 @@ Result<void> RobotNode::Impl::start() {
         }
     };
     dds::ReaderOptions<msg::TeleopCommand> teleop_options;
+    teleop_options.partitions = {no_operator_partition};
     teleop_options.on_sample = [this, id](const msg::TeleopCommand& c, const fdds::SampleInfo& info) {
         if (info.valid_data && c.robot_id() == id) {
             // Judged against the arrival time, not the time the loop gets to it.
@@ -233,6 +243,18 @@ Result<void> RobotNode::Impl::start() {
     }
     queue_ = std::move(queue).value();
     return success();
+}
+
+void RobotNode::Impl::follow_commanding_operator() {
+    const std::string commanding = rollout_->session().commanding_operator();
+    if (commanding == teleop_from_) {
+        return;
+    }
+    teleop_from_ = commanding;
+    const std::string partition = commanding.empty() ? no_operator_partition : dds::operator_partition(commanding);
+    if (auto moved = teleop_reader_->set_partitions({partition}); !moved) {
+        spdlog::error("robot '{}': {}", config_.robot_id, moved.error().message);
+    }
 }
 
 void RobotNode::Impl::drain_inbox(std::int64_t now) {
@@ -320,6 +342,11 @@ RobotNodeSummary RobotNode::Impl::run(const std::function<bool()>& stop, const s
         drain_inbox(now);
         rollout_->tick(now);
         publish(rollout_->take_outputs());
+        follow_commanding_operator();
+        if (const auto conflict = participant_->identity_conflict(); conflict && conflict->other_is_older) {
+            summary.duplicate_of = conflict->other_name;
+            break;
+        }
         const auto ended = clock::now();
         cycle_ms.push_back(std::chrono::duration<double, std::milli>(ended - began).count());
         after_cycle();

@@ -22,7 +22,10 @@ public:
     OperatorConsole& operator=(const OperatorConsole&) = delete;
 
     // Shows the window until the operator quits (q, Esc, closing it) or stop() holds.
+    // Until stop(), the window closes, or another console with this id that
+    // started first is found (duplicate_of() then names it).
     void run(const std::function<bool()>& stop);
+    std::string duplicate_of() const;
 
     class Impl;
 

@@ -18,6 +18,7 @@ struct EndpointCounters {
     std::uint64_t samples_lost = 0;       // reader
     std::uint64_t samples_rejected = 0;   // reader: resource limits
     std::uint64_t data_events = 0;        // reader: data-available notifications
+    std::uint64_t forged = 0;             // reader: samples refused for claiming another sender (sources.hpp)
 };
 
 class EndpointStatus {

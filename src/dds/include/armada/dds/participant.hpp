@@ -16,11 +16,14 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -29,6 +32,7 @@
 #include "armada/dds/checked_type.hpp"
 #include "armada/dds/endpoint_status.hpp"
 #include "armada/dds/raw_type.hpp"
+#include "armada/dds/sources.hpp"
 #include "armada/dds/topics.hpp"
 
 namespace armada::dds {
@@ -41,9 +45,25 @@ struct ParticipantOptions {
     std::string name = "armada";       // participant name seen by discovery tools
     // Set at creation so that no discovery event is missed; must outlive the participant.
     fdds::DomainParticipantListener* listener = nullptr;
-    // The partition of every reader and writer; empty: the default one, where
-    // armada's processes meet (an interoperability test reads its echoes in another).
-    std::string partition{};
+    // The partition of every writer: the process's identity (sources.hpp), e.g.
+    // "robot/r1"; empty: the default partition (tools, tests, bridges).
+    std::string writes_in{};
+    // The partitions readers read from unless a reader names its own: every
+    // one, the default partition included.
+    std::vector<std::string> reads_from{"", "*"};
+    // A robot's or operator's id is one process: another participant writing
+    // in writes_in is reported by Participant::identity_conflict().
+    bool exclusive = false;
+    // Readers refuse samples from a writer outside the sender's partition
+    // (sources.hpp); off only for a tool that reads relayed copies.
+    bool check_sources = true;
+};
+
+// Another live participant that writes in this one's exclusive partition.
+struct IdentityConflict {
+    std::string partition;
+    std::string other_name;       // its participant name
+    bool other_is_older = false;  // it started first: this one is the duplicate
 };
 
 struct WriterOptions {
@@ -54,6 +74,9 @@ struct WriterOptions {
 template <class T>
 struct ReaderOptions {
     std::string profile;  // empty: "<topic>.reader" from qos.xml
+    // The partitions this reader reads from (its own subscriber); empty: the
+    // participant's reads_from. Reader::set_partitions changes them.
+    std::vector<std::string> partitions;
     std::function<void(fdds::DataReaderQos&)> adjust_qos;
     // Called on the Fast DDS listener thread for every taken sample, valid or
     // not (info.valid_data is false for disposed or unregistered instances).
@@ -66,6 +89,73 @@ struct ReaderOptions {
 class Participant;
 
 namespace detail {
+
+// The partitions of every writer this participant has discovered (and of its
+// own), recorded before Fast DDS pairs it with a reader, so that each sample's
+// sender is known when it arrives. Removed writers are kept a minute: their
+// last samples may still wait in a reader.
+class WriterDirectory {
+public:
+    void add(const fdds::InstanceHandle_t& writer, std::vector<std::string> partitions);
+    void remove(const fdds::InstanceHandle_t& writer);
+    // Empty optional: a writer never discovered.
+    std::optional<std::vector<std::string>> partitions_of(const fdds::InstanceHandle_t& writer) const;
+
+private:
+    struct Entry {
+        std::vector<std::string> partitions;
+        std::optional<std::chrono::steady_clock::time_point> removed_at;
+    };
+    mutable std::mutex mutex_;
+    std::map<fdds::InstanceHandle_t, Entry> writers_;
+};
+
+// Refuses samples whose ids claim another sender than the partition of the
+// writer they came from (sources.hpp); remembers each instance's rightful
+// partitions so that a dispose or unregister is checked too.
+template <class T>
+class SourceGuard {
+public:
+    // True when `sample` may be handed on. `forged` is called for a refused one.
+    bool admit(const T& sample, const fdds::SampleInfo& info, const WriterDirectory& writers,
+               const std::function<void(const std::vector<std::string>&, const std::string&)>& forged) {
+        if constexpr (requires { rightful_partitions(sample); }) {
+            if (info.publication_handle == fdds::HANDLE_NIL) {
+                return true;  // an instance state Fast DDS made itself
+            }
+            const auto partitions = writers.partitions_of(info.publication_handle);
+            if (!partitions) {
+                forged({}, "a writer never discovered");
+                return false;
+            }
+            std::lock_guard lock(mutex_);
+            if (info.valid_data) {
+                auto rightful = rightful_partitions(sample);
+                if (!is_rightful(*partitions, rightful)) {
+                    forged(*partitions, rightful.front());
+                    return false;
+                }
+                instances_[info.instance_handle] = std::move(rightful);
+                return true;
+            }
+            const auto known = instances_.find(info.instance_handle);
+            if (known == instances_.end()) {
+                return false;  // nothing accepted of it: nothing to end
+            }
+            if (!is_rightful(*partitions, known->second)) {
+                forged(*partitions, known->second.front());
+                return false;
+            }
+            return true;
+        } else {
+            return true;  // raw bytes: nothing to read ids from
+        }
+    }
+
+private:
+    std::mutex mutex_;
+    std::map<fdds::InstanceHandle_t, std::vector<std::string>> instances_;
+};
 
 class WriterListener final : public fdds::DataWriterListener {
 public:
@@ -85,16 +175,29 @@ public:
     void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& s) override;
     void on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& s) override;
 
+    // Counts and reports (once per writer) a sample refused by the SourceGuard.
+    void report_forged(const fdds::SampleInfo& info, const std::vector<std::string>& partitions,
+                       const std::string& rightful);
+
     EndpointStatus status;
     std::function<void(const fdds::LivelinessChangedStatus&)> on_liveliness;
     std::function<void(const fdds::RequestedDeadlineMissedStatus&)> on_deadline;
+    const WriterDirectory* writers = nullptr;  // null: sources are not checked
+    std::string topic;
+    bool takes_on_arrival = false;  // on_data_available takes every sample
+
+private:
+    std::mutex reported_mutex_;
+    std::set<fdds::InstanceHandle_t> reported_;
 };
 
 template <class T>
 class ReaderListener final : public ReaderListenerBase {
 public:
     explicit ReaderListener(std::function<void(const T&, const fdds::SampleInfo&)> on_sample)
-        : on_sample_(std::move(on_sample)) {}
+        : on_sample_(std::move(on_sample)) {
+        takes_on_arrival = static_cast<bool>(on_sample_);
+    }
 
     void on_data_available(fdds::DataReader* reader) override {
         status.update([](EndpointCounters& c) { ++c.data_events; });
@@ -104,13 +207,26 @@ public:
         T sample;
         fdds::SampleInfo info;
         while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-            on_sample_(sample, info);
+            if (admit(sample, info)) {
+                on_sample_(sample, info);
+            }
         }
+    }
+
+    bool admit(const T& sample, const fdds::SampleInfo& info) {
+        if (writers == nullptr) {
+            return true;  // the participant does not check sources
+        }
+        return guard_.admit(sample, info, *writers,
+                            [&](const std::vector<std::string>& partitions, const std::string& rightful) {
+                                report_forged(info, partitions, rightful);
+                            });
     }
 
 private:
     using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
     std::function<void(const T&, const fdds::SampleInfo&)> on_sample_;
+    SourceGuard<T> guard_;
 };
 
 // Owns one DataWriter (and its listener, which must outlive it).
@@ -126,11 +242,13 @@ struct ReaderHandle {
     std::shared_ptr<Participant> participant;
     std::unique_ptr<ReaderListenerBase> listener;
     fdds::DataReader* reader = nullptr;
+    fdds::Subscriber* own_subscriber = nullptr;  // a reader with its own partitions
     std::string topic;
     ~ReaderHandle();
 };
 
 Result<void> check_return(eprosima::fastrtps::types::ReturnCode_t rc, std::string_view what, std::string_view topic);
+Result<void> set_subscriber_partitions(ReaderHandle& handle, const std::vector<std::string>& partitions);
 
 }  // namespace detail
 
@@ -182,13 +300,21 @@ public:
 
     // Takes up to max_samples waiting samples (for readers without on_sample).
     std::vector<Received> take(std::size_t max_samples = 256) {
+        auto& listener = static_cast<detail::ReaderListener<T>&>(*handle_->listener);
         std::vector<Received> taken;
         Received next;
         while (taken.size() < max_samples && handle_->reader->take_next_sample(&next.data, &next.info) ==
                                                  eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-            taken.push_back(next);
+            if (listener.admit(next.data, next.info)) {
+                taken.push_back(next);
+            }
         }
         return taken;
+    }
+
+    // Only for a reader created with its own partitions (ReaderOptions::partitions).
+    Result<void> set_partitions(const std::vector<std::string>& partitions) {
+        return detail::set_subscriber_partitions(*handle_, partitions);
     }
 
     // Waits until unread samples are there; false on timeout.
@@ -248,8 +374,8 @@ public:
         auto listener = std::make_unique<detail::ReaderListener<T>>(std::move(options.on_sample));
         listener->on_liveliness = std::move(options.on_liveliness_changed);
         listener->on_deadline = std::move(options.on_deadline_missed);
-        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile, options.adjust_qos,
-                                           std::move(listener));
+        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile, options.partitions,
+                                           options.adjust_qos, std::move(listener));
         if (!handle) {
             return handle.error();
         }
@@ -265,8 +391,8 @@ public:
             return topic.error();
         }
         auto listener = std::make_unique<detail::ReaderListener<RawSample>>(std::move(options.on_sample));
-        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile, options.adjust_qos,
-                                           std::move(listener));
+        auto handle = create_reader_handle(topic.value(), TopicTraits<T>::profile, options.profile, options.partitions,
+                                           options.adjust_qos, std::move(listener));
         if (!handle) {
             return handle.error();
         }
@@ -283,11 +409,14 @@ public:
     fdds::DomainParticipant* native() const { return participant_; }
     int domain_id() const { return domain_id_; }
     const std::string& name() const { return name_; }
+    const std::string& writes_in() const { return writes_in_; }
+    // Set once another participant is found writing in this exclusive one's partition.
+    std::optional<IdentityConflict> identity_conflict() const;
     // Its participant lease (dds::participant_lease of its profile).
     std::chrono::nanoseconds lease() const;
 
 private:
-    Participant() = default;
+    Participant();
 
     Result<fdds::Topic*> find_or_create_topic(const std::string& name,
                                               const std::function<fdds::TopicDataType*()>& make_type);
@@ -296,13 +425,19 @@ private:
                                                                        const WriterOptions& options);
     Result<std::unique_ptr<detail::ReaderHandle>> create_reader_handle(
         fdds::Topic* topic, std::string_view default_profile, const std::string& profile,
-        const std::function<void(fdds::DataReaderQos&)>& adjust_qos,
+        const std::vector<std::string>& partitions, const std::function<void(fdds::DataReaderQos&)>& adjust_qos,
         std::unique_ptr<detail::ReaderListenerBase> listener);
 
     friend struct detail::WriterHandle;
     friend struct detail::ReaderHandle;
+    friend Result<void> detail::set_subscriber_partitions(detail::ReaderHandle&, const std::vector<std::string>&);
+    class DiscoveryListener;
 
     std::mutex mutex_;
+    std::unique_ptr<DiscoveryListener> discovery_;
+    detail::WriterDirectory writers_;
+    std::string writes_in_;
+    bool check_sources_ = true;
     fdds::DomainParticipant* participant_ = nullptr;
     fdds::Publisher* publisher_ = nullptr;
     fdds::Subscriber* subscriber_ = nullptr;

@@ -21,6 +21,7 @@ namespace armada::dds {
 struct ProfileChoice {
     std::filesystem::path xml_file;   // the transport and discovery file
     std::string participant_profile;  // the participant profile it defines
+    bool networked = true;            // reaches other hosts: DDS Security or --insecure
 };
 
 // Maps a profile name or XML path to the file and participant profile.

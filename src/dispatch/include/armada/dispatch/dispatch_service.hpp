@@ -24,6 +24,8 @@ public:
 
     void stop();
     msg::DispatchStatus status() const;
+    // Samples refused for claiming another sender than their writer's partition (dds/sources.hpp).
+    std::uint64_t forged_samples() const;
 
     // Its worker loops' beats, for the watchdog (systemd::serve_until_shutdown).
     const LoopWatch& loops() const;

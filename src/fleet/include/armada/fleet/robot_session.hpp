@@ -95,6 +95,9 @@ public:
     const std::optional<msg::Assignment>& session() const { return serving_; }
     // The operator of the session being served, or of the last one.
     const std::string& operator_id() const { return operator_id_; }
+    // The operator whose teleop commands this robot listens for: the one of the
+    // offer it accepted or of the session it serves; empty when none.
+    std::string commanding_operator() const;
     bool taken_over() const { return taken_over_; }
     // A teleop command's sender is the session's operator, in this session.
     bool commands_from(const std::string& operator_id, const std::string& assignment_id) const;

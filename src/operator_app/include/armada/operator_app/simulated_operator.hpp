@@ -39,8 +39,11 @@ public:
     SimulatedOperator(const SimulatedOperator&) = delete;
     SimulatedOperator& operator=(const SimulatedOperator&) = delete;
 
-    // Works sessions on the calling thread until stop() returns true.
+    // Works sessions on the calling thread until stop() returns true, or
+    // until another operator process with this id is found that started first.
     void run(const std::function<bool()>& stop);
+    // That process's participant name, after run() stopped for it; else empty.
+    std::string duplicate_of() const;
     SimulatedOperatorCounters counters() const;
 
     class Impl;

@@ -28,6 +28,8 @@ struct RobotNodeSummary {
     std::uint64_t overruns = 0;  // control periods that took longer than the period
     double cycle_p50_ms = 0.0;
     double cycle_p99_ms = 0.0;
+    // Another process with this robot's id started first: this one stopped.
+    std::string duplicate_of;
 };
 
 class RobotNode {
