@@ -22,7 +22,7 @@
 # --expired ID makes that identity's certificate already expired (tests).
 set -euo pipefail
 
-usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }
 fail() { echo "make-credentials.sh: $*" >&2; exit 2; }
 
 [ $# -ge 1 ] || { usage >&2; exit 2; }
@@ -71,13 +71,25 @@ else
   key_user=""; key_group=""
 fi
 
+# One ROLE per ID, also within this run.
+declare -A role_of=()
+for entry in "${identities[@]}"; do
+  id="${entry#*:}"
+  [ -z "${role_of[$id]:-}" ] || [ "${role_of[$id]}" = "${entry%%:*}" ] || fail "'$entry': $id is also ${role_of[$id]}:$id"
+  role_of[$id]="${entry%%:*}"
+done
+
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 [ -n "$ca_dir" ] || ca_dir="$out-ca"
-mkdir -p "$ca_dir"
+case "$(realpath -m "$ca_dir")/" in
+  "$out"/*) fail "--ca-dir must not be inside OUT_DIR: OUT_DIR is copied to every host" ;;
+esac
+if [ ! -d "$ca_dir" ]; then
+  mkdir -p "$ca_dir"
+  chmod 0700 "$ca_dir"
+fi
 ca_dir="$(cd "$ca_dir" && pwd)"
-[ "$ca_dir" != "$out" ] || fail "--ca-dir must not be OUT_DIR: OUT_DIR is copied to every host"
-chmod 0700 "$ca_dir"
 # An older layout kept the CA key inside OUT_DIR: move it out.
 for old in ca.key ca-db; do
   if [ -e "$out/$old" ]; then
@@ -125,10 +137,15 @@ fi
 
 roles_file="$db/roles.txt"
 touch "$roles_file"
+role_in_file() { grep -E "^[a-z]+:" "$roles_file" | grep -F -x -e "robot:$1" -e "operator:$1" -e "float:$1" \
+  -e "dispatch:$1" -e "record:$1" || true; }
 for entry in "${identities[@]}"; do
   id="${entry#*:}"
-  known="$(grep -E "^[a-z]+:${id//./\\.}$" "$roles_file" || true)"
+  known="$(role_in_file "$id")"
   [ -z "$known" ] || [ "$known" = "$entry" ] || fail "'$entry': $id is already $known"
+done
+for entry in "${identities[@]}"; do
+  grep -qxF "$entry" "$roles_file" || echo "$entry" >> "$roles_file"
 done
 
 for entry in "${identities[@]}"; do
@@ -142,17 +159,22 @@ for entry in "${identities[@]}"; do
     dates=(-days "$days")
   fi
   openssl ca -batch -config "$db/openssl.cnf" "${dates[@]}" -in "$db/$id.csr" -out "$out/$id.pem" 2>/dev/null
-  cp "$out/$id.pem" "$db/$id.pem"
   chmod 0640 "$out/$id.key"
   if [ -n "$key_user" ]; then chown "$key_user:$key_group" "$out/$id.key"; fi
-  grep -qx "$entry" "$roles_file" || echo "$entry" >> "$roles_file"
 done
 
 for id in "${revoked[@]}"; do
-  grep -qE "^[a-z]+:${id//./\\.}$" "$roles_file" || fail "--revoke $id: no such identity in $roles_file"
-  cert="$db/$id.pem"; [ -f "$cert" ] || cert="$out/$id.pem"
-  openssl ca -config "$db/openssl.cnf" -revoke "$cert" 2>/dev/null || fail "--revoke $id: openssl could not revoke $cert"
-  grep -vE "^[a-z]+:${id//./\\.}$" "$roles_file" > "$roles_file.new" || true
+  known="$(role_in_file "$id")"
+  [ -n "$known" ] || fail "--revoke $id: no such identity in $roles_file"
+  # Every certificate still valid for this id, not only the newest.
+  serials="$(awk -F'\t' -v cn="/CN=$id" '$1 == "V" && substr($6, length($6) - length(cn) + 1) == cn { print $4 }' \
+    "$db/index.txt")"
+  [ -n "$serials" ] || fail "--revoke $id: no valid certificate of it in $db/index.txt"
+  for serial in $serials; do
+    openssl ca -config "$db/openssl.cnf" -revoke "$db/$serial.pem" 2>/dev/null \
+      || fail "--revoke $id: openssl could not revoke $db/$serial.pem"
+  done
+  grep -vxF "$known" "$roles_file" > "$roles_file.new" || true
   mv "$roles_file.new" "$roles_file"
   rm -f "$out/$id.pem" "$out/$id.key"
   echo "make-credentials.sh: revoked $id; copy crl.pem and permissions.p7s to every host"

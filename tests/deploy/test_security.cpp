@@ -42,6 +42,60 @@ void make_credentials(const std::string& dir, int domain, std::vector<std::strin
     REQUIRE(code == 0);
 }
 
+// A robot with a forced failure for one episode, in its store under dir, as `identity`.
+std::unique_ptr<Process> failing_robot(const std::string& dir, int domain, const std::string& identity) {
+    return std::make_unique<Process>(armada::test::armada_binary(),
+                                     std::vector<std::string>{"robot",
+                                                              "--id",
+                                                              "r1",
+                                                              "--task",
+                                                              "pick_place",
+                                                              "--demos",
+                                                              dir + "/demos",
+                                                              "--domain",
+                                                              std::to_string(domain),
+                                                              "--profile",
+                                                              "loopback",
+                                                              "--seed",
+                                                              "100",
+                                                              "--force-failure",
+                                                              "knock_over",
+                                                              "--episodes",
+                                                              "1",
+                                                              "--rate",
+                                                              "20",
+                                                              "--max-steps",
+                                                              "160",
+                                                              "--data-dir",
+                                                              dir + "/store",
+                                                              "--json"},
+                                     std::vector<std::string>{"ARMADA_DDS_IDENTITY=" + identity});
+}
+
+// The robot detected its failure, was taken over by op1 alone and succeeded;
+// no other teleop command counted in its summary.
+void check_served_by_op1_alone(Process& robot, const std::string& dir) {
+    REQUIRE(robot.wait(10s) == 0);
+    INFO(robot.stderr_text());
+    const auto summary = nlohmann::json::parse(robot.stdout_text());
+    CHECK(summary["alerts"] == 1);
+    CHECK(summary["takeovers"] == 1);
+    CHECK(summary["successes"] == 1);
+    // Outside a takeover a stray command counts as no_takeover; a forged sequence number near
+    // its maximum would make op1's out of order; targets outside the workspace would be clamped.
+    CHECK(summary["teleop"]["no_takeover"] == 0);
+    CHECK(summary["teleop"]["wrong_sender"] == 0);
+    CHECK(summary["teleop"]["out_of_order"] == 0);
+    CHECK(summary["teleop"]["clamped"] == 0);
+    const auto episodes = armada::episode_store::list_episodes(dir + "/store", "r1");
+    REQUIRE(episodes.size() == 1);
+    const auto log = armada::episode_store::read_episode(episodes[0]);
+    REQUIRE(log.ok());
+    for (const auto& event : log->events) {
+        if (event.value("kind", "") == "assigned") CHECK(event.value("operator_id", "") == "op1");
+    }
+}
+
 }  // namespace
 
 TEST_CASE("a secured fleet works, and participants without valid credentials can neither read nor steer it") {
@@ -80,14 +134,9 @@ TEST_CASE("a secured fleet works, and participants without valid credentials can
         binary,
         {"operator", "--headless", "--simulated", "--id", "op2", "--domain", d, "--profile", "loopback", "--json"},
         identity(dir + "/other/op2"));
-    Process robot(
-        binary,
-        {"robot", "--id",      "r1",       "--task",      "pick_place", "--demos",         dir + "/demos", "--domain",
-         d,       "--profile", "loopback", "--seed",      "100",        "--force-failure", "knock_over",   "--episodes",
-         "1",     "--rate",    "20",       "--max-steps", "160",        "--data-dir",      dir + "/store", "--json"},
-        identity(dir + "/sec/r1"));
+    auto robot = failing_robot(dir, domain, dir + "/sec/r1");
     std::uint64_t seq = 0;
-    while (robot.running()) {
+    while (robot->running()) {
         msg::TeleopCommand c;
         c.robot_id("r1");
         c.operator_id("op1");
@@ -98,27 +147,10 @@ TEST_CASE("a secured fleet works, and participants without valid credentials can
         std::this_thread::sleep_for(20ms);  // the intruder's command rate
         REQUIRE(seq < 20000);               // bounded: the robot finishes within minutes
     }
-    REQUIRE(robot.wait(10s) == 0);
-    INFO(robot.stderr_text());
-    const auto summary = nlohmann::json::parse(robot.stdout_text());
-    CHECK(summary["alerts"] == 1);
-    CHECK(summary["takeovers"] == 1);
-    CHECK(summary["successes"] == 1);
-    // Not one intruder command reached the robot (outside a takeover it would count as no_takeover).
-    CHECK(summary["teleop"]["no_takeover"] == 0);
-    CHECK(summary["teleop"]["wrong_sender"] == 0);
-    CHECK(summary["teleop"]["clamped"] == 0);  // its target is outside the workspace
+    // Not one intruder command reached the robot; the stranger never got an assignment.
+    check_served_by_op1_alone(*robot, dir);
     CHECK_FALSE(teleop->wait_for_matched(1, 100ms));
     CHECK(states.samples().empty());
-
-    // The episode was served by op1 alone; the stranger never got an assignment.
-    const auto episodes = armada::episode_store::list_episodes(dir + "/store", "r1");
-    REQUIRE(episodes.size() == 1);
-    const auto log = armada::episode_store::read_episode(episodes[0]);
-    REQUIRE(log.ok());
-    for (const auto& event : log->events) {
-        if (event.value("kind", "") == "assigned") CHECK(event.value("operator_id", "") == "op1");
-    }
     // Authenticated, but not allowed: only operators publish teleop commands, only dispatchers
     // assignments, each in its own partition only.
     ::setenv("ARMADA_DDS_IDENTITY", (dir + "/sec/float").c_str(), 1);
@@ -222,16 +254,19 @@ TEST_CASE("authenticated identities cannot act for another robot or operator, an
         binary,
         {"operator", "--headless", "--simulated", "--id", "op3", "--domain", d, "--profile", "loopback", "--json"},
         {"ARMADA_DDS_IDENTITY=" + dir + "/before-revocation/op3"});
-    Process robot(
-        binary,
-        {"robot", "--id",      "r1",       "--task",      "pick_place", "--demos",         dir + "/demos", "--domain",
-         d,       "--profile", "loopback", "--seed",      "100",        "--force-failure", "knock_over",   "--episodes",
-         "1",     "--rate",    "20",       "--max-steps", "160",        "--data-dir",      dir + "/store", "--json"},
-        identity("r1"));
+    auto robot = failing_robot(dir, domain, dir + "/sec/r1");
+    // r2's identity moves its request writer into r1's partition once the dispatcher has
+    // matched it (Fast DDS 2.9 keeps such a match): the dispatcher takes nothing of it.
+    REQUIRE(forged_requests.wait_for_matched(1, 60s));
+    auto* publisher = const_cast<fdds::Publisher*>(forged_requests.native()->get_publisher());  // as an attacker would
+    fdds::PublisherQos into_r1 = publisher->get_qos();
+    into_r1.partition().clear();
+    into_r1.partition().push_back("robot/r1");
+    REQUIRE(publisher->set_qos(into_r1) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
     // While r1 runs: r2 asks for help in r1's name; op2 steers r1 as op1 with a sequence
     // number near its maximum, accepts r1's offers and reports op1 offline.
     std::uint64_t rounds = 0;
-    while (robot.running()) {
+    while (robot->running()) {
         ++rounds;
         msg::InterventionRequest request;
         request.robot_id("r1");
@@ -260,29 +295,12 @@ TEST_CASE("authenticated identities cannot act for another robot or operator, an
         (void)forged_statuses.write(offline);
         std::this_thread::sleep_for(20ms);  // the forgers' rate
         if (rounds > 6000) {                // bounded: the robot finishes within two minutes
-            INFO(robot.stderr_text());
+            INFO(robot->stderr_text());
             INFO(dispatcher.stderr_text());
             FAIL("the robot did not finish");
         }
     }
-    REQUIRE(robot.wait(10s) == 0);
-    INFO(robot.stderr_text());
-    const auto summary = nlohmann::json::parse(robot.stdout_text());
-    CHECK(summary["alerts"] == 1);
-    CHECK(summary["takeovers"] == 1);
-    CHECK(summary["successes"] == 1);
-    // op2's commands never reached r1: a huge sequence number would have made op1's out of order.
-    CHECK(summary["teleop"]["out_of_order"] == 0);
-    CHECK(summary["teleop"]["wrong_sender"] == 0);
-    CHECK(summary["teleop"]["no_takeover"] == 0);
-    CHECK(summary["teleop"]["clamped"] == 0);
-    const auto episodes = armada::episode_store::list_episodes(dir + "/store", "r1");
-    REQUIRE(episodes.size() == 1);
-    const auto log = armada::episode_store::read_episode(episodes[0]);
-    REQUIRE(log.ok());
-    for (const auto& event : log->events) {
-        if (event.value("kind", "") == "assigned") CHECK(event.value("operator_id", "") == "op1");
-    }
+    check_served_by_op1_alone(*robot, dir);  // op2's commands never reached r1
     // No forged request was ever offered to anyone.
     for (const auto& a : assignments.samples()) {
         CHECK_FALSE(a.request_id().to_string().starts_with("forged-"));

@@ -259,6 +259,27 @@ TEST_CASE("a reader refuses samples whose ids claim another sender than their wr
         CHECK(alive == std::vector<std::string>{"r1:real", "r2:own", "r3:bridged", "r1:again", "ended"});
     }
     CHECK(reader->counters().forged == 2);  // the forged request and the second dispose (the first had nothing to end)
+    // r2 moves its writer into r1's partition once discovered: nothing of it is taken any more.
+    auto* publisher = const_cast<fdds::Publisher*>(from_r2->native()->get_publisher());  // as an attacker would
+    fdds::PublisherQos moved = publisher->get_qos();
+    moved.partition().clear();
+    moved.partition().push_back("robot/r1");
+    REQUIRE(publisher->set_qos(moved) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    REQUIRE(reader->wait_for_matched(3, 20s));
+    const auto forged_before = reader->counters().forged;
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (reader->counters().forged == forged_before && std::chrono::steady_clock::now() < deadline) {
+        REQUIRE(from_r2->write(request("r1", "moved")).ok());
+        std::this_thread::sleep_for(20ms);
+    }
+    CHECK(reader->counters().forged > forged_before);
+    REQUIRE(from_r1->write(request("r1", "last")).ok());
+    {
+        std::unique_lock lock(mutex);
+        REQUIRE(changed.wait_for(lock, 10s, [&] { return alive.size() >= 6; }));
+        CHECK(alive.back() == "r1:last");
+        CHECK(std::find(alive.begin(), alive.end(), "r1:moved") == alive.end());
+    }
 }
 
 TEST_CASE("a reader with its own partitions follows them when they change") {

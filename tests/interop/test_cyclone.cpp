@@ -66,18 +66,22 @@ void plain_reader(fdds::DataReaderQos& qos) {
     qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
 }
 
+// Reads the echoes in their partition; Cyclone relays every sample, whoever wrote it.
+armada::Result<std::shared_ptr<armada::dds::Participant>> echo_receiver(int domain) {
+    return armada::dds::Participant::create({.domain_id = domain,
+                                             .profile = "loopback",
+                                             .name = "interop receiver",
+                                             .reads_from = {"echo"},
+                                             .check_sources = false});
+}
+
 }  // namespace
 
 TEST_CASE("a Cyclone DDS participant decodes and re-encodes every sample of every armada topic, both ways") {
     const int domain = armada::test::domain::cyclone_interop;
     Process echo(ARMADA_CYCLONE_ECHO, {std::to_string(domain)}, {"CYCLONEDDS_URI=" + cyclone_config});
     auto sender = armada::dds::Participant::create({domain, "loopback", "interop sender", nullptr});
-    auto receiver = armada::dds::Participant::create(
-        {.domain_id = domain,
-         .profile = "loopback",
-         .name = "interop receiver",
-         .reads_from = {"echo"},
-         .check_sources = false});  // Cyclone relays every sample from its own partition
+    auto receiver = echo_receiver(domain);
     REQUIRE(sender.ok());
     REQUIRE(receiver.ok());
 
@@ -140,12 +144,7 @@ TEST_CASE("the queue works across vendors: a request and its withdrawal reach a 
     const int domain = armada::test::domain::cyclone_queue;
     Process echo(ARMADA_CYCLONE_ECHO, {std::to_string(domain)}, {"CYCLONEDDS_URI=" + cyclone_config});
     auto sender = armada::dds::Participant::create({domain, "loopback", "interop robot", nullptr});
-    auto receiver = armada::dds::Participant::create(
-        {.domain_id = domain,
-         .profile = "loopback",
-         .name = "interop receiver",
-         .reads_from = {"echo"},
-         .check_sources = false});  // Cyclone relays every sample from its own partition
+    auto receiver = echo_receiver(domain);
     REQUIRE(sender.ok());
     REQUIRE(receiver.ok());
     Echoes<msg::InterventionRequest> echoes;

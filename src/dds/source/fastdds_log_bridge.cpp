@@ -12,10 +12,21 @@ namespace {
 
 using eprosima::fastdds::dds::Log;
 
-// Fast DDS 2.9 logs this warning whenever the SHM transport recycles a buffer,
-// also when nothing is lost (eProsima/Fast-DDS#6206): it is noise at warn level.
+// Warnings that are noise at warn level: Fast DDS 2.9 logs the first whenever
+// the SHM transport recycles a buffer, also when nothing is lost
+// (eProsima/Fast-DDS#6206); the others for every reader and writer in
+// different partitions (armada's identities, sources.hpp) and each time a
+// robot's teleop reader moves to its session operator's partition, an update
+// Fast DDS applies all the same.
 bool is_spurious_warning(const Log::Entry& entry) {
-    return entry.message.find("Buffer is being invalidated, segment_size may be insufficient") != std::string::npos;
+    for (const char* noise : {"Buffer is being invalidated, segment_size may be insufficient", "Different Partitions",
+                              "Received incompatible update for ReaderQos",
+                              "Data sharing configuration cannot be changed after the creation of a subscriber"}) {
+        if (entry.message.find(noise) != std::string::npos) {
+            return true;
+        }
+    }
+    return false;
 }
 
 class SpdlogConsumer : public eprosima::fastdds::dds::LogConsumer {

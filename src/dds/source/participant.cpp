@@ -93,13 +93,16 @@ void keep_until_taken(fdds::DataReaderQos& qos) {
 // event on to the application's listener.
 class Participant::DiscoveryListener final : public fdds::DomainParticipantListener {
 public:
-    DiscoveryListener(detail::WriterDirectory& writers, fdds::DomainParticipantListener* next, std::string writes_in,
-                      bool exclusive, std::int64_t started_ns)
-        : writers_(writers),
-          next_(next),
-          writes_in_(std::move(writes_in)),
-          exclusive_(exclusive),
-          started_ns_(started_ns) {}
+    struct Identity {
+        std::string writes_in;
+        bool exclusive = false;
+        bool secured = false;  // a peer's claim counts only with a certificate of its id
+        std::int64_t started_ns = 0;
+        std::chrono::nanoseconds confirm_after{};  // a claim that outlasts this is a live process
+    };
+
+    DiscoveryListener(detail::WriterDirectory& writers, fdds::DomainParticipantListener* next, Identity identity)
+        : writers_(writers), next_(next), identity_(std::move(identity)) {}
 
     void set_own_prefix(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
         std::lock_guard lock(mutex_);
@@ -109,12 +112,16 @@ public:
     void on_participant_discovery(fdds::DomainParticipant* participant,
                                   eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
         using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
-        if (exclusive_ &&
-            (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT)) {
-            const auto announced = parse_user_data(info.info.m_userData.data_vec());
-            if (announced && announced->exclusive == writes_in_) {
-                note_conflict(info.info.m_participantName.to_string(), announced->started_ns,
-                              info.info.m_guid.guidPrefix);
+        if (identity_.exclusive) {
+            const auto& peer = info.info;
+            if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
+                const auto announced = parse_user_data(peer.m_userData.data_vec());
+                if (announced && announced->exclusive == identity_.writes_in && certified(peer)) {
+                    note_claim(peer.m_participantName.to_string(), announced->started_ns, peer.m_guid.guidPrefix);
+                }
+            } else {
+                std::lock_guard lock(mutex_);  // gone (a dead process a discovery server still relayed)
+                claims_.erase(peer.m_guid.guidPrefix);
             }
         }
         if (next_ != nullptr) {
@@ -127,9 +134,9 @@ public:
         using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo;
         const fdds::InstanceHandle_t handle(info.info.guid());
         if (info.status == Status::REMOVED_WRITER) {
-            writers_.remove(handle);
+            writers_.removed(handle);
         } else {
-            writers_.add(handle, info.info.m_qos.m_partition.names());
+            writers_.discovered(handle, info.info.m_qos.m_partition.names());
         }
         if (next_ != nullptr) {
             next_->on_publisher_discovery(participant, std::move(info));
@@ -143,48 +150,93 @@ public:
         }
     }
 
+    // The first claim on this identity that has lasted confirm_after.
     std::optional<IdentityConflict> conflict() const {
+        const auto now = std::chrono::steady_clock::now();
         std::lock_guard lock(mutex_);
-        return conflict_;
+        for (const auto& [prefix, claim] : claims_) {
+            if (now - claim.first_seen < identity_.confirm_after) {
+                continue;
+            }
+            if (!claim.reported && claim.conflict.other_is_older) {
+                claim.reported = true;
+                spdlog::error("'{}' already writes as {} (started first): this process is a duplicate of it",
+                              claim.conflict.other_name, identity_.writes_in);
+            }
+            return claim.conflict;
+        }
+        return std::nullopt;
     }
 
 private:
-    void note_conflict(const std::string& name, std::int64_t other_started_ns,
-                       const eprosima::fastrtps::rtps::GuidPrefix_t& other_prefix) {
+    struct Claim {
+        IdentityConflict conflict;
+        std::chrono::steady_clock::time_point first_seen;
+        mutable bool reported = false;
+    };
+
+    // Under DDS Security a peer's certificate must name the id it claims:
+    // any other identity's announcement could otherwise stop this process.
+    bool certified(const eprosima::fastrtps::rtps::ParticipantProxyData& peer) const {
+        if (!identity_.secured) {
+            return true;
+        }
+        const std::string id = identity_.writes_in.substr(identity_.writes_in.find('/') + 1);
+        const std::string cn = "CN=" + id;
+        for (const auto& property : peer.identity_token_.properties()) {
+            if (property.name() != "dds.cert.sn") {
+                continue;
+            }
+            const std::string& subject = property.value();
+            for (auto at = subject.find(cn); at != std::string::npos; at = subject.find(cn, at + 1)) {
+                const auto end = at + cn.size();
+                const bool starts = at == 0 || subject[at - 1] == ',' || subject[at - 1] == '/';
+                if (starts && (end == subject.size() || subject[end] == ',' || subject[end] == '/')) {
+                    return true;
+                }
+            }
+        }
+        return false;
+    }
+
+    void note_claim(const std::string& name, std::int64_t other_started_ns,
+                    const eprosima::fastrtps::rtps::GuidPrefix_t& other_prefix) {
         std::lock_guard lock(mutex_);
-        if (conflict_) {
+        if (claims_.count(other_prefix) != 0) {
             return;
         }
         // Both sides must agree on who is the duplicate: the later start, ties by GUID.
-        const bool other_is_older =
-            other_started_ns < started_ns_ || (other_started_ns == started_ns_ && other_prefix < own_prefix_);
-        conflict_ = IdentityConflict{writes_in_, name, other_is_older};
-        if (other_is_older) {
-            spdlog::error("'{}' already writes as {} (started first): this process is a duplicate of it", name,
-                          writes_in_);
-        } else {
-            spdlog::warn("'{}' started later with this process's identity {}: it should stop", name, writes_in_);
+        const bool other_is_older = other_started_ns < identity_.started_ns ||
+                                    (other_started_ns == identity_.started_ns && other_prefix < own_prefix_);
+        claims_.emplace(other_prefix, Claim{IdentityConflict{identity_.writes_in, name, other_is_older},
+                                            std::chrono::steady_clock::now()});
+        if (!other_is_older) {
+            spdlog::warn("'{}' started later with this process's identity {}: it stops if it stays", name,
+                         identity_.writes_in);
         }
     }
 
     detail::WriterDirectory& writers_;
     fdds::DomainParticipantListener* next_;
-    const std::string writes_in_;
-    const bool exclusive_;
-    const std::int64_t started_ns_;
+    const Identity identity_;
     mutable std::mutex mutex_;
     eprosima::fastrtps::rtps::GuidPrefix_t own_prefix_;
-    std::optional<IdentityConflict> conflict_;
+    std::map<eprosima::fastrtps::rtps::GuidPrefix_t, Claim> claims_;
 };
 
 namespace detail {
 
-void WriterDirectory::add(const fdds::InstanceHandle_t& writer, std::vector<std::string> partitions) {
+void WriterDirectory::discovered(const fdds::InstanceHandle_t& writer, std::vector<std::string> partitions) {
     std::lock_guard lock(mutex_);
-    writers_[writer] = Entry{std::move(partitions), std::nullopt};
+    auto [entry, first] = writers_.try_emplace(writer, Entry{Origin{partitions, false}, std::nullopt});
+    // armada's writers keep their partitions; DDS Security does not stop a
+    // matched writer from moving into a partition it may not publish in.
+    if (!first && entry->second.origin.partitions != partitions) {
+        entry->second.origin.moved = true;
+    }
 }
 
-void WriterDirectory::remove(const fdds::InstanceHandle_t& writer) {
+void WriterDirectory::removed(const fdds::InstanceHandle_t& writer) {
     const auto now = std::chrono::steady_clock::now();
     std::lock_guard lock(mutex_);
     if (auto found = writers_.find(writer); found != writers_.end()) {
@@ -195,22 +247,23 @@ void WriterDirectory::remove(const fdds::InstanceHandle_t& writer) {
     });
 }
 
-std::optional<std::vector<std::string>> WriterDirectory::partitions_of(const fdds::InstanceHandle_t& writer) const {
+std::optional<WriterDirectory::Origin> WriterDirectory::origin_of(const fdds::InstanceHandle_t& writer) const {
     std::lock_guard lock(mutex_);
     if (auto found = writers_.find(writer); found != writers_.end()) {
-        return found->second.partitions;
+        return found->second.origin;
     }
     return std::nullopt;
 }
 
 void ReaderListenerBase::report_forged(const fdds::SampleInfo& info, const std::vector<std::string>& partitions,
-                                       const std::string& rightful) {
+                                       const std::string& why) {
     status.update([](EndpointCounters& c) { ++c.forged; });
     std::lock_guard lock(reported_mutex_);
     if (reported_.insert(info.publication_handle).second) {
         spdlog::warn(
-            "{}: refused samples that claim to come from {} but come from a writer in {}", topic, rightful,
-            partitions.empty() ? std::string("no known partition") : fmt::format("{}", fmt::join(partitions, ",")));
+            "{}: refused samples of a writer in {}: {}", topic,
+            partitions.empty() ? std::string("the default partition") : fmt::format("{}", fmt::join(partitions, ",")),
+            why);
     }
 }
 
@@ -277,7 +330,7 @@ void ReaderListenerBase::on_sample_rejected(fdds::DataReader*, const fdds::Sampl
 
 WriterHandle::~WriterHandle() {
     if (writer != nullptr) {
-        participant->writers_.remove(fdds::InstanceHandle_t(writer->guid()));
+        participant->writers_.removed(fdds::InstanceHandle_t(writer->guid()));
         std::lock_guard lock(participant->mutex_);
         participant->publisher_->delete_datawriter(writer);
     }
@@ -341,8 +394,15 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
     self->name_ = options.name;
     self->writes_in_ = options.writes_in;
     self->check_sources_ = options.check_sources;
-    self->discovery_ = std::make_unique<DiscoveryListener>(self->writers_, options.listener, options.writes_in,
-                                                           options.exclusive, started_ns);
+    // A claim on this id must outlast the lease: a dead process's participant
+    // lingers that long (a discovery server relays it to newcomers).
+    self->discovery_ = std::make_unique<DiscoveryListener>(
+        self->writers_, options.listener,
+        DiscoveryListener::Identity{options.writes_in, options.exclusive, !identity.empty(), started_ns,
+                                    lease_of(qos) + std::chrono::seconds(1)});
+    if (!identity.empty()) {
+        self->writers_.distrust_default_partition();
+    }
     self->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos,
                                                      self->discovery_.get(), fdds::StatusMask::none());
     if (self->participant_ == nullptr) {
@@ -442,8 +502,8 @@ Result<std::unique_ptr<detail::WriterHandle>> Participant::create_writer_handle(
                         topic->get_name(), profile,
                         writes_in_.empty() ? std::string() : fmt::format(" in partition '{}'", writes_in_))};
     }
-    writers_.add(fdds::InstanceHandle_t(handle->writer->guid()),
-                 writes_in_.empty() ? std::vector<std::string>{} : std::vector<std::string>{writes_in_});
+    writers_.discovered(fdds::InstanceHandle_t(handle->writer->guid()),
+                        writes_in_.empty() ? std::vector<std::string>{} : std::vector<std::string>{writes_in_});
     return handle;
 }
 

@@ -14,9 +14,10 @@ std::vector<std::string> service(std::string_view partition) {
 
 }  // namespace
 
-bool is_rightful(const std::vector<std::string>& writer_partitions, const std::vector<std::string>& rightful) {
+bool is_rightful(const std::vector<std::string>& writer_partitions, const std::vector<std::string>& rightful,
+                 bool default_trusted) {
     if (writer_partitions.empty() || (writer_partitions.size() == 1 && writer_partitions.front().empty())) {
-        return true;
+        return default_trusted;
     }
     if (writer_partitions.size() != 1) {
         return false;
@@ -25,10 +26,10 @@ bool is_rightful(const std::vector<std::string>& writer_partitions, const std::v
     if (partition.find_first_of("*?[") != std::string::npos) {
         return false;  // a wildcard would match any reader's partition: no one's identity
     }
+    const std::string_view operators = any_operator.substr(0, any_operator.size() - 1);  // "operator/"
     for (const auto& allowed : rightful) {
-        const bool any_id = allowed.ends_with('*');
-        if (partition == allowed || (any_id && partition.size() >= allowed.size() &&
-                                     partition.starts_with(allowed.substr(0, allowed.size() - 1)))) {
+        if (partition == allowed ||
+            (allowed == any_operator && partition.starts_with(operators) && partition.size() > operators.size())) {
             return true;
         }
     }
@@ -48,7 +49,7 @@ std::vector<std::string> rightful_partitions(const msg::FloatIndex&) {
     return service(float_partition);
 }
 std::vector<std::string> rightful_partitions(const msg::FailureAlert&) {
-    return {std::string(float_partition), "operator/*"};  // FLOAT, or a person supervising
+    return {std::string(float_partition), std::string(any_operator)};  // FLOAT, or a person supervising
 }
 std::vector<std::string> rightful_partitions(const msg::ThresholdState&) {
     return service(float_partition);

@@ -17,6 +17,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <map>
@@ -96,55 +97,80 @@ namespace detail {
 // last samples may still wait in a reader.
 class WriterDirectory {
 public:
-    void add(const fdds::InstanceHandle_t& writer, std::vector<std::string> partitions);
-    void remove(const fdds::InstanceHandle_t& writer);
+    struct Origin {
+        std::vector<std::string> partitions;  // as first discovered
+        bool moved = false;                   // it changed them since: nothing of it is trusted
+    };
+    // First discovery, or a change of its QoS.
+    void discovered(const fdds::InstanceHandle_t& writer, std::vector<std::string> partitions);
+    void removed(const fdds::InstanceHandle_t& writer);
     // Empty optional: a writer never discovered.
-    std::optional<std::vector<std::string>> partitions_of(const fdds::InstanceHandle_t& writer) const;
+    std::optional<Origin> origin_of(const fdds::InstanceHandle_t& writer) const;
+    // Under DDS Security no identity may publish in the default partition:
+    // a writer there is not trusted either.
+    void distrust_default_partition() { default_trusted_ = false; }
+    bool default_trusted() const { return default_trusted_; }
 
 private:
     struct Entry {
-        std::vector<std::string> partitions;
+        Origin origin;
         std::optional<std::chrono::steady_clock::time_point> removed_at;
     };
     mutable std::mutex mutex_;
     std::map<fdds::InstanceHandle_t, Entry> writers_;
+    std::atomic<bool> default_trusted_{true};
 };
 
 // Refuses samples whose ids claim another sender than the partition of the
-// writer they came from (sources.hpp); remembers each instance's rightful
-// partitions so that a dispose or unregister is checked too.
+// writer they came from (sources.hpp), and samples of a writer that changed
+// its partitions after discovery; a dispose or unregister only from a writer
+// whose samples of that instance were taken.
 template <class T>
 class SourceGuard {
 public:
-    // True when `sample` may be handed on. `forged` is called for a refused one.
-    bool admit(const T& sample, const fdds::SampleInfo& info, const WriterDirectory& writers,
-               const std::function<void(const std::vector<std::string>&, const std::string&)>& forged) {
+    using Report = std::function<void(const std::vector<std::string>& partitions, const std::string& why)>;
+
+    // True when `sample` may be handed on; `forged` is called for a refused one.
+    bool admit(const T& sample, const fdds::SampleInfo& info, const WriterDirectory& writers, const Report& forged) {
         if constexpr (requires { rightful_partitions(sample); }) {
             if (info.publication_handle == fdds::HANDLE_NIL) {
                 return true;  // an instance state Fast DDS made itself
             }
-            const auto partitions = writers.partitions_of(info.publication_handle);
-            if (!partitions) {
-                forged({}, "a writer never discovered");
+            const auto origin = writers.origin_of(info.publication_handle);
+            if (!origin) {
+                forged({}, "from a writer never discovered");
+                return false;
+            }
+            if (origin->moved) {
+                forged(origin->partitions, "from a writer that changed its partitions after it was discovered");
                 return false;
             }
             std::lock_guard lock(mutex_);
-            if (info.valid_data) {
-                auto rightful = rightful_partitions(sample);
-                if (!is_rightful(*partitions, rightful)) {
-                    forged(*partitions, rightful.front());
+            const auto wrote = [&](const std::vector<fdds::InstanceHandle_t>& senders) {
+                return std::find(senders.begin(), senders.end(), info.publication_handle) != senders.end();
+            };
+            if (!info.valid_data) {
+                const auto known = senders_.find(info.instance_handle);
+                if (known == senders_.end()) {
+                    return false;  // nothing was taken of it: nothing to end
+                }
+                if (!wrote(known->second)) {
+                    forged(origin->partitions, "ending an instance it never wrote");
                     return false;
                 }
-                instances_[info.instance_handle] = std::move(rightful);
                 return true;
             }
-            const auto known = instances_.find(info.instance_handle);
-            if (known == instances_.end()) {
-                return false;  // nothing accepted of it: nothing to end
-            }
-            if (!is_rightful(*partitions, known->second)) {
-                forged(*partitions, known->second.front());
+            const auto rightful = rightful_partitions(sample);
+            if (!is_rightful(origin->partitions, rightful, writers.default_trusted())) {
+                forged(origin->partitions, "claiming to come from " + describe(rightful));
                 return false;
+            }
+            auto& senders = senders_[info.instance_handle];
+            if (!wrote(senders)) {
+                senders.push_back(info.publication_handle);
+                if (senders.size() > senders_kept) {
+                    senders.erase(senders.begin());
+                }
             }
             return true;
         } else {
@@ -153,8 +179,18 @@ public:
     }
 
 private:
+    static constexpr std::size_t senders_kept = 16;  // per instance: restarted writers come and go
+
+    static std::string describe(const std::vector<std::string>& partitions) {
+        std::string text;
+        for (const auto& p : partitions) {
+            text += (text.empty() ? "" : " or ") + p;
+        }
+        return text.empty() ? std::string("no identity") : text;
+    }
+
     std::mutex mutex_;
-    std::map<fdds::InstanceHandle_t, std::vector<std::string>> instances_;
+    std::map<fdds::InstanceHandle_t, std::vector<fdds::InstanceHandle_t>> senders_;
 };
 
 class WriterListener final : public fdds::DataWriterListener {
@@ -177,7 +213,7 @@ public:
 
     // Counts and reports (once per writer) a sample refused by the SourceGuard.
     void report_forged(const fdds::SampleInfo& info, const std::vector<std::string>& partitions,
-                       const std::string& rightful);
+                       const std::string& why);
 
     EndpointStatus status;
     std::function<void(const fdds::LivelinessChangedStatus&)> on_liveliness;

@@ -11,7 +11,10 @@
 // partition.
 //
 // A writer in the default partition (a tool or a bridge that sets none) is
-// accepted: no identity may publish there when security is on.
+// accepted without DDS Security; with it no identity may publish there, and
+// such a writer is refused. A writer that changes its partitions after it was
+// discovered is refused too (Fast DDS 2.9 keeps such a match even where the
+// permissions do not allow the new partition).
 
 #include <string>
 #include <string_view>
@@ -32,8 +35,8 @@ inline std::string operator_partition(std::string_view operator_id) {
     return "operator/" + std::string(operator_id);
 }
 
-// The partitions a rightful writer of `sample` is in (any one of them; a
-// trailing '*' stands for any id).
+// The partitions a rightful writer of `sample` is in (any one of them;
+// any_operator for any operator).
 std::vector<std::string> rightful_partitions(const msg::Observation& sample);
 std::vector<std::string> rightful_partitions(const msg::PolicyEmbedding& sample);
 std::vector<std::string> rightful_partitions(const msg::RewindReference& sample);
@@ -56,9 +59,14 @@ std::vector<std::string> rightful_partitions(const msg::ArmState& sample);
 std::vector<std::string> rightful_partitions(const msg::CameraFrames& sample);
 std::vector<std::string> rightful_partitions(const msg::ArmCommand& sample);
 
+// Any operator's partition, where a rightful sender may be any operator.
+inline constexpr std::string_view any_operator = "operator/*";
+
 // True when a writer in `writer_partitions` may write what `rightful` allows:
-// the default partition, or exactly one partition that is a rightful one.
-bool is_rightful(const std::vector<std::string>& writer_partitions, const std::vector<std::string>& rightful);
+// exactly one partition that is a rightful one, or the default partition
+// while it is trusted (not under DDS Security).
+bool is_rightful(const std::vector<std::string>& writer_partitions, const std::vector<std::string>& rightful,
+                 bool default_trusted = true);
 
 template <class T>
 bool from_rightful_writer(const T& sample, const std::vector<std::string>& writer_partitions) {
