@@ -80,16 +80,16 @@ for entry in "${identities[@]}"; do
 done
 
 mkdir -p "$out"
-out="$(cd "$out" && pwd)"
+out="$(cd "$out" && pwd -P)"
 [ -n "$ca_dir" ] || ca_dir="$out-ca"
-case "$(realpath -m "$ca_dir")/" in
+case "$(realpath -m -- "$ca_dir")/" in
   "$out"/*) fail "--ca-dir must not be inside OUT_DIR: OUT_DIR is copied to every host" ;;
 esac
 if [ ! -d "$ca_dir" ]; then
   mkdir -p "$ca_dir"
   chmod 0700 "$ca_dir"
 fi
-ca_dir="$(cd "$ca_dir" && pwd)"
+ca_dir="$(cd "$ca_dir" && pwd -P)"
 # An older layout kept the CA key inside OUT_DIR: move it out.
 for old in ca.key ca-db; do
   if [ -e "$out/$old" ]; then

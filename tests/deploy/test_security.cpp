@@ -315,6 +315,27 @@ TEST_CASE("authenticated identities cannot act for another robot or operator, an
     service.interrupt();
     op1.interrupt();
     CHECK(service.wait(30s) == 0);
+
+    // A second participant with op1's certificate and id is a duplicate once authenticated.
+    const auto console = [&](const std::string& name) {
+        ::setenv("ARMADA_DDS_IDENTITY", (dir + "/sec/op1").c_str(), 1);
+        auto participant = armada::dds::Participant::create({.domain_id = domain,
+                                                             .profile = "loopback",
+                                                             .name = name,
+                                                             .writes_in = armada::dds::operator_partition("op1"),
+                                                             .exclusive = true});
+        ::unsetenv("ARMADA_DDS_IDENTITY");
+        REQUIRE(participant.ok());
+        return participant.value();
+    };
+    const auto first = console("first op1");
+    const auto second = console("second op1");
+    const auto until = std::chrono::steady_clock::now() + 30s;
+    while (!second->identity_conflict() && std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(50ms);
+    }
+    REQUIRE(second->identity_conflict().has_value());
+    CHECK(second->identity_conflict()->other_is_older);
 }
 
 TEST_CASE("a networked profile refuses to start without a DDS identity unless --insecure is given") {

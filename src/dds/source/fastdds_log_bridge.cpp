@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <fastdds/dds/log/Log.hpp>
 
+#include <atomic>
 #include <memory>
 #include <string>
 
@@ -12,18 +13,22 @@ namespace {
 
 using eprosima::fastdds::dds::Log;
 
-// Warnings that are noise at warn level: Fast DDS 2.9 logs the first whenever
-// the SHM transport recycles a buffer, also when nothing is lost
-// (eProsima/Fast-DDS#6206); the others for every reader and writer in
-// different partitions (armada's identities, sources.hpp) and each time a
-// robot's teleop reader moves to its session operator's partition, an update
-// Fast DDS applies all the same.
+// Fast DDS 2.9 logs this whenever the SHM transport recycles a buffer, also
+// when nothing is lost (eProsima/Fast-DDS#6206): noise at warn level.
 bool is_spurious_warning(const Log::Entry& entry) {
-    for (const char* noise : {"Buffer is being invalidated, segment_size may be insufficient", "Different Partitions",
-                              "Received incompatible update for ReaderQos",
-                              "Data sharing configuration cannot be changed after the creation of a subscriber"}) {
-        if (entry.message.find(noise) != std::string::npos) {
-            return true;
+    return entry.message.find("Buffer is being invalidated, segment_size may be insufficient") != std::string::npos;
+}
+
+// Said for every reader and writer in different partitions (armada's
+// identities, sources.hpp) and each time a robot's teleop reader moves to its
+// session operator's partition: shown once per process, then at debug.
+bool is_repeated_partition_warning(const Log::Entry& entry) {
+    static std::atomic<bool> shown[3] = {};
+    const char* patterns[3] = {"Different Partitions", "Received incompatible update for ReaderQos",
+                               "Data sharing configuration cannot be changed after the creation of a subscriber"};
+    for (int i = 0; i < 3; ++i) {
+        if (entry.message.find(patterns[i]) != std::string::npos) {
+            return shown[i].exchange(true);
         }
     }
     return false;
@@ -33,7 +38,7 @@ class SpdlogConsumer : public eprosima::fastdds::dds::LogConsumer {
 public:
     void Consume(const Log::Entry& entry) override {
         const char* category = entry.context.category ? entry.context.category : "fastdds";
-        if (entry.kind == Log::Kind::Warning && is_spurious_warning(entry)) {
+        if (entry.kind == Log::Kind::Warning && (is_spurious_warning(entry) || is_repeated_partition_warning(entry))) {
             spdlog::debug("fastdds [{}] {}", category, entry.message);
             return;
         }

@@ -1,5 +1,6 @@
 #include "armada/dds/participant.hpp"
 
+#include <fastrtps/config.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
@@ -116,7 +117,7 @@ public:
             const auto& peer = info.info;
             if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
                 const auto announced = parse_user_data(peer.m_userData.data_vec());
-                if (announced && announced->exclusive == identity_.writes_in && certified(peer)) {
+                if (announced && announced->exclusive == identity_.writes_in) {
                     note_claim(peer.m_participantName.to_string(), announced->started_ns, peer.m_guid.guidPrefix);
                 }
             } else {
@@ -150,22 +151,46 @@ public:
         }
     }
 
-    // The first claim on this identity that has lasted confirm_after.
+#if HAVE_SECURITY
+    void onParticipantAuthentication(fdds::DomainParticipant* participant,
+                                     eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+        {
+            std::lock_guard lock(mutex_);
+            if (info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
+                authorized_.insert(info.guid.guidPrefix);
+            } else {
+                authorized_.erase(info.guid.guidPrefix);
+            }
+        }
+        if (next_ != nullptr) {
+            next_->onParticipantAuthentication(participant, std::move(info));
+        }
+    }
+#endif
+
+    // A claim on this identity that has lasted confirm_after, one by an older
+    // process first (with three of one id, the middle one must stop too).
     std::optional<IdentityConflict> conflict() const {
         const auto now = std::chrono::steady_clock::now();
         std::lock_guard lock(mutex_);
+        const Claim* found = nullptr;
         for (const auto& [prefix, claim] : claims_) {
-            if (now - claim.first_seen < identity_.confirm_after) {
+            if (now - claim.first_seen < identity_.confirm_after || !certified(prefix)) {
                 continue;
             }
-            if (!claim.reported && claim.conflict.other_is_older) {
-                claim.reported = true;
-                spdlog::error("'{}' already writes as {} (started first): this process is a duplicate of it",
-                              claim.conflict.other_name, identity_.writes_in);
+            if (found == nullptr || (claim.conflict.other_is_older && !found->conflict.other_is_older)) {
+                found = &claim;
             }
-            return claim.conflict;
         }
-        return std::nullopt;
+        if (found == nullptr) {
+            return std::nullopt;
+        }
+        if (!found->reported && found->conflict.other_is_older) {
+            found->reported = true;
+            spdlog::error("'{}' already writes as {} (started first): this process is a duplicate of it",
+                          found->conflict.other_name, identity_.writes_in);
+        }
+        return found->conflict;
     }
 
 private:
@@ -175,28 +200,15 @@ private:
         mutable bool reported = false;
     };
 
-    // Under DDS Security a peer's certificate must name the id it claims:
-    // any other identity's announcement could otherwise stop this process.
-    bool certified(const eprosima::fastrtps::rtps::ParticipantProxyData& peer) const {
+    // Under DDS Security a claim counts only from an authenticated peer whose
+    // certificate subject is this one's: PKI-DH derives the first 48 bits of a
+    // participant's GUID from its subject and checks that in the handshake (the
+    // announced identity token itself is not checked against the certificate).
+    bool certified(const eprosima::fastrtps::rtps::GuidPrefix_t& peer) const {
         if (!identity_.secured) {
             return true;
         }
-        const std::string id = identity_.writes_in.substr(identity_.writes_in.find('/') + 1);
-        const std::string cn = "CN=" + id;
-        for (const auto& property : peer.identity_token_.properties()) {
-            if (property.name() != "dds.cert.sn") {
-                continue;
-            }
-            const std::string& subject = property.value();
-            for (auto at = subject.find(cn); at != std::string::npos; at = subject.find(cn, at + 1)) {
-                const auto end = at + cn.size();
-                const bool starts = at == 0 || subject[at - 1] == ',' || subject[at - 1] == '/';
-                if (starts && (end == subject.size() || subject[end] == ',' || subject[end] == '/')) {
-                    return true;
-                }
-            }
-        }
-        return false;
+        return authorized_.count(peer) != 0 && std::equal(peer.value, peer.value + 6, own_prefix_.value);
     }
 
     void note_claim(const std::string& name, std::int64_t other_started_ns,
@@ -222,6 +234,7 @@ private:
     mutable std::mutex mutex_;
     eprosima::fastrtps::rtps::GuidPrefix_t own_prefix_;
     std::map<eprosima::fastrtps::rtps::GuidPrefix_t, Claim> claims_;
+    std::set<eprosima::fastrtps::rtps::GuidPrefix_t> authorized_;  // authenticated peers (DDS Security)
 };
 
 namespace detail {
@@ -229,6 +242,7 @@ namespace detail {
 void WriterDirectory::discovered(const fdds::InstanceHandle_t& writer, std::vector<std::string> partitions) {
     std::lock_guard lock(mutex_);
     auto [entry, first] = writers_.try_emplace(writer, Entry{Origin{partitions, false}, std::nullopt});
+    entry->second.removed_at.reset();  // back after a lost lease: not to be forgotten
     // armada's writers keep their partitions; DDS Security does not stop a
     // matched writer from moving into a partition it may not publish in.
     if (!first && entry->second.origin.partitions != partitions) {
