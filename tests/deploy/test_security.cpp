@@ -42,6 +42,15 @@ void make_credentials(const std::string& dir, int domain, std::vector<std::strin
     REQUIRE(code == 0);
 }
 
+// A participant created with `identity` (ARMADA_DDS_IDENTITY for this creation only).
+armada::Result<std::shared_ptr<armada::dds::Participant>> create_as(const std::string& identity,
+                                                                    const armada::dds::ParticipantOptions& options) {
+    ::setenv("ARMADA_DDS_IDENTITY", identity.c_str(), 1);
+    auto participant = armada::dds::Participant::create(options);
+    ::unsetenv("ARMADA_DDS_IDENTITY");
+    return participant;
+}
+
 // A robot with a forced failure for one episode, in its store under dir, as `identity`.
 std::unique_ptr<Process> failing_robot(const std::string& dir, int domain, const std::string& identity) {
     return std::make_unique<Process>(armada::test::armada_binary(),
@@ -153,14 +162,11 @@ TEST_CASE("a secured fleet works, and participants without valid credentials can
     CHECK(states.samples().empty());
     // Authenticated, but not allowed: only operators publish teleop commands, only dispatchers
     // assignments, each in its own partition only.
-    ::setenv("ARMADA_DDS_IDENTITY", (dir + "/sec/float").c_str(), 1);
-    auto as_float =
-        armada::dds::Participant::create({.domain_id = domain, .profile = "loopback", .writes_in = "float"});
-    ::setenv("ARMADA_DDS_IDENTITY", (dir + "/sec/op1").c_str(), 1);
-    auto as_operator = armada::dds::Participant::create(
-        {.domain_id = domain, .profile = "loopback", .writes_in = armada::dds::operator_partition("op1")});
-    auto unpartitioned = armada::dds::Participant::create({.domain_id = domain, .profile = "loopback"});
-    ::unsetenv("ARMADA_DDS_IDENTITY");
+    auto as_float = create_as(dir + "/sec/float", {.domain_id = domain, .profile = "loopback", .writes_in = "float"});
+    auto as_operator =
+        create_as(dir + "/sec/op1",
+                  {.domain_id = domain, .profile = "loopback", .writes_in = armada::dds::operator_partition("op1")});
+    auto unpartitioned = create_as(dir + "/sec/op1", {.domain_id = domain, .profile = "loopback"});
     REQUIRE(as_float.ok());
     REQUIRE(as_operator.ok());
     REQUIRE(unpartitioned.ok());
@@ -188,10 +194,8 @@ armada::dds::Writer<T> writer_of(const std::shared_ptr<armada::dds::Participant>
 
 std::shared_ptr<armada::dds::Participant> as_identity(const std::string& identity, int domain,
                                                       const std::string& writes_in) {
-    ::setenv("ARMADA_DDS_IDENTITY", identity.c_str(), 1);
-    auto participant = armada::dds::Participant::create(
-        {.domain_id = domain, .profile = "loopback", .name = "insider " + writes_in, .writes_in = writes_in});
-    ::unsetenv("ARMADA_DDS_IDENTITY");
+    auto participant = create_as(
+        identity, {.domain_id = domain, .profile = "loopback", .name = "insider " + writes_in, .writes_in = writes_in});
     INFO((participant.ok() ? std::string() : participant.error().message));
     REQUIRE(participant.ok());
     return participant.value();
@@ -218,10 +222,8 @@ TEST_CASE("authenticated identities cannot act for another robot or operator, an
     const std::string d = std::to_string(domain);
 
     // A process cannot run under another's id with its identity.
-    ::setenv("ARMADA_DDS_IDENTITY", (dir + "/sec/r2").c_str(), 1);
-    auto r2_as_r1 = armada::dds::Participant::create(
-        {.domain_id = domain, .profile = "loopback", .writes_in = armada::dds::robot_partition("r1")});
-    ::unsetenv("ARMADA_DDS_IDENTITY");
+    auto r2_as_r1 = create_as(
+        dir + "/sec/r2", {.domain_id = domain, .profile = "loopback", .writes_in = armada::dds::robot_partition("r1")});
     REQUIRE_FALSE(r2_as_r1.ok());
     CHECK_THAT(r2_as_r1.error().message,
                Catch::Contains("the certificate is CN=r2, but this process runs as robot 'r1'"));
@@ -318,13 +320,11 @@ TEST_CASE("authenticated identities cannot act for another robot or operator, an
 
     // A second participant with op1's certificate and id is a duplicate once authenticated.
     const auto console = [&](const std::string& name) {
-        ::setenv("ARMADA_DDS_IDENTITY", (dir + "/sec/op1").c_str(), 1);
-        auto participant = armada::dds::Participant::create({.domain_id = domain,
-                                                             .profile = "loopback",
-                                                             .name = name,
-                                                             .writes_in = armada::dds::operator_partition("op1"),
-                                                             .exclusive = true});
-        ::unsetenv("ARMADA_DDS_IDENTITY");
+        auto participant = create_as(dir + "/sec/op1", {.domain_id = domain,
+                                                        .profile = "loopback",
+                                                        .name = name,
+                                                        .writes_in = armada::dds::operator_partition("op1"),
+                                                        .exclusive = true});
         REQUIRE(participant.ok());
         return participant.value();
     };

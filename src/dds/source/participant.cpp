@@ -70,6 +70,13 @@ std::optional<AnnouncedIdentity> parse_user_data(const std::vector<unsigned char
     return identity;
 }
 
+void set_partitions(fdds::PartitionQosPolicy& policy, const std::vector<std::string>& partitions) {
+    policy.clear();
+    for (const auto& partition : partitions) {
+        policy.push_back(partition.c_str());
+    }
+}
+
 // A reliable reader that takes on arrival keeps every sample until taken: with
 // KEEP_LAST, a burst of samples another writer sends for the same instance
 // (refused once read, sources.hpp) could push a rightful one out first.
@@ -287,10 +294,7 @@ Result<void> set_subscriber_partitions(ReaderHandle& handle, const std::vector<s
     }
     std::lock_guard lock(handle.participant->mutex_);
     fdds::SubscriberQos qos = handle.own_subscriber->get_qos();
-    qos.partition().clear();
-    for (const auto& partition : partitions) {
-        qos.partition().push_back(partition.c_str());
-    }
+    set_partitions(qos.partition(), partitions);
     return check_return(handle.own_subscriber->set_qos(qos), "setting the partitions of the reader", handle.topic);
 }
 
@@ -431,9 +435,7 @@ Result<std::shared_ptr<Participant>> Participant::create(const ParticipantOption
     if (!options.writes_in.empty()) {
         publisher_qos.partition().push_back(options.writes_in.c_str());
     }
-    for (const auto& partition : options.reads_from) {
-        subscriber_qos.partition().push_back(partition.c_str());
-    }
+    set_partitions(subscriber_qos.partition(), options.reads_from);
     self->publisher_ = self->participant_->create_publisher(publisher_qos);
     if (self->publisher_ == nullptr) {
         return Error{fmt::format("cannot create the publisher of participant '{}'", options.name)};
@@ -547,9 +549,7 @@ Result<std::unique_ptr<detail::ReaderHandle>> Participant::create_reader_handle(
     fdds::Subscriber* subscriber = subscriber_;
     if (!partitions.empty()) {
         fdds::SubscriberQos subscriber_qos = participant_->get_default_subscriber_qos();
-        for (const auto& partition : partitions) {
-            subscriber_qos.partition().push_back(partition.c_str());
-        }
+        set_partitions(subscriber_qos.partition(), partitions);
         handle->own_subscriber = participant_->create_subscriber(subscriber_qos);
         if (handle->own_subscriber == nullptr) {
             return Error{fmt::format("cannot create the subscriber of the reader of topic {} (partitions {})",
