@@ -158,6 +158,9 @@ TEST_CASE(
     const std::int64_t now = 10 * second;
     d.on_ack(accepted("r1", msg::ACK_FROM_ROBOT, "r1", "dead-3"), now);
     d.on_ack(accepted("r1", msg::ACK_FROM_OPERATOR, "op", "dead-3"), now);
+    auto served = request("r1", now - second, 2.0);
+    served.withdrawn(true);
+    d.on_request_withdrawn(served, now);
     d.set_deciding(true, now);
     d.tick(now);
     CHECK(d.take_outputs().empty());  // nobody has said yet that the session exists
@@ -169,6 +172,7 @@ TEST_CASE(
     CHECK(out[0].assignment_id() == "dead-3");
     CHECK(out[0].state() == msg::ASSIGNMENT_ACTIVE);  // the robot is not waiting: its session goes on
     CHECK(out[0].operator_id() == "op");
+    CHECK(out[0].request_id() == "r1-1");
 
     // The operator's offer lapsed before this activation reached it (the dead
     // dispatcher still owned the instance): it says so, and the session is revoked.
@@ -185,6 +189,52 @@ TEST_CASE(
     for (const auto& a : d.take_outputs()) {
         CHECK_FALSE((a.assignment_id() == "dead-3" && a.state() != msg::ASSIGNMENT_REVOKED));
     }
+}
+
+// The robots' process is discovered after the collection time: the
+// operator's side of a session arrives first, the robot's durable answer and
+// its request (not yet withdrawn: the robot held only the offer) after, in
+// either order. The session is recovered once the request is known, and
+// names it: that request is served, not queued again or taken for a new one.
+TEST_CASE("a session whose robot's request arrives late is recovered naming that request, which leaves the queue") {
+    ad::DispatcherOptions options;
+    options.instance = "restarted";
+    ad::Dispatcher d(options);
+    const std::int64_t now = 10 * second;
+    d.on_ack(accepted("r1", msg::ACK_FROM_OPERATOR, "op", "dead-3"), now);
+    d.on_operator_status(busy("op", "r1", "dead-3"), now);
+    d.set_deciding(true, now);
+    d.tick(now);
+    CHECK(d.take_outputs().empty());  // which request it serves is not known yet
+
+    SECTION("the robot's answer first, then its request") {
+        d.on_ack(accepted("r1", msg::ACK_FROM_ROBOT, "r1", "dead-3"), now + second);
+        d.on_request(request("r1", now - second, 2.0), now + second);
+    }
+    SECTION("its request first, then its answer") {
+        d.on_request(request("r1", now - second, 2.0), now + second);
+        d.tick(now + second);
+        const auto out = d.take_outputs();
+        REQUIRE(out.size() == 1);
+        CHECK(out[0].state() == msg::ASSIGNMENT_OFFERED);
+        CHECK(out[0].request_id() == "r1-1");
+        d.on_ack(accepted("r1", msg::ACK_FROM_ROBOT, "r1", "dead-3"), now + second);
+    }
+    d.tick(now + second);
+    auto out = d.take_outputs();
+    REQUIRE(out.size() == 1);
+    CHECK(out[0].assignment_id() == "dead-3");
+    CHECK(out[0].state() == msg::ASSIGNMENT_ACTIVE);
+    CHECK(out[0].request_id() == "r1-1");
+    d.on_request(request("r1", now - second, 2.0), now + 2 * second);  // replayed again
+    d.tick(now + 2 * second);
+    for (const auto& a : d.take_outputs()) {
+        CHECK(a.state() != msg::ASSIGNMENT_REVOKED);
+    }
+    const auto status = d.status(now + 2 * second);
+    CHECK(status.queue_length() == 0);
+    CHECK(status.reassignments() == 0);
+    CHECK(status.active() == 1);
 }
 
 // A standby (or a dispatcher beside another) mirrors the other's

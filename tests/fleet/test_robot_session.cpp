@@ -105,6 +105,25 @@ TEST_CASE("a robot accepts offers for its live request only, answers every copy,
     CHECK_FALSE(robot.session.commands_from("op2", "a1"));
 }
 
+// A restarted dispatcher recovers an offer from the durable acknowledgements
+// before the robot's request reached it, so its copy names no request.
+TEST_CASE("a robot accepts again the offer it holds when a restarted dispatcher sends it without its request") {
+    Robot robot;
+    robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_OFFERED), t0);
+    (void)robot.session.take_outputs();
+    auto recovered = robot.assignment("a1", msg::ASSIGNMENT_OFFERED);
+    recovered.request_id("");
+    robot.session.on_assignment(recovered, t0);
+    auto other = robot.assignment("a2", msg::ASSIGNMENT_OFFERED);
+    other.request_id("");
+    robot.session.on_assignment(other, t0);  // not the offer it holds: refused
+    const auto out = robot.session.take_outputs();
+    REQUIRE(out.acks.size() == 2);
+    CHECK(out.acks[0].accepted());
+    CHECK_FALSE(out.acks[1].accepted());
+    CHECK(robot.session.phase() == Phase::offered);
+}
+
 TEST_CASE("a session ends once, at whichever of the three messages carrying its end arrives first") {
     const auto ended_once = [](Robot& robot, msg::Verdict expected) {
         const auto events = robot.session.take_events();

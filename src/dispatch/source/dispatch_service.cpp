@@ -158,8 +158,7 @@ Result<void> DispatchService::Impl::start() {
         if (info.valid_data && !r.withdrawn()) {
             post([r](Dispatcher& d, std::int64_t now) { d.on_request(r, now); });
         } else if (info.valid_data) {
-            post(
-                [robot = r.robot_id().to_string()](Dispatcher& d, std::int64_t now) { d.on_request_gone(robot, now); });
+            post([r](Dispatcher& d, std::int64_t now) { d.on_request_withdrawn(r, now); });
         } else if (!robot.empty()) {  // its writer is gone
             post([robot](Dispatcher& d, std::int64_t now) { d.on_request_gone(robot, now); });
         }

@@ -96,6 +96,11 @@ void Dispatcher::on_request(const msg::InterventionRequest& r, std::int64_t now)
     spdlog::info("request {} from robot '{}' queued ({} waiting)", id, robot, queue_length());
 }
 
+void Dispatcher::on_request_withdrawn(const msg::InterventionRequest& r, std::int64_t now) {
+    withdrawn_[r.robot_id().to_string()] = r;
+    on_request_gone(r.robot_id().to_string(), now);
+}
+
 void Dispatcher::on_request_gone(const std::string& robot_id, std::int64_t now) {
     if (waiting_.erase(robot_id) == 0) {
         return;

@@ -86,7 +86,8 @@ void Dispatcher::set_deciding(bool deciding, std::int64_t now) {
 // operator statuses say about assignments this dispatcher does not hold.
 // Both sides accepted: active (activated now if the robot still waits).
 // Only the operator accepted: offered again. Anything else an operator is
-// busy with lapses on the operator's side. Durable samples arrive in any
+// busy with lapses on the operator's side. Recovered only once the robot's
+// request (live or withdrawn) is known: the assignment names it. Durable samples arrive in any
 // order and discovery may take longer than the collection time, so this runs
 // on every tick while deciding, not once: an operator's status that arrives
 // late still recovers its session before the operator's offer lapses.
@@ -104,7 +105,15 @@ void Dispatcher::recover(std::int64_t now) {
             return found != acks_.end() && found->second.accepted() && found->second.assignment_id() == assignment_id &&
                    (sender.empty() || found->second.sender_id() == sender);
         };
-        if (!accepted(operator_party, id)) {
+        // The robot's request names the session; it may arrive after the
+        // operator's side (discovery slower than the collection time).
+        const msg::InterventionRequest* request = nullptr;
+        if (auto live = waiting_.find(robot); live != waiting_.end()) {
+            request = &live->second.request;
+        } else if (auto served = withdrawn_.find(robot); served != withdrawn_.end()) {
+            request = &served->second;
+        }
+        if (!accepted(operator_party, id) || request == nullptr) {
             continue;
         }
         Current cur;
@@ -115,10 +124,8 @@ void Dispatcher::recover(std::int64_t now) {
         cur.robot_ack = accepted(robot_party, "");
         cur.operator_ack = true;
         cur.offered_ns = now;
-        if (auto w = waiting_.find(robot); w != waiting_.end()) {
-            cur.assignment.request_id(w->second.request.request_id());
-            cur.assignment.episode(w->second.request.episode());
-        }
+        cur.assignment.request_id(request->request_id());
+        cur.assignment.episode(request->episode());
         current_[robot] = cur;
         spdlog::info("recovered assignment {}: robot '{}' with operator '{}' ({})", assignment_id, robot, id,
                      cur.robot_ack ? "both accepted" : "the robot's answer is due");

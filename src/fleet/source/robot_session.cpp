@@ -206,7 +206,10 @@ void RobotSession::on_assignment(const msg::Assignment& a, std::int64_t now) {
                 ack(a, true, now);  // a restarted dispatcher recovering this session asks again
                 return;
             }
-            const bool accept = for_request && !is_over(id) && (phase_ == Phase::waiting || phase_ == Phase::offered);
+            // A restarted dispatcher may recover this offer before it knows the request it serves.
+            const bool offered_again = offered_ && offered_->assignment_id() == a.assignment_id();
+            const bool accept = (for_request || offered_again) && !is_over(id) &&
+                                (phase_ == Phase::waiting || phase_ == Phase::offered);
             if (accept) {
                 asked_ns_ = now;
                 phase_ = Phase::offered;

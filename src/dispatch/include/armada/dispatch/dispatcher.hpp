@@ -65,7 +65,9 @@ public:
     explicit Dispatcher(DispatcherOptions options);
 
     void on_request(const msg::InterventionRequest& request, std::int64_t now);
-    // The robot disposed its request (served or cancelled) or its writer is gone.
+    // The robot wrote its request again withdrawn: served or cancelled.
+    void on_request_withdrawn(const msg::InterventionRequest& request, std::int64_t now);
+    // The robot's request writer is gone.
     void on_request_gone(const std::string& robot_id, std::int64_t now);
     void on_operator_status(const msg::OperatorStatus& status, std::int64_t now);
     // Liveliness lost, or the status instance gone.
@@ -118,9 +120,10 @@ private:
     DispatcherOptions options_;
     std::unique_ptr<PriorityPolicy> policy_;
     bool deciding_ = false;
-    std::map<std::string, Waiting> waiting_;                 // robot -> its live request
-    std::map<std::string, Current> current_;                 // robot -> its offered or active assignment
-    std::map<std::string, std::pair<Current, int>> ending_;  // robot -> its last ended one, repeats left
+    std::map<std::string, Waiting> waiting_;                     // robot -> its live request
+    std::map<std::string, msg::InterventionRequest> withdrawn_;  // robot -> its last withdrawn request
+    std::map<std::string, Current> current_;                     // robot -> its offered or active assignment
+    std::map<std::string, std::pair<Current, int>> ending_;      // robot -> its last ended one, repeats left
     std::map<std::string, OperatorView> operators_;
     std::map<std::pair<std::string, int>, msg::AssignmentAck> acks_;  // (robot, party) -> latest
     std::map<std::string, std::deque<std::string>> served_;           // robot -> request ids served
