@@ -155,16 +155,17 @@ add_dependencies(dispatch_process_tests fleet_robots request_peer)
 armada_add_test(chaos_tests
   TIMEOUT 600
   SOURCES chaos/test_chaos.cpp
-  LIBS armada::dds nlohmann_json::nlohmann_json fmt::fmt
+  LIBS armada::dds armada_float_test_data nlohmann_json::nlohmann_json fmt::fmt
   LABELS chaos)
 target_compile_definitions(chaos_tests PRIVATE FLEET_ROBOTS="$<TARGET_FILE:fleet_robots>")
 add_dependencies(chaos_tests fleet_robots)
 add_custom_target(chaos_bench
-  COMMAND ${CMAKE_COMMAND} -E env ARMADA_CHAOS_REQUESTS=10000 ARMADA_CONFIG_DIR=${CMAKE_SOURCE_DIR}/config
+  COMMAND ${CMAKE_COMMAND} -E env ARMADA_CHAOS_REQUESTS=10000 ARMADA_CHAOS_FLOAT_EPISODES=40
+    ARMADA_CONFIG_DIR=${CMAKE_SOURCE_DIR}/config
     $<TARGET_FILE:chaos_tests>
   DEPENDS chaos_tests
   USES_TERMINAL
-  COMMENT "Chaos: 10,000 requests while dispatchers and operators are SIGKILLed in turn")
+  COMMENT "Chaos: 10,000 requests while dispatchers and operators are SIGKILLed in turn; 120 episodes while FLOAT is")
 
 armada_add_test(robot_tests
   SOURCES robot/test_rollout.cpp robot/test_rewind_player.cpp

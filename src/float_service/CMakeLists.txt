@@ -2,6 +2,7 @@
 # DDS-free and unit-tested; FloatService wires it to the topics.
 armada_add_library(float_service
   SOURCES
+    source/alert_journal.cpp
     source/calibration_book.cpp
     source/float_service.cpp
     source/input_checks.cpp

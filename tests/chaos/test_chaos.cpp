@@ -5,8 +5,13 @@
 // operators' own statuses and closing events — no request is lost, none doubled, none waits
 // longer than the bound.
 //
+// And FLOAT's side: robots run episode after episode while the FLOAT service
+// is SIGKILLed mid-episode and restarted; each failure is alerted once, no
+// clean episode ever, as `armada float eval` says of the same rollouts.
+//
 // The suite runs a short round; `cmake --build build --target chaos_bench`
-// runs the long one (ARMADA_CHAOS_REQUESTS=10000), docs/benchmarks.md.
+// runs the long one (ARMADA_CHAOS_REQUESTS=10000, ARMADA_CHAOS_FLOAT_EPISODES),
+// docs/benchmarks.md.
 
 #include <catch2/catch.hpp>
 
@@ -21,6 +26,7 @@
 #include "armada/dds/participant.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
+#include "float_service_files.hpp"
 #include "process.hpp"
 
 using namespace std::chrono_literals;
@@ -246,4 +252,120 @@ TEST_CASE("primary, standby and operators SIGKILLed in turn: no request lost, do
     CHECK(c.doubled_operators == 0);
     CHECK(c.unseen_by_operator == 0);
     CHECK(c.over_bound == 0);
+}
+
+namespace {
+
+// One simulated robot of the FLOAT round: its episodes one after another, each
+// an `armada float feed` that stays (keeping its durable history, as a robot
+// does) until the service has evaluated the episode's last step.
+struct FeedingRobot {
+    std::string id;
+    int episode = 0;  // the one being fed, 1-based; 0 before the first
+    std::unique_ptr<Process> feed;
+};
+
+constexpr int float_steps = 60;
+
+bool evaluated_to_end(const std::vector<msg::DetectorStatus>& statuses, const std::string& robot, int episode) {
+    return std::any_of(statuses.begin(), statuses.end(), [&](const msg::DetectorStatus& s) {
+        return s.robot_id() == robot && s.episode().episode() == static_cast<std::uint32_t>(episode) &&
+               s.evaluated_step() == static_cast<std::uint32_t>(float_steps);
+    });
+}
+
+}  // namespace
+
+TEST_CASE("the FLOAT service SIGKILLed again and again mid-episode: every failure alerted once, no clean episode") {
+    const int per_robot = from_environment("ARMADA_CHAOS_FLOAT_EPISODES", 4);
+    const int domain = armada::test::domain::chaos_float;
+    // The threshold: a failing rollout's offline index some steps after it drifts away.
+    armada::test::ServiceFiles probe("chaos-probe", domain, std::nullopt);
+    const double threshold = armada::test::offline_eval(probe, probe.rollout("probe", float_steps, 25, 11),
+                                                        std::nullopt)["evaluations"][39]["index"];
+    armada::test::ServiceFiles files("chaos", domain, threshold);  // on loopback-udp, as everything here
+    // Episodes alternate between two failing and two clean rollouts.
+    std::vector<std::string> rollouts;
+    std::vector<bool> fails;
+    for (int k = 0; k < 4; ++k) {
+        const bool failing = k % 2 == 0;
+        rollouts.push_back(files.rollout(fmt::format("episode-{}", k), float_steps, failing ? 20 + 5 * k : 0,
+                                         static_cast<unsigned>(11 + k)));
+        const auto offline = armada::test::offline_eval(files, rollouts.back(), threshold);
+        REQUIRE(offline["alert"].is_object() == failing);  // the ground truth of these rollouts
+        fails.push_back(failing);
+    }
+    const auto rollout_of = [](int episode) { return static_cast<std::size_t>((episode - 1) % 4); };
+
+    auto observer = armada::dds::Participant::create({domain, profile, "chaos observer"});
+    REQUIRE(observer.ok());
+    armada::test::Collector<msg::FailureAlert> alerts(*observer.value(),
+                                                      [](auto& qos) { armada::test::every_sample(qos); });
+    armada::test::Collector<msg::DetectorStatus> statuses(*observer.value(),
+                                                          [](auto& qos) { armada::test::every_sample(qos); });
+    armada::test::Collector<msg::FloatIndex> indices(*observer.value(),
+                                                     [](auto& qos) { armada::test::every_sample(qos); });
+    auto service = files.serve();
+    std::vector<FeedingRobot> robots;
+    for (int n = 0; n < 3; ++n) robots.push_back({fmt::format("r{}", n + 1), 0, nullptr});
+    const auto next_episode = [&](FeedingRobot& robot) {
+        if (robot.feed) {
+            robot.feed->interrupt();
+            REQUIRE(robot.feed->wait(30s) == 0);
+            robot.feed.reset();
+        }
+        if (robot.episode < per_robot) {
+            ++robot.episode;
+            robot.feed = files.feed(
+                robot.id, rollouts[rollout_of(robot.episode)], 20,
+                {"--episode", std::to_string(robot.episode), "--linger", "--wait", "60", "--profile", profile});
+        }
+    };
+    for (auto& robot : robots) next_episode(robot);
+
+    // Killed whenever it has evaluated some steps since it (re)started.
+    int kills = 0;
+    std::size_t seen = 0;
+    const auto deadline = std::chrono::steady_clock::now() + 60s + per_robot * 20s;
+    while (std::any_of(robots.begin(), robots.end(), [](const auto& r) { return r.feed != nullptr; })) {
+        REQUIRE(std::chrono::steady_clock::now() < deadline);
+        (void)indices.wait_until([&](const auto& s) { return s.size() >= seen + 45; }, 2s);
+        for (auto& robot : robots) {
+            if (robot.feed && evaluated_to_end(statuses.samples(), robot.id, robot.episode)) next_episode(robot);
+        }
+        if (indices.samples().size() >= seen + 45) {
+            seen = indices.samples().size();
+            service->kill();
+            service = files.serve();
+            ++kills;
+        }
+    }
+
+    std::map<std::pair<std::string, int>, int> alerted;  // (robot, episode) -> alerts
+    for (const auto& a : alerts.samples())
+        ++alerted[{a.robot_id().to_string(), static_cast<int>(a.episode().episode())}];
+    int lost = 0, doubled = 0, false_alerts = 0;
+    for (const auto& robot : robots) {
+        for (int e = 1; e <= per_robot; ++e) {
+            const int count = alerted[{robot.id, e}];
+            if (fails[rollout_of(e)]) {
+                lost += count == 0 ? 1 : 0;
+                doubled += count > 1 ? 1 : 0;
+            } else {
+                false_alerts += count;
+            }
+        }
+    }
+    const nlohmann::json summary{{"episodes", per_robot * static_cast<int>(robots.size())},
+                                 {"kills", kills},
+                                 {"alerts", alerts.samples().size()},
+                                 {"lost", lost},
+                                 {"doubled", doubled},
+                                 {"false_alerts", false_alerts}};
+    std::ofstream(files.dir + "/chaos-float.json") << summary.dump(2) << '\n';
+    WARN("FLOAT chaos: " << summary.dump());
+    CHECK(kills >= 3);
+    CHECK(lost == 0);
+    CHECK(doubled == 0);
+    CHECK(false_alerts == 0);
 }

@@ -3,17 +3,19 @@
 // nothing after the failure lands at a wrong offset, the error names the file
 // and the cause, and the services keep running.
 
-#include <catch2/catch.hpp>
 #include <fmt/format.h>
+#include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cerrno>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "armada/episode_store/episode_store.hpp"
 #include "armada/float_core/calibration.hpp"
+#include "armada/float_service/alert_journal.hpp"
 #include "armada/mcap/mcap.hpp"
 #include "domains.hpp"
 #include "process.hpp"
@@ -27,10 +29,10 @@ namespace fs = std::filesystem;
 namespace store = armada::episode_store;
 using armada::test::SmallFilesystem;
 
-#define REQUIRE_SMALL_FILESYSTEM(small)                                                                      \
-    if (!(small).usable()) {                                                                                 \
+#define REQUIRE_SMALL_FILESYSTEM(small)                                                                           \
+    if (!(small).usable()) {                                                                                      \
         WARN("SKIPPED: this machine lets no test mount a small filesystem of its own (" << (small).why() << ")"); \
-        return;                                                                                              \
+        return;                                                                                                   \
     }
 
 std::vector<std::uint8_t> frame(int step, std::size_t size) {
@@ -74,7 +76,8 @@ void check_episode(const std::string& directory, int steps, std::size_t side_siz
 
 }  // namespace
 
-TEST_CASE("the episode store on a full disk ends at its last whole step, names the cause, and goes on once there is room") {
+TEST_CASE(
+    "the episode store on a full disk ends at its last whole step, names the cause, and goes on once there is room") {
     SmallFilesystem small(armada::test::scratch_dir("disk-full-store"), 512 * 1024);
     REQUIRE_SMALL_FILESYSTEM(small);
     const std::string ballast = small.path() + "/ballast";
@@ -169,6 +172,35 @@ TEST_CASE("a calibration save on a full disk fails with the cause and leaves the
     CHECK(loaded->find({"pick_place", "v1", "float"})->successes().size() == 1);
 }
 
+TEST_CASE("an alert journal on a full disk names the cause and keeps what it recorded before") {
+    SmallFilesystem small(armada::test::scratch_dir("disk-full-alert-journal"), 128 * 1024);
+    REQUIRE_SMALL_FILESYSTEM(small);
+    using armada::float_service::AlertJournal;
+    const std::string path = AlertJournal::beside(small.path() + "/calibration.yaml");
+    armada::msg::FailureAlert alert;
+    alert.robot_id("r1");
+    alert.episode().task("pick_place");
+    alert.episode().policy_version("v1");
+    alert.episode().episode(1);
+    auto journal = AlertJournal::open(path);
+    REQUIRE(journal.ok());
+    REQUIRE(journal.value()->record(alert, 5).ok());
+    const auto ballast = fill(small.path());
+    std::optional<armada::Error> refused;
+    for (std::uint32_t episode = 2; episode < 100000 && !refused; ++episode) {
+        alert.episode().episode(episode);
+        if (auto recorded = journal.value()->record(alert, 5); !recorded) refused = recorded.error();
+    }
+    REQUIRE(refused);
+    CHECK_THAT(refused->message, Catch::Contains(path));
+    CHECK_THAT(refused->message, Catch::Contains("No space left on device"));
+    fs::remove(ballast);
+    alert.episode().episode(1);
+    auto reopened = AlertJournal::open(path);
+    REQUIRE(reopened.ok());
+    CHECK(reopened.value()->raised(alert, 5));
+}
+
 TEST_CASE("a robot and a recorder on a full disk keep running and leave whole, readable files") {
     using armada::test::run_armada;
     SmallFilesystem small(armada::test::scratch_dir("disk-full-processes"), 192 * 1024);
@@ -186,11 +218,30 @@ TEST_CASE("a robot and a recorder on a full disk keep running and leave whole, r
         small.path(), domain, profile);
     armada::test::Process recorder(armada::test::armada_binary(),
                                    {"record", "--config", dir + "/record.yaml", "--json"});
-    armada::test::Process robot(armada::test::armada_binary(),
-                                {"robot", "--id", "r1", "--task", "pick_place", "--engine", "planar", "--demos",
-                                 dir + "/demos", "--domain", std::to_string(domain), "--profile", profile,
-                                 "--data-dir", small.path() + "/store", "--episodes", "2", "--max-steps", "80",
-                                 "--rate", "100", "--wait-for-observers", "1", "--json"});
+    armada::test::Process robot(armada::test::armada_binary(), {"robot",
+                                                                "--id",
+                                                                "r1",
+                                                                "--task",
+                                                                "pick_place",
+                                                                "--engine",
+                                                                "planar",
+                                                                "--demos",
+                                                                dir + "/demos",
+                                                                "--domain",
+                                                                std::to_string(domain),
+                                                                "--profile",
+                                                                profile,
+                                                                "--data-dir",
+                                                                small.path() + "/store",
+                                                                "--episodes",
+                                                                "2",
+                                                                "--max-steps",
+                                                                "80",
+                                                                "--rate",
+                                                                "100",
+                                                                "--wait-for-observers",
+                                                                "1",
+                                                                "--json"});
     const auto robot_exit = robot.wait(120s);
     INFO(robot.stderr_text());
     REQUIRE(robot_exit.has_value());

@@ -1,7 +1,8 @@
 // What armada keeps survives a crash or a bad file: durable replacement,
-// the calibration's previous generation, the episode counter, and the
-// recorder's retention.
+// the calibration's previous generation, FLOAT's alert journal, the episode
+// counter, and the recorder's retention.
 
+#include <fmt/format.h>
 #include <catch2/catch.hpp>
 
 #include <chrono>
@@ -12,6 +13,7 @@
 #include "armada/common/durable_file.hpp"
 #include "armada/episode_store/episode_store.hpp"
 #include "armada/float_core/calibration.hpp"
+#include "armada/float_service/alert_journal.hpp"
 #include "armada/float_service/calibration_book.hpp"
 #include "armada/record/retention.hpp"
 #include "process.hpp"
@@ -42,6 +44,16 @@ fc::CalibrationStore store_with(int n) {
     for (int i = 0; i < n; ++i) calibration.add_success(0.01 * (i + 1));
     store.mark_applied("r1/pick_place/v1/" + std::to_string(n));
     return store;
+}
+
+armada::msg::FailureAlert alert(const std::string& robot, std::uint32_t episode, std::uint32_t segment) {
+    armada::msg::FailureAlert a;
+    a.robot_id(robot);
+    a.episode().task("pick_place");
+    a.episode().policy_version("v1");
+    a.episode().episode(episode);
+    a.segment(segment);
+    return a;
 }
 
 std::size_t successes_in(const armada::float_service::CalibrationBook& book) {
@@ -130,6 +142,53 @@ TEST_CASE("a calibration whose previous generation is unreadable too is refused,
     CHECK_THAT(book.error().message, Catch::Contains(path));
     CHECK_THAT(book.error().message, Catch::Contains(fc::CalibrationStore::previous_path(path)));
     CHECK(fs::exists(path));  // nothing moved when nothing can be started from
+}
+
+TEST_CASE("the alert journal remembers raised alerts across a restart, skips a torn line, and keeps the newest") {
+    using armada::float_service::AlertJournal;
+    const std::string dir = armada::test::scratch_dir("alert-journal");
+    const std::string path = AlertJournal::beside(dir + "/calibration.yaml");
+    const std::int64_t started = 1'700'000'000'000'000'000;
+    {
+        auto journal = AlertJournal::open(path);
+        REQUIRE(journal.ok());
+        CHECK(journal.value()->size() == 0);
+        REQUIRE(journal.value()->record(alert("r1", 3, 0), started).ok());
+        REQUIRE(journal.value()->record(alert("r2", 3, 1), started).ok());
+        CHECK(journal.value()->raised(alert("r1", 3, 0), started));
+    }
+    // A crash mid-append: the last line has no newline.
+    std::ofstream(path, std::ios::app) << "r3\tpick_place\tv1\t4\t17";
+    auto reopened = AlertJournal::open(path);
+    REQUIRE(reopened.ok());
+    AlertJournal& journal = *reopened.value();
+    CHECK(journal.skipped_lines() == 1);
+    CHECK(journal.size() == 2);
+    CHECK(journal.raised(alert("r1", 3, 0), started));
+    CHECK(journal.raised(alert("r2", 3, 1), started));
+    CHECK_FALSE(journal.raised(alert("r2", 3, 2), started));      // its next segment
+    CHECK_FALSE(journal.raised(alert("r1", 4, 0), started));      // its next episode
+    CHECK_FALSE(journal.raised(alert("r1", 3, 0), started + 1));  // episode 3 of a robot that counts from 1 again
+    CHECK(text_of(path).find("r3") == std::string::npos);         // the torn line is gone from the file
+    REQUIRE(journal.record(alert("r3", 4, 0), started).ok());     // and appending goes on after the rewrite
+    CHECK(AlertJournal::open(path).value()->raised(alert("r3", 4, 0), started));
+
+    // Garbage is skipped line by line; more than `kept` entries keep the newest.
+    std::string lines = "not\ta\tjournal\tline\n";
+    for (std::size_t i = 0; i < AlertJournal::kept + 10; ++i)
+        lines += fmt::format("r9\tpick_place\tv1\t{}\t{}\t0\n", i, started);
+    write_text(path, lines);
+    auto full = AlertJournal::open(path);
+    REQUIRE(full.ok());
+    CHECK(full.value()->skipped_lines() == 1);
+    CHECK(full.value()->size() == AlertJournal::kept);
+    CHECK_FALSE(full.value()->raised(alert("r9", 0, 0), started));
+    CHECK(full.value()->raised(alert("r9", AlertJournal::kept + 9, 0), started));
+
+    const auto unopenable = AlertJournal::open(dir + "/missing-folder/calibration.yaml.alerts");
+    REQUIRE_FALSE(unopenable.ok());
+    CHECK_THAT(unopenable.error().message, Catch::Contains("missing-folder/calibration.yaml.alerts"));
+    CHECK_THAT(unopenable.error().message, Catch::Contains("No such file or directory"));
 }
 
 TEST_CASE("the episode counter reads what was written, 0 when missing, and names a file that is not a number") {

@@ -18,83 +18,18 @@
 #include "armada/dds/participant.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
+#include "float_service_files.hpp"
 #include "process.hpp"
-#include "synthetic_float.hpp"
 
 namespace {
 
 using namespace std::chrono_literals;
-namespace fc = armada::float_core;
 namespace msg = armada::msg;
 using armada::test::Collector;
+using armada::test::offline_eval;
 using armada::test::Process;
 using armada::test::run_armada;
-
-// A service's files: a synthetic expert library, a calibration with one
-// success (so the threshold is exactly that value), and a configuration.
-struct ServiceFiles {
-    ServiceFiles(const std::string& name, int domain_id, std::optional<double> threshold,
-                 const std::string& extra_yaml = "")
-        : dir(armada::test::scratch_dir("float-service-" + name)), domain(domain_id) {
-        experts = armada::test::write_synthetic_library(dir + "/experts", shape);
-        state_file = dir + "/calibration.yaml";
-        if (threshold) {
-            std::ofstream(state_file) << fmt::format(
-                "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
-                "  - {{task: pick, policy_version: v1, detector: float, delta: 0, successes: [{:.17g}]}}\n",
-                *threshold);
-        }
-        config = dir + "/float.yaml";
-        std::ofstream(config) << fmt::format(
-            "dds: {{domain_id: {}, profile: loopback-udp}}\n"
-            "calibration: {{state_file: {}}}\n"
-            "libraries:\n  - {{task: pick, policy_version: v1, path: {}}}\n{}",
-            domain, state_file, experts, extra_yaml);
-    }
-
-    std::unique_ptr<Process> serve() const {
-        return std::make_unique<Process>(armada::test::armada_binary(),
-                                         std::vector<std::string>{"float", "serve", "--config", config, "--json"});
-    }
-
-    // A rollout as a .npy for `armada float feed`.
-    std::string rollout(const std::string& name, int steps, int diverge_at, unsigned seed) const {
-        const std::string path = dir + "/" + name + ".npy";
-        REQUIRE(fc::write_npy(path, armada::test::synthetic_rollout(shape, steps, diverge_at, seed)).ok());
-        return path;
-    }
-
-    std::unique_ptr<Process> feed(const std::string& robot, const std::string& rollout_path, double rate_hz,
-                                  std::vector<std::string> extra = {}) const {
-        std::vector<std::string> args{"float",     "feed",
-                                      "--robot",   robot,
-                                      "--task",    "pick",
-                                      "--rollout", rollout_path,
-                                      "--rate",    fmt::format("{}", rate_hz),
-                                      "--domain",  std::to_string(domain)};
-        args.insert(args.end(), extra.begin(), extra.end());
-        return std::make_unique<Process>(armada::test::armada_binary(), args);
-    }
-
-    armada::test::SyntheticShape shape;
-    std::string dir;
-    int domain;
-    std::string experts;
-    std::string state_file;
-    std::string config;
-};
-
-// `armada float eval` on the same rollout: the reference numbers.
-nlohmann::json offline_eval(const ServiceFiles& files, const std::string& rollout, std::optional<double> threshold) {
-    std::vector<std::string> args{"float", "eval", "--experts", files.experts, "--rollout", rollout, "--json"};
-    if (threshold) {
-        args.insert(args.end(), {"--threshold", fmt::format("{:.17g}", *threshold)});
-    }
-    const auto result = run_armada(args, 60s);
-    INFO(result.err);
-    REQUIRE(result.exit_code == 0);
-    return nlohmann::json::parse(result.out);
-}
+using armada::test::ServiceFiles;
 
 std::shared_ptr<armada::dds::Participant> observer(int domain) {
     auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});

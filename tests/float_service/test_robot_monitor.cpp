@@ -165,6 +165,33 @@ TEST_CASE("the service's indices and alert equal the offline detector's") {
     CHECK(out.alerts[0].threshold() == calibrated_threshold);
 }
 
+// A restarted service replays the same samples: the journal of the alerts
+// its predecessor raised keeps it from raising one again, and only that one.
+TEST_CASE("an alert in the journal is not raised again for a replayed episode, but is for another of that number") {
+    Fixture f("journal");
+    const auto journal = fs::AlertJournal::open(fs::AlertJournal::beside(f.state_file));
+    REQUIRE(journal.ok());
+    const auto rows = armada::test::synthetic_rollout(f.shape, 50, 20, 7);
+    const auto works = steps(rows, 1, 50);
+    fs::RobotMonitor before("r1", f.settings);
+    const auto first = before.process(works);
+    REQUIRE(first.alerts.size() == 1);
+    REQUIRE(first.alert_episode_started_ns.size() == 1);
+    CHECK(first.alert_episode_started_ns[0] == std::get<fs::EmbeddingWork>(works[0]).sample.stamp_ns());
+    REQUIRE(journal.value()->record(first.alerts[0], first.alert_episode_started_ns[0]).ok());
+
+    fs::MonitorSettings settings = f.settings;
+    settings.raised_alerts = journal.value().get();
+    fs::RobotMonitor restarted("r1", settings);
+    const auto replayed = restarted.process(works);
+    CHECK(replayed.alerts.empty());
+    CHECK(replayed.indices.size() == first.indices.size());
+    CHECK(restarted.status().front().alerted());
+
+    fs::RobotMonitor again("r1", settings);  // the robot numbered its episodes from 1 again
+    CHECK(again.process(steps(rows, 1, 50)).alerts.size() == 1);
+}
+
 TEST_CASE("a robot the service falls behind on gets its newest step evaluated, the rest counted") {
     Fixture f("behind");
     const auto rows = armada::test::synthetic_rollout(f.shape, 40, 0, 3);

@@ -75,5 +75,6 @@ constexpr int duplicate_operator = 176;
 constexpr int insecure_profile = 177;
 constexpr int reader_partitions = 178;
 constexpr int exclusive_identity = 179;
+constexpr int chaos_float = 180;
 
 }  // namespace armada::test::domain

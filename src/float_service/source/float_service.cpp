@@ -98,6 +98,8 @@ private:
     std::int64_t replay_age_ns_;
     LibraryCache libraries_;
     std::unique_ptr<CalibrationBook> calibrations_;
+    std::unique_ptr<AlertJournal> raised_alerts_;
+    std::uint64_t unrecorded_alerts_ = 0;  // worker threads, under mutex_
     MonitorSettings monitor_settings_;
     std::set<std::string> allowed_robots_;
 
@@ -144,6 +146,18 @@ Result<void> FloatService::Impl::start() {
         return config_error(fmt::format("calibration.state_file: {}", book.error().message));
     }
     calibrations_ = std::move(book).value();
+    if (!config_.calibration_frozen) {  // an evaluation changes no file
+        auto journal = AlertJournal::open(AlertJournal::beside(config_.state_file));
+        if (!journal) {
+            return config_error(fmt::format("calibration.state_file: {}", journal.error().message));
+        }
+        raised_alerts_ = std::move(journal).value();
+        if (raised_alerts_->skipped_lines() > 0) {
+            spdlog::warn("alert journal {}: skipped {} unreadable line(s) (torn by a crash?)", raised_alerts_->path(),
+                         raised_alerts_->skipped_lines());
+        }
+        monitor_settings_.raised_alerts = raised_alerts_.get();
+    }
     monitor_settings_.libraries = &libraries_;
     monitor_settings_.calibrations = calibrations_.get();
     monitor_settings_.on_service_problem = [this](const std::string& message) { service_problem(message); };
@@ -333,9 +347,19 @@ void FloatService::Impl::publish(const MonitorOutputs& outputs) {
             spdlog::error("{}", written.error().message);
         }
     }
-    for (const auto& alert : outputs.alerts) {
+    for (std::size_t i = 0; i < outputs.alerts.size(); ++i) {
+        const msg::FailureAlert& alert = outputs.alerts[i];
         if (auto written = alert_writer_->write(alert); !written) {
             spdlog::error("{}", written.error().message);
+        }
+        // After the write: a crash between the two repeats the alert rather than losing it.
+        if (!raised_alerts_) continue;
+        if (auto recorded = raised_alerts_->record(alert, outputs.alert_episode_started_ns[i]); !recorded) {
+            std::lock_guard lock(mutex_);
+            if (++unrecorded_alerts_ == 1 || unrecorded_alerts_ % 100 == 0) {
+                spdlog::error("{} ({} alert(s) not recorded; a restart may raise them again)", recorded.error().message,
+                              unrecorded_alerts_);
+            }
         }
     }
 }

@@ -38,7 +38,7 @@ struct RobotMonitor::EndedEpisode {
 // A detector's run and how the service scheduled it.
 struct MonitoredRun {
     float_core::DetectorRun run;
-    bool unevaluated = false;         // a candidate step was skipped and nothing newer evaluated yet
+    bool unevaluated = false;  // a candidate step was skipped and nothing newer evaluated yet
     std::uint64_t skipped_in_episode = 0;
 };
 
@@ -48,6 +48,7 @@ struct RobotMonitor::Episode {
     std::string inherit_from;
     std::uint32_t segment = 0;
     float_core::RolloutPrefix prefix;
+    std::int64_t first_stamp_ns = 0;  // the first embedding this service saw: tells episodes of one number apart
     std::int64_t last_stamp_ns = 0;
     bool last_historical = false;
     std::vector<MonitoredRun> runs;

@@ -105,6 +105,7 @@ bool RobotMonitor::start_episode(const msg::PolicyEmbedding& sample, MonitorOutp
     episode->library = lookup.library;
     episode->inherit_from = lookup.inherit_from;
     episode->segment = sample.segment();
+    episode->first_stamp_ns = sample.stamp_ns();
     episode->outcome.ref = ref;
     for (const auto& spec : settings_.detectors) {
         episode->runs.push_back({fc::DetectorRun(spec, lookup.library)});
@@ -252,7 +253,6 @@ void RobotMonitor::raise_alert(std::size_t d, const fc::Alert& alert, MonitorOut
         return;
     }
     e.alert_raised = true;
-    ++alerts_;
     const auto& name = settings_.detectors[d].name;
     msg::FailureAlert message;
     message.robot_id(robot_id_);
@@ -264,8 +264,15 @@ void RobotMonitor::raise_alert(std::size_t d, const fc::Alert& alert, MonitorOut
     message.threshold(alert.threshold);
     message.rewind_step(static_cast<std::uint32_t>(alert.rewind_step));
     e.last_alert = Episode::Vetted{alert.step, alert.index};
+    if (settings_.raised_alerts != nullptr && settings_.raised_alerts->raised(message, e.first_stamp_ns)) {
+        spdlog::info("robot '{}': {} segment {} was alerted before this service restarted; not again", robot_id_,
+                     describe(e.ref), e.segment);
+        return;
+    }
+    ++alerts_;
     message.stamp_ns(now_ns());
     out.alerts.push_back(message);
+    out.alert_episode_started_ns.push_back(e.first_stamp_ns);
     spdlog::info("robot '{}': ALERT {} step {}: {} {:.6f} > threshold {:.6f}; rewind to step {}", robot_id_,
                  describe(e.ref), alert.step, name, alert.index, alert.threshold, alert.rewind_step);
 }

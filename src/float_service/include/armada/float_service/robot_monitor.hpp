@@ -25,6 +25,7 @@
 #include "armada/common/statistics.hpp"
 #include "armada/float_core/alert_tracker.hpp"
 #include "armada/float_core/detector_run.hpp"
+#include "armada/float_service/alert_journal.hpp"
 #include "armada/float_service/calibration_book.hpp"
 #include "armada/float_service/library_cache.hpp"
 
@@ -59,6 +60,8 @@ using Work = std::variant<EmbeddingWork, EventWork>;
 struct MonitorOutputs {
     std::vector<msg::FloatIndex> indices;
     std::vector<msg::FailureAlert> alerts;
+    // Per alert: its episode's first embedding stamp (with the alert, the alert journal's key).
+    std::vector<std::int64_t> alert_episode_started_ns;
 };
 
 struct MonitorSettings {
@@ -72,6 +75,8 @@ struct MonitorSettings {
     double false_alarm_margin = 0.1;
     LibraryCache* libraries = nullptr;
     CalibrationBook* calibrations = nullptr;
+    // Alerts raised before a restart are not raised again (none: no journal).
+    const AlertJournal* raised_alerts = nullptr;
     // Service-level problems (an unusable library), reported once each.
     std::function<void(const std::string&)> on_service_problem;
 };
