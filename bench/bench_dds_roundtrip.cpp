@@ -1,7 +1,9 @@
 // FLOAT's transport loop, measured: a "robot" process writes a PolicyEmbedding,
 // an "echo" process answers each with a FloatIndex of the same step, and the
 // robot times the round trip. Run over the loopback profile (SHM + UDP) and,
-// as the baseline in the same run, over UDP-only loopback.
+// as the baseline in the same run, over UDP-only loopback; with --sources,
+// the readers' check of each sample's sender (SourceGuard) against the same
+// loopback without it.
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -27,9 +29,10 @@ namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-int run_echo(int domain, const std::string& profile) {
+int run_echo(int domain, const std::string& profile, bool check_sources) {
     armada::Shutdown::install();
-    auto participant = armada::dds::Participant::create({domain, profile, "bench-echo"});
+    auto participant = armada::dds::Participant::create(
+        {.domain_id = domain, .profile = profile, .name = "bench-echo", .check_sources = check_sources});
     if (!participant) {
         spdlog::error("{}", participant.error().message);
         return 1;
@@ -81,8 +84,10 @@ Stats summarize(std::vector<double> samples) {
 
 // Round trips for each embedding dimension over one profile; empty on failure.
 std::vector<Stats> measure(const std::string& self, int domain, const std::string& profile,
-                           const std::vector<int>& dims, int samples) {
-    auto spawned = armada::spawn_process(self, {"--echo", "--domain", std::to_string(domain), "--profile", profile});
+                           const std::vector<int>& dims, int samples, bool check_sources = true) {
+    std::vector<std::string> echo_args{"--echo", "--domain", std::to_string(domain), "--profile", profile};
+    if (!check_sources) echo_args.push_back("--no-source-check");
+    auto spawned = armada::spawn_process(self, echo_args);
     if (!spawned) {
         spdlog::error("{}", spawned.error().message);
         return {};
@@ -90,7 +95,8 @@ std::vector<Stats> measure(const std::string& self, int domain, const std::strin
     const pid_t echo = spawned.value();
     std::vector<Stats> results;
     {
-        auto participant = armada::dds::Participant::create({domain, profile, "bench-robot"});
+        auto participant = armada::dds::Participant::create(
+            {.domain_id = domain, .profile = profile, .name = "bench-robot", .check_sources = check_sources});
         if (!participant) {
             spdlog::error("{}", participant.error().message);
             armada::terminate_and_wait(echo);
@@ -156,6 +162,8 @@ int main(int argc, char** argv) {
     CLI::App app{"Round-trip latency of PolicyEmbedding -> FloatIndex between two processes"};
     bool echo = false;
     bool json = false;
+    bool sources = false;
+    bool no_source_check = false;
     int domain = 200;
     int samples = 2000;
     std::string profile = "loopback";
@@ -164,10 +172,13 @@ int main(int argc, char** argv) {
     app.add_option("--profile", profile, "Profile for --echo");
     app.add_option("--samples", samples, "Round trips per embedding size")->check(CLI::Range(10, 1000000));
     app.add_flag("--json", json, "Print results as JSON");
+    app.add_flag("--sources", sources,
+                 "Measure the readers' sender check against loopback without it (instead of UDP against loopback)");
+    app.add_flag("--no-source-check", no_source_check, "For --echo: no sender check (internal)");
     CLI11_PARSE(app, argc, argv);
     armada::logging::init({"bench", "", spdlog::level::warn});
     if (echo) {
-        return run_echo(domain, profile);
+        return run_echo(domain, profile, !no_source_check);
     }
 
     ::setenv("ARMADA_DDS_INSECURE", "1", 1);  // its UDP baseline profile is an XML file, which counts as networked
@@ -175,28 +186,36 @@ int main(int argc, char** argv) {
     const std::string baseline_profile = std::string(ARMADA_BENCH_DIR) + "/udp-loopback.xml";
     const std::vector<int> dims{64, 1024, 4096};
     std::cerr << "measuring " << samples << " round trips per size...\n";
-    const auto baseline = measure(self, domain, baseline_profile, dims, samples);
-    const auto shm = measure(self, domain + 1, "loopback", dims, samples);
-    if (baseline.size() != dims.size() || shm.size() != dims.size()) {
+    // The baseline first, then what is measured against it: loopback (SHM)
+    // against UDP, or loopback checking senders against loopback that does not.
+    const std::string base_name = sources ? "unchecked" : "udp";
+    const std::string measured_name = sources ? "checked" : "loopback";
+    const auto baseline = sources ? measure(self, domain, "loopback", dims, samples, false)
+                                  : measure(self, domain, baseline_profile, dims, samples);
+    const auto measured = measure(self, domain + 1, "loopback", dims, samples);
+    if (baseline.size() != dims.size() || measured.size() != dims.size()) {
         std::cerr << "benchmark failed\n";
         return 1;
     }
     nlohmann::json out = nlohmann::json::array();
-    std::cout << fmt::format("{:>6} {:>16} {:>16} {:>16} {:>16} {:>8}\n", "dim", "udp median us", "udp p99 us",
-                             "shm median us", "shm p99 us", "speedup");
+    if (!json) {
+        std::cout << fmt::format("{:>6} {:>20} {:>20} {:>20} {:>20} {:>8}\n", "dim", base_name + " median us",
+                                 base_name + " p99 us", measured_name + " median us", measured_name + " p99 us",
+                                 "ratio");
+    }
     for (std::size_t i = 0; i < dims.size(); ++i) {
-        const double speedup = baseline[i].median_us / shm[i].median_us;
+        const double ratio = baseline[i].median_us / measured[i].median_us;
         if (!json) {
-            std::cout << fmt::format("{:>6} {:>16.1f} {:>16.1f} {:>16.1f} {:>16.1f} {:>7.2f}x\n", dims[i],
-                                     baseline[i].median_us, baseline[i].p99_us, shm[i].median_us, shm[i].p99_us,
-                                     speedup);
+            std::cout << fmt::format("{:>6} {:>20.1f} {:>20.1f} {:>20.1f} {:>20.1f} {:>7.2f}x\n", dims[i],
+                                     baseline[i].median_us, baseline[i].p99_us, measured[i].median_us,
+                                     measured[i].p99_us, ratio);
         }
         out.push_back({{"dim", dims[i]},
-                       {"udp_median_us", baseline[i].median_us},
-                       {"udp_p99_us", baseline[i].p99_us},
-                       {"loopback_median_us", shm[i].median_us},
-                       {"loopback_p99_us", shm[i].p99_us},
-                       {"speedup_median", speedup}});
+                       {base_name + "_median_us", baseline[i].median_us},
+                       {base_name + "_p99_us", baseline[i].p99_us},
+                       {measured_name + "_median_us", measured[i].median_us},
+                       {measured_name + "_p99_us", measured[i].p99_us},
+                       {"speedup_median", ratio}});
     }
     if (json) {
         std::cout << out.dump(2) << '\n';

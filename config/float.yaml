@@ -29,6 +29,7 @@ calibration:
 replay_age_ms: 500              # older on arrival: replayed history, every step evaluated
 robots: []                      # robots served; empty: any
 max_robots: 128
+reviewers: [reviewer]           # may judge any episode; an operator only its own sessions
 library_root: ""                # unlisted (task, version) -> <library_root>/<task>/<version>/
 libraries:
   - task: pick_place

@@ -195,9 +195,13 @@ TEST_CASE("an alert journal on a full disk names the cause and keeps what it rec
     CHECK_THAT(refused->message, Catch::Contains(path));
     CHECK_THAT(refused->message, Catch::Contains("No space left on device"));
     fs::remove(ballast);
-    alert.episode().episode(1);
+    alert.episode().episode(100001);  // appended after the failure: no half line before it
+    REQUIRE(journal.value()->record(alert, 5).ok());
     auto reopened = AlertJournal::open(path);
     REQUIRE(reopened.ok());
+    CHECK(reopened.value()->skipped_lines() == 0);
+    CHECK(reopened.value()->raised(alert, 5));
+    alert.episode().episode(1);
     CHECK(reopened.value()->raised(alert, 5));
 }
 

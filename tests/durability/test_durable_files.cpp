@@ -158,7 +158,7 @@ TEST_CASE("the alert journal remembers raised alerts across a restart, skips a t
         CHECK(journal.value()->raised(alert("r1", 3, 0), started));
     }
     // A crash mid-append: the last line has no newline.
-    std::ofstream(path, std::ios::app) << "r3\tpick_place\tv1\t4\t17";
+    std::ofstream(path, std::ios::app) << "r3\tpick_place\tv1\t4\t0\t17";  // whole but for its newline
     auto reopened = AlertJournal::open(path);
     REQUIRE(reopened.ok());
     AlertJournal& journal = *reopened.value();
@@ -168,6 +168,7 @@ TEST_CASE("the alert journal remembers raised alerts across a restart, skips a t
     CHECK(journal.raised(alert("r2", 3, 1), started));
     CHECK_FALSE(journal.raised(alert("r2", 3, 2), started));      // its next segment
     CHECK_FALSE(journal.raised(alert("r1", 4, 0), started));      // its next episode
+    CHECK(journal.raised(alert("r1", 3, 0), started - 5));        // a restart that saw the episode from an earlier step
     CHECK_FALSE(journal.raised(alert("r1", 3, 0), started + 1));  // episode 3 of a robot that counts from 1 again
     CHECK(text_of(path).find("r3") == std::string::npos);         // the torn line is gone from the file
     REQUIRE(journal.record(alert("r3", 4, 0), started).ok());     // and appending goes on after the rewrite
@@ -176,7 +177,7 @@ TEST_CASE("the alert journal remembers raised alerts across a restart, skips a t
     // Garbage is skipped line by line; more than `kept` entries keep the newest.
     std::string lines = "not\ta\tjournal\tline\n";
     for (std::size_t i = 0; i < AlertJournal::kept + 10; ++i)
-        lines += fmt::format("r9\tpick_place\tv1\t{}\t{}\t0\n", i, started);
+        lines += fmt::format("r9\tpick_place\tv1\t{}\t0\t{}\n", i, started);
     write_text(path, lines);
     auto full = AlertJournal::open(path);
     REQUIRE(full.ok());

@@ -353,7 +353,7 @@ TEST_CASE("an operator busy with another session ends this one only with its out
 
 TEST_CASE("a request withdrawn in the same batch it was made in is only ever written withdrawn") {
     Robot robot;  // its request is not taken yet
-    robot.session.withdraw();
+    robot.session.withdraw(t0);
     const auto out = robot.session.take_outputs();
     CHECK(out.requests.empty());
     CHECK(out.withdrawals.size() == 1);
@@ -362,16 +362,27 @@ TEST_CASE("a request withdrawn in the same batch it was made in is only ever wri
 TEST_CASE("withdrawing takes a waiting or offered request out of the queue and nothing else") {
     Robot robot;
     (void)robot.session.take_outputs();
-    robot.session.withdraw();
+    robot.session.withdraw(t0);
     CHECK(robot.session.take_outputs().withdrawals.size() == 1);
     CHECK(robot.session.phase() == Phase::idle);
-    robot.session.withdraw();
+    robot.session.withdraw(t0);
     CHECK(robot.session.take_outputs().withdrawals.empty());
     // An offer for the withdrawn request is refused.
     robot.session.on_assignment(robot.assignment("a1", msg::ASSIGNMENT_OFFERED), t0);
     const auto out = robot.session.take_outputs();
     REQUIRE(out.acks.size() == 1);
     CHECK_FALSE(out.acks[0].accepted());
+
+    // Withdrawn while it held an accepted offer: the robot's durable answer
+    // refuses it now, so no restarted dispatcher recovers it as accepted.
+    Robot offered;
+    offered.session.on_assignment(offered.assignment("a2", msg::ASSIGNMENT_OFFERED), t0);
+    REQUIRE(offered.session.take_outputs().acks.back().accepted());
+    offered.session.withdraw(t0);
+    const auto withdrawn = offered.session.take_outputs();
+    REQUIRE(withdrawn.acks.size() == 1);
+    CHECK(withdrawn.acks[0].assignment_id() == "a2");
+    CHECK_FALSE(withdrawn.acks[0].accepted());
 }
 
 TEST_CASE("a request that waits without an offer is written again every stuck_after, the same request, until offered") {

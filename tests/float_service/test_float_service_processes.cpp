@@ -156,6 +156,87 @@ TEST_CASE("armada float serve publishes armada float eval's indices and alert, a
     CHECK_THAT(text, Catch::Contains(fmt::format("{:.17g}", by_step[50].index()).substr(0, 10)));
 }
 
+// An operator identity judges only its own sessions (as the dispatcher
+// published them); a reviewer may judge any ended episode; no one judges in
+// another's name (the sender's partition is its id).
+TEST_CASE("the calibration takes a person's verdict only on a session the dispatcher gave them, or a reviewer's") {
+    ServiceFiles files("verdicts", armada::test::domain::float_service_verdicts, 1e6);  // never alerts
+    auto participant = observer(files.domain);
+    Collector<msg::ThresholdState> thresholds(*participant);
+    Collector<msg::DetectorStatus> statuses(*participant);
+    auto service = files.serve();
+    REQUIRE(thresholds.wait_until([](const auto& s) { return !s.empty(); }, 30s));
+    REQUIRE(thresholds.samples().back().delta() == 0.0);
+    auto feed = files.feed("r1", files.rollout("clean", 30, 0, 5), 200);
+    REQUIRE(feed->wait(60s) == 0);
+    REQUIRE(statuses.wait_until(
+        [](const auto& s) {
+            auto latest = latest_status(s, "r1");
+            return latest && latest->evaluated_step() == 30;
+        },
+        30s));
+
+    const auto person = [&](const std::string& partition) {
+        auto p = armada::dds::Participant::create(
+            {.domain_id = files.domain, .profile = "loopback", .name = "test " + partition, .writes_in = partition});
+        REQUIRE(p.ok());
+        return p.value();
+    };
+    auto op9 = person("operator/op9");
+    auto verdicts = op9->create_writer<msg::EpisodeEvent>();
+    REQUIRE(verdicts.ok());
+    REQUIRE(verdicts->wait_for_matched(1, 30s));
+    int written = 0;
+    const auto missed_failure = [&](const std::string& source, const std::string& assignment) {
+        msg::EpisodeEvent e;
+        e.robot_id("r1");
+        e.event_id(fmt::format("{}-{}", source, ++written));
+        e.episode().task("pick");
+        e.episode().policy_version("v1");
+        e.episode().episode(1);
+        e.kind(msg::EVENT_VERDICT);
+        e.verdict(msg::VERDICT_MISSED_FAILURE);
+        e.step(30);
+        e.source_id(source);
+        e.assignment_id(assignment);
+        return e;
+    };
+    // Outside any session, and in a session the dispatcher never gave op9.
+    REQUIRE(verdicts->write(missed_failure("op9", "")).ok());
+    REQUIRE(verdicts->write(missed_failure("op9", "dispatch.x-7")).ok());
+    REQUIRE(verdicts->wait_for_acknowledgments(10s).ok());
+
+    // Its own session's verdict counts, even when it arrives before the
+    // session does (after a restart the operators may be discovered first):
+    // the threshold falls (delta rises) once the dispatcher's assignment is in.
+    REQUIRE(verdicts->write(missed_failure("op9", "dispatch.x-8")).ok());
+    REQUIRE(verdicts->wait_for_acknowledgments(10s).ok());
+    auto dispatcher = person("dispatch");
+    auto assignments = dispatcher->create_writer<msg::Assignment>();
+    REQUIRE(assignments.ok());
+    REQUIRE(assignments->wait_for_matched(1, 30s));
+    CHECK(thresholds.samples().back().delta() == 0.0);
+    msg::Assignment session;
+    session.robot_id("r1");
+    session.assignment_id("dispatch.x-8");
+    session.operator_id("op9");
+    session.dispatcher_id("dispatch");
+    session.state(msg::ASSIGNMENT_ACTIVE);
+    REQUIRE(assignments->write(session).ok());
+    REQUIRE(thresholds.wait_until([](const auto& s) { return s.back().delta() > 0.0; }, 30s));
+
+    auto reviewer = person("operator/reviewer");
+    auto reviews = reviewer->create_writer<msg::EpisodeEvent>();
+    REQUIRE(reviews.ok());
+    REQUIRE(reviews->wait_for_matched(1, 30s));
+    REQUIRE(reviews->write(missed_failure("reviewer", "")).ok());
+    REQUIRE(reviews->wait_for_acknowledgments(10s).ok());
+    stop_cleanly(*service);
+    const auto summary = nlohmann::json::parse(service->stdout_text());
+    CHECK(summary["refused_verdicts"] == 2);  // op9's first two (never entitled); the reviewer's was taken
+    CHECK_THAT(service->stderr_text(), Catch::Contains("refused a verdict from 'op9' on robot 'r1'"));
+}
+
 TEST_CASE("a FLOAT service killed mid-episode recovers the prefix and raises the same alert") {
     ServiceFiles probe("restart", armada::test::domain::float_service_restart, std::nullopt);
     const std::string failing = probe.rollout("failing", 60, 25, 11);

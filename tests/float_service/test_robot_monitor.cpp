@@ -176,9 +176,9 @@ TEST_CASE("an alert in the journal is not raised again for a replayed episode, b
     fs::RobotMonitor before("r1", f.settings);
     const auto first = before.process(works);
     REQUIRE(first.alerts.size() == 1);
-    REQUIRE(first.alert_episode_started_ns.size() == 1);
-    CHECK(first.alert_episode_started_ns[0] == std::get<fs::EmbeddingWork>(works[0]).sample.stamp_ns());
-    REQUIRE(journal.value()->record(first.alerts[0], first.alert_episode_started_ns[0]).ok());
+    REQUIRE(first.alert_stamps_ns.size() == 1);
+    CHECK(first.alert_stamps_ns[0] >= std::get<fs::EmbeddingWork>(works[first.alerts[0].step() - 1]).sample.stamp_ns());
+    REQUIRE(journal.value()->record(first.alerts[0], first.alert_stamps_ns[0]).ok());
 
     fs::MonitorSettings settings = f.settings;
     settings.raised_alerts = journal.value().get();

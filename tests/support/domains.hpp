@@ -76,5 +76,6 @@ constexpr int insecure_profile = 177;
 constexpr int reader_partitions = 178;
 constexpr int exclusive_identity = 179;
 constexpr int chaos_float = 180;
+constexpr int float_service_verdicts = 181;
 
 }  // namespace armada::test::domain

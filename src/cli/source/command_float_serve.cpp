@@ -66,14 +66,15 @@ int run_serve(const ServeArgs& args) {
                            {"alerts", s.alerts},
                            {"input_problems", s.input_problems},
                            {"refused_samples", s.refused_samples},
+                           {"refused_verdicts", s.refused_verdicts},
                            {"calibrations", s.calibrations}};
         std::cout << out.dump(2) << '\n';
     } else {
         spdlog::info(
             "{} robot(s), {} evaluations, {} skipped, {} alert(s), {} input problem(s), "
-            "{} refused sample(s), {} calibration(s)",
+            "{} refused sample(s), {} refused verdict(s), {} calibration(s)",
             s.robots, s.evaluations, s.skipped_evaluations, s.alerts, s.input_problems, s.refused_samples,
-            s.calibrations);
+            s.refused_verdicts, s.calibrations);
     }
     return exit_success;
 }

@@ -75,6 +75,7 @@ FloatServiceConfig read_float(MapReader& root) {
 
     c.replay_age_ms = root.optional("replay_age_ms", c.replay_age_ms, in_range(1.0, 3600000.0));
     c.robots = root.string_list("robots", {}, identifier());
+    c.reviewers = root.string_list("reviewers", c.reviewers, identifier());
     c.max_robots = root.optional("max_robots", c.max_robots, in_range(1, 1024));
     c.library_root = root.optional<std::string>("library_root", "");
     for (MapReader& entry : root.map_list("libraries")) {

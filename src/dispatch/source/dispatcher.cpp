@@ -97,7 +97,10 @@ void Dispatcher::on_request(const msg::InterventionRequest& r, std::int64_t now)
 }
 
 void Dispatcher::on_request_withdrawn(const msg::InterventionRequest& r, std::int64_t now) {
-    withdrawn_[r.robot_id().to_string()] = r;
+    std::string why;
+    if (admissible(r, why)) {
+        withdrawn_[r.robot_id().to_string()] = r;
+    }
     on_request_gone(r.robot_id().to_string(), now);
 }
 

@@ -281,7 +281,7 @@ Result<std::string> RobotQueueAgent::request(const RequestSpec& spec) {
 
 Result<void> RobotQueueAgent::cancel() {
     driver_.apply([](RobotSession& s) {
-        s.withdraw();
+        s.withdraw(now_ns());
         return 0;
     });
     return success();

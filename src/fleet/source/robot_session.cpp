@@ -87,12 +87,15 @@ std::string RobotSession::request(const RequestSpec& spec, std::int64_t now) {
     return r.request_id().to_string();
 }
 
-void RobotSession::withdraw() {
+void RobotSession::withdraw(std::int64_t now) {
     if (phase_ != Phase::waiting && phase_ != Phase::offered) {
         return;
     }
     out_.requests.clear();  // not written yet: withdrawn before it went out (the link writes withdrawals first)
     out_.withdrawals.push_back(*request_);
+    if (offered_) {
+        ack(*offered_, false, now);
+    }
     phase_ = Phase::idle;
     offered_.reset();
 }
@@ -206,7 +209,7 @@ void RobotSession::on_assignment(const msg::Assignment& a, std::int64_t now) {
                 ack(a, true, now);  // a restarted dispatcher recovering this session asks again
                 return;
             }
-            // A restarted dispatcher may recover this offer before it knows the request it serves.
+            // The offer it holds, again: a copy without its request id (an older dispatcher's recovery) counts.
             const bool offered_again = offered_ && offered_->assignment_id() == a.assignment_id();
             const bool accept = (for_request || offered_again) && !is_over(id) &&
                                 (phase_ == Phase::waiting || phase_ == Phase::offered);

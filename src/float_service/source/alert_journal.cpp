@@ -1,6 +1,7 @@
 #include "armada/float_service/alert_journal.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -8,7 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -19,66 +20,103 @@ namespace armada::float_service {
 namespace {
 
 constexpr std::string_view header =
-    "# armada-float-alerts 1: robot, task, policy version, episode, its first embedding's stamp (ns), segment\n";
-constexpr std::streamoff read_at_most = 1 << 20;
+    "# armada-float-alerts 1: robot, task, policy version, episode, segment, the alerting embedding's stamp (ns)\n";
+constexpr off_t read_at_most = 1 << 20;
 
-// A key is one line's fields; ids never hold tabs or newlines (refused at record).
-std::string key_of(const msg::FailureAlert& a, std::int64_t episode_started_ns) {
-    return fmt::format("{}\t{}\t{}\t{}\t{}\t{}", a.robot_id().to_string(), a.episode().task().to_string(),
-                       a.episode().policy_version().to_string(), a.episode().episode(), episode_started_ns,
-                       a.segment());
+// robot, task, policy version, episode, segment; ids never hold tabs or newlines (refused at record).
+std::string key_of(const msg::FailureAlert& a) {
+    return fmt::format("{}\t{}\t{}\t{}\t{}", a.robot_id().to_string(), a.episode().task().to_string(),
+                       a.episode().policy_version().to_string(), a.episode().episode(), a.segment());
 }
 
-bool well_formed(const std::string& line) {
+bool is_number(const std::string& s) {
+    const std::size_t digits = s.starts_with('-') ? 1 : 0;
+    return s.size() > digits && s.size() <= 20 && s.find_first_not_of("0123456789", digits) == std::string::npos;
+}
+
+// The key and the stamp of a well-formed line.
+std::optional<std::pair<std::string, std::int64_t>> parse(const std::string& line) {
     std::vector<std::string> fields;
     std::stringstream in(line);
     for (std::string field; std::getline(in, field, '\t');) fields.push_back(field);
-    const auto is_number = [](const std::string& s) {
-        const std::size_t digits = s.starts_with('-') ? 1 : 0;
-        return s.size() > digits && s.size() <= 20 && s.find_first_not_of("0123456789", digits) == std::string::npos;
-    };
-    return fields.size() == 6 && !fields[0].empty() && is_number(fields[3]) && is_number(fields[4]) &&
-           is_number(fields[5]);
+    if (fields.size() != 6 || fields[0].empty() || !is_number(fields[3]) || !is_number(fields[4]) ||
+        !is_number(fields[5])) {
+        return std::nullopt;
+    }
+    return std::pair{line.substr(0, line.rfind('\t')), std::stoll(fields[5])};
 }
 
 std::string system_error(const std::string& what, const std::string& path, int error) {
     return fmt::format("{} {}: {}", what, path, std::strerror(error));
 }
 
+// The file's last `read_at_most` bytes, from the first line that starts in them.
+Result<std::string> read_tail(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+        if (errno == ENOENT) return std::string();
+        return Error{system_error("cannot open the alert journal", path, errno)};
+    }
+    struct stat st {};
+    std::string bytes;
+    int error = ::fstat(fd, &st) == 0 ? 0 : errno;
+    if (error == 0) {
+        // One byte before the window tells whether it starts at a line's start.
+        const off_t start = std::max<off_t>(0, st.st_size - read_at_most - 1);
+        bytes.resize(static_cast<std::size_t>(st.st_size - start));
+        std::size_t got = 0;
+        while (got < bytes.size()) {
+            const ssize_t n = ::pread(fd, bytes.data() + got, bytes.size() - got, start + static_cast<off_t>(got));
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0) {
+                error = n < 0 ? errno : EIO;
+                break;
+            }
+            got += static_cast<std::size_t>(n);
+        }
+        if (error == 0 && start > 0) {
+            const auto first_line = bytes.find('\n');
+            bytes.erase(0, first_line == std::string::npos ? bytes.size() : first_line + 1);
+        }
+    }
+    ::close(fd);
+    if (error != 0) {
+        return Error{system_error("cannot read the alert journal", path, error)};
+    }
+    return bytes;
+}
+
 }  // namespace
 
 Result<std::unique_ptr<AlertJournal>> AlertJournal::open(std::string path) {
-    std::vector<std::string> lines;
-    std::size_t skipped = 0;
-    if (std::ifstream in(path, std::ios::binary | std::ios::ate); in) {
-        const std::streamoff size = in.tellg();
-        const bool truncated = size > read_at_most;
-        in.seekg(truncated ? size - read_at_most : 0);
-        std::string line;
-        if (truncated) std::getline(in, line);  // the partial line the read started in
-        while (std::getline(in, line)) {
-            if (line.empty() || line.front() == '#') continue;
-            if (in.eof() || !well_formed(line)) {
-                ++skipped;  // no newline yet: torn mid-append
-                continue;
-            }
-            lines.push_back(line);
-        }
-        if (in.bad()) {
-            return Error{system_error("cannot read the alert journal", path, errno)};
-        }
-    } else if (errno != ENOENT) {
-        return Error{system_error("cannot open the alert journal", path, errno)};
+    auto bytes = read_tail(path);
+    if (!bytes) {
+        return bytes.error();
     }
-    const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0640);
-    if (fd < 0) {
-        return Error{system_error("cannot open the alert journal for appending", path, errno)};
+    std::unique_ptr<AlertJournal> journal(new AlertJournal(std::move(path)));
+    std::size_t lines = 0;
+    std::size_t from = 0;
+    while (from < bytes->size()) {
+        const auto end = bytes->find('\n', from);
+        if (end == std::string::npos) {
+            ++journal->skipped_lines_;  // no newline yet: torn mid-append
+            break;
+        }
+        const std::string line = bytes->substr(from, end - from);
+        from = end + 1;
+        if (line.empty() || line.starts_with("# ")) continue;
+        if (auto parsed = parse(line)) {
+            journal->remember(parsed->first, parsed->second);
+            ++lines;
+        } else {
+            ++journal->skipped_lines_;
+        }
     }
-    std::unique_ptr<AlertJournal> journal(new AlertJournal(std::move(path), fd));
-    journal->skipped_lines_ = skipped;
-    for (auto& line : lines) journal->remember(std::move(line));
+    if (auto opened = journal->reopen(); !opened) {
+        return opened.error();
+    }
     // Rewritten whole: a header for a new file, the torn line gone, the newest `kept` only.
-    if (lines.empty() || skipped > 0 || lines.size() > kept) {
+    if (lines == 0 || journal->skipped_lines_ > 0 || lines > kept) {
         if (auto compacted = journal->compact(); !compacted) {
             return compacted.error();
         }
@@ -86,47 +124,79 @@ Result<std::unique_ptr<AlertJournal>> AlertJournal::open(std::string path) {
     return journal;
 }
 
-AlertJournal::AlertJournal(std::string path, int fd) : path_(std::move(path)), fd_(fd) {}
+AlertJournal::AlertJournal(std::string path) : path_(std::move(path)) {}
 
 AlertJournal::~AlertJournal() {
-    ::close(fd_);
+    if (fd_ >= 0) ::close(fd_);
 }
 
-void AlertJournal::remember(std::string key) {
-    if (!keys_.insert(key).second) return;
-    order_.push_back(std::move(key));
+void AlertJournal::remember(const std::string& key, std::int64_t alert_stamp_ns) {
+    auto [stamp, created] = stamps_.try_emplace(key, alert_stamp_ns);
+    stamp->second = std::max(stamp->second, alert_stamp_ns);
+    if (!created) {
+        order_.erase(number_of_.at(key));
+    }
+    number_of_[key] = next_number_;
+    order_.emplace(next_number_++, key);
     while (order_.size() > kept) {
-        keys_.erase(order_.front());
-        order_.pop_front();
+        const auto oldest = order_.begin();
+        stamps_.erase(oldest->second);
+        number_of_.erase(oldest->second);
+        order_.erase(oldest);
     }
 }
 
-bool AlertJournal::raised(const msg::FailureAlert& alert, std::int64_t episode_started_ns) const {
+bool AlertJournal::raised(const msg::FailureAlert& alert, std::int64_t episode_first_seen_ns) const {
     std::lock_guard lock(mutex_);
-    return keys_.contains(key_of(alert, episode_started_ns));
+    const auto found = stamps_.find(key_of(alert));
+    return found != stamps_.end() && found->second >= episode_first_seen_ns;
 }
 
 std::size_t AlertJournal::size() const {
     std::lock_guard lock(mutex_);
-    return order_.size();
+    return stamps_.size();
 }
 
-Result<void> AlertJournal::record(const msg::FailureAlert& alert, std::int64_t episode_started_ns) {
-    std::string key = key_of(alert, episode_started_ns);
-    if (key.find('\n') != std::string::npos || std::count(key.begin(), key.end(), '\t') != 5) {
-        return Error{fmt::format("alert journal {}: an id with a tab or newline is not recorded", path_)};
+std::string AlertJournal::compaction_error() const {
+    std::lock_guard lock(mutex_);
+    return compaction_error_;
+}
+
+Result<void> AlertJournal::record(const msg::FailureAlert& alert, std::int64_t alert_stamp_ns) {
+    const std::string key = key_of(alert);
+    if (key.find('\n') != std::string::npos || std::count(key.begin(), key.end(), '\t') != 4 || key.starts_with("# ")) {
+        return Error{fmt::format(
+            "alert journal {}: an id with a tab or newline, or starting with '# ', is not recorded", path_)};
     }
     std::lock_guard lock(mutex_);
-    const std::string line = key + "\n";
-    if (const int error = write_fully(fd_, line.data(), line.size()); error != 0) {
-        return Error{system_error("cannot append to the alert journal", path_, error)};
+    if (fd_ < 0) {
+        if (auto opened = reopen(); !opened) {
+            return opened;
+        }
     }
-    if (auto synced = sync_file(fd_, path_); !synced) {
+    const std::string line = fmt::format("{}\t{}\n", key, alert_stamp_ns);
+    struct stat before {};
+    if (::fstat(fd_, &before) != 0) {
+        return Error{system_error("cannot append to the alert journal", path_, errno)};
+    }
+    int error = write_fully(fd_, line.data(), line.size());
+    Result<void> synced = error == 0 ? sync_file(fd_, path_) : success();
+    if (error != 0 || !synced) {
+        // Half a line would glue onto the next one: cut back to where it was.
+        (void)::ftruncate(fd_, before.st_size);
+        if (error != 0) {
+            return Error{system_error("cannot append to the alert journal", path_, error)};
+        }
         return synced;
     }
-    remember(std::move(key));
+    remember(key, alert_stamp_ns);
     if (++appended_since_compaction_ >= kept) {
-        return compact();
+        appended_since_compaction_ = 0;  // a failed rewrite is tried again after as many appends
+        if (auto compacted = compact(); !compacted) {
+            compaction_error_ = compacted.error().message;
+        } else {
+            compaction_error_.clear();
+        }
     }
     return success();
 }
@@ -134,18 +204,30 @@ Result<void> AlertJournal::record(const msg::FailureAlert& alert, std::int64_t e
 // Called with mutex_ held, or before the journal is shared.
 Result<void> AlertJournal::compact() {
     std::string bytes(header);
-    for (const auto& key : order_) bytes += key + "\n";
-    if (auto written = write_file_durably(path_, bytes); !written) {
-        return written;
+    for (const auto& [number, key] : order_) bytes += fmt::format("{}\t{}\n", key, stamps_.at(key));
+    auto written = write_file_durably(path_, bytes);
+    // The rename may have happened even when the write reports a failure (the
+    // folder's sync): append to whatever file the path names now.
+    if (auto opened = reopen(); !opened) {
+        return opened;
     }
-    // The old descriptor names the replaced file: append to the new one.
-    const int fd = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-    if (fd < 0) {
-        return Error{system_error("cannot open the alert journal for appending", path_, errno)};
+    return written;
+}
+
+Result<void> AlertJournal::reopen() {
+    struct stat named {};
+    struct stat held {};
+    if (fd_ >= 0 && ::stat(path_.c_str(), &named) == 0 && ::fstat(fd_, &held) == 0 && named.st_ino == held.st_ino &&
+        named.st_dev == held.st_dev) {
+        return success();
     }
-    ::close(fd_);
+    const int fd = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0640);
+    const int error = errno;
+    if (fd_ >= 0) ::close(fd_);
     fd_ = fd;
-    appended_since_compaction_ = 0;
+    if (fd_ < 0) {
+        return Error{system_error("cannot open the alert journal for appending", path_, error)};
+    }
     return success();
 }
 

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <condition_variable>
+#include <deque>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -28,6 +30,11 @@ namespace fdds = eprosima::fastdds::dds;
 namespace {
 
 constexpr std::size_t inbox_limit = 8192;
+constexpr std::size_t sessions_kept = 32;  // per robot: verdicts come at a session's end
+constexpr std::size_t parked_kept = 64;    // per robot
+// How long a person's verdict waits for the session it names: after a
+// restart the operators' durable events may arrive before the dispatcher's.
+constexpr std::int64_t parked_for_ns = 30'000'000'000;
 constexpr auto heartbeat_period = std::chrono::seconds(1);
 
 std::vector<fc::DetectorSpec> detector_specs(const config::FloatServiceConfig& config) {
@@ -84,11 +91,16 @@ private:
 
     void on_embedding(const msg::PolicyEmbedding& sample, const fdds::SampleInfo& info);
     void on_event(const msg::EpisodeEvent& event, const fdds::SampleInfo& info);
+    void on_assignment(const msg::Assignment& assignment);
+    bool entitled(const msg::EpisodeEvent& event) const;  // under sessions_mutex_
+    void refuse(const msg::EpisodeEvent& event);          // under sessions_mutex_
+    void expire_parked_events(std::int64_t now);
     void enqueue(const std::string& robot_id, Work work);
     bool admit(const std::string& robot_id);
     void work_loop(std::size_t watched);
     void heartbeat_loop(std::size_t watched);
     void publish(const MonitorOutputs& outputs);
+    void journal_acknowledged_alerts(std::chrono::milliseconds wait);
     void publish_threshold(const fc::CalibrationKey& key, const fc::Calibration& calibration);
     void publish_heartbeat(msg::ServiceState state);
     void service_problem(const std::string& message);
@@ -99,7 +111,10 @@ private:
     LibraryCache libraries_;
     std::unique_ptr<CalibrationBook> calibrations_;
     std::unique_ptr<AlertJournal> raised_alerts_;
-    std::uint64_t unrecorded_alerts_ = 0;  // worker threads, under mutex_
+    // Alerts written, journalled once their readers acknowledged them; under mutex_.
+    std::deque<std::pair<msg::FailureAlert, std::int64_t>> unjournalled_;
+    std::mutex journal_mutex_;             // one journalling at a time: workers, the status tick, stop
+    std::uint64_t unrecorded_alerts_ = 0;  // under journal_mutex_
     MonitorSettings monitor_settings_;
     std::set<std::string> allowed_robots_;
 
@@ -111,6 +126,15 @@ private:
     std::optional<dds::Heartbeat> service_status_;
     std::optional<dds::Reader<msg::PolicyEmbedding>> embedding_reader_;
     std::optional<dds::Reader<msg::EpisodeEvent>> event_reader_;
+    std::optional<dds::Reader<msg::Assignment>> assignment_reader_;
+
+    // The dispatchers' sessions: robot -> (assignment, operator), newest last;
+    // a person's verdicts and takeovers not (yet) entitled, until their expiry.
+    mutable std::mutex sessions_mutex_;
+    std::map<std::string, std::deque<std::pair<std::string, std::string>>> sessions_;
+    std::map<std::string, std::deque<std::pair<msg::EpisodeEvent, std::int64_t>>> parked_;
+    std::uint64_t refused_verdicts_ = 0;
+    std::set<std::string> refused_logged_;
 
     mutable std::mutex mutex_;
     std::condition_variable work_ready_;
@@ -213,6 +237,16 @@ Result<void> FloatService::Impl::start() {
     }
     heartbeat_ = std::thread([this, status_watched] { heartbeat_loop(status_watched); });
 
+    // The sessions a person's verdict must name (parked until its session arrives).
+    dds::ReaderOptions<msg::Assignment> assignment_options;
+    assignment_options.on_sample = [this](const msg::Assignment& a, const fdds::SampleInfo& info) {
+        if (info.valid_data) on_assignment(a);
+    };
+    auto assignment_reader = participant_->create_reader<msg::Assignment>(std::move(assignment_options));
+    if (!assignment_reader) {
+        return assignment_reader.error();
+    }
+    assignment_reader_.emplace(std::move(assignment_reader).value());
     dds::ReaderOptions<msg::EpisodeEvent> event_options;
     event_options.on_sample = [this](const msg::EpisodeEvent& e, const fdds::SampleInfo& info) { on_event(e, info); };
     auto event_reader = participant_->create_reader<msg::EpisodeEvent>(std::move(event_options));
@@ -273,8 +307,92 @@ void FloatService::Impl::on_embedding(const msg::PolicyEmbedding& sample, const 
 }
 
 void FloatService::Impl::on_event(const msg::EpisodeEvent& event, const fdds::SampleInfo& info) {
-    if (info.valid_data) {
-        enqueue(event.robot_id().to_string(), EventWork{event});
+    if (!info.valid_data) {
+        return;
+    }
+    // A person's verdict changes the calibration, a takeover keeps an episode out of it.
+    if (event.kind() == msg::EVENT_VERDICT || event.kind() == msg::EVENT_TAKEOVER_START) {
+        std::lock_guard lock(sessions_mutex_);
+        if (!entitled(event)) {
+            auto& parked = parked_[event.robot_id().to_string()];
+            parked.emplace_back(event, now_ns() + parked_for_ns);
+            if (parked.size() > parked_kept) {
+                refuse(parked.front().first);
+                parked.pop_front();
+            }
+            return;
+        }
+    }
+    enqueue(event.robot_id().to_string(), EventWork{event});
+}
+
+void FloatService::Impl::on_assignment(const msg::Assignment& a) {
+    if (a.state() != msg::ASSIGNMENT_ACTIVE && a.state() != msg::ASSIGNMENT_RELEASED) {
+        return;
+    }
+    const std::string robot = a.robot_id().to_string();
+    std::vector<msg::EpisodeEvent> now_entitled;
+    {
+        std::lock_guard lock(sessions_mutex_);
+        auto& sessions = sessions_[robot];
+        const std::pair<std::string, std::string> session{a.assignment_id().to_string(), a.operator_id().to_string()};
+        if (std::find(sessions.begin(), sessions.end(), session) == sessions.end()) {
+            sessions.push_back(session);
+            if (sessions.size() > sessions_kept) sessions.pop_front();
+        }
+        if (auto parked = parked_.find(robot); parked != parked_.end()) {
+            auto& events = parked->second;
+            for (auto it = events.begin(); it != events.end();) {
+                if (entitled(it->first)) {
+                    now_entitled.push_back(it->first);
+                    it = events.erase(it);
+                } else {
+                    ++it;
+                }
+            }
+        }
+    }
+    for (auto& event : now_entitled) {
+        enqueue(robot, EventWork{std::move(event)});
+    }
+}
+
+// The robot's own (its success check), an operator's in a session the
+// dispatcher gave it, or a reviewer's. The sender's id is its partition's
+// (SourceGuard), so no one acts in another's name.
+bool FloatService::Impl::entitled(const msg::EpisodeEvent& event) const {
+    const std::string source = event.source_id().to_string();
+    const std::string robot = event.robot_id().to_string();
+    if (source == robot ||
+        std::find(config_.reviewers.begin(), config_.reviewers.end(), source) != config_.reviewers.end()) {
+        return true;
+    }
+    const std::string assignment = event.assignment_id().to_string();
+    const auto found = sessions_.find(robot);
+    return !assignment.empty() && found != sessions_.end() &&
+           std::find(found->second.begin(), found->second.end(), std::pair{assignment, source}) != found->second.end();
+}
+
+void FloatService::Impl::refuse(const msg::EpisodeEvent& event) {
+    ++refused_verdicts_;
+    const std::string source = event.source_id().to_string();
+    if (refused_logged_.insert(source).second) {
+        const std::string assignment = event.assignment_id().to_string();
+        spdlog::warn(
+            "refused a {} from '{}' on robot '{}' ({}): neither a session the dispatcher gave them with the robot "
+            "nor a reviewer's (float.yaml 'reviewers'); further refusals from '{}' are counted, not logged",
+            event.kind() == msg::EVENT_VERDICT ? "verdict" : "takeover", source, event.robot_id().to_string(),
+            assignment.empty() ? "outside any session" : "session " + assignment, source);
+    }
+}
+
+void FloatService::Impl::expire_parked_events(std::int64_t now) {
+    std::lock_guard lock(sessions_mutex_);
+    for (auto& [robot, events] : parked_) {
+        while (!events.empty() && events.front().second <= now) {
+            refuse(events.front().first);
+            events.pop_front();
+        }
     }
 }
 
@@ -352,15 +470,54 @@ void FloatService::Impl::publish(const MonitorOutputs& outputs) {
         if (auto written = alert_writer_->write(alert); !written) {
             spdlog::error("{}", written.error().message);
         }
-        // After the write: a crash between the two repeats the alert rather than losing it.
-        if (!raised_alerts_) continue;
-        if (auto recorded = raised_alerts_->record(alert, outputs.alert_episode_started_ns[i]); !recorded) {
+        if (raised_alerts_) {
             std::lock_guard lock(mutex_);
-            if (++unrecorded_alerts_ == 1 || unrecorded_alerts_ % 100 == 0) {
-                spdlog::error("{} ({} alert(s) not recorded; a restart may raise them again)", recorded.error().message,
-                              unrecorded_alerts_);
-            }
+            unjournalled_.emplace_back(alert, outputs.alert_stamps_ns[i]);
         }
+    }
+    if (raised_alerts_ && !outputs.alerts.empty()) {
+        // Acknowledged after the writer's next heartbeat (50 ms, qos.xml); a
+        // reader slower than this leaves it to the status tick.
+        journal_acknowledged_alerts(std::chrono::milliseconds(200));
+    }
+}
+
+// Journalled only once every reader has the alert: a kill before that (the
+// sample still unsent or unrepaired) repeats it after a restart rather than
+// losing it.
+void FloatService::Impl::journal_acknowledged_alerts(std::chrono::milliseconds wait) {
+    constexpr std::size_t pending_limit = 1024;
+    std::lock_guard journalling(journal_mutex_);
+    std::deque<std::pair<msg::FailureAlert, std::int64_t>> pending;
+    {
+        std::lock_guard lock(mutex_);
+        pending.swap(unjournalled_);
+    }
+    if (pending.empty()) {
+        return;
+    }
+    const auto report = [this](const std::string& why, std::size_t alerts) {
+        unrecorded_alerts_ += alerts;
+        spdlog::error("{} ({} alert(s) not journalled so far; a restart may raise them again)", why,
+                      unrecorded_alerts_);
+    };
+    if (!alert_writer_->wait_for_acknowledgments(wait)) {
+        std::lock_guard lock(mutex_);
+        unjournalled_.insert(unjournalled_.begin(), pending.begin(), pending.end());  // next time
+        if (unjournalled_.size() > pending_limit) {
+            const std::size_t dropped = unjournalled_.size() - pending_limit;
+            unjournalled_.erase(unjournalled_.begin(), unjournalled_.begin() + static_cast<std::ptrdiff_t>(dropped));
+            report("alerts no reader acknowledged", dropped);
+        }
+        return;
+    }
+    for (const auto& [alert, stamp] : pending) {
+        if (auto recorded = raised_alerts_->record(alert, stamp); !recorded) {
+            report(recorded.error().message, 1);
+        }
+    }
+    if (const auto error = raised_alerts_->compaction_error(); !error.empty()) {
+        spdlog::warn("alert journal: {} (appending goes on)", error);
     }
 }
 
@@ -432,6 +589,10 @@ void FloatService::Impl::heartbeat_loop(std::size_t watched) {
             }
         }
         publish_heartbeat(msg::SERVICE_RUNNING);
+        if (raised_alerts_) {
+            journal_acknowledged_alerts(std::chrono::milliseconds(200));
+        }
+        expire_parked_events(now_ns());
         lock.lock();
     }
 }
@@ -440,6 +601,8 @@ void FloatService::Impl::stop() {
     // No more input, then finish what was received, then a last status.
     embedding_reader_.reset();
     event_reader_.reset();
+    assignment_reader_.reset();
+    expire_parked_events(std::numeric_limits<std::int64_t>::max());  // no session will come for them now
     {
         std::lock_guard lock(mutex_);
         if (stopping_) {
@@ -468,6 +631,9 @@ void FloatService::Impl::stop() {
         // Let reliable readers have the last samples before the writers go.
         (void)index_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
         (void)alert_writer_->wait_for_acknowledgments(std::chrono::seconds(2));
+        if (raised_alerts_) {
+            journal_acknowledged_alerts(std::chrono::milliseconds(0));
+        }
         service_status_->flush();
     }
 }
@@ -483,6 +649,10 @@ ServiceSummary FloatService::Impl::summary() const {
         s.input_problems += slot.totals.problems;
     }
     s.refused_samples = unknown_robot_samples_ + undecodable_samples_;
+    {
+        std::lock_guard sessions_lock(sessions_mutex_);
+        s.refused_verdicts = refused_verdicts_;
+    }
     s.calibrations = calibrations_ ? calibrations_->snapshot().size() : 0;
     return s;
 }

@@ -48,7 +48,7 @@ struct RobotMonitor::Episode {
     std::string inherit_from;
     std::uint32_t segment = 0;
     float_core::RolloutPrefix prefix;
-    std::int64_t first_stamp_ns = 0;  // the first embedding this service saw: tells episodes of one number apart
+    std::int64_t first_stamp_ns = 0;  // of the first embedding this service saw: tells episodes of one number apart
     std::int64_t last_stamp_ns = 0;
     bool last_historical = false;
     std::vector<MonitoredRun> runs;

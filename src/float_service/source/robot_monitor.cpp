@@ -272,7 +272,7 @@ void RobotMonitor::raise_alert(std::size_t d, const fc::Alert& alert, MonitorOut
     ++alerts_;
     message.stamp_ns(now_ns());
     out.alerts.push_back(message);
-    out.alert_episode_started_ns.push_back(e.first_stamp_ns);
+    out.alert_stamps_ns.push_back(e.last_stamp_ns);
     spdlog::info("robot '{}': ALERT {} step {}: {} {:.6f} > threshold {:.6f}; rewind to step {}", robot_id_,
                  describe(e.ref), alert.step, name, alert.index, alert.threshold, alert.rewind_step);
 }

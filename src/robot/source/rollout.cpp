@@ -336,7 +336,7 @@ void Rollout::end_episode(std::int64_t now, msg::EndReason reason, msg::Verdict 
         // The backend's own success check (the simulation's); an operator's verdict went out from the operator.
         emit_event(msg::EVENT_VERDICT, verdict, now);
     }
-    session_.withdraw();
+    session_.withdraw(now);
     const auto done = backend_.task_done();
     const bool success = verdict == msg::VERDICT_SUCCESS;
     nlohmann::json summary{{"robot_id", settings_.robot_id},
@@ -389,7 +389,7 @@ void Rollout::stop(std::int64_t now) {
 void Rollout::abandon_episode(std::int64_t now, const std::string& why) {
     store_event({{"kind", why}, {"step", step_}});
     emit_event(msg::EVENT_EPISODE_END, msg::VERDICT_NONE, now).end_reason(msg::END_STOPPED);
-    session_.withdraw();
+    session_.withdraw(now);
     journal_.interrupt();  // no summary: the episode was interrupted; its steps stay on disk
 }
 

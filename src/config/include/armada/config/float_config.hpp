@@ -66,6 +66,9 @@ struct FloatServiceConfig {
     // service falls behind, the newest is evaluated and the rest counted.
     double replay_age_ms = 500.0;
     std::vector<std::string> robots;  // robots served; empty: any robot
+    // Who may judge an episode outside a session of theirs (calibration
+    // takes their verdicts); an operator's verdict counts for its own sessions.
+    std::vector<std::string> reviewers{"reviewer"};
     int max_robots = 128;
     std::vector<ExpertLibrarySettings> libraries;
     // Libraries not listed are looked up as <library_root>/<task>/<policy_version>/; empty: off.

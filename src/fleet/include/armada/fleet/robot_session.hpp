@@ -78,8 +78,9 @@ public:
 
     // Queues a request (replacing a waiting one); returns its id.
     std::string request(const RequestSpec& spec, std::int64_t now);
-    // Withdraws the waiting or offered request; nothing when there is none.
-    void withdraw();
+    // Withdraws the waiting or offered request (refusing the offer it held,
+    // so no restarted dispatcher recovers it as accepted); nothing when there is none.
+    void withdraw(std::int64_t now);
     // Gives up the session being served (its operator is alive but silent):
     // asks again at the front; the dispatcher revokes the old assignment.
     // False when no session is being served.

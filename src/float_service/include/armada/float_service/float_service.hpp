@@ -26,6 +26,8 @@ struct ServiceSummary {
     std::uint64_t alerts = 0;
     std::uint64_t input_problems = 0;   // per-robot causes, see DetectorStatus
     std::uint64_t refused_samples = 0;  // undecodable or over their bounds, or unknown robots
+    std::uint64_t refused_verdicts =
+        0;  // and takeovers: from a person neither in a session with the robot nor a reviewer
     std::uint64_t calibrations = 0;
 };
 

@@ -60,8 +60,8 @@ using Work = std::variant<EmbeddingWork, EventWork>;
 struct MonitorOutputs {
     std::vector<msg::FloatIndex> indices;
     std::vector<msg::FailureAlert> alerts;
-    // Per alert: its episode's first embedding stamp (with the alert, the alert journal's key).
-    std::vector<std::int64_t> alert_episode_started_ns;
+    // Per alert: the stamp of the embedding it was raised at (for the alert journal).
+    std::vector<std::int64_t> alert_stamps_ns;
 };
 
 struct MonitorSettings {
