@@ -175,13 +175,13 @@ TEST_CASE("the alert journal remembers raised alerts across a restart, skips a t
     CHECK(AlertJournal::open(path).value()->raised(alert("r3", 4, 0), started));
 
     // Garbage is skipped line by line; more than `kept` entries keep the newest.
-    std::string lines = "not\ta\tjournal\tline\n";
+    std::string lines = "not\ta\tjournal\tline\nr9\tpick_place\tv1\t1\t0\t99999999999999999999\n";  // overflows
     for (std::size_t i = 0; i < AlertJournal::kept + 10; ++i)
         lines += fmt::format("r9\tpick_place\tv1\t{}\t0\t{}\n", i, started);
     write_text(path, lines);
     auto full = AlertJournal::open(path);
     REQUIRE(full.ok());
-    CHECK(full.value()->skipped_lines() == 1);
+    CHECK(full.value()->skipped_lines() == 2);
     CHECK(full.value()->size() == AlertJournal::kept);
     CHECK_FALSE(full.value()->raised(alert("r9", 0, 0), started));
     CHECK(full.value()->raised(alert("r9", AlertJournal::kept + 9, 0), started));

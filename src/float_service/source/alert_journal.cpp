@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstring>
 #include <optional>
 #include <sstream>
@@ -29,9 +30,13 @@ std::string key_of(const msg::FailureAlert& a) {
                        a.episode().policy_version().to_string(), a.episode().episode(), a.segment());
 }
 
-bool is_number(const std::string& s) {
-    const std::size_t digits = s.starts_with('-') ? 1 : 0;
-    return s.size() > digits && s.size() <= 20 && s.find_first_not_of("0123456789", digits) == std::string::npos;
+// A whole field that is a number of type T (no sign unless T has one, no overflow).
+template <class T>
+std::optional<T> number(const std::string& field) {
+    T value{};
+    const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), value);
+    if (error != std::errc() || end != field.data() + field.size() || field.empty()) return std::nullopt;
+    return value;
 }
 
 // The key and the stamp of a well-formed line.
@@ -39,11 +44,13 @@ std::optional<std::pair<std::string, std::int64_t>> parse(const std::string& lin
     std::vector<std::string> fields;
     std::stringstream in(line);
     for (std::string field; std::getline(in, field, '\t');) fields.push_back(field);
-    if (fields.size() != 6 || fields[0].empty() || !is_number(fields[3]) || !is_number(fields[4]) ||
-        !is_number(fields[5])) {
+    if (fields.size() != 6 || fields[0].empty() || !number<std::uint32_t>(fields[3]) ||
+        !number<std::uint32_t>(fields[4])) {
         return std::nullopt;
     }
-    return std::pair{line.substr(0, line.rfind('\t')), std::stoll(fields[5])};
+    const auto stamp = number<std::int64_t>(fields[5]);
+    if (!stamp) return std::nullopt;
+    return std::pair{line.substr(0, line.rfind('\t')), *stamp};
 }
 
 std::string system_error(const std::string& what, const std::string& path, int error) {
