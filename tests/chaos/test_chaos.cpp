@@ -178,12 +178,9 @@ TEST_CASE("primary, standby and operators SIGKILLed in turn: no request lost, do
     Fleet fleet{armada::test::domain::chaos, armada::test::scratch_dir("chaos"), {}, {}, {}};
     auto observer = armada::dds::Participant::create({fleet.domain, profile, "chaos observer"});
     REQUIRE(observer.ok());
-    armada::test::Collector<msg::Assignment> assignments(*observer.value(),
-                                                         [](auto& qos) { armada::test::every_sample(qos); });
-    armada::test::Collector<msg::OperatorStatus> statuses(*observer.value(),
-                                                          [](auto& qos) { armada::test::every_sample(qos); });
-    armada::test::Collector<msg::EpisodeEvent> events(*observer.value(),
-                                                      [](auto& qos) { armada::test::every_sample(qos); });
+    armada::test::Collector<msg::Assignment> assignments(*observer.value(), armada::test::every_sample);
+    armada::test::Collector<msg::OperatorStatus> statuses(*observer.value(), armada::test::every_sample);
+    armada::test::Collector<msg::EpisodeEvent> events(*observer.value(), armada::test::every_sample);
     fleet.primary = fleet.dispatcher("primary");
     fleet.standby = fleet.dispatcher("standby");
     std::vector<std::string> seats;
@@ -301,12 +298,9 @@ TEST_CASE("the FLOAT service SIGKILLed again and again mid-episode: every failur
 
     auto observer = armada::dds::Participant::create({domain, profile, "chaos observer"});
     REQUIRE(observer.ok());
-    armada::test::Collector<msg::FailureAlert> alerts(*observer.value(),
-                                                      [](auto& qos) { armada::test::every_sample(qos); });
-    armada::test::Collector<msg::DetectorStatus> statuses(*observer.value(),
-                                                          [](auto& qos) { armada::test::every_sample(qos); });
-    armada::test::Collector<msg::FloatIndex> indices(*observer.value(),
-                                                     [](auto& qos) { armada::test::every_sample(qos); });
+    armada::test::Collector<msg::FailureAlert> alerts(*observer.value(), armada::test::every_sample);
+    armada::test::Collector<msg::DetectorStatus> statuses(*observer.value(), armada::test::every_sample);
+    armada::test::Collector<msg::FloatIndex> indices(*observer.value(), armada::test::every_sample);
     auto service = files.serve();
     std::vector<FeedingRobot> robots;
     for (int n = 0; n < 3; ++n) robots.push_back({fmt::format("r{}", n + 1), 0, nullptr});
