@@ -3,6 +3,8 @@ output_dir: recordings
 topics: []                      # empty: every armada topic; else names like armada/observation
 compression: zstd               # zstd | none
 chunk_size_kb: 1024
+foxglove_views: true            # camera frames and end-effector poses also as foxglove.CompressedImage and
+                                # foxglove.PoseInFrame, channels armada/<robot>/{side_cam,wrist_cam,ee_pose}
 rotate:                         # a new file when either is reached; 0 turns one off
   size_mb: 1024
   minutes: 60

@@ -220,8 +220,8 @@ armada_add_test(robot_process_tests
   LIBS armada::robot armada::fleet armada::dds nlohmann_json::nlohmann_json fmt::fmt)
 
 armada_add_test(mcap_tests
-  SOURCES mcap/test_mcap.cpp
-  LIBS armada::mcap)
+  SOURCES mcap/test_mcap.cpp record/test_foxglove_views.cpp
+  LIBS armada::mcap armada::record nlohmann_json::nlohmann_json Eigen3::Eigen)
 
 find_package(ZLIB REQUIRED)
 armada_add_test(record_process_tests
@@ -306,7 +306,7 @@ add_dependencies(deploy_tests armada_python)
 
 armada_add_test(demo_tests
   SOURCES demo/test_demo.cpp
-  LIBS armada::episode_store armada::common nlohmann_json::nlohmann_json
+  LIBS armada::episode_store armada::common armada::recording nlohmann_json::nlohmann_json ZLIB::ZLIB
   TIMEOUT 400)
 
 armada_add_test(experiment_tests

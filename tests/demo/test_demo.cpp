@@ -1,18 +1,25 @@
 // `armada demo` as the README runs it, made short: the fleet's processes come
 // up, run, stop cleanly; the summary it prints is what `armada analyze` finds
 // in the recording the demo made, and its detection figures are the counts
-// worked out here from the ground truth the robots stored (episode.json).
+// worked out here from the ground truth the robots stored (episode.json);
+// its recording holds every camera frame again where Foxglove's image panel
+// finds it, as an independent MCAP reader (tests/record/read_mcap.py) sees.
 
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
 
+#include <zlib.h>
+
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include "armada/common/estimate.hpp"
 #include "armada/episode_store/episode_store.hpp"
+#include "armada/recording/recording.hpp"
 #include "domains.hpp"
 #include "process.hpp"
 
@@ -137,4 +144,51 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
     std::ostringstream log;
     log << record_log.rdbuf();
     CHECK_THAT(log.str(), Catch::Contains("messages"));
+
+    // Each robot's two cameras as foxglove.CompressedImage channels: one JPEG per observation, the robot's own
+    // frames byte for byte, at the observation's time.
+    const auto files = armada::recording::recording_files({dir + "/out/recordings"});
+    REQUIRE(files.ok());
+    REQUIRE(files->size() == 1);
+    armada::test::Process reader("/usr/bin/python3", {ARMADA_SOURCE_DIR "/tests/record/read_mcap.py", files->front()});
+    REQUIRE(reader.wait(120s) == 0);
+    const auto images = nlohmann::json::parse(reader.stdout_text())["images"];
+    auto recording = armada::recording::load(files.value());
+    REQUIRE(recording.ok());
+    struct Expected {
+        int count = 0;
+        uLong crc[2] = {crc32(0, nullptr, 0), crc32(0, nullptr, 0)};
+        std::set<std::string> sizes[2];
+        std::int64_t first_stamp = 0;
+    };
+    std::map<std::string, Expected> expected;
+    for (const auto& o : recording->observations) {
+        auto& e = expected[o.msg.robot_id().to_string()];
+        if (e.count++ == 0) e.first_stamp = o.msg.stamp_ns();
+        int camera = 0;
+        for (const auto* image : {&o.msg.side_cam(), &o.msg.wrist_cam()}) {
+            e.crc[camera] = crc32(e.crc[camera], image->data().data(), static_cast<uInt>(image->data().size()));
+            e.sizes[camera].insert(std::to_string(image->width()) + "x" + std::to_string(image->height()));
+            ++camera;
+        }
+    }
+    REQUIRE(expected.size() == 3);
+    CHECK(images.size() == 6);
+    for (const auto& [robot, e] : expected) {
+        int camera = 0;
+        for (const char* name : {"side_cam", "wrist_cam"}) {
+            const std::string topic = "armada/" + robot + "/" + name;
+            INFO(topic);
+            REQUIRE(images.contains(topic));
+            const auto& channel = images[topic];
+            CHECK(channel["schema_title"] == "foxglove.CompressedImage");
+            CHECK(channel["count"] == e.count);
+            CHECK(channel["jpeg"] == e.count);
+            CHECK(channel["crc"] == e.crc[camera]);
+            CHECK(channel["sizes"] == nlohmann::json(e.sizes[camera]));
+            CHECK(channel["frame_ids"] == nlohmann::json::array({robot + "/" + name}));
+            CHECK(channel["first_stamp_ns"] == e.first_stamp);
+            ++camera;
+        }
+    }
 }

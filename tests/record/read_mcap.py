@@ -4,7 +4,11 @@ independent of armada's: it starts at the footer, reads the summary
 section, seeks to every chunk through the chunk indexes, checks the CRCs,
 and reaches every message through its chunk's message index. Prints, per
 topic, the message count, byte total and a CRC-32 of the payloads in log
-time order, as JSON. Exit 1 with a message on anything that is not MCAP."""
+time order, as JSON; and for the channels of Foxglove's well-known image
+type, what their frames are: JPEG structure checked, sizes from the frame
+headers, a CRC-32 of the decoded image bytes. Exit 1 with a message on
+anything that is not MCAP."""
+import base64
 import json
 import struct
 import sys
@@ -52,6 +56,48 @@ def records(data, start, end):
         at += 9 + length
 
 
+def jpeg_size(data):
+    """(width, height) from a baseline or progressive JPEG's frame header; None if not a whole JPEG."""
+    if data[:2] != b"\xff\xd8" or data[-2:] != b"\xff\xd9":
+        return None
+    at = 2
+    while at + 4 <= len(data):
+        if data[at] != 0xFF:
+            return None
+        marker = data[at + 1]
+        length = struct.unpack(">H", data[at + 2:at + 4])[0]
+        if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):
+            height, width = struct.unpack(">HH", data[at + 5:at + 9])
+            return width, height
+        if marker == 0xDA:
+            return None  # scan data before any frame header
+        at += 2 + length
+    return None
+
+
+def image_digest(channel, payloads):
+    """What a viewer would show of a foxglove.CompressedImage channel of json messages."""
+    out = {"count": 0, "jpeg": 0, "sizes": set(), "formats": set(), "frame_ids": set(), "crc": 0,
+           "first_stamp_ns": None, "last_stamp_ns": None, "schema_title": channel["schema_title"]}
+    for payload in payloads:
+        message = json.loads(payload)
+        image = base64.b64decode(message["data"], validate=True)
+        stamp = message["timestamp"]["sec"] * 1_000_000_000 + message["timestamp"]["nsec"]
+        out["count"] += 1
+        out["crc"] = zlib.crc32(image, out["crc"])
+        out["formats"].add(message["format"])
+        out["frame_ids"].add(message["frame_id"])
+        out["first_stamp_ns"] = stamp if out["first_stamp_ns"] is None else out["first_stamp_ns"]
+        out["last_stamp_ns"] = stamp
+        size = jpeg_size(image)
+        if size:
+            out["jpeg"] += 1
+            out["sizes"].add(f"{size[0]}x{size[1]}")
+    for key in ("sizes", "formats", "frame_ids"):
+        out[key] = sorted(out[key])
+    return out
+
+
 def fail(message):
     print(message, file=sys.stderr)
     sys.exit(1)
@@ -85,6 +131,11 @@ def main(path):
             statistics = {"message_count": count}
         elif opcode == 0x0E:
             groups.append((r.u8(), r.u64(), r.u64()))
+    for channel in channels.values():
+        schema = schemas.get(channel["schema"])
+        channel["schema_name"] = schema["name"] if schema else ""
+        channel["schema_title"] = (json.loads(schema["data"]).get("title")
+                                   if schema and schema["encoding"] == "jsonschema" else None)
     for group_opcode, start, length in groups:
         if data[start] != group_opcode:
             fail(f"{path}: summary offset for 0x{group_opcode:02x} points at 0x{data[start]:02x}")
@@ -123,13 +174,17 @@ def main(path):
                 messages.append((log_time, chunk["offset"], offset, cid, m.take(m.end - m.at)))
 
     messages.sort(key=lambda m: m[:3])
-    topics = {}
+    topics, image_payloads = {}, {}
     for _, _, _, cid, payload in messages:
         t = topics.setdefault(channels[cid]["topic"], {"count": 0, "bytes": 0, "crc": 0})
         t["count"] += 1
         t["bytes"] += len(payload)
         t["crc"] = zlib.crc32(payload, t["crc"])
+        if channels[cid]["schema_name"] == "foxglove.CompressedImage" and channels[cid]["encoding"] == "json":
+            image_payloads.setdefault(cid, []).append(payload)
+    images = {channels[cid]["topic"]: image_digest(channels[cid], p) for cid, p in image_payloads.items()}
     print(json.dumps({"topics": topics,
+                      "images": images,
                       "schemas": sorted({s["name"] for s in schemas.values()}),
                       "encodings": sorted({c["encoding"] for c in channels.values()}),
                       "statistics_message_count": statistics["message_count"] if statistics else None,

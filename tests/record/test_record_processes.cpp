@@ -1,5 +1,6 @@
 // `armada record` as a process beside a robot node: what the robot published
-// is in the MCAP file bit for bit; a SIGKILLed recorder's file reads up to
+// is in the MCAP file bit for bit, with a Foxglove view of each camera frame
+// and pose unless turned off; a SIGKILLed recorder's file reads up to
 // its last chunk; an unwritable folder is reported while the recorder runs on.
 
 #include <catch2/catch.hpp>
@@ -8,8 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <map>
 #include <thread>
 
+#include "armada/dds/cdr.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/mcap/mcap.hpp"
 #include "collector.hpp"
@@ -62,12 +65,8 @@ std::vector<T> decode(const armada::mcap::FileContents& contents, const std::str
     std::vector<T> samples;
     for (const auto& m : contents.messages) {
         if (contents.channels.at(m.channel_id).topic != topic) continue;
-        eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.data.size()));
-        std::memcpy(payload.data, m.data.data(), m.data.size());
-        payload.length = static_cast<std::uint32_t>(m.data.size());
         T sample;
-        typename armada::dds::TopicTraits<T>::PubSubType type;
-        REQUIRE(type.deserialize(&payload, &sample));
+        REQUIRE(armada::dds::decode_cdr(m.data.data(), m.data.size(), sample));
         samples.push_back(sample);
     }
     return samples;
@@ -99,9 +98,24 @@ TEST_CASE("a recorded episode round-trips: every embedding and event the robot p
     auto contents = armada::mcap::read_file(files[0]);
     REQUIRE(contents.ok());
     CHECK(contents->complete);
-    CHECK(contents->channels.size() == 21);
+    CHECK(contents->channels.size() == 21 + 3);  // every armada topic, and the robot's Foxglove views
     CHECK(contents->chunks > 1);
+    std::map<std::string, std::string> views;  // topic -> schema
+    std::map<std::uint16_t, std::uint64_t> counts;
+    for (const auto& m : contents->messages) ++counts[m.channel_id];
+    std::uint64_t observations = 0;
     for (const auto& [id, channel] : contents->channels) {
+        if (channel.topic == "armada/observation") observations = counts[id];
+    }
+    for (const auto& [id, channel] : contents->channels) {
+        if (channel.message_encoding == "json") {
+            const auto& schema = contents->schemas.at(channel.schema_id);
+            CHECK(schema.encoding == "jsonschema");
+            CHECK(nlohmann::json::parse(schema.data)["title"] == schema.name);
+            views[channel.topic] = schema.name;
+            CHECK(counts[id] == observations);  // one of each per observation
+            continue;
+        }
         CHECK(channel.message_encoding == "cdr");
         const auto& schema = contents->schemas.at(channel.schema_id);
         CHECK(schema.encoding == "omgidl");
@@ -109,20 +123,24 @@ TEST_CASE("a recorded episode round-trips: every embedding and event the robot p
         CHECK(schema.data.find("struct " + short_name + " {") != std::string::npos);
         CHECK(schema.data.find("struct EpisodeRef {") != std::string::npos);  // self-contained
     }
+    CHECK(views == std::map<std::string, std::string>{{"armada/r1/side_cam", "foxglove.CompressedImage"},
+                                                      {"armada/r1/wrist_cam", "foxglove.CompressedImage"},
+                                                      {"armada/r1/ee_pose", "foxglove.PoseInFrame"}});
+    CHECK(observations > 10);
     CHECK(decode<msg::PolicyEmbedding>(*contents, "armada/policy_embedding") == embeddings.samples());
     CHECK(decode<msg::EpisodeEvent>(*contents, "armada/episode_event") == events.samples());
     CHECK(contents->statistics->message_count == contents->messages.size());
     CHECK(summary["message_count"] == contents->messages.size());
 }
 
-TEST_CASE("a SIGKILLed recorder leaves a file readable up to its last complete chunk") {
+TEST_CASE("a SIGKILLed recorder leaves a file readable up to its last complete chunk (one without Foxglove views)") {
     const int domain = armada::test::domain::record_killed;
     const std::string dir = armada::test::scratch_dir("record-killed");
     const std::string demos = make_demos(dir);
     auto participant = armada::dds::Participant::create({domain, profile, "test observer"});
     REQUIRE(participant.ok());
     Collector<msg::PolicyEmbedding> embeddings(*participant.value());
-    auto rec = recorder(domain, dir + "/out", {"--chunk-size-kb", "16"});
+    auto rec = recorder(domain, dir + "/out", {"--chunk-size-kb", "16", "--no-foxglove"});
     auto node = robot(domain, demos, {});
     REQUIRE(embeddings.wait_until([](const auto& e) { return e.size() >= 60; }, 60s));
     rec->kill();
@@ -132,6 +150,9 @@ TEST_CASE("a SIGKILLed recorder leaves a file readable up to its last complete c
     REQUIRE(contents.ok());
     CHECK_FALSE(contents->complete);
     CHECK(contents->chunks > 0);
+    for (const auto& [id, channel] : contents->channels) {
+        CHECK(channel.message_encoding == "cdr");  // --no-foxglove: the armada topics alone
+    }
     const auto recorded = decode<msg::PolicyEmbedding>(*contents, "armada/policy_embedding");
     REQUIRE(!recorded.empty());
     const auto published = embeddings.samples();

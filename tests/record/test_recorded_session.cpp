@@ -125,7 +125,8 @@ TEST_CASE(
     REQUIRE(contents.ok());
     CHECK(independent["topics"] == topic_digest(contents.value()));
     CHECK(independent["statistics_message_count"] == contents->messages.size());
-    CHECK(independent["encodings"] == nlohmann::json::array({"cdr"}));
+    // armada's own types in cdr; the Foxglove views of the camera frames and poses in json.
+    CHECK(independent["encodings"] == nlohmann::json::array({"cdr", "json"}));
     CHECK(independent["topics"]["armada/observation"]["count"].get<int>() > 100);
 
     // The analysis tells the episodes the robots stored.

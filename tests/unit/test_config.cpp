@@ -309,13 +309,23 @@ TEST_CASE("choices are parsed into their enums at load, and an unknown one names
     CHECK(unknown.error().kind == armada::ErrorKind::config);
 }
 
-TEST_CASE("the recorder rotates and keeps 100 GiB by default, and a retention smaller than one file is refused") {
+TEST_CASE(
+    "the recorder rotates, keeps 100 GiB and writes Foxglove views by default, and a retention smaller than one file "
+    "is refused") {
     auto defaults = config::load_record_config(write_yaml("record_ok", "output_dir: rec\n"));
     REQUIRE(defaults.ok());
     CHECK(defaults->rotate_size_mb == 1024);
     CHECK(defaults->rotate_minutes == 60);
     CHECK(defaults->retention_max_total_mb == 102400);
     CHECK(defaults->retention_min_free_mb == 0);
+    CHECK(defaults->foxglove_views);
+    const std::string views = write_yaml("record_views", "foxglove_views: sometimes\n");
+    auto not_bool = config::load_record_config(views);
+    REQUIRE_FALSE(not_bool.ok());
+    CHECK_THAT(not_bool.error().message, Catch::Contains(views + ":1:17: foxglove_views"));
+    auto off = config::load_record_config(write_yaml("record_views_off", "foxglove_views: false\n"));
+    REQUIRE(off.ok());
+    CHECK_FALSE(off->foxglove_views);
     const std::string small = write_yaml("record_small", "rotate: {size_mb: 512}\nretention: {max_total_mb: 256}\n");
     auto refused = config::load_record_config(small);
     REQUIRE_FALSE(refused.ok());

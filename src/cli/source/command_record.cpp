@@ -24,6 +24,7 @@ struct RecordArgs {
     std::optional<std::string> output_dir;
     std::optional<std::vector<std::string>> topics;
     std::optional<int> chunk_size_kb;
+    bool no_foxglove = false;
     bool json = false;
 };
 
@@ -37,6 +38,7 @@ int run_record(const RecordArgs& args) {
     config.output_dir = args.output_dir.value_or(config.output_dir);
     config.topics = args.topics.value_or(config.topics);
     config.chunk_size_kb = args.chunk_size_kb.value_or(config.chunk_size_kb);
+    if (args.no_foxglove) config.foxglove_views = false;
     logging::init({"record", "record", config.common.log_level});
     Shutdown::install();
     auto recorder = record::Recorder::start(config);
@@ -56,6 +58,7 @@ int run_record(const RecordArgs& args) {
                                     {"bytes", s.bytes},
                                     {"dropped_queue_full", s.dropped_queue_full},
                                     {"dropped_write_failed", s.dropped_write_failed},
+                                    {"views_undecodable", s.views_undecodable},
                                     {"last_error", s.last_error}}
                          .dump(2)
                   << '\n';
@@ -77,6 +80,9 @@ void add_record_command(CLI::App& app, Run& run) {
     command->add_option("--topics", args->topics, "Topics to record, e.g. armada/observation (overrides topics)");
     command->add_option("--chunk-size-kb", args->chunk_size_kb, "Uncompressed chunk size (overrides chunk_size_kb)")
         ->check(CLI::Range(1, 65536));
+    command->add_flag("--no-foxglove", args->no_foxglove,
+                      "Write no Foxglove views (camera frames as foxglove.CompressedImage, poses as "
+                      "foxglove.PoseInFrame; overrides foxglove_views)");
     args->dds.add_to(*command);
     command->add_flag("--json", args->json, "Print the summary at exit as JSON");
     command->callback([&run, args] { run = [args] { return run_record(*args); }; });

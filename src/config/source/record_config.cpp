@@ -14,6 +14,7 @@ RecordConfig read_record(MapReader& root) {
     c.compression = root.choice("compression", c.compression, compressions);
     // Far below the 1 GiB a reader takes per chunk.
     c.chunk_size_kb = root.optional("chunk_size_kb", c.chunk_size_kb, in_range(1, 65536));
+    c.foxglove_views = root.optional("foxglove_views", c.foxglove_views);
     MapReader rotate = root.map("rotate");
     c.rotate_size_mb = rotate.optional("size_mb", c.rotate_size_mb, in_range(0, 1048576));
     c.rotate_minutes = rotate.optional("minutes", c.rotate_minutes, in_range(0, 10080));

@@ -12,9 +12,11 @@
 #include <thread>
 
 #include "armada/common/clock.hpp"
+#include "armada/dds/cdr.hpp"
 #include "armada/dds/participant.hpp"
 #include "armada/mcap/mcap.hpp"
 #include "armada/messages/schemas.hpp"
+#include "armada/record/foxglove_views.hpp"
 #include "armada/record/retention.hpp"
 
 namespace armada::record {
@@ -63,6 +65,7 @@ private:
     Result<void> subscribe();
     void on_sample(std::size_t channel, const dds::RawSample& sample, const fdds::SampleInfo& info);
     void write_loop();
+    void write_views(const Entry& entry);
     bool open_file();
     void close_file();
     void enforce_retention();
@@ -86,6 +89,8 @@ private:
     std::thread writer_thread_;
     std::optional<mcap::Writer> file_;
     std::vector<std::uint16_t> channel_ids_;
+    std::optional<std::size_t> observation_channel_;  // in topics_, when views are written
+    std::optional<FoxgloveViews> views_;              // the open file's
     std::chrono::steady_clock::time_point file_opened_;
     std::optional<std::chrono::steady_clock::time_point> failed_at_;
     std::chrono::steady_clock::time_point retention_checked_;
@@ -102,6 +107,9 @@ Result<void> Recorder::Impl::subscribe() {
     }
     const std::size_t channel = topics_.size();
     topics_.push_back({name, typename dds::TopicTraits<T>::PubSubType().getName(), 0});
+    if constexpr (std::is_same_v<T, msg::Observation>) {
+        if (config_.foxglove_views) observation_channel_ = channel;
+    }
     dds::ReaderOptions<dds::RawSample> options;
     // Keep-last-1 topics (camera frames) would lose a frame whenever a newer one
     // arrives before the listener took the last: the recorder keeps more.
@@ -190,6 +198,7 @@ void Recorder::Impl::fail(const std::string& message) {
         std::lock_guard lock(mutex_);
         summary_.last_error = message;
     }
+    views_.reset();
     file_.reset();  // its destructor closes what it can
     failed_at_ = std::chrono::steady_clock::now();
 }
@@ -220,6 +229,7 @@ bool Recorder::Impl::open_file() {
         }
         channel_ids_.push_back(channel.value());
     }
+    if (observation_channel_) views_.emplace(*file_);
     file_opened_ = std::chrono::steady_clock::now();
     failed_at_.reset();
     std::lock_guard lock(mutex_);
@@ -256,6 +266,7 @@ void Recorder::Impl::close_file() {
     if (auto closed = file_->close(); !closed) {
         spdlog::error("{}", closed.error().message);
     }
+    views_.reset();
     file_.reset();
 }
 
@@ -301,12 +312,33 @@ void Recorder::Impl::write_loop() {
                 ++summary_.dropped_write_failed;
                 continue;
             }
-            std::lock_guard lock(mutex_);
-            ++summary_.messages[topic.name];
-            summary_.bytes += entry.bytes.size();
+            {
+                std::lock_guard lock(mutex_);
+                ++summary_.messages[topic.name];
+                summary_.bytes += entry.bytes.size();
+            }
+            if (entry.channel == observation_channel_) write_views(entry);
         }
     }
     close_file();
+}
+
+void Recorder::Impl::write_views(const Entry& entry) {
+    msg::Observation observation;
+    if (!dds::decode_cdr(entry.bytes.data(), entry.bytes.size(), observation)) {
+        std::lock_guard lock(mutex_);
+        ++summary_.views_undecodable;  // the raw sample is in the file; it only has no views
+        return;
+    }
+    std::map<std::string, std::uint64_t> counts;
+    auto written = views_->write(observation, entry.log_time, counts);
+    if (!written) {
+        fail(written.error().message);
+        return;
+    }
+    std::lock_guard lock(mutex_);
+    for (const auto& [topic, n] : counts) summary_.messages[topic] += n;
+    summary_.bytes += written->bytes;
 }
 
 RecorderSummary Recorder::Impl::stop() {

@@ -3,11 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <map>
 
+#include "armada/dds/cdr.hpp"
 #include "armada/dds/topics.hpp"
 #include "armada/mcap/mcap.hpp"
 #include "armada/messages/schemas.hpp"
@@ -18,19 +18,6 @@ namespace {
 
 constexpr std::size_t max_warnings_per_file = 5;
 
-template <class T>
-bool decode(const mcap::MessageView& m, T& out) {
-    typename dds::TopicTraits<T>::PubSubType type;
-    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.size));
-    std::memcpy(payload.data, m.data, m.size);
-    payload.length = static_cast<std::uint32_t>(m.size);
-    try {
-        return type.deserialize(&payload, &out);
-    } catch (...) {
-        return false;  // fastcdr throws on a payload that ends early
-    }
-}
-
 using Sink = std::function<bool(const mcap::MessageView&)>;
 
 template <class T>
@@ -38,7 +25,7 @@ void add_sink(std::map<std::string, Sink>& sinks, std::vector<Stamped<T>>& into)
     sinks[std::string(dds::TopicTraits<T>::name)] = [&into](const mcap::MessageView& m) {
         Stamped<T> s;
         s.log_time = m.log_time;
-        if (!decode(m, s.msg)) {
+        if (!dds::decode_cdr(m.data, m.size, s.msg)) {
             return false;
         }
         into.push_back(std::move(s));

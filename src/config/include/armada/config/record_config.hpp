@@ -21,6 +21,9 @@ struct RecordConfig {
     std::vector<std::string> topics;  // empty: every armada topic
     Compression compression = Compression::zstd;
     int chunk_size_kb = 1024;
+    // Camera frames and end-effector poses written again as Foxglove's
+    // well-known types, one channel per robot and view (record/foxglove_views.hpp).
+    bool foxglove_views = true;
     int rotate_size_mb = 1024;  // 0: no rotation by size
     int rotate_minutes = 60;    // 0: no rotation by time
     // Closed recordings in output_dir, oldest first, are removed while any

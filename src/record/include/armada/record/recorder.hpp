@@ -2,7 +2,9 @@
 
 // `armada record`: every armada topic (or a configured subset) to MCAP files
 // (cdr messages, omgidl schemas holding the IDL text, one channel per topic,
-// zstd chunks, indexes and a summary: armada::mcap). DDS callbacks only copy
+// zstd chunks, indexes and a summary: armada::mcap), and each observation's
+// camera frames and end-effector pose again as Foxglove's well-known types
+// (foxglove_views.hpp; foxglove_views: false turns them off). DDS callbacks only copy
 // the serialized sample into a queue; one thread writes. Each chunk is on disk
 // when it is written, so a killed recorder leaves a file readable up to its
 // last chunk; SIGINT closes the file with its summary. A file that cannot be
@@ -24,8 +26,9 @@ namespace armada::record {
 struct RecorderSummary {
     std::vector<std::string> files;                 // written (closed) and the open one
     std::vector<std::string> removed;               // by retention (record/retention.hpp)
-    std::map<std::string, std::uint64_t> messages;  // per topic
-    std::uint64_t bytes = 0;                        // serialized message bytes
+    std::map<std::string, std::uint64_t> messages;  // per channel: armada topics and Foxglove views
+    std::uint64_t bytes = 0;                        // message bytes
+    std::uint64_t views_undecodable = 0;            // observations recorded raw whose views could not be made
     std::uint64_t dropped_queue_full = 0;           // arrived faster than the disk took them
     std::uint64_t dropped_write_failed = 0;         // lost to a write error
     std::string last_error;
