@@ -4,7 +4,6 @@ armada_add_library(experiment
   SOURCES
     source/adaptation.cpp
     source/detection.cpp
-    source/intervals.cpp
     source/post_training.cpp
     source/report.cpp
     source/saved_rollouts.cpp

@@ -1,8 +1,8 @@
 # armada record: every topic to MCAP (armada::mcap), the IDL text (armada::messages) as each channel's schema,
-# and camera frames and poses again as Foxglove's well-known types (source/foxglove_views.hpp).
+# camera frames and poses again as Foxglove's well-known types, and Foxglove layouts to view them with.
 find_package(OpenSSL REQUIRED)
 armada_add_library(record
-  SOURCES source/recorder.cpp source/retention.cpp source/foxglove_views.cpp
-  PUBLIC armada::common armada::config armada::msgs armada::mcap
+  SOURCES source/recorder.cpp source/retention.cpp source/foxglove_views.cpp source/foxglove_layout.cpp
+  PUBLIC armada::common armada::config armada::msgs armada::mcap nlohmann_json::nlohmann_json
   PRIVATE armada::dds armada::messages spdlog::spdlog fmt::fmt Threads::Threads
-          OpenSSL::Crypto Eigen3::Eigen nlohmann_json::nlohmann_json)
+          OpenSSL::Crypto Eigen3::Eigen)

@@ -18,7 +18,9 @@
 #include <sstream>
 
 #include "armada/common/estimate.hpp"
+#include "armada/dds/topics.hpp"
 #include "armada/episode_store/episode_store.hpp"
+#include "armada/messages/schemas.hpp"
 #include "armada/recording/recording.hpp"
 #include "domains.hpp"
 #include "process.hpp"
@@ -152,7 +154,8 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
     REQUIRE(files->size() == 1);
     armada::test::Process reader("/usr/bin/python3", {ARMADA_SOURCE_DIR "/tests/record/read_mcap.py", files->front()});
     REQUIRE(reader.wait(120s) == 0);
-    const auto images = nlohmann::json::parse(reader.stdout_text())["images"];
+    const auto independent = nlohmann::json::parse(reader.stdout_text());
+    const auto& images = independent["images"];
     auto recording = armada::recording::load(files.value());
     REQUIRE(recording.ok());
     struct Expected {
@@ -191,4 +194,31 @@ TEST_CASE("a short demo run stops cleanly and its summary agrees with its own re
             ++camera;
         }
     }
+
+    // The demo's Foxglove layout names channels the recording has, and fields their types have.
+    std::ifstream layout_file(dir + "/out/foxglove_layout.json");
+    REQUIRE(layout_file);
+    const auto layout = nlohmann::json::parse(layout_file);
+    std::map<std::string, std::string> type_of;
+    for (const auto& topic : armada::dds::topic_catalogue()) type_of[topic.name] = topic.type_name;
+    int paths = 0;
+    for (const auto& [id, panel] : layout["configById"].items()) {
+        INFO(id);
+        if (panel.contains("imageMode")) CHECK(images.contains(panel["imageMode"]["imageTopic"]));
+        for (const auto& p : panel.value("paths", nlohmann::json::array())) {
+            const std::string value = p["value"];
+            INFO(value);
+            const std::string topic = value.substr(0, value.find('{'));
+            REQUIRE(independent["topics"].contains(topic));
+            REQUIRE(independent["topics"][topic]["count"].get<int>() > 0);
+            const std::string idl = armada::messages::schema_text(type_of.at(topic));
+            std::vector<std::string> fields{value.substr(value.rfind('.') + 1)};
+            for (std::size_t at = value.find('{'); at != std::string::npos; at = value.find('{', at + 1)) {
+                fields.push_back(value.substr(at + 1, value.find("==", at) - at - 1));
+            }
+            for (const auto& field : fields) CHECK_THAT(idl, Catch::Contains(" " + field + ";"));
+            ++paths;
+        }
+    }
+    CHECK(paths == 3 * 2 + 3 + 3 + 1 + 3);  // λ and Λ per robot, modes, queue, operator states, operator counts
 }

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <thread>
 
@@ -183,4 +184,41 @@ TEST_CASE(
         run_armada({"record", "--topics", "armada/telepathy", "--domain", std::to_string(domain)}, 20s);
     CHECK(unknown.exit_code == 2);
     CHECK_THAT(unknown.err, Catch::Contains("topics: 'armada/telepathy' is not an armada topic"));
+}
+
+TEST_CASE("`armada record layout` makes the shipped Foxglove layout, and refuses what a layout cannot hold") {
+    const auto demo =
+        run_armada({"record", "layout", "--robots", "robot_1", "robot_2", "robot_3", "--operators", "op1"}, 30s);
+    REQUIRE(demo.exit_code == 0);
+    std::ifstream shipped(ARMADA_SOURCE_DIR "/config/foxglove/armada_demo.json");
+    REQUIRE(shipped);
+    const auto layout = nlohmann::json::parse(demo.out);
+    CHECK(layout == nlohmann::json::parse(shipped));
+    CHECK(layout["configById"]["Image!wrist_cam"]["imageMode"]["imageTopic"] == "armada/robot_1/wrist_cam");
+    // One λ/Λ plot per robot, each filtered to its robot.
+    for (int r = 1; r <= 3; ++r) {
+        const auto& paths = layout["configById"][fmt::format("Plot!index{}", r)]["paths"];
+        REQUIRE(paths.size() == 2);
+        CHECK(paths[0]["value"] ==
+              fmt::format("armada/float_index{{robot_id=='robot_{}'}}{{detector=='float'}}.index", r));
+    }
+    CHECK(layout["configById"]["StateTransitions!modes"]["paths"].size() == 3);
+
+    const auto camera = run_armada({"record", "layout", "--robots", "robot_1", "--camera", "robot_2"}, 30s);
+    CHECK(camera.exit_code == 2);
+    CHECK_THAT(camera.err, Catch::Contains("camera robot 'robot_2' is not one of the layout's robots"));
+    const auto quoted = run_armada({"record", "layout", "--robots", "it's"}, 30s);
+    CHECK(quoted.exit_code == 2);
+    CHECK_THAT(quoted.err, Catch::Contains("'it's': an id a Foxglove message path cannot hold"));
+    const auto nothing = run_armada({"record", "layout"}, 30s);
+    CHECK(nothing.exit_code == 2);
+    CHECK_THAT(nothing.err, Catch::Contains("--robots"));
+    const std::string dir = armada::test::scratch_dir("record-layout");
+    std::ofstream(dir + "/not.mcap") << "no MCAP here";
+    const auto garbage = run_armada({"record", "layout", "--from", dir + "/not.mcap"}, 30s);
+    CHECK(garbage.exit_code != 0);
+    CHECK_THAT(garbage.err, Catch::Contains(dir + "/not.mcap"));
+    const auto unwritable = run_armada({"record", "layout", "--robots", "r1", "--output", "/proc/no/layout.json"}, 30s);
+    CHECK(unwritable.exit_code == 1);
+    CHECK_THAT(unwritable.err, Catch::Contains("/proc/no/layout.json: cannot write the layout"));
 }

@@ -50,12 +50,13 @@ int run_demo(demo::DemoOptions options, bool json) {
         "success rate {}, intervention rate {}, operator occupancy {}\n"
         "detection against {}: {}\n"
         "detection against the operators' labels: {}\n"
-        "recording: {}\nreport:    {}\ndataset:   {}\nsummary:   {}/summary.json\n",
+        "recording: {}\nreport:    {}\ndataset:   {}\nsummary:   {}/summary.json\nfoxglove:  {} (a layout for the "
+        "recording; docs/record.md)\n",
         rate(s, "success_rate"), rate(s, "intervention_rate"), rate(s, "operator_occupancy"),
         truth ? "the ground truth (the simulation's)" : "the operators' labels (no ground truth recorded)",
         detection(s), detection(s["operator_labels"]),
         s["recordings"].empty() ? "" : s["recordings"][0].get<std::string>(), s["report"].get<std::string>(),
-        s["dataset"].get<std::string>(), options.output);
+        s["dataset"].get<std::string>(), options.output, s.value("foxglove_layout", std::string()));
     return exit_success;
 }
 

@@ -19,6 +19,7 @@
 #include "armada/exporter/writers.hpp"
 #include "armada/float_core/expert_library.hpp"
 #include "armada/policy/policy_cache.hpp"
+#include "armada/record/foxglove_layout.hpp"
 #include "armada/recording/recording.hpp"
 #include "armada/sim/episodes.hpp"
 #include "armada/sim/world.hpp"
@@ -451,6 +452,14 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
         } else {
             spdlog::warn("the training export failed: {}", written.error().message);
         }
+    }
+    // A Foxglove layout for this fleet, to open the recording with (docs/record.md).
+    record::LayoutOptions layout_options;
+    for (int r = 1; r <= o.robots; ++r) layout_options.robots.push_back(fmt::format("robot_{}", r));
+    for (int k = 1; k <= o.operators; ++k) layout_options.operators.push_back(fmt::format("op{}", k));
+    if (auto layout = record::foxglove_layout(layout_options); layout) {
+        std::ofstream(out / "foxglove_layout.json") << layout->dump(2) << '\n';
+        summary["foxglove_layout"] = (out / "foxglove_layout.json").string();
     }
     summary["recordings"] = files.value();
     summary["report"] = o.export_dataset ? (out / "report.html").string() : std::string();

@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
-#include "armada/experiment/intervals.hpp"
+#include "armada/common/estimate.hpp"
 #include "armada/sim/engine.hpp"
 
 namespace armada::experiment {

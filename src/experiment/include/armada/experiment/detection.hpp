@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "armada/common/result.hpp"
-#include "armada/experiment/intervals.hpp"
+#include "armada/common/estimate.hpp"
 #include "armada/sim/world.hpp"
 
 namespace armada::experiment {
