@@ -44,6 +44,12 @@ class KnownSession {
 public:
     explicit KnownSession(const std::string& path, mcap::WriterOptions options = {}) : out_(path, options) {}
 
+    // Round v1 alone (G, the second round, left out), as a fleet's first recording is.
+    KnownSession& first_round_only() {
+        second_round_ = false;
+        return *this;
+    }
+
     void write() {
         status("op1", msg::OPERATOR_IDLE, "", 0);
         status("op1", msg::OPERATOR_BUSY, "r1", 10 * s);
@@ -100,11 +106,12 @@ public:
         for (std::uint32_t t = 1; t <= 6; ++t) policy_step(t, 0, 0.05, 0.5);
         verdict(msg::VERDICT_SUCCESS, "r3");
         end(Truth{true, true});
-        // G, the second round
-        begin("r1", "v2", 2);
-        for (std::uint32_t t = 1; t <= 5; ++t) policy_step(t, 0, 0.05, 0.5);
-        verdict(msg::VERDICT_SUCCESS, "r1");
-        end(Truth{true, true});
+        if (second_round_) {  // G
+            begin("r1", "v2", 2);
+            for (std::uint32_t t = 1; t <= 5; ++t) policy_step(t, 0, 0.05, 0.5);
+            verdict(msg::VERDICT_SUCCESS, "r1");
+            end(Truth{true, true});
+        }
         // F, unfinished, and a request nobody served
         begin("r3", "v1", 2);
         for (std::uint32_t t = 1; t <= 2; ++t) policy_step(t, 0, 0.05, 0.5);
@@ -259,6 +266,7 @@ private:
     std::string fmt_id(const char* kind) { return std::string(kind) + "-" + std::to_string(++ids_); }
 
     RecordingBuilder out_;
+    bool second_round_ = true;
     Ref ref_;
     std::int64_t at_ = 0;
     std::int64_t last_embedding_ns_ = 0;
@@ -266,11 +274,13 @@ private:
 };
 
 // The known session in a scratch folder, in small chunks so that a cut file keeps some.
-inline std::string known_recording(const std::string& name) {
+inline std::string known_recording(const std::string& name, bool second_round = true) {
     const std::string path = scratch_dir(name) + "/known.mcap";
     mcap::WriterOptions options;
     options.chunk_size = 2048;
-    KnownSession(path, options).write();
+    KnownSession session(path, options);
+    if (!second_round) session.first_round_only();
+    session.write();
     return path;
 }
 

@@ -148,6 +148,17 @@ TEST_CASE("the JSON, the table and the HTML report carry the metrics") {
     CHECK(json["ground_truth"][0]["tpr"] == 0.0);
     CHECK(json["ground_truth"][0]["labels"] == "ground_truth");
     CHECK(json["ground_truth"][0]["tnr_interval"]["value"] == 0.5);
+    // The rates that are no single share of episodes: bootstrap intervals around the value itself.
+    for (const char* rate : {"accuracy", "weighted_accuracy", "sample_tnr", "human_intervention_rate"}) {
+        INFO(rate);
+        const auto& group = json["operator_labels"][0];
+        const auto& interval = group[std::string(rate) + "_interval"];
+        CHECK(interval["value"] == group[rate]);
+        CHECK(interval["low"].get<double>() <= group[rate].get<double>());
+        CHECK(interval["high"].get<double>() >= group[rate].get<double>());
+        CHECK(interval["high"].get<double>() - interval["low"].get<double>() > 0.01);  // six episodes: wide
+    }
+    CHECK(json["fleet"]["human_intervention_rate_interval"]["value"] == json["fleet"]["human_intervention_rate"]);
     CHECK(json["fleet"]["unserved"] == 1);
     CHECK(json["episodes"].size() == 8);
     CHECK(json["episodes"][1]["outcome"] == "policy_failure");
@@ -165,8 +176,8 @@ TEST_CASE("the JSON, the table and the HTML report carry the metrics") {
     CHECK_THAT(html, Catch::Contains("op2 (40%)"));  // the occupancy timeline
     CHECK_THAT(html, Catch::Contains("Against the ground truth"));
     CHECK_THAT(html, Catch::Contains("Against the operators' labels"));
-    CHECK_THAT(html, Catch::Contains("0.500 <small>[0.09, 0.91]</small>"));   // TPR with its interval
-    CHECK_THAT(html, Catch::Contains("pick_place v1 float (δ 10.0 → 7.5)"));  // the calibration plot's legend
+    CHECK_THAT(html, Catch::Contains("0.500<br><small>[0.09, 0.91]</small>"));  // TPR with its interval
+    CHECK_THAT(html, Catch::Contains("pick_place v1 float (δ 10.0 → 7.5)"));    // the calibration plot's legend
     REQUIRE(a.thresholds.size() == 2);
     CHECK(json["thresholds"][1]["delta"] == 7.5);
 }

@@ -77,24 +77,58 @@ void count(DetectionMetrics& m, const EpisodeTrace& e) {
         return;
     }
     ++m.episodes;
-    const bool alerted = m.detector != "none" && e.first_alert_step(m.detector).has_value();
-    if (*failed) {
+    DetectionMetrics::EpisodePart part;
+    part.failed = *failed;
+    part.alerted = m.detector != "none" && e.first_alert_step(m.detector).has_value();
+    if (part.failed) {
         ++m.failures;
-        ++(alerted ? m.true_positives : m.false_negatives);
+        ++(part.alerted ? m.true_positives : m.false_negatives);
     } else {
         ++m.successes;
-        ++(alerted ? m.false_positives : m.true_negatives);
+        ++(part.alerted ? m.false_positives : m.true_negatives);
         if (const auto points = e.indices.find(m.detector); points != e.indices.end()) {
             for (const auto& p : points->second) {
                 if (!p.human && p.has_threshold) {
-                    ++m.negative_steps;
-                    m.true_negative_steps += p.index <= p.threshold ? 1 : 0;
+                    ++part.negative_steps;
+                    part.true_negative_steps += p.index <= p.threshold ? 1 : 0;
                 }
             }
         }
     }
+    m.negative_steps += part.negative_steps;
+    m.true_negative_steps += part.true_negative_steps;
     m.final_successes += done_in_the_end(e, m.labels) ? 1 : 0;
+    part.steps = e.steps.size();
+    part.human_steps = e.human_steps();
+    m.parts.push_back(part);
     add_work(m, e);
+}
+
+// The rates that are no single proportion of episodes, over resampled episodes.
+void bootstrap_intervals(DetectionMetrics& m) {
+    const auto& parts = m.parts;
+    const auto counts = [&](const std::vector<std::size_t>& sample) {
+        DetectionCounts c;
+        for (const auto i : sample) c.add(parts[i].failed, parts[i].alerted);
+        return c;
+    };
+    const auto step_rate = [&](auto part_of, auto whole_of) {
+        return [&, part_of, whole_of](const std::vector<std::size_t>& sample) {
+            std::uint64_t part = 0, whole = 0;
+            for (const auto i : sample) {
+                part += part_of(parts[i]);
+                whole += whole_of(parts[i]);
+            }
+            return ratio(part, whole);
+        };
+    };
+    m.accuracy_interval = bootstrap(parts.size(), [&](const auto& s) { return counts(s).accuracy(); });
+    m.weighted_accuracy_interval =
+        bootstrap(parts.size(), [&](const auto& s) { return counts(s).weighted_accuracy(); });
+    m.sample_tnr_interval = bootstrap(parts.size(), step_rate([](const auto& p) { return p.true_negative_steps; },
+                                                              [](const auto& p) { return p.negative_steps; }));
+    m.human_intervention_interval = bootstrap(
+        parts.size(), step_rate([](const auto& p) { return p.human_steps; }, [](const auto& p) { return p.steps; }));
 }
 
 void finish(DetectionMetrics& m) {
@@ -108,6 +142,7 @@ void finish(DetectionMetrics& m) {
     m.sample_tnr = ratio(m.true_negative_steps, m.negative_steps);
     m.final_success_rate = ratio(m.final_successes, m.episodes);
     m.human_intervention_rate = ratio(m.human_steps, m.steps);
+    bootstrap_intervals(m);
 }
 
 std::vector<DetectionMetrics> detection_metrics(const std::vector<EpisodeTrace>& episodes, Labels labels) {
@@ -255,6 +290,7 @@ DetectionMetrics combine(const std::vector<DetectionMetrics>& groups, const std:
         m.rewinds += g.rewinds;
         m.rewound_steps += g.rewound_steps;
         m.takeovers += g.takeovers;
+        m.parts.insert(m.parts.end(), g.parts.begin(), g.parts.end());
     }
     finish(m);
     return m;
@@ -284,6 +320,14 @@ Analysis analyze(const recording::Recording& recording) {
         add_work(a.fleet, e);
     }
     a.fleet.human_intervention_rate = ratio(a.fleet.human_steps, a.fleet.steps);
+    a.fleet.human_intervention_interval = bootstrap(a.episodes.size(), [&](const std::vector<std::size_t>& sample) {
+        std::uint64_t human = 0, steps = 0;
+        for (const auto i : sample) {
+            human += a.episodes[i].human_steps();
+            steps += a.episodes[i].steps.size();
+        }
+        return ratio(human, steps);
+    });
     queue_metrics(recording, a.fleet);
     latency_metrics(recording, a.fleet);
     operator_metrics(recording, a.fleet);

@@ -95,7 +95,7 @@ int run_layout(const LayoutArgs& args) {
     record::LayoutOptions options{args.robots, args.camera, args.operators, args.detector};
     if (!args.from.empty()) {
         auto files = recording::recording_files(args.from);
-        auto loaded = files ? recording::load(files.value(), {.observations = false})
+        auto loaded = files ? recording::load(files.value(), {.observations = false, .progress = {}})
                             : Result<recording::Recording>(files.error());
         if (!loaded) {
             spdlog::error("{}", loaded.error().message);

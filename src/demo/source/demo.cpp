@@ -189,7 +189,8 @@ nlohmann::json detection_summary(const analysis::DetectionMetrics& m) {
     const auto all = analysis::to_json(m);
     nlohmann::json summary;
     for (const char* key : {"labels", "episodes", "failures", "successes", "true_positives", "false_positives", "tpr",
-                            "tpr_interval", "tnr", "tnr_interval", "accuracy", "weighted_accuracy", "sample_tnr"}) {
+                            "tpr_interval", "tnr", "tnr_interval", "accuracy", "accuracy_interval", "weighted_accuracy",
+                            "weighted_accuracy_interval", "sample_tnr", "sample_tnr_interval"}) {
         summary[key] = all[key];
     }
     summary["success_rate"] = all["final_success_rate"];
@@ -215,6 +216,7 @@ nlohmann::json fleet_summary(const analysis::Analysis& a) {
     summary.update({{"operator_labels", detection_summary(operators)},
                     {"recorded_episodes", f.episodes},
                     {"intervention_rate", optional(f.human_intervention_rate)},
+                    {"intervention_rate_interval", to_json(f.human_intervention_interval)},
                     {"operator_occupancy", optional(f.occupancy)},
                     {"rewinds", f.rewinds},
                     {"takeovers", f.takeovers},

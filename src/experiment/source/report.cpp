@@ -30,58 +30,53 @@ struct Series {
     std::vector<std::pair<double, double>> whiskers;  // low, high per point (empty: none)
 };
 
-std::string line_plot(const std::string& title, const std::vector<Series>& series, int rounds, double y_max,
-                      const char* y_format) {
-    Frame f{380, 240};
-    f.x0 = 0.7;
-    f.x1 = rounds + 0.3;
+std::string line_plot(const std::string& title, const std::vector<Series>& series, int rounds, double y_max) {
+    Frame f{380, 250};
+    f.x0 = 0.6;
+    f.x1 = rounds + 0.4;
     f.y0 = 0;
     f.y1 = y_max;
-    f.right = 80;
-    std::string s = f.open(title) + f.y_ticks(4, y_format);
-    for (int r = 1; r <= rounds; ++r) {
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", f.x(r), f.height - 14,
-                         r);
-    }
+    f.right = 90;
+    std::string s = f.open(title) + f.y_axis(4);
+    for (int r = 1; r <= rounds; ++r) s += f.x_category(r, std::to_string(r));
+    std::vector<LegendEntry> entries;
     for (std::size_t k = 0; k < series.size(); ++k) {
         const char* c = palette[k % 7];
         std::vector<std::pair<double, double>> points;
         for (std::size_t i = 0; i < series[k].points.size(); ++i) {
             const auto [round, value] = series[k].points[i];
-            const double x = f.x(round + (static_cast<double>(k) - 1.0) *
-                                             0.04);  // a little apart, so whiskers do not hide each other
+            // A little apart, so whiskers do not hide each other.
+            const double x = f.x(round + (static_cast<double>(k) - static_cast<double>(series.size() - 1) / 2) * 0.06);
             points.emplace_back(x, f.y(value));
             if (i < series[k].whiskers.size()) {
                 const auto [low, high] = series[k].whiskers[i];
-                s += fmt::format(R"(<line x1="{0}" x2="{0}" y1="{1}" y2="{2}" stroke="{3}" stroke-width="1"/>)", x,
-                                 f.y(low), f.y(high), c);
+                s += f.whisker(x, low, high, c);
             }
-            s += fmt::format(R"(<circle cx="{}" cy="{}" r="3" fill="{}"/>)", x, f.y(value), c);
+            s += fmt::format(R"(<circle cx="{:.1f}" cy="{:.1f}" r="3" fill="{}"/>)", x, f.y(value), c);
         }
         s += polyline(points, fmt::format(R"(stroke="{}" stroke-width="2")", c));
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8,
-                         f.top + 14 + 14 * k, c, escape(series[k].label));
+        entries.push_back({series[k].label, c, Mark::line});
     }
+    entries.push_back({"95 % interval", "#555", Mark::line});
+    s += legend(entries, f.width - f.right + 6, f.top + 12);
     return s + f.x_label("round") + "</svg>";
 }
 
-std::string bar_plot(const std::string& title, const std::vector<Series>& series, int rounds, const char* y_format) {
+std::string bar_plot(const std::string& title, const std::vector<Series>& series, int rounds) {
     double most = 1e-9;
     for (const auto& s : series) {
         for (const auto& [r, v] : s.points) most = std::max(most, v);
     }
-    Frame f{380, 240};
+    Frame f{380, 250};
     f.x0 = 0.5;
     f.x1 = rounds + 0.5;
     f.y0 = 0;
-    f.y1 = most * 1.15;
-    f.right = 80;
-    std::string s = f.open(title) + f.y_ticks(4, y_format);
-    const double slot = (f.x(1.5) - f.x(0.5)) * 0.8 / std::max<std::size_t>(series.size(), 1);
-    for (int r = 1; r <= rounds; ++r) {
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)", f.x(r), f.height - 14,
-                         r);
-    }
+    f.fit_y(most * 1.05, 4);
+    f.right = 90;
+    std::string s = f.open(title) + f.y_axis(4);
+    const double slot = (f.x(1.5) - f.x(0.5)) * 0.8 / static_cast<double>(std::max<std::size_t>(series.size(), 1));
+    for (int r = 1; r <= rounds; ++r) s += f.x_category(r, std::to_string(r));
+    std::vector<LegendEntry> entries;
     for (std::size_t k = 0; k < series.size(); ++k) {
         const char* c = palette[k % 7];
         for (const auto& [round, value] : series[k].points) {
@@ -89,16 +84,16 @@ std::string bar_plot(const std::string& title, const std::vector<Series>& series
             s += fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="{}"/>)", x, f.y(value),
                              slot * 0.9, f.y(0) - f.y(value), c);
         }
-        s += fmt::format(R"(<text x="{}" y="{}" font-size="11" fill="{}">{}</text>)", f.width - f.right + 8,
-                         f.top + 14 + 14 * k, c, escape(series[k].label));
+        entries.push_back({series[k].label, c, Mark::box});
     }
+    s += legend(entries, f.width - f.right + 6, f.top + 12);
     return s + f.x_label("deployment round") + "</svg>";
 }
 
 // A rate with its interval, as to_json(Estimate) wrote it; null: undefined.
 std::string estimate_cell(const nlohmann::json& estimate) {
     if (!estimate.is_object()) return "&ndash;";
-    return fmt::format("{:.3f} <small>[{:.3f}, {:.3f}]</small>", estimate["value"].get<double>(),
+    return fmt::format("{:.3f}<br><small>[{:.2f}, {:.2f}]</small>", estimate["value"].get<double>(),
                        estimate["low"].get<double>(), estimate["high"].get<double>());
 }
 
@@ -131,7 +126,7 @@ std::string live_detection_table(const AdaptationStudy& study) {
             "<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
             "<td>{}</td><td>{}</td><td>{}</td></tr>\n",
             escape(r.arm), escape(r.task), r.round, fixed(number(d, "episodes"), "{:.0f}"), interval_cell(d, "tpr"),
-            interval_cell(d, "tnr"), fixed(number(d, "accuracy")), interval_cell(operators, "tpr"),
+            interval_cell(d, "tnr"), interval_cell(d, "accuracy"), interval_cell(operators, "tpr"),
             interval_cell(operators, "tnr"), deltas.empty() ? "&ndash;" : deltas);
     }
     return h + "</table>\n";
@@ -189,6 +184,10 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
                 if (const auto rate = number(r.deployment, "intervention_rate")) {
                     hir[r.arm].label = r.arm;
                     hir[r.arm].points.emplace_back(r.round, *rate);
+                    const auto interval = r.deployment.value("intervention_rate_interval", nlohmann::json());
+                    if (interval.is_object()) {
+                        hir[r.arm].whiskers.emplace_back(interval["low"].get<double>(), interval["high"].get<double>());
+                    }
                 }
                 if (r.arm == "armada" || r.arm == "single") {
                     const std::string label =
@@ -204,24 +203,26 @@ std::string render_html(const AdaptationStudy& study, const nlohmann::json& dete
                 for (const auto& [arm, s] : m) v.push_back(s);
                 return v;
             };
-            h += line_plot(task + ": policy success rate (offline, 95 % CI)", values(sr), rounds, 1.0, "{:.2f}");
-            h += line_plot(task + ": human intervention rate", values(hir), rounds, 1.0, "{:.2f}");
-            if (!busy.empty()) h += bar_plot(task + ": human intervention time (s)", values(busy), rounds, "{:.0f}");
+            h += line_plot(task + ": policy success rate (offline)", values(sr), rounds, 1.0);
+            h += line_plot(task + ": human intervention rate", values(hir), rounds, 1.0);
+            if (!busy.empty()) h += bar_plot(task + ": human intervention time (s)", values(busy), rounds);
         }
-        h += "</div>\n<table><tr><th>arm</th><th>task</th><th>round</th><th>policy SR (offline)</th><th>95 % CI</th>"
-             "<th>episodes</th><th>final SR</th><th>policy-alone SR (deployed)</th><th>human intervention rate</th>"
+        h += "</div>\n<p>Each rate over its 95 % interval: Wilson's for shares of episodes, the percentile bootstrap "
+             "over episodes for the human intervention rate (a share of steps) and the accuracy.</p>\n"
+             "<table><tr><th>arm</th><th>task</th><th>round</th><th>policy SR<br>(offline)</th>"
+             "<th>episodes</th><th>final SR</th><th>policy-alone SR<br>(deployed)</th><th>human<br>intervention "
+             "rate</th>"
              "<th>human time (s)</th><th>human steps</th><th>takeovers</th><th>rewinds</th><th>duration (s)</th>"
              "<th>training samples</th></tr>\n";
         for (const auto& r : study.rounds) {
             const auto& d = r.deployment;
             const auto& e = r.evaluation_success_rate;
             h += fmt::format(
-                "<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>[{:.3f}, "
-                "{:.3f}]</td><td>{}</td><td>{}</td>"
+                "<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
                 "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                escape(r.arm), escape(r.task), r.round, fixed(e.value), e.low, e.high,
-                fixed(number(d, "episodes"), "{:.0f}"), fixed(number(d, "success_rate")),
-                fixed(number(d, "policy_success_rate")), fixed(number(d, "intervention_rate")),
+                escape(r.arm), escape(r.task), r.round, estimate_cell(to_json(e)),
+                fixed(number(d, "episodes"), "{:.0f}"), interval_cell(d, "success_rate"),
+                interval_cell(d, "policy_success_rate"), interval_cell(d, "intervention_rate"),
                 fixed(number(d, "operator_busy_s"), "{:.1f}"), fixed(number(d, "human_steps"), "{:.0f}"),
                 fixed(number(d, "takeovers"), "{:.0f}"), fixed(number(d, "rewinds"), "{:.0f}"),
                 fixed(number(d, "duration_s"), "{:.0f}"), r.training_samples);

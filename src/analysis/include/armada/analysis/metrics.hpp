@@ -57,12 +57,23 @@ struct DetectionMetrics {
     std::uint32_t rewinds = 0, rewound_steps = 0, takeovers = 0;
     std::int64_t first_start_ns = 0;  // orders the rounds
 
-    // The rates with their Wilson 95 % intervals.
+    // The proportions of episodes with their Wilson 95 % intervals.
     DetectionCounts counts() const { return {successes, failures, true_positives, true_negatives}; }
     Estimate tpr_interval() const { return counts().tpr_interval(); }
     Estimate tnr_interval() const { return counts().tnr_interval(); }
     Estimate success_rate_interval() const { return wilson(successes, episodes); }
     Estimate final_success_rate_interval() const { return wilson(final_successes, episodes); }
+
+    // Each labelled episode's part in the counts above, for the intervals of
+    // the rest: accuracies combine two proportions, and a rate over steps
+    // counts steps that within an episode are not independent, so these are
+    // percentile-bootstrap 95 % intervals over the episodes.
+    struct EpisodePart {
+        bool failed = false, alerted = false;
+        std::uint64_t negative_steps = 0, true_negative_steps = 0, steps = 0, human_steps = 0;
+    };
+    std::vector<EpisodePart> parts;
+    Estimate accuracy_interval, weighted_accuracy_interval, sample_tnr_interval, human_intervention_interval;
 };
 
 struct BusyInterval {
@@ -83,6 +94,7 @@ struct FleetMetrics {
     std::uint32_t episodes = 0, rewinds = 0, rewound_steps = 0, takeovers = 0;
     std::uint64_t steps = 0, human_steps = 0;
     std::optional<double> human_intervention_rate;
+    Estimate human_intervention_interval;  // percentile bootstrap over the episodes
     std::uint64_t requests = 0, served = 0, unserved = 0;
     Distribution queue_wait_ms;     // request enqueued -> assignment active
     Distribution alert_latency_ms;  // embedding stamped -> alert stamped

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -28,10 +29,76 @@ inline std::string escape(const std::string& text) {
 
 inline constexpr const char* palette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"};
 
+// Round values for an axis over [lo, hi]: steps of 1, 2, 2.5 or 5 times a
+// power of ten, from the last multiple at or below lo to the first at or
+// above hi, at most about max_ticks intervals.
+inline std::vector<double> nice_ticks(double lo, double hi, int max_ticks = 5) {
+    if (!(hi > lo)) hi = lo + 1;
+    const double rough = (hi - lo) / std::max(max_ticks, 1);
+    const double power = std::pow(10.0, std::floor(std::log10(rough)));
+    double step = power * 10;
+    for (const double m : {1.0, 2.0, 2.5, 5.0}) {
+        if (power * m >= rough * (1 - 1e-9)) {
+            step = power * m;
+            break;
+        }
+    }
+    std::vector<double> ticks;
+    const double first = std::floor(lo / step + 1e-9) * step;
+    for (double v = first; v <= hi + step * (1 - 1e-9); v += step) {
+        ticks.push_back(std::abs(v) < step * 1e-9 ? 0.0 : v);
+        if (v >= hi - step * 1e-9) break;
+    }
+    return ticks;
+}
+
+// A tick's text: as many decimals as the step between ticks needs.
+inline std::string tick_label(double value, double step) {
+    const int decimals = std::clamp(static_cast<int>(std::ceil(-std::log10(step) - 1e-9)), 0, 6);
+    const bool quarter = decimals > 0 && std::abs(step * std::pow(10.0, decimals) - 2.5) < 1e-6;
+    return fmt::format("{:.{}f}", value, decimals + (quarter ? 1 : 0));
+}
+
+// How one series looks in a legend.
+enum class Mark { line, dashed, dot, hollow_dot, box };
+struct LegendEntry {
+    std::string label;
+    std::string colour;
+    Mark mark = Mark::line;
+};
+
+// A column of legend entries from (x, y), 14 px apart.
+inline std::string legend(const std::vector<LegendEntry>& entries, double x, double y) {
+    std::string s;
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+        const auto& e = entries[i];
+        const double row = y + 14 * static_cast<double>(i);
+        switch (e.mark) {
+            case Mark::line:
+            case Mark::dashed:
+                s +=
+                    fmt::format(R"(<line x1="{}" x2="{}" y1="{}" y2="{}" stroke="{}" stroke-width="2"{}/>)", x, x + 18,
+                                row - 4, row - 4, e.colour, e.mark == Mark::dashed ? R"( stroke-dasharray="5,3")" : "");
+                break;
+            case Mark::dot:
+            case Mark::hollow_dot:
+                s += fmt::format(R"(<circle cx="{}" cy="{}" r="3.5" fill="{}" stroke="{}"/>)", x + 9, row - 4,
+                                 e.mark == Mark::dot ? e.colour : "white", e.colour);
+                break;
+            case Mark::box:
+                s += fmt::format(R"(<rect x="{}" y="{}" width="14" height="10" fill="{}"/>)", x + 2, row - 9, e.colour);
+                break;
+        }
+        s += fmt::format(R"(<text x="{}" y="{}" font-size="11">{}</text>)", x + 24, row, escape(e.label));
+    }
+    return s;
+}
+
 // Maps data ranges onto a plot area inside an SVG of width x height.
 struct Frame {
-    double width, height, left = 46, right = 12, top = 22, bottom = 28;
+    double width, height, left = 50, right = 12, top = 22, bottom = 32;
     double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+    double title_size = 12;
     double x(double v) const { return left + (v - x0) / std::max(x1 - x0, 1e-12) * (width - left - right); }
     double y(double v) const { return height - bottom - (v - y0) / std::max(y1 - y0, 1e-12) * (height - top - bottom); }
 
@@ -41,21 +108,65 @@ struct Frame {
                         width, height);
         s += fmt::format(R"(<rect x="{}" y="{}" width="{}" height="{}" fill="#fafafa" stroke="#bbb"/>)", left, top,
                          width - left - right, height - top - bottom);
-        s += fmt::format(R"(<text x="{}" y="14" font-size="12" font-weight="bold">{}</text>)", left, escape(title));
+        s += fmt::format(R"(<text x="{}" y="14" font-size="{}" font-weight="bold">{}</text>)", left, title_size,
+                         escape(title));
         return s;
     }
-    std::string y_ticks(int n, const char* format) const {
+    // y1 raised to the round tick at or above `highest`, so the top tick closes the axis.
+    void fit_y(double highest, int max_ticks = 4) {
+        y1 = nice_ticks(y0, std::max(highest, y0 + 1e-12), max_ticks).back();
+    }
+    void fit_x(double highest, int max_ticks = 5) {
+        x1 = nice_ticks(x0, std::max(highest, x0 + 1e-12), max_ticks).back();
+    }
+
+    // Round ticks with labels and faint grid lines across the plot.
+    std::string y_axis(int max_ticks = 4) const {
+        const auto ticks = nice_ticks(y0, y1, max_ticks);
+        const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0;
         std::string s;
-        for (int i = 0; i <= n; ++i) {
-            const double v = y0 + (y1 - y0) * i / n;
-            s += fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="end">{}</text>)", left - 4, y(v) + 3,
-                             fmt::format(fmt::runtime(format), v));
+        for (const double v : ticks) {
+            if (v < y0 - 1e-12 || v > y1 + 1e-12) continue;
+            s += fmt::format(R"(<line x1="{}" x2="{}" y1="{:.1f}" y2="{:.1f}" stroke="#e4e4e4"/>)", left, width - right,
+                             y(v), y(v));
+            s += fmt::format(R"(<text x="{}" y="{:.1f}" font-size="10" text-anchor="end">{}</text>)", left - 4,
+                             y(v) + 3, tick_label(v, step));
         }
         return s;
     }
+    std::string x_axis(int max_ticks = 5) const {
+        const auto ticks = nice_ticks(x0, x1, max_ticks);
+        const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0;
+        std::string s;
+        for (const double v : ticks) {
+            if (v < x0 - 1e-12 || v > x1 + 1e-12) continue;
+            s += fmt::format(R"(<line x1="{0:.1f}" x2="{0:.1f}" y1="{1}" y2="{2}" stroke="#888"/>)", x(v),
+                             height - bottom, height - bottom + 3);
+            s += fmt::format(R"(<text x="{:.1f}" y="{}" font-size="10" text-anchor="middle">{}</text>)", x(v),
+                             height - bottom + 13, tick_label(v, step));
+        }
+        return s;
+    }
+    // A category's name under the x axis at data position v.
+    std::string x_category(double v, const std::string& text) const {
+        return fmt::format(R"(<text x="{:.1f}" y="{}" font-size="10" text-anchor="middle">{}</text>)", x(v),
+                           height - bottom + 13, escape(text));
+    }
     std::string x_label(const std::string& text) const {
         return fmt::format(R"(<text x="{}" y="{}" font-size="10" text-anchor="middle">{}</text>)",
-                           (left + width - right) / 2, height - 4, escape(text));
+                           (left + width - right) / 2, height - 3, escape(text));
+    }
+    std::string y_label(const std::string& text) const {
+        const double cy = (top + height - bottom) / 2;
+        return fmt::format(
+            R"svg(<text x="11" y="{0}" font-size="10" text-anchor="middle" transform="rotate(-90 11 {0})">{1}</text>)svg",
+            cy, escape(text));
+    }
+    // A vertical interval at x from low to high, with caps.
+    std::string whisker(double x_px, double low, double high, const std::string& colour) const {
+        return fmt::format(
+            R"(<path d="M{0:.1f},{1:.1f}V{2:.1f}M{3:.1f},{1:.1f}H{4:.1f}M{3:.1f},{2:.1f}H{4:.1f}" stroke="{5}" fill="none"/>)",
+            x_px, y(low), y(high), x_px - 3, x_px + 3, colour);
     }
 };
 
@@ -65,7 +176,7 @@ inline std::string page_start(const std::string& title) {
 body {{ font-family: "DejaVu Sans", sans-serif; margin: 20px; color: #222; }}
 table {{ border-collapse: collapse; font-size: 13px; margin-bottom: 16px; }}
 th, td {{ border: 1px solid #ccc; padding: 3px 8px; text-align: right; }}
-th {{ background: #eee; }} td.l {{ text-align: left; }}
+th {{ background: #eee; }} td.l {{ text-align: left; }} td small {{ white-space: nowrap; }}
 .grid {{ display: flex; flex-wrap: wrap; gap: 6px; }} .warn {{ color: #a40; }}
 </style></head><body><h1>{0}</h1>
 )",
