@@ -2,7 +2,8 @@
 // size) at H Hz into `armada record` (a child process), for S seconds. In the
 // same run, a bare reader in this process counts what DDS delivered: the
 // baseline the recording is held against. Reports published, delivered to the
-// bare reader, recorded (read back from the MCAP file), drops and MB/s.
+// bare reader, recorded (read back from the MCAP file), drops and MB/s; with
+// --views both, the same without and with the Foxglove views, and their ratio.
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -16,6 +17,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -68,6 +71,7 @@ int main(int argc, char** argv) {
     int domain = 224;
     std::string output = "record-bench";
     std::string compression = "zstd";
+    std::string views_mode = "on";
     bool json = false;
     app.add_option("--robots", robots)->capture_default_str();
     app.add_option("--rate", rate_hz, "Observations per robot per second (each with two images)")
@@ -78,6 +82,10 @@ int main(int argc, char** argv) {
     app.add_option("--output", output)->capture_default_str();
     app.add_option("--compression", compression, "The recorder's chunk compression: zstd or none")
         ->check(CLI::IsMember({"zstd", "none"}))
+        ->capture_default_str();
+    app.add_option("--views", views_mode,
+                   "The recorder's Foxglove views: on, off, or both (off, then on, and their ratio)")
+        ->check(CLI::IsMember({"on", "off", "both"}))
         ->capture_default_str();
     app.add_flag("--json", json);
     CLI11_PARSE(app, argc, argv);
@@ -95,88 +103,138 @@ int main(int argc, char** argv) {
         if (info.valid_data) ++delivered;
     };
     auto bare = participant.value()->create_reader<msg::Observation>(std::move(options));
-    auto writer = participant.value()->create_writer<msg::Observation>();
-    if (!bare || !writer) {
-        spdlog::error("cannot create the bench's reader or writer");
+    if (!bare) {
+        spdlog::error("cannot create the bench's reader");
         return 1;
     }
-    const std::string config = output + ".yaml";
-    std::ofstream(config) << "compression: " << compression << "\n";
-    auto recorder = armada::spawn_process(
-        ARMADA_BINARY, {"record", "--config", config, "--output", output, "--topics", "armada/observation", "--domain",
-                        std::to_string(domain), "--profile", "loopback", "--json"});
-    if (!recorder || !writer->wait_for_matched(2, std::chrono::seconds(30))) {
-        spdlog::error("the recorder did not come up");
-        return 1;
-    }
-    // Matched on the writer's side can precede the reader's: best-effort samples
-    // sent in between are lost by design. Give discovery a second (a bench, not a test).
-    std::this_thread::sleep_for(std::chrono::seconds(1));
-    std::vector<msg::Observation> samples(static_cast<std::size_t>(robots));
-    for (int r = 0; r < robots; ++r) {
-        auto& o = samples[static_cast<std::size_t>(r)];
-        o.robot_id(fmt::format("robot_{}", r));
-        o.side_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r)));
-        o.wrist_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r + 100)));
-    }
-    const double cpu_before = cpu_seconds(recorder.value());
-    const auto period =
-        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / rate_hz));
-    const auto began = std::chrono::steady_clock::now();
-    auto next = began;
-    std::uint64_t published = 0;
-    std::uint32_t step = 0;
-    while (std::chrono::steady_clock::now() - began < std::chrono::duration<double>(seconds)) {
-        ++step;
-        for (auto& o : samples) {
-            o.step(step);
-            o.stamp_ns(armada::now_ns());
-            if (writer->write(o)) ++published;
+    // One recorder run: the same observations, the recorder with or without its Foxglove views.
+    const auto run = [&](bool views) -> std::optional<nlohmann::json> {
+        const std::string folder = output + (views ? "/views" : "/raw");
+        delivered = 0;
+        const std::string config = output + ".yaml";
+        std::ofstream(config) << "compression: " << compression << "\n";
+        std::vector<std::string> args{"record",
+                                      "--config",
+                                      config,
+                                      "--output",
+                                      folder,
+                                      "--topics",
+                                      "armada/observation",
+                                      "--domain",
+                                      std::to_string(domain),
+                                      "--profile",
+                                      "loopback",
+                                      "--json"};
+        if (!views) args.push_back("--no-foxglove");
+        // A writer of its own, so the last run's recorder is not counted as matched.
+        auto writer = participant.value()->create_writer<msg::Observation>();
+        if (!writer) {
+            spdlog::error("cannot create the bench's writer");
+            return std::nullopt;
         }
-        next += period;
-        std::this_thread::sleep_until(next);
-    }
-    std::this_thread::sleep_for(std::chrono::seconds(1));  // the last samples in flight (a bench, not a test)
-    const double busy = (cpu_seconds(recorder.value()) - cpu_before) /
-                        std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
-    ::kill(recorder.value(), SIGINT);
-    int status = 0;
-    ::waitpid(recorder.value(), &status, 0);
-    std::uint64_t recorded = 0;
-    std::uint64_t bytes = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(output)) {
-        armada::mcap::Visitor count;
-        count.on_message = [&](const armada::mcap::MessageView&) { ++recorded; };
-        if (auto read = armada::mcap::read_stream(entry.path().string(), count); !read) {
-            spdlog::error("{}", read.error().message);
-            return 1;
+        auto recorder = armada::spawn_process(ARMADA_BINARY, args);
+        if (!recorder || !writer->wait_for_matched(2, std::chrono::seconds(30))) {
+            spdlog::error("the recorder did not come up");
+            return std::nullopt;
         }
-        bytes += std::filesystem::file_size(entry.path());
+        // Matched on the writer's side can precede the reader's: best-effort samples
+        // sent in between are lost by design. Give discovery a second (a bench, not a test).
+        std::this_thread::sleep_for(std::chrono::seconds(1));
+        std::vector<msg::Observation> samples(static_cast<std::size_t>(robots));
+        for (int r = 0; r < robots; ++r) {
+            auto& o = samples[static_cast<std::size_t>(r)];
+            o.robot_id(fmt::format("robot_{}", r));
+            o.side_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r)));
+            o.wrist_cam(image(static_cast<std::size_t>(image_kb) * 1024, static_cast<std::uint32_t>(r + 100)));
+        }
+        const double cpu_before = cpu_seconds(recorder.value());
+        const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(1.0 / rate_hz));
+        const auto began = std::chrono::steady_clock::now();
+        auto next = began;
+        std::uint64_t published = 0;
+        std::uint32_t step = 0;
+        while (std::chrono::steady_clock::now() - began < std::chrono::duration<double>(seconds)) {
+            ++step;
+            std::uint32_t seed = step * 1000;
+            for (auto& o : samples) {
+                o.step(step);
+                // Every frame new, as a camera's are: repeated bytes would compress like no video does.
+                o.side_cam(image(static_cast<std::size_t>(image_kb) * 1024, ++seed));
+                o.wrist_cam(image(static_cast<std::size_t>(image_kb) * 1024, ++seed));
+                o.stamp_ns(armada::now_ns());
+                if (writer->write(o)) ++published;
+            }
+            next += period;
+            std::this_thread::sleep_until(next);
+        }
+        std::this_thread::sleep_for(std::chrono::seconds(1));  // the last samples in flight (a bench, not a test)
+        const double busy = (cpu_seconds(recorder.value()) - cpu_before) /
+                            std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+        ::kill(recorder.value(), SIGINT);
+        int status = 0;
+        ::waitpid(recorder.value(), &status, 0);
+        // The observations recorded (not the views beside them), and the files' size.
+        std::uint64_t recorded = 0, view_messages = 0, bytes = 0;
+        for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+            std::map<std::uint16_t, bool> is_observation;
+            armada::mcap::Visitor count;
+            count.on_channel = [&](const armada::mcap::ChannelInfo& c) {
+                is_observation[c.id] = c.topic == "armada/observation";
+            };
+            count.on_message = [&](const armada::mcap::MessageView& m) {
+                ++(is_observation[m.channel_id] ? recorded : view_messages);
+            };
+            if (auto read = armada::mcap::read_stream(entry.path().string(), count); !read) {
+                spdlog::error("{}", read.error().message);
+                return std::nullopt;
+            }
+            bytes += std::filesystem::file_size(entry.path());
+        }
+        const double payload_mb_s = static_cast<double>(published) * 2 * image_kb / 1024.0 / seconds;
+        return nlohmann::json{
+            {"foxglove_views", views},
+            {"robots", robots},
+            {"rate_hz", rate_hz},
+            {"image_kb", image_kb},
+            {"seconds", seconds},
+            {"published", published},
+            {"bare_reader_received", delivered.load()},
+            {"recorded", recorded},
+            {"view_messages", view_messages},
+            {"recorded_share_of_bare",
+             delivered > 0 ? static_cast<double>(recorded) / static_cast<double>(delivered.load()) : 0.0},
+            {"offered_mb_per_s", payload_mb_s},
+            {"file_mb", static_cast<double>(bytes) / 1e6},
+            {"recorder_cpu_share", busy},
+            {"recorder_exit", WIFEXITED(status) ? WEXITSTATUS(status) : -1}};
+    };
+    nlohmann::json results = nlohmann::json::array();
+    for (const bool views : std::vector<bool>(views_mode == "both" ? std::vector<bool>{false, true}
+                                              : views_mode == "on" ? std::vector<bool>{true}
+                                                                   : std::vector<bool>{false})) {
+        auto result = run(views);
+        if (!result) return 1;
+        results.push_back(*result);
+        if (!json) {
+            const auto& r = *result;
+            std::cout << fmt::format(
+                "{} robots x {} Hz x 2 x {} KiB = {:.1f} MB/s offered for {} s, Foxglove views {}: published {}, "
+                "bare reader {}, recorded {} ({:.4f} of the bare reader), {} view messages, file {:.1f} MB, "
+                "recorder CPU {:.0f} % of a core\n",
+                robots, rate_hz, image_kb, r["offered_mb_per_s"].get<double>(), seconds, views ? "on" : "off",
+                r["published"].get<std::uint64_t>(), r["bare_reader_received"].get<std::uint64_t>(),
+                r["recorded"].get<std::uint64_t>(), r["recorded_share_of_bare"].get<double>(),
+                r["view_messages"].get<std::uint64_t>(), r["file_mb"].get<double>(),
+                r["recorder_cpu_share"].get<double>() * 100);
+        }
     }
-    const double payload_mb_s = static_cast<double>(published) * 2 * image_kb / 1024.0 / seconds;
-    const nlohmann::json result{
-        {"robots", robots},
-        {"rate_hz", rate_hz},
-        {"image_kb", image_kb},
-        {"seconds", seconds},
-        {"published", published},
-        {"bare_reader_received", delivered.load()},
-        {"recorded", recorded},
-        {"recorded_share_of_bare",
-         delivered > 0 ? static_cast<double>(recorded) / static_cast<double>(delivered.load()) : 0.0},
-        {"offered_mb_per_s", payload_mb_s},
-        {"file_mb", static_cast<double>(bytes) / 1e6},
-        {"recorder_cpu_share", busy},
-        {"recorder_exit", WIFEXITED(status) ? WEXITSTATUS(status) : -1}};
-    if (json) {
-        std::cout << result.dump(2) << '\n';
-    } else {
-        std::cout << fmt::format(
-            "{} robots x {} Hz x 2 x {} KiB = {:.1f} MB/s offered for {} s: published {}, bare "
-            "reader {}, recorded {} ({:.4f} of the bare reader), file {:.1f} MB, recorder CPU "
-            "{:.0f} % of a core\n",
-            robots, rate_hz, image_kb, payload_mb_s, seconds, published, delivered.load(), recorded,
-            result["recorded_share_of_bare"].get<double>(), result["file_mb"].get<double>(), busy * 100);
+    if (results.size() == 2 && !json) {
+        std::cout << fmt::format("views on / off: file {:.2f}x, recorder CPU {:.2f}x\n",
+                                 results[1]["file_mb"].get<double>() / results[0]["file_mb"].get<double>(),
+                                 results[1]["recorder_cpu_share"].get<double>() /
+                                     std::max(1e-9, results[0]["recorder_cpu_share"].get<double>()));
     }
+    if (json) std::cout << (results.size() == 1 ? results[0] : results).dump(2) << '\n';
     return 0;
 }

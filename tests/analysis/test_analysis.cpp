@@ -3,7 +3,10 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "armada/analysis/report.hpp"
+#include "armada/analysis/svg.hpp"
 #include "armada/recording/recording.hpp"
 #include "known_session.hpp"
 #include "process.hpp"
@@ -199,4 +202,21 @@ TEST_CASE("messages that do not decode are counted and named, and the rest is an
     REQUIRE(loaded->warnings.size() == 1);
     CHECK_THAT(loaded->warnings[0], Catch::Contains("broken.mcap: message 0 on 'armada/policy_embedding'"));
     CHECK(loaded->events.size() == 1);
+}
+
+TEST_CASE("report axes take round ticks and label them with the decimals their step needs") {
+    using armada::analysis::svg::nice_ticks;
+    using armada::analysis::svg::tick_label;
+    CHECK(nice_ticks(0, 0.13, 3) == std::vector<double>{0, 0.05, 0.1, 0.15});
+    CHECK(nice_ticks(0, 100, 4) == std::vector<double>{0, 25, 50, 75, 100});
+    CHECK(nice_ticks(0, 53.5, 8) == std::vector<double>{0, 10, 20, 30, 40, 50, 60});
+    CHECK(nice_ticks(0, 7, 4) == std::vector<double>{0, 2, 4, 6, 8});
+    // Degenerate ranges still give an axis, never an empty one.
+    CHECK(nice_ticks(3, 3, 4).size() >= 2);
+    CHECK(nice_ticks(0, std::nan(""), 4).size() >= 2);
+    CHECK(tick_label(0.1, 0.05) == "0.10");
+    CHECK(tick_label(0.75, 0.25) == "0.75");
+    CHECK(tick_label(7.5, 2.5) == "7.5");
+    CHECK(tick_label(50, 25) == "50");
+    CHECK(tick_label(0.3, 0.1) == "0.3");
 }

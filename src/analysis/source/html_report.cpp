@@ -72,7 +72,7 @@ std::string threshold_plot(const Analysis& a) {
     f.y0 = 0;
     f.y1 = 100;
     // Λ's axis on the right, scaled onto δ's.
-    const auto lambda_ticks = nice_ticks(0, highest * 1.05, 4);
+    const auto lambda_ticks = nice_ticks(0, highest > 1e-6 ? highest * 1.05 : 1.0, 4);
     const double lambda_top = lambda_ticks.back();
     const double scale = 100.0 / lambda_top;
     std::string s = f.open("Adaptive δ (solid, left axis) and the threshold Λ (dashed, right axis) over the run") +

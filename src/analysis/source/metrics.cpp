@@ -320,11 +320,13 @@ Analysis analyze(const recording::Recording& recording) {
         add_work(a.fleet, e);
     }
     a.fleet.human_intervention_rate = ratio(a.fleet.human_steps, a.fleet.steps);
-    a.fleet.human_intervention_interval = bootstrap(a.episodes.size(), [&](const std::vector<std::size_t>& sample) {
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> work;  // per episode: human steps, steps
+    for (const auto& e : a.episodes) work.emplace_back(e.human_steps(), e.steps.size());
+    a.fleet.human_intervention_interval = bootstrap(work.size(), [&](const std::vector<std::size_t>& sample) {
         std::uint64_t human = 0, steps = 0;
         for (const auto i : sample) {
-            human += a.episodes[i].human_steps();
-            steps += a.episodes[i].steps.size();
+            human += work[i].first;
+            steps += work[i].second;
         }
         return ratio(human, steps);
     });

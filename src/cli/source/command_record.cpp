@@ -62,9 +62,9 @@ int run_record(const RecordArgs& args) {
                                     {"bytes", s.bytes},
                                     {"dropped_queue_full", s.dropped_queue_full},
                                     {"dropped_write_failed", s.dropped_write_failed},
-                                    {"views_undecodable", s.views_undecodable},
+                                    {"views_skipped", s.views_skipped},
                                     {"last_error", s.last_error}}
-                         .dump(2)
+                         .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
                   << '\n';
     } else {
         spdlog::info("{} messages ({} bytes) in {} file(s); dropped {} (queue full), {} (write failed)", total, s.bytes,

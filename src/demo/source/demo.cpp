@@ -460,8 +460,9 @@ Result<nlohmann::json> run(const DemoOptions& o, const std::function<bool()>& st
     for (int r = 1; r <= o.robots; ++r) layout_options.robots.push_back(fmt::format("robot_{}", r));
     for (int k = 1; k <= o.operators; ++k) layout_options.operators.push_back(fmt::format("op{}", k));
     if (auto layout = record::foxglove_layout(layout_options); layout) {
-        std::ofstream(out / "foxglove_layout.json") << layout->dump(2) << '\n';
-        summary["foxglove_layout"] = (out / "foxglove_layout.json").string();
+        std::ofstream file(out / "foxglove_layout.json");
+        file << layout->dump(2) << '\n';
+        if (file.flush()) summary["foxglove_layout"] = (out / "foxglove_layout.json").string();
     }
     summary["recordings"] = files.value();
     summary["report"] = o.export_dataset ? (out / "report.html").string() : std::string();

@@ -57,7 +57,7 @@ std::string line_plot(const std::string& title, const std::vector<Series>& serie
         s += polyline(points, fmt::format(R"(stroke="{}" stroke-width="2")", c));
         entries.push_back({series[k].label, c, Mark::line});
     }
-    entries.push_back({"95 % interval", "#555", Mark::line});
+    entries.push_back({"95 % CI", "#555", Mark::line});
     s += legend(entries, f.width - f.right + 6, f.top + 12);
     return s + f.x_label("round") + "</svg>";
 }
@@ -71,7 +71,7 @@ std::string bar_plot(const std::string& title, const std::vector<Series>& series
     f.x0 = 0.5;
     f.x1 = rounds + 0.5;
     f.y0 = 0;
-    f.fit_y(most * 1.05, 4);
+    f.fit_y(std::max(most * 1.05, 1.0), 4);  // all zero: still an axis of whole numbers
     f.right = 90;
     std::string s = f.open(title) + f.y_axis(4);
     const double slot = (f.x(1.5) - f.x(0.5)) * 0.8 / static_cast<double>(std::max<std::size_t>(series.size(), 1));
@@ -107,7 +107,9 @@ std::string live_detection_table(const AdaptationStudy& study) {
     std::string h =
         "<h2>Live detection in the deployments</h2>\n<p>Against the ground truth (the simulation: would the "
         "policy alone have finished?) and against what the operators said (their takeovers and verdicts; "
-        "all a real fleet has). 95 % Wilson intervals.</p>\n<table><tr><th>arm</th><th>task</th><th>round</th>"
+        "all a real fleet has). 95 % intervals: Wilson's for TPR and TNR, the percentile bootstrap over episodes for "
+        "the "
+        "accuracy.</p>\n<table><tr><th>arm</th><th>task</th><th>round</th>"
         "<th>labelled</th><th>TPR (truth)</th><th>TNR (truth)</th><th>accuracy (truth)</th>"
         "<th>TPR (operators)</th><th>TNR (operators)</th><th>δ first → last</th></tr>\n";
     for (const auto& r : study.rounds) {

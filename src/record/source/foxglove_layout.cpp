@@ -54,7 +54,8 @@ json even_split(const char* direction, std::vector<json> parts) {
 
 Result<json> foxglove_layout(const LayoutOptions& options) {
     if (options.robots.empty()) return config_error("a Foxglove layout needs at least one robot");
-    for (const auto* ids : {&options.robots, &options.operators}) {
+    const std::vector<std::string> detector{options.detector};
+    for (const auto* ids : {&options.robots, &options.operators, &detector}) {
         for (const auto& id : *ids) {
             if (!quotable(id)) {
                 return config_error(

@@ -5,6 +5,8 @@
 #include <spdlog/spdlog.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 namespace armada::record {
@@ -52,6 +54,32 @@ std::string base64(const std::uint8_t* data, std::size_t size) {
     return out;
 }
 
+// Valid UTF-8 without control characters or '/': a robot id that can stand in a topic name.
+bool topic_safe(const std::string& id) {
+    if (id.empty()) return false;
+    for (std::size_t i = 0; i < id.size();) {
+        const auto c = static_cast<unsigned char>(id[i]);
+        if (c < 0x20 || c == 0x7f || c == '/') return false;
+        // The continuation bytes this lead byte announces.
+        const int extra = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xe ? 2 : (c >> 3) == 0x1e ? 3 : -1;
+        if (extra < 0) return false;
+        const std::size_t end = i + 1 + static_cast<std::size_t>(extra);
+        if (end > id.size()) return false;
+        for (std::size_t k = i + 1; k < end; ++k) {
+            if ((static_cast<unsigned char>(id[k]) >> 6) != 0x2) return false;
+        }
+        i = end;
+    }
+    return true;
+}
+
+bool finite(const msg::EePose& pose) {
+    const auto ok = [](const auto& values) {
+        return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+    };
+    return ok(pose.position()) && ok(pose.rot6d());
+}
+
 // rot6d holds the rotation's first two columns; Gram-Schmidt makes them orthonormal whatever their rounding.
 Eigen::Quaterniond orientation(const msg::EePose& pose) {
     const auto& r = pose.rot6d();
@@ -71,10 +99,13 @@ Eigen::Quaterniond orientation(const msg::EePose& pose) {
 
 std::string compressed_image_json(std::int64_t stamp_ns, const std::string& frame_id,
                                   const msg::CompressedImage& image) {
-    return dump({{"timestamp", timestamp(stamp_ns)},
-                 {"frame_id", frame_id},
-                 {"data", base64(image.data().data(), image.data().size())},
-                 {"format", image.format().to_string()}});
+    // Written out rather than dumped: the base64 needs no escaping, and scanning a frame's worth of it
+    // for characters to escape cost the recorder more than the encoding itself.
+    std::string out = fmt::format(R"({{"timestamp":{},"frame_id":{},"format":{},"data":")", dump(timestamp(stamp_ns)),
+                                  dump(frame_id), dump(image.format().to_string()));
+    out += base64(image.data().data(), image.data().size());
+    out += "\"}";
+    return out;
 }
 
 std::string pose_in_frame_json(std::int64_t stamp_ns, const std::string& frame_id, const msg::EePose& pose) {
@@ -89,6 +120,7 @@ std::string pose_in_frame_json(std::int64_t stamp_ns, const std::string& frame_i
 
 Result<FoxgloveViews::RobotChannels*> FoxgloveViews::channels_of(const std::string& robot_id) {
     if (const auto found = robots_.find(robot_id); found != robots_.end()) return &found->second;
+    if (!topic_safe(robot_id)) return static_cast<RobotChannels*>(nullptr);
     if (robots_.size() >= max_robots) {
         if (!warned_full_) {
             spdlog::warn("foxglove views: {} robots in this file already; robot '{}' and later ones get none",
@@ -115,29 +147,31 @@ Result<FoxgloveViews::RobotChannels*> FoxgloveViews::channels_of(const std::stri
     return &robots_.emplace(robot_id, channels).first->second;
 }
 
-Result<FoxgloveViews::Written> FoxgloveViews::write(const msg::Observation& observation, std::uint64_t log_time,
-                                                    std::map<std::string, std::uint64_t>& counts) {
+Result<void> FoxgloveViews::write(const msg::Observation& observation, std::uint64_t log_time, Written& written) {
     const std::string robot = observation.robot_id().to_string();
     auto found = channels_of(robot);
     if (!found) return found.error();
-    Written written;
     RobotChannels* channels = found.value();
-    if (channels == nullptr) return written;
+    if (channels == nullptr) {
+        written.skipped = true;
+        return success();
+    }
+    auto& sequence = sequences_[robot];
     const auto stamp = static_cast<std::uint64_t>(std::max<std::int64_t>(observation.stamp_ns(), 0));
     for (std::size_t i = 0; i < view_names.size(); ++i) {
         const msg::CompressedImage& image = i == side_cam ? observation.side_cam() : observation.wrist_cam();
-        if (i != pose && image.data().empty()) continue;  // a camera the robot does not have
+        if (i != pose && image.data().empty()) continue;            // a camera the robot does not have
+        if (i == pose && !finite(observation.ee_pose())) continue;  // JSON has no NaN
         const std::string frame = robot + "/" + (i == pose ? "base" : view_names[i]);
         const std::string json = i == pose ? pose_in_frame_json(observation.stamp_ns(), frame, observation.ee_pose())
                                            : compressed_image_json(observation.stamp_ns(), frame, image);
-        auto done = file_.write(channels->ids[i], ++channels->sequence, log_time, stamp,
+        auto done = file_.write(channels->ids[i], ++sequence[i], log_time, stamp,
                                 reinterpret_cast<const std::uint8_t*>(json.data()), json.size());
         if (!done) return done.error();
-        ++written.messages;
         written.bytes += json.size();
-        ++counts[channels->topics[i]];
+        ++written.messages[channels->topics[i]];
     }
-    return written;
+    return success();
 }
 
 }  // namespace armada::record

@@ -91,6 +91,7 @@ private:
     std::vector<std::uint16_t> channel_ids_;
     std::optional<std::size_t> observation_channel_;  // in topics_, when views are written
     std::optional<FoxgloveViews> views_;              // the open file's
+    ViewSequences view_sequences_;                    // across files
     std::chrono::steady_clock::time_point file_opened_;
     std::optional<std::chrono::steady_clock::time_point> failed_at_;
     std::chrono::steady_clock::time_point retention_checked_;
@@ -229,7 +230,7 @@ bool Recorder::Impl::open_file() {
         }
         channel_ids_.push_back(channel.value());
     }
-    if (observation_channel_) views_.emplace(*file_);
+    if (observation_channel_) views_.emplace(*file_, view_sequences_);
     file_opened_ = std::chrono::steady_clock::now();
     failed_at_.reset();
     std::lock_guard lock(mutex_);
@@ -327,18 +328,19 @@ void Recorder::Impl::write_views(const Entry& entry) {
     msg::Observation observation;
     if (!dds::decode_cdr(entry.bytes.data(), entry.bytes.size(), observation)) {
         std::lock_guard lock(mutex_);
-        ++summary_.views_undecodable;  // the raw sample is in the file; it only has no views
+        ++summary_.views_skipped;  // the raw sample is in the file; it only has no views
         return;
     }
-    std::map<std::string, std::uint64_t> counts;
-    auto written = views_->write(observation, entry.log_time, counts);
-    if (!written) {
-        fail(written.error().message);
-        return;
+    FoxgloveViews::Written written;
+    auto done = views_->write(observation, entry.log_time, written);
+    {
+        std::lock_guard lock(mutex_);
+        for (const auto& [topic, n] : written.messages) summary_.messages[topic] += n;
+        summary_.bytes += written.bytes;
+        summary_.views_skipped += written.skipped ? 1 : 0;
+        summary_.dropped_write_failed += done ? 0 : 1;
     }
-    std::lock_guard lock(mutex_);
-    for (const auto& [topic, n] : counts) summary_.messages[topic] += n;
-    summary_.bytes += written->bytes;
+    if (!done) fail(done.error().message);
 }
 
 RecorderSummary Recorder::Impl::stop() {

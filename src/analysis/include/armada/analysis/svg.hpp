@@ -33,30 +33,45 @@ inline constexpr const char* palette[] = {"#1f77b4", "#d62728", "#2ca02c", "#946
 // power of ten, from the last multiple at or below lo to the first at or
 // above hi, at most about max_ticks intervals.
 inline std::vector<double> nice_ticks(double lo, double hi, int max_ticks = 5) {
-    if (!(hi > lo)) hi = lo + 1;
+    if (!std::isfinite(lo)) lo = 0;
+    if (!std::isfinite(hi) || !(hi > lo)) hi = lo + 1;
     const double rough = (hi - lo) / std::max(max_ticks, 1);
-    const double power = std::pow(10.0, std::floor(std::log10(rough)));
-    double step = power * 10;
+    const int exponent = static_cast<int>(std::floor(std::log10(rough)));
+    const double power = std::pow(10.0, exponent);
+    double multiple = 10;
     for (const double m : {1.0, 2.0, 2.5, 5.0}) {
         if (power * m >= rough * (1 - 1e-9)) {
-            step = power * m;
+            multiple = m;
             break;
         }
     }
+    const double step = power * multiple;
+    // Each tick as k * multiple over a power of ten that is a whole number, so 0.15 is 0.15, not 0.1 + 0.05.
+    const double scale = std::pow(10.0, std::abs(exponent));
+    const auto tick = [&](long long k) {
+        return exponent < 0 ? static_cast<double>(k) * multiple / scale : static_cast<double>(k) * multiple * scale;
+    };
     std::vector<double> ticks;
-    const double first = std::floor(lo / step + 1e-9) * step;
-    for (double v = first; v <= hi + step * (1 - 1e-9); v += step) {
-        ticks.push_back(std::abs(v) < step * 1e-9 ? 0.0 : v);
-        if (v >= hi - step * 1e-9) break;
+    if (step > std::max(std::abs(lo), std::abs(hi)) * 1e-12) {
+        const auto first = static_cast<long long>(std::floor(lo / step + 1e-9));
+        for (long long k = first; ticks.size() < 1000; ++k) {
+            ticks.push_back(tick(k));
+            if (ticks.back() >= hi - step * 1e-9) break;
+        }
     }
+    if (ticks.size() < 2) ticks = {lo, hi};  // a range too narrow for its doubles
     return ticks;
 }
 
 // A tick's text: as many decimals as the step between ticks needs.
 inline std::string tick_label(double value, double step) {
-    const int decimals = std::clamp(static_cast<int>(std::ceil(-std::log10(step) - 1e-9)), 0, 6);
-    const bool quarter = decimals > 0 && std::abs(step * std::pow(10.0, decimals) - 2.5) < 1e-6;
-    return fmt::format("{:.{}f}", value, decimals + (quarter ? 1 : 0));
+    int decimals = 0;
+    while (decimals < 6) {
+        const double scaled = std::abs(step) * std::pow(10.0, decimals);
+        if (std::abs(scaled - std::round(scaled)) < 1e-6 * std::max(1.0, scaled)) break;
+        ++decimals;
+    }
+    return fmt::format("{:.{}f}", value, decimals);
 }
 
 // How one series looks in a legend.

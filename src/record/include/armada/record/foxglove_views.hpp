@@ -28,23 +28,29 @@ std::string compressed_image_json(std::int64_t stamp_ns, const std::string& fram
                                   const msg::CompressedImage& image);
 std::string pose_in_frame_json(std::int64_t stamp_ns, const std::string& frame_id, const msg::EePose& pose);
 
+// Sequence numbers per robot and view, kept across the files a recorder
+// rotates through (as the raw channels' are).
+using ViewSequences = std::map<std::string, std::array<std::uint32_t, 3>>;
+
 // The view channels of one open file: created on a robot's first
 // observation, at most max_robots robots (forged robot ids cannot grow a
-// file's channel list without bound).
+// file's channel list without bound). A robot id that cannot be part of a
+// topic name (not UTF-8, a control character or '/') gets no views.
 class FoxgloveViews {
 public:
     static constexpr std::size_t max_robots = 256;
 
-    explicit FoxgloveViews(mcap::Writer& file) : file_(file) {}
+    FoxgloveViews(mcap::Writer& file, ViewSequences& sequences) : file_(file), sequences_(sequences) {}
 
     struct Written {
-        std::size_t messages = 0;
         std::uint64_t bytes = 0;
+        std::map<std::string, std::uint64_t> messages;  // per view channel
+        bool skipped = false;                           // no views for this observation: its robot id, or the robot cap
     };
-    // The observation's frames and pose at the raw message's log time.
-    // Counts per channel go to `counts` (topic -> messages).
-    Result<Written> write(const msg::Observation& observation, std::uint64_t log_time,
-                          std::map<std::string, std::uint64_t>& counts);
+    // The observation's frames and pose at the raw message's log time, into
+    // `written` as they go (an error leaves what was written before it).
+    // A pose with a value that is not finite is left out.
+    Result<void> write(const msg::Observation& observation, std::uint64_t log_time, Written& written);
 
 private:
     static constexpr std::array<const char*, 3> view_names{"side_cam", "wrist_cam", "ee_pose"};
@@ -52,11 +58,12 @@ private:
     struct RobotChannels {
         std::array<std::string, 3> topics;  // by view_names
         std::array<std::uint16_t, 3> ids{};
-        std::uint32_t sequence = 0;
     };
+    // None: the robot gets no views.
     Result<RobotChannels*> channels_of(const std::string& robot_id);
 
     mcap::Writer& file_;
+    ViewSequences& sequences_;
     std::uint16_t image_schema_ = 0, pose_schema_ = 0;  // 0: not added yet
     std::map<std::string, RobotChannels> robots_;
     bool warned_full_ = false;

@@ -28,9 +28,11 @@ struct RecorderSummary {
     std::vector<std::string> removed;               // by retention (record/retention.hpp)
     std::map<std::string, std::uint64_t> messages;  // per channel: armada topics and Foxglove views
     std::uint64_t bytes = 0;                        // message bytes
-    std::uint64_t views_undecodable = 0;            // observations recorded raw whose views could not be made
-    std::uint64_t dropped_queue_full = 0;           // arrived faster than the disk took them
-    std::uint64_t dropped_write_failed = 0;         // lost to a write error
+    // Observations recorded raw without Foxglove views: bytes that are not an
+    // Observation, a robot id no topic name can hold, or past the robot cap.
+    std::uint64_t views_skipped = 0;
+    std::uint64_t dropped_queue_full = 0;    // arrived faster than the disk took them
+    std::uint64_t dropped_write_failed = 0;  // lost to a write error
     std::string last_error;
 };
 
