@@ -31,7 +31,7 @@ std::string detection_table(const std::vector<DetectionMetrics>& groups) {
         "<table><tr><th>task</th><th>round</th><th>detector</th>"
         "<th>episodes</th><th>failures</th><th>successes</th><th>TPR</th><th>TNR</th>"
         "<th>accuracy</th><th>weighted<br>accuracy</th><th>sample<br>TNR</th><th>policy<br>success rate</th>"
-        "<th>final<br>success</th><th>human<br>intervention</th><th>rewinds</th><th>no label</th></tr>\n";
+        "<th>final<br>success</th><th>human<br>intervention</th><th>rewinds</th><th>no<br>label</th></tr>\n";
     for (const auto& m : groups) {
         h += fmt::format(
             "<tr><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td>"
@@ -258,7 +258,7 @@ std::string episode_plot(const recording::EpisodeTrace& e) {
     const auto& points = e.indices.at(detector);
     Frame f{300, 160};
     f.left = 36;
-    f.title_size = 10.5;
+    f.title_size = 9.5;
     f.x0 = 0;
     f.y0 = 0;
     double last_step = 1, highest = 1e-9;

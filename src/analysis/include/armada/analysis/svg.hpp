@@ -189,8 +189,8 @@ struct Frame {
 inline std::string page_start(const std::string& title) {
     return fmt::format(R"(<!DOCTYPE html><html><head><meta charset="utf-8"><title>{0}</title><style>
 body {{ font-family: "DejaVu Sans", sans-serif; margin: 20px; color: #222; }}
-table {{ border-collapse: collapse; font-size: 13px; margin-bottom: 16px; }}
-th, td {{ border: 1px solid #ccc; padding: 3px 8px; text-align: right; }}
+table {{ border-collapse: collapse; font-size: 12px; margin-bottom: 16px; }}
+th, td {{ border: 1px solid #ccc; padding: 2px 5px; text-align: right; }}
 th {{ background: #eee; }} td.l {{ text-align: left; }} td small {{ white-space: nowrap; }}
 .grid {{ display: flex; flex-wrap: wrap; gap: 6px; }} .warn {{ color: #a40; }}
 </style></head><body><h1>{0}</h1>
