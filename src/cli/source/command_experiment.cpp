@@ -8,7 +8,6 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -37,13 +36,6 @@ Result<void> make_output(const std::string& dir) {
     std::error_code ec;
     fs::create_directories(dir, ec);
     if (ec) return Error{fmt::format("--output {}: cannot create: {}", dir, ec.message())};
-    return success();
-}
-
-Result<void> write_text(const fs::path& path, const std::string& text) {
-    std::ofstream file(path, std::ios::trunc);
-    file << text;
-    if (!file) return Error{fmt::format("{}: cannot write", path.string())};
     return success();
 }
 

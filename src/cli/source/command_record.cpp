@@ -3,7 +3,6 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <set>
@@ -16,6 +15,7 @@
 #include "armada/record/recorder.hpp"
 #include "armada/recording/recording.hpp"
 #include "commands.hpp"
+#include "output_folder.hpp"
 #include "service_options.hpp"
 
 namespace armada::cli {
@@ -124,10 +124,7 @@ int run_layout(const LayoutArgs& args) {
         std::cout << text;
         return exit_success;
     }
-    std::ofstream out(args.output, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) {
+    if (!write_text(args.output, text)) {
         spdlog::error("{}: cannot write the layout", args.output);
         return exit_runtime_failure;
     }

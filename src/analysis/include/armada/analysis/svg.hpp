@@ -157,8 +157,7 @@ struct Frame {
             if (v < x0 - 1e-12 || v > x1 + 1e-12) continue;
             s += fmt::format(R"(<line x1="{0:.1f}" x2="{0:.1f}" y1="{1}" y2="{2}" stroke="#888"/>)", x(v),
                              height - bottom, height - bottom + 3);
-            s += fmt::format(R"(<text x="{:.1f}" y="{}" font-size="10" text-anchor="middle">{}</text>)", x(v),
-                             height - bottom + 13, tick_label(v, step));
+            s += x_category(v, tick_label(v, step));
         }
         return s;
     }
