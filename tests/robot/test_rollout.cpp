@@ -312,7 +312,11 @@ TEST_CASE(
     bench.rollout->on_operator_event(bench.operator_event("op1", msg::EVENT_VERDICT, msg::VERDICT_FAILURE, "a1"),
                                      bench.now);
     REQUIRE(bench.rollout->mode() == Mode::finished);
-    bench.tick();  // takes what the verdict produced
+    const auto last = bench.tick();  // takes what the verdict produced
+    // The operator's console sees the robot done, not still in teleop; once.
+    REQUIRE(last.state.has_value());
+    CHECK(last.state->mode() == msg::MODE_EPISODE_DONE);
+    CHECK_FALSE(bench.tick().state.has_value());
     const auto end = std::find_if(bench.events.begin(), bench.events.end(),
                                   [](const auto& e) { return e.kind() == msg::EVENT_EPISODE_END; });
     REQUIRE(end != bench.events.end());
@@ -813,4 +817,20 @@ TEST_CASE("the simulated arm returns MuJoCo's fatal error from move as an error,
     CHECK(arm.state().position == start.position);
     REQUIRE(arm.move(down).ok());
     CHECK(arm.state().position.z() < start.position.z() - 0.01);
+}
+
+TEST_CASE("a robot stopped mid-episode abandons it and tells its viewers it is done") {
+    Bench bench("stopped");
+    bench.run_until([&] { return bench.rollout->step() >= 5; });
+    REQUIRE(bench.rollout->mode() == Mode::policy);
+    bench.rollout->stop(bench.now);
+    CHECK(bench.rollout->mode() == Mode::finished);
+    auto out = bench.rollout->take_outputs();
+    REQUIRE(out.state.has_value());
+    CHECK(out.state->mode() == msg::MODE_EPISODE_DONE);
+    REQUIRE(!out.events.empty());
+    CHECK(out.events.back().kind() == msg::EVENT_EPISODE_END);
+    CHECK(out.events.back().end_reason() == msg::END_STOPPED);
+    bench.rollout->tick(bench.now + 1);
+    CHECK_FALSE(bench.rollout->take_outputs().state.has_value());
 }

@@ -73,6 +73,10 @@ void Rollout::tick(std::int64_t now) {
             (void)observe(now);  // the live view for the operator, also while not stepping
         }
         publish_state(now);
+    } else if (!finish_published_) {
+        // Once: the operator's console and the recording see the robot done, not still in its last mode.
+        publish_state(now);
+        finish_published_ = true;
     }
 }
 
@@ -384,6 +388,8 @@ void Rollout::stop(std::int64_t now) {
     }
     abandon_episode(now, "stopped");
     mode_ = Mode::finished;
+    publish_state(now);
+    finish_published_ = true;
 }
 
 void Rollout::abandon_episode(std::int64_t now, const std::string& why) {

@@ -187,6 +187,7 @@ private:
     TeleopFollower teleop_;
 
     Mode mode_ = Mode::idle;
+    bool finish_published_ = false;  // the last RobotState, with the mode episode done
     HoldReason hold_ = HoldReason::none;
     std::uint32_t next_episode_;
     std::string counter_error_;    // the last one logged
