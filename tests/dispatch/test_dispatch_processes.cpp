@@ -319,6 +319,39 @@ TEST_CASE("an operator lost mid-session: the robot asks again and goes to the fr
     stop(*quick);
 }
 
+TEST_CASE("an idle operator that stalls past its liveliness lease is offline, then idle again and served from") {
+    // The 10 s participant lease outlasts the stall: only the status writer's 2 s liveliness lapses, and the
+    // operator, idle throughout, sends no new status when it runs on.
+    const int domain = armada::test::domain::dispatch_operator_stalled;
+    const std::string dir = armada::test::scratch_dir("dispatch-operator-stalled");
+    auto participant = armada::dds::Participant::create({domain, long_lease, "test observer"});
+    REQUIRE(participant.ok());
+    armada::test::Collector<msg::DispatchStatus> statuses(*participant.value());
+    auto service = dispatcher(domain, {"--id", "primary"}, long_lease);
+    auto op = simulated_operator(domain, "op1", 0.5, long_lease);
+    const auto now_counts = [](std::uint32_t idle, std::uint32_t offline) {
+        return [idle, offline](const std::vector<msg::DispatchStatus>& all) {
+            const auto s = latest(all, "primary");
+            return s && s->operators_idle() == idle && s->operators_offline() == offline;
+        };
+    };
+    REQUIRE(statuses.wait_until(now_counts(1, 0), 30s));
+    op->pause();
+    REQUIRE(statuses.wait_until(now_counts(0, 1), 20s));
+    op->resume();
+    REQUIRE(statuses.wait_until(now_counts(1, 0), 20s));
+    auto fleet =
+        robots(domain, dir + "/fleet.json", {"--robots", "r1", "--requests", "1", "--timeout", "60"}, long_lease);
+    const auto fleet_exit = fleet->wait(90s);
+    INFO(fleet->stderr_text());
+    REQUIRE(fleet_exit == 0);
+    const auto log = read_json(dir + "/fleet.json");
+    REQUIRE(log["active"].size() == 1);
+    CHECK(log["active"][0]["operator"] == "op1");
+    stop(*service);
+    stop(*op);
+}
+
 TEST_CASE("duplicate, stale, malformed and unknown requests are refused and counted, the service runs on") {
     const int domain = armada::test::domain::dispatch_bad_requests;
     const std::string dir = armada::test::scratch_dir("dispatch-bad-requests");

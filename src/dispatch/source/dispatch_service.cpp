@@ -102,7 +102,8 @@ private:
     std::mutex keys_mutex_;
     std::map<fdds::InstanceHandle_t, std::string> request_robots_;
     std::map<fdds::InstanceHandle_t, std::string> operator_instances_;
-    std::map<fdds::InstanceHandle_t, std::set<std::string>> operator_writers_;
+    std::map<fdds::InstanceHandle_t, std::set<std::string>> operator_writers_;  // each id under its newest writer
+    std::map<std::string, msg::OperatorStatus> operator_statuses_;              // the newest of each operator
     std::int64_t primary_heartbeat_ns_ = 0;  // standby: the primary's last heartbeat (keys_mutex_)
     fdds::InstanceHandle_t primary_instance_;
     bool primary_gone_ = false;
@@ -169,8 +170,15 @@ Result<void> DispatchService::Impl::start() {
         {
             std::lock_guard lock(keys_mutex_);
             if (info.valid_data) {
-                operator_instances_[info.instance_handle] = s.operator_id().to_string();
-                operator_writers_[info.publication_handle].insert(s.operator_id().to_string());
+                const std::string id = s.operator_id().to_string();
+                operator_instances_[info.instance_handle] = id;
+                operator_statuses_[id] = s;
+                // A restarted operator writes anew: its earlier writers are forgotten, so the map stays small.
+                for (auto it = operator_writers_.begin(); it != operator_writers_.end();) {
+                    if (it->first != info.publication_handle) it->second.erase(id);
+                    it = it->second.empty() ? operator_writers_.erase(it) : std::next(it);
+                }
+                operator_writers_[info.publication_handle].insert(id);
             } else if (auto found = operator_instances_.find(info.instance_handle);
                        found != operator_instances_.end()) {
                 gone = found->second;
@@ -183,19 +191,31 @@ Result<void> DispatchService::Impl::start() {
         }
     };
     operator_options.on_liveliness_changed = [this](const fdds::LivelinessChangedStatus& s) {
-        // Lost: not alive any more, or gone with its participant (the lease).
-        if (s.alive_count_change >= 0) {
+        if (s.alive_count_change == 0) {
             return;
         }
-        std::set<std::string> lost;
+        std::vector<msg::OperatorStatus> of_writer;
+        std::set<std::string> ids;
         {
             std::lock_guard lock(keys_mutex_);
             if (auto found = operator_writers_.find(s.last_publication_handle); found != operator_writers_.end()) {
-                lost = found->second;
+                ids = found->second;
+            }
+            if (s.alive_count_change > 0) {
+                for (const auto& id : ids) of_writer.push_back(operator_statuses_.at(id));
             }
         }
-        for (const auto& id : lost) {
-            post([id](Dispatcher& d, std::int64_t now) { d.on_operator_gone(id, now); });
+        if (s.alive_count_change < 0) {
+            // Lost: not alive any more, or gone with its participant (the lease).
+            for (const auto& id : ids) {
+                post([id](Dispatcher& d, std::int64_t now) { d.on_operator_gone(id, now); });
+            }
+            return;
+        }
+        // Alive again (a process that stalled, a network that came back): it sends nothing new while its
+        // status stays the same, so its last one counts again.
+        for (const auto& status : of_writer) {
+            post([status](Dispatcher& d, std::int64_t now) { d.on_operator_status(status, now); });
         }
     };
     dds::ReaderOptions<msg::AssignmentAck> ack_options;
