@@ -5,8 +5,11 @@
 
 #include <catch2/catch.hpp>
 
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 
 #include <atomic>
 #include <condition_variable>
@@ -282,8 +285,12 @@ TEST_CASE("a reader refuses samples whose ids claim another sender than their wr
     }
 }
 
-TEST_CASE("a reader with its own partitions follows them when they change") {
+TEST_CASE("a reader with its own partitions follows them when they change, and no participant warns of it") {
     const int domain = armada::test::domain::reader_partitions;
+    // What Fast DDS logs (through armada's bridge into spdlog) while the partitions move.
+    auto warnings = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256);
+    warnings->set_level(spdlog::level::warn);
+    spdlog::default_logger()->sinks().push_back(warnings);
     auto op1 = armada::dds::Participant::create({.domain_id = domain,
                                                  .profile = "loopback",
                                                  .name = "op1",
@@ -301,6 +308,15 @@ TEST_CASE("a reader with its own partitions follows them when they change") {
     auto writer = op1.value()->create_writer<msg::TeleopCommand>();
     REQUIRE(reader.ok());
     REQUIRE(writer.ok());
+    // Discovery announces readers in the order they were made: once op1 has matched a reader made after the
+    // teleop reader, it knows the teleop reader too, so the partition change below reaches it as an update.
+    armada::dds::ReaderOptions<msg::RobotState> probe_options;
+    probe_options.partitions = {armada::dds::operator_partition("op1")};
+    auto probe_reader = robot.value()->create_reader<msg::RobotState>(std::move(probe_options));
+    auto probe_writer = op1.value()->create_writer<msg::RobotState>();
+    REQUIRE(probe_reader.ok());
+    REQUIRE(probe_writer.ok());
+    REQUIRE(probe_writer->wait_for_matched(1, 20s));
     msg::TeleopCommand command;
     command.robot_id("r1");
     command.operator_id("op1");
@@ -325,6 +341,15 @@ TEST_CASE("a reader with its own partitions follows them when they change") {
             return false;
         }();
         CHECK(unmatched);
+    }
+    eprosima::fastdds::dds::Log::Flush();
+    spdlog::default_logger()->sinks().pop_back();
+    // A partition change is no incompatible QoS update for the other participants (it was, with data sharing
+    // left automatic: the first change announced another data-sharing setting).
+    for (const auto& line : warnings->last_formatted()) {
+        INFO(line);
+        CHECK(line.find("incompatible") == std::string::npos);
+        CHECK(line.find("Data sharing") == std::string::npos);
     }
 }
 

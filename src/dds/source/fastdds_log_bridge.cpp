@@ -20,18 +20,10 @@ bool is_spurious_warning(const Log::Entry& entry) {
 }
 
 // Said for every reader and writer in different partitions (armada's
-// identities, sources.hpp) and each time a robot's teleop reader moves to its
-// session operator's partition: shown once per process, then at debug.
+// identities, sources.hpp): shown once per process, then at debug.
 bool is_repeated_partition_warning(const Log::Entry& entry) {
-    static std::atomic<bool> shown[3] = {};
-    const char* patterns[3] = {"Different Partitions", "Received incompatible update for ReaderQos",
-                               "Data sharing configuration cannot be changed after the creation of a subscriber"};
-    for (int i = 0; i < 3; ++i) {
-        if (entry.message.find(patterns[i]) != std::string::npos) {
-            return shown[i].exchange(true);
-        }
-    }
-    return false;
+    static std::atomic<bool> shown = false;
+    return entry.message.find("Different Partitions") != std::string::npos && shown.exchange(true);
 }
 
 class SpdlogConsumer : public eprosima::fastdds::dds::LogConsumer {

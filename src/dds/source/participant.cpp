@@ -548,6 +548,9 @@ Result<std::unique_ptr<detail::ReaderHandle>> Participant::create_reader_handle(
     handle->topic = topic->get_name();
     fdds::Subscriber* subscriber = subscriber_;
     if (!partitions.empty()) {
+        // Data sharing is decided when the reader is enabled; left automatic, its first partition change announces
+        // a different setting, which every remote participant logs as an incompatible update.
+        qos.data_sharing().off();
         fdds::SubscriberQos subscriber_qos = participant_->get_default_subscriber_qos();
         set_partitions(subscriber_qos.partition(), partitions);
         handle->own_subscriber = participant_->create_subscriber(subscriber_qos);
