@@ -95,6 +95,8 @@ int main(int argc, char** argv) {
         armada::fleet::RobotQueueAgentOptions options;
         options.robot_id = robots[i];
         options.on_active = [&](const msg::Assignment& a) {
+            spdlog::info("robot '{}': session {} active with operator '{}'", a.robot_id().to_string(),
+                         a.assignment_id().to_string(), a.operator_id().to_string());
             std::lock_guard lock(mutex);
             record("active", a);
         };

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <thread>
 
 #include "armada/dds/participant.hpp"
 #include "armada/dds/profiles.hpp"
@@ -319,6 +320,38 @@ TEST_CASE("an operator lost mid-session: the robot asks again and goes to the fr
     stop(*quick);
 }
 
+TEST_CASE("an operator restarted mid-session within its liveliness lease: the session ends and the robot asks again") {
+    const int domain = armada::test::domain::dispatch_operator_restarted;
+    const std::string dir = armada::test::scratch_dir("dispatch-operator-restarted");
+    auto participant = armada::dds::Participant::create({domain, "loopback", "test observer"});
+    REQUIRE(participant.ok());
+    armada::test::Collector<msg::Assignment> assignments(*participant.value());
+    auto service = dispatcher(domain);
+    auto op = simulated_operator(domain, "op1", 600);
+    auto fleet = robots(domain, dir + "/fleet.json", {"--robots", "r1", "--requests", "1", "--timeout", "90"});
+    REQUIRE(assignments.wait_until(
+        [](const auto& s) {
+            return std::any_of(s.begin(), s.end(), [](const msg::Assignment& a) {
+                return a.robot_id() == "r1" && a.operator_id() == "op1" && a.state() == msg::ASSIGNMENT_ACTIVE;
+            });
+        },
+        30s));
+    // Killed and up again at once, before its old status writer's 2 s liveliness lapses: the new process knows
+    // nothing of the session, so it must not be left to it.
+    op->kill();
+    op = simulated_operator(domain, "op1", 0.5);
+    const auto fleet_exit = fleet->wait(120s);
+    INFO(fleet->stderr_text());
+    REQUIRE(fleet_exit == 0);
+    const auto log = read_json(dir + "/fleet.json");
+    REQUIRE(log["lost"].size() == 1);
+    CHECK(log["lost"][0]["robot"] == "r1");
+    REQUIRE(log["active"].size() == 2);  // the session before the restart and the one after
+    check_exactly_once(log);
+    stop(*service);
+    stop(*op);
+}
+
 TEST_CASE("an idle operator that stalls past its liveliness lease is offline, then idle again and served from") {
     // The 10 s participant lease outlasts the stall: only the status writer's 2 s liveliness lapses, and the
     // operator, idle throughout, sends no new status when it runs on.
@@ -404,19 +437,18 @@ TEST_CASE("armada dispatch tells systemd when it is ready and feeds the watchdog
 TEST_CASE("a robot whose operator dies while no dispatcher lives leaves the session by itself and asks again") {
     const int domain = armada::test::domain::operator_dies_alone;
     const std::string dir = armada::test::scratch_dir("dispatch-operator-dies-alone");
-    auto participant = armada::dds::Participant::create({domain, short_lease, "test observer"});
-    REQUIRE(participant.ok());
-    armada::test::Collector<msg::Assignment> assignments(*participant.value());
     auto service = dispatcher(domain);
     auto slow = simulated_operator(domain, "slow", 600, short_lease);
     auto fleet =
         robots(domain, dir + "/fleet.json", {"--robots", "r1", "--requests", "1", "--timeout", "25"}, short_lease);
-    REQUIRE(assignments.wait_until(
-        [](const auto& s) {
-            return std::any_of(s.begin(), s.end(),
-                               [](const msg::Assignment& a) { return a.state() == msg::ASSIGNMENT_ACTIVE; });
-        },
-        30s));
+    // The robot itself knows its session is active (the test's own reader seeing it is not enough on a loaded
+    // host: the dispatcher, killed next, may not have delivered it to the robot yet).
+    const auto until = std::chrono::steady_clock::now() + 30s;
+    while (fleet->stderr_text().find("active with operator 'slow'") == std::string::npos &&
+           std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(20ms);
+    }
+    REQUIRE_THAT(fleet->stderr_text(), Catch::Contains("active with operator 'slow'"));
     // Nobody is left to revoke the session: the robot must see for itself.
     service->kill();
     slow->kill();

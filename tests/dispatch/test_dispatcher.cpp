@@ -263,3 +263,42 @@ TEST_CASE("an assignment another dispatcher released is never recovered from a s
     }
     CHECK(d.status(now + second).queue_length() == 0);
 }
+
+namespace {
+
+std::string offered_to(const std::vector<msg::Assignment>& out, const std::string& robot) {
+    for (const auto& a : out) {
+        if (a.robot_id() == robot && a.state() == msg::ASSIGNMENT_OFFERED) return a.operator_id().to_string();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST_CASE("the operator idle longest is offered first: not a newcomer, nor one that let an offer time out") {
+    ad::DispatcherOptions options;
+    options.instance = "test";
+    ad::Dispatcher d(options);
+    d.set_deciding(true, 0);
+    SECTION("a newcomer goes after an operator idle since before it came") {
+        d.on_operator_status(idle("z_veteran"), 10 * second);
+        d.on_operator_status(idle("a_newcomer"), 20 * second);
+        d.on_request(request("r1", 30 * second, 1.5), 30 * second);
+        d.tick(30 * second);
+        CHECK(offered_to(d.take_outputs(), "r1") == "z_veteran");
+    }
+    SECTION("an operator that does not answer goes to the back of the line") {
+        d.on_operator_status(idle("a_silent"), 10 * second);
+        d.on_operator_status(idle("b"), 11 * second);
+        d.on_operator_status(idle("c"), 12 * second);
+        d.on_request(request("r1", 13 * second, 1.5), 13 * second);
+        d.tick(13 * second);
+        REQUIRE(offered_to(d.take_outputs(), "r1") == "a_silent");
+        const std::int64_t expired = 13 * second + options.ack_timeout_ns + 1;
+        d.tick(expired);
+        CHECK(offered_to(d.take_outputs(), "r1") == "b");  // the request goes on to the next
+        d.on_request(request("r2", expired, 1.5), expired);
+        d.tick(expired + second);
+        CHECK(offered_to(d.take_outputs(), "r2") == "c");  // idle since 12 s; the silent one only since the timeout
+    }
+}

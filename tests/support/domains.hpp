@@ -78,5 +78,6 @@ constexpr int exclusive_identity = 179;
 constexpr int chaos_float = 180;
 constexpr int float_service_verdicts = 181;
 constexpr int dispatch_operator_stalled = 182;
+constexpr int dispatch_operator_restarted = 183;
 
 }  // namespace armada::test::domain

@@ -165,57 +165,49 @@ Result<void> DispatchService::Impl::start() {
         }
     };
     dds::ReaderOptions<msg::OperatorStatus> operator_options;
+    // Posted under keys_mutex_: statuses and liveliness come on different Fast DDS threads, and the dispatcher
+    // must see them in the order they were seen here.
     operator_options.on_sample = [this](const msg::OperatorStatus& s, const fdds::SampleInfo& info) {
-        std::string gone;
-        {
-            std::lock_guard lock(keys_mutex_);
-            if (info.valid_data) {
-                const std::string id = s.operator_id().to_string();
-                operator_instances_[info.instance_handle] = id;
-                operator_statuses_[id] = s;
-                // A restarted operator writes anew: its earlier writers are forgotten, so the map stays small.
-                for (auto it = operator_writers_.begin(); it != operator_writers_.end();) {
-                    if (it->first != info.publication_handle) it->second.erase(id);
-                    it = it->second.empty() ? operator_writers_.erase(it) : std::next(it);
-                }
-                operator_writers_[info.publication_handle].insert(id);
-            } else if (auto found = operator_instances_.find(info.instance_handle);
-                       found != operator_instances_.end()) {
-                gone = found->second;
+        std::lock_guard lock(keys_mutex_);
+        if (!info.valid_data) {
+            if (auto found = operator_instances_.find(info.instance_handle); found != operator_instances_.end()) {
+                post([gone = found->second](Dispatcher& d, std::int64_t now) { d.on_operator_gone(gone, now); });
             }
+            return;
         }
-        if (info.valid_data) {
-            post([s](Dispatcher& d, std::int64_t now) { d.on_operator_status(s, now); });
-        } else if (!gone.empty()) {
-            post([gone](Dispatcher& d, std::int64_t now) { d.on_operator_gone(gone, now); });
+        const std::string id = s.operator_id().to_string();
+        operator_instances_[info.instance_handle] = id;
+        operator_statuses_[id] = s;
+        // Another writer spoke for this id before: the operator's process restarted, and its sessions went
+        // with the old one. Only the newest writer is kept, so the map stays small.
+        bool restarted = false;
+        for (auto it = operator_writers_.begin(); it != operator_writers_.end();) {
+            if (it->first != info.publication_handle) restarted |= it->second.erase(id) > 0;
+            it = it->second.empty() ? operator_writers_.erase(it) : std::next(it);
         }
+        operator_writers_[info.publication_handle].insert(id);
+        if (restarted) {
+            post([id](Dispatcher& d, std::int64_t now) { d.on_operator_restarted(id, now); });
+        }
+        post([s](Dispatcher& d, std::int64_t now) { d.on_operator_status(s, now); });
     };
     operator_options.on_liveliness_changed = [this](const fdds::LivelinessChangedStatus& s) {
-        if (s.alive_count_change == 0) {
+        std::lock_guard lock(keys_mutex_);
+        const auto found = operator_writers_.find(s.last_publication_handle);
+        if (s.alive_count_change == 0 || found == operator_writers_.end()) {
             return;
         }
-        std::vector<msg::OperatorStatus> of_writer;
-        std::set<std::string> ids;
-        {
-            std::lock_guard lock(keys_mutex_);
-            if (auto found = operator_writers_.find(s.last_publication_handle); found != operator_writers_.end()) {
-                ids = found->second;
-            }
-            if (s.alive_count_change > 0) {
-                for (const auto& id : ids) of_writer.push_back(operator_statuses_.at(id));
-            }
-        }
-        if (s.alive_count_change < 0) {
-            // Lost: not alive any more, or gone with its participant (the lease).
-            for (const auto& id : ids) {
+        for (const auto& id : found->second) {
+            if (s.alive_count_change < 0) {
+                // Lost: not alive any more, or gone with its participant (the lease).
                 post([id](Dispatcher& d, std::int64_t now) { d.on_operator_gone(id, now); });
+            } else {
+                // Alive again (a process that stalled, a network that came back): it sends nothing new while
+                // its status stays the same, so its last one counts again.
+                post([status = operator_statuses_.at(id)](Dispatcher& d, std::int64_t now) {
+                    d.on_operator_status(status, now);
+                });
             }
-            return;
-        }
-        // Alive again (a process that stalled, a network that came back): it sends nothing new while its
-        // status stays the same, so its last one counts again.
-        for (const auto& status : of_writer) {
-            post([status](Dispatcher& d, std::int64_t now) { d.on_operator_status(status, now); });
         }
     };
     dds::ReaderOptions<msg::AssignmentAck> ack_options;

@@ -119,8 +119,10 @@ void Dispatcher::on_operator_status(const msg::OperatorStatus& s, std::int64_t n
     if (id.empty()) {
         return;
     }
-    OperatorView& view = operators_[id];
-    const bool was_idle = view.alive && view.status.state() == msg::OPERATOR_IDLE;
+    const auto [found, first_seen] = operators_.try_emplace(id);
+    OperatorView& view = found->second;
+    // A newcomer is idle from now, not since time 0: it does not go before operators waiting longer.
+    const bool was_idle = !first_seen && view.alive && view.status.state() == msg::OPERATOR_IDLE;
     view.status = s;
     view.alive = true;
     if (s.state() == msg::OPERATOR_IDLE && !was_idle) {
@@ -153,6 +155,11 @@ void Dispatcher::on_operator_gone(const std::string& operator_id, std::int64_t n
     found->second.alive = false;
     spdlog::warn("operator '{}' lost (liveliness)", operator_id);
     operator_unavailable(operator_id, "lost", now);
+}
+
+void Dispatcher::on_operator_restarted(const std::string& operator_id, std::int64_t now) {
+    spdlog::info("operator '{}' restarted: the sessions of its earlier process end", operator_id);
+    operator_unavailable(operator_id, "restarted", now);
 }
 
 void Dispatcher::operator_unavailable(const std::string& operator_id, const std::string& why, std::int64_t now) {
@@ -295,8 +302,15 @@ void Dispatcher::tick(std::int64_t now) {
     }
     for (const auto& robot : expired) {
         const std::string op = current_.at(robot).assignment.operator_id().to_string();
-        if (auto w = waiting_.find(robot); w != waiting_.end() && !current_.at(robot).operator_ack) {
-            w->second.refused_by[op] = now + options_.ack_timeout_ns;
+        if (!current_.at(robot).operator_ack) {
+            if (auto w = waiting_.find(robot); w != waiting_.end()) {
+                w->second.refused_by[op] = now + options_.ack_timeout_ns;
+            }
+            // An operator that does not answer (offers not reaching it, its console hung) goes to the back of
+            // the idle line, or every next request would wait out the timeout with it first.
+            if (auto o = operators_.find(op); o != operators_.end()) {
+                o->second.idle_since_ns = now;
+            }
         }
         revoke(robot, "not acknowledged in time", now);
     }

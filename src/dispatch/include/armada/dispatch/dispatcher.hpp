@@ -72,6 +72,8 @@ public:
     void on_operator_status(const msg::OperatorStatus& status, std::int64_t now);
     // Liveliness lost, or the status instance gone.
     void on_operator_gone(const std::string& operator_id, std::int64_t now);
+    // Its process restarted (a new writer speaks for it): the sessions it held end, as with a lost one.
+    void on_operator_restarted(const std::string& operator_id, std::int64_t now);
     void on_ack(const msg::AssignmentAck& ack, std::int64_t now);
     // An assignment another dispatcher owns (readers see only the owner's):
     // adopted, so a standby mirrors the primary and a restarted one continues.
