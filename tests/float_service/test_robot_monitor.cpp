@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <map>
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -369,6 +371,41 @@ TEST_CASE(
     CHECK(static_cast<int>(out.alerts[0].step()) == *expected);
     CHECK(out.alerts[0].rewind_step() >= dismissed.step());
     CHECK(out.alerts[0].threshold() == Approx(bar));
+}
+
+TEST_CASE("a false alarm raises each detector's threshold above its own index at the alert, not the alerting one's") {
+    Fixture f("false-alarm-two-detectors");
+    // A shadow FLOAT variant beside the alerting one, calibrated far below its indices.
+    std::ofstream(f.state_file) << fmt::format(
+        "format: armada-float-calibration\nversion: 1\ncalibrations:\n"
+        "  - {{task: pick, policy_version: v1, detector: float, delta: 0, successes: [{}]}}\n"
+        "  - {{task: pick, policy_version: v1, detector: float_release, delta: 0, successes: [0.000001]}}\n",
+        calibrated_threshold);
+    f.reopen();
+    fc::DetectorSpec release;
+    release.name = "float_release";
+    release.float_options.selection = fc::ExpertSelection::balanced_argmin;
+    f.settings.detectors.push_back(release);
+    f.settings.alert_detector = 0;
+    f.settings.false_alarm_margin = 0.1;
+    const auto rows = armada::test::synthetic_rollout(f.shape, 60, 20, 9);
+    fs::RobotMonitor monitor("r1", f.settings);
+    auto first = feed_one_by_one(monitor, steps(rows, 1, 35));
+    REQUIRE(first.alerts.size() == 1);
+    const auto dismissed = first.alerts[0];
+    std::optional<double> shadow_at_alert;
+    for (const auto& index : first.indices) {
+        if (index.detector() == "float_release" && index.step() == dismissed.step()) shadow_at_alert = index.index();
+    }
+    REQUIRE(shadow_at_alert.has_value());
+    REQUIRE(std::abs(*shadow_at_alert - dismissed.index()) > 1e-4);  // the two read differently
+    const int target = static_cast<int>(dismissed.rewind_step());
+    feed_one_by_one(monitor, {event(msg::EVENT_VERDICT, target, msg::VERDICT_FALSE_ALARM)});
+    const auto out = feed_one_by_one(monitor, {embedding(rows, target + 1, 1)});
+    std::map<std::string, double> thresholds;
+    for (const auto& index : out.indices) thresholds[index.detector().to_string()] = index.threshold();
+    CHECK(thresholds.at("float") == Approx(std::max(calibrated_threshold, dismissed.index() * 1.1)));
+    CHECK(thresholds.at("float_release") == Approx(*shadow_at_alert * 1.1));
 }
 
 TEST_CASE("human-driven steps never alert, and rewinds stop at them") {

@@ -55,16 +55,17 @@ struct RobotMonitor::Episode {
     bool alert_raised = false;  // a FailureAlert went out in this segment
     struct Vetted {
         int step = 0;
-        double index = 0.0;
+        // Each detector's own index at that step (detectors' scales differ): none if it read no such step.
+        std::vector<std::optional<double>> index;
     };
     std::optional<Vetted> last_alert;  // the last FailureAlert that went out
     std::optional<Vetted> vetted;      // an alert an operator called a false alarm
 
     int last_step() const { return prefix.steps(); }
-    // The threshold this episode alerts above, and whether `step` may alert.
-    std::optional<double> threshold(std::optional<double> calibrated, double margin) const {
-        if (!calibrated || !vetted) return calibrated;
-        return std::max(*calibrated, vetted->index * (1.0 + margin));
+    // Detector d's threshold in this episode, and whether `step` may alert.
+    std::optional<double> threshold(std::size_t d, std::optional<double> calibrated, double margin) const {
+        if (!calibrated || !vetted || !vetted->index[d]) return calibrated;
+        return std::max(*calibrated, *vetted->index[d] * (1.0 + margin));
     }
     bool vetted_step(int step) const { return vetted && step <= vetted->step; }
     int vetted_floor() const { return vetted ? vetted->step : 0; }  // alerts come after it

@@ -197,7 +197,7 @@ void RobotMonitor::on_embedding(const EmbeddingWork& work, const std::vector<boo
 void RobotMonitor::evaluate(std::size_t d, bool may_alert, MonitorOutputs& out) {
     Episode& e = *current_;
     MonitoredRun& monitored = e.runs[d];
-    monitored.run.set_threshold(e.threshold(settings_.calibrations->threshold(e.outcome.keys[d], e.inherit_from),
+    monitored.run.set_threshold(e.threshold(d, settings_.calibrations->threshold(e.outcome.keys[d], e.inherit_from),
                                             settings_.false_alarm_margin));
     auto decision = monitored.run.evaluate(may_alert && !e.vetted_step(e.last_step()));
     if (!decision) {
@@ -206,6 +206,9 @@ void RobotMonitor::evaluate(std::size_t d, bool may_alert, MonitorOutputs& out) 
         return;
     }
     monitored.unevaluated = false;
+    if (e.last_alert && decision->reading.step == e.last_alert->step && !e.last_alert->index[d]) {
+        e.last_alert->index[d] = decision->reading.index;  // a detector after the alerting one, at the same step
+    }
     ++evaluations_[d];
     const std::int64_t now = now_ns();
     if (!e.last_historical && e.last_stamp_ns > 0 && now >= e.last_stamp_ns) {
@@ -263,7 +266,12 @@ void RobotMonitor::raise_alert(std::size_t d, const fc::Alert& alert, MonitorOut
     message.index(alert.index);
     message.threshold(alert.threshold);
     message.rewind_step(static_cast<std::uint32_t>(alert.rewind_step));
-    e.last_alert = Episode::Vetted{alert.step, alert.index};
+    e.last_alert = Episode::Vetted{alert.step, std::vector<std::optional<double>>(e.runs.size())};
+    for (std::size_t other = 0; other < e.runs.size(); ++other) {
+        const auto& read = e.runs[other].run.last();
+        if (read && read->step == alert.step) e.last_alert->index[other] = read->index;
+    }
+    e.last_alert->index[d] = alert.index;
     if (settings_.raised_alerts != nullptr && settings_.raised_alerts->raised(message, e.first_stamp_ns)) {
         spdlog::info("robot '{}': {} segment {} was alerted before this service restarted; not again", robot_id_,
                      describe(e.ref), e.segment);
