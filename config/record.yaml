@@ -3,6 +3,7 @@ output_dir: recordings
 topics: []                      # empty: every armada topic; else names like armada/observation
 compression: zstd               # zstd | none
 chunk_size_kb: 1024
+chunk_max_age_s: 1.0            # a chunk not full is written (and synced) after this long: what a crash can lose
 foxglove_views: true            # camera frames and end-effector poses also as foxglove.CompressedImage and
                                 # foxglove.PoseInFrame, channels armada/<robot>/{side_cam,wrist_cam,ee_pose}
 rotate:                         # a new file when either is reached; 0 turns one off

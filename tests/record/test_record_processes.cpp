@@ -164,6 +164,38 @@ TEST_CASE("a SIGKILLed recorder leaves a file readable up to its last complete c
     CHECK(node->wait(30s).has_value());
 }
 
+TEST_CASE("a slow stream is on disk within chunk_max_age_s: a SIGKILLed recorder keeps the few events it had") {
+    const int domain = armada::test::domain::record_slow_stream;
+    const std::string dir = armada::test::scratch_dir("record-slow-stream");
+    auto participant = armada::dds::Participant::create({domain, profile, "test robot"});
+    REQUIRE(participant.ok());
+    auto writer = participant.value()->create_writer<msg::EpisodeEvent>();
+    REQUIRE(writer.ok());
+    auto rec = recorder(domain, dir + "/out", {"--topics", "armada/episode_event"});
+    REQUIRE(writer->wait_for_matched(1, 30s));
+    for (std::uint32_t step = 1; step <= 3; ++step) {
+        msg::EpisodeEvent event;
+        event.robot_id("r1");
+        event.kind(msg::EVENT_EPISODE_START);
+        event.step(step);
+        REQUIRE(writer->write(event).ok());
+    }
+    // Three events fill no chunk: they reach the file when the chunk is 1 s old (the default), not at 1 MiB.
+    const auto on_disk = [&] {
+        const auto files = mcap_files(dir + "/out");
+        if (files.size() != 1) return std::size_t{0};
+        auto contents = armada::mcap::read_file(files[0]);
+        return contents.ok() ? decode<msg::EpisodeEvent>(*contents, "armada/episode_event").size() : 0;
+    };
+    const auto until = std::chrono::steady_clock::now() + 20s;
+    while (on_disk() < 3 && std::chrono::steady_clock::now() < until) {
+        REQUIRE(rec->running());
+        std::this_thread::sleep_for(100ms);
+    }
+    rec->kill();
+    CHECK(on_disk() == 3);
+}
+
 TEST_CASE(
     "an unwritable output folder is reported while the recorder keeps running, and an unknown topic is a usage error") {
     const int domain = armada::test::domain::record_unwritable;

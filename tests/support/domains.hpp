@@ -79,5 +79,6 @@ constexpr int chaos_float = 180;
 constexpr int float_service_verdicts = 181;
 constexpr int dispatch_operator_stalled = 182;
 constexpr int dispatch_operator_restarted = 183;
+constexpr int record_slow_stream = 184;
 
 }  // namespace armada::test::domain

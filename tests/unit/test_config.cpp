@@ -336,4 +336,9 @@ TEST_CASE(
     auto oversized = config::load_record_config(chunk);
     REQUIRE_FALSE(oversized.ok());
     CHECK_THAT(oversized.error().message, Catch::Contains("chunk_size_kb"));
+    CHECK(defaults->chunk_max_age_s == 1.0);
+    const std::string age = write_yaml("record_chunk_age", "chunk_max_age_s: 0\n");
+    auto too_young = config::load_record_config(age);
+    REQUIRE_FALSE(too_young.ok());
+    CHECK_THAT(too_young.error().message, Catch::Contains(age + ":1:18: chunk_max_age_s"));
 }

@@ -14,6 +14,7 @@ RecordConfig read_record(MapReader& root) {
     c.compression = root.choice("compression", c.compression, compressions);
     // Far below the 1 GiB a reader takes per chunk.
     c.chunk_size_kb = root.optional("chunk_size_kb", c.chunk_size_kb, in_range(1, 65536));
+    c.chunk_max_age_s = root.optional("chunk_max_age_s", c.chunk_max_age_s, in_range(0.05, 3600.0));
     c.foxglove_views = root.optional("foxglove_views", c.foxglove_views);
     MapReader rotate = root.map("rotate");
     c.rotate_size_mb = rotate.optional("size_mb", c.rotate_size_mb, in_range(0, 1048576));

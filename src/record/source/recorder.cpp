@@ -66,6 +66,8 @@ private:
     void on_sample(std::size_t channel, const dds::RawSample& sample, const fdds::SampleInfo& info);
     void write_loop();
     void write_views(const Entry& entry);
+    // A chunk that has waited max_age is written even if not full.
+    void write_aged_chunk(std::chrono::steady_clock::duration max_age);
     bool open_file();
     void close_file();
     void enforce_retention();
@@ -95,6 +97,7 @@ private:
     std::chrono::steady_clock::time_point file_opened_;
     std::optional<std::chrono::steady_clock::time_point> failed_at_;
     std::chrono::steady_clock::time_point retention_checked_;
+    std::optional<std::chrono::steady_clock::time_point> chunk_pending_since_;
     std::string open_path_;
     int file_number_ = 0;
 };
@@ -274,12 +277,15 @@ void Recorder::Impl::close_file() {
 void Recorder::Impl::write_loop() {
     const auto rotate_bytes = static_cast<std::uint64_t>(config_.rotate_size_mb) << 20;
     const auto rotate_after = std::chrono::minutes(config_.rotate_minutes);
+    const auto chunk_max_age = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(config_.chunk_max_age_s));
+    const auto wake_every = std::min<std::chrono::steady_clock::duration>(std::chrono::seconds(1), chunk_max_age);
     while (true) {
         loops_.beat(watched_);
         std::deque<Entry> batch;
         {
             std::unique_lock lock(mutex_);
-            wakeup_.wait_for(lock, std::chrono::seconds(1), [&] { return stopping_ || !queue_.empty(); });
+            wakeup_.wait_for(lock, wake_every, [&] { return stopping_ || !queue_.empty(); });
             batch.swap(queue_);
             queued_bytes_ = 0;
             if (batch.empty() && stopping_) {
@@ -320,8 +326,25 @@ void Recorder::Impl::write_loop() {
             }
             if (entry.channel == observation_channel_) write_views(entry);
         }
+        write_aged_chunk(chunk_max_age);
     }
     close_file();
+}
+
+void Recorder::Impl::write_aged_chunk(std::chrono::steady_clock::duration max_age) {
+    if (!file_ || file_->pending_bytes() == 0) {
+        chunk_pending_since_.reset();
+        return;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (!chunk_pending_since_) chunk_pending_since_ = now;
+    if (now - *chunk_pending_since_ < max_age) {
+        return;
+    }
+    chunk_pending_since_.reset();
+    if (auto written = file_->write_pending_chunk(); !written) {
+        fail(written.error().message);
+    }
 }
 
 void Recorder::Impl::write_views(const Entry& entry) {

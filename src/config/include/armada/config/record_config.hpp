@@ -21,6 +21,8 @@ struct RecordConfig {
     std::vector<std::string> topics;  // empty: every armada topic
     Compression compression = Compression::zstd;
     int chunk_size_kb = 1024;
+    // An open chunk is written after this long even if not full: what a crash can lose at most.
+    double chunk_max_age_s = 1.0;
     // Camera frames and end-effector poses written again as Foxglove's
     // well-known types, one channel per robot and view (record/foxglove_views.hpp).
     bool foxglove_views = true;

@@ -56,6 +56,10 @@ public:
     // The file synced to disk (each chunk is, when written: a killed writer
     // or a power cut keeps every complete chunk).
     Result<void> flush();
+    // The open chunk written now, however small (and synced), so a slow
+    // stream is on disk within the caller's period, not once 1 MiB filled.
+    Result<void> write_pending_chunk() { return write_chunk(); }
+    std::size_t pending_bytes() const { return chunk_.size(); }
     // The last chunk, the summary section and the footer.
     Result<Statistics> close();
 
