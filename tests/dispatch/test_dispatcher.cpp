@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "armada/common/recent_set.hpp"
 #include "armada/dispatch/dispatcher.hpp"
 
 namespace {
@@ -301,4 +302,12 @@ TEST_CASE("the operator idle longest is offered first: not a newcomer, nor one t
         d.tick(expired + second);
         CHECK(offered_to(d.take_outputs(), "r2") == "c");  // idle since 12 s; the silent one only since the timeout
     }
+}
+
+TEST_CASE("the set of ended sessions keeps the newest ones only, so a dispatcher running for months stays small") {
+    armada::RecentSet ended(3);
+    for (const char* id : {"a", "b", "c", "b", "d"}) ended.insert(id);
+    CHECK(ended.size() == 3);
+    CHECK_FALSE(ended.contains("a"));  // the oldest went first; "b" again changed nothing
+    for (const char* id : {"b", "c", "d"}) CHECK(ended.contains(id));
 }

@@ -21,6 +21,7 @@
 
 #include <armada/msg/fleet.h>
 
+#include "armada/common/recent_set.hpp"
 #include "armada/common/statistics.hpp"
 #include "armada/config/dispatch_config.hpp"
 
@@ -130,7 +131,9 @@ private:
     std::map<std::pair<std::string, int>, msg::AssignmentAck> acks_;  // (robot, party) -> latest
     std::map<std::string, std::deque<std::string>> served_;           // robot -> request ids served
     std::set<std::string> rejected_logged_;
-    std::set<std::string> ended_ids_;  // assignments whose release or revocation went out: never recovered
+    // Assignments whose release or revocation went out: never recovered. An operator's status names only its
+    // last session, so the newest 65,536 are plenty, and a dispatcher that runs for months stays small.
+    RecentSet ended_ids_{65536};
     std::vector<msg::Assignment> outputs_;
     std::uint64_t counter_ = 0;
     std::uint64_t served_count_ = 0;
