@@ -279,7 +279,8 @@ void Recorder::Impl::write_loop() {
     const auto rotate_after = std::chrono::minutes(config_.rotate_minutes);
     const auto chunk_max_age = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(config_.chunk_max_age_s));
-    const auto wake_every = std::min<std::chrono::steady_clock::duration>(std::chrono::seconds(1), chunk_max_age);
+    // Idle, the loop looks at the open chunk four times per max age: it is written at most a quarter late.
+    const auto wake_every = std::min<std::chrono::steady_clock::duration>(std::chrono::seconds(1), chunk_max_age / 4);
     while (true) {
         loops_.beat(watched_);
         std::deque<Entry> batch;
